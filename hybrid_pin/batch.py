@@ -45,9 +45,9 @@ __all__ = ["BatchKernel", "NODE_STEP", "CHUNK", "BATCH_MIN_SAMPLES"]
 BATCH_MIN_SAMPLES = 32
 
 #: largest change of u [rad, m] (max norm) between two nodes assembled one after the other
-NODE_STEP = 0.05
+NODE_STEP = 0.1
 #: samples evaluated together (bounds the memory of the (N, rows, nv) arrays)
-CHUNK = 4096
+CHUNK = 2048
 BATCH_NEWTON_ITERS = 8
 
 
@@ -175,21 +175,14 @@ class BatchKernel:
                 self.users[k].append((j, li, self.own_pos[k].index(zp)))
 
     # ---------------------------------------------------------------- kinematics
-    def forward(self, Q: np.ndarray, dQ: np.ndarray | None = None):
-        """Joint rotations (nj, N, 3, 3), origins (nj, N, 3), world axes (nj, N, 3) and, with
-        velocities, angular velocities ω_j and joint-origin velocities (nj, N, 3)."""
+    def forward(self, Q: np.ndarray):
+        """Joint rotations (nj, N, 3, 3), origins (nj, N, 3) and world axes (nj, N, 3)."""
         n = Q.shape[0]
         R = np.empty((self.nj, n, 3, 3))
         o = np.empty((self.nj, n, 3))
         ax = np.zeros((self.nj, n, 3))
         R[0] = np.eye(3)
         o[0] = 0.0
-        with_v = dQ is not None
-        if with_v:
-            w = np.empty((self.nj, n, 3))
-            v = np.empty((self.nj, n, 3))
-            w[0] = 0.0
-            v[0] = 0.0
         for j in range(1, self.nj):
             p = self.parents[j]
             q = Q[:, self.iq[j]]
@@ -209,17 +202,27 @@ class BatchKernel:
                 R[j] = r0
                 oj = oj + a * q[:, None]
             o[j] = oj
-            if dQ is not None:
-                dq = dQ[:, self.iq[j]][:, None]
-                v[j] = v[p] + _cross(w[p], oj - o[p])
-                if self.rev[j]:
-                    w[j] = w[p] + a * dq
-                else:
-                    w[j] = w[p]
-                    v[j] += a * dq
-        if with_v:
-            return R, o, ax, w, v
         return R, o, ax
+
+    def velocities(self, kin, dQ: np.ndarray):
+        """Angular velocities ω_j and joint-origin velocities (nj, N, 3) from the kinematics
+        (R, o, ax) of :meth:`forward` and the joint velocities dQ (N, nv)."""
+        _, o, ax = kin
+        n = dQ.shape[0]
+        w = np.empty((self.nj, n, 3))
+        v = np.empty((self.nj, n, 3))
+        w[0] = 0.0
+        v[0] = 0.0
+        for j in range(1, self.nj):
+            p = self.parents[j]
+            dq = dQ[:, self.iq[j]][:, None]
+            v[j] = v[p] + _cross(w[p], o[j] - o[p])
+            if self.rev[j]:
+                w[j] = w[p] + ax[j] * dq
+            else:
+                w[j] = w[p]
+                v[j] += ax[j] * dq
+        return w, v
 
     def _frame(self, R, o, fid):
         j = self.f_joint[fid]
@@ -228,10 +231,11 @@ class BatchKernel:
         return (j, (r2 @ self.f_R[fid]).reshape(n, 3, 3),
                 o[j] + (r2 @ self.f_p[fid]).reshape(n, 3))
 
-    def closure(self, Q: np.ndarray):
-        """f (N, nc), the loops' Jacobian blocks on their cycle columns [(N, 2, c_k)] and the
-        assembly modes (N, m)."""
-        R, o, ax = self.forward(Q)
+    def closure(self, Q: np.ndarray, kin=None):
+        """f (N, nc), the loops' Jacobian blocks on their cycle columns [(N, 2, c_k)], the
+        assembly modes (N, m) and the kinematics (R, o, ax) they were evaluated from."""
+        kin = self.forward(Q) if kin is None else kin
+        R, o, ax = kin
         n = Q.shape[0]
         f = np.empty((n, self.nc))
         blocks = []
@@ -251,13 +255,17 @@ class BatchKernel:
             nrm = rc @ self.axes_c[k]
             val = np.einsum("na,na->n", nrm, _cross(a, b))
             modes[:, k] = np.where(np.abs(val) < 1e-12, 0, np.sign(val)).astype(int)
-        return f, blocks, modes
+        return f, blocks, modes, kin
 
-    def drift(self, Q: np.ndarray, dQ: np.ndarray) -> np.ndarray:
+    def drift(self, Q: np.ndarray, dQ: np.ndarray, kin=None, vel=None) -> np.ndarray:
         """γ = J̇ṡ (N, nc) at assembled states with J ṡ = 0: the relative classical
         acceleration of the two copies of each cut point (s̈ = 0). The joints below the loop's
-        common ancestor move both copies alike and drop out, so the sums run over the cycle."""
-        R, o, ax, w, v = self.forward(Q, dQ)
+        common ancestor move both copies alike and drop out, so the sums run over the cycle.
+        ``kin`` (from :meth:`forward`) and ``vel`` (from :meth:`velocities`) are reused when
+        given."""
+        kin = self.forward(Q) if kin is None else kin
+        R, o, ax = kin
+        w, v = self.velocities(kin, dQ) if vel is None else vel
         n = Q.shape[0]
         g = np.empty((n, self.nc))
         for k, lp in enumerate(self.loops):
@@ -333,12 +341,11 @@ class BatchKernel:
         return out
 
     # ---------------------------------------------------------------- assembly
-    def assemble(self, U: np.ndarray, tol: float, progress=None):
-        """(S, blocks) for a (N, n) trajectory: assembled states and the loops' Jacobian
-        blocks there."""
+    def _predict(self, U: np.ndarray) -> np.ndarray:
+        """(N, nq) states with u = U: the nodes assembled one after the other, z elsewhere
+        predicted from the two nearest nodes (not yet closed)."""
         from hybrid_pin._fastpath import TrajectoryStepper
 
-        robot = self.robot
         n = U.shape[0]
         S = np.empty((n, self.nq))
         # nodes: wherever the accumulated max-norm step of u crosses a multiple of NODE_STEP
@@ -346,107 +353,128 @@ class BatchKernel:
         steps = np.max(np.abs(np.diff(U, axis=0)), axis=1) if n > 1 else np.zeros(0)
         level = np.floor(np.concatenate([[0.0], np.cumsum(steps)]) / NODE_STEP)
         node_arr = np.unique(np.concatenate([[0], np.nonzero(np.diff(level))[0] + 1, [n - 1]]))
-        stepper = TrajectoryStepper(robot)
+        stepper = TrajectoryStepper(self.robot)
         for k in node_arr:
             S[k] = stepper.step(U[k])
-        # guess between nodes: blend of the first-order expansions z_N - J_z⁻¹ J_u (u - u_N)
-        # about the two nodes N = L, R, weighted by the position λ of the sample
-        _, nblocks, _ = self.closure(S[node_arr])
+        S[:, self.u_idx] = U
+        if len(node_arr) == n:
+            return S
+        # Between the nodes L and R, with D = dz/du = -J_z⁻¹ J_u known at both: if D varies
+        # linearly along the segment (z quadratic in u), z - z_L = ∫ D du is the trapezoid
+        # [(1 - λ/2) D_L + (λ/2) D_R](u - u_L), and likewise from R; the guess blends the two
+        # by the sample's position λ in the segment. Its error is third order in the node
+        # step, so a single Newton step usually closes a sample to round-off.
+        _, nblocks, _, _ = self.closure(S[node_arr])
         seg = np.clip(np.searchsorted(node_arr, np.arange(n), side="right") - 1, 0,
                       max(len(node_arr) - 2, 0))
         nxt = np.minimum(seg + 1, len(node_arr) - 1)
         left, right = node_arr[seg], node_arr[nxt]
         lam = ((np.arange(n) - left) / np.maximum(right - left, 1))[:, None]
+        du_l, du_r = U - U[left], U - U[right]
         z_idx = self.z_idx
 
-        def expand(at: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+        def d_times(at: np.ndarray, x: np.ndarray) -> np.ndarray:
             blk = [b[at] for b in nblocks]
-            dz = self.solve_z(blk, self.ju_times(blk, U - U[nodes]))
-            return S[nodes][:, z_idx] - dz
+            return -self.solve_z(blk, self.ju_times(blk, x))
 
-        S[:, z_idx] = (1.0 - lam) * expand(seg, left) + lam * expand(nxt, right)
-        S[:, self.u_idx] = U
+        S[:, z_idx] = ((1.0 - lam) * S[left][:, z_idx] + lam * S[right][:, z_idx]
+                       + d_times(seg, (1.0 - lam) * ((1.0 - lam / 2) * du_l + lam / 2 * du_r))
+                       + d_times(nxt, lam * ((1.0 - lam) / 2 * du_l + (1.0 + lam) / 2 * du_r)))
+        return S
+
+    def _close(self, S: np.ndarray, U: np.ndarray, sl: slice, tol: float):
+        """Closes the predicted samples S[sl] in place; returns the loops' blocks and the
+        kinematics (R, o, ax) at the closed states of the slice."""
+        sub, blocks, kin = self._newton(S[sl], tol)
+        S[sl] = sub
+        bad = np.where(np.isnan(sub[:, 0]))[0]
+        if bad.size:
+            # samples the batch could not close: sequentially, from the previous sample
+            from hybrid_pin.assembly import solve_assembly
+
+            for i in bad:
+                k = sl.start + int(i)
+                guess = S[k - 1] if k > 0 and not np.isnan(S[k - 1, 0]) else None
+                S[k] = solve_assembly(self.robot, U[k], guess).s
+            kin = None
+        if kin is None:
+            _, blocks, _, kin = self.closure(S[sl])
+        return blocks, kin
+
+    def _chunks(self, n: int):
+        return [slice(c0, min(n, c0 + CHUNK)) for c0 in range(0, n, CHUNK)]
+
+    def assemble(self, U: np.ndarray, tol: float, progress=None):
+        """(S, blocks) for a (N, n) trajectory: assembled states and the loops' Jacobian
+        blocks there."""
+        n = U.shape[0]
+        S = self._predict(U)
         blocks = [np.empty((n, 2, len(c))) for c in self.cyc]
-        for c0 in range(0, n, CHUNK):
-            sl = slice(c0, min(n, c0 + CHUNK))
-            S[sl], out = self._newton(S[sl], tol)
+        for sl in self._chunks(n):
+            out, _ = self._close(S, U, sl, tol)
             for b, o_ in zip(blocks, out):
                 b[sl] = o_
-        # samples the batch could not close: sequentially, from the previous sample
-        from hybrid_pin.assembly import solve_assembly
-
-        for k in np.where(np.isnan(S[:, 0]))[0]:
-            guess = S[k - 1] if k > 0 and not np.isnan(S[k - 1, 0]) else None
-            S[k] = solve_assembly(robot, U[k], guess).s
-            _, bk, _ = self.closure(S[k:k + 1])
-            for b, o_ in zip(blocks, bk):
-                b[k] = o_[0]
-        if progress is not None:
-            progress(n - 1)
+            if progress is not None:
+                progress(sl.stop - 1)
         return S, blocks
 
     def _newton(self, S: np.ndarray, tol: float):
-        """Batched Newton over z; samples that fail are returned as NaN rows."""
+        """Batched Newton over z, every pass on the whole chunk (a step on a sample that has
+        already closed moves it by round-off, and one kinematics pass then serves all samples).
+        Samples that diverge, leave the assembly modes, near a dead centre or do not close in
+        BATCH_NEWTON_ITERS passes are returned as NaN rows. Returns (S, blocks, kin): the
+        loops' blocks and kinematics (R, o, ax) of the last pass, at the returned states."""
         from hybrid_pin.closures import SINGULAR_TOL
 
         z_idx = self.z_idx
         S = S.copy()
-        todo = np.arange(S.shape[0])
-        out = [np.empty((S.shape[0], 2, len(c))) for c in self.cyc]
-        for _ in range(BATCH_NEWTON_ITERS):
-            if todo.size == 0:
-                break
-            f, blocks, modes = self.closure(S[todo])
+        for it in range(BATCH_NEWTON_ITERS):
+            f, blocks, modes, kin = self.closure(S)
             err = np.max(np.abs(f), axis=1)
-            done = err < tol
-            diag = self._diag(blocks)
-            if np.any(done):
-                sel = todo[done]
-                for o_, b in zip(out, blocks):
-                    o_[sel] = b[done]
-                ok = np.all(modes[done] == self.wanted, axis=1)
-                ok &= self.sigma_min([d[done] for d in diag]) > SINGULAR_TOL
-                S[sel[~ok]] = np.nan
-            live = ~done & (err < 0.1) & np.isfinite(err)
-            S[todo[~done & ~live]] = np.nan
-            if not np.any(live):
-                todo = todo[live]
+            closed = err < tol
+            lost = ~(err < 0.1)  # diverged or NaN (a sample given up on before)
+            if np.all(closed | lost) or it == BATCH_NEWTON_ITERS - 1:
                 break
-            blk = [b[live] for b in blocks]
-            dz = self.solve_z(blk, f[live])
-            todo = todo[live]
-            sub = S[todo]
-            sub[:, z_idx] -= dz
-            S[todo] = sub
-        S[todo] = np.nan  # not converged in the allowed iterations
-        return S, out
+            S[lost] = np.nan
+            S[:, z_idx] -= self.solve_z(blocks, f)
+        ok = np.all(modes == self.wanted, axis=1)
+        ok &= self.sigma_min(self._diag(blocks)) > SINGULAR_TOL
+        S[~ok | ~closed] = np.nan  # diverged, not closed in the allowed passes, wrong mode
+        return S, blocks, kin
 
+    # ---------------------------------------------------------------- dynamics
     def inverse_dynamics(self, U: np.ndarray, dU: np.ndarray, ddU: np.ndarray, tol: float,
                          data: pin.Data, progress=None) -> tuple[np.ndarray, np.ndarray]:
-        """τ_u (N, n) and S (N, nq) for a sampled motion (one rnea per sample)."""
-        S, blocks = self.assemble(U, tol)
+        """τ_u (N, n) and S (N, nq) for a sampled motion, chunk by chunk: close the
+        predicted states, then ṡ, s̈ and the drift from the same kinematics pass, and one
+        ``pinocchio.rnea`` of the tree per sample (in ``data``)."""
         u_idx, z_idx = self.u_idx, self.z_idx
+        model, rnea = self.model, pin.rnea
         n = U.shape[0]
-        diag_inv = [self._inv2(d) for d in self._diag(blocks)]
-        dS = np.empty_like(S)
-        dS[:, u_idx] = dU
-        dS[:, z_idx] = -self.solve_z(blocks, self.ju_times(blocks, dU), diag_inv)
-        gamma = np.concatenate([self.drift(S[c:c + CHUNK], dS[c:c + CHUNK])
-                                for c in range(0, n, CHUNK)])
-        ddS = np.empty_like(S)
-        ddS[:, u_idx] = ddU
-        ddS[:, z_idx] = -self.solve_z(blocks, self.ju_times(blocks, ddU) + gamma, diag_inv)
-        model = self.model
-        full = np.empty_like(S)
-        rnea = pin.rnea
-        for k in range(n):
-            full[k] = rnea(model, data, S[k], dS[k], ddS[k])
+        S = self._predict(U)
+        tau = np.empty_like(U)
+        for sl in self._chunks(n):
+            blocks, kin = self._close(S, U, sl, tol)
+            diag_inv = [self._inv2(d) for d in self._diag(blocks)]
+            Sc = S[sl]
+            dS = np.empty_like(Sc)
+            dS[:, u_idx] = dU[sl]
+            dS[:, z_idx] = -self.solve_z(blocks, self.ju_times(blocks, dU[sl]), diag_inv)
+            gamma = self.drift(Sc, dS, kin)
+            ddS = np.empty_like(Sc)
+            ddS[:, u_idx] = ddU[sl]
+            ddS[:, z_idx] = -self.solve_z(blocks, self.ju_times(blocks, ddU[sl]) + gamma,
+                                          diag_inv)
+            full = np.empty_like(Sc)
+            for k in range(Sc.shape[0]):  # numpy cannot beat this call per sample (measured)
+                full[k] = rnea(model, data, Sc[k], dS[k], ddS[k])
+            # τ_u = Rᵀ τ = τ_u-rows - J_uᵀ J_z⁻ᵀ τ_z-rows
+            mu = self.solve_zt(blocks, full[:, z_idx], diag_inv)
+            t = full[:, u_idx].copy()
+            for k in range(self.m):
+                for li, up in self.ucols[k]:
+                    t[:, up] -= np.einsum("nb,nb->n", blocks[k][:, :, li], mu[:, self.rows[k]])
+            tau[sl] = t
             if progress is not None:
-                progress(k)
-        # τ_u = Rᵀ τ = τ_u-rows - J_uᵀ J_z⁻ᵀ τ_z-rows
-        mu = self.solve_zt(blocks, full[:, z_idx], diag_inv)
-        tau = full[:, u_idx].copy()
-        for k in range(self.m):
-            for li, up in self.ucols[k]:
-                tau[:, up] -= np.einsum("nb,nb->n", blocks[k][:, :, li], mu[:, self.rows[k]])
+                progress(sl.stop - 1)
         return tau, S
