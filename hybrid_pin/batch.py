@@ -128,8 +128,12 @@ class BatchKernel:
                 self.f_R[fid] = fr.placement.rotation.copy()
                 self.f_p[fid] = fr.placement.translation.copy()
         self.P = np.array([lp.rows for lp in loops])  # (m, 2, 3)
-        self.axes_c = np.array([np.asarray(lp.record.axis, float) / np.linalg.norm(lp.record.axis)
-                                for lp in loops])
+        axes_c = [np.asarray(lp.record.axis, float) / np.linalg.norm(lp.record.axis)
+                  for lp in loops]
+        # constants of the cut frames C (on the pred side): P R_fᵀ and R_f n_C
+        self.Pf = np.array([self.P[k] @ self.f_R[lp.pred_frame].T for k, lp in enumerate(loops)])
+        self.nc_axis = np.array([self.f_R[lp.pred_frame] @ axes_c[k]
+                                 for k, lp in enumerate(loops)])
         self.wanted = np.array([lp.assembly_mode for lp in loops])
         self.u_idx, self.z_idx = robot.u_idx, robot.z_idx
         self.nc = robot.n_constraints
@@ -224,38 +228,52 @@ class BatchKernel:
                 v[j] += ax[j] * dq
         return w, v
 
-    def _frame(self, R, o, fid):
+    def _point(self, R, o, fid):
+        """(joint, world position (N, 3)) of the origin of frame ``fid``."""
         j = self.f_joint[fid]
         n = R.shape[1]
-        r2 = R[j].reshape(3 * n, 3)
-        return (j, (r2 @ self.f_R[fid]).reshape(n, 3, 3),
-                o[j] + (r2 @ self.f_p[fid]).reshape(n, 3))
+        return j, o[j] + (R[j].reshape(3 * n, 3) @ self.f_p[fid]).reshape(n, 3)
+
+    def _cut_rows(self, R, k: int) -> np.ndarray:
+        """(N, 2, 3): the closure rows of loop k (its cut frame C) in the world,
+        P R_Cᵀ = P R_fᵀ R_jᵀ with the constant P R_fᵀ: one BLAS product."""
+        n = R.shape[1]
+        j = self.f_joint[self.loops[k].pred_frame]
+        return (R[j].reshape(3 * n, 3) @ self.Pf[k].T).reshape(n, 3, 2).transpose(0, 2, 1)
 
     def closure(self, Q: np.ndarray, kin=None):
-        """f (N, nc), the loops' Jacobian blocks on their cycle columns [(N, 2, c_k)], the
-        assembly modes (N, m) and the kinematics (R, o, ax) they were evaluated from."""
+        """f (N, nc), the loops' Jacobian blocks on their cycle columns [(N, 2, c_k)] and the
+        kinematics (R, o, ax) they were evaluated from."""
         kin = self.forward(Q) if kin is None else kin
         R, o, ax = kin
         n = Q.shape[0]
         f = np.empty((n, self.nc))
         blocks = []
-        modes = np.empty((n, self.m), dtype=int)
         for k, lp in enumerate(self.loops):
-            _, rc, xp = self._frame(R, o, lp.pred_frame)
-            _, _, xs = self._frame(R, o, lp.succ_frame)
-            block = self.P[k] @ rc.transpose(0, 2, 1)  # (N, 2, 3): rows of C in the world
+            _, xp = self._point(R, o, lp.pred_frame)
+            _, xs = self._point(R, o, lp.succ_frame)
+            block = self._cut_rows(R, k)
             f[:, self.rows[k]] = np.einsum("nab,nb->na", block, xs - xp)
             cols = np.empty((n, 3, len(self.cyc[k])))
             for i, (j, _, side) in enumerate(self.cyc[k]):
                 x = xs if side > 0 else xp
                 cols[:, :, i] = side * (_cross(ax[j], x - o[j]) if self.rev[j] else ax[j])
             blocks.append(block @ cols)
-            a = o[lp.pivot_pred] - xs
-            b = o[lp.pivot_succ] - xs
-            nrm = rc @ self.axes_c[k]
-            val = np.einsum("na,na->n", nrm, _cross(a, b))
-            modes[:, k] = np.where(np.abs(val) < 1e-12, 0, np.sign(val)).astype(int)
-        return f, blocks, modes, kin
+        return f, blocks, kin
+
+    def modes(self, kin) -> np.ndarray:
+        """(N, m) assembly modes: the sign of n·((A - M) × (B - M)) per loop, 0 when flat
+        (as :func:`hybrid_pin.assembly.compute_assembly_modes`)."""
+        R, o, _ = kin
+        n = R.shape[1]
+        out = np.empty((n, self.m), dtype=int)
+        for k, lp in enumerate(self.loops):
+            _, xs = self._point(R, o, lp.succ_frame)
+            j = self.f_joint[lp.pred_frame]
+            nrm = (R[j].reshape(3 * n, 3) @ self.nc_axis[k]).reshape(n, 3)
+            val = np.einsum("na,na->n", nrm, _cross(o[lp.pivot_pred] - xs, o[lp.pivot_succ] - xs))
+            out[:, k] = np.where(np.abs(val) < 1e-12, 0, np.sign(val)).astype(int)
+        return out
 
     def drift(self, Q: np.ndarray, dQ: np.ndarray, kin=None, vel=None) -> np.ndarray:
         """γ = J̇ṡ (N, nc) at assembled states with J ṡ = 0: the relative classical
@@ -269,8 +287,8 @@ class BatchKernel:
         n = Q.shape[0]
         g = np.empty((n, self.nc))
         for k, lp in enumerate(self.loops):
-            jp, rc, xp = self._frame(R, o, lp.pred_frame)
-            js, _, xs = self._frame(R, o, lp.succ_frame)
+            jp, xp = self._point(R, o, lp.pred_frame)
+            js, xs = self._point(R, o, lp.succ_frame)
             vx = {1.0: v[js] + _cross(w[js], xs - o[js]), -1.0: v[jp] + _cross(w[jp], xp - o[jp])}
             rel = np.zeros((n, 3))
             for j, iq, side in self.cyc[k]:
@@ -281,8 +299,7 @@ class BatchKernel:
                 else:
                     col_dot = dax
                 rel += side * col_dot * dQ[:, iq][:, None]
-            block = self.P[k] @ rc.transpose(0, 2, 1)
-            g[:, self.rows[k]] = np.einsum("nab,nb->na", block, rel)
+            g[:, self.rows[k]] = np.einsum("nab,nb->na", self._cut_rows(R, k), rel)
         return g
 
     # ---------------------------------------------------------------- block solves
@@ -364,7 +381,7 @@ class BatchKernel:
         # [(1 - λ/2) D_L + (λ/2) D_R](u - u_L), and likewise from R; the guess blends the two
         # by the sample's position λ in the segment. Its error is third order in the node
         # step, so a single Newton step usually closes a sample to round-off.
-        _, nblocks, _, _ = self.closure(S[node_arr])
+        _, nblocks, _ = self.closure(S[node_arr])
         seg = np.clip(np.searchsorted(node_arr, np.arange(n), side="right") - 1, 0,
                       max(len(node_arr) - 2, 0))
         nxt = np.minimum(seg + 1, len(node_arr) - 1)
@@ -398,7 +415,7 @@ class BatchKernel:
                 S[k] = solve_assembly(self.robot, U[k], guess).s
             kin = None
         if kin is None:
-            _, blocks, _, kin = self.closure(S[sl])
+            _, blocks, kin = self.closure(S[sl])
         return blocks, kin
 
     def _chunks(self, n: int):
@@ -429,7 +446,7 @@ class BatchKernel:
         z_idx = self.z_idx
         S = S.copy()
         for it in range(BATCH_NEWTON_ITERS):
-            f, blocks, modes, kin = self.closure(S)
+            f, blocks, kin = self.closure(S)
             err = np.max(np.abs(f), axis=1)
             closed = err < tol
             lost = ~(err < 0.1)  # diverged or NaN (a sample given up on before)
@@ -437,7 +454,7 @@ class BatchKernel:
                 break
             S[lost] = np.nan
             S[:, z_idx] -= self.solve_z(blocks, f)
-        ok = np.all(modes == self.wanted, axis=1)
+        ok = np.all(self.modes(kin) == self.wanted, axis=1)
         ok &= self.sigma_min(self._diag(blocks)) > SINGULAR_TOL
         S[~ok | ~closed] = np.nan  # diverged, not closed in the allowed passes, wrong mode
         return S, blocks, kin

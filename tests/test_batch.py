@@ -36,7 +36,8 @@ def test_batch_kinematics_and_closure_match_pinocchio_and_closures(name):
         for j in range(1, robot.model.njoints):
             assert np.abs(data.oMi[j].translation - o[j, k]).max() < KIN_TOL
             assert np.abs(data.oMi[j].rotation - R[j, k]).max() < KIN_TOL
-    f, blocks, modes, _ = bk.closure(Q)
+    f, blocks, kin = bk.closure(Q)
+    modes = bk.modes(kin)
     gamma = bk.drift(Q, dQ)
     jac = np.zeros((len(Q), robot.n_constraints, robot.nq))  # the blocks, scattered
     for k, lp in enumerate(bk.loops):
