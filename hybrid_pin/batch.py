@@ -15,12 +15,13 @@ so the cost per sample grows linearly with the number of loops m.
 
 Assembly in batch: the samples are split at nodes where u has moved by at most
 :data:`NODE_STEP`; the nodes are assembled one after the other by the branch-checked stepper of
-:mod:`hybrid_pin._fastpath`; every other sample starts from a blend of the first-order
-expansions z_N - J_z⁻¹ J_u (u - u_N) about its two nodes and is closed by a batched Newton
-(all loops, all samples). Samples that
-do not converge, change branch or near a dead centre are solved by the stepper too. The result
-is the same as sample-by-sample assembly: every state has a residual below ASSEMBLY_TOL and the
-assembly modes of the description (tested against :mod:`hybrid_pin.assembly`).
+:mod:`hybrid_pin._fastpath`; every other sample starts from the trapezoid rule on
+dz/du = -J_z⁻¹ J_u between its two nodes (third order in the node step) and is closed by a
+batched Newton (all loops, all samples of a chunk; typically one step and one checking pass).
+Samples that do not converge, change branch or near a dead centre are solved by the robust
+solver of :mod:`hybrid_pin.assembly` from the previous sample. The result is the same as
+sample-by-sample assembly: every state has a residual below ASSEMBLY_TOL and the assembly modes
+of the description (tested against :mod:`hybrid_pin.assembly`).
 
 Kinematics (world frame; joint j with parent p, placement (R0_j, p0_j), axis a_j in its frame):
 R_j = R_p R0_j Rot(a_j, q_j) (revolute) or R_p R0_j (prismatic); o_j = o_p + R_p p0_j
@@ -105,6 +106,13 @@ class BatchKernel:
                 self.axis[j] = rot_t @ col[:3]
         self.K = np.array([_skew(a) for a in self.axis])
         self.K2 = np.einsum("jab,jbc->jac", self.K, self.K)
+        # revolute axes along ±e_k (the usual URDF case): (k, i1, i2, sign), else None
+        self.coord_axis: list[tuple[int, int, int, float] | None] = []
+        for a in self.axis:
+            k = int(np.argmax(np.abs(a)))
+            exact = abs(abs(a[k]) - 1.0) < 1e-15 and np.abs(np.delete(a, k)).max() == 0.0
+            self.coord_axis.append((k, (k + 1) % 3, (k + 2) % 3, float(np.sign(a[k])))
+                                   if exact else None)
         # supports: joints from the root to j
         self.support = []
         for j in range(self.nj):
@@ -187,24 +195,35 @@ class BatchKernel:
         ax = np.zeros((self.nj, n, 3))
         R[0] = np.eye(3)
         o[0] = 0.0
+        sin_q, cos_q = np.sin(Q), np.cos(Q)
         for j in range(1, self.nj):
             p = self.parents[j]
-            q = Q[:, self.iq[j]]
+            iq = self.iq[j]
             rp2 = R[p].reshape(3 * n, 3)  # rows of the parent rotations: constant products
             r0 = (rp2 @ self.R0[j]).reshape(n, 3, 3)  # are single BLAS calls
             oj = o[p] + (rp2 @ self.p0[j]).reshape(n, 3)
             a = (r0.reshape(3 * n, 3) @ self.axis[j]).reshape(n, 3)  # world axis
             ax[j] = a
             if self.rev[j]:
-                r02 = r0.reshape(3 * n, 3)
-                s_ = np.sin(q)[:, None, None]
-                c_ = (1.0 - np.cos(q))[:, None, None]
-                # R_j = R0 Rot(a, q) = R0 + sin q (R0 K) + (1 - cos q) (R0 K²)  (Rodrigues)
-                R[j] = (r0 + s_ * (r02 @ self.K[j]).reshape(n, 3, 3)
-                        + c_ * (r02 @ self.K2[j]).reshape(n, 3, 3))
+                rj = R[j]
+                coord = self.coord_axis[j]
+                if coord is not None:
+                    # axis ±e_k: Rot(e_k, ±q) mixes the two other columns only
+                    k, i1, i2, sign = coord
+                    s_, c_ = sign * sin_q[:, iq, None], cos_q[:, iq, None]
+                    c1, c2 = r0[:, :, i1], r0[:, :, i2]
+                    rj[:, :, k] = r0[:, :, k]
+                    rj[:, :, i1] = c_ * c1 + s_ * c2
+                    rj[:, :, i2] = c_ * c2 - s_ * c1
+                else:
+                    # R_j = R0 Rot(a, q) = R0 + sin q (R0 K) + (1 - cos q) (R0 K²)  (Rodrigues)
+                    r02 = r0.reshape(3 * n, 3)
+                    rj[:] = (r0 + sin_q[:, iq, None, None] * (r02 @ self.K[j]).reshape(n, 3, 3)
+                             + (1.0 - cos_q[:, iq, None, None])
+                             * (r02 @ self.K2[j]).reshape(n, 3, 3))
             else:
                 R[j] = r0
-                oj = oj + a * q[:, None]
+                oj = oj + a * Q[:, iq, None]
             o[j] = oj
         return R, o, ax
 

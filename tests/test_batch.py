@@ -26,6 +26,7 @@ ROBOTS = ["forging", "A", "B", "C", "D", "A_cylinder", "mixed"]
 def test_batch_kinematics_and_closure_match_pinocchio_and_closures(name):
     robot = robot_by_name(name)
     bk = BatchKernel(robot)
+    assert all(c is not None for c, rev in zip(bk.coord_axis, bk.rev) if rev)  # fast path
     rng = np.random.default_rng(4)
     Q = np.array([robot.assemble(random_u(name, rng)) for _ in range(5)])
     dQ = np.array([robot.velocity(s, rng.normal(size=robot.n_u)) for s in Q])
@@ -50,6 +51,22 @@ def test_batch_kinematics_and_closure_match_pinocchio_and_closures(name):
         ref = compute_drift(robot, q, dQ[k])
         assert np.abs(gamma[k] - ref).max() <= AGREE_RTOL * max(1.0, np.abs(ref).max())
         assert list(modes[k]) == list(compute_assembly_modes(robot, q).values())
+
+
+def test_batch_general_axis_rotation_matches_pinocchio():
+    """The Rodrigues branch (any axis) on the forging robot, whose axes are all ±e_k and
+    otherwise take the coordinate-axis fast path."""
+    robot = robot_by_name("forging")
+    bk = BatchKernel(robot)
+    bk.coord_axis = [None] * bk.nj
+    Q = np.random.default_rng(5).uniform(-3.0, 3.0, (4, robot.nq))
+    R, o, _ = bk.forward(Q)
+    data = robot.model.createData()
+    for k, q in enumerate(Q):
+        pin.forwardKinematics(robot.model, data, q)
+        for j in range(1, robot.model.njoints):
+            assert np.abs(data.oMi[j].translation - o[j, k]).max() < KIN_TOL
+            assert np.abs(data.oMi[j].rotation - R[j, k]).max() < KIN_TOL
 
 
 def test_batch_inverse_dynamics_equals_per_sample_kernel_forging():
