@@ -190,15 +190,21 @@ def build_parser() -> argparse.ArgumentParser:
         s.add_argument("spec")
     s.set_defaults(func=_cmd_symbolic)
 
-    b = sub.add_parser("bench", help="run scripts/bench.py (arguments passed through)")
-    b.add_argument("bench_args", nargs=argparse.REMAINDER)
+    # its options (--quick, --json, --help ...) are the script's: passed through unparsed
+    b = sub.add_parser("bench", help="run scripts/bench.py (arguments passed through)",
+                       add_help=False)
     b.set_defaults(func=_cmd_bench)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``hybrid-pin``; returns the exit status."""
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args, extra = parser.parse_known_args(argv)
+    if args.command == "bench":
+        args.bench_args = extra
+    elif extra:
+        parser.error(f"unrecognized arguments: {' '.join(extra)}")
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
     try:

@@ -636,6 +636,11 @@ def format_report(result: dict[str, Any]) -> str:
                f"{sc['floor_exponent']:.3f}")
     out.append("")
     out.append("5. targets")
+    cfg = result["config"]
+    if cfg["samples"] < FULL_SAMPLES or cfg["robot"] != "forging":
+        out.append(f"   (this run: {cfg['robot']}, {cfg['samples']} samples; the targets are stated "
+                   f"for the forging robot over {FULL_SAMPLES} samples, where the cold assembly "
+                   "of sample 0 is amortized: judge them on the full run)")
     for tg in result["targets"]:
         out.append(f"   [{'PASS' if tg['pass'] else 'MISS'}] {tg['target']}: measured "
                    f"{tg['measured']:.3g} {tg['unit']}")

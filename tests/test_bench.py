@@ -1,6 +1,6 @@
 """scripts/bench.py on a tiny sample count: all routes agree on τ_u and the JSON is complete.
 
-No timing is asserted (the figures of a 20-sample run mean nothing); the speed targets are the
+No timing is asserted (the figures of a 40-sample run mean nothing); the speed targets are the
 benchmark's report, not a test.
 """
 
@@ -15,13 +15,17 @@ from types import ModuleType
 import numpy as np
 import pytest
 
+from hybrid_pin import cli
+from hybrid_pin.batch import BATCH_MIN_SAMPLES
+
 ROOT = Path(__file__).resolve().parent.parent
 BENCH_PATH = ROOT / "scripts" / "bench.py"
 
 #: all routes are exact models of the same tree at the same assembled states: only rounding
 #: through different factorizations (and the symbolic cse'd expressions) remains
 TOL_SAME = 1e-9
-N_SAMPLES = 20
+#: enough samples that hybrid_pin takes its batch path (the one the full benchmark times)
+N_SAMPLES = BATCH_MIN_SAMPLES + 8
 TOP_KEYS = {"machine", "config", "inverse_dynamics", "forward_dynamics", "assembly", "scaling",
             "targets", "all_targets_pass", "agree", "profile", "seconds"}
 MACHINE_KEYS = {"cpu", "python", "numpy", "pinocchio", "blas_threads", "blas_threads_source"}
@@ -99,3 +103,19 @@ def test_main_quick_arguments(bench: ModuleType, tmp_path: Path, capsys) -> None
     assert path.is_file()
     printed = capsys.readouterr().out
     assert "1. inverse dynamics" in printed and "5. targets" in printed
+
+
+def test_cli_bench_passes_options_through(capsys) -> None:
+    """``hybrid-pin bench --help`` reaches the script's own parser (its --quick, --json)."""
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["bench", "--help"])
+    assert exc.value.code == 0
+    printed = capsys.readouterr().out
+    assert "--quick" in printed and "--json" in printed and "--samples" in printed
+
+
+def test_cli_rejects_unknown_options_elsewhere(capsys) -> None:
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["check", "robots/forging/forging.yaml", "--quick"])
+    assert exc.value.code == 2
+    assert "unrecognized arguments: --quick" in capsys.readouterr().err
