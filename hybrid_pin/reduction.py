@@ -51,8 +51,6 @@ import pinocchio as pin
 
 from hybrid_pin.closures import (
     check_jz_conditioning,
-    compute_drift,
-    compute_jacobian,
     compute_residual,
 )
 from hybrid_pin.exceptions import HybridPinError
@@ -248,17 +246,19 @@ class ReducedDynamics:
             if du is not None:
                 np.matmul(ws.R, du, out=ws.ds)
             return np.inf, None
-        jac = compute_jacobian(robot, s)
-        ju, jz = jac[:, robot.u_idx], jac[:, robot.z_idx]
+        kern = robot.kernel  # all loops in one kinematics pass, its own preallocated Data
+        _, jac = kern.evaluate(s)
+        ju, jz = jac[:, robot.u_idx], jac[:, robot.z_idx].copy()
         sigma = check_jz_conditioning(robot, jz)
-        ws.R[robot.z_idx] = -np.linalg.solve(jz, ju)
+        jz_inv = np.linalg.inv(jz)  # conditioning checked; one inverse serves R and Ṙu̇
+        ws.R[robot.z_idx] = -jz_inv @ ju
         if ds is None:
             return sigma, jz
         if du is not None:
             np.matmul(ws.R, du, out=ws.ds)
-        gamma = compute_drift(robot, s, ds)   # J̇ ṡ
+        gamma = kern.drift(s, ds)   # J̇ ṡ
         ws.rdot_du[:] = 0.0
-        ws.rdot_du[robot.z_idx] = -np.linalg.solve(jz, gamma)
+        ws.rdot_du[robot.z_idx] = -jz_inv @ gamma
         return sigma, jz
 
     def _lift(self, s: np.ndarray, du: np.ndarray, ddu: np.ndarray) -> np.ndarray | None:
@@ -366,14 +366,13 @@ class ReducedDynamics:
 
     @staticmethod
     def _forward(terms: MinimalTerms, tau_u: np.ndarray) -> np.ndarray:
-        try:
-            low = np.linalg.cholesky(terms.M_bar)
+        try:  # the factorization is the positive-definiteness check
+            np.linalg.cholesky(terms.M_bar)
         except np.linalg.LinAlgError as exc:
             raise HybridPinError("the reduced mass matrix M_bar is not positive definite "
                                  f"(eigenvalues {np.linalg.eigvalsh(terms.M_bar).tolist()}); "
                                  "a body on the loops has no inertia?") from exc
-        rhs = tau_u - terms.C_bar_du - terms.G_bar
-        return np.linalg.solve(low.T, np.linalg.solve(low, rhs))
+        return np.linalg.solve(terms.M_bar, tau_u - terms.C_bar_du - terms.G_bar)
 
     # ------------------------------------------------------------------ simulation
     def simulate(self, u0, du0, tau_of_t: Callable[[float], np.ndarray] | np.ndarray,
