@@ -1,0 +1,121 @@
+"""Property-based tests (hypothesis): the batch trajectory kernel against the per-sample kernel
+on random arms and random smooth motions, failures included.
+
+The two routes share no kinematics code: :mod:`hybrid_pin.batch` evaluates its own numpy
+forward kinematics, closure blocks and drift over all samples, the per-sample route
+(:func:`hybrid_pin.reduction._inverse_dynamics_batch`) uses Pinocchio's Jacobians and
+accelerations one sample at a time. Property: on any motion, either both give the same τ_u
+(relative 1e-9: both close every sample to 1e-12, which moves τ_u by ~1e-12 relative) at
+states that close, or both raise the same typed error for the same loop.
+
+Examples are derandomized (the same on every run) and no example database is written.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+from _arms import arm
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from hybrid_pin import HybridPinError, build_robot, examples, spec_from_dict
+from hybrid_pin.assembly import ASSEMBLY_TOL
+from hybrid_pin.batch import BATCH_MIN_SAMPLES
+from hybrid_pin.closures import compute_residual
+from hybrid_pin.reduction import ReducedDynamics, _inverse_dynamics_batch
+
+AGREE_RTOL = 1e-9
+T_END = 2.0  # [s]
+
+SETTINGS = settings(max_examples=25, deadline=None, derandomize=True, database=None,
+                    suppress_health_check=[HealthCheck.too_slow])
+
+
+@functools.cache
+def chain(m: int, length: float):
+    return build_robot(spec_from_dict(examples.chain_arm(m, link_length=length)))
+
+
+def sine_motion(n_samples: int, mid: np.ndarray, amp: np.ndarray, rate: np.ndarray,
+                phase: np.ndarray):
+    """u = mid + amp sin(rate t + phase) and its two time derivatives, (N, n) each."""
+    t = np.linspace(0.0, T_END, n_samples)[:, None]
+    arg = rate * t + phase
+    return (mid + amp * np.sin(arg), amp * rate * np.cos(arg), -amp * rate ** 2 * np.sin(arg))
+
+
+def outcome(fn):
+    """(result, None) or (None, (error type, loop/joint named, message))."""
+    try:
+        return fn(), None
+    except HybridPinError as exc:
+        return None, (type(exc).__name__, getattr(exc, "loop", None), str(exc))
+
+
+def assert_same(robot, U, dU, ddU):
+    rd = ReducedDynamics(robot)
+    batch, err_b = outcome(lambda: robot.batch_kernel().inverse_dynamics(
+        U, dU, ddU, ASSEMBLY_TOL, rd.data))
+    single, err_s = outcome(lambda: _inverse_dynamics_batch(rd, U, dU, ddU, None))
+    if err_s is not None or err_b is not None:
+        assert err_b is not None and err_s is not None, (err_b, err_s)
+        assert err_b[:2] == err_s[:2], (err_b, err_s)
+        return False
+    (tau_b, S_b), (tau_s, _) = batch, single
+    scale = max(1.0, float(np.abs(tau_s).max()))
+    assert np.abs(tau_b - tau_s).max() <= AGREE_RTOL * scale
+    assert max(float(np.abs(compute_residual(robot, s)).max()) for s in S_b) < ASSEMBLY_TOL
+    return True
+
+
+@SETTINGS
+@given(m=st.integers(1, 4), length=st.sampled_from([0.25, 0.3, 0.4]),
+       n_samples=st.integers(BATCH_MIN_SAMPLES, 400), seed=st.integers(0, 2 ** 32 - 1),
+       stroke_amp=st.floats(0.0, 0.06))
+def test_chain_arms_batch_equals_per_sample(m, length, n_samples, seed, stroke_amp):
+    """Random chain arms (m cylinders) and motions; strokes up to ±6 cm about 5 cm."""
+    robot = chain(m, length)
+    rng = np.random.default_rng(seed)
+    n = robot.n_u
+    strokes = np.array([name.startswith("qr") for name in robot.u_names])
+    mid = np.where(strokes, 0.05, rng.uniform(-1.0, 1.0, n))
+    amp = np.where(strokes, stroke_amp, rng.uniform(0.0, 1.5, n))
+    U, dU, ddU = sine_motion(n_samples, mid, amp, rng.uniform(0.1, 3.0, n),
+                             rng.uniform(0.0, 2 * np.pi, n))
+    assert_same(robot, U, dU, ddU)
+
+
+@SETTINGS
+@given(name=st.sampled_from(["A", "B", "C", "D", "A_cylinder", "mixed"]),
+       n_samples=st.integers(BATCH_MIN_SAMPLES, 300), seed=st.integers(0, 2 ** 32 - 1),
+       scale=st.floats(0.0, 1.0))
+def test_example_arms_batch_equals_per_sample(name, n_samples, seed, scale):
+    """The single-loop arms and the mixed arm over random motions about a random assembled
+    configuration; larger ``scale`` reaches dead centres and unclosable strokes, where both
+    routes must raise the same error for the same loop."""
+    from _arms import random_u
+
+    robot = arm(name)
+    rng = np.random.default_rng(seed)
+    n = robot.n_u
+    mid = random_u(name, rng)
+    amp = scale * np.where(robot.model.upperPositionLimit[robot.u_idx] < 1.0, 0.1, 1.0)
+    U, dU, ddU = sine_motion(n_samples, mid, amp * rng.uniform(0.0, 1.0, n),
+                             rng.uniform(0.1, 3.0, n), rng.uniform(0.0, 2 * np.pi, n))
+    assert_same(robot, U, dU, ddU)
+
+
+def test_unclosable_stroke_raises_the_same_error_on_both_routes():
+    """A stroke driven past the cylinder's closable range: the batch route raises the same
+    LoopClosureError, for the same loop, as the per-sample route (not a wrong number)."""
+    robot = chain(2, 0.3)
+    n = robot.n_u
+    strokes = np.array([name.startswith("qr") for name in robot.u_names])
+    U, dU, ddU = sine_motion(60, np.where(strokes, 0.05, 0.2), np.where(strokes, 2.0, 0.0),
+                             np.ones(n), np.zeros(n))
+    assert not assert_same(robot, U, dU, ddU)
+    with pytest.raises(HybridPinError, match="cyl1"):
+        ReducedDynamics(robot).inverse_dynamics_trajectory(U, dU, ddU)
