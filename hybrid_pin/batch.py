@@ -49,7 +49,10 @@ BATCH_MIN_SAMPLES = 32
 NODE_STEP = 0.1
 #: samples evaluated together (bounds the memory of the (N, rows, nv) arrays)
 CHUNK = 2048
-BATCH_NEWTON_ITERS = 8
+#: Newton passes over a chunk; samples still open after them go to the robust solver
+BATCH_NEWTON_ITERS = 4
+#: an axis within this of ±e_k (componentwise) is taken as ±e_k
+AXIS_SNAP = 1e-12
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -104,15 +107,20 @@ class BatchKernel:
                 self.axis[j] = rot_t @ col[3:]
             else:
                 self.axis[j] = rot_t @ col[:3]
-        self.K = np.array([_skew(a) for a in self.axis])
-        self.K2 = np.einsum("jab,jbc->jac", self.K, self.K)
         # revolute axes along ±e_k (the usual URDF case): (k, i1, i2, sign), else None
         self.coord_axis: list[tuple[int, int, int, float] | None] = []
-        for a in self.axis:
+        # (the axes are read back through oMiᵀ J, which leaves ~1e-17 off-axis: snapped)
+        for j in range(self.nj):
+            a = self.axis[j].copy()
             k = int(np.argmax(np.abs(a)))
-            exact = abs(abs(a[k]) - 1.0) < 1e-15 and np.abs(np.delete(a, k)).max() == 0.0
-            self.coord_axis.append((k, (k + 1) % 3, (k + 2) % 3, float(np.sign(a[k])))
-                                   if exact else None)
+            sign = float(np.sign(a[k]))
+            on_axis = np.abs(np.delete(a, k)).max() < AXIS_SNAP and abs(abs(a[k]) - 1) < AXIS_SNAP
+            if on_axis:
+                self.axis[j] = 0.0
+                self.axis[j, k] = sign
+            self.coord_axis.append((k, (k + 1) % 3, (k + 2) % 3, sign) if on_axis else None)
+        self.K = np.array([_skew(a) for a in self.axis])
+        self.K2 = np.einsum("jab,jbc->jac", self.K, self.K)
         # supports: joints from the root to j
         self.support = []
         for j in range(self.nj):
@@ -291,6 +299,7 @@ class BatchKernel:
             j = self.f_joint[lp.pred_frame]
             nrm = (R[j].reshape(3 * n, 3) @ self.nc_axis[k]).reshape(n, 3)
             val = np.einsum("na,na->n", nrm, _cross(o[lp.pivot_pred] - xs, o[lp.pivot_succ] - xs))
+            val = np.nan_to_num(val, nan=0.0)  # rows already given up on: "flat", never wanted
             out[:, k] = np.where(np.abs(val) < 1e-12, 0, np.sign(val)).astype(int)
         return out
 
@@ -387,7 +396,8 @@ class BatchKernel:
         # nodes: wherever the accumulated max-norm step of u crosses a multiple of NODE_STEP
         # (the max-norm of a sum is at most the sum of max-norms: nodes are close enough)
         steps = np.max(np.abs(np.diff(U, axis=0)), axis=1) if n > 1 else np.zeros(0)
-        level = np.floor(np.concatenate([[0.0], np.cumsum(steps)]) / NODE_STEP)
+        path = np.concatenate([[0.0], np.cumsum(steps)])  # max-norm length of the u-path
+        level = np.floor(path / NODE_STEP)
         node_arr = np.unique(np.concatenate([[0], np.nonzero(np.diff(level))[0] + 1, [n - 1]]))
         stepper = TrajectoryStepper(self.robot)
         for k in node_arr:
@@ -405,7 +415,12 @@ class BatchKernel:
                       max(len(node_arr) - 2, 0))
         nxt = np.minimum(seg + 1, len(node_arr) - 1)
         left, right = node_arr[seg], node_arr[nxt]
-        lam = ((np.arange(n) - left) / np.maximum(right - left, 1))[:, None]
+        # λ: fraction of the segment's path length (exact on a straight segment whatever the
+        # speed); the index fraction where u does not move
+        seg_len = path[right] - path[left]
+        moving = seg_len > 0
+        lam = np.where(moving, (path - path[left]) / np.where(moving, seg_len, 1.0),
+                       (np.arange(n) - left) / np.maximum(right - left, 1))[:, None]
         du_l, du_r = U - U[left], U - U[right]
         z_idx = self.z_idx
 

@@ -328,7 +328,8 @@ class ReducedDynamics:
 
         Args:
             U, dU, ddU: (N, n) samples of u, u̇, ü.
-            progress: called with the sample index after each sample.
+            progress: called with the index of the last sample done (after each sample,
+                or after each chunk of samples on the batch path).
 
         Returns:
             (tau, S): (N, n) actuator forces and (N, nq) assembled configurations.

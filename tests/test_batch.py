@@ -98,3 +98,19 @@ def test_batch_on_chain_arms(m):
     tau_b, _ = robot.batch_kernel().inverse_dynamics(U, dU, ddU, ASSEMBLY_TOL, rd.data)
     tau_s, _ = _inverse_dynamics_batch(rd, U, dU, ddU, None)
     assert np.abs(tau_b - tau_s).max() <= AGREE_RTOL * max(1.0, np.abs(tau_s).max())
+
+
+@pytest.mark.filterwarnings("error")
+def test_batch_jump_between_held_poses_no_warning():
+    """u held, then a jump to another held pose (the batch gives up on samples mid-way and
+    hands them to the robust solver): same τ_u as per sample, and no numpy warning from the
+    rows given up on (found in review)."""
+    robot = robot_by_name("mixed")
+    rd = ReducedDynamics(robot)
+    ua = np.array([-1.42, 0.204, -2.12, -2.48, 0.583])
+    ub = np.array([-1.33, 0.198, -1.94, -0.646, 1.47])
+    U = np.vstack([np.tile(ua, (20, 1)), np.tile(ub, (20, 1))])
+    zero = np.zeros_like(U)
+    tau_b, _ = robot.batch_kernel().inverse_dynamics(U, zero, zero, ASSEMBLY_TOL, rd.data)
+    tau_s, _ = _inverse_dynamics_batch(rd, U, zero, zero, None)
+    assert np.abs(tau_b - tau_s).max() <= AGREE_RTOL * max(1.0, np.abs(tau_s).max())
