@@ -22,6 +22,17 @@ KIN_TOL = 1e-12  # [m, -] the same kinematics evaluated twice
 ROBOTS = ["forging", "A", "B", "C", "D", "A_cylinder", "mixed"]
 
 
+def assert_forward_matches_pinocchio(robot, bk: BatchKernel, Q: np.ndarray) -> None:
+    """Joint placements of the batch forward kinematics equal pin.forwardKinematics."""
+    R, o, _ = bk.forward(Q)
+    data = robot.model.createData()
+    for k, q in enumerate(Q):
+        pin.forwardKinematics(robot.model, data, q)
+        for j in range(1, robot.model.njoints):
+            assert np.abs(data.oMi[j].translation - o[j, k]).max() < KIN_TOL
+            assert np.abs(data.oMi[j].rotation - R[j, k]).max() < KIN_TOL
+
+
 @pytest.mark.parametrize("name", ROBOTS)
 def test_batch_kinematics_and_closure_match_pinocchio_and_closures(name):
     robot = robot_by_name(name)
@@ -30,13 +41,7 @@ def test_batch_kinematics_and_closure_match_pinocchio_and_closures(name):
     rng = np.random.default_rng(4)
     Q = np.array([robot.assemble(random_u(name, rng)) for _ in range(5)])
     dQ = np.array([robot.velocity(s, rng.normal(size=robot.n_u)) for s in Q])
-    R, o, _ = bk.forward(Q)
-    data = robot.model.createData()
-    for k, q in enumerate(Q):
-        pin.forwardKinematics(robot.model, data, q)
-        for j in range(1, robot.model.njoints):
-            assert np.abs(data.oMi[j].translation - o[j, k]).max() < KIN_TOL
-            assert np.abs(data.oMi[j].rotation - R[j, k]).max() < KIN_TOL
+    assert_forward_matches_pinocchio(robot, bk, Q)
     f, blocks, kin = bk.closure(Q)
     modes = bk.modes(kin)
     gamma = bk.drift(Q, dQ)
@@ -60,13 +65,7 @@ def test_batch_general_axis_rotation_matches_pinocchio():
     bk = BatchKernel(robot)
     bk.coord_axis = [None] * bk.nj
     Q = np.random.default_rng(5).uniform(-3.0, 3.0, (4, robot.nq))
-    R, o, _ = bk.forward(Q)
-    data = robot.model.createData()
-    for k, q in enumerate(Q):
-        pin.forwardKinematics(robot.model, data, q)
-        for j in range(1, robot.model.njoints):
-            assert np.abs(data.oMi[j].translation - o[j, k]).max() < KIN_TOL
-            assert np.abs(data.oMi[j].rotation - R[j, k]).max() < KIN_TOL
+    assert_forward_matches_pinocchio(robot, bk, Q)
 
 
 def test_batch_inverse_dynamics_equals_per_sample_kernel_forging():
