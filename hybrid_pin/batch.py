@@ -529,3 +529,65 @@ class BatchKernel:
             if progress is not None:
                 progress(sl.stop - 1)
         return tau, S
+
+    def forward_dynamics(self, S: np.ndarray, dS: np.ndarray, TAU: np.ndarray,
+                         data: pin.Data) -> np.ndarray:
+        """ü (N, n) at N assembled states (S, ṡ) for actuator forces TAU (N, n), Eq. (17)
+        chunk by chunk: R and Ṙu̇ from the batched closure kinematics, one ``crba`` and one
+        ``nonLinearEffects`` of the tree per sample (in ``data``), then M̄ = RᵀMR and
+        M̄ ü = τ_u - Rᵀ(h + M Ṙu̇) solved for all samples at once.
+
+        Raises:
+            NotAssembledError: a state violates a closure by more than STATE_TOL.
+            SingularConfigurationError: a loop is at a dead centre in some state.
+            HybridPinError: M̄ is not positive definite in some state.
+        """
+        from hybrid_pin.closures import SINGULAR_TOL
+        from hybrid_pin.exceptions import SingularConfigurationError
+        from hybrid_pin.reduction import STATE_TOL, _check_assembled, _not_positive_definite
+
+        u_idx, z_idx = self.u_idx, self.z_idx
+        n, nu, nq = S.shape[0], len(u_idx), self.nq
+        model, crba, nle = self.model, pin.crba, pin.nonLinearEffects
+        out = np.empty((n, nu))
+        for sl in self._chunks(n):
+            Sc, dSc = S[sl], dS[sl]
+            m_ = Sc.shape[0]
+            f, blocks, kin = self.closure(Sc)
+            err = np.max(np.abs(f), axis=1)
+            for i in np.nonzero(~(err <= STATE_TOL))[0][:1]:
+                _check_assembled(self.robot, f[i], sl.start + int(i))
+            diag = self._diag(blocks)
+            for k, d in enumerate(diag):
+                sig = self.sigma_min([d])
+                if np.any(sig < SINGULAR_TOL):
+                    raise SingularConfigurationError(self.loops[k].name, float(sig.min()),
+                                                     SINGULAR_TOL)
+            diag_inv = [self._inv2(d) for d in diag]
+            # R = [E; -J_z⁻¹ J_u] column by column, Ṙu̇ = [0; -J_z⁻¹ γ]
+            Rm = np.zeros((m_, nq, nu))
+            unit = np.zeros((m_, nu))
+            for i in range(nu):
+                unit[:] = 0.0
+                unit[:, i] = 1.0
+                Rm[:, u_idx[i], i] = 1.0
+                Rm[:, z_idx, i] = -self.solve_z(blocks, self.ju_times(blocks, unit), diag_inv)
+            rdot = np.zeros((m_, nq))
+            rdot[:, z_idx] = -self.solve_z(blocks, self.drift(Sc, dSc, kin), diag_inv)
+            M = np.empty((m_, nq, nq))
+            h = np.empty((m_, nq))
+            for k in range(m_):  # crba fills the upper triangle
+                M[k] = crba(model, data, Sc[k])
+                h[k] = nle(model, data, Sc[k], dSc[k])
+            M = np.triu(M) + np.triu(M, 1).transpose(0, 2, 1)
+            Rt = Rm.transpose(0, 2, 1)
+            m_bar = Rt @ M @ Rm
+            m_bar = 0.5 * (m_bar + m_bar.transpose(0, 2, 1))
+            rhs = TAU[sl] - (Rt @ (h + (M @ rdot[:, :, None])[:, :, 0])[:, :, None])[:, :, 0]
+            try:  # the factorization is the positive-definiteness check
+                np.linalg.cholesky(m_bar)
+            except np.linalg.LinAlgError as exc:
+                bad = next(k for k in range(m_) if np.linalg.eigvalsh(m_bar[k])[0] <= 0.0)
+                raise _not_positive_definite(m_bar[bad], sl.start + bad) from exc
+            out[sl] = np.linalg.solve(m_bar, rhs[:, :, None])[:, :, 0]
+        return out

@@ -21,6 +21,7 @@ __all__ = [
     "LoopClosureError",
     "SingularConfigurationError",
     "AssemblyModeError",
+    "NotAssembledError",
     "UnreachableTargetError",
     "MissingDependencyError",
 ]
@@ -133,6 +134,30 @@ class SingularConfigurationError(HybridPinError, RuntimeError):
         super().__init__(
             f"J_z is singular at loop {loop!r}: smallest singular value {sigma_min:.3e} "
             f"below {tolerance:.1e} (dead centre of the four-bar)"
+        )
+
+
+class NotAssembledError(HybridPinError, ValueError):
+    """A configuration given to a dynamics function does not satisfy the loop closures (the
+    velocity map R and the minimal form hold on the constraint manifold only).
+
+    Attributes:
+        loop: the loop with the largest closure residual.
+        residual: that residual [m or rad].
+        tolerance: the largest residual accepted.
+        sample: index of the offending state in a batch, else None.
+    """
+
+    def __init__(self, loop: str, residual: float, tolerance: float,
+                 sample: int | None = None) -> None:
+        self.loop = loop
+        self.residual = residual
+        self.tolerance = tolerance
+        self.sample = sample
+        where = "" if sample is None else f" (state {sample})"
+        super().__init__(
+            f"the configuration{where} is not assembled: loop {loop!r} has closure residual "
+            f"{residual:.3e} above {tolerance:.1e}; assemble it first (robot.assemble(u))"
         )
 
 

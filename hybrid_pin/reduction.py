@@ -53,7 +53,7 @@ from hybrid_pin.closures import (
     check_jz_conditioning,
     compute_residual,
 )
-from hybrid_pin.exceptions import HybridPinError
+from hybrid_pin.exceptions import HybridPinError, NotAssembledError
 
 if TYPE_CHECKING:
     from hybrid_pin.model import HybridRobot
@@ -170,6 +170,26 @@ def _symmetrize_upper(src: np.ndarray, out: np.ndarray) -> np.ndarray:
     return out
 
 
+#: largest closure residual [m, rad] of a state given to the dynamics (assembled states have
+#: below ASSEMBLY_TOL = 1e-12; this leaves room for states assembled by other tools)
+STATE_TOL = 1e-9
+
+
+def _check_assembled(robot: HybridRobot, f: np.ndarray, sample: int | None = None) -> None:
+    """Raise :class:`NotAssembledError` naming the loop when max |f| > STATE_TOL."""
+    if f.size and not float(np.max(np.abs(f))) <= STATE_TOL:
+        k = int(np.nanargmax(np.abs(f))) if np.isfinite(f).any() else 0
+        lp = next(lp for lp in robot.loops if lp.row_slice.start <= k < lp.row_slice.stop)
+        raise NotAssembledError(lp.name, float(np.abs(f[k])), STATE_TOL, sample)
+
+
+def _not_positive_definite(m_bar: np.ndarray, sample: int | None = None) -> HybridPinError:
+    where = "" if sample is None else f" at state {sample}"
+    return HybridPinError(f"the reduced mass matrix M_bar is not positive definite{where} "
+                          f"(eigenvalues {np.linalg.eigvalsh(m_bar).tolist()}); "
+                          "a body on the loops has no inertia?")
+
+
 def compute_projected_terms(
     model: pin.Model, data: pin.Data, s: np.ndarray, ds: np.ndarray, R: np.ndarray,
     rdot_du: np.ndarray, M_out: np.ndarray | None = None,
@@ -247,7 +267,8 @@ class ReducedDynamics:
                 np.matmul(ws.R, du, out=ws.ds)
             return np.inf, None
         kern = robot.kernel  # all loops in one kinematics pass, its own preallocated Data
-        _, jac = kern.evaluate(s)
+        f, jac = kern.evaluate(s)
+        _check_assembled(robot, f)
         ju, jz = jac[:, robot.u_idx], jac[:, robot.z_idx].copy()
         sigma = check_jz_conditioning(robot, jz)
         jz_inv = np.linalg.inv(jz)  # conditioning checked; one inverse serves R and Ṙu̇
@@ -365,14 +386,45 @@ class ReducedDynamics:
         """
         return self._forward(self.compute_terms(s, ds), self._check_u("tau_u", tau_u, self.n))
 
+    def forward_dynamics_trajectory(self, S, dS, TAU) -> np.ndarray:
+        """ü at many assembled states at once (a trajectory or any set of states).
+
+        Args:
+            S, dS: (N, nq) assembled configurations and velocities ṡ = R u̇.
+            TAU: (N, n) actuator forces τ_u [N·m, N].
+
+        Returns:
+            (N, n) ü, the same as :meth:`forward_dynamics` state by state; for planar point
+            closures and at least BATCH_MIN_SAMPLES states the closure kinematics are
+            evaluated for all states together (:mod:`hybrid_pin.batch`).
+
+        Raises:
+            NotAssembledError, SingularConfigurationError: as :meth:`forward_dynamics`, naming
+                the loop (and the state).
+        """
+        S, dS, TAU = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (S, dS, TAU))
+        if not (S.shape == dS.shape and S.shape[1] == self.nq and TAU.shape == (len(S), self.n)):
+            raise ValueError(f"S, dS, TAU have shapes {S.shape}, {dS.shape}, {TAU.shape}; "
+                             f"expected (N, {self.nq}), (N, {self.nq}), (N, {self.n})")
+        from hybrid_pin.batch import BATCH_MIN_SAMPLES, BatchKernel
+
+        robot = self.robot
+        if S.shape[0] >= BATCH_MIN_SAMPLES and BatchKernel.supports(robot):
+            return robot.batch_kernel().forward_dynamics(S, dS, TAU, self.data)
+        out = np.empty((S.shape[0], self.n))
+        for k in range(S.shape[0]):
+            try:
+                out[k] = self.forward_dynamics(S[k], dS[k], TAU[k])
+            except NotAssembledError as exc:
+                raise NotAssembledError(exc.loop, exc.residual, exc.tolerance, k) from None
+        return out
+
     @staticmethod
     def _forward(terms: MinimalTerms, tau_u: np.ndarray) -> np.ndarray:
         try:  # the factorization is the positive-definiteness check
             np.linalg.cholesky(terms.M_bar)
         except np.linalg.LinAlgError as exc:
-            raise HybridPinError("the reduced mass matrix M_bar is not positive definite "
-                                 f"(eigenvalues {np.linalg.eigvalsh(terms.M_bar).tolist()}); "
-                                 "a body on the loops has no inertia?") from exc
+            raise _not_positive_definite(terms.M_bar) from exc
         return np.linalg.solve(terms.M_bar, tau_u - terms.C_bar_du - terms.G_bar)
 
     # ------------------------------------------------------------------ simulation

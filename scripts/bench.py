@@ -22,7 +22,8 @@ Sections:
    * ``floor``: one ``pin.rnea`` plus one ``pin.computeJointJacobians`` per sample at the
      assembled states (no assembly, no closure algebra).
 
-2. Forward dynamics: ü from τ_u by ``ReducedDynamics.forward_dynamics`` and by
+2. Forward dynamics: ü from τ_u by ``ReducedDynamics.forward_dynamics`` (state by state), by
+   ``ReducedDynamics.forward_dynamics_trajectory`` (all states in one call) and by
    ``pin.constraintDynamics`` (proximal settings (1e-14, 1e-12, 50)) at the same states.
 3. Assembly alone: warm-started ``robot.assemble_trajectory`` vs cold ``solve_assembly`` from
    the neutral configuration.
@@ -445,19 +446,25 @@ def bench_forward_dynamics(robot: hp.HybridRobot, S: np.ndarray, dS: np.ndarray,
                                             prox)[u_idx]
         return out
 
+    def run_batch(k: int) -> np.ndarray:
+        return rd.forward_dynamics_trajectory(S[:k], dS[:k], tau_u[:k])
+
     log(f"[bench] forward dynamics: {n_samples} samples x {repeats} rounds ...")
     timing, results = time_interleaved({"hybrid_pin": (run_hp, n_samples),
+                                        "hybrid_pin_batch": (run_batch, n_samples),
                                         "constraint_dynamics": (run_cd, n_samples)}, repeats)
     t_hp = timing["hybrid_pin"]["us_per_sample"]["median"]
     for entry in timing.values():
         entry["ratio_to_hybrid_pin"] = entry["us_per_sample"]["median"] / t_hp
-    diff = rel_diff(results["hybrid_pin"], results["constraint_dynamics"])
-    diff_in = rel_diff(results["hybrid_pin"], ddU[:n_samples])
+    diffs = {"hybrid_pin_vs_constraint_dynamics":
+             rel_diff(results["hybrid_pin"], results["constraint_dynamics"]),
+             "hybrid_pin_batch_vs_constraint_dynamics":
+             rel_diff(results["hybrid_pin_batch"], results["constraint_dynamics"]),
+             "hybrid_pin_vs_input_ddu": rel_diff(results["hybrid_pin"], ddU[:n_samples])}
     return {"n_samples": n_samples, "methods": timing,
             "prox_settings": [PROX_ACCURACY, PROX_MU, PROX_MAX_ITER],
-            "max_rel_diff_ddu": {"hybrid_pin_vs_constraint_dynamics": diff,
-                                 "hybrid_pin_vs_input_ddu": diff_in},
-            "same_ddu": bool(max(diff, diff_in) < TOL_SAME), "tol": TOL_SAME}
+            "max_rel_diff_ddu": diffs,
+            "same_ddu": bool(max(diffs.values()) < TOL_SAME), "tol": TOL_SAME}
 
 
 def bench_assembly(robot: hp.HybridRobot, U: np.ndarray, n_cold: int,

@@ -216,6 +216,63 @@ def test_acceleration_and_multipliers_match_constraint_dynamics(name: str, kind:
     assert worst_l < LAMBDA_REL_TOL
 
 
+@pytest.mark.parametrize("name", ["forging", "A_cylinder", "mixed"])
+def test_forward_dynamics_trajectory_matches_constraint_dynamics(name: str) -> None:
+    """The batched forward dynamics (40 random assembled states, random u̇ and τ_u: the batch
+    path) against Pinocchio's constrained dynamics under τ = [τ_u; 0], state by state, and
+    against the per-sample forward_dynamics."""
+    from hybrid_pin.batch import BATCH_MIN_SAMPLES
+
+    rob, rd = robot(name), reduced(name)
+    rng = np.random.default_rng(11)
+    n_states = BATCH_MIN_SAMPLES + 8
+    S = np.array([rob.assemble(random_u(name, rng)) for _ in range(n_states)])
+    dS = np.array([rob.velocity(s, rng.normal(size=rob.n_u)) for s in S])
+    TAU = rng.normal(scale=20.0, size=(n_states, rob.n_u))
+    ddu = rd.forward_dynamics_trajectory(S, dS, TAU)
+    tau = np.zeros(rob.nq)
+    for k in range(n_states):
+        tau[rob.u_idx] = TAU[k]
+        dds_pin, _ = _constraint_dynamics(rob, S[k], dS[k], tau)
+        assert rel_err(ddu[k], dds_pin[rob.u_idx]) < DDS_REL_TOL, k
+        assert rel_err(ddu[k], rd.forward_dynamics(S[k], dS[k], TAU[k])) < KIND_REL_TOL, k
+
+
+def test_dynamics_refuse_states_that_are_not_assembled() -> None:
+    """A configuration off the constraint manifold gives a typed error naming the loop (and
+    the state of a batch), not a wrong acceleration."""
+    rob, rd = robot("forging"), reduced("forging")
+    rng = np.random.default_rng(12)
+    S = np.array([rob.assemble(random_u("forging", rng)) for _ in range(40)])
+    dS = np.zeros_like(S)
+    TAU = np.zeros((40, rob.n_u))
+    last = rob.loop_order[-1]  # no later loop uses its coordinates
+    S[17, last.own_z[0]] += 1e-3  # opens that loop only
+    for fn in (lambda: rd.forward_dynamics_trajectory(S, dS, TAU),
+               lambda: rd.forward_dynamics_trajectory(S[:20], dS[:20], TAU[:20])):
+        with pytest.raises(hybrid_pin.NotAssembledError, match=last.name) as err:
+            fn()
+        assert err.value.sample == 17 and err.value.residual > 1e-5
+    with pytest.raises(hybrid_pin.NotAssembledError, match=last.name):
+        rd.forward_dynamics(S[17], dS[17], TAU[17])
+    with pytest.raises(hybrid_pin.NotAssembledError, match=last.name):
+        rd.compute_terms(S[17], dS[17])
+
+
+def test_forward_dynamics_trajectory_refuses_a_dead_centre() -> None:
+    """Arm B's parallelogram 1e-7 rad from flat (assembled without the conditioning check):
+    the batch and the per-sample routes raise SingularConfigurationError naming it."""
+    from hybrid_pin.assembly import solve_assembly
+
+    rob, rd = robot("B"), reduced("B")
+    S = np.array([rob.assemble(np.array([0.1, 0.5 + 0.01 * k, 0.2])) for k in range(40)])
+    S[7] = solve_assembly(rob, np.array([0.0, 1e-7, 0.0]), check_conditioning=False).s
+    dS, TAU = np.zeros_like(S), np.zeros((40, rob.n_u))
+    for count in (40, 10):  # batch path, per-sample path
+        with pytest.raises(hybrid_pin.SingularConfigurationError, match="parallelogram"):
+            rd.forward_dynamics_trajectory(S[:count], dS[:count], TAU[:count])
+
+
 def test_reaction_force_sign_on_the_boom_cylinder() -> None:
     """Physical sign: the boom's weight compresses cylinder θ1, so its rod pushes l2 outward."""
     rob, rd = robot("forging"), reduced("forging")
