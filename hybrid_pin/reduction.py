@@ -432,7 +432,8 @@ class ReducedDynamics:
                  t_end: float, dt: float) -> SimulationResult:
         """Integrate Eq. (17) with fixed-step RK4 in the minimal state (u, u̇).
 
-        z is re-assembled at every RK4 stage (warm-started from the previous stage), so the
+        z is re-assembled at every RK4 stage (warm-started from the previous stage with a
+        first-order predictor, :class:`hybrid_pin._fastpath.TrajectoryStepper`), so the
         closures hold to the assembly tolerance throughout. The work of τ_u is an extra RK4
         state (dW/dt = τ_u · u̇), so that K + P - W is conserved to the integration error.
 
@@ -465,13 +466,17 @@ class ReducedDynamics:
         dU = np.empty((steps + 1, n))
         S = np.empty((steps + 1, nq))
         kin, pot, work, resid, sig = (np.empty(steps + 1) for _ in range(5))
-        guess = [self.robot.assemble(u0)]
+        from hybrid_pin._fastpath import TrajectoryStepper
+
+        # predictor + quick Newton from the previous stage, robust solver as fallback; the
+        # branch of every loop is checked at every stage
+        stepper = TrajectoryStepper(self.robot, self.robot.assemble(u0)) if self.robot.loops \
+            else None
 
         def stage(tk: float, x: np.ndarray, record: int | None = None) -> np.ndarray:
             """dx/dt for x = (u, u̇, W); records the diagnostics at step ``record``."""
             u, du = x[:n], x[n:2 * n]
-            s = self.robot.assemble(u, guess[0])
-            guess[0] = s
+            s = stepper.step(u) if stepper is not None else u.copy()
             terms = self._terms(s, du=du)
             ds = self.ws.ds.copy()
             tau = np.asarray(tau_fn(tk), dtype=float)

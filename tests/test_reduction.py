@@ -434,6 +434,29 @@ def test_serial_arm_reduction_is_rnea() -> None:
         assert rd.reaction_forces(q, v, ddu) == {}
 
 
+def test_serial_arm_simulation_is_rk4_on_aba() -> None:
+    """Loop-free: simulate() must be RK4 on Pinocchio's ABA (written out here, same steps)."""
+    rob = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(examples.serial_arm(3)))
+    rd = ReducedDynamics(rob)
+    data = rob.model.createData()
+    u0, du0, tau, h, steps = np.array([0.3, -0.5, 1.0]), np.array([0.2, 0.0, -0.4]), \
+        np.array([1.0, -2.0, 0.5]), 1e-3, 100
+
+    def f(x: np.ndarray) -> np.ndarray:
+        return np.concatenate([x[3:], pin.aba(rob.model, data, x[:3], x[3:], tau)])
+
+    x = np.concatenate([u0, du0])
+    for _ in range(steps):
+        k1 = f(x)
+        k2 = f(x + h / 2 * k1)
+        k3 = f(x + h / 2 * k2)
+        k4 = f(x + h * k3)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    res = rd.simulate(u0, du0, tau, steps * h, h)
+    np.testing.assert_allclose(res.U[-1], x[:3], rtol=0, atol=SERIAL_TOL)
+    np.testing.assert_allclose(res.dU[-1], x[3:], rtol=0, atol=SERIAL_TOL)
+
+
 def _ur5_urdf() -> Path:
     try:
         dist = importlib.metadata.distribution("example-robot-data")
