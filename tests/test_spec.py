@@ -450,3 +450,61 @@ def test_dh_row_with_axis_is_rejected():
     data["main_links"][1]["joint"]["axis"] = [0, 0, 1]
     with pytest.raises(SpecError, match=r"main_links\[l2\]\.joint\.axis"):
         hybrid_pin.spec_from_dict(data)
+
+
+# an arm whose cylinder base pivot sits straight below the shoulder on a turntable: the
+# loop's common ancestor (the turntable) turns about z, the loop plane's normal is -y
+_VERTICAL_BASE_ARM = """
+name: arm3
+actuated: [q1, qk2, q3]
+end_effector: {name: tool, link: l3, xyz: [0.4, 0, 0]}
+main_links:
+  - name: l1
+    joint: {name: q1, type: revolute, origin: {xyz: [0, 0, 0]}, axis: [0, 0, 1]}
+    inertial: {mass: 10.0, com: [0, 0, 0.15], shape: {type: cylinder, radius: 0.08,
+               length: 0.3, axis: z}}
+  - name: l2
+    joint: {name: q2, type: revolute, origin: {xyz: [0, 0, 0.3]}, axis: [0, -1, 0]}
+    inertial: {mass: 4.0, com: [0.25, 0, 0], shape: {type: box, size: [0.5, 0.06, 0.06]}}
+  - name: l3
+    joint: {name: q3, type: revolute, origin: {xyz: [0.5, 0, 0]}, axis: [0, -1, 0]}
+    inertial: {mass: 2.0, com: [0.2, 0, 0], shape: {type: rod, radius: 0.02, length: 0.4,
+               axis: x}}
+loops:
+  - name: lift
+    type: A
+    base: l1
+    link: l2
+    lk1: {name: barrel, joint: {name: qk1, type: revolute, origin: {xyz: [0, 0, 0]},
+          axis: [0, -1, 0]}, inertial: {mass: 1.5, com: [0.14, 0, 0],
+          shape: {type: rod, radius: 0.03, length: 0.28, axis: x}}}
+    lk2: {name: rod, joint: {name: qk2, type: prismatic, origin: {xyz: [0.28, 0, 0]},
+          axis: [1, 0, 0], limits: {lower: 0.0, upper: 0.2}},
+          inertial: {mass: 0.8, com: [-0.14, 0, 0],
+          shape: {type: rod, radius: 0.015, length: 0.28, axis: x}}}
+    closure: {joint: mlift, kind: point, axis: [0, -1, 0],
+              predecessor: {xyz: [0, 0, 0]}, successor: {xyz: [0.25, 0, 0]}}
+    assembly_mode: -1
+"""
+
+
+def test_cylinder_sides_on_a_turntable_are_measured_in_the_loop_plane():
+    """Closed form: base side 0.3 m (barrel pivot to shoulder), arm side 0.25 m, cylinder
+    0.28 + stroke in [0, 0.2] m. The turntable's own axis (z) is not the loop's normal; taking
+    it as one measured the base side as 0 and refused this arm (found by a newcomer test)."""
+    from hybrid_pin.spec.geometry import four_bar_sides
+
+    spec = hybrid_pin.spec_from_dict(yaml.safe_load(_VERTICAL_BASE_ARM))
+    sides = four_bar_sides(spec, spec.loops[0])
+    assert sides is not None and len(sides) == 3
+    constant = sorted(float(s[0]) for s in sides if s.size == 1)
+    stroke = next(s for s in sides if s.size > 1)
+    np.testing.assert_allclose(constant, [0.25, 0.3], atol=1e-12)
+    np.testing.assert_allclose([stroke.min(), stroke.max()], [0.28, 0.48], atol=1e-12)
+    # and it assembles: the triangle B (barrel pivot), S (shoulder), M (cut point) with
+    # |BS| = 0.3, |SM| = 0.25, |BM| = 0.28 + 0.1 gives -sin q2 = (0.3² + 0.25² - 0.38²) / (2 0.3 0.25)
+    robot = hybrid_pin.build_robot(spec)
+    s = robot.assemble(np.array([0.2, 0.1, 0.3]))
+    q2 = s[robot.model.joints[robot.model.getJointId("q2")].idx_q]
+    cos_s = (0.3 ** 2 + 0.25 ** 2 - 0.38 ** 2) / (2 * 0.3 * 0.25)
+    assert abs(-np.sin(q2) - cos_s) < 1e-12

@@ -96,8 +96,11 @@ def four_bar_sides(spec: ArmSpec, loop: LoopSpec) -> list[np.ndarray] | None:
             segs.append((b, np.zeros(3), np.array(c)))
 
     def normal_in(b: str) -> np.ndarray:
+        """The loop plane's normal in the frame of body b: the axis of a revolute cycle joint
+        on b (its own joint, unless b is the common ancestor, whose own joint is not on the
+        cycle), else the closure axis."""
         lk = links.get(b)
-        if lk is not None and lk.joint.type == "revolute":
+        if lk is not None and lk.joint.type == "revolute" and lk.joint.name in cyc.joints:
             return np.array(lk.joint.axis)
         for other in links.values():
             if other.parent == b and other.name in cyc.bodies and other.joint.type == "revolute":
@@ -159,10 +162,12 @@ def check_loops_closable(spec: ArmSpec) -> None:
         if not np.any(ok):
             k = int(np.argmin(2 * longest - total))
             lengths = [float(v) for v in full[:, k]]
+            bodies = " → ".join(loop_cycle(spec, loop).bodies)
             raise LoopGeometryError(
                 f"loops[{loop.name}]",
                 [round(v, 9) for v in lengths],
                 "four-bar side lengths [m] whose longest side is at most the sum of the others "
-                "(for some stroke within the prismatic joint's limits)",
+                "(for some stroke within the prismatic joint's limits; sides in the loop plane, "
+                f"one per body along the cycle {bodies}, a cylinder's barrel and rod as one)",
                 spec.source,
             )
