@@ -26,3 +26,30 @@ def test_ci_runs_exactly_the_readme_test_command():
     ci = (ROOT / ".ci" / "run").read_text().strip().splitlines()
     assert ci[-1].strip() == _readme_commands()[1].strip()
     assert "rm -rf .venv" in "\n".join(ci)  # a fresh environment every run
+
+
+def test_readme_arm_description_builds_and_assembles():
+    """The YAML of "Describing an arm" is a working description: it loads, its mobility is
+    its number of actuated joints, it assembles in the stated branch and its inverse
+    dynamics run (a newcomer pasted an earlier version that did not load)."""
+    import numpy as np
+    import yaml
+
+    import hybrid_pin
+    from hybrid_pin.assembly import compute_assembly_modes
+    from hybrid_pin.reduction import ReducedDynamics
+
+    text = (ROOT / "README.md").read_text()
+    section = text.split("## Describing an arm", 1)[1].split("\n## ", 1)[0]
+    block = re.findall(r"```yaml\n(.+?)\n```", section, flags=re.S)
+    assert len(block) == 1
+    robot = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(yaml.safe_load(block[0])))
+    assert list(robot.u_names) == ["q1", "qk2", "q3"]
+    u = np.array([0.3, 0.1, -0.4])
+    s = robot.assemble(u)
+    _, jz = robot.split_jacobian(s)
+    assert np.linalg.matrix_rank(jz) == jz.shape[0]  # J_z invertible: mobility = n_u
+    assert compute_assembly_modes(robot, s) == {"lift": -1}
+    tau = ReducedDynamics(robot).inverse_dynamics(u, np.zeros(3), np.zeros(3)).tau_u
+    # holding the boom against gravity from below, the cylinder pushes (extension force > 0)
+    assert np.all(np.isfinite(tau)) and tau[1] > 0.0
