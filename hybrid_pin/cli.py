@@ -28,10 +28,11 @@ __all__ = ["main", "build_parser"]
 
 
 def _progress_factory(enabled: bool):
+    """Progress bars on stderr, only where stderr is a terminal (a log file gets none)."""
     from hybrid_pin._progress import ProgressBar
 
     def make(label: str, total: int):
-        return ProgressBar(total, label, enabled=enabled)
+        return ProgressBar(total, label, enabled=None if enabled else False)
 
     return make
 
@@ -121,8 +122,10 @@ def _cmd_forging(args: argparse.Namespace) -> int:
             from hybrid_pin.forging_dynamics import run_dynamics
         except ImportError as exc:  # pragma: no cover - module ships with the package
             raise HybridPinError(f"the dynamics module is unavailable: {exc}") from exc
-        summary["dynamics"] = run_dynamics(out, n_samples=args.samples or 1501,
-                                           progress=prog("inverse dynamics", args.samples or 1501))
+        n_dyn = args.samples or 1501
+        bar = prog("inverse dynamics and reaction forces", 2 * n_dyn)  # run_dynamics: 2 passes
+        summary["dynamics"] = run_dynamics(out, n_samples=n_dyn, progress=bar)
+        bar.close()
     print(json.dumps(summary, indent=2, default=str))
     return 0
 

@@ -110,7 +110,8 @@ class LoopClosureError(HybridPinError, RuntimeError):
         self.residual = residual
         self.u = u
         self.closable_range = closable_range
-        msg = f"loop {loop!r} cannot close: residual {residual:.3e} reached at u={list(u)!r}"
+        u_txt = "[" + ", ".join(f"{float(v):.6g}" for v in u) + "]"
+        msg = f"loop {loop!r} cannot close: residual {residual:.3e} reached at u={u_txt}"
         if closable_range is not None:
             j, lo, hi = closable_range
             msg += f"; joint {j!r} closes only for a stroke in [{lo:.6g}, {hi:.6g}] m"

@@ -30,6 +30,8 @@ from hybrid_pin.reduction import ReducedDynamics, _inverse_dynamics_batch
 AGREE_RTOL = 1e-9
 T_END = 2.0  # [s]
 
+#: examples per property in the slow study (pytest -m slow); the default run has 25
+SLOW_EXAMPLES = 400
 SETTINGS = settings(max_examples=25, deadline=None, derandomize=True, database=None,
                     suppress_health_check=[HealthCheck.too_slow])
 
@@ -71,11 +73,15 @@ def assert_same(robot, U, dU, ddU):
     return True
 
 
-@SETTINGS
-@given(m=st.integers(1, 4), length=st.sampled_from([0.25, 0.3, 0.4]),
-       n_samples=st.integers(BATCH_MIN_SAMPLES, 400), seed=st.integers(0, 2 ** 32 - 1),
-       stroke_amp=st.floats(0.0, 0.06))
-def test_chain_arms_batch_equals_per_sample(m, length, n_samples, seed, stroke_amp):
+CHAIN_ARGS = dict(m=st.integers(1, 4), length=st.sampled_from([0.25, 0.3, 0.4]),
+                  n_samples=st.integers(BATCH_MIN_SAMPLES, 400),
+                  seed=st.integers(0, 2 ** 32 - 1), stroke_amp=st.floats(0.0, 0.06))
+ARM_ARGS = dict(name=st.sampled_from(["A", "B", "C", "D", "A_cylinder", "mixed"]),
+                n_samples=st.integers(BATCH_MIN_SAMPLES, 300), seed=st.integers(0, 2 ** 32 - 1),
+                scale=st.floats(0.0, 1.0))
+
+
+def chain_property(m, length, n_samples, seed, stroke_amp):
     """Random chain arms (m cylinders) and motions; strokes up to ±6 cm about 5 cm."""
     robot = chain(m, length)
     rng = np.random.default_rng(seed)
@@ -88,11 +94,7 @@ def test_chain_arms_batch_equals_per_sample(m, length, n_samples, seed, stroke_a
     assert_same(robot, U, dU, ddU)
 
 
-@SETTINGS
-@given(name=st.sampled_from(["A", "B", "C", "D", "A_cylinder", "mixed"]),
-       n_samples=st.integers(BATCH_MIN_SAMPLES, 300), seed=st.integers(0, 2 ** 32 - 1),
-       scale=st.floats(0.0, 1.0))
-def test_example_arms_batch_equals_per_sample(name, n_samples, seed, scale):
+def arm_property(name, n_samples, seed, scale):
     """The single-loop arms and the mixed arm over random motions about a random assembled
     configuration; larger ``scale`` reaches dead centres and unclosable strokes, where both
     routes must raise the same error for the same loop."""
@@ -106,6 +108,33 @@ def test_example_arms_batch_equals_per_sample(name, n_samples, seed, scale):
     U, dU, ddU = sine_motion(n_samples, mid, amp * rng.uniform(0.0, 1.0, n),
                              rng.uniform(0.1, 3.0, n), rng.uniform(0.0, 2 * np.pi, n))
     assert_same(robot, U, dU, ddU)
+
+
+@SETTINGS
+@given(**CHAIN_ARGS)
+def test_chain_arms_batch_equals_per_sample(**kw):
+    chain_property(**kw)
+
+
+@SETTINGS
+@given(**ARM_ARGS)
+def test_example_arms_batch_equals_per_sample(**kw):
+    arm_property(**kw)
+
+
+@pytest.mark.slow
+@settings(SETTINGS, max_examples=SLOW_EXAMPLES)
+@given(**CHAIN_ARGS)
+def test_chain_arms_batch_equals_per_sample_long(**kw):
+    """The same property over SLOW_EXAMPLES examples (``pytest -m slow``)."""
+    chain_property(**kw)
+
+
+@pytest.mark.slow
+@settings(SETTINGS, max_examples=SLOW_EXAMPLES)
+@given(**ARM_ARGS)
+def test_example_arms_batch_equals_per_sample_long(**kw):
+    arm_property(**kw)
 
 
 def test_unclosable_stroke_raises_the_same_error_on_both_routes():
