@@ -10,6 +10,7 @@ n independent coordinates u.
 from hybrid_pin.exceptions import (
     AssemblyModeError,
     HybridPinError,
+    IncompatibleVelocityError,
     InertiaError,
     LoopClosureError,
     LoopGeometryError,
@@ -34,6 +35,7 @@ __all__ = [
     "AssemblyModeError",
     "HybridPinError",
     "HybridRobot",
+    "IncompatibleVelocityError",
     "InertiaError",
     "LoopClosure",
     "LoopClosureError",

@@ -80,6 +80,8 @@ class LoopKernel:
                        robot.model.joints[lp.pivot_succ].idx_q} for lp in self.loops]
             self.structural = np.array([set(lp.own_z) == pv for lp, pv in zip(self.loops, pivots)])
         self.det_sign: np.ndarray | None = None  # calibrated c_k · mode_k signs
+        #: (loop, wanted, got) when the last quick Newton closed in another assembly mode
+        self.flipped: tuple[str, int, int] | None = None
 
     # ---------------------------------------------------------------- f and J
     def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -181,11 +183,16 @@ class LoopKernel:
         s = s0.copy()
         s[self.u_idx] = u
         z_idx = self.z_idx
+        self.flipped = None
         for _ in range(QUICK_NEWTON_ITERS):
             f, jac = self.evaluate(s)
             err = np.max(np.abs(f)) if f.size else 0.0
             if err < tol:
-                ok, _ = self.branch_ok(jac[:, z_idx], singular_tol)
+                ok, smin = self.branch_ok(jac[:, z_idx], singular_tol)
+                if not ok and not smin < singular_tol:  # closed, in another branch
+                    modes = self.modes()
+                    self.flipped = next((lp.name, w, m) for lp, w, m in
+                                        zip(self.loops, self.wanted, modes) if w != m)
                 return s if ok else None
             if not np.isfinite(err) or err > QUICK_MAX_RESIDUAL:
                 return None
@@ -194,6 +201,10 @@ class LoopKernel:
             except np.linalg.LinAlgError:
                 return None
         return None
+
+
+def _fmt(u: np.ndarray) -> str:
+    return "[" + ", ".join(f"{float(v):.6g}" for v in u) + "]"
 
 
 class TrajectoryStepper:
@@ -213,6 +224,7 @@ class TrajectoryStepper:
         """The assembled configuration for u (raises the robust solver's typed errors)."""
         from hybrid_pin.assembly import ASSEMBLY_TOL, solve_assembly
         from hybrid_pin.closures import SINGULAR_TOL, check_jz_conditioning
+        from hybrid_pin.exceptions import AssemblyModeError
 
         robot, kern = self.robot, self.kern
         z_idx, u_idx = robot.z_idx, robot.u_idx
@@ -222,6 +234,15 @@ class TrajectoryStepper:
             if self.dzdu is not None and self.prev_u is not None:
                 s0[z_idx] += self.dzdu @ (u - self.prev_u)
             s = kern.quick_assemble(u, s0, ASSEMBLY_TOL, SINGULAR_TOL)
+            if s is None and kern.flipped is not None and self.prev_u is not None:
+                # the continuation of the previous sample closes in the other branch: the
+                # motion crossed a dead centre (or the samples are too far apart); the robust
+                # solver would find the wanted branch elsewhere, a jump, not this motion
+                loop, wanted, got = kern.flipped
+                raise AssemblyModeError(
+                    loop, wanted, got,
+                    f"continuing the motion from u = {_fmt(self.prev_u)} to u = {_fmt(u)}: it "
+                    "passes a dead centre of this loop, or the samples are too far apart")
         if s is None:
             s = solve_assembly(robot, u, self.prev).s
             kern.evaluate(s)

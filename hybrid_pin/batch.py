@@ -366,6 +366,14 @@ class BatchKernel:
             mu[:, self.rows[k]] = np.einsum("nba,nb->na", diag_inv[k], r)
         return mu
 
+    def jac_times(self, blocks, dQ: np.ndarray) -> np.ndarray:
+        """J ṡ (N, nc) from the loops' blocks (their cycle columns) and ṡ (N, nv)."""
+        out = np.zeros((dQ.shape[0], self.nc))
+        for k in range(self.m):
+            out[:, self.rows[k]] = np.einsum("nbc,nc->nb", blocks[k],
+                                             dQ[:, [c[1] for c in self.cyc[k]]])
+        return out
+
     def ju_times(self, blocks, du: np.ndarray) -> np.ndarray:
         """J_u u̇ (N, nc) from the loops' blocks."""
         out = np.zeros((du.shape[0], self.nc))
@@ -440,13 +448,20 @@ class BatchKernel:
         S[sl] = sub
         bad = np.where(np.isnan(sub[:, 0]))[0]
         if bad.size:
-            # samples the batch could not close: sequentially, from the previous sample
+            # samples the batch could not close: as the per-sample route does, from the
+            # previous sample with its first-order predictor (a branch flip raises
+            # AssemblyModeError there), else by the robust solver
+            from hybrid_pin._fastpath import TrajectoryStepper
             from hybrid_pin.assembly import solve_assembly
 
             for i in bad:
                 k = sl.start + int(i)
-                guess = S[k - 1] if k > 0 and not np.isnan(S[k - 1, 0]) else None
-                S[k] = solve_assembly(self.robot, U[k], guess).s
+                if k > 0 and not np.isnan(S[k - 1, 0]):
+                    stepper = TrajectoryStepper(self.robot, S[k - 1])
+                    stepper.step(U[k - 1])  # closed already: sets dz/du at sample k - 1
+                    S[k] = stepper.step(U[k])
+                else:
+                    S[k] = solve_assembly(self.robot, U[k]).s
             kin = None
         if kin is None:
             _, blocks, kin = self.closure(S[sl])
@@ -540,11 +555,18 @@ class BatchKernel:
         Raises:
             NotAssembledError: a state violates a closure by more than STATE_TOL.
             SingularConfigurationError: a loop is at a dead centre in some state.
+            IncompatibleVelocityError: some ṡ violates J ṡ = 0.
             HybridPinError: M̄ is not positive definite in some state.
         """
         from hybrid_pin.closures import SINGULAR_TOL
         from hybrid_pin.exceptions import SingularConfigurationError
-        from hybrid_pin.reduction import STATE_TOL, _check_assembled, _not_positive_definite
+        from hybrid_pin.reduction import (
+            STATE_TOL,
+            VELOCITY_TOL,
+            _check_assembled,
+            _check_velocity,
+            _not_positive_definite,
+        )
 
         u_idx, z_idx = self.u_idx, self.z_idx
         n, nu, nq = S.shape[0], len(u_idx), self.nq
@@ -554,15 +576,21 @@ class BatchKernel:
             Sc, dSc = S[sl], dS[sl]
             m_ = Sc.shape[0]
             f, blocks, kin = self.closure(Sc)
-            err = np.max(np.abs(f), axis=1)
-            for i in np.nonzero(~(err <= STATE_TOL))[0][:1]:
-                _check_assembled(self.robot, f[i], sl.start + int(i))
             diag = self._diag(blocks)
-            for k, d in enumerate(diag):
-                sig = self.sigma_min([d])
-                if np.any(sig < SINGULAR_TOL):
-                    raise SingularConfigurationError(self.loops[k].name, float(sig.min()),
+            # per state, in the order of the per-state route: assembled, clear of a dead
+            # centre, velocity compatible (J ṡ = 0); the first offending state is reported
+            sig = np.array([self.sigma_min([d]) for d in diag])  # (m, N)
+            vres = self.jac_times(blocks, dSc)
+            flags = (~(np.max(np.abs(f), axis=1) <= STATE_TOL) | np.any(sig < SINGULAR_TOL, 0)
+                     | ~(np.max(np.abs(vres), axis=1)
+                         <= VELOCITY_TOL * np.maximum(1.0, np.max(np.abs(dSc), axis=1))))
+            for i in np.nonzero(flags)[0][:1]:
+                _check_assembled(self.robot, f[i], sl.start + int(i))
+                k = int(np.argmin(sig[:, i]))
+                if sig[k, i] < SINGULAR_TOL:
+                    raise SingularConfigurationError(self.loops[k].name, float(sig[k, i]),
                                                      SINGULAR_TOL)
+                _check_velocity(self.robot, vres[i], dSc[i], sl.start + int(i))
             diag_inv = [self._inv2(d) for d in diag]
             # R = [E; -J_z⁻¹ J_u] column by column, Ṙu̇ = [0; -J_z⁻¹ γ]
             Rm = np.zeros((m_, nq, nu))
@@ -587,7 +615,7 @@ class BatchKernel:
             try:  # the factorization is the positive-definiteness check
                 np.linalg.cholesky(m_bar)
             except np.linalg.LinAlgError as exc:
-                bad = next(k for k in range(m_) if np.linalg.eigvalsh(m_bar[k])[0] <= 0.0)
+                bad = int(np.argmin(np.linalg.eigvalsh(m_bar)[:, 0]))
                 raise _not_positive_definite(m_bar[bad], sl.start + bad) from exc
             out[sl] = np.linalg.solve(m_bar, rhs[:, :, None])[:, :, 0]
         return out

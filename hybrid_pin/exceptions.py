@@ -22,6 +22,7 @@ __all__ = [
     "SingularConfigurationError",
     "AssemblyModeError",
     "NotAssembledError",
+    "IncompatibleVelocityError",
     "UnreachableTargetError",
     "MissingDependencyError",
 ]
@@ -162,17 +163,40 @@ class NotAssembledError(HybridPinError, ValueError):
         )
 
 
+class IncompatibleVelocityError(HybridPinError, ValueError):
+    """A velocity ṡ given to a dynamics function violates the closures at velocity level
+    (J ṡ ≠ 0): it is not R u̇ for any u̇.
+
+    Attributes:
+        loop: the loop with the largest |J ṡ|.
+        residual: that value [m/s or rad/s].
+        tolerance: the largest value accepted.
+        sample: index of the offending state in a batch, else None.
+    """
+
+    def __init__(self, loop: str, residual: float, tolerance: float,
+                 sample: int | None = None) -> None:
+        self.loop = loop
+        self.residual = residual
+        self.tolerance = tolerance
+        self.sample = sample
+        where = "" if sample is None else f" (state {sample})"
+        super().__init__(
+            f"the velocity{where} violates the closure of loop {loop!r}: |J ds| = "
+            f"{residual:.3e} above {tolerance:.1e}; use ds = R du (robot.velocity(s, du))"
+        )
+
+
 class AssemblyModeError(HybridPinError, RuntimeError):
     """A loop closed in the mirror branch of the one the description asks for."""
 
-    def __init__(self, loop: str, expected: int, got: int) -> None:
+    def __init__(self, loop: str, expected: int, got: int, detail: str = "") -> None:
         self.loop = loop
         self.expected = expected
         self.got = got
-        super().__init__(
-            f"loop {loop!r} closed in assembly mode {got:+d}; "
-            f"the description asks for {expected:+d}"
-        )
+        msg = (f"loop {loop!r} closed in assembly mode {got:+d}; "
+               f"the description asks for {expected:+d}")
+        super().__init__(msg + (f" ({detail})" if detail else ""))
 
 
 class UnreachableTargetError(HybridPinError, RuntimeError):

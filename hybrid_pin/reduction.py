@@ -53,7 +53,7 @@ from hybrid_pin.closures import (
     check_jz_conditioning,
     compute_residual,
 )
-from hybrid_pin.exceptions import HybridPinError, NotAssembledError
+from hybrid_pin.exceptions import HybridPinError, IncompatibleVelocityError, NotAssembledError
 
 if TYPE_CHECKING:
     from hybrid_pin.model import HybridRobot
@@ -183,6 +183,21 @@ def _check_assembled(robot: HybridRobot, f: np.ndarray, sample: int | None = Non
         raise NotAssembledError(lp.name, float(np.abs(f[k])), STATE_TOL, sample)
 
 
+#: largest |J ṡ| accepted for a velocity given to the dynamics, relative to max(1, |ṡ|)
+#: (ṡ = R u̇ gives round-off, ~1e-16)
+VELOCITY_TOL = 1e-9
+
+
+def _check_velocity(robot: HybridRobot, jds: np.ndarray, ds: np.ndarray,
+                    sample: int | None = None) -> None:
+    """Raise :class:`IncompatibleVelocityError` naming the loop when |J ṡ| is not round-off."""
+    tol = VELOCITY_TOL * max(1.0, float(np.max(np.abs(ds))) if ds.size else 1.0)
+    if jds.size and not float(np.max(np.abs(jds))) <= tol:
+        k = int(np.nanargmax(np.abs(jds))) if np.isfinite(jds).any() else 0
+        lp = next(lp for lp in robot.loops if lp.row_slice.start <= k < lp.row_slice.stop)
+        raise IncompatibleVelocityError(lp.name, float(np.abs(jds[k])), tol, sample)
+
+
 def _not_positive_definite(m_bar: np.ndarray, sample: int | None = None) -> HybridPinError:
     where = "" if sample is None else f" at state {sample}"
     return HybridPinError(f"the reduced mass matrix M_bar is not positive definite{where} "
@@ -277,6 +292,8 @@ class ReducedDynamics:
             return sigma, jz
         if du is not None:
             np.matmul(ws.R, du, out=ws.ds)
+        else:  # a velocity given by the caller must satisfy J ṡ = 0
+            _check_velocity(robot, jac @ ds, ds)
         gamma = kern.drift(s, ds)   # J̇ ṡ
         ws.rdot_du[:] = 0.0
         ws.rdot_du[robot.z_idx] = -jz_inv @ gamma
@@ -417,6 +434,9 @@ class ReducedDynamics:
                 out[k] = self.forward_dynamics(S[k], dS[k], TAU[k])
             except NotAssembledError as exc:
                 raise NotAssembledError(exc.loop, exc.residual, exc.tolerance, k) from None
+            except IncompatibleVelocityError as exc:
+                raise IncompatibleVelocityError(exc.loop, exc.residual, exc.tolerance,
+                                                k) from None
         return out
 
     @staticmethod

@@ -21,7 +21,7 @@ from _arms import arm
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hybrid_pin import HybridPinError, build_robot, examples, spec_from_dict
+from hybrid_pin import AssemblyModeError, HybridPinError, build_robot, examples, spec_from_dict
 from hybrid_pin.assembly import ASSEMBLY_TOL
 from hybrid_pin.batch import BATCH_MIN_SAMPLES
 from hybrid_pin.closures import compute_residual
@@ -148,3 +148,18 @@ def test_unclosable_stroke_raises_the_same_error_on_both_routes():
     assert not assert_same(robot, U, dU, ddU)
     with pytest.raises(HybridPinError, match="cyl1"):
         ReducedDynamics(robot).inverse_dynamics_trajectory(U, dU, ddU)
+
+
+def test_motion_through_a_dead_centre_raises_on_both_routes():
+    """Arm B's parallelogram driven through flat (q2 = 0): continuing the motion flips its
+    assembly mode. Both routes raise AssemblyModeError naming it (before, the robust solver
+    jumped to the antiparallelogram and the dynamics went on with a wrong state)."""
+    robot = arm("B")
+    U, dU, ddU = sine_motion(120, np.array([0.0, 0.0, 0.2]), np.array([0.0, 0.6, 0.0]),
+                             np.full(3, 2.0), np.full(3, np.pi / 2))
+    assert not assert_same(robot, U, dU, ddU)
+    with pytest.raises(AssemblyModeError, match="parallelogram.*dead centre"):
+        ReducedDynamics(robot).inverse_dynamics_trajectory(U, dU, ddU)
+    with pytest.raises(AssemblyModeError, match="parallelogram"):
+        ReducedDynamics(robot).simulate(np.array([0.0, 0.6, 0.0]), np.array([0.0, -20.0, 0.0]),
+                                        np.zeros(3), 0.3, 1e-2)

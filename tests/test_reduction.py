@@ -259,6 +259,27 @@ def test_dynamics_refuse_states_that_are_not_assembled() -> None:
         rd.compute_terms(S[17], dS[17])
 
 
+def test_dynamics_refuse_velocities_that_violate_the_closures() -> None:
+    """ṡ with J ṡ ≠ 0 is not R u̇ for any u̇: a typed error naming the loop (and the state),
+    on the batch and the per-state routes; the first offending state is the one reported."""
+    rob, rd = robot("forging"), reduced("forging")
+    rng = np.random.default_rng(13)
+    S = np.array([rob.assemble(random_u("forging", rng)) for _ in range(40)])
+    dS = np.array([rob.velocity(s, rng.normal(size=rob.n_u)) for s in S])
+    TAU = np.zeros((40, rob.n_u))
+    last = rob.loop_order[-1]
+    dS[21, last.own_z[0]] += 0.5   # breaks J ṡ = 0 of that loop only
+    S[30, last.own_z[0]] += 1e-3   # a later state that is not assembled either
+    for count in (40, 25):  # batch route, per-state route
+        with pytest.raises(hybrid_pin.IncompatibleVelocityError, match=last.name) as err:
+            rd.forward_dynamics_trajectory(S[:count], dS[:count], TAU[:count])
+        assert err.value.sample == 21
+    with pytest.raises(hybrid_pin.IncompatibleVelocityError, match=last.name):
+        rd.forward_dynamics(S[21], dS[21], TAU[21])
+    with pytest.raises(hybrid_pin.IncompatibleVelocityError):
+        rd.compute_multipliers(S[21], dS[21], np.zeros(rob.n_u))
+
+
 def test_forward_dynamics_trajectory_refuses_a_dead_centre() -> None:
     """Arm B's parallelogram 1e-7 rad from flat (assembled without the conditioning check):
     the batch and the per-sample routes raise SingularConfigurationError naming it."""
