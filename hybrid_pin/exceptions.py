@@ -139,52 +139,47 @@ class SingularConfigurationError(HybridPinError, RuntimeError):
         )
 
 
-class NotAssembledError(HybridPinError, ValueError):
-    """A configuration given to a dynamics function does not satisfy the loop closures (the
-    velocity map R and the minimal form hold on the constraint manifold only).
+class _StateError(HybridPinError, ValueError):
+    """A state given to a dynamics function is off the constraint manifold.
 
     Attributes:
-        loop: the loop with the largest closure residual.
-        residual: that residual [m or rad].
-        tolerance: the largest residual accepted.
-        sample: index of the offending state in a batch, else None.
-    """
-
-    def __init__(self, loop: str, residual: float, tolerance: float,
-                 sample: int | None = None) -> None:
-        self.loop = loop
-        self.residual = residual
-        self.tolerance = tolerance
-        self.sample = sample
-        where = "" if sample is None else f" (state {sample})"
-        super().__init__(
-            f"the configuration{where} is not assembled: loop {loop!r} has closure residual "
-            f"{residual:.3e} above {tolerance:.1e}; assemble it first (robot.assemble(u))"
-        )
-
-
-class IncompatibleVelocityError(HybridPinError, ValueError):
-    """A velocity ṡ given to a dynamics function violates the closures at velocity level
-    (J ṡ ≠ 0): it is not R u̇ for any u̇.
-
-    Attributes:
-        loop: the loop with the largest |J ṡ|.
-        residual: that value [m/s or rad/s].
+        loop: the loop with the largest violation.
+        residual: that violation.
         tolerance: the largest value accepted.
         sample: index of the offending state in a batch, else None.
     """
 
+    def _message(self, where: str) -> str:
+        raise NotImplementedError
+
     def __init__(self, loop: str, residual: float, tolerance: float,
                  sample: int | None = None) -> None:
         self.loop = loop
         self.residual = residual
         self.tolerance = tolerance
         self.sample = sample
-        where = "" if sample is None else f" (state {sample})"
-        super().__init__(
-            f"the velocity{where} violates the closure of loop {loop!r}: |J ds| = "
-            f"{residual:.3e} above {tolerance:.1e}; use ds = R du (robot.velocity(s, du))"
-        )
+        super().__init__(self._message("" if sample is None else f" (state {sample})"))
+
+
+class NotAssembledError(_StateError):
+    """A configuration given to a dynamics function does not satisfy the loop closures (the
+    velocity map R and the minimal form hold on the constraint manifold only); ``residual``
+    is the closure residual [m or rad]."""
+
+    def _message(self, where: str) -> str:
+        return (f"the configuration{where} is not assembled: loop {self.loop!r} has closure "
+                f"residual {self.residual:.3e} above {self.tolerance:.1e}; assemble it first "
+                "(robot.assemble(u))")
+
+
+class IncompatibleVelocityError(_StateError):
+    """A velocity ṡ given to a dynamics function violates the closures at velocity level
+    (J ṡ ≠ 0): it is not R u̇ for any u̇; ``residual`` is |J ṡ| [m/s or rad/s]."""
+
+    def _message(self, where: str) -> str:
+        return (f"the velocity{where} violates the closure of loop {self.loop!r}: |J ds| = "
+                f"{self.residual:.3e} above {self.tolerance:.1e}; use ds = R du "
+                "(robot.velocity(s, du))")
 
 
 class AssemblyModeError(HybridPinError, RuntimeError):
