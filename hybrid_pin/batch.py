@@ -589,7 +589,7 @@ class BatchKernel:
                 k = int(np.argmin(sig[:, i]))
                 if sig[k, i] < SINGULAR_TOL:
                     raise SingularConfigurationError(self.loops[k].name, float(sig[k, i]),
-                                                     SINGULAR_TOL)
+                                                     SINGULAR_TOL, sl.start + int(i))
                 _check_velocity(self.robot, vres[i], dSc[i], sl.start + int(i))
             diag_inv = [self._inv2(d) for d in diag]
             # R = [E; -J_z⁻¹ J_u] column by column, Ṙu̇ = [0; -J_z⁻¹ γ]

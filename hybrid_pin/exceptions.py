@@ -127,15 +127,19 @@ class SingularConfigurationError(HybridPinError, RuntimeError):
     Attributes:
         loop: the loop's spec name whose block is singular.
         sigma_min: smallest singular value of that loop's J_z block.
+        sample: index of the offending state in a batch, else None.
     """
 
-    def __init__(self, loop: str, sigma_min: float, tolerance: float) -> None:
+    def __init__(self, loop: str, sigma_min: float, tolerance: float,
+                 sample: int | None = None) -> None:
         self.loop = loop
         self.sigma_min = sigma_min
         self.tolerance = tolerance
+        self.sample = sample
+        where = "" if sample is None else f" in state {sample}"
         super().__init__(
-            f"J_z is singular at loop {loop!r}: smallest singular value {sigma_min:.3e} "
-            f"below {tolerance:.1e} (dead centre of the four-bar)"
+            f"J_z is singular at loop {loop!r}{where}: smallest singular value "
+            f"{sigma_min:.3e} below {tolerance:.1e} (dead centre of the four-bar)"
         )
 
 

@@ -53,7 +53,12 @@ from hybrid_pin.closures import (
     check_jz_conditioning,
     compute_residual,
 )
-from hybrid_pin.exceptions import HybridPinError, IncompatibleVelocityError, NotAssembledError
+from hybrid_pin.exceptions import (
+    HybridPinError,
+    IncompatibleVelocityError,
+    NotAssembledError,
+    SingularConfigurationError,
+)
 
 if TYPE_CHECKING:
     from hybrid_pin.model import HybridRobot
@@ -437,6 +442,9 @@ class ReducedDynamics:
             except IncompatibleVelocityError as exc:
                 raise IncompatibleVelocityError(exc.loop, exc.residual, exc.tolerance,
                                                 k) from None
+            except SingularConfigurationError as exc:
+                raise SingularConfigurationError(exc.loop, exc.sigma_min, exc.tolerance,
+                                                 k) from None
         return out
 
     @staticmethod

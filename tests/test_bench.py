@@ -107,11 +107,12 @@ def test_main_quick_arguments(bench: ModuleType, tmp_path: Path, capsys) -> None
 
 def test_cli_bench_passes_options_through(capsys) -> None:
     """``hybrid-pin bench --help`` reaches the script's own parser (its --quick, --json)."""
-    with pytest.raises(SystemExit) as exc:
-        cli.main(["bench", "--help"])
-    assert exc.value.code == 0
-    printed = capsys.readouterr().out
-    assert "--quick" in printed and "--json" in printed and "--samples" in printed
+    for argv in (["bench", "--help"], ["bench", "--", "--help"]):
+        with pytest.raises(SystemExit) as exc:
+            cli.main(argv)
+        assert exc.value.code == 0
+        printed = capsys.readouterr().out
+        assert "--quick" in printed and "--json" in printed and "--samples" in printed
 
 
 def test_cli_rejects_unknown_options_elsewhere(capsys) -> None:

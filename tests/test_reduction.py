@@ -290,8 +290,9 @@ def test_forward_dynamics_trajectory_refuses_a_dead_centre() -> None:
     S[7] = solve_assembly(rob, np.array([0.0, 1e-7, 0.0]), check_conditioning=False).s
     dS, TAU = np.zeros_like(S), np.zeros((40, rob.n_u))
     for count in (40, 10):  # batch path, per-sample path
-        with pytest.raises(hybrid_pin.SingularConfigurationError, match="parallelogram"):
+        with pytest.raises(hybrid_pin.SingularConfigurationError, match="parallelogram") as err:
             rd.forward_dynamics_trajectory(S[:count], dS[:count], TAU[:count])
+        assert err.value.sample == 7
 
 
 def test_reaction_force_sign_on_the_boom_cylinder() -> None:
