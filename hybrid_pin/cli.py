@@ -77,7 +77,9 @@ def _cmd_check(args: argparse.Namespace) -> int:
     print(f"robot {robot.name!r} from {args.robot}")
     roles = robot.records.roles
     links = [f.name for f in model.frames if f.type.name == "BODY"]
-    print(f"links ({len(links)}): " + ", ".join(f"{n} [{roles.get(n, '?')}]" for n in links))
+    # the URDF's root link (the fixed world) carries no role of ours
+    role = {n: roles.get(n, "root" if i == 0 else "unknown") for i, n in enumerate(links)}
+    print(f"links ({len(links)}): " + ", ".join(f"{n} [{role[n]}]" for n in links))
     joints = list(model.names[1:])
     print(f"joints ({len(joints)}): " + ", ".join(f"{n} [{robot.joint_types[n]}]" for n in joints))
     print(f"nq = {model.nq}")
