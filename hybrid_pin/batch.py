@@ -4,8 +4,9 @@ Per sample, Python overhead (not arithmetic) dominates a loop of small Pinocchio
 module evaluates the closure kinematics of N samples at once: forward kinematics of the tree
 (1-dof revolute and prismatic joints, read from the ``pin.Model``: joint placements, axes and
 parents), the closure residuals f and Jacobians J of all point-closure loops, the drift
-γ = J̇ṡ, and a batched Newton on z. Only the inverse dynamics of the tree stays a per-sample
-call of Pinocchio's ``rnea``.
+γ = J̇ṡ, and a batched Newton on z. Only the tree's dynamics stay per-sample Pinocchio calls:
+``rnea`` for the inverse dynamics, ``crba`` and ``nonLinearEffects`` for the forward dynamics
+(a batched numpy RNEA was measured and is no faster than the loop of ``rnea`` calls).
 
 Structure: a rigid motion of a whole loop leaves its residual unchanged (f is expressed in the
 cut frame C), so the rows of loop k are non-zero only on the joints of its cycle; J_z is block
