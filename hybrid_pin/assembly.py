@@ -168,7 +168,13 @@ def _levenberg_marquardt(robot: HybridRobot, lps, s: np.ndarray, cols: np.ndarra
             lam = 0.0
         jtj = jac.T @ jac
         g = jac.T @ r
-        step = -np.linalg.solve(jtj + lam * (np.eye(len(cols)) + np.diag(np.diag(jtj))), g)
+        try:
+            step = -np.linalg.solve(jtj + lam * (np.eye(len(cols)) + np.diag(np.diag(jtj))), g)
+        except np.linalg.LinAlgError:  # exactly singular (a dead centre, or a NaN start)
+            if polish or lam > 1e10 or not np.all(np.isfinite(jtj)):
+                break
+            lam = max(lam * 10.0, 1e-8)
+            continue
         norm = np.linalg.norm(step)
         if norm > MAX_STEP:
             step *= MAX_STEP / norm
@@ -228,7 +234,7 @@ def _solve_block(robot: HybridRobot, lps, s: np.ndarray, u: np.ndarray) -> tuple
         starts += 1
         cand, res, it = _levenberg_marquardt(robot, lps, start, cols, revolute)
         total_it += it
-        if res >= ASSEMBLY_TOL:
+        if not res < ASSEMBLY_TOL:  # (a NaN residual is not closed either)
             best_res = min(best_res, res)
             continue
         modes = compute_assembly_modes(robot, cand)
@@ -245,6 +251,17 @@ def _solve_block(robot: HybridRobot, lps, s: np.ndarray, u: np.ndarray) -> tuple
     rng = closable_stroke_range(robot, worst, s) if len(lps) == 1 else None
     raise LoopClosureError(worst.name, float(best_res), u, rng,
                            detail=f"damped Newton from {starts} starts")
+
+
+def _check_guess(robot: HybridRobot, guess) -> np.ndarray:
+    """The guess as a fresh (nq,) float array, or ValueError naming it."""
+    g = np.array(guess, dtype=float)
+    if g.shape != (robot.nq,):
+        raise ValueError(f"guess has shape {g.shape}; expected ({robot.nq},), a configuration "
+                         "in Pinocchio's q order")
+    if not np.all(np.isfinite(g)):
+        raise ValueError(f"guess has non-finite entries: {g.tolist()}")
+    return g
 
 
 def solve_assembly(robot: HybridRobot, u: np.ndarray, guess: np.ndarray | None = None,
@@ -269,7 +286,7 @@ def solve_assembly(robot: HybridRobot, u: np.ndarray, guess: np.ndarray | None =
         raise ValueError(f"u has shape {u.shape}; expected ({robot.n_u},) for {robot.u_names}")
     if not np.all(np.isfinite(u)):
         raise ValueError(f"u has non-finite entries: {u.tolist()}")
-    s = pin.neutral(robot.model) if guess is None else np.array(guess, dtype=float)
+    s = pin.neutral(robot.model) if guess is None else _check_guess(robot, guess)
     s[robot.u_idx] = u
     iters = 0
     if robot.loops:
@@ -307,6 +324,11 @@ def solve_assembly_trajectory(robot: HybridRobot, U: np.ndarray,
     ``progress``, if given, is called with the sample index.
     """
     U = np.atleast_2d(np.asarray(U, dtype=float))
+    if U.ndim != 2 or U.shape[1] != robot.n_u:
+        raise ValueError(f"U has shape {U.shape}; expected (N, {robot.n_u}) for "
+                         f"{list(robot.u_names)}")
+    if guess is not None:
+        guess = _check_guess(robot, guess)
     out = np.empty((U.shape[0], robot.nq))
     if not robot.loops:
         for k, u in enumerate(U):

@@ -408,10 +408,25 @@ class HybridRobot:
                                         np.asarray(u0, float), **kwargs).u
 
     def velocity(self, s: np.ndarray, du: np.ndarray) -> np.ndarray:
-        """ṡ = R u̇ (paper Eq. 15 with the Lemma), in configuration order."""
-        from hybrid_pin.closures import compute_velocity
+        """ṡ = R u̇ (paper Eq. 15 with the Lemma), in configuration order.
 
-        return compute_velocity(self, s, np.asarray(du, float))
+        Raises:
+            ValueError: s or du of the wrong shape or with NaN/inf entries.
+            NotAssembledError: s violates a closure by more than 1e-9 (naming the loop).
+            SingularConfigurationError: a loop is at a dead centre.
+        """
+        from hybrid_pin.closures import compute_residual, compute_velocity
+        from hybrid_pin.reduction import _check_assembled
+
+        s_arr, du_arr = np.asarray(s, dtype=float), np.asarray(du, dtype=float)
+        for name, arr, size in (("s", s_arr, self.nq), ("du", du_arr, self.n_u)):
+            if arr.shape != (size,):
+                raise ValueError(f"{name} has shape {arr.shape}; expected ({size},)")
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"{name} has non-finite entries: {arr.tolist()}")
+        if self.loops:
+            _check_assembled(self, compute_residual(self, s_arr))
+        return compute_velocity(self, s_arr, du_arr)
 
     def acceleration(self, s: np.ndarray, ds: np.ndarray, ddu: np.ndarray) -> np.ndarray:
         """s̈ = R ü + Ṙ u̇ (paper Eq. 15) at an assembled state with ṡ = R u̇."""

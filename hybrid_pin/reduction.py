@@ -175,6 +175,9 @@ def _symmetrize_upper(src: np.ndarray, out: np.ndarray) -> np.ndarray:
     return out
 
 
+#: most RK4 steps :meth:`ReducedDynamics.simulate` accepts (t_end / dt)
+MAX_SIM_STEPS = 1e7
+
 #: largest closure residual [m, rad] of a state given to the dynamics (assembled states have
 #: below ASSEMBLY_TOL = 1e-12; this leaves room for states assembled by other tools)
 STATE_TOL = 1e-9
@@ -312,11 +315,32 @@ class ReducedDynamics:
         return jz
 
     def _check_u(self, name: str, value, length: int) -> np.ndarray:
-        arr = np.asarray(value, dtype=float)
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{name} is not a numeric array: {value!r}") from exc
         if arr.shape != (length,):
             raise ValueError(f"{name} has shape {arr.shape}; expected ({length},) for "
                              f"{list(self.robot.u_names) if length == self.n else 'nq'}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name} has non-finite entries: {arr.tolist()}")
         return arr
+
+    @staticmethod
+    def _check_batch(**arrays: np.ndarray) -> None:
+        """ValueError naming the array and the first sample with a NaN or inf."""
+        for name, arr in arrays.items():
+            bad = ~np.all(np.isfinite(arr), axis=1)
+            if bad.any():
+                k = int(np.argmax(bad))
+                raise ValueError(f"{name} has non-finite entries at sample {k}: {arr[k].tolist()}")
+
+    @staticmethod
+    def _finite_result(name: str, value: np.ndarray, inputs: str) -> np.ndarray:
+        if not np.all(np.isfinite(value)):
+            raise HybridPinError(f"{name} is not finite ({value.tolist()}) for {inputs}: the "
+                                 "inputs are too large for double precision")
+        return value
 
     # ------------------------------------------------------------------ Eq. (17)
     def compute_terms(self, s: np.ndarray, ds: np.ndarray) -> MinimalTerms:
@@ -359,8 +383,10 @@ class ReducedDynamics:
         ddu = self._check_u("ddu", ddu, self.n)
         s = self.robot.assemble(u, guess)
         self._lift(s, du, ddu)
-        tau_u = compute_projected_inverse_dynamics(self.model, self.data, s, self.ws.ds,
-                                                   self.ws.dds, self.ws.R)
+        tau_u = self._finite_result(
+            "tau_u", compute_projected_inverse_dynamics(self.model, self.data, s, self.ws.ds,
+                                                        self.ws.dds, self.ws.R),
+            f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
         return InverseDynamicsResult(tau_u=tau_u, s=s, ds=self.ws.ds.copy(),
                                      dds=self.ws.dds.copy())
 
@@ -377,10 +403,18 @@ class ReducedDynamics:
         Returns:
             (tau, S): (N, n) actuator forces and (N, nq) assembled configurations.
         """
+        tau, S = self._inverse_dynamics_trajectory(U, dU, ddU, progress)
+        return self._finite_result("tau_u", tau, "this trajectory"), S
+
+    def _inverse_dynamics_trajectory(self, U, dU, ddU,
+                                     progress: Callable[[int], None] | None = None
+                                     ) -> tuple[np.ndarray, np.ndarray]:
+        """Body of :meth:`inverse_dynamics_trajectory`."""
         U, dU, ddU = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (U, dU, ddU))
         if not (U.shape == dU.shape == ddU.shape) or U.shape[1] != self.n:
             raise ValueError(f"U, dU, ddU have shapes {U.shape}, {dU.shape}, {ddU.shape}; "
                              f"expected (N, {self.n}) each")
+        self._check_batch(U=U, dU=dU, ddU=ddU)
         robot = self.robot
         if not robot.loops:
             tau = np.empty_like(U)
@@ -406,7 +440,9 @@ class ReducedDynamics:
             s, ds: (nq,) assembled state, ṡ = R u̇.
             tau_u: (n,) actuator forces [N·m, N].
         """
-        return self._forward(self.compute_terms(s, ds), self._check_u("tau_u", tau_u, self.n))
+        tau_u = self._check_u("tau_u", tau_u, self.n)
+        return self._finite_result("ddu", self._forward(self.compute_terms(s, ds), tau_u),
+                                   f"|ds| = {np.abs(ds).max():.3g}, tau_u = {tau_u.tolist()}")
 
     def forward_dynamics_trajectory(self, S, dS, TAU) -> np.ndarray:
         """ü at many assembled states at once (a trajectory or any set of states).
@@ -424,10 +460,16 @@ class ReducedDynamics:
             NotAssembledError, SingularConfigurationError: as :meth:`forward_dynamics`, naming
                 the loop (and the state).
         """
+        return self._finite_result("ddu", self._forward_dynamics_trajectory(S, dS, TAU),
+                                   "these states and forces")
+
+    def _forward_dynamics_trajectory(self, S, dS, TAU) -> np.ndarray:
+        """Body of :meth:`forward_dynamics_trajectory`."""
         S, dS, TAU = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (S, dS, TAU))
         if not (S.shape == dS.shape and S.shape[1] == self.nq and TAU.shape == (len(S), self.n)):
             raise ValueError(f"S, dS, TAU have shapes {S.shape}, {dS.shape}, {TAU.shape}; "
                              f"expected (N, {self.nq}), (N, {self.nq}), (N, {self.n})")
+        self._check_batch(S=S, dS=dS, TAU=TAU)
         from hybrid_pin.batch import BATCH_MIN_SAMPLES, BatchKernel
 
         robot = self.robot
@@ -477,10 +519,19 @@ class ReducedDynamics:
         """
         u0 = self._check_u("u0", u0, self.n)
         du0 = self._check_u("du0", du0, self.n)
-        if not (t_end > 0 and dt > 0):
-            raise ValueError(f"t_end={t_end} and dt={dt} must be positive")
+        try:
+            t_end, dt = float(t_end), float(dt)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"t_end={t_end!r} and dt={dt!r} must be numbers [s]") from exc
+        if not (np.isfinite(t_end) and np.isfinite(dt) and t_end > 0 and dt > 0):
+            raise ValueError(f"t_end={t_end} and dt={dt} must be finite and positive")
+        if t_end / dt > MAX_SIM_STEPS:
+            raise ValueError(f"t_end / dt = {t_end / dt:.3g} steps; at most {MAX_SIM_STEPS:.0e}")
         if callable(tau_of_t):
-            tau_fn = tau_of_t
+            user_fn = tau_of_t
+
+            def tau_fn(t: float) -> np.ndarray:
+                return self._check_u(f"tau_of_t({t:.6g})", user_fn(t), self.n)
         else:
             tau_const = self._check_u("tau_of_t", tau_of_t, self.n).copy()
 
@@ -503,6 +554,10 @@ class ReducedDynamics:
 
         def stage(tk: float, x: np.ndarray, record: int | None = None) -> np.ndarray:
             """dx/dt for x = (u, u̇, W); records the diagnostics at step ``record``."""
+            if not np.all(np.isfinite(x)):
+                raise HybridPinError(f"the simulation diverged near t = {tk:.6g} s "
+                                     f"(u = {x[:n].tolist()}, du = {x[n:2 * n].tolist()}); "
+                                     "forces too large or dt too long")
             u, du = x[:n], x[n:2 * n]
             s = stepper.step(u) if stepper is not None else u.copy()
             terms = self._terms(s, du=du)
