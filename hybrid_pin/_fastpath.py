@@ -27,6 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_pin.closures import compute_loop_drift, compute_loop_rows
+from hybrid_pin.exceptions import HybridPinError
 
 if TYPE_CHECKING:
     from hybrid_pin.model import HybridRobot
@@ -220,8 +221,19 @@ class TrajectoryStepper:
         self.dzdu: np.ndarray | None = None
         self.jz_inv: np.ndarray | None = None
 
-    def step(self, u: np.ndarray) -> np.ndarray:
-        """The assembled configuration for u (raises the robust solver's typed errors)."""
+    def step(self, u: np.ndarray, sample: int | None = None) -> np.ndarray:
+        """The assembled configuration for u (raises the robust solver's typed errors; with
+        ``sample`` given, the error carries it as ``.sample`` and in a note)."""
+        try:
+            return self._step(u)
+        except (HybridPinError, ValueError) as exc:
+            if sample is not None and getattr(exc, "sample", None) is None:
+                setattr(exc, "sample", sample)  # noqa: B010 (not every error class has it)
+                if hasattr(exc, "add_note"):  # Python >= 3.11
+                    exc.add_note(f"at sample {sample} of the trajectory")
+            raise
+
+    def _step(self, u: np.ndarray) -> np.ndarray:
         from hybrid_pin.assembly import ASSEMBLY_TOL, solve_assembly
         from hybrid_pin.closures import SINGULAR_TOL, check_jz_conditioning
         from hybrid_pin.exceptions import AssemblyModeError

@@ -115,10 +115,13 @@ def closable_stroke_range(robot: HybridRobot, lp: LoopClosure, s: np.ndarray):
 
     For a loop whose predecessor side slides (a rod in a barrel pivoted at A) and whose successor
     turns about B, with A and B fixed relative to each other: the pin M stays at r = |M - B|
-    from B, so the pivot distance |A - M| lies in [|d - r|, d + r] with d = |A - B|.
+    from B, so the pivot distance |A - M| lies in [|d - r|, d + r] with d = |A - B|. With the
+    rod tip beyond the barrel pivot (|A - M| = offset + stroke > 0) that is the stroke range.
     """
     if lp.prismatic_pred is None:
         return None
+    s = np.array(s, dtype=float)
+    s[lp.prismatic_pred] = 0.0  # the offset |A - M| at zero stroke, whatever the stroke asked
     pin.framesForwardKinematics(robot.model, robot.data, s)
     data = robot.data
     a = data.oMi[lp.pivot_pred].translation
@@ -126,7 +129,7 @@ def closable_stroke_range(robot: HybridRobot, lp: LoopClosure, s: np.ndarray):
     m_s = data.oMf[lp.succ_frame].translation
     m_p = data.oMf[lp.pred_frame].translation
     d, r = np.linalg.norm(a - b), np.linalg.norm(m_s - b)
-    offset = np.linalg.norm(m_p - a) - s[lp.prismatic_pred]
+    offset = np.linalg.norm(m_p - a)
     jname = robot.model.names[_joint_of_q(robot, lp.prismatic_pred)]
     return (jname, float(abs(d - r) - offset), float(d + r - offset))
 
@@ -327,6 +330,10 @@ def solve_assembly_trajectory(robot: HybridRobot, U: np.ndarray,
     if U.ndim != 2 or U.shape[1] != robot.n_u:
         raise ValueError(f"U has shape {U.shape}; expected (N, {robot.n_u}) for "
                          f"{list(robot.u_names)}")
+    bad = ~np.all(np.isfinite(U), axis=1)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise ValueError(f"U has non-finite entries at sample {k}: {U[k].tolist()}")
     if guess is not None:
         guess = _check_guess(robot, guess)
     out = np.empty((U.shape[0], robot.nq))
@@ -344,7 +351,7 @@ def solve_assembly_trajectory(robot: HybridRobot, U: np.ndarray,
         return S
     stepper = TrajectoryStepper(robot, guess)
     for k, u in enumerate(U):
-        out[k] = stepper.step(u)
+        out[k] = stepper.step(u, k)
         if progress is not None:
             progress(k)
     return out

@@ -410,7 +410,7 @@ class BatchKernel:
         node_arr = np.unique(np.concatenate([[0], np.nonzero(np.diff(level))[0] + 1, [n - 1]]))
         stepper = TrajectoryStepper(self.robot)
         for k in node_arr:
-            S[k] = stepper.step(U[k])
+            S[k] = stepper.step(U[k], int(k))
         S[:, self.u_idx] = U
         if len(node_arr) == n:
             return S
@@ -460,7 +460,7 @@ class BatchKernel:
                 if k > 0 and not np.isnan(S[k - 1, 0]):
                     stepper = TrajectoryStepper(self.robot, S[k - 1])
                     stepper.step(U[k - 1])  # closed already: sets dz/du at sample k - 1
-                    S[k] = stepper.step(U[k])
+                    S[k] = stepper.step(U[k], k)
                 else:
                     S[k] = solve_assembly(self.robot, U[k]).s
             kin = None

@@ -115,7 +115,8 @@ class LoopClosureError(HybridPinError, RuntimeError):
         msg = f"loop {loop!r} cannot close: residual {residual:.3e} reached at u={u_txt}"
         if closable_range is not None:
             j, lo, hi = closable_range
-            msg += f"; joint {j!r} closes only for a stroke in [{lo:.6g}, {hi:.6g}] m"
+            msg += (f"; joint {j!r} closes for a stroke in [{lo:.6g}, {hi:.6g}] m (rod tip "
+                    "beyond the barrel pivot)")
         if detail:
             msg += f" ({detail})"
         super().__init__(msg)

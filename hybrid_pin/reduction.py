@@ -661,7 +661,7 @@ def _inverse_dynamics_batch(rd: ReducedDynamics, U: np.ndarray, dU: np.ndarray, 
     dds = np.zeros(rd.nq)
     model, data = rd.model, rd.data
     for k in range(n_samples):
-        s = stepper.step(U[k])
+        s = stepper.step(U[k], k)
         dzdu, jz_inv = stepper.dzdu, stepper.jz_inv
         assert dzdu is not None and jz_inv is not None  # set by every step
         ds[u_idx] = dU[k]

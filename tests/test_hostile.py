@@ -67,6 +67,32 @@ def test_hostile_inputs_raise_named_errors(arm_a):
         print("ok:", label)
 
 
+def test_trajectory_errors_name_the_sample():
+    """A stroke beyond the closable range from sample 50 on (batch path) and from sample 5
+    (per-sample path): the LoopClosureError carries the sample; NaN in U is named with its
+    sample; the closable range reported does not depend on the stroke asked for."""
+    robot = robot_by_name("A_cylinder")
+    ranges = set()
+    for n in (10, 100):
+        U = np.tile([0.1, 0.1, 0.2], (n, 1))
+        U[n // 2:, 1] = 0.6
+        with pytest.raises(hybrid_pin.LoopClosureError, match="cyl") as err:
+            robot.assemble_trajectory(U)
+        assert err.value.sample == n // 2
+        ranges.add(err.value.closable_range)
+        U[n // 2:, 1] = 0.1
+        U[3, 2] = NAN
+        with pytest.raises(ValueError, match="U has non-finite entries at sample 3"):
+            robot.assemble_trajectory(U)
+    for stroke in (1e6, -1e6, 1e17):
+        with pytest.raises(hybrid_pin.LoopClosureError) as err:
+            robot.assemble([0.1, stroke, 0.2])
+        ranges.add(err.value.closable_range)
+    lows, highs = [r[1] for r in ranges], [r[2] for r in ranges]
+    assert {r[0] for r in ranges} == {"qk2"}
+    assert max(lows) - min(lows) < 1e-12 and max(highs) - min(highs) < 1e-12, ranges
+
+
 @pytest.mark.parametrize("q2", [0.0, 1e-9, 2 * np.pi])
 def test_cold_assembly_at_a_dead_centre_names_the_loop(q2):
     """Arm B's parallelogram exactly flat, from the neutral configuration: the damped Newton
