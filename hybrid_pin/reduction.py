@@ -336,9 +336,10 @@ class ReducedDynamics:
                 raise ValueError(f"{name} has non-finite entries at sample {k}: {arr[k].tolist()}")
 
     @staticmethod
-    def _finite_result(name: str, value: np.ndarray, inputs: str) -> np.ndarray:
-        if not np.all(np.isfinite(value)):
-            raise HybridPinError(f"{name} is not finite ({value.tolist()}) for {inputs}: the "
+    def _finite_result(name: str, value: np.ndarray, inputs: Callable[[], str]) -> np.ndarray:
+        """``value``, or HybridPinError when it is not finite (``inputs()`` describes them)."""
+        if not np.isfinite(value).all():
+            raise HybridPinError(f"{name} is not finite ({value.tolist()}) for {inputs()}: the "
                                  "inputs are too large for double precision")
         return value
 
@@ -386,7 +387,7 @@ class ReducedDynamics:
         tau_u = self._finite_result(
             "tau_u", compute_projected_inverse_dynamics(self.model, self.data, s, self.ws.ds,
                                                         self.ws.dds, self.ws.R),
-            f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
+            lambda: f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
         return InverseDynamicsResult(tau_u=tau_u, s=s, ds=self.ws.ds.copy(),
                                      dds=self.ws.dds.copy())
 
@@ -404,7 +405,7 @@ class ReducedDynamics:
             (tau, S): (N, n) actuator forces and (N, nq) assembled configurations.
         """
         tau, S = self._inverse_dynamics_trajectory(U, dU, ddU, progress)
-        return self._finite_result("tau_u", tau, "this trajectory"), S
+        return self._finite_result("tau_u", tau, lambda: "this trajectory"), S
 
     def _inverse_dynamics_trajectory(self, U, dU, ddU,
                                      progress: Callable[[int], None] | None = None
@@ -442,7 +443,8 @@ class ReducedDynamics:
         """
         tau_u = self._check_u("tau_u", tau_u, self.n)
         return self._finite_result("ddu", self._forward(self.compute_terms(s, ds), tau_u),
-                                   f"|ds| = {np.abs(ds).max():.3g}, tau_u = {tau_u.tolist()}")
+                                   lambda: f"|ds| = {np.abs(ds).max():.3g}, "
+                                           f"tau_u = {tau_u.tolist()}")
 
     def forward_dynamics_trajectory(self, S, dS, TAU) -> np.ndarray:
         """ü at many assembled states at once (a trajectory or any set of states).
@@ -461,7 +463,7 @@ class ReducedDynamics:
                 the loop (and the state).
         """
         return self._finite_result("ddu", self._forward_dynamics_trajectory(S, dS, TAU),
-                                   "these states and forces")
+                                   lambda: "these states and forces")
 
     def _forward_dynamics_trajectory(self, S, dS, TAU) -> np.ndarray:
         """Body of :meth:`forward_dynamics_trajectory`."""
