@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
+from hybrid_pin._validate import vector_text
 from hybrid_pin.closures import compute_loop_drift, compute_loop_rows
 from hybrid_pin.exceptions import HybridPinError
 
@@ -204,10 +205,6 @@ class LoopKernel:
         return None
 
 
-def _fmt(u: np.ndarray) -> str:
-    return "[" + ", ".join(f"{float(v):.6g}" for v in u) + "]"
-
-
 class TrajectoryStepper:
     """Assembles the samples of a trajectory one after the other (predictor + quick Newton,
     robust fallback) and keeps, for the current sample, J_z⁻¹ and dz/du = -J_z⁻¹ J_u."""
@@ -253,7 +250,8 @@ class TrajectoryStepper:
                 loop, wanted, got = kern.flipped
                 raise AssemblyModeError(
                     loop, wanted, got,
-                    f"continuing the motion from u = {_fmt(self.prev_u)} to u = {_fmt(u)}: it "
+                    f"continuing the motion from u = {vector_text(self.prev_u)} to u = "
+                    f"{vector_text(u)}: it "
                     "passes a dead centre of this loop, or the samples are too far apart")
         if s is None:
             s = solve_assembly(robot, u, self.prev).s

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
+from hybrid_pin._validate import finite_rows, vector
 from hybrid_pin.closures import (
     LWA,
     check_jz_conditioning,
@@ -258,13 +259,8 @@ def _solve_block(robot: HybridRobot, lps, s: np.ndarray, u: np.ndarray) -> tuple
 
 def _check_guess(robot: HybridRobot, guess) -> np.ndarray:
     """The guess as a fresh (nq,) float array, or ValueError naming it."""
-    g = np.array(guess, dtype=float)
-    if g.shape != (robot.nq,):
-        raise ValueError(f"guess has shape {g.shape}; expected ({robot.nq},), a configuration "
-                         "in Pinocchio's q order")
-    if not np.all(np.isfinite(g)):
-        raise ValueError(f"guess has non-finite entries: {g.tolist()}")
-    return g
+    return vector("guess", guess, robot.nq, ", a configuration in Pinocchio's q order",
+                  copy=True)
 
 
 def solve_assembly(robot: HybridRobot, u: np.ndarray, guess: np.ndarray | None = None,
@@ -284,11 +280,7 @@ def solve_assembly(robot: HybridRobot, u: np.ndarray, guess: np.ndarray | None =
         AssemblyModeError: a loop only closes in the other branch near this state.
         SingularConfigurationError: J_z is singular at the closed state (naming the loop).
     """
-    u = np.asarray(u, dtype=float)
-    if u.shape != (robot.n_u,):
-        raise ValueError(f"u has shape {u.shape}; expected ({robot.n_u},) for {robot.u_names}")
-    if not np.all(np.isfinite(u)):
-        raise ValueError(f"u has non-finite entries: {u.tolist()}")
+    u = vector("u", u, robot.n_u, f" for {robot.u_names}")
     s = pin.neutral(robot.model) if guess is None else _check_guess(robot, guess)
     s[robot.u_idx] = u
     iters = 0
@@ -304,9 +296,7 @@ def solve_assembly(robot: HybridRobot, u: np.ndarray, guess: np.ndarray | None =
     res = compute_residual(robot, s)
     resmax = float(np.max(np.abs(res))) if res.size else 0.0
     if resmax >= ASSEMBLY_TOL:  # cannot happen if the blocks converged; guard anyway
-        k = int(np.argmax(np.abs(res)))
-        lp = next(lp for lp in robot.loops if lp.row_slice.start <= k < lp.row_slice.stop)
-        raise LoopClosureError(lp.name, resmax, u)
+        raise LoopClosureError(robot.loop_at_row(int(np.argmax(np.abs(res)))).name, resmax, u)
     modes = compute_assembly_modes(robot, s)
     sigma = np.nan
     if check_conditioning and robot.loops:
@@ -330,10 +320,7 @@ def solve_assembly_trajectory(robot: HybridRobot, U: np.ndarray,
     if U.ndim != 2 or U.shape[1] != robot.n_u:
         raise ValueError(f"U has shape {U.shape}; expected (N, {robot.n_u}) for "
                          f"{list(robot.u_names)}")
-    bad = ~np.all(np.isfinite(U), axis=1)
-    if bad.any():
-        k = int(np.argmax(bad))
-        raise ValueError(f"U has non-finite entries at sample {k}: {U[k].tolist()}")
+    finite_rows(U=U)
     if guess is not None:
         guess = _check_guess(robot, guess)
     out = np.empty((U.shape[0], robot.nq))

@@ -304,15 +304,14 @@ class BatchKernel:
             out[:, k] = np.where(np.abs(val) < 1e-12, 0, np.sign(val)).astype(int)
         return out
 
-    def drift(self, Q: np.ndarray, dQ: np.ndarray, kin=None, vel=None) -> np.ndarray:
+    def drift(self, Q: np.ndarray, dQ: np.ndarray, kin=None) -> np.ndarray:
         """γ = J̇ṡ (N, nc) at assembled states with J ṡ = 0: the relative classical
         acceleration of the two copies of each cut point (s̈ = 0). The joints below the loop's
         common ancestor move both copies alike and drop out, so the sums run over the cycle.
-        ``kin`` (from :meth:`forward`) and ``vel`` (from :meth:`velocities`) are reused when
-        given."""
+        ``kin`` (from :meth:`forward`) is reused when given."""
         kin = self.forward(Q) if kin is None else kin
         R, o, ax = kin
-        w, v = self.velocities(kin, dQ) if vel is None else vel
+        w, v = self.velocities(kin, dQ)
         n = Q.shape[0]
         g = np.empty((n, self.nc))
         for k, lp in enumerate(self.loops):
@@ -563,10 +562,10 @@ class BatchKernel:
         from hybrid_pin.exceptions import SingularConfigurationError
         from hybrid_pin.reduction import (
             STATE_TOL,
-            VELOCITY_TOL,
             _check_assembled,
             _check_velocity,
             _not_positive_definite,
+            velocity_tol,
         )
 
         u_idx, z_idx = self.u_idx, self.z_idx
@@ -584,7 +583,7 @@ class BatchKernel:
             vres = self.jac_times(blocks, dSc)
             flags = (~(np.max(np.abs(f), axis=1) <= STATE_TOL) | np.any(sig < SINGULAR_TOL, 0)
                      | ~(np.max(np.abs(vres), axis=1)
-                         <= VELOCITY_TOL * np.maximum(1.0, np.max(np.abs(dSc), axis=1))))
+                         <= velocity_tol(np.max(np.abs(dSc), axis=1))))
             for i in np.nonzero(flags)[0][:1]:
                 _check_assembled(self.robot, f[i], sl.start + int(i))
                 k = int(np.argmin(sig[:, i]))

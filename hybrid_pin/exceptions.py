@@ -111,8 +111,9 @@ class LoopClosureError(HybridPinError, RuntimeError):
         self.residual = residual
         self.u = u
         self.closable_range = closable_range
-        u_txt = "[" + ", ".join(f"{float(v):.6g}" for v in u) + "]"
-        msg = f"loop {loop!r} cannot close: residual {residual:.3e} reached at u={u_txt}"
+        from hybrid_pin._validate import vector_text
+
+        msg = f"loop {loop!r} cannot close: residual {residual:.3e} reached at u={vector_text(u)}"
         if closable_range is not None:
             j, lo, hi = closable_range
             msg += (f"; joint {j!r} closes for a stroke in [{lo:.6g}, {hi:.6g}] m (rod tip "
@@ -143,6 +144,10 @@ class SingularConfigurationError(HybridPinError, RuntimeError):
             f"{sigma_min:.3e} below {tolerance:.1e} (dead centre of the four-bar)"
         )
 
+    def at_sample(self, sample: int) -> SingularConfigurationError:
+        """The same error, for state ``sample`` of a batch."""
+        return SingularConfigurationError(self.loop, self.sigma_min, self.tolerance, sample)
+
 
 class _StateError(HybridPinError, ValueError):
     """A state given to a dynamics function is off the constraint manifold.
@@ -164,6 +169,10 @@ class _StateError(HybridPinError, ValueError):
         self.tolerance = tolerance
         self.sample = sample
         super().__init__(self._message("" if sample is None else f" (state {sample})"))
+
+    def at_sample(self, sample: int) -> _StateError:
+        """The same error, for state ``sample`` of a batch."""
+        return type(self)(self.loop, self.residual, self.tolerance, sample)
 
 
 class NotAssembledError(_StateError):

@@ -365,6 +365,10 @@ class HybridRobot:
             pin.buildModelFromUrdf(str(self.urdf_path))
 
     # numeric methods are bound from the kernels' modules (see closures.py, assembly.py)
+    def loop_at_row(self, row: int) -> LoopClosure:
+        """The loop whose closure rows include ``row`` (of f, J, λ)."""
+        return next(lp for lp in self.loops if lp.row_slice.start <= row < lp.row_slice.stop)
+
     def residual(self, s: np.ndarray) -> np.ndarray:
         """Stacked closure residuals f(s) (independent rows) [m, rad]; zero when assembled."""
         from hybrid_pin.closures import compute_residual
@@ -415,15 +419,11 @@ class HybridRobot:
             NotAssembledError: s violates a closure by more than 1e-9 (naming the loop).
             SingularConfigurationError: a loop is at a dead centre.
         """
+        from hybrid_pin._validate import vector
         from hybrid_pin.closures import compute_residual, compute_velocity
         from hybrid_pin.reduction import _check_assembled
 
-        s_arr, du_arr = np.asarray(s, dtype=float), np.asarray(du, dtype=float)
-        for name, arr, size in (("s", s_arr, self.nq), ("du", du_arr, self.n_u)):
-            if arr.shape != (size,):
-                raise ValueError(f"{name} has shape {arr.shape}; expected ({size},)")
-            if not np.all(np.isfinite(arr)):
-                raise ValueError(f"{name} has non-finite entries: {arr.tolist()}")
+        s_arr, du_arr = vector("s", s, self.nq), vector("du", du, self.n_u)
         if self.loops:
             _check_assembled(self, compute_residual(self, s_arr))
         return compute_velocity(self, s_arr, du_arr)

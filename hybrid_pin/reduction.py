@@ -49,6 +49,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
+from hybrid_pin._validate import finite_rows, vector
 from hybrid_pin.closures import (
     check_jz_conditioning,
     compute_residual,
@@ -183,12 +184,17 @@ MAX_SIM_STEPS = 1e7
 STATE_TOL = 1e-9
 
 
+def _worst_row(robot: HybridRobot, rows: np.ndarray) -> tuple[str, float]:
+    """(loop, |value|) of the largest entry of a vector over the closure rows (NaN ignored,
+    the first row when all are NaN)."""
+    k = int(np.nanargmax(np.abs(rows))) if np.isfinite(rows).any() else 0
+    return robot.loop_at_row(k).name, float(np.abs(rows[k]))
+
+
 def _check_assembled(robot: HybridRobot, f: np.ndarray, sample: int | None = None) -> None:
     """Raise :class:`NotAssembledError` naming the loop when max |f| > STATE_TOL."""
     if f.size and not float(np.max(np.abs(f))) <= STATE_TOL:
-        k = int(np.nanargmax(np.abs(f))) if np.isfinite(f).any() else 0
-        lp = next(lp for lp in robot.loops if lp.row_slice.start <= k < lp.row_slice.stop)
-        raise NotAssembledError(lp.name, float(np.abs(f[k])), STATE_TOL, sample)
+        raise NotAssembledError(*_worst_row(robot, f), STATE_TOL, sample)
 
 
 #: largest |J ṡ| accepted for a velocity given to the dynamics, relative to max(1, |ṡ|)
@@ -196,14 +202,18 @@ def _check_assembled(robot: HybridRobot, f: np.ndarray, sample: int | None = Non
 VELOCITY_TOL = 1e-9
 
 
+def velocity_tol(ds_absmax):
+    """The |J ṡ| accepted for a velocity whose largest entry is ``ds_absmax`` (or an array
+    of them, one per state)."""
+    return VELOCITY_TOL * np.maximum(1.0, ds_absmax)
+
+
 def _check_velocity(robot: HybridRobot, jds: np.ndarray, ds: np.ndarray,
                     sample: int | None = None) -> None:
     """Raise :class:`IncompatibleVelocityError` naming the loop when |J ṡ| is not round-off."""
-    tol = VELOCITY_TOL * max(1.0, float(np.max(np.abs(ds))) if ds.size else 1.0)
+    tol = float(velocity_tol(float(np.max(np.abs(ds))) if ds.size else 1.0))
     if jds.size and not float(np.max(np.abs(jds))) <= tol:
-        k = int(np.nanargmax(np.abs(jds))) if np.isfinite(jds).any() else 0
-        lp = next(lp for lp in robot.loops if lp.row_slice.start <= k < lp.row_slice.stop)
-        raise IncompatibleVelocityError(lp.name, float(np.abs(jds[k])), tol, sample)
+        raise IncompatibleVelocityError(*_worst_row(robot, jds), tol, sample)
 
 
 def _not_positive_definite(m_bar: np.ndarray, sample: int | None = None) -> HybridPinError:
@@ -315,25 +325,8 @@ class ReducedDynamics:
         return jz
 
     def _check_u(self, name: str, value, length: int) -> np.ndarray:
-        try:
-            arr = np.asarray(value, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{name} is not a numeric array: {value!r}") from exc
-        if arr.shape != (length,):
-            raise ValueError(f"{name} has shape {arr.shape}; expected ({length},) for "
-                             f"{list(self.robot.u_names) if length == self.n else 'nq'}")
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{name} has non-finite entries: {arr.tolist()}")
-        return arr
-
-    @staticmethod
-    def _check_batch(**arrays: np.ndarray) -> None:
-        """ValueError naming the array and the first sample with a NaN or inf."""
-        for name, arr in arrays.items():
-            bad = ~np.all(np.isfinite(arr), axis=1)
-            if bad.any():
-                k = int(np.argmax(bad))
-                raise ValueError(f"{name} has non-finite entries at sample {k}: {arr[k].tolist()}")
+        return vector(name, value, length,
+                      f" for {list(self.robot.u_names) if length == self.n else 'nq'}")
 
     @staticmethod
     def _finite_result(name: str, value: np.ndarray, inputs: Callable[[], str]) -> np.ndarray:
@@ -415,7 +408,7 @@ class ReducedDynamics:
         if not (U.shape == dU.shape == ddU.shape) or U.shape[1] != self.n:
             raise ValueError(f"U, dU, ddU have shapes {U.shape}, {dU.shape}, {ddU.shape}; "
                              f"expected (N, {self.n}) each")
-        self._check_batch(U=U, dU=dU, ddU=ddU)
+        finite_rows(U=U, dU=dU, ddU=ddU)
         robot = self.robot
         if not robot.loops:
             tau = np.empty_like(U)
@@ -471,7 +464,7 @@ class ReducedDynamics:
         if not (S.shape == dS.shape and S.shape[1] == self.nq and TAU.shape == (len(S), self.n)):
             raise ValueError(f"S, dS, TAU have shapes {S.shape}, {dS.shape}, {TAU.shape}; "
                              f"expected (N, {self.nq}), (N, {self.nq}), (N, {self.n})")
-        self._check_batch(S=S, dS=dS, TAU=TAU)
+        finite_rows(S=S, dS=dS, TAU=TAU)
         from hybrid_pin.batch import BATCH_MIN_SAMPLES, BatchKernel
 
         robot = self.robot
@@ -481,14 +474,9 @@ class ReducedDynamics:
         for k in range(S.shape[0]):
             try:
                 out[k] = self.forward_dynamics(S[k], dS[k], TAU[k])
-            except NotAssembledError as exc:
-                raise NotAssembledError(exc.loop, exc.residual, exc.tolerance, k) from None
-            except IncompatibleVelocityError as exc:
-                raise IncompatibleVelocityError(exc.loop, exc.residual, exc.tolerance,
-                                                k) from None
-            except SingularConfigurationError as exc:
-                raise SingularConfigurationError(exc.loop, exc.sigma_min, exc.tolerance,
-                                                 k) from None
+            except (NotAssembledError, IncompatibleVelocityError,
+                    SingularConfigurationError) as exc:
+                raise exc.at_sample(k) from None
         return out
 
     @staticmethod
@@ -564,7 +552,7 @@ class ReducedDynamics:
             s = stepper.step(u) if stepper is not None else u.copy()
             terms = self._terms(s, du=du)
             ds = self.ws.ds.copy()
-            tau = np.asarray(tau_fn(tk), dtype=float)
+            tau = tau_fn(tk)  # checked (n,) float array
             ddu = self._forward(terms, tau)
             if record is not None:
                 U[record], dU[record], S[record] = u, du, s

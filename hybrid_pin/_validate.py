@@ -1,0 +1,40 @@
+"""Input checks of the public API: shapes and finiteness, with the offending name in the error.
+
+The library never returns NaN for NaN input: every entry point checks its arrays here first.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = ["vector", "finite_rows", "vector_text"]
+
+
+def vector(name: str, value: Any, size: int, what: str = "", copy: bool = False) -> np.ndarray:
+    """``value`` as a (size,) float array (a fresh one with ``copy``), or ValueError naming it;
+    ``what`` follows the expected shape in the message (e.g. " for ['q1', 'q2']")."""
+    try:
+        arr = np.array(value, dtype=float) if copy else np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} is not a numeric array: {value!r}") from exc
+    if arr.shape != (size,):
+        raise ValueError(f"{name} has shape {arr.shape}; expected ({size},){what}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} has non-finite entries: {arr.tolist()}")
+    return arr
+
+
+def finite_rows(**arrays: np.ndarray) -> None:
+    """ValueError naming the (N, k) array and its first sample with a NaN or inf."""
+    for name, arr in arrays.items():
+        bad = ~np.all(np.isfinite(arr), axis=1)
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise ValueError(f"{name} has non-finite entries at sample {k}: {arr[k].tolist()}")
+
+
+def vector_text(v: Any) -> str:
+    """``[0, 0.25, -1.5]``: plain numbers for messages (not ``np.float64(...)``)."""
+    return "[" + ", ".join(f"{float(x):.6g}" for x in v) + "]"
