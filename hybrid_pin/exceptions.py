@@ -29,6 +29,7 @@ __all__ = [
     "SolverBudgetError",
     "OutputFileError",
     "JointLimitError",
+    "StudyError",
     "short_repr",
 ]
 
@@ -344,3 +345,13 @@ class JointLimitError(HybridPinError, ValueError):
         side = "below its lower" if self.value < lo else "above its upper"
         super().__init__(f"actuated joint {joint!r} leaves its limits{where}: value "
                          f"{self.value:.6g} is {side} limit (limits [{lo:.6g}, {hi:.6g}])")
+
+
+class StudyError(SpecError):
+    """A field of a design-study file (``hybrid-pin study``) has a bad value: a parameter path
+    that names no field of the base description, an unknown metric or sampling, a range
+    without a count on a grid. Raised before any candidate is evaluated.
+
+    Attributes: as :class:`SpecError` (``field`` is the path in the study file, e.g.
+    ``parameters[0].path``).
+    """

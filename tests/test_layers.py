@@ -63,6 +63,7 @@ LAYERS: dict[str, int] = {
     "designer": 15,
     "symbolic": 15,
     "visualization": 16,
+    "study": 16,  # design studies: candidates built from a description, evaluated on statics/workspace
     "mjcf": 16,  # MJCF export of a robot (like the visualization, an output of the facade)
     "paper": 17,
     "examples": 18,

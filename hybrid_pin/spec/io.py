@@ -25,7 +25,7 @@ from hybrid_pin.spec.limits import MAX_FILE_BYTES, MAX_NUMBER_CHARS, MAX_YAML_DE
 from hybrid_pin.spec.parse import spec_from_dict
 from hybrid_pin.spec.types import ArmSpec
 
-__all__ = ["load_spec", "load_yaml_bounded"]
+__all__ = ["load_spec", "load_yaml_bounded", "read_yaml_file"]
 
 
 class _YamlLimit(Exception):
@@ -176,9 +176,18 @@ def load_spec(path: str | Path) -> ArmSpec:
         SpecError: (or a subclass) naming the first bad field.
     """
     path = Path(path)
+    return spec_from_dict(read_yaml_file(path), source=str(path))
+
+
+def read_yaml_file(path: str | Path) -> Any:
+    """Read a YAML file bounded (size, UTF-8) and parse it with the bounded safe loader
+    (:func:`load_yaml_bounded`): the raw document, not validated (a study file, say).
+
+    Raises:
+        InputLimitError, SpecError: as :func:`load_spec` for the file and its YAML.
+    """
+    path = Path(path)
     source = str(path)
-    text = _decode(_read_bounded(path), source)
-    data = load_yaml_bounded(text, source)
-    return spec_from_dict(data, source=source)
+    return load_yaml_bounded(_decode(_read_bounded(path), source), source)
 
 

@@ -1,0 +1,20 @@
+"""Design studies: sweep parameters of an arm description and record metrics per candidate.
+
+:func:`load_study` reads and validates a study file (:mod:`hybrid_pin.study.spec`),
+:func:`candidates` samples it (:mod:`hybrid_pin.study.sampling`), :func:`evaluate_candidate`
+builds and evaluates one candidate (:mod:`hybrid_pin.study.evaluate`).
+"""
+
+from hybrid_pin.study.evaluate import build_candidate, evaluate_candidate, evaluate_chunk
+from hybrid_pin.study.spec import (
+    METRICS,
+    Candidate,
+    Study,
+    candidate_key,
+    candidates,
+    load_study,
+    study_from_dict,
+)
+
+__all__ = ["METRICS", "Candidate", "Study", "build_candidate", "candidate_key", "candidates",
+           "evaluate_candidate", "evaluate_chunk", "load_study", "study_from_dict"]

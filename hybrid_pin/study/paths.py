@@ -1,0 +1,154 @@
+"""Parameter paths into an arm description: ``loops[boom_cyl].lk1.joint.origin.xyz[0]``.
+
+A path is a chain of keys separated by dots, each key optionally followed by selectors in
+brackets: ``[3]`` is an index into a list, ``[boom_cyl]`` the element of a list of mappings
+whose ``name`` is ``boom_cyl`` (links, loops). The path must end at a number (not a boolean) of
+the base description: a design study changes values the designer wrote, it does not add
+fields, so a typo (``orgin``) is an error before any work rather than a silently ignored key.
+
+The description is copied as plain data (:func:`plain_copy`: dicts, lists, strings, numbers)
+before a value is set: YAML aliases become separate copies, so setting one field never changes
+another that shared its anchor, and the base is never modified.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from typing import Any
+
+from hybrid_pin.exceptions import StudyError
+
+__all__ = ["PathStep", "parse_path", "resolve_path", "set_path", "plain_copy"]
+
+#: a key of a mapping (the description's field names)
+_KEY = r"[A-Za-z_][A-Za-z0-9_\-]*"
+#: one segment: a key and its selectors, e.g. ``loops[boom_cyl]`` or ``xyz[0]``
+_SEGMENT = re.compile(rf"({_KEY})((?:\[[^\[\]]+\])*)$")
+_SELECTOR = re.compile(r"\[([^\[\]]+)\]")
+#: longest path accepted [characters]
+MAX_PATH_CHARS = 512
+
+
+@dataclass(frozen=True)
+class PathStep:
+    """One step of a path: a mapping key (``key``), a list index (``index``) or the list
+    element named ``name``."""
+
+    key: str | None = None
+    index: int | None = None
+    name: str | None = None
+
+    def text(self) -> str:
+        if self.key is not None:
+            return self.key
+        return f"[{self.index}]" if self.index is not None else f"[{self.name}]"
+
+
+def parse_path(path: Any, field: str) -> tuple[PathStep, ...]:
+    """The steps of ``path``.
+
+    Raises:
+        StudyError: not a string of the grammar above (naming ``field``).
+    """
+    expected = ("a path such as loops[boom_cyl].lk1.joint.origin.xyz[0] (keys separated by "
+                "dots, [index] or [name] selectors)")
+    if not isinstance(path, str) or not path or len(path) > MAX_PATH_CHARS:
+        raise StudyError(field, path, expected)
+    steps: list[PathStep] = []
+    for segment in path.split("."):
+        m = _SEGMENT.match(segment)
+        if m is None:
+            raise StudyError(field, path, expected + f" (bad segment {segment!r})")
+        steps.append(PathStep(key=m.group(1)))
+        for sel in _SELECTOR.findall(m.group(2)):
+            sel = sel.strip()
+            if re.fullmatch(r"-?\d+", sel):
+                steps.append(PathStep(index=int(sel)))
+            else:
+                steps.append(PathStep(name=sel))
+    return tuple(steps)
+
+
+def _step_into(node: Any, step: PathStep, done: str, path: str, field: str) -> Any:
+    """The child of ``node`` that ``step`` names (errors name the part of the path that
+    failed and what was there)."""
+    where = done or "the description"
+    if step.key is not None:
+        if not isinstance(node, dict):
+            raise StudyError(field, path, f"a path through mappings: {where} is a "
+                             f"{type(node).__name__}, it has no field {step.key!r}")
+        if step.key not in node:
+            raise StudyError(field, path, f"a field of the base description: {where} has no "
+                             f"field {step.key!r} (it has {sorted(map(str, node))})")
+        return node[step.key]
+    if not isinstance(node, list):
+        raise StudyError(field, path, f"a list before {step.text()}: {where} is a "
+                         f"{type(node).__name__}")
+    if step.index is not None:
+        if not -len(node) <= step.index < len(node):
+            raise StudyError(field, path, f"an index into {where}, which has {len(node)} "
+                             f"items")
+        return node[step.index]
+    names = [item.get("name") for item in node if isinstance(item, dict)]
+    hits = [item for item in node if isinstance(item, dict) and item.get("name") == step.name]
+    if len(hits) != 1:
+        found = "no element" if not hits else f"{len(hits)} elements"
+        raise StudyError(field, path, f"the name of one element of {where}: {found} named "
+                         f"{step.name!r} (names: {[n for n in names if n is not None]})")
+    return hits[0]
+
+
+def resolve_path(data: Any, steps: tuple[PathStep, ...], path: str, field: str) -> float:
+    """The number at ``steps`` in ``data``.
+
+    Raises:
+        StudyError: the path names no field of ``data``, or a field that is not a number.
+    """
+    node, done = data, ""
+    for step in steps:
+        node = _step_into(node, step, done, path, field)
+        done = done + ("." if done and step.key is not None else "") + step.text()
+    if isinstance(node, bool) or not isinstance(node, (int, float)):
+        raise StudyError(field, path, f"a path to a number: {done} is {type(node).__name__} "
+                         f"{node!r:.80}")
+    return float(node)
+
+
+def set_path(data: Any, steps: tuple[PathStep, ...], value: float, path: str, field: str) -> None:
+    """Set the number at ``steps`` in ``data`` (in place) to ``value``."""
+    node, done = data, ""
+    for step in steps[:-1]:
+        node = _step_into(node, step, done, path, field)
+        done = done + ("." if done and step.key is not None else "") + step.text()
+    last = steps[-1]
+    _step_into(node, last, done, path, field)  # the same checks as resolve_path
+    if last.key is not None:
+        node[last.key] = value
+    elif last.index is not None:
+        node[last.index] = value
+    else:  # a [name] selector ends the path: it names a mapping, not a number
+        raise StudyError(field, path, "a path that ends at a number, not at a named element")
+
+
+def plain_copy(obj: Any, field: str = "base", depth: int = 0) -> Any:
+    """A copy of ``obj`` made of new dicts and lists (YAML aliases become separate copies).
+
+    Raises:
+        StudyError: something other than mappings with string keys, lists, strings, numbers,
+            booleans and null (a YAML timestamp, say).
+    """
+    if depth > 64:
+        raise StudyError(field, "<nested>", "at most 64 levels of nesting")
+    if isinstance(obj, dict):
+        out = {}
+        for k, v in obj.items():
+            if not isinstance(k, str):
+                raise StudyError(f"{field}.{k!r}", k, "string keys")
+            out[k] = plain_copy(v, f"{field}.{k}", depth + 1)
+        return out
+    if isinstance(obj, list):
+        return [plain_copy(v, f"{field}[{i}]", depth + 1) for i, v in enumerate(obj)]
+    if obj is None or isinstance(obj, (str, bool, int, float)):
+        return obj
+    raise StudyError(field, obj, "plain YAML data (mappings, lists, strings, numbers)")
