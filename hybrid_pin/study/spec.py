@@ -368,7 +368,8 @@ def study_from_dict(raw: Any, source: str | None = None, here: str | Path = ".")
                   parameters=parameters, sampling=sampling, evaluation=evaluation,
                   metrics=metrics, constraints=cons, chunk_size=chunk,
                   u_names=tuple(robot.u_names), digest="")
-    reserved = set(study.columns()) - set(names)
+    reserved = {"index", "key", "status", "violations", "error_type", "error_message",
+                "seconds", *study.metric_columns()}
     clash = sorted(set(names) & reserved)
     if clash:
         raise StudyError("parameters", clash, f"parameter names other than the result "
