@@ -163,3 +163,14 @@ def test_a_candidate_made_invalid_is_an_error_row():
     assert bad["error_type"] == "InertiaError"
     assert "boom" in bad["error_message"] and "mass" in bad["error_message"]
     assert np.isnan(bad["workspace_area"]) and bad["seconds"] >= 0.0
+
+
+def test_a_field_left_at_its_default_can_be_varied():
+    """``limits`` of the boom joint q2 is not written in the excavator's description."""
+    study = _study([{"name": "v2", "path": "main_links[boom].joint.limits.velocity",
+                     "values": [0.7, 1.3]}])
+    assert study.parameters[0].base_value is None
+    for cand in candidates(study):
+        model = build_candidate(study, cand).model
+        iv = model.joints[model.getJointId("q2")].idx_v
+        assert model.velocityLimit[iv] == cand.values[0]

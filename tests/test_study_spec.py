@@ -66,6 +66,8 @@ def test_plain_copy_breaks_yaml_aliases():
     ("loops[boom_cyl].lk1", ["number", "dict"]),
     ("gravity.x", ["list", "mapping"]),
     ("a..b", ["bad segment"]),
+    ("main_links[boom].joint.limits.efort", ["efort", "effort"]),  # limits left at defaults
+    ("main_links[boom].joint.origin.rpy[0]", ["rpy", "default"]),
     ("", ["path"]),
 ])
 def test_a_path_that_names_no_number_is_refused_before_work(path, words):

@@ -3,8 +3,9 @@
 A path is a chain of keys separated by dots, each key optionally followed by selectors in
 brackets: ``[3]`` is an index into a list, ``[boom_cyl]`` the element of a list of mappings
 whose ``name`` is ``boom_cyl`` (links, loops). The path must end at a number (not a boolean) of
-the base description: a design study changes values the designer wrote, it does not add
-fields, so a typo (``orgin``) is an error before any work rather than a silently ignored key.
+the base description, or at a field the description format has but the base leaves at its
+default (``limits.effort`` of a joint written without limits): a typo (``orgin``) is an error
+before any work rather than a silently ignored key.
 
 The description is copied as plain data (:func:`plain_copy`: dicts, lists, strings, numbers)
 before a value is set: YAML aliases become separate copies, so setting one field never changes
@@ -19,7 +20,7 @@ from typing import Any
 
 from hybrid_pin.exceptions import StudyError
 
-__all__ = ["PathStep", "parse_path", "resolve_path", "set_path", "plain_copy"]
+__all__ = ["PathStep", "parse_path", "resolve_path", "set_path", "plain_copy", "first_missing"]
 
 #: a key of a mapping (the description's field names)
 _KEY = r"[A-Za-z_][A-Za-z0-9_\-]*"
@@ -99,14 +100,19 @@ def _step_into(node: Any, step: PathStep, done: str, path: str, field: str) -> A
     return hits[0]
 
 
-def resolve_path(data: Any, steps: tuple[PathStep, ...], path: str, field: str) -> float:
-    """The number at ``steps`` in ``data``.
+def resolve_path(data: Any, steps: tuple[PathStep, ...], path: str, field: str,
+                 missing_ok: bool = False) -> float | None:
+    """The number at ``steps`` in ``data``; with ``missing_ok``, None where a mapping on the way
+    lacks the key (a field left at its default: the caller checks that the format has it).
 
     Raises:
         StudyError: the path names no field of ``data``, or a field that is not a number.
     """
     node, done = data, ""
     for step in steps:
+        if missing_ok and step.key is not None and isinstance(node, dict) \
+                and step.key not in node:
+            return None
         node = _step_into(node, step, done, path, field)
         done = done + ("." if done and step.key is not None else "") + step.text()
     if isinstance(node, bool) or not isinstance(node, (int, float)):
@@ -115,17 +121,36 @@ def resolve_path(data: Any, steps: tuple[PathStep, ...], path: str, field: str) 
     return float(node)
 
 
+def first_missing(data: Any, steps: tuple[PathStep, ...]) -> int | None:
+    """Index of the first key step whose mapping lacks the key (None if all are present or
+    the path breaks elsewhere: :func:`resolve_path` reports that)."""
+    node = data
+    for k, step in enumerate(steps):
+        if step.key is not None and isinstance(node, dict) and step.key not in node:
+            return k
+        try:
+            node = _step_into(node, step, "", "", "")
+        except StudyError:
+            return None
+    return None
+
+
 def set_path(data: Any, steps: tuple[PathStep, ...], value: float, path: str, field: str) -> None:
-    """Set the number at ``steps`` in ``data`` (in place) to ``value``."""
+    """Set the number at ``steps`` in ``data`` (in place) to ``value``; mappings missing on the
+    way (fields left at their defaults) are created."""
     node, done = data, ""
     for step in steps[:-1]:
+        if step.key is not None and isinstance(node, dict) and step.key not in node:
+            node[step.key] = {}
         node = _step_into(node, step, done, path, field)
         done = done + ("." if done and step.key is not None else "") + step.text()
     last = steps[-1]
-    _step_into(node, last, done, path, field)  # the same checks as resolve_path
     if last.key is not None:
+        if not isinstance(node, dict):
+            _step_into(node, last, done, path, field)  # raises: not a mapping
         node[last.key] = value
     elif last.index is not None:
+        _step_into(node, last, done, path, field)  # the index checks
         node[last.index] = value
     else:  # a [name] selector ends the path: it names a mapping, not a number
         raise StudyError(field, path, "a path that ends at a number, not at a named element")

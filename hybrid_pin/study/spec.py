@@ -39,11 +39,18 @@ from typing import Any
 import numpy as np
 
 from hybrid_pin.designer import differentiate_samples, load_trajectory_table
-from hybrid_pin.exceptions import StudyError
+from hybrid_pin.exceptions import SpecError, StudyError
 from hybrid_pin.robot import HybridRobot, build_robot
 from hybrid_pin.spec import check_name, spec_from_dict
 from hybrid_pin.spec.io import read_yaml_file
-from hybrid_pin.study.paths import PathStep, parse_path, plain_copy, resolve_path
+from hybrid_pin.study.paths import (
+    PathStep,
+    first_missing,
+    parse_path,
+    plain_copy,
+    resolve_path,
+    set_path,
+)
 from hybrid_pin.study.sampling import Sampling, sample_values
 
 __all__ = ["Parameter", "Evaluation", "Constraints", "Study", "Candidate", "METRICS",
@@ -83,7 +90,7 @@ class Parameter:
     name: str
     path: str
     steps: tuple[PathStep, ...]
-    base_value: float
+    base_value: float | None  # None: the base leaves the field at its default
     low: float | None = None
     high: float | None = None
     count: int | None = None
@@ -192,7 +199,7 @@ def _parameter(raw: Any, i: int, base: dict[str, Any]) -> Parameter:
     fld = f"parameters[{i}]"
     raw = _keys(raw, {"name", "path", "range", "count", "values", "distribution"}, fld, ("path",))
     steps = parse_path(raw["path"], f"{fld}.path")
-    base_value = resolve_path(base, steps, raw["path"], f"{fld}.path")
+    base_value = resolve_path(base, steps, raw["path"], f"{fld}.path", missing_ok=True)
     name = check_name(raw.get("name", raw["path"]), f"{fld}.name")
     given = [k for k in ("range", "values", "distribution") if k in raw]
     if len(given) != 1:
@@ -232,7 +239,31 @@ def _parameter(raw: Any, i: int, base: dict[str, Any]) -> Parameter:
         else:
             raise StudyError(f"{fld}.distribution.type", kind, "uniform or normal")
         kw["distribution"] = (kind, a, b)
+    if base_value is None:
+        _check_default_field(base, steps, raw["path"], f"{fld}.path")
     return Parameter(name=name, path=raw["path"], steps=steps, base_value=base_value, **kw)
+
+
+def _check_default_field(base: dict, steps: tuple[PathStep, ...], path: str, fld: str) -> None:
+    """A path that the base leaves out must name fields of the description format: each key
+    from the first missing one on is set in a copy and the description's own reader says
+    whether it knows the key (any other complaint is about the trial value 1.0, which the
+    candidates' own values replace)."""
+    k = first_missing(base, steps)
+    assert k is not None  # resolve_path returned None: some key is missing
+    for end in range(k + 1, len(steps) + 1):
+        if steps[end - 1].key is None:
+            raise StudyError(fld, path, f"{steps[k].key!r} written in the base description: "
+                             "it is left at its default there, so there is no element to "
+                             "select in it")
+        trial = plain_copy(base)
+        set_path(trial, steps[:end], 1.0, path, fld)
+        try:
+            spec_from_dict(trial, source="study parameter check")
+        except SpecError as exc:
+            if exc.expected.startswith("a known key"):
+                raise StudyError(fld, path, f"a field of the description format: {exc.field} "
+                                 f"is not one ({exc.expected})") from None
 
 
 def _evaluation(raw: Any, robot: HybridRobot, here: Path, metrics: tuple[str, ...]) -> Evaluation:
