@@ -109,6 +109,7 @@ def test_a_path_that_names_no_number_is_refused_before_work(path, words):
      "evaluation.tool_force", "fx"),
     ({"constraints": {"max_mass": 3}}, "constraints.max_mass", "min_sigma_jz"),
     ({"surprise": 1}, "study.surprise", "fields"),
+    ({"base": str(EXCAVATOR.with_suffix(".urdf"))}, "base", "YAML"),
 ])
 def test_bad_studies_are_typed_errors_naming_the_field(changes, field, word):
     with pytest.raises(StudyError) as err:

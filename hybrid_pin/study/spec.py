@@ -377,6 +377,9 @@ def study_from_dict(raw: Any, source: str | None = None, here: str | Path = ".")
     base_raw, base_source = raw["base"], None
     if isinstance(raw["base"], str):
         base_path = (here / raw["base"]).resolve()
+        if base_path.suffix not in (".yaml", ".yml"):
+            raise StudyError("base", raw["base"], "a YAML arm description (.yaml/.yml): a "
+                             "study varies fields of the description by path")
         base_raw, base_source = read_yaml_file(base_path), str(base_path)
     elif not isinstance(base_raw, dict):
         raise StudyError("base", base_raw, "a description file name or an inline description")
