@@ -30,6 +30,8 @@ terms with Ṙ_C vanish because the relative velocity of the two copies is zero 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -68,6 +70,7 @@ __all__ = [
     "mode_sign",
     "unit_axis",
     "sigma_min_2x2",
+    "sigma_min_2x2_values",
     "MODE_FLAT_TOL",
     "SINGULAR_TOL",
     "STATE_TOL",
@@ -170,6 +173,25 @@ def sigma_min_2x2(blocks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     fro = a * a + b * b + c * c + d * d
     disc = np.sqrt(np.maximum(fro * fro - 4.0 * det * det, 0.0))
     return np.sqrt(np.maximum((fro - disc) / 2.0, 0.0)), det
+
+
+def sigma_min_2x2_values(vals: list[float]) -> tuple[float, list[float]]:
+    """:func:`sigma_min_2x2` for a few blocks given as Python floats, four per block (a, b, c,
+    d row by row): (smallest σ_min, signs of the dets as -1.0/0.0/1.0). The same operations in
+    the same order as the array version (so the same values); on one state, float arithmetic
+    costs less than a dozen numpy calls. NaN entries give a NaN σ_min."""
+    worst = math.inf
+    signs = []
+    for k in range(0, len(vals), 4):
+        a, b, c, d = vals[k], vals[k + 1], vals[k + 2], vals[k + 3]
+        det = a * d - b * c
+        fro = a * a + b * b + c * c + d * d
+        disc = math.sqrt(max(fro * fro - 4.0 * det * det, 0.0))
+        smin = math.sqrt(max((fro - disc) / 2.0, 0.0))
+        if not smin >= worst and worst == worst:  # (a NaN σ_min, once met, is kept)
+            worst = smin
+        signs.append(1.0 if det > 0.0 else (-1.0 if det < 0.0 else 0.0 * det))
+    return worst, signs
 
 
 def check_jz_conditioning(robot: HybridModel, jz: np.ndarray) -> float:

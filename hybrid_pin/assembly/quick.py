@@ -6,6 +6,12 @@ the residual is checked at the returned state, and so is the branch (the det-sig
 :class:`hybrid_pin.kernels.LoopKernel`, the geometric check when it changes). Whoever calls it
 (:func:`hybrid_pin.assembly.robust.solve_assembly`, :class:`hybrid_pin.assembly.TrajectoryStepper`)
 falls back to the robust solver when it returns None.
+
+A caller continuing from a nearby closed state may pass that state's J_z⁻¹ (``chord``): the
+first step then uses it instead of solving with the J_z of the start (a chord step, linear
+convergence at the rate |Δs| of the distance between the two states); every later step, and
+the polish, solve with the J_z of the current iterate. Which steps were taken does not matter
+to what is returned: the residual and the branch are checked at the returned state.
 """
 
 from __future__ import annotations
@@ -16,13 +22,24 @@ from hybrid_pin.closures import compute_full_check
 from hybrid_pin.kernels import LoopKernel
 from hybrid_pin.tolerances import QUICK_MAX_RESIDUAL, QUICK_NEWTON_ITERS, QUICK_POLISH_TOL
 
-__all__ = ["quick_newton"]
+__all__ = ["quick_newton", "CHORD_MAX_RESIDUAL"]
+
+#: the chord step (J_z⁻¹ of the previous state) is taken only from a start this close [m, rad]
+CHORD_MAX_RESIDUAL = 1e-6
+_POLISH_SQ = QUICK_POLISH_TOL * QUICK_POLISH_TOL
 
 
 def quick_newton(kern: LoopKernel, u: np.ndarray, s0: np.ndarray, tol: float,
-                 singular_tol: float) -> tuple[np.ndarray | None, tuple[str, int, int] | None]:
+                 singular_tol: float, chord: np.ndarray | None = None
+                 ) -> tuple[np.ndarray | None, tuple[str, int, int] | None]:
     """Newton over all z from s0 (u set) on the stacked kernel; f and J at the result are left
     in the kernel.
+
+    Args:
+        kern, u, s0: the kernel, (n,) u and the (nq,) start (not modified).
+        tol, singular_tol: the closure tolerance and the σ_min of a dead centre.
+        chord: (nz, nc) J_z⁻¹ of a closed state near s0, for the first step (see the module
+            docstring), or None.
 
     Returns (s, flipped): the configuration, or None if it did not converge within
     QUICK_NEWTON_ITERS iterations, left the assembly modes of the description or neared a dead
@@ -34,16 +51,21 @@ def quick_newton(kern: LoopKernel, u: np.ndarray, s0: np.ndarray, tol: float,
     z_idx = kern.z_idx
     flipped = None
     polished = False
-    for _ in range(QUICK_NEWTON_ITERS):
+    for it in range(QUICK_NEWTON_ITERS):
         f, jac = kern.evaluate(s)
-        err = float(np.abs(f).max()) if f.size else 0.0  # (the method: no dispatch cost)
-        if tol > err >= QUICK_POLISH_TOL and not polished:
-            polished = True  # closed, not yet to round-off: one more step (as the robust
-            try:             # solver's polish)
-                s[z_idx] -= np.linalg.solve(jac[:, z_idx], f)
-            except np.linalg.LinAlgError:
-                return None, flipped
-            continue
+        # f·f below QUICK_POLISH_TOL² bounds max |f| below it (closed to round-off: the usual
+        # case of a warm start, decided by one dot product); else the exact max decides
+        if f.size and not f.dot(f) < _POLISH_SQ:
+            err = float(np.abs(f).max())
+            if tol > err >= QUICK_POLISH_TOL and not polished:
+                polished = True  # closed, not yet to round-off: one more step (as the robust
+                try:             # solver's polish)
+                    s[z_idx] -= np.linalg.solve(jac.take(z_idx, axis=1), f)
+                except np.linalg.LinAlgError:
+                    return None, flipped
+                continue
+        else:
+            err = 0.0
         if err < tol and kern.full_check \
                 and not compute_full_check(kern.robot, kern.data)[1] < tol:
             return None, flipped  # rows closed, full gap open (another branch): the robust solver
@@ -52,12 +74,15 @@ def quick_newton(kern: LoopKernel, u: np.ndarray, s0: np.ndarray, tol: float,
             if not ok and not smin < singular_tol:  # closed, in another branch
                 modes = kern.modes()
                 flipped = next((lp.name, w, m) for lp, w, m in
-                                zip(kern.loops, kern.wanted, modes) if w != m)
+                               zip(kern.loops, kern.wanted, modes) if w != m)
             return (s if ok else None), flipped
         if not np.isfinite(err) or err > QUICK_MAX_RESIDUAL:
             return None, flipped
+        if it == 0 and chord is not None and err < CHORD_MAX_RESIDUAL:
+            s[z_idx] -= chord @ f
+            continue
         try:
-            s[z_idx] -= np.linalg.solve(jac[:, z_idx], f)
+            s[z_idx] -= np.linalg.solve(jac.take(z_idx, axis=1), f)
         except np.linalg.LinAlgError:
             return None, flipped
     return None, flipped

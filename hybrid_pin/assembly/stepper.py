@@ -57,6 +57,19 @@ class TrajectoryStepper:
         self.jz_inv: np.ndarray | None = None
         self.sigma_min = np.nan   # σ_min of the J_z blocks at the current state [m/rad]
         self.fallbacks = 0        # steps that needed the robust solver
+        # the higher-order predictor: u̇ and (Ṙu̇)_z at the current state (note_drift), and
+        # (Ṙu̇)_z at the state before with the parameter step h from it
+        self._du: np.ndarray | None = None
+        self._du_sq = 0.0
+        self._rdot_z: np.ndarray | None = None
+        self._rdot_before: np.ndarray | None = None
+        self._h_before = 0.0
+
+    def note_drift(self, du: np.ndarray, rdot_z: np.ndarray) -> None:
+        """Record u̇ and (Ṙu̇)_z = d²z/du²[u̇, u̇] at the state of the last step (the dynamics
+        computed them there): the next step's predictor is then second order along u̇."""
+        self._du, self._rdot_z = du.copy(), rdot_z
+        self._du_sq = float(du.dot(du))
 
     def step(self, u: np.ndarray, sample: int | None = None,
              guess: np.ndarray | None = None) -> np.ndarray:
@@ -78,6 +91,27 @@ class TrajectoryStepper:
                     exc.add_note(f"at sample {sample} of the trajectory")
             raise
 
+    def _correction(self, u: np.ndarray) -> np.ndarray:
+        """z(u) - z_prev predicted from the previous state: dz/du Δu, and with the velocity
+        terms of note_drift, the Taylor terms along the last u̇: with Δu = h u̇ + (a part
+        normal to it), ½ h² d²z/du²[u̇, u̇] = ½ h² (Ṙu̇)_z, and ⅙ h³ times the change of (Ṙu̇)_z
+        from the state before over its step h. Only a start: the quick Newton closes the rest
+        and checks the result."""
+        step = u - self.prev_u  # type: ignore[operator]
+        corr = self.dzdu @ step  # type: ignore[operator]
+        rdot = self._rdot_z
+        if rdot is None or not self._du_sq > 0.0:
+            self._rdot_before = None
+            return corr
+        h = float(step.dot(self._du)) / self._du_sq  # type: ignore[union-attr]
+        if self._rdot_before is not None and self._h_before != 0.0:
+            corr += (0.5 * h * h) * rdot + (h * h * h / (6.0 * self._h_before)) * (
+                rdot - self._rdot_before)
+        else:
+            corr += (0.5 * h * h) * rdot
+        self._rdot_before, self._h_before = rdot, h
+        return corr
+
     def _step(self, u: np.ndarray, guess: np.ndarray | None = None) -> np.ndarray:
         robot, kern = self.robot, self.kern
         z_idx, u_idx = robot.z_idx, robot.u_idx
@@ -85,6 +119,7 @@ class TrajectoryStepper:
             s_tree = solve_assembly(robot, u, guess, quick=False).s
             self.sigma_min, self.prev, self.prev_u = np.inf, s_tree, u
             self.jz_inv, self.dzdu = np.zeros((0, 0)), np.zeros((0, robot.n_u))
+            self._rdot_z = None
             return s_tree
         predict = self.dzdu is not None and self.prev_u is not None
         if guess is not None and not (self.prev is not None
@@ -94,8 +129,11 @@ class TrajectoryStepper:
         if self.prev is not None:
             s0 = self.prev.copy()
             if predict:
-                s0[z_idx] += self.dzdu @ (u - self.prev_u)  # type: ignore[operator]
-            s, flipped = quick_newton(kern, u, s0, ASSEMBLY_TOL, SINGULAR_TOL)
+                s0[z_idx] += self._correction(u)
+            else:
+                self._rdot_before = None
+            s, flipped = quick_newton(kern, u, s0, ASSEMBLY_TOL, SINGULAR_TOL,
+                                      chord=self.jz_inv if predict else None)
             if s is None and flipped is not None and self.prev_u is not None \
                     and self.continuation and predict:
                 # the continuation of the previous sample closes in the other branch: the
@@ -109,13 +147,16 @@ class TrajectoryStepper:
                     "passes a dead centre of this loop, or the samples are too far apart")
         if s is None:
             self.fallbacks += 1
+            self._rdot_before = None
             s = solve_assembly(robot, u, self.prev, quick=False).s
             kern.evaluate(s)
             check_jz_conditioning(robot, kern.J[:, z_idx])
             kern.branch_ok(kern.J[:, z_idx], SINGULAR_TOL)  # calibrates the det signs
         self.sigma_min = kern.last_sigma
-        jz_inv = np.linalg.inv(kern.J[:, z_idx])
+        jac = kern.J
+        jz_inv = np.linalg.inv(jac.take(z_idx, axis=1))
         self.jz_inv = jz_inv
-        self.dzdu = -jz_inv @ kern.J[:, u_idx]
+        self.dzdu = -(jz_inv @ jac.take(u_idx, axis=1))
         self.prev, self.prev_u = s, u
+        self._rdot_z = None  # (until note_drift at this state)
         return s

@@ -31,6 +31,7 @@ from hybrid_pin.closures import (
     compute_loop_rows,
     mode_sign,
     sigma_min_2x2,
+    sigma_min_2x2_values,
     unit_axis,
 )
 from hybrid_pin.model import HybridModel
@@ -95,6 +96,74 @@ class LoopKernel:
         if self.monitor and self.loops:  # flat indices of the diagonal J_z blocks in J (one take)
             zcol = self.z_idx[self.blk_cols]  # (m, 2) configuration columns
             self.blk_flat = (self.blk_rows[:, :, None] * nv + zcol[:, None, :]).reshape(-1)
+        self.lean = self.all_point and npt > 0 and self._setup_lean()
+
+    def _setup_lean(self) -> bool:
+        """Views for the lean evaluation of planar point loops (see :meth:`evaluate`); False
+        (the general evaluation) unless Pinocchio's frame placements are the expected array.
+
+        ``data.oMf`` is a contiguous vector of SE3 (a column-major rotation, then the
+        translation: 12 doubles, 96 bytes each) and eigenpy returns views into it; one strided
+        view then reads every frame, and one ``take`` the closure frames of all loops. The
+        layout is checked address by address here (never assumed): if it differs, the kernel
+        keeps the per-frame reads.
+        """
+        model, data = self.model, self.data
+        omf = data.oMf
+        nf, npt, nv = model.nframes, len(self.point), self.nv
+
+        def address(a: np.ndarray) -> int:
+            return int(a.__array_interface__["data"][0])
+
+        rot0 = omf[0].rotation
+        base = address(rot0)
+        for i in range(nf):
+            rot, tr = omf[i].rotation, omf[i].translation
+            if (rot.flags.owndata or tr.flags.owndata or rot.strides != (8, 24)
+                    or address(rot) != base + 96 * i or address(tr) != base + 96 * i + 72):
+                return False
+        jw = data.J
+        if jw.flags.owndata or jw.shape != (6, nv):  # data.J must be a view as well
+            return False
+        #: every frame placement: (nf, 12) = [rotation column by column, translation]
+        self._placements = np.lib.stride_tricks.as_strided(rot0, shape=(nf, 12), strides=(96, 8),
+                                                           writeable=False)
+        self._world_jac = jw  # (6, nv) view of data.J: world spatial Jacobian [v_O; ω]
+        # one take: per loop [succ frame, pred frame], 24 doubles
+        self._take_ids = np.array([[s, p] for s, p in zip(self.succ_ids, self.pred_ids)],
+                                  dtype=np.intp).reshape(-1)
+        self._xbuf = np.zeros((2 * npt, 12))
+        x4 = self._xbuf.reshape(npt, 24)
+        self._rct = x4[:, 12:21].reshape(npt, 3, 3)  # R_Cᵀ (column-major R read row-major)
+        self._t_succ, self._t_pred = x4[:, 9:12], x4[:, 21:24]
+        self._dp3 = np.zeros((npt, 3, 1))
+        # linear LOCAL_WORLD_ALIGNED Jacobian of a point p on a body: [I, -[p]x] (J ⊙ support)
+        # per loop [I, -[p_succ]x, -I, [p_pred]x] @ [J ⊙ M_succ; J ⊙ M_pred] = J_succ - J_pred
+        mask = np.zeros((npt, 2, 1, nv))
+        for k, (fs, fp) in enumerate(zip(self.succ_ids, self.pred_ids)):
+            for side, fid in enumerate((fs, fp)):
+                for j in model.supports[model.frames[fid].parentJoint]:
+                    if j:
+                        mask[k, side, 0, model.joints[j].idx_v] = 1.0
+        self._mask = mask
+        self._jm = np.zeros((npt, 2, 6, nv))
+        self._jm12 = self._jm.reshape(npt, 12, nv)
+        skew = np.zeros((3, 3, 3))  # skew[i] = [e_i]x
+        for i in range(3):
+            e = np.eye(3)[i]
+            skew[i] = [[0.0, -e[2], e[1]], [e[2], 0.0, -e[0]], [-e[1], e[0], 0.0]]
+        gen = np.zeros((24, 3, 12))  # x4 row @ gen -> the p-dependent part of the 3x12 map
+        for i in range(3):
+            gen[9 + i, :, 3:6] = -skew[i]
+            gen[21 + i, :, 9:12] = skew[i]
+        self._gen = gen.reshape(24, 36)
+        const = np.zeros((3, 12))
+        const[:, 0:3], const[:, 6:9] = np.eye(3), -np.eye(3)
+        self._const = const.reshape(36)
+        self._lmap = np.zeros((npt, 36))
+        self._lmap3 = self._lmap.reshape(npt, 3, 12)
+        self._qmap = np.zeros((npt, 2, 12))
+        return True
 
     # ---------------------------------------------------------------- f and J
     def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -108,6 +177,17 @@ class LoopKernel:
         pin.computeJointJacobians(model, data, s)
         pin.updateFramePlacements(model, data)
         f, jac = self.f, self.J
+        if self.lean:  # planar point loops only: eleven calls, whatever m (see _setup_lean)
+            self._placements.take(self._take_ids, axis=0, out=self._xbuf)
+            block = np.matmul(self.P, self._rct, out=self._block)          # P R_Cᵀ
+            np.subtract(self._t_succ, self._t_pred, out=self._dp3[:, :, 0])
+            np.matmul(block, self._dp3, out=self._f3)                      # f
+            np.multiply(self._world_jac, self._mask, out=self._jm)
+            np.matmul(self._xbuf.reshape(len(self.point), 24), self._gen, out=self._lmap)
+            self._lmap += self._const
+            np.matmul(block, self._lmap3, out=self._qmap)
+            np.matmul(self._qmap, self._jm12, out=self._j3)                # J
+            return f, jac
         if self.point:
             omf, npt = data.oMf, len(self.point)
             # one sweep over the frames: pred placements then succ placements, (2m, 4, 4)
@@ -154,13 +234,14 @@ class LoopKernel:
         if not self.monitor:
             self.last_sigma = np.nan
             return self.modes() == self.wanted, np.nan
-        blocks = (self.J.take(self.blk_flat).reshape(-1, 2, 2) if jz is None else
-                  jz[self.blk_rows[:, :, None], self.blk_cols[:, None, :]])
-        smin, det = sigma_min_2x2(blocks)
-        worst = self.last_sigma = float(smin.min())
+        if jz is None:  # the per-state path: 4 floats a block, float arithmetic
+            worst, sign = sigma_min_2x2_values(self.J.take(self.blk_flat).tolist())
+        else:
+            smin, det = sigma_min_2x2(jz[self.blk_rows[:, :, None], self.blk_cols[:, None, :]])
+            worst, sign = float(smin.min()), np.sign(det).tolist()
+        self.last_sigma = worst
         if worst < tol:
             return False, worst
-        sign = np.sign(det).tolist()
         if self.det_sign is not None and self.all_structural and sign == self.det_sign:
             return True, worst
         if self.modes() != self.wanted:
@@ -178,8 +259,9 @@ class LoopKernel:
         """
         model, data = self.model, self.data
         pin.forwardKinematics(model, data, s, ds, self.zero_v)
-        pin.updateFramePlacements(model, data)
         g, loops = self.gamma, self.loops
+        if not same_state or self.other:  # (the same s: the placements are still those of s)
+            pin.updateFramePlacements(model, data)
         if self.point:
             if same_state:
                 block = self._block
@@ -188,9 +270,9 @@ class LoopKernel:
                 block = self.P @ rot.transpose(0, 2, 1)
             acc, npt = pin.getFrameClassicalAcceleration, len(self.point)
             lin = np.array([acc(model, data, i, LWA).linear for i in self.frame_ids])
-            da = lin[npt:] - lin[:npt]                                       # (m, 3)
+            da = np.subtract(lin[npt:], lin[:npt], out=self._da)           # (m, 3)
             if self.all_point:
-                g[:] = np.matmul(block, da[:, :, None]).reshape(-1)
+                np.matmul(block, da[:, :, None], out=self.gamma.reshape(npt, 2, 1))
             else:
                 g[self.pt_rows] = (block @ da[:, :, None])[:, :, 0]
         for k in self.other:

@@ -57,9 +57,7 @@ from hybrid_pin.closures import (  # the state checks live with the closures
     check_jz_conditioning,
     check_velocity,
 )
-from hybrid_pin.exceptions import (
-    HybridPinError,
-)
+from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction.limits import check_actuated_limits, slack_limits
@@ -171,7 +169,9 @@ class ReducedDynamics:
         else:  # a velocity given by the caller must satisfy J ṡ = 0
             check_velocity(robot, jac @ ds, ds)
         gamma = kern.drift(s, ds, same_state=True)   # J̇ ṡ; the last evaluation was at s
-        ws.rdot_du[robot.z_idx] = -jz_inv @ gamma
+        ws.rdot_du[robot.z_idx] = rdot_z = -(jz_inv @ gamma)
+        if stepper is not None and du is not None:  # its next predictor: higher order
+            stepper.note_drift(du, rdot_z)
         return sigma, jz
 
     def _lift(self, s: np.ndarray, du: np.ndarray, ddu: np.ndarray,
