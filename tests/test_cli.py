@@ -60,7 +60,8 @@ def test_registry_modules_have_the_command_interface():
     """Every command of the registry: HELP, add_arguments(parser), run(args) -> int."""
     parser = cli.build_parser()
     assert set(cli.COMMANDS) == {"generate", "check", "forging", "view", "symbolic", "bench",
-                                 "export-mjcf", "workspace", "statics", "dynamics", "simulate"}
+                                 "export-mjcf", "workspace", "statics", "dynamics", "simulate",
+                                 "study"}
     for name, module in cli.COMMANDS.items():
         assert module.__name__ == f"hybrid_pin.cli.{name.replace('-', '_')}"
         assert isinstance(module.HELP, str) and "\n" not in module.HELP

@@ -11,6 +11,7 @@ Sub-commands::
     hybrid-pin symbolic SPEC --latex F --python F export the symbolic minimal form
     hybrid-pin bench [--quick]                    benchmarks (hybrid_pin.benchmarks)
     hybrid-pin export-mjcf ROBOT -o OUT.xml       MuJoCo model, one site-based connect per loop
+    hybrid-pin study STUDY.yaml --out DIR         a design study (Dask), Parquet results
 
 Exit status: 0 success; 1 the command ran but found a problem (``check``: a mobility that
 differs from the description, no reference configuration that closes every loop); 2 bad input
@@ -42,6 +43,7 @@ from hybrid_pin.cli import (
     generate,
     simulate,
     statics,
+    study,
     symbolic,
     view,
     workspace,
@@ -74,6 +76,7 @@ COMMANDS: dict[str, ModuleType] = {
     "statics": statics,
     "dynamics": dynamics,
     "simulate": simulate,
+    "study": study,
 }
 
 
