@@ -18,6 +18,7 @@ import time
 import urllib.error
 import urllib.request
 
+import dask
 import numpy as np
 import psutil
 import pytest
@@ -317,3 +318,41 @@ def test_best_by_metric_matches_pandas(study, sync_table):
         assert entry["best"][0]["value"] == ok.loc[idx, col]
     text = summary.format_summary(summary.summarize(study, sync_table), study.param_names)
     assert "peak_effort_ratio" in text and "failures by error type: none" in text
+
+
+@pytest.mark.parametrize("how", ["local", "tcp"])
+def test_cli_on_dask_equals_sync(study, sync_table, cluster, tmp_path, capsys, how):
+    path = tmp_path / "study.yaml"
+    path.write_text(yaml.safe_dump(study_raw()))
+    out = tmp_path / "out"
+    extra = ["--workers", "2"] if how == "local" else ["--scheduler", cluster.scheduler_address]
+    assert cli.main(["study", str(path), "--out", str(out), "-q", *extra]) == 0
+    assert "0 skipped, 24 computed" in capsys.readouterr().out
+    on_disk = runner.read_results(out, study).sort_values("index").reset_index(drop=True)
+    assert_same(on_disk, sync_table)
+
+
+def test_chunk_that_kills_workers_is_error_rows_not_saved(study, sync_table, tmp_path):
+    """With no second chance for a task whose worker died (allowed-failures 0), the killed
+    chunks come back as KilledWorker error rows, are not saved, and a re-run computes them."""
+    killed: dict = {}
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), \
+            runner.local_cluster(2) as cluster, Client(cluster) as client:
+        pids = client.run(os.getpid)
+
+        def kill_one(k: int) -> None:
+            if not killed:
+                busy = client.processing()
+                addr = max(pids, key=lambda a: len(busy.get(a, ())))
+                killed.update(tasks=len(busy.get(addr, ())))
+                os.kill(pids[addr], signal.SIGKILL)
+
+        df = run(study, client, out=tmp_path, progress=kill_one)
+    lost = df["error_type"] == "KilledWorker"
+    assert killed["tasks"] >= 1 and 1 <= lost.sum() < 24 and lost.sum() % 2 == 0
+    assert set(df.loc[lost, "status"]) == {"error"}
+    assert df.loc[lost, "error_message"].str.contains("re-run").all()
+    assert len(runner.read_results(tmp_path, study)) == 24 - lost.sum()
+    again = run(study, scheduler="sync", out=tmp_path)
+    assert again.attrs == {"skipped": 24 - lost.sum(), "computed": lost.sum()}
+    assert_same(again, sync_table)
