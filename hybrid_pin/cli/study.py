@@ -15,6 +15,7 @@ stderr where it is a terminal.
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 from pathlib import Path
 
@@ -64,6 +65,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the study into ``args.out``, write and print its summary; returns 0."""
     runner.require_study_extras(dask=args.scheduler != "sync")
+    if not (getattr(args, "verbose", False) or getattr(args, "debug", False)):
+        logging.getLogger("distributed").setLevel(logging.WARNING)  # its INFO lines: with -v
     summary.require_matplotlib()  # the figure: fail now, not after the computing
     study = study_api.load_study(args.study)
     if args.workers is not None and args.scheduler != "local":
