@@ -356,3 +356,15 @@ def test_chunk_that_kills_workers_is_error_rows_not_saved(study, sync_table, tmp
     again = run(study, scheduler="sync", out=tmp_path)
     assert again.attrs == {"skipped": 24 - lost.sum(), "computed": lost.sum()}
     assert_same(again, sync_table)
+
+
+def test_force_axis_falls_back_to_the_largest_push_pull(study, sync_table):
+    """Without a finite effort ratio (an actuator without an effort limit), the Pareto front is
+    taken over the largest push/pull of any actuator."""
+    df = sync_table.copy()
+    df["peak_effort_ratio"] = np.inf
+    label, force = summary.force_measure(study, df)
+    cols = [c for c in study.metric_columns() if c.startswith(("push:", "pull:"))]
+    assert label == "largest push/pull"
+    np.testing.assert_array_equal(force, df[cols].max(axis=1).to_numpy())
+    assert summary.summarize(study, df)["pareto"]["force"] == "largest push/pull"

@@ -42,12 +42,15 @@ import os
 import re
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hybrid_pin._files import MANIFEST, check_targets, write_bytes, write_text
 from hybrid_pin.exceptions import MissingDependencyError, OutputFileError, StudyError
 from hybrid_pin.study.evaluate import evaluate_chunk
 from hybrid_pin.study.spec import Candidate, Study, candidates
+
+if TYPE_CHECKING:  # the study extra is imported when a run starts
+    import pandas as pd
 
 __all__ = ["STUDY_INSTALL", "RESULTS_DIR", "RETRIES", "SCHEDULERS", "require_study_extras",
            "is_scheduler_address", "result_schema", "check_study_out", "read_results", "local_cluster", "run"]
@@ -183,7 +186,7 @@ def check_study_out(out: str | Path, study: Study, *, force: bool = False) -> Pa
     return out
 
 
-def read_results(out: str | Path, study: Study) -> Any:
+def read_results(out: str | Path, study: Study) -> pd.DataFrame:
     """The rows already in ``out/results`` for ``study`` (a DataFrame, maybe empty; rows of
     other digests and duplicates dropped).
 
@@ -306,7 +309,7 @@ def _run_dask(client: Any, study: Study, chunks: list[list[Candidate]],
 
 def run(study: Study, client: Any = None, *, out: str | Path | None = None,
         scheduler: str | None = None, workers: int | None = None,
-        progress: Callable[[int], None] | None = None, force: bool = False) -> Any:
+        progress: Callable[[int], None] | None = None, force: bool = False) -> pd.DataFrame:
     """Evaluate every candidate of ``study`` (see the module docstring).
 
     Args:

@@ -60,10 +60,13 @@ def _num(x: Any) -> float | None:
 
 
 def force_measure(study: Study, df: Any) -> tuple[str, np.ndarray]:
-    """The force axis of the Pareto front: ``peak_effort_ratio`` if recorded, else the largest
+    """The force axis of the Pareto front: ``peak_effort_ratio`` if recorded (and finite
+    somewhere: an actuator without an effort limit makes it infinite), else the largest
     push/pull of any actuator per row (label, values)."""
     if "peak_effort_ratio" in df.columns:
-        return "peak_effort_ratio", df["peak_effort_ratio"].to_numpy(dtype=float)
+        ratio = df["peak_effort_ratio"].to_numpy(dtype=float)
+        if np.isfinite(ratio).any():
+            return "peak_effort_ratio", ratio
     cols = [c for c in df.columns if c.startswith(("push:", "pull:"))]
     if not cols:
         return "", np.full(len(df), np.nan)
