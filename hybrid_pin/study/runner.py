@@ -281,18 +281,16 @@ def _run_dask(client: Any, study: Study, chunks: list[list[Candidate]],
     from distributed import KilledWorker, as_completed
 
     study_f = client.scatter(study, broadcast=True, hash=False)
-    futures = {}
-    for chunk in chunks:
-        key = f"hybrid-pin-study-{study.digest[:12]}-{_chunk_id(study, chunk)}"
-        fut = client.submit(evaluate_chunk, study_f, chunk, key=key, retries=RETRIES, pure=False)
-        futures[fut] = chunk
-    seen: set[str] = set()
+    keys = [f"hybrid-pin-study-{study.digest[:12]}-{_chunk_id(study, c)}" for c in chunks]
+    submitted = client.map(evaluate_chunk, [study_f] * len(chunks), chunks, key=keys,
+                           retries=RETRIES, pure=False)
+    futures = dict(zip(submitted, chunks))
+    del submitted
     try:
         for fut in as_completed(list(futures)):
-            if fut.key in seen:  # finished again after its result was lost with a worker
+            if fut not in futures:  # finished again after its result was lost with a worker
                 continue
-            seen.add(fut.key)
-            chunk = futures[fut]
+            chunk = futures.pop(fut)  # released once handled: workers drop its result
             try:
                 rows = fut.result()
             except KilledWorker as exc:
@@ -301,9 +299,8 @@ def _run_dask(client: Any, study: Study, chunks: list[list[Candidate]],
                 continue
             finish(chunk, rows, True)
     finally:
-        pending = [f for f in futures if not f.done()]
-        if pending:
-            client.cancel(pending)
+        if futures:
+            client.cancel(list(futures))
         client.cancel([study_f])
 
 
