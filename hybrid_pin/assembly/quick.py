@@ -38,8 +38,8 @@ def quick_newton(kern: LoopKernel, u: np.ndarray, s0: np.ndarray, tol: float,
     Args:
         kern, u, s0: the kernel, (n,) u and the (nq,) start (not modified).
         tol, singular_tol: the closure tolerance and the σ_min of a dead centre.
-        chord: (nz, nc) J_z⁻¹ of a closed state near s0, for the first step (see the module
-            docstring), or None.
+        chord: (nq, nc) [0; J_z⁻¹] (configuration rows, zero on u) of a closed state near
+            s0, for the first step s - chord f (see the module docstring), or None.
 
     Returns (s, flipped): the configuration, or None if it did not converge within
     QUICK_NEWTON_ITERS iterations, left the assembly modes of the description or neared a dead
@@ -79,7 +79,7 @@ def quick_newton(kern: LoopKernel, u: np.ndarray, s0: np.ndarray, tol: float,
         if not np.isfinite(err) or err > QUICK_MAX_RESIDUAL:
             return None, flipped
         if it == 0 and chord is not None and err < CHORD_MAX_RESIDUAL:
-            s[z_idx] -= chord @ f
+            s -= chord @ f
             continue
         try:
             s[z_idx] -= np.linalg.solve(jac.take(z_idx, axis=1), f)

@@ -1,14 +1,20 @@
 """The trajectory stepper: predictor, quick Newton on the stacked kernel, robust fallback.
 
-:class:`TrajectoryStepper` assembles the samples one after the other: z is predicted to first
-order from the previous sample, z ≈ z_prev + (dz/du)(u - u_prev) with dz/du = -J_z⁻¹ J_u, then
-a quick Newton on the stacked kernel (:func:`quick_newton`, all loops in one kinematics
-pass per iteration) closes it; a sample where that does not
-converge, changes branch or nears a dead centre goes to the robust solver
+:class:`TrajectoryStepper` assembles the samples one after the other: z is predicted from the
+previous sample, to first order z ≈ z_prev + (dz/du)(u - u_prev) with dz/du = -J_z⁻¹ J_u, and
+to third order along u̇ when the dynamics recorded u̇ and Ṙu̇ there (:meth:`note_drift`);
+then a quick Newton on the stacked kernel (:func:`quick_newton`, all loops in one kinematics
+pass per iteration, its first step a chord step with the previous J_z⁻¹) closes it; a sample
+where that does not converge, changes branch or nears a dead centre goes to the robust solver
 (:func:`hybrid_pin.assembly.robust.solve_assembly`). Branch monitoring: for a loop whose own
 dependent coordinates are the two pivots A and B of its assembly-mode triangle, det J_kk of its
 diagonal J_z block is proportional to n·((A-M)×(B-M)); its sign is compared at every sample
 and the geometric check is used when it changes.
+
+The maps of the current state are kept in configuration order (rows of all nq coordinates):
+R = [E; -J_z⁻¹ J_u] and H = [0; J_z⁻¹] (so that a Newton or chord step is s - H f and
+Ṙu̇ = -H γ), both from one inverse (:meth:`LoopKernel.velocity_maps`), which spares the
+per-state path every scatter into the z rows.
 """
 
 from __future__ import annotations
@@ -24,18 +30,22 @@ from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.model import HybridModel
 from hybrid_pin.tolerances import ASSEMBLY_TOL, SINGULAR_TOL
 
-__all__ = ["TrajectoryStepper", "quick_newton"]  # (quick_newton: hybrid_pin.assembly.quick)
+__all__ = ["TrajectoryStepper", "quick_newton", "TAYLOR_MAX_STEP"]
+
+#: the predictor's Taylor terms along u̇ only for a step of u up to this (max norm) [rad, m]:
+#: a controller's or a simulator's tick (~1e-3 at 1 kHz), not a jump (first order then)
+TAYLOR_MAX_STEP = 0.05
 
 
 class TrajectoryStepper:
     """Assembles states one after the other (predictor + quick Newton, robust fallback) and
-    keeps, for the current state, J_z⁻¹ and dz/du = -J_z⁻¹ J_u (f and J at it stay in the
-    stacked kernel until its next evaluation).
+    keeps, for the current state, R and H (module docstring; f and J at it stay in
+    the stacked kernel until its next evaluation).
 
     This is also the per-state fast path (:class:`hybrid_pin.reduction.ReducedDynamics`, its
-    trackers): from the last state, one predictor step, one Newton step with J_z, a residual
-    check and the branch check of the final state; the robust solver only when that does not
-    close to ASSEMBLY_TOL, nears a dead centre or changes an assembly mode.
+    trackers): from the last state, one predictor step, a quick Newton, a residual check and
+    the branch check of the final state; the robust solver only when that does not close to
+    ASSEMBLY_TOL, nears a dead centre or changes an assembly mode.
 
     Args:
         robot: the model (its stacked kernel serves every step).
@@ -53,23 +63,45 @@ class TrajectoryStepper:
         self.continuation = continuation
         self.prev = None if guess is None else np.asarray(guess, dtype=float)
         self.prev_u: np.ndarray | None = None
-        self.dzdu: np.ndarray | None = None
-        self.jz_inv: np.ndarray | None = None
         self.sigma_min = np.nan   # σ_min of the J_z blocks at the current state [m/rad]
         self.fallbacks = 0        # steps that needed the robust solver
-        # the higher-order predictor: u̇ and (Ṙu̇)_z at the current state (note_drift), and
-        # (Ṙu̇)_z at the state before with the parameter step h from it
+        nq, n, nc = robot.nq, robot.n_u, robot.n_constraints
+        self._ready = False       # R, G and J_z⁻¹ are those of prev
+        # predictor matrix [R | Ṙu̇ | Ṙu̇ of the state before] and its coefficients
+        self._pred = np.zeros((nq, n + 2))
+        self.R = self._pred[:, :n]  # (a view) R of the current state, configuration order
+        self._coef = np.zeros(n + 2)
+        self.H = np.zeros((nq, nc))
+        self._s0 = np.zeros(nq)
         self._du: np.ndarray | None = None
         self._du_sq = 0.0
-        self._rdot_z: np.ndarray | None = None
-        self._rdot_before: np.ndarray | None = None
+        self._rdot_ok = False     # column n holds Ṙu̇ at prev (note_drift)
+        self._before_ok = False   # column n + 1 holds Ṙu̇ at the state before, _h_before its step
+        self._before_pending = False
         self._h_before = 0.0
+        self._h = 0.0
+        self._taylor = False      # the last prediction used the Taylor terms
 
-    def note_drift(self, du: np.ndarray, rdot_z: np.ndarray) -> None:
-        """Record u̇ and (Ṙu̇)_z = d²z/du²[u̇, u̇] at the state of the last step (the dynamics
-        computed them there): the next step's predictor is then second order along u̇."""
-        self._du, self._rdot_z = du.copy(), rdot_z
-        self._du_sq = float(du.dot(du))
+    @property
+    def jz_inv(self) -> np.ndarray | None:
+        """(nz, nc) J_z⁻¹ at the current state (a copy), None before the first step."""
+        return self.H[self.robot.z_idx] if self._ready else None
+
+    @property
+    def dzdu(self) -> np.ndarray | None:
+        """(nz, n) dz/du = -J_z⁻¹ J_u at the current state (a copy), None before the first step."""
+        return self.R[self.robot.z_idx] if self._ready else None
+
+    def note_drift(self, du: np.ndarray, rdot: np.ndarray) -> None:
+        """Record u̇ and Ṙu̇ (nq,), configuration order, zero on u; its z rows are
+        d²z/du²[u̇, u̇]) at the state of the last step, as the dynamics computed them there:
+        the next step's predictor is then of higher order along u̇."""
+        col = self.robot.n_u
+        if self._before_pending:  # the previous one becomes the state before
+            self._pred[:, col + 1] = self._pred[:, col]
+            self._before_ok, self._before_pending = True, False
+        self._pred[:, col] = rdot
+        self._du, self._du_sq, self._rdot_ok = du.copy(), float(du.dot(du)), True
 
     def step(self, u: np.ndarray, sample: int | None = None,
              guess: np.ndarray | None = None) -> np.ndarray:
@@ -91,26 +123,30 @@ class TrajectoryStepper:
                     exc.add_note(f"at sample {sample} of the trajectory")
             raise
 
-    def _correction(self, u: np.ndarray) -> np.ndarray:
-        """z(u) - z_prev predicted from the previous state: dz/du Δu, and with the velocity
-        terms of note_drift, the Taylor terms along the last u̇: with Δu = h u̇ + (a part
-        normal to it), ½ h² d²z/du²[u̇, u̇] = ½ h² (Ṙu̇)_z, and ⅙ h³ times the change of (Ṙu̇)_z
-        from the state before over its step h. Only a start: the quick Newton closes the rest
-        and checks the result."""
-        step = u - self.prev_u  # type: ignore[operator]
-        corr = self.dzdu @ step  # type: ignore[operator]
-        rdot = self._rdot_z
-        if rdot is None or not self._du_sq > 0.0:
-            self._rdot_before = None
-            return corr
-        h = float(step.dot(self._du)) / self._du_sq  # type: ignore[union-attr]
-        if self._rdot_before is not None and self._h_before != 0.0:
-            corr += (0.5 * h * h) * rdot + (h * h * h / (6.0 * self._h_before)) * (
-                rdot - self._rdot_before)
+    def _predict(self, u: np.ndarray) -> np.ndarray:
+        """The start for u from the previous state: s_prev + R Δu, and with the velocity terms
+        of note_drift the Taylor terms along the last u̇: with Δu = h u̇ + (a part normal to
+        it), ½ h² d²z/du²[u̇, u̇] = ½ h² (Ṙu̇)_z, and ⅙ h³ times the change of (Ṙu̇)_z from the
+        state before over its step h. Only a start: the quick Newton closes the rest and
+        checks the result (u itself is set exactly there)."""
+        n, coef, s0 = self.robot.n_u, self._coef, self._s0
+        prev_u, du = self.prev_u, self._du
+        assert prev_u is not None and self.prev is not None  # (predict: a state before)
+        step = np.subtract(u, prev_u, out=coef[:n])
+        self._taylor = bool(self._rdot_ok and du is not None and self._du_sq > 0.0
+                            and np.abs(step).max() <= TAYLOR_MAX_STEP)
+        if self._taylor:
+            h = self._h = float(step.dot(du)) / self._du_sq
+            # (the cubic term from a difference over the last step: for a step of that size
+            # only, not as an extrapolation far beyond it)
+            c3 = (h * h * h / (6.0 * self._h_before) if self._before_ok and self._h_before
+                  and abs(h) <= 4.0 * abs(self._h_before) else 0.0)
+            coef[n], coef[n + 1] = 0.5 * h * h + c3, -c3
+            np.matmul(self._pred, coef, out=s0)
         else:
-            corr += (0.5 * h * h) * rdot
-        self._rdot_before, self._h_before = rdot, h
-        return corr
+            np.matmul(self.R, step, out=s0)
+        s0 += self.prev  # type: ignore[arg-type]
+        return s0
 
     def _step(self, u: np.ndarray, guess: np.ndarray | None = None) -> np.ndarray:
         robot, kern = self.robot, self.kern
@@ -118,22 +154,21 @@ class TrajectoryStepper:
         if not robot.loops:  # s = u: nothing to close
             s_tree = solve_assembly(robot, u, guess, quick=False).s
             self.sigma_min, self.prev, self.prev_u = np.inf, s_tree, u
-            self.jz_inv, self.dzdu = np.zeros((0, 0)), np.zeros((0, robot.n_u))
-            self._rdot_z = None
+            self._ready = True
+            self.R[:] = 0.0
+            self.R[u_idx, np.arange(robot.n_u)] = 1.0
+            self._rdot_ok = self._before_ok = self._before_pending = False
             return s_tree
-        predict = self.dzdu is not None and self.prev_u is not None
+        predict = self._ready and self.prev_u is not None
         if guess is not None and not (self.prev is not None
                                       and np.array_equal(guess, self.prev)):
             self.prev, predict = np.asarray(guess, dtype=float), False
         s: np.ndarray | None = None
+        self._taylor = False
         if self.prev is not None:
-            s0 = self.prev.copy()
-            if predict:
-                s0[z_idx] += self._correction(u)
-            else:
-                self._rdot_before = None
+            s0 = self._predict(u) if predict else self.prev
             s, flipped = quick_newton(kern, u, s0, ASSEMBLY_TOL, SINGULAR_TOL,
-                                      chord=self.jz_inv if predict else None)
+                                      chord=self.H if predict else None)
             if s is None and flipped is not None and self.prev_u is not None \
                     and self.continuation and predict:
                 # the continuation of the previous sample closes in the other branch: the
@@ -147,16 +182,16 @@ class TrajectoryStepper:
                     "passes a dead centre of this loop, or the samples are too far apart")
         if s is None:
             self.fallbacks += 1
-            self._rdot_before = None
+            self._taylor = False
             s = solve_assembly(robot, u, self.prev, quick=False).s
             kern.evaluate(s)
             check_jz_conditioning(robot, kern.J[:, z_idx])
             kern.branch_ok(kern.J[:, z_idx], SINGULAR_TOL)  # calibrates the det signs
         self.sigma_min = kern.last_sigma
-        jac = kern.J
-        jz_inv = np.linalg.inv(jac.take(z_idx, axis=1))
-        self.jz_inv = jz_inv
-        self.dzdu = -(jz_inv @ jac.take(u_idx, axis=1))
-        self.prev, self.prev_u = s, u
-        self._rdot_z = None  # (until note_drift at this state)
+        r_map, self.H = kern.velocity_maps()
+        np.copyto(self.R, r_map)
+        self.prev, self.prev_u, self._ready = s, u, True
+        # Ṙu̇ at prev comes with note_drift; the one of the state left becomes "before"
+        self._before_pending, self._h_before = self._taylor, self._h
+        self._rdot_ok = self._before_ok = False
         return s

@@ -50,7 +50,13 @@ class LoopKernel:
         nc, nv = robot.n_constraints, robot.model.nv
         self.nc, self.nv = nc, nv
         self.f = np.zeros(nc)
-        self.J = np.zeros((nc, nv))
+        # J lives in the top rows of A = [J; S_u] (S_u: the rows of u): with J_z square,
+        # A⁻¹ = [[0; J_z⁻¹], R] in configuration order, one inverse for both (velocity_maps)
+        self.square = nc == len(robot.z_idx)
+        self._amat = np.zeros((nv, nv) if self.square else (nc, nv))
+        if self.square:
+            self._amat[nc + np.arange(len(robot.u_idx)), robot.u_idx] = 1.0
+        self.J = self._amat[:nc]
         self.gamma = np.zeros(nc)
         self.zero_v = np.zeros(nv)
         self.u_idx, self.z_idx = robot.u_idx, robot.z_idx
@@ -209,6 +215,16 @@ class LoopKernel:
             lp = loops[k]
             f[lp.row_slice], jac[lp.row_slice] = compute_loop_rows(model, data, lp)
         return f, jac
+
+    def velocity_maps(self) -> tuple[np.ndarray, np.ndarray]:
+        """(R, H) from J of the last evaluation, configuration rows: R = [E; -J_z⁻¹ J_u]
+        (nq, n), ṡ = R u̇, and H = [0; J_z⁻¹] (nq, nc), so that a Newton step is s - H f and
+        Ṙu̇ = -H γ: the two column blocks of A⁻¹, A = [J; S_u] (one inverse). The caller has
+        checked the conditioning; raises LinAlgError for a singular (or non-square) J_z."""
+        if not self.square:
+            raise np.linalg.LinAlgError(f"J_z is {self.nc} x {len(self.z_idx)}, not square")
+        inv = np.linalg.inv(self._amat)
+        return inv[:, self.nc:], inv[:, :self.nc]
 
     def modes(self) -> list[int]:
         """Geometric assembly modes of all loops from the kinematics of the last evaluation."""

@@ -69,7 +69,7 @@ from hybrid_pin.reduction.terms import (
     Workspace,
     compute_projected_inverse_dynamics,
     compute_projected_terms,
-    not_positive_definite,
+    solve_spd,
 )
 from hybrid_pin.reduction.tracker import Tracker
 from hybrid_pin.reduction.trajectory import (
@@ -128,11 +128,12 @@ class ReducedDynamics:
             ds: (nq,) ṡ, or None; with ``du`` instead, ṡ = R u̇ is formed into ``ws.ds``.
             du: (n,) u̇, or None.
             stepper: the stepper whose last step returned s (the fast path): f and J at s are
-                in the stacked kernel, J_z⁻¹ and dz/du in the stepper, closure and branch
-                checked, so nothing is evaluated twice; None for a state given by the caller.
+                in the stacked kernel, R and H = [0; J_z⁻¹] in the stepper, closure and
+                branch checked, so nothing is evaluated twice; None for a state given by the
+                caller.
 
         Returns:
-            (sigma_min, J_z), J_z None without loops.
+            (sigma_min, J_z), J_z None without loops and on the stepper's path.
 
         Raises:
             SingularConfigurationError: a loop is at a dead centre (naming it).
@@ -145,33 +146,31 @@ class ReducedDynamics:
                 np.matmul(ws.R, du, out=ws.ds)
             return np.inf, None
         kern = stacked_kernel(robot)  # all loops in one kinematics pass, its own Data
-        if stepper is not None:
-            jac, sigma = kern.J, stepper.sigma_min
-            jz_inv = stepper.jz_inv
-            assert jz_inv is not None  # set by its last step
-            ws.R[robot.z_idx] = stepper.dzdu
-            jz = jac[:, robot.z_idx]
+        jz = None
+        if stepper is not None:  # its maps are those of s: copied, not recomputed
+            sigma, H = stepper.sigma_min, stepper.H
+            np.copyto(ws.R, stepper.R)
             if not sigma >= SINGULAR_TOL:  # no closed-form σ_min (or NaN): the SVD check
-                sigma = check_jz_conditioning(robot, jz)
+                sigma = check_jz_conditioning(robot, kern.J[:, robot.z_idx])
         else:
             f, jac = kern.evaluate(s)
             check_assembled(robot, f, data=kern.data)
-            jz = jac[:, robot.z_idx]
             sigma = kern.branch_ok(None, SINGULAR_TOL)[1] if kern.monitor else np.nan
+            jz = jac[:, robot.z_idx]
             if not sigma >= SINGULAR_TOL:  # closed form below the tolerance: name the loop
                 sigma = check_jz_conditioning(robot, jz)
-            jz_inv = np.linalg.inv(jz)  # conditioning checked; one inverse serves R and Ṙu̇
-            ws.R[robot.z_idx] = -jz_inv @ jac[:, robot.u_idx]
+            r_map, H = kern.velocity_maps()  # conditioning checked; one inverse: R and Ṙu̇
+            np.copyto(ws.R, r_map)
         if ds is None:
             return sigma, jz
         if du is not None:
             np.matmul(ws.R, du, out=ws.ds)
         else:  # a velocity given by the caller must satisfy J ṡ = 0
-            check_velocity(robot, jac @ ds, ds)
+            check_velocity(robot, kern.J @ ds, ds)
         gamma = kern.drift(s, ds, same_state=True)   # J̇ ṡ; the last evaluation was at s
-        ws.rdot_du[robot.z_idx] = rdot_z = -(jz_inv @ gamma)
+        np.negative(np.matmul(H, gamma, out=ws.rdot_du), out=ws.rdot_du)  # Ṙu̇ = -H γ
         if stepper is not None and du is not None:  # its next predictor: higher order
-            stepper.note_drift(du, rdot_z)
+            stepper.note_drift(du, ws.rdot_du)
         return sigma, jz
 
     def _lift(self, s: np.ndarray, du: np.ndarray, ddu: np.ndarray,
@@ -242,35 +241,40 @@ class ReducedDynamics:
             LoopClosureError, AssemblyModeError: u cannot be assembled (naming the loop).
             SingularConfigurationError: a loop is at a dead centre.
         """
-        if check_limits and not (np.all((u := self._check_u("u", u, self.n)) >= self._u_lower)
-                                 and np.all(u <= self._u_upper)):
+        u = self._check_u("u", u, self.n)
+        if check_limits and not ((u >= self._u_lower).all() and (u <= self._u_upper).all()):
             check_actuated_limits(self.robot, u, single=True)
         if guess is not None:
             guess = check_guess(self.robot, guess)
-        return self.inverse_dynamics_from(self.stepper, u, du, ddu, guess, loads, payload)
+        return self._inverse(self.stepper, u, self._check_u("du", du, self.n),
+                             self._check_u("ddu", ddu, self.n), guess, loads, payload)
 
     def inverse_dynamics_from(self, stepper: TrajectoryStepper, u, du, ddu,
                               guess: np.ndarray | None = None, loads=None, payload=None
                               ) -> InverseDynamicsResult:
         """:meth:`inverse_dynamics` with the warm start of ``stepper`` (a tracker's)."""
-        u = self._check_u("u", u, self.n)
-        du = self._check_u("du", du, self.n)
-        ddu = self._check_u("ddu", ddu, self.n)
-        with self.loaded(loads, payload) as ext:
+        return self._inverse(stepper, self._check_u("u", u, self.n),
+                             self._check_u("du", du, self.n), self._check_u("ddu", ddu, self.n),
+                             guess, loads, payload)
+
+    def _inverse(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
+                 ddu: np.ndarray, guess: np.ndarray | None, loads, payload
+                 ) -> InverseDynamicsResult:
+        ws = self.ws
+        if loads is None and payload is None:  # nothing to swap or add (use_loads: a no-op)
             s = stepper.step(u, guess=guess)  # the fast path; the robust solver as fallback
             self._lift(s, du, ddu, stepper=stepper)
-            if ext is None:
-                tau = compute_projected_inverse_dynamics(self.model, self.data, s, self.ws.ds,
-                                                         self.ws.dds, self.ws.R)
-            else:
-                t_ext = ext.generalized_force(self.model, self.data, s)
-                tau = self.ws.R.T @ (pin.rnea(self.model, self.data, s, self.ws.ds,
-                                              self.ws.dds) - t_ext)
+            tau = compute_projected_inverse_dynamics(self.model, self.data, s, ws.ds, ws.dds, ws.R)
+        else:
+            with self.loaded(loads, payload) as ext:
+                s = stepper.step(u, guess=guess)
+                self._lift(s, du, ddu, stepper=stepper)
+                t_ext = 0.0 if ext is None else ext.generalized_force(self.model, self.data, s)
+                tau = ws.R.T @ (pin.rnea(self.model, self.data, s, ws.ds, ws.dds) - t_ext)
         tau_u = self._finite_result(
             "tau_u", tau,
             lambda: f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
-        return InverseDynamicsResult(tau_u=tau_u, s=s.copy(), ds=self.ws.ds.copy(),
-                                     dds=self.ws.dds.copy())
+        return InverseDynamicsResult(tau_u=tau_u, s=s.copy(), ds=ws.ds.copy(), dds=ws.dds.copy())
 
     def forward_dynamics_from(self, stepper: TrajectoryStepper, u, du, tau_u) -> np.ndarray:
         """ü for (u, u̇, τ_u): u assembled by ``stepper`` (a tracker's), then Eq. (17)."""
@@ -350,11 +354,7 @@ class ReducedDynamics:
 
     @staticmethod
     def _forward(terms: MinimalTerms, tau_u: np.ndarray) -> np.ndarray:
-        try:  # the factorization is the positive-definiteness check
-            np.linalg.cholesky(terms.M_bar)
-        except np.linalg.LinAlgError as exc:
-            raise not_positive_definite(terms.M_bar) from exc
-        return np.linalg.solve(terms.M_bar, tau_u - terms.C_bar_du - terms.G_bar)
+        return solve_spd(terms.M_bar, tau_u - terms.C_bar_du - terms.G_bar)  # (Cholesky check)
 
     # ------------------------------------------------------------------ simulation
     def check_vector(self, name: str, value, length: int) -> np.ndarray:

@@ -9,6 +9,7 @@ dynamics from Pinocchio (``crba``, ``nonLinearEffects``, ``computeGeneralizedGra
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +23,7 @@ __all__ = [
     "Workspace",
     "symmetrize_upper",
     "not_positive_definite",
+    "solve_spd",
     "compute_projected_terms",
     "compute_projected_inverse_dynamics",
 ]
@@ -100,6 +102,49 @@ def not_positive_definite(m_bar: np.ndarray, sample: int | None = None) -> Hybri
     return HybridPinError(f"the reduced mass matrix M_bar is not positive definite{where} "
                           f"(eigenvalues {np.linalg.eigvalsh(m_bar).tolist()}); "
                           "a body on the loops has no inertia?")
+
+
+def solve_spd(m_bar: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """x from M̄ x = rhs by the Cholesky factorization M̄ = L Lᵀ, which is the
+    positive-definiteness check (:func:`not_positive_definite` when a pivot is not > 0 or NaN).
+
+    For the few coordinates of one state (n ≤ 8) in float arithmetic: a handful of numpy calls
+    (factorize, solve) would cost more than the arithmetic; larger n goes to numpy."""
+    n = rhs.shape[0]
+    if n > 8:
+        try:
+            np.linalg.cholesky(m_bar)
+        except np.linalg.LinAlgError as exc:
+            raise not_positive_definite(m_bar) from exc
+        return np.linalg.solve(m_bar, rhs)
+    a, b = m_bar.tolist(), rhs.tolist()
+    low = [[0.0] * n for _ in range(n)]
+    for j in range(n):
+        row_j = low[j]
+        d = a[j][j]
+        for k in range(j):
+            d -= row_j[k] * row_j[k]
+        if not d > 0.0:
+            raise not_positive_definite(m_bar)
+        ljj = row_j[j] = math.sqrt(d)
+        for i in range(j + 1, n):
+            row_i = low[i]
+            v = a[i][j]
+            for k in range(j):
+                v -= row_i[k] * row_j[k]
+            row_i[j] = v / ljj
+    y = [0.0] * n
+    for i in range(n):  # L y = rhs
+        v = b[i]
+        for k in range(i):
+            v -= low[i][k] * y[k]
+        y[i] = v / low[i][i]
+    for i in range(n - 1, -1, -1):  # Lᵀ x = y
+        v = y[i]
+        for k in range(i + 1, n):
+            v -= low[k][i] * y[k]
+        y[i] = v / low[i][i]
+    return np.array(y)
 
 
 def compute_projected_terms(
