@@ -24,13 +24,15 @@ every candidate and which metrics and constraints to record::
 
 Everything a worker needs travels inside :class:`Study` (the base description as plain data,
 the trajectory as arrays), so workers on other hosts need no files. The study's
-:attr:`Study.digest` hashes what determines a candidate's result; a candidate's key hashes the
+:attr:`Study.digest` hashes what determines a candidate's result (and the installed
+hybrid_pin version); a candidate's key hashes the
 digest and its parameter values (resume skips keys already in the results).
 """
 
 from __future__ import annotations
 
 import hashlib
+import importlib.metadata
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,21 +41,21 @@ from typing import Any
 import numpy as np
 
 from hybrid_pin.designer import differentiate_samples, load_trajectory_table
-from hybrid_pin.exceptions import SpecError, StudyError
+from hybrid_pin.exceptions import StudyError
 from hybrid_pin.robot import HybridRobot, build_robot
 from hybrid_pin.spec import check_name, spec_from_dict
 from hybrid_pin.spec.io import read_yaml_file
-from hybrid_pin.study.paths import (
-    PathStep,
-    first_missing,
-    parse_path,
-    plain_copy,
-    resolve_path,
-    set_path,
+from hybrid_pin.study.parameters import (
+    Parameter,
+    check_fields,
+    integer_field,
+    number_field,
+    parse_parameter,
 )
+from hybrid_pin.study.paths import plain_copy
 from hybrid_pin.study.sampling import Sampling, sample_values
 
-__all__ = ["Parameter", "Evaluation", "Constraints", "Study", "Candidate", "METRICS",
+__all__ = ["Evaluation", "Constraints", "Study", "Candidate", "METRICS",
            "MAX_WORKSPACE_POINTS", "load_study", "study_from_dict", "candidates",
            "candidate_key"]
 
@@ -80,22 +82,6 @@ _CONSTRAINTS = {"strokes_closable": ("bool", None), "force_limits": ("bool", "pe
 MAX_WORKSPACE_POINTS = 10_000
 #: the study file format's version (part of the digest)
 FORMAT_VERSION = 1
-
-
-@dataclass(frozen=True)
-class Parameter:
-    """One varied field: ``path`` into the description; a range (low, high, count), a list of
-    ``values`` or a ``distribution`` (type, a, b: uniform low/high or normal mean/std)."""
-
-    name: str
-    path: str
-    steps: tuple[PathStep, ...]
-    base_value: float | None  # None: the base leaves the field at its default
-    low: float | None = None
-    high: float | None = None
-    count: int | None = None
-    values: tuple[float, ...] | None = None
-    distribution: tuple[str, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -170,114 +156,18 @@ class Study:
                 "violations", "error_type", "error_message", "seconds")
 
 
-def _keys(obj: Any, allowed: set[str], fld: str, required: tuple[str, ...] = ()) -> dict:
-    if not isinstance(obj, dict):
-        raise StudyError(fld, obj, "a mapping")
-    unknown = sorted(map(str, set(obj) - allowed))
-    if unknown:
-        raise StudyError(f"{fld}.{unknown[0]}", obj[unknown[0]],
-                         f"one of the fields {sorted(allowed)}")
-    for key in required:
-        if key not in obj:
-            raise StudyError(f"{fld}.{key}", None, "a value (required)")
-    return obj
-
-
-def _number(obj: Any, fld: str, low: float = -1e9, high: float = 1e9) -> float:
-    if isinstance(obj, bool) or not isinstance(obj, (int, float)) or not low <= obj <= high:
-        raise StudyError(fld, obj, f"a finite number in [{low:g}, {high:g}]")
-    return float(obj)
-
-
-def _integer(obj: Any, fld: str, low: int, high: int) -> int:
-    if isinstance(obj, bool) or not isinstance(obj, int) or not low <= obj <= high:
-        raise StudyError(fld, obj, f"an integer in [{low}, {high}]")
-    return int(obj)
-
-
-def _parameter(raw: Any, i: int, base: dict[str, Any]) -> Parameter:
-    fld = f"parameters[{i}]"
-    raw = _keys(raw, {"name", "path", "range", "count", "values", "distribution"}, fld, ("path",))
-    steps = parse_path(raw["path"], f"{fld}.path")
-    base_value = resolve_path(base, steps, raw["path"], f"{fld}.path", missing_ok=True)
-    name = check_name(raw.get("name", raw["path"]), f"{fld}.name")
-    given = [k for k in ("range", "values", "distribution") if k in raw]
-    if len(given) != 1:
-        raise StudyError(fld, sorted(raw), "exactly one of range (with count), values or "
-                         "distribution")
-    kw: dict[str, Any] = {}
-    if "range" in raw:
-        rng = raw["range"]
-        if not isinstance(rng, list) or len(rng) != 2:
-            raise StudyError(f"{fld}.range", rng, "[low, high]")
-        lo, hi = (_number(v, f"{fld}.range") for v in rng)
-        if not lo < hi:
-            raise StudyError(f"{fld}.range", rng, "low < high")
-        kw.update(low=lo, high=hi)
-        if "count" in raw:
-            kw["count"] = _integer(raw["count"], f"{fld}.count", 1, 10_000)
-    elif "count" in raw:
-        raise StudyError(f"{fld}.count", raw["count"], "a count only beside a range")
-    if "values" in raw:
-        vals = raw["values"]
-        if not isinstance(vals, list) or not 1 <= len(vals) <= 10_000:
-            raise StudyError(f"{fld}.values", vals, "a list of 1 to 10000 numbers")
-        kw["values"] = tuple(_number(v, f"{fld}.values[{k}]") for k, v in enumerate(vals))
-    if "distribution" in raw:
-        d = _keys(raw["distribution"], {"type", "low", "high", "mean", "std"},
-                  f"{fld}.distribution", ("type",))
-        kind = d["type"]
-        if kind == "uniform":
-            a, b = (_number(d.get(k), f"{fld}.distribution.{k}") for k in ("low", "high"))
-            if not a < b:
-                raise StudyError(f"{fld}.distribution", d, "low < high")
-        elif kind == "normal":
-            a = _number(d.get("mean"), f"{fld}.distribution.mean")
-            b = _number(d.get("std"), f"{fld}.distribution.std", 0.0)
-            if not b > 0.0:
-                raise StudyError(f"{fld}.distribution.std", b, "a positive number")
-        else:
-            raise StudyError(f"{fld}.distribution.type", kind, "uniform or normal")
-        kw["distribution"] = (kind, a, b)
-    if base_value is None:
-        _check_default_field(base, steps, raw["path"], f"{fld}.path")
-    return Parameter(name=name, path=raw["path"], steps=steps, base_value=base_value, **kw)
-
-
-def _check_default_field(base: dict, steps: tuple[PathStep, ...], path: str, fld: str) -> None:
-    """A path that the base leaves out must name fields of the description format: each key
-    from the first missing one on is set in a copy and the description's own reader says
-    whether it knows the key (any other complaint is about the trial value 1.0, which the
-    candidates' own values replace)."""
-    k = first_missing(base, steps)
-    assert k is not None  # resolve_path returned None: some key is missing
-    for end in range(k + 1, len(steps) + 1):
-        if steps[end - 1].key is None:
-            raise StudyError(fld, path, f"{steps[k].key!r} written in the base description: "
-                             "it is left at its default there, so there is no element to "
-                             "select in it")
-        trial = plain_copy(base)
-        set_path(trial, steps[:end], 1.0, path, fld)
-        try:
-            spec_from_dict(trial, source="study parameter check")
-        except SpecError as exc:
-            if exc.expected.startswith("a known key"):
-                raise StudyError(fld, path, f"a field of the description format: {exc.field} "
-                                 f"is not one ({exc.expected})") from None
-
-
 def _evaluation(raw: Any, robot: HybridRobot, here: Path, metrics: tuple[str, ...]) -> Evaluation:
     fld = "evaluation"
-    raw = _keys(raw, {"workspace", "trajectory", "payload", "tool_force"}, fld)
+    raw = check_fields(raw, {"workspace", "trajectory", "payload", "tool_force"}, fld)
     if "workspace" not in raw and "trajectory" not in raw:
         raise StudyError(fld, sorted(raw), "a workspace and/or a trajectory to evaluate")
     grid, fix = None, {}
     swept: tuple[str, ...] = ()
     if "workspace" in raw:
-        ws = _keys(raw["workspace"], {"grid", "fix"}, f"{fld}.workspace")
-        grid = _integer(ws.get("grid", 7), f"{fld}.workspace.grid", 2, 1000)
-        fx = _keys(ws.get("fix", {}), set(robot.u_names), f"{fld}.workspace.fix")
-        fix = {k: _number(v, f"{fld}.workspace.fix.{k}") for k, v in fx.items()}
+        ws = check_fields(raw["workspace"], {"grid", "fix"}, f"{fld}.workspace")
+        grid = integer_field(ws.get("grid", 7), f"{fld}.workspace.grid", 2, 1000)
+        fx = check_fields(ws.get("fix", {}), set(robot.u_names), f"{fld}.workspace.fix")
+        fix = {k: number_field(v, f"{fld}.workspace.fix.{k}") for k, v in fx.items()}
         swept = tuple(u for u in robot.u_names if u not in fix)
         if not swept:
             raise StudyError(f"{fld}.workspace.fix", sorted(fix), "at least one actuated "
@@ -288,7 +178,7 @@ def _evaluation(raw: Any, robot: HybridRobot, here: Path, metrics: tuple[str, ..
                              "some coordinates or lower the grid)")
     traj, tfile = None, None
     if "trajectory" in raw:
-        tr = _keys(raw["trajectory"], {"file"}, f"{fld}.trajectory", ("file",))
+        tr = check_fields(raw["trajectory"], {"file"}, f"{fld}.trajectory", ("file",))
         if not isinstance(tr["file"], str):
             raise StudyError(f"{fld}.trajectory.file", tr["file"], "a CSV file name")
         path = (here / tr["file"]).resolve()
@@ -300,12 +190,12 @@ def _evaluation(raw: Any, robot: HybridRobot, here: Path, metrics: tuple[str, ..
         traj, tfile = (U, dU, ddU), str(path)
     payload = None
     if raw.get("payload") is not None:
-        payload = _number(raw["payload"], f"{fld}.payload", 0.0)
+        payload = number_field(raw["payload"], f"{fld}.payload", 0.0)
     tool = raw.get("tool_force")
     if tool is not None:
         if not isinstance(tool, list) or len(tool) != 3:
             raise StudyError(f"{fld}.tool_force", tool, "[fx, fy, fz] in N (world axes)")
-        tool = tuple(_number(v, f"{fld}.tool_force[{k}]") for k, v in enumerate(tool))
+        tool = tuple(number_field(v, f"{fld}.tool_force[{k}]") for k, v in enumerate(tool))
     if (payload is not None or tool is not None) and robot.ee_name is None:
         raise StudyError(f"{fld}.payload", payload, "an end effector in the base description "
                          "for payload and tool force")
@@ -320,7 +210,7 @@ def _evaluation(raw: Any, robot: HybridRobot, here: Path, metrics: tuple[str, ..
 
 def _metrics_and_constraints(raw: dict[str, Any], has_workspace: bool
                              ) -> tuple[tuple[str, ...], Constraints]:
-    cons = _keys(raw.get("constraints", {}) or {}, set(_CONSTRAINTS), "constraints")
+    cons = check_fields(raw.get("constraints", {}) or {}, set(_CONSTRAINTS), "constraints")
     default = [m for m in METRICS if has_workspace or m not in _WORKSPACE_METRICS]
     given = raw.get("metrics", default)
     if not isinstance(given, list) or not given:
@@ -339,16 +229,25 @@ def _metrics_and_constraints(raw: dict[str, Any], has_workspace: bool
                 raise StudyError(f"constraints.{name}", value, "true or false")
             kw[name] = value
         else:
-            kw[name] = _number(value, f"constraints.{name}")
+            kw[name] = number_field(value, f"constraints.{name}")
         if needs is not None and needs not in metrics and value is not False:
             metrics.append(needs)  # a constraint records the metric it bounds
     return tuple(m for m in METRICS if m in metrics), Constraints(**kw)
 
 
+def _package_version() -> str:
+    """The installed hybrid_pin's version (part of the digest: results of another release are
+    not reused by a resumed run)."""
+    try:
+        return importlib.metadata.version("hybrid_pin")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown"
+
+
 def _digest(base: dict, parameters: tuple[Parameter, ...], ev: Evaluation,
             metrics: tuple[str, ...], cons: Constraints) -> str:
     h = hashlib.sha256()
-    doc = {"version": FORMAT_VERSION, "base": base,
+    doc = {"version": FORMAT_VERSION, "hybrid_pin": _package_version(), "base": base,
            "parameters": [[p.name, p.path] for p in parameters],
            "evaluation": [ev.grid, sorted(ev.fix.items()), ev.payload, ev.tool_force],
            "metrics": list(metrics), "constraints": repr(cons)}
@@ -371,7 +270,7 @@ def study_from_dict(raw: Any, source: str | None = None, here: str | Path = ".")
         SpecError (or a subclass): the base description itself is invalid.
     """
     here = Path(here)
-    raw = _keys(raw, {"name", "base", "parameters", "sampling", "evaluation", "metrics",
+    raw = check_fields(raw, {"name", "base", "parameters", "sampling", "evaluation", "metrics",
                       "constraints", "chunk_size"}, "study", ("base", "parameters", "evaluation"))
     name = check_name(raw.get("name", "study"), "name")
     base_raw, base_source = raw["base"], None
@@ -388,7 +287,7 @@ def study_from_dict(raw: Any, source: str | None = None, here: str | Path = ".")
     params = raw["parameters"]
     if not isinstance(params, list) or not 1 <= len(params) <= 64:
         raise StudyError("parameters", params, "a list of 1 to 64 parameters")
-    parameters = tuple(_parameter(p, i, base) for i, p in enumerate(params))
+    parameters = tuple(parse_parameter(p, i, base) for i, p in enumerate(params))
     names = [p.name for p in parameters]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
@@ -397,7 +296,7 @@ def study_from_dict(raw: Any, source: str | None = None, here: str | Path = ".")
     metrics, cons = _metrics_and_constraints(raw, has_ws)
     evaluation = _evaluation(raw["evaluation"], robot, here, metrics)
     sampling = Sampling.parse(raw.get("sampling", {"method": "grid"}), parameters)
-    chunk = _integer(raw.get("chunk_size", 8), "chunk_size", 1, 10_000)
+    chunk = integer_field(raw.get("chunk_size", 8), "chunk_size", 1, 10_000)
     study = Study(name=name, source=source, base=base, base_source=base_source,
                   parameters=parameters, sampling=sampling, evaluation=evaluation,
                   metrics=metrics, constraints=cons, chunk_size=chunk,
