@@ -18,6 +18,7 @@ nothing to the run).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -182,7 +183,7 @@ def simulate(dyn: StateDynamics, u0, du0,
 
     def stage(tk: float, x: np.ndarray, record: int | None = None) -> np.ndarray:
         """dx/dt for x = (u, u̇, W); records the diagnostics at step ``record``."""
-        if not np.all(np.isfinite(x)):
+        if not math.isfinite(x.dot(x)) and not np.all(np.isfinite(x)):  # (x·x: one call)
             raise HybridPinError(f"the simulation diverged near t = {tk:.6g} s "
                                  f"(u = {x[:n].tolist()}, du = {x[n:2 * n].tolist()}); "
                                  "forces too large or dt too long")

@@ -324,7 +324,9 @@ def solve_assembly(robot: HybridModel, u: np.ndarray, guess: np.ndarray | None =
             round-off of) a dead centre, where z is not locally unique; on by default.
         quick: with a guess, try the quick Newton of :mod:`hybrid_pin.assembly.quick` from it
             first (the per-state fast path: a state it returns is closed to ASSEMBLY_TOL, in
-            the wanted modes and clear of dead centres); the seeded search only if it fails.
+            the wanted modes and clear of dead centres; when the guess is the state the stacked
+            kernel closed last, from the first-order prediction with its J); the seeded search
+            only if it fails.
 
     Raises:
         LoopClosureError: a loop cannot close for this u (naming it, the residual reached and,
@@ -336,10 +338,20 @@ def solve_assembly(robot: HybridModel, u: np.ndarray, guess: np.ndarray | None =
     """
     u = vector("u", u, robot.n_u, f" for {robot.u_names}")
     s = pin.neutral(robot.model) if guess is None else check_guess(robot, guess)
+    kern = stacked_kernel(robot) if quick and guess is not None and robot.loops else None
+    jac = None if kern is None else kern.jacobian_at(s)  # the guess is the last state closed
+    du = u - s[robot.u_idx]
     s[robot.u_idx] = u
-    if quick and guess is not None and robot.loops:
-        kern = stacked_kernel(robot)
-        s_quick, _ = quick_newton(kern, u, s, ASSEMBLY_TOL, tolerances.SINGULAR_TOL)
+    if kern is not None:
+        start = s
+        if jac is not None:  # first order from the guess with its own J: z - J_z⁻¹ J_u Δu
+            try:
+                start = s.copy()
+                start[robot.z_idx] -= np.linalg.solve(jac.take(robot.z_idx, axis=1),
+                                                      jac.take(robot.u_idx, axis=1) @ du)
+            except np.linalg.LinAlgError:
+                start = s
+        s_quick, _ = quick_newton(kern, u, start, ASSEMBLY_TOL, tolerances.SINGULAR_TOL)
         if s_quick is not None:
             sigma = kern.last_sigma
             if check_conditioning and not sigma >= tolerances.SINGULAR_TOL:

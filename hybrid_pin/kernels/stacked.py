@@ -57,6 +57,9 @@ class LoopKernel:
         if self.square:
             self._amat[nc + np.arange(len(robot.u_idx)), robot.u_idx] = 1.0
         self.J = self._amat[:nc]
+        self.evaluations = 0  # calls of evaluate (f and J are those of the last one)
+        self._closed: np.ndarray | None = None  # a closed state at which f and J were taken
+        self._closed_at = -1
         self.gamma = np.zeros(nc)
         self.zero_v = np.zeros(nv)
         self.u_idx, self.z_idx = robot.u_idx, robot.z_idx
@@ -180,6 +183,7 @@ class LoopKernel:
         number of calls is what counts); P R_Cᵀ is kept for :meth:`drift` at the same state.
         """
         model, data = self.model, self.data
+        self.evaluations += 1
         pin.computeJointJacobians(model, data, s)
         pin.updateFramePlacements(model, data)
         f, jac = self.f, self.J
@@ -215,6 +219,18 @@ class LoopKernel:
             lp = loops[k]
             f[lp.row_slice], jac[lp.row_slice] = compute_loop_rows(model, data, lp)
         return f, jac
+
+    def note_closed(self, s: np.ndarray) -> None:
+        """Record that the last evaluation was at s and found it closed (a copy is kept)."""
+        self._closed, self._closed_at = s.copy(), self.evaluations
+
+    def jacobian_at(self, s: np.ndarray) -> np.ndarray | None:
+        """J (of the last evaluation) if that evaluation was at the closed state s (equal
+        entries, :meth:`note_closed`), else None."""
+        closed = self._closed
+        if closed is None or self._closed_at != self.evaluations or not np.array_equal(closed, s):
+            return None
+        return self.J
 
     def velocity_maps(self) -> tuple[np.ndarray, np.ndarray]:
         """(R, H) from J of the last evaluation, configuration rows: R = [E; -J_z⁻¹ J_u]

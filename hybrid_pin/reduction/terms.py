@@ -151,7 +151,8 @@ def compute_projected_terms(
     model: pin.Model, data: pin.Data, s: np.ndarray, ds: np.ndarray, R: np.ndarray,
     rdot_du: np.ndarray, M_out: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Project the tree dynamics through R: the kernel of Eq. (17) for any (R, Ṙ u̇).
+    """Project the tree dynamics through R: the kernel of Eq. (17) for any (R, Ṙ u̇); C̄ u̇
+    from one ``pin.rnea`` at (s, ṡ, Ṙ u̇), which is M Ṙ u̇ + C ṡ + g.
 
     Args:
         model, data: a Pinocchio tree and a data of it (reused, not allocated).
@@ -166,12 +167,14 @@ def compute_projected_terms(
     nq = model.nv
     M = np.empty((nq, nq)) if M_out is None else M_out
     symmetrize_upper(pin.crba(model, data, s), M)
-    h = pin.nonLinearEffects(model, data, s, ds).copy()       # C ṡ + g
     g = pin.computeGeneralizedGravity(model, data, s).copy()
-    m_bar = R.T @ M @ R
+    # M Ṙu̇ + C ṡ + g is one inverse-dynamics pass at (s, ṡ, Ṙu̇)
+    h = pin.rnea(model, data, s, ds, rdot_du) - g
+    rt = R.T
+    m_bar = rt @ M @ R
     m_bar = 0.5 * (m_bar + m_bar.T)
-    c_bar_du = R.T @ (M @ rdot_du + (h - g))
-    g_bar = R.T @ g
+    c_bar_du = rt @ h
+    g_bar = rt @ g
     return M, m_bar, c_bar_du, g_bar, g
 
 
