@@ -20,6 +20,7 @@ import urllib.request
 
 import dask
 import numpy as np
+import pandas as pd
 import psutil
 import pytest
 import yaml
@@ -176,6 +177,9 @@ def test_interrupted_sync_run_resumes(study, sync_table, tmp_path):
     again = run(study, scheduler="sync", out=tmp_path)
     assert again.attrs == {"skipped": 24, "computed": 0}
     assert_same(again, sync_table)
+    # the folder is a plain Parquet dataset: pandas reads it without hybrid_pin
+    plain = pd.read_parquet(tmp_path / "results").sort_values("index").reset_index(drop=True)
+    assert_same(plain[list(study.columns())], sync_table)
     # the rows found on disk are returned as they were (not recomputed: same seconds)
     kept = df.set_index("key").loc[on_disk["key"], "seconds"].to_numpy()
     np.testing.assert_array_equal(kept, on_disk["seconds"].to_numpy())

@@ -18,7 +18,7 @@
   table, not saved, so a re-run tries it again.
 * ``out``: each finished chunk is written at once (temporary file + rename) as one Parquet
   file ``out/results/part-<first>-<last>-<hash>.parquet`` with the fixed schema of
-  :func:`result_schema`; ``out/results/study.json`` records the study's name and digest.
+  :func:`result_schema`; ``out/results/_study.json`` records the study's name and digest.
   Re-running the same study resumes: candidates whose key is in a part are skipped
   (``df.attrs["skipped"]``), the rest computed (``df.attrs["computed"]``). A folder that holds
   another study's results (another digest: a changed study file is another study) is refused
@@ -58,7 +58,9 @@ __all__ = ["STUDY_INSTALL", "RESULTS_DIR", "RETRIES", "SCHEDULERS", "require_stu
 log = logging.getLogger(__name__)
 
 STUDY_INSTALL = "pip install 'hybrid_pin[study]'"
-#: the sub-folder of ``out`` that holds the Parquet parts and study.json
+#: the sub-folder of ``out`` that holds the Parquet parts and _study.json (the leading
+#: underscore: pyarrow, pandas, Dask and Spark skip such files, so ``pandas.read_parquet(out/results)``
+#: reads the table)
 RESULTS_DIR = "results"
 #: times a chunk whose task raised is run again (a lost worker is rescheduled by Dask anyway)
 RETRIES = 2
@@ -129,7 +131,7 @@ def _study_record(study: Study, n: int) -> dict[str, Any]:
 def check_study_out(out: str | Path, study: Study, *, force: bool = False) -> Path:
     """Check that ``out`` may receive this study's results and summary.
 
-    ``out/results`` must be absent or hold this study's results (its study.json, Parquet parts
+    ``out/results`` must be absent or hold this study's results (its _study.json, Parquet parts
     and temporary files); every other file in ``out`` must be one hybrid_pin wrote (unless
     ``force``).
 
@@ -164,12 +166,12 @@ def check_study_out(out: str | Path, study: Study, *, force: bool = False) -> Pa
                               f"not write ({shown}); use --force or an empty folder")
     if not results.exists():
         return out
-    record = results / "study.json"
+    record = results / "_study.json"
     try:
         found = json.loads(record.read_text(encoding="utf-8"))
         assert isinstance(found, dict) and found.get("generator") == _MARKER
     except (OSError, ValueError, AssertionError) as exc:
-        raise OutputFileError(results, "it holds no study.json written by hybrid_pin (not our "
+        raise OutputFileError(results, "it holds no _study.json written by hybrid_pin (not our "
                               "results folder: use another --out)") from exc
     if found.get("digest") != study.digest:
         raise OutputFileError(results, f"it holds the results of study {found.get('study')!r} "
@@ -179,7 +181,7 @@ def check_study_out(out: str | Path, study: Study, *, force: bool = False) -> Pa
     if not force:
         for entry in os.scandir(results):
             name = entry.name
-            if name == "study.json" or _PART.fullmatch(name) or name.startswith("."):
+            if name == "_study.json" or _PART.fullmatch(name) or name.startswith("."):
                 continue
             raise OutputFileError(Path(entry.path), "a file hybrid_pin did not write in the "
                                   "results folder (use --force to ignore it)")
@@ -341,8 +343,8 @@ def run(study: Study, client: Any = None, *, out: str | Path | None = None,
     if out is not None:
         check_study_out(out, study, force=force)
         results = Path(out) / RESULTS_DIR
-        if not (results / "study.json").exists():
-            write_text(results / "study.json",
+        if not (results / "_study.json").exists():
+            write_text(results / "_study.json",
                        json.dumps(_study_record(study, len(cands)), indent=1) + "\n")
         frames.append(read_results(out, study))
     wanted = {c.key for c in cands}
