@@ -75,8 +75,6 @@ def quick_newton(kern: LoopKernel, u: np.ndarray, s0: np.ndarray, tol: float,
                 modes = kern.modes()
                 flipped = next((lp.name, w, m) for lp, w, m in
                                zip(kern.loops, kern.wanted, modes) if w != m)
-            if ok:
-                kern.note_closed(s)
             return (s if ok else None), flipped
         if not np.isfinite(err) or err > QUICK_MAX_RESIDUAL:
             return None, flipped

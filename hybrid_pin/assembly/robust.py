@@ -353,6 +353,7 @@ def solve_assembly(robot: HybridModel, u: np.ndarray, guess: np.ndarray | None =
                 start = s
         s_quick, _ = quick_newton(kern, u, start, ASSEMBLY_TOL, tolerances.SINGULAR_TOL)
         if s_quick is not None:
+            kern.note_closed(s_quick)  # (J there: the next warm call from it predicts with it)
             sigma = kern.last_sigma
             if check_conditioning and not sigma >= tolerances.SINGULAR_TOL:
                 sigma = check_jz_conditioning(robot, kern.J[:, robot.z_idx])

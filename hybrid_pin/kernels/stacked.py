@@ -57,9 +57,8 @@ class LoopKernel:
         if self.square:
             self._amat[nc + np.arange(len(robot.u_idx)), robot.u_idx] = 1.0
         self.J = self._amat[:nc]
-        self.evaluations = 0  # calls of evaluate (f and J are those of the last one)
-        self._closed: np.ndarray | None = None  # a closed state at which f and J were taken
-        self._closed_at = -1
+        self._closed: np.ndarray | None = None  # the last state closed, and J there
+        self._closed_jac = np.zeros((nc, nv))
         self.gamma = np.zeros(nc)
         self.zero_v = np.zeros(nv)
         self.u_idx, self.z_idx = robot.u_idx, robot.z_idx
@@ -183,7 +182,6 @@ class LoopKernel:
         number of calls is what counts); P R_Cᵀ is kept for :meth:`drift` at the same state.
         """
         model, data = self.model, self.data
-        self.evaluations += 1
         pin.computeJointJacobians(model, data, s)
         pin.updateFramePlacements(model, data)
         f, jac = self.f, self.J
@@ -221,16 +219,20 @@ class LoopKernel:
         return f, jac
 
     def note_closed(self, s: np.ndarray) -> None:
-        """Record that the last evaluation was at s and found it closed (a copy is kept)."""
-        self._closed, self._closed_at = s.copy(), self.evaluations
+        """Record s, closed by the last evaluation, and J there (copies): the warm start of
+        :func:`hybrid_pin.assembly.robust.solve_assembly` (other users do not record)."""
+        if self._closed is None:
+            self._closed, self._closed_jac = s.copy(), self.J.copy()
+        else:
+            np.copyto(self._closed, s)
+            np.copyto(self._closed_jac, self.J)
 
     def jacobian_at(self, s: np.ndarray) -> np.ndarray | None:
-        """J (of the last evaluation) if that evaluation was at the closed state s (equal
-        entries, :meth:`note_closed`), else None."""
+        """J at s if s is the state :meth:`note_closed` recorded last (equal entries), else None."""
         closed = self._closed
-        if closed is None or self._closed_at != self.evaluations or not np.array_equal(closed, s):
+        if closed is None or closed.shape != s.shape or not (closed == s).all():
             return None
-        return self.J
+        return self._closed_jac
 
     def velocity_maps(self) -> tuple[np.ndarray, np.ndarray]:
         """(R, H) from J of the last evaluation, configuration rows: R = [E; -J_z⁻¹ J_u]
