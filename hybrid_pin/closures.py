@@ -301,7 +301,9 @@ def check_assembled(robot: HybridModel, f: np.ndarray, sample: int | None = None
     ``data`` holds the frame placements of the state f was evaluated at; it is required when
     the robot has ``full_check`` loops (their rows alone do not prove closure).
     """
-    if f.size and not float(np.abs(f).max()) <= STATE_TOL:
+    # (f·f <= STATE_TOL² bounds every |f_i|: one dot product decides the usual case)
+    if f.size and not f.dot(f) <= STATE_TOL * STATE_TOL \
+            and not float(np.abs(f).max()) <= STATE_TOL:
         raise NotAssembledError(*_worst_row(robot, f), STATE_TOL, sample)
     if robot.full_check_loops:
         if data is None:
@@ -316,6 +318,8 @@ def check_assembled(robot: HybridModel, f: np.ndarray, sample: int | None = None
 def check_velocity(robot: HybridModel, jds: np.ndarray, ds: np.ndarray,
                     sample: int | None = None) -> None:
     """Raise :class:`IncompatibleVelocityError` naming the loop when |J ṡ| is not round-off."""
+    if jds.size and jds.dot(jds) <= VELOCITY_TOL * VELOCITY_TOL:  # below the smallest tol
+        return
     tol = float(velocity_tol(float(np.abs(ds).max()) if ds.size else 1.0))
     if jds.size and not float(np.abs(jds).max()) <= tol:
         raise IncompatibleVelocityError(*_worst_row(robot, jds), tol, sample)

@@ -156,7 +156,7 @@ class ReducedDynamics:
             f, jac = kern.evaluate(s)
             check_assembled(robot, f, data=kern.data)
             sigma = kern.branch_ok(None, SINGULAR_TOL)[1] if kern.monitor else np.nan
-            jz = jac[:, robot.z_idx]
+            jz = jac.take(robot.z_idx, axis=1)
             if not sigma >= SINGULAR_TOL:  # closed form below the tolerance: name the loop
                 sigma = check_jz_conditioning(robot, jz)
             r_map, H = kern.velocity_maps()  # conditioning checked; one inverse: R and Ṙu̇
@@ -283,7 +283,7 @@ class ReducedDynamics:
         tau_u = self._check_u("tau_u", tau_u, self.n)
         s = stepper.step(u)
         terms, _ = self.terms_at_velocity(s, du, stepper)
-        return self._finite_result("ddu", self._forward(terms, tau_u),
+        return self._finite_result("ddu", self.solve_acceleration(terms, tau_u),
                                    lambda: f"u = {u.tolist()}, du = {du.tolist()}, "
                                            f"tau_u = {tau_u.tolist()}")
 
@@ -322,11 +322,14 @@ class ReducedDynamics:
             loads, payload: as in :meth:`inverse_dynamics`.
         """
         tau_u = self._check_u("tau_u", tau_u, self.n)
-        with self.loaded(loads, payload) as ext:
-            terms = self.compute_terms(s, ds)
-            t_ext = self.external_force(ext, self._check_u("s", s, self.nq))
-        rhs = tau_u if t_ext is None else tau_u + terms.R.T @ t_ext
-        return self._finite_result("ddu", self._forward(terms, rhs),
+        if loads is None and payload is None:  # (use_loads: a no-op)
+            terms, rhs = self.compute_terms(s, ds), tau_u
+        else:
+            with self.loaded(loads, payload) as ext:
+                terms = self.compute_terms(s, ds)
+                t_ext = self.external_force(ext, self._check_u("s", s, self.nq))
+            rhs = tau_u if t_ext is None else tau_u + terms.R.T @ t_ext
+        return self._finite_result("ddu", self.solve_acceleration(terms, rhs),
                                    lambda: f"|ds| = {np.abs(ds).max():.3g}, "
                                            f"tau_u = {tau_u.tolist()}")
 
@@ -352,10 +355,6 @@ class ReducedDynamics:
             ddu = forward_dynamics_trajectory(self, S, dS, TAU, ext)
         return self._finite_result("ddu", ddu, lambda: "these states and forces")
 
-    @staticmethod
-    def _forward(terms: MinimalTerms, tau_u: np.ndarray) -> np.ndarray:
-        return solve_spd(terms.M_bar, tau_u - terms.C_bar_du - terms.G_bar)  # (Cholesky check)
-
     # ------------------------------------------------------------------ simulation
     def check_vector(self, name: str, value, length: int) -> np.ndarray:
         """``value`` as a checked (length,) float array (n: of u, else nq), or ValueError."""
@@ -371,7 +370,7 @@ class ReducedDynamics:
 
     def solve_acceleration(self, terms: MinimalTerms, tau_u: np.ndarray) -> np.ndarray:
         """ü from M̄ ü = τ_u - C̄ u̇ - Ḡ (Cholesky: M̄ must be positive definite)."""
-        return self._forward(terms, tau_u)
+        return solve_spd(terms.M_bar, tau_u - terms.C_bar_du - terms.G_bar)
 
     def simulate(self, u0, du0, tau_of_t: Callable[[float], np.ndarray] | np.ndarray,
                  t_end: float, dt: float, *, loads=None, payload=None, **options) -> SimulationResult:
