@@ -33,7 +33,13 @@ from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction.limits import check_actuated_limits, first_violation
 from hybrid_pin.tolerances import MAX_SIM_STEPS
 
-__all__ = ["SimulationResult", "StateDynamics", "Terms", "simulate", "MAX_SIM_STEPS"]
+__all__ = ["SimulationResult", "StateDynamics", "Terms", "simulate", "MAX_SIM_STEPS",
+           "SIM_POLISH_TOL"]
+
+#: the simulator's stages are closed to this [m, rad] (a polish step above it): with states
+#: closed only to ~1e-14, the residual's round-off shows in the energy balance (forging, 2 s:
+#: drift ~5e-11 J at 1e-14, ~3e-12 J at 2e-16)
+SIM_POLISH_TOL = 2e-16
 
 
 class Terms(Protocol):
@@ -178,8 +184,9 @@ def simulate(dyn: StateDynamics, u0, du0,
     kin, pot, work, resid, sig = (np.empty(steps + 1) for _ in range(5))
     # predictor + quick Newton from the previous stage, robust solver as fallback; the
     # branch of every loop is checked at every stage
-    stepper = TrajectoryStepper(dyn.robot, solve_assembly(dyn.robot, u0).s) if dyn.robot.loops \
-        else None
+    # closed to round-off (SIM_POLISH_TOL), not only to QUICK_POLISH_TOL: K + P - W feels it
+    stepper = TrajectoryStepper(dyn.robot, solve_assembly(dyn.robot, u0).s,
+                                polish_tol=SIM_POLISH_TOL) if dyn.robot.loops else None
 
     def stage(tk: float, x: np.ndarray, record: int | None = None) -> np.ndarray:
         """dx/dt for x = (u, u̇, W); records the diagnostics at step ``record``."""

@@ -26,11 +26,11 @@ __all__ = ["quick_newton", "CHORD_MAX_RESIDUAL"]
 
 #: the chord step (J_z⁻¹ of the previous state) is taken only from a start this close [m, rad]
 CHORD_MAX_RESIDUAL = 1e-6
-_POLISH_SQ = QUICK_POLISH_TOL * QUICK_POLISH_TOL
 
 
 def quick_newton(kern: LoopKernel, u: np.ndarray, s0: np.ndarray, tol: float,
-                 singular_tol: float, chord: np.ndarray | None = None
+                 singular_tol: float, chord: np.ndarray | None = None,
+                 polish_tol: float = QUICK_POLISH_TOL
                  ) -> tuple[np.ndarray | None, tuple[str, int, int] | None]:
     """Newton over all z from s0 (u set) on the stacked kernel; f and J at the result are left
     in the kernel.
@@ -39,7 +39,11 @@ def quick_newton(kern: LoopKernel, u: np.ndarray, s0: np.ndarray, tol: float,
         kern, u, s0: the kernel, (n,) u and the (nq,) start (not modified).
         tol, singular_tol: the closure tolerance and the σ_min of a dead centre.
         chord: (nq, nc) [0; J_z⁻¹] (configuration rows, zero on u) of a closed state near
-            s0, for the first step s - chord f (see the module docstring), or None.
+            s0, for the first step s - chord f (see the module docstring) and the polish,
+            or None.
+        polish_tol: a state closed below ``tol`` but not below this gets one more step (and
+            is checked again); QUICK_POLISH_TOL, or less for a closure to round-off (the
+            simulator's: its energy balance feels the residual).
 
     Returns (s, flipped): the configuration, or None if it did not converge within
     QUICK_NEWTON_ITERS iterations, left the assembly modes of the description or neared a dead
@@ -53,13 +57,16 @@ def quick_newton(kern: LoopKernel, u: np.ndarray, s0: np.ndarray, tol: float,
     polished = False
     for it in range(QUICK_NEWTON_ITERS):
         f, jac = kern.evaluate(s)
-        # f·f below QUICK_POLISH_TOL² bounds max |f| below it (closed to round-off: the usual
-        # case of a warm start, decided by one dot product); else the exact max decides
-        if f.size and not f.dot(f) < _POLISH_SQ:
+        # f·f below polish_tol² bounds max |f| below it (closed to round-off: the usual case
+        # of a warm start, decided by one dot product); else the exact max decides
+        if f.size and not f.dot(f) < polish_tol * polish_tol:
             err = float(np.abs(f).max())
-            if tol > err >= QUICK_POLISH_TOL and not polished:
+            if tol > err >= polish_tol and not polished:
                 polished = True  # closed, not yet to round-off: one more step (as the robust
-                try:             # solver's polish)
+                if chord is not None:  # solver's polish); from there a chord step will do
+                    s -= chord @ f
+                    continue
+                try:
                     s[z_idx] -= np.linalg.solve(jac.take(z_idx, axis=1), f)
                 except np.linalg.LinAlgError:
                     return None, flipped

@@ -28,7 +28,7 @@ from hybrid_pin.closures import check_jz_conditioning
 from hybrid_pin.exceptions import AssemblyModeError, HybridPinError
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.model import HybridModel
-from hybrid_pin.tolerances import ASSEMBLY_TOL, SINGULAR_TOL
+from hybrid_pin.tolerances import ASSEMBLY_TOL, QUICK_POLISH_TOL, SINGULAR_TOL
 
 __all__ = ["TrajectoryStepper", "quick_newton", "TAYLOR_MAX_STEP"]
 
@@ -53,11 +53,13 @@ class TrajectoryStepper:
         continuation: True for a sampled motion: a quick step that closes in another branch
             raises :class:`AssemblyModeError` (the motion crossed a dead centre); False for
             independent calls: the robust solver then finds the wanted branch (or raises).
+        polish_tol: the quick Newton's polish threshold (:func:`quick_newton`).
     """
 
     def __init__(self, robot: HybridModel, guess: np.ndarray | None = None,
-                 continuation: bool = True) -> None:
+                 continuation: bool = True, polish_tol: float = QUICK_POLISH_TOL) -> None:
         self.robot = robot
+        self.polish_tol = polish_tol
         self.kern = stacked_kernel(robot)
         self.kern.det_sign = None
         self.continuation = continuation
@@ -168,7 +170,8 @@ class TrajectoryStepper:
         if self.prev is not None:
             s0 = self._predict(u) if predict else self.prev
             s, flipped = quick_newton(kern, u, s0, ASSEMBLY_TOL, SINGULAR_TOL,
-                                      chord=self.H if predict else None)
+                                      chord=self.H if predict else None,
+                                      polish_tol=self.polish_tol)
             if s is None and flipped is not None and self.prev_u is not None \
                     and self.continuation and predict:
                 # the continuation of the previous sample closes in the other branch: the

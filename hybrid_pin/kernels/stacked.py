@@ -171,6 +171,17 @@ class LoopKernel:
         self._lmap = np.zeros((npt, 36))
         self._lmap3 = self._lmap.reshape(npt, 3, 12)
         self._qmap = np.zeros((npt, 2, 12))
+        # the drift: one Pinocchio point-anchor constraint per loop (C on the predecessor's
+        # joint, the cut point on the successor's): its calc gives the relative classical
+        # acceleration of the two copies in C, read through views that stay valid
+        self._anchors = []
+        for fp, fs in zip(self.pred_ids, self.succ_ids):
+            pred, succ = model.frames[fp], model.frames[fs]
+            anchor = pin.PointAnchorConstraintModel(model, pred.parentJoint, pred.placement,
+                                                    succ.parentJoint, succ.placement)
+            adata = anchor.createData()
+            self._anchors.append((anchor.calc, adata, adata.constraint_acceleration_error))
+        self._acc3 = np.zeros((npt, 3, 1))
         return True
 
     # ---------------------------------------------------------------- f and J
@@ -293,6 +304,12 @@ class LoopKernel:
         """
         model, data = self.model, self.data
         pin.forwardKinematics(model, data, s, ds, self.zero_v)
+        if self.lean:  # γ_k = P a_rel: the anchors' relative accelerations in C (_setup_lean)
+            for calc, adata, _ in self._anchors:
+                calc(model, data, adata)
+            self._acc3[:, :, 0] = [acc for _, _, acc in self._anchors]
+            np.matmul(self.P, self._acc3, out=self.gamma.reshape(len(self.point), 2, 1))
+            return self.gamma
         g, loops = self.gamma, self.loops
         if not same_state or self.other:  # (the same s: the placements are still those of s)
             pin.updateFramePlacements(model, data)
