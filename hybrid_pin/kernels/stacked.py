@@ -9,7 +9,13 @@ the quick Newton built on it is the trajectory stepper's (:mod:`hybrid_pin.assem
 
 Equations as in :mod:`hybrid_pin.closures` (f, J = P R_Cᵀ (J_succ - J_pred), γ from the classical
 accelerations of the closure frames). Point closures are evaluated as stacked arrays, 6d
-closures loop by loop.
+closures loop by loop. When every loop is a planar point loop (the lean path, set up by
+``_setup_lean``), one state costs a fixed handful of calls whatever m: the closure frames are
+read through one strided view of ``data.oMf`` and J comes from ``data.J`` in three products;
+γ comes from one Pinocchio point-anchor constraint per loop, whose ``calc`` gives the relative
+classical acceleration of the two copies of the cut point in C (the second derivative of the
+gap in C: P times it is γ at a closed state with J ṡ = 0, up to terms of the size of the gap and
+of J ṡ, i.e. round-off).
 
 Branch monitoring. For a loop whose own dependent coordinates are the two pivots A and B of its
 assembly-mode triangle (a cylinder, a four-bar cut between its two driven links, the forging
@@ -296,7 +302,8 @@ class LoopKernel:
 
     # ---------------------------------------------------------------- drift
     def drift(self, s: np.ndarray, ds: np.ndarray, same_state: bool = False) -> np.ndarray:
-        """γ = J̇ ṡ (classical accelerations of the closure frames with s̈ = 0).
+        """γ = J̇ ṡ (classical accelerations of the closure frames with s̈ = 0; on the lean
+        path the point anchors' relative accelerations, see the module docstring).
 
         Args:
             s, ds: (nq,) assembled state with J ṡ = 0.
