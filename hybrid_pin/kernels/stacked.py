@@ -112,6 +112,11 @@ class LoopKernel:
             self.blk_flat = (self.blk_rows[:, :, None] * nv + zcol[:, None, :]).reshape(-1)
         self.lean = self.all_point and npt > 0 and self._setup_lean()
 
+    def __reduce__(self):
+        # a copy or a pickle is a new kernel of the robot: the lean path's views point into
+        # this kernel's own pin.Data and would not follow a copied one
+        return (LoopKernel, (self.robot,))
+
     def _setup_lean(self) -> bool:
         """Views for the lean evaluation of planar point loops (see :meth:`evaluate`); False
         (the general evaluation) unless Pinocchio's frame placements are the expected array.
