@@ -32,8 +32,8 @@ from hybrid_pin.tolerances import ASSEMBLY_TOL, QUICK_POLISH_TOL, SINGULAR_TOL
 
 __all__ = ["TrajectoryStepper", "quick_newton", "TAYLOR_MAX_STEP"]
 
-#: the predictor's Taylor terms along u̇ only for a step of u up to this (max norm) [rad, m]:
-#: a controller's or a simulator's tick (~1e-3 at 1 kHz), not a jump (first order then)
+#: the predictor's Taylor terms along u̇ only for a step of u up to this (Euclidean norm)
+#: [rad, m]: a controller's or a simulator's tick (~1e-3 at 1 kHz), not a jump (first order)
 TAYLOR_MAX_STEP = 0.05
 
 
@@ -136,7 +136,7 @@ class TrajectoryStepper:
         assert prev_u is not None and self.prev is not None  # (predict: a state before)
         step = np.subtract(u, prev_u, out=coef[:n])
         self._taylor = bool(self._rdot_ok and du is not None and self._du_sq > 0.0
-                            and np.abs(step).max() <= TAYLOR_MAX_STEP)
+                            and step.dot(step) <= TAYLOR_MAX_STEP * TAYLOR_MAX_STEP)
         if self._taylor:
             h = self._h = float(step.dot(du)) / self._du_sq
             # (the cubic term from a difference over the last step: for a step of that size

@@ -107,7 +107,7 @@ class ReducedDynamics:
         #: the per-state fast path and its warm start (the last state assembled here)
         self.stepper = TrajectoryStepper(robot, continuation=False)
         self.payloads = PayloadModels(robot.model, robot.ee_frame)
-        self._u_lower, self._u_upper = slack_limits(robot)  # for the per-state check
+        self._u_limits = list(zip(*(b.tolist() for b in slack_limits(robot))))  # (lo, hi) floats
 
     def loaded(self, loads=None, payload=None) -> AbstractContextManager[ResolvedLoads | None]:
         """A block in which ``model``/``data`` carry the payload (:func:`loads.use_loads`)."""
@@ -242,7 +242,8 @@ class ReducedDynamics:
             SingularConfigurationError: a loop is at a dead centre.
         """
         u = self._check_u("u", u, self.n)
-        if check_limits and not ((u >= self._u_lower).all() and (u <= self._u_upper).all()):
+        if check_limits and not all(lo <= x <= hi for (lo, hi), x in zip(self._u_limits,
+                                                                          u.tolist())):
             check_actuated_limits(self.robot, u, single=True)
         if guess is not None:
             guess = check_guess(self.robot, guess)
