@@ -52,7 +52,7 @@ from hybrid_pin.study.spec import Candidate, Study, candidates
 if TYPE_CHECKING:  # the study extra is imported when a run starts
     import pandas as pd
 
-__all__ = ["STUDY_INSTALL", "RESULTS_DIR", "RETRIES", "SCHEDULERS", "require_study_extras",
+__all__ = ["STUDY_INSTALL", "RESULTS_DIR", "RETRIES", "WORKER_CONFIG", "SCHEDULERS", "require_study_extras",
            "is_scheduler_address", "result_schema", "check_study_out", "read_results", "local_cluster", "run"]
 
 log = logging.getLogger(__name__)
@@ -62,6 +62,15 @@ STUDY_INSTALL = "pip install 'hybrid_pin[study]'"
 #: underscore: pyarrow, pandas, Dask and Spark skip such files, so ``pandas.read_parquet(out/results)``
 #: reads the table)
 RESULTS_DIR = "results"
+#: Dask settings of the local cluster's workers. A worker's statistical profiler (a stack
+#: sample of every thread each 10 ms), its 20 ms event-loop tick and its 100 ms/500 ms memory
+#: and system monitors take the GIL from the task: measured on the example study, a candidate
+#: took +10-17 % in a default worker and +3-5 % with these (best of 3, vs the same candidates
+#: in a plain process). Give a cluster of your own the same settings (README, "On a cluster").
+WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
+                 "distributed.admin.tick.interval": "1s",
+                 "distributed.admin.system-monitor.interval": "5s",
+                 "distributed.worker.memory.monitor-interval": "1s"}
 #: times a chunk whose task raised is run again (a lost worker is rescheduled by Dask anyway)
 RETRIES = 2
 SCHEDULERS = ("local", "sync", "tcp://HOST:PORT")
@@ -242,12 +251,15 @@ def local_cluster(workers: int | None = None) -> Any:
     """A LocalCluster of ``workers`` processes (default: one per core), one thread each,
     listening on 127.0.0.1 only, no dashboard. The caller closes it."""
     require_study_extras()
+    import dask
     from distributed import LocalCluster
 
-    # no dashboard; the scheduler's HTTP server (health, metrics) on loopback at a free port
-    return LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                        processes=True, host="127.0.0.1", dashboard_address=None,
-                        scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
+    # no dashboard; the scheduler's HTTP server (health, metrics) on loopback at a free port;
+    # the workers get WORKER_CONFIG (their nannies keep it for the workers they restart)
+    with dask.config.set(WORKER_CONFIG):
+        return LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                            processes=True, host="127.0.0.1", dashboard_address=None,
+                            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
 
 
 @contextlib.contextmanager
