@@ -215,8 +215,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--count", type=int, default=4,
                    help="values per parameter (3 parameters: count**3 candidates; default 4)")
     p.add_argument("--chunk-size", type=int, default=4, help="candidates per task (default 4)")
-    p.add_argument("--repeats", type=int, default=3,
-                   help="interleaved rounds of the three modes; the fastest counts (default 3)")
+    p.add_argument("--repeats", type=int, default=5,
+                   help="interleaved rounds of the three modes; the fastest counts (default 5: "
+                        "a round's time varies by +-15 %% on this VM)")
     p.add_argument("--json", type=Path, default=DEFAULT_JSON,
                    help=f"where to write the JSON (default {DEFAULT_JSON})")
     return p
