@@ -77,12 +77,12 @@ MUTATIONS = (
              ("tests/test_pin_forces.py",),
              "λ with the wrong sign: pins push where they pull"),
     Mutation("rdot-sign", "hybrid_pin/reduction/dynamics.py",
-             "ws.rdot_du[robot.z_idx] = -jz_inv @ gamma",
-             "ws.rdot_du[robot.z_idx] = jz_inv @ gamma",
+             "np.negative(np.matmul(H, gamma, out=ws.rdot_du), out=ws.rdot_du)",
+             "np.matmul(H, gamma, out=ws.rdot_du)",
              ("tests/test_reduction.py::test_rdot_du_matches_central_difference",),
              "Ṙu̇ with the wrong sign"),
     Mutation("coriolis-plus-gravity", "hybrid_pin/reduction/terms.py",
-             "c_bar_du = R.T @ (M @ rdot_du + (h - g))", "c_bar_du = R.T @ (M @ rdot_du + (h + g))",
+             "h = pin.rnea(model, data, s, ds, rdot_du) - g", "h = pin.rnea(model, data, s, ds, rdot_du) + g",
              ("tests/test_reduction.py::test_acceleration_and_multipliers_match_constraint_dynamics",),
              "C̄u̇ counts gravity twice (forward dynamics)"),
     Mutation("assembly-mode-sign", "hybrid_pin/closures.py",
@@ -100,6 +100,17 @@ MUTATIONS = (
              "        if False:",
              ("tests/test_spatial.py",),
              "a spatial weld's position gap never checked: an orientation-only state accepted"),
+    Mutation("lean-residual-sign", "hybrid_pin/kernels/stacked.py",
+             "np.subtract(self._t_succ, self._t_pred, out=self._dp3[:, :, 0])",
+             "np.subtract(self._t_pred, self._t_succ, out=self._dp3[:, :, 0])",
+             ("tests/test_kernels.py",),
+             "the per-state fast path's planar-point residual with the wrong sign (the robust "
+             "solver, on closures.py, would still close the loops)"),
+    Mutation("lean-drift-stale", "hybrid_pin/kernels/stacked.py",
+             "                calc(model, data, adata)",
+             "                pass",
+             ("tests/test_kernels.py",),
+             "the fast path's drift read from the anchors of an earlier state"),
 )
 
 

@@ -87,3 +87,21 @@ def test_select_picks_one_kernel_per_call_size():
     assert kernels.select(robot, 10) is robot.kernel  # built once, kept in the workspace
     six = robot_by_name("forging", "6d")
     assert isinstance(kernels.select(six, 10_000), LoopKernel)
+
+
+@pytest.mark.parametrize("name", BATCH_ROBOTS)
+def test_both_kernels_match_closures_away_from_closure(name):
+    """The residual at states that do not close (assembled z plus 0.05 rad/m of noise): at a
+    closed state f ≈ 0 whatever its sign, so only here is the sign checked. (J is compared at
+    closed states only: away from closure the rows of J are a convention of each code — the
+    closure frame's Jacobian, not the derivative of f — and the batch kernel's differs.)"""
+    robot, S, _ = states(name, n=3, seed=13)
+    rng = np.random.default_rng(14)
+    S = S.copy()
+    S[:, robot.z_idx] += rng.normal(scale=0.05, size=(len(S), len(robot.z_idx)))
+    for kern in (kernels.stacked_kernel(robot), kernels.batch_kernel(robot)):
+        f, _ = kern.closure_rows(S)
+        for k, s in enumerate(S):
+            ref = compute_residual(robot, s)
+            assert np.abs(ref).max() > 1e-3  # really open
+            assert np.abs(f[k] - ref).max() < KERNEL_TOL
