@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import io
+import stat
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
@@ -43,13 +44,21 @@ def read_csv_rows(path: str | Path, field: str, min_rows: int = 1
     """
     path = Path(path)
     try:
-        size = path.stat().st_size
-        if size > MAX_CSV_BYTES:
-            raise InputLimitError(field, str(path), MAX_CSV_BYTES, f"bytes (it has {size})")
-        with path.open(newline="", encoding="utf-8") as fh:
-            rows = [r for r in csv.reader(fh) if r]
+        info = path.stat()
+        if stat.S_ISFIFO(info.st_mode) or stat.S_ISSOCK(info.st_mode):  # open() would block
+            raise SpecError(field, str(path), "a regular file (not a pipe or socket)")
+        if stat.S_ISREG(info.st_mode) and info.st_size > MAX_CSV_BYTES:
+            raise InputLimitError(field, str(path), MAX_CSV_BYTES,
+                                  f"bytes (it has {info.st_size})")
+        with path.open("rb") as fh:  # bounded: a device (/dev/zero) has no size to check
+            raw = fh.read(MAX_CSV_BYTES + 1)
     except OSError as exc:
         raise SpecError(field, str(path), f"a readable file ({exc.strerror or exc})") from exc
+    if len(raw) > MAX_CSV_BYTES:
+        raise InputLimitError(field, str(path), MAX_CSV_BYTES, "bytes (it has more)")
+    try:
+        text = raw.decode("utf-8")
+        rows = [r for r in csv.reader(io.StringIO(text, newline="")) if r]
     except UnicodeDecodeError as exc:
         raise SpecError(field, str(path), f"UTF-8 text (byte {exc.start}: {exc.reason})"
                         ) from exc

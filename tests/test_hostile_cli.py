@@ -418,3 +418,17 @@ def test_an_output_name_too_long_is_a_typed_error(tmp_path, spec_copy, capsys):
         assert_one_line_error(err, "OutputFileError")
         assert len(err) < 1000  # the name is quoted cut short
     assert snapshot(tmp_path) == before
+
+
+@pytest.mark.parametrize("command", ["dynamics", "statics"])
+def test_csv_inputs_from_a_device_or_a_pipe_are_refused_within_budget(tmp_path, capsys, command):
+    """A CSV read stops at MAX_CSV_BYTES on a device with no size (/dev/zero) and refuses a
+    pipe before open() would wait for a writer."""
+    fifo = tmp_path / "pipe.csv"
+    os.mkfifo(fifo)
+    option = "--trajectory" if command == "dynamics" else "--poses"
+    for source, word in (("/dev/zero", "InputLimitError"), (str(fifo), "regular file")):
+        code = cli.main([command, str(FORGING_YAML), option, source, "--out",
+                         str(tmp_path / "out")])
+        err = capsys.readouterr().err
+        assert code == 2 and word in err and err.count("\n") == 1

@@ -372,3 +372,23 @@ def test_force_axis_falls_back_to_the_largest_push_pull(study, sync_table):
     assert label == "largest push/pull"
     np.testing.assert_array_equal(force, df[cols].max(axis=1).to_numpy())
     assert summary.summarize(study, df)["pareto"]["force"] == "largest push/pull"
+
+
+def test_equal_draws_are_separate_rows(tmp_path):
+    """LHS over a two-value list draws each value twice: four rows, four keys, no crash."""
+    raw = study_raw(parameters=[PARAMETERS[-1]], sampling={"method": "lhs", "samples": 4,
+                                                          "seed": 3})
+    lhs = study_from_dict(raw, "lhs", ROOT)
+    df = run(lhs, scheduler="sync", out=tmp_path)
+    assert len(df) == 4 and df["key"].is_unique
+    assert sorted(df["lug_x"].tolist()) == [0.9, 0.9, 1.1, 1.1]
+
+
+def test_a_changed_count_is_refused_in_the_same_folder(tmp_path):
+    first = PARAMETERS[:1]
+    run(study_from_dict(study_raw(parameters=first), "two", ROOT), scheduler="sync",
+        out=tmp_path)
+    changed = [dict(first[0], count=3)]  # the same path and range, three values not four
+    with pytest.raises(OutputFileError, match="digest"):
+        run(study_from_dict(study_raw(parameters=changed), "three", ROOT), scheduler="sync",
+            out=tmp_path)

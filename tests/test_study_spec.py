@@ -194,3 +194,86 @@ def test_the_shipped_study_loads():
     assert len(candidates(study)) == 27
     assert study.evaluation.trajectory is not None
     assert "push:boom_stroke" in study.columns()
+
+
+def test_equal_values_are_separate_candidates():
+    """LHS over a list draws repeated values: each draw is its own candidate and key."""
+    params = [{"name": "lug_x", "path": "loops[boom_cyl].closure.successor.xyz[0]",
+               "values": [0.9, 1.1]}]
+    cands = candidates(study_from_dict(_study(parameters=params, sampling={
+        "method": "lhs", "samples": 6, "seed": 1})))
+    assert len({c.values for c in cands}) == 2
+    assert len({c.key for c in cands}) == 6
+
+
+def test_a_changed_range_or_sampling_is_another_study():
+    s1 = study_from_dict(_study())
+    s2 = study_from_dict(_study(parameters=[{"name": "foot_x", "path": FOOT_X,
+                                             "range": [0.4, 0.6], "count": 4}]))
+    s3 = study_from_dict(_study(parameters=[{"name": "foot_x", "path": FOOT_X,
+                                             "range": [0.4, 0.6]}],
+                                sampling={"method": "random", "samples": 3, "seed": 1}))
+    assert len({s1.digest, s2.digest, s3.digest}) == 3
+
+
+def test_default_metrics_follow_the_evaluation():
+    study = study_from_dict(_study(evaluation={"workspace": {"grid": 3, "fix": {"q1": 0.0}}}))
+    assert "workspace_area" not in study.metrics and "peak_force" in study.metrics
+    two = study_from_dict(_study())
+    assert "workspace_area" in two.metrics
+
+
+def test_a_dotted_name_is_one_selector():
+    from hybrid_pin.study.paths import PathStep
+
+    steps = parse_path("loops[cyl.left].lk1.joint.origin.xyz[0]", "p")
+    assert steps[:2] == (PathStep(key="loops"), PathStep(name="cyl.left"))
+    assert steps[-1] == PathStep(index=0)
+
+
+@pytest.mark.parametrize("changes, field, word", [
+    ({"metrics": [["peak_force"]]}, "metrics[0]", "one of"),
+    ({"sampling": {1: "a", "x": "b"}}, "sampling.1", "fields"),
+    ({"constraints": {"min_workspace_area": 1.0},
+      "evaluation": {"workspace": {"grid": 3, "fix": {"q1": 0.0}}}},
+     "constraints.min_workspace_area", "two swept"),
+    ({"parameters": [{"name": "a", "path": FOOT_X, "values": [0.5]},
+                     {"name": "b", "path": FOOT_X, "values": [0.6]}]}, "parameters", "override"),
+    ({"base": "arm\0.yaml"}, "base", "NUL"),
+    ({"evaluation": {"trajectory": {"file": "x\0.csv"}}}, "evaluation.trajectory.file", "NUL"),
+    ({"evaluation": {"trajectory": {"file": "/dev/zero"}}}, "evaluation.trajectory.file",
+     "at most"),
+])
+def test_malformed_studies_are_study_errors(changes, field, word):
+    with pytest.raises(StudyError) as err:
+        study_from_dict(_study(**changes))
+    assert err.value.field == field
+    assert word in str(err.value)
+
+
+def test_a_non_string_key_is_a_study_error():
+    raw = _study()
+    raw["evaluation"] = {"workspace": {"grid": 3, 1: 2}}
+    with pytest.raises(StudyError, match="fields"):
+        study_from_dict(raw)
+
+
+def test_a_field_that_holds_no_number_is_refused_before_work(base_yaml):
+    base = plain_copy(base_yaml)
+    base.pop("gravity", None)
+    with pytest.raises(StudyError, match="holds a number") as err:
+        study_from_dict(_study(base=base, parameters=[{"path": "gravity", "values": [9.8]}]))
+    assert err.value.field == "parameters[0].path"
+
+
+def test_pipes_are_refused_without_blocking(tmp_path):
+    import os
+
+    fifo = tmp_path / "pipe.csv"
+    os.mkfifo(fifo)
+    with pytest.raises(StudyError, match="regular file"):
+        study_from_dict(_study(evaluation={"trajectory": {"file": str(fifo)}}))
+    base = tmp_path / "pipe.yaml"
+    os.mkfifo(base)
+    with pytest.raises(HybridPinError, match="regular file"):
+        study_from_dict(_study(base=str(base)))

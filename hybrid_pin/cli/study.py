@@ -6,7 +6,8 @@ candidates with :func:`hybrid_pin.study.run`: by default on a local Dask cluster
 process per core listening on 127.0.0.1; ``--scheduler sync`` in this process;
 ``--scheduler tcp://HOST:PORT`` on an existing Dask scheduler. Results go chunk by chunk to
 ``DIR/results/`` (Parquet); re-running the same command resumes (finished candidates are
-skipped and counted). Then ``DIR/summary.json`` and ``DIR/pareto.png``
+skipped and counted). Then ``DIR/summary.json`` and ``DIR/pareto.png`` (when the study
+records ``workspace_area``)
 (:mod:`hybrid_pin.study.summary`), the summary printed. The extras (``hybrid_pin[study]``,
 matplotlib) and the output folder are checked before the computing; the progress bar is on
 stderr where it is a terminal.
@@ -67,8 +68,10 @@ def run(args: argparse.Namespace) -> int:
     runner.require_study_extras(dask=args.scheduler != "sync")
     if not (getattr(args, "verbose", False) or getattr(args, "debug", False)):
         logging.getLogger("distributed").setLevel(logging.WARNING)  # its INFO lines: with -v
-    summary.require_matplotlib()  # the figure: fail now, not after the computing
     study = study_api.load_study(args.study)
+    plot = "workspace_area" in study.metrics  # the Pareto front is force vs area
+    if plot:
+        summary.require_matplotlib()  # the figure: fail now, not after the computing
     if args.workers is not None and args.scheduler != "local":
         raise StudyError("--workers", args.workers, "--workers only with --scheduler local "
                          "(a scheduler has its own workers)")
@@ -84,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
               "re-run the same command to resume", file=sys.stderr)
         raise
     bar.close()
-    paths = summary.write_summary(study, df, out, force=args.force)
+    paths = summary.write_summary(study, df, out, force=args.force, plot=plot)
     print(summary.format_summary(summary.summarize(study, df), study.param_names))
     print(f"results: {out / runner.RESULTS_DIR} ({len(df)} rows, Parquet; "
           f"{df.attrs['skipped']} skipped, {df.attrs['computed']} computed)")

@@ -113,6 +113,8 @@ def _read_bounded(path: Path) -> bytes:
     after reading MAX_FILE_BYTES + 1 bytes at most)."""
     source = str(path)
     try:
+        if stat.S_ISFIFO(path.stat().st_mode):  # open() would wait for a writer
+            raise SpecError("file", source, "a regular file (not a pipe)")
         with path.open("rb") as fh:
             info = os.fstat(fh.fileno())
             if stat.S_ISREG(info.st_mode) and info.st_size > MAX_FILE_BYTES:

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from hybrid_pin.exceptions import SpecError, StudyError
+from hybrid_pin.exceptions import SpecError, StudyError, short_repr
 from hybrid_pin.spec import check_name, spec_from_dict
 from hybrid_pin.study.paths import (
     PathStep,
@@ -23,7 +23,11 @@ from hybrid_pin.study.paths import (
     set_path,
 )
 
-__all__ = ["Parameter", "parse_parameter", "check_default_field", "check_fields",
+#: numbers set at a path the base leaves out: if the description refuses each of them at that
+#: very field, the field does not hold a number (gravity, an rpy vector, an origin mapping)
+TRIAL_VALUES = (1.0, 0.37, -0.37)
+
+__all__ = ["TRIAL_VALUES", "Parameter", "parse_parameter", "check_default_field", "check_fields",
            "number_field", "integer_field"]
 
 
@@ -46,10 +50,11 @@ class Parameter:
 def check_fields(obj: Any, allowed: set[str], fld: str, required: tuple[str, ...] = ()) -> dict:
     if not isinstance(obj, dict):
         raise StudyError(fld, obj, "a mapping")
-    unknown = sorted(map(str, set(obj) - allowed))
+    unknown = [k for k in obj if not isinstance(k, str) or k not in allowed]
     if unknown:
-        raise StudyError(f"{fld}.{unknown[0]}", obj[unknown[0]],
-                         f"one of the fields {sorted(allowed)}")
+        key = unknown[0]
+        raise StudyError(f"{fld}.{short_repr(key, 60) if not isinstance(key, str) else key}",
+                         obj[key], f"one of the fields {sorted(allowed)}")
     for key in required:
         if key not in obj:
             raise StudyError(f"{fld}.{key}", None, "a value (required)")
@@ -137,3 +142,18 @@ def check_default_field(base: dict, steps: tuple[PathStep, ...], path: str, fld:
             if exc.expected.startswith("a known key"):
                 raise StudyError(fld, path, f"a field of the description format: {exc.field} "
                                  f"is not one ({exc.expected})") from None
+    refusals = []
+    for value in TRIAL_VALUES:  # a field that takes no number at all (a vector, a mapping)
+        trial = plain_copy(base)
+        set_path(trial, steps, value, path, fld)
+        try:
+            spec_from_dict(trial, source="study parameter check")
+        except SpecError as exc:
+            if exc.value == value and not isinstance(exc.value, bool):
+                refusals.append(exc)
+                continue
+        break
+    if len(refusals) == len(TRIAL_VALUES):
+        first = refusals[0]
+        raise StudyError(fld, path, f"a field that holds a number: the description refuses "
+                         f"every number there ({first.field}: expected {first.expected})")

@@ -24,9 +24,7 @@ __all__ = ["PathStep", "parse_path", "resolve_path", "set_path", "plain_copy", "
 
 #: a key of a mapping (the description's field names)
 _KEY = r"[A-Za-z_][A-Za-z0-9_\-]*"
-#: one segment: a key and its selectors, e.g. ``loops[boom_cyl]`` or ``xyz[0]``
-_SEGMENT = re.compile(rf"({_KEY})((?:\[[^\[\]]+\])*)$")
-_SELECTOR = re.compile(r"\[([^\[\]]+)\]")
+_KEY_AT = re.compile(_KEY)
 #: longest path accepted [characters]
 MAX_PATH_CHARS = 512
 
@@ -57,17 +55,29 @@ def parse_path(path: Any, field: str) -> tuple[PathStep, ...]:
     if not isinstance(path, str) or not path or len(path) > MAX_PATH_CHARS:
         raise StudyError(field, path, expected)
     steps: list[PathStep] = []
-    for segment in path.split("."):
-        m = _SEGMENT.match(segment)
+    pos, n = 0, len(path)
+    while pos < n:  # KEY then [selector]s, segments joined by dots (a [name] may hold dots)
+        m = _KEY_AT.match(path, pos)
         if m is None:
-            raise StudyError(field, path, expected + f" (bad segment {segment!r})")
-        steps.append(PathStep(key=m.group(1)))
-        for sel in _SELECTOR.findall(m.group(2)):
-            sel = sel.strip()
+            raise StudyError(field, path, expected + f" (bad segment at character {pos + 1})")
+        steps.append(PathStep(key=m.group(0)))
+        pos = m.end()
+        while pos < n and path[pos] == "[":
+            close = path.find("]", pos)
+            sel = path[pos + 1:close].strip() if close > pos else ""
+            if not sel or "[" in sel:
+                raise StudyError(field, path, expected + f" (bad selector at character "
+                                 f"{pos + 1})")
             if re.fullmatch(r"-?\d+", sel):
                 steps.append(PathStep(index=int(sel)))
             else:
                 steps.append(PathStep(name=sel))
+            pos = close + 1
+        if pos < n:
+            if path[pos] != "." or pos + 1 == n:
+                raise StudyError(field, path, expected + f" (bad segment at character "
+                                 f"{pos + 1})")
+            pos += 1
     return tuple(steps)
 
 

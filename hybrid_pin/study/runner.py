@@ -105,8 +105,10 @@ def result_schema(study: Study) -> Any:
 
 
 def is_scheduler_address(text: Any) -> bool:
-    """Whether ``text`` is a scheduler address ``tcp://HOST:PORT``."""
-    return isinstance(text, str) and _ADDRESS.fullmatch(text) is not None
+    """Whether ``text`` is a scheduler address ``tcp://HOST:PORT`` (port 1-65535)."""
+    if not isinstance(text, str) or _ADDRESS.fullmatch(text) is None:
+        return False
+    return 1 <= int(text.rsplit(":", 1)[1]) <= 65535
 
 
 def _check_scheduler(scheduler: Any, workers: Any, client: Any) -> str:

@@ -51,12 +51,12 @@ class Sampling:
         """
         if not isinstance(raw, dict):
             raise StudyError("sampling", raw, "a mapping with method: grid, lhs or random")
-        unknown = sorted(set(raw) - {"method", "samples", "seed"})
+        unknown = [k for k in raw if k not in ("method", "samples", "seed")]
         if unknown:
-            raise StudyError(f"sampling.{unknown[0]}", raw[unknown[0]],
+            raise StudyError(f"sampling.{str(unknown[0])[:60]}", raw[unknown[0]],
                              "one of the fields ['method', 'samples', 'seed']")
         method = raw.get("method", "grid")
-        if method not in SAMPLING_METHODS:
+        if not isinstance(method, str) or method not in SAMPLING_METHODS:
             raise StudyError("sampling.method", method, f"one of {list(SAMPLING_METHODS)}")
         seed = raw.get("seed", 0)
         if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:

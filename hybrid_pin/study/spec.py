@@ -24,9 +24,10 @@ every candidate and which metrics and constraints to record::
 
 Everything a worker needs travels inside :class:`Study` (the base description as plain data,
 the trajectory as arrays), so workers on other hosts need no files. The study's
-:attr:`Study.digest` hashes what determines a candidate's result (and the installed
-hybrid_pin version); a candidate's key hashes the
-digest and its parameter values (resume skips keys already in the results).
+:attr:`Study.digest` hashes everything but the name and chunk size (base, parameters with their
+ranges, sampling, evaluation, metrics, constraints, the installed hybrid_pin version): a changed
+study is another study. A candidate's key hashes the digest, its index and its values (resume
+skips keys already in the results).
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ from typing import Any
 import numpy as np
 
 from hybrid_pin.designer import differentiate_samples, load_trajectory_table
-from hybrid_pin.exceptions import StudyError
+from hybrid_pin.exceptions import SpecError, StudyError
 from hybrid_pin.robot import HybridRobot, build_robot
 from hybrid_pin.spec import check_name, spec_from_dict
 from hybrid_pin.spec.io import read_yaml_file
@@ -156,7 +157,7 @@ class Study:
                 "violations", "error_type", "error_message", "seconds")
 
 
-def _evaluation(raw: Any, robot: HybridRobot, here: Path, metrics: tuple[str, ...]) -> Evaluation:
+def _evaluation(raw: Any, robot: HybridRobot, here: Path) -> Evaluation:
     fld = "evaluation"
     raw = check_fields(raw, {"workspace", "trajectory", "payload", "tool_force"}, fld)
     if "workspace" not in raw and "trajectory" not in raw:
@@ -179,10 +180,11 @@ def _evaluation(raw: Any, robot: HybridRobot, here: Path, metrics: tuple[str, ..
     traj, tfile = None, None
     if "trajectory" in raw:
         tr = check_fields(raw["trajectory"], {"file"}, f"{fld}.trajectory", ("file",))
-        if not isinstance(tr["file"], str):
-            raise StudyError(f"{fld}.trajectory.file", tr["file"], "a CSV file name")
-        path = (here / tr["file"]).resolve()
-        t, U, dU, ddU = load_trajectory_table(path, robot)
+        path = _file_name(tr["file"], f"{fld}.trajectory.file", here)
+        try:
+            t, U, dU, ddU = load_trajectory_table(path, robot)
+        except SpecError as exc:  # the CSV reader names its command-line option
+            raise StudyError(f"{fld}.trajectory.file", tr["file"], str(exc)) from None
         if dU is None or ddU is None:
             dU_f, ddU_f = differentiate_samples(t, U)
             dU = dU_f if dU is None else dU
@@ -199,28 +201,48 @@ def _evaluation(raw: Any, robot: HybridRobot, here: Path, metrics: tuple[str, ..
     if (payload is not None or tool is not None) and robot.ee_name is None:
         raise StudyError(f"{fld}.payload", payload, "an end effector in the base description "
                          "for payload and tool force")
-    for m in metrics:
-        if grid is None and m in _WORKSPACE_METRICS:
-            raise StudyError("metrics", m, "evaluation.workspace for this metric")
-    if "workspace_area" in metrics and len(swept) != 2:
-        raise StudyError("metrics", "workspace_area", f"exactly two swept coordinates in "
-                         f"evaluation.workspace (swept: {list(swept)}; fix the others)")
     return Evaluation(grid, fix, swept, tfile, traj, payload, tool)  # type: ignore[arg-type]
 
 
-def _metrics_and_constraints(raw: dict[str, Any], has_workspace: bool
+def _file_name(value: Any, fld: str, here: Path) -> Path:
+    """A file named in the study: a string without NUL, relative to the study's folder."""
+    if not isinstance(value, str) or not value or "\0" in value or len(value) > 4096:
+        raise StudyError(fld, value, "a file name (text without NUL, at most 4096 characters)")
+    try:
+        return (here / value).resolve()
+    except (OSError, ValueError, RuntimeError) as exc:
+        raise StudyError(fld, value, f"a file name that resolves ({exc})") from None
+
+
+def _check_metrics(metrics: tuple[str, ...], ev: Evaluation, field_of: dict[str, str]) -> None:
+    """Each metric can be computed from the evaluation (``field_of``: the study field that
+    asked for it, a constraint or ``metrics``)."""
+    for m in metrics:
+        if ev.grid is None and m in _WORKSPACE_METRICS:
+            raise StudyError(field_of[m], m, "evaluation.workspace for this metric")
+    if "workspace_area" in metrics and len(ev.swept) != 2:
+        raise StudyError(field_of["workspace_area"], "workspace_area", f"exactly two swept "
+                         f"coordinates in evaluation.workspace (swept: {list(ev.swept)}; fix "
+                         "the others)")
+
+
+def _metrics_and_constraints(raw: dict[str, Any], ev: Evaluation
                              ) -> tuple[tuple[str, ...], Constraints]:
     cons = check_fields(raw.get("constraints", {}) or {}, set(_CONSTRAINTS), "constraints")
-    default = [m for m in METRICS if has_workspace or m not in _WORKSPACE_METRICS]
+    # the default: every metric this evaluation can give (the area only over two coordinates)
+    default = [m for m in METRICS if (ev.grid is not None or m not in _WORKSPACE_METRICS)
+               and (m != "workspace_area" or len(ev.swept) == 2)]
     given = raw.get("metrics", default)
-    if not isinstance(given, list) or not given:
+    if not isinstance(given, list) or not given or len(given) > 64:
         raise StudyError("metrics", given, f"a list of metrics from {list(METRICS)}")
     metrics = []
+    field_of: dict[str, str] = {}
     for k, m in enumerate(given):
-        if m not in METRICS:
+        if not isinstance(m, str) or m not in METRICS:
             raise StudyError(f"metrics[{k}]", m, f"one of {list(METRICS)}")
         if m not in metrics:
             metrics.append(m)
+            field_of[m] = "metrics"
     kw: dict[str, Any] = {}
     for name, value in cons.items():
         kind, needs = _CONSTRAINTS[name]
@@ -232,6 +254,8 @@ def _metrics_and_constraints(raw: dict[str, Any], has_workspace: bool
             kw[name] = number_field(value, f"constraints.{name}")
         if needs is not None and needs not in metrics and value is not False:
             metrics.append(needs)  # a constraint records the metric it bounds
+            field_of[needs] = f"constraints.{name}"
+    _check_metrics(tuple(metrics), ev, field_of)
     return tuple(m for m in METRICS if m in metrics), Constraints(**kw)
 
 
@@ -244,11 +268,13 @@ def _package_version() -> str:
         return "unknown"
 
 
-def _digest(base: dict, parameters: tuple[Parameter, ...], ev: Evaluation,
-            metrics: tuple[str, ...], cons: Constraints) -> str:
+def _digest(base: dict, parameters: tuple[Parameter, ...], sampling: Sampling,
+            ev: Evaluation, metrics: tuple[str, ...], cons: Constraints) -> str:
     h = hashlib.sha256()
     doc = {"version": FORMAT_VERSION, "hybrid_pin": _package_version(), "base": base,
-           "parameters": [[p.name, p.path] for p in parameters],
+           "parameters": [[p.name, p.path, p.low, p.high, p.count, p.values, p.distribution]
+                          for p in parameters],
+           "sampling": [sampling.method, sampling.samples, sampling.seed],
            "evaluation": [ev.grid, sorted(ev.fix.items()), ev.payload, ev.tool_force],
            "metrics": list(metrics), "constraints": repr(cons)}
     h.update(json.dumps(doc, sort_keys=True, default=repr).encode())
@@ -275,8 +301,8 @@ def study_from_dict(raw: Any, source: str | None = None, here: str | Path = ".")
     name = check_name(raw.get("name", "study"), "name")
     base_raw, base_source = raw["base"], None
     if isinstance(raw["base"], str):
-        base_path = (here / raw["base"]).resolve()
-        if base_path.suffix not in (".yaml", ".yml"):
+        base_path = _file_name(raw["base"], "base", here)
+        if Path(raw["base"]).suffix not in (".yaml", ".yml"):
             raise StudyError("base", raw["base"], "a YAML arm description (.yaml/.yml): a "
                              "study varies fields of the description by path")
         base_raw, base_source = read_yaml_file(base_path), str(base_path)
@@ -292,9 +318,13 @@ def study_from_dict(raw: Any, source: str | None = None, here: str | Path = ".")
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise StudyError("parameters", dup, "unique parameter names")
-    has_ws = isinstance(raw["evaluation"], dict) and "workspace" in raw["evaluation"]
-    metrics, cons = _metrics_and_constraints(raw, has_ws)
-    evaluation = _evaluation(raw["evaluation"], robot, here, metrics)
+    steps = [p.steps for p in parameters]
+    same = sorted({p.path for p in parameters if steps.count(p.steps) > 1})
+    if same:
+        raise StudyError("parameters", same, "each field varied by one parameter (the later "
+                         "one would override the earlier)")
+    evaluation = _evaluation(raw["evaluation"], robot, here)
+    metrics, cons = _metrics_and_constraints(raw, evaluation)
     sampling = Sampling.parse(raw.get("sampling", {"method": "grid"}), parameters)
     chunk = integer_field(raw.get("chunk_size", 8), "chunk_size", 1, 10_000)
     study = Study(name=name, source=source, base=base, base_source=base_source,
@@ -307,7 +337,7 @@ def study_from_dict(raw: Any, source: str | None = None, here: str | Path = ".")
     if clash:
         raise StudyError("parameters", clash, f"parameter names other than the result "
                          f"columns {sorted(reserved)}")
-    digest = _digest(base, parameters, evaluation, metrics, cons)
+    digest = _digest(base, parameters, sampling, evaluation, metrics, cons)
     return Study(**{**study.__dict__, "digest": digest})
 
 
@@ -318,15 +348,16 @@ def load_study(path: str | Path) -> Study:
     return study_from_dict(read_yaml_file(path), source=str(path), here=path.resolve().parent)
 
 
-def candidate_key(study: Study, values: tuple[float, ...]) -> str:
-    """The resume key of a candidate: sha256 of the study's digest and its exact values."""
-    text = study.digest + "|" + ",".join(float(v).hex() for v in values)
+def candidate_key(study: Study, index: int, values: tuple[float, ...]) -> str:
+    """The resume key of a candidate: sha256 of the study's digest, its index and its exact
+    values (two candidates of equal values, as LHS over a list draws, are two rows)."""
+    text = f"{study.digest}|{index}|" + ",".join(float(v).hex() for v in values)
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
 def candidates(study: Study) -> list[Candidate]:
     """The study's candidates in sampling order (:mod:`hybrid_pin.study.sampling`)."""
     table = sample_values(study.sampling, study.parameters)
-    return [Candidate(index=i, key=candidate_key(study, tuple(map(float, row))),
+    return [Candidate(index=i, key=candidate_key(study, i, tuple(map(float, row))),
                       values=tuple(map(float, row))) for i, row in enumerate(table)]
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 import io
 import json
 import math
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -70,7 +71,8 @@ def force_measure(study: Study, df: Any) -> tuple[str, np.ndarray]:
     cols = [c for c in df.columns if c.startswith(("push:", "pull:"))]
     if not cols:
         return "", np.full(len(df), np.nan)
-    with np.errstate(all="ignore"):
+    with warnings.catch_warnings():  # rows of error candidates are all NaN: NaN, no warning
+        warnings.simplefilter("ignore", RuntimeWarning)
         values = np.nanmax(df[cols].to_numpy(dtype=float), axis=1) if len(df) else np.zeros(0)
     return "largest push/pull", values
 
