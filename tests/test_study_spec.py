@@ -17,7 +17,7 @@ import yaml
 from _arms import ROOT
 
 from hybrid_pin.exceptions import HybridPinError, InertiaError, StudyError
-from hybrid_pin.study import candidates, study_from_dict
+from hybrid_pin.study import candidate_count, candidates, study_from_dict
 from hybrid_pin.study.paths import parse_path, plain_copy, resolve_path, set_path
 from hybrid_pin.study.sampling import MAX_CANDIDATES
 
@@ -147,6 +147,7 @@ def test_grid_is_the_product_of_the_axes():
     want = list(itertools.product(np.linspace(0.4, 0.6, 3), [0.9, 1.1], [-0.35, -0.25]))
     assert [c.values for c in cands] == [tuple(map(float, w)) for w in want]
     assert [c.index for c in cands] == list(range(12))
+    assert candidate_count(study) == 12
     assert len({c.key for c in cands}) == 12
 
 
@@ -164,6 +165,7 @@ def test_lhs_and_random_are_seeded_and_in_range(method):
     v3 = np.array([c.values for c in candidates(study_from_dict(
         dict(raw, sampling={"method": method, "samples": n, "seed": 8})))])
     assert v1.shape == (n, 3)
+    assert candidate_count(study_from_dict(raw)) == n
     assert np.array_equal(v1, v2)
     assert not np.array_equal(v1, v3)
     assert np.all((0.4 <= v1[:, 0]) & (v1[:, 0] <= 0.6))

@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
                          "(a scheduler has its own workers)")
     out = Path(args.out)
     runner.check_study_out(out, study, force=args.force)
-    total = len(study_api.candidates(study))
+    total = study_api.candidate_count(study)
     bar = ProgressBar(total, f"study {study.name}", enabled=False if args.quiet else None)
     try:
         df = study_api.run(study, out=out, scheduler=args.scheduler, workers=args.workers,

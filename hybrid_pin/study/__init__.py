@@ -12,11 +12,13 @@ from hybrid_pin.study.spec import (
     METRICS,
     Candidate,
     Study,
+    candidate_count,
     candidate_key,
     candidates,
     load_study,
     study_from_dict,
 )
 
-__all__ = ["METRICS", "Candidate", "Study", "build_candidate", "candidate_key", "candidates",
-           "evaluate_candidate", "evaluate_chunk", "load_study", "run", "study_from_dict"]
+__all__ = ["METRICS", "Candidate", "Study", "build_candidate", "candidate_count", "candidate_key",
+           "candidates", "evaluate_candidate", "evaluate_chunk", "load_study", "run",
+           "study_from_dict"]

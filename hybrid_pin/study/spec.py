@@ -35,6 +35,7 @@ from __future__ import annotations
 import hashlib
 import importlib.metadata
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -54,10 +55,10 @@ from hybrid_pin.study.parameters import (
     parse_parameter,
 )
 from hybrid_pin.study.paths import plain_copy
-from hybrid_pin.study.sampling import Sampling, sample_values
+from hybrid_pin.study.sampling import Sampling, grid_count, sample_values
 
 __all__ = ["Evaluation", "Constraints", "Study", "Candidate", "METRICS",
-           "MAX_WORKSPACE_POINTS", "load_study", "study_from_dict", "candidates",
+           "MAX_WORKSPACE_POINTS", "load_study", "study_from_dict", "candidates", "candidate_count",
            "candidate_key"]
 
 #: metric -> what it records (the columns are :meth:`Study.metric_columns`)
@@ -361,3 +362,9 @@ def candidates(study: Study) -> list[Candidate]:
     return [Candidate(index=i, key=candidate_key(study, i, tuple(map(float, row))),
                       values=tuple(map(float, row))) for i, row in enumerate(table)]
 
+
+def candidate_count(study: Study) -> int:
+    """How many candidates :func:`candidates` gives, without sampling them."""
+    if study.sampling.method == "grid":
+        return math.prod(grid_count(p) or 1 for p in study.parameters)
+    return int(study.sampling.samples or 0)
