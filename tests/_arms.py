@@ -6,6 +6,7 @@ import functools
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 import hybrid_pin
 from hybrid_pin import examples
@@ -75,3 +76,23 @@ def model_with_point_mass(rob, mass: float):
     model.inertias[j] = rob.model.inertias[j] + pin.Inertia(
         mass, frame.placement.translation.copy(), np.zeros((3, 3)))
     return model
+
+
+#: pin.ProximalSettings of the KKT references (accuracy, mu, iterations): mu = 0 makes
+#: constraintDynamics return NaN without an error on the redundant axial row of a point loop
+PROX = (1e-14, 1e-12, 50)
+
+
+def kkt_dynamics(rob, s: np.ndarray, ds: np.ndarray, tau: np.ndarray):
+    """Pinocchio's own constrained forward dynamics at (s, ṡ) under the full τ (nq):
+    ``(s̈, lambda_c, J_c)`` from ``constraintDynamics`` on a fresh data, J_c its constraint
+    Jacobian (the independent reference of the dynamics tests)."""
+    data = rob.model.createData()
+    cms = rob.constraint_models
+    cds = pin.StdVec_RigidConstraintData()
+    for cm in cms:
+        cds.append(cm.createData())
+    pin.initConstraintDynamics(rob.model, data, cms, cds)
+    dds = pin.constraintDynamics(rob.model, data, s, ds, tau, cms, cds, pin.ProximalSettings(*PROX))
+    jc = pin.getConstraintsJacobian(rob.model, data, cms, cds)
+    return dds.copy(), data.lambda_c.copy(), jc.copy()

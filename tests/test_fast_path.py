@@ -20,7 +20,7 @@ import functools
 import numpy as np
 import pinocchio as pin
 import pytest
-from _arms import arm, forging, random_u
+from _arms import arm, forging, kkt_dynamics, random_u
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from test_realtime import mirror_state
@@ -50,7 +50,6 @@ REL_TOL = 1e-9
 #: states of the controller's warm start before the checked one, at 1 kHz
 TICK = 1e-3
 WARM_TICKS = 3
-PROX = (1e-14, 1e-12, 50)
 SETTINGS = settings(max_examples=50, deadline=None, derandomize=True, database=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 ARMS = ("forging", "forging", "A", "B", "C", "D", "A_cylinder", "mixed", "A:6d", "mixed:6d", "bennett",
@@ -123,17 +122,9 @@ def reference(robot, u: np.ndarray, du: np.ndarray, ddu: np.ndarray):
 
 
 def constraint_ddu(robot, s: np.ndarray, ds: np.ndarray, tau_u: np.ndarray) -> np.ndarray:
-    model = robot.model
-    data = model.createData()
-    cms = robot.constraint_models
-    cds = pin.StdVec_RigidConstraintData()
-    for cm in cms:
-        cds.append(cm.createData())
-    pin.initConstraintDynamics(model, data, cms, cds)
     tau = np.zeros(robot.nq)
     tau[robot.u_idx] = tau_u
-    return pin.constraintDynamics(model, data, s, ds, tau, cms, cds,
-                                  pin.ProximalSettings(*PROX))[robot.u_idx]
+    return kkt_dynamics(robot, s, ds, tau)[0][robot.u_idx]
 
 
 def same_state(s: np.ndarray, s_ref: np.ndarray, sigma: float) -> bool:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from _arms import model_with_point_mass, random_u, robot_by_name
+from _arms import kkt_dynamics, model_with_point_mass, random_u, robot_by_name
 
 import hybrid_pin
 from hybrid_pin.reduction import ExternalLoad, ReducedDynamics
@@ -36,7 +36,6 @@ FORCE_RTOL = 1e-9
 PAYLOAD_RTOL = 1e-12
 #: batch forms against the per-state forms: two assembly routes, each to 1e-12 residual
 BATCH_RTOL = 1e-9
-PROX = (1e-14, 1e-12, 50)
 N_STATES = 4
 ROBOTS = ["forging", "A", "B", "C", "D", "A_cylinder", "mixed"]
 
@@ -106,14 +105,6 @@ def test_statics_of_loads_equal_virtual_work(name: str) -> None:
     assert worst <= VIRTUAL_WORK_RTOL
 
 
-def _constraint_dynamics(rob, s, ds, tau):
-    data = rob.model.createData()
-    pin.initConstraintDynamics(rob.model, data, rob.constraint_models, rob.constraint_datas)
-    ddq = pin.constraintDynamics(rob.model, data, s, ds, tau, rob.constraint_models,
-                                 rob.constraint_datas, pin.ProximalSettings(*PROX))
-    return ddq.copy(), data.lambda_c.copy()
-
-
 @pytest.mark.parametrize("name", ROBOTS)
 def test_forward_dynamics_with_loads_equals_constraint_dynamics(name: str) -> None:
     """s̈ = R ü + Ṙ u̇ from forward_dynamics(loads) equals constraintDynamics' s̈ for
@@ -129,7 +120,7 @@ def test_forward_dynamics_with_loads_equals_constraint_dynamics(name: str) -> No
         ddu = rd.forward_dynamics(s, ds, tau_u, loads=loads)
         tau = _fext_torque(rob.model, s, loads)
         tau[rob.u_idx] += tau_u
-        ddq, _ = _constraint_dynamics(rob, s, ds, tau)
+        ddq, _, _ = kkt_dynamics(rob, s, ds, tau)
         ours = terms.R @ ddu + terms.Rdot_du
         worst = max(worst, float(np.abs(ours - ddq).max() / np.abs(ddq).max()))
     print(f"{name}: s̈ vs constraintDynamics rel {worst:.1e} (tol {DDS_RTOL:.0e})")
@@ -152,7 +143,7 @@ def test_reaction_forces_with_loads_equal_constraint_dynamics(name: str, kind: s
         res = rd.inverse_dynamics(s[rob.u_idx], du, ddu, guess=s, loads=loads)
         tau = _fext_torque(rob.model, res.s, loads)
         tau[rob.u_idx] += res.tau_u
-        ddq, lam = _constraint_dynamics(rob, res.s, res.ds, tau)
+        ddq, lam, _ = kkt_dynamics(rob, res.s, res.ds, tau)
         np.testing.assert_allclose(ddq, res.dds, rtol=0, atol=DDS_RTOL * np.abs(ddq).max())
         forces = rd.reaction_forces(res.s, res.ds, ddu, loads=loads)
         start, ours, theirs = 0, [], []

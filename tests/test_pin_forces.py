@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from _arms import ARM_NAMES, random_u, robot_by_name
+from _arms import ARM_NAMES, kkt_dynamics, random_u, robot_by_name
 
 from hybrid_pin.reduction import ReducedDynamics
 
@@ -33,7 +33,6 @@ AXES_TOL = 1e-14
 FORCE_REL_TOL = 1e-12
 #: Pinocchio's proximal solver (mu = 0 gives NaN: the axial row of a planar point closure is
 #: redundant; mu = 1e-12 moves λ by ~1e-12 relative, far below FORCE_REL_TOL)
-PROX = (1e-14, 1e-12, 50)
 N_STATES = 4
 
 #: robots whose loops the convention is checked on (point and 6d closures)
@@ -65,15 +64,6 @@ def test_rows_are_e1_e2_right_handed_about_the_pin_axis(name: str, kind: str) ->
         if kind == "6d":  # third row: the moment about n, no force part
             np.testing.assert_allclose(lp.rows[2], np.r_[0.0, 0.0, 0.0, n], atol=AXES_TOL)
             assert not np.any(lp.rows[:2, 3:])
-
-
-def _pinocchio_lambda(rob, s, ds, tau):
-    model = rob.model
-    data = model.createData()
-    pin.initConstraintDynamics(model, data, rob.constraint_models, rob.constraint_datas)
-    pin.constraintDynamics(model, data, s, ds, tau, rob.constraint_models,
-                           rob.constraint_datas, pin.ProximalSettings(*PROX))
-    return data.lambda_c.copy()
 
 
 def _succ_force_from_report(lp, comp: np.ndarray) -> np.ndarray:
@@ -110,7 +100,7 @@ def test_pin_forces_equal_constraint_dynamics_multipliers(name: str, kind: str) 
         res = rd.inverse_dynamics(s[rob.u_idx], du, ddu, guess=s)
         tau = np.zeros(rob.nq)
         tau[rob.u_idx] = res.tau_u
-        lam = _pinocchio_lambda(rob, res.s, res.ds, tau)
+        lam = kkt_dynamics(rob, res.s, res.ds, tau)[1]
         forces = rd.reaction_forces(res.s, res.ds, ddu)
         ours, theirs, start = [], [], 0
         for lp in rob.loops:

@@ -11,8 +11,8 @@ import dataclasses
 import functools
 
 import numpy as np
-import pinocchio as pin
 import pytest
+from _arms import kkt_dynamics
 
 from hybrid_pin.assembly import solve_assembly
 from hybrid_pin.exceptions import AssemblyModeError, LoopClosureError
@@ -59,14 +59,6 @@ def test_warm_inverse_dynamics_matches_robust_path_along_fig10() -> None:
 
 def test_fast_forward_dynamics_matches_constraint_dynamics() -> None:
     robot, rd = forging()
-    model = robot.model
-    cdata = model.createData()
-    cms = robot.constraint_models
-    cds = pin.StdVec_RigidConstraintData()
-    for cm in cms:
-        cds.append(cm.createData())
-    pin.initConstraintDynamics(model, cdata, cms, cds)
-    prox = pin.ProximalSettings(1e-14, 1e-12, 50)
     ctrl = rd.tracker(paper_input(2.0)[0])
     rng = np.random.default_rng(13)
     worst = 0.0
@@ -78,7 +70,7 @@ def test_fast_forward_dynamics_matches_constraint_dynamics() -> None:
         ds = robot.velocity(s, du)
         tau = np.zeros(robot.nq)
         tau[robot.u_idx] = tau_u
-        dds = pin.constraintDynamics(model, cdata, s, ds, tau, cms, cds, prox)
+        dds = kkt_dynamics(robot, s, ds, tau)[0]
         worst = max(worst, rel(ddu, dds[robot.u_idx]))
     print(f"tracker FD vs constraintDynamics: rel {worst:.1e}")
     assert worst < CD_REL_TOL

@@ -27,6 +27,7 @@ from types import SimpleNamespace
 import numpy as np
 import pinocchio as pin
 import pytest
+from _arms import kkt_dynamics
 
 import hybrid_pin
 from hybrid_pin import SingularConfigurationError, examples
@@ -49,7 +50,6 @@ FORCE_REL_TOL = 1e-12
 #: ∫ τ_u·u̇ dt by Simpson (h = 10 ms, smooth motion: error ~h⁴) vs Δ(K + P), relative to the
 #: gross energy flow (measured 2.8e-10: ~100x)
 ENERGY_REL_TOL = 3e-8
-PROX = (1e-14, 1e-12, 50)
 
 
 def _iq(model: pin.Model, name: str) -> int:
@@ -296,15 +296,6 @@ def test_bennett_velocity_and_acceleration_are_the_closed_form_derivatives() -> 
     assert worst_a < ACC_REL_TOL
 
 
-def _constraint_dynamics(rob: hybrid_pin.HybridRobot, s, ds, tau):
-    data = rob.model.createData()
-    pin.initConstraintDynamics(rob.model, data, rob.constraint_models, rob.constraint_datas)
-    dds = pin.constraintDynamics(rob.model, data, s, ds, tau, rob.constraint_models,
-                                 rob.constraint_datas, pin.ProximalSettings(*PROX))
-    jc = pin.getConstraintsJacobian(rob.model, data, rob.constraint_models, rob.constraint_datas)
-    return dds.copy(), jc.T @ data.lambda_c
-
-
 def test_bennett_forward_dynamics_and_forces_match_constraint_dynamics() -> None:
     """ü of the reduction (Eq. 17) = s̈[u] of constraintDynamics under τ = [τ_u; 0], the lifted
     s̈ = R ü + Ṙ u̇ = its s̈, and the generalized constraint force of the reaction moments,
@@ -320,7 +311,8 @@ def test_bennett_forward_dynamics_and_forces_match_constraint_dynamics() -> None
         ddu = rd.forward_dynamics(s, ds, tau_u)
         tau = np.zeros(rob.nq)
         tau[rob.u_idx] = tau_u
-        dds_pin, gen_pin = _constraint_dynamics(rob, s, ds, tau)
+        dds_pin, lam_c, jc = kkt_dynamics(rob, s, ds, tau)
+        gen_pin = jc.T @ lam_c
         scale = np.max(np.abs(dds_pin))
         worst_u = max(worst_u, float(np.max(np.abs(ddu - dds_pin[rob.u_idx])) / scale))
         dds = rob.acceleration(s, ds, ddu)
@@ -507,17 +499,13 @@ def test_bipod_dynamics_match_constraint_dynamics() -> None:
         res = rd.inverse_dynamics(s[rob.u_idx], du, ddu, guess=s)
         tau = np.zeros(rob.nq)
         tau[rob.u_idx] = res.tau_u
-        data = rob.model.createData()
-        pin.initConstraintDynamics(rob.model, data, rob.constraint_models, rob.constraint_datas)
-        dds_pin = pin.constraintDynamics(rob.model, data, res.s, res.ds, tau,
-                                         rob.constraint_models, rob.constraint_datas,
-                                         pin.ProximalSettings(*PROX))
+        dds_pin, lambda_c, _ = kkt_dynamics(rob, res.s, res.ds, tau)
         worst_a = max(worst_a, float(np.max(np.abs(res.dds - dds_pin)) / np.max(np.abs(dds_pin))))
         forces = rd.reaction_forces(res.s, res.ds, ddu)
         ours, theirs = [], []
         for k, lp in enumerate(rob.loops):
             n = np.asarray(lp.record.axis, float) / np.linalg.norm(lp.record.axis)
-            lam = data.lambda_c[3 * k:3 * k + 3]
+            lam = lambda_c[3 * k:3 * k + 3]
             ours.append(forces[lp.name] @ lp.rows)
             theirs.append(-(lam - n * (n @ lam)))
         a, b = np.concatenate(ours), np.concatenate(theirs)

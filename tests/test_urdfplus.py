@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
+from _arms import kkt_dynamics
 from conftest import EXAMPLE_BUILDERS, forging_yaml_path
 from lxml import etree
 
@@ -32,7 +33,6 @@ FILES = ("four_bar", "six_bar")
 DYN_REL_TOL = 1e-9
 #: Pinocchio's proximal settings: accuracy, mu (0 gives NaN on the redundant axial rows of a
 #: planar loop), iterations
-PROX = (1e-14, 1e-12, 50)
 #: the loops close to the assembly's tolerance [m]
 CLOSE_TOL = 1e-10
 
@@ -84,13 +84,7 @@ def test_plain_urdfplus_tau_matches_constraint_dynamics(name):
         res = rd.inverse_dynamics(u, du, ddu)
         tau = np.zeros(robot.nq)
         tau[robot.u_idx] = res.tau_u
-        data = robot.model.createData()
-        datas = pin.StdVec_RigidConstraintData()
-        for cm in robot.constraint_models:
-            datas.append(cm.createData())
-        pin.initConstraintDynamics(robot.model, data, robot.constraint_models, datas)
-        dds = pin.constraintDynamics(robot.model, data, res.s, res.ds, tau,
-                                     robot.constraint_models, datas, pin.ProximalSettings(*PROX))
+        dds = kkt_dynamics(robot, res.s, res.ds, tau)[0]
         assert np.all(np.isfinite(dds))
         worst = max(worst, _rel(dds[robot.u_idx], ddu), _rel(dds, res.dds))
     print(f"{name}: ü and s̈ vs constraintDynamics, worst relative {worst:.1e}")
