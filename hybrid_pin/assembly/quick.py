@@ -66,9 +66,7 @@ def quick_newton(kern: LoopKernel, u: np.ndarray, s0: np.ndarray, tol: float,
                 if chord is not None:  # solver's polish); from there a chord step will do
                     s -= chord @ f
                     continue
-                try:
-                    s[z_idx] -= np.linalg.solve(jac.take(z_idx, axis=1), f)
-                except np.linalg.LinAlgError:
+                if not _newton_step(s, jac, f, z_idx):
                     return None, flipped
                 continue
         else:
@@ -88,8 +86,15 @@ def quick_newton(kern: LoopKernel, u: np.ndarray, s0: np.ndarray, tol: float,
         if it == 0 and chord is not None and err < CHORD_MAX_RESIDUAL:
             s -= chord @ f
             continue
-        try:
-            s[z_idx] -= np.linalg.solve(jac.take(z_idx, axis=1), f)
-        except np.linalg.LinAlgError:
+        if not _newton_step(s, jac, f, z_idx):
             return None, flipped
     return None, flipped
+
+
+def _newton_step(s: np.ndarray, jac: np.ndarray, f: np.ndarray, z_idx: np.ndarray) -> bool:
+    """One Newton step on z in place (s_z -= J_z⁻¹ f); False if J_z is singular."""
+    try:
+        s[z_idx] -= np.linalg.solve(jac.take(z_idx, axis=1), f)
+    except np.linalg.LinAlgError:
+        return False
+    return True
