@@ -105,6 +105,8 @@ def test_a_path_that_names_no_number_is_refused_before_work(path, words):
     ({"evaluation": {"workspace": {"grid": 3, "fix": {"q9": 0.0}}}},
      "evaluation.workspace.fix.q9", "fields"),
     ({"evaluation": {}}, "evaluation", "workspace and/or a trajectory"),
+    ({"evaluation": {"workspace": {"grid": 3, "fix": {"q1": 0.0, "q4": 3.0}}}},
+     "evaluation.workspace.fix.q4", "limits"),
     ({"evaluation": {"workspace": {"grid": 3}, "tool_force": [0, 0]}},
      "evaluation.tool_force", "fx"),
     ({"constraints": {"max_mass": 3}}, "constraints.max_mass", "min_sigma_jz"),

@@ -170,6 +170,13 @@ def _evaluation(raw: Any, robot: HybridRobot, here: Path) -> Evaluation:
         grid = integer_field(ws.get("grid", 7), f"{fld}.workspace.grid", 2, 1000)
         fx = check_fields(ws.get("fix", {}), set(robot.u_names), f"{fld}.workspace.fix")
         fix = {k: number_field(v, f"{fld}.workspace.fix.{k}") for k, v in fx.items()}
+        model = robot.model
+        for k, v in fix.items():  # within the base's limits (as a pose of the workspace)
+            iq = model.joints[model.getJointId(k)].idx_q
+            lo, hi = float(model.lowerPositionLimit[iq]), float(model.upperPositionLimit[iq])
+            if not lo <= v <= hi:
+                raise StudyError(f"{fld}.workspace.fix.{k}", v, f"a value within the joint's "
+                                 f"limits [{lo:.6g}, {hi:.6g}] of the base description")
         swept = tuple(u for u in robot.u_names if u not in fix)
         if not swept:
             raise StudyError(f"{fld}.workspace.fix", sorted(fix), "at least one actuated "
