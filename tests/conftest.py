@@ -1,7 +1,7 @@
 """Session-wide fixtures: the forging robot and the example arms, each built once.
 
-Fixture names are shared by every test module: ``forging_robot``, ``example_specs`` and
-``example_robots``. Spec dicts handed out by ``example_specs`` are the session's copies: tests
+Fixture names are shared by every test module: ``forging_robot``, ``example_specs``,
+``example_robots``, ``cylinder_arm_yaml`` and ``cylinder_arm``. Spec dicts handed out by ``example_specs`` are the session's copies: tests
 that mutate a spec must ``copy.deepcopy`` it first.
 """
 
@@ -57,3 +57,20 @@ def example_robots(example_specs: dict[str, dict]) -> dict[str, hybrid_pin.Hybri
         name: hybrid_pin.build_robot(hybrid_pin.spec_from_dict(spec))
         for name, spec in example_specs.items()
     }
+
+
+@pytest.fixture(scope="session")
+def cylinder_arm_yaml(tmp_path_factory) -> Path:
+    """The type-A cylinder example arm written as a YAML description (the designer commands'
+    input in test_workspace and test_designer_cli)."""
+    import yaml
+
+    path = tmp_path_factory.mktemp("cylinder_arm") / "arm.yaml"
+    path.write_text(yaml.safe_dump(examples.single_loop_arm("A", cylinder=True)))
+    return path
+
+
+@pytest.fixture(scope="session")
+def cylinder_arm(cylinder_arm_yaml) -> hybrid_pin.HybridRobot:
+    """The robot of :func:`cylinder_arm_yaml`, loaded from the file."""
+    return hybrid_pin.load(cylinder_arm_yaml)

@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 from _arms import ROOT
 
-import hybrid_pin
 from hybrid_pin import examples
 from hybrid_pin.cli import main
 from hybrid_pin.reduction import ExternalLoad, ReducedDynamics
@@ -27,20 +26,6 @@ ROUTE_TOL = 1e-7
 CUBIC_DIFF_TOL = 1e-7
 TOOL = (12.0, -3.0, -25.0)
 PAYLOAD = 1.5
-
-
-@pytest.fixture(scope="module")
-def arm_yaml(tmp_path_factory):
-    import yaml
-
-    path = tmp_path_factory.mktemp("arm") / "arm.yaml"
-    path.write_text(yaml.safe_dump(examples.single_loop_arm("A", cylinder=True)))
-    return path
-
-
-@pytest.fixture(scope="module")
-def robot(arm_yaml) -> hybrid_pin.HybridRobot:
-    return hybrid_pin.load(arm_yaml)
 
 
 def _rows(path):
@@ -55,9 +40,9 @@ def _tau_per_state(robot, u, du, ddu):
                                                    payload=PAYLOAD).tau_u
 
 
-def test_statics_grid_end_to_end(robot, arm_yaml, tmp_path, capsys):
+def test_statics_grid_end_to_end(cylinder_arm, cylinder_arm_yaml, tmp_path, capsys):
     out = tmp_path / "st"
-    assert main(["statics", str(arm_yaml), "--grid", "3", "--tool-force",
+    assert main(["statics", str(cylinder_arm_yaml), "--grid", "3", "--tool-force",
                  ",".join(map(str, TOOL)), "--payload", str(PAYLOAD), "--out", str(out),
                  "-q"]) == 0
     capsys.readouterr()
@@ -69,7 +54,7 @@ def test_statics_grid_end_to_end(robot, arm_yaml, tmp_path, capsys):
     assert len(table) == 27
     k = 13
     u = table[k, 1:4]
-    want = _tau_per_state(robot, u, np.zeros(3), np.zeros(3))
+    want = _tau_per_state(cylinder_arm, u, np.zeros(3), np.zeros(3))
     assert np.max(np.abs(table[k, 7:10] - want)) < ROUTE_TOL
     import json
 
@@ -80,35 +65,35 @@ def test_statics_grid_end_to_end(robot, arm_yaml, tmp_path, capsys):
     assert "joint q2 fx [N]" in rh and "pin cyl mz [N*m]" in rh
     assert len(rt) == 27
     # re-running into its own folder works; a foreign file is refused
-    assert main(["statics", str(arm_yaml), "--grid", "2", "--out", str(out), "-q"]) == 0
+    assert main(["statics", str(cylinder_arm_yaml), "--grid", "2", "--out", str(out), "-q"]) == 0
 
 
-def test_statics_poses_csv_and_bad_input(robot, arm_yaml, tmp_path, capsys):
+def test_statics_poses_csv_and_bad_input(cylinder_arm, cylinder_arm_yaml, tmp_path, capsys):
     poses = tmp_path / "poses.csv"
     poses.write_text("qk2,q1,q3\n0.1,0.2,0.3\n0.15,-0.2,0.0\n")
     out = tmp_path / "p"
-    assert main(["statics", str(arm_yaml), "--poses", str(poses), "--tool-force",
+    assert main(["statics", str(cylinder_arm_yaml), "--poses", str(poses), "--tool-force",
                  ",".join(map(str, TOOL)), "--payload", str(PAYLOAD), "--out", str(out),
                  "-q"]) == 0
     capsys.readouterr()
     _, table = _rows(out / "statics.csv")
     np.testing.assert_array_equal(table[:, 1:4], [[0.2, 0.1, 0.3], [-0.2, 0.15, 0.0]])
-    want = _tau_per_state(robot, np.array([-0.2, 0.15, 0.0]), np.zeros(3), np.zeros(3))
+    want = _tau_per_state(cylinder_arm, np.array([-0.2, 0.15, 0.0]), np.zeros(3), np.zeros(3))
     assert np.max(np.abs(table[1, 7:10] - want)) < ROUTE_TOL
     cases = {"nope.csv": (b"q1,qk2,q9\n0,0.1,0\n", "q9"),
              "nan.csv": (b"q1,qk2,q3\n0,nan,0\n", "finite"),
              "latin.csv": (b"q1,qk2,q3\n0,0.1,0\xe9\n", "UTF-8")}
     for name, (data, word) in cases.items():
         (tmp_path / name).write_bytes(data)
-        code = main(["statics", str(arm_yaml), "--poses", str(tmp_path / name), "--out",
+        code = main(["statics", str(cylinder_arm_yaml), "--poses", str(tmp_path / name), "--out",
                      str(tmp_path / ("o" + name)), "-q"])
         err = capsys.readouterr().err
         assert code == 2 and word in err and err.count("\n") == 1, err
-    assert main(["statics", str(arm_yaml), "--poses", str(tmp_path / "missing.csv"),
+    assert main(["statics", str(cylinder_arm_yaml), "--poses", str(tmp_path / "missing.csv"),
                  "--out", str(tmp_path / "om"), "-q"]) == 2
     assert "missing.csv" in capsys.readouterr().err
     with pytest.raises(SystemExit):
-        main(["statics", str(arm_yaml), "--tool-force", "1,2", "--out", str(tmp_path / "x")])
+        main(["statics", str(cylinder_arm_yaml), "--tool-force", "1,2", "--out", str(tmp_path / "x")])
 
 
 def test_statics_forging_grid(tmp_path, capsys):
@@ -142,7 +127,7 @@ def _write(path, header, table):
 
 
 @pytest.mark.parametrize("given", [False, True])
-def test_dynamics_cubic_motion(robot, arm_yaml, tmp_path, capsys, given):
+def test_dynamics_cubic_motion(cylinder_arm, cylinder_arm_yaml, tmp_path, capsys, given):
     t = np.linspace(0.0, 1.0, 41)
     U, dU, ddU = _cubic(t)
     header, table = ["t", "q1", "qk2", "q3"], np.column_stack([t, U])
@@ -152,7 +137,7 @@ def test_dynamics_cubic_motion(robot, arm_yaml, tmp_path, capsys, given):
     traj = tmp_path / "traj.csv"
     _write(traj, header, table)
     out = tmp_path / "dyn"
-    assert main(["dynamics", str(arm_yaml), "--trajectory", str(traj), "--tool-force",
+    assert main(["dynamics", str(cylinder_arm_yaml), "--trajectory", str(traj), "--tool-force",
                  ",".join(map(str, TOOL)), "--payload", str(PAYLOAD), "--out", str(out),
                  "-q"]) == 0
     capsys.readouterr()
@@ -163,12 +148,12 @@ def test_dynamics_cubic_motion(robot, arm_yaml, tmp_path, capsys, given):
                          "dd_q3 [rad/s^2]", "tau_q1 [N*m]", "tau_qk2 [N]", "tau_q3 [N*m]"]
     assert "pin cyl fx [N]" in head and "joint qk2 mz [N*m]" in head
     assert np.max(np.abs(got[:, 4:7] - dU)) < 1e-9 and np.max(np.abs(got[:, 7:10] - ddU)) < 1e-8
-    want = np.array([_tau_per_state(robot, U[k], dU[k], ddU[k]) for k in range(len(t))])
+    want = np.array([_tau_per_state(cylinder_arm, U[k], dU[k], ddU[k]) for k in range(len(t))])
     err = float(np.max(np.abs(got[:, 10:13] - want)))
     assert err < (ROUTE_TOL if given else CUBIC_DIFF_TOL), err
 
 
-def test_dynamics_bad_trajectory(arm_yaml, tmp_path, capsys):
+def test_dynamics_bad_trajectory(cylinder_arm_yaml, tmp_path, capsys):
     cases = {"unknown.csv": (b"t,q1,qk2,q3,q7\n0,0,0.1,0,0\n", "q7"),
              "partial.csv": (b"t,q1,qk2,q3,d_q1\n0,0,0.1,0,0\n", "d_q1"),
              "short.csv": (b"t,q1,qk2,q3\n0,0,0.1,0\n1,0,0.1,0\n", "at least 4"),
@@ -177,11 +162,11 @@ def test_dynamics_bad_trajectory(arm_yaml, tmp_path, capsys):
              "latin.csv": (b"t,q1,qk2,q3\n0,0,0.1,\xff\n", "UTF-8")}
     for name, (data, word) in cases.items():
         (tmp_path / name).write_bytes(data)
-        code = main(["dynamics", str(arm_yaml), "--trajectory", str(tmp_path / name), "--out",
+        code = main(["dynamics", str(cylinder_arm_yaml), "--trajectory", str(tmp_path / name), "--out",
                      str(tmp_path / ("o" + name)), "-q"])
         err = capsys.readouterr().err
         assert code == 2 and word in err and err.count("\n") == 1, (name, err)
-    assert main(["dynamics", str(arm_yaml), "--trajectory", str(tmp_path / "none.csv"),
+    assert main(["dynamics", str(cylinder_arm_yaml), "--trajectory", str(tmp_path / "none.csv"),
                  "--out", str(tmp_path / "on"), "-q"]) == 2
     assert "none.csv" in capsys.readouterr().err
 

@@ -24,20 +24,6 @@ ANGLE_TOL = 1e-7
 GRID = 4
 
 
-@pytest.fixture(scope="module")
-def arm_yaml(tmp_path_factory):
-    import yaml
-
-    path = tmp_path_factory.mktemp("arm") / "arm.yaml"
-    path.write_text(yaml.safe_dump(examples.single_loop_arm("A", cylinder=True)))
-    return path
-
-
-@pytest.fixture(scope="module")
-def robot(arm_yaml) -> hybrid_pin.HybridRobot:
-    return hybrid_pin.load(arm_yaml)
-
-
 def _rows(path):
     with path.open(newline="") as fh:
         return list(csv.reader(fh))
@@ -49,20 +35,20 @@ def test_serpentine_neighbours_differ_by_one_step():
     assert (np.abs(np.diff(order, axis=0)).sum(axis=1) == 1).all()
 
 
-def test_ranges_fix_and_errors(robot):
-    values = workspace.compute_sweep_ranges(robot, 5, {"q1": 0.3})
+def test_ranges_fix_and_errors(cylinder_arm):
+    values = workspace.compute_sweep_ranges(cylinder_arm, 5, {"q1": 0.3})
     assert values["q1"].tolist() == [0.3]
     assert values["qk2"][0] == 0.0 and values["qk2"][-1] == pytest.approx(0.25)  # limits inside
     with pytest.raises(MissingReferenceError, match="qk1"):
-        workspace.compute_sweep_ranges(robot, 5, {"qk1": 0.0})  # passive, not actuated
+        workspace.compute_sweep_ranges(cylinder_arm, 5, {"qk1": 0.0})  # passive, not actuated
     with pytest.raises(SpecError, match="grid"):
-        workspace.compute_sweep_ranges(robot, 1)
+        workspace.compute_sweep_ranges(cylinder_arm, 1)
 
 
-def test_command_end_to_end(robot, arm_yaml, tmp_path, capsys):
+def test_command_end_to_end(cylinder_arm, cylinder_arm_yaml, tmp_path, capsys):
     pytest.importorskip("matplotlib")
     out = tmp_path / "ws"
-    assert main(["workspace", str(arm_yaml), "--grid", str(GRID), "--fix", "q1=0.4",
+    assert main(["workspace", str(cylinder_arm_yaml), "--grid", str(GRID), "--fix", "q1=0.4",
                  "--out", str(out), "-q"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary == json.loads((out / "workspace.json").read_text())
@@ -75,9 +61,9 @@ def test_command_end_to_end(robot, arm_yaml, tmp_path, capsys):
     assert table.shape == (GRID * GRID, 9) and (table[:, 0] == 0.4).all()
     # one row, recomputed: assemble its u from scratch, the tool point by frame_position
     row = table[5]
-    s = robot.assemble(row[:3])
-    np.testing.assert_allclose(row[4:7], robot.frame_position(s), atol=POINT_TOL)
-    jz = robot.split_jacobian(s)[1]
+    s = cylinder_arm.assemble(row[:3])
+    np.testing.assert_allclose(row[4:7], cylinder_arm.frame_position(s), atol=POINT_TOL)
+    jz = cylinder_arm.split_jacobian(s)[1]
     assert row[7] == pytest.approx(np.linalg.svd(jz, compute_uv=False)[-1], rel=1e-8)
     # the transmission angle at the cut pin M of the triangle barrel pivot A (-0.4, H),
     # shoulder B (0, H), M 0.3 m out along l2: law of cosines with |AM| = 0.35 + qk2
@@ -85,18 +71,18 @@ def test_command_end_to_end(robot, arm_yaml, tmp_path, capsys):
     mu = math.degrees(math.acos((am ** 2 + bm ** 2 - ab ** 2) / (2 * am * bm)))
     assert row[8] == pytest.approx(mu, abs=ANGLE_TOL)
     # a re-run into the folder it wrote works; a foreign file there is refused
-    assert main(["workspace", str(arm_yaml), "--grid", "2", "--out", str(out), "-q"]) == 0
+    assert main(["workspace", str(cylinder_arm_yaml), "--grid", "2", "--out", str(out), "-q"]) == 0
     (out / "notes.txt").write_text("mine")
-    assert main(["workspace", str(arm_yaml), "--grid", "2", "--out", str(out), "-q"]) == 2
+    assert main(["workspace", str(cylinder_arm_yaml), "--grid", "2", "--out", str(out), "-q"]) == 2
 
 
-def test_bad_fix_is_a_one_line_error(arm_yaml, tmp_path, capsys):
+def test_bad_fix_is_a_one_line_error(cylinder_arm_yaml, tmp_path, capsys):
     pytest.importorskip("matplotlib")
-    assert main(["workspace", str(arm_yaml), "--fix", "nope=1", "--out",
+    assert main(["workspace", str(cylinder_arm_yaml), "--fix", "nope=1", "--out",
                  str(tmp_path / "o")]) == 2
     assert "nope" in capsys.readouterr().err
     with pytest.raises(SystemExit):
-        main(["workspace", str(arm_yaml), "--fix", "q1", "--out", str(tmp_path / "o")])
+        main(["workspace", str(cylinder_arm_yaml), "--fix", "q1", "--out", str(tmp_path / "o")])
 
 
 def test_unreachable_points_are_recorded():
