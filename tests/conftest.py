@@ -1,8 +1,9 @@
 """Session-wide fixtures: the forging robot and the example arms, each built once.
 
 Fixture names are shared by every test module: ``forging_robot``, ``example_specs``,
-``example_robots``, ``cylinder_arm_yaml`` and ``cylinder_arm``. Spec dicts handed out by ``example_specs`` are the session's copies: tests
-that mutate a spec must ``copy.deepcopy`` it first.
+``example_robots``, ``cylinder_arm_yaml`` and ``cylinder_arm``. Spec dicts handed out by
+``example_specs`` are the session's copies: tests that mutate a spec must ``copy.deepcopy``
+it first.
 """
 
 from __future__ import annotations
