@@ -30,7 +30,8 @@ import numpy as np
 import pinocchio as pin
 from lxml import etree
 
-from hybrid_pin.exceptions import HybridPinError, MissingDependencyError
+from hybrid_pin._extras import require_module
+from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.robot import HybridRobot
 from hybrid_pin.spec import ArmSpec, Origin
 
@@ -362,11 +363,8 @@ def compile_mjcf(xml_text: str, keyframe: str | None = "assembled") -> tuple[Any
         MissingDependencyError: MuJoCo is not installed (says how to install it).
         HybridPinError: MuJoCo refused the model (its message).
     """
-    try:
-        import mujoco
-    except ImportError as exc:
-        raise MissingDependencyError(
-            f"the MuJoCo check needs mujoco, which is not installed: {INSTALL_MUJOCO}") from exc
+    mujoco = require_module("mujoco", "the MuJoCo check needs mujoco, which is not "
+                                      f"installed: {INSTALL_MUJOCO}")
     messages: list[str] = []
     previous = mujoco.get_mju_user_warning()
     mujoco.set_mju_user_warning(lambda msg: messages.append(f"compiler: {msg}"))

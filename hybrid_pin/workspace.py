@@ -35,13 +35,13 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from hybrid_pin._extras import require_module
 from hybrid_pin._files import write_files
 from hybrid_pin._tables import csv_text
 from hybrid_pin.assembly import closable_stroke_range
 from hybrid_pin.exceptions import (
     AssemblyModeError,
     LoopClosureError,
-    MissingDependencyError,
     MissingReferenceError,
     SingularConfigurationError,
     SolverBudgetError,
@@ -125,11 +125,7 @@ class WorkspaceResult:
 
 def require_matplotlib() -> None:
     """Raise MissingDependencyError (with the pip command) unless matplotlib imports."""
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError as exc:
-        raise MissingDependencyError(f"the workspace plot needs matplotlib: {PLOTS_INSTALL}"
-                                     ) from exc
+    require_module("matplotlib", f"the workspace plot needs matplotlib: {PLOTS_INSTALL}")
 
 
 def compute_sweep_ranges(robot: HybridRobot, grid: int,

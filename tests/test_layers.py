@@ -41,6 +41,7 @@ LAYERS: dict[str, int] = {
     "_progress": 2,
     "_files": 2,
     "_tables": 2,
+    "_extras": 2,  # optional imports -> MissingDependencyError
     "dh": 3,
     "spec": 4,
     "description": 5,

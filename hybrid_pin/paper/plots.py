@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_pin.exceptions import MissingDependencyError
+from hybrid_pin._extras import require_module
 
 __all__ = ["PLOTS_INSTALL", "figure_fig8", "figure_fig9", "figure_fig10", "require_matplotlib"]
 
@@ -29,11 +29,7 @@ def require_matplotlib() -> None:
     The studies call it before any computing, so a missing extra fails in a second, not
     after minutes.
     """
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError as exc:
-        raise MissingDependencyError(
-            f"the forging figures need matplotlib: {PLOTS_INSTALL}") from exc
+    require_module("matplotlib", f"the forging figures need matplotlib: {PLOTS_INSTALL}")
 
 
 def _new_figure(figsize: tuple[float, float]) -> Any:

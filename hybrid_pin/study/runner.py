@@ -44,8 +44,9 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from hybrid_pin._extras import require_module
 from hybrid_pin._files import MANIFEST, check_targets, write_bytes, write_text
-from hybrid_pin.exceptions import MissingDependencyError, OutputFileError, StudyError
+from hybrid_pin.exceptions import OutputFileError, StudyError
 from hybrid_pin.study.evaluate import evaluate_chunk
 from hybrid_pin.study.spec import Candidate, Study, candidates
 
@@ -85,11 +86,7 @@ def require_study_extras(dask: bool = True) -> None:
     ``dask``, dask.distributed import."""
     names = ["pandas", "pyarrow", "pyarrow.parquet"] + (["dask", "distributed"] if dask else [])
     for name in names:
-        try:
-            __import__(name)
-        except ImportError as exc:
-            raise MissingDependencyError(f"design studies need {name.split('.')[0]}: "
-                                         f"{STUDY_INSTALL}") from exc
+        require_module(name, f"design studies need {name.split('.')[0]}: {STUDY_INSTALL}")
 
 
 def result_schema(study: Study) -> Any:

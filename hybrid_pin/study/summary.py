@@ -28,8 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from hybrid_pin._extras import require_module
 from hybrid_pin._files import png_with_marker, write_files
-from hybrid_pin.exceptions import MissingDependencyError
 from hybrid_pin.study.spec import Study
 from hybrid_pin.workspace import PLOTS_INSTALL
 
@@ -47,11 +47,7 @@ _UNITS = {"workspace_area": "m^2", "reachable_fraction": "-", "min_sigma_jz": "-
 
 def require_matplotlib() -> None:
     """Raise MissingDependencyError (with the pip command) unless matplotlib imports."""
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError as exc:
-        raise MissingDependencyError(f"the study's Pareto plot needs matplotlib: {PLOTS_INSTALL}"
-                                     ) from exc
+    require_module("matplotlib", f"the study's Pareto plot needs matplotlib: {PLOTS_INSTALL}")
 
 
 def _num(x: Any) -> float | None:

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hybrid_pin.exceptions import MissingDependencyError
+from hybrid_pin._extras import require_module
 
 if TYPE_CHECKING:
     import sympy
@@ -36,13 +36,8 @@ def require_sympy() -> ModuleType:
     Raises:
         MissingDependencyError: sympy is not installed (says how to install it).
     """
-    try:
-        import sympy
-    except ImportError as exc:
-        raise MissingDependencyError(
-            f"the symbolic model needs sympy, which is not installed: {INSTALL_SYMBOLIC}") \
-            from exc
-    return sympy
+    return require_module("sympy", "the symbolic model needs sympy, which is not installed: "
+                                   f"{INSTALL_SYMBOLIC}")
 
 
 def exact(x: float) -> sympy.Expr:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import warnings
 from types import ModuleType
 
-from hybrid_pin.exceptions import MissingDependencyError
+from hybrid_pin._extras import require_module
 
 __all__ = ["INSTALL_VIZ", "require_meshcat", "require_umsgpack"]
 
@@ -27,17 +27,12 @@ def require_meshcat() -> ModuleType:
     Raises:
         MissingDependencyError: meshcat is not installed (says how to install it).
     """
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", DeprecationWarning)
-            import meshcat
-            import meshcat.animation
-            import meshcat.geometry
-            import meshcat.servers.zmqserver
-    except ImportError as exc:
-        raise MissingDependencyError(
-            f"the viewer needs meshcat, which is not installed: {INSTALL_VIZ}") from exc
-    return meshcat
+    message = f"the viewer needs meshcat, which is not installed: {INSTALL_VIZ}"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        for sub in ("animation", "geometry", "servers.zmqserver"):
+            require_module(f"meshcat.{sub}", message)
+    return require_module("meshcat", message)
 
 
 def require_umsgpack() -> ModuleType:
@@ -46,10 +41,6 @@ def require_umsgpack() -> ModuleType:
     Raises:
         MissingDependencyError: it is not installed (says how to install it).
     """
-    try:
-        import umsgpack
-    except ImportError as exc:
-        raise MissingDependencyError(
-            "reading or recording a meshcat scene needs u-msgpack-python (a dependency of "
-            f"meshcat), which is not installed: {INSTALL_VIZ}") from exc
-    return umsgpack
+    return require_module("umsgpack", "reading or recording a meshcat scene needs "
+                          "u-msgpack-python (a dependency of meshcat), which is not "
+                          f"installed: {INSTALL_VIZ}")

@@ -1,0 +1,28 @@
+"""Optional dependencies: the one way a missing extra becomes a MissingDependencyError.
+
+The package imports without its extras (sympy, meshcat, matplotlib, mujoco, the study stack);
+a module that needs one calls :func:`require_module` when the feature is used, so the user
+reads which feature needs what and the pip command, never a bare ImportError.
+"""
+
+from __future__ import annotations
+
+import importlib
+from types import ModuleType
+
+from hybrid_pin.exceptions import MissingDependencyError
+
+__all__ = ["require_module"]
+
+
+def require_module(name: str, message: str) -> ModuleType:
+    """The module ``name`` (dotted names import their packages too).
+
+    Raises:
+        MissingDependencyError: ``message`` (what needs it and how to install it), from the
+            ImportError.
+    """
+    try:
+        return importlib.import_module(name)
+    except ImportError as exc:
+        raise MissingDependencyError(message) from exc
