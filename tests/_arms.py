@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import functools
+import subprocess
+import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -96,3 +99,12 @@ def kkt_dynamics(rob, s: np.ndarray, ds: np.ndarray, tau: np.ndarray):
     dds = pin.constraintDynamics(rob.model, data, s, ds, tau, cms, cds, pin.ProximalSettings(*PROX))
     jc = pin.getConstraintsJacobian(rob.model, data, cms, cds)
     return dds.copy(), data.lambda_c.copy(), jc.copy()
+
+
+def run_without(modules: Sequence[str], code: str, cwd: Path = ROOT, timeout: float = 120.0
+                ) -> subprocess.CompletedProcess:
+    """``code`` in a fresh interpreter in which importing any of ``modules`` fails, as when the
+    extra that installs them is missing (nothing of them is imported yet)."""
+    prelude = "import sys\n" + "".join(f"sys.modules[{m!r}] = None\n" for m in modules)
+    return subprocess.run([sys.executable, "-c", prelude + code], capture_output=True,
+                          text=True, cwd=cwd, timeout=timeout, check=False)

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import re
-import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from _arms import run_without
 
 from hybrid_pin import cli
 from hybrid_pin._progress import ProgressBar
@@ -74,11 +74,8 @@ def test_registry_modules_have_the_command_interface():
 def test_commands_without_sympy_name_the_extra(argv, tmp_path):
     """No sympy (the [symbolic] extra): ``bench`` and ``symbolic`` fail with one typed line
     naming the pip command (a fresh interpreter, so nothing of sympy is imported yet)."""
-    script = ("import sys; sys.modules['sympy'] = None\n"
-              "from hybrid_pin.cli import main\n"
-              f"sys.exit(main({argv!r}))")
-    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                          cwd=tmp_path, timeout=SUBPROCESS_TIMEOUT, check=False)
+    proc = run_without(["sympy"], f"from hybrid_pin.cli import main\nsys.exit(main({argv!r}))",
+                       cwd=tmp_path, timeout=SUBPROCESS_TIMEOUT)
     assert proc.returncode == cli.EXIT_BAD_INPUT, proc.stderr
     err = proc.stderr.strip()
     assert err.count("\n") == 0 and "Traceback" not in err, err

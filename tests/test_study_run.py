@@ -12,7 +12,6 @@ from __future__ import annotations
 import os
 import shutil
 import signal
-import subprocess
 import sys
 import time
 import urllib.error
@@ -24,7 +23,7 @@ import pandas as pd
 import psutil
 import pytest
 import yaml
-from _arms import ROOT
+from _arms import ROOT, run_without
 from distributed import Client
 
 from hybrid_pin import cli
@@ -253,14 +252,11 @@ def test_missing_dask_names_the_extra(study, monkeypatch, tmp_path):
 
 
 def test_package_imports_without_the_extras():
-    code = ("import sys\nfor m in ('dask', 'distributed', 'pandas', 'pyarrow'):\n"
-            "    sys.modules[m] = None\n"
-            "import hybrid_pin.study, hybrid_pin.study.runner, hybrid_pin.study.summary\n"
+    code = ("import hybrid_pin.study, hybrid_pin.study.runner, hybrid_pin.study.summary\n"
             "import hybrid_pin.cli\n"
             "try:\n    hybrid_pin.study.runner.require_study_extras(dask=False)\n"
             "except hybrid_pin.exceptions.MissingDependencyError as e:\n    print(e)\n")
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         cwd=ROOT, timeout=120)
+    res = run_without(["dask", "distributed", "pandas", "pyarrow"], code)
     assert res.returncode == 0, res.stderr
     assert "hybrid_pin[study]" in res.stdout
 

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 import sympy as sp
 import yaml
+from _arms import run_without
 
 import hybrid_pin as hp
 from hybrid_pin import examples
@@ -202,12 +203,9 @@ def test_missing_sympy_raises_with_the_pip_command(arm_a, tmp_path, monkeypatch)
 
 def test_package_imports_without_sympy():
     """``import hybrid_pin.symbolic`` needs no sympy until a model is built."""
-    code = ("import sys\n"
-            "sys.modules['sympy'] = None\n"
-            "import hybrid_pin.symbolic as s\n"
-            "assert callable(s.build_symbolic_model) and callable(s.add_symbolic_arguments)\n")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120, check=False)
+    proc = run_without(["sympy"], "import hybrid_pin.symbolic as s\n"
+                       "assert callable(s.build_symbolic_model) and "
+                       "callable(s.add_symbolic_arguments)\n")
     assert proc.returncode == 0, proc.stderr
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from _arms import run_without
 
 from hybrid_pin import visualization as vis_mod
 from hybrid_pin.exceptions import HybridPinError, MissingDependencyError
@@ -195,13 +196,8 @@ def test_missing_meshcat_raises_with_the_pip_command(robot, monkeypatch):
 
 def test_package_imports_without_meshcat():
     """``import hybrid_pin.visualization`` needs no meshcat until a scene is drawn."""
-    code = ("import sys\n"
-            "for name in ('meshcat', 'umsgpack'):\n"
-            "    sys.modules[name] = None\n"
-            "import hybrid_pin.visualization as v\n"
-            "assert callable(v.run_view) and callable(v.add_view_arguments)\n")
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120, check=False)
+    proc = run_without(["meshcat", "umsgpack"], "import hybrid_pin.visualization as v\n"
+                       "assert callable(v.run_view) and callable(v.add_view_arguments)\n")
     assert proc.returncode == 0, proc.stderr
 
 
