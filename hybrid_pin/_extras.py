@@ -12,7 +12,7 @@ from types import ModuleType
 
 from hybrid_pin.exceptions import MissingDependencyError
 
-__all__ = ["require_module"]
+__all__ = ["require_module", "optional_module"]
 
 
 def require_module(name: str, message: str) -> ModuleType:
@@ -26,3 +26,12 @@ def require_module(name: str, message: str) -> ModuleType:
         return importlib.import_module(name)
     except ImportError as exc:
         raise MissingDependencyError(message) from exc
+
+
+def optional_module(name: str) -> ModuleType | None:
+    """The module ``name``, or None when it is not installed (an accelerator the package
+    works without: the caller takes its plain path)."""
+    try:
+        return importlib.import_module(name)
+    except ImportError:
+        return None

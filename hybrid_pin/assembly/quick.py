@@ -20,6 +20,7 @@ import numpy as np
 
 from hybrid_pin.closures import compute_full_check
 from hybrid_pin.kernels import LoopKernel
+from hybrid_pin.kernels.compiled_math import CLOSED
 from hybrid_pin.tolerances import QUICK_MAX_RESIDUAL, QUICK_NEWTON_ITERS, QUICK_POLISH_TOL
 
 __all__ = ["quick_newton", "CHORD_MAX_RESIDUAL"]
@@ -52,6 +53,17 @@ def quick_newton(kern: LoopKernel, u: np.ndarray, s0: np.ndarray, tol: float,
     """
     s = s0.copy()
     s[kern.u_idx] = u
+    ck = kern.compiled if kern.det_sign is not None else None
+    if ck is not None and ck.quick_ok:  # compiled: decides the usual case, else the loop below
+        status, sigma = ck.quick(s, tol, singular_tol, polish_tol, QUICK_MAX_RESIDUAL,
+                                 QUICK_NEWTON_ITERS)
+        if status == CLOSED:
+            kern.last_sigma = sigma
+            kern.python_state = False
+            ck.last_s = s
+            return s, None
+        s = s0.copy()
+        s[kern.u_idx] = u
     z_idx = kern.z_idx
     flipped = None
     polished = False

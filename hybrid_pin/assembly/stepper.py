@@ -27,8 +27,16 @@ from hybrid_pin.assembly.robust import solve_assembly
 from hybrid_pin.closures import check_jz_conditioning
 from hybrid_pin.exceptions import AssemblyModeError, HybridPinError
 from hybrid_pin.kernels import stacked_kernel
+from hybrid_pin.kernels.compiled_calls import CLOSED, ST, ST_COEF, ST_PAR, st_size
+from hybrid_pin.kernels.compiled_calls import step as compiled_step
 from hybrid_pin.model import HybridModel
-from hybrid_pin.tolerances import ASSEMBLY_TOL, QUICK_POLISH_TOL, SINGULAR_TOL
+from hybrid_pin.tolerances import (
+    ASSEMBLY_TOL,
+    QUICK_MAX_RESIDUAL,
+    QUICK_NEWTON_ITERS,
+    QUICK_POLISH_TOL,
+    SINGULAR_TOL,
+)
 
 __all__ = ["TrajectoryStepper", "quick_newton", "TAYLOR_MAX_STEP"]
 
@@ -72,17 +80,40 @@ class TrajectoryStepper:
         # predictor matrix [R | Ṙu̇ | Ṙu̇ of the state before] and its coefficients
         self._pred = np.zeros((nq, n + 2))
         self.R = self._pred[:, :n]  # (a view) R of the current state, configuration order
-        self._coef = np.zeros(n + 2)
         self.H = np.zeros((nq, nc))
         self._s0 = np.zeros(nq)
-        self._du: np.ndarray | None = None
-        self._du_sq = 0.0
-        self._rdot_ok = False     # column n holds Ṙu̇ at prev (note_drift)
-        self._before_ok = False   # column n + 1 holds Ṙu̇ at the state before, _h_before its step
-        self._before_pending = False
-        self._h_before = 0.0
-        self._h = 0.0
-        self._taylor = False      # the last prediction used the Taylor terms
+        # the predictor's state, shared with the compiled step (compiled_calls.ST): flags,
+        # scalars, the quick Newton's parameters, the coefficients (n + 2) and the last u̇
+        self._st = np.zeros(st_size(n))
+        self._st[ST["taylor_max"]] = TAYLOR_MAX_STEP
+        self._st[ST_PAR:ST_PAR + 5] = (ASSEMBLY_TOL, polish_tol, SINGULAR_TOL, QUICK_MAX_RESIDUAL,
+                                       QUICK_NEWTON_ITERS)
+        self._coef = self._st[ST_COEF:ST_COEF + n + 2]
+        self._du = self._st[ST_COEF + n + 2:]  # the u̇ of the last note_drift
+        self._h_own = np.zeros((nq, nc))       # H of the compiled step (written in place)
+        self._empty = np.zeros(0)
+        self._lw0 = np.zeros((4, nq))          # the lift's rows when nobody asks for them
+
+    # the predictor's flags and scalars live in _st (one state for both paths)
+    def _flag(self, key: str) -> bool:
+        return bool(self._st[ST[key]] > 0.5)
+
+    def _set(self, key: str, value: float) -> None:
+        self._st[ST[key]] = value
+
+    _rdot_ok = property(lambda self: self._flag("rdot_ok"),  # column n holds Ṙu̇ at prev
+                        lambda self, v: self._set("rdot_ok", float(v)))
+    _before_ok = property(lambda self: self._flag("before_ok"),  # column n + 1: the state before
+                          lambda self, v: self._set("before_ok", float(v)))
+    _before_pending = property(lambda self: self._flag("before_pending"),
+                               lambda self, v: self._set("before_pending", float(v)))
+    _taylor = property(lambda self: self._flag("taylor"),  # the last prediction's Taylor terms
+                       lambda self, v: self._set("taylor", float(v)))
+    _du_sq = property(lambda self: float(self._st[ST["du_sq"]]),
+                      lambda self, v: self._set("du_sq", v))
+    _h_before = property(lambda self: float(self._st[ST["h_before"]]),
+                         lambda self, v: self._set("h_before", v))
+    _h = property(lambda self: float(self._st[ST["h"]]), lambda self, v: self._set("h", v))
 
     @property
     def jz_inv(self) -> np.ndarray | None:
@@ -103,7 +134,8 @@ class TrajectoryStepper:
             self._pred[:, col + 1] = self._pred[:, col]
             self._before_ok, self._before_pending = True, False
         self._pred[:, col] = rdot
-        self._du, self._du_sq, self._rdot_ok = du.copy(), float(du.dot(du)), True
+        np.copyto(self._du, du)
+        self._du_sq, self._rdot_ok = float(du.dot(du)), True
 
     def step(self, u: np.ndarray, sample: int | None = None,
              guess: np.ndarray | None = None) -> np.ndarray:
@@ -135,7 +167,7 @@ class TrajectoryStepper:
         prev_u, du = self.prev_u, self._du
         assert prev_u is not None and self.prev is not None  # (predict: a state before)
         step = np.subtract(u, prev_u, out=coef[:n])
-        self._taylor = bool(self._rdot_ok and du is not None and self._du_sq > 0.0
+        self._taylor = bool(self._rdot_ok and self._du_sq > 0.0
                             and step.dot(step) <= TAYLOR_MAX_STEP * TAYLOR_MAX_STEP)
         if self._taylor:
             h = self._h = float(step.dot(du)) / self._du_sq
@@ -149,6 +181,35 @@ class TrajectoryStepper:
             np.matmul(self.R, step, out=s0)
         s0 += self.prev  # type: ignore[arg-type]
         return s0
+
+    def step_compiled(self, u: np.ndarray, du: np.ndarray | None = None,
+                      ddu: np.ndarray | None = None, lw: np.ndarray | None = None
+                      ) -> np.ndarray | None:
+        """The warm step to u in one compiled call (:func:`hybrid_pin.kernels.compiled_calls.step`:
+        predictor, quick Newton, branch monitor, R and H), with ``du`` and ``lw`` also the lift
+        (rows of lw: ṡ, Ṙu̇, s̈ with ``ddu``, γ) and the record of :meth:`note_drift`; None,
+        with nothing changed, where it does not decide (the caller then takes :meth:`step`)."""
+        kern = self.kern
+        ck = kern.compiled
+        if ck is None or not ck.quick_ok or kern.det_sign is None or not self._ready \
+                or self.prev_u is None or not self.robot.loops:
+            return None
+        ck.sync_signs()
+        s = np.empty(self.robot.nq)
+        empty = self._empty
+        status = compiled_step(ck.ji, ck.jf, ck.li, ck.lf, ck.ix, ck.sg, ck.kw, self._st,
+                               self.prev, self.prev_u, u, self._pred, self._h_own, kern.amat,
+                               kern.f, s, empty if du is None or lw is None else du,
+                               empty if ddu is None else ddu, lw if lw is not None else self._lw0)
+        if status != CLOSED:
+            ck.last_s = None
+            return None
+        kern.last_sigma = self.sigma_min = float(self._st[ST["sigma"]])
+        kern.python_state = False
+        ck.last_s = s
+        self.H = self._h_own
+        self.prev, self.prev_u, self._ready = s, u, True
+        return s
 
     def _step(self, u: np.ndarray, guess: np.ndarray | None = None) -> np.ndarray:
         robot, kern = self.robot, self.kern
@@ -167,6 +228,10 @@ class TrajectoryStepper:
             self.prev, predict = np.asarray(guess, dtype=float), False
         s: np.ndarray | None = None
         self._taylor = False
+        if predict and kern.det_sign is not None:  # the whole warm step compiled, if it can
+            s = self.step_compiled(u)
+            if s is not None:
+                return s
         if self.prev is not None:
             s0 = self._predict(u) if predict else self.prev
             s, flipped = quick_newton(kern, u, s0, ASSEMBLY_TOL, SINGULAR_TOL,

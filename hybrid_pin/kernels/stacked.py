@@ -40,6 +40,7 @@ from hybrid_pin.closures import (
     sigma_min_2x2_values,
     unit_axis,
 )
+from hybrid_pin.kernels.compiled import CompiledKernel
 from hybrid_pin.model import HybridModel
 
 __all__ = ["LoopKernel"]
@@ -63,6 +64,7 @@ class LoopKernel:
         if self.square:
             self._amat[nc + np.arange(len(robot.u_idx)), robot.u_idx] = 1.0
         self.J = self._amat[:nc]
+        self.amat = self._amat  # A = [J; S_u] (the compiled step writes J into it)
         self._closed: np.ndarray | None = None  # the last state closed, and J there
         self._closed_jac = np.zeros((nc, nv))
         self.gamma = np.zeros(nc)
@@ -111,6 +113,18 @@ class LoopKernel:
             zcol = self.z_idx[self.blk_cols]  # (m, 2) configuration columns
             self.blk_flat = (self.blk_rows[:, :, None] * nv + zcol[:, None, :]).reshape(-1)
         self.lean = self.all_point and npt > 0 and self._setup_lean()
+        self._compiled: CompiledKernel | None | bool = False  # built on first use
+        #: the last evaluation was this kernel's own (its P R_Cᵀ and pin.Data are of that
+        #: state); False after the compiled kernel closed a state
+        self.python_state = True
+
+    @property
+    def compiled(self) -> CompiledKernel | None:
+        """The compiled per-state kernel of this robot (:mod:`hybrid_pin.kernels.compiled`),
+        or None where it does not serve (built and self-checked on first use)."""
+        if self._compiled is False:
+            self._compiled = CompiledKernel.build(self)
+        return self._compiled  # type: ignore[return-value]
 
     def __reduce__(self):
         # a copy or a pickle is a new kernel of the robot: the lean path's views point into
@@ -207,6 +221,7 @@ class LoopKernel:
         pin.computeJointJacobians(model, data, s)
         pin.updateFramePlacements(model, data)
         f, jac = self.f, self.J
+        self.python_state = True
         if self.lean:  # planar point loops only: eleven calls, whatever m (see _setup_lean)
             self._placements.take(self._take_ids, axis=0, out=self._xbuf)
             block = np.matmul(self.P, self._rct, out=self._block)          # P R_Cᵀ
@@ -263,6 +278,11 @@ class LoopKernel:
         checked the conditioning; raises LinAlgError for a singular (or non-square) J_z."""
         if not self.square:
             raise np.linalg.LinAlgError(f"J_z is {self.nc} x {len(self.z_idx)}, not square")
+        ck = self.compiled
+        if ck is not None:
+            maps = ck.velocity_maps(self._amat)
+            if maps is not None:
+                return maps
         inv = np.linalg.inv(self._amat)
         return inv[:, self.nc:], inv[:, :self.nc]
 
@@ -315,6 +335,7 @@ class LoopKernel:
             same_state: the last :meth:`evaluate` was at this s (its P R_Cᵀ is reused).
         """
         model, data = self.model, self.data
+        same_state = same_state and self.python_state
         pin.forwardKinematics(model, data, s, ds, self.zero_v)
         if self.lean:  # γ_k = P a_rel: the anchors' relative accelerations in C (_setup_lean)
             for calc, adata, _ in self._anchors:

@@ -119,8 +119,8 @@ class ReducedDynamics:
 
     # ------------------------------------------------------------------ kinematics of R
     def compute_velocity_map(self, s: np.ndarray, ds: np.ndarray | None = None,
-                   du: np.ndarray | None = None, stepper: TrajectoryStepper | None = None
-                   ) -> tuple[float, np.ndarray | None]:
+                   du: np.ndarray | None = None, stepper: TrajectoryStepper | None = None,
+                   ddu: np.ndarray | None = None) -> tuple[float, np.ndarray | None]:
         """R into ``ws.R`` (one closure Jacobian) and, for a velocity, Ṙ u̇ into ``ws.rdot_du``.
 
         Args:
@@ -131,6 +131,7 @@ class ReducedDynamics:
                 in the stacked kernel, R and H = [0; J_z⁻¹] in the stepper, closure and
                 branch checked, so nothing is evaluated twice; None for a state given by the
                 caller.
+            ddu: (n,) ü with ``du``: s̈ = R ü + Ṙ u̇ is formed into ``ws.dds`` as well.
 
         Returns:
             (sigma_min, J_z), J_z None without loops and on the stepper's path.
@@ -146,6 +147,7 @@ class ReducedDynamics:
                 np.matmul(ws.R, du, out=ws.ds)
             return np.inf, None
         kern = stacked_kernel(robot)  # all loops in one kinematics pass, its own Data
+        ck = kern.compiled  # the compiled per-state kernel, or None
         jz = None
         if stepper is not None:  # its maps are those of s: copied, not recomputed
             sigma, H = stepper.sigma_min, stepper.H
@@ -153,9 +155,16 @@ class ReducedDynamics:
             if not sigma >= SINGULAR_TOL:  # no closed-form σ_min (or NaN): the SVD check
                 sigma = check_jz_conditioning(robot, kern.J[:, robot.z_idx])
         else:
-            f, jac = kern.evaluate(s)
-            check_assembled(robot, f, data=kern.data)
-            sigma = kern.branch_ok(None, SINGULAR_TOL)[1] if kern.monitor else np.nan
+            if ck is not None:  # f, J at s compiled (the kinematics of s kept for the drift)
+                f, jac = kern.f, kern.J
+                ck.rows(s, f, jac)
+                kern.python_state = False
+                check_assembled(robot, f, data=kern.data)  # (no full_check loops here)
+                sigma = ck.sigma(jac) if kern.monitor else np.nan
+            else:
+                f, jac = kern.evaluate(s)
+                check_assembled(robot, f, data=kern.data)
+                sigma = kern.branch_ok(None, SINGULAR_TOL)[1] if kern.monitor else np.nan
             jz = jac.take(robot.z_idx, axis=1)
             if not sigma >= SINGULAR_TOL:  # closed form below the tolerance: name the loop
                 sigma = check_jz_conditioning(robot, jz)
@@ -163,12 +172,22 @@ class ReducedDynamics:
             np.copyto(ws.R, r_map)
         if ds is None:
             return sigma, jz
-        if du is not None:
-            np.matmul(ws.R, du, out=ws.ds)
-        else:  # a velocity given by the caller must satisfy J ṡ = 0
-            check_velocity(robot, kern.J @ ds, ds)
-        gamma = kern.drift(s, ds, same_state=True)   # J̇ ṡ; the last evaluation was at s
-        np.negative(np.matmul(H, gamma, out=ws.rdot_du), out=ws.rdot_du)  # Ṙu̇ = -H γ
+        if ck is not None and ck.last_s is s:  # compiled: ṡ, γ, Ṙu̇ (and s̈) in one call
+            if du is not None:
+                ck.lift(ws.R, H, du, ddu, ws.lw)
+            else:
+                check_velocity(robot, kern.J @ ds, ds)
+                np.negative(np.matmul(H, ck.drift(ds), out=ws.rdot_du), out=ws.rdot_du)
+        else:
+            if du is not None:
+                np.matmul(ws.R, du, out=ws.ds)
+            else:  # a velocity given by the caller must satisfy J ṡ = 0
+                check_velocity(robot, kern.J @ ds, ds)
+            gamma = kern.drift(s, ds, same_state=True)   # J̇ ṡ; the last evaluation was at s
+            np.negative(np.matmul(H, gamma, out=ws.rdot_du), out=ws.rdot_du)  # Ṙu̇ = -H γ
+            if ddu is not None:
+                np.matmul(ws.R, ddu, out=ws.dds)
+                ws.dds += ws.rdot_du
         if stepper is not None and du is not None:  # its next predictor: higher order
             stepper.note_drift(du, ws.rdot_du)
         return sigma, jz
@@ -176,9 +195,7 @@ class ReducedDynamics:
     def _lift(self, s: np.ndarray, du: np.ndarray, ddu: np.ndarray,
               stepper: TrajectoryStepper | None = None) -> np.ndarray | None:
         """ṡ = R u̇ and s̈ = R ü + Ṙ u̇ (Eq. 15) into ``ws.ds``/``ws.dds``; returns J_z."""
-        _, jz = self.compute_velocity_map(s, du=du, stepper=stepper)
-        np.matmul(self.ws.R, ddu, out=self.ws.dds)
-        self.ws.dds += self.ws.rdot_du
+        _, jz = self.compute_velocity_map(s, du=du, stepper=stepper, ddu=ddu)
         return jz
 
     def _check_u(self, name: str, value, length: int) -> np.ndarray:
@@ -263,8 +280,14 @@ class ReducedDynamics:
                  ) -> InverseDynamicsResult:
         ws = self.ws
         if loads is None and payload is None:  # nothing to swap or add (use_loads: a no-op)
-            s = stepper.step(u, guess=guess)  # the fast path; the robust solver as fallback
-            self._lift(s, du, ddu, stepper=stepper)
+            # the warm step and the lift in one compiled call, else the step (the robust
+            # solver as fallback) and the lift
+            s = stepper.step_compiled(u, du, ddu, ws.lw) if guess is None else None
+            if s is not None:
+                np.copyto(ws.R, stepper.R)
+            else:
+                s = stepper.step(u, guess=guess)
+                self._lift(s, du, ddu, stepper=stepper)
             tau = compute_projected_inverse_dynamics(self.model, self.data, s, ws.ds, ws.dds, ws.R)
         else:
             with self.loaded(loads, payload) as ext:

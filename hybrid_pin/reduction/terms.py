@@ -75,10 +75,10 @@ class Workspace:
 
     def __init__(self, nq: int, n: int) -> None:
         self.R = np.zeros((nq, n))
-        self.rdot_du = np.zeros(nq)
         self.M = np.zeros((nq, nq))
-        self.ds = np.zeros(nq)
-        self.dds = np.zeros(nq)
+        #: rows ṡ, Ṙu̇, s̈, γ (first nc entries): what the compiled lift writes, in one array
+        self.lw = np.zeros((4, nq))
+        self.ds, self.rdot_du, self.dds = self.lw[0], self.lw[1], self.lw[2]
 
 
 @functools.cache

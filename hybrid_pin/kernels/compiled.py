@@ -1,0 +1,231 @@
+"""The compiled per-state kernel: one state's closure kinematics in a few compiled calls.
+
+A controller or a simulator asks for one state at a time; on Pinocchio plus numpy that costs
+some forty Python calls per state (:class:`hybrid_pin.kernels.stacked.LoopKernel`), against
+one C++ call for ``pin.constraintDynamics``. :class:`CompiledKernel` does the same arithmetic
+in compiled loops (:mod:`hybrid_pin.kernels.compiled_math`, numba): the quick Newton with the
+det-sign branch monitor, f and J at a state, R and H from one inverse, and γ = J̇ṡ with
+ṡ = R u̇, Ṙu̇ and s̈ = R ü + Ṙu̇. It serves the stacked kernel's per-state callers
+(:func:`hybrid_pin.assembly.quick.quick_newton`, the stepper, the dynamics), which fall back
+to the Pinocchio kernel for anything it does not decide.
+
+Which robots: every joint of the tree is a 1-DoF revolute or prismatic joint (any axis), every
+loop a point closure (planar rows, or all three) and none needs the full gap check; the
+quick Newton also needs the det-sign monitor (2x2 blocks, each loop's own z its two pivots).
+At construction the kernel checks itself against Pinocchio at a few random configurations
+(placements, f, J, γ to 1e-9 relative): if any differs, it is not used (a model it reads
+wrongly is never served). Set ``HYBRID_PIN_COMPILED=0`` to switch it off (the Pinocchio
+kernel then serves every call). Without numba (``pip install hybrid_pin[fast]``) it is off.
+
+Not thread-safe (its work arrays belong to the robot's workspace, like the stacked kernel's).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from hybrid_pin.kernels import compiled_calls as cc
+from hybrid_pin.kernels import compiled_math as cm
+
+__all__ = ["CompiledKernel", "compiled_available", "ENV_SWITCH", "SELF_CHECK_TOL"]
+
+log = logging.getLogger(__name__)
+
+#: environment variable: "0" switches the compiled kernel off
+ENV_SWITCH = "HYBRID_PIN_COMPILED"
+#: the self-check against Pinocchio at construction (relative to the size of the quantity)
+SELF_CHECK_TOL = 1e-9
+_REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
+_PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
+
+
+def compiled_available() -> bool:
+    """numba is installed and the compiled kernel is not switched off (``HYBRID_PIN_COMPILED``)."""
+    return cm.NUMBA is not None and os.environ.get(ENV_SWITCH, "1") != "0"
+
+
+def _tree_arrays(model: pin.Model) -> tuple[np.ndarray, np.ndarray] | None:
+    """(ji, jf) of the tree (:mod:`compiled_math`), or None if a joint is not a 1-DoF
+    revolute or prismatic joint (its motion read from Pinocchio's joint model)."""
+    nj = model.njoints
+    ji, jf = np.zeros((nj, 3), dtype=np.int64), np.zeros((nj, 15))
+    for j in range(1, nj):
+        jm = model.joints[j]
+        name = jm.shortname()
+        if jm.nq != 1 or jm.nv != 1 or jm.idx_q != jm.idx_v or name not in _REVOLUTE + _PRISMATIC:
+            return None
+        jd = jm.createData()
+        jm.calc(jd, np.zeros(1))
+        motion = np.array(jd.S).reshape(6)  # [linear; angular] in the joint frame
+        rev = name in _REVOLUTE
+        ax, rest = (motion[3:], motion[:3]) if rev else (motion[:3], motion[3:])
+        if abs(np.linalg.norm(ax) - 1.0) > 1e-12 or np.abs(rest).max() > 0.0:
+            return None
+        ji[j] = model.parents[j], 0 if rev else 1, jm.idx_q
+        placement = model.jointPlacements[j]
+        jf[j] = np.concatenate([ax, placement.rotation.ravel(), placement.translation])
+    return ji, jf
+
+
+class CompiledKernel:
+    """The compiled per-state arithmetic of one :class:`LoopKernel` (see the module docstring).
+
+    Build it with :meth:`build`, which returns None for a robot it does not serve. Its arrays
+    are those of :mod:`hybrid_pin.kernels.compiled_math` and :mod:`compiled_calls`.
+    """
+
+    def __init__(self, kern: Any, ji: np.ndarray, jf: np.ndarray) -> None:
+        robot, model = kern.robot, kern.model
+        self.kern = kern
+        loops = robot.loops
+        m, nc = len(loops), robot.n_constraints
+        li, lf = np.zeros((m, 12), dtype=np.int64), np.zeros((m, 33))
+        for k, lp in enumerate(loops):
+            frames = [model.frames[fid] for fid in (lp.pred_frame, lp.succ_frame)]
+            prow = np.zeros((3, 3))
+            prow[:lp.rank] = lp.rows
+            li[k, :4] = frames[0].parentJoint, frames[1].parentJoint, lp.rank, lp.row_slice.start
+            lf[k] = np.concatenate([np.concatenate([fr.placement.rotation.ravel(),
+                                                    fr.placement.translation]) for fr in frames]
+                                   + [prow.ravel()])
+        self.quick_ok = bool(kern.monitor and kern.all_structural and kern.square)
+        if kern.monitor:
+            zcol = np.asarray(robot.z_idx)[kern.blk_cols]
+            for k in range(m):
+                r, c = kern.blk_rows[k], zcol[k]
+                li[k, 4:] = r[0], c[0], r[0], c[1], r[1], c[0], r[1], c[1]
+        self.ji, self.jf, self.li, self.lf = ji, jf, li, lf
+        self.ix = np.concatenate([robot.z_idx, robot.u_idx]).astype(np.int64)
+        self.sg = np.zeros((2, m))  # calibrated det signs, signs of the last check
+        self.kw = np.zeros((model.njoints, 27))
+        self.gamma = np.zeros(nc)
+        self._sign_src: list[float] | None = None
+        self._empty = np.zeros(0)
+        self.par = np.zeros(5)
+        #: the configuration array whose kinematics ``kw`` holds (the last rows/quick/step)
+        self.last_s: np.ndarray | None = None
+
+    @classmethod
+    def build(cls, kern: Any) -> CompiledKernel | None:
+        """The compiled kernel of ``kern``, or None (numba missing or switched off, a joint or
+        loop it does not serve, or a self-check against Pinocchio that failed)."""
+        robot = kern.robot
+        if not compiled_available() or not robot.loops or not kern.square:
+            return None
+        if robot.full_check_loops or any(lp.kind != "point" for lp in robot.loops):
+            return None
+        tree = _tree_arrays(kern.model)
+        if tree is None:
+            return None
+        ck = cls(kern, *tree)
+        try:
+            ok = ck.self_check()
+        except Exception as exc:  # noqa: BLE001 (a kernel that cannot check itself is not used)
+            log.warning("compiled kernel not used for %s: %s", robot.name, exc)
+            return None
+        if not ok:
+            log.warning("compiled kernel not used for %s: its self-check against Pinocchio "
+                        "differs", robot.name)
+            return None
+        return ck
+
+    # ------------------------------------------------------------------ the calls
+    def rows(self, s: np.ndarray, f: np.ndarray, jac: np.ndarray) -> None:
+        """f and J at s into f and jac (the kinematics of s kept for :meth:`lift`)."""
+        cc.rows(self.ji, self.jf, self.li, self.lf, s, self.kw, f, jac)
+        self.last_s = s
+
+    def sigma(self, jac: np.ndarray) -> float:
+        """Smallest σ_min of the 2x2 diagonal J_z blocks of jac."""
+        return float(cm.block_sigma(self.li, jac, self.sg[1]))
+
+    def sync_signs(self) -> None:
+        """Take the stacked kernel's calibrated det signs (when they changed)."""
+        kern = self.kern
+        if kern.det_sign is not self._sign_src:
+            self.sg[0] = kern.det_sign
+            self._sign_src = kern.det_sign
+
+    def quick(self, s: np.ndarray, tol: float, singular_tol: float, polish_tol: float,
+              max_residual: float, iters: int) -> tuple[int, float]:
+        """The quick Newton in place on s (u set): (status, σ_min); f and J of the kernel hold
+        those of s when the status is CLOSED (see compiled_math.quick_newton)."""
+        self.sync_signs()
+        kern, par = self.kern, self.par
+        par[0], par[1], par[2], par[3], par[4] = tol, polish_tol, singular_tol, max_residual, iters
+        status, sigma = cc.quick(self.ji, self.jf, self.li, self.lf, self.ix, self.sg, self.kw,
+                                 s, par, kern.f, kern.J)
+        self.last_s = s if status == cc.CLOSED else None
+        return int(status), float(sigma)
+
+    def velocity_maps(self, amat: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """(R, H) as :meth:`LoopKernel.velocity_maps` (new arrays), None if A is singular."""
+        inv = np.empty_like(amat)
+        if not cm.invert(amat, inv):
+            return None
+        nc = self.gamma.shape[0]
+        return inv[:, nc:], inv[:, :nc]
+
+    def lift(self, rmap: np.ndarray, hmap: np.ndarray, du: np.ndarray, ddu: np.ndarray | None,
+             lw: np.ndarray) -> None:
+        """Rows of lw: ṡ = R u̇, Ṙu̇ = -H γ, s̈ = R ü + Ṙu̇ (with ddu), γ, at the state of the
+        last :meth:`rows`, :meth:`quick` or step."""
+        cc.lift(self.ji, self.li, self.lf, self.kw, rmap, hmap, du,
+                self._empty if ddu is None else ddu, lw)
+
+    def drift(self, ds: np.ndarray) -> np.ndarray:
+        """γ = J̇ ṡ at the state of the last :meth:`rows`, :meth:`quick` or step."""
+        cc.drift(self.ji, self.li, self.lf, ds, self.kw, self.gamma)
+        return self.gamma
+
+    # ------------------------------------------------------------------ self-check
+    def self_check(self, samples: int = 3) -> bool:
+        """Placements, f, J and γ against Pinocchio (the stacked kernel's own evaluation) at
+        random configurations and velocities; True if all agree to SELF_CHECK_TOL."""
+        kern = type(self.kern)(self.kern.robot)  # a kernel of its own: the robot's is left as is
+        model = kern.model
+        rng = np.random.default_rng(12345)
+        nc, nv = kern.nc, kern.nv
+        f, jac = np.zeros(nc), np.zeros((nc, nv))
+        data = model.createData()
+        for _ in range(samples):
+            s = rng.uniform(-1.0, 1.0, model.nq)
+            self.rows(s, f, jac)
+            pin.forwardKinematics(model, data, s)
+            for j in range(1, model.njoints):
+                if not (_close(self.kw[j, :9].reshape(3, 3), data.oMi[j].rotation)
+                        and _close(self.kw[j, 9:12], data.oMi[j].translation)):
+                    return False
+            f_ref, j_ref = kern.evaluate(s)
+            if not (_close(f, f_ref) and _close(jac, j_ref)):
+                return False
+            ds = rng.uniform(-1.0, 1.0, nv)
+            gamma = self.drift(ds).copy()
+            if not _close(gamma, _reference_drift(kern, s, ds)):
+                return False
+        self.last_s = None
+        return True
+
+
+def _reference_drift(kern: Any, s: np.ndarray, ds: np.ndarray) -> np.ndarray:
+    """γ from Pinocchio's classical frame accelerations (any state, not only closed ones)."""
+    model, data = kern.model, kern.data
+    pin.forwardKinematics(model, data, s, ds, np.zeros(model.nv))
+    pin.updateFramePlacements(model, data)
+    out = np.zeros(kern.nc)
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    for lp in kern.loops:
+        acc = [pin.getFrameClassicalAcceleration(model, data, fid, lwa).linear
+               for fid in (lp.pred_frame, lp.succ_frame)]
+        out[lp.row_slice] = lp.rows @ data.oMf[lp.pred_frame].rotation.T @ (acc[1] - acc[0])
+    return out
+
+
+def _close(a: np.ndarray, b: np.ndarray) -> bool:
+    scale = max(1.0, float(np.abs(b).max()) if np.size(b) else 1.0)
+    return bool(np.all(np.isfinite(a)) and float(np.abs(np.asarray(a) - b).max()) <= SELF_CHECK_TOL * scale)

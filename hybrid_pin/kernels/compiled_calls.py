@@ -1,0 +1,152 @@
+"""The entry points of the compiled kernel: one call per per-state request.
+
+Calling compiled code from Python costs about 0.1 µs per argument, so each request is one call:
+:func:`rows` (f and J at a state), :func:`drift`, :func:`lift` (ṡ, γ, Ṙu̇, s̈ at the state of
+the last call), :func:`quick` (the quick Newton from a start) and :func:`step`, a whole warm
+step of :class:`hybrid_pin.assembly.TrajectoryStepper` (its predictor, with the same formulas
+as ``TrajectoryStepper._predict``, the quick Newton with the branch monitor, R and H from one
+inverse, and with u̇ given the lift and the predictor's record of Ṙu̇, ``note_drift``). The
+model arrays (``ji``, ``jf``, ``li``, ``lf``) and the work array ``kw`` are described in
+:mod:`hybrid_pin.kernels.compiled_math`; ``ix`` is the z indices then the u indices, ``sg``
+(2, m) the calibrated det signs and the signs of the last check.
+
+The stepper's state array ``st`` (float64, layout :data:`ST`): its flags and scalars, the quick
+Newton's parameters, the predictor's coefficients (n + 2) and the last u̇ (n).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hybrid_pin.kernels import compiled_math as cm
+from hybrid_pin.kernels.compiled_math import CLOSED, FAILED, UNDECIDED, jit
+
+__all__ = ["ST", "ST_PAR", "ST_COEF", "st_size", "rows", "drift", "lift", "quick", "step",
+           "CLOSED", "FAILED", "UNDECIDED"]
+
+#: the stepper's flags and scalars in ``st`` (flags are 1.0 / 0.0)
+ST = {"rdot_ok": 0, "du_sq": 1, "before_ok": 2, "before_pending": 3, "h_before": 4, "h": 5,
+      "taylor": 6, "taylor_max": 7, "sigma": 8}
+#: first index of the quick Newton's parameters (tol, polish_tol, singular_tol, max_residual,
+#: iters) in ``st``, and of the predictor's coefficients (then u̇ from ST_COEF + n + 2)
+ST_PAR, ST_COEF = 9, 14
+
+
+def st_size(n: int) -> int:
+    """Length of the stepper's state array for n actuated coordinates."""
+    return ST_COEF + 2 * n + 2
+
+
+@jit
+def rows(ji, jf, li, lf, q, kw, f, jac):
+    """f and J at q (the kinematics of q kept in kw)."""
+    cm.closure_rows(ji, jf, li, lf, q, kw, f, jac, np.empty((3, 3)))
+
+
+@jit
+def drift(ji, li, lf, ds, kw, gamma):
+    """γ = J̇ ṡ at the state of the last call."""
+    cm.closure_drift(ji, li, lf, ds, kw, gamma)
+
+
+@jit
+def _lift(ji, li, lf, kw, rmap, hmap, du, ddu, lw):
+    """lw rows: ṡ = R u̇, Ṙu̇ = -H γ, s̈ = R ü + Ṙu̇ (ddu not empty), γ (first nc entries)."""
+    nq, n = rmap.shape[0], du.shape[0]
+    nc = hmap.shape[1]
+    for i in range(nq):
+        acc = 0.0
+        for k in range(n):
+            acc += rmap[i, k] * du[k]
+        lw[0, i] = acc
+    cm.closure_drift(ji, li, lf, lw[0], kw, lw[3, :nc])
+    for i in range(nq):
+        acc = 0.0
+        for k in range(nc):
+            acc -= hmap[i, k] * lw[3, k]
+        lw[1, i] = acc
+        if ddu.shape[0] == n:
+            for k in range(n):
+                acc += rmap[i, k] * ddu[k]
+            lw[2, i] = acc
+
+
+@jit
+def lift(ji, li, lf, kw, rmap, hmap, du, ddu, lw):
+    """The lift at the state of the last call (see :func:`_lift`)."""
+    _lift(ji, li, lf, kw, rmap, hmap, du, ddu, lw)
+
+
+@jit
+def quick(ji, jf, li, lf, ix, sg, kw, s, par, f, jac):
+    """The quick Newton in place on s (u set): (status, σ_min)."""
+    nz = f.shape[0]
+    return cm.quick_newton(ji, jf, li, lf, ix[:nz], sg[0], s, par, kw, f, jac, sg[1])
+
+
+@jit
+def step(ji, jf, li, lf, ix, sg, kw, st, prev, prev_u, u, pred, hmap, amat, f, s, du, ddu, lw):
+    """One warm step from (prev, prev_u) to u into s (see the module docstring); with u̇
+    (du not empty) also the lift into lw and the record of u̇, Ṙu̇ for the next predictor.
+    Returns the quick Newton's status; the stepper's maps and flags change only when CLOSED."""
+    n, nq, nc = u.shape[0], prev.shape[0], f.shape[0]
+    coef = st[ST_COEF:ST_COEF + n + 2]
+    du_prev = st[ST_COEF + n + 2:ST_COEF + 2 * n + 2]
+    sq = 0.0
+    for i in range(n):
+        coef[i] = u[i] - prev_u[i]
+        sq += coef[i] * coef[i]
+    tmax = st[7]
+    taylor = st[0] > 0.5 and st[1] > 0.0 and sq <= tmax * tmax
+    ncol, h = n, 0.0
+    if taylor:
+        hd = 0.0
+        for i in range(n):
+            hd += coef[i] * du_prev[i]
+        h = hd / st[1]
+        hb = st[4]
+        c3 = 0.0
+        if st[2] > 0.5 and hb != 0.0 and abs(h) <= 4.0 * abs(hb):
+            c3 = h * h * h / (6.0 * hb)
+        coef[n] = 0.5 * h * h + c3
+        coef[n + 1] = -c3
+        ncol = n + 2
+    for i in range(nq):
+        acc = 0.0
+        for k in range(ncol):
+            acc += pred[i, k] * coef[k]
+        s[i] = prev[i] + acc
+    for i in range(n):
+        s[ix[nc + i]] = u[i]
+    status, sigma = cm.quick_newton(ji, jf, li, lf, ix[:nc], sg[0], s, st[9:14], kw, f,
+                                    amat[:nc], sg[1])
+    if status != CLOSED:
+        return status
+    nv = amat.shape[0]
+    inv = np.empty((nv, nv))
+    if not cm.invert(amat, inv):
+        return FAILED
+    for i in range(nv):
+        for k in range(nc):
+            hmap[i, k] = inv[i, k]
+        for k in range(nv - nc):
+            pred[i, k] = inv[i, nc + k]
+    st[8] = sigma
+    st[3] = 1.0 if taylor else 0.0  # Ṙu̇ of the state left becomes "before" at the next record
+    st[4] = h
+    st[5], st[6] = h, st[3]
+    st[0] = st[2] = 0.0
+    if du.shape[0] == n:
+        _lift(ji, li, lf, kw, pred[:, :n], hmap, du, ddu, lw)
+        if st[3] > 0.5:  # note_drift: the previous record becomes the state before
+            for i in range(nq):
+                pred[i, n + 1] = pred[i, n]
+            st[2], st[3] = 1.0, 0.0
+        sq = 0.0
+        for i in range(nq):
+            pred[i, n] = lw[1, i]
+        for i in range(n):
+            du_prev[i] = du[i]
+            sq += du[i] * du[i]
+        st[1], st[0] = sq, 1.0
+    return CLOSED
