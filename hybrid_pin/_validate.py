@@ -5,6 +5,7 @@ The library never returns NaN for NaN input: every entry point checks its arrays
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -17,6 +18,11 @@ __all__ = ["vector", "finite_rows", "vector_text"]
 def vector(name: str, value: Any, size: int, what: str = "", copy: bool = False) -> np.ndarray:
     """``value`` as a (size,) float array (a fresh one with ``copy``), or ValueError naming it;
     ``what`` follows the expected shape in the message (e.g. " for ['q1', 'q2']")."""
+    # the per-state fast path: a (size,) float64 array whose v·v is finite has only finite
+    # entries (NaN, inf or an overflowing v·v go the full check below, which decides)
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,) \
+            and math.isfinite(value.dot(value)):
+        return value.copy() if copy else value
     if value is None:
         raise ValueError(f"{name} is None; expected a ({size},) array{what}")
     try:

@@ -30,7 +30,7 @@ from hybrid_pin.assembly import TrajectoryStepper, solve_assembly
 from hybrid_pin.closures import compute_residual
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.model import HybridModel
-from hybrid_pin.reduction.limits import check_actuated_limits, first_violation
+from hybrid_pin.reduction.limits import check_actuated_limits, first_violation, slack_limits
 from hybrid_pin.tolerances import MAX_SIM_STEPS
 
 __all__ = ["SimulationResult", "StateDynamics", "Terms", "simulate", "MAX_SIM_STEPS",
@@ -69,6 +69,12 @@ class StateDynamics(Protocol):
                           ) -> tuple[Terms, np.ndarray]:
         """The terms of Eq. (17) at (s, ṡ = R u̇), and that ṡ (``stepper``: the one whose
         last step returned s, whose kinematics it may reuse)."""
+        ...
+
+    def step_terms(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray
+                   ) -> tuple[np.ndarray, Terms, np.ndarray]:
+        """(s, terms, ṡ): ``stepper``'s step to u and :meth:`terms_at_velocity` there (the
+        terms may be views valid until the next call)."""
         ...
 
     def solve_acceleration(self, terms: Any, tau_u: np.ndarray) -> np.ndarray:
@@ -195,8 +201,11 @@ def simulate(dyn: StateDynamics, u0, du0,
                                  f"(u = {x[:n].tolist()}, du = {x[n:2 * n].tolist()}); "
                                  "forces too large or dt too long")
         u, du = x[:n], x[n:2 * n]
-        s = stepper.step(u) if stepper is not None else u.copy()
-        terms, ds = dyn.terms_at_velocity(s, du, stepper)
+        if stepper is not None:
+            s, terms, ds = dyn.step_terms(stepper, u, du)
+        else:
+            s = u.copy()
+            terms, ds = dyn.terms_at_velocity(s, du, None)
         tau = tau_fn(tk)  # checked (n,) float array
         if external is not None:  # the loads' generalized force in minimal coordinates
             tau = tau + terms.R.T @ external(s)
@@ -206,11 +215,15 @@ def simulate(dyn: StateDynamics, u0, du0,
             kin[record] = 0.5 * ds @ terms.M @ ds
             pot[record] = pin.computePotentialEnergy(dyn.model, dyn.data, s)
             work[record] = x[2 * n]
-            res = compute_residual(dyn.robot, s)
-            resid[record] = float(np.abs(res).max()) if res.size else 0.0
+            if stepper is not None and stepper.residual == stepper.residual:
+                resid[record] = stepper.residual  # max |f| at s, from the step that closed it
+            else:
+                res = compute_residual(dyn.robot, s)
+                resid[record] = float(np.abs(res).max()) if res.size else 0.0
             sig[record] = terms.sigma_min
         return np.concatenate([du, ddu, [tau @ du]])
 
+    bounds = list(zip(*(b.tolist() for b in slack_limits(dyn.robot))))  # (lo, hi) floats
     x = np.concatenate([u0, du0, [0.0]])
     for k in range(steps):
         tk = t[k]
@@ -221,7 +234,8 @@ def simulate(dyn: StateDynamics, u0, du0,
         x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         if progress is not None:
             progress(k)
-        if stop_at_limits and first_violation(dyn.robot, x[:n]) is not None:
+        if stop_at_limits and not all(lo <= v <= hi for (lo, hi), v in zip(bounds, x[:n].tolist())) \
+                and first_violation(dyn.robot, x[:n]) is not None:
             partial = SimulationResult(t=t, U=U, dU=dU, S=S, kinetic=kin, potential=pot,
                                        work=work, residual=resid, sigma_min=sig).head(k + 1)
             check_actuated_limits(dyn.robot, x[:n], offset=k + 1, time=float(t[k + 1]),

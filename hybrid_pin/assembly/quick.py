@@ -23,7 +23,7 @@ from hybrid_pin.kernels import LoopKernel
 from hybrid_pin.kernels.compiled_math import CLOSED
 from hybrid_pin.tolerances import QUICK_MAX_RESIDUAL, QUICK_NEWTON_ITERS, QUICK_POLISH_TOL
 
-__all__ = ["quick_newton", "CHORD_MAX_RESIDUAL"]
+__all__ = ["quick_newton", "quick_compiled", "compiled_ready", "CHORD_MAX_RESIDUAL"]
 
 #: the chord step (J_z⁻¹ of the previous state) is taken only from a start this close [m, rad]
 CHORD_MAX_RESIDUAL = 1e-6
@@ -53,14 +53,8 @@ def quick_newton(kern: LoopKernel, u: np.ndarray, s0: np.ndarray, tol: float,
     """
     s = s0.copy()
     s[kern.u_idx] = u
-    ck = kern.compiled if kern.det_sign is not None else None
-    if ck is not None and ck.quick_ok:  # compiled: decides the usual case, else the loop below
-        status, sigma = ck.quick(s, tol, singular_tol, polish_tol, QUICK_MAX_RESIDUAL,
-                                 QUICK_NEWTON_ITERS)
-        if status == CLOSED:
-            kern.last_sigma = sigma
-            kern.python_state = False
-            ck.last_s = s
+    if compiled_ready(kern):  # compiled: decides the usual case, else the loop below
+        if quick_compiled(kern, s, tol, singular_tol, polish_tol) is not None:
             return s, None
         s = s0.copy()
         s[kern.u_idx] = u
@@ -110,3 +104,23 @@ def _newton_step(s: np.ndarray, jac: np.ndarray, f: np.ndarray, z_idx: np.ndarra
     except np.linalg.LinAlgError:
         return False
     return True
+
+
+def compiled_ready(kern: LoopKernel) -> bool:
+    """The compiled quick Newton serves this kernel now (built, branch monitor calibrated)."""
+    return kern.det_sign is not None and kern.compiled is not None and kern.compiled.quick_ok
+
+
+def quick_compiled(kern: LoopKernel, s: np.ndarray, tol: float, singular_tol: float,
+                   polish_tol: float = QUICK_POLISH_TOL) -> tuple[float, float] | None:
+    """The compiled quick Newton in place on s (u set; :func:`compiled_ready`): (σ_min,
+    max |f|) when it closed in the calibrated branch clear of a dead centre (f and J at s in
+    the kernel), else None (s then holds an iterate: restart from the guess)."""
+    ck = kern.compiled
+    assert ck is not None
+    status, sigma = ck.quick(s, tol, singular_tol, polish_tol, QUICK_MAX_RESIDUAL,
+                             QUICK_NEWTON_ITERS)
+    if status != CLOSED:
+        return None
+    kern.last_sigma, kern.python_state = sigma, False
+    return sigma, ck.max_residual

@@ -75,6 +75,7 @@ class TrajectoryStepper:
         self.prev_u: np.ndarray | None = None
         self.sigma_min = np.nan   # σ_min of the J_z blocks at the current state [m/rad]
         self.fallbacks = 0        # steps that needed the robust solver
+        self.residual = np.nan    # max |f| at the state of a compiled step (NaN: not known)
         nq, n, nc = robot.nq, robot.n_u, robot.n_constraints
         self._ready = False       # R, G and J_z⁻¹ are those of prev
         # predictor matrix [R | Ṙu̇ | Ṙu̇ of the state before] and its coefficients
@@ -92,7 +93,7 @@ class TrajectoryStepper:
         self._du = self._st[ST_COEF + n + 2:]  # the u̇ of the last note_drift
         self._h_own = np.zeros((nq, nc))       # H of the compiled step (written in place)
         self._empty = np.zeros(0)
-        self._lw0 = np.zeros((4, nq))          # the lift's rows when nobody asks for them
+        self._lw0 = np.zeros((5, nq))          # the lift's rows when nobody asks for them
 
     # the predictor's flags and scalars live in _st (one state for both paths)
     def _flag(self, key: str) -> bool:
@@ -205,6 +206,7 @@ class TrajectoryStepper:
             ck.last_s = None
             return None
         kern.last_sigma = self.sigma_min = float(self._st[ST["sigma"]])
+        self.residual = float(self._st[ST_PAR + 5])
         kern.python_state = False
         ck.last_s = s
         self.H = self._h_own
@@ -213,6 +215,7 @@ class TrajectoryStepper:
 
     def _step(self, u: np.ndarray, guess: np.ndarray | None = None) -> np.ndarray:
         robot, kern = self.robot, self.kern
+        self.residual = np.nan
         z_idx, u_idx = robot.z_idx, robot.u_idx
         if not robot.loops:  # s = u: nothing to close
             s_tree = solve_assembly(robot, u, guess, quick=False).s

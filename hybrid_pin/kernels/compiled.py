@@ -106,7 +106,7 @@ class CompiledKernel:
         self.gamma = np.zeros(nc)
         self._sign_src: list[float] | None = None
         self._empty = np.zeros(0)
-        self.par = np.zeros(5)
+        self.par = np.zeros(6)  # the quick Newton's parameters, and max |f| it returns
         #: the configuration array whose kinematics ``kw`` holds (the last rows/quick/step)
         self.last_s: np.ndarray | None = None
 
@@ -157,11 +157,30 @@ class CompiledKernel:
         those of s when the status is CLOSED (see compiled_math.quick_newton)."""
         self.sync_signs()
         kern, par = self.kern, self.par
-        par[0], par[1], par[2], par[3], par[4] = tol, polish_tol, singular_tol, max_residual, iters
+        if (par[0], par[1], par[2], par[3], par[4]) != (tol, polish_tol, singular_tol,
+                                                       max_residual, iters):
+            par[:5] = tol, polish_tol, singular_tol, max_residual, iters
         status, sigma = cc.quick(self.ji, self.jf, self.li, self.lf, self.ix, self.sg, self.kw,
                                  s, par, kern.f, kern.J)
         self.last_s = s if status == cc.CLOSED else None
         return int(status), float(sigma)
+
+    @property
+    def max_residual(self) -> float:
+        """max |f| at the state the last CLOSED :meth:`quick` returned."""
+        return float(self.par[5])
+
+    def at_state(self, s: np.ndarray, ds: np.ndarray | None, rmap: np.ndarray,
+                 hmap: np.ndarray, lw: np.ndarray) -> tuple[float, bool]:
+        """f, J (the kernel's), σ_min, R, H at a state given by the caller and, with ṡ, J ṡ,
+        γ and Ṙu̇ into rows 4, 3, 1 of lw (compiled_calls.at_state): (σ_min, A regular)."""
+        kern = self.kern
+        sigma, regular = cc.at_state(self.ji, self.jf, self.li, self.lf, kern.monitor, self.sg,
+                                     self.kw, s, self._empty if ds is None else ds, kern.f,
+                                     kern.amat, rmap, hmap, lw)
+        self.last_s = s
+        kern.python_state = False
+        return float(sigma), bool(regular)
 
     def velocity_maps(self, amat: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """(R, H) as :meth:`LoopKernel.velocity_maps` (new arrays), None if A is singular."""

@@ -21,15 +21,16 @@ import numpy as np
 from hybrid_pin.kernels import compiled_math as cm
 from hybrid_pin.kernels.compiled_math import CLOSED, FAILED, UNDECIDED, jit
 
-__all__ = ["ST", "ST_PAR", "ST_COEF", "st_size", "rows", "drift", "lift", "quick", "step",
+__all__ = ["ST", "ST_PAR", "ST_COEF", "st_size", "rows", "drift", "lift", "quick", "step", "at_state",
            "CLOSED", "FAILED", "UNDECIDED"]
 
 #: the stepper's flags and scalars in ``st`` (flags are 1.0 / 0.0)
 ST = {"rdot_ok": 0, "du_sq": 1, "before_ok": 2, "before_pending": 3, "h_before": 4, "h": 5,
       "taylor": 6, "taylor_max": 7, "sigma": 8}
 #: first index of the quick Newton's parameters (tol, polish_tol, singular_tol, max_residual,
-#: iters) in ``st``, and of the predictor's coefficients (then u̇ from ST_COEF + n + 2)
-ST_PAR, ST_COEF = 9, 14
+#: iters, then its output max |f|) in ``st``, and of the predictor's coefficients (then u̇
+#: from ST_COEF + n + 2)
+ST_PAR, ST_COEF = 9, 15
 
 
 def st_size(n: int) -> int:
@@ -118,7 +119,7 @@ def step(ji, jf, li, lf, ix, sg, kw, st, prev, prev_u, u, pred, hmap, amat, f, s
         s[i] = prev[i] + acc
     for i in range(n):
         s[ix[nc + i]] = u[i]
-    status, sigma = cm.quick_newton(ji, jf, li, lf, ix[:nc], sg[0], s, st[9:14], kw, f,
+    status, sigma = cm.quick_newton(ji, jf, li, lf, ix[:nc], sg[0], s, st[9:15], kw, f,
                                     amat[:nc], sg[1])
     if status != CLOSED:
         return status
@@ -150,3 +151,35 @@ def step(ji, jf, li, lf, ix, sg, kw, st, prev, prev_u, u, pred, hmap, amat, f, s
             sq += du[i] * du[i]
         st[1], st[0] = sq, 1.0
     return CLOSED
+
+
+@jit
+def at_state(ji, jf, li, lf, monitor, sg, kw, s, ds, f, amat, rmap, hmap, lw):
+    """At a state given by the caller: f and J (into f, amat), σ_min and the det signs of the
+    2x2 blocks (sg[1]; with ``monitor``, else NaN), R and H, and with ṡ (ds not empty) J ṡ
+    (lw[4], first nc entries), γ (lw[3]) and Ṙu̇ = -H γ (lw[1]). Returns (σ_min, A regular)."""
+    nc = f.shape[0]
+    cm.closure_rows(ji, jf, li, lf, s, kw, f, amat[:nc], np.empty((3, 3)))
+    sigma = cm.block_sigma(li, amat[:nc], sg[1]) if monitor else np.nan
+    nv = amat.shape[0]
+    inv = np.empty((nv, nv))
+    if not cm.invert(amat, inv):
+        return sigma, False
+    for i in range(nv):
+        for k in range(nc):
+            hmap[i, k] = inv[i, k]
+        for k in range(nv - nc):
+            rmap[i, k] = inv[i, nc + k]
+    if ds.shape[0] == nv:
+        for r in range(nc):
+            acc = 0.0
+            for i in range(nv):
+                acc += amat[r, i] * ds[i]
+            lw[4, r] = acc
+        cm.closure_drift(ji, li, lf, ds, kw, lw[3, :nc])
+        for i in range(nv):
+            acc = 0.0
+            for k in range(nc):
+                acc -= hmap[i, k] * lw[3, k]
+            lw[1, i] = acc
+    return sigma, True

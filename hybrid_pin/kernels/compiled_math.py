@@ -39,7 +39,8 @@ import numpy as np
 from hybrid_pin._extras import optional_module
 
 __all__ = ["NUMBA", "jit", "CLOSED", "FAILED", "UNDECIDED", "forward_kinematics",
-           "closure_rows", "block_sigma", "quick_newton", "invert", "closure_drift"]
+           "closure_rows", "block_sigma", "quick_newton", "invert", "closure_drift", "project",
+           "cholesky_solve"]
 
 #: numba, or None when it is not installed
 NUMBA = optional_module("numba")
@@ -200,7 +201,8 @@ def _solve_z(jac, zidx, f, dz, a):
 def quick_newton(ji, jf, li, lf, zidx, det_sign, s, par, kw, f, jac, sign):
     """Newton on z in place from s (u set), as :func:`hybrid_pin.assembly.quick.quick_newton`
     with the det-sign branch monitor; par = (tol, polish_tol, singular_tol, max_residual,
-    iters). Returns (status, σ_min); f, J of s in f, jac when CLOSED."""
+    iters, out: max |f| at the returned state). Returns (status, σ_min); f, J of s in f, jac
+    when CLOSED."""
     tol, polish_tol, singular_tol, max_residual = par[0], par[1], par[2], par[3]
     n = zidx.shape[0]
     dz = np.empty(n)
@@ -232,6 +234,10 @@ def quick_newton(ji, jf, li, lf, zidx, det_sign, s, par, kw, f, jac, sign):
             for k in range(sign.shape[0]):
                 if sign[k] != det_sign[k]:
                     return UNDECIDED, worst
+            err = 0.0
+            for i in range(f.shape[0]):
+                err = max(err, abs(f[i]))
+            par[5] = err  # max |f| at the returned state
             return CLOSED, worst
         if not err <= max_residual:
             return FAILED, math.nan
@@ -322,3 +328,63 @@ def closure_drift(ji, li, lf, ds, kw, gamma):
         d0, d1, d2 = acc[1, 0] - acc[0, 0], acc[1, 1] - acc[0, 1], acc[1, 2] - acc[0, 2]
         for r in range(li[k, 2]):
             gamma[r0 + r] = blk[r, 0] * d0 + blk[r, 1] * d1 + blk[r, 2] * d2
+
+
+@jit
+def project(mu, rmap, h, g, m_out, mbar, cg):
+    """The projections of Eq. (17): M from the upper triangle of mu (pin.crba), M̄ = Rᵀ M R,
+    cg[0] = Rᵀ (h - g) (C̄ u̇ with h = M Ṙu̇ + C ṡ + g) and cg[1] = Rᵀ g (Ḡ)."""
+    nq, n = rmap.shape
+    for i in range(nq):
+        for k in range(i, nq):
+            m_out[i, k] = m_out[k, i] = mu[i, k]
+    tmp = np.empty((nq, n))
+    for i in range(nq):
+        for k in range(n):
+            acc = 0.0
+            for j in range(nq):
+                acc += m_out[i, j] * rmap[j, k]
+            tmp[i, k] = acc
+    for a in range(n):
+        for b in range(a, n):
+            acc = 0.0
+            for i in range(nq):
+                acc += rmap[i, a] * tmp[i, b]
+            mbar[a, b] = mbar[b, a] = acc
+        c0, c1 = 0.0, 0.0
+        for i in range(nq):
+            c0 += rmap[i, a] * (h[i] - g[i])
+            c1 += rmap[i, a] * g[i]
+        cg[0, a], cg[1, a] = c0, c1
+
+
+@jit
+def cholesky_solve(a, b, x):
+    """x from A x = b by the Cholesky factorization A = L Lᵀ (the same operations as
+    :func:`hybrid_pin.reduction.terms.solve_spd`'s small-n path); False when a pivot is not
+    positive (A not positive definite, or NaN)."""
+    n = b.shape[0]
+    low = np.zeros((n, n))
+    for j in range(n):
+        d = a[j, j]
+        for k in range(j):
+            d -= low[j, k] * low[j, k]
+        if not d > 0.0:
+            return False
+        ljj = low[j, j] = math.sqrt(d)
+        for i in range(j + 1, n):
+            v = a[i, j]
+            for k in range(j):
+                v -= low[i, k] * low[j, k]
+            low[i, j] = v / ljj
+    for i in range(n):
+        v = b[i]
+        for k in range(i):
+            v -= low[i, k] * x[k]
+        x[i] = v / low[i, i]
+    for i in range(n - 1, -1, -1):
+        v = x[i]
+        for k in range(i + 1, n):
+            v -= low[k, i] * x[k]
+        x[i] = v / low[i, i]
+    return True

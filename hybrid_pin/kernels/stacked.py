@@ -114,8 +114,7 @@ class LoopKernel:
             self.blk_flat = (self.blk_rows[:, :, None] * nv + zcol[:, None, :]).reshape(-1)
         self.lean = self.all_point and npt > 0 and self._setup_lean()
         self._compiled: CompiledKernel | None | bool = False  # built on first use
-        #: the last evaluation was this kernel's own (its P R_Cᵀ and pin.Data are of that
-        #: state); False after the compiled kernel closed a state
+        #: the last evaluation was this kernel's own (P R_Cᵀ, pin.Data): False after a compiled one
         self.python_state = True
 
     @property

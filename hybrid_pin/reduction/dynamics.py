@@ -52,13 +52,7 @@ import pinocchio as pin
 from hybrid_pin._validate import vector
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.assembly.robust import check_guess
-from hybrid_pin.closures import (  # the state checks live with the closures
-    check_assembled,
-    check_jz_conditioning,
-    check_velocity,
-)
 from hybrid_pin.exceptions import HybridPinError
-from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction.limits import check_actuated_limits, slack_limits
 from hybrid_pin.reduction.loads import PayloadModels, ResolvedLoads, use_loads
@@ -76,8 +70,8 @@ from hybrid_pin.reduction.trajectory import (
     forward_dynamics_trajectory,
     inverse_dynamics_trajectory,
 )
+from hybrid_pin.reduction.velocity import compute_velocity_map
 from hybrid_pin.simulation import SimulationResult, simulate
-from hybrid_pin.tolerances import SINGULAR_TOL
 
 __all__ = ["ReducedDynamics"]
 
@@ -121,76 +115,9 @@ class ReducedDynamics:
     def compute_velocity_map(self, s: np.ndarray, ds: np.ndarray | None = None,
                    du: np.ndarray | None = None, stepper: TrajectoryStepper | None = None,
                    ddu: np.ndarray | None = None) -> tuple[float, np.ndarray | None]:
-        """R into ``ws.R`` (one closure Jacobian) and, for a velocity, Ṙ u̇ into ``ws.rdot_du``.
-
-        Args:
-            s: (nq,) assembled configuration.
-            ds: (nq,) ṡ, or None; with ``du`` instead, ṡ = R u̇ is formed into ``ws.ds``.
-            du: (n,) u̇, or None.
-            stepper: the stepper whose last step returned s (the fast path): f and J at s are
-                in the stacked kernel, R and H = [0; J_z⁻¹] in the stepper, closure and
-                branch checked, so nothing is evaluated twice; None for a state given by the
-                caller.
-            ddu: (n,) ü with ``du``: s̈ = R ü + Ṙ u̇ is formed into ``ws.dds`` as well.
-
-        Returns:
-            (sigma_min, J_z), J_z None without loops and on the stepper's path.
-
-        Raises:
-            SingularConfigurationError: a loop is at a dead centre (naming it).
-        """
-        robot, ws = self.robot, self.ws
-        if du is not None:
-            ds = ws.ds
-        if not robot.loops:  # R = E (rows of u), Ṙ = 0
-            if du is not None:
-                np.matmul(ws.R, du, out=ws.ds)
-            return np.inf, None
-        kern = stacked_kernel(robot)  # all loops in one kinematics pass, its own Data
-        ck = kern.compiled  # the compiled per-state kernel, or None
-        jz = None
-        if stepper is not None:  # its maps are those of s: copied, not recomputed
-            sigma, H = stepper.sigma_min, stepper.H
-            np.copyto(ws.R, stepper.R)
-            if not sigma >= SINGULAR_TOL:  # no closed-form σ_min (or NaN): the SVD check
-                sigma = check_jz_conditioning(robot, kern.J[:, robot.z_idx])
-        else:
-            if ck is not None:  # f, J at s compiled (the kinematics of s kept for the drift)
-                f, jac = kern.f, kern.J
-                ck.rows(s, f, jac)
-                kern.python_state = False
-                check_assembled(robot, f, data=kern.data)  # (no full_check loops here)
-                sigma = ck.sigma(jac) if kern.monitor else np.nan
-            else:
-                f, jac = kern.evaluate(s)
-                check_assembled(robot, f, data=kern.data)
-                sigma = kern.branch_ok(None, SINGULAR_TOL)[1] if kern.monitor else np.nan
-            jz = jac.take(robot.z_idx, axis=1)
-            if not sigma >= SINGULAR_TOL:  # closed form below the tolerance: name the loop
-                sigma = check_jz_conditioning(robot, jz)
-            r_map, H = kern.velocity_maps()  # conditioning checked; one inverse: R and Ṙu̇
-            np.copyto(ws.R, r_map)
-        if ds is None:
-            return sigma, jz
-        if ck is not None and ck.last_s is s:  # compiled: ṡ, γ, Ṙu̇ (and s̈) in one call
-            if du is not None:
-                ck.lift(ws.R, H, du, ddu, ws.lw)
-            else:
-                check_velocity(robot, kern.J @ ds, ds)
-                np.negative(np.matmul(H, ck.drift(ds), out=ws.rdot_du), out=ws.rdot_du)
-        else:
-            if du is not None:
-                np.matmul(ws.R, du, out=ws.ds)
-            else:  # a velocity given by the caller must satisfy J ṡ = 0
-                check_velocity(robot, kern.J @ ds, ds)
-            gamma = kern.drift(s, ds, same_state=True)   # J̇ ṡ; the last evaluation was at s
-            np.negative(np.matmul(H, gamma, out=ws.rdot_du), out=ws.rdot_du)  # Ṙu̇ = -H γ
-            if ddu is not None:
-                np.matmul(ws.R, ddu, out=ws.dds)
-                ws.dds += ws.rdot_du
-        if stepper is not None and du is not None:  # its next predictor: higher order
-            stepper.note_drift(du, ws.rdot_du)
-        return sigma, jz
+        """R into ``ws.R`` and, for a velocity, Ṙ u̇ into ``ws.rdot_du``: see
+        :func:`hybrid_pin.reduction.velocity.compute_velocity_map` (arguments, errors)."""
+        return compute_velocity_map(self.robot, self.ws, s, ds, du, stepper, ddu)
 
     def _lift(self, s: np.ndarray, du: np.ndarray, ddu: np.ndarray,
               stepper: TrajectoryStepper | None = None) -> np.ndarray | None:
@@ -305,8 +232,7 @@ class ReducedDynamics:
         u = self._check_u("u", u, self.n)
         du = self._check_u("du", du, self.n)
         tau_u = self._check_u("tau_u", tau_u, self.n)
-        s = stepper.step(u)
-        terms, _ = self.terms_at_velocity(s, du, stepper)
+        _, terms, _ = self.step_terms(stepper, u, du)
         return self._finite_result("ddu", self.solve_acceleration(terms, tau_u),
                                    lambda: f"u = {u.tolist()}, du = {du.tolist()}, "
                                            f"tau_u = {tau_u.tolist()}")
@@ -391,6 +317,24 @@ class ReducedDynamics:
         ``stepper``: the one whose last step returned s (its kinematics are reused)."""
         terms = self._terms(s, du=du, stepper=stepper)
         return terms, self.ws.ds.copy()
+
+    def step_terms(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray
+                   ) -> tuple[np.ndarray, MinimalTerms, np.ndarray]:
+        """(s, terms, ṡ) of one simulator stage or controller tick: ``stepper``'s warm step to
+        u and the terms of Eq. (17) at (s, ṡ = R u̇). On the compiled path (step and lift in one
+        call) the terms' R, Ṙu̇, M and ṡ are views of this object's workspace, valid until its
+        next call; else as :meth:`terms_at_velocity` (copies)."""
+        ws = self.ws
+        s = stepper.step_compiled(u, du, None, ws.lw)
+        if s is None:
+            s = stepper.step(u)
+            terms, ds = self.terms_at_velocity(s, du, stepper)
+            return s, terms, ds
+        np.copyto(ws.R, stepper.R)
+        M, m_bar, c_bar, g_bar, g = compute_projected_terms(
+            self.model, self.data, s, ws.ds, ws.R, ws.rdot_du, ws.M)
+        return s, MinimalTerms(R=ws.R, Rdot_du=ws.rdot_du, M=M, M_bar=m_bar, C_bar_du=c_bar,
+                               G_bar=g_bar, g=g, sigma_min=stepper.sigma_min), ws.ds
 
     def solve_acceleration(self, terms: MinimalTerms, tau_u: np.ndarray) -> np.ndarray:
         """ü from M̄ ü = τ_u - C̄ u̇ - Ḡ (Cholesky: M̄ must be positive definite)."""

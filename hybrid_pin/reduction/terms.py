@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_pin.exceptions import HybridPinError
+from hybrid_pin.kernels.compiled_math import NUMBA, cholesky_solve, project
 
 __all__ = [
     "MinimalTerms",
@@ -76,8 +77,9 @@ class Workspace:
     def __init__(self, nq: int, n: int) -> None:
         self.R = np.zeros((nq, n))
         self.M = np.zeros((nq, nq))
-        #: rows ṡ, Ṙu̇, s̈, γ (first nc entries): what the compiled lift writes, in one array
-        self.lw = np.zeros((4, nq))
+        #: rows ṡ, Ṙu̇, s̈, γ and J ṡ (first nc entries): what the compiled kernel writes
+        self.lw = np.zeros((5, nq))
+        self.H = np.zeros((nq, nq - n))  # [0; J_z⁻¹] of the last state given by a caller
         self.ds, self.rdot_du, self.dds = self.lw[0], self.lw[1], self.lw[2]
 
 
@@ -111,6 +113,11 @@ def solve_spd(m_bar: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     For the few coordinates of one state (n ≤ 8) in float arithmetic: a handful of numpy calls
     (factorize, solve) would cost more than the arithmetic; larger n goes to numpy."""
     n = rhs.shape[0]
+    if NUMBA is not None:  # compiled: the same operations
+        x = np.empty(n)
+        if not cholesky_solve(m_bar, rhs, x):
+            raise not_positive_definite(m_bar)
+        return x
     if n > 8:
         try:
             np.linalg.cholesky(m_bar)
@@ -166,6 +173,14 @@ def compute_projected_terms(
     """
     nq = model.nv
     M = np.empty((nq, nq)) if M_out is None else M_out
+    if NUMBA is not None:  # the projections compiled: one call instead of a dozen
+        mu = pin.crba(model, data, s)
+        g = pin.computeGeneralizedGravity(model, data, s).copy()
+        h = pin.rnea(model, data, s, ds, rdot_du)
+        n = R.shape[1]
+        m_bar, cg = np.empty((n, n)), np.empty((2, n))
+        project(mu, R, h, g, M, m_bar, cg)
+        return M, m_bar, cg[0], cg[1], g
     symmetrize_upper(pin.crba(model, data, s), M)
     g = pin.computeGeneralizedGravity(model, data, s).copy()
     # M Ṙu̇ + C ṡ + g is one inverse-dynamics pass at (s, ṡ, Ṙu̇)
