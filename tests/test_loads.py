@@ -238,6 +238,9 @@ def test_no_loads_is_byte_identical() -> None:
     rng = np.random.default_rng(19)
     s, du, _, ds = _state(rob, rd, "forging", rng)
     u, ddu = s[rob.u_idx], rng.normal(size=4)
+    # (a first call from s: the one that calibrates the branch monitor may take another route
+    # to the same state, equal to round-off only; every call after it takes the same one)
+    rd.inverse_dynamics(u, du, ddu, guess=s)
     base = rd.inverse_dynamics(u, du, ddu, guess=s).tau_u
     for kw in ({"loads": None}, {"loads": []}, {"payload": None}, {"payload": 0.0}):
         assert np.array_equal(rd.inverse_dynamics(u, du, ddu, guess=s, **kw).tau_u, base)

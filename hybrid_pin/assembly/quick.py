@@ -112,14 +112,16 @@ def compiled_ready(kern: LoopKernel) -> bool:
 
 
 def quick_compiled(kern: LoopKernel, s: np.ndarray, tol: float, singular_tol: float,
-                   polish_tol: float = QUICK_POLISH_TOL) -> tuple[float, float] | None:
-    """The compiled quick Newton in place on s (u set; :func:`compiled_ready`): (σ_min,
-    max |f|) when it closed in the calibrated branch clear of a dead centre (f and J at s in
-    the kernel), else None (s then holds an iterate: restart from the guess)."""
+                   polish_tol: float = QUICK_POLISH_TOL, u: np.ndarray | None = None
+                   ) -> tuple[float, float] | None:
+    """The compiled quick Newton in place on s (u set there, or given as ``u``;
+    :func:`compiled_ready`): (σ_min, max |f|) when it closed in the calibrated branch clear of a
+    dead centre (f and J at s in the kernel), else None (s then holds an iterate: restart from
+    the guess)."""
     ck = kern.compiled
     assert ck is not None
     status, sigma = ck.quick(s, tol, singular_tol, polish_tol, QUICK_MAX_RESIDUAL,
-                             QUICK_NEWTON_ITERS)
+                             QUICK_NEWTON_ITERS, u)
     if status != CLOSED:
         return None
     kern.last_sigma, kern.python_state = sigma, False

@@ -339,20 +339,16 @@ def solve_assembly(robot: HybridModel, u: np.ndarray, guess: np.ndarray | None =
     u = vector("u", u, robot.n_u, f" for {robot.u_names}")
     s = pin.neutral(robot.model) if guess is None else check_guess(robot, guess)
     kern = stacked_kernel(robot) if quick and guess is not None and robot.loops else None
-    # the guess is the last state closed: a first-order start with its J (not needed by the
-    # compiled quick Newton, whose Newton steps from the guess cost less than that solve)
-    compiled = kern is not None and compiled_ready(kern)
-    jac = None if kern is None or compiled else kern.jacobian_at(s)
+    # the compiled quick Newton from the guess; else, when the guess is the last state closed,
+    # a first-order start with its J (Newton steps cost less than that solve when compiled)
+    if kern is not None and compiled_ready(kern):  # the quick Newton compiled, from the guess
+        done = quick_compiled(kern, s, ASSEMBLY_TOL, tolerances.SINGULAR_TOL, u=u)
+        if done is not None:  # (s: the fresh copy of the guess, closed in place)
+            return AssemblyResult(s, done[1], 0, dict(kern.wanted_modes), done[0])
+        s = check_guess(robot, guess)  # (not decided there: the quick Newton below)
+    jac = None if kern is None else kern.jacobian_at(s)
     du = u - s[robot.u_idx]
     s[robot.u_idx] = u
-    if compiled and kern is not None:  # the quick Newton compiled, from the guess (a copy, u set)
-        done = quick_compiled(kern, s, ASSEMBLY_TOL, tolerances.SINGULAR_TOL)
-        if done is not None:
-            kern.note_closed(s)
-            return AssemblyResult(s, done[1], 0, {lp.name: lp.assembly_mode for lp in robot.loops},
-                                  done[0])
-        s = check_guess(robot, guess)  # (not decided there: the quick Newton below)
-        s[robot.u_idx] = u
     if kern is not None:
         start = s
         if jac is not None:  # first order from the guess with its own J: z - J_z⁻¹ J_u Δu

@@ -152,16 +152,17 @@ class CompiledKernel:
             self._sign_src = kern.det_sign
 
     def quick(self, s: np.ndarray, tol: float, singular_tol: float, polish_tol: float,
-              max_residual: float, iters: int) -> tuple[int, float]:
-        """The quick Newton in place on s (u set): (status, σ_min); f and J of the kernel hold
-        those of s when the status is CLOSED (see compiled_math.quick_newton)."""
+              max_residual: float, iters: int, u: np.ndarray | None = None) -> tuple[int, float]:
+        """The quick Newton in place on s (u set there, or set from ``u`` first): (status,
+        σ_min); f and J of the kernel hold those of s when the status is CLOSED (see
+        compiled_math.quick_newton)."""
         self.sync_signs()
         kern, par = self.kern, self.par
         if (par[0], par[1], par[2], par[3], par[4]) != (tol, polish_tol, singular_tol,
                                                        max_residual, iters):
             par[:5] = tol, polish_tol, singular_tol, max_residual, iters
         status, sigma = cc.quick(self.ji, self.jf, self.li, self.lf, self.ix, self.sg, self.kw,
-                                 s, par, kern.f, kern.J)
+                                 s, self._empty if u is None else u, par, kern.f, kern.J)
         self.last_s = s if status == cc.CLOSED else None
         return int(status), float(sigma)
 

@@ -79,9 +79,11 @@ def lift(ji, li, lf, kw, rmap, hmap, du, ddu, lw):
 
 
 @jit
-def quick(ji, jf, li, lf, ix, sg, kw, s, par, f, jac):
-    """The quick Newton in place on s (u set): (status, σ_min)."""
+def quick(ji, jf, li, lf, ix, sg, kw, s, u, par, f, jac):
+    """The quick Newton in place on s (u set there, or from u when not empty): (status, σ_min)."""
     nz = f.shape[0]
+    for i in range(u.shape[0]):
+        s[ix[nz + i]] = u[i]
     return cm.quick_newton(ji, jf, li, lf, ix[:nz], sg[0], s, par, kw, f, jac, sg[1])
 
 

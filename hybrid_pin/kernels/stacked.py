@@ -72,6 +72,7 @@ class LoopKernel:
         self.u_idx, self.z_idx = robot.u_idx, robot.z_idx
         self.axes = [unit_axis(lp) for lp in self.loops]
         self.wanted = [lp.assembly_mode for lp in self.loops]
+        self.wanted_modes = {lp.name: lp.assembly_mode for lp in self.loops}  # (name -> mode)
         self.full_check = bool(robot.full_check_loops)  # loops whose rows do not imply closure
         # stacked point loops (two rows each)
         self.point = [k for k, lp in enumerate(self.loops) if lp.kind == "point" and lp.rank == 2]
@@ -114,13 +115,12 @@ class LoopKernel:
             self.blk_flat = (self.blk_rows[:, :, None] * nv + zcol[:, None, :]).reshape(-1)
         self.lean = self.all_point and npt > 0 and self._setup_lean()
         self._compiled: CompiledKernel | None | bool = False  # built on first use
-        #: the last evaluation was this kernel's own (P R_Cᵀ, pin.Data): False after a compiled one
+        #: the last evaluation was this kernel's own (P R_Cᵀ, pin.Data), not a compiled one
         self.python_state = True
 
     @property
     def compiled(self) -> CompiledKernel | None:
-        """The compiled per-state kernel of this robot (:mod:`hybrid_pin.kernels.compiled`),
-        or None where it does not serve (built and self-checked on first use)."""
+        """The compiled per-state kernel (:mod:`.compiled`), or None where it does not serve."""
         if self._compiled is False:
             self._compiled = CompiledKernel.build(self)
         return self._compiled  # type: ignore[return-value]

@@ -49,6 +49,8 @@ def compute_velocity_map(robot: HybridModel, ws: Workspace, s: np.ndarray,
     if not robot.loops:  # R = E (rows of u), Ṙ = 0
         if du is not None:
             np.matmul(ws.R, du, out=ws.ds)
+            if ddu is not None:
+                np.matmul(ws.R, ddu, out=ws.dds)
         return np.inf, None
     kern = stacked_kernel(robot)  # all loops in one kinematics pass, its own Data
     ck = kern.compiled  # the compiled per-state kernel, or None
