@@ -111,6 +111,13 @@ MUTATIONS = (
              "                pass",
              ("tests/test_kernels.py",),
              "the fast path's drift read from the anchors of an earlier state"),
+    Mutation("compiled-coriolis-plus-gravity", "hybrid_pin/kernels/compiled_math.py",
+             "c0 += rmap[i, a] * (h[i] - g[i])",
+             "c0 += rmap[i, a] * h[i]",
+             ("tests/test_reduction.py::test_acceleration_and_multipliers_match_constraint_dynamics",
+              "tests/test_compiled.py"),
+             "the compiled C̄ u̇ keeps the gravity (counted twice with Ḡ): its self-check then "
+             "turns it off, which tests/test_compiled.py refuses"),
     Mutation("compiled-drift-coriolis", "hybrid_pin/kernels/compiled_math.py",
              "kw[j, 24] + al1 * x2 - al2 * x1 + om1 * vp2 - om2 * vp1",
              "kw[j, 24] + al1 * x2 - al2 * x1 - om1 * vp2 + om2 * vp1",

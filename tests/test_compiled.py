@@ -19,7 +19,7 @@ from _arms import arm, forging, random_u, run_without
 
 from hybrid_pin import build_robot, examples, spec_from_dict
 from hybrid_pin.kernels import stacked_kernel
-from hybrid_pin.kernels.compiled import ENV_SWITCH, CompiledKernel, compiled_available
+from hybrid_pin.kernels.compiled import ENV_SWITCH, compiled_algebra, compiled_available
 from hybrid_pin.paper import paper_input
 from hybrid_pin.reduction import ReducedDynamics
 
@@ -86,6 +86,11 @@ def test_kinematics_equal_pinocchio_at_any_state(name):
         assert rel(f, f_ref) < KIN_TOL
         assert rel(jac, j_ref) < KIN_TOL
         assert rel(ck.drift(ds), classical_drift(robot, s, ds)) < KIN_TOL
+
+
+def test_compiled_projections_serve():
+    """Where numba is installed the compiled projections of Eq. (17) pass their self-check."""
+    assert compiled_algebra()
 
 
 def test_declines_what_it_does_not_serve(monkeypatch):

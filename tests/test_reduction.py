@@ -24,6 +24,8 @@ import yaml
 import hybrid_pin
 from hybrid_pin import examples
 from hybrid_pin.closures import compute_jacobian, compute_R
+from hybrid_pin.kernels import stacked_kernel
+from hybrid_pin.kernels.compiled import ENV_SWITCH
 from hybrid_pin.paper import DYNAMICS_HEADER, paper_input, run_dynamics
 from hybrid_pin.reduction import (
     ReducedDynamics,
@@ -191,8 +193,10 @@ def _constraint_dynamics(rob, s, ds, tau):
 CD_CASES = [(n, "point") for n in ALL_NAMES] + [("A", "6d"), ("B", "6d"), ("forging", "6d")]
 
 
+@pytest.mark.parametrize("kernel", ["default", "pinocchio"])
 @pytest.mark.parametrize(("name", "kind"), CD_CASES)
-def test_acceleration_and_multipliers_match_constraint_dynamics(name: str, kind: str) -> None:
+def test_acceleration_and_multipliers_match_constraint_dynamics(name: str, kind: str, kernel: str,
+                                                                monkeypatch) -> None:
     """R ü + Ṙ u̇ and λ equal Pinocchio's constrained forward dynamics under τ = [τ_u; 0].
 
     Pinocchio's ``lambda_c`` for a RigidConstraintModel (joint1 = predecessor, joint2 =
@@ -203,6 +207,10 @@ def test_acceleration_and_multipliers_match_constraint_dynamics(name: str, kind:
     successor) equals ``-P @ lambda_c``.
     """
     rob, rd = robot(name, kind), reduced(name, kind)
+    if kernel == "pinocchio":  # the compiled kernel and projections off for this whole test
+        monkeypatch.setenv(ENV_SWITCH, "0")
+        rob = rob.copy()
+        rd = ReducedDynamics(rob)
     worst_a, worst_l, worst_fwd = 0.0, 0.0, 0.0
     for u, du, ddu, s in random_states(name, kind, seed=1):
         res = rd.inverse_dynamics(u, du, ddu, guess=s)
@@ -330,9 +338,18 @@ def _central_rdot(rob, u: np.ndarray, du: np.ndarray, s: np.ndarray, h: float) -
     return (compute_R(rob, s_plus) @ du - compute_R(rob, s_minus) @ du) / (2 * h)
 
 
+@pytest.mark.parametrize("kernel", ["default", "pinocchio"])
 @pytest.mark.parametrize("name", ALL_NAMES)
-def test_rdot_du_matches_central_difference(name: str) -> None:
+def test_rdot_du_matches_central_difference(name: str, kernel: str, monkeypatch) -> None:
+    """Ṙu̇ of compute_terms against a central difference of R u̇, on the default kernel (the
+    compiled one where it serves) and on the Pinocchio kernel (the compiled one switched off)."""
     rob, rd = robot(name), reduced(name)
+    if kernel == "pinocchio":
+        monkeypatch.setenv(ENV_SWITCH, "0")
+        rob = rob.copy()
+        assert stacked_kernel(rob).compiled is None  # (built now, while switched off)
+        monkeypatch.delenv(ENV_SWITCH)
+        rd = ReducedDynamics(rob)
     worst = 0.0
     for u, du, _, s in random_states(name, seed=2):
         terms = rd.compute_terms(s, rob.velocity(s, du))

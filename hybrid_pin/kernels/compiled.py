@@ -32,7 +32,7 @@ import pinocchio as pin
 from hybrid_pin.kernels import compiled_calls as cc
 from hybrid_pin.kernels import compiled_math as cm
 
-__all__ = ["CompiledKernel", "compiled_available", "ENV_SWITCH", "SELF_CHECK_TOL"]
+__all__ = ["CompiledKernel", "compiled_available", "compiled_algebra", "ENV_SWITCH", "SELF_CHECK_TOL"]
 
 log = logging.getLogger(__name__)
 
@@ -47,6 +47,32 @@ _PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismat
 def compiled_available() -> bool:
     """numba is installed and the compiled kernel is not switched off (``HYBRID_PIN_COMPILED``)."""
     return cm.NUMBA is not None and os.environ.get(ENV_SWITCH, "1") != "0"
+
+
+_ALGEBRA: list[bool] = []  # [whether the compiled projections compiled and ran], once
+
+
+def compiled_algebra() -> bool:
+    """The compiled projections of Eq. (17) and Cholesky solve serve (:func:`compiled_available`,
+    and they compiled and agree with numpy on a small case, checked once per process)."""
+    if not compiled_available():
+        return False
+    if not _ALGEBRA:
+        try:
+            rmap = np.array([[1.0, 0.0], [0.5, 1.0], [0.0, 2.0]])
+            mu = np.array([[2.0, 0.3, 0.1], [0.0, 1.5, 0.2], [0.0, 0.0, 1.0]])
+            h, g = np.array([1.0, 2.0, 3.0]), np.array([0.5, -1.0, 0.25])
+            m_full, mbar, cg, x = np.empty((3, 3)), np.empty((2, 2)), np.empty((2, 2)), np.empty(2)
+            cm.project(mu, rmap, h, g, m_full, mbar, cg)
+            ok = bool(cm.cholesky_solve(mbar, cg[1], x))
+            m_ref = np.triu(mu) + np.triu(mu, 1).T
+            ok = ok and _close(mbar, rmap.T @ m_ref @ rmap) and _close(cg[0], rmap.T @ (h - g)) \
+                and _close(x, np.linalg.solve(rmap.T @ m_ref @ rmap, rmap.T @ g))
+        except Exception as exc:  # noqa: BLE001 (numba could not compile: numpy then serves)
+            log.warning("compiled projections not used: %s", exc)
+            ok = False
+        _ALGEBRA.append(ok)
+    return _ALGEBRA[0]
 
 
 def _tree_arrays(model: pin.Model) -> tuple[np.ndarray, np.ndarray] | None:

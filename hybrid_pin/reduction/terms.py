@@ -16,7 +16,8 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_pin.exceptions import HybridPinError
-from hybrid_pin.kernels.compiled_math import NUMBA, cholesky_solve, project
+from hybrid_pin.kernels.compiled import compiled_algebra
+from hybrid_pin.kernels.compiled_math import cholesky_solve, project
 
 __all__ = [
     "MinimalTerms",
@@ -113,7 +114,7 @@ def solve_spd(m_bar: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     For the few coordinates of one state (n ≤ 8) in float arithmetic: a handful of numpy calls
     (factorize, solve) would cost more than the arithmetic; larger n goes to numpy."""
     n = rhs.shape[0]
-    if NUMBA is not None:  # compiled: the same operations
+    if compiled_algebra():  # compiled: the same operations
         x = np.empty(n)
         if not cholesky_solve(m_bar, rhs, x):
             raise not_positive_definite(m_bar)
@@ -173,7 +174,7 @@ def compute_projected_terms(
     """
     nq = model.nv
     M = np.empty((nq, nq)) if M_out is None else M_out
-    if NUMBA is not None:  # the projections compiled: one call instead of a dozen
+    if compiled_algebra():  # the projections compiled: one call instead of a dozen
         mu = pin.crba(model, data, s)
         g = pin.computeGeneralizedGravity(model, data, s).copy()
         h = pin.rnea(model, data, s, ds, rdot_du)
