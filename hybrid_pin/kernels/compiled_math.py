@@ -40,7 +40,7 @@ from hybrid_pin._extras import optional_module
 
 __all__ = ["NUMBA", "jit", "CLOSED", "FAILED", "UNDECIDED", "forward_kinematics",
            "closure_rows", "block_sigma", "quick_newton", "invert", "closure_drift", "project",
-           "cholesky_solve"]
+           "cholesky_solve", "reduced_acceleration"]
 
 #: numba, or None when it is not installed
 NUMBA = optional_module("numba")
@@ -388,3 +388,17 @@ def cholesky_solve(a, b, x):
             v -= low[k, i] * x[k]
         x[i] = v / low[i, i]
     return True
+
+
+@jit
+def reduced_acceleration(mu, rmap, h, tau, out):
+    """ü from M̄ ü = τ_u - Rᵀ h (Eq. 17 with h = M Ṙu̇ + C ṡ + g, M from the upper triangle of
+    mu) by Cholesky; False when M̄ is not positive definite."""
+    nq, n = rmap.shape
+    m_full = np.empty((nq, nq))
+    m_bar, cg = np.empty((n, n)), np.empty((2, n))
+    project(mu, rmap, h, np.zeros(nq), m_full, m_bar, cg)
+    rhs = np.empty(n)
+    for i in range(n):
+        rhs[i] = tau[i] - cg[0, i]
+    return cholesky_solve(m_bar, rhs, out)

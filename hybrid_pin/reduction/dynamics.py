@@ -53,6 +53,8 @@ from hybrid_pin._validate import vector
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.assembly.robust import check_guess
 from hybrid_pin.exceptions import HybridPinError
+from hybrid_pin.kernels.compiled import compiled_algebra
+from hybrid_pin.kernels.compiled_math import reduced_acceleration
 from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction.limits import check_actuated_limits, slack_limits
 from hybrid_pin.reduction.loads import PayloadModels, ResolvedLoads, use_loads
@@ -63,6 +65,7 @@ from hybrid_pin.reduction.terms import (
     Workspace,
     compute_projected_inverse_dynamics,
     compute_projected_terms,
+    not_positive_definite,
     solve_spd,
 )
 from hybrid_pin.reduction.tracker import Tracker
@@ -273,15 +276,34 @@ class ReducedDynamics:
         """
         tau_u = self._check_u("tau_u", tau_u, self.n)
         if loads is None and payload is None:  # (use_loads: a no-op)
-            terms, rhs = self.compute_terms(s, ds), tau_u
+            ddu = self._acceleration(s, ds, tau_u)
         else:
             with self.loaded(loads, payload) as ext:
-                terms = self.compute_terms(s, ds)
-                t_ext = self.external_force(ext, self._check_u("s", s, self.nq))
-            rhs = tau_u if t_ext is None else tau_u + terms.R.T @ t_ext
-        return self._finite_result("ddu", self.solve_acceleration(terms, rhs),
-                                   lambda: f"|ds| = {np.abs(ds).max():.3g}, "
-                                           f"tau_u = {tau_u.tolist()}")
+                if ext is None:  # a payload only: the same route on the payload's model
+                    ddu = self._acceleration(s, ds, tau_u)
+                else:
+                    terms = self.compute_terms(s, ds)
+                    t_ext = self.external_force(ext, self._check_u("s", s, self.nq))
+                    ddu = self.solve_acceleration(terms, tau_u + terms.R.T @ t_ext)
+        return self._finite_result("ddu", ddu, lambda: f"|ds| = {np.abs(ds).max():.3g}, "
+                                                       f"tau_u = {tau_u.tolist()}")
+
+    def _acceleration(self, s, ds, tau_u: np.ndarray) -> np.ndarray:
+        """ü at (s, ṡ) under τ_u, no external loads: R (and Ṙu̇) from the velocity map, then
+        M̄ ü = τ_u - Rᵀ rnea(s, ṡ, Ṙu̇) in one compiled call (crba and rnea from Pinocchio);
+        compute_terms and solve_acceleration where the compiled algebra does not serve."""
+        if not compiled_algebra():
+            return self.solve_acceleration(self.compute_terms(s, ds), tau_u)
+        s = self._check_u("s", s, self.nq)
+        ds = self._check_u("ds", ds, self.nq)
+        self.compute_velocity_map(s, ds=ds)
+        model, data, ws = self.model, self.data, self.ws
+        mu = pin.crba(model, data, s)
+        h = pin.rnea(model, data, s, ds, ws.rdot_du)
+        ddu = np.empty(self.n)
+        if not reduced_acceleration(mu, ws.R, h, tau_u, ddu):
+            raise not_positive_definite(self.compute_terms(s, ds).M_bar)
+        return ddu
 
     def forward_dynamics_trajectory(self, S, dS, TAU, *, loads=None, payload=None
                                     ) -> np.ndarray:
