@@ -19,7 +19,8 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_pin import kernels
-from hybrid_pin.assembly import solve_assembly, solve_assembly_trajectory
+from hybrid_pin.assembly import solve_assembly_trajectory
+from hybrid_pin.assembly.trajectory import assemble_warm
 from hybrid_pin.branch_hint import derive_assembly_modes
 from hybrid_pin.closures import compute_assembly_modes, compute_jacobian, compute_residual
 from hybrid_pin.description.urdf_checks import Problems
@@ -77,7 +78,7 @@ class HybridRobot(HybridModel):
 
     def assemble(self, u, guess: np.ndarray | None = None) -> np.ndarray:
         """Configuration s with the loops closed for the actuated coordinates u."""
-        return solve_assembly(self, u, guess).s
+        return assemble_warm(self, u, guess)
 
     def assemble_trajectory(self, U, guess: np.ndarray | None = None) -> np.ndarray:
         """(N, nq) configurations for a (N, n) trajectory of u, warm-started and branch-checked."""

@@ -111,7 +111,7 @@ MUTATIONS = (
              "                pass",
              ("tests/test_kernels.py",),
              "the fast path's drift read from the anchors of an earlier state"),
-    Mutation("compiled-coriolis-plus-gravity", "hybrid_pin/kernels/compiled_math.py",
+    Mutation("compiled-coriolis-plus-gravity", "hybrid_pin/kernels/compiled_terms.py",
              "c0 += rmap[i, a] * (h[i] - g[i])",
              "c0 += rmap[i, a] * h[i]",
              ("tests/test_reduction.py::test_acceleration_and_multipliers_match_constraint_dynamics",

@@ -6,16 +6,30 @@ from __future__ import annotations
 
 import numpy as np
 
-from hybrid_pin._validate import finite_rows
+from hybrid_pin._validate import finite_rows, vector
 from hybrid_pin.assembly.batch import assemble_batch
+from hybrid_pin.assembly.quick import compiled_ready, quick_compiled
 from hybrid_pin.assembly.robust import check_guess, solve_assembly
 from hybrid_pin.assembly.stepper import TrajectoryStepper
 from hybrid_pin.exceptions import short_repr
-from hybrid_pin.kernels import BatchKernel, select
+from hybrid_pin.kernels import BatchKernel, select, stacked_kernel
 from hybrid_pin.model import HybridModel
-from hybrid_pin.tolerances import ASSEMBLY_TOL
+from hybrid_pin.tolerances import ASSEMBLY_TOL, SINGULAR_TOL
 
-__all__ = ["solve_assembly_trajectory"]
+__all__ = ["solve_assembly_trajectory", "assemble_warm"]
+
+
+def assemble_warm(robot: HybridModel, u, guess) -> np.ndarray:
+    """The configuration for u from ``guess``: :func:`solve_assembly` (the same checks and
+    errors) without its diagnostics, with the compiled quick Newton tried first."""
+    if guess is not None and robot.loops:
+        kern = stacked_kernel(robot)
+        if compiled_ready(kern):
+            u = vector("u", u, robot.n_u, f" for {robot.u_names}")
+            s = check_guess(robot, guess)
+            if quick_compiled(kern, s, ASSEMBLY_TOL, SINGULAR_TOL, u=u) is not None:
+                return s
+    return solve_assembly(robot, u, guess).s
 
 
 def solve_assembly_trajectory(robot: HybridModel, U: np.ndarray,

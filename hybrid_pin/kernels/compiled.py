@@ -31,6 +31,7 @@ import pinocchio as pin
 
 from hybrid_pin.kernels import compiled_calls as cc
 from hybrid_pin.kernels import compiled_math as cm
+from hybrid_pin.kernels import compiled_terms as ct
 
 __all__ = ["CompiledKernel", "compiled_available", "compiled_algebra", "ENV_SWITCH", "SELF_CHECK_TOL"]
 
@@ -63,8 +64,8 @@ def compiled_algebra() -> bool:
             mu = np.array([[2.0, 0.3, 0.1], [0.0, 1.5, 0.2], [0.0, 0.0, 1.0]])
             h, g = np.array([1.0, 2.0, 3.0]), np.array([0.5, -1.0, 0.25])
             m_full, mbar, cg, x = np.empty((3, 3)), np.empty((2, 2)), np.empty((2, 2)), np.empty(2)
-            cm.project(mu, rmap, h, g, m_full, mbar, cg)
-            ok = bool(cm.cholesky_solve(mbar, cg[1], x))
+            ct.project(mu, rmap, h, g, m_full, mbar, cg)
+            ok = bool(ct.cholesky_solve(mbar, cg[1], x))
             m_ref = np.triu(mu) + np.triu(mu, 1).T
             ok = ok and _close(mbar, rmap.T @ m_ref @ rmap) and _close(cg[0], rmap.T @ (h - g)) \
                 and _close(x, np.linalg.solve(rmap.T @ m_ref @ rmap, rmap.T @ g))

@@ -39,8 +39,7 @@ import numpy as np
 from hybrid_pin._extras import optional_module
 
 __all__ = ["NUMBA", "jit", "CLOSED", "FAILED", "UNDECIDED", "forward_kinematics",
-           "closure_rows", "block_sigma", "quick_newton", "invert", "closure_drift", "project",
-           "cholesky_solve", "reduced_acceleration"]
+           "closure_rows", "block_sigma", "quick_newton", "invert", "closure_drift"]
 
 #: numba, or None when it is not installed
 NUMBA = optional_module("numba")
@@ -329,76 +328,3 @@ def closure_drift(ji, li, lf, ds, kw, gamma):
         for r in range(li[k, 2]):
             gamma[r0 + r] = blk[r, 0] * d0 + blk[r, 1] * d1 + blk[r, 2] * d2
 
-
-@jit
-def project(mu, rmap, h, g, m_out, mbar, cg):
-    """The projections of Eq. (17): M from the upper triangle of mu (pin.crba), M̄ = Rᵀ M R,
-    cg[0] = Rᵀ (h - g) (C̄ u̇ with h = M Ṙu̇ + C ṡ + g) and cg[1] = Rᵀ g (Ḡ)."""
-    nq, n = rmap.shape
-    for i in range(nq):
-        for k in range(i, nq):
-            m_out[i, k] = m_out[k, i] = mu[i, k]
-    tmp = np.empty((nq, n))
-    for i in range(nq):
-        for k in range(n):
-            acc = 0.0
-            for j in range(nq):
-                acc += m_out[i, j] * rmap[j, k]
-            tmp[i, k] = acc
-    for a in range(n):
-        for b in range(a, n):
-            acc = 0.0
-            for i in range(nq):
-                acc += rmap[i, a] * tmp[i, b]
-            mbar[a, b] = mbar[b, a] = acc
-        c0, c1 = 0.0, 0.0
-        for i in range(nq):
-            c0 += rmap[i, a] * (h[i] - g[i])
-            c1 += rmap[i, a] * g[i]
-        cg[0, a], cg[1, a] = c0, c1
-
-
-@jit
-def cholesky_solve(a, b, x):
-    """x from A x = b by the Cholesky factorization A = L Lᵀ (the same operations as
-    :func:`hybrid_pin.reduction.terms.solve_spd`'s small-n path); False when a pivot is not
-    positive (A not positive definite, or NaN)."""
-    n = b.shape[0]
-    low = np.zeros((n, n))
-    for j in range(n):
-        d = a[j, j]
-        for k in range(j):
-            d -= low[j, k] * low[j, k]
-        if not d > 0.0:
-            return False
-        ljj = low[j, j] = math.sqrt(d)
-        for i in range(j + 1, n):
-            v = a[i, j]
-            for k in range(j):
-                v -= low[i, k] * low[j, k]
-            low[i, j] = v / ljj
-    for i in range(n):
-        v = b[i]
-        for k in range(i):
-            v -= low[i, k] * x[k]
-        x[i] = v / low[i, i]
-    for i in range(n - 1, -1, -1):
-        v = x[i]
-        for k in range(i + 1, n):
-            v -= low[k, i] * x[k]
-        x[i] = v / low[i, i]
-    return True
-
-
-@jit
-def reduced_acceleration(mu, rmap, h, tau, out):
-    """ü from M̄ ü = τ_u - Rᵀ h (Eq. 17 with h = M Ṙu̇ + C ṡ + g, M from the upper triangle of
-    mu) by Cholesky; False when M̄ is not positive definite."""
-    nq, n = rmap.shape
-    m_full = np.empty((nq, nq))
-    m_bar, cg = np.empty((n, n)), np.empty((2, n))
-    project(mu, rmap, h, np.zeros(nq), m_full, m_bar, cg)
-    rhs = np.empty(n)
-    for i in range(n):
-        rhs[i] = tau[i] - cg[0, i]
-    return cholesky_solve(m_bar, rhs, out)

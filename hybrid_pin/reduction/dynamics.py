@@ -54,7 +54,7 @@ from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.assembly.robust import check_guess
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.kernels.compiled import compiled_algebra
-from hybrid_pin.kernels.compiled_math import reduced_acceleration
+from hybrid_pin.kernels.compiled_terms import reduced_acceleration
 from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction.limits import check_actuated_limits, slack_limits
 from hybrid_pin.reduction.loads import PayloadModels, ResolvedLoads, use_loads

@@ -17,7 +17,7 @@ import pinocchio as pin
 
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.kernels.compiled import compiled_algebra
-from hybrid_pin.kernels.compiled_math import cholesky_solve, project
+from hybrid_pin.kernels.compiled_terms import cholesky_solve, project
 
 __all__ = [
     "MinimalTerms",
