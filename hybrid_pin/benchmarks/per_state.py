@@ -215,7 +215,9 @@ def evaluate_per_state_targets(per_state: dict[str, Any]) -> list[dict[str, Any]
         if stat == "p99_over_median":
             measured = calls[name]["p99"] / calls[name]["median"]
             text = f"{name} p99 <= {bound:g}x its median"
-            unit = "x its median"
+            cd = calls["constraint_dynamics"]
+            # the machine's own tail in this run, for reading the figure (not part of the target)
+            unit = f"x its median (constraintDynamics' own: {cd['p99'] / cd['median']:.3g}x)"
         else:
             measured = calls[name]["ratio_to_constraint_dynamics"]
             text = f"{name} median <= {bound:g}x constraintDynamics"

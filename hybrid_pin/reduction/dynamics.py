@@ -54,7 +54,7 @@ from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.assembly.robust import check_guess
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.kernels.compiled import compiled_algebra
-from hybrid_pin.kernels.compiled_terms import reduced_acceleration
+from hybrid_pin.kernels.compiled_terms import project, reduced_acceleration
 from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction.limits import check_actuated_limits, slack_limits
 from hybrid_pin.reduction.loads import PayloadModels, ResolvedLoads, use_loads
@@ -62,6 +62,7 @@ from hybrid_pin.reduction.multipliers import compute_multipliers, reaction_force
 from hybrid_pin.reduction.terms import (
     InverseDynamicsResult,
     MinimalTerms,
+    StageTerms,
     Workspace,
     compute_projected_inverse_dynamics,
     compute_projected_terms,
@@ -341,26 +342,30 @@ class ReducedDynamics:
         return terms, self.ws.ds.copy()
 
     def step_terms(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray
-                   ) -> tuple[np.ndarray, MinimalTerms, np.ndarray]:
+                   ) -> tuple[np.ndarray, MinimalTerms | StageTerms, np.ndarray]:
         """(s, terms, ṡ) of one simulator stage or controller tick: ``stepper``'s warm step to
-        u and the terms of Eq. (17) at (s, ṡ = R u̇). On the compiled path (step and lift in one
-        call) the terms' R, Ṙu̇, M and ṡ are views of this object's workspace, valid until its
+        u and the terms of Eq. (17) at (s, ṡ = R u̇), enough for :meth:`solve_acceleration`.
+        On the compiled path (step and lift in one call, then crba, one rnea and the compiled
+        projection) a :class:`StageTerms` of views of this object's workspace, valid until its
         next call; else as :meth:`terms_at_velocity` (copies)."""
         ws = self.ws
-        s = stepper.step_compiled(u, du, None, ws.lw)
+        s = stepper.step_compiled(u, du, None, ws.lw) if compiled_algebra() else None
         if s is None:
             s = stepper.step(u)
             terms, ds = self.terms_at_velocity(s, du, stepper)
             return s, terms, ds
         np.copyto(ws.R, stepper.R)
-        M, m_bar, c_bar, g_bar, g = compute_projected_terms(
-            self.model, self.data, s, ws.ds, ws.R, ws.rdot_du, ws.M)
-        return s, MinimalTerms(R=ws.R, Rdot_du=ws.rdot_du, M=M, M_bar=m_bar, C_bar_du=c_bar,
-                               G_bar=g_bar, g=g, sigma_min=stepper.sigma_min), ws.ds
+        mu = pin.crba(self.model, self.data, s)
+        h = pin.rnea(self.model, self.data, s, ws.ds, ws.rdot_du)  # M Ṙu̇ + C ṡ + g
+        n = self.n
+        m_bar, cg = np.empty((n, n)), np.empty((2, n))
+        project(mu, ws.R, h, ws.zero_q, ws.M, m_bar, cg)
+        return s, StageTerms(R=ws.R, M=ws.M, M_bar=m_bar, bias=cg[0],
+                             sigma_min=stepper.sigma_min), ws.ds
 
-    def solve_acceleration(self, terms: MinimalTerms, tau_u: np.ndarray) -> np.ndarray:
+    def solve_acceleration(self, terms: MinimalTerms | StageTerms, tau_u: np.ndarray) -> np.ndarray:
         """ü from M̄ ü = τ_u - C̄ u̇ - Ḡ (Cholesky: M̄ must be positive definite)."""
-        return solve_spd(terms.M_bar, tau_u - terms.C_bar_du - terms.G_bar)
+        return solve_spd(terms.M_bar, tau_u - terms.bias)
 
     def simulate(self, u0, du0, tau_of_t: Callable[[float], np.ndarray] | np.ndarray,
                  t_end: float, dt: float, *, loads=None, payload=None, **options) -> SimulationResult:

@@ -21,6 +21,7 @@ from hybrid_pin.kernels.compiled_terms import cholesky_solve, project
 
 __all__ = [
     "MinimalTerms",
+    "StageTerms",
     "InverseDynamicsResult",
     "Workspace",
     "symmetrize_upper",
@@ -56,6 +57,32 @@ class MinimalTerms:
     g: np.ndarray
     sigma_min: float
 
+    @property
+    def bias(self) -> np.ndarray:
+        """(n,) C̄ u̇ + Ḡ, the right-hand side's state part: M̄ ü = τ_u - bias."""
+        return self.C_bar_du + self.G_bar
+
+
+@dataclass
+class StageTerms:
+    """What one simulator stage or controller tick needs of Eq. (17) at (s, ṡ = R u̇): views of
+    the dynamics' workspace, valid until its next call (no gravity pass: the bias is one
+    ``rnea``).
+
+    Attributes:
+        R: (nq, n) ṡ = R u̇.
+        M: (nq, nq) tree mass matrix.
+        M_bar: (n, n) Rᵀ M R.
+        bias: (n,) C̄ u̇ + Ḡ = Rᵀ rnea(s, ṡ, Ṙu̇).
+        sigma_min: as in :class:`MinimalTerms`.
+    """
+
+    R: np.ndarray
+    M: np.ndarray
+    M_bar: np.ndarray
+    bias: np.ndarray
+    sigma_min: float
+
 
 @dataclass
 class InverseDynamicsResult:
@@ -81,6 +108,7 @@ class Workspace:
         #: rows ṡ, Ṙu̇, s̈, γ and J ṡ (first nc entries): what the compiled kernel writes
         self.lw = np.zeros((5, nq))
         self.H = np.zeros((nq, nq - n))  # [0; J_z⁻¹] of the last state given by a caller
+        self.zero_q = np.zeros(nq)       # (read-only) zeros
         self.ds, self.rdot_du, self.dds = self.lw[0], self.lw[1], self.lw[2]
 
 
