@@ -165,6 +165,16 @@ def block_sigma(li, jac, out_sign):
 
 
 @jit
+def _pivot(a, c, n):
+    """Row of the largest |a[i, c]| for i ≥ c (partial pivoting), -1 if it is not > 0 (or NaN)."""
+    piv, best = c, abs(a[c, c])
+    for i in range(c + 1, n):
+        if abs(a[i, c]) > best:
+            piv, best = i, abs(a[i, c])
+    return piv if best > 0.0 else -1
+
+
+@jit
 def _solve_z(jac, zidx, f, dz, a):
     """dz = J_z⁻¹ f by Gaussian elimination with partial pivoting (a: (nz, nz+1) scratch);
     False if J_z is singular."""
@@ -174,11 +184,8 @@ def _solve_z(jac, zidx, f, dz, a):
             a[i, k] = jac[i, zidx[k]]
         a[i, n] = f[i]
     for c in range(n):
-        piv, best = c, abs(a[c, c])
-        for i in range(c + 1, n):
-            if abs(a[i, c]) > best:
-                piv, best = i, abs(a[i, c])
-        if not best > 0.0:
+        piv = _pivot(a, c, n)
+        if piv < 0:
             return False
         if piv != c:
             for k in range(n + 1):
@@ -256,11 +263,8 @@ def invert(amat, out):
         for k in range(n):
             out[i, k] = 1.0 if i == k else 0.0
     for c in range(n):
-        piv, best = c, abs(a[c, c])
-        for i in range(c + 1, n):
-            if abs(a[i, c]) > best:
-                piv, best = i, abs(a[i, c])
-        if not best > 0.0:
+        piv = _pivot(a, c, n)
+        if piv < 0:
             return False
         if piv != c:
             for k in range(n):
