@@ -12,6 +12,8 @@ loops to round-off and then solve the same equations, with different round-off).
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -40,11 +42,22 @@ def rel(a: np.ndarray, b: np.ndarray) -> float:
 
 def pinocchio_robot(robot, monkeypatch):
     """A copy of ``robot`` whose kernels are built with the compiled kernel switched off."""
-    monkeypatch.setenv(ENV_SWITCH, "0")
-    other = robot.copy()
-    assert stacked_kernel(other).compiled is None
-    monkeypatch.delenv(ENV_SWITCH)
+    with switched_off(monkeypatch):
+        other = robot.copy()
+        assert stacked_kernel(other).compiled is None
     return other
+
+
+@contextlib.contextmanager
+def switched_off(monkeypatch):
+    """A block in which the compiled kernel and the compiled algebra are off (the reference
+    side runs on Pinocchio and numpy only)."""
+    monkeypatch.setenv(ENV_SWITCH, "0")
+    try:
+        assert not compiled_algebra()
+        yield
+    finally:
+        monkeypatch.delenv(ENV_SWITCH)
 
 
 def classical_drift(robot, s: np.ndarray, ds: np.ndarray) -> np.ndarray:
@@ -125,15 +138,15 @@ def test_dynamics_equal_the_pinocchio_path(name, monkeypatch):
     s_prev = None
     for k in range(U.shape[0]):
         a = fast.inverse_dynamics(U[k], dU[k], ddU[k])
-        b = slow.inverse_dynamics(U[k], dU[k], ddU[k])
-        for x, y in ((a.tau_u, b.tau_u), (a.s, b.s), (a.ds, b.ds), (a.dds, b.dds)):
+        ta, fa = fast.compute_terms(a.s, a.ds), fast.forward_dynamics(a.s, a.ds, a.tau_u)
+        with switched_off(monkeypatch):
+            b = slow.inverse_dynamics(U[k], dU[k], ddU[k])
+            tb, fb = slow.compute_terms(a.s, a.ds), slow.forward_dynamics(a.s, a.ds, a.tau_u)
+        for x, y in ((a.tau_u, b.tau_u), (a.s, b.s), (a.ds, b.ds), (a.dds, b.dds), (fa, fb)):
             assert rel(x, y) < DYN_TOL
-        ta, tb = fast.compute_terms(b.s, b.ds), slow.compute_terms(b.s, b.ds)
         for field in ("R", "Rdot_du", "M", "M_bar", "C_bar_du", "G_bar", "g"):
             assert rel(getattr(ta, field), getattr(tb, field)) < DYN_TOL, field
         assert rel(np.array(ta.sigma_min), np.array(tb.sigma_min)) < DYN_TOL
-        assert rel(fast.forward_dynamics(b.s, b.ds, b.tau_u),
-                   slow.forward_dynamics(b.s, b.ds, b.tau_u)) < DYN_TOL
         if s_prev is not None:
             assert rel(fast.robot.assemble(U[k], guess=s_prev), b.s) < DYN_TOL
         s_prev = b.s
@@ -145,9 +158,10 @@ def test_simulation_equals_the_pinocchio_path(monkeypatch):
     robot = forging()
     other = pinocchio_robot(robot, monkeypatch)
     U, dU, ddU = paper_input(np.array([0.0]))
-    tau = ReducedDynamics(other).inverse_dynamics(U[0], dU[0], ddU[0]).tau_u
+    with switched_off(monkeypatch):
+        tau = ReducedDynamics(other).inverse_dynamics(U[0], dU[0], ddU[0]).tau_u
+        b = ReducedDynamics(other).simulate(U[0], dU[0], tau, 0.3, 1e-3)
     a = ReducedDynamics(robot.copy()).simulate(U[0], dU[0], tau, 0.3, 1e-3)
-    b = ReducedDynamics(other).simulate(U[0], dU[0], tau, 0.3, 1e-3)
     for field in ("U", "dU", "S", "kinetic", "potential", "work"):
         assert rel(getattr(a, field), getattr(b, field)) < DYN_TOL, field
     assert np.max(a.residual) < 1e-14 and np.max(b.residual) < 1e-14
@@ -159,12 +173,16 @@ def test_tracker_equals_the_pinocchio_path(monkeypatch):
     other = pinocchio_robot(robot, monkeypatch)
     U, dU, ddU = paper_input(np.arange(30) * 1e-3)
     fast = ReducedDynamics(robot.copy()).tracker(U[0])
-    slow = ReducedDynamics(other).tracker(U[0])
+    with switched_off(monkeypatch):
+        slow = ReducedDynamics(other).tracker(U[0])
     for k in range(U.shape[0]):
-        a, b = fast.inverse_dynamics(U[k], dU[k], ddU[k]), slow.inverse_dynamics(U[k], dU[k], ddU[k])
+        a = fast.inverse_dynamics(U[k], dU[k], ddU[k])
+        fa = fast.forward_dynamics(U[k], dU[k], a.tau_u)
+        with switched_off(monkeypatch):
+            b = slow.inverse_dynamics(U[k], dU[k], ddU[k])
+            fb = slow.forward_dynamics(U[k], dU[k], a.tau_u)
         assert rel(a.tau_u, b.tau_u) < DYN_TOL
-        assert rel(fast.forward_dynamics(U[k], dU[k], a.tau_u),
-                   slow.forward_dynamics(U[k], dU[k], b.tau_u)) < DYN_TOL
+        assert rel(fa, fb) < DYN_TOL
     assert fast.fallbacks == slow.fallbacks == 1  # (the cold assembly at u0 only)
 
 
@@ -183,3 +201,19 @@ def test_works_without_numba():
         "print(compiled_available(), stacked_kernel(r).compiled, np.isfinite(t).all())\n"))
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().splitlines()[-1] == "False None True"
+
+
+def test_velocity_map_checks_its_inputs():
+    """compute_velocity_map takes sequences like the other methods and names a wrong input."""
+    robot = forging()
+    rd = ReducedDynamics(robot)
+    U, dU, ddU = paper_input(np.array([0.5]))
+    res = rd.inverse_dynamics(U[0], dU[0], ddU[0])
+    rd.compute_velocity_map(res.s, ds=res.ds)
+    expected = rd.ws.R.copy(), rd.ws.rdot_du.copy()
+    rd.compute_velocity_map(res.s.tolist(), ds=res.ds.tolist())
+    assert np.array_equal(rd.ws.R, expected[0]) and np.array_equal(rd.ws.rdot_du, expected[1])
+    with pytest.raises(ValueError, match="ds has shape"):
+        rd.compute_velocity_map(res.s, ds=res.ds[:-1])
+    with pytest.raises(ValueError, match="s has non-finite"):
+        rd.compute_velocity_map(np.full(robot.nq, np.nan), ds=res.ds)

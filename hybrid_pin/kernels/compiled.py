@@ -18,6 +18,9 @@ wrongly is never served). Set ``HYBRID_PIN_COMPILED=0`` to switch it off (the Pi
 kernel then serves every call). Without numba (``pip install hybrid_pin[fast]``) it is off.
 
 Not thread-safe (its work arrays belong to the robot's workspace, like the stacked kernel's).
+The geometry is copied at construction (like the batch kernel's): the model is immutable once
+used (an in-place edit of ``robot.model`` afterwards is not seen; rebuild, or edit a fresh
+``robot.copy()``).
 """
 
 from __future__ import annotations

@@ -120,13 +120,18 @@ class ReducedDynamics:
                    du: np.ndarray | None = None, stepper: TrajectoryStepper | None = None,
                    ddu: np.ndarray | None = None) -> tuple[float, np.ndarray | None]:
         """R into ``ws.R`` and, for a velocity, Ṙ u̇ into ``ws.rdot_du``: see
-        :func:`hybrid_pin.reduction.velocity.compute_velocity_map` (arguments, errors)."""
+        :func:`hybrid_pin.reduction.velocity.compute_velocity_map` (arguments, errors; the
+        arrays are checked here: ValueError naming a wrong shape or a non-finite entry)."""
+        s = self._check_u("s", s, self.nq)
+        ds = None if ds is None else self._check_u("ds", ds, self.nq)
+        du = None if du is None else self._check_u("du", du, self.n)
+        ddu = None if ddu is None else self._check_u("ddu", ddu, self.n)
         return compute_velocity_map(self.robot, self.ws, s, ds, du, stepper, ddu)
 
     def _lift(self, s: np.ndarray, du: np.ndarray, ddu: np.ndarray,
               stepper: TrajectoryStepper | None = None) -> np.ndarray | None:
         """ṡ = R u̇ and s̈ = R ü + Ṙ u̇ (Eq. 15) into ``ws.ds``/``ws.dds``; returns J_z."""
-        _, jz = self.compute_velocity_map(s, du=du, stepper=stepper, ddu=ddu)
+        _, jz = compute_velocity_map(self.robot, self.ws, s, du=du, stepper=stepper, ddu=ddu)
         return jz
 
     def _check_u(self, name: str, value, length: int) -> np.ndarray:
@@ -165,7 +170,7 @@ class ReducedDynamics:
 
     def _terms(self, s: np.ndarray, ds: np.ndarray | None = None,
                du: np.ndarray | None = None, stepper: TrajectoryStepper | None = None) -> MinimalTerms:
-        sigma, _ = self.compute_velocity_map(s, ds=ds, du=du, stepper=stepper)
+        sigma, _ = compute_velocity_map(self.robot, self.ws, s, ds=ds, du=du, stepper=stepper)
         ds = self.ws.ds if ds is None else ds
         M, m_bar, c_bar, g_bar, g = compute_projected_terms(
             self.model, self.data, s, ds, self.ws.R, self.ws.rdot_du, self.ws.M)
@@ -297,7 +302,7 @@ class ReducedDynamics:
             return self.solve_acceleration(self.compute_terms(s, ds), tau_u)
         s = self._check_u("s", s, self.nq)
         ds = self._check_u("ds", ds, self.nq)
-        self.compute_velocity_map(s, ds=ds)
+        compute_velocity_map(self.robot, self.ws, s, ds=ds)
         model, data, ws = self.model, self.data, self.ws
         mu = pin.crba(model, data, s)
         h = pin.rnea(model, data, s, ds, ws.rdot_du)
