@@ -40,6 +40,11 @@ from hybrid_pin.tolerances import (
 
 __all__ = ["TrajectoryStepper", "quick_newton", "TAYLOR_MAX_STEP"]
 
+# positions of the predictor's flags and scalars in the stepper's state array (both paths)
+_RDOT_OK, _DU_SQ, _BEFORE_OK, _BEFORE_PENDING = (ST[k] for k in ("rdot_ok", "du_sq", "before_ok",
+                                                                 "before_pending"))
+_H_BEFORE, _H, _TAYLOR = ST["h_before"], ST["h"], ST["taylor"]
+
 #: the predictor's Taylor terms along u̇ only for a step of u up to this (Euclidean norm)
 #: [rad, m]: a controller's or a simulator's tick (~1e-3 at 1 kHz), not a jump (first order)
 TAYLOR_MAX_STEP = 0.05
@@ -95,27 +100,6 @@ class TrajectoryStepper:
         self._empty = np.zeros(0)
         self._lw0 = np.zeros((5, nq))          # the lift's rows when nobody asks for them
 
-    # the predictor's flags and scalars live in _st (one state for both paths)
-    def _flag(self, key: str) -> bool:
-        return bool(self._st[ST[key]] > 0.5)
-
-    def _set(self, key: str, value: float) -> None:
-        self._st[ST[key]] = value
-
-    _rdot_ok = property(lambda self: self._flag("rdot_ok"),  # column n holds Ṙu̇ at prev
-                        lambda self, v: self._set("rdot_ok", float(v)))
-    _before_ok = property(lambda self: self._flag("before_ok"),  # column n + 1: the state before
-                          lambda self, v: self._set("before_ok", float(v)))
-    _before_pending = property(lambda self: self._flag("before_pending"),
-                               lambda self, v: self._set("before_pending", float(v)))
-    _taylor = property(lambda self: self._flag("taylor"),  # the last prediction's Taylor terms
-                       lambda self, v: self._set("taylor", float(v)))
-    _du_sq = property(lambda self: float(self._st[ST["du_sq"]]),
-                      lambda self, v: self._set("du_sq", v))
-    _h_before = property(lambda self: float(self._st[ST["h_before"]]),
-                         lambda self, v: self._set("h_before", v))
-    _h = property(lambda self: float(self._st[ST["h"]]), lambda self, v: self._set("h", v))
-
     @property
     def jz_inv(self) -> np.ndarray | None:
         """(nz, nc) J_z⁻¹ at the current state (a copy), None before the first step."""
@@ -130,13 +114,13 @@ class TrajectoryStepper:
         """Record u̇ and Ṙu̇ (nq,), configuration order, zero on u; its z rows are
         d²z/du²[u̇, u̇]) at the state of the last step, as the dynamics computed them there:
         the next step's predictor is then of higher order along u̇."""
-        col = self.robot.n_u
-        if self._before_pending:  # the previous one becomes the state before
+        col, st = self.robot.n_u, self._st
+        if st[_BEFORE_PENDING]:  # the previous one becomes the state before
             self._pred[:, col + 1] = self._pred[:, col]
-            self._before_ok, self._before_pending = True, False
+            st[_BEFORE_OK], st[_BEFORE_PENDING] = 1.0, 0.0
         self._pred[:, col] = rdot
         np.copyto(self._du, du)
-        self._du_sq, self._rdot_ok = float(du.dot(du)), True
+        st[_DU_SQ], st[_RDOT_OK] = du.dot(du), 1.0
 
     def step(self, u: np.ndarray, sample: int | None = None,
              guess: np.ndarray | None = None) -> np.ndarray:
@@ -164,18 +148,22 @@ class TrajectoryStepper:
         it), ½ h² d²z/du²[u̇, u̇] = ½ h² (Ṙu̇)_z, and ⅙ h³ times the change of (Ṙu̇)_z from the
         state before over its step h. Only a start: the quick Newton closes the rest and
         checks the result (u itself is set exactly there)."""
-        n, coef, s0 = self.robot.n_u, self._coef, self._s0
+        n, coef, s0, st = self.robot.n_u, self._coef, self._s0, self._st
         prev_u, du = self.prev_u, self._du
         assert prev_u is not None and self.prev is not None  # (predict: a state before)
         step = np.subtract(u, prev_u, out=coef[:n])
-        self._taylor = bool(self._rdot_ok and self._du_sq > 0.0
-                            and step.dot(step) <= TAYLOR_MAX_STEP * TAYLOR_MAX_STEP)
-        if self._taylor:
-            h = self._h = float(step.dot(du)) / self._du_sq
+        flags = st[:ST_PAR].tolist()  # (the flags and scalars as floats, one call)
+        du_sq, before_ok, h_before = flags[_DU_SQ], flags[_BEFORE_OK] > 0.5, flags[_H_BEFORE]
+        taylor = bool(flags[_RDOT_OK] > 0.5 and du_sq > 0.0
+                      and step.dot(step) <= TAYLOR_MAX_STEP * TAYLOR_MAX_STEP)
+        st[_TAYLOR] = 1.0 if taylor else 0.0
+        if taylor:
+            h = float(step.dot(du)) / du_sq
+            st[_H] = h
             # (the cubic term from a difference over the last step: for a step of that size
             # only, not as an extrapolation far beyond it)
-            c3 = (h * h * h / (6.0 * self._h_before) if self._before_ok and self._h_before
-                  and abs(h) <= 4.0 * abs(self._h_before) else 0.0)
+            c3 = (h * h * h / (6.0 * h_before) if before_ok and h_before
+                  and abs(h) <= 4.0 * abs(h_before) else 0.0)
             coef[n], coef[n + 1] = 0.5 * h * h + c3, -c3
             np.matmul(self._pred, coef, out=s0)
         else:
@@ -223,14 +211,14 @@ class TrajectoryStepper:
             self._ready = True
             self.R[:] = 0.0
             self.R[u_idx, np.arange(robot.n_u)] = 1.0
-            self._rdot_ok = self._before_ok = self._before_pending = False
+            self._st[[_RDOT_OK, _BEFORE_OK, _BEFORE_PENDING]] = 0.0
             return s_tree
         predict = self._ready and self.prev_u is not None
         if guess is not None and not (self.prev is not None
                                       and np.array_equal(guess, self.prev)):
             self.prev, predict = np.asarray(guess, dtype=float), False
         s: np.ndarray | None = None
-        self._taylor = False
+        self._st[_TAYLOR] = 0.0
         if predict and kern.det_sign is not None:  # the whole warm step compiled, if it can
             s = self.step_compiled(u)
             if s is not None:
@@ -253,7 +241,7 @@ class TrajectoryStepper:
                     "passes a dead centre of this loop, or the samples are too far apart")
         if s is None:
             self.fallbacks += 1
-            self._taylor = False
+            self._st[_TAYLOR] = 0.0
             s = solve_assembly(robot, u, self.prev, quick=False).s
             kern.evaluate(s)
             check_jz_conditioning(robot, kern.J[:, z_idx])
@@ -263,6 +251,7 @@ class TrajectoryStepper:
         np.copyto(self.R, r_map)
         self.prev, self.prev_u, self._ready = s, u, True
         # Ṙu̇ at prev comes with note_drift; the one of the state left becomes "before"
-        self._before_pending, self._h_before = self._taylor, self._h
-        self._rdot_ok = self._before_ok = False
+        st = self._st
+        st[_BEFORE_PENDING], st[_H_BEFORE] = st[_TAYLOR], st[_H]
+        st[_RDOT_OK] = st[_BEFORE_OK] = 0.0
         return s

@@ -69,6 +69,7 @@ def compiled_algebra() -> bool:
             m_full, mbar, cg, x = np.empty((3, 3)), np.empty((2, 2)), np.empty((2, 2)), np.empty(2)
             ct.project(mu, rmap, h, g, m_full, mbar, cg)
             ok = bool(ct.cholesky_solve(mbar, cg[1], x))
+            ct.reduced_acceleration(mu, rmap, h, g[:2], np.empty(2))  # (compiled now)
             m_ref = np.triu(mu) + np.triu(mu, 1).T
             ok = ok and _close(mbar, rmap.T @ m_ref @ rmap) and _close(cg[0], rmap.T @ (h - g)) \
                 and _close(x, np.linalg.solve(rmap.T @ m_ref @ rmap, rmap.T @ g))
@@ -155,6 +156,8 @@ class CompiledKernel:
         ck = cls(kern, *tree)
         try:
             ok = ck.self_check()
+            if ok:
+                ck.compile_calls()
         except Exception as exc:  # noqa: BLE001 (a kernel that cannot check itself is not used)
             log.warning("compiled kernel not used for %s: %s", robot.name, exc)
             return None
@@ -232,6 +235,25 @@ class CompiledKernel:
         """γ = J̇ ṡ at the state of the last :meth:`rows`, :meth:`quick` or step."""
         cc.drift(self.ji, self.li, self.lf, ds, self.kw, self.gamma)
         return self.gamma
+
+    def compile_calls(self) -> None:
+        """Compile every entry point now, on throw-away arrays of the real types (numba compiles
+        on first call): the first controller tick or simulator stage then does not wait for it
+        (seconds once per machine, then read from numba's cache)."""
+        kern = self.kern
+        nq, nc, n = kern.nv, kern.nc, len(kern.u_idx)
+        kw, sg = self.kw.copy(), self.sg.copy()
+        amat, f, s = kern.amat.copy(), np.zeros(nc), np.zeros(nq)
+        u, lw = np.zeros(n), np.zeros((5, nq))
+        rmap, hmap, pred = np.zeros((nq, n)), np.zeros((nq, nc)), np.zeros((nq, n + 2))
+        args = (self.ji, self.jf, self.li, self.lf)
+        cc.step(*args, self.ix, sg, kw, np.zeros(cc.st_size(n)), s.copy(), u, u, pred, hmap,
+                amat, f, s, u, u, lw)
+        cc.quick(*args, self.ix, sg, kw, s, u, np.zeros(6), f, amat[:nc])
+        cc.at_state(*args, kern.monitor, sg, kw, s, s, f, amat, rmap, hmap, lw)
+        cc.lift(self.ji, self.li, self.lf, kw, rmap, hmap, u, u, lw)
+        cm.invert(kern.amat, np.empty_like(kern.amat))
+        compiled_algebra()  # (the projections compile and check themselves now too)
 
     # ------------------------------------------------------------------ self-check
     def self_check(self, samples: int = 3) -> bool:
