@@ -47,7 +47,7 @@ import pinocchio as pin
 
 from hybrid_pin import tolerances
 from hybrid_pin._validate import vector, vector_text
-from hybrid_pin.assembly.quick import compiled_ready, quick_compiled, quick_newton
+from hybrid_pin.assembly.quick import compiled_ready, quick_newton
 from hybrid_pin.closures import (
     check_jz_conditioning,
     compute_assembly_modes,
@@ -339,14 +339,9 @@ def solve_assembly(robot: HybridModel, u: np.ndarray, guess: np.ndarray | None =
     u = vector("u", u, robot.n_u, f" for {robot.u_names}")
     s = pin.neutral(robot.model) if guess is None else check_guess(robot, guess)
     kern = stacked_kernel(robot) if quick and guess is not None and robot.loops else None
-    # the compiled quick Newton from the guess; else, when the guess is the last state closed,
-    # a first-order start with its J (Newton steps cost less than that solve when compiled)
-    if kern is not None and compiled_ready(kern):  # the quick Newton compiled, from the guess
-        done = quick_compiled(kern, s, ASSEMBLY_TOL, tolerances.SINGULAR_TOL, u=u)
-        if done is not None:  # (s: the fresh copy of the guess, closed in place)
-            return AssemblyResult(s, done[1], 0, dict(kern.wanted_modes), done[0])
-        s = check_guess(robot, guess)  # (not decided there: the quick Newton below)
-    jac = None if kern is None else kern.jacobian_at(s)
+    # the guess is the last state closed: a first-order start with its J (not for the compiled
+    # quick Newton inside quick_newton, whose Newton steps cost less than that solve)
+    jac = None if kern is None or compiled_ready(kern) else kern.jacobian_at(s)
     du = u - s[robot.u_idx]
     s[robot.u_idx] = u
     if kern is not None:

@@ -69,7 +69,6 @@ def compiled_algebra() -> bool:
             m_full, mbar, cg, x = np.empty((3, 3)), np.empty((2, 2)), np.empty((2, 2)), np.empty(2)
             ct.project(mu, rmap, h, g, m_full, mbar, cg)
             ok = bool(ct.cholesky_solve(mbar, cg[1], x))
-            ct.reduced_acceleration(mu, rmap, h, g[:2], np.empty(2))  # (compiled now)
             m_ref = np.triu(mu) + np.triu(mu, 1).T
             ok = ok and _close(mbar, rmap.T @ m_ref @ rmap) and _close(cg[0], rmap.T @ (h - g)) \
                 and _close(x, np.linalg.solve(rmap.T @ m_ref @ rmap, rmap.T @ g))
@@ -172,10 +171,6 @@ class CompiledKernel:
         """f and J at s into f and jac (the kinematics of s kept for :meth:`lift`)."""
         cc.rows(self.ji, self.jf, self.li, self.lf, s, self.kw, f, jac)
         self.last_s = s
-
-    def sigma(self, jac: np.ndarray) -> float:
-        """Smallest σ_min of the 2x2 diagonal J_z blocks of jac."""
-        return float(cm.block_sigma(self.li, jac, self.sg[1]))
 
     def sync_signs(self) -> None:
         """Take the stacked kernel's calibrated det signs (when they changed)."""

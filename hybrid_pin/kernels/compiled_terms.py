@@ -1,6 +1,6 @@
 """The compiled algebra of Eq. (17) at one state (numba; :mod:`hybrid_pin.kernels.compiled_math`
 has the kinematics): the projections M̄ = Rᵀ M R, C̄ u̇ and Ḡ of the tree terms from Pinocchio,
-the Cholesky solve of M̄ ü = rhs and the reduced acceleration in one call. Used where
+and the Cholesky solve of M̄ ü = rhs. Used where
 :func:`hybrid_pin.kernels.compiled.compiled_algebra` says they serve (numba installed, not
 switched off, and their self-check passed).
 """
@@ -13,7 +13,7 @@ import numpy as np
 
 from hybrid_pin.kernels.compiled_math import jit
 
-__all__ = ["project", "cholesky_solve", "reduced_acceleration"]
+__all__ = ["project", "cholesky_solve"]
 
 
 @jit
@@ -75,16 +75,3 @@ def cholesky_solve(a, b, x):
         x[i] = v / low[i, i]
     return True
 
-
-@jit
-def reduced_acceleration(mu, rmap, h, tau, out):
-    """ü from M̄ ü = τ_u - Rᵀ h (Eq. 17 with h = M Ṙu̇ + C ṡ + g, M from the upper triangle of
-    mu) by Cholesky; False when M̄ is not positive definite."""
-    nq, n = rmap.shape
-    m_full = np.empty((nq, nq))
-    m_bar, cg = np.empty((n, n)), np.empty((2, n))
-    project(mu, rmap, h, np.zeros(nq), m_full, m_bar, cg)
-    rhs = np.empty(n)
-    for i in range(n):
-        rhs[i] = tau[i] - cg[0, i]
-    return cholesky_solve(m_bar, rhs, out)

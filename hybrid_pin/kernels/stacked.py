@@ -72,7 +72,6 @@ class LoopKernel:
         self.u_idx, self.z_idx = robot.u_idx, robot.z_idx
         self.axes = [unit_axis(lp) for lp in self.loops]
         self.wanted = [lp.assembly_mode for lp in self.loops]
-        self.wanted_modes = {lp.name: lp.assembly_mode for lp in self.loops}  # (name -> mode)
         self.full_check = bool(robot.full_check_loops)  # loops whose rows do not imply closure
         # stacked point loops (two rows each)
         self.point = [k for k, lp in enumerate(self.loops) if lp.kind == "point" and lp.rank == 2]

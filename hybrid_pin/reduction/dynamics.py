@@ -54,7 +54,7 @@ from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.assembly.robust import check_guess
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.kernels.compiled import compiled_algebra
-from hybrid_pin.kernels.compiled_terms import project, reduced_acceleration
+from hybrid_pin.kernels.compiled_terms import project
 from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction.limits import check_actuated_limits, slack_limits
 from hybrid_pin.reduction.loads import PayloadModels, ResolvedLoads, use_loads
@@ -66,7 +66,6 @@ from hybrid_pin.reduction.terms import (
     Workspace,
     compute_projected_inverse_dynamics,
     compute_projected_terms,
-    not_positive_definite,
     solve_spd,
 )
 from hybrid_pin.reduction.tracker import Tracker
@@ -295,21 +294,24 @@ class ReducedDynamics:
                                                        f"tau_u = {tau_u.tolist()}")
 
     def _acceleration(self, s, ds, tau_u: np.ndarray) -> np.ndarray:
-        """ü at (s, ṡ) under τ_u, no external loads: R (and Ṙu̇) from the velocity map, then
-        M̄ ü = τ_u - Rᵀ rnea(s, ṡ, Ṙu̇) in one compiled call (crba and rnea from Pinocchio);
-        compute_terms and solve_acceleration where the compiled algebra does not serve."""
+        """ü at (s, ṡ) under τ_u without loads: the velocity map, :meth:`_project_stage` and a
+        Cholesky solve (compute_terms where the compiled algebra does not serve)."""
         if not compiled_algebra():
             return self.solve_acceleration(self.compute_terms(s, ds), tau_u)
-        s = self._check_u("s", s, self.nq)
-        ds = self._check_u("ds", ds, self.nq)
+        s, ds = self._check_u("s", s, self.nq), self._check_u("ds", ds, self.nq)
         compute_velocity_map(self.robot, self.ws, s, ds=ds)
-        model, data, ws = self.model, self.data, self.ws
-        mu = pin.crba(model, data, s)
-        h = pin.rnea(model, data, s, ds, ws.rdot_du)
-        ddu = np.empty(self.n)
-        if not reduced_acceleration(mu, ws.R, h, tau_u, ddu):
-            raise not_positive_definite(self.compute_terms(s, ds).M_bar)
-        return ddu
+        m_bar, bias = self._project_stage(s, ds)
+        return solve_spd(m_bar, tau_u - bias)
+
+    def _project_stage(self, s: np.ndarray, ds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(M̄, C̄u̇ + Ḡ) at (s, ṡ), R and Ṙu̇ of s in the workspace (M into ``ws.M``): crba, one
+        rnea (M Ṙu̇ + C ṡ + g: no gravity pass), the compiled projection."""
+        ws, n = self.ws, self.n
+        mu = pin.crba(self.model, self.data, s)
+        h = pin.rnea(self.model, self.data, s, ds, ws.rdot_du)
+        m_bar, cg = np.empty((n, n)), np.empty((2, n))
+        project(mu, ws.R, h, ws.zero_q, ws.M, m_bar, cg)
+        return m_bar, cg[0]
 
     def forward_dynamics_trajectory(self, S, dS, TAU, *, loads=None, payload=None
                                     ) -> np.ndarray:
@@ -350,9 +352,9 @@ class ReducedDynamics:
                    ) -> tuple[np.ndarray, MinimalTerms | StageTerms, np.ndarray]:
         """(s, terms, ṡ) of one simulator stage or controller tick: ``stepper``'s warm step to
         u and the terms of Eq. (17) at (s, ṡ = R u̇), enough for :meth:`solve_acceleration`.
-        On the compiled path (step and lift in one call, then crba, one rnea and the compiled
-        projection) a :class:`StageTerms` of views of this object's workspace, valid until its
-        next call; else as :meth:`terms_at_velocity` (copies)."""
+        On the compiled path (step and lift in one call, then :meth:`_project_stage`) a
+        :class:`StageTerms` of workspace views, valid until the next call; else as
+        :meth:`terms_at_velocity` (copies)."""
         ws = self.ws
         s = stepper.step_compiled(u, du, None, ws.lw) if compiled_algebra() else None
         if s is None:
@@ -360,12 +362,8 @@ class ReducedDynamics:
             terms, ds = self.terms_at_velocity(s, du, stepper)
             return s, terms, ds
         np.copyto(ws.R, stepper.R)
-        mu = pin.crba(self.model, self.data, s)
-        h = pin.rnea(self.model, self.data, s, ws.ds, ws.rdot_du)  # M Ṙu̇ + C ṡ + g
-        n = self.n
-        m_bar, cg = np.empty((n, n)), np.empty((2, n))
-        project(mu, ws.R, h, ws.zero_q, ws.M, m_bar, cg)
-        return s, StageTerms(R=ws.R, M=ws.M, M_bar=m_bar, bias=cg[0],
+        m_bar, bias = self._project_stage(s, ws.ds)
+        return s, StageTerms(R=ws.R, M=ws.M, M_bar=m_bar, bias=bias,
                              sigma_min=stepper.sigma_min), ws.ds
 
     def solve_acceleration(self, terms: MinimalTerms | StageTerms, tau_u: np.ndarray) -> np.ndarray:
