@@ -228,7 +228,7 @@ class CompiledKernel:
 
     def drift(self, ds: np.ndarray) -> np.ndarray:
         """γ = J̇ ṡ at the state of the last :meth:`rows`, :meth:`quick` or step."""
-        cc.drift(self.ji, self.li, self.lf, ds, self.kw, self.gamma)
+        cm.closure_drift(self.ji, self.li, self.lf, ds, self.kw, self.gamma)
         return self.gamma
 
     def compile_calls(self) -> None:

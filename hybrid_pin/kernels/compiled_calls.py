@@ -1,8 +1,9 @@
 """The entry points of the compiled kernel: one call per per-state request.
 
 Calling compiled code from Python costs about 0.1 µs per argument, so each request is one call:
-:func:`rows` (f and J at a state), :func:`drift`, :func:`lift` (ṡ, γ, Ṙu̇, s̈ at the state of
-the last call), :func:`quick` (the quick Newton from a start) and :func:`step`, a whole warm
+:func:`rows` (f and J at a state), :func:`at_state` (f, J, σ_min, R, H and, with ṡ, J ṡ, γ
+and Ṙu̇ at a state given by the caller), :func:`lift` (ṡ, γ, Ṙu̇, s̈ at the state of the last
+call), :func:`quick` (the quick Newton from a start) and :func:`step`, a whole warm
 step of :class:`hybrid_pin.assembly.TrajectoryStepper` (its predictor, with the same formulas
 as ``TrajectoryStepper._predict``, the quick Newton with the branch monitor, R and H from one
 inverse, and with u̇ given the lift and the predictor's record of Ṙu̇, ``note_drift``). The
@@ -21,7 +22,7 @@ import numpy as np
 from hybrid_pin.kernels import compiled_math as cm
 from hybrid_pin.kernels.compiled_math import CLOSED, FAILED, UNDECIDED, jit
 
-__all__ = ["ST", "ST_PAR", "ST_COEF", "st_size", "rows", "drift", "lift", "quick", "step", "at_state",
+__all__ = ["ST", "ST_PAR", "ST_COEF", "st_size", "rows", "lift", "quick", "step", "at_state",
            "CLOSED", "FAILED", "UNDECIDED"]
 
 #: the stepper's flags and scalars in ``st`` (flags are 1.0 / 0.0)
@@ -45,14 +46,9 @@ def rows(ji, jf, li, lf, q, kw, f, jac):
 
 
 @jit
-def drift(ji, li, lf, ds, kw, gamma):
-    """γ = J̇ ṡ at the state of the last call."""
-    cm.closure_drift(ji, li, lf, ds, kw, gamma)
-
-
-@jit
-def _lift(ji, li, lf, kw, rmap, hmap, du, ddu, lw):
-    """lw rows: ṡ = R u̇, Ṙu̇ = -H γ, s̈ = R ü + Ṙu̇ (ddu not empty), γ (first nc entries)."""
+def lift(ji, li, lf, kw, rmap, hmap, du, ddu, lw):
+    """At the state of the last call, lw rows: ṡ = R u̇, Ṙu̇ = -H γ, s̈ = R ü + Ṙu̇ (ddu not
+    empty), γ (first nc entries)."""
     nq, n = rmap.shape[0], du.shape[0]
     nc = hmap.shape[1]
     for i in range(nq):
@@ -73,9 +69,19 @@ def _lift(ji, li, lf, kw, rmap, hmap, du, ddu, lw):
 
 
 @jit
-def lift(ji, li, lf, kw, rmap, hmap, du, ddu, lw):
-    """The lift at the state of the last call (see :func:`_lift`)."""
-    _lift(ji, li, lf, kw, rmap, hmap, du, ddu, lw)
+def _maps(amat, nc, rmap, hmap):
+    """A⁻¹ = [H, R] (A = [J; S_u], J the first nc rows) into hmap and rmap; False if A is
+    singular (nothing written)."""
+    nv = amat.shape[0]
+    inv = np.empty((nv, nv))
+    if not cm.invert(amat, inv):
+        return False
+    for i in range(nv):
+        for k in range(nc):
+            hmap[i, k] = inv[i, k]
+        for k in range(nv - nc):
+            rmap[i, k] = inv[i, nc + k]
+    return True
 
 
 @jit
@@ -125,22 +131,15 @@ def step(ji, jf, li, lf, ix, sg, kw, st, prev, prev_u, u, pred, hmap, amat, f, s
                                     amat[:nc], sg[1])
     if status != CLOSED:
         return status
-    nv = amat.shape[0]
-    inv = np.empty((nv, nv))
-    if not cm.invert(amat, inv):
+    if not _maps(amat, nc, pred[:, :n], hmap):
         return FAILED
-    for i in range(nv):
-        for k in range(nc):
-            hmap[i, k] = inv[i, k]
-        for k in range(nv - nc):
-            pred[i, k] = inv[i, nc + k]
     st[8] = sigma
     st[3] = 1.0 if taylor else 0.0  # Ṙu̇ of the state left becomes "before" at the next record
     st[4] = h
     st[5], st[6] = h, st[3]
     st[0] = st[2] = 0.0
     if du.shape[0] == n:
-        _lift(ji, li, lf, kw, pred[:, :n], hmap, du, ddu, lw)
+        lift(ji, li, lf, kw, pred[:, :n], hmap, du, ddu, lw)
         if st[3] > 0.5:  # note_drift: the previous record becomes the state before
             for i in range(nq):
                 pred[i, n + 1] = pred[i, n]
@@ -163,15 +162,9 @@ def at_state(ji, jf, li, lf, monitor, sg, kw, s, ds, f, amat, rmap, hmap, lw):
     nc = f.shape[0]
     cm.closure_rows(ji, jf, li, lf, s, kw, f, amat[:nc], np.empty((3, 3)))
     sigma = cm.block_sigma(li, amat[:nc], sg[1]) if monitor else np.nan
-    nv = amat.shape[0]
-    inv = np.empty((nv, nv))
-    if not cm.invert(amat, inv):
+    if not _maps(amat, nc, rmap, hmap):
         return sigma, False
-    for i in range(nv):
-        for k in range(nc):
-            hmap[i, k] = inv[i, k]
-        for k in range(nv - nc):
-            rmap[i, k] = inv[i, nc + k]
+    nv = amat.shape[0]
     if ds.shape[0] == nv:
         for r in range(nc):
             acc = 0.0
