@@ -83,6 +83,11 @@ def model_with_point_mass(rob, mass: float):
 
 #: pin.ProximalSettings of the KKT references (accuracy, mu, iterations): mu = 0 makes
 #: constraintDynamics return NaN without an error on the redundant axial row of a point loop
+def rel(a, b: np.ndarray) -> float:
+    """Largest |a - b| relative to max(1, max |b|) (the per-state tests' comparison)."""
+    return float(np.max(np.abs(np.asarray(a) - b)) / max(1.0, float(np.max(np.abs(b)))))
+
+
 PROX = (1e-14, 1e-12, 50)
 
 

@@ -17,7 +17,7 @@ import contextlib
 import numpy as np
 import pinocchio as pin
 import pytest
-from _arms import arm, forging, random_u, run_without
+from _arms import arm, forging, random_u, rel, run_without
 
 from hybrid_pin import build_robot, examples, spec_from_dict
 from hybrid_pin.kernels import stacked_kernel
@@ -34,10 +34,6 @@ POINT_ARMS = ("forging", "A", "B", "C", "D", "A_cylinder", "mixed")
 
 def robot_of(name: str):
     return forging() if name == "forging" else arm(name)
-
-
-def rel(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.max(np.abs(np.asarray(a) - b)) / max(1.0, float(np.max(np.abs(b)))))
 
 
 def pinocchio_robot(robot, monkeypatch):

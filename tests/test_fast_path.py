@@ -20,7 +20,7 @@ import functools
 import numpy as np
 import pinocchio as pin
 import pytest
-from _arms import arm, forging, kkt_dynamics, random_u
+from _arms import arm, forging, kkt_dynamics, random_u, rel
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from test_realtime import mirror_state
@@ -69,10 +69,6 @@ def robot_of(name: str):
 @functools.cache
 def dynamics_of(name: str) -> ReducedDynamics:
     return ReducedDynamics(robot_of(name))
-
-
-def rel(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.max(np.abs(a - b)) / max(1.0, float(np.max(np.abs(b)))))
 
 
 def start_u(name: str, robot, rng: np.random.Generator) -> np.ndarray:

@@ -12,7 +12,7 @@ import functools
 
 import numpy as np
 import pytest
-from _arms import kkt_dynamics
+from _arms import kkt_dynamics, rel
 
 from hybrid_pin.assembly import solve_assembly
 from hybrid_pin.exceptions import AssemblyModeError, LoopClosureError
@@ -32,10 +32,6 @@ N_TICKS = 200
 def forging():
     robot = load_forging()
     return robot, ReducedDynamics(robot)
-
-
-def rel(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.max(np.abs(a - b)) / max(1.0, float(np.max(np.abs(b)))))
 
 
 def test_warm_inverse_dynamics_matches_robust_path_along_fig10() -> None:

@@ -181,7 +181,7 @@ class TrajectoryStepper:
         kern = self.kern
         ck = kern.compiled
         if ck is None or not ck.quick_ok or kern.det_sign is None or not self._ready \
-                or self.prev_u is None or not self.robot.loops:
+                or self.prev_u is None:  # (no compiled kernel without loops)
             return None
         ck.sync_signs()
         s = np.empty(self.robot.nq)
