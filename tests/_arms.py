@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import subprocess
 import sys
@@ -13,6 +14,7 @@ import pinocchio as pin
 
 import hybrid_pin
 from hybrid_pin import examples
+from hybrid_pin.kernels.compiled import ENV_SWITCH, reread_switch
 
 ROOT = Path(__file__).resolve().parent.parent
 FORGING_YAML = ROOT / "robots" / "forging" / "forging.yaml"
@@ -83,6 +85,19 @@ def model_with_point_mass(rob, mass: float):
 
 #: pin.ProximalSettings of the KKT references (accuracy, mu, iterations): mu = 0 makes
 #: constraintDynamics return NaN without an error on the redundant axial row of a point loop
+@contextlib.contextmanager
+def compiled_switched_off(monkeypatch):
+    """A block with HYBRID_PIN_COMPILED=0 (kernels built in it, and the compiled algebra while
+    it lasts, are off: Pinocchio and numpy only); the switch is read again on both ends."""
+    monkeypatch.setenv(ENV_SWITCH, "0")
+    try:
+        assert not reread_switch()
+        yield
+    finally:
+        monkeypatch.delenv(ENV_SWITCH)
+        reread_switch()
+
+
 def rel(a, b: np.ndarray) -> float:
     """Largest |a - b| relative to max(1, max |b|) (the per-state tests' comparison)."""
     return float(np.max(np.abs(np.asarray(a) - b)) / max(1.0, float(np.max(np.abs(b)))))

@@ -1,7 +1,7 @@
 """Session-wide fixtures: the forging robot and the example arms, each built once.
 
 Fixture names are shared by every test module: ``forging_robot``, ``example_specs``,
-``example_robots``, ``cylinder_arm_yaml`` and ``cylinder_arm``. Spec dicts handed out by
+``example_robots``, ``cylinder_arm_yaml``, ``cylinder_arm`` and ``compiled_off``. Spec dicts handed out by
 ``example_specs`` are the session's copies: tests that mutate a spec must ``copy.deepcopy``
 it first.
 """
@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from _arms import compiled_switched_off
 
 import hybrid_pin
 from hybrid_pin import examples
@@ -75,3 +76,10 @@ def cylinder_arm_yaml(tmp_path_factory) -> Path:
 def cylinder_arm(cylinder_arm_yaml) -> hybrid_pin.HybridRobot:
     """The robot of :func:`cylinder_arm_yaml`, loaded from the file."""
     return hybrid_pin.load(cylinder_arm_yaml)
+
+
+@pytest.fixture
+def compiled_off(monkeypatch):
+    """The test runs with HYBRID_PIN_COMPILED=0 (see ``_arms.compiled_switched_off``)."""
+    with compiled_switched_off(monkeypatch):
+        yield

@@ -12,16 +12,14 @@ loops to round-off and then solve the same equations, with different round-off).
 
 from __future__ import annotations
 
-import contextlib
-
 import numpy as np
 import pinocchio as pin
 import pytest
-from _arms import arm, forging, random_u, rel, run_without
+from _arms import arm, compiled_switched_off, forging, random_u, rel, run_without
 
 from hybrid_pin import build_robot, examples, spec_from_dict
 from hybrid_pin.kernels import stacked_kernel
-from hybrid_pin.kernels.compiled import ENV_SWITCH, compiled_algebra, compiled_available
+from hybrid_pin.kernels.compiled import compiled_algebra, compiled_available
 from hybrid_pin.paper import paper_input
 from hybrid_pin.reduction import ReducedDynamics
 
@@ -38,22 +36,10 @@ def robot_of(name: str):
 
 def pinocchio_robot(robot, monkeypatch):
     """A copy of ``robot`` whose kernels are built with the compiled kernel switched off."""
-    with switched_off(monkeypatch):
+    with compiled_switched_off(monkeypatch):
         other = robot.copy()
         assert stacked_kernel(other).compiled is None
     return other
-
-
-@contextlib.contextmanager
-def switched_off(monkeypatch):
-    """A block in which the compiled kernel and the compiled algebra are off (the reference
-    side runs on Pinocchio and numpy only)."""
-    monkeypatch.setenv(ENV_SWITCH, "0")
-    try:
-        assert not compiled_algebra()
-        yield
-    finally:
-        monkeypatch.delenv(ENV_SWITCH)
 
 
 def classical_drift(robot, s: np.ndarray, ds: np.ndarray) -> np.ndarray:
@@ -106,10 +92,9 @@ def test_declines_what_it_does_not_serve(monkeypatch):
     """6d loops, the spatial Bennett weld, the switch, and a model it reads wrongly."""
     assert stacked_kernel(arm("A", "6d")).compiled is None
     assert stacked_kernel(build_robot(spec_from_dict(examples.bennett_arm()))).compiled is None
-    monkeypatch.setenv(ENV_SWITCH, "0")
-    assert not compiled_available()
-    assert stacked_kernel(forging().copy()).compiled is None
-    monkeypatch.delenv(ENV_SWITCH)
+    with compiled_switched_off(monkeypatch):
+        assert not compiled_available()
+        assert stacked_kernel(forging().copy()).compiled is None
     ck = stacked_kernel(forging().copy()).compiled
     assert ck is not None and ck.self_check()
     ck.jf[3, 0:3] = -ck.jf[3, 0:3]  # one joint axis reversed: its self-check must fail
@@ -135,7 +120,7 @@ def test_dynamics_equal_the_pinocchio_path(name, monkeypatch):
     for k in range(U.shape[0]):
         a = fast.inverse_dynamics(U[k], dU[k], ddU[k])
         ta, fa = fast.compute_terms(a.s, a.ds), fast.forward_dynamics(a.s, a.ds, a.tau_u)
-        with switched_off(monkeypatch):
+        with compiled_switched_off(monkeypatch):
             b = slow.inverse_dynamics(U[k], dU[k], ddU[k])
             tb, fb = slow.compute_terms(a.s, a.ds), slow.forward_dynamics(a.s, a.ds, a.tau_u)
         for x, y in ((a.tau_u, b.tau_u), (a.s, b.s), (a.ds, b.ds), (a.dds, b.dds), (fa, fb)):
@@ -154,7 +139,7 @@ def test_simulation_equals_the_pinocchio_path(monkeypatch):
     robot = forging()
     other = pinocchio_robot(robot, monkeypatch)
     U, dU, ddU = paper_input(np.array([0.0]))
-    with switched_off(monkeypatch):
+    with compiled_switched_off(monkeypatch):
         tau = ReducedDynamics(other).inverse_dynamics(U[0], dU[0], ddU[0]).tau_u
         b = ReducedDynamics(other).simulate(U[0], dU[0], tau, 0.3, 1e-3)
     a = ReducedDynamics(robot.copy()).simulate(U[0], dU[0], tau, 0.3, 1e-3)
@@ -169,12 +154,12 @@ def test_tracker_equals_the_pinocchio_path(monkeypatch):
     other = pinocchio_robot(robot, monkeypatch)
     U, dU, ddU = paper_input(np.arange(30) * 1e-3)
     fast = ReducedDynamics(robot.copy()).tracker(U[0])
-    with switched_off(monkeypatch):
+    with compiled_switched_off(monkeypatch):
         slow = ReducedDynamics(other).tracker(U[0])
     for k in range(U.shape[0]):
         a = fast.inverse_dynamics(U[k], dU[k], ddU[k])
         fa = fast.forward_dynamics(U[k], dU[k], a.tau_u)
-        with switched_off(monkeypatch):
+        with compiled_switched_off(monkeypatch):
             b = slow.inverse_dynamics(U[k], dU[k], ddU[k])
             fb = slow.forward_dynamics(U[k], dU[k], a.tau_u)
         assert rel(a.tau_u, b.tau_u) < DYN_TOL

@@ -20,12 +20,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
+from _arms import compiled_switched_off
 
 import hybrid_pin
 from hybrid_pin import examples
 from hybrid_pin.closures import compute_jacobian, compute_R
 from hybrid_pin.kernels import stacked_kernel
-from hybrid_pin.kernels.compiled import ENV_SWITCH
 from hybrid_pin.paper import DYNAMICS_HEADER, paper_input, run_dynamics
 from hybrid_pin.reduction import (
     ReducedDynamics,
@@ -196,7 +196,7 @@ CD_CASES = [(n, "point") for n in ALL_NAMES] + [("A", "6d"), ("B", "6d"), ("forg
 @pytest.mark.parametrize("kernel", ["default", "pinocchio"])
 @pytest.mark.parametrize(("name", "kind"), CD_CASES)
 def test_acceleration_and_multipliers_match_constraint_dynamics(name: str, kind: str, kernel: str,
-                                                                monkeypatch) -> None:
+                                                                request) -> None:
     """R ü + Ṙ u̇ and λ equal Pinocchio's constrained forward dynamics under τ = [τ_u; 0].
 
     Pinocchio's ``lambda_c`` for a RigidConstraintModel (joint1 = predecessor, joint2 =
@@ -208,7 +208,7 @@ def test_acceleration_and_multipliers_match_constraint_dynamics(name: str, kind:
     """
     rob, rd = robot(name, kind), reduced(name, kind)
     if kernel == "pinocchio":  # the compiled kernel and projections off for this whole test
-        monkeypatch.setenv(ENV_SWITCH, "0")
+        request.getfixturevalue("compiled_off")
         rob = rob.copy()
         rd = ReducedDynamics(rob)
     worst_a, worst_l, worst_fwd = 0.0, 0.0, 0.0
@@ -345,10 +345,9 @@ def test_rdot_du_matches_central_difference(name: str, kernel: str, monkeypatch)
     compiled one where it serves) and on the Pinocchio kernel (the compiled one switched off)."""
     rob, rd = robot(name), reduced(name)
     if kernel == "pinocchio":
-        monkeypatch.setenv(ENV_SWITCH, "0")
-        rob = rob.copy()
-        assert stacked_kernel(rob).compiled is None  # (built now, while switched off)
-        monkeypatch.delenv(ENV_SWITCH)
+        with compiled_switched_off(monkeypatch):
+            rob = rob.copy()
+            assert stacked_kernel(rob).compiled is None  # (built now, while switched off)
         rd = ReducedDynamics(rob)
     worst = 0.0
     for u, du, _, s in random_states(name, seed=2):

@@ -14,7 +14,8 @@ loop a point closure (planar rows, or all three) and none needs the full gap che
 quick Newton also needs the det-sign monitor (2x2 blocks, each loop's own z its two pivots).
 At construction the kernel checks itself against Pinocchio at a few random configurations
 (placements, f, J, γ to 1e-9 relative): if any differs, it is not used (a model it reads
-wrongly is never served). Set ``HYBRID_PIN_COMPILED=0`` to switch it off (the Pinocchio
+wrongly is never served). Set ``HYBRID_PIN_COMPILED=0`` (read once per process,
+:func:`reread_switch`) to switch it off (the Pinocchio
 kernel then serves every call). Without numba (``pip install hybrid_pin[fast]``) it is off.
 
 Not thread-safe (its work arrays belong to the robot's workspace, like the stacked kernel's).
@@ -36,7 +37,8 @@ from hybrid_pin.kernels import compiled_calls as cc
 from hybrid_pin.kernels import compiled_math as cm
 from hybrid_pin.kernels import compiled_terms as ct
 
-__all__ = ["CompiledKernel", "compiled_available", "compiled_algebra", "ENV_SWITCH", "SELF_CHECK_TOL"]
+__all__ = ["CompiledKernel", "compiled_available", "compiled_algebra", "reread_switch", "ENV_SWITCH",
+           "SELF_CHECK_TOL"]
 
 log = logging.getLogger(__name__)
 
@@ -48,9 +50,22 @@ _REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevolute
 _PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
 
 
+_SWITCH: list[bool] = []  # [numba installed and the switch on], read once (reread_switch)
+
+
 def compiled_available() -> bool:
-    """numba is installed and the compiled kernel is not switched off (``HYBRID_PIN_COMPILED``)."""
-    return cm.NUMBA is not None and os.environ.get(ENV_SWITCH, "1") != "0"
+    """numba is installed and the compiled code is not switched off (``HYBRID_PIN_COMPILED``,
+    read once per process: the per-state calls ask this on every call)."""
+    if not _SWITCH:
+        _SWITCH.append(cm.NUMBA is not None and os.environ.get(ENV_SWITCH, "1") != "0")
+    return _SWITCH[0]
+
+
+def reread_switch() -> bool:
+    """Read ``HYBRID_PIN_COMPILED`` again (for a program or a test that changes it at run time;
+    kernels already built keep what they were built with); returns :func:`compiled_available`."""
+    _SWITCH.clear()
+    return compiled_available()
 
 
 _ALGEBRA: list[bool] = []  # [whether the compiled projections compiled and ran], once
