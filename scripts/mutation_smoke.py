@@ -133,6 +133,19 @@ MUTATIONS = (
              "                if False:",
              ("tests/test_fast_path.py",),
              "the compiled quick Newton accepts a state closed in the mirror branch"),
+    Mutation("compiled-rnea-gyroscopic", "hybrid_pin/kernels/compiled_rnea.py",
+             "ia0 + y0 + g0 + h0", "ia0 + y0 + h0",
+             ("tests/test_compiled_rnea.py",),
+             "the compiled rnea drops one component of ω × L (its self-check then turns it "
+             "off, so only the direct comparison with pin.rnea can tell)"),
+    Mutation("compiled-rnea-armature", "hybrid_pin/kernels/compiled_rnea.py",
+             "tau[qi] = t + bi[j, 13] * a[qi]", "tau[qi] = t",
+             ("tests/test_compiled_rnea.py",),
+             "the compiled rnea forgets the joints' armature"),
+    Mutation("fused-limits-off", "hybrid_pin/kernels/compiled_rnea.py",
+             "if lim.shape[1] == n and not lim[0, i] <= u[i] <= lim[1, i]:", "if False:",
+             ("tests/test_compiled_rnea.py",),
+             "the fused inverse dynamics serves a u outside the actuated joints' limits"),
 )
 
 

@@ -38,7 +38,7 @@ PER_STATE_CALLS = {"constraint_dynamics", "rnea", "inverse_dynamics_warm",
                    "inverse_dynamics_tracker", "assemble_warm", "compute_terms",
                    "forward_dynamics", "simulate_step"}
 PER_STATE_STAT_KEYS = {"median", "p99", "calls", "ratio_to_constraint_dynamics",
-                       "p99_ratio_to_constraint_dynamics"}
+                       "p99_ratio_to_constraint_dynamics", "p99_over_median", "passes"}
 #: states of the per-state section in the tests (Fig. 10 at 1 kHz: 0.06 s; simulate 59 steps)
 N_PER_STATE = 60
 

@@ -19,6 +19,8 @@ per-state path every scatter into the z rows.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from hybrid_pin._validate import vector_text
@@ -29,6 +31,7 @@ from hybrid_pin.exceptions import AssemblyModeError, HybridPinError
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.compiled_calls import CLOSED, ST, ST_COEF, ST_PAR, st_size
 from hybrid_pin.kernels.compiled_calls import step as compiled_step
+from hybrid_pin.kernels.compiled_rnea import NONFINITE, step_inverse
 from hybrid_pin.model import HybridModel
 from hybrid_pin.tolerances import (
     ASSEMBLY_TOL,
@@ -178,19 +181,54 @@ class TrajectoryStepper:
         predictor, quick Newton, branch monitor, R and H), with ``du`` and ``lw`` also the lift
         (rows of lw: ṡ, Ṙu̇, s̈ with ``ddu``, γ) and the record of :meth:`note_drift`; None,
         with nothing changed, where it does not decide (the caller then takes :meth:`step`)."""
+        ck = self._compiled_ready()
+        if ck is None:
+            return None
+        s = np.empty(self.robot.nq)
+        empty = self._empty
+        status = compiled_step(ck.ji, ck.jf, ck.li, ck.lf, ck.ix, ck.sg, ck.kw, self._st,
+                               self.prev, self.prev_u, u, self._pred, self._h_own,
+                               self.kern.amat, self.kern.f, s,
+                               empty if du is None or lw is None else du,
+                               empty if ddu is None else ddu, lw if lw is not None else self._lw0)
+        return self._compiled_done(status == CLOSED, s, u)
+
+    def inverse_compiled(self, u: np.ndarray, du: np.ndarray, ddu: np.ndarray, lw: np.ndarray,
+                         tau_u: np.ndarray, lim: np.ndarray) -> np.ndarray | None:
+        """:meth:`step_compiled` with the lift and τ_u = Rᵀ rnea(s, ṡ, s̈) into tau_u, in one
+        compiled call (:func:`hybrid_pin.kernels.compiled_rnea.step_inverse`), where the
+        compiled rnea serves. It first checks that u, u̇, ü are finite and (lim (2, n): lower,
+        upper; (2, 0): none) u within the limits. None where it does not decide: inputs it
+        refuses (nothing changed: the caller's checks then name them), a step that does not
+        close (nothing changed), or a τ_u that is not finite (the step is taken: the caller's
+        own evaluation then finds it)."""
+        ck = self._compiled_ready()
+        if ck is None or ck.bi is None:
+            return None
+        s = np.empty(self.robot.nq)
+        status = step_inverse(ck.ji, ck.jf, ck.li, ck.lf, ck.ix, ck.sg, ck.kw, self._st,
+                              self.prev, self.prev_u, u, self._pred, self._h_own,
+                              self.kern.amat, self.kern.f, s, du, ddu, lw, ck.bi, ck.tau,
+                              tau_u, lim)
+        taken = self._compiled_done(status == CLOSED or status == NONFINITE, s, u)
+        return taken if status == CLOSED else None
+
+    def _compiled_ready(self) -> Any:
+        """The compiled kernel, when it can take the warm step now (else None)."""
         kern = self.kern
         ck = kern.compiled
         if ck is None or not ck.quick_ok or kern.det_sign is None or not self._ready \
                 or self.prev_u is None:  # (no compiled kernel without loops)
             return None
         ck.sync_signs()
-        s = np.empty(self.robot.nq)
-        empty = self._empty
-        status = compiled_step(ck.ji, ck.jf, ck.li, ck.lf, ck.ix, ck.sg, ck.kw, self._st,
-                               self.prev, self.prev_u, u, self._pred, self._h_own, kern.amat,
-                               kern.f, s, empty if du is None or lw is None else du,
-                               empty if ddu is None else ddu, lw if lw is not None else self._lw0)
-        if status != CLOSED:
+        return ck
+
+    def _compiled_done(self, closed: bool, s: np.ndarray, u: np.ndarray) -> np.ndarray | None:
+        """The bookkeeping after a compiled step: s, the new state, where it closed."""
+        kern = self.kern
+        ck = kern.compiled
+        assert ck is not None  # (a compiled step was taken)
+        if not closed:
             ck.last_s = None
             return None
         kern.last_sigma = self.sigma_min = float(self._st[ST["sigma"]])

@@ -33,7 +33,12 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from hybrid_pin.benchmarks.settings import PROX_ACCURACY, PROX_MAX_ITER, PROX_MU, TOL_SAME
+from hybrid_pin.benchmarks.settings import (
+    PROX_ACCURACY,
+    PROX_MAX_ITER,
+    PROX_MU,
+    TOL_SAME,
+)
 from hybrid_pin.benchmarks.timing import rel_diff
 from hybrid_pin.paper import paper_input
 from hybrid_pin.reduction import ReducedDynamics
@@ -63,7 +68,7 @@ PER_STATE_TARGETS = (("inverse_dynamics_warm", "median", 1.0),
 
 
 def _stats(us: np.ndarray) -> dict[str, float]:
-    p1, med, p99 = np.percentile(us, [1, 50, 99])
+    p1, med, p99 = np.percentile(us, [1, 50, 99])  # (us: μs per call)
     return {"median": float(med), "p99": float(p99), "p1": float(p1), "min": float(us.min()),
             "max": float(us.max()), "mean": float(us.mean()), "calls": int(us.size)}
 
@@ -107,18 +112,9 @@ def _time_simulate(rd: ReducedDynamics, U: np.ndarray, dU: np.ndarray, tau: np.n
     return np.concatenate(steps_us), worst_res
 
 
-def bench_per_state(robot_name: str, robot: HybridRobot, n_calls: int) -> dict[str, Any]:
-    """Section 6: per-call μs (median, p99) of the per-state calls, ratios to constraintDynamics.
-
-    Args:
-        robot_name, robot: the robot (the forging robot: the issue's targets; the Fig. 10
-            input drives its two actuated joints).
-        n_calls: states visited (Fig. 10 at 1 kHz from t = 0), one call of each method each.
-    """
-    t = np.arange(n_calls) * TICK
-    U, dU, ddU = (np.ascontiguousarray(a) for a in paper_input(t))
-    ref = _reference(robot, U, dU, ddU)
-    S, dS, ddS, TAU = ref["S"], ref["dS"], ref["ddS"], ref["tau"]
+def _calls(robot: HybridRobot, U, dU, ddU, S, dS, ddS, TAU
+           ) -> tuple[dict[str, Callable[[int], Any]], Callable[[], dict[str, int]]]:
+    """The timed calls on fresh objects (their own warm starts), and their fallback counts."""
     model = robot.model
     u_idx = robot.u_idx
     cdata = model.createData()
@@ -127,10 +123,8 @@ def bench_per_state(robot_name: str, robot: HybridRobot, n_calls: int) -> dict[s
     pin.initConstraintDynamics(model, cdata, cms, cds)
     prox = pin.ProximalSettings(PROX_ACCURACY, PROX_MU, PROX_MAX_ITER)
     rd_id, rd_terms = ReducedDynamics(robot), ReducedDynamics(robot)
-    rd_tr = ReducedDynamics(robot)
-    tracker = rd_tr.tracker(U[0])
+    tracker = ReducedDynamics(robot).tracker(U[0])
     tau_full = np.zeros(robot.nq)
-    out: dict[str, list[Any]] = {name: [] for name in PER_STATE_CALLS[:-1]}
     s_prev = [S[0].copy()]
 
     def cd(k: int) -> np.ndarray:
@@ -152,11 +146,19 @@ def bench_per_state(robot_name: str, robot: HybridRobot, n_calls: int) -> dict[s
         "compute_terms": lambda k: rd_terms.compute_terms(S[k], dS[k]),
         "forward_dynamics": lambda k: rd_terms.forward_dynamics(S[k], dS[k], TAU[k]),
     }
+    return calls, lambda: {"inverse_dynamics_warm": rd_id.stepper.fallbacks,
+                           "inverse_dynamics_tracker": tracker.fallbacks}
+
+
+def _interleaved_pass(calls: dict[str, Callable[[int], Any]], n_calls: int, keep: bool
+                      ) -> tuple[dict[str, np.ndarray], dict[str, list[Any]]]:
+    """One walk along the motion, every call timed at every state (order rotating by state,
+    garbage collector off): (μs per call by name, results by name when ``keep``)."""
     names = list(calls)
     for name in names:  # untimed warm-up at the first state
         calls[name](0)
     times = {name: np.empty(n_calls) for name in names}
-    log.info(f"[bench] per-state: {n_calls} states at 1 kHz, {len(names)} calls each ...")
+    out: dict[str, list[Any]] = {name: [] for name in names}
     perf = time.perf_counter
     gc_was = gc.isenabled()
     gc.disable()
@@ -168,14 +170,60 @@ def bench_per_state(robot_name: str, robot: HybridRobot, n_calls: int) -> dict[s
                 t0 = perf()
                 res = fn(k)
                 times[name][k] = perf() - t0
-                out[name].append(res.copy() if isinstance(res, np.ndarray) else res)
+                if keep:
+                    out[name].append(res.copy() if isinstance(res, np.ndarray) else res)
     finally:
         if gc_was:
             gc.enable()
-    log.info(f"[bench] per-state: simulate, dt {TICK * 1e3:g} ms, {n_calls - 1} steps ...")
-    sim_us, sim_res = _time_simulate(ReducedDynamics(robot), U, dU, TAU)
-    stats = {name: _stats(times[name] * 1e6) for name in names}
-    stats["simulate_step"] = _stats(sim_us)
+    return {name: t * 1e6 for name, t in times.items()}, out
+
+
+def _over_passes(per_pass: list[np.ndarray]) -> dict[str, Any]:
+    """The statistics of every pass, and their median over the passes (a noisy machine's slow
+    spell then moves one pass, not the figure); ``p99_over_median`` is the median of the
+    passes' own p99/median."""
+    stats = [_stats(us) for us in per_pass]
+    out: dict[str, Any] = {key: float(np.median([st[key] for st in stats]))
+                           for key in ("median", "p99", "p1", "min", "mean")}
+    out["max"] = float(max(st["max"] for st in stats))
+    out["calls"] = int(sum(st["calls"] for st in stats))
+    out["p99_over_median"] = float(np.median([st["p99"] / st["median"] for st in stats]))
+    out["passes"] = [{"median": st["median"], "p99": st["p99"]} for st in stats]
+    return out
+
+
+def bench_per_state(robot_name: str, robot: HybridRobot, n_calls: int,
+                    passes: int = 1) -> dict[str, Any]:
+    """Section 6: per-call μs (median, p99) of the per-state calls, ratios to constraintDynamics.
+
+    Args:
+        robot_name, robot: the robot (the forging robot: the issue's targets; the Fig. 10
+            input drives its two actuated joints).
+        n_calls: states visited (Fig. 10 at 1 kHz from t = 0), one call of each method each.
+        passes: walks along the motion, each on fresh objects; every figure is the median over
+            the passes of that pass's statistic (each pass's own in ``passes``).
+    """
+    t = np.arange(n_calls) * TICK
+    U, dU, ddU = (np.ascontiguousarray(a) for a in paper_input(t))
+    ref = _reference(robot, U, dU, ddU)
+    S, dS, ddS, TAU = ref["S"], ref["dS"], ref["ddS"], ref["tau"]
+    per_pass: dict[str, list[np.ndarray]] = {name: [] for name in PER_STATE_CALLS}
+    out: dict[str, list[Any]] = {}
+    fallbacks: dict[str, int] = {}
+    sim_res = 0.0
+    for p in range(max(1, passes)):
+        calls, count = _calls(robot, U, dU, ddU, S, dS, ddS, TAU)
+        log.info(f"[bench] per-state pass {p + 1}/{passes}: {n_calls} states at 1 kHz, "
+                 f"{len(calls)} calls each, then simulate ...")
+        times, kept = _interleaved_pass(calls, n_calls, keep=p == 0)
+        if p == 0:
+            out, fallbacks = kept, count()
+        for name, us in times.items():
+            per_pass[name].append(us)
+        sim_us, res = _time_simulate(ReducedDynamics(robot), U, dU, TAU)
+        per_pass["simulate_step"].append(sim_us)
+        sim_res = max(sim_res, res)
+    stats = {name: _over_passes(v) for name, v in per_pass.items()}
     cd_med = stats["constraint_dynamics"]["median"]
     for entry in stats.values():
         entry["ratio_to_constraint_dynamics"] = entry["median"] / cd_med
@@ -197,13 +245,12 @@ def bench_per_state(robot_name: str, robot: HybridRobot, n_calls: int) -> dict[s
         "assemble_warm_vs_reference_s": rel_diff(np.array(out["assemble_warm"]), S),
     }
     return {"robot": robot_name,
-            "n_calls": n_calls, "tick_s": TICK, "t_range_s": [0.0, float(t[-1])],
+            "n_calls": n_calls, "passes": max(1, passes), "tick_s": TICK,
+            "t_range_s": [0.0, float(t[-1])],
             "motion": "Fig. 10 input at 1 kHz, paper_input",
             "prox_settings": [PROX_ACCURACY, PROX_MU, PROX_MAX_ITER],
             "simulate_chunk_steps": SIM_CHUNK, "simulate_max_residual": sim_res,
-            "calls": stats, "max_rel_diff": diffs,
-            "fallbacks": {"inverse_dynamics_warm": rd_id.stepper.fallbacks,
-                          "inverse_dynamics_tracker": tracker.fallbacks},
+            "calls": stats, "max_rel_diff": diffs, "fallbacks": fallbacks,
             "same": bool(max(diffs.values()) < TOL_SAME), "tol": TOL_SAME}
 
 
@@ -213,11 +260,13 @@ def evaluate_per_state_targets(per_state: dict[str, Any]) -> list[dict[str, Any]
     out = []
     for name, stat, bound in PER_STATE_TARGETS:
         if stat == "p99_over_median":
-            measured = calls[name]["p99"] / calls[name]["median"]
+            measured = calls[name]["p99_over_median"]
             text = f"{name} p99 <= {bound:g}x its median"
             cd = calls["constraint_dynamics"]
             # the machine's own tail in this run, for reading the figure (not part of the target)
-            unit = f"x its median (constraintDynamics' own: {cd['p99'] / cd['median']:.3g}x)"
+            each = ", ".join(f"{e['p99'] / e['median']:.2f}" for e in calls[name]["passes"])
+            unit = (f"x its median (median of the passes {each}; constraintDynamics' own: "
+                    f"{cd['p99_over_median']:.3g}x)")
         else:
             measured = calls[name]["ratio_to_constraint_dynamics"]
             text = f"{name} median <= {bound:g}x constraintDynamics"

@@ -18,12 +18,15 @@ def _per_state_lines(ps: dict[str, Any] | None) -> list[str]:
     if not ps:
         return []
     out = ["", f"6. per-state calls, {ps['robot']}, {ps['n_calls']} states ({ps['motion']}), "
-               "one call each, same pass [us/call]",
-           f"   {'call':<26}{'median':>9} {'p99':>9} {'x cD med':>9} {'p99 x cD':>9}"]
+               f"one call each, same pass; median over {ps['passes']} passes [us/call]",
+           f"   {'call':<26}{'median':>9} {'p99':>9} {'x cD med':>9} {'p99 x cD':>9} "
+           f"{'p99/med':>8}  p99/med of each pass"]
     for name, e in ps["calls"].items():
+        each = " ".join(f"{x['p99'] / x['median']:.2f}" for x in e["passes"])
         out.append(f"   {name:<26}{e['median']:9.1f} {e['p99']:9.1f} "
                    f"{e['ratio_to_constraint_dynamics']:9.2f} "
-                   f"{e['p99_ratio_to_constraint_dynamics']:9.2f}")
+                   f"{e['p99_ratio_to_constraint_dynamics']:9.2f} "
+                   f"{e['p99_over_median']:8.2f}  {each}")
     worst = max(ps["max_rel_diff"].items(), key=lambda kv: kv[1])
     out.append(f"   largest rel diff: {worst[1]:.2e} ({worst[0]}); fallbacks to the robust "
                f"solver {ps['fallbacks']}; simulate residual {ps['simulate_max_residual']:.1e}")

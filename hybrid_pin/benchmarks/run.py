@@ -32,11 +32,13 @@ from hybrid_pin.benchmarks.settings import (
     DEFAULT_JSON,
     FULL_M,
     FULL_PER_STATE_CALLS,
+    FULL_PER_STATE_PASSES,
     FULL_REPEATS,
     FULL_SAMPLES,
     PROFILE_SAMPLES,
     QUICK_M,
     QUICK_PER_STATE_CALLS,
+    QUICK_PER_STATE_PASSES,
     QUICK_REPEATS,
     QUICK_SAMPLES,
     WARMUP_SAMPLES,
@@ -95,7 +97,8 @@ def run_benchmark(samples: int, repeats: int, ms: tuple[int, ...], robot_name: s
         per_state_calls = QUICK_PER_STATE_CALLS if quick else FULL_PER_STATE_CALLS
     per_state = None
     if robot_name == "forging" and per_state_calls > 0:
-        per_state = bench_per_state(robot_name, robot, max(2, per_state_calls))
+        per_state = bench_per_state(robot_name, robot, max(2, per_state_calls),
+                                    QUICK_PER_STATE_PASSES if quick else FULL_PER_STATE_PASSES)
         per_state["targets"] = evaluate_per_state_targets(per_state)
         per_state["all_targets_pass"] = bool(all(t["pass"] for t in per_state["targets"]))
     result: dict[str, Any] = {

@@ -21,6 +21,10 @@ FULL_M, QUICK_M = (1, 2, 4, 8, 16, 32), (1, 2, 4, 8)
 #: states (calls of each per-state method) of section 6 in a full and a quick run: Fig. 10 at
 #: 1 kHz from t = 0, so 4 s and 0.5 s of the motion (the issue asks for >= 2,000)
 FULL_PER_STATE_CALLS, QUICK_PER_STATE_CALLS = 4_000, 500
+#: walks along the motion of section 6 in a full and a quick run (each figure: the median over
+#: the walks of that walk's statistic, so that one slow spell of a shared machine moves one
+#: walk, not the figure)
+FULL_PER_STATE_PASSES, QUICK_PER_STATE_PASSES = 5, 1
 #: samples of the warm-up call of every method (its result is discarded)
 WARMUP_SAMPLES = 50
 #: samples of the cProfile run of hybrid_pin's batch

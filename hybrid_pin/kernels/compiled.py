@@ -35,10 +35,11 @@ import pinocchio as pin
 
 from hybrid_pin.kernels import compiled_calls as cc
 from hybrid_pin.kernels import compiled_math as cm
+from hybrid_pin.kernels import compiled_rnea as cr
 from hybrid_pin.kernels import compiled_terms as ct
 
-__all__ = ["CompiledKernel", "compiled_available", "compiled_algebra", "reread_switch", "ENV_SWITCH",
-           "SELF_CHECK_TOL"]
+__all__ = ["CompiledKernel", "compiled_available", "compiled_algebra", "reread_switch",
+           "tree_arrays", "ENV_SWITCH", "SELF_CHECK_TOL"]
 
 log = logging.getLogger(__name__)
 
@@ -94,7 +95,7 @@ def compiled_algebra() -> bool:
     return _ALGEBRA[0]
 
 
-def _tree_arrays(model: pin.Model) -> tuple[np.ndarray, np.ndarray] | None:
+def tree_arrays(model: pin.Model) -> tuple[np.ndarray, np.ndarray] | None:
     """(ji, jf) of the tree (:mod:`compiled_math`), or None if a joint is not a 1-DoF
     revolute or prismatic joint (its motion read from Pinocchio's joint model)."""
     nj = model.njoints
@@ -152,6 +153,10 @@ class CompiledKernel:
         self._sign_src: list[float] | None = None
         self._empty = np.zeros(0)
         self.par = np.zeros(6)  # the quick Newton's parameters, and max |f| it returns
+        #: the inertias of the compiled rnea (compiled_rnea), None where it does not serve
+        #: (angular gravity, or its self-check against pin.rnea failed)
+        self.bi = cr.inertia_array(model)
+        self.tau = np.zeros(model.nv)  # τ of the last compiled rnea
         #: the configuration array whose kinematics ``kw`` holds (the last rows/quick/step)
         self.last_s: np.ndarray | None = None
 
@@ -164,7 +169,7 @@ class CompiledKernel:
             return None
         if robot.full_check_loops or any(lp.kind != "point" for lp in robot.loops):
             return None
-        tree = _tree_arrays(kern.model)
+        tree = tree_arrays(kern.model)
         if tree is None:
             return None
         ck = cls(kern, *tree)
@@ -263,12 +268,18 @@ class CompiledKernel:
         cc.at_state(*args, kern.monitor, sg, kw, s, s, f, amat, rmap, hmap, lw)
         cc.lift(self.ji, self.li, self.lf, kw, rmap, hmap, u, u, lw)
         cm.invert(kern.amat, np.empty_like(kern.amat))
+        if self.bi is not None:
+            cr.step_inverse(*args, self.ix, sg, kw, np.zeros(cc.st_size(n)), s.copy(), u, u,
+                            pred, hmap, amat, f, s, u, u, lw, self.bi, s.copy(), u.copy(),
+                            np.zeros((2, n)))
         compiled_algebra()  # (the projections compile and check themselves now too)
 
     # ------------------------------------------------------------------ self-check
     def self_check(self, samples: int = 3) -> bool:
         """Placements, f, J and γ against Pinocchio (the stacked kernel's own evaluation) at
-        random configurations and velocities; True if all agree to SELF_CHECK_TOL."""
+        random configurations and velocities; True if all agree to SELF_CHECK_TOL. The
+        compiled rnea is checked against pin.rnea too: where it differs, it alone is not
+        used (``bi`` None)."""
         kern = type(self.kern)(self.kern.robot)  # a kernel of its own: the robot's is left as is
         model = kern.model
         rng = np.random.default_rng(12345)
@@ -290,6 +301,13 @@ class CompiledKernel:
             gamma = self.drift(ds).copy()
             if not _close(gamma, _reference_drift(kern, s, ds)):
                 return False
+            if self.bi is not None:
+                dds, tau = rng.uniform(-1.0, 1.0, nv), np.zeros(nv)
+                cr.rnea_at(self.ji, self.kw, self.bi, ds, dds, tau)
+                if not _close(tau, pin.rnea(model, data, s, ds, dds)):
+                    log.warning("compiled rnea not used for %s: its self-check against "
+                                "pin.rnea differs", kern.robot.name)
+                    self.bi = None
         self.last_s = None
         return True
 

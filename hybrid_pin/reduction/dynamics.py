@@ -42,20 +42,18 @@ for our ``RigidConstraintModel`` (joint1 = predecessor, LOCAL frame = C; its in-
 from __future__ import annotations
 
 import logging
-import math
 from collections.abc import Callable
 from contextlib import AbstractContextManager
 
 import numpy as np
 import pinocchio as pin
 
-from hybrid_pin._validate import vector
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.assembly.robust import check_guess
-from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.kernels.compiled import compiled_algebra
 from hybrid_pin.kernels.compiled_terms import project
 from hybrid_pin.model import HybridModel
+from hybrid_pin.reduction.fast import checked_vector, finite_result, inverse_compiled, limit_array
 from hybrid_pin.reduction.limits import check_actuated_limits, slack_limits
 from hybrid_pin.reduction.loads import PayloadModels, ResolvedLoads, use_loads
 from hybrid_pin.reduction.multipliers import compute_multipliers, reaction_forces
@@ -105,6 +103,8 @@ class ReducedDynamics:
         self.stepper = TrajectoryStepper(robot, continuation=False)
         self.payloads = PayloadModels(robot.model, robot.ee_frame)
         self._u_limits = list(zip(*(b.tolist() for b in slack_limits(robot))))  # (lo, hi) floats
+        self.shape_u = (self.n,)
+        self._lim, self._no_lim = limit_array(robot), np.zeros((2, 0))  # (for inverse_compiled)
 
     def loaded(self, loads=None, payload=None) -> AbstractContextManager[ResolvedLoads | None]:
         """A block in which ``model``/``data`` carry the payload (:func:`loads.use_loads`)."""
@@ -134,23 +134,9 @@ class ReducedDynamics:
         return jz
 
     def _check_u(self, name: str, value, length: int) -> np.ndarray:
-        # the per-state fast path: a (length,) float64 array whose v·v is finite has only
-        # finite entries (NaN, inf or an overflowing v·v go the full check, which decides)
-        if type(value) is np.ndarray and value.dtype == np.float64 \
-                and value.shape == (length,) and math.isfinite(value.dot(value)):
-            return value
-        return vector(name, value, length,
-                      f" for {list(self.robot.u_names) if length == self.n else 'nq'}")
+        return checked_vector(self.robot, name, value, length)
 
-    @staticmethod
-    def _finite_result(name: str, value: np.ndarray, inputs: Callable[[], str]) -> np.ndarray:
-        """``value``, or HybridPinError when it is not finite (``inputs()`` describes them)."""
-        if value.ndim == 1 and math.isfinite(value.dot(value)):  # the per-state fast path
-            return value
-        if not np.isfinite(value).all():
-            raise HybridPinError(f"{name} is not finite ({value.tolist()}) for {inputs()}: the "
-                                 "inputs are too large for double precision")
-        return value
+    _finite_result = staticmethod(finite_result)
 
     # ------------------------------------------------------------------ Eq. (17)
     def compute_terms(self, s: np.ndarray, ds: np.ndarray) -> MinimalTerms:
@@ -193,6 +179,11 @@ class ReducedDynamics:
             LoopClosureError, AssemblyModeError: u cannot be assembled (naming the loop).
             SingularConfigurationError: a loop is at a dead centre.
         """
+        if guess is None and loads is None and payload is None:  # one compiled call, if it can
+            res = inverse_compiled(self, self.stepper, u, du, ddu,
+                                   self._lim if check_limits else self._no_lim)
+            if res is not None:
+                return res
         u = self._check_u("u", u, self.n)
         if check_limits and not all(lo <= x <= hi for (lo, hi), x in zip(self._u_limits,
                                                                           u.tolist())):
@@ -206,6 +197,10 @@ class ReducedDynamics:
                               guess: np.ndarray | None = None, loads=None, payload=None
                               ) -> InverseDynamicsResult:
         """:meth:`inverse_dynamics` with the warm start of ``stepper`` (a tracker's)."""
+        if guess is None and loads is None and payload is None:
+            res = inverse_compiled(self, stepper, u, du, ddu, self._no_lim)
+            if res is not None:
+                return res
         return self._inverse(stepper, self._check_u("u", u, self.n),
                              self._check_u("du", du, self.n), self._check_u("ddu", ddu, self.n),
                              guess, loads, payload)

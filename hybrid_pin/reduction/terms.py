@@ -108,6 +108,7 @@ class Workspace:
         #: rows ṡ, Ṙu̇, s̈, γ and J ṡ (first nc entries): what the compiled kernel writes
         self.lw = np.zeros((5, nq))
         self.H = np.zeros((nq, nq - n))  # [0; J_z⁻¹] of the last state given by a caller
+        self.tau_u = np.zeros(n)  # τ_u of the compiled inverse dynamics
         self.zero_q = np.zeros(nq)       # (read-only) zeros
         self.ds, self.rdot_du, self.dds = self.lw[0], self.lw[1], self.lw[2]
 

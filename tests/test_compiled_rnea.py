@@ -1,0 +1,193 @@
+"""The compiled inverse dynamics (hybrid_pin.kernels.compiled_rnea, issue 13) and the fused
+per-state call of ReducedDynamics.inverse_dynamics (hybrid_pin.reduction.fast).
+
+Oracles: ``pin.rnea`` (Pinocchio's recursion, a second algorithm) at random states; the closed
+forms of a pendulum and a vertical slider; and, end to end, the same robot with the compiled
+kernel switched off (Pinocchio and numpy only). The input checks the fused call does in
+compiled code are compared with the errors of the full path (the same typed error, nothing
+changed in the warm start).
+
+Tolerances: rnea against pin.rnea 1e-12 relative to the size of τ (the same sums in another
+order); the closed forms 1e-12 relative; dynamics along a motion 1e-9 (as tests/test_compiled).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from _arms import arm, compiled_switched_off, forging, rel
+
+from hybrid_pin.exceptions import HybridPinError, JointLimitError
+from hybrid_pin.kernels import compiled_rnea as cr
+from hybrid_pin.kernels import stacked_kernel
+from hybrid_pin.kernels.compiled import compiled_available, tree_arrays
+from hybrid_pin.paper import paper_input
+from hybrid_pin.reduction import ReducedDynamics
+
+pytestmark = pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
+
+TOL = 1e-12
+DYN_TOL = 1e-9
+POINT_ARMS = ("forging", "A", "B", "C", "D", "A_cylinder", "mixed")
+
+
+def compiled_tau(model: pin.Model, q, v, a) -> np.ndarray:
+    tree = tree_arrays(model)
+    bi = cr.inertia_array(model)
+    assert tree is not None and bi is not None
+    tau = np.zeros(model.nv)
+    cr.rnea(*tree, bi, np.asarray(q, float), np.asarray(v, float), np.asarray(a, float),
+            np.zeros((model.njoints, 27)), tau)
+    return tau
+
+
+@pytest.mark.parametrize("name", POINT_ARMS)
+def test_rnea_equals_pinocchio(name):
+    """At random (q, v, a), with the arm's own inertias, then with armature and a tilted
+    gravity: the compiled recursion against pin.rnea."""
+    model = (forging() if name == "forging" else arm(name)).model.copy()
+    data = model.createData()
+    rng = np.random.default_rng(11)
+    for trial in range(20):
+        if trial == 10:
+            model.armature[:] = rng.uniform(0.0, 2.0, model.nv)
+            model.gravity.linear = np.array([1.5, -2.0, -9.0])
+        q, v, a = (rng.uniform(-2.0, 2.0, model.nv) for _ in range(3))
+        assert rel(compiled_tau(model, q, v, a), pin.rnea(model, data, q, v, a)) < TOL
+
+
+def one_joint_model(joint: pin.JointModel, mass: float, com, inertia_c, gravity) -> pin.Model:
+    model = pin.Model()
+    jid = model.addJoint(0, joint, pin.SE3.Identity(), "j")
+    model.appendBodyToJoint(jid, pin.Inertia(mass, np.asarray(com, float),
+                                             np.asarray(inertia_c, float)), pin.SE3.Identity())
+    model.gravity.linear = np.asarray(gravity, float)
+    return model
+
+
+def test_rnea_closed_forms():
+    """A pendulum about z under gravity -y: τ = (I_zz + m l²) q̈ + m g l cos q (l = arm_l); a slider along
+    z under gravity -z: τ = m (q̈ + g). Neither depends on v for one joint (no Coriolis)."""
+    m, arm_l, izz, g = 2.5, 0.7, 0.3, 9.81
+    pend = one_joint_model(pin.JointModelRZ(), m, [arm_l, 0.0, 0.0], np.diag([0.1, 0.2, izz]),
+                           [0.0, -g, 0.0])
+    slider = one_joint_model(pin.JointModelPZ(), m, [0.1, 0.2, 0.3], np.diag([0.1, 0.2, 0.3]),
+                             [0.0, 0.0, -g])
+    for q, v, a in ((0.3, 1.2, -0.4), (-2.0, -3.0, 5.0), (1.0, 0.0, 0.0)):
+        want = (izz + m * arm_l * arm_l) * a + m * g * arm_l * math.cos(q)
+        assert abs(compiled_tau(pend, [q], [v], [a])[0] - want) <= TOL * max(1.0, abs(want))
+        want = m * (a + g)
+        assert abs(compiled_tau(slider, [q], [v], [a])[0] - want) <= TOL * max(1.0, abs(want))
+
+
+def test_rnea_declined_where_it_differs(monkeypatch):
+    """A planted wrong mass: its self-check fails and the compiled rnea alone is not used
+    (the step still is); the dynamics stay those of the Pinocchio path. A gravity with an
+    angular part: not served at all."""
+    robot = forging().copy()
+    ck = stacked_kernel(robot).compiled
+    assert ck is not None and ck.bi is not None
+    ck.bi[2, 0] *= 2.0
+    assert ck.self_check() and ck.bi is None
+    with compiled_switched_off(monkeypatch):
+        other = forging().copy()
+    U, dU, ddU = paper_input(np.arange(10) * 1e-3)
+    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
+    for k in range(U.shape[0]):
+        a = fast.inverse_dynamics(U[k], dU[k], ddU[k])
+        with compiled_switched_off(monkeypatch):
+            b = slow.inverse_dynamics(U[k], dU[k], ddU[k])
+        assert rel(a.tau_u, b.tau_u) < DYN_TOL
+    model = forging().model.copy()
+    model.gravity.angular = np.array([0.0, 0.0, 1.0])
+    assert cr.inertia_array(model) is None
+
+
+def test_inverse_dynamics_is_one_compiled_call(monkeypatch):
+    """Along the Fig. 10 motion every warm call after the first takes the fused call, and its
+    τ_u and lifted state are those of the Pinocchio path."""
+    robot = forging().copy()
+    with compiled_switched_off(monkeypatch):
+        other = forging().copy()
+    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
+    taken = []
+    inner = fast.stepper.inverse_compiled
+
+    def spy(*args):
+        out = inner(*args)
+        taken.append(out is not None)
+        return out
+
+    monkeypatch.setattr(fast.stepper, "inverse_compiled", spy)
+    U, dU, ddU = paper_input(np.arange(30) * 1e-3)
+    for k in range(U.shape[0]):
+        a = fast.inverse_dynamics(U[k], dU[k], ddU[k])
+        with compiled_switched_off(monkeypatch):
+            b = slow.inverse_dynamics(U[k], dU[k], ddU[k])
+        for x, y in ((a.tau_u, b.tau_u), (a.s, b.s), (a.ds, b.ds), (a.dds, b.dds)):
+            assert rel(x, y) < DYN_TOL
+    assert taken[1:] == [True] * (U.shape[0] - 1)
+
+
+def warm_dynamics(robot=None):
+    """A ReducedDynamics warm after two Fig. 10 ticks, and the third tick's (u, u̇, ü)."""
+    rd = ReducedDynamics(robot if robot is not None else forging().copy())
+    U, dU, ddU = paper_input(np.arange(3) * 1e-3)
+    for k in range(2):
+        rd.inverse_dynamics(U[k], dU[k], ddU[k], check_limits=False)
+    return rd, U[2], dU[2], ddU[2]
+
+
+@pytest.mark.parametrize("which", [0, 1, 2])
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_refused_inputs_raise_and_change_nothing(which, bad):
+    """A non-finite u, u̇ or ü from a warm start: the full path's ValueError naming it, and
+    the warm start as it was."""
+    rd, *args = warm_dynamics()
+    prev = rd.stepper.prev.copy()
+    args[which] = args[which].copy()
+    args[which][1] = bad
+    with pytest.raises(ValueError, match=("u", "du", "ddu")[which] + " has non-finite"):
+        rd.inverse_dynamics(*args)
+    assert np.array_equal(rd.stepper.prev, prev)
+
+
+def test_limits_from_a_warm_start():
+    """u beyond an actuated limit: JointLimitError naming the joint (nothing changed); with
+    check_limits=False the same τ_u as a robot without that limit."""
+    robot = forging().copy()
+    rd, u, du, ddu = warm_dynamics()
+    name = robot.u_names[0]
+    jid = robot.model.getJointId(name)
+    robot.model.upperPositionLimit[robot.model.joints[jid].idx_q] = u[0] - 0.01
+    limited, _, _, _ = warm_dynamics(robot)
+    prev = limited.stepper.prev.copy()
+    with pytest.raises(JointLimitError, match=name):
+        limited.inverse_dynamics(u, du, ddu)
+    assert np.array_equal(limited.stepper.prev, prev)
+    free = limited.inverse_dynamics(u, du, ddu, check_limits=False)
+    assert rel(free.tau_u, rd.inverse_dynamics(u, du, ddu).tau_u) < DYN_TOL
+
+
+def test_other_input_types_take_the_full_path():
+    """Lists, float32 and a strided view give the same τ_u as float64 arrays."""
+    rd, u, du, ddu = warm_dynamics()
+    want = warm_dynamics()[0].inverse_dynamics(u, du, ddu).tau_u
+    for conv in (lambda x: x.tolist(), lambda x: x.astype(np.float32).astype(np.float64),
+                 lambda x: np.repeat(x, 2)[::2]):
+        rd2, *_ = warm_dynamics()
+        got = rd2.inverse_dynamics(conv(u), conv(du), conv(ddu)).tau_u
+        assert rel(got, want) < 1e-6  # (float32 rounds u to 6e-8 relative)
+    with pytest.raises(ValueError, match="u has shape"):
+        rd.inverse_dynamics(u[:-1], du, ddu)
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
+def test_overflowing_forces_raise():
+    """u̇ so large that τ_u overflows: HybridPinError, not an inf or a NaN returned."""
+    rd, u, du, ddu = warm_dynamics()
+    with pytest.raises(HybridPinError, match="tau_u is not finite"):
+        rd.inverse_dynamics(u, np.array([1.2e154, 0.0, 0.0, 0.0]), ddu)
