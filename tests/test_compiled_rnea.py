@@ -88,14 +88,14 @@ def test_rnea_declined_where_it_differs(monkeypatch):
     (the step still is); the dynamics stay those of the Pinocchio path. A gravity with an
     angular part: not served at all."""
     robot = forging().copy()
+    with compiled_switched_off(monkeypatch):
+        other = forging().copy()
+    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
     ck = stacked_kernel(robot).compiled
     assert ck is not None and ck.bi is not None
     ck.bi[2, 0] *= 2.0
     assert ck.self_check() and ck.bi is None
-    with compiled_switched_off(monkeypatch):
-        other = forging().copy()
     U, dU, ddU = paper_input(np.arange(10) * 1e-3)
-    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
     for k in range(U.shape[0]):
         a = fast.inverse_dynamics(U[k], dU[k], ddU[k])
         with compiled_switched_off(monkeypatch):
@@ -104,6 +104,35 @@ def test_rnea_declined_where_it_differs(monkeypatch):
     model = forging().model.copy()
     model.gravity.angular = np.array([0.0, 0.0, 1.0])
     assert cr.inertia_array(model) is None
+
+
+def scaled_inertias(robot, factor: float) -> None:
+    model = robot.model
+    for j in range(1, model.njoints):
+        inertia = model.inertias[j]
+        model.inertias[j] = pin.Inertia(inertia.mass * factor, inertia.lever,
+                                        inertia.inertia * factor)
+
+
+def test_a_new_dynamics_reads_edited_inertias(monkeypatch):
+    """Inertias and gravity edited in place after the robot was used: a new ReducedDynamics
+    gives the τ_u of the Pinocchio path on the same edit (not the stale compiled copy)."""
+    robot = forging().copy()
+    U, dU, ddU = paper_input(np.arange(5) * 1e-3)
+    first = ReducedDynamics(robot)
+    for k in range(3):
+        first.inverse_dynamics(U[k], dU[k], ddU[k])
+    with compiled_switched_off(monkeypatch):
+        other = forging().copy()
+    for r in (robot, other):
+        scaled_inertias(r, 1.25)
+        r.model.gravity.linear = np.array([0.5, 0.0, -9.0])
+    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
+    for k in range(U.shape[0]):
+        a = fast.inverse_dynamics(U[k], dU[k], ddU[k])
+        with compiled_switched_off(monkeypatch):
+            b = slow.inverse_dynamics(U[k], dU[k], ddU[k])
+        assert rel(a.tau_u, b.tau_u) < DYN_TOL
 
 
 def test_inverse_dynamics_is_one_compiled_call(monkeypatch):

@@ -278,8 +278,8 @@ class CompiledKernel:
     def self_check(self, samples: int = 3) -> bool:
         """Placements, f, J and γ against Pinocchio (the stacked kernel's own evaluation) at
         random configurations and velocities; True if all agree to SELF_CHECK_TOL. The
-        compiled rnea is checked against pin.rnea too: where it differs, it alone is not
-        used (``bi`` None)."""
+        compiled rnea is checked too (:meth:`read_inertias`): where it differs, it alone is
+        not used."""
         kern = type(self.kern)(self.kern.robot)  # a kernel of its own: the robot's is left as is
         model = kern.model
         rng = np.random.default_rng(12345)
@@ -301,15 +301,31 @@ class CompiledKernel:
             gamma = self.drift(ds).copy()
             if not _close(gamma, _reference_drift(kern, s, ds)):
                 return False
-            if self.bi is not None:
-                dds, tau = rng.uniform(-1.0, 1.0, nv), np.zeros(nv)
-                cr.rnea_at(self.ji, self.kw, self.bi, ds, dds, tau)
-                if not _close(tau, pin.rnea(model, data, s, ds, dds)):
-                    log.warning("compiled rnea not used for %s: its self-check against "
-                                "pin.rnea differs", kern.robot.name)
-                    self.bi = None
         self.last_s = None
+        if self.bi is not None:
+            self.read_inertias(self.bi)
         return True
+
+    def read_inertias(self, bi: np.ndarray | None = None) -> None:
+        """Read the model's inertias, armature and gravity (or take ``bi``) for the compiled
+        rnea and check it against pin.rnea at random states; where it differs (or the gravity
+        has an angular part) the compiled rnea is not used (``bi`` None). Called at
+        construction and by every new :class:`~hybrid_pin.reduction.ReducedDynamics`."""
+        model = self.kern.model
+        self.bi = cr.inertia_array(model) if bi is None else bi
+        if self.bi is None:
+            return
+        data = model.createData()
+        rng = np.random.default_rng(54321)
+        kw, tau = np.zeros_like(self.kw), np.zeros(model.nv)
+        for _ in range(2):
+            q, v, a = (rng.uniform(-1.0, 1.0, model.nv) for _ in range(3))
+            cr.rnea(self.ji, self.jf, self.bi, q, v, a, kw, tau)
+            if not _close(tau, pin.rnea(model, data, q, v, a)):
+                log.warning("compiled rnea not used for %s: its self-check against pin.rnea "
+                            "differs", self.kern.robot.name)
+                self.bi = None
+                return
 
 
 def _reference_drift(kern: Any, s: np.ndarray, ds: np.ndarray) -> np.ndarray:

@@ -101,6 +101,9 @@ class ReducedDynamics:
         self.ws.R[robot.u_idx] = np.eye(self.n)
         #: the per-state fast path and its warm start (the last state assembled here)
         self.stepper = TrajectoryStepper(robot, continuation=False)
+        compiled = self.stepper.kern.compiled
+        if compiled is not None:  # (the inertias as they are now: the robot may have been edited)
+            compiled.read_inertias()
         self.payloads = PayloadModels(robot.model, robot.ee_frame)
         self._u_limits = list(zip(*(b.tolist() for b in slack_limits(robot))))  # (lo, hi) floats
         self.shape_u = (self.n,)
