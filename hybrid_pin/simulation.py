@@ -81,6 +81,12 @@ class StateDynamics(Protocol):
         """ü from M̄ ü = τ_u - C̄ u̇ - Ḡ for the ``terms`` :meth:`terms_at_velocity` gave."""
         ...
 
+    def stage_acceleration(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
+                           tau_u: np.ndarray) -> tuple[np.ndarray, ...] | None:
+        """(s, ü, M, ṡ) of ``stepper``'s step to u and Eq. (17) under τ_u in one call where it
+        can (else None: the caller takes :meth:`step_terms`); views valid until the next call."""
+        ...
+
 
 @dataclass
 class SimulationResult:
@@ -201,18 +207,26 @@ def simulate(dyn: StateDynamics, u0, du0,
                                  f"(u = {x[:n].tolist()}, du = {x[n:2 * n].tolist()}); "
                                  "forces too large or dt too long")
         u, du = x[:n], x[n:2 * n]
-        if stepper is not None:
-            s, terms, ds = dyn.step_terms(stepper, u, du)
-        else:
-            s = u.copy()
-            terms, ds = dyn.terms_at_velocity(s, du, None)
         tau = tau_fn(tk)  # checked (n,) float array
-        if external is not None:  # the loads' generalized force in minimal coordinates
-            tau = tau + terms.R.T @ external(s)
-        ddu = dyn.solve_acceleration(terms, tau)
+        # the whole stage in one compiled call where it can, else the step and the terms
+        fused = dyn.stage_acceleration(stepper, u, du, tau) if stepper is not None \
+            and external is None else None
+        if fused is not None:
+            s, ddu, m_full, ds = fused
+            sigma = stepper.sigma_min if stepper is not None else np.inf
+        else:
+            if stepper is not None:
+                s, terms, ds = dyn.step_terms(stepper, u, du)
+            else:
+                s = u.copy()
+                terms, ds = dyn.terms_at_velocity(s, du, None)
+            if external is not None:  # the loads' generalized force in minimal coordinates
+                tau = tau + terms.R.T @ external(s)
+            ddu = dyn.solve_acceleration(terms, tau)
+            m_full, sigma = terms.M, terms.sigma_min
         if record is not None:
             U[record], dU[record], S[record] = u, du, s
-            kin[record] = 0.5 * ds @ terms.M @ ds
+            kin[record] = 0.5 * ds @ m_full @ ds
             pot[record] = pin.computePotentialEnergy(dyn.model, dyn.data, s)
             work[record] = x[2 * n]
             if stepper is not None and stepper.residual == stepper.residual:
@@ -220,7 +234,7 @@ def simulate(dyn: StateDynamics, u0, du0,
             else:
                 res = compute_residual(dyn.robot, s)
                 resid[record] = float(np.abs(res).max()) if res.size else 0.0
-            sig[record] = terms.sigma_min
+            sig[record] = sigma
         return np.concatenate([du, ddu, [tau @ du]])
 
     bounds = list(zip(*(b.tolist() for b in slack_limits(dyn.robot))))  # (lo, hi) floats

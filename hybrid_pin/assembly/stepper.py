@@ -31,7 +31,7 @@ from hybrid_pin.exceptions import AssemblyModeError, HybridPinError
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.compiled_calls import CLOSED, ST, ST_COEF, ST_PAR, st_size
 from hybrid_pin.kernels.compiled_calls import step as compiled_step
-from hybrid_pin.kernels.compiled_rnea import NONFINITE, step_inverse
+from hybrid_pin.kernels.compiled_dynamics import NONFINITE, step_forward, step_inverse
 from hybrid_pin.model import HybridModel
 from hybrid_pin.tolerances import (
     ASSEMBLY_TOL,
@@ -196,7 +196,7 @@ class TrajectoryStepper:
     def inverse_compiled(self, u: np.ndarray, du: np.ndarray, ddu: np.ndarray, lw: np.ndarray,
                          tau_u: np.ndarray, lim: np.ndarray) -> np.ndarray | None:
         """:meth:`step_compiled` with the lift and τ_u = Rᵀ rnea(s, ṡ, s̈) into tau_u, in one
-        compiled call (:func:`hybrid_pin.kernels.compiled_rnea.step_inverse`), where the
+        compiled call (:func:`hybrid_pin.kernels.compiled_dynamics.step_inverse`), where the
         compiled rnea serves. It first checks that u, u̇, ü are finite and (lim (2, n): lower,
         upper; (2, 0): none) u within the limits. None where it does not decide: inputs it
         refuses (nothing changed: the caller's checks then name them), a step that does not
@@ -210,6 +210,25 @@ class TrajectoryStepper:
                               self.prev, self.prev_u, u, self._pred, self._h_own,
                               self.kern.amat, self.kern.f, s, du, ddu, lw, ck.bi, ck.tau,
                               tau_u, lim)
+        taken = self._compiled_done(status == CLOSED or status == NONFINITE, s, u)
+        return taken if status == CLOSED else None
+
+    def forward_compiled(self, u: np.ndarray, du: np.ndarray, lw: np.ndarray, tau_u: np.ndarray,
+                         mass: np.ndarray, red: np.ndarray) -> np.ndarray | None:
+        """:meth:`step_compiled` with the lift of u̇, then M (into mass), M̄, C̄u̇ + Ḡ and ü under
+        τ_u (rows of red (n + 2, n): M̄, then C̄u̇ + Ḡ, then ü) in one compiled call
+        (:func:`hybrid_pin.kernels.compiled_dynamics.step_forward`), where the compiled
+        dynamics serve. None where it does not decide: a step that does not close (nothing
+        changed), or an M̄ not positive definite or a ü not finite (the step is taken: the
+        caller's own evaluation then finds it)."""
+        ck = self._compiled_ready()
+        if ck is None or ck.bi is None:
+            return None
+        s = np.empty(self.robot.nq)
+        status = step_forward(ck.ji, ck.jf, ck.li, ck.lf, ck.ix, ck.sg, ck.kw, self._st,
+                              self.prev, self.prev_u, u, self._pred, self._h_own,
+                              self.kern.amat, self.kern.f, s, du, lw, ck.bi, ck.tau, tau_u,
+                              mass, red)
         taken = self._compiled_done(status == CLOSED or status == NONFINITE, s, u)
         return taken if status == CLOSED else None
 

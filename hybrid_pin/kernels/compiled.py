@@ -5,9 +5,11 @@ some forty Python calls per state (:class:`hybrid_pin.kernels.stacked.LoopKernel
 one C++ call for ``pin.constraintDynamics``. :class:`CompiledKernel` does the same arithmetic
 in compiled loops (:mod:`hybrid_pin.kernels.compiled_math`, numba): the quick Newton with the
 det-sign branch monitor, f and J at a state, R and H from one inverse, and γ = J̇ṡ with
-ṡ = R u̇, Ṙu̇ and s̈ = R ü + Ṙu̇. It serves the stacked kernel's per-state callers
-(:func:`hybrid_pin.assembly.quick.quick_newton`, the stepper, the dynamics), which fall back
-to the Pinocchio kernel for anything it does not decide.
+ṡ = R u̇, Ṙu̇ and s̈ = R ü + Ṙu̇; and the tree's inverse dynamics (:mod:`compiled_dynamics`, fused
+with the warm step into one call for :meth:`ReducedDynamics.inverse_dynamics`). It serves the
+stacked kernel's per-state callers (:func:`hybrid_pin.assembly.quick.quick_newton`, the
+stepper, the dynamics), which fall back to the Pinocchio kernel for anything it does not
+decide.
 
 Which robots: every joint of the tree is a 1-DoF revolute or prismatic joint (any axis), every
 loop a point closure (planar rows, or all three) and none needs the full gap check; the
@@ -21,7 +23,8 @@ kernel then serves every call). Without numba (``pip install hybrid_pin[fast]``)
 Not thread-safe (its work arrays belong to the robot's workspace, like the stacked kernel's).
 The geometry is copied at construction (like the batch kernel's): the model is immutable once
 used (an in-place edit of ``robot.model`` afterwards is not seen; rebuild, or edit a fresh
-``robot.copy()``).
+``robot.copy()``). The inertias, armature and gravity are read again, and checked, by every new
+``ReducedDynamics`` (:meth:`CompiledKernel.read_inertias`).
 """
 
 from __future__ import annotations
@@ -34,8 +37,8 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_pin.kernels import compiled_calls as cc
+from hybrid_pin.kernels import compiled_dynamics as cdyn
 from hybrid_pin.kernels import compiled_math as cm
-from hybrid_pin.kernels import compiled_rnea as cr
 from hybrid_pin.kernels import compiled_terms as ct
 
 __all__ = ["CompiledKernel", "compiled_available", "compiled_algebra", "reread_switch",
@@ -153,9 +156,9 @@ class CompiledKernel:
         self._sign_src: list[float] | None = None
         self._empty = np.zeros(0)
         self.par = np.zeros(6)  # the quick Newton's parameters, and max |f| it returns
-        #: the inertias of the compiled rnea (compiled_rnea), None where it does not serve
+        #: the inertias of the compiled rnea (compiled_dynamics), None where it does not serve
         #: (angular gravity, or its self-check against pin.rnea failed)
-        self.bi = cr.inertia_array(model)
+        self.bi = cdyn.inertia_array(model)
         self.tau = np.zeros(model.nv)  # τ of the last compiled rnea
         #: the configuration array whose kinematics ``kw`` holds (the last rows/quick/step)
         self.last_s: np.ndarray | None = None
@@ -269,9 +272,12 @@ class CompiledKernel:
         cc.lift(self.ji, self.li, self.lf, kw, rmap, hmap, u, u, lw)
         cm.invert(kern.amat, np.empty_like(kern.amat))
         if self.bi is not None:
-            cr.step_inverse(*args, self.ix, sg, kw, np.zeros(cc.st_size(n)), s.copy(), u, u,
+            cdyn.step_inverse(*args, self.ix, sg, kw, np.zeros(cc.st_size(n)), s.copy(), u, u,
                             pred, hmap, amat, f, s, u, u, lw, self.bi, s.copy(), u.copy(),
                             np.zeros((2, n)))
+            cdyn.step_forward(*args, self.ix, sg, kw, np.zeros(cc.st_size(n)), s.copy(), u, u,
+                              pred, hmap, amat, f, s, u, lw, self.bi, s.copy(), u,
+                              np.zeros((nq, nq)), np.zeros((n + 2, n)))
         compiled_algebra()  # (the projections compile and check themselves now too)
 
     # ------------------------------------------------------------------ self-check
@@ -308,22 +314,24 @@ class CompiledKernel:
 
     def read_inertias(self, bi: np.ndarray | None = None) -> None:
         """Read the model's inertias, armature and gravity (or take ``bi``) for the compiled
-        rnea and check it against pin.rnea at random states; where it differs (or the gravity
-        has an angular part) the compiled rnea is not used (``bi`` None). Called at
+        rnea and crba and check them against pin.rnea and pin.crba at random states; where
+        they differ (or the gravity has an angular part) neither is used (``bi`` None). Called at
         construction and by every new :class:`~hybrid_pin.reduction.ReducedDynamics`."""
         model = self.kern.model
-        self.bi = cr.inertia_array(model) if bi is None else bi
+        self.bi = cdyn.inertia_array(model) if bi is None else bi
         if self.bi is None:
             return
         data = model.createData()
         rng = np.random.default_rng(54321)
-        kw, tau = np.zeros_like(self.kw), np.zeros(model.nv)
+        kw, tau, mass = np.zeros_like(self.kw), np.zeros(model.nv), np.zeros((model.nv, model.nv))
         for _ in range(2):
             q, v, a = (rng.uniform(-1.0, 1.0, model.nv) for _ in range(3))
-            cr.rnea(self.ji, self.jf, self.bi, q, v, a, kw, tau)
-            if not _close(tau, pin.rnea(model, data, q, v, a)):
-                log.warning("compiled rnea not used for %s: its self-check against pin.rnea "
-                            "differs", self.kern.robot.name)
+            cdyn.rnea(self.ji, self.jf, self.bi, q, v, a, kw, tau)
+            cdyn.crba_at(self.ji, kw, self.bi, mass)
+            if not (_close(tau, pin.rnea(model, data, q, v, a))
+                    and _close(mass, _symmetric(pin.crba(model, data, q)))):
+                log.warning("compiled rnea and crba not used for %s: their self-check "
+                            "against pin.rnea and pin.crba differs", self.kern.robot.name)
                 self.bi = None
                 return
 
@@ -340,6 +348,11 @@ def _reference_drift(kern: Any, s: np.ndarray, ds: np.ndarray) -> np.ndarray:
                for fid in (lp.pred_frame, lp.succ_frame)]
         out[lp.row_slice] = lp.rows @ data.oMf[lp.pred_frame].rotation.T @ (acc[1] - acc[0])
     return out
+
+
+def _symmetric(upper: np.ndarray) -> np.ndarray:
+    """The symmetric matrix of an upper triangle (pin.crba's)."""
+    return np.triu(upper) + np.triu(upper, 1).T
 
 
 def _close(a: np.ndarray, b: np.ndarray) -> bool:

@@ -51,9 +51,15 @@ import pinocchio as pin
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.assembly.robust import check_guess
 from hybrid_pin.kernels.compiled import compiled_algebra
-from hybrid_pin.kernels.compiled_terms import project
 from hybrid_pin.model import HybridModel
-from hybrid_pin.reduction.fast import checked_vector, finite_result, inverse_compiled, limit_array
+from hybrid_pin.reduction.fast import (
+    checked_vector,
+    finite_result,
+    inverse_compiled,
+    limit_array,
+    project_stage,
+    stage_compiled,
+)
 from hybrid_pin.reduction.limits import check_actuated_limits, slack_limits
 from hybrid_pin.reduction.loads import PayloadModels, ResolvedLoads, use_loads
 from hybrid_pin.reduction.multipliers import compute_multipliers, reaction_forces
@@ -167,8 +173,9 @@ class ReducedDynamics:
 
     def inverse_dynamics(self, u, du, ddu, guess: np.ndarray | None = None, *,
                          loads=None, payload=None, check_limits: bool = True) -> InverseDynamicsResult:
-        """τ_u for a motion (u, u̇, ü): assemble, lift, one pin.rnea, project (Eq. 17);
-        with loads τ_u = Rᵀ (rnea - τ_ext).
+        """τ_u for a motion (u, u̇, ü): assemble, lift, one rnea, project (Eq. 17); with loads
+        τ_u = Rᵀ (rnea - τ_ext). From the warm start of the last call, without guess, loads
+        or payload, all of it is one compiled call where it can be (:mod:`.fast`).
 
         Args:
             u, du, ddu: (n,) u [rad, m], u̇ and ü, order of ``robot.u_names``.
@@ -238,6 +245,9 @@ class ReducedDynamics:
         u = self._check_u("u", u, self.n)
         du = self._check_u("du", du, self.n)
         tau_u = self._check_u("tau_u", tau_u, self.n)
+        fused = stage_compiled(self, stepper, u, du, tau_u)  # one compiled call, if it can
+        if fused is not None:
+            return fused[1].copy()
         _, terms, _ = self.step_terms(stepper, u, du)
         return self._finite_result("ddu", self.solve_acceleration(terms, tau_u),
                                    lambda: f"u = {u.tolist()}, du = {du.tolist()}, "
@@ -298,18 +308,8 @@ class ReducedDynamics:
             return self.solve_acceleration(self.compute_terms(s, ds), tau_u)
         s, ds = self._check_u("s", s, self.nq), self._check_u("ds", ds, self.nq)
         compute_velocity_map(self.robot, self.ws, s, ds=ds)
-        m_bar, bias = self._project_stage(s, ds)
+        m_bar, bias = project_stage(self, s, ds)
         return solve_spd(m_bar, tau_u - bias)
-
-    def _project_stage(self, s: np.ndarray, ds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(M̄, C̄u̇ + Ḡ) at (s, ṡ), R and Ṙu̇ of s in the workspace (M into ``ws.M``): crba, one
-        rnea (M Ṙu̇ + C ṡ + g: no gravity pass), the compiled projection."""
-        ws, n = self.ws, self.n
-        mu = pin.crba(self.model, self.data, s)
-        h = pin.rnea(self.model, self.data, s, ds, ws.rdot_du)
-        m_bar, cg = np.empty((n, n)), np.empty((2, n))
-        project(mu, ws.R, h, ws.zero_q, ws.M, m_bar, cg)
-        return m_bar, cg[0]
 
     def forward_dynamics_trajectory(self, S, dS, TAU, *, loads=None, payload=None
                                     ) -> np.ndarray:
@@ -360,9 +360,14 @@ class ReducedDynamics:
             terms, ds = self.terms_at_velocity(s, du, stepper)
             return s, terms, ds
         np.copyto(ws.R, stepper.R)
-        m_bar, bias = self._project_stage(s, ws.ds)
+        m_bar, bias = project_stage(self, s, ws.ds)
         return s, StageTerms(R=ws.R, M=ws.M, M_bar=m_bar, bias=bias,
                              sigma_min=stepper.sigma_min), ws.ds
+
+    def stage_acceleration(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
+                           tau_u: np.ndarray) -> tuple[np.ndarray, ...] | None:
+        """(s, ü, M, ṡ) of a simulator stage in one compiled call, or None (:func:`fast.stage_compiled`)."""
+        return stage_compiled(self, stepper, u, du, tau_u)
 
     def solve_acceleration(self, terms: MinimalTerms | StageTerms, tau_u: np.ndarray) -> np.ndarray:
         """ü from M̄ ü = τ_u - C̄ u̇ - Ḡ (Cholesky: M̄ must be positive definite)."""

@@ -1,4 +1,5 @@
-"""The per-state fast path: the input checks and the inverse dynamics in one compiled call.
+"""The per-state fast path: the input checks, and the inverse dynamics and a simulator stage
+in one compiled call each.
 
 :func:`inverse_compiled` serves :meth:`ReducedDynamics.inverse_dynamics` (and a tracker's)
 without loads or payload: it checks the inputs' types and shapes in Python, then one compiled
@@ -7,7 +8,9 @@ finite and u within the limits, takes the warm step (predictor, quick Newton, br
 R and H), lifts ṡ, s̈ and evaluates τ_u = Rᵀ rnea(s, ṡ, s̈). Where it does not decide (another
 type, a refused input, a step that does not close, a τ_u that is not finite) it returns None,
 and the caller's full path checks, steps (the robust solver as fallback) and raises the typed
-errors; it never returns a result the full path would not.
+errors; it never returns a result the full path would not. :func:`stage_compiled` is the
+same for one RK4 stage of :meth:`ReducedDynamics.simulate` (ü under τ_u at the state assembled
+for u, with u̇).
 
 :func:`checked_vector` and :func:`finite_result` are the checks of every per-state call, with
 their own fast paths for a well-formed input.
@@ -20,16 +23,49 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from hybrid_pin._validate import vector
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.exceptions import HybridPinError
+from hybrid_pin.kernels.compiled import compiled_algebra
+from hybrid_pin.kernels.compiled_terms import project
 from hybrid_pin.reduction.limits import slack_limits
 from hybrid_pin.reduction.terms import InverseDynamicsResult
 
-__all__ = ["checked_vector", "finite_result", "inverse_compiled", "limit_array"]
+__all__ = ["checked_vector", "finite_result", "inverse_compiled", "stage_compiled", "project_stage",
+           "limit_array"]
 
 _F64 = np.dtype(np.float64)
+
+
+def stage_compiled(dyn: Any, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
+                   tau_u: np.ndarray) -> tuple[np.ndarray, ...] | None:
+    """(s, ü, M, ṡ) of one simulator stage in one compiled call (the warm step to u, the lift
+    of u̇, M, M̄, C̄u̇ + Ḡ and the solve of Eq. 17 under τ_u; checked (n,) float arrays, from
+    the simulator), or None where it does not decide (the caller then takes
+    :meth:`ReducedDynamics.step_terms`). ü, M and ṡ are views of the dynamics' workspace,
+    valid until its next call (``ws.R`` is filled too)."""
+    if not compiled_algebra():
+        return None
+    ws = dyn.ws
+    s = stepper.forward_compiled(u, du, ws.lw, tau_u, ws.M, ws.red)
+    if s is None:
+        return None
+    np.copyto(ws.R, stepper.R)
+    return s, ws.red[dyn.n + 1], ws.M, ws.ds
+
+
+def project_stage(dyn: Any, s: np.ndarray, ds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(M̄, C̄u̇ + Ḡ) at (s, ṡ) with R and Ṙu̇ of s in the dynamics' workspace (M into
+    ``ws.M``): pin.crba, one pin.rnea (M Ṙu̇ + C ṡ + g: no gravity pass), the compiled
+    projection."""
+    ws, n = dyn.ws, dyn.n
+    mu = pin.crba(dyn.model, dyn.data, s)
+    h = pin.rnea(dyn.model, dyn.data, s, ds, ws.rdot_du)
+    m_bar, cg = np.empty((n, n)), np.empty((2, n))
+    project(mu, ws.R, h, ws.zero_q, ws.M, m_bar, cg)
+    return m_bar, cg[0]
 
 
 def checked_vector(robot: Any, name: str, value, length: int) -> np.ndarray:

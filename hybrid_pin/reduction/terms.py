@@ -109,6 +109,7 @@ class Workspace:
         self.lw = np.zeros((5, nq))
         self.H = np.zeros((nq, nq - n))  # [0; J_z⁻¹] of the last state given by a caller
         self.tau_u = np.zeros(n)  # τ_u of the compiled inverse dynamics
+        self.red = np.zeros((n + 2, n))  # M̄, C̄u̇ + Ḡ, ü of the compiled simulator stage
         self.zero_q = np.zeros(nq)       # (read-only) zeros
         self.ds, self.rdot_du, self.dds = self.lw[0], self.lw[1], self.lw[2]
 

@@ -1,4 +1,5 @@
-"""The compiled inverse dynamics of the tree (numba): τ = rnea(s, ṡ, s̈) and τ_u = Rᵀ τ.
+"""The compiled dynamics of the tree (numba): τ = rnea(s, ṡ, s̈), M = crba(s), and the fused
+per-state calls of the inverse dynamics (τ_u = Rᵀ τ) and of a simulator stage (ü from Eq. 17).
 
 The recursive Newton-Euler algorithm in world coordinates at the world origin, with the
 conventions of :mod:`hybrid_pin.kernels.compiled_math` (a body's motion (ω, v_O), a force
@@ -15,8 +16,16 @@ included), written for the tree ``compiled_math`` already serves; the kernel che
 
 The inertias travel in ``bi`` (nj, 14): mass, the centre of mass in the joint frame (3), the
 rotational inertia about it in the joint frame (3 x 3, row-major), the joint's armature; row 0
-(the universe) holds the gravity vector in columns 1-3. :func:`step_inverse` is the whole warm
-inverse dynamics of one state (:func:`hybrid_pin.kernels.compiled_calls.step`, then these).
+(the universe) holds the gravity vector in columns 1-3.
+
+The mass matrix is the composite-rigid-body algorithm in the same world coordinates: with the
+subtree's inertia at the world origin (mass m, first moment h = m c, rotational inertia I_O about
+the origin: sums over the subtree, no transforms), F = I S_j = (I_O a + h × b, m b + a × h) for
+S_j = (a, b), and M[j, k] = S_k · F for k = j and each ancestor of j; plus the armature on the
+diagonal (as ``pin.crba``).
+
+:func:`step_inverse` is the whole warm inverse dynamics of one state, :func:`step_forward` a
+whole simulator stage (:func:`hybrid_pin.kernels.compiled_calls.step`, then these).
 """
 
 from __future__ import annotations
@@ -25,12 +34,15 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_pin.kernels import compiled_calls as cc
+from hybrid_pin.kernels import compiled_terms as ct
 from hybrid_pin.kernels.compiled_math import CLOSED, forward_kinematics, jit
 
-__all__ = ["inertia_array", "rnea_at", "rnea", "step_inverse", "NONFINITE", "REFUSED"]
+__all__ = ["inertia_array", "rnea_at", "rnea", "crba_at", "crba", "step_inverse", "step_forward",
+           "NONFINITE", "REFUSED"]
 
-#: statuses of :func:`step_inverse` (beside compiled_math's): the step closed, but τ_u is not
-#: finite; the inputs are refused (not finite, or u outside the limits; nothing changed)
+#: statuses of :func:`step_inverse` and :func:`step_forward` (beside compiled_math's): the step
+#: closed, but τ_u is not finite or M̄ not positive definite (the step is taken); the inputs are
+#: refused (not finite, or u outside the limits; nothing changed)
 NONFINITE, REFUSED = 3, 4
 
 
@@ -140,6 +152,80 @@ def rnea_at(ji, kw, bi, v, a, tau):
 
 
 @jit
+def crba_at(ji, kw, bi, mass):
+    """M (nv, nv, both triangles) into mass at the configuration whose kinematics kw holds."""
+    nj = ji.shape[0]
+    mass[:, :] = 0.0
+    ci = np.zeros((nj, 10))  # per joint, its subtree: m, h (3), I_O (xx, xy, xz, yy, yz, zz)
+    ic = np.empty((3, 3))
+    for j in range(1, nj):
+        m = bi[j, 0]
+        b1, b2, b3 = bi[j, 1], bi[j, 2], bi[j, 3]
+        cx = kw[j, 9] + kw[j, 0] * b1 + kw[j, 1] * b2 + kw[j, 2] * b3
+        cy = kw[j, 10] + kw[j, 3] * b1 + kw[j, 4] * b2 + kw[j, 5] * b3
+        cz = kw[j, 11] + kw[j, 6] * b1 + kw[j, 7] * b2 + kw[j, 8] * b3
+        # I_c (world) = R I Rᵀ, then I_O = I_c + m (|c|² E - c cᵀ)
+        for r in range(3):
+            for c in range(3):
+                acc = 0.0
+                for k in range(3):
+                    for l_ in range(3):
+                        acc += kw[j, 3 * r + k] * bi[j, 4 + 3 * k + l_] * kw[j, 3 * c + l_]
+                ic[r, c] = acc
+        cc2 = cx * cx + cy * cy + cz * cz
+        ci[j, 0] = m
+        ci[j, 1], ci[j, 2], ci[j, 3] = m * cx, m * cy, m * cz
+        ci[j, 4] = ic[0, 0] + m * (cc2 - cx * cx)
+        ci[j, 5] = ic[0, 1] - m * cx * cy
+        ci[j, 6] = ic[0, 2] - m * cx * cz
+        ci[j, 7] = ic[1, 1] + m * (cc2 - cy * cy)
+        ci[j, 8] = ic[1, 2] - m * cy * cz
+        ci[j, 9] = ic[2, 2] + m * (cc2 - cz * cz)
+    for j in range(nj - 1, 1, -1):  # composite: the subtree's sums (children after parents)
+        p = ji[j, 0]
+        if p > 0:
+            for i in range(10):
+                ci[p, i] += ci[j, i]
+    for j in range(nj - 1, 0, -1):
+        a0, a1, a2, b0, b1, b2 = _motion(ji, kw, j)
+        m, h0, h1, h2 = ci[j, 0], ci[j, 1], ci[j, 2], ci[j, 3]
+        xx, xy, xz, yy, yz, zz = ci[j, 4], ci[j, 5], ci[j, 6], ci[j, 7], ci[j, 8], ci[j, 9]
+        e0, e1, e2 = _cross(h0, h1, h2, b0, b1, b2)
+        n0 = xx * a0 + xy * a1 + xz * a2 + e0
+        n1 = xy * a0 + yy * a1 + yz * a2 + e1
+        n2 = xz * a0 + yz * a1 + zz * a2 + e2
+        e0, e1, e2 = _cross(a0, a1, a2, h0, h1, h2)
+        f0, f1, f2 = m * b0 + e0, m * b1 + e1, m * b2 + e2
+        qj = ji[j, 2]
+        k = j
+        while k > 0:  # M[j, k] = S_k · F for k = j and its ancestors
+            c0, c1, c2, d0, d1, d2 = _motion(ji, kw, k)
+            qk = ji[k, 2]
+            mass[qj, qk] = mass[qk, qj] = (c0 * n0 + c1 * n1 + c2 * n2 + d0 * f0 + d1 * f1
+                                           + d2 * f2)
+            k = ji[k, 0]
+        mass[qj, qj] += bi[j, 13]
+
+
+@jit
+def _motion(ji, kw, j):
+    """S_j = (a, b) of joint j in world coordinates at the origin: (a, o × a) revolute,
+    (0, a) prismatic."""
+    ax, ay, az = kw[j, 12], kw[j, 13], kw[j, 14]
+    if ji[j, 1] == 0:
+        b0, b1, b2 = _cross(kw[j, 9], kw[j, 10], kw[j, 11], ax, ay, az)
+        return ax, ay, az, b0, b1, b2
+    return 0.0, 0.0, 0.0, ax, ay, az
+
+
+@jit
+def crba(ji, jf, bi, q, kw, mass):
+    """M = crba(q) into mass (the kinematics of q into kw first)."""
+    forward_kinematics(ji, jf, q, kw)
+    crba_at(ji, kw, bi, mass)
+
+
+@jit
 def rnea(ji, jf, bi, q, v, a, kw, tau):
     """τ = rnea(q, v, a) into tau (the kinematics of q into kw first)."""
     forward_kinematics(ji, jf, q, kw)
@@ -176,3 +262,30 @@ def step_inverse(ji, jf, li, lf, ix, sg, kw, st, prev, prev_u, u, pred, hmap, am
     if not np.isfinite(total):
         return NONFINITE
     return CLOSED
+
+
+@jit
+def step_forward(ji, jf, li, lf, ix, sg, kw, st, prev, prev_u, u, pred, hmap, amat, f, s, du,
+                 lw, bi, tau, tau_u, mass, red):
+    """One simulator stage: the warm step to u with the lift of u̇ (compiled_calls.step), then
+    h = rnea(s, ṡ, Ṙu̇) = M Ṙu̇ + C ṡ + g into tau, M = crba(s) into mass, and into red
+    (n + 2, n): M̄ = Rᵀ M R (rows :n), C̄u̇ + Ḡ = Rᵀ h (row n), ü from M̄ ü = τ_u - C̄u̇ - Ḡ
+    (row n + 1, a Cholesky solve). Returns the step's status, or NONFINITE when it closed but
+    M̄ is not positive definite or ü is not finite."""
+    status = cc.step(ji, jf, li, lf, ix, sg, kw, st, prev, prev_u, u, pred, hmap, amat, f, s,
+                     du, du[:0], lw)
+    if status != CLOSED:
+        return status
+    n = u.shape[0]
+    rnea_at(ji, kw, bi, lw[0], lw[1], tau)
+    crba_at(ji, kw, bi, mass)
+    ct.project(mass, pred[:, :n], tau, np.zeros(tau.shape[0]), mass, red[:n], red[n:n + 2])
+    rhs = np.empty(n)
+    for k in range(n):
+        rhs[k] = tau_u[k] - red[n, k]
+    if not ct.cholesky_solve(red[:n], rhs, red[n + 1]):
+        return NONFINITE
+    total = 0.0
+    for k in range(n):
+        total += red[n + 1, k] * red[n + 1, k]
+    return CLOSED if np.isfinite(total) else NONFINITE

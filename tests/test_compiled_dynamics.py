@@ -1,13 +1,14 @@
-"""The compiled inverse dynamics (hybrid_pin.kernels.compiled_rnea, issue 13) and the fused
-per-state call of ReducedDynamics.inverse_dynamics (hybrid_pin.reduction.fast).
+"""The compiled tree dynamics (hybrid_pin.kernels.compiled_dynamics, issue 13: rnea and crba)
+and the fused per-state calls of ReducedDynamics.inverse_dynamics and of a simulator stage
+(hybrid_pin.reduction.fast).
 
-Oracles: ``pin.rnea`` (Pinocchio's recursion, a second algorithm) at random states; the closed
-forms of a pendulum and a vertical slider; and, end to end, the same robot with the compiled
-kernel switched off (Pinocchio and numpy only). The input checks the fused call does in
+Oracles: ``pin.rnea`` and ``pin.crba`` (Pinocchio's recursions, second algorithms) at random
+states; the closed forms of a pendulum and a vertical slider; and, end to end, the same robot
+with the compiled kernel switched off (Pinocchio and numpy only). The input checks the fused call does in
 compiled code are compared with the errors of the full path (the same typed error, nothing
 changed in the warm start).
 
-Tolerances: rnea against pin.rnea 1e-12 relative to the size of τ (the same sums in another
+Tolerances: rnea and crba against Pinocchio 1e-12 relative to the size of τ (the same sums in another
 order); the closed forms 1e-12 relative; dynamics along a motion 1e-9 (as tests/test_compiled).
 """
 
@@ -21,7 +22,7 @@ import pytest
 from _arms import arm, compiled_switched_off, forging, rel
 
 from hybrid_pin.exceptions import HybridPinError, JointLimitError
-from hybrid_pin.kernels import compiled_rnea as cr
+from hybrid_pin.kernels import compiled_dynamics as cdyn
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.compiled import compiled_available, tree_arrays
 from hybrid_pin.paper import paper_input
@@ -36,10 +37,10 @@ POINT_ARMS = ("forging", "A", "B", "C", "D", "A_cylinder", "mixed")
 
 def compiled_tau(model: pin.Model, q, v, a) -> np.ndarray:
     tree = tree_arrays(model)
-    bi = cr.inertia_array(model)
+    bi = cdyn.inertia_array(model)
     assert tree is not None and bi is not None
     tau = np.zeros(model.nv)
-    cr.rnea(*tree, bi, np.asarray(q, float), np.asarray(v, float), np.asarray(a, float),
+    cdyn.rnea(*tree, bi, np.asarray(q, float), np.asarray(v, float), np.asarray(a, float),
             np.zeros((model.njoints, 27)), tau)
     return tau
 
@@ -59,6 +60,31 @@ def test_rnea_equals_pinocchio(name):
         assert rel(compiled_tau(model, q, v, a), pin.rnea(model, data, q, v, a)) < TOL
 
 
+def compiled_mass(model: pin.Model, q) -> np.ndarray:
+    tree = tree_arrays(model)
+    bi = cdyn.inertia_array(model)
+    assert tree is not None and bi is not None
+    mass = np.full((model.nv, model.nv), np.nan)  # (every entry must be written)
+    cdyn.crba(*tree, bi, np.asarray(q, float), np.zeros((model.njoints, 27)), mass)
+    return mass
+
+
+@pytest.mark.parametrize("name", POINT_ARMS)
+def test_crba_equals_pinocchio(name):
+    """At random q, with the arm's own inertias, then with armature: the compiled composite
+    rigid bodies against pin.crba (whose upper triangle is M), both triangles."""
+    model = (forging() if name == "forging" else arm(name)).model.copy()
+    data = model.createData()
+    rng = np.random.default_rng(12)
+    for trial in range(20):
+        if trial == 10:
+            model.armature[:] = rng.uniform(0.0, 2.0, model.nv)
+        q = rng.uniform(-2.0, 2.0, model.nv)
+        want = np.triu(pin.crba(model, data, q))
+        want = want + np.triu(want, 1).T
+        assert rel(compiled_mass(model, q), want) < TOL
+
+
 def one_joint_model(joint: pin.JointModel, mass: float, com, inertia_c, gravity) -> pin.Model:
     model = pin.Model()
     jid = model.addJoint(0, joint, pin.SE3.Identity(), "j")
@@ -69,13 +95,16 @@ def one_joint_model(joint: pin.JointModel, mass: float, com, inertia_c, gravity)
 
 
 def test_rnea_closed_forms():
-    """A pendulum about z under gravity -y: τ = (I_zz + m l²) q̈ + m g l cos q (l = arm_l); a slider along
-    z under gravity -z: τ = m (q̈ + g). Neither depends on v for one joint (no Coriolis)."""
+    """A pendulum about z under gravity -y: M = I_zz + m l², τ = M q̈ + m g l cos q
+    (l = arm_l); a slider along z under gravity -z: M = m, τ = m (q̈ + g). Neither depends on
+    v for one joint (no Coriolis)."""
     m, arm_l, izz, g = 2.5, 0.7, 0.3, 9.81
     pend = one_joint_model(pin.JointModelRZ(), m, [arm_l, 0.0, 0.0], np.diag([0.1, 0.2, izz]),
                            [0.0, -g, 0.0])
     slider = one_joint_model(pin.JointModelPZ(), m, [0.1, 0.2, 0.3], np.diag([0.1, 0.2, 0.3]),
                              [0.0, 0.0, -g])
+    assert abs(compiled_mass(pend, [0.4])[0, 0] - (izz + m * arm_l * arm_l)) <= TOL
+    assert abs(compiled_mass(slider, [0.4])[0, 0] - m) <= TOL
     for q, v, a in ((0.3, 1.2, -0.4), (-2.0, -3.0, 5.0), (1.0, 0.0, 0.0)):
         want = (izz + m * arm_l * arm_l) * a + m * g * arm_l * math.cos(q)
         assert abs(compiled_tau(pend, [q], [v], [a])[0] - want) <= TOL * max(1.0, abs(want))
@@ -103,7 +132,7 @@ def test_rnea_declined_where_it_differs(monkeypatch):
         assert rel(a.tau_u, b.tau_u) < DYN_TOL
     model = forging().model.copy()
     model.gravity.angular = np.array([0.0, 0.0, 1.0])
-    assert cr.inertia_array(model) is None
+    assert cdyn.inertia_array(model) is None
 
 
 def scaled_inertias(robot, factor: float) -> None:
@@ -220,3 +249,29 @@ def test_overflowing_forces_raise():
     rd, u, du, ddu = warm_dynamics()
     with pytest.raises(HybridPinError, match="tau_u is not finite"):
         rd.inverse_dynamics(u, np.array([1.2e154, 0.0, 0.0, 0.0]), ddu)
+
+
+def test_simulator_stages_are_one_compiled_call(monkeypatch):
+    """Every RK4 stage of a forging simulation after the first takes the fused call, and the
+    run is that of the Pinocchio path (0.1 s, state by state, energies and work)."""
+    robot = forging().copy()
+    with compiled_switched_off(monkeypatch):
+        other = forging().copy()
+    U, dU, ddU = paper_input(np.array([0.0]))
+    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
+    tau = fast.inverse_dynamics(U[0], dU[0], ddU[0]).tau_u
+    taken = []
+    inner = fast.stage_acceleration
+
+    def spy(*args):
+        out = inner(*args)
+        taken.append(out is not None)
+        return out
+
+    monkeypatch.setattr(fast, "stage_acceleration", spy)
+    a = fast.simulate(U[0], dU[0], tau, 0.1, 1e-3)
+    with compiled_switched_off(monkeypatch):
+        b = slow.simulate(U[0], dU[0], tau, 0.1, 1e-3)
+    assert len(taken) == 4 * 100 + 1 and all(taken[1:])
+    for field in ("U", "dU", "S", "kinetic", "potential", "work", "sigma_min"):
+        assert rel(getattr(a, field), getattr(b, field)) < DYN_TOL, field
