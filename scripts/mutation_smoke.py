@@ -154,6 +154,15 @@ MUTATIONS = (
              "rhs[k] = tau_u[k] - red[n, k]", "rhs[k] = tau_u[k] + red[n, k]",
              ("tests/test_compiled_dynamics.py",),
              "the fused simulator stage adds C̄u̇ + Ḡ to τ_u instead of subtracting it"),
+    Mutation("fused-stage-payload", "hybrid_pin/reduction/fast.py",
+             "    if dyn.model is not dyn.robot.model or not compiled_algebra():",
+             "    if not compiled_algebra():",
+             ("tests/test_compiled_dynamics.py",),
+             "a simulation with a payload takes the fused stage, whose inertias are the robot's"),
+    Mutation("refresh-off", "hybrid_pin/reduction/dynamics.py",
+             "            self.stepper.kern.compiled.read_inertias()", "            pass",
+             ("tests/test_compiled_dynamics.py",),
+             "an in-place edit of the inertias or gravity is never read by the compiled dynamics"),
 )
 
 

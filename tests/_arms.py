@@ -14,6 +14,7 @@ import pinocchio as pin
 
 import hybrid_pin
 from hybrid_pin import examples
+from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.compiled import ENV_SWITCH, reread_switch
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -96,6 +97,15 @@ def compiled_switched_off(monkeypatch):
     finally:
         monkeypatch.delenv(ENV_SWITCH)
         reread_switch()
+
+
+def pinocchio_robot(robot, monkeypatch):
+    """A copy of ``robot`` whose kernels are built with the compiled kernel switched off (its
+    dynamics then run on Pinocchio and numpy only, even outside ``compiled_switched_off``)."""
+    with compiled_switched_off(monkeypatch):
+        other = robot.copy()
+        assert stacked_kernel(other).compiled is None
+    return other
 
 
 def rel(a, b: np.ndarray) -> float:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from _arms import arm, compiled_switched_off, forging, random_u, rel, run_without
+from _arms import arm, compiled_switched_off, forging, pinocchio_robot, random_u, rel, run_without
 
 from hybrid_pin import build_robot, examples, spec_from_dict
 from hybrid_pin.kernels import stacked_kernel
@@ -32,14 +32,6 @@ POINT_ARMS = ("forging", "A", "B", "C", "D", "A_cylinder", "mixed")
 
 def robot_of(name: str):
     return forging() if name == "forging" else arm(name)
-
-
-def pinocchio_robot(robot, monkeypatch):
-    """A copy of ``robot`` whose kernels are built with the compiled kernel switched off."""
-    with compiled_switched_off(monkeypatch):
-        other = robot.copy()
-        assert stacked_kernel(other).compiled is None
-    return other
 
 
 def classical_drift(robot, s: np.ndarray, ds: np.ndarray) -> np.ndarray:

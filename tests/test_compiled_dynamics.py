@@ -19,7 +19,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from _arms import arm, compiled_switched_off, forging, rel
+from _arms import arm, compiled_switched_off, forging, pinocchio_robot, rel
 
 from hybrid_pin.exceptions import HybridPinError, JointLimitError
 from hybrid_pin.kernels import compiled_dynamics as cdyn
@@ -117,8 +117,7 @@ def test_rnea_declined_where_it_differs(monkeypatch):
     (the step still is); the dynamics stay those of the Pinocchio path. A gravity with an
     angular part: not served at all."""
     robot = forging().copy()
-    with compiled_switched_off(monkeypatch):
-        other = forging().copy()
+    other = pinocchio_robot(forging(), monkeypatch)
     fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
     ck = stacked_kernel(robot).compiled
     assert ck is not None and ck.bi is not None
@@ -151,8 +150,7 @@ def test_a_new_dynamics_reads_edited_inertias(monkeypatch):
     first = ReducedDynamics(robot)
     for k in range(3):
         first.inverse_dynamics(U[k], dU[k], ddU[k])
-    with compiled_switched_off(monkeypatch):
-        other = forging().copy()
+    other = pinocchio_robot(forging(), monkeypatch)
     for r in (robot, other):
         scaled_inertias(r, 1.25)
         r.model.gravity.linear = np.array([0.5, 0.0, -9.0])
@@ -168,8 +166,7 @@ def test_inverse_dynamics_is_one_compiled_call(monkeypatch):
     """Along the Fig. 10 motion every warm call after the first takes the fused call, and its
     τ_u and lifted state are those of the Pinocchio path."""
     robot = forging().copy()
-    with compiled_switched_off(monkeypatch):
-        other = forging().copy()
+    other = pinocchio_robot(forging(), monkeypatch)
     fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
     taken = []
     inner = fast.stepper.inverse_compiled
@@ -255,8 +252,7 @@ def test_simulator_stages_are_one_compiled_call(monkeypatch):
     """Every RK4 stage of a forging simulation after the first takes the fused call, and the
     run is that of the Pinocchio path (0.1 s, state by state, energies and work)."""
     robot = forging().copy()
-    with compiled_switched_off(monkeypatch):
-        other = forging().copy()
+    other = pinocchio_robot(forging(), monkeypatch)
     U, dU, ddU = paper_input(np.array([0.0]))
     fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
     tau = fast.inverse_dynamics(U[0], dU[0], ddU[0]).tau_u
@@ -275,3 +271,45 @@ def test_simulator_stages_are_one_compiled_call(monkeypatch):
     assert len(taken) == 4 * 100 + 1 and all(taken[1:])
     for field in ("U", "dU", "S", "kinetic", "potential", "work", "sigma_min"):
         assert rel(getattr(a, field), getattr(b, field)) < DYN_TOL, field
+
+
+def test_payload_takes_the_pinocchio_path(monkeypatch):
+    """A payload swaps the dynamics' model for a loaded copy: the fused calls (whose inertias
+    are the robot's) decline, and simulate and inverse dynamics with a payload are those of
+    the Pinocchio path on the same payload, while the unloaded run differs from them."""
+    robot = forging().copy()
+    other = pinocchio_robot(forging(), monkeypatch)
+    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
+    U, dU, ddU = paper_input(np.arange(3) * 1e-3)
+    tau = fast.inverse_dynamics(U[0], dU[0], ddU[0]).tau_u
+    a = fast.simulate(U[0], dU[0], tau, 0.1, 1e-3, payload=50.0)
+    bare = fast.simulate(U[0], dU[0], tau, 0.1, 1e-3)
+    with compiled_switched_off(monkeypatch):
+        b = slow.simulate(U[0], dU[0], tau, 0.1, 1e-3, payload=50.0)
+    assert rel(a.dU, b.dU) < DYN_TOL and rel(a.work, b.work) < DYN_TOL
+    assert rel(bare.dU, b.dU) > 1e-4  # (the payload matters: the comparison can fail)
+    for k in range(U.shape[0]):
+        x = fast.inverse_dynamics(U[k], dU[k], ddU[k], payload=50.0)
+        with compiled_switched_off(monkeypatch):
+            y = slow.inverse_dynamics(U[k], dU[k], ddU[k], payload=50.0)
+        assert rel(x.tau_u, y.tau_u) < DYN_TOL
+
+
+def test_refresh_reads_an_edit_in_place(monkeypatch):
+    """Inertias and gravity edited in place on a robot a ReducedDynamics already uses: after
+    refresh() its τ_u is that of the Pinocchio path on the same edit."""
+    robot = forging().copy()
+    other = pinocchio_robot(forging(), monkeypatch)
+    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
+    U, dU, ddU = paper_input(np.arange(6) * 1e-3)
+    for k in range(3):
+        fast.inverse_dynamics(U[k], dU[k], ddU[k])
+    for r in (robot, other):
+        scaled_inertias(r, 3.0)
+        r.model.gravity.linear = np.array([0.0, 0.0, -1.62])
+    fast.refresh()
+    for k in range(3, U.shape[0]):
+        a = fast.inverse_dynamics(U[k], dU[k], ddU[k])
+        with compiled_switched_off(monkeypatch):
+            b = slow.inverse_dynamics(U[k], dU[k], ddU[k])
+        assert rel(a.tau_u, b.tau_u) < DYN_TOL

@@ -25,9 +25,8 @@ s̈ = R ü + Ṙ u̇ (Eq. 15) and Rᵀ Jᵀ = 0 (Eq. 14), multiplying by Rᵀ el
 Eq. (17): ``M̄ ü + C̄ u̇ + Ḡ = τ_u``.
 
 :class:`ReducedDynamics` evaluates these terms with Pinocchio's tree algorithms on its own
-``pin.Data`` (created once); the closure kinematics (J, γ) come from
-:mod:`hybrid_pin.closures` and the kernels (:func:`hybrid_pin.kernels.select`), which work on
-the robot's workspace. Neither is thread-safe: use one
+``pin.Data`` (or compiled, :mod:`.fast`); the closure kinematics (J, γ) come from the kernels
+(:func:`hybrid_pin.kernels.select`) on the robot's workspace. Neither is thread-safe: use one
 instance per thread (with :meth:`HybridRobot.copy`).
 
 Sign of the multipliers. The closure rows of a loop are ``f = P R_Cᵀ (p_succ - p_pred)`` in the
@@ -53,6 +52,7 @@ from hybrid_pin.assembly.robust import check_guess
 from hybrid_pin.kernels.compiled import compiled_algebra
 from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction.fast import (
+    acceleration_at,
     checked_vector,
     finite_result,
     inverse_compiled,
@@ -107,13 +107,17 @@ class ReducedDynamics:
         self.ws.R[robot.u_idx] = np.eye(self.n)
         #: the per-state fast path and its warm start (the last state assembled here)
         self.stepper = TrajectoryStepper(robot, continuation=False)
-        compiled = self.stepper.kern.compiled
-        if compiled is not None:  # (the inertias as they are now: the robot may have been edited)
-            compiled.read_inertias()
+        self.refresh()  # (the inertias as they are now: the robot may have been edited)
         self.payloads = PayloadModels(robot.model, robot.ee_frame)
         self._u_limits = list(zip(*(b.tolist() for b in slack_limits(robot))))  # (lo, hi) floats
         self.shape_u = (self.n,)
         self._lim, self._no_lim = limit_array(robot), np.zeros((2, 0))  # (for inverse_compiled)
+
+    def refresh(self) -> None:
+        """Read ``robot.model``'s inertias, armature and gravity again after an in-place edit
+        (the compiled dynamics keep a checked copy; a geometry edit needs a rebuilt robot)."""
+        if self.stepper.kern.compiled is not None:
+            self.stepper.kern.compiled.read_inertias()
 
     def loaded(self, loads=None, payload=None) -> AbstractContextManager[ResolvedLoads | None]:
         """A block in which ``model``/``data`` carry the payload (:func:`loads.use_loads`)."""
@@ -289,27 +293,17 @@ class ReducedDynamics:
         """
         tau_u = self._check_u("tau_u", tau_u, self.n)
         if loads is None and payload is None:  # (use_loads: a no-op)
-            ddu = self._acceleration(s, ds, tau_u)
+            ddu = acceleration_at(self, s, ds, tau_u)
         else:
             with self.loaded(loads, payload) as ext:
                 if ext is None:  # a payload only: the same route on the payload's model
-                    ddu = self._acceleration(s, ds, tau_u)
+                    ddu = acceleration_at(self, s, ds, tau_u)
                 else:
                     terms = self.compute_terms(s, ds)
                     t_ext = self.external_force(ext, self._check_u("s", s, self.nq))
                     ddu = self.solve_acceleration(terms, tau_u + terms.R.T @ t_ext)
         return self._finite_result("ddu", ddu, lambda: f"|ds| = {np.abs(ds).max():.3g}, "
                                                        f"tau_u = {tau_u.tolist()}")
-
-    def _acceleration(self, s, ds, tau_u: np.ndarray) -> np.ndarray:
-        """ü at (s, ṡ) under τ_u without loads: the velocity map, :meth:`_project_stage` and a
-        Cholesky solve (compute_terms where the compiled algebra does not serve)."""
-        if not compiled_algebra():
-            return self.solve_acceleration(self.compute_terms(s, ds), tau_u)
-        s, ds = self._check_u("s", s, self.nq), self._check_u("ds", ds, self.nq)
-        compute_velocity_map(self.robot, self.ws, s, ds=ds)
-        m_bar, bias = project_stage(self, s, ds)
-        return solve_spd(m_bar, tau_u - bias)
 
     def forward_dynamics_trajectory(self, S, dS, TAU, *, loads=None, payload=None
                                     ) -> np.ndarray:
@@ -336,7 +330,7 @@ class ReducedDynamics:
     # ------------------------------------------------------------------ simulation
     def check_vector(self, name: str, value, length: int) -> np.ndarray:
         """``value`` as a checked (length,) float array (n: of u, else nq), or ValueError."""
-        return self._check_u(name, value, length)
+        return checked_vector(self.robot, name, value, length)
 
     def terms_at_velocity(self, s: np.ndarray, du: np.ndarray,
                           stepper: TrajectoryStepper | None = None

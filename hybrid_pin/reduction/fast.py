@@ -6,7 +6,8 @@ without loads or payload: it checks the inputs' types and shapes in Python, then
 call (:meth:`hybrid_pin.assembly.TrajectoryStepper.inverse_compiled`) checks that they are
 finite and u within the limits, takes the warm step (predictor, quick Newton, branch monitor,
 R and H), lifts ṡ, s̈ and evaluates τ_u = Rᵀ rnea(s, ṡ, s̈). Where it does not decide (another
-type, a refused input, a step that does not close, a τ_u that is not finite) it returns None,
+type, a refused input, a step that does not close, a τ_u that is not finite, the model of a
+payload swapped in) it returns None,
 and the caller's full path checks, steps (the robust solver as fallback) and raises the typed
 errors; it never returns a result the full path would not. :func:`stage_compiled` is the
 same for one RK4 stage of :meth:`ReducedDynamics.simulate` (ü under τ_u at the state assembled
@@ -31,10 +32,11 @@ from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.kernels.compiled import compiled_algebra
 from hybrid_pin.kernels.compiled_terms import project
 from hybrid_pin.reduction.limits import slack_limits
-from hybrid_pin.reduction.terms import InverseDynamicsResult
+from hybrid_pin.reduction.terms import InverseDynamicsResult, solve_spd
+from hybrid_pin.reduction.velocity import compute_velocity_map
 
-__all__ = ["checked_vector", "finite_result", "inverse_compiled", "stage_compiled", "project_stage",
-           "limit_array"]
+__all__ = ["acceleration_at", "checked_vector", "finite_result", "inverse_compiled",
+           "stage_compiled", "project_stage", "limit_array"]
 
 _F64 = np.dtype(np.float64)
 
@@ -46,7 +48,7 @@ def stage_compiled(dyn: Any, stepper: TrajectoryStepper, u: np.ndarray, du: np.n
     the simulator), or None where it does not decide (the caller then takes
     :meth:`ReducedDynamics.step_terms`). ü, M and ṡ are views of the dynamics' workspace,
     valid until its next call (``ws.R`` is filled too)."""
-    if not compiled_algebra():
+    if dyn.model is not dyn.robot.model or not compiled_algebra():  # (a payload's model)
         return None
     ws = dyn.ws
     s = stepper.forward_compiled(u, du, ws.lw, tau_u, ws.M, ws.red)
@@ -108,6 +110,8 @@ def inverse_compiled(dyn: Any, stepper: TrajectoryStepper, u, du, ddu, lim: np.n
         lim: (2, n) limits to check u against, or (2, 0) for none.
     """
     shape = dyn.shape_u
+    if dyn.model is not dyn.robot.model:  # a payload's model: its inertias are not compiled
+        return None
     if not (type(u) is np.ndarray and type(du) is np.ndarray and type(ddu) is np.ndarray
             and u.dtype is _F64 and du.dtype is _F64 and ddu.dtype is _F64
             and u.shape == shape and du.shape == shape and ddu.shape == shape):
@@ -119,3 +123,14 @@ def inverse_compiled(dyn: Any, stepper: TrajectoryStepper, u, du, ddu, lim: np.n
     np.copyto(ws.R, stepper.R)
     return InverseDynamicsResult(tau_u=ws.tau_u.copy(), s=s.copy(), ds=ws.ds.copy(),
                                  dds=ws.dds.copy())
+
+
+def acceleration_at(dyn: Any, s, ds, tau_u: np.ndarray) -> np.ndarray:
+    """ü at (s, ṡ) under τ_u without loads: the velocity map, :func:`project_stage`, Cholesky
+    (``dyn.compute_terms`` where the compiled algebra does not serve)."""
+    if not compiled_algebra():
+        return dyn.solve_acceleration(dyn.compute_terms(s, ds), tau_u)
+    s, ds = checked_vector(dyn.robot, "s", s, dyn.nq), checked_vector(dyn.robot, "ds", ds, dyn.nq)
+    compute_velocity_map(dyn.robot, dyn.ws, s, ds=ds)
+    m_bar, bias = project_stage(dyn, s, ds)
+    return solve_spd(m_bar, tau_u - bias)
