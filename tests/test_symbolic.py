@@ -244,18 +244,25 @@ def test_latex_simplifies_pythagoras_and_prints_short_floats():
     assert len(break_lines(long_sum, printer)) > 5
 
 
+@pytest.fixture(scope="module")
+def latex_exports(arm_a, forging_sm, tmp_path_factory):
+    """The LaTeX export of arm A and of the forging robot, once per module (each test reads
+    its own copy: the forging export takes ~15 s)."""
+    return {arm: export_latex(sm, tmp_path_factory.mktemp(f"tex_{arm}") / "model.tex").read_text(
+        encoding="utf-8") for arm, sm in (("A", arm_a[2]), ("forging", forging_sm))}
+
+
 @pytest.mark.parametrize("arm", ["A", "forging"])
-def test_latex_export_has_no_float_noise_or_pythagoras_pairs(arm, arm_a, forging_sm, tmp_path):
-    sm = arm_a[2] if arm == "A" else forging_sm
-    _assert_clean_tex(export_latex(sm, tmp_path / "m.tex").read_text(encoding="utf-8"))
+def test_latex_export_has_no_float_noise_or_pythagoras_pairs(arm, latex_exports):
+    _assert_clean_tex(latex_exports[arm])
 
 
 @pytest.mark.skipif(shutil.which("pdflatex") is None,
                     reason="pdflatex not installed (apt-get install texlive-latex-base)")
 @pytest.mark.parametrize("arm", ["A", "forging"])
-def test_latex_export_compiles_with_pdflatex(arm, arm_a, forging_sm, tmp_path):
-    sm = arm_a[2] if arm == "A" else forging_sm
-    tex = export_latex(sm, tmp_path / "model.tex")
+def test_latex_export_compiles_with_pdflatex(arm, latex_exports, tmp_path):
+    tex = tmp_path / "model.tex"
+    tex.write_text(latex_exports[arm], encoding="utf-8")
     proc = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", tex.name],
                           cwd=tmp_path, capture_output=True, text=True, timeout=300,
                           check=False)
