@@ -202,16 +202,7 @@ class TrajectoryStepper:
         refuses (nothing changed: the caller's checks then name them), a step that does not
         close (nothing changed), or a τ_u that is not finite (the step is taken: the caller's
         own evaluation then finds it)."""
-        ck = self._compiled_ready()
-        if ck is None or ck.bi is None:
-            return None
-        s = np.empty(self.robot.nq)
-        status = step_inverse(ck.ji, ck.jf, ck.li, ck.lf, ck.ix, ck.sg, ck.kw, self._st,
-                              self.prev, self.prev_u, u, self._pred, self._h_own,
-                              self.kern.amat, self.kern.f, s, du, ddu, lw, ck.bi, ck.tau,
-                              tau_u, lim)
-        taken = self._compiled_done(status == CLOSED or status == NONFINITE, s, u)
-        return taken if status == CLOSED else None
+        return self._fused(step_inverse, u, du, ddu, lw, tau_u, lim)
 
     def forward_compiled(self, u: np.ndarray, du: np.ndarray, lw: np.ndarray, tau_u: np.ndarray,
                          mass: np.ndarray, red: np.ndarray) -> np.ndarray | None:
@@ -221,14 +212,20 @@ class TrajectoryStepper:
         dynamics serve. None where it does not decide: a step that does not close (nothing
         changed), or an M̄ not positive definite or a ü not finite (the step is taken: the
         caller's own evaluation then finds it)."""
+        return self._fused(step_forward, u, du, lw, tau_u, mass, red)
+
+    def _fused(self, kernel: Any, u: np.ndarray, *tail: np.ndarray) -> np.ndarray | None:
+        """One fused compiled call (step_inverse or step_forward: the warm step's arguments,
+        then the compiled dynamics' inertias and work, then ``tail``); the new state where it
+        closed and its result is finite, else None (the step kept where only the result is
+        not finite)."""
         ck = self._compiled_ready()
         if ck is None or ck.bi is None:
             return None
         s = np.empty(self.robot.nq)
-        status = step_forward(ck.ji, ck.jf, ck.li, ck.lf, ck.ix, ck.sg, ck.kw, self._st,
-                              self.prev, self.prev_u, u, self._pred, self._h_own,
-                              self.kern.amat, self.kern.f, s, du, lw, ck.bi, ck.tau, tau_u,
-                              mass, red)
+        status = kernel(ck.ji, ck.jf, ck.li, ck.lf, ck.ix, ck.sg, ck.kw, self._st, self.prev,
+                        self.prev_u, u, self._pred, self._h_own, self.kern.amat, self.kern.f, s,
+                        ck.bi, ck.tau, *tail)
         taken = self._compiled_done(status == CLOSED or status == NONFINITE, s, u)
         return taken if status == CLOSED else None
 

@@ -273,10 +273,10 @@ class CompiledKernel:
         cm.invert(kern.amat, np.empty_like(kern.amat))
         if self.bi is not None:
             cdyn.step_inverse(*args, self.ix, sg, kw, np.zeros(cc.st_size(n)), s.copy(), u, u,
-                            pred, hmap, amat, f, s, u, u, lw, self.bi, s.copy(), u.copy(),
-                            np.zeros((2, n)))
+                              pred, hmap, amat, f, s, self.bi, s.copy(), u, u, lw, u.copy(),
+                              np.zeros((2, n)))
             cdyn.step_forward(*args, self.ix, sg, kw, np.zeros(cc.st_size(n)), s.copy(), u, u,
-                              pred, hmap, amat, f, s, u, lw, self.bi, s.copy(), u,
+                              pred, hmap, amat, f, s, self.bi, s.copy(), u, lw, u,
                               np.zeros((nq, nq)), np.zeros((n + 2, n)))
         compiled_algebra()  # (the projections compile and check themselves now too)
 

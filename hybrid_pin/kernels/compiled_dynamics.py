@@ -103,25 +103,8 @@ def rnea_at(ji, kw, bi, v, a, tau):
         cx = kw[j, 9] + kw[j, 0] * b1 + kw[j, 1] * b2 + kw[j, 2] * b3
         cy = kw[j, 10] + kw[j, 3] * b1 + kw[j, 4] * b2 + kw[j, 5] * b3
         cz = kw[j, 11] + kw[j, 6] * b1 + kw[j, 7] * b2 + kw[j, 8] * b3
-        # ω and α in the joint frame (Rᵀ x), times the local inertia, back (R y)
-        lw0 = kw[j, 0] * w0 + kw[j, 3] * w1 + kw[j, 6] * w2
-        lw1 = kw[j, 1] * w0 + kw[j, 4] * w1 + kw[j, 7] * w2
-        lw2 = kw[j, 2] * w0 + kw[j, 5] * w1 + kw[j, 8] * w2
-        la0 = kw[j, 0] * al0 + kw[j, 3] * al1 + kw[j, 6] * al2
-        la1 = kw[j, 1] * al0 + kw[j, 4] * al1 + kw[j, 7] * al2
-        la2 = kw[j, 2] * al0 + kw[j, 5] * al1 + kw[j, 8] * al2
-        hw0 = bi[j, 4] * lw0 + bi[j, 5] * lw1 + bi[j, 6] * lw2
-        hw1 = bi[j, 7] * lw0 + bi[j, 8] * lw1 + bi[j, 9] * lw2
-        hw2 = bi[j, 10] * lw0 + bi[j, 11] * lw1 + bi[j, 12] * lw2
-        ha0 = bi[j, 4] * la0 + bi[j, 5] * la1 + bi[j, 6] * la2
-        ha1 = bi[j, 7] * la0 + bi[j, 8] * la1 + bi[j, 9] * la2
-        ha2 = bi[j, 10] * la0 + bi[j, 11] * la1 + bi[j, 12] * la2
-        iw0 = kw[j, 0] * hw0 + kw[j, 1] * hw1 + kw[j, 2] * hw2  # I_c ω (world)
-        iw1 = kw[j, 3] * hw0 + kw[j, 4] * hw1 + kw[j, 5] * hw2
-        iw2 = kw[j, 6] * hw0 + kw[j, 7] * hw1 + kw[j, 8] * hw2
-        ia0 = kw[j, 0] * ha0 + kw[j, 1] * ha1 + kw[j, 2] * ha2  # I_c α (world)
-        ia1 = kw[j, 3] * ha0 + kw[j, 4] * ha1 + kw[j, 5] * ha2
-        ia2 = kw[j, 6] * ha0 + kw[j, 7] * ha1 + kw[j, 8] * ha2
+        iw0, iw1, iw2 = _world_inertia_times(kw, bi, j, w0, w1, w2)  # I_c ω (world)
+        ia0, ia1, ia2 = _world_inertia_times(kw, bi, j, al0, al1, al2)  # I_c α (world)
         # momentum of V: p = m (v_O + ω × c), L = I_c ω + c × p
         x0, x1, x2 = _cross(w0, w1, w2, cx, cy, cz)
         p0, p1, p2 = m * (u0 + x0), m * (u1 + x1), m * (u2 + x2)
@@ -149,6 +132,20 @@ def rnea_at(ji, kw, bi, v, a, tau):
         tau[qi] = t + bi[j, 13] * a[qi]
         for i in range(6):
             fw[p, i] += fw[j, i]
+
+
+@jit
+def _world_inertia_times(kw, bi, j, x0, x1, x2):
+    """R I Rᵀ x: x into joint j's frame (Rᵀ x), times its local inertia, back to the world."""
+    l0 = kw[j, 0] * x0 + kw[j, 3] * x1 + kw[j, 6] * x2
+    l1 = kw[j, 1] * x0 + kw[j, 4] * x1 + kw[j, 7] * x2
+    l2 = kw[j, 2] * x0 + kw[j, 5] * x1 + kw[j, 8] * x2
+    h0 = bi[j, 4] * l0 + bi[j, 5] * l1 + bi[j, 6] * l2
+    h1 = bi[j, 7] * l0 + bi[j, 8] * l1 + bi[j, 9] * l2
+    h2 = bi[j, 10] * l0 + bi[j, 11] * l1 + bi[j, 12] * l2
+    return (kw[j, 0] * h0 + kw[j, 1] * h1 + kw[j, 2] * h2,
+            kw[j, 3] * h0 + kw[j, 4] * h1 + kw[j, 5] * h2,
+            kw[j, 6] * h0 + kw[j, 7] * h1 + kw[j, 8] * h2)
 
 
 @jit
@@ -233,8 +230,8 @@ def rnea(ji, jf, bi, q, v, a, kw, tau):
 
 
 @jit
-def step_inverse(ji, jf, li, lf, ix, sg, kw, st, prev, prev_u, u, pred, hmap, amat, f, s, du,
-                 ddu, lw, bi, tau, tau_u, lim):
+def step_inverse(ji, jf, li, lf, ix, sg, kw, st, prev, prev_u, u, pred, hmap, amat, f, s, bi,
+                 tau, du, ddu, lw, tau_u, lim):
     """The warm step to u with the lift (compiled_calls.step, du and ddu given), then τ at
     (s, ṡ, s̈) into tau and τ_u = Rᵀ τ into tau_u. First, nothing changed yet: REFUSED unless
     u, u̇, ü are finite and, with lim (2, n) not (2, 0), lim[0] <= u <= lim[1]. Returns the
@@ -265,8 +262,8 @@ def step_inverse(ji, jf, li, lf, ix, sg, kw, st, prev, prev_u, u, pred, hmap, am
 
 
 @jit
-def step_forward(ji, jf, li, lf, ix, sg, kw, st, prev, prev_u, u, pred, hmap, amat, f, s, du,
-                 lw, bi, tau, tau_u, mass, red):
+def step_forward(ji, jf, li, lf, ix, sg, kw, st, prev, prev_u, u, pred, hmap, amat, f, s, bi,
+                 tau, du, lw, tau_u, mass, red):
     """One simulator stage: the warm step to u with the lift of u̇ (compiled_calls.step), then
     h = rnea(s, ṡ, Ṙu̇) = M Ṙu̇ + C ṡ + g into tau, M = crba(s) into mass, and into red
     (n + 2, n): M̄ = Rᵀ M R (rows :n), C̄u̇ + Ḡ = Rᵀ h (row n), ü from M̄ ü = τ_u - C̄u̇ - Ḡ
