@@ -160,7 +160,7 @@ MUTATIONS = (
              ("tests/test_compiled_dynamics.py",),
              "a simulation with a payload takes the fused stage, whose inertias are the robot's"),
     Mutation("refresh-off", "hybrid_pin/reduction/dynamics.py",
-             "            self.stepper.kern.compiled.read_inertias()", "            pass",
+             "            compiled.read_inertias()", "            pass",
              ("tests/test_compiled_dynamics.py",),
              "an in-place edit of the inertias or gravity is never read by the compiled dynamics"),
 )

@@ -1,11 +1,9 @@
 """The stacked Pinocchio kernel: all loops of one state at once, preallocated, nothing rebuilt.
 
-The clear per-loop functions of :mod:`hybrid_pin.closures` are the reference; this kernel
-evaluates the same quantities for all loops in one kinematics pass (one
-``computeJointJacobians`` per Newton iteration, whatever m) on its own ``pin.Data``, with the
-formulas of :mod:`hybrid_pin.closures` for the mode (:func:`~hybrid_pin.closures.mode_value`)
-and σ_min (:func:`~hybrid_pin.closures.sigma_min_2x2`). It evaluates only:
-the quick Newton built on it is the trajectory stepper's (:mod:`hybrid_pin.assembly.stepper`).
+The per-loop functions of :mod:`hybrid_pin.closures` are the reference; this kernel evaluates
+the same quantities (with their formulas for the mode and σ_min) for all loops in one
+kinematics pass on its own ``pin.Data`` (one ``computeJointJacobians`` per Newton iteration,
+whatever m). It only evaluates: the quick Newton on it is :mod:`hybrid_pin.assembly.stepper`'s.
 
 Equations as in :mod:`hybrid_pin.closures` (f, J = P R_Cᵀ (J_succ - J_pred), γ from the classical
 accelerations of the closure frames). Point closures are evaluated as stacked arrays, 6d
@@ -13,16 +11,15 @@ closures loop by loop. When every loop is a planar point loop (the lean path, se
 ``_setup_lean``), one state costs a fixed handful of calls whatever m: the closure frames are
 read through one strided view of ``data.oMf`` and J comes from ``data.J`` in three products;
 γ comes from one Pinocchio point-anchor constraint per loop, whose ``calc`` gives the relative
-classical acceleration of the two copies of the cut point in C (the second derivative of the
-gap in C: P times it is γ at a closed state with J ṡ = 0, up to terms of the size of the gap and
-of J ṡ, i.e. round-off).
+classical acceleration of the two copies of the cut point in C: P times it is γ at a closed
+state (up to terms of the size of the gap and of J ṡ: round-off).
 
 Branch monitoring. For a loop whose own dependent coordinates are the two pivots A and B of its
 assembly-mode triangle (a cylinder, a four-bar cut between its two driven links, the forging
 robot's four loops), det J_kk of its diagonal J_z block is proportional to n·((A-M)×(B-M)): its
-sign *is* the assembly mode up to a constant factor c_k, calibrated once by the geometric check.
-The kernel compares that sign at every sample and falls back to the geometric check when it
-changes; loops without that structure get the geometric check at every sample.
+sign *is* the assembly mode up to a constant factor c_k, calibrated once by the geometric check,
+compared at every sample (the geometric check when it changes, and at every sample for loops
+without that structure).
 """
 
 from __future__ import annotations
@@ -124,9 +121,13 @@ class LoopKernel:
             self._compiled = CompiledKernel.build(self)
         return self._compiled  # type: ignore[return-value]
 
+    @property
+    def compiled_if_built(self) -> CompiledKernel | None:
+        """:attr:`compiled` if it was built already, else None (nothing built)."""
+        return self._compiled or None  # type: ignore[return-value]
+
     def __reduce__(self):
-        # a copy or a pickle is a new kernel of the robot: the lean path's views point into
-        # this kernel's own pin.Data and would not follow a copied one
+        # a copy or a pickle is a new kernel of the robot (the lean views are into its pin.Data)
         return (LoopKernel, (self.robot,))
 
     def _setup_lean(self) -> bool:

@@ -116,8 +116,9 @@ class ReducedDynamics:
     def refresh(self) -> None:
         """Read ``robot.model``'s inertias, armature and gravity again after an in-place edit
         (the compiled dynamics keep a checked copy; a geometry edit needs a rebuilt robot)."""
-        if self.stepper.kern.compiled is not None:
-            self.stepper.kern.compiled.read_inertias()
+        compiled = self.stepper.kern.compiled_if_built  # (not built yet: it reads them then)
+        if compiled is not None:
+            compiled.read_inertias()
 
     def loaded(self, loads=None, payload=None) -> AbstractContextManager[ResolvedLoads | None]:
         """A block in which ``model``/``data`` carry the payload (:func:`loads.use_loads`)."""
