@@ -35,13 +35,18 @@ DYN_TOL = 1e-9
 POINT_ARMS = ("forging", "A", "B", "C", "D", "A_cylinder", "mixed")
 
 
-def compiled_tau(model: pin.Model, q, v, a) -> np.ndarray:
+def compiled_model(model: pin.Model) -> tuple:
+    """(ji, jf, bi) of ``model`` for the compiled recursions (it must be served)."""
     tree = tree_arrays(model)
     bi = cdyn.inertia_array(model)
     assert tree is not None and bi is not None
+    return (*tree, bi)
+
+
+def compiled_tau(model: pin.Model, q, v, a) -> np.ndarray:
     tau = np.zeros(model.nv)
-    cdyn.rnea(*tree, bi, np.asarray(q, float), np.asarray(v, float), np.asarray(a, float),
-            np.zeros((model.njoints, 27)), tau)
+    cdyn.rnea(*compiled_model(model), np.asarray(q, float), np.asarray(v, float),
+              np.asarray(a, float), np.zeros((model.njoints, 27)), tau)
     return tau
 
 
@@ -61,11 +66,8 @@ def test_rnea_equals_pinocchio(name):
 
 
 def compiled_mass(model: pin.Model, q) -> np.ndarray:
-    tree = tree_arrays(model)
-    bi = cdyn.inertia_array(model)
-    assert tree is not None and bi is not None
     mass = np.full((model.nv, model.nv), np.nan)  # (every entry must be written)
-    cdyn.crba(*tree, bi, np.asarray(q, float), np.zeros((model.njoints, 27)), mass)
+    cdyn.crba(*compiled_model(model), np.asarray(q, float), np.zeros((model.njoints, 27)), mass)
     return mass
 
 

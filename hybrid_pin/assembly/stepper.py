@@ -191,7 +191,7 @@ class TrajectoryStepper:
                                self.kern.amat, self.kern.f, s,
                                empty if du is None or lw is None else du,
                                empty if ddu is None else ddu, lw if lw is not None else self._lw0)
-        return self._compiled_done(status == CLOSED, s, u)
+        return self._compiled_done(ck, status == CLOSED, s, u)
 
     def inverse_compiled(self, u: np.ndarray, du: np.ndarray, ddu: np.ndarray, lw: np.ndarray,
                          tau_u: np.ndarray, lim: np.ndarray) -> np.ndarray | None:
@@ -226,7 +226,7 @@ class TrajectoryStepper:
         status = kernel(ck.ji, ck.jf, ck.li, ck.lf, ck.ix, ck.sg, ck.kw, self._st, self.prev,
                         self.prev_u, u, self._pred, self._h_own, self.kern.amat, self.kern.f, s,
                         ck.bi, ck.tau, *tail)
-        taken = self._compiled_done(status == CLOSED or status == NONFINITE, s, u)
+        taken = self._compiled_done(ck, status == CLOSED or status == NONFINITE, s, u)
         return taken if status == CLOSED else None
 
     def _compiled_ready(self) -> Any:
@@ -239,11 +239,10 @@ class TrajectoryStepper:
         ck.sync_signs()
         return ck
 
-    def _compiled_done(self, closed: bool, s: np.ndarray, u: np.ndarray) -> np.ndarray | None:
-        """The bookkeeping after a compiled step: s, the new state, where it closed."""
+    def _compiled_done(self, ck: Any, closed: bool, s: np.ndarray, u: np.ndarray
+                       ) -> np.ndarray | None:
+        """The bookkeeping after a compiled step of ``ck``: s, the new state, where it closed."""
         kern = self.kern
-        ck = kern.compiled
-        assert ck is not None  # (a compiled step was taken)
         if not closed:
             ck.last_s = None
             return None

@@ -88,7 +88,7 @@ def compiled_algebra() -> bool:
             m_full, mbar, cg, x = np.empty((3, 3)), np.empty((2, 2)), np.empty((2, 2)), np.empty(2)
             ct.project(mu, rmap, h, g, m_full, mbar, cg)
             ok = bool(ct.cholesky_solve(mbar, cg[1], x))
-            m_ref = np.triu(mu) + np.triu(mu, 1).T
+            m_ref = _symmetric(mu)
             ok = ok and _close(mbar, rmap.T @ m_ref @ rmap) and _close(cg[0], rmap.T @ (h - g)) \
                 and _close(x, np.linalg.solve(rmap.T @ m_ref @ rmap, rmap.T @ g))
         except Exception as exc:  # noqa: BLE001 (numba could not compile: numpy then serves)

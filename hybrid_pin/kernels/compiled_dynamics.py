@@ -77,13 +77,7 @@ def rnea_at(ji, kw, bi, v, a, tau):
     mv[0, 9], mv[0, 10], mv[0, 11] = -bi[0, 1], -bi[0, 2], -bi[0, 3]
     for j in range(1, nj):
         p, qi = ji[j, 0], ji[j, 2]
-        ax, ay, az = kw[j, 12], kw[j, 13], kw[j, 14]
-        if ji[j, 1] == 0:  # revolute: S = (a, o × a)
-            s0, s1, s2 = ax, ay, az
-            s3, s4, s5 = _cross(kw[j, 9], kw[j, 10], kw[j, 11], ax, ay, az)
-        else:  # prismatic: S = (0, a)
-            s0 = s1 = s2 = 0.0
-            s3, s4, s5 = ax, ay, az
+        s0, s1, s2, s3, s4, s5 = _motion(ji, kw, j)
         qd, qdd = v[qi], a[qi]
         w0, w1, w2 = mv[p, 0] + s0 * qd, mv[p, 1] + s1 * qd, mv[p, 2] + s2 * qd
         u0, u1, u2 = mv[p, 3] + s3 * qd, mv[p, 4] + s4 * qd, mv[p, 5] + s5 * qd
@@ -99,10 +93,7 @@ def rnea_at(ji, kw, bi, v, a, tau):
         mv[j, 6], mv[j, 7], mv[j, 8], mv[j, 9], mv[j, 10], mv[j, 11] = al0, al1, al2, ao0, ao1, ao2
         # the body: c = o + R lever, I_c = R I Rᵀ (world)
         m = bi[j, 0]
-        b1, b2, b3 = bi[j, 1], bi[j, 2], bi[j, 3]
-        cx = kw[j, 9] + kw[j, 0] * b1 + kw[j, 1] * b2 + kw[j, 2] * b3
-        cy = kw[j, 10] + kw[j, 3] * b1 + kw[j, 4] * b2 + kw[j, 5] * b3
-        cz = kw[j, 11] + kw[j, 6] * b1 + kw[j, 7] * b2 + kw[j, 8] * b3
+        cx, cy, cz = _world_com(kw, bi, j)
         iw0, iw1, iw2 = _world_inertia_times(kw, bi, j, w0, w1, w2)  # I_c ω (world)
         ia0, ia1, ia2 = _world_inertia_times(kw, bi, j, al0, al1, al2)  # I_c α (world)
         # momentum of V: p = m (v_O + ω × c), L = I_c ω + c × p
@@ -122,16 +113,21 @@ def rnea_at(ji, kw, bi, v, a, tau):
         fw[j, 3], fw[j, 4], fw[j, 5] = q0 + k0, q1 + k1, q2 + k2
     for j in range(nj - 1, 0, -1):
         p, qi = ji[j, 0], ji[j, 2]
-        ax, ay, az = kw[j, 12], kw[j, 13], kw[j, 14]
-        if ji[j, 1] == 0:
-            s3, s4, s5 = _cross(kw[j, 9], kw[j, 10], kw[j, 11], ax, ay, az)
-            t = ax * fw[j, 0] + ay * fw[j, 1] + az * fw[j, 2] + s3 * fw[j, 3] + s4 * fw[j, 4] \
-                + s5 * fw[j, 5]
-        else:
-            t = ax * fw[j, 3] + ay * fw[j, 4] + az * fw[j, 5]
+        s0, s1, s2, s3, s4, s5 = _motion(ji, kw, j)
+        t = s0 * fw[j, 0] + s1 * fw[j, 1] + s2 * fw[j, 2] + s3 * fw[j, 3] + s4 * fw[j, 4] \
+            + s5 * fw[j, 5]
         tau[qi] = t + bi[j, 13] * a[qi]
         for i in range(6):
             fw[p, i] += fw[j, i]
+
+
+@jit
+def _world_com(kw, bi, j):
+    """The centre of mass of joint j's body in the world: c = o + R lever."""
+    b1, b2, b3 = bi[j, 1], bi[j, 2], bi[j, 3]
+    return (kw[j, 9] + kw[j, 0] * b1 + kw[j, 1] * b2 + kw[j, 2] * b3,
+            kw[j, 10] + kw[j, 3] * b1 + kw[j, 4] * b2 + kw[j, 5] * b3,
+            kw[j, 11] + kw[j, 6] * b1 + kw[j, 7] * b2 + kw[j, 8] * b3)
 
 
 @jit
@@ -157,18 +153,11 @@ def crba_at(ji, kw, bi, mass):
     ic = np.empty((3, 3))
     for j in range(1, nj):
         m = bi[j, 0]
-        b1, b2, b3 = bi[j, 1], bi[j, 2], bi[j, 3]
-        cx = kw[j, 9] + kw[j, 0] * b1 + kw[j, 1] * b2 + kw[j, 2] * b3
-        cy = kw[j, 10] + kw[j, 3] * b1 + kw[j, 4] * b2 + kw[j, 5] * b3
-        cz = kw[j, 11] + kw[j, 6] * b1 + kw[j, 7] * b2 + kw[j, 8] * b3
-        # I_c (world) = R I Rᵀ, then I_O = I_c + m (|c|² E - c cᵀ)
-        for r in range(3):
-            for c in range(3):
-                acc = 0.0
-                for k in range(3):
-                    for l_ in range(3):
-                        acc += kw[j, 3 * r + k] * bi[j, 4 + 3 * k + l_] * kw[j, 3 * c + l_]
-                ic[r, c] = acc
+        cx, cy, cz = _world_com(kw, bi, j)
+        # I_c (world) = R I Rᵀ, column by column, then I_O = I_c + m (|c|² E - c cᵀ)
+        for c in range(3):
+            e0, e1, e2 = (1.0 if c == 0 else 0.0), (1.0 if c == 1 else 0.0), (1.0 if c == 2 else 0.0)
+            ic[0, c], ic[1, c], ic[2, c] = _world_inertia_times(kw, bi, j, e0, e1, e2)
         cc2 = cx * cx + cy * cy + cz * cz
         ci[j, 0] = m
         ci[j, 1], ci[j, 2], ci[j, 3] = m * cx, m * cy, m * cz
