@@ -9,18 +9,25 @@ from __future__ import annotations
 
 import csv
 import io
-import stat
+import warnings
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import numpy as np
 
+from hybrid_pin._reading import read_bounded
 from hybrid_pin.exceptions import InputLimitError, MissingReferenceError, SpecError
 
-__all__ = ["MAX_CSV_BYTES", "csv_text", "read_columns", "read_csv_rows"]
+__all__ = ["MAX_CSV_BYTES", "MAX_CSV_COLUMNS", "MAX_CSV_ROWS", "csv_text", "read_columns",
+           "read_table"]
 
 #: largest CSV a command reads [bytes]: a 10 kHz trajectory of 20 joints for an hour is ~60 MB
 MAX_CSV_BYTES = 64 * 1024 * 1024
+#: most samples (rows after the header) a command reads by default: 1,000,000 is 1,000 s at
+#: 1 kHz; a command whose samples each cost an assembly passes a smaller bound
+MAX_CSV_ROWS = 1_000_000
+#: most columns of a CSV read (a 32-loop arm's full state has 3 x 164 columns)
+MAX_CSV_COLUMNS = 1024
 
 
 def csv_text(header: Sequence[str], rows: Iterable[Iterable[float]]) -> str:
@@ -33,71 +40,105 @@ def csv_text(header: Sequence[str], rows: Iterable[Iterable[float]]) -> str:
     return buf.getvalue()
 
 
-def read_csv_rows(path: str | Path, field: str, min_rows: int = 1
-                  ) -> tuple[list[str], list[list[str]]]:
-    """The stripped header and the non-empty rows of a UTF-8 CSV of at most MAX_CSV_BYTES.
-
-    Raises:
-        InputLimitError: the file is larger than :data:`MAX_CSV_BYTES`.
-        SpecError: naming ``field``: unreadable, not UTF-8, not CSV, or fewer than
-            ``min_rows`` rows after the header.
-    """
-    path = Path(path)
+def _header_and_body(raw: bytes, field: str, source: str) -> tuple[list[str], bytes]:
+    """The header cells (UTF-8, a BOM dropped, stripped) and the bytes after the header line."""
+    if raw.startswith(b"\xef\xbb\xbf"):
+        raw = raw[3:]
+    start = 0
+    while True:  # leading blank lines are skipped, as csv.reader skips them
+        end = raw.find(b"\n", start)
+        line = raw[start:] if end < 0 else raw[start:end]
+        if line.strip() or end < 0:
+            break
+        start = end + 1
+    body = b"" if end < 0 else raw[end + 1:]
     try:
-        info = path.stat()
-        if stat.S_ISFIFO(info.st_mode) or stat.S_ISSOCK(info.st_mode):  # open() would block
-            raise SpecError(field, str(path), "a regular file (not a pipe or socket)")
-        if stat.S_ISREG(info.st_mode) and info.st_size > MAX_CSV_BYTES:
-            raise InputLimitError(field, str(path), MAX_CSV_BYTES,
-                                  f"bytes (it has {info.st_size})")
-        with path.open("rb") as fh:  # bounded: a device (/dev/zero) has no size to check
-            raw = fh.read(MAX_CSV_BYTES + 1)
-    except OSError as exc:
-        raise SpecError(field, str(path), f"a readable file ({exc.strerror or exc})") from exc
-    if len(raw) > MAX_CSV_BYTES:
-        raise InputLimitError(field, str(path), MAX_CSV_BYTES, "bytes (it has more)")
-    try:
-        text = raw.decode("utf-8")
-        rows = [r for r in csv.reader(io.StringIO(text, newline="")) if r]
+        cells = next(csv.reader([line.decode("utf-8").rstrip("\r")]), [])
     except UnicodeDecodeError as exc:
-        raise SpecError(field, str(path), f"UTF-8 text (byte {exc.start}: {exc.reason})"
-                        ) from exc
+        raise SpecError(field, source, f"UTF-8 text (header byte {exc.start} is not UTF-8: "
+                        f"{exc.reason})"
+                        ) from None
     except csv.Error as exc:
-        raise SpecError(field, str(path), f"a valid CSV ({exc})") from exc
-    if len(rows) < 1 + min_rows:
-        rows_text = "one row" if min_rows == 1 else f"{min_rows} rows"
-        raise SpecError(field, str(path), f"a header line and at least {rows_text}")
-    return [h.strip() for h in rows[0]], rows[1:]
+        raise SpecError(field, source, f"a valid CSV header ({exc})") from None
+    return [h.strip() for h in cells], body
 
 
-def read_columns(path: str | Path, field: str, allowed: Sequence[str], min_rows: int = 1,
-                 strip_units: bool = False) -> dict[str, np.ndarray]:
-    """{column: (N,) float} of a CSV whose every column is in ``allowed``, each once, every
-    value a finite number; ``strip_units`` drops a ``[unit]`` suffix from the header names.
+def read_table(path: str | Path, field: str, *, min_rows: int = 1,
+               max_rows: int = MAX_CSV_ROWS) -> tuple[list[str], np.ndarray]:
+    """The stripped header and the ``(rows, columns)`` float64 table of a numeric CSV.
+
+    The file is read bounded (:func:`hybrid_pin._reading.read_bounded`, at most
+    :data:`MAX_CSV_BYTES`), its rows are counted before anything is parsed (at most
+    ``max_rows``, at most :data:`MAX_CSV_COLUMNS` columns), and the body is parsed straight into
+    a float array by NumPy's C reader (no Python list per value). A UTF-8 byte-order mark is
+    dropped; blank lines are skipped; every value must be a finite number.
 
     Raises:
-        MissingReferenceError: a column not in ``allowed`` (listing them).
-        SpecError, InputLimitError: naming ``field``, as :func:`read_csv_rows`, or a column
-            named twice, a value that is not a number, a row of the wrong length, a non-finite
-            value (its row and column).
+        InputLimitError: the file is larger than :data:`MAX_CSV_BYTES`, or has more than
+            ``max_rows`` rows or :data:`MAX_CSV_COLUMNS` columns.
+        SpecError: naming ``field``: unreadable, not a regular file, not UTF-8, fewer than
+            ``min_rows`` rows after the header, a value that is not a number (its row), a row
+            of the wrong length, a non-finite value (its row and column).
     """
-    header, rows = read_csv_rows(path, field, min_rows)
-    if strip_units:
-        header = [h.split("[")[0].strip() for h in header]
-    for h in header:
-        if h not in allowed:
-            raise MissingReferenceError(f"{field} column", h, allowed, source=str(path))
-    if len(set(header)) != len(header):
-        raise SpecError(f"{field} header", header, "each column named once", source=str(path))
+    source = str(path)
+    raw = read_bounded(path, limit=MAX_CSV_BYTES, field=field, what="CSV file")
+    header, body = _header_and_body(raw, field, source)
+    del raw
+    if not header or header == [""]:
+        raise SpecError(field, source, "a header line naming the columns")
+    if len(header) > MAX_CSV_COLUMNS:
+        raise InputLimitError(f"{field} header", source, MAX_CSV_COLUMNS, "columns")
+    lines = body.count(b"\n") + (0 if body.endswith(b"\n") or not body else 1)
+    if lines > max_rows and len([ln for ln in body.split(b"\n", max_rows + 1)[:max_rows + 1]
+                                 if ln.strip()]) > max_rows:
+        raise InputLimitError(f"{field} rows", source, max_rows, "rows (samples) after the header")
     try:
-        table = np.array([[float(v) for v in r] for r in rows], dtype=float)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # an empty body: counted below
+            table = np.loadtxt(io.BytesIO(body), delimiter=",", dtype=np.float64, ndmin=2,
+                               quotechar='"', encoding="utf-8", comments=None)
+    except UnicodeDecodeError as exc:
+        line = body.count(b"\n", 0, exc.start) + 1
+        raise SpecError(f"{field} values", source, f"UTF-8 text (data row {line} is not UTF-8: {exc.reason})"
+                        ) from None
     except ValueError as exc:
-        raise SpecError(f"{field} values", str(exc), "numbers", source=str(path)) from exc
-    if table.ndim != 2 or table.shape[1] != len(header):
-        raise SpecError(f"{field} rows", str(path), f"{len(header)} values per row")
+        text = str(exc).replace("row ", "data row ")[:200]
+        raise SpecError(f"{field} values", source, f"numbers, {len(header)} per row ({text})"
+                        ) from None
+    if table.shape[0] < min_rows:
+        rows_text = "one row" if min_rows == 1 else f"{min_rows} rows"
+        raise SpecError(field, source, f"a header line and at least {rows_text}")
+    if table.shape[1] != len(header):
+        raise SpecError(f"{field} rows", source, f"{len(header)} values per row (one per "
+                        f"header column), got {table.shape[1]}")
     bad = ~np.isfinite(table)
     if bad.any():
         r, c = np.argwhere(bad)[0]
         raise SpecError(f"{field} row {int(r) + 1} column {header[c]}", table[r, c],
-                        "a finite number", source=str(path))
-    return {h: table[:, k] for k, h in enumerate(header)}
+                        "a finite number", source=source)
+    return header, table
+
+
+def read_columns(path: str | Path, field: str, allowed: Sequence[str], min_rows: int = 1,
+                 strip_units: bool = False, *, max_rows: int = MAX_CSV_ROWS,
+                 ignore_others: bool = False) -> dict[str, np.ndarray]:
+    """{column: (N,) float} of a numeric CSV (:func:`read_table`) whose every column is in
+    ``allowed``, each once; ``strip_units`` drops a ``[unit]`` suffix from the header names;
+    ``ignore_others`` drops the columns not in ``allowed`` instead of refusing them.
+
+    Raises:
+        MissingReferenceError: a column not in ``allowed`` (listing them).
+        SpecError, InputLimitError: naming ``field``, as :func:`read_table`, or a column named
+            twice.
+    """
+    header, table = read_table(path, field, min_rows=min_rows, max_rows=max_rows)
+    if strip_units:
+        header = [h.split("[")[0].strip() for h in header]
+    if not ignore_others:
+        for h in header:
+            if h not in allowed:
+                raise MissingReferenceError(f"{field} column", h, allowed, source=str(path))
+    kept = [h for h in header if h in allowed]
+    if len(set(kept)) != len(kept):
+        raise SpecError(f"{field} header", header, "each column named once", source=str(path))
+    return {h: table[:, k] for k, h in enumerate(header) if h in allowed}

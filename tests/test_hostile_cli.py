@@ -241,7 +241,7 @@ def test_forging_out_an_existing_file_is_a_typed_error(tmp_path, capsys):
     assert snapshot(tmp_path) == before
 
 
-def test_forging_refuses_a_folder_of_foreign_files_unless_forced(tmp_path, capsys):
+def test_forging_refuses_to_overwrite_a_foreign_file_unless_forced(tmp_path, capsys):
     out = tmp_path / "out"
     out.mkdir()
     (out / "dynamics.csv").write_text("my own measurements\n", encoding="utf-8")
@@ -250,7 +250,8 @@ def test_forging_refuses_a_folder_of_foreign_files_unless_forced(tmp_path, capsy
     code, _, err = run(["forging", "dynamics", "--out", str(out), "--samples", FEW_SAMPLES,
                         "-q"], capsys)
     assert code == 2
-    assert_one_line_error(err, "OutputFileError", "did not write", "--force")
+    assert_one_line_error(err, "OutputFileError", "dynamics.csv", "not written by hybrid_pin",
+                          "--force")
     assert snapshot(tmp_path) == before
     code, _, _ = run(["forging", "dynamics", "--out", str(out), "--samples", FEW_SAMPLES,
                       "-q", "--force"], capsys)
@@ -298,11 +299,11 @@ def test_output_dir_rule_and_manifest(tmp_path):
     write_text(folder / "a.csv", "t\n0\n", manifest=True)
     assert check_output_dir(folder) == folder
     (folder / "a.csv").write_text("t\n1\n", encoding="utf-8")
-    with pytest.raises(OutputFileError, match="a.csv"):
-        check_output_dir(folder)
+    assert check_output_dir(folder) == folder  # the folder may hold foreign files ...
     with pytest.raises(OutputFileError, match="not written by hybrid_pin"):
-        write_text(folder / "a.csv", "t\n2\n")
-    assert check_output_dir(folder, force=True) == folder
+        write_text(folder / "a.csv", "t\n2\n")  # ... but none is overwritten
+    assert (folder / "a.csv").read_text(encoding="utf-8") == "t\n1\n"
+    write_text(folder / "a.csv", "t\n2\n", force=True)
     assert not [p for p in folder.iterdir() if p.name.endswith(".tmp")]
 
 
@@ -422,12 +423,12 @@ def test_an_output_name_too_long_is_a_typed_error(tmp_path, spec_copy, capsys):
 
 @pytest.mark.parametrize("command", ["dynamics", "statics"])
 def test_csv_inputs_from_a_device_or_a_pipe_are_refused_within_budget(tmp_path, capsys, command):
-    """A CSV read stops at MAX_CSV_BYTES on a device with no size (/dev/zero) and refuses a
-    pipe before open() would wait for a writer."""
+    """A CSV read refuses a device (/dev/zero, which has no size) and a pipe without reading
+    from either or waiting for a writer."""
     fifo = tmp_path / "pipe.csv"
     os.mkfifo(fifo)
     option = "--trajectory" if command == "dynamics" else "--poses"
-    for source, word in (("/dev/zero", "InputLimitError"), (str(fifo), "regular file")):
+    for source, word in (("/dev/zero", "a device"), (str(fifo), "a pipe")):
         code = cli.main([command, str(FORGING_YAML), option, source, "--out",
                          str(tmp_path / "out")])
         err = capsys.readouterr().err

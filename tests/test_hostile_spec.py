@@ -13,6 +13,7 @@ description format.
 from __future__ import annotations
 
 import copy
+import os
 import re
 import resource
 import signal
@@ -161,14 +162,19 @@ def test_file_larger_than_limit_is_refused(tmp_path):
     assert info.value.limit == limits.MAX_FILE_BYTES
 
 
-def test_dev_zero_is_read_bounded(tmp_path):
-    """``/dev/zero`` (endless) is read up to the limit and refused, also as ``zero.yaml``."""
-    with pytest.raises(InputLimitError, match=r"^file in /dev/zero.*bytes"):
+def test_dev_zero_is_refused_without_reading(tmp_path):
+    """``/dev/zero`` (endless, no size) is refused as a device before a byte is read, also as
+    ``zero.yaml``; a FIFO is refused without waiting for a writer."""
+    with pytest.raises(SpecError, match=r"^file: got '/dev/zero'.*it is a device"):
         load_spec("/dev/zero")
     link = tmp_path / "zero.yaml"
     link.symlink_to("/dev/zero")
-    with pytest.raises(InputLimitError, match=r"^file in .*zero\.yaml.*bytes"):
+    with pytest.raises(SpecError, match=r"zero\.yaml.*it is a device"):
         hybrid_pin.load(link)
+    fifo = tmp_path / "pipe.yaml"
+    os.mkfifo(fifo)
+    with pytest.raises(SpecError, match=r"pipe\.yaml.*a pipe"):
+        load_spec(fifo)
 
 
 def test_deep_nesting_is_refused(tmp_path):

@@ -134,7 +134,7 @@ def test_trajectory_csv_picks_actuated_columns_by_name(robot, tmp_path):
 def test_trajectory_csv_missing_column_is_named(robot, tmp_path):
     path = tmp_path / "bad.csv"
     path.write_text("t,q1,q12,q4\n0,0,0.1,0\n")
-    with pytest.raises(HybridPinError, match=r"lacks the columns \['q22'\]"):
+    with pytest.raises(HybridPinError, match=r"'q22'"):
         vis_mod.load_trajectory_csv(path, robot)
 
 

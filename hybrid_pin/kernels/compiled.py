@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from hybrid_pin.exceptions import SpecError
 from hybrid_pin.kernels import compiled_calls as cc
 from hybrid_pin.kernels import compiled_dynamics as cdyn
 from hybrid_pin.kernels import compiled_math as cm
@@ -61,8 +62,30 @@ def compiled_available() -> bool:
     """numba is installed and the compiled code is not switched off (``HYBRID_PIN_COMPILED``,
     read once per process: the per-state calls ask this on every call)."""
     if not _SWITCH:
-        _SWITCH.append(cm.NUMBA is not None and os.environ.get(ENV_SWITCH, "1") != "0")
+        _SWITCH.append(cm.NUMBA is not None and switch_value(os.environ.get(ENV_SWITCH)))
     return _SWITCH[0]
+
+
+#: the spellings of ``HYBRID_PIN_COMPILED`` (case and surrounding blanks ignored)
+SWITCH_ON, SWITCH_OFF = ("1", "true", "on", "yes", ""), ("0", "false", "off", "no")
+
+
+def switch_value(text: str | None) -> bool:
+    """Whether ``HYBRID_PIN_COMPILED=text`` switches the compiled code on (unset: on).
+
+    Raises:
+        SpecError: any other spelling than :data:`SWITCH_ON` / :data:`SWITCH_OFF` (a typo must
+            not silently keep the compiled code on).
+    """
+    if text is None:
+        return True
+    word = text.strip().lower()
+    if word in SWITCH_ON:
+        return True
+    if word in SWITCH_OFF:
+        return False
+    raise SpecError(ENV_SWITCH, text, "one of " + ", ".join(repr(w) for w in SWITCH_ON + SWITCH_OFF
+                                                           if w) + " (or unset)")
 
 
 def reread_switch() -> bool:

@@ -32,6 +32,7 @@ then not used, :func:`hybrid_pin.kernels.compiled.compiled_available`).
 
 from __future__ import annotations
 
+import logging
 import math
 
 import numpy as np
@@ -44,11 +45,24 @@ __all__ = ["NUMBA", "jit", "CLOSED", "FAILED", "UNDECIDED", "forward_kinematics"
 #: numba, or None when it is not installed
 NUMBA = optional_module("numba")
 
-if NUMBA is not None:
-    jit = NUMBA.njit(cache=True, nogil=True)
-else:  # pragma: no cover - without numba these are never called
-    def jit(fn):
+_NO_CACHE: list[str] = []  # why numba's cache is not used (said once), empty while it is
+
+
+def jit(fn):
+    """``numba.njit(cache=True, nogil=True)(fn)``; where numba finds no writable cache folder
+    (a read-only install and a read-only home), the function is compiled without a cache
+    (one INFO line per process) instead of failing the import. Without numba, ``fn``."""
+    if NUMBA is None:  # pragma: no cover - without numba these are never called
         return fn
+    if not _NO_CACHE:
+        try:
+            return NUMBA.njit(cache=True, nogil=True)(fn)
+        except RuntimeError as exc:  # "cannot cache function ...: no locator available"
+            _NO_CACHE.append(str(exc))
+            logging.getLogger("hybrid_pin").info(
+                "numba has no writable cache folder (%s); compiling without a cache (set "
+                "NUMBA_CACHE_DIR to a writable folder to keep the compiled code)", exc)
+    return NUMBA.njit(nogil=True)(fn)
 
 #: statuses of :func:`quick_newton`: closed (in the calibrated branch, clear of a dead
 #: centre), not converged, or closed but for the caller to decide (signs, σ_min)

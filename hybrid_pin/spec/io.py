@@ -13,13 +13,12 @@ number longer than :data:`~hybrid_pin.spec.limits.MAX_NUMBER_CHARS`. See
 
 from __future__ import annotations
 
-import os
-import stat
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from hybrid_pin._reading import read_bounded
 from hybrid_pin.exceptions import InputLimitError, SpecError
 from hybrid_pin.spec.limits import MAX_FILE_BYTES, MAX_NUMBER_CHARS, MAX_YAML_DEPTH, MAX_YAML_NODES
 from hybrid_pin.spec.parse import spec_from_dict
@@ -109,28 +108,15 @@ _BoundedSafeLoader.add_constructor(
 
 
 def _read_bounded(path: Path) -> bytes:
-    """The bytes of ``path``, at most MAX_FILE_BYTES (a larger or endless file is refused
-    after reading MAX_FILE_BYTES + 1 bytes at most)."""
-    source = str(path)
-    try:
-        if stat.S_ISFIFO(path.stat().st_mode):  # open() would wait for a writer
-            raise SpecError("file", source, "a regular file (not a pipe)")
-        with path.open("rb") as fh:
-            info = os.fstat(fh.fileno())
-            if stat.S_ISREG(info.st_mode) and info.st_size > MAX_FILE_BYTES:
-                raise InputLimitError("file", f"{info.st_size} bytes", MAX_FILE_BYTES, "bytes",
-                                      source)
-            raw = fh.read(MAX_FILE_BYTES + 1)
-    except OSError as exc:
-        raise SpecError("file", source, "a readable YAML file") from exc
-    if len(raw) > MAX_FILE_BYTES:
-        raise InputLimitError("file", f"more than {MAX_FILE_BYTES} bytes", MAX_FILE_BYTES,
-                              "bytes", source)
-    return raw
+    """The bytes of ``path``, at most MAX_FILE_BYTES, through the one bounded reader
+    (:func:`hybrid_pin._reading.read_bounded`: a pipe, a device or a directory is refused
+    without blocking; a larger or endless file after MAX_FILE_BYTES + 1 bytes at most)."""
+    return read_bounded(path, limit=MAX_FILE_BYTES, field="file", what="YAML file")
 
 
 def _decode(raw: bytes, source: str) -> str:
     """``raw`` decoded as UTF-8 with universal newlines (as ``Path.read_text`` does)."""
+    raw = raw.removeprefix(b"\xef\xbb\xbf")  # a byte-order mark (Windows editors write one)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -7,7 +7,6 @@ command line are checked and refused with errors that name the option and the jo
 
 from __future__ import annotations
 
-import csv
 import logging
 import math
 from pathlib import Path
@@ -15,13 +14,15 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_pin.assembly import closable_stroke_range
-from hybrid_pin.exceptions import HybridPinError, InputLimitError, short_repr
+from hybrid_pin._tables import MAX_CSV_BYTES, read_columns
+from hybrid_pin.exceptions import HybridPinError, MissingReferenceError, SpecError, short_repr
 from hybrid_pin.robot import HybridRobot
 
 __all__ = [
     "SWEEP_SAMPLES",
     "SWEEP_DURATION",
     "MAX_TRAJECTORY_BYTES",
+    "MAX_TRAJECTORY_ROWS",
     "load_trajectory_csv",
     "parse_pose",
     "compute_default_u",
@@ -34,54 +35,38 @@ log = logging.getLogger(__name__)
 SWEEP_SAMPLES = 81
 SWEEP_DURATION = 4.0
 #: largest trajectory CSV read by ``--trajectory`` [bytes] (a 15 s run at 1 kHz is ~2 MB)
-MAX_TRAJECTORY_BYTES = 64 * 1024 * 1024
+MAX_TRAJECTORY_BYTES = MAX_CSV_BYTES
+#: most samples of a trajectory shown (each is assembled and sent to the browser): 100 s at
+#: 1 kHz
+MAX_TRAJECTORY_ROWS = 100_000
 
 
 def load_trajectory_csv(path: str | Path, robot: HybridRobot) -> tuple[np.ndarray, np.ndarray]:
     """Read a trajectory of u from a CSV with a column ``t`` [s] and one per actuated joint.
 
     Other columns (z, end-effector position, ...) are ignored; the actuated columns are named
-    like ``robot.u_names`` (the ``kinematics.csv`` of ``hybrid-pin forging kinematics``).
+    like ``robot.u_names`` (the ``kinematics.csv`` of ``hybrid-pin forging kinematics``). The
+    file is read by the shared bounded CSV reader (:func:`hybrid_pin._tables.read_columns`: a
+    regular file of at most :data:`MAX_TRAJECTORY_BYTES`, at most :data:`MAX_TRAJECTORY_ROWS`
+    samples, every value a finite number).
 
     Returns:
         (t (N,) [s], U (N, n_u) [rad or m]).
+
+    Raises:
+        SpecError, InputLimitError: naming ``--trajectory``.
+        MissingReferenceError: a column of ``t`` and ``robot.u_names`` is missing.
     """
-    path = Path(path)
-    try:
-        size = path.stat().st_size
-        if size > MAX_TRAJECTORY_BYTES:
-            raise InputLimitError("--trajectory", str(path), MAX_TRAJECTORY_BYTES,
-                                  f"bytes (the file has {size})")
-        with path.open(newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
-    except OSError as exc:
-        raise HybridPinError(f"cannot read trajectory {path}: {exc.strerror or exc}") from exc
-    except UnicodeDecodeError as exc:
-        raise HybridPinError(f"trajectory {path} is not UTF-8 text (byte {exc.start}: "
-                             f"{exc.reason})") from exc
-    except csv.Error as exc:
-        raise HybridPinError(f"trajectory {path} is not a valid CSV: {exc}") from exc
-    if not rows:
-        raise HybridPinError(f"trajectory {path} is empty")
-    header = [h.strip() for h in rows[0]]
     need = ["t", *robot.u_names]
-    missing = [c for c in need if c not in header]
+    cols = read_columns(path, "--trajectory", need, max_rows=MAX_TRAJECTORY_ROWS,
+                        ignore_others=True)
+    missing = [c for c in need if c not in cols]
     if missing:
-        raise HybridPinError(f"trajectory {path} lacks the columns {missing}; it needs "
-                             f"{need} and has {header}")
-    cols = [header.index(c) for c in need]
-    try:
-        table = np.array([[float(r[c]) for c in cols] for r in rows[1:] if r], dtype=float)
-    except (ValueError, IndexError) as exc:
-        raise HybridPinError(f"trajectory {path}: a row is not numeric in {need}: {exc}") from exc
-    if table.shape[0] == 0:
-        raise HybridPinError(f"trajectory {path} has a header but no samples")
-    if not np.all(np.isfinite(table)):
-        raise HybridPinError(f"trajectory {path} has non-finite values")
-    t = table[:, 0]
+        raise MissingReferenceError("--trajectory column", missing[0], need, source=str(path))
+    t = cols["t"]
     if np.any(np.diff(t) <= 0.0):
-        raise HybridPinError(f"trajectory {path}: column t is not strictly increasing")
-    return t - t[0], table[:, 1:]
+        raise SpecError("--trajectory column t", str(path), "strictly increasing times")
+    return t - t[0], np.column_stack([cols[c] for c in robot.u_names])
 
 
 def parse_pose(text: str, robot: HybridRobot) -> np.ndarray:
