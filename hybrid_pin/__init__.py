@@ -10,6 +10,7 @@ n independent coordinates u.
 from hybrid_pin.description.xacro_gen import write_urdf
 from hybrid_pin.exceptions import (
     AssemblyModeError,
+    ConcurrentUseError,
     HybridPinError,
     IncompatibleVelocityError,
     InertiaError,
@@ -55,6 +56,7 @@ __all__ = [
     "OutputFileError",
     "SingularConfigurationError",
     "SolverBudgetError",
+    "ConcurrentUseError",
     "SpecError",
     "UnknownLoopTypeError",
     "UnreachableTargetError",

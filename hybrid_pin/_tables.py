@@ -63,6 +63,24 @@ def _header_and_body(raw: bytes, field: str, source: str) -> tuple[list[str], by
     return [h.strip() for h in cells], body
 
 
+def _first_bad_line(body: bytes, columns: int, offset: int) -> str:
+    """Where NumPy's reader stopped, in the file's own line numbers (only on the error path:
+    one line at a time, never the whole body as a list)."""
+    stream = io.BytesIO(body)
+    for number, line in enumerate(stream, start=offset + 1):
+        cells = line.strip().split(b",")
+        if cells == [b""]:
+            continue
+        if len(cells) != columns:
+            return f"line {number} has {len(cells)} values"
+        for k, cell in enumerate(cells):
+            try:
+                float(cell.strip().strip(b'"'))
+            except ValueError:
+                return f"line {number}, column {k + 1}: {cell[:40].decode('utf-8', 'replace')!r}"
+    return "a value NumPy could not read"
+
+
 def read_table(path: str | Path, field: str, *, min_rows: int = 1,
                max_rows: int = MAX_CSV_ROWS) -> tuple[list[str], np.ndarray]:
     """The stripped header and the ``(rows, columns)`` float64 table of a numeric CSV.
@@ -83,6 +101,7 @@ def read_table(path: str | Path, field: str, *, min_rows: int = 1,
     source = str(path)
     raw = read_bounded(path, limit=MAX_CSV_BYTES, field=field, what="CSV file")
     header, body = _header_and_body(raw, field, source)
+    header_line = raw[:len(raw) - len(body)].count(b"\n")  # the file line of the last header byte
     del raw
     if not header or header == [""]:
         raise SpecError(field, source, "a header line naming the columns")
@@ -101,10 +120,9 @@ def read_table(path: str | Path, field: str, *, min_rows: int = 1,
         line = body.count(b"\n", 0, exc.start) + 1
         raise SpecError(f"{field} values", source, f"UTF-8 text (data row {line} is not UTF-8: {exc.reason})"
                         ) from None
-    except ValueError as exc:
-        text = str(exc).replace("row ", "data row ")[:200]
-        raise SpecError(f"{field} values", source, f"numbers, {len(header)} per row ({text})"
-                        ) from None
+    except ValueError:
+        raise SpecError(f"{field} values", source, f"numbers, {len(header)} per row ("
+                        f"{_first_bad_line(body, len(header), header_line)})") from None
     if table.shape[0] < min_rows:
         rows_text = "one row" if min_rows == 1 else f"{min_rows} rows"
         raise SpecError(field, source, f"a header line and at least {rows_text}")

@@ -30,6 +30,7 @@ __all__ = [
     "OutputFileError",
     "JointLimitError",
     "StudyError",
+    "ConcurrentUseError",
     "short_repr",
 ]
 
@@ -355,3 +356,21 @@ class StudyError(SpecError):
     Attributes: as :class:`SpecError` (``field`` is the path in the study file, e.g.
     ``parameters[0].path``).
     """
+
+
+class ConcurrentUseError(HybridPinError, RuntimeError):
+    """A ReducedDynamics (or one of its trackers) was called from a second thread while a call
+    was running: they share one workspace, so the answer would be wrong.
+
+    Attributes:
+        owner: the class of the object (``ReducedDynamics``, ``Tracker``).
+        method: the method called.
+    """
+
+    def __init__(self, owner: str, method: str) -> None:
+        self.owner = owner
+        self.method = method
+        super().__init__(
+            f"{owner}.{method} was called from a second thread while another call was running; "
+            "a ReducedDynamics and its trackers share one workspace and are not thread-safe: "
+            "give each thread its own robot (robot.copy()), ReducedDynamics and tracker")

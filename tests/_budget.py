@@ -2,8 +2,13 @@
 
 The budget is enforced, not measured: :func:`hostile_budget` lowers the address-space limit
 (``resource.setrlimit(RLIMIT_AS)``) to the current size plus :data:`MEMORY_BUDGET_BYTES` and arms
-a :data:`TIME_BUDGET_S` alarm, and restores both on exit. ``budget`` is the autouse fixture the
+a :data:`TIME_BUDGET_S` timer, and restores both on exit. ``budget`` is the autouse fixture the
 hostile-input test modules import.
+
+The 5 s are this process's CPU time (``ITIMER_PROF``), not wall time, so that a busy machine
+(both cores loaded by other work) cannot turn a pass into a failure (issue 23). A hostile input
+that blocks (a FIFO read, a socket that never answers) uses no CPU; a wall-clock timer of
+:data:`WALL_GUARD_S` catches it, far enough above the budget that load cannot reach it.
 """
 
 from __future__ import annotations
@@ -16,8 +21,10 @@ from typing import Any
 
 import pytest
 
-#: the issue's budget per hostile input
+#: the issue's budget per hostile input [s of CPU time]
 TIME_BUDGET_S = 5.0
+#: wall-clock guard against a hostile input that blocks without using CPU [s]
+WALL_GUARD_S = 60.0
 MEMORY_BUDGET_BYTES = 500 * 2**20
 
 
@@ -26,7 +33,9 @@ class BudgetExceeded(Exception):
 
 
 def _on_alarm(signum: int, frame: Any) -> None:
-    raise BudgetExceeded(f"hostile input took more than {TIME_BUDGET_S} s")
+    if signum == signal.SIGPROF:
+        raise BudgetExceeded(f"hostile input took more than {TIME_BUDGET_S} s of CPU time")
+    raise BudgetExceeded(f"hostile input blocked for more than {WALL_GUARD_S} s (wall clock)")
 
 
 def address_space_bytes() -> int:
@@ -37,18 +46,23 @@ def address_space_bytes() -> int:
 
 @contextlib.contextmanager
 def hostile_budget() -> Iterator[None]:
-    """At most 500 MB more address space and 5 s; both restored on exit."""
+    """At most 500 MB more address space and 5 s of CPU time (60 s of wall time); all restored
+    on exit."""
     soft, hard = resource.getrlimit(resource.RLIMIT_AS)
     limit = address_space_bytes() + MEMORY_BUDGET_BYTES
     if soft != resource.RLIM_INFINITY:
         limit = min(limit, soft)
     resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
     previous = signal.signal(signal.SIGALRM, _on_alarm)
-    signal.setitimer(signal.ITIMER_REAL, TIME_BUDGET_S)
+    previous_prof = signal.signal(signal.SIGPROF, _on_alarm)
+    signal.setitimer(signal.ITIMER_PROF, TIME_BUDGET_S)
+    signal.setitimer(signal.ITIMER_REAL, WALL_GUARD_S)
     try:
         yield
     finally:
+        signal.setitimer(signal.ITIMER_PROF, 0.0)
         signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGPROF, previous_prof)
         signal.signal(signal.SIGALRM, previous)
         resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
 

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from hybrid_pin._validate import vector_text
+from hybrid_pin.assembly.branches import resolve_branches
 from hybrid_pin.assembly.quick import quick_newton
 from hybrid_pin.assembly.robust import solve_assembly
 from hybrid_pin.closures import check_jz_conditioning
@@ -74,6 +75,9 @@ class TrajectoryStepper:
 
     def __init__(self, robot: HybridModel, guess: np.ndarray | None = None,
                  continuation: bool = True, polish_tol: float = QUICK_POLISH_TOL) -> None:
+        # a loop whose branch is unknown takes the one of ``guess`` (BranchUnknownError
+        # without a guess): the kernel below compares against known branches only
+        robot = resolve_branches(robot, guess)
         self.robot = robot
         self.polish_tol = polish_tol
         self.kern = stacked_kernel(robot)
@@ -186,6 +190,9 @@ class TrajectoryStepper:
             return None
         s = np.empty(self.robot.nq)
         empty = self._empty
+        u = _contiguous(u)
+        du = None if du is None else _contiguous(du)
+        ddu = None if ddu is None else _contiguous(ddu)
         status = compiled_step(ck.ji, ck.jf, ck.li, ck.lf, ck.ix, ck.sg, ck.kw, self._st,
                                self.prev, self.prev_u, u, self._pred, self._h_own,
                                self.kern.amat, self.kern.f, s,
@@ -202,7 +209,8 @@ class TrajectoryStepper:
         refuses (nothing changed: the caller's checks then name them), a step that does not
         close (nothing changed), or a τ_u that is not finite (the step is taken: the caller's
         own evaluation then finds it)."""
-        return self._fused(step_inverse, u, du, ddu, lw, tau_u, lim)
+        return self._fused(step_inverse, _contiguous(u), _contiguous(du), _contiguous(ddu), lw,
+                           tau_u, lim)
 
     def forward_compiled(self, u: np.ndarray, du: np.ndarray, lw: np.ndarray, tau_u: np.ndarray,
                          mass: np.ndarray, red: np.ndarray) -> np.ndarray | None:
@@ -212,7 +220,8 @@ class TrajectoryStepper:
         dynamics serve. None where it does not decide: a step that does not close (nothing
         changed), or an M̄ not positive definite or a ü not finite (the step is taken: the
         caller's own evaluation then finds it)."""
-        return self._fused(step_forward, u, du, lw, tau_u, mass, red)
+        return self._fused(step_forward, _contiguous(u), _contiguous(du), lw, _contiguous(tau_u),
+                           mass, red)
 
     def _fused(self, kernel: Any, u: np.ndarray, *tail: np.ndarray) -> np.ndarray | None:
         """One fused compiled call (step_inverse or step_forward: the warm step's arguments,
@@ -308,3 +317,11 @@ class TrajectoryStepper:
         st[_BEFORE_PENDING], st[_H_BEFORE] = st[_TAYLOR], st[_H]
         st[_RDOT_OK] = st[_BEFORE_OK] = 0.0
         return s
+
+
+def _contiguous(x: np.ndarray) -> np.ndarray:
+    """``x`` itself if C-contiguous, else a contiguous copy: a strided view would make
+    numba compile the kernel again for its layout (seconds, once, inside a real-time loop)."""
+    if x.flags.c_contiguous:
+        return x
+    return np.ascontiguousarray(x)

@@ -47,6 +47,7 @@ from contextlib import AbstractContextManager
 import numpy as np
 import pinocchio as pin
 
+from hybrid_pin._exclusive import exclusive, new_guard
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.assembly.robust import check_guess
 from hybrid_pin.kernels.compiled import compiled_algebra
@@ -98,6 +99,7 @@ class ReducedDynamics:
     """
 
     def __init__(self, robot: HybridModel) -> None:
+        self._in_use = new_guard()  # one caller at a time (hybrid_pin._exclusive)
         self.robot = robot
         self.model = robot.model
         self.data = robot.model.createData()  # created once; every method reuses it
@@ -113,6 +115,7 @@ class ReducedDynamics:
         self.shape_u = (self.n,)
         self._lim, self._no_lim = limit_array(robot), np.zeros((2, 0))  # (for inverse_compiled)
 
+    @exclusive
     def refresh(self) -> None:
         """Read ``robot.model``'s inertias, armature and gravity again after an in-place edit
         (the compiled dynamics keep a checked copy; a geometry edit needs a rebuilt robot)."""
@@ -129,6 +132,7 @@ class ReducedDynamics:
         return None if ext is None else ext.generalized_force(self.model, self.data, s)
 
     # ------------------------------------------------------------------ kinematics of R
+    @exclusive
     def compute_velocity_map(self, s: np.ndarray, ds: np.ndarray | None = None,
                    du: np.ndarray | None = None, stepper: TrajectoryStepper | None = None,
                    ddu: np.ndarray | None = None) -> tuple[float, np.ndarray | None]:
@@ -153,6 +157,7 @@ class ReducedDynamics:
     _finite_result = staticmethod(finite_result)
 
     # ------------------------------------------------------------------ Eq. (17)
+    @exclusive
     def compute_terms(self, s: np.ndarray, ds: np.ndarray) -> MinimalTerms:
         """All terms of Eq. (17) at an assembled state.
 
@@ -176,6 +181,7 @@ class ReducedDynamics:
         return MinimalTerms(R=self.ws.R.copy(), Rdot_du=self.ws.rdot_du.copy(), M=M.copy(),
                             M_bar=m_bar, C_bar_du=c_bar, G_bar=g_bar, g=g, sigma_min=sigma)
 
+    @exclusive
     def inverse_dynamics(self, u, du, ddu, guess: np.ndarray | None = None, *,
                          loads=None, payload=None, check_limits: bool = True) -> InverseDynamicsResult:
         """τ_u for a motion (u, u̇, ü): assemble, lift, one rnea, project (Eq. 17); with loads
@@ -208,6 +214,7 @@ class ReducedDynamics:
         return self._inverse(self.stepper, u, self._check_u("du", du, self.n),
                              self._check_u("ddu", ddu, self.n), guess, loads, payload)
 
+    @exclusive
     def inverse_dynamics_from(self, stepper: TrajectoryStepper, u, du, ddu,
                               guess: np.ndarray | None = None, loads=None, payload=None
                               ) -> InverseDynamicsResult:
@@ -245,6 +252,7 @@ class ReducedDynamics:
             lambda: f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
         return InverseDynamicsResult(tau_u=tau_u, s=s.copy(), ds=ws.ds.copy(), dds=ws.dds.copy())
 
+    @exclusive
     def forward_dynamics_from(self, stepper: TrajectoryStepper, u, du, tau_u) -> np.ndarray:
         """ü for (u, u̇, τ_u): u assembled by ``stepper`` (a tracker's), then Eq. (17)."""
         u = self._check_u("u", u, self.n)
@@ -258,11 +266,13 @@ class ReducedDynamics:
                                    lambda: f"u = {u.tolist()}, du = {du.tolist()}, "
                                            f"tau_u = {tau_u.tolist()}")
 
+    @exclusive
     def tracker(self, u0, guess: np.ndarray | None = None) -> Tracker:
         """A controller's handle with its own warm start, assembled at u0
         (:class:`hybrid_pin.reduction.tracker.Tracker`: one per thread)."""
         return Tracker(self, TrajectoryStepper(self.robot, guess, continuation=False), u0)
 
+    @exclusive
     def inverse_dynamics_trajectory(self, U, dU, ddU,
                                     progress: Callable[[int], None] | None = None, *,
                                     loads=None, payload=None, check_limits: bool = True
@@ -283,6 +293,7 @@ class ReducedDynamics:
             tau, S = inverse_dynamics_trajectory(self, U, dU, ddU, progress, ext, check_limits=check_limits)
         return self._finite_result("tau_u", tau, lambda: "this trajectory"), S
 
+    @exclusive
     def forward_dynamics(self, s: np.ndarray, ds: np.ndarray, tau_u, *, loads=None,
                          payload=None) -> np.ndarray:
         """ü from M̄ ü = τ_u + Rᵀ τ_ext - C̄ u̇ - Ḡ (Eq. 17), by Cholesky factorization of M̄.
@@ -306,6 +317,7 @@ class ReducedDynamics:
         return self._finite_result("ddu", ddu, lambda: f"|ds| = {np.abs(ds).max():.3g}, "
                                                        f"tau_u = {tau_u.tolist()}")
 
+    @exclusive
     def forward_dynamics_trajectory(self, S, dS, TAU, *, loads=None, payload=None
                                     ) -> np.ndarray:
         """ü at many assembled states at once (a trajectory or any set of states).
@@ -333,6 +345,7 @@ class ReducedDynamics:
         """``value`` as a checked (length,) float array (n: of u, else nq), or ValueError."""
         return checked_vector(self.robot, name, value, length)
 
+    @exclusive
     def terms_at_velocity(self, s: np.ndarray, du: np.ndarray,
                           stepper: TrajectoryStepper | None = None
                           ) -> tuple[MinimalTerms, np.ndarray]:
@@ -341,6 +354,7 @@ class ReducedDynamics:
         terms = self._terms(s, du=du, stepper=stepper)
         return terms, self.ws.ds.copy()
 
+    @exclusive
     def step_terms(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray
                    ) -> tuple[np.ndarray, MinimalTerms | StageTerms, np.ndarray]:
         """(s, terms, ṡ) of one simulator stage or controller tick: ``stepper``'s warm step to
@@ -359,6 +373,7 @@ class ReducedDynamics:
         return s, StageTerms(R=ws.R, M=ws.M, M_bar=m_bar, bias=bias,
                              sigma_min=stepper.sigma_min), ws.ds
 
+    @exclusive
     def stage_acceleration(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
                            tau_u: np.ndarray) -> tuple[np.ndarray, ...] | None:
         """(s, ü, M, ṡ) of a simulator stage in one compiled call, or None (:func:`fast.stage_compiled`)."""
@@ -368,6 +383,7 @@ class ReducedDynamics:
         """ü from M̄ ü = τ_u - C̄ u̇ - Ḡ (Cholesky: M̄ must be positive definite)."""
         return solve_spd(terms.M_bar, tau_u - terms.bias)
 
+    @exclusive
     def simulate(self, u0, du0, tau_of_t: Callable[[float], np.ndarray] | np.ndarray,
                  t_end: float, dt: float, *, loads=None, payload=None, **options) -> SimulationResult:
         """Integrate Eq. (17) with fixed-step RK4 in the minimal state (u, u̇): see
@@ -379,12 +395,14 @@ class ReducedDynamics:
             return simulate(self, u0, du0, tau_of_t, t_end, dt, external, **options)
 
     # ------------------------------------------------------------------ multipliers
+    @exclusive
     def compute_multipliers(self, s: np.ndarray, ds: np.ndarray, ddu, *, loads=None,
                             payload=None) -> np.ndarray:
         """λ of Eq. (10), stacked like the closure rows: see
         :func:`hybrid_pin.reduction.multipliers.compute_multipliers`."""
         return compute_multipliers(self, s, ds, ddu, loads, payload)
 
+    @exclusive
     def reaction_forces(self, s: np.ndarray, ds: np.ndarray, ddu, *, loads=None,
                         payload=None) -> dict[str, np.ndarray]:
         """Force of each cut pin on its successor side, in the closure frame C: see

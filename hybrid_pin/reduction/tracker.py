@@ -6,7 +6,8 @@ state of its last call (a first-order predictor, one Newton step with the block-
 J_z, the residual and branch checks of the final state; the robust solver only as fallback),
 then evaluates Eq. (17) on the kinematics that step left in the stacked kernel.
 
-Threads. A tracker is not thread-safe, and neither is what it runs on: it shares the
+Threads. A tracker is not thread-safe (a call from a second thread while one runs raises
+:class:`~hybrid_pin.exceptions.ConcurrentUseError`), and neither is what it runs on: it shares the
 ``pin.Data`` and arrays of its :class:`ReducedDynamics` and the stacked kernel in the robot's
 workspace. Several trackers of one ``ReducedDynamics`` may be used in turn from one thread
 (each keeps its own warm start). For parallel use give every thread its own robot
@@ -19,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from hybrid_pin._exclusive import exclusive
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.reduction.terms import InverseDynamicsResult
 
@@ -35,6 +37,7 @@ class Tracker:
     """
 
     def __init__(self, dyn: Any, stepper: TrajectoryStepper, u0) -> None:
+        self._in_use = dyn._in_use  # its dynamics' workspace: one caller at a time for both
         self.dyn = dyn
         self.stepper = stepper
         stepper.step(dyn.check_vector("u0", u0, dyn.n))
@@ -45,14 +48,17 @@ class Tracker:
         assert self.stepper.prev is not None  # assembled at construction
         return self.stepper.prev.copy()
 
+    @exclusive
     def assemble(self, u) -> np.ndarray:
         """(nq,) the configuration for u, warm-started from the last call (a copy)."""
         return self.stepper.step(self.dyn.check_vector("u", u, self.dyn.n)).copy()
 
+    @exclusive
     def inverse_dynamics(self, u, du, ddu) -> InverseDynamicsResult:
         """τ_u for (u, u̇, ü) (see :meth:`ReducedDynamics.inverse_dynamics`)."""
         return self.dyn.inverse_dynamics_from(self.stepper, u, du, ddu)
 
+    @exclusive
     def forward_dynamics(self, u, du, tau_u) -> np.ndarray:
         """ü for (u, u̇) and τ_u [N·m, N], by Eq. (17) at the state assembled for u."""
         return self.dyn.forward_dynamics_from(self.stepper, u, du, tau_u)

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid_pin.assembly import closable_stroke_range
 from hybrid_pin._tables import MAX_CSV_BYTES, read_columns
+from hybrid_pin.assembly import closable_stroke_range
 from hybrid_pin.exceptions import HybridPinError, MissingReferenceError, SpecError, short_repr
 from hybrid_pin.robot import HybridRobot
 
