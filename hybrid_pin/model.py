@@ -36,7 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_pin._validate import vector
-from hybrid_pin.description.urdf_loops import LoopRecord, UrdfRecords
+from hybrid_pin.description.urdf_loops import LoopRecord, UrdfRecords, read_urdf_text
 from hybrid_pin.description.urdfplus import build_tree_model
 from hybrid_pin.exceptions import (
     HybridPinError,
@@ -94,7 +94,8 @@ class LoopClosure:
         name: the loop's spec name (e.g. ``theta1``).
         loop_type: A, B, C or D.
         kind: ``point`` or ``6d``.
-        assembly_mode: +1 or -1, see :mod:`hybrid_pin.assembly`.
+        assembly_mode: +1 or -1, see :mod:`hybrid_pin.assembly`; 0 while unknown
+            (:mod:`hybrid_pin.assembly.branches`).
         cut: name of the cut joint (the pin).
         pred_frame, succ_frame: Pinocchio frame ids of the closure frame C on each side.
         rows: (r, 3) or (r, 6) selection of independent rows, in the frame C of the
@@ -381,7 +382,7 @@ class HybridModel:
         raise KeyError(f"no loop {name!r}; loops: {[lp.name for lp in self.loops]}")
 
     def _fresh_model(self) -> pin.Model:
-        text = self.urdf_text if self.urdf_text else Path(str(self.urdf_path)).read_text("utf-8")
+        text = self.urdf_text if self.urdf_text else read_urdf_text(Path(str(self.urdf_path)))
         return build_tree_model(text, self._source)
 
     def loop_at_row(self, row: int) -> LoopClosure:

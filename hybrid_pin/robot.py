@@ -12,7 +12,9 @@ workspace and never rebuild anything (not thread-safe: use one robot per thread,
 from __future__ import annotations
 
 import dataclasses
+import logging
 import tempfile
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -20,14 +22,14 @@ import pinocchio as pin
 
 from hybrid_pin import kernels
 from hybrid_pin.assembly import solve_assembly_trajectory
+from hybrid_pin.assembly.branches import check_assembly_modes, with_assembly_modes
 from hybrid_pin.assembly.trajectory import assemble_warm
 from hybrid_pin.branch_hint import derive_assembly_modes
 from hybrid_pin.closures import compute_assembly_modes, compute_jacobian, compute_residual
-from hybrid_pin.description.urdf_checks import Problems
-from hybrid_pin.description.urdf_loops import UrdfRecords, read_loop_records
+from hybrid_pin.description.urdf_loops import UrdfRecords, read_loop_records, read_urdf_text
 from hybrid_pin.description.urdfplus import build_tree_model
 from hybrid_pin.description.xacro_gen import write_urdf
-from hybrid_pin.exceptions import HybridPinError, short_repr
+from hybrid_pin.exceptions import HybridPinError, SpecError, short_repr
 from hybrid_pin.kernels.batch import BatchKernel
 from hybrid_pin.kernels.stacked import LoopKernel
 from hybrid_pin.kinematics import (
@@ -40,7 +42,9 @@ from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction import ReducedDynamics
 from hybrid_pin.spec import ArmSpec, load_spec
 
-__all__ = ["HybridRobot", "load", "build_robot", "load_reduced"]
+__all__ = ["HybridRobot", "load", "build_robot", "load_reduced", "parse_assembly_mode_options"]
+
+log = logging.getLogger(__name__)
 
 
 class HybridRobot(HybridModel):
@@ -62,6 +66,20 @@ class HybridRobot(HybridModel):
         model = self._fresh_model()
         model.gravity = self.model.gravity
         return HybridRobot(model, self.records, self.spec, self.urdf_path, self.urdf_text)
+
+    def with_assembly_modes(self, modes: Mapping[str, int]) -> HybridRobot:
+        """A new robot like this one whose loops named in ``modes`` close in the given branch
+        (+1 or -1), e.g. ``robot.with_assembly_modes(compute_assembly_modes(robot, s))`` to
+        keep the branches of an assembled state ``s`` for every later call.
+
+        Raises:
+            SpecError: a mode other than +1 or -1; MissingReferenceError: an unknown loop.
+        """
+        modes = check_assembly_modes(modes, tuple(lp.name for lp in self.loops),
+                                     self._source)
+        out = with_assembly_modes(self, modes)
+        assert isinstance(out, HybridRobot)
+        return out
 
     def residual(self, s: np.ndarray) -> np.ndarray:
         """Stacked closure residuals f(s) (independent rows) [m, rad]; zero when assembled."""
@@ -137,7 +155,7 @@ def build_robot(spec: ArmSpec) -> HybridRobot:
 def _build(spec: ArmSpec) -> HybridRobot:
     with tempfile.TemporaryDirectory(prefix="hybrid_pin_") as tmp:
         urdf_path, _ = write_urdf(spec, Path(tmp) / f"{_safe(spec.name)}.urdf")
-        text = urdf_path.read_text(encoding="utf-8")
+        text = read_urdf_text(urdf_path)
     return _from_urdf_text(text, Path(spec.source or spec.name), spec)
 
 
@@ -145,8 +163,15 @@ def _safe(name: str) -> str:
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in name) or "arm"
 
 
-def _from_urdf_text(text: str, path: Path, spec: ArmSpec | None) -> HybridRobot:
+def _from_urdf_text(text: str, path: Path, spec: ArmSpec | None,
+                    assembly_modes: Mapping[str, int] | None = None) -> HybridRobot:
     records = read_loop_records(path, text)
+    modes = check_assembly_modes(assembly_modes, tuple(rec.loop for rec in records.loops),
+                                 str(path))
+    if modes:  # the caller's branches win over the file's hp:assembly_mode
+        records = dataclasses.replace(records, loops=tuple(
+            dataclasses.replace(rec, assembly_mode=modes.get(rec.loop, rec.assembly_mode))
+            for rec in records.loops))
     model = build_tree_model(text, str(path))
     if spec is not None:
         model.gravity = pin.Motion(np.array(spec.gravity), np.zeros(3))
@@ -160,47 +185,84 @@ def _modes_at_zero(robot: HybridRobot) -> UrdfRecords:
     """The records with the assembly mode of every loop that states none (a URDF+ loop
     without ``hp:assembly_mode``) taken from the URDF's zero configuration s = 0.
 
-    Raises:
-        UrdfLoopError: naming each such loop that is flat (a dead centre) at s = 0, where the
-            branch is undefined (the file must state ``hp:assembly_mode``).
+    A loop that is flat (at a dead centre) at s = 0 has no branch there: it keeps mode 0,
+    *unknown*, and gets its branch from the first assembly given a state
+    (:mod:`hybrid_pin.assembly.branches`); an assembly that needs it before then raises
+    :class:`~hybrid_pin.assembly.branches.BranchUnknownError` naming the loop.
     """
     modes = compute_assembly_modes(robot, np.zeros(robot.nq))
-    problems = Problems(str(robot.urdf_path))
     loops = []
     for rec in robot.records.loops:
         if not rec.assembly_mode:
             mode = modes[rec.loop]
             if mode == 0:
-                problems.add(rec.line, "loop",
-                             f"loop {short_repr(rec.loop)} (cut {short_repr(rec.cut)}) states "
-                             "no hp:assembly_mode and is flat (at a dead centre) at the URDF's "
-                             "zero configuration, so its branch is undefined: add "
-                             'hp:assembly_mode="1" or "-1" to the <loop>')
+                log.info("%s: loop %s (cut %s) is at a dead centre at the URDF's zero "
+                         "configuration: its branch is chosen by the first assembly from a "
+                         "given state (or give assembly_modes / --assembly-mode)",
+                         robot.urdf_path, short_repr(rec.loop), short_repr(rec.cut))
             rec = dataclasses.replace(rec, assembly_mode=mode)
         loops.append(rec)
-    problems.raise_if_any()
     return dataclasses.replace(robot.records, loops=tuple(loops))
 
 
-def load(path: str | Path) -> HybridRobot:
+def load(path: str | Path, assembly_modes: Mapping[str, int] | None = None) -> HybridRobot:
     """Load an arm description (``.yaml``/``.yml``), a URDF generated by hybrid_pin, or a
     plain URDF+ file (``.urdf``: loops without ``hp:`` attributes, see the README's "URDF
     schema").
 
+    Args:
+        path: the description or URDF. A URDF is read bounded (at most
+            :data:`~hybrid_pin.description.urdf_loops.MAX_URDF_BYTES`, a regular file only:
+            a FIFO or a device is refused without blocking).
+        assembly_modes: ``{loop: +1 or -1}``, the branch of these loops; it wins over the
+            file's ``hp:assembly_mode`` (or the description's ``assembly_mode``). A loop of a
+            URDF+ file without ``hp:assembly_mode`` that is at a dead centre at the file's zero
+            configuration and is not named here gets its branch from the first assembly given
+            a state (:mod:`hybrid_pin.assembly.branches`).
+
     Raises:
-        SpecError: for a bad description (naming the field).
+        SpecError: for a bad description (naming the field), a file that cannot be read or is
+            not a regular file, a bad ``assembly_modes`` (naming ``assembly_modes[LOOP]``).
+        InputLimitError: a file over its size limit.
         UrdfLoopError: for a bad loop record in a URDF (naming the line).
     """
     path = Path(path)
     if path.suffix in (".yaml", ".yml"):
-        return build_robot(load_spec(path))
+        spec = load_spec(path)
+        if assembly_modes is not None:
+            modes = check_assembly_modes(assembly_modes, tuple(lp.name for lp in spec.loops),
+                                         str(path))
+            spec = dataclasses.replace(spec, loops=tuple(
+                dataclasses.replace(lp, assembly_mode=modes[lp.name]) if lp.name in modes
+                else lp for lp in spec.loops))
+        return build_robot(spec)
     if path.suffix == ".urdf" or path.name.endswith(".urdf.xml"):
-        try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise HybridPinError(f"cannot read {path}: {exc}") from exc
-        return _from_urdf_text(text, path, None)
+        text = read_urdf_text(path, field="URDF")
+        return _from_urdf_text(text, path, None, assembly_modes)
     raise HybridPinError(f"{path}: expected a .yaml arm description or a .urdf file")
+
+
+def parse_assembly_mode_options(items: Sequence[str] | None,
+                                field: str = "--assembly-mode") -> dict[str, int] | None:
+    """``["LOOP=+1", "OTHER=-1"]`` (the repeatable CLI option) as ``{loop: ±1}``; None when
+    no item is given.
+
+    Raises:
+        SpecError: naming ``field``: an item that is not ``LOOP=+1``, ``LOOP=1`` or
+            ``LOOP=-1``, or a loop given twice. (Loop names are checked by :func:`load`.)
+    """
+    if not items:
+        return None
+    out: dict[str, int] = {}
+    for item in items:
+        name, sep, value = str(item).partition("=")
+        value = value.strip()
+        if not sep or not name or value not in ("1", "+1", "-1"):
+            raise SpecError(field, item, "LOOP=+1 or LOOP=-1 (a loop's branch)")
+        if name in out:
+            raise SpecError(field, item, f"each loop once ({name!r} is given twice)")
+        out[name] = int(value)
+    return out
 
 
 def load_reduced(source: str | Path | HybridModel) -> ReducedDynamics:

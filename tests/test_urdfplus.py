@@ -136,7 +136,8 @@ def test_broken_file_gives_one_error_listing_every_problem(name, edits, messages
 
 
 def test_flat_zero_configuration_asks_for_the_assembly_mode(tmp_path):
-    """A loop with no hp:assembly_mode that is at a dead centre at s = 0 is refused by name."""
+    """A loop with no hp:assembly_mode that is at a dead centre at s = 0 loads with its branch
+    unknown (issue 23 item 6); an assembly that needs the branch and has none names the loop."""
     text = """<?xml version="1.0"?>
 <robot name="flat">
   <link name="b"/><link name="l1"/><link name="l2"/><link name="l3"/>
@@ -152,8 +153,11 @@ def test_flat_zero_configuration_asks_for_the_assembly_mode(tmp_path):
 """
     path = tmp_path / "flat.urdf"
     path.write_text(text, encoding="utf-8")
-    with pytest.raises(UrdfLoopError, match=r"'c'.*flat.*hp:assembly_mode"):
-        hybrid_pin.load(path)
+    robot = hybrid_pin.load(path)
+    assert [lp.assembly_mode for lp in robot.loops] == [0]
+    with pytest.raises(hybrid_pin.SpecError, match=r"assembly_modes\[c\].*dead centre.*"
+                                                   r"--assembly-mode c=1"):
+        robot.assemble([0.3])
 
 
 # ----------------------------------------------------------------------------- our files

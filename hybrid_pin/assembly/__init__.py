@@ -5,12 +5,15 @@
 * :mod:`~hybrid_pin.assembly.stepper`: a trajectory sample after sample (predictor, the
   stacked kernel's quick Newton, the robust solver as fallback);
 * :mod:`~hybrid_pin.assembly.batch`: a trajectory in batch on the numpy kernel;
+* :mod:`~hybrid_pin.assembly.branches`: loops whose branch is not known yet (a dead centre at
+  the URDF's zero configuration): the branch of the state an assembly starts from;
 * :mod:`~hybrid_pin.assembly.trajectory`: :func:`solve_assembly_trajectory`, which picks one
   (:func:`hybrid_pin.kernels.select`).
 
 Forward and inverse kinematics built on it are in :mod:`hybrid_pin.kinematics`.
 """
 
+from hybrid_pin.assembly.branches import BranchUnknownError, unknown_branches
 from hybrid_pin.assembly.robust import (
     ASSEMBLY_TOL,
     AssemblyResult,
@@ -32,9 +35,11 @@ __all__ = [
     "MAX_GRID_STARTS",
     "MODE_FLAT_TOL",
     "AssemblyResult",
+    "BranchUnknownError",
     "TrajectoryStepper",
     "closable_stroke_range",
     "compute_assembly_modes",
     "solve_assembly",
     "solve_assembly_trajectory",
+    "unknown_branches",
 ]

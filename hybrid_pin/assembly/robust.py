@@ -47,6 +47,7 @@ import pinocchio as pin
 
 from hybrid_pin import tolerances
 from hybrid_pin._validate import vector, vector_text
+from hybrid_pin.assembly.branches import resolve_branches
 from hybrid_pin.assembly.quick import compiled_ready, quick_newton
 from hybrid_pin.closures import (
     check_jz_conditioning,
@@ -335,7 +336,11 @@ def solve_assembly(robot: HybridModel, u: np.ndarray, guess: np.ndarray | None =
         SingularConfigurationError: J_z is singular at the closed state (naming the loop).
         SolverBudgetError: the search used up :data:`ASSEMBLY_TIME_BUDGET` (naming the
             loops it was closing).
+        BranchUnknownError: a loop's branch is not known (a dead centre at its URDF's zero
+            configuration) and no guess in one of its branches is given
+            (:mod:`hybrid_pin.assembly.branches`; with a guess, the loop closes in its branch).
     """
+    robot = resolve_branches(robot, guess)
     u = vector("u", u, robot.n_u, f" for {robot.u_names}")
     s = pin.neutral(robot.model) if guess is None else check_guess(robot, guess)
     kern = stacked_kernel(robot) if quick and guess is not None and robot.loops else None

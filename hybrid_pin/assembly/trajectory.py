@@ -8,6 +8,7 @@ import numpy as np
 
 from hybrid_pin._validate import finite_rows, vector
 from hybrid_pin.assembly.batch import assemble_batch
+from hybrid_pin.assembly.branches import resolve_branches
 from hybrid_pin.assembly.quick import compiled_ready, quick_compiled
 from hybrid_pin.assembly.robust import check_guess, solve_assembly
 from hybrid_pin.assembly.stepper import TrajectoryStepper
@@ -21,7 +22,9 @@ __all__ = ["solve_assembly_trajectory", "assemble_warm"]
 
 def assemble_warm(robot: HybridModel, u, guess) -> np.ndarray:
     """The configuration for u from ``guess``: :func:`solve_assembly` (the same checks and
-    errors) without its diagnostics, with the compiled quick Newton tried first."""
+    errors) without its diagnostics, with the compiled quick Newton tried first (a loop whose
+    branch is unknown closes in the branch of ``guess``, :mod:`hybrid_pin.assembly.branches`)."""
+    robot = resolve_branches(robot, guess)
     if guess is not None and robot.loops:
         kern = stacked_kernel(robot)
         if compiled_ready(kern):
@@ -55,6 +58,7 @@ def solve_assembly_trajectory(robot: HybridModel, U: np.ndarray,
     finite_rows(U=U)
     if guess is not None:
         guess = check_guess(robot, guess)
+    robot = resolve_branches(robot, guess)  # (the branches of the guess, where unknown)
     out = np.empty((U.shape[0], robot.nq))
     if not robot.loops:
         for k, u in enumerate(U):

@@ -27,8 +27,8 @@ from hybrid_pin.branch_hint import branch_source, describe_branches
 from hybrid_pin.cli.status import EXIT_OK, EXIT_PROBLEM
 from hybrid_pin.exceptions import AssemblyModeError, LoopClosureError, SingularConfigurationError
 
-__all__ = ["HELP", "RANK_TOL", "REFERENCE_FRACTIONS", "STROKE_LIMIT_TOL", "add_arguments",
-           "branch_source",
+__all__ = ["load_robot", "HELP", "RANK_TOL", "REFERENCE_FRACTIONS", "STROKE_LIMIT_TOL", "add_arguments",
+           "add_assembly_mode_argument", "assembly_modes_of", "branch_source",
            "loop_sigma_min", "print_reference", "reference_configuration", "run",
            "stroke_range_warnings"]
 
@@ -45,6 +45,33 @@ STROKE_LIMIT_TOL = 1e-9
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``check``."""
     parser.add_argument("robot", help="arm description (.yaml) or generated URDF")
+    add_assembly_mode_argument(parser)
+
+
+def add_assembly_mode_argument(parser: argparse.ArgumentParser) -> None:
+    """``--assembly-mode LOOP=±1`` (repeatable), shared by the commands that load a robot."""
+    parser.add_argument("--assembly-mode", action="append", metavar="LOOP=±1", default=None,
+                        dest="assembly_mode",
+                        help="the branch (+1 or -1) of a loop, over the file's own; needed for "
+                             "a URDF+ loop at a dead centre at the file's zero configuration "
+                             "(repeatable)")
+
+
+def assembly_modes_of(args: argparse.Namespace) -> dict[str, int] | None:
+    """The ``--assembly-mode`` options of ``args`` as ``{loop: ±1}`` (None if none given).
+
+    Raises:
+        SpecError: a malformed item (naming ``--assembly-mode``).
+    """
+    return robot_api.parse_assembly_mode_options(getattr(args, "assembly_mode", None))
+
+
+def load_robot(args: argparse.Namespace, path=None):
+    """``hybrid_pin.load`` of ``args.robot`` (or ``path``) with its ``--assembly-mode``
+    options (looked up at call time: tests patch ``hybrid_pin.robot.load``)."""
+    modes = assembly_modes_of(args)
+    target = args.robot if path is None else path
+    return robot_api.load(target) if modes is None else robot_api.load(target, modes)
 
 
 def reference_configuration(robot) -> tuple[np.ndarray, bool]:
@@ -133,9 +160,17 @@ def stroke_range_warnings(robot, s: np.ndarray) -> list[str]:
     return warnings
 
 
+def _mode(lp) -> str:
+    """A loop's declared branch, or why it is not known yet."""
+    if lp.assembly_mode:
+        return f"{lp.assembly_mode:+d}"
+    return ("unknown (a dead centre at the URDF's zero configuration: give "
+            f"--assembly-mode {lp.name}=1 or -1)")
+
+
 def run(args: argparse.Namespace) -> int:
     """Print the robot's structure and mobility; 0, or 1 on a warning."""
-    robot = robot_api.load(args.robot)  # looked up at call time (tests patch it)
+    robot = load_robot(args)  # looked up at call time (tests patch it)
     model = robot.model
     print(f"robot {robot.name!r} from {args.robot}")
     roles = robot.records.roles
@@ -157,7 +192,7 @@ def run(args: argparse.Namespace) -> int:
     for lp in robot.loops:
         rec = lp.record
         print(f"loop {lp.name}: type {lp.loop_type}, closure {lp.kind}, cut {lp.cut} "
-              f"({rec.predecessor} | {rec.successor}), rows {lp.rank}, mode {lp.assembly_mode:+d}, "
+              f"({rec.predecessor} | {rec.successor}), rows {lp.rank}, mode {_mode(lp)}, "
               f"{'planar' if lp.planar else 'spatial'}")
     s, assembled = reference_configuration(robot)
     if robot.loops:

@@ -16,7 +16,7 @@ from typing import Any
 
 from hybrid_pin import robot as robot_api
 from hybrid_pin._files import check_targets, write_text
-from hybrid_pin.cli.check import reference_configuration
+from hybrid_pin.cli.check import add_assembly_mode_argument, reference_configuration
 from hybrid_pin.exceptions import HybridPinError, MissingDependencyError
 from hybrid_pin.mjcf import build_mjcf, compile_mjcf, visuals_from_spec, visuals_from_urdf
 from hybrid_pin.spec import load_spec
@@ -37,13 +37,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "(never an input)")
     parser.add_argument("--no-check", action="store_true",
                         help="do not compile the model in MuJoCo before writing it")
+    add_assembly_mode_argument(parser)
 
 
-def mjcf_for(robot_path: str | Path) -> tuple[Any, str]:
+def mjcf_for(robot_path: str | Path, assembly_modes: dict[str, int] | None = None
+             ) -> tuple[Any, str]:
     """Load a robot and export it: ``(robot, MJCF text)``.
 
     Visual shapes come from the description (``.yaml``) or from the URDF's ``<visual>``
-    elements (``.urdf``).
+    elements (``.urdf``, the text the loader read bounded: the file is read once).
+    ``assembly_modes`` (``{loop: ±1}``) as for :func:`hybrid_pin.load`.
 
     Raises:
         HybridPinError: the robot cannot be loaded, or no reference configuration closes its
@@ -51,13 +54,18 @@ def mjcf_for(robot_path: str | Path) -> tuple[Any, str]:
     """
 
     path = Path(robot_path)
-    if path.suffix in (".yaml", ".yml"):
+    if path.suffix in (".yaml", ".yml") and not assembly_modes:
         spec = load_spec(path)
         robot = robot_api.build_robot(spec)
         visuals = visuals_from_spec(spec)
+    elif path.suffix in (".yaml", ".yml"):
+        robot = robot_api.load(path, assembly_modes)
+        assert robot.spec is not None  # (built from the description)
+        visuals = visuals_from_spec(robot.spec)
     else:
-        robot = robot_api.load(path)
-        visuals = visuals_from_urdf(path.read_text(encoding="utf-8"))
+        robot = robot_api.load(path) if not assembly_modes else \
+            robot_api.load(path, assembly_modes)
+        visuals = visuals_from_urdf(robot.urdf_text or "")
     s, assembled = reference_configuration(robot)
     if not assembled:
         raise HybridPinError(f"{path}: no reference configuration closes every loop, so the "
@@ -70,7 +78,8 @@ def run(args: argparse.Namespace) -> int:
 
     out = args.output or Path(args.robot).with_suffix(".xml")
     check_targets([out], inputs=[args.robot], force=args.force)
-    _, text = mjcf_for(args.robot)
+    _, text = mjcf_for(args.robot, robot_api.parse_assembly_mode_options(
+        getattr(args, "assembly_mode", None)))
     if not args.no_check:
         try:
             model, _, warnings = compile_mjcf(text)

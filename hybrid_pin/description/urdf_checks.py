@@ -9,6 +9,10 @@ names the element and its line.
 from __future__ import annotations
 
 import math
+import os
+import posixpath
+import re
+from urllib.parse import unquote, urlsplit
 
 import numpy as np
 from lxml import etree
@@ -37,6 +41,8 @@ __all__ = [
     "check_tree",
     "check_joint_numbers",
     "check_inertial",
+    "check_joint_limits",
+    "check_mesh_filename",
     "read_number",
     "Problems",
 ]
@@ -52,6 +58,10 @@ MAX_URDF_BODIES = MAX_LINKS + 3 * MAX_LOOPS + 2
 MAX_URDF_MAGNITUDE = 1e3 * MAX_MAGNITUDE
 #: smallest norm of an axis: generated URDFs write unit axes; a zero axis has no direction
 MIN_AXIS_NORM = 1e-9
+#: a URI scheme (``file:``, ``http:``) at the start of a mesh file name
+_SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.-]*:")
+#: joint types whose <limit> lower/upper bound a coordinate (a continuous joint has none)
+_BOUNDED_TYPES = ("revolute", "prismatic")
 
 
 def read_floats(text: str | None, n: int, path: str, el: etree._Element, attr: str) -> tuple:
@@ -144,6 +154,8 @@ def check_tree(root: etree._Element, path: str) -> None:
             owner[name] = (kind, el.sourceline)
     for el in joints:
         check_joint_numbers(el, path)
+        check_joint_limits(el, path)
+    folder = os.path.dirname(os.path.abspath(path))
     for el in links:
         inertial = el.find("inertial")
         if inertial is not None:
@@ -151,6 +163,8 @@ def check_tree(root: etree._Element, path: str) -> None:
         for child in el:
             if child.tag in ("visual", "collision"):
                 read_origin(child, path)
+                for mesh in child.iter("mesh"):
+                    check_mesh_filename(mesh, el.get("name", ""), folder, path)
 
 
 def check_joint_numbers(el: etree._Element, path: str) -> None:
@@ -164,6 +178,82 @@ def check_joint_numbers(el: etree._Element, path: str) -> None:
         for key in ("lower", "upper", "effort", "velocity"):
             if key in limit.attrib:
                 read_floats(limit.get(key), 1, path, limit, key)
+
+
+def check_joint_limits(el: etree._Element, path: str) -> None:
+    """``lower <= upper`` in the ``<limit>`` of a revolute or prismatic joint, as the YAML path
+    requires (a missing bound reads 0, URDF's default; equal bounds, a locked joint, pass).
+
+    Raises:
+        UrdfLoopError: naming the joint, both values and the line of ``<limit>``.
+    """
+    limit = el.find("limit")
+    if limit is None or el.get("type") not in _BOUNDED_TYPES:
+        return
+    lower = read_floats(limit.get("lower", "0"), 1, path, limit, "lower")[0]
+    upper = read_floats(limit.get("upper", "0"), 1, path, limit, "upper")[0]
+    if lower > upper:
+        raise UrdfLoopError(path, limit.sourceline, "limit",
+                            f"joint {short_repr(el.get('name'))}: lower={lower:g} > "
+                            f"upper={upper:g}; expected lower <= upper (as a description's "
+                            "limits.lower < limits.upper)")
+
+
+def mesh_outside_reason(filename: str, folder: str) -> str | None:
+    """Why a mesh file name of a URDF in ``folder`` is refused, or None if it is accepted.
+
+    Accepted, as a description's meshes (README, "Security and input limits"): a
+    ``package://PKG/PATH`` URI and a relative path (POSIX separators) inside the folder, and
+    also an absolute path or a ``file://`` URI whose real path (symlinks resolved) lies inside
+    the URDF's folder. Refused: any other scheme, ``..`` above the folder, a path outside it,
+    backslashes and non-printable characters: ``view --html`` embeds every mesh it draws into
+    a page that may be shared, so no other file of the machine may reach it.
+    """
+    if not filename or not filename.isprintable() or "\\" in filename:
+        return "expected printable characters and no backslash"
+    if filename.startswith("package://"):
+        package, _, rel = filename[len("package://"):].partition("/")
+        if not package or package in (".", ".."):
+            return "a package:// URI names a package"
+        norm = posixpath.normpath(rel) if rel else "."
+        if norm in (".", "..") or norm.startswith(("../", "/")):
+            return "a package:// path stays inside its package"
+        return None
+    if filename.lower().startswith("file:"):
+        parts = urlsplit(filename)
+        if parts.netloc not in ("", "localhost") or not parts.path.startswith("/"):
+            return "a file:// URI names an absolute local path"
+        target = unquote(parts.path)
+    elif _SCHEME.match(filename):
+        return "no URI scheme but package:// and file://"
+    elif filename.startswith("/"):
+        target = filename
+    else:
+        norm = posixpath.normpath(filename)
+        if norm in (".", "..") or norm.startswith("../"):
+            return "a relative path stays inside the URDF's folder"
+        target = os.path.join(folder, norm)
+    real_folder = os.path.realpath(folder)
+    real = os.path.realpath(target)
+    if os.path.commonpath([real_folder, real]) != real_folder or real == real_folder:
+        return f"a file inside the URDF's folder {real_folder!r} (symlinks resolved)"
+    return None
+
+
+def check_mesh_filename(mesh: etree._Element, link: str, folder: str, path: str) -> None:
+    """The ``filename`` of a ``<mesh>`` of ``link`` by :func:`mesh_outside_reason`.
+
+    Raises:
+        UrdfLoopError: naming the link, the file name and the line of ``<mesh>``.
+    """
+    filename = mesh.get("filename") or ""
+    why = mesh_outside_reason(filename, folder)
+    if why is not None:
+        raise UrdfLoopError(path, mesh.sourceline, "mesh",
+                            f"link {short_repr(link)}: mesh filename={short_repr(filename)} is "
+                            f"refused ({why}): a mesh must be a package:// URI or a path "
+                            "inside the URDF's folder (view --html embeds the mesh files it "
+                            "draws)")
 
 
 def check_inertial(link: str, inertial: etree._Element, path: str) -> None:

@@ -22,7 +22,8 @@ Plain URDF+ files are read too: a ``<loop>`` with only predecessor, successor, a
 is a loop whose ``hp:`` fields are found from the tree (:mod:`~hybrid_pin.description.loop_element`,
 :mod:`~hybrid_pin.description.urdfplus`); without ``hp:actuated``, u is the moving joints whose
 ``independent`` reads true (missing reads true, the URDF+ reference parser's rule).
-``<coupling>`` is refused; links with ``hp:role="closing"`` (cut frames) are ignored.
+``<coupling>`` and ``<mimic>`` are refused; links with ``hp:role="closing"`` (cut frames) are
+ignored.
 
 Every element and attribute in the ``hp`` namespace, and every child of ``<loop>``, must be
 known: every missing or unknown item is collected and one
@@ -40,7 +41,11 @@ limits, see :mod:`hybrid_pin.spec.limits`):
 * every link, joint and loop name follows the description's name rule (printable, no
   whitespace, at most 128 characters) and is unique across links, joints and loops;
 * every origin, axis and limit is finite and at most :data:`MAX_URDF_MAGNITUDE` in magnitude,
-  an axis is not zero (:class:`~hybrid_pin.exceptions.UrdfLoopError` naming the element and line);
+  an axis is not zero, a revolute or prismatic joint's lower limit is not above its upper one
+  (:class:`~hybrid_pin.exceptions.UrdfLoopError` naming the element and line);
+* a ``<mesh>`` file name is a ``package://`` URI or a path inside the URDF's folder (an
+  absolute path or a ``file://`` URI only if its real path lies inside it), as a description's
+  meshes: ``view --html`` embeds mesh files into its page;
 * every ``<inertial>`` passes :func:`hybrid_pin.spec.inertia.validate_mass_properties`, the
   check of the YAML path (:class:`~hybrid_pin.exceptions.InertiaError` naming
   ``links[NAME].inertial``, with the file and line as its source).
@@ -48,12 +53,12 @@ limits, see :mod:`hybrid_pin.spec.limits`):
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 from lxml import etree
 
+from hybrid_pin._reading import read_bounded
 from hybrid_pin.description.loop_element import HP, URDF_LOOP_TYPES, LoopRecord, read_loop
 from hybrid_pin.description.urdf_checks import (
     MAX_URDF_BODIES,
@@ -78,6 +83,8 @@ _ROLES = {"main", "loop", "split", "end_effector", "closing"}
 #: the material names hybrid_pin writes (markup.COLOURS); a tool that drops the hp: markup
 #: keeps them
 HP_MATERIALS = ("hp_main", "hp_loop", "hp_actuated")
+#: the UTF-8 byte-order mark some editors write first (dropped)
+_BOM = b"\xef\xbb\xbf"
 
 
 @dataclass(frozen=True)
@@ -93,29 +100,27 @@ class UrdfRecords:
     continuous: tuple[str, ...] = ()  # joints of type continuous (unbounded revolute)
 
 
-def read_urdf_text(source: str | Path) -> str:
+def read_urdf_text(source: str | Path, field: str = "URDF") -> str:
     """Read a URDF file as text, bounded in size and strictly UTF-8.
+
+    The bytes come from the package's one bounded reader (:func:`hybrid_pin._reading.read_bounded`):
+    only a regular file is read (a FIFO, a socket, a device such as ``/dev/zero`` or a
+    directory is refused without blocking, also behind a symlink) and at most
+    :data:`MAX_URDF_BYTES` + 1 bytes are ever read. A leading UTF-8 byte-order mark is dropped.
 
     Args:
         source: the URDF path.
+        field: what the file is to the caller (named in the errors of the reader).
 
     Raises:
-        InputLimitError: the file is larger than :data:`MAX_URDF_BYTES`.
-        UrdfLoopError: it cannot be read or is not UTF-8 text (naming the byte offset).
+        InputLimitError: the file is larger than :data:`MAX_URDF_BYTES` (or grows past it).
+        SpecError: it does not exist, cannot be read or is not a regular file.
+        UrdfLoopError: it is not UTF-8 text (naming the line and byte offset).
     """
     path = str(source)
-    try:
-        with open(path, "rb") as fh:
-            size = os.fstat(fh.fileno()).st_size
-            if size > MAX_URDF_BYTES:
-                raise InputLimitError("file", f"{size} bytes", MAX_URDF_BYTES, "bytes", path)
-            data = fh.read(MAX_URDF_BYTES + 1)  # a special file may report size 0
-    except OSError as exc:
-        raise UrdfLoopError(path, None, "robot", f"cannot read the file: "
-                                                 f"{exc.strerror or exc}") from exc
-    if len(data) > MAX_URDF_BYTES:
-        raise InputLimitError("file", f"more than {MAX_URDF_BYTES} bytes", MAX_URDF_BYTES,
-                              "bytes", path)
+    data = read_bounded(path, limit=MAX_URDF_BYTES, field=field, what="URDF")
+    if data.startswith(_BOM):
+        data = data[len(_BOM):]
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -151,6 +156,15 @@ def read_loop_records(source: str | Path, text: str | None = None) -> UrdfRecord
     tree = link_tree(root)
     loops = [rec for el in root.findall("loop")
              if (rec := read_loop(el, problems, tree, roles)) is not None]
+    for el in root.iter("mimic"):
+        owner = el.getparent()
+        joint = owner.get("name") if owner is not None else None
+        problems.add(el.sourceline, "mimic",
+                     f"joint {short_repr(joint)}: <mimic joint={short_repr(el.get('joint'))}> "
+                     "(a joint that follows another, q = multiplier q_other + offset) is not "
+                     "supported by hybrid_pin, which would otherwise treat the joint as a free "
+                     "dependent one; remove the element and model the coupling as a loop, or "
+                     "merge the two joints into one")
     for el in root.iter("coupling"):
         problems.add(el.sourceline, "coupling",
                      "URDF+ <coupling> constraints (gears, belts: a linear relation between "

@@ -44,6 +44,7 @@ from hybrid_pin.description.markup import (
 from hybrid_pin.description.planarity import loop_is_planar
 from hybrid_pin.exceptions import HybridPinError, OutputFileError, SpecError
 from hybrid_pin.spec import WORLD, ArmSpec, InertialSpec, LinkSpec, LoopSpec, Origin
+from hybrid_pin.spec.types import cut_frame_names as spec_cut_frame_names
 
 __all__ = [
     "HP_NAMESPACE",
@@ -191,8 +192,9 @@ def build_xacro_instance(spec: ArmSpec, source_name: str | None = None,
 
 def cut_frame_names(lp: LoopSpec) -> tuple[str, str]:
     """The two cut-frame links of a loop: ``closing_<loop>_1`` (on the predecessor) and
-    ``closing_<loop>_2`` (on the successor)."""
-    return f"closing_{lp.name}_1", f"closing_{lp.name}_2"
+    ``closing_<loop>_2`` (on the successor); the names are owned (and reserved in every
+    description) by :func:`hybrid_pin.spec.types.cut_frame_names`."""
+    return spec_cut_frame_names(lp.name)
 
 
 def _cut_frames_xml(spec: ArmSpec) -> str:

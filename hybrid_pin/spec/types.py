@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hybrid_pin.exceptions import SpecError
+
 __all__ = [
     "Origin",
     "DHRow",
@@ -47,6 +49,8 @@ __all__ = [
     "JOINT_TYPES",
     "CLOSURE_KINDS",
     "CUT_SIDES",
+    "cut_frame_names",
+    "reserved_cut_frame_names",
 ]
 
 LOOP_TYPES = ("A", "B", "C", "D")
@@ -74,6 +78,23 @@ OUTPUT_ROLE = {"A": "link", "B": "lk2", "C": "link", "D": "lk2"}
 
 
 Vec3 = tuple[float, float, float]
+
+
+def cut_frame_names(loop: str) -> tuple[str, str]:
+    """The two cut-frame links ``hybrid-pin generate --cut-frames`` adds for the loop called
+    ``loop``: ``closing_<loop>_1`` (on the predecessor) and ``closing_<loop>_2`` (on the
+    successor); each hangs on a fixed joint called ``<link>_joint``."""
+    return f"closing_{loop}_1", f"closing_{loop}_2"
+
+
+def reserved_cut_frame_names(loops: tuple[str, ...] | list[str]) -> dict[str, str]:
+    """Every name the cut frames of ``loops`` take (links and their joints) -> the loop."""
+    out: dict[str, str] = {}
+    for loop in loops:
+        for name in cut_frame_names(loop):
+            out[name] = loop
+            out[f"{name}_joint"] = loop
+    return out
 
 
 @dataclass(frozen=True)
@@ -293,6 +314,32 @@ class ArmSpec:
     links: tuple[LinkSpec, ...]
     gravity: Vec3 = (0.0, 0.0, -9.81)
     source: str | None = None
+
+    def __post_init__(self) -> None:
+        """Refuse a name the derived cut frames take (:func:`reserved_cut_frame_names`): with
+        ``--cut-frames`` the URDF would hold it twice, and its own reader refuses that."""
+        reserved = reserved_cut_frame_names([lp.name for lp in self.loops])
+        if not reserved:
+            return
+        names: list[tuple[str, str]] = []
+        for lk in self.main_links:
+            names += [(f"main_links[{lk.name}].name", lk.name),
+                      (f"main_links[{lk.name}].joint.name", lk.joint.name)]
+        for lp in self.loops:
+            for role, lk in (("lk1", lp.lk1), ("lk2", lp.lk2)):
+                names += [(f"loops[{lp.name}].{role}.name", lk.name),
+                          (f"loops[{lp.name}].{role}.joint.name", lk.joint.name)]
+            names.append((f"loops[{lp.name}].closure.joint", lp.closure.joint))
+        ee = self.end_effector.name
+        names += [("end_effector.name", ee), ("end_effector.name", f"{ee}_joint")]
+        for field_path, name in names:
+            if name in reserved:
+                loop = reserved[name]
+                taken = ", ".join(sorted(k for k, v in reserved.items() if v == loop))
+                raise SpecError(field_path, name,
+                                f"a name other than those of the cut frames of loop {loop!r} "
+                                f"({taken}: reserved for hybrid-pin generate --cut-frames)",
+                                self.source)
 
     def link(self, name: str) -> LinkSpec:
         """The link called ``name``."""

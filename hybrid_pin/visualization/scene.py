@@ -15,6 +15,7 @@ animation frame, for tests and for checking a file someone sent you.
 from __future__ import annotations
 
 import logging
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_pin._files import write_text
-from hybrid_pin.exceptions import HybridPinError
+from hybrid_pin.exceptions import HybridPinError, short_repr
 from hybrid_pin.robot import HybridRobot
 from hybrid_pin.visualization._meshcat import require_meshcat
 from hybrid_pin.visualization.camera import (
@@ -111,14 +112,39 @@ class Scene:
 
 
 def build_visual_model(robot: HybridRobot) -> pin.GeometryModel:
-    """The visual geometry (boxes, cylinders, spheres) of the robot's generated URDF."""
+    """The visual geometry (boxes, cylinders, spheres, meshes) of the robot's URDF.
+
+    A mesh is drawn, and so embedded into a recorded page (``view --html``), only when the file
+    Pinocchio resolved lies inside the URDF's folder, symlinks resolved (the loader already
+    refuses other mesh file names, :func:`hybrid_pin.description.urdf_checks.check_mesh_filename`;
+    this is checked again on the resolved path, so no other file of the machine reaches a page).
+
+    Raises:
+        HybridPinError: no URDF text, Pinocchio cannot read the visuals, or a mesh resolved
+            outside the URDF's folder (naming the geometry and the path).
+    """
     if not robot.urdf_text:
         raise HybridPinError(f"robot {robot.name!r} has no URDF text to take visuals from")
     try:
-        return pin.buildGeomFromUrdfString(robot.model, robot.urdf_text, pin.GeometryType.VISUAL)
+        visual_model = pin.buildGeomFromUrdfString(robot.model, robot.urdf_text,
+                                                   pin.GeometryType.VISUAL)
     except Exception as exc:  # pinocchio raises RuntimeError/ValueError
         raise HybridPinError(f"Pinocchio could not read the visuals of {robot.name!r}: {exc}") \
             from exc
+    source = robot.urdf_path if robot.urdf_path is not None else Path(".")
+    folder = os.path.realpath(os.path.dirname(os.path.abspath(str(source))))
+    for obj in visual_model.geometryObjects:
+        mesh = str(obj.meshPath or "")
+        if not mesh or ("/" not in mesh and "." not in mesh):  # a primitive ("BOX", ...)
+            continue
+        real = os.path.realpath(mesh)
+        if os.path.commonpath([folder, real]) != folder or real == folder:
+            raise HybridPinError(
+                f"robot {robot.name!r}: the mesh of visual {short_repr(obj.name)} resolves to "
+                f"{short_repr(real)}, outside the URDF's folder {short_repr(folder)}; it is not "
+                "drawn nor embedded (a mesh must be a package:// URI or a path inside the "
+                "URDF's folder)")
+    return visual_model
 
 
 def _set_camera(vis: Any, position: np.ndarray) -> None:
