@@ -18,9 +18,10 @@ from typing import Any, TypeVar
 
 from hybrid_pin.exceptions import ConcurrentUseError
 
-__all__ = ["exclusive", "new_guard"]
+__all__ = ["exclusive", "exclusive_methods", "new_guard"]
 
 F = TypeVar("F", bound=Callable[..., Any])
+C = TypeVar("C", bound=type)
 
 
 def new_guard() -> threading.RLock:
@@ -43,3 +44,14 @@ def exclusive(method: F) -> F:
             lock.release()
 
     return guarded  # type: ignore[return-value]
+
+
+def exclusive_methods(*names: str) -> Callable[[C], C]:
+    """A class decorator: wrap each method ``names`` of the class with :func:`exclusive`."""
+
+    def decorate(cls: C) -> C:
+        for name in names:
+            setattr(cls, name, exclusive(getattr(cls, name)))
+        return cls
+
+    return decorate

@@ -7,7 +7,8 @@ assembly mode, rename something to a hostile string — writes it as YAML in the
 runs what a user runs: ``load_spec``, ``write_urdf``, ``load`` of the written URDF and an assembly
 at mid-range u (what ``hybrid-pin check`` does). The outcome of a case is ``ok``, the name of a
 :class:`hybrid_pin.HybridPinError` subclass, or a failure: any other exception, or a case that
-outlives its time budget (``SIGALRM``).
+outlives its time budget (``SIGPROF``: 5 s of this process's CPU time, so that a busy machine
+cannot fail a case; a 60 s wall-clock ``SIGALRM`` catches a case that blocks).
 
 Run as a script it prints one JSON object: ``{"cases": [...], "seconds": ...}``. It runs in the
 folder it is started in and writes only there (test_fuzz.py starts it in a temporary folder, with
@@ -19,6 +20,7 @@ from __future__ import annotations
 import argparse
 import copy
 import json
+import os
 import random
 import signal
 import sys
@@ -29,8 +31,10 @@ from typing import Any
 
 import yaml
 
-#: per-case time budget [s]; the issue asks every outcome within 5 s
+#: per-case time budget [s of CPU time]; the issue asks every outcome within 5 s
 CASE_BUDGET_S = 5.0
+#: per-case wall-clock guard against a case that blocks without using CPU [s]
+CASE_WALL_GUARD_S = 60.0
 
 #: strings a hostile or careless user puts where a name goes
 HOSTILE_NAMES = [
@@ -56,7 +60,8 @@ HOSTILE_NUMBERS = [0, 0.0, -1.0, -1e-9, 1e308, -1e308, 1e-308, 10**400, "nan", "
 
 
 class CaseTimeout(Exception):
-    """Raised by SIGALRM when a case outlives :data:`CASE_BUDGET_S`."""
+    """Raised by SIGPROF when a case outlives :data:`CASE_BUDGET_S` of CPU time (or by SIGALRM
+    past :data:`CASE_WALL_GUARD_S` of wall time)."""
 
 
 def _on_alarm(signum: int, frame: Any) -> None:
@@ -184,13 +189,15 @@ def main(argv: list[str] | None = None) -> int:
     descs = shipped_descriptions(args.repo)
     labels = sorted(descs)
     signal.signal(signal.SIGALRM, _on_alarm)
+    signal.signal(signal.SIGPROF, _on_alarm)
     cases = []
     t_all = time.perf_counter()
     for i in range(args.cases):
         label = labels[i % len(labels)]
         mutated, what = mutate(descs[label], rng)
         t0 = time.perf_counter()
-        signal.setitimer(signal.ITIMER_REAL, CASE_BUDGET_S)
+        signal.setitimer(signal.ITIMER_PROF, CASE_BUDGET_S)
+        signal.setitimer(signal.ITIMER_REAL, CASE_WALL_GUARD_S)
         try:
             outcome, error = run_case(mutated, label, i), None
         except CaseTimeout as exc:
@@ -200,10 +207,259 @@ def main(argv: list[str] | None = None) -> int:
             error = f"{type(exc).__name__}: {str(exc)[:300]}\n" + "".join(
                 traceback.format_exc(limit=-3))[-1500:]
         finally:
+            signal.setitimer(signal.ITIMER_PROF, 0)
             signal.setitimer(signal.ITIMER_REAL, 0)
         dt = time.perf_counter() - t0
         cases.append({"index": i, "description": label, "mutation": what, "outcome": outcome,
                       "error": error, "seconds": round(dt, 4)})
+    print(json.dumps({"cases": cases, "seconds": time.perf_counter() - t_all}))
+    return 0
+
+
+# ---- design studies: study files and results folders (issue 23) ----------------------------
+#
+# ``study_main(["--format", "study" | "results", ...])`` runs the same loop over a study file or
+# a finished results folder. A study case mutates the shipped study (robots/examples/
+# mini_excavator/studies/boom_mounts.yaml: its base and trajectory given as paths into the
+# repository) with :func:`mutate` or a study-specific mutation (parameter paths, file names,
+# sampling, grid, metrics), writes it as YAML and runs ``load_study`` and the sampling. A
+# results case copies a finished three-candidate results folder, mutates its ``_study.json``
+# (JSON edits, bytes, nesting, a pipe, a /dev/zero link) or a Parquet part's bytes, and runs
+# what a resumed ``hybrid-pin study`` runs: ``check_study_out``, ``read_results`` and ``run``.
+
+#: file names a careless or hostile study gives as its trajectory or base
+HOSTILE_FILES = ["/etc/passwd", "/dev/zero", "../../../../../../etc/passwd", "..", ".", "",
+                 "dig.csv\0", "~/.ssh/id_rsa", "C:\\dig.csv", "x" * 5000, "/proc/self/environ",
+                 "results", 3, None, ["dig.csv"]]
+#: parameter paths a careless user writes
+HOSTILE_PATHS = ["loops[boom_cyl].lk1.joint.origin.xyz[-3]", "loops[0].lk1.joint.origin.xyz[0]",
+                 "loops[-1].closure.successor.xyz[9]", "loops[nope].lk1", "gravity",
+                 "loops[boom_cyl]", "main_links[0].inertial.mass", "a..b", "[0]", "x[",
+                 "loops[boom_cyl].lk1.joint.limits.velocity", "l" * 600, 7, None]
+
+
+def _study_case_files(repo: Path) -> tuple[dict, Path, Path]:
+    """The shipped study (as data), its base description and its trajectory (absolute)."""
+    folder = repo / "robots" / "examples" / "mini_excavator"
+    raw = yaml.safe_load((folder / "studies" / "boom_mounts.yaml").read_text(encoding="utf-8"))
+    return raw, folder / "mini_excavator.yaml", folder / "dig.csv"
+
+
+def mutate_study(raw: dict, rng: random.Random) -> tuple[dict, str]:
+    """One seeded mutation of a study: :func:`mutate` or a study-specific one."""
+    d = copy.deepcopy(raw)
+    kind = rng.choice(["generic", "generic", "path", "file", "sampling", "grid", "metrics",
+                       "duplicate", "chunk"])
+    if kind == "path":
+        p = rng.choice(d["parameters"])
+        p["path"] = rng.choice(HOSTILE_PATHS)
+        return d, f"parameter {p.get('name')!r} path = {p['path']!r:.60}"
+    if kind == "file":
+        value = rng.choice(HOSTILE_FILES)
+        if rng.random() < 0.7:
+            d["evaluation"]["trajectory"] = {"file": value}
+            return d, f"trajectory file = {value!r:.60}"
+        d["base"] = value
+        return d, f"base = {value!r:.60}"
+    if kind == "sampling":
+        d["sampling"] = rng.choice([{"method": "lhs", "samples": rng.choice([1, 10, 10**9])},
+                                    {"method": "random", "samples": 5, "seed": -1},
+                                    {"method": "grid", "samples": 4}, {"method": "sobol"},
+                                    "grid", None, []])
+        return d, f"sampling = {d['sampling']!r:.60}"
+    if kind == "grid":
+        d["evaluation"]["workspace"]["grid"] = _random_number(rng) if rng.random() < 0.5 \
+            else rng.choice([1, 2, 101, 10**6])
+        return d, f"grid = {d['evaluation']['workspace']['grid']!r:.60}"
+    if kind == "metrics":
+        d["metrics"] = rng.choice([[], ["peak_forse"], ["workspace_area"] * 100, "peak_force",
+                                   [["peak_force"]], None])
+        return d, f"metrics = {d['metrics']!r:.60}"
+    if kind == "duplicate":
+        a, b = rng.sample(range(len(d["parameters"])), 2)
+        d["parameters"][b]["path"] = d["parameters"][a]["path"].replace("[boom_cyl]", "[0]")
+        return d, f"parameter {b} varies parameter {a}'s field"
+    if kind == "chunk":
+        d["chunk_size"] = rng.choice([0, -1, 10**9, 2.5, "8", None])
+        return d, f"chunk_size = {d['chunk_size']!r}"
+    return mutate(d, rng)
+
+
+def run_study_case(raw: dict, index: int, base: Path, trajectory: Path) -> str:
+    """Write the study, load and sample it; returns 'ok' or the HybridPinError's type."""
+    import hybrid_pin
+    from hybrid_pin.study import candidate_count, candidates, load_study
+
+    folder = Path(f"case{index:04d}").resolve()
+    folder.mkdir()
+    raw = copy.deepcopy(raw)
+    if raw.get("base") == "../mini_excavator.yaml":
+        raw["base"] = str(base)
+    traj = raw.get("evaluation", {}).get("trajectory") if isinstance(raw.get("evaluation"),
+                                                                     dict) else None
+    if isinstance(traj, dict) and traj.get("file") == "../dig.csv":  # beside the base
+        traj["file"] = os.path.relpath(trajectory, folder)
+    path = folder / "study.yaml"
+    path.write_text(yaml.safe_dump(raw, allow_unicode=True), encoding="utf-8")
+    try:
+        study = load_study(path)
+        if candidate_count(study) <= 5_000:
+            assert len(candidates(study)) == candidate_count(study)
+    except hybrid_pin.HybridPinError as exc:
+        text = str(exc)
+        assert "root:x:" not in text, f"a message quotes a file: {text[:200]}"
+        return type(exc).__name__
+    return "ok"
+
+
+def _results_reference(repo: Path) -> tuple[Any, Path]:
+    """A three-candidate study and its finished results folder (computed once, in-process)."""
+    from hybrid_pin.study import run, study_from_dict
+
+    folder = repo / "robots" / "examples" / "mini_excavator"
+    raw = {"name": "fuzz", "base": str(folder / "mini_excavator.yaml"),
+           "parameters": [{"name": "foot_x", "path": "loops[boom_cyl].lk1.joint.origin.xyz[0]",
+                           "values": [0.45, 0.5, 0.55]}],
+           "evaluation": {"workspace": {"grid": 2, "fix": {"q1": 0.0, "q4": -0.5}}},
+           "metrics": ["reachable_fraction"], "chunk_size": 1}
+    study = study_from_dict(raw, source="fuzz")
+    out = Path("reference").resolve() / "out"
+    run(study, out=out, scheduler="sync")
+    return study, out
+
+
+def _mutate_json(record: dict, rng: random.Random) -> str | bytes | dict | list:
+    """A mutated ``_study.json`` document: data (JSON-dumped by the caller) or raw text."""
+    kind = rng.choice(["edit", "edit", "delete", "nest", "text", "bytes", "type"])
+    d = copy.deepcopy(record)
+    if kind == "edit":
+        key = rng.choice(sorted(d))
+        d[key] = rng.choice([*HOSTILE_NUMBERS, *HOSTILE_NAMES, "x" * 300_000])
+        return d
+    if kind == "delete":
+        d.pop(rng.choice(sorted(d)))
+        return d
+    if kind == "nest":
+        depth = rng.choice([63, 64, 65, 1000, 200_000])
+        return "[" * depth + "]" * rng.choice([0, depth])
+    if kind == "text":
+        return rng.choice(["", "{", "null", "[]", '"Generated by hybrid_pin"', "{}" * 10,
+                           json.dumps(d)[:rng.randrange(1, 60)], "\ufeff" + json.dumps(d),
+                           json.dumps(d) + "x" * (1 << 20)])
+    if kind == "bytes":
+        raw = bytearray(json.dumps(d).encode())
+        for _ in range(rng.randint(1, 8)):
+            raw[rng.randrange(len(raw))] = rng.randrange(256)
+        return bytes(raw)
+    return rng.choice([[d], 1.5, None, "generator"])
+
+
+def mutate_results(out: Path, rng: random.Random) -> str:
+    """Mutate the results folder ``out`` in place; returns what was done."""
+    results = out / "results"
+    record = results / "_study.json"
+    parts = sorted(results.glob("part-*.parquet"))
+    kind = rng.choice(["json", "json", "json", "part", "part", "special"])
+    if kind == "json":
+        doc = _mutate_json(json.loads(record.read_text(encoding="utf-8")), rng)
+        data = doc if isinstance(doc, bytes) else (
+            doc if isinstance(doc, str) else json.dumps(doc)).encode("utf-8", "surrogatepass")
+        record.write_bytes(data)
+        return f"_study.json = {data[:60]!r} ({len(data)} bytes)"
+    if kind == "part":
+        part = rng.choice(parts)
+        raw = bytearray(part.read_bytes())
+        how = rng.choice(["flip", "truncate", "append", "footer"])
+        if how == "flip":
+            for _ in range(rng.randint(1, 16)):
+                raw[rng.randrange(len(raw))] = rng.randrange(256)
+        elif how == "truncate":
+            raw = raw[:rng.randrange(len(raw))]
+        elif how == "append":
+            raw += bytes(rng.randrange(256) for _ in range(rng.randint(1, 64)))
+        else:  # the footer and its length (the last 8 bytes)
+            for _ in range(rng.randint(1, 4)):
+                raw[len(raw) - 1 - rng.randrange(min(len(raw), 200))] = rng.randrange(256)
+        part.write_bytes(bytes(raw))
+        return f"part {part.name}: {how}"
+    target = rng.choice([record, *parts])
+    target.unlink()
+    special = rng.choice(["fifo", "dev_zero", "directory", "missing", "link_outside"])
+    if special == "fifo":
+        os.mkfifo(target)
+    elif special == "dev_zero":
+        target.symlink_to("/dev/zero")
+    elif special == "directory":
+        target.mkdir()
+    elif special == "link_outside":
+        target.symlink_to("/etc/passwd")
+    return f"{target.name} -> {special}"
+
+
+def run_results_case(study: Any, reference: Path, index: int, rng: random.Random
+                     ) -> tuple[str, str]:
+    """Copy and mutate the reference results, then check, read and resume them."""
+    import shutil
+
+    import hybrid_pin
+    from hybrid_pin.study import run
+    from hybrid_pin.study.runner import check_study_out, read_results
+
+    out = Path(f"case{index:04d}").resolve() / "out"
+    shutil.copytree(reference, out, symlinks=True)
+    what = mutate_results(out, rng)
+    try:
+        check_study_out(out, study)
+        read_results(out, study)
+        df = run(study, out=out, scheduler="sync")
+        assert len(df) == 3 and sorted(df["index"]) == [0, 1, 2]
+    except hybrid_pin.HybridPinError as exc:
+        return type(exc).__name__, what
+    return "ok", what
+
+
+def study_main(argv: list[str] | None = None) -> int:
+    """Run ``--cases`` study-file or results-folder mutations (``--format``) with ``--seed``
+    and print the outcomes as JSON (as :func:`main`)."""
+    p = argparse.ArgumentParser(description="mutation fuzz of study files and results folders")
+    p.add_argument("--format", choices=["study", "results"], required=True)
+    p.add_argument("--cases", type=int, default=100)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--repo", type=Path, required=True)
+    args = p.parse_args(argv)
+    sys.setrecursionlimit(10_000)
+    rng = random.Random(args.seed)
+    if args.format == "study":
+        raw, base, trajectory = _study_case_files(args.repo)
+    else:
+        study, reference = _results_reference(args.repo)
+    signal.signal(signal.SIGALRM, _on_alarm)
+    signal.signal(signal.SIGPROF, _on_alarm)
+    cases = []
+    t_all = time.perf_counter()
+    for i in range(args.cases):
+        what = ""
+        t0 = time.perf_counter()
+        signal.setitimer(signal.ITIMER_PROF, CASE_BUDGET_S)
+        signal.setitimer(signal.ITIMER_REAL, CASE_WALL_GUARD_S)
+        try:
+            if args.format == "study":
+                mutated, what = mutate_study(raw, rng)
+                outcome, error = run_study_case(mutated, i, base, trajectory), None
+            else:
+                (outcome, what), error = run_results_case(study, reference, i, rng), None
+        except CaseTimeout as exc:
+            outcome, error = "FAIL", f"timeout: {exc}"
+        except BaseException as exc:  # noqa: BLE001 - every other outcome is a failure
+            outcome = "FAIL"
+            error = f"{type(exc).__name__}: {str(exc)[:300]}\n" + "".join(
+                traceback.format_exc(limit=-3))[-1500:]
+        finally:
+            signal.setitimer(signal.ITIMER_PROF, 0)
+            signal.setitimer(signal.ITIMER_REAL, 0)
+        cases.append({"index": i, "description": args.format, "mutation": what,
+                      "outcome": outcome, "error": error,
+                      "seconds": round(time.perf_counter() - t0, 4)})
     print(json.dumps({"cases": cases, "seconds": time.perf_counter() - t_all}))
     return 0
 

@@ -39,6 +39,8 @@ LAYERS: dict[str, int] = {
     "tolerances": 1,
     "_validate": 2,
     "_progress": 2,
+    "_reading": 2,  # the one bounded reader of every input file
+    "_exclusive": 2,  # the one-caller-at-a-time guard of ReducedDynamics and its trackers
     "_files": 2,
     "_tables": 2,
     "_extras": 2,  # optional imports -> MissingDependencyError

@@ -27,7 +27,8 @@ Eq. (17): ``M̄ ü + C̄ u̇ + Ḡ = τ_u``.
 :class:`ReducedDynamics` evaluates these terms with Pinocchio's tree algorithms on its own
 ``pin.Data`` (or compiled, :mod:`.fast`); the closure kinematics (J, γ) come from the kernels
 (:func:`hybrid_pin.kernels.select`) on the robot's workspace. Neither is thread-safe: use one
-instance per thread (with :meth:`HybridRobot.copy`).
+instance per thread (with :meth:`HybridRobot.copy`); a call from a second thread while one runs
+raises :class:`~hybrid_pin.exceptions.ConcurrentUseError` (the methods of ``_GUARDED``).
 
 Sign of the multipliers. The closure rows of a loop are ``f = P R_Cᵀ (p_succ - p_pred)`` in the
 closure frame C on the predecessor side (P = ``loop.rows``), so ``-Jᵀ λ`` is the generalized force
@@ -47,7 +48,7 @@ from contextlib import AbstractContextManager
 import numpy as np
 import pinocchio as pin
 
-from hybrid_pin._exclusive import exclusive, new_guard
+from hybrid_pin._exclusive import exclusive_methods, new_guard
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.assembly.robust import check_guess
 from hybrid_pin.kernels.compiled import compiled_algebra
@@ -86,13 +87,19 @@ __all__ = ["ReducedDynamics"]
 log = logging.getLogger(__name__)
 
 
+_GUARDED = ("refresh", "compute_velocity_map", "compute_terms", "inverse_dynamics",
+            "inverse_dynamics_from", "forward_dynamics_from", "tracker", "inverse_dynamics_trajectory",
+            "forward_dynamics", "forward_dynamics_trajectory", "terms_at_velocity", "step_terms",
+            "stage_acceleration", "simulate", "compute_multipliers", "reaction_forces")
+
+
+@exclusive_methods(*_GUARDED)
 class ReducedDynamics:
     """Minimal-form dynamics of a :class:`HybridModel` (see the module docstring).
 
-    Every dynamics method takes the keywords ``loads`` (a list of
-    :class:`~hybrid_pin.reduction.loads.ExternalLoad`, wrenches at named frames) and
-    ``payload`` (a point mass [kg] at the end-effector frame); without them the results are
-    exactly those of the unloaded robot (:mod:`hybrid_pin.reduction.loads`).
+    Every dynamics method takes the keywords ``loads`` (:class:`~.loads.ExternalLoad` list,
+    wrenches at named frames) and ``payload`` (a point mass [kg] at the end-effector frame);
+    without them the results are those of the unloaded robot (:mod:`.loads`).
 
     Args:
         robot: the hybrid robot; its ``model`` gravity is used throughout.
@@ -103,8 +110,7 @@ class ReducedDynamics:
         self.robot = robot
         self.model = robot.model
         self.data = robot.model.createData()  # created once; every method reuses it
-        self.n = robot.n_u
-        self.nq = robot.nq
+        self.n, self.nq = robot.n_u, robot.nq
         self.ws = Workspace(self.nq, self.n)
         self.ws.R[robot.u_idx] = np.eye(self.n)
         #: the per-state fast path and its warm start (the last state assembled here)
@@ -112,15 +118,13 @@ class ReducedDynamics:
         self.refresh()  # (the inertias as they are now: the robot may have been edited)
         self.payloads = PayloadModels(robot.model, robot.ee_frame)
         self._u_limits = list(zip(*(b.tolist() for b in slack_limits(robot))))  # (lo, hi) floats
-        self.shape_u = (self.n,)
-        self._lim, self._no_lim = limit_array(robot), np.zeros((2, 0))  # (for inverse_compiled)
+        self.shape_u = (self.n,)  # (for inverse_compiled, as the limits below)
+        self._lim, self._no_lim = limit_array(robot), np.zeros((2, 0))
 
-    @exclusive
     def refresh(self) -> None:
         """Read ``robot.model``'s inertias, armature and gravity again after an in-place edit
         (the compiled dynamics keep a checked copy; a geometry edit needs a rebuilt robot)."""
-        compiled = self.stepper.kern.compiled_if_built  # (not built yet: it reads them then)
-        if compiled is not None:
+        if (compiled := self.stepper.kern.compiled_if_built) is not None:  # (else: read at build)
             compiled.read_inertias()
 
     def loaded(self, loads=None, payload=None) -> AbstractContextManager[ResolvedLoads | None]:
@@ -132,17 +136,16 @@ class ReducedDynamics:
         return None if ext is None else ext.generalized_force(self.model, self.data, s)
 
     # ------------------------------------------------------------------ kinematics of R
-    @exclusive
     def compute_velocity_map(self, s: np.ndarray, ds: np.ndarray | None = None,
                    du: np.ndarray | None = None, stepper: TrajectoryStepper | None = None,
                    ddu: np.ndarray | None = None) -> tuple[float, np.ndarray | None]:
         """R into ``ws.R`` and, for a velocity, Ṙ u̇ into ``ws.rdot_du``: see
         :func:`hybrid_pin.reduction.velocity.compute_velocity_map` (arguments, errors; the
         arrays are checked here: ValueError naming a wrong shape or a non-finite entry)."""
-        s = self._check_u("s", s, self.nq)
-        ds = None if ds is None else self._check_u("ds", ds, self.nq)
-        du = None if du is None else self._check_u("du", du, self.n)
-        ddu = None if ddu is None else self._check_u("ddu", ddu, self.n)
+        s = self.check_vector("s", s, self.nq)
+        ds = None if ds is None else self.check_vector("ds", ds, self.nq)
+        du = None if du is None else self.check_vector("du", du, self.n)
+        ddu = None if ddu is None else self.check_vector("ddu", ddu, self.n)
         return compute_velocity_map(self.robot, self.ws, s, ds, du, stepper, ddu)
 
     def _lift(self, s: np.ndarray, du: np.ndarray, ddu: np.ndarray,
@@ -151,13 +154,9 @@ class ReducedDynamics:
         _, jz = compute_velocity_map(self.robot, self.ws, s, du=du, stepper=stepper, ddu=ddu)
         return jz
 
-    def _check_u(self, name: str, value, length: int) -> np.ndarray:
-        return checked_vector(self.robot, name, value, length)
-
     _finite_result = staticmethod(finite_result)
 
     # ------------------------------------------------------------------ Eq. (17)
-    @exclusive
     def compute_terms(self, s: np.ndarray, ds: np.ndarray) -> MinimalTerms:
         """All terms of Eq. (17) at an assembled state.
 
@@ -168,8 +167,8 @@ class ReducedDynamics:
         Raises:
             SingularConfigurationError: a loop is at a dead centre.
         """
-        s = self._check_u("s", s, self.nq)
-        ds = self._check_u("ds", ds, self.nq)
+        s = self.check_vector("s", s, self.nq)
+        ds = self.check_vector("ds", ds, self.nq)
         return self._terms(s, ds=ds)
 
     def _terms(self, s: np.ndarray, ds: np.ndarray | None = None,
@@ -181,7 +180,6 @@ class ReducedDynamics:
         return MinimalTerms(R=self.ws.R.copy(), Rdot_du=self.ws.rdot_du.copy(), M=M.copy(),
                             M_bar=m_bar, C_bar_du=c_bar, G_bar=g_bar, g=g, sigma_min=sigma)
 
-    @exclusive
     def inverse_dynamics(self, u, du, ddu, guess: np.ndarray | None = None, *,
                          loads=None, payload=None, check_limits: bool = True) -> InverseDynamicsResult:
         """τ_u for a motion (u, u̇, ü): assemble, lift, one rnea, project (Eq. 17); with loads
@@ -205,16 +203,15 @@ class ReducedDynamics:
                                    self._lim if check_limits else self._no_lim)
             if res is not None:
                 return res
-        u = self._check_u("u", u, self.n)
+        u = self.check_vector("u", u, self.n)
         if check_limits and not all(lo <= x <= hi for (lo, hi), x in zip(self._u_limits,
                                                                           u.tolist())):
             check_actuated_limits(self.robot, u, single=True)
         if guess is not None:
             guess = check_guess(self.robot, guess)
-        return self._inverse(self.stepper, u, self._check_u("du", du, self.n),
-                             self._check_u("ddu", ddu, self.n), guess, loads, payload)
+        return self._inverse(self.stepper, u, self.check_vector("du", du, self.n),
+                             self.check_vector("ddu", ddu, self.n), guess, loads, payload)
 
-    @exclusive
     def inverse_dynamics_from(self, stepper: TrajectoryStepper, u, du, ddu,
                               guess: np.ndarray | None = None, loads=None, payload=None
                               ) -> InverseDynamicsResult:
@@ -223,8 +220,8 @@ class ReducedDynamics:
             res = inverse_compiled(self, stepper, u, du, ddu, self._no_lim)
             if res is not None:
                 return res
-        return self._inverse(stepper, self._check_u("u", u, self.n),
-                             self._check_u("du", du, self.n), self._check_u("ddu", ddu, self.n),
+        return self._inverse(stepper, self.check_vector("u", u, self.n),
+                             self.check_vector("du", du, self.n), self.check_vector("ddu", ddu, self.n),
                              guess, loads, payload)
 
     def _inverse(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
@@ -252,12 +249,11 @@ class ReducedDynamics:
             lambda: f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
         return InverseDynamicsResult(tau_u=tau_u, s=s.copy(), ds=ws.ds.copy(), dds=ws.dds.copy())
 
-    @exclusive
     def forward_dynamics_from(self, stepper: TrajectoryStepper, u, du, tau_u) -> np.ndarray:
         """ü for (u, u̇, τ_u): u assembled by ``stepper`` (a tracker's), then Eq. (17)."""
-        u = self._check_u("u", u, self.n)
-        du = self._check_u("du", du, self.n)
-        tau_u = self._check_u("tau_u", tau_u, self.n)
+        u = self.check_vector("u", u, self.n)
+        du = self.check_vector("du", du, self.n)
+        tau_u = self.check_vector("tau_u", tau_u, self.n)
         fused = stage_compiled(self, stepper, u, du, tau_u)  # one compiled call, if it can
         if fused is not None:
             return fused[1].copy()
@@ -266,13 +262,11 @@ class ReducedDynamics:
                                    lambda: f"u = {u.tolist()}, du = {du.tolist()}, "
                                            f"tau_u = {tau_u.tolist()}")
 
-    @exclusive
     def tracker(self, u0, guess: np.ndarray | None = None) -> Tracker:
         """A controller's handle with its own warm start, assembled at u0
         (:class:`hybrid_pin.reduction.tracker.Tracker`: one per thread)."""
         return Tracker(self, TrajectoryStepper(self.robot, guess, continuation=False), u0)
 
-    @exclusive
     def inverse_dynamics_trajectory(self, U, dU, ddU,
                                     progress: Callable[[int], None] | None = None, *,
                                     loads=None, payload=None, check_limits: bool = True
@@ -293,7 +287,6 @@ class ReducedDynamics:
             tau, S = inverse_dynamics_trajectory(self, U, dU, ddU, progress, ext, check_limits=check_limits)
         return self._finite_result("tau_u", tau, lambda: "this trajectory"), S
 
-    @exclusive
     def forward_dynamics(self, s: np.ndarray, ds: np.ndarray, tau_u, *, loads=None,
                          payload=None) -> np.ndarray:
         """ü from M̄ ü = τ_u + Rᵀ τ_ext - C̄ u̇ - Ḡ (Eq. 17), by Cholesky factorization of M̄.
@@ -303,7 +296,7 @@ class ReducedDynamics:
             tau_u: (n,) actuator forces [N·m, N].
             loads, payload: as in :meth:`inverse_dynamics`.
         """
-        tau_u = self._check_u("tau_u", tau_u, self.n)
+        tau_u = self.check_vector("tau_u", tau_u, self.n)
         if loads is None and payload is None:  # (use_loads: a no-op)
             ddu = acceleration_at(self, s, ds, tau_u)
         else:
@@ -312,12 +305,11 @@ class ReducedDynamics:
                     ddu = acceleration_at(self, s, ds, tau_u)
                 else:
                     terms = self.compute_terms(s, ds)
-                    t_ext = self.external_force(ext, self._check_u("s", s, self.nq))
+                    t_ext = self.external_force(ext, self.check_vector("s", s, self.nq))
                     ddu = self.solve_acceleration(terms, tau_u + terms.R.T @ t_ext)
         return self._finite_result("ddu", ddu, lambda: f"|ds| = {np.abs(ds).max():.3g}, "
                                                        f"tau_u = {tau_u.tolist()}")
 
-    @exclusive
     def forward_dynamics_trajectory(self, S, dS, TAU, *, loads=None, payload=None
                                     ) -> np.ndarray:
         """ü at many assembled states at once (a trajectory or any set of states).
@@ -345,7 +337,6 @@ class ReducedDynamics:
         """``value`` as a checked (length,) float array (n: of u, else nq), or ValueError."""
         return checked_vector(self.robot, name, value, length)
 
-    @exclusive
     def terms_at_velocity(self, s: np.ndarray, du: np.ndarray,
                           stepper: TrajectoryStepper | None = None
                           ) -> tuple[MinimalTerms, np.ndarray]:
@@ -354,7 +345,6 @@ class ReducedDynamics:
         terms = self._terms(s, du=du, stepper=stepper)
         return terms, self.ws.ds.copy()
 
-    @exclusive
     def step_terms(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray
                    ) -> tuple[np.ndarray, MinimalTerms | StageTerms, np.ndarray]:
         """(s, terms, ṡ) of one simulator stage or controller tick: ``stepper``'s warm step to
@@ -373,7 +363,6 @@ class ReducedDynamics:
         return s, StageTerms(R=ws.R, M=ws.M, M_bar=m_bar, bias=bias,
                              sigma_min=stepper.sigma_min), ws.ds
 
-    @exclusive
     def stage_acceleration(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
                            tau_u: np.ndarray) -> tuple[np.ndarray, ...] | None:
         """(s, ü, M, ṡ) of a simulator stage in one compiled call, or None (:func:`fast.stage_compiled`)."""
@@ -383,7 +372,6 @@ class ReducedDynamics:
         """ü from M̄ ü = τ_u - C̄ u̇ - Ḡ (Cholesky: M̄ must be positive definite)."""
         return solve_spd(terms.M_bar, tau_u - terms.bias)
 
-    @exclusive
     def simulate(self, u0, du0, tau_of_t: Callable[[float], np.ndarray] | np.ndarray,
                  t_end: float, dt: float, *, loads=None, payload=None, **options) -> SimulationResult:
         """Integrate Eq. (17) with fixed-step RK4 in the minimal state (u, u̇): see
@@ -395,14 +383,12 @@ class ReducedDynamics:
             return simulate(self, u0, du0, tau_of_t, t_end, dt, external, **options)
 
     # ------------------------------------------------------------------ multipliers
-    @exclusive
     def compute_multipliers(self, s: np.ndarray, ds: np.ndarray, ddu, *, loads=None,
                             payload=None) -> np.ndarray:
         """λ of Eq. (10), stacked like the closure rows: see
         :func:`hybrid_pin.reduction.multipliers.compute_multipliers`."""
         return compute_multipliers(self, s, ds, ddu, loads, payload)
 
-    @exclusive
     def reaction_forces(self, s: np.ndarray, ds: np.ndarray, ddu, *, loads=None,
                         payload=None) -> dict[str, np.ndarray]:
         """Force of each cut pin on its successor side, in the closure frame C: see

@@ -20,13 +20,14 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_pin._exclusive import exclusive
+from hybrid_pin._exclusive import exclusive_methods
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.reduction.terms import InverseDynamicsResult
 
 __all__ = ["Tracker"]
 
 
+@exclusive_methods("assemble", "inverse_dynamics", "forward_dynamics")
 class Tracker:
     """Per-state inverse and forward dynamics with a warm start of its own.
 
@@ -48,17 +49,14 @@ class Tracker:
         assert self.stepper.prev is not None  # assembled at construction
         return self.stepper.prev.copy()
 
-    @exclusive
     def assemble(self, u) -> np.ndarray:
         """(nq,) the configuration for u, warm-started from the last call (a copy)."""
         return self.stepper.step(self.dyn.check_vector("u", u, self.dyn.n)).copy()
 
-    @exclusive
     def inverse_dynamics(self, u, du, ddu) -> InverseDynamicsResult:
         """τ_u for (u, u̇, ü) (see :meth:`ReducedDynamics.inverse_dynamics`)."""
         return self.dyn.inverse_dynamics_from(self.stepper, u, du, ddu)
 
-    @exclusive
     def forward_dynamics(self, u, du, tau_u) -> np.ndarray:
         """ü for (u, u̇) and τ_u [N·m, N], by Eq. (17) at the state assembled for u."""
         return self.dyn.forward_dynamics_from(self.stepper, u, du, tau_u)
