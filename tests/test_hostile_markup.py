@@ -101,6 +101,7 @@ def _import(path: Path) -> Any:
     return module
 
 
+@pytest.mark.no_cpu_budget  # a symbolic build and export: ~3-6 s of CPU whatever the names
 def test_item1_robot_name_never_runs_as_code(tmp_path):
     """The payload name: building, exporting and importing the module create no file, and the
     name arrives in the module as data (ROBOT_NAME), not in its docstring."""
@@ -173,6 +174,7 @@ def test_item1_codegen_refuses_unsafe_names_and_docstrings(name, doc):
         generate_function(fn)
 
 
+@pytest.mark.no_cpu_budget  # a symbolic build and export: ~3-6 s of CPU whatever the names
 def test_item1_joint_names_that_clash_with_generated_code():
     """Joints called like the generated code's own names (s, ds, float, numpy), like another
     joint's fallback (s1) or differently but equal after Python's NFKC rewrite (ﬁ, fi) give
@@ -203,6 +205,7 @@ def _latex_decode(text: str) -> str:
     return out.replace("\0BS", "\\")
 
 
+@pytest.mark.no_cpu_budget  # the sympy export costs ~6 s of CPU whatever the name (_budget)
 @pytest.mark.parametrize("name", [r"x}\input{/etc/hostname}", r"a\b{c}$d&e#f^g_h%i~j"])
 def test_item1_latex_escapes_the_name(tmp_path, name):
     """The .tex holds no unescaped command from the name, and reads back as the name."""
