@@ -63,6 +63,17 @@ def _header_and_body(raw: bytes, field: str, source: str) -> tuple[list[str], by
     return [h.strip() for h in cells], body
 
 
+def _rows_exceed(body: bytes, max_rows: int) -> bool:
+    """Whether ``body`` holds more than ``max_rows`` non-blank lines (one line at a time)."""
+    rows = 0
+    for line in io.BytesIO(body):
+        if line.strip():
+            rows += 1
+            if rows > max_rows:
+                return True
+    return False
+
+
 def _first_bad_line(body: bytes, columns: int, offset: int) -> str:
     """Where NumPy's reader stopped, in the file's own line numbers (only on the error path:
     one line at a time, never the whole body as a list)."""
@@ -107,9 +118,8 @@ def read_table(path: str | Path, field: str, *, min_rows: int = 1,
         raise SpecError(field, source, "a header line naming the columns")
     if len(header) > MAX_CSV_COLUMNS:
         raise InputLimitError(f"{field} header", source, MAX_CSV_COLUMNS, "columns")
-    lines = body.count(b"\n") + (0 if body.endswith(b"\n") or not body else 1)
-    if lines > max_rows and len([ln for ln in body.split(b"\n", max_rows + 1)[:max_rows + 1]
-                                 if ln.strip()]) > max_rows:
+    if body.count(b"\n") >= max_rows and _rows_exceed(body, max_rows):  # (an exact count
+        # only where the line count alone cannot decide: blank lines are not samples)
         raise InputLimitError(f"{field} rows", source, max_rows, "rows (samples) after the header")
     try:
         with warnings.catch_warnings():

@@ -21,6 +21,10 @@ a cubic polynomial in t is fitted by least squares to the :data:`DIFF_WINDOW` ne
 (fewer at the ends, the window shifted inwards) and differentiated there; exact for motions
 that are cubic in t, O(h²) in ü otherwise. numpy only.
 
+Numbers read are checked before any work (issue 23): :func:`check_time_column` (module
+constants below) and :func:`check_magnitudes`; a pose CSV holds at most
+:data:`~hybrid_pin.workspace.MAX_GRID_POINTS` poses (each costs an assembly, like a grid point).
+
 Symbols: u (n_u,) actuated coordinates [rad, m]; τ_u (n_u,) actuator forces [N·m, N].
 """
 
@@ -38,18 +42,20 @@ import numpy as np
 
 from hybrid_pin._files import write_files
 from hybrid_pin._tables import csv_text, read_columns
-from hybrid_pin.exceptions import SpecError
+from hybrid_pin.exceptions import InputLimitError, SpecError
 from hybrid_pin.reduction import ExternalLoad, ReducedDynamics
 from hybrid_pin.robot import HybridRobot
-from hybrid_pin.statics import (
-    HoldingForces,
-    compute_holding_forces,
-    compute_joint_reactions,
-    force_envelope,
+from hybrid_pin.spec.limits import MAX_MAGNITUDE
+from hybrid_pin.statics import HoldingForces, compute_holding_forces, compute_joint_reactions, force_envelope
+from hybrid_pin.workspace import (
+    MAX_GRID_POINTS,
+    UNREACHABLE_ERRORS,
+    compute_workspace,
+    require_matplotlib,
 )
-from hybrid_pin.workspace import UNREACHABLE_ERRORS, compute_workspace, require_matplotlib
 
-__all__ = ["DIFF_WINDOW", "DynamicsStudy", "StaticsStudy", "build_tool_loads",
+__all__ = ["DIFF_WINDOW", "MAX_TIME", "MIN_RELATIVE_STEP", "MIN_TIME_STEP", "DynamicsStudy",
+           "StaticsStudy", "build_tool_loads", "check_magnitudes", "check_time_column",
            "compute_dynamics_study", "compute_statics_study", "differentiate_samples",
            "grid_poses", "load_poses_csv", "load_trajectory_table", "reaction_header",
            "write_dynamics", "write_statics"]
@@ -58,6 +64,13 @@ logger = logging.getLogger(__name__)
 
 #: samples in each local cubic fit of the differentiation (module docstring)
 DIFF_WINDOW = 5
+#: largest |t| [s] (31 years), every number's bound (MAX_MAGNITUDE): t ~ 1.7e308 overflows
+MAX_TIME = MAX_MAGNITUDE
+#: smallest time step of a CSV or a simulation [s]: a cubic fit divides u by the step squared
+#: (5e-324 s gives ü = inf); no arm's dynamics need a step below a nanosecond
+MIN_TIME_STEP = 1e-9
+#: smallest step per span of the column: below it a sample is a duplicate, not a sample rate
+MIN_RELATIVE_STEP = 1e-9
 FRAMES = {
     "tool_force": "world axes, at the end-effector frame origin, on the end-effector body",
     "joint": "wrench the joint passes from its parent body to its child body, joint frame, "
@@ -81,13 +94,48 @@ def build_tool_loads(robot: HybridRobot, tool_force: Sequence[float] | None
     return [ExternalLoad(frame=robot.ee_name, force=(fx, fy, fz), reference="world")]
 
 
+def check_time_column(t: np.ndarray, field: str, source: str | None = None) -> np.ndarray:
+    """``t`` (N,) [s], or a SpecError (InputLimitError for |t| > :data:`MAX_TIME`) naming
+    ``field`` and the row: finite, strictly increasing, each step at least
+    :data:`MIN_TIME_STEP` s and :data:`MIN_RELATIVE_STEP` of the span."""
+    t = np.asarray(t, dtype=float).reshape(-1)
+    check_magnitudes({"": t}, field, source, MAX_TIME, "s in magnitude (a finite time)")
+    steps = np.diff(t)
+    span = float(t[-1] - t[0]) if len(t) else 0.0
+    smallest = max(MIN_TIME_STEP, MIN_RELATIVE_STEP * span)
+    bad = np.flatnonzero(~(steps >= smallest))
+    if bad.size:
+        k = int(bad[0])
+        raise SpecError(f"{field} row {k + 2}", float(t[k + 1]), f"strictly increasing times "
+                        f"[s], each step at least {smallest:.3g} s ({MIN_TIME_STEP:g} s and "
+                        f"{MIN_RELATIVE_STEP:g} of the span {span:.6g} s; the row before has "
+                        f"{float(t[k]):.17g})", source=source)
+    return t
+
+
+def check_magnitudes(columns: dict[str, np.ndarray], field: str, source: str | None = None,
+                     limit: float = MAX_MAGNITUDE, unit: str = "in magnitude") -> None:
+    """InputLimitError naming ``field``, the row and the column (SpecError if not finite) of
+    the first value of ``columns`` beyond ``limit`` in magnitude."""
+    for name, values in columns.items():
+        bad = np.flatnonzero(~(np.abs(values) <= limit))
+        if bad.size:
+            where = f"{field} row {int(bad[0]) + 1}" + (f" column {name}" if name else "")
+            value = float(values[bad[0]])
+            if not np.isfinite(value):
+                raise SpecError(where, value, "a finite number", source=source)
+            raise InputLimitError(where, value, f"{limit:g}", unit, source=source)
+
+
 def load_poses_csv(path: str | Path, robot: HybridRobot) -> np.ndarray:
-    """(N, n_u) poses u [rad, m] from a CSV with one column per actuated joint (by name)."""
-    cols = read_columns(path, "--poses", robot.u_names)
+    """(N, n_u) poses u [rad, m] from a CSV with one column per actuated joint (by name);
+    at most :data:`~hybrid_pin.workspace.MAX_GRID_POINTS` poses, |u| <= MAX_MAGNITUDE."""
+    cols = read_columns(path, "--poses", robot.u_names, max_rows=MAX_GRID_POINTS)
     missing = [n for n in robot.u_names if n not in cols]
     if missing:
         raise SpecError("--poses columns", sorted(cols), f"a column for each of "
                         f"{list(robot.u_names)} (missing {missing})", source=str(path))
+    check_magnitudes(cols, "--poses", str(path))
     return np.column_stack([cols[n] for n in robot.u_names])
 
 
@@ -102,9 +150,8 @@ def load_trajectory_table(path: str | Path, robot: HybridRobot
     if missing:
         raise SpecError("--trajectory columns", sorted(cols), f"t and every actuated joint "
                         f"{names} (missing {missing})", source=str(path))
-    t = cols["t"]
-    if np.any(np.diff(t) <= 0.0):
-        raise SpecError("--trajectory column t", str(path), "strictly increasing times [s]")
+    t = check_time_column(cols["t"], "--trajectory column t", str(path))
+    check_magnitudes({k: v for k, v in cols.items() if k != "t"}, "--trajectory", str(path))
     out: list[np.ndarray | None] = []
     for prefix in ("d_", "dd_"):
         given = [n for n in names if prefix + n in cols]
@@ -117,8 +164,12 @@ def load_trajectory_table(path: str | Path, robot: HybridRobot
 
 def differentiate_samples(t: np.ndarray, U: np.ndarray, window: int = DIFF_WINDOW
                           ) -> tuple[np.ndarray, np.ndarray]:
-    """(dU, ddU) of samples U (N, n) at times t (N,) by local cubic fits (module docstring)."""
-    t = np.asarray(t, dtype=float)
+    """(dU, ddU) of samples U (N, n) at times t (N,) by local cubic fits (module docstring).
+
+    Raises:
+        SpecError: fewer than 4 samples, or times that :func:`check_time_column` refuses.
+    """
+    t = check_time_column(t, "--trajectory column t")
     U = np.asarray(U, dtype=float).reshape(len(t), -1)
     n = len(t)
     if n < 4:

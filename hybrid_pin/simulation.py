@@ -28,7 +28,7 @@ import pinocchio as pin
 
 from hybrid_pin.assembly import TrajectoryStepper, solve_assembly
 from hybrid_pin.closures import compute_residual
-from hybrid_pin.exceptions import HybridPinError
+from hybrid_pin.exceptions import HybridPinError, InputLimitError, SpecError
 from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction.limits import check_actuated_limits, first_violation, slack_limits
 from hybrid_pin.tolerances import MAX_SIM_STEPS
@@ -158,6 +158,8 @@ def simulate(dyn: StateDynamics, u0, du0,
         progress: called with the index of each step done (a progress bar), or None.
 
     Raises:
+        SpecError: t_end or dt not a finite number > 0, or dt > t_end (InputLimitError: more
+            than MAX_SIM_STEPS steps t_end / dt).
         JointLimitError: ``stop_at_limits`` and u0, or u after some step, is outside an
             actuated joint's limits: names the joint, the step, its time [s] and value;
             ``.result`` is the run up to the step before (None for u0).
@@ -169,11 +171,15 @@ def simulate(dyn: StateDynamics, u0, du0,
     try:
         t_end, dt = float(t_end), float(dt)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"t_end={t_end!r} and dt={dt!r} must be numbers [s]") from exc
-    if not (np.isfinite(t_end) and np.isfinite(dt) and t_end > 0 and dt > 0):
-        raise ValueError(f"t_end={t_end} and dt={dt} must be finite and positive")
+        raise SpecError("t_end, dt", (t_end, dt), "numbers [s]") from exc
+    for name, value in (("t_end", t_end), ("dt", dt)):
+        if not (np.isfinite(value) and value > 0):
+            raise SpecError(name, value, "a finite number > 0 [s]")
+    if dt > t_end:  # ceil(t_end / dt) would be 0 steps past 1e12
+        raise SpecError("dt", dt, f"a step of at most t_end = {t_end:.6g} s")
     if t_end / dt > MAX_SIM_STEPS:
-        raise ValueError(f"t_end / dt = {t_end / dt:.3g} steps; at most {MAX_SIM_STEPS:.0e}")
+        raise InputLimitError("t_end / dt", f"{t_end / dt:.3g} steps", f"{MAX_SIM_STEPS:.0e}",
+                              "steps")
     if callable(tau_of_t):
         user_fn = tau_of_t
 

@@ -16,8 +16,11 @@ joint given in ``fix`` stays at its value), assembles every grid point and recor
 The grid is walked in serpentine (boustrophedon) order so that neighbouring points follow one
 another and the batch route :meth:`HybridRobot.assemble_trajectory` warm-starts each from the
 last; where it stops on an unreachable point, the rest is assembled point by point from the
-last closed one. :func:`write_workspace` writes ``workspace.csv``, ``workspace.json`` and
-``workspace.png`` (matplotlib, the ``[plots]`` extra) through :mod:`hybrid_pin._files`.
+last closed one. The grid is bounded before anything is built: at most
+:data:`MAX_GRID_POINTS` points (``grid`` ** the swept joints), and a ``fix`` value lies within
+its joint's limits (and |value| <= MAX_MAGNITUDE). :func:`write_workspace` writes
+``workspace.csv``, ``workspace.json`` and ``workspace.png`` (matplotlib, the ``[plots]``
+extra) through :mod:`hybrid_pin._files`.
 
 Symbols: u (n_u,) actuated coordinates [rad or m]; s (nq,) configuration; J_z (m, n_z).
 """
@@ -27,6 +30,7 @@ from __future__ import annotations
 import io
 import json
 import logging
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -41,6 +45,7 @@ from hybrid_pin._tables import csv_text
 from hybrid_pin.assembly import closable_stroke_range
 from hybrid_pin.exceptions import (
     AssemblyModeError,
+    InputLimitError,
     LoopClosureError,
     MissingReferenceError,
     SingularConfigurationError,
@@ -48,8 +53,9 @@ from hybrid_pin.exceptions import (
     SpecError,
 )
 from hybrid_pin.robot import HybridRobot
+from hybrid_pin.spec.limits import check_number
 
-__all__ = ["DEAD_CENTRE_DEG", "PLOTS_INSTALL", "WorkspaceResult", "compute_sweep_ranges",
+__all__ = ["DEAD_CENTRE_DEG", "MAX_GRID_POINTS", "PLOTS_INSTALL", "WorkspaceResult", "compute_sweep_ranges",
            "compute_transmission_angles", "compute_workspace", "require_matplotlib",
            "serpentine_order", "workspace_csv", "write_workspace"]
 
@@ -63,6 +69,10 @@ UNREACHABLE_ERRORS = (LoopClosureError, AssemblyModeError, SingularConfiguration
                       SolverBudgetError)
 #: grid points assembled one by one after the batch route stopped, before it is tried again
 POINTWISE_BLOCK = 32
+#: most grid points of one map (``grid`` ** swept joints): the default 11 on a 4-actuator arm
+#: is 14,641 and 17 is 83,521; each point costs an assembly (0.3-20 ms: seconds to minutes)
+#: and ~200 bytes (a study bounds each candidate's grid to 10,000, its MAX_WORKSPACE_POINTS)
+MAX_GRID_POINTS = 100_000
 
 
 @dataclass(frozen=True)
@@ -139,15 +149,30 @@ def compute_sweep_ranges(robot: HybridRobot, grid: int,
 
     Raises:
         MissingReferenceError: ``fix`` names a joint that is not actuated.
-        SpecError: ``grid`` < 2, or a prismatic joint without finite limits or closable range.
+        InputLimitError: more than :data:`MAX_GRID_POINTS` grid points (before any is built).
+        SpecError: ``grid`` < 2, a ``fix`` value outside its joint's limits, or a prismatic
+            joint without finite limits or closable range.
     """
-    if int(grid) < 2:
+    if isinstance(grid, bool) or not isinstance(grid, (int, np.integer)) or int(grid) < 2:
         raise SpecError("--grid", grid, "an integer of at least 2")
     fix = dict(fix or {})
+    model = robot.model
     for name in fix:
         if name not in robot.u_names:
             raise MissingReferenceError("--fix", name, robot.u_names)
-    model = robot.model
+        value = fix[name] = check_number(fix[name], f"--fix {name}")
+        iq = robot.u_idx[robot.u_names.index(name)]
+        lo, hi = float(model.lowerPositionLimit[iq]), float(model.upperPositionLimit[iq])
+        if not lo <= value <= hi:
+            raise SpecError(f"--fix {name}", value, f"a value within the joint's limits "
+                            f"[{lo:.6g}, {hi:.6g}]")
+    swept = [n for n in robot.u_names if n not in fix]
+    huge = len(swept) * math.log10(int(grid)) > 16  # never a huge int: 10**4000 ** 100
+    if huge or int(grid) ** len(swept) > MAX_GRID_POINTS:
+        points = "more than 1e16" if huge else f"{int(grid) ** len(swept):,}"
+        raise InputLimitError("--grid", f"{int(grid)} ** {len(swept)} swept joints {swept} = "
+                              f"{points} points", f"{MAX_GRID_POINTS:,}", "grid points (lower "
+                              "--grid or hold joints with --fix)")
     closable: dict[str, tuple[float, float]] = {}
     s0 = pin.neutral(model)
     for lp in robot.loops:

@@ -260,6 +260,7 @@ def test_forging_refuses_to_overwrite_a_foreign_file_unless_forced(tmp_path, cap
     assert (out / "dynamics.csv").read_text(encoding="utf-8").startswith("t,q1,")
 
 
+@pytest.mark.no_cpu_budget  # three runs of `forging all`: ~10 s of CPU whatever the folder holds
 def test_forging_reruns_into_the_folder_it_wrote(tmp_path, capsys):
     out = tmp_path / "out" / "forging"
     argv = ["forging", "all", "--out", str(out), "--samples", FEW_SAMPLES, "-q"]

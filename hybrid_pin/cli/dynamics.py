@@ -7,7 +7,9 @@ Without them u̇ and ü come from local least-squares cubic fits over the 5 near
 (:func:`hybrid_pin.designer.differentiate_samples`; exact for motions cubic in t). Writes
 ``dynamics.csv`` (t, u, u̇, ü, τ_u, the reactions of every tree joint and cut pin, units in the
 headers) and ``dynamics.png`` (τ_u per actuator over t, as the paper's Fig. 10) into ``--out``
-and prints the largest |τ_u| per actuator.
+and prints the largest |τ_u| per actuator. The time column and the values are checked before
+any work (:func:`hybrid_pin.designer.check_time_column`: |t| <= 1e9 s, steps of at least 1 ns
+and 1e-9 of the span; |values| <= 1e9).
 """
 
 from __future__ import annotations
@@ -18,11 +20,11 @@ import json
 import numpy as np
 
 from hybrid_pin import designer, workspace
-from hybrid_pin import robot as robot_api
 from hybrid_pin._files import check_output_dir
 from hybrid_pin._progress import ProgressBar
+from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot
 from hybrid_pin.cli.options import add_output_dir_arguments
-from hybrid_pin.cli.statics import add_load_arguments
+from hybrid_pin.cli.statics import add_load_arguments, check_load_arguments
 
 __all__ = ["HELP", "add_arguments", "run"]
 
@@ -32,6 +34,7 @@ HELP = "inverse dynamics (τ_u, joint and pin reactions) along a CSV trajectory 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``dynamics``."""
     parser.add_argument("robot", help="description: SPEC.yaml or a generated URDF")
+    add_assembly_mode_argument(parser)
     parser.add_argument("--trajectory", required=True, metavar="CSV",
                         help="columns t [s] and the actuated joints by name; optional "
                              "d_<joint>, dd_<joint> (else differentiated by local cubic fits "
@@ -44,7 +47,8 @@ def run(args: argparse.Namespace) -> int:
     """Compute the inverse dynamics into ``args.out``; print the peaks as JSON; returns 0."""
     workspace.require_matplotlib()  # the figure: fail now, not after the computing
     out = check_output_dir(args.out, force=args.force)
-    robot = robot_api.load(args.robot)
+    check_load_arguments(args)
+    robot = load_robot(args)  # with --assembly-mode
     t, U, dU, ddU = designer.load_trajectory_table(args.trajectory, robot)
     bar = ProgressBar(len(t), "reactions", enabled=False if args.quiet else None)
     study = designer.compute_dynamics_study(robot, t, U, dU, ddU, args.tool_force, args.payload,

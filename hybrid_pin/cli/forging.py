@@ -3,7 +3,8 @@
 Runs :func:`hybrid_pin.paper.run_kinematics` and :func:`hybrid_pin.paper.run_dynamics` on the
 forging robot shipped with the package and prints their summaries as JSON. The output folder
 is checked before minutes of computing (:func:`hybrid_pin._files.check_output_dir`), and so is
-matplotlib (the ``[plots]`` extra).
+matplotlib (the ``[plots]`` extra). ``--samples`` is at most :data:`MAX_SAMPLES`, checked first
+(an InputLimitError naming it).
 """
 
 from __future__ import annotations
@@ -15,13 +16,17 @@ from collections.abc import Callable
 from hybrid_pin import paper
 from hybrid_pin._files import check_output_dir
 from hybrid_pin._progress import ProgressBar
+from hybrid_pin.exceptions import InputLimitError
 
-__all__ = ["DYNAMICS_SAMPLES", "HELP", "KINEMATICS_SAMPLES", "add_arguments", "progress_factory",
-           "run", "samples_argument"]
+__all__ = ["DYNAMICS_SAMPLES", "HELP", "KINEMATICS_SAMPLES", "MAX_SAMPLES", "add_arguments",
+           "progress_factory", "run", "samples_argument"]
 
 HELP = "reproduce the paper's forging-robot experiments"
 KINEMATICS_SAMPLES = 151   #: default samples over [0, 15] s of Figs. 8-9 (every 0.1 s)
 DYNAMICS_SAMPLES = 1501    #: default samples over [0, 15] s of Fig. 10 (every 10 ms)
+#: most ``--samples``: every 150 µs over the 15 s (10x a 1 kHz controller); each sample costs
+#: an inverse kinematics or an inverse dynamics with reactions (ms): minutes, not days
+MAX_SAMPLES = 100_000
 
 
 def samples_argument(text: str) -> int:
@@ -63,6 +68,8 @@ def progress_factory(enabled: bool) -> Callable[[str, int], ProgressBar]:
 def run(args: argparse.Namespace) -> int:
     """Run the chosen experiments into ``args.out`` and print their summaries; returns 0."""
 
+    if args.samples is not None and args.samples > MAX_SAMPLES:
+        raise InputLimitError("--samples", args.samples, MAX_SAMPLES, "samples over [0, 15] s")
     paper.require_matplotlib()  # the figures: fail now, not after the computing
     out = check_output_dir(args.out, force=args.force)  # before minutes of computing
     prog = progress_factory(not args.quiet)

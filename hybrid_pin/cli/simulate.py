@@ -17,6 +17,13 @@ Writes ``simulation.csv`` (t, u, u̇, τ_u, K, P, W, K + P − W, closure residu
 units in the headers), ``simulation.json`` (the summary, also printed) and ``simulation.png``
 (u over t and the energy balance) into ``--out``. The output folder and matplotlib are
 checked before the computing; the progress bar is on stderr where stderr is a terminal.
+
+Numbers are checked before any work (issue 23): ``--t-end`` T in [1e-9, 1e9] s; ``--dt`` in
+[:data:`~hybrid_pin.designer.MIN_TIME_STEP`, T] (default :data:`DEFAULT_DT`, or T when
+shorter); at most :data:`MAX_STEPS` steps ceil(T / dt); ``--u0``, ``--du0`` and a constant
+``--tau`` with one value per actuated joint, each of
+magnitude at most 1e9 (``spec.limits.MAX_MAGNITUDE``); a ``--tau`` CSV's time column as
+:func:`hybrid_pin.designer.check_time_column`, its forces at most 1e9 [N, N·m].
 """
 
 from __future__ import annotations
@@ -33,20 +40,27 @@ from hybrid_pin import robot as robot_api
 from hybrid_pin import workspace
 from hybrid_pin._files import check_output_dir, write_files
 from hybrid_pin._progress import ProgressBar
-from hybrid_pin._tables import csv_text, read_columns
+from hybrid_pin._tables import MAX_CSV_ROWS, csv_text, read_columns
 from hybrid_pin.cli.check import reference_configuration
 from hybrid_pin.cli.options import add_output_dir_arguments
+from hybrid_pin.designer import MAX_TIME, MIN_TIME_STEP, check_magnitudes, check_time_column
 from hybrid_pin.exceptions import (
+    InputLimitError,
     JointLimitError,
     SpecError,
 )
 from hybrid_pin.reduction import ReducedDynamics
 from hybrid_pin.simulation import SimulationResult
+from hybrid_pin.spec.limits import MAX_MAGNITUDE, check_number
 
-__all__ = ["DEFAULT_DT", "HELP", "add_arguments", "load_tau_table", "run", "simulation_csv"]
+__all__ = ["DEFAULT_DT", "HELP", "MAX_STEPS", "add_arguments", "check_steps", "check_vector",
+           "load_tau_table", "run", "simulation_csv"]
 
 HELP = "forward simulation under actuator forces (energy, closure residual, end stops)"
 DEFAULT_DT = 1e-3  #: largest RK4 step [s]
+#: most RK4 steps of one run: simulation.csv has steps + 1 rows, which the package's own CSV
+#: reader reads back (MAX_CSV_ROWS); 1e6 steps are 17 min at 1 kHz, minutes of RK4, ~0.5 GB
+MAX_STEPS = MAX_CSV_ROWS - 1
 
 
 def _vector_argument(text: str) -> np.ndarray:
@@ -79,8 +93,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "name (linearly interpolated), or v1,v2,... constant")
     parser.add_argument("--t-end", required=True, type=_positive, metavar="T",
                         help="duration [s]")
-    parser.add_argument("--dt", type=_positive, default=DEFAULT_DT,
-                        help=f"largest RK4 step [s] (default {DEFAULT_DT:g})")
+    parser.add_argument("--dt", type=_positive, default=None,
+                        help=f"largest RK4 step [s], at most T (default {DEFAULT_DT:g} s, or T "
+                             "when shorter)")
     parser.add_argument("--u0", type=_vector_argument, metavar="U1,U2,...",
                         help="initial u [rad or m] (default: the mid-range reference pose)")
     parser.add_argument("--du0", type=_vector_argument, metavar="V1,V2,...",
@@ -88,12 +103,43 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_output_dir_arguments(parser)
 
 
+def check_steps(t_end: float, dt: float) -> int:
+    """The number of RK4 steps ceil(t_end / dt) of ``--t-end`` and ``--dt`` [s], or a typed
+    error naming the option: t_end in (0, MAX_TIME], dt in [MIN_TIME_STEP, t_end], at most
+    :data:`MAX_STEPS` steps."""
+    t_end = check_number(t_end, "--t-end", limit=MAX_TIME)
+    if not t_end >= MIN_TIME_STEP:
+        raise SpecError("--t-end", t_end, f"a duration of at least {MIN_TIME_STEP:g} s")
+    dt = check_number(dt, "--dt", limit=MAX_TIME)
+    if not MIN_TIME_STEP <= dt <= t_end:
+        raise SpecError("--dt", dt, f"a step in [{MIN_TIME_STEP:g}, --t-end = {t_end:.6g}] s")
+    steps = int(np.ceil(t_end / dt - 1e-12))
+    if steps > MAX_STEPS:
+        raise InputLimitError("--t-end / --dt", f"{t_end:.6g} s / {dt:.6g} s = {steps} steps",
+                              MAX_STEPS, "RK4 steps (one CSV row each: shorten --t-end or "
+                              "raise --dt)")
+    return steps
+
+
+def check_vector(option: str, value: np.ndarray, names: tuple[str, ...],
+                 limit: float = MAX_MAGNITUDE) -> np.ndarray:
+    """``value`` if it has one entry per actuated joint of magnitude at most ``limit``, else a
+    SpecError (InputLimitError for the magnitude) naming ``option`` and the joints."""
+    if value.shape != (len(names),):
+        raise SpecError(option, value.tolist(), f"{len(names)} values, one per actuated joint "
+                        f"{list(names)}")
+    for name, v in zip(names, value.tolist()):
+        check_number(v, f"{option} {name}", limit=limit)
+    return value
+
+
 def load_tau_table(path: str | Path, u_names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
     """(t (N,), TAU (N, n)) from a CSV of ``t`` [s] and one column per actuated joint.
 
     Raises:
         SpecError, MissingReferenceError, InputLimitError: an unreadable file, an unknown or
-            missing column, a value that is not a finite number, times not increasing.
+            missing column, a value that is not a finite number or beyond 1e9, times that
+            :func:`hybrid_pin.designer.check_time_column` refuses.
     """
     field = "--tau"
     cols = read_columns(path, field, ["t", *u_names], min_rows=2, strip_units=True)
@@ -101,9 +147,8 @@ def load_tau_table(path: str | Path, u_names: tuple[str, ...]) -> tuple[np.ndarr
     if missing:
         raise SpecError(f"{field} columns", sorted(cols), f"each of {['t', *u_names]} once "
                         f"(missing {missing})", source=str(path))
-    t = cols["t"]
-    if np.any(np.diff(t) <= 0.0):
-        raise SpecError(f"{field} column t", str(path), "strictly increasing times [s]")
+    t = check_time_column(cols["t"], f"{field} column t", str(path))
+    check_magnitudes({n: cols[n] for n in u_names}, field, str(path))
     return t, np.column_stack([cols[n] for n in u_names])
 
 
@@ -115,10 +160,7 @@ def _tau_function(text: str, u_names: tuple[str, ...], t_end: float):
         except argparse.ArgumentTypeError as exc:
             raise SpecError("--tau", text, "an existing CSV file or v1,v2,... (finite numbers "
                             f"[N*m or N] for {list(u_names)})") from exc
-        if tau.shape != (len(u_names),):
-            raise SpecError("--tau", text, f"{len(u_names)} values, one per actuated joint "
-                            f"{list(u_names)}")
-        return tau, "constant"
+        return check_vector("--tau", tau, u_names), "constant"
     t, TAU = load_tau_table(text, u_names)
     if t[0] > 0.0 or t[-1] < t_end:
         raise SpecError("--tau column t", f"[{t[0]:.6g}, {t[-1]:.6g}] s", f"times covering "
@@ -197,7 +239,13 @@ def run(args: argparse.Namespace) -> int:
     after writing the run up to it)."""
     workspace.require_matplotlib()  # the figure: fail now, not after the computing
     out = check_output_dir(args.out, force=args.force)
+    if args.dt is None:  # the default step, or the whole run when it is shorter
+        args.dt = min(DEFAULT_DT, args.t_end)
+    steps = check_steps(args.t_end, args.dt)  # before the robot is even loaded
     robot = robot_api.load(args.robot)
+    for option in ("u0", "du0"):
+        if getattr(args, option) is not None:
+            check_vector(f"--{option}", getattr(args, option), robot.u_names)
     tau_fn, tau_source = _tau_function(args.tau, robot.u_names, args.t_end)
     if args.u0 is None:
         s0, ok = reference_configuration(robot)
@@ -209,7 +257,6 @@ def run(args: argparse.Namespace) -> int:
         u0 = args.u0
     du0 = np.zeros(robot.n_u) if args.du0 is None else args.du0
     dyn = ReducedDynamics(robot)
-    steps = int(np.ceil(args.t_end / args.dt - 1e-12))
     bar = ProgressBar(steps, "simulating", enabled=False if args.quiet else None)
     stop: JointLimitError | None = None
     try:

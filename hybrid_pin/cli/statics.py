@@ -19,22 +19,24 @@ import math
 import sys
 
 from hybrid_pin import designer, workspace
-from hybrid_pin import robot as robot_api
 from hybrid_pin._files import check_output_dir
 from hybrid_pin._progress import ProgressBar
+from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot
 from hybrid_pin.cli.forging import samples_argument
 from hybrid_pin.cli.options import add_output_dir_arguments
 from hybrid_pin.cli.status import EXIT_OK
+from hybrid_pin.spec.limits import check_number
 
-__all__ = ["DEFAULT_GRID", "HELP", "add_arguments", "add_load_arguments", "payload_argument",
-           "run", "tool_force_argument"]
+__all__ = ["DEFAULT_GRID", "HELP", "add_arguments", "add_load_arguments",
+           "check_load_arguments", "payload_argument", "run", "tool_force_argument"]
 
 HELP = "holding forces, force envelope and joint/pin reactions over a grid or a CSV of poses"
 DEFAULT_GRID = 5  #: points per actuated joint
 
 
 def payload_argument(text: str) -> float:
-    """argparse type of ``--payload``: a finite mass of at least 0 [kg]."""
+    """argparse type of ``--payload``: a finite mass of at least 0 [kg] (its magnitude is
+    checked by :func:`check_load_arguments`)."""
     try:
         value = float(text)
     except ValueError:
@@ -45,7 +47,8 @@ def payload_argument(text: str) -> float:
 
 
 def tool_force_argument(text: str) -> tuple[float, float, float]:
-    """argparse type of ``--tool-force``: ``FX,FY,FZ`` [N], finite, world axes."""
+    """argparse type of ``--tool-force``: ``FX,FY,FZ`` [N], finite, world axes (magnitudes:
+    :func:`check_load_arguments`)."""
     try:
         values = tuple(float(v) for v in text.split(","))
     except ValueError:
@@ -65,9 +68,19 @@ def add_load_arguments(parser: argparse.ArgumentParser) -> None:
                         help="force on the end effector at its frame origin, world axes [N]")
 
 
+def check_load_arguments(args: argparse.Namespace) -> None:
+    """``--payload`` [kg] and each ``--tool-force`` component [N] at most MAX_MAGNITUDE (the
+    bound of every number of a description), before any work; InputLimitError naming them."""
+    if args.payload is not None:
+        check_number(args.payload, "--payload")
+    for axis, value in zip("xyz", args.tool_force or ()):
+        check_number(value, f"--tool-force f{axis}")
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``statics``."""
     parser.add_argument("robot", help="description: SPEC.yaml or a generated URDF")
+    add_assembly_mode_argument(parser)
     poses = parser.add_mutually_exclusive_group()
     poses.add_argument("--grid", type=samples_argument, default=None,
                        help=f"points per actuated joint, at least 2 (default {DEFAULT_GRID})")
@@ -82,7 +95,8 @@ def run(args: argparse.Namespace) -> int:
     whose holding-force envelope exceeds its effort limit); returns 0."""
     workspace.require_matplotlib()  # the figure: fail now, not after the computing
     out = check_output_dir(args.out, force=args.force)
-    robot = robot_api.load(args.robot)
+    check_load_arguments(args)
+    robot = load_robot(args)  # with --assembly-mode
     enabled = False if args.quiet else None
     inputs = [args.robot]
     if args.poses is not None:
@@ -90,7 +104,8 @@ def run(args: argparse.Namespace) -> int:
         inputs.append(args.poses)
     else:
         grid = DEFAULT_GRID if args.grid is None else args.grid
-        bar = ProgressBar(grid ** robot.n_u, "assembling the grid", enabled=enabled)
+        total = math.prod(map(len, workspace.compute_sweep_ranges(robot, grid).values()))
+        bar = ProgressBar(total, "assembling the grid", enabled=enabled)
         U, S, skipped = designer.grid_poses(robot, grid, progress=bar)
         bar.close()
     bar = ProgressBar(len(U), "reactions", enabled=enabled)

@@ -4,7 +4,9 @@ Runs :func:`hybrid_pin.workspace.compute_workspace` on any description (YAML or 
 URDF) and writes ``workspace.csv`` (u, tool point, σ_min(J_z), transmission angle per loop),
 ``workspace.json`` (the summary, also printed) and ``workspace.png`` into ``--out``. The
 output folder and matplotlib are checked before the computing; the progress bar is on stderr
-where stderr is a terminal.
+where stderr is a terminal. ``--grid`` is bounded by the points it asks for
+(:data:`hybrid_pin.workspace.MAX_GRID_POINTS`) and each ``--fix`` value by its joint's limits,
+before any grid point is built; a joint fixed twice is refused.
 """
 
 from __future__ import annotations
@@ -12,12 +14,13 @@ from __future__ import annotations
 import argparse
 import json
 
-from hybrid_pin import robot as robot_api
 from hybrid_pin import workspace
 from hybrid_pin._files import check_output_dir
 from hybrid_pin._progress import ProgressBar
+from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot
 from hybrid_pin.cli.forging import samples_argument
 from hybrid_pin.cli.options import add_output_dir_arguments
+from hybrid_pin.exceptions import SpecError
 
 __all__ = ["DEFAULT_GRID", "HELP", "add_arguments", "fix_argument", "run"]
 
@@ -41,6 +44,7 @@ def fix_argument(text: str) -> tuple[str, float]:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``workspace``."""
     parser.add_argument("robot", help="description: SPEC.yaml or a generated URDF")
+    add_assembly_mode_argument(parser)
     parser.add_argument("--grid", type=samples_argument, default=DEFAULT_GRID,
                         help=f"points per swept actuated joint, at least 2 (default "
                              f"{DEFAULT_GRID})")
@@ -54,8 +58,12 @@ def run(args: argparse.Namespace) -> int:
     """Map the workspace into ``args.out`` and print the summary as JSON; returns 0."""
     workspace.require_matplotlib()  # the figure: fail now, not after the computing
     out = check_output_dir(args.out, force=args.force)
-    robot = robot_api.load(args.robot)
+    robot = load_robot(args)  # with --assembly-mode
     fix = dict(args.fix)
+    if len(fix) != len(args.fix):  # --fix q1=0 --fix q1=1: which one was meant?
+        names = [name for name, _ in args.fix]
+        raise SpecError("--fix", sorted({n for n in names if names.count(n) > 1}),
+                        "each joint fixed once")
     values = workspace.compute_sweep_ranges(robot, args.grid, fix)  # bad --fix: fail now
     total = 1
     for v in values.values():

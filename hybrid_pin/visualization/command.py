@@ -31,7 +31,7 @@ import numpy as np
 from hybrid_pin._files import check_targets
 from hybrid_pin.branch_hint import describe_branches, solve_mirror_branches
 from hybrid_pin.exceptions import HybridPinError
-from hybrid_pin.robot import HybridRobot, load
+from hybrid_pin.robot import HybridRobot, load, parse_assembly_mode_options
 from hybrid_pin.visualization.camera import parse_camera
 from hybrid_pin.visualization.motion import (
     SWEEP_DURATION,
@@ -50,6 +50,9 @@ __all__ = ["add_view_arguments", "run_view", "main"]
 def add_view_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Add the arguments of ``hybrid-pin view`` to ``parser`` (and return it)."""
     parser.add_argument("robot", help="arm description (.yaml) or generated URDF (.urdf)")
+    parser.add_argument("--assembly-mode", action="append", metavar="LOOP=±1", dest="assembly_mode",
+                        help="the branch (+1 or -1) of a loop (repeatable; needed for a URDF+ "
+                             "loop at a dead centre at the file's zero configuration)")
     motion = parser.add_mutually_exclusive_group()
     motion.add_argument("--trajectory", metavar="CSV",
                         help="play a trajectory: CSV with a column t [s] and one column per "
@@ -142,7 +145,8 @@ def run_view(args: argparse.Namespace) -> int:
             raise HybridPinError("--html and --screenshot name the same file")
         check_targets([args.html, args.screenshot], inputs=inputs, force=force)
         camera = parse_camera(args.camera) if getattr(args, "camera", None) else None
-        robot = load(args.robot)
+        modes = parse_assembly_mode_options(getattr(args, "assembly_mode", None))
+        robot = load(args.robot) if modes is None else load(args.robot, modes)
         times, S = _motion(args, robot)
         ghosts = _branches(args, robot, S[0])
         if args.html or args.screenshot:
