@@ -300,23 +300,24 @@ def write_bytes(path: str | Path, data: bytes, *, inputs: Iterable[str | Path] =
     return write_files({path: data}, inputs=inputs, force=force, manifest=manifest)[0]
 
 
-def check_output_dir(folder: str | Path, *, force: bool = False) -> Path:
-    """Check that ``folder`` may receive this command's outputs (``--out DIR``).
+def check_output_dir(folder: str | Path, outputs: Iterable[str] = (), *,
+                     force: bool = False) -> Path:
+    """Check, before the computing, that ``folder`` may receive this command's outputs
+    (``--out DIR``).
 
-    The folder may hold the user's own files: they are never touched, since each target is
-    checked on its own when it is written (:func:`write_files`), where a file hybrid_pin did not
-    write is refused unless ``force``.
+    The folder may hold the user's own files: they are never touched. Only the files the
+    command will write (``outputs``) are checked, as :func:`write_files` will check them: one
+    of the user's under an output's name is refused unless ``force``.
 
     Args:
         folder: the output folder (it need not exist yet).
-        force: kept for the callers' symmetry with :func:`write_files` (the folder rule itself
-            has nothing to force).
+        outputs: the names of the files the command writes into it.
+        force: accept overwriting files under those names that hybrid_pin did not write.
 
     Raises:
         OutputFileError: ``folder`` is a symbolic link (hybrid_pin never writes through one),
-            a file, or not writable.
+            a file, or not writable; or an output is refused (naming it).
     """
-    del force
     folder = Path(folder)
     if folder.is_symlink():
         raise OutputFileError(folder, "it is a symbolic link (hybrid_pin never writes through "
@@ -327,6 +328,7 @@ def check_output_dir(folder: str | Path, *, force: bool = False) -> Path:
         return folder
     if not os.access(folder, os.W_OK | os.X_OK):
         raise OutputFileError(folder, "the folder is not writable")
+    check_targets([folder / name for name in outputs], force=force)
     return folder
 
 

@@ -54,13 +54,18 @@ from hybrid_pin.workspace import (
     require_matplotlib,
 )
 
-__all__ = ["DIFF_WINDOW", "MAX_TIME", "MIN_RELATIVE_STEP", "MIN_TIME_STEP", "DynamicsStudy",
-           "StaticsStudy", "build_tool_loads", "check_magnitudes", "check_time_column",
+__all__ = ["DIFF_WINDOW", "DYNAMICS_FILES", "MAX_TIME", "STATICS_FILES", "MIN_RELATIVE_STEP",
+           "MIN_TIME_STEP", "DynamicsStudy", "StaticsStudy", "build_tool_loads", "check_magnitudes",
+           "check_time_column",
            "compute_dynamics_study", "compute_statics_study", "differentiate_samples",
            "grid_poses", "load_poses_csv", "load_trajectory_table", "reaction_header",
            "write_dynamics", "write_statics"]
 
 logger = logging.getLogger(__name__)
+
+#: the files :func:`write_statics` and :func:`write_dynamics` write (checked before computing)
+STATICS_FILES = ("statics.csv", "envelope.json", "reactions.csv", "statics.png")
+DYNAMICS_FILES = ("dynamics.csv", "dynamics.png")
 
 #: samples in each local cubic fit of the differentiation (module docstring)
 DIFF_WINDOW = 5
@@ -338,9 +343,8 @@ def write_statics(robot: HybridRobot, study: StaticsStudy, out: str | Path, *,
                "loads": study.loads, "frames": FRAMES, "envelope": study.envelope}
     png = _force_figure(robot, idx[:, 0], h.tau, "pose index (statics.csv row)",
                         f"holding forces of {robot.name} over {n} poses")
-    files: dict[str | Path, bytes | str] = {
-        out / "statics.csv": statics, out / "envelope.json": json.dumps(summary, indent=2) + "\n",
-        out / "reactions.csv": reactions, out / "statics.png": png}
+    contents = (statics, json.dumps(summary, indent=2) + "\n", reactions, png)
+    files: dict[str | Path, bytes | str] = {out / n: c for n, c in zip(STATICS_FILES, contents)}
     return write_files(files, inputs=inputs, force=force, manifest=True)
 
 
@@ -392,5 +396,5 @@ def write_dynamics(robot: HybridRobot, study: DynamicsStudy, out: str | Path, *,
                                  study.reactions]))
     png = _force_figure(robot, study.t, study.tau, "t [s]",
                         f"inverse dynamics of {robot.name} along the trajectory")
-    return write_files({out / "dynamics.csv": text, out / "dynamics.png": png}, inputs=inputs,
+    return write_files({out / n: c for n, c in zip(DYNAMICS_FILES, (text, png))}, inputs=inputs,
                        force=force, manifest=True)

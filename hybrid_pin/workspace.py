@@ -55,9 +55,12 @@ from hybrid_pin.exceptions import (
 from hybrid_pin.robot import HybridRobot
 from hybrid_pin.spec.limits import check_number
 
-__all__ = ["DEAD_CENTRE_DEG", "MAX_GRID_POINTS", "PLOTS_INSTALL", "WorkspaceResult", "compute_sweep_ranges",
-           "compute_transmission_angles", "compute_workspace", "require_matplotlib",
-           "serpentine_order", "workspace_csv", "write_workspace"]
+__all__ = ["DEAD_CENTRE_DEG", "MAX_GRID_POINTS", "OUTPUT_FILES", "PLOTS_INSTALL",
+           "WorkspaceResult", "compute_sweep_ranges", "compute_transmission_angles",
+           "compute_workspace", "require_matplotlib", "serpentine_order", "workspace_csv", "write_workspace"]
+
+#: the files :func:`write_workspace` writes into its folder (checked before the computing)
+OUTPUT_FILES = ("workspace.csv", "workspace.json", "workspace.png")
 
 logger = logging.getLogger(__name__)
 
@@ -336,7 +339,6 @@ def write_workspace(result: WorkspaceResult, out: str | Path, *, name: str = "",
     summary = result.summary()
     png = _figure(result, f"workspace of {name or 'the arm'}: {summary['reachable']} of "
                           f"{summary['points']} grid points reachable")
-    files: dict[str | Path, bytes | str] = {out / "workspace.csv": workspace_csv(result),
-                                            out / "workspace.json": json.dumps(summary, indent=2) + "\n",
-                                            out / "workspace.png": png}
+    contents = (workspace_csv(result), json.dumps(summary, indent=2) + "\n", png)
+    files: dict[str | Path, bytes | str] = {out / n: c for n, c in zip(OUTPUT_FILES, contents)}
     return write_files(files, inputs=inputs, force=force, manifest=True)

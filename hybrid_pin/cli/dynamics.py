@@ -46,7 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Compute the inverse dynamics into ``args.out``; print the peaks as JSON; returns 0."""
     workspace.require_matplotlib()  # the figure: fail now, not after the computing
-    out = check_output_dir(args.out, force=args.force)
+    out = check_output_dir(args.out, designer.DYNAMICS_FILES, force=args.force)
     check_load_arguments(args)
     robot = load_robot(args)  # with --assembly-mode
     t, U, dU, ddU = designer.load_trajectory_table(args.trajectory, robot)

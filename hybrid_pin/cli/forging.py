@@ -71,7 +71,9 @@ def run(args: argparse.Namespace) -> int:
     if args.samples is not None and args.samples > MAX_SAMPLES:
         raise InputLimitError("--samples", args.samples, MAX_SAMPLES, "samples over [0, 15] s")
     paper.require_matplotlib()  # the figures: fail now, not after the computing
-    out = check_output_dir(args.out, force=args.force)  # before minutes of computing
+    outputs = (paper.KINEMATICS_FILES if args.what in ("kinematics", "all") else ()) + (
+        paper.DYNAMICS_FILES if args.what in ("dynamics", "all") else ())
+    out = check_output_dir(args.out, outputs, force=args.force)  # before minutes of computing
     prog = progress_factory(not args.quiet)
     summary: dict = {}
     if args.what in ("kinematics", "all"):

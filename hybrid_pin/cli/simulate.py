@@ -53,11 +53,13 @@ from hybrid_pin.reduction import ReducedDynamics
 from hybrid_pin.simulation import SimulationResult
 from hybrid_pin.spec.limits import MAX_MAGNITUDE, check_number
 
-__all__ = ["DEFAULT_DT", "HELP", "MAX_STEPS", "add_arguments", "check_steps", "check_vector",
+__all__ = ["DEFAULT_DT", "HELP", "MAX_STEPS", "OUTPUT_FILES", "add_arguments", "check_steps", "check_vector",
            "load_tau_table", "run", "simulation_csv"]
 
 HELP = "forward simulation under actuator forces (energy, closure residual, end stops)"
 DEFAULT_DT = 1e-3  #: largest RK4 step [s]
+#: the files a run writes into its folder (checked before the computing)
+OUTPUT_FILES = ("simulation.csv", "simulation.json", "simulation.png")
 #: most RK4 steps of one run: simulation.csv has steps + 1 rows, which the package's own CSV
 #: reader reads back (MAX_CSV_ROWS); 1e6 steps are 17 min at 1 kHz, minutes of RK4, ~0.5 GB
 MAX_STEPS = MAX_CSV_ROWS - 1
@@ -238,7 +240,7 @@ def run(args: argparse.Namespace) -> int:
     """Simulate into ``args.out`` and print the summary as JSON; returns 0 (2 at an end stop,
     after writing the run up to it)."""
     workspace.require_matplotlib()  # the figure: fail now, not after the computing
-    out = check_output_dir(args.out, force=args.force)
+    out = check_output_dir(args.out, OUTPUT_FILES, force=args.force)
     if args.dt is None:  # the default step, or the whole run when it is shorter
         args.dt = min(DEFAULT_DT, args.t_end)
     steps = check_steps(args.t_end, args.dt)  # before the robot is even loaded
@@ -273,9 +275,9 @@ def run(args: argparse.Namespace) -> int:
     summary = _summary(robot, res, args, tau_source, stop)
     title = f"simulation of {robot.name}" + ("" if stop is None else
                                              f" (stopped: {stop.joint} at its limit)")
-    write_files({out / "simulation.csv": simulation_csv(robot, res, tau),
-                 out / "simulation.json": json.dumps(summary, indent=2) + "\n",
-                 out / "simulation.png": _figure(robot, res, title)},
+    contents = (simulation_csv(robot, res, tau), json.dumps(summary, indent=2) + "\n",
+                _figure(robot, res, title))
+    write_files({out / n: c for n, c in zip(OUTPUT_FILES, contents)},
                 inputs=tuple(p for p in (args.robot, args.tau) if Path(p).exists()),
                 force=args.force, manifest=True)
     print(json.dumps(summary, indent=2))

@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     """Compute the statics into ``args.out`` and print envelope.json (with a warning per actuator
     whose holding-force envelope exceeds its effort limit); returns 0."""
     workspace.require_matplotlib()  # the figure: fail now, not after the computing
-    out = check_output_dir(args.out, force=args.force)
+    out = check_output_dir(args.out, designer.STATICS_FILES, force=args.force)
     check_load_arguments(args)
     robot = load_robot(args)  # with --assembly-mode
     enabled = False if args.quiet else None

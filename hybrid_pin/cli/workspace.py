@@ -57,7 +57,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Map the workspace into ``args.out`` and print the summary as JSON; returns 0."""
     workspace.require_matplotlib()  # the figure: fail now, not after the computing
-    out = check_output_dir(args.out, force=args.force)
+    out = check_output_dir(args.out, workspace.OUTPUT_FILES, force=args.force)
     robot = load_robot(args)  # with --assembly-mode
     fix = dict(args.fix)
     if len(fix) != len(args.fix):  # --fix q1=0 --fix q1=1: which one was meant?

@@ -6,8 +6,8 @@
 * :mod:`~hybrid_pin.paper.plots`: the figures (matplotlib, ``pip install 'hybrid_pin[plots]'``).
 """
 
-from hybrid_pin.paper.dynamics import DYNAMICS_HEADER, reaction_columns, run_dynamics
-from hybrid_pin.paper.kinematics import KINEMATICS_HEADER, csv_text, run_kinematics
+from hybrid_pin.paper.dynamics import DYNAMICS_FILES, DYNAMICS_HEADER, reaction_columns, run_dynamics
+from hybrid_pin.paper.kinematics import KINEMATICS_FILES, KINEMATICS_HEADER, csv_text, run_kinematics
 from hybrid_pin.paper.plots import PLOTS_INSTALL, require_matplotlib
 from hybrid_pin.paper.robot import (
     FORGING_U_NAMES,
@@ -19,8 +19,10 @@ from hybrid_pin.paper.robot import (
 )
 
 __all__ = [
+    "DYNAMICS_FILES",
     "DYNAMICS_HEADER",
     "FORGING_U_NAMES",
+    "KINEMATICS_FILES",
     "KINEMATICS_HEADER",
     "PLOTS_INSTALL",
     "T_END",

@@ -37,7 +37,10 @@ from hybrid_pin.paper.robot import FORGING_U_NAMES, T_END, load_forging, paper_i
 from hybrid_pin.reduction import ReducedDynamics
 from hybrid_pin.robot import HybridRobot
 
-__all__ = ["DYNAMICS_HEADER", "reaction_columns", "run_dynamics"]
+__all__ = ["DYNAMICS_FILES", "DYNAMICS_HEADER", "reaction_columns", "run_dynamics"]
+
+#: the files :func:`run_dynamics` writes into its folder (checked before the computing)
+DYNAMICS_FILES = ("dynamics.csv", "fig10.png")
 
 log = logging.getLogger(__name__)
 
@@ -88,7 +91,7 @@ def run_dynamics(out_dir: Path, t_end: float = T_END, n_samples: int = 1501,
     if isinstance(n_samples, bool) or int(n_samples) != n_samples or n_samples < 2:
         raise ValueError(f"n_samples={n_samples!r}; need an integer of at least 2")
     require_matplotlib()
-    out_dir = check_output_dir(out_dir, force=force)
+    out_dir = check_output_dir(out_dir, DYNAMICS_FILES, force=force)
     robot = load_forging() if robot is None else robot
     if tuple(robot.u_names) != FORGING_U_NAMES:
         raise ValueError(f"run_dynamics needs the forging robot with u = {list(FORGING_U_NAMES)}; "
@@ -107,8 +110,7 @@ def run_dynamics(out_dir: Path, t_end: float = T_END, n_samples: int = 1501,
             progress(n_samples + k)
     table = np.column_stack([t, U, dU, ddU, tau, lam])
     header = list(DYNAMICS_HEADER) + lam_cols
-    csv_path = out_dir / "dynamics.csv"
-    png_path = out_dir / "fig10.png"
+    csv_path, png_path = (out_dir / n for n in DYNAMICS_FILES)
     write_files({csv_path: csv_text(header, table), png_path: figure_fig10(t, tau)},
                 force=force, manifest=True)
     max_abs = {name: float(np.max(np.abs(col)))

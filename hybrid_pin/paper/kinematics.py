@@ -29,7 +29,11 @@ from hybrid_pin.kinematics import solve_inverse_kinematics
 from hybrid_pin.paper.plots import figure_fig8, figure_fig9, require_matplotlib
 from hybrid_pin.paper.robot import T_END, kinematic_input, load_forging
 
-__all__ = ["IK_START_OFFSET", "KINEMATICS_HEADER", "csv_text", "run_kinematics"]
+__all__ = ["IK_START_OFFSET", "KINEMATICS_FILES", "KINEMATICS_HEADER", "csv_text",
+           "run_kinematics"]
+
+#: the files :func:`run_kinematics` writes into its folder (checked before the computing)
+KINEMATICS_FILES = ("kinematics.csv", "inverse_kinematics.csv", "fig8.png", "fig9.png")
 
 log = logging.getLogger(__name__)
 
@@ -71,7 +75,7 @@ def run_kinematics(out_dir: str | Path, n_samples: int = 151,
     if isinstance(n_samples, bool) or int(n_samples) != n_samples or n_samples < 2:
         raise ValueError(f"n_samples={n_samples!r}; need an integer of at least 2")
     require_matplotlib()
-    out = check_output_dir(out_dir, force=force)
+    out = check_output_dir(out_dir, KINEMATICS_FILES, force=force)
     robot = load_forging()
     t = np.linspace(0.0, T_END, n_samples)
     u, _, _ = kinematic_input(t)
@@ -104,11 +108,9 @@ def run_kinematics(out_dir: str | Path, n_samples: int = 151,
     err = rec[:, :3] - u[:, :3]
     ik_csv = csv_text(["t", "q1", "q12", "q22", "err_q1", "err_q12", "err_q22"],
                       np.column_stack([t, rec[:, :3], err]))
-    write_files({out / "kinematics.csv": kinematics_csv,
-                 out / "inverse_kinematics.csv": ik_csv,
-                 out / "fig8.png": figure_fig8(t, E),
-                 out / "fig9.png": figure_fig9(t, u, rec)},
-                force=force, manifest=True)
+    contents = (kinematics_csv, ik_csv, figure_fig8(t, E), figure_fig9(t, u, rec))
+    write_files({out / n: c for n, c in zip(KINEMATICS_FILES, contents)}, force=force,
+                manifest=True)
     summary = {
         "kinematics_csv": str(out / "kinematics.csv"),
         "inverse_kinematics_csv": str(out / "inverse_kinematics.csv"),
