@@ -36,12 +36,11 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid_pin import robot as robot_api
 from hybrid_pin import workspace
 from hybrid_pin._files import check_output_dir, write_files
 from hybrid_pin._progress import ProgressBar
 from hybrid_pin._tables import MAX_CSV_ROWS, csv_text, read_columns
-from hybrid_pin.cli.check import reference_configuration
+from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot, reference_configuration
 from hybrid_pin.cli.options import add_output_dir_arguments
 from hybrid_pin.designer import MAX_TIME, MIN_TIME_STEP, check_magnitudes, check_time_column
 from hybrid_pin.exceptions import (
@@ -90,6 +89,7 @@ def _positive(text: str) -> float:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """The options of ``simulate``."""
     parser.add_argument("robot", help="description: SPEC.yaml or a generated URDF")
+    add_assembly_mode_argument(parser)
     parser.add_argument("--tau", required=True, metavar="CSV|CONSTANT",
                         help="actuator forces [N*m or N]: a CSV of t and the actuated joints by "
                              "name (linearly interpolated), or v1,v2,... constant")
@@ -244,7 +244,7 @@ def run(args: argparse.Namespace) -> int:
     if args.dt is None:  # the default step, or the whole run when it is shorter
         args.dt = min(DEFAULT_DT, args.t_end)
     steps = check_steps(args.t_end, args.dt)  # before the robot is even loaded
-    robot = robot_api.load(args.robot)
+    robot = load_robot(args)  # with --assembly-mode
     for option in ("u0", "du0"):
         if getattr(args, option) is not None:
             check_vector(f"--{option}", getattr(args, option), robot.u_names)
