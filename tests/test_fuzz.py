@@ -92,3 +92,53 @@ def test_fuzz_shipped_descriptions(tmp_path: Path) -> None:
 def test_fuzz_shipped_descriptions_study(tmp_path: Path) -> None:
     """The 3,000-mutation study (``-m slow``)."""
     _check(_run_fuzz(tmp_path, 3000, seed=1))
+
+
+# ---- design studies: study files and results folders (issue 23) ----------------------------
+
+
+def _run_study_fuzz(tmp_path: Path, fmt: str, cases: int, seed: int) -> list[dict]:
+    """Run ``_fuzz.study_main`` (``--format fmt``) in a subprocess, as :func:`_run_fuzz`."""
+    before = _snapshot(REPO)
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
+           "PYTHONPATH": os.pathsep.join([str(REPO), str(WORKER.parent)])}
+    code = "import sys, _fuzz; raise SystemExit(_fuzz.study_main(sys.argv[1:]))"
+    proc = subprocess.run(
+        [sys.executable, "-c", code, "--format", fmt, "--cases", str(cases), "--seed", str(seed),
+         "--repo", str(REPO)],
+        cwd=tmp_path, env=env, capture_output=True, text=True, preexec_fn=_limit_memory,
+        timeout=60 + 6 * cases)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    result = json.loads(proc.stdout.splitlines()[-1])
+    print(_report(result["cases"]))
+    after = _snapshot(REPO)
+    changed = sorted(k for k in set(before) | set(after) if before.get(k) != after.get(k))
+    assert not changed, f"the fuzz changed files outside its temporary folder: {changed[:10]}"
+    return result["cases"]
+
+
+def test_fuzz_study_files(tmp_path: Path) -> None:
+    """100 mutations of the shipped study file: load and sampling end in success or a typed
+    error within the budget, no message quotes a file's text, nothing else touched."""
+    cases = _run_study_fuzz(tmp_path, "study", 100, seed=0)
+    _check(cases)
+    outcomes = {c["outcome"] for c in cases}
+    assert "ok" in outcomes and "StudyError" in outcomes and len(outcomes) >= 3
+
+
+def test_fuzz_results_folders(tmp_path: Path) -> None:
+    """100 mutations of a finished results folder (``_study.json`` edited, nested, a pipe or a
+    /dev/zero link; a Parquet part's bytes flipped or cut): the check, the read and the resumed
+    run end in success or a typed error within the budget."""
+    cases = _run_study_fuzz(tmp_path, "results", 100, seed=0)
+    _check(cases)
+    outcomes = {c["outcome"] for c in cases}
+    assert "ok" in outcomes and "OutputFileError" in outcomes
+
+
+@pytest.mark.slow
+def test_fuzz_study_formats_study(tmp_path: Path) -> None:
+    """1,000 mutations of each study format (``-m slow``)."""
+    for fmt in ("study", "results"):
+        (tmp_path / fmt).mkdir()
+        _check(_run_study_fuzz(tmp_path / fmt, fmt, 1000, seed=1))

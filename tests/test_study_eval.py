@@ -34,7 +34,7 @@ def _study(parameters, **changes):
     raw = {"name": "t", "base": str(EXCAVATOR), "parameters": parameters,
            "evaluation": {"workspace": {"grid": 4, "fix": FIX}}}
     raw.update(changes)
-    return study_from_dict(raw)
+    return study_from_dict(raw, here=EXCAVATOR.parent)  # a trajectory: beside the base
 
 
 def test_the_candidate_model_has_the_value_at_its_path():
@@ -97,7 +97,7 @@ def test_peak_forces_against_per_state_inverse_dynamics():
     tool_force = [0.0, 0.0, -800.0]
     study = _study([{"name": "foot_x", "path": FOOT_X, "values": [0.45]}],
                    evaluation={"workspace": {"grid": 4, "fix": FIX},
-                               "trajectory": {"file": str(EXCAVATOR.parent / "dig.csv")},
+                               "trajectory": {"file": "dig.csv"},
                                "payload": 40.0, "tool_force": tool_force},
                    metrics=["peak_force", "min_sigma_jz"])
     (cand,) = candidates(study)

@@ -83,8 +83,8 @@ def test_a_path_that_names_no_number_is_refused_before_work(path, words):
     ({"metrics": ["peak_forse"]}, "metrics[0]", "peak_force"),
     ({"metrics": ["workspace_area"],
       "evaluation": {"workspace": {"grid": 3, "fix": {"q1": 0.0}}}}, "metrics", "two swept"),
-    ({"metrics": ["workspace_area"], "evaluation": {"trajectory": {
-        "file": str(EXCAVATOR.parent / "dig.csv")}}}, "metrics", "workspace"),
+    ({"metrics": ["workspace_area"], "evaluation": {"trajectory": {"file": "dig.csv"}}},
+     "metrics", "workspace"),
     ({"sampling": {"method": "sobol"}}, "sampling.method", "lhs"),
     ({"sampling": {"method": "lhs"}}, "sampling.samples", "integer"),
     ({"sampling": {"method": "grid", "samples": 4}}, "sampling.samples", "grid"),
@@ -114,8 +114,8 @@ def test_a_path_that_names_no_number_is_refused_before_work(path, words):
     ({"base": str(EXCAVATOR.with_suffix(".urdf"))}, "base", "YAML"),
 ])
 def test_bad_studies_are_typed_errors_naming_the_field(changes, field, word):
-    with pytest.raises(StudyError) as err:
-        study_from_dict(_study(**changes))
+    with pytest.raises(StudyError) as err:  # a trajectory is relative to the study's folder
+        study_from_dict(_study(**changes), here=EXCAVATOR.parent)
     assert err.value.field == field
     assert word in str(err.value)
 
@@ -246,7 +246,7 @@ def test_a_dotted_name_is_one_selector():
     ({"base": "arm\0.yaml"}, "base", "NUL"),
     ({"evaluation": {"trajectory": {"file": "x\0.csv"}}}, "evaluation.trajectory.file", "NUL"),
     ({"evaluation": {"trajectory": {"file": "/dev/zero"}}}, "evaluation.trajectory.file",
-     "at most"),
+     "relative path"),
 ])
 def test_malformed_studies_are_study_errors(changes, field, word):
     with pytest.raises(StudyError) as err:
@@ -275,9 +275,30 @@ def test_pipes_are_refused_without_blocking(tmp_path):
 
     fifo = tmp_path / "pipe.csv"
     os.mkfifo(fifo)
-    with pytest.raises(StudyError, match="regular file"):
-        study_from_dict(_study(evaluation={"trajectory": {"file": str(fifo)}}))
+    with pytest.raises(StudyError, match="regular"):  # a trajectory inside the study's folder
+        study_from_dict(_study(evaluation={"trajectory": {"file": "pipe.csv"}}), here=tmp_path)
     base = tmp_path / "pipe.yaml"
     os.mkfifo(base)
-    with pytest.raises(HybridPinError, match="regular file"):
+    with pytest.raises(HybridPinError, match="regular"):  # "a regular YAML file"
         study_from_dict(_study(base=str(base)))
+
+
+def test_a_trajectory_beside_the_base_description_is_allowed():
+    """The shipped study's ``../dig.csv`` is outside the study's folder but inside its base
+    description's: a trajectory may lie in either (tests/test_hostile_study.py: nowhere else)."""
+    here = EXCAVATOR.parent / "studies"
+    raw = _study(evaluation={"trajectory": {"file": "../dig.csv"}}, metrics=["peak_force"])
+    study = study_from_dict(raw, here=here)
+    assert study.evaluation.trajectory_file == str((EXCAVATOR.parent / "dig.csv").resolve())
+    assert study.evaluation.trajectory[0].shape[1] == 4
+
+
+def test_a_study_file_that_is_a_pipe_is_refused_without_blocking(tmp_path):
+    import os
+
+    from hybrid_pin.study import load_study
+
+    fifo = tmp_path / "study.yaml"
+    os.mkfifo(fifo)
+    with pytest.raises(HybridPinError, match="regular"):
+        load_study(fifo)

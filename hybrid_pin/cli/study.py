@@ -9,8 +9,11 @@ process per core listening on 127.0.0.1; ``--scheduler sync`` in this process;
 skipped and counted). Then ``DIR/summary.json`` and ``DIR/pareto.png`` (when the study
 records ``workspace_area``)
 (:mod:`hybrid_pin.study.summary`), the summary printed. The extras (``hybrid_pin[study]``,
-matplotlib) and the output folder are checked before the computing; the progress bar is on
-stderr where it is a terminal.
+matplotlib), ``--workers`` (at most :data:`hybrid_pin.study.runner.MAX_WORKERS`), the
+scheduler (a ``tcp://`` address must answer as a Dask scheduler within
+:data:`hybrid_pin.study.runner.PROBE_TIMEOUT_S`) and the output folder are checked before the
+computing; the local cluster's scratch space is a hidden folder inside ``--out``, removed
+afterwards. The progress bar is on stderr where it is a terminal.
 """
 
 from __future__ import annotations
@@ -59,12 +62,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "core), sync (in this process) or tcp://HOST:PORT (a running "
                              "Dask scheduler)")
     parser.add_argument("--workers", type=workers_argument, default=None, metavar="N",
-                        help="processes of the local cluster (default: one per core)")
+                        help=f"processes of the local cluster (default: one per core; at "
+                             f"most {runner.MAX_WORKERS})")
     add_output_dir_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the study into ``args.out``, write and print its summary; returns 0."""
+    """Run the study into ``args.out``, write and print its summary; returns 0.
+
+    Raises:
+        StudyError: ``--workers`` beyond :data:`~hybrid_pin.study.runner.MAX_WORKERS` or
+            beside another scheduler, a ``--scheduler`` address where no Dask scheduler
+            answers, a bad study file.
+    """
+    if args.workers is not None and args.workers > runner.MAX_WORKERS:
+        raise StudyError("--workers", args.workers, f"at most {runner.MAX_WORKERS} worker "
+                         "processes (each is a process of its own; more than the machine's "
+                         "cores add no speed)")
+    if args.workers is not None and args.scheduler != "local":
+        raise StudyError("--workers", args.workers, "--workers only with --scheduler local "
+                         "(a scheduler has its own workers)")
     runner.require_study_extras(dask=args.scheduler != "sync")
     if not (getattr(args, "verbose", False) or getattr(args, "debug", False)):
         logging.getLogger("distributed").setLevel(logging.WARNING)  # its INFO lines: with -v
@@ -72,9 +89,11 @@ def run(args: argparse.Namespace) -> int:
     plot = "workspace_area" in study.metrics  # the Pareto front is force vs area
     if plot:
         summary.require_matplotlib()  # the figure: fail now, not after the computing
-    if args.workers is not None and args.scheduler != "local":
-        raise StudyError("--workers", args.workers, "--workers only with --scheduler local "
-                         "(a scheduler has its own workers)")
+    if runner.is_scheduler_address(args.scheduler):
+        try:
+            runner.probe_scheduler(args.scheduler)  # before the output folder is touched
+        except StudyError as exc:
+            raise StudyError("--scheduler", exc.value, exc.expected) from None
     out = Path(args.out)
     runner.check_study_out(out, study, force=args.force)
     total = study_api.candidate_count(study)

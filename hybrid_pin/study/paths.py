@@ -20,7 +20,8 @@ from typing import Any
 
 from hybrid_pin.exceptions import StudyError
 
-__all__ = ["PathStep", "parse_path", "resolve_path", "set_path", "plain_copy", "first_missing"]
+__all__ = ["PathStep", "parse_path", "resolve_path", "resolved_field", "field_text", "set_path",
+           "plain_copy", "first_missing"]
 
 #: a key of a mapping (the description's field names)
 _KEY = r"[A-Za-z_][A-Za-z0-9_\-]*"
@@ -129,6 +130,49 @@ def resolve_path(data: Any, steps: tuple[PathStep, ...], path: str, field: str,
         raise StudyError(field, path, f"a path to a number: {done} is {type(node).__name__} "
                          f"{node!r:.80}")
     return float(node)
+
+
+def resolved_field(data: Any, steps: tuple[PathStep, ...], path: str, field: str
+                   ) -> tuple[str | int, ...]:
+    """The field ``steps`` name in ``data``, spelled one way: mapping keys as strings, list
+    elements as their index from 0 (a negative index counted from the end, a ``[name]``
+    selector replaced by the element's index). Two paths name the same field exactly when
+    their resolved fields are equal. Keys past a mapping that the base leaves out are kept as
+    written (nothing there to select by index or name).
+
+    Raises:
+        StudyError: a step that names nothing in ``data`` (as :func:`resolve_path`).
+    """
+    node, done = data, ""
+    out: list[str | int] = []
+    for step in steps:
+        if step.key is not None:
+            out.append(step.key)
+            if isinstance(node, dict) and step.key not in node:
+                node = None  # left at its default: the rest are keys (checked at parse)
+                continue
+        elif isinstance(node, list):
+            if step.index is not None:
+                out.append(step.index % len(node) if -len(node) <= step.index < len(node)
+                           else step.index)
+            else:
+                hits = [k for k, item in enumerate(node)
+                        if isinstance(item, dict) and item.get("name") == step.name]
+                out.append(hits[0] if len(hits) == 1 else step.text())
+        else:
+            out.append(step.text())
+        if node is not None:
+            node = _step_into(node, step, done, path, field)
+            done = done + ("." if done and step.key is not None else "") + step.text()
+    return tuple(out)
+
+
+def field_text(resolved: tuple[str | int, ...]) -> str:
+    """A resolved field (:func:`resolved_field`) as a path: ``loops[0].lk1.joint.origin.xyz[0]``."""
+    text = ""
+    for part in resolved:
+        text += f"[{part}]" if isinstance(part, int) else (f".{part}" if text else str(part))
+    return text
 
 
 def first_missing(data: Any, steps: tuple[PathStep, ...]) -> int | None:

@@ -11,6 +11,14 @@
   hybrid_pin installed; the study travels to them, files are not needed there); ``client``: a
   :class:`distributed.Client` used as is (not closed; its pending tasks are cancelled if the
   run stops).
+* Where it runs is :mod:`hybrid_pin.study.cluster`, the results folder
+  :mod:`hybrid_pin.study.results`. The local cluster's workers keep their scratch space
+  (spilled data, Dask's worker folders) in a hidden folder ``out/.hybrid_pin-dask-*`` that is
+  removed when the run ends (without ``out``: Dask's default, the system temporary folder).
+  ``workers`` is at most
+  :data:`MAX_WORKERS`. A ``tcp://`` address is probed first (:func:`probe_scheduler`, at most
+  :data:`PROBE_TIMEOUT_S`): anything that does not answer as a Dask scheduler is a
+  :class:`~hybrid_pin.exceptions.StudyError`, never a hang.
 * The study is scattered once (to every worker); each chunk is one task with a stable key
   (study digest and first candidate) and ``retries``; a worker that dies is replaced by the
   scheduler, its task runs again elsewhere. A chunk that keeps killing workers
@@ -23,7 +31,12 @@
   (``df.attrs["skipped"]``), the rest computed (``df.attrs["computed"]``). A folder that holds
   another study's results (another digest: a changed study file is another study) is refused
   with :class:`~hybrid_pin.exceptions.OutputFileError`, never mixed; so is a folder holding
-  files hybrid_pin did not write (unless ``force``).
+  files hybrid_pin did not write (unless ``force``). Everything in the results folder is read
+  bounded (:mod:`hybrid_pin._reading`): ``_study.json`` as a JSON record of at most 1 MiB, a
+  part's Parquet footer before its rows (its schema must be the study's, its rows at most the
+  study's candidates, its size at most :data:`MAX_PART_BYTES` on disk and
+  :data:`MAX_PART_DECODED_BYTES` decoded); a pipe, a device or a part that breaks a rule is an
+  ``OutputFileError`` naming the file.
 
 The returned :class:`pandas.DataFrame` has every candidate exactly once (duplicates, e.g. a
 chunk written twice, are dropped by key), sorted by index, columns ``study.columns()``.
@@ -38,199 +51,51 @@ import contextlib
 import hashlib
 import json
 import logging
-import os
-import re
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from hybrid_pin._extras import require_module
-from hybrid_pin._files import MANIFEST, check_targets, write_bytes, write_text
-from hybrid_pin.exceptions import OutputFileError, StudyError
+from hybrid_pin._files import write_bytes, write_text
+from hybrid_pin.study.cluster import (
+    MAX_WORKERS,
+    PROBE_TIMEOUT_S,
+    SCHEDULERS,
+    STUDY_INSTALL,
+    WORKER_CONFIG,
+    check_scheduler,
+    is_scheduler_address,
+    local_cluster,
+    probe_scheduler,
+    require_study_extras,
+    scratch_folder,
+)
 from hybrid_pin.study.evaluate import evaluate_chunk
+from hybrid_pin.study.results import (
+    MAX_PART_BYTES,
+    MAX_PART_DECODED_BYTES,
+    RESULTS_DIR,
+    SCRATCH_PREFIX,
+    check_study_out,
+    read_results,
+    result_schema,
+    study_record,
+)
 from hybrid_pin.study.spec import Candidate, Study, candidates
 
 if TYPE_CHECKING:  # the study extra is imported when a run starts
     import pandas as pd
 
-__all__ = ["STUDY_INSTALL", "RESULTS_DIR", "RETRIES", "WORKER_CONFIG", "SCHEDULERS", "require_study_extras",
-           "is_scheduler_address", "result_schema", "check_study_out", "read_results", "local_cluster", "run"]
+#: the names of :mod:`hybrid_pin.study.cluster` and :mod:`hybrid_pin.study.results` that the
+#: CLI and the tests reach through the runner are re-exported here
+__all__ = ["STUDY_INSTALL", "RESULTS_DIR", "RETRIES", "WORKER_CONFIG", "SCHEDULERS", "MAX_WORKERS",
+           "PROBE_TIMEOUT_S", "MAX_PART_BYTES", "MAX_PART_DECODED_BYTES", "SCRATCH_PREFIX",
+           "require_study_extras", "is_scheduler_address", "probe_scheduler", "result_schema",
+           "check_study_out", "read_results", "local_cluster", "run"]
 
 log = logging.getLogger(__name__)
 
-STUDY_INSTALL = "pip install 'hybrid_pin[study]'"
-#: the sub-folder of ``out`` that holds the Parquet parts and _study.json (the leading
-#: underscore: pyarrow, pandas, Dask and Spark skip such files, so ``pandas.read_parquet(out/results)``
-#: reads the table)
-RESULTS_DIR = "results"
-#: Dask settings of the local cluster's workers. A worker's statistical profiler (a stack
-#: sample of every thread each 10 ms), its 20 ms event-loop tick and its 100 ms/500 ms memory
-#: and system monitors take the GIL from the task: measured on the example study, a candidate
-#: took +10-17 % in a default worker and +3-5 % with these (best of 3, vs the same candidates
-#: in a plain process). Give a cluster of your own the same settings (README, "On a cluster").
-WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
-                 "distributed.admin.tick.interval": "1s",
-                 "distributed.admin.system-monitor.interval": "5s",
-                 "distributed.worker.memory.monitor-interval": "1s"}
 #: times a chunk whose task raised is run again (a lost worker is rescheduled by Dask anyway)
 RETRIES = 2
-SCHEDULERS = ("local", "sync", "tcp://HOST:PORT")
-_ADDRESS = re.compile(r"tcp://[A-Za-z0-9.\-_\[\]:]+:\d{1,5}")
-_PART = re.compile(r"part-\d+-\d+-[0-9a-f]+\.parquet")
-_MARKER = "Generated by hybrid_pin"
-_TEXT_COLUMNS = ("key", "status", "violations", "error_type", "error_message")
-
-
-def require_study_extras(dask: bool = True) -> None:
-    """Raise MissingDependencyError (with the pip command) unless pandas, pyarrow and, if
-    ``dask``, dask.distributed import."""
-    names = ["pandas", "pyarrow", "pyarrow.parquet"] + (["dask", "distributed"] if dask else [])
-    for name in names:
-        require_module(name, f"design studies need {name.split('.')[0]}: {STUDY_INSTALL}")
-
-
-def result_schema(study: Study) -> Any:
-    """The pyarrow schema of the results: int64 index, strings for the key, status,
-    violations and error columns, float64 for the rest; the study's digest in its metadata."""
-    import pyarrow as pa
-
-    fields = [pa.field(c, pa.int64() if c == "index" else pa.string() if c in _TEXT_COLUMNS
-                       else pa.float64()) for c in study.columns()]
-    return pa.schema(fields, metadata={"hybrid_pin.study": study.name,
-                                       "hybrid_pin.digest": study.digest,
-                                       "generator": _MARKER})
-
-
-def is_scheduler_address(text: Any) -> bool:
-    """Whether ``text`` is a scheduler address ``tcp://HOST:PORT`` (port 1-65535)."""
-    if not isinstance(text, str) or _ADDRESS.fullmatch(text) is None:
-        return False
-    return 1 <= int(text.rsplit(":", 1)[1]) <= 65535
-
-
-def _check_scheduler(scheduler: Any, workers: Any, client: Any) -> str:
-    """The mode: "local", "sync", "address" or "client"."""
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
-                                or workers < 1):
-        raise StudyError("workers", workers, "an integer of at least 1")
-    if client is not None:
-        if scheduler is not None:
-            raise StudyError("scheduler", scheduler, "no scheduler beside a client")
-        mode = "client"
-    elif scheduler is None or scheduler == "local":
-        mode = "local"
-    elif scheduler == "sync":
-        mode = "sync"
-    elif is_scheduler_address(scheduler):
-        mode = "address"
-    else:
-        raise StudyError("scheduler", scheduler, f"one of {list(SCHEDULERS)}")
-    if workers is not None and mode != "local":
-        raise StudyError("workers", workers, "workers only for a local cluster (a scheduler or "
-                         "client has its own; sync runs in this process)")
-    return mode
-
-
-def _study_record(study: Study, n: int) -> dict[str, Any]:
-    return {"generator": _MARKER, "study": study.name, "digest": study.digest,
-            "source": study.source, "candidates": n, "columns": list(study.columns())}
-
-
-def check_study_out(out: str | Path, study: Study, *, force: bool = False) -> Path:
-    """Check that ``out`` may receive this study's results and summary.
-
-    ``out/results`` must be absent or hold this study's results (its _study.json, Parquet parts
-    and temporary files); every other file in ``out`` must be one hybrid_pin wrote (unless
-    ``force``).
-
-    Raises:
-        OutputFileError: ``out`` is not a directory, holds another study's results (another
-            digest), or files hybrid_pin did not write.
-    """
-    out = Path(out)
-    if out.is_symlink() and not out.is_dir() or out.exists() and not out.is_dir():
-        raise OutputFileError(out, "it is not a directory")
-    if not out.exists():
-        return out
-    results = out / RESULTS_DIR
-    foreign = []
-    for entry in sorted(os.scandir(out), key=lambda e: e.name):
-        path = Path(entry.path)
-        if entry.name == MANIFEST:
-            continue
-        if entry.name == RESULTS_DIR:
-            if path.is_symlink() or not path.is_dir():
-                raise OutputFileError(path, "it is not a directory (hybrid_pin keeps the "
-                                      "study's Parquet parts there)")
-            continue
-        if not force:
-            try:
-                check_targets([path])  # a file hybrid_pin wrote (marker or manifest)
-            except OutputFileError:
-                foreign.append(entry.name)
-    if foreign:
-        shown = ", ".join(repr(n) for n in foreign[:5]) + (" ..." if len(foreign) > 5 else "")
-        raise OutputFileError(out, f"the folder holds {len(foreign)} file(s) hybrid_pin did "
-                              f"not write ({shown}); use --force or an empty folder")
-    if not results.exists():
-        return out
-    record = results / "_study.json"
-    try:
-        found = json.loads(record.read_text(encoding="utf-8"))
-        assert isinstance(found, dict) and found.get("generator") == _MARKER
-    except (OSError, ValueError, AssertionError) as exc:
-        raise OutputFileError(results, "it holds no _study.json written by hybrid_pin (not our "
-                              "results folder: use another --out)") from exc
-    if found.get("digest") != study.digest:
-        raise OutputFileError(results, f"it holds the results of study {found.get('study')!r} "
-                              f"(digest {str(found.get('digest'))[:12]}), not of study "
-                              f"{study.name!r} (digest {study.digest[:12]}): a changed study is "
-                              "a new study; use another --out or delete the folder to start over")
-    if not force:
-        for entry in os.scandir(results):
-            name = entry.name
-            if name == "_study.json" or _PART.fullmatch(name) or name.startswith("."):
-                continue
-            raise OutputFileError(Path(entry.path), "a file hybrid_pin did not write in the "
-                                  "results folder (use --force to ignore it)")
-    return out
-
-
-def read_results(out: str | Path, study: Study) -> pd.DataFrame:
-    """The rows already in ``out/results`` for ``study`` (a DataFrame, maybe empty; rows of
-    other digests and duplicates dropped).
-
-    Raises:
-        OutputFileError: a part that cannot be read or holds another study's results.
-    """
-    import pandas as pd
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    schema = result_schema(study)
-    results = Path(out) / RESULTS_DIR
-    tables = []
-    if results.is_dir():
-        for path in sorted(results.iterdir()):
-            if not _PART.fullmatch(path.name):
-                continue
-            try:
-                table = pq.read_table(path)
-            except (OSError, pa.ArrowException) as exc:
-                raise OutputFileError(path, f"cannot read this results part ({exc}); delete it "
-                                      "and re-run to compute its candidates again") from exc
-            meta = table.schema.metadata or {}
-            if meta.get(b"hybrid_pin.digest", b"").decode() != study.digest:
-                raise OutputFileError(path, "it holds results of another study (another digest)")
-            try:
-                tables.append(table.select(list(study.columns())).cast(schema))
-            except (KeyError, pa.ArrowException) as exc:
-                raise OutputFileError(path, f"its columns are not the study's ({exc})") from exc
-    if not tables:
-        return schema.empty_table().to_pandas()
-    frame = pa.concat_tables(tables).to_pandas()
-    frame = frame.drop_duplicates("key", keep="first")
-    return pd.DataFrame(frame).reset_index(drop=True)
 
 
 def _chunks(todo: Sequence[Candidate], size: int) -> list[list[Candidate]]:
@@ -246,32 +111,19 @@ def _chunk_id(study: Study, chunk: Sequence[Candidate]) -> str:
     return f"{chunk[0].index:07d}-{chunk[-1].index:07d}-{h}"
 
 
-def local_cluster(workers: int | None = None) -> Any:
-    """A LocalCluster of ``workers`` processes (default: one per core), one thread each,
-    listening on 127.0.0.1 only, no dashboard. The caller closes it."""
-    require_study_extras()
-    import dask
-    from distributed import LocalCluster
-
-    # no dashboard; the scheduler's HTTP server (health, metrics) on loopback at a free port;
-    # the workers get WORKER_CONFIG (their nannies keep it for the workers they restart)
-    with dask.config.set(WORKER_CONFIG):
-        return LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                            processes=True, host="127.0.0.1", dashboard_address=None,
-                            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
-
-
 @contextlib.contextmanager
-def _connect(mode: str, scheduler: str | None, workers: int | None, client: Any) -> Iterator[Any]:
+def _connect(mode: str, scheduler: str | None, workers: int | None, client: Any,
+             out: Path | None = None) -> Iterator[Any]:
     from distributed import Client
 
     if mode == "client":
         yield client
     elif mode == "address":
-        with Client(scheduler) as cl:
+        with Client(scheduler, timeout=10.0) as cl:  # run() probed it (probe_scheduler)
             yield cl
     else:
-        with local_cluster(workers) as cluster, Client(cluster) as cl:
+        with scratch_folder(out) as scratch, local_cluster(workers, scratch) as cluster, \
+                Client(cluster) as cl:
             yield cl
 
 
@@ -337,12 +189,16 @@ def run(study: Study, client: Any = None, *, out: str | Path | None = None,
         ``attrs["skipped"]``: candidates found in ``out``, ``attrs["computed"]``: evaluated now.
 
     Raises:
-        StudyError: a bad ``scheduler`` or ``workers``.
+        StudyError: a bad ``scheduler`` (one that does not answer as a Dask scheduler
+            included) or ``workers`` (more than :data:`MAX_WORKERS` included).
         MissingDependencyError: the ``study`` extra is not installed.
         OutputFileError: ``out`` is refused (see :func:`check_study_out`).
     """
-    mode = _check_scheduler(scheduler, workers, client)
+    mode = check_scheduler(scheduler, workers, client)
     require_study_extras(dask=mode != "sync")
+    if mode == "address":
+        assert scheduler is not None
+        probe_scheduler(scheduler)  # before any file is written
     import pandas as pd
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -356,7 +212,7 @@ def run(study: Study, client: Any = None, *, out: str | Path | None = None,
         results = Path(out) / RESULTS_DIR
         if not (results / "_study.json").exists():
             write_text(results / "_study.json",
-                       json.dumps(_study_record(study, len(cands)), indent=1) + "\n")
+                       json.dumps(study_record(study, len(cands)), indent=1) + "\n")
         frames.append(read_results(out, study))
     wanted = {c.key for c in cands}
     done_keys = set(frames[0]["key"]) & wanted if frames else set()
@@ -385,7 +241,7 @@ def run(study: Study, client: Any = None, *, out: str | Path | None = None,
         for chunk in chunks:
             finish(chunk, evaluate_chunk(study, chunk), True)
     elif chunks:
-        with _connect(mode, scheduler, workers, client) as cl:
+        with _connect(mode, scheduler, workers, client, None if out is None else Path(out)) as cl:
             _run_dask(cl, study, chunks, finish)
     frames = [f for f in frames if len(f)]
     df = pd.concat(frames, ignore_index=True) if frames else schema.empty_table().to_pandas()

@@ -42,11 +42,11 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_pin.designer import differentiate_samples, load_trajectory_table
-from hybrid_pin.exceptions import SpecError, StudyError
+from hybrid_pin.exceptions import StudyError
 from hybrid_pin.robot import HybridRobot, build_robot
 from hybrid_pin.spec import check_name, spec_from_dict
 from hybrid_pin.spec.io import read_yaml_file
+from hybrid_pin.study.files import MAX_TRAJECTORY_SAMPLES, confined_file, file_name, load_trajectory
 from hybrid_pin.study.parameters import (
     Parameter,
     check_fields,
@@ -54,12 +54,12 @@ from hybrid_pin.study.parameters import (
     number_field,
     parse_parameter,
 )
-from hybrid_pin.study.paths import plain_copy
+from hybrid_pin.study.paths import field_text, plain_copy, resolved_field
 from hybrid_pin.study.sampling import Sampling, grid_count, sample_values
 
 __all__ = ["Evaluation", "Constraints", "Study", "Candidate", "METRICS",
-           "MAX_WORKSPACE_POINTS", "load_study", "study_from_dict", "candidates", "candidate_count",
-           "candidate_key"]
+           "MAX_WORKSPACE_POINTS", "MAX_TRAJECTORY_SAMPLES", "load_study", "study_from_dict",
+           "candidates", "candidate_count", "candidate_key"]
 
 #: metric -> what it records (the columns are :meth:`Study.metric_columns`)
 METRICS = {
@@ -158,7 +158,8 @@ class Study:
                 "violations", "error_type", "error_message", "seconds")
 
 
-def _evaluation(raw: Any, robot: HybridRobot, here: Path) -> Evaluation:
+def _evaluation(raw: Any, robot: HybridRobot, roots: tuple[Path, ...]) -> Evaluation:
+    """The evaluation; a trajectory file must lie inside one of the folders ``roots``."""
     fld = "evaluation"
     raw = check_fields(raw, {"workspace", "trajectory", "payload", "tool_force"}, fld)
     if "workspace" not in raw and "trajectory" not in raw:
@@ -188,16 +189,8 @@ def _evaluation(raw: Any, robot: HybridRobot, here: Path) -> Evaluation:
     traj, tfile = None, None
     if "trajectory" in raw:
         tr = check_fields(raw["trajectory"], {"file"}, f"{fld}.trajectory", ("file",))
-        path = _file_name(tr["file"], f"{fld}.trajectory.file", here)
-        try:
-            t, U, dU, ddU = load_trajectory_table(path, robot)
-        except SpecError as exc:  # the CSV reader names its command-line option
-            raise StudyError(f"{fld}.trajectory.file", tr["file"], str(exc)) from None
-        if dU is None or ddU is None:
-            dU_f, ddU_f = differentiate_samples(t, U)
-            dU = dU_f if dU is None else dU
-            ddU = ddU_f if ddU is None else ddU
-        traj, tfile = (U, dU, ddU), str(path)
+        path = confined_file(tr["file"], f"{fld}.trajectory.file", roots)
+        traj, tfile = load_trajectory(path, robot, f"{fld}.trajectory.file", tr["file"]), str(path)
     payload = None
     if raw.get("payload") is not None:
         payload = number_field(raw["payload"], f"{fld}.payload", 0.0)
@@ -210,16 +203,6 @@ def _evaluation(raw: Any, robot: HybridRobot, here: Path) -> Evaluation:
         raise StudyError(f"{fld}.payload", payload, "an end effector in the base description "
                          "for payload and tool force")
     return Evaluation(grid, fix, swept, tfile, traj, payload, tool)  # type: ignore[arg-type]
-
-
-def _file_name(value: Any, fld: str, here: Path) -> Path:
-    """A file named in the study: a string without NUL, relative to the study's folder."""
-    if not isinstance(value, str) or not value or "\0" in value or len(value) > 4096:
-        raise StudyError(fld, value, "a file name (text without NUL, at most 4096 characters)")
-    try:
-        return (here / value).resolve()
-    except (OSError, ValueError, RuntimeError) as exc:
-        raise StudyError(fld, value, f"a file name that resolves ({exc})") from None
 
 
 def _check_metrics(metrics: tuple[str, ...], ev: Evaluation, field_of: dict[str, str]) -> None:
@@ -309,7 +292,7 @@ def study_from_dict(raw: Any, source: str | None = None, here: str | Path = ".")
     name = check_name(raw.get("name", "study"), "name")
     base_raw, base_source = raw["base"], None
     if isinstance(raw["base"], str):
-        base_path = _file_name(raw["base"], "base", here)
+        base_path = file_name(raw["base"], "base", here)
         if Path(raw["base"]).suffix not in (".yaml", ".yml"):
             raise StudyError("base", raw["base"], "a YAML arm description (.yaml/.yml): a "
                              "study varies fields of the description by path")
@@ -326,12 +309,9 @@ def study_from_dict(raw: Any, source: str | None = None, here: str | Path = ".")
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise StudyError("parameters", dup, "unique parameter names")
-    steps = [p.steps for p in parameters]
-    same = sorted({p.path for p in parameters if steps.count(p.steps) > 1})
-    if same:
-        raise StudyError("parameters", same, "each field varied by one parameter (the later "
-                         "one would override the earlier)")
-    evaluation = _evaluation(raw["evaluation"], robot, here)
+    _check_distinct_fields(parameters, base)
+    roots = (here.resolve(),) + ((Path(base_source).parent,) if base_source else ())
+    evaluation = _evaluation(raw["evaluation"], robot, tuple(dict.fromkeys(roots)))
     metrics, cons = _metrics_and_constraints(raw, evaluation)
     sampling = Sampling.parse(raw.get("sampling", {"method": "grid"}), parameters)
     chunk = integer_field(raw.get("chunk_size", 8), "chunk_size", 1, 10_000)
@@ -347,6 +327,23 @@ def study_from_dict(raw: Any, source: str | None = None, here: str | Path = ".")
                          f"columns {sorted(reserved)}")
     digest = _digest(base, parameters, sampling, evaluation, metrics, cons)
     return Study(**{**study.__dict__, "digest": digest})
+
+
+def _check_distinct_fields(parameters: tuple[Parameter, ...], base: dict[str, Any]) -> None:
+    """Each field of the description is varied by one parameter, however its path is spelled
+    (``xyz[0]`` and ``xyz[-3]``, ``loops[boom_cyl]`` and ``loops[0]`` are one field).
+
+    Raises:
+        StudyError: naming ``parameters``, the two paths and the field they share.
+    """
+    seen: dict[tuple, Parameter] = {}
+    for k, p in enumerate(parameters):
+        fld = resolved_field(base, p.steps, p.path, f"parameters[{k}].path")
+        first = seen.setdefault(fld, p)
+        if first is not p:
+            raise StudyError("parameters", [first.path, p.path], f"each field varied by one "
+                             f"parameter: {first.name!r} and {p.name!r} both vary "
+                             f"{field_text(fld)} (the later one would override the earlier)")
 
 
 def load_study(path: str | Path) -> Study:
