@@ -18,10 +18,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from hybrid_pin._files import MANIFEST, check_targets
+from hybrid_pin._files import check_output_dir
 from hybrid_pin._reading import read_bounded, read_json_file
 from hybrid_pin.exceptions import OutputFileError, SpecError
 from hybrid_pin.study.spec import Study, candidate_count
+from hybrid_pin.study.summary import SUMMARY_FILES
 
 if TYPE_CHECKING:  # the study extra is imported when results are read
     import pandas as pd
@@ -69,44 +70,22 @@ def study_record(study: Study, n: int) -> dict[str, Any]:
 def check_study_out(out: str | Path, study: Study, *, force: bool = False) -> Path:
     """Check that ``out`` may receive this study's results and summary.
 
-    ``out/results`` must be absent or hold this study's results (its _study.json, Parquet parts
-    and temporary files); every other file in ``out`` must be one hybrid_pin wrote (unless
-    ``force``).
+    ``out`` may hold the user's own files (never touched; :func:`hybrid_pin._files.check_output_dir`
+    rules, the summary's names checked as its writer will); ``out/results`` must be absent or
+    hold this study's results (its _study.json, Parquet parts and temporary files).
 
     Raises:
-        OutputFileError: ``out`` is not a directory, holds another study's results (another
-            digest), or files hybrid_pin did not write.
+        OutputFileError: ``out`` is a symbolic link or not a directory, a file of the user's
+            has the name of a summary output (unless ``force``), ``out/results`` holds another
+            study's results (another digest) or files hybrid_pin did not write.
     """
-    out = Path(out)
-    if out.is_symlink() and not out.is_dir() or out.exists() and not out.is_dir():
-        raise OutputFileError(out, "it is not a directory")
+    out = check_output_dir(out, SUMMARY_FILES, force=force)
     if not out.exists():
         return out
     results = out / RESULTS_DIR
-    foreign = []
-    for entry in sorted(os.scandir(out), key=lambda e: e.name):
-        path = Path(entry.path)
-        if entry.name == MANIFEST:
-            continue
-        if entry.name.startswith(SCRATCH_PREFIX) and entry.is_dir(follow_symlinks=False):
-            continue  # the scratch space of a run that was killed
-        if entry.name == RESULTS_DIR:
-            if path.is_symlink() or not path.is_dir():
-                raise OutputFileError(path, "it is not a directory (hybrid_pin keeps the "
-                                      "study's Parquet parts there)")
-            continue
-        if not force:
-            if not entry.is_file(follow_symlinks=False):  # never opened: a pipe would block
-                foreign.append(entry.name)
-                continue
-            try:
-                check_targets([path])  # a file hybrid_pin wrote (marker or manifest)
-            except OutputFileError:
-                foreign.append(entry.name)
-    if foreign:
-        shown = ", ".join(repr(n) for n in foreign[:5]) + (" ..." if len(foreign) > 5 else "")
-        raise OutputFileError(out, f"the folder holds {len(foreign)} file(s) hybrid_pin did "
-                              f"not write ({shown}); use --force or an empty folder")
+    if results.is_symlink() or results.exists() and not results.is_dir():
+        raise OutputFileError(results, "it is not a directory (hybrid_pin keeps the study's "
+                              "Parquet parts there)")
     if not results.exists():
         return out
     record = results / "_study.json"

@@ -33,8 +33,11 @@ from hybrid_pin._files import png_with_marker, write_files
 from hybrid_pin.study.spec import Study
 from hybrid_pin.workspace import PLOTS_INSTALL
 
-__all__ = ["MAXIMISED", "TOP", "best_by_metric", "force_measure", "format_summary",
+__all__ = ["MAXIMISED", "SUMMARY_FILES", "TOP", "best_by_metric", "force_measure", "format_summary",
            "pareto_front", "plot_pareto", "require_matplotlib", "summarize", "write_summary"]
+
+#: the files :func:`write_summary` writes into the study's ``--out`` (checked before the run)
+SUMMARY_FILES = ("summary.json", "pareto.png")
 
 #: metrics where more is better (every other metric column, the forces, is minimised)
 MAXIMISED = ("workspace_area", "reachable_fraction", "min_sigma_jz", "min_transmission_deg")
@@ -213,8 +216,9 @@ def write_summary(study: Study, df: Any, out: str | Path, *, force: bool = False
         OutputFileError: a target is refused (see :mod:`hybrid_pin._files`).
     """
     out = Path(out)
+    json_name, png_name = SUMMARY_FILES
     files: dict[str | Path, bytes | str] = {
-        out / "summary.json": json.dumps(summarize(study, df), indent=1, allow_nan=False) + "\n"}
+        out / json_name: json.dumps(summarize(study, df), indent=1, allow_nan=False) + "\n"}
     if plot:
-        files[out / "pareto.png"] = plot_pareto(study, df)
+        files[out / png_name] = plot_pareto(study, df)
     return write_files(files, force=force, manifest=True)
