@@ -343,7 +343,7 @@ def write_statics(robot: HybridRobot, study: StaticsStudy, out: str | Path, *,
                "loads": study.loads, "frames": FRAMES, "envelope": study.envelope}
     png = _force_figure(robot, idx[:, 0], h.tau, "pose index (statics.csv row)",
                         f"holding forces of {robot.name} over {n} poses")
-    contents = (statics, json.dumps(summary, indent=2) + "\n", reactions, png)
+    contents: tuple[bytes | str, ...] = (statics, json.dumps(summary, indent=2) + "\n", reactions, png)
     files: dict[str | Path, bytes | str] = {out / n: c for n, c in zip(STATICS_FILES, contents)}
     return write_files(files, inputs=inputs, force=force, manifest=True)
 
@@ -396,5 +396,6 @@ def write_dynamics(robot: HybridRobot, study: DynamicsStudy, out: str | Path, *,
                                  study.reactions]))
     png = _force_figure(robot, study.t, study.tau, "t [s]",
                         f"inverse dynamics of {robot.name} along the trajectory")
-    return write_files({out / n: c for n, c in zip(DYNAMICS_FILES, (text, png))}, inputs=inputs,
+    contents: tuple[bytes | str, ...] = (text, png)
+    return write_files({out / n: c for n, c in zip(DYNAMICS_FILES, contents)}, inputs=inputs,
                        force=force, manifest=True)

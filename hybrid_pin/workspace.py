@@ -339,6 +339,6 @@ def write_workspace(result: WorkspaceResult, out: str | Path, *, name: str = "",
     summary = result.summary()
     png = _figure(result, f"workspace of {name or 'the arm'}: {summary['reachable']} of "
                           f"{summary['points']} grid points reachable")
-    contents = (workspace_csv(result), json.dumps(summary, indent=2) + "\n", png)
+    contents: tuple[bytes | str, ...] = (workspace_csv(result), json.dumps(summary, indent=2) + "\n", png)
     files: dict[str | Path, bytes | str] = {out / n: c for n, c in zip(OUTPUT_FILES, contents)}
     return write_files(files, inputs=inputs, force=force, manifest=True)

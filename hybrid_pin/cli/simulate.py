@@ -275,8 +275,9 @@ def run(args: argparse.Namespace) -> int:
     summary = _summary(robot, res, args, tau_source, stop)
     title = f"simulation of {robot.name}" + ("" if stop is None else
                                              f" (stopped: {stop.joint} at its limit)")
-    contents = (simulation_csv(robot, res, tau), json.dumps(summary, indent=2) + "\n",
-                _figure(robot, res, title))
+    contents: tuple[bytes | str, ...] = (simulation_csv(robot, res, tau),
+                                         json.dumps(summary, indent=2) + "\n",
+                                         _figure(robot, res, title))
     write_files({out / n: c for n, c in zip(OUTPUT_FILES, contents)},
                 inputs=tuple(p for p in (args.robot, args.tau) if Path(p).exists()),
                 force=args.force, manifest=True)

@@ -108,7 +108,7 @@ def run_kinematics(out_dir: str | Path, n_samples: int = 151,
     err = rec[:, :3] - u[:, :3]
     ik_csv = csv_text(["t", "q1", "q12", "q22", "err_q1", "err_q12", "err_q22"],
                       np.column_stack([t, rec[:, :3], err]))
-    contents = (kinematics_csv, ik_csv, figure_fig8(t, E), figure_fig9(t, u, rec))
+    contents: tuple[bytes | str, ...] = (kinematics_csv, ik_csv, figure_fig8(t, E), figure_fig9(t, u, rec))
     write_files({out / n: c for n, c in zip(KINEMATICS_FILES, contents)}, force=force,
                 manifest=True)
     summary = {
