@@ -1,10 +1,14 @@
-"""Mutation fuzz of every shipped description (issue: hostile and careless input).
+"""Mutation fuzz of every input format a user hands the package (issues 11 and 23).
 
-300 seeded mutations in the default run, 3,000 under ``-m slow``. Every outcome must be success
-or a :class:`hybrid_pin.HybridPinError` subclass, each case within
-:data:`_fuzz.CASE_BUDGET_S` seconds, under an address-space limit; no file outside the test's
-temporary folder may change. The worker (tests/_fuzz.py) runs in a subprocess so that the
-memory limit and the working folder are its own.
+* shipped descriptions: 300 seeded mutations in the default run, 3,000 under ``-m slow``;
+* study files and results folders (``_study.json``, Parquet parts): 100 each, 1,000 slow;
+* CSV inputs (``--trajectory``, ``--poses``, ``--tau``, ``view --trajectory``): 300, 3,000 slow.
+
+Every outcome must be success or a :class:`hybrid_pin.HybridPinError` subclass, each case within
+:data:`_fuzz.CASE_BUDGET_S` seconds of CPU time, under an address-space limit; no file outside
+the test's temporary folder may change. The description and study workers (tests/_fuzz.py) run
+in a subprocess so that the memory limit and the working folder are their own; the CSV cases
+run in-process under :func:`_budget.hostile_budget`.
 """
 
 from __future__ import annotations
@@ -142,3 +146,133 @@ def test_fuzz_study_formats_study(tmp_path: Path) -> None:
     for fmt in ("study", "results"):
         (tmp_path / fmt).mkdir()
         _check(_run_study_fuzz(tmp_path / fmt, fmt, 1000, seed=1))
+
+
+# ------------------------------------------------------------------ CSV inputs (issue 23)
+#: the CSV readers a user reaches: --trajectory of dynamics (and a study's trajectory file),
+#: --poses of statics, --tau of simulate, --trajectory of view
+CSV_READERS = ("trajectory", "poses", "tau", "view")
+
+
+def _csv_readers(robot):
+    from hybrid_pin import designer
+    from hybrid_pin.cli.simulate import load_tau_table
+    from hybrid_pin.visualization.motion import load_trajectory_csv
+
+    return {
+        "trajectory": lambda p: designer.load_trajectory_table(p, robot),
+        "poses": lambda p: designer.load_poses_csv(p, robot),
+        "tau": lambda p: load_tau_table(p, robot.u_names),
+        "view": lambda p: load_trajectory_csv(p, robot),
+    }
+
+
+def _valid_csv(robot, reader: str) -> bytes:
+    """A valid input of ``reader``: 20 samples of the Fig. 10 motion."""
+    import numpy as np
+
+    t = np.linspace(0.0, 1.9, 20)
+    U = np.column_stack([np.pi * t / 15, 0.1 + 0.01 * t, 0.15 + 0.01 * t, 0.0 * t])
+    cols = list(robot.u_names)
+    if reader == "poses":
+        rows, header = U, cols
+    elif reader == "tau":
+        rows, header = np.column_stack([t, 0.0 * U + 1.0]), ["t", *cols]
+    else:
+        rows, header = np.column_stack([t, U]), ["t", *cols]
+    lines = [",".join(header)] + [",".join(repr(float(v)) for v in r) for r in rows]
+    return ("\n".join(lines) + "\n").encode()
+
+
+_CSV_JUNK = [b"nan", b"inf", b"-inf", b"1e309", b"1e308", b"", b" ", b"abc", b'"1"', b'"',
+             b"0x10", b"1,2", b"\xff\xfe", b"\xef\xbb\xbf", b"\x00", b"1" * 5000, b"-0",
+             b"1e-320", b"+1", b"1_000", "ünï".encode()]
+
+
+def _mutate_csv(data: bytes, rng) -> tuple[bytes, str]:
+    lines = data.split(b"\n")
+    kind = rng.choice(["cell", "drop_cell", "add_cell", "drop_line", "dup_line", "header",
+                       "truncate", "bom", "crlf", "blank", "bytes", "dup_header", "many_cols"])
+    k = rng.randrange(len(lines) - 1)
+    cells = lines[k].split(b",")
+    if kind == "cell":
+        cells[rng.randrange(len(cells))] = rng.choice(_CSV_JUNK)
+        lines[k] = b",".join(cells)
+    elif kind == "drop_cell" and len(cells) > 1:
+        del cells[rng.randrange(len(cells))]
+        lines[k] = b",".join(cells)
+    elif kind == "add_cell":
+        lines[k] = lines[k] + b"," + rng.choice(_CSV_JUNK)
+    elif kind == "drop_line":
+        del lines[k]
+    elif kind == "dup_line":
+        lines.insert(k, lines[k])
+    elif kind == "header":
+        cells = lines[0].split(b",")
+        cells[rng.randrange(len(cells))] = rng.choice([b"", b"q9", b"t", b"q1 [rad]", b"T",
+                                                       b"\xff", b" q1 "])
+        lines[0] = b",".join(cells)
+    elif kind == "truncate":
+        return data[:rng.randrange(len(data))], f"truncate"
+    elif kind == "bom":
+        return b"\xef\xbb\xbf" + data, "bom"
+    elif kind == "crlf":
+        return data.replace(b"\n", b"\r\n"), "crlf"
+    elif kind == "blank":
+        lines.insert(k, rng.choice([b"", b"   ", b","]))
+    elif kind == "bytes":
+        pos = rng.randrange(len(data))
+        return data[:pos] + bytes([rng.randrange(256)]) + data[pos + 1:], f"byte {pos}"
+    elif kind == "dup_header":
+        lines[0] = lines[0] + b"," + lines[0].split(b",")[-1]
+    elif kind == "many_cols":
+        lines[0] = lines[0] + b"," + b",".join(b"c%d" % i for i in range(rng.choice([3, 2000])))
+    return b"\n".join(lines), f"{kind} line {k}"
+
+
+def _fuzz_csv(tmp_path: Path, cases: int, seed: int) -> list[dict]:
+    import random
+    import time
+
+    from _budget import hostile_budget
+
+    import hybrid_pin
+
+    robot = hybrid_pin.load(REPO / "robots" / "forging" / "forging.yaml")
+    readers = _csv_readers(robot)
+    rng = random.Random(seed)
+    results = []
+    for i in range(cases):
+        reader = CSV_READERS[i % len(CSV_READERS)]
+        data, what = _mutate_csv(_valid_csv(robot, reader), rng)
+        path = tmp_path / f"case{i}.csv"
+        path.write_bytes(data)
+        t0 = time.perf_counter()
+        try:
+            with hostile_budget():
+                readers[reader](path)
+            outcome, error = "ok", None
+        except hybrid_pin.HybridPinError as exc:
+            outcome, error = type(exc).__name__, None
+        except BaseException as exc:  # noqa: BLE001 - every other outcome is a failure
+            outcome, error = "FAIL", f"{type(exc).__name__}: {str(exc)[:300]}"
+        results.append({"index": i, "description": reader, "mutation": what,
+                        "outcome": outcome, "error": error,
+                        "seconds": round(time.perf_counter() - t0, 4)})
+    return results
+
+
+def test_fuzz_csv_inputs(tmp_path: Path) -> None:
+    """300 mutated CSVs through the four readers: success or a typed error within the budget
+    (5 s of CPU, 500 MB), never another exception."""
+    cases = _fuzz_csv(tmp_path, 300, seed=0)
+    print(_report(cases))
+    _check(cases)
+    outcomes = {c["outcome"] for c in cases}
+    assert "ok" in outcomes and len(outcomes - {"ok"}) >= 2
+
+
+@pytest.mark.slow
+def test_fuzz_csv_inputs_study(tmp_path: Path) -> None:
+    """3,000 mutated CSVs (``-m slow``)."""
+    _check(_fuzz_csv(tmp_path, 3000, seed=1))
