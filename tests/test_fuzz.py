@@ -213,7 +213,7 @@ def _mutate_csv(data: bytes, rng) -> tuple[bytes, str]:
                                                        b"\xff", b" q1 "])
         lines[0] = b",".join(cells)
     elif kind == "truncate":
-        return data[:rng.randrange(len(data))], f"truncate"
+        return data[:rng.randrange(len(data))], "truncate"
     elif kind == "bom":
         return b"\xef\xbb\xbf" + data, "bom"
     elif kind == "crlf":
