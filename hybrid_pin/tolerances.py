@@ -60,6 +60,11 @@ MAX_STEP = 0.3
 #: damped Newton iterations per seed (quadratic convergence closes a loop in ~10 from a seed
 #: in its basin)
 MAX_ITER = 60
+#: a seed stops early when its cost |f|² has not fallen by STALL_REL of itself for STALL_ITER
+#: iterations while the loop is still open: it sits in a least-squares minimum that does not
+#: close (a loop that cannot close at this u spent 60 iterations per seed there, 4x the work)
+STALL_ITER = 8
+STALL_REL = 1e-9
 #: grid values per revolute (over a full turn) and per prismatic coordinate (over its limits)
 GRID_REVOLUTE = 12
 GRID_PRISMATIC = 7

@@ -15,7 +15,9 @@ Budget. Every call has a stated bound (no search is exhaustive):
   :data:`MAX_GRID_STARTS` points (every one- or two-coordinate-pair loop), otherwise
   :data:`MAX_COUPLED_STARTS` points of a Halton sequence over the same box (a coupled group:
   a full grid would have 12^k points);
-* iterations per seed: :data:`MAX_ITER`;
+* iterations per seed: :data:`MAX_ITER`, fewer where the seed stalls open (its cost has not
+  fallen by :data:`STALL_REL` of itself for :data:`STALL_ITER` iterations: a least-squares
+  minimum that does not close);
 * wall time per call: :data:`ASSEMBLY_TIME_BUDGET`, checked between seeds; past it
   :class:`~hybrid_pin.exceptions.SolverBudgetError` names the loop(s) of the group.
 
@@ -76,6 +78,8 @@ from hybrid_pin.tolerances import (
     MAX_STEP,
     MODE_FLAT_TOL,
     RUNAWAY,
+    STALL_ITER,
+    STALL_REL,
 )
 
 __all__ = [
@@ -152,6 +156,7 @@ def _levenberg_marquardt(robot: HybridModel, lps, s: np.ndarray, cols: np.ndarra
     lam = 1e-8
     it = 0
     polish = 0
+    best, since = cost, 0  # the stall test: iterations since the cost last fell by STALL_REL
     for it in range(1, MAX_ITER + 1):
         if np.max(np.abs(r)) < ASSEMBLY_TOL:
             # converged: up to two more Gauss-Newton steps take the residual to round-off
@@ -187,6 +192,12 @@ def _levenberg_marquardt(robot: HybridModel, lps, s: np.ndarray, cols: np.ndarra
                 break
         if np.any(np.abs(s[cols][revolute]) > RUNAWAY):
             break
+        if cost < best * (1.0 - STALL_REL):
+            best, since = cost, 0
+        else:
+            since += 1
+            if since >= STALL_ITER and not polish:  # stalled open: this seed will not close
+                break
     res = float(np.max(np.abs(r)))
     return s, res, it
 
