@@ -60,11 +60,12 @@ MAX_STEP = 0.3
 #: damped Newton iterations per seed (quadratic convergence closes a loop in ~10 from a seed
 #: in its basin)
 MAX_ITER = 60
-#: a seed stops early when its cost |f|² has not fallen by STALL_REL of itself for STALL_ITER
-#: iterations while the loop is still open: it sits in a least-squares minimum that does not
-#: close (a loop that cannot close at this u spent 60 iterations per seed there, 4x the work)
+#: a seed stops early when its cost |f|² has not fallen by STALL_REL (0.1 %) of itself for
+#: STALL_ITER iterations while the loop is still open: it creeps in a valley or sits in a
+#: least-squares minimum that does not close (a converging seed, even linearly at a dead
+#: centre, falls by far more). A loop that cannot close at this u spent 60 iterations per seed.
 STALL_ITER = 8
-STALL_REL = 1e-9
+STALL_REL = 1e-3
 #: grid values per revolute (over a full turn) and per prismatic coordinate (over its limits)
 GRID_REVOLUTE = 12
 GRID_PRISMATIC = 7

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import itertools
 import logging
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -141,6 +142,8 @@ def _loop_rj(robot: HybridModel, lps, s: np.ndarray, cols: np.ndarray):
     pin.computeJointJacobians(robot.model, robot.data, s)
     pin.updateFramePlacements(robot.model, robot.data)
     parts = [compute_loop_rows(robot.model, robot.data, lp, cols) for lp in lps]
+    if len(parts) == 1:
+        return parts[0][0], parts[0][1]
     return np.concatenate([p[0] for p in parts]), np.vstack([p[1] for p in parts])
 
 
@@ -157,24 +160,26 @@ def _levenberg_marquardt(robot: HybridModel, lps, s: np.ndarray, cols: np.ndarra
     it = 0
     polish = 0
     best, since = cost, 0  # the stall test: iterations since the cost last fell by STALL_REL
+    eye = np.eye(len(cols))
+    rev_cols = cols[revolute]
     for it in range(1, MAX_ITER + 1):
-        if np.max(np.abs(r)) < ASSEMBLY_TOL:
+        if abs(r).max() < ASSEMBLY_TOL:
             # converged: up to two more Gauss-Newton steps take the residual to round-off
             # (quadratic convergence), so that assembled states are exact to double precision
             polish += 1
             if polish > 2:
-                return s, float(np.max(np.abs(r))), it - 1
+                return s, float(abs(r).max()), it - 1
             lam = 0.0
         jtj = jac.T @ jac
         g = jac.T @ r
         try:
-            step = -np.linalg.solve(jtj + lam * (np.eye(len(cols)) + np.diag(np.diag(jtj))), g)
+            step = -np.linalg.solve(jtj + lam * (eye + np.diag(jtj.diagonal())), g)
         except np.linalg.LinAlgError:  # exactly singular (a dead centre, or a NaN start)
             if polish or lam > 1e10 or not np.all(np.isfinite(jtj)):
                 break
             lam = max(lam * 10.0, 1e-8)
             continue
-        norm = np.linalg.norm(step)
+        norm = math.sqrt(step @ step)
         if norm > MAX_STEP:
             step *= MAX_STEP / norm
         trial = s.copy()
@@ -185,12 +190,12 @@ def _levenberg_marquardt(robot: HybridModel, lps, s: np.ndarray, cols: np.ndarra
             s, r, jac, cost = trial, r_t, j_t, c_t
             lam = max(lam / 10.0, 1e-14)
         elif polish:
-            return s, float(np.max(np.abs(r))), it
+            return s, float(abs(r).max()), it
         else:
             lam *= 10.0
             if lam > 1e10:
                 break
-        if np.any(np.abs(s[cols][revolute]) > RUNAWAY):
+        if (abs(s[rev_cols]) > RUNAWAY).any():
             break
         if cost < best * (1.0 - STALL_REL):
             best, since = cost, 0
