@@ -28,6 +28,10 @@ MAX_CSV_BYTES = 64 * 1024 * 1024
 MAX_CSV_ROWS = 1_000_000
 #: most columns of a CSV read (a 32-loop arm's full state has 3 x 164 columns)
 MAX_CSV_COLUMNS = 1024
+#: longest cell of a numeric CSV, on average over a line [characters]: a float64's repr takes
+#: at most 24, quotes and blanks a few more; a line longer than this per header column is not
+#: a row of this table (a 48 MB line of commas would otherwise cost NumPy's reader 1.2 GB)
+MAX_CELL_CHARS = 64
 
 
 def csv_text(header: Sequence[str], rows: Iterable[Iterable[float]]) -> str:
@@ -61,6 +65,22 @@ def _header_and_body(raw: bytes, field: str, source: str) -> tuple[list[str], by
     except csv.Error as exc:
         raise SpecError(field, source, f"a valid CSV header ({exc})") from None
     return [h.strip() for h in cells], body
+
+
+def _check_line_lengths(body: bytes, columns: int, field: str, source: str, offset: int
+                        ) -> None:
+    """Refuse a line longer than :data:`MAX_CELL_CHARS` per column before anything is parsed
+    (vectorised over the newline positions: no Python object per line)."""
+    limit = MAX_CELL_CHARS * columns + 2
+    data = np.frombuffer(body, dtype=np.uint8)
+    ends = np.flatnonzero(data == 10)
+    starts = np.concatenate(([0], ends + 1))
+    lengths = np.append(ends, data.size) - starts
+    if lengths.size and int(lengths.max()) > limit:
+        k = int(np.argmax(lengths > limit))
+        raise InputLimitError(f"{field} line {offset + 1 + k}", source, limit,
+                              f"characters per line ({columns} columns of at most "
+                              f"{MAX_CELL_CHARS}; it has {int(lengths[k])})")
 
 
 def _rows_exceed(body: bytes, max_rows: int) -> bool:
@@ -118,6 +138,7 @@ def read_table(path: str | Path, field: str, *, min_rows: int = 1,
         raise SpecError(field, source, "a header line naming the columns")
     if len(header) > MAX_CSV_COLUMNS:
         raise InputLimitError(f"{field} header", source, MAX_CSV_COLUMNS, "columns")
+    _check_line_lengths(body, len(header), field, source, header_line)
     if body.count(b"\n") >= max_rows and _rows_exceed(body, max_rows):  # (an exact count
         # only where the line count alone cannot decide: blank lines are not samples)
         raise InputLimitError(f"{field} rows", source, max_rows, "rows (samples) after the header")

@@ -20,13 +20,16 @@ def vector(name: str, value: Any, size: int, what: str = "", copy: bool = False)
     ``what`` follows the expected shape in the message (e.g. " for ['q1', 'q2']")."""
     # the per-state fast path: a (size,) float64 array whose v·v is finite has only finite
     # entries (NaN, inf or an overflowing v·v go the full check below, which decides)
+    # (a strided, read-only or broadcast array is copied below: numba would compile its kernels
+    # again for that layout, seconds once inside a control loop)
     if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,) \
+            and value.flags.c_contiguous and value.flags.writeable \
             and math.isfinite(value.dot(value)):
         return value.copy() if copy else value
     if value is None:
         raise ValueError(f"{name} is None; expected a ({size},) array{what}")
     try:
-        arr = np.array(value, dtype=float) if copy else np.asarray(value, dtype=float)
+        arr = np.array(value, dtype=float)  # a fresh, contiguous, writeable copy
     except (TypeError, ValueError, OverflowError) as exc:
         raise ValueError(f"{name} is not a numeric array: {short_repr(value)}; expected "
                          f"({size},){what}") from exc

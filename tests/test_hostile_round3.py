@@ -440,3 +440,37 @@ def test_a_strided_u_is_copied_not_compiled_again(forging_robot):
         np.ascontiguousarray(strided), zero, zero).tau_u
     np.testing.assert_allclose(second, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
     assert not np.allclose(first, second)
+
+
+def _compiled_signatures() -> int:
+    """How many specialisations numba holds over every compiled kernel of the package."""
+    from hybrid_pin.kernels import compiled_calls, compiled_dynamics, compiled_math, compiled_terms
+
+    return sum(len(obj.signatures) for mod in (compiled_calls, compiled_dynamics, compiled_math,
+                                               compiled_terms)
+               for obj in vars(mod).values() if hasattr(obj, "signatures"))
+
+
+def test_read_only_and_broadcast_inputs_are_copied_not_compiled_again(forging_robot):
+    """A read-only array or a broadcast view is another numba type: copied, never compiled
+    for (each first call took 4-5 s before); the answers equal those of plain arrays."""
+    if not compiled.compiled_available():
+        pytest.skip("the compiled kernel is off (numba not installed or switched off)")
+    dyn = hybrid_pin.ReducedDynamics(forging_robot)
+    u = np.array([0.5, 0.1, 0.15, 0.0])
+    s = forging_robot.assemble(u)
+    ds = forging_robot.velocity(s, np.array([0.1, 0.01, 0.0, 0.0]))
+    tau = dyn.inverse_dynamics(u, np.zeros(4), np.zeros(4)).tau_u
+    plain = dyn.forward_dynamics(s, ds, tau)
+    dyn.inverse_dynamics(u, np.zeros(4), np.zeros(4))
+    before = _compiled_signatures()
+    ro_s, ro_ds = s.copy(), ds.copy()
+    ro_s.flags.writeable = ro_ds.flags.writeable = False
+    zero_b = np.broadcast_to(0.0, (4,))
+    np.testing.assert_array_equal(dyn.forward_dynamics(ro_s, ro_ds, tau), plain)
+    dyn.forward_dynamics(s, np.broadcast_to(0.0, ds.shape), tau)
+    dyn.inverse_dynamics(u, zero_b, zero_b)
+    ro_u = u.copy()
+    ro_u.flags.writeable = False
+    dyn.inverse_dynamics(ro_u, np.zeros(4), np.zeros(4))
+    assert _compiled_signatures() == before

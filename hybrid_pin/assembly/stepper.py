@@ -320,8 +320,10 @@ class TrajectoryStepper:
 
 
 def _contiguous(x: np.ndarray) -> np.ndarray:
-    """``x`` itself if C-contiguous, else a contiguous copy: a strided view would make
+    """``x`` itself if C-contiguous and writeable, else a fresh copy: a strided, read-only or
+    broadcast view would make
     numba compile the kernel again for its layout (seconds, once, inside a real-time loop)."""
-    if x.flags.c_contiguous:
+    if x.flags.c_contiguous and x.flags.writeable:
         return x
-    return np.ascontiguousarray(x)
+    return np.array(x, dtype=np.float64)  # contiguous and writeable (a read-only copy would
+    # be another numba type too)

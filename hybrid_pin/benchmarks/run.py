@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from hybrid_pin._files import check_targets, write_text
 from hybrid_pin.benchmarks.cases import load_case, motion_of
 from hybrid_pin.benchmarks.per_state import bench_per_state, evaluate_per_state_targets
 from hybrid_pin.benchmarks.report import format_report
@@ -70,15 +71,23 @@ def _public(obj: Any) -> Any:
 
 def run_benchmark(samples: int, repeats: int, ms: tuple[int, ...], robot_name: str = "forging",
                   quick: bool = False, json_out: Path | None = DEFAULT_JSON,
-                  profile: bool | None = None, per_state_calls: int | None = None
-                  ) -> dict[str, Any]:
+                  profile: bool | None = None, per_state_calls: int | None = None,
+                  force: bool = False) -> dict[str, Any]:
     """Run all sections and write the JSON; ``profile`` None means: only when a target is missed.
 
     Sub-sections use fewer samples: forward dynamics and scaling a fifth (at least 50), cold
     assembly a hundredth (at least 10); never more than ``samples``. The per-state section
     (forging robot only: it follows the Fig. 10 input) visits ``per_state_calls`` states
-    (default: FULL_PER_STATE_CALLS, quick QUICK_PER_STATE_CALLS; 0 skips it).
+    (default: FULL_PER_STATE_CALLS, quick QUICK_PER_STATE_CALLS; 0 skips it). ``json_out`` is
+    checked before any work and written like every output (:mod:`hybrid_pin._files`: never
+    through a symlink, never over a file hybrid_pin did not write unless ``force``; the JSON is
+    recorded in its folder's manifest).
+
+    Raises:
+        OutputFileError: ``json_out`` is refused (before any timing is run).
     """
+    if json_out is not None:
+        check_targets([json_out], force=force)
     t_start = time.perf_counter()
 
     def sub(frac: int, low: int) -> int:
@@ -121,9 +130,7 @@ def run_benchmark(samples: int, repeats: int, ms: tuple[int, ...], robot_name: s
     result["seconds"] = time.perf_counter() - t_start
     public = _public(result)
     if json_out is not None:
-        json_out = Path(json_out)
-        json_out.parent.mkdir(parents=True, exist_ok=True)
-        json_out.write_text(json.dumps(public, indent=2) + "\n", encoding="utf-8")
+        write_text(json_out, json.dumps(public, indent=2) + "\n", force=force, manifest=True)
     return public
 
 
@@ -150,6 +157,8 @@ def build_parser(prog: str | None = None, default_json: Path = DEFAULT_JSON
     ap.add_argument("--per-state-calls", type=int, default=None,
                     help=f"states of the per-state section (default {FULL_PER_STATE_CALLS}, "
                          f"quick {QUICK_PER_STATE_CALLS}; 0 skips it; forging only)")
+    ap.add_argument("--force", action="store_true",
+                    help="overwrite a --json file that hybrid_pin did not write")
     ap.add_argument("--profile", action="store_true",
                     help="always profile hybrid_pin's batch (default: only on a missed target)")
     return ap
@@ -190,7 +199,7 @@ def main(argv: list[str] | None = None, parser: argparse.ArgumentParser | None =
     with progress_on_stderr():
         result = run_benchmark(samples, repeats, ms, args.robot, args.quick, args.json,
                                profile=True if args.profile else None,
-                               per_state_calls=args.per_state_calls)
+                               per_state_calls=args.per_state_calls, force=args.force)
     print(format_report(result))
     print(f"\nwrote {args.json} ({result['seconds']:.1f} s)")
     if not result["agree"]:

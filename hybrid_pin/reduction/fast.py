@@ -76,6 +76,7 @@ def checked_vector(robot: Any, name: str, value, length: int) -> np.ndarray:
     # the fast path: a (length,) float64 array whose v·v is finite has only finite entries
     # (NaN, inf or an overflowing v·v go the full check, which decides)
     if type(value) is np.ndarray and value.dtype is _F64 and value.shape == (length,) \
+            and value.flags.c_contiguous and value.flags.writeable \
             and math.isfinite(value.dot(value)):
         return value
     return vector(name, value, length,
