@@ -194,6 +194,21 @@ def test_a_part_whose_text_expands_to_gigabytes_is_refused(study, out, text_bomb
         runner.read_results(out, study)
 
 
+def test_parts_each_within_bounds_cannot_add_up_to_gigabytes(study, out, tmp_path):
+    """Twelve parts of one 100 MB message each (every part under its own 256 MB bound, 2.4 GB
+    together; found in review: exit 3 ArrowMemoryError): refused by the folder's total bound."""
+    table = pq.read_table(_part(out)).slice(0, 1)
+    row = table.to_pylist()[0]
+    row.update(error_message="E" * (100 * 2**20))
+    part = pa.Table.from_pylist([row], schema=runner.result_schema(study))
+    first = _part(out)
+    for k in range(12):
+        pq.write_table(part, first.with_name(f"part-{k}-{k}-{k:08x}.parquet"),
+                       compression="zstd")
+    with hostile_budget(), pytest.raises(OutputFileError, match="left of the results' bound"):
+        runner.read_results(out, study)
+
+
 def test_a_part_that_is_a_pipe_is_refused_without_blocking(study, out):
     part = _part(out)
     part.unlink()

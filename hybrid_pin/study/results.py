@@ -27,8 +27,8 @@ from hybrid_pin.study.summary import SUMMARY_FILES
 if TYPE_CHECKING:  # the study extra is imported when results are read
     import pandas as pd
 
-__all__ = ["RESULTS_DIR", "MAX_PART_BYTES", "MAX_PART_DECODED_BYTES", "SCRATCH_PREFIX",
-           "MARKER", "result_schema", "study_record", "check_study_out", "read_part",
+__all__ = ["RESULTS_DIR", "MAX_PART_BYTES", "MAX_PART_DECODED_BYTES", "MAX_RESULTS_DECODED_BYTES",
+           "SCRATCH_PREFIX", "MARKER", "result_schema", "study_record", "check_study_out", "read_part",
            "read_results"]
 
 #: the sub-folder of ``out`` that holds the Parquet parts and _study.json (the leading
@@ -41,6 +41,9 @@ MAX_PART_BYTES = 64 * 1024 * 1024
 #: largest results part once decoded (the footer's uncompressed sizes, and the text columns
 #: as they will be held) [bytes]: a compressed part cannot expand beyond it
 MAX_PART_DECODED_BYTES = 256 * 1024 * 1024
+#: the most the parts of one results folder may decode to together [bytes]: each part within
+#: its own bound could still add up (12 small parts of 100 MB messages: 2.4 GB)
+MAX_RESULTS_DECODED_BYTES = 256 * 1024 * 1024
 #: the local cluster's scratch folder inside ``out`` (hidden; removed after the run)
 SCRATCH_PREFIX = ".hybrid_pin-dask-"
 _PART = re.compile(r"part-\d+-\d+-[0-9a-f]+\.parquet")
@@ -112,7 +115,8 @@ def check_study_out(out: str | Path, study: Study, *, force: bool = False) -> Pa
     return out
 
 
-def read_part(path: Path, study: Study, schema: Any, max_rows: int) -> Any:
+def read_part(path: Path, study: Study, schema: Any, max_rows: int,
+              budget: int = MAX_PART_DECODED_BYTES) -> Any:
     """One results part as a pyarrow table of ``schema``, its footer checked before its rows.
 
     The file is read bounded (a regular file of at most :data:`MAX_PART_BYTES`), then the
@@ -153,9 +157,10 @@ def read_part(path: Path, study: Study, schema: Any, max_rows: int) -> Any:
         raise OutputFileError(path, f"it holds {meta.num_rows} rows, more than the study's "
                               f"{max_rows} candidates (not a part hybrid_pin wrote){fix}")
     decoded = sum(meta.row_group(k).total_byte_size for k in range(meta.num_row_groups))
-    if decoded > MAX_PART_DECODED_BYTES:
-        raise OutputFileError(path, f"it decodes to {decoded} bytes, more than "
-                              f"{MAX_PART_DECODED_BYTES}{fix}")
+    budget = min(budget, MAX_PART_DECODED_BYTES)
+    if decoded > budget:
+        raise OutputFileError(path, f"it decodes to {decoded} bytes, more than the "
+                              f"{budget} left of the results' bound{fix}")
     try:
         table = part.read()
         held = 0
@@ -166,11 +171,14 @@ def read_part(path: Path, study: Study, schema: Any, max_rows: int) -> Any:
                     held += int(pc.sum(pc.take(lengths, chunk.indices)).as_py() or 0)
                 else:
                     held += chunk.nbytes
-        if held > MAX_PART_DECODED_BYTES:
+        if held + decoded > budget:
             raise OutputFileError(path, f"its text columns expand to {held} bytes, more than "
-                                  f"{MAX_PART_DECODED_BYTES}{fix}")
+                                  f"the {budget} left of the results' bound{fix}")
         return table.cast(schema)
-    except (OSError, ValueError, KeyError, pa.ArrowException) as exc:  # KeyError: a column missing
+    except OutputFileError:
+        raise
+    except (OSError, ValueError, KeyError, MemoryError, pa.ArrowException) as exc:  # (KeyError:
+        # a column missing)
         raise OutputFileError(path, f"cannot read this results part ({str(exc)[:200]}){fix}"
                               ) from None
 
@@ -196,13 +204,19 @@ def read_results(out: str | Path, study: Study) -> pd.DataFrame:
     results = Path(out) / RESULTS_DIR
     max_rows = candidate_count(study)
     tables = []
+    left = MAX_RESULTS_DECODED_BYTES
     if results.is_dir() and not results.is_symlink():
         for entry in sorted(os.scandir(results), key=lambda e: e.name):
             if not _PART.fullmatch(entry.name):
                 continue
-            tables.append(read_part(Path(entry.path), study, schema, max_rows))
+            tables.append(read_part(Path(entry.path), study, schema, max_rows, left))
+            left -= tables[-1].nbytes
     if not tables:
         return schema.empty_table().to_pandas()
-    frame = pa.concat_tables(tables).to_pandas()
+    try:
+        frame = pa.concat_tables(tables).to_pandas()
+    except (MemoryError, pa.ArrowException) as exc:
+        raise OutputFileError(results, f"its parts cannot be read together ({str(exc)[:200]}); "
+                              "delete the folder to start over") from None
     frame = frame.drop_duplicates("key", keep="first")
     return pd.DataFrame(frame).reset_index(drop=True)
