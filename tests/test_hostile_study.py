@@ -21,6 +21,7 @@ import http.server
 import os
 import shutil
 import socket
+import struct
 import threading
 import time
 from pathlib import Path
@@ -292,6 +293,45 @@ def web_server():
     yield f"tcp://127.0.0.1:{server.server_address[1]}"
     server.shutdown()
     server.server_close()
+
+
+class _HandshakeThenHostile(threading.Thread):
+    """Sends a Dask-shaped handshake (it passes the probe), then a frame length of 2**62
+    (found in review: Dask's client allocated EiB, exit 3)."""
+
+    def __init__(self) -> None:
+        super().__init__(daemon=True)
+        self.sock = socket.create_server(("127.0.0.1", 0))
+        self.address = f"tcp://127.0.0.1:{self.sock.getsockname()[1]}"
+
+    def run(self) -> None:
+        import msgpack
+
+        payload = msgpack.packb({"compression": None, "python": [3, 11, 7],
+                                 "pickle-protocol": 5})
+        body = struct.pack("<QQ", 1, len(payload)) + payload
+        while True:
+            try:
+                conn, _ = self.sock.accept()
+            except OSError:
+                return
+            with conn:
+                try:
+                    conn.sendall(struct.pack("<Q", len(body)) + body + struct.pack("<Q", 2**62))
+                    time.sleep(0.5)
+                except OSError:
+                    pass
+
+
+def test_a_server_that_passes_the_probe_then_misbehaves_is_a_typed_error(study, tmp_path):
+    server = _HandshakeThenHostile()
+    server.start()
+    try:
+        with hostile_budget(), pytest.raises(StudyError) as err:
+            run(study, out=tmp_path / "o", scheduler=server.address)
+    finally:
+        server.sock.close()
+    assert err.value.field == "scheduler"
 
 
 @pytest.fixture

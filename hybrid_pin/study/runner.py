@@ -56,6 +56,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from hybrid_pin._files import write_bytes, write_text
+from hybrid_pin.exceptions import StudyError
 from hybrid_pin.study.cluster import (
     MAX_WORKERS,
     PROBE_TIMEOUT_S,
@@ -119,7 +120,13 @@ def _connect(mode: str, scheduler: str | None, workers: int | None, client: Any,
     if mode == "client":
         yield client
     elif mode == "address":
-        with Client(scheduler, timeout=10.0) as cl:  # run() probed it (probe_scheduler)
+        try:  # run() probed it (probe_scheduler); a server that sent a scheduler's handshake
+            # and then misbehaves (a huge frame length, garbage, silence) is refused here
+            cl = Client(scheduler, timeout=10.0)
+        except Exception as exc:  # noqa: BLE001 - anything a foreign server makes the client do
+            raise StudyError("scheduler", scheduler, "a working Dask scheduler (connecting "
+                             f"failed: {type(exc).__name__}: {str(exc)[:120]})") from None
+        with cl:
             yield cl
     else:
         with scratch_folder(out) as scratch, local_cluster(workers, scratch) as cluster, \
