@@ -481,3 +481,15 @@ def test_the_local_clusters_scratch_space_is_inside_out_and_removed(study, tmp_p
     with hostile_budget():  # a scratch folder left by a killed run does not block a re-run
         (fresh / f"{runner.SCRATCH_PREFIX}stale").mkdir()
         runner.check_study_out(fresh, study)
+
+
+def test_a_base_that_is_not_a_description_is_never_quoted(tmp_path):
+    """``base: pwb.yaml`` linked to /etc/passwd (found in review: its first 200 characters
+    were quoted): refused naming the field and the kind of content, not the content."""
+    link = tmp_path / "pwb.yaml"
+    link.symlink_to("/etc/passwd")
+    raw = study_raw()
+    raw["base"] = "pwb.yaml"
+    with hostile_budget(), pytest.raises(StudyError, match="YAML mapping") as err:
+        study_from_dict(raw, source="t", here=tmp_path)
+    assert "root:" not in str(err.value) and err.value.field == "base"

@@ -297,6 +297,9 @@ def study_from_dict(raw: Any, source: str | None = None, here: str | Path = ".")
             raise StudyError("base", raw["base"], "a YAML arm description (.yaml/.yml): a "
                              "study varies fields of the description by path")
         base_raw, base_source = read_yaml_file(base_path), str(base_path)
+        if not isinstance(base_raw, dict):  # (its text is never quoted: any file may be named)
+            raise StudyError("base", raw["base"], "an arm description: a YAML mapping of "
+                             f"name, main_links, loops (the file holds a {type(base_raw).__name__})")
     elif not isinstance(base_raw, dict):
         raise StudyError("base", base_raw, "a description file name or an inline description")
     base = plain_copy(base_raw)
