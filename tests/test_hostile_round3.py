@@ -474,3 +474,15 @@ def test_read_only_and_broadcast_inputs_are_copied_not_compiled_again(forging_ro
     ro_u.flags.writeable = False
     dyn.inverse_dynamics(ro_u, np.zeros(4), np.zeros(4))
     assert _compiled_signatures() == before
+
+
+def test_an_odd_switch_value_stops_every_command(monkeypatch, capsys):
+    """Found in review: ``HYBRID_PIN_COMPILED=maybe`` passed ``check`` (only commands that
+    reached the compiled kernel refused it); now every command refuses it up front."""
+    monkeypatch.setenv("HYBRID_PIN_COMPILED", "maybe")
+    try:
+        code, err = run(["check", str(FORGING_YAML)], capsys)
+    finally:
+        monkeypatch.delenv("HYBRID_PIN_COMPILED")
+        compiled.reread_switch()
+    assert code == 2 and "HYBRID_PIN_COMPILED" in err and err.count("\n") == 1, err

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+from collections.abc import Callable
 from types import ModuleType
 
 from hybrid_pin.cli import (
@@ -121,4 +122,21 @@ def main(argv: list[str] | None = None) -> int:
     verbose = bool(getattr(args, "verbose", False)) or debug
     logging.basicConfig(level=logging.INFO if verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
-    return run_guarded(args.func, args, debug=debug)
+    return run_guarded(_checked_environment(args.func), args, debug=debug)
+
+
+def _checked_environment(func: Callable[[argparse.Namespace], int]
+                         ) -> Callable[[argparse.Namespace], int]:
+    """``func`` after the environment switch ``HYBRID_PIN_COMPILED`` is read (a typo is a
+    one-line error for every command, not only for those that reach the compiled kernel);
+    the cache notice of a read-only install is repeated at INFO (``-v``)."""
+    def run(args: argparse.Namespace) -> int:
+        from hybrid_pin.kernels import compiled, compiled_math
+
+        compiled.reread_switch()
+        if compiled_math.cache_off_reason():
+            logging.getLogger("hybrid_pin").info("numba compiles without a cache: %s",
+                                                 compiled_math.cache_off_reason())
+        return func(args)
+
+    return run

@@ -39,13 +39,18 @@ import numpy as np
 
 from hybrid_pin._extras import optional_module
 
-__all__ = ["NUMBA", "jit", "CLOSED", "FAILED", "UNDECIDED", "forward_kinematics",
+__all__ = ["NUMBA", "cache_off_reason", "jit", "CLOSED", "FAILED", "UNDECIDED", "forward_kinematics",
            "closure_rows", "block_sigma", "quick_newton", "invert", "closure_drift"]
 
 #: numba, or None when it is not installed
 NUMBA = optional_module("numba")
 
 _NO_CACHE: list[str] = []  # why numba's cache is not used (said once), empty while it is
+
+
+def cache_off_reason() -> str:
+    """Why numba compiles without a cache in this process ("" while it keeps one)."""
+    return _NO_CACHE[0] if _NO_CACHE else ""
 
 
 def jit(fn):
