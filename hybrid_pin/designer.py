@@ -1,10 +1,9 @@
 """Designer studies from files: statics over poses and inverse dynamics along a CSV trajectory.
 
 The library side of ``hybrid-pin statics`` and ``hybrid-pin dynamics`` (issue 14, items 2-3):
-reading the pose and trajectory CSVs, the tool force as an
-:class:`~hybrid_pin.reduction.ExternalLoad`, the differentiation of a sampled u, the reaction
-table and the CSV/JSON/PNG writers. The numerics are :mod:`hybrid_pin.statics` and
-:class:`~hybrid_pin.reduction.ReducedDynamics`.
+the pose and trajectory CSVs, the tool force as an :class:`~hybrid_pin.reduction.ExternalLoad`,
+the differentiation of a sampled u, the reaction table and the CSV/JSON/PNG writers (numerics:
+:mod:`hybrid_pin.statics`, :class:`~hybrid_pin.reduction.ReducedDynamics`).
 
 Frames (the README's *Pin-force convention* and *Statics*):
 

@@ -1,12 +1,9 @@
 """The robust assembly: z from u by a damped Newton over seeds, group after group of loops.
 
 Assembly solves f(u, z) = 0 for z with a damped (Levenberg-Marquardt) Newton iteration and a
-bounded step. The loops are solved group after group (``robot.assembly_blocks``): when J_z is
-block lower-triangular (each loop couples only to the loops before it, see
-:func:`hybrid_pin.topology.assign_own_z`) every group is one loop over its own coordinates, which is
-both cheaper and more robust; loops that share their dependent coordinates (J_z not
-block-triangular) are solved together by the same damped Newton over their coupled
-coordinates.
+bounded step, group after group of loops (``robot.assembly_blocks``): with J_z block
+lower-triangular (:func:`hybrid_pin.topology.assign_own_z`) every group is one loop over its own
+coordinates (cheaper, more robust); loops that share dependent coordinates are solved together.
 
 Budget. Every call has a stated bound (no search is exhaustive):
 
@@ -15,9 +12,8 @@ Budget. Every call has a stated bound (no search is exhaustive):
   :data:`MAX_GRID_STARTS` points (every one- or two-coordinate-pair loop), otherwise
   :data:`MAX_COUPLED_STARTS` points of a Halton sequence over the same box (a coupled group:
   a full grid would have 12^k points);
-* iterations per seed: :data:`MAX_ITER`, fewer where the seed stalls open (its cost has not
-  fallen by :data:`STALL_REL` of itself for :data:`STALL_ITER` iterations: a least-squares
-  minimum that does not close);
+* iterations per seed: :data:`MAX_ITER`, fewer where it stalls open (cost not falling by
+  :data:`STALL_REL` of itself for :data:`STALL_ITER` iterations);
 * wall time per call: :data:`ASSEMBLY_TIME_BUDGET`, checked between seeds; past it
   :class:`~hybrid_pin.exceptions.SolverBudgetError` names the loop(s) of the group.
 
@@ -31,10 +27,9 @@ link) and n the cut axis, the mode is sign(n · ((A - M) × (B - M))). Mirroring
 the line AB flips the sign; joint values, which wrap by 2π, play no part. Zero means the
 triangle AMB is flat: a dead centre, where J_z is singular.
 
-A state is returned only if every residual is below :data:`ASSEMBLY_TOL` (for a loop whose rows
-do not imply closure, ``full_check``: every component of its closure gap, position and
-orientation) and every loop is in the mode its description asks for; otherwise a typed error
-names the loop.
+A state is returned only if every residual is below :data:`ASSEMBLY_TOL` (with ``full_check``,
+every component of the closure gap) and every loop is in the mode it asks for; otherwise a
+typed error names the loop.
 """
 
 from __future__ import annotations
@@ -197,12 +192,9 @@ def _levenberg_marquardt(robot: HybridModel, lps, s: np.ndarray, cols: np.ndarra
                 break
         if (abs(s[rev_cols]) > RUNAWAY).any():
             break
-        if cost < best * (1.0 - STALL_REL):
-            best, since = cost, 0
-        else:
-            since += 1
-            if since >= STALL_ITER and not polish:  # stalled open: this seed will not close
-                break
+        best, since = (cost, 0) if cost < best * (1.0 - STALL_REL) else (best, since + 1)
+        if since >= STALL_ITER and not polish:  # stalled open: this seed will not close
+            break
     res = float(np.max(np.abs(r)))
     return s, res, it
 
