@@ -177,6 +177,29 @@ def run_case(desc: dict, label: str, index: int) -> str:
     return "ok"
 
 
+def timed_case(case: Any, index: int, description: str) -> dict:
+    """Run ``case()`` (returning (outcome, mutation)) within the budget of the module
+    docstring; the record of the case, a failure with its traceback's tail."""
+    what = ""
+    t0 = time.perf_counter()
+    signal.setitimer(signal.ITIMER_PROF, CASE_BUDGET_S)
+    signal.setitimer(signal.ITIMER_REAL, CASE_WALL_GUARD_S)
+    try:
+        outcome, what = case()
+        error = None
+    except CaseTimeout as exc:
+        outcome, error = "FAIL", f"timeout: {exc}"
+    except BaseException as exc:  # noqa: BLE001 - every other outcome is a failure
+        outcome = "FAIL"
+        error = f"{type(exc).__name__}: {str(exc)[:300]}\n" + "".join(
+            traceback.format_exc(limit=-3))[-1500:]
+    finally:
+        signal.setitimer(signal.ITIMER_PROF, 0)
+        signal.setitimer(signal.ITIMER_REAL, 0)
+    return {"index": index, "description": description, "mutation": what, "outcome": outcome,
+            "error": error, "seconds": round(time.perf_counter() - t0, 4)}
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``--cases`` mutations with ``--seed`` and print the outcomes as JSON."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -195,23 +218,8 @@ def main(argv: list[str] | None = None) -> int:
     for i in range(args.cases):
         label = labels[i % len(labels)]
         mutated, what = mutate(descs[label], rng)
-        t0 = time.perf_counter()
-        signal.setitimer(signal.ITIMER_PROF, CASE_BUDGET_S)
-        signal.setitimer(signal.ITIMER_REAL, CASE_WALL_GUARD_S)
-        try:
-            outcome, error = run_case(mutated, label, i), None
-        except CaseTimeout as exc:
-            outcome, error = "FAIL", f"timeout: {exc}"
-        except BaseException as exc:  # noqa: BLE001 - every other outcome is a failure
-            outcome = "FAIL"
-            error = f"{type(exc).__name__}: {str(exc)[:300]}\n" + "".join(
-                traceback.format_exc(limit=-3))[-1500:]
-        finally:
-            signal.setitimer(signal.ITIMER_PROF, 0)
-            signal.setitimer(signal.ITIMER_REAL, 0)
-        dt = time.perf_counter() - t0
-        cases.append({"index": i, "description": label, "mutation": what, "outcome": outcome,
-                      "error": error, "seconds": round(dt, 4)})
+        cases.append(timed_case(lambda m=mutated, lab=label, k=i, w=what: (run_case(m, lab, k), w),
+                                i, label))
     print(json.dumps({"cases": cases, "seconds": time.perf_counter() - t_all}))
     return 0
 
@@ -438,28 +446,13 @@ def study_main(argv: list[str] | None = None) -> int:
     cases = []
     t_all = time.perf_counter()
     for i in range(args.cases):
-        what = ""
-        t0 = time.perf_counter()
-        signal.setitimer(signal.ITIMER_PROF, CASE_BUDGET_S)
-        signal.setitimer(signal.ITIMER_REAL, CASE_WALL_GUARD_S)
-        try:
+        def case(k: int = i) -> tuple[str, str]:
             if args.format == "study":
                 mutated, what = mutate_study(raw, rng)
-                outcome, error = run_study_case(mutated, i, base, trajectory), None
-            else:
-                (outcome, what), error = run_results_case(study, reference, i, rng), None
-        except CaseTimeout as exc:
-            outcome, error = "FAIL", f"timeout: {exc}"
-        except BaseException as exc:  # noqa: BLE001 - every other outcome is a failure
-            outcome = "FAIL"
-            error = f"{type(exc).__name__}: {str(exc)[:300]}\n" + "".join(
-                traceback.format_exc(limit=-3))[-1500:]
-        finally:
-            signal.setitimer(signal.ITIMER_PROF, 0)
-            signal.setitimer(signal.ITIMER_REAL, 0)
-        cases.append({"index": i, "description": args.format, "mutation": what,
-                      "outcome": outcome, "error": error,
-                      "seconds": round(time.perf_counter() - t0, 4)})
+                return run_study_case(mutated, k, base, trajectory), what
+            return run_results_case(study, reference, k, rng)
+
+        cases.append(timed_case(case, i, args.format))
     print(json.dumps({"cases": cases, "seconds": time.perf_counter() - t_all}))
     return 0
 

@@ -50,15 +50,15 @@ def _limit_memory() -> None:
     resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE_LIMIT, ADDRESS_SPACE_LIMIT))
 
 
-def _run_fuzz(tmp_path: Path, cases: int, seed: int) -> list[dict]:
+def _run_worker(tmp_path: Path, argv: list[str], cases: int) -> list[dict]:
+    """Run the worker ``argv`` in a subprocess (its own folder and memory limit), check that
+    nothing outside ``tmp_path`` changed and no hostile name ran code; its case records."""
     before = _snapshot(REPO)
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
-           "PYTHONPATH": str(REPO)}
-    proc = subprocess.run(
-        [sys.executable, str(WORKER), "--cases", str(cases), "--seed", str(seed),
-         "--repo", str(REPO)],
-        cwd=tmp_path, env=env, capture_output=True, text=True, preexec_fn=_limit_memory,
-        timeout=60 + 6 * cases)
+           "PYTHONPATH": os.pathsep.join([str(REPO), str(WORKER.parent)])}
+    proc = subprocess.run([sys.executable, *argv, "--cases", str(cases), "--repo", str(REPO)],
+                          cwd=tmp_path, env=env, capture_output=True, text=True,
+                          preexec_fn=_limit_memory, timeout=60 + 6 * cases)
     assert proc.returncode == 0, proc.stderr[-3000:]
     result = json.loads(proc.stdout.splitlines()[-1])
     print(_report(result["cases"]))
@@ -67,6 +67,11 @@ def _run_fuzz(tmp_path: Path, cases: int, seed: int) -> list[dict]:
     assert not changed, f"the fuzz changed files outside its temporary folder: {changed[:10]}"
     assert not Path("/tmp/hp_fuzz_pwned").exists(), "a hostile name ran code"
     return result["cases"]
+
+
+def _run_fuzz(tmp_path: Path, cases: int, seed: int) -> list[dict]:
+    """The description fuzz (``_fuzz.main``) in a subprocess."""
+    return _run_worker(tmp_path, [str(WORKER), "--seed", str(seed)], cases)
 
 
 def _report(cases: list[dict]) -> str:
@@ -103,22 +108,8 @@ def test_fuzz_shipped_descriptions_study(tmp_path: Path) -> None:
 
 def _run_study_fuzz(tmp_path: Path, fmt: str, cases: int, seed: int) -> list[dict]:
     """Run ``_fuzz.study_main`` (``--format fmt``) in a subprocess, as :func:`_run_fuzz`."""
-    before = _snapshot(REPO)
-    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
-           "PYTHONPATH": os.pathsep.join([str(REPO), str(WORKER.parent)])}
     code = "import sys, _fuzz; raise SystemExit(_fuzz.study_main(sys.argv[1:]))"
-    proc = subprocess.run(
-        [sys.executable, "-c", code, "--format", fmt, "--cases", str(cases), "--seed", str(seed),
-         "--repo", str(REPO)],
-        cwd=tmp_path, env=env, capture_output=True, text=True, preexec_fn=_limit_memory,
-        timeout=60 + 6 * cases)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    result = json.loads(proc.stdout.splitlines()[-1])
-    print(_report(result["cases"]))
-    after = _snapshot(REPO)
-    changed = sorted(k for k in set(before) | set(after) if before.get(k) != after.get(k))
-    assert not changed, f"the fuzz changed files outside its temporary folder: {changed[:10]}"
-    return result["cases"]
+    return _run_worker(tmp_path, ["-c", code, "--format", fmt, "--seed", str(seed)], cases)
 
 
 def test_fuzz_study_files(tmp_path: Path) -> None:
