@@ -266,11 +266,12 @@ def test_run_refuses_more_workers_than_the_limit(study, out):
     assert err.value.field == "workers"
 
 
-class _EagerHttp(threading.Thread):
-    """A TCP server that answers every connection at once with an HTTP error and closes."""
+class _Replier(threading.Thread):
+    """A TCP server that sends ``reply`` on every connection at once, then closes it."""
 
-    def __init__(self) -> None:
+    def __init__(self, reply: bytes) -> None:
         super().__init__(daemon=True)
+        self.reply = reply
         self.sock = socket.create_server(("127.0.0.1", 0))
         self.address = f"tcp://127.0.0.1:{self.sock.getsockname()[1]}"
 
@@ -281,7 +282,16 @@ class _EagerHttp(threading.Thread):
             except OSError:
                 return
             with conn:
-                conn.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n")
+                try:
+                    conn.sendall(self.reply)
+                    time.sleep(0.5)  # (the reader takes it before the close)
+                except OSError:
+                    pass
+
+
+def _eager_http() -> _Replier:
+    """Answers every connection at once with an HTTP error."""
+    return _Replier(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n")
 
 
 @pytest.fixture
@@ -295,36 +305,18 @@ def web_server():
     server.server_close()
 
 
-class _HandshakeThenHostile(threading.Thread):
+def _handshake_then_hostile() -> _Replier:
     """Sends a Dask-shaped handshake (it passes the probe), then a frame length of 2**62
     (found in review: Dask's client allocated EiB, exit 3)."""
+    import msgpack
 
-    def __init__(self) -> None:
-        super().__init__(daemon=True)
-        self.sock = socket.create_server(("127.0.0.1", 0))
-        self.address = f"tcp://127.0.0.1:{self.sock.getsockname()[1]}"
-
-    def run(self) -> None:
-        import msgpack
-
-        payload = msgpack.packb({"compression": None, "python": [3, 11, 7],
-                                 "pickle-protocol": 5})
-        body = struct.pack("<QQ", 1, len(payload)) + payload
-        while True:
-            try:
-                conn, _ = self.sock.accept()
-            except OSError:
-                return
-            with conn:
-                try:
-                    conn.sendall(struct.pack("<Q", len(body)) + body + struct.pack("<Q", 2**62))
-                    time.sleep(0.5)
-                except OSError:
-                    pass
+    payload = msgpack.packb({"compression": None, "python": [3, 11, 7], "pickle-protocol": 5})
+    body = struct.pack("<QQ", 1, len(payload)) + payload
+    return _Replier(struct.pack("<Q", len(body)) + body + struct.pack("<Q", 2**62))
 
 
 def test_a_server_that_passes_the_probe_then_misbehaves_is_a_typed_error(study, tmp_path):
-    server = _HandshakeThenHostile()
+    server = _handshake_then_hostile()
     server.start()
     try:
         with hostile_budget(), pytest.raises(StudyError) as err:
@@ -336,7 +328,7 @@ def test_a_server_that_passes_the_probe_then_misbehaves_is_a_typed_error(study, 
 
 @pytest.fixture
 def eager_server():
-    server = _EagerHttp()
+    server = _eager_http()
     server.start()
     yield server.address
     server.sock.close()
