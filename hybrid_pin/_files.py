@@ -29,14 +29,13 @@ import hashlib
 import json
 import os
 import re
-import stat
 import struct
 import tempfile
 import zlib
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
-from hybrid_pin._reading import read_json_file
+from hybrid_pin._reading import read_bounded, read_json_file, strip_bom
 from hybrid_pin.exceptions import OutputFileError, SpecError
 
 __all__ = [
@@ -87,20 +86,12 @@ def has_marker(path: str | Path) -> bool:
     """Whether ``path`` is a regular file carrying our marker in its format's header position
     (see the module docstring); at most :data:`HEADER_BYTES` are read, never from a FIFO."""
     try:
-        fd = os.open(str(path), os.O_RDONLY | os.O_NONBLOCK)
-    except OSError:
+        head = read_bounded(path, limit=HEADER_BYTES, field="output", prefix=True)
+    except SpecError:  # missing, unreadable or not a regular file: not ours
         return False
-    try:
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            return False
-        head = os.read(fd, HEADER_BYTES)
-    except OSError:
-        return False
-    finally:
-        os.close(fd)
     if head.startswith(_PNG_SIGNATURE):
         return _png_marked(head)
-    head = head.removeprefix(b"\xef\xbb\xbf").lower()
+    head = strip_bom(head).lower()
     return any(h.match(head) for h in _HEADERS)
 
 

@@ -32,15 +32,21 @@ from typing import Any
 
 from hybrid_pin.exceptions import InputLimitError, SpecError
 
-__all__ = ["MAX_JSON_BYTES", "MAX_JSON_DEPTH", "decode_text", "load_json_bounded",
-           "read_bounded", "read_json_file", "read_text_bounded"]
+__all__ = ["BOM", "MAX_JSON_BYTES", "MAX_JSON_DEPTH", "decode_text", "load_json_bounded",
+           "read_bounded", "read_json_file", "read_text_bounded", "strip_bom"]
 
 #: largest JSON record read (a study's ``_study.json``, a folder's manifest) [bytes]
 MAX_JSON_BYTES = 1 << 20
 #: deepest nesting of a JSON document read (our records nest 4 deep)
 MAX_JSON_DEPTH = 64
 
-_BOM = b"\xef\xbb\xbf"
+#: the UTF-8 byte-order mark (Excel's "CSV UTF-8" and some Windows editors write one)
+BOM = b"\xef\xbb\xbf"
+
+
+def strip_bom(raw: bytes) -> bytes:
+    """``raw`` without a leading UTF-8 byte-order mark."""
+    return raw.removeprefix(BOM)
 
 
 def _kind(mode: int) -> str:
@@ -55,8 +61,10 @@ def _kind(mode: int) -> str:
     return "not a regular file"
 
 
-def read_bounded(path: str | Path, *, limit: int, field: str, what: str = "file") -> bytes:
-    """The bytes of the regular file ``path``, at most ``limit`` of them.
+def read_bounded(path: str | Path, *, limit: int, field: str, what: str = "file",
+                 prefix: bool = False) -> bytes:
+    """The bytes of the regular file ``path``, at most ``limit`` of them (with ``prefix``: its
+    first ``limit`` bytes, however large the file is).
 
     Args:
         path: the file (a symlink is followed; what it points to must be a regular file).
@@ -80,11 +88,11 @@ def read_bounded(path: str | Path, *, limit: int, field: str, what: str = "file"
         info = os.fstat(fd)
         if not stat.S_ISREG(info.st_mode):
             raise SpecError(field, source, f"a regular {what} (it is {_kind(info.st_mode)})")
-        if info.st_size > limit:
+        if info.st_size > limit and not prefix:
             raise InputLimitError(field, f"{info.st_size} bytes", limit, "bytes", source)
         os.set_blocking(fd, True)
         chunks: list[bytes] = []
-        left = limit + 1
+        left = limit if prefix else limit + 1
         while left > 0:
             try:
                 block = os.read(fd, min(left, 1 << 20))
@@ -109,8 +117,7 @@ def decode_text(raw: bytes, *, field: str, source: str) -> str:
     Raises:
         SpecError: naming ``field``, the line and byte that are not UTF-8.
     """
-    if raw.startswith(_BOM):
-        raw = raw[len(_BOM):]
+    raw = strip_bom(raw)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid_pin._reading import read_bounded
+from hybrid_pin._reading import read_bounded, strip_bom
 from hybrid_pin.exceptions import InputLimitError, MissingReferenceError, SpecError
 
 __all__ = ["MAX_CSV_BYTES", "MAX_CSV_COLUMNS", "MAX_CSV_ROWS", "csv_text", "read_columns",
@@ -46,8 +46,7 @@ def csv_text(header: Sequence[str], rows: Iterable[Iterable[float]]) -> str:
 
 def _header_and_body(raw: bytes, field: str, source: str) -> tuple[list[str], bytes]:
     """The header cells (UTF-8, a BOM dropped, stripped) and the bytes after the header line."""
-    if raw.startswith(b"\xef\xbb\xbf"):
-        raw = raw[3:]
+    raw = strip_bom(raw)
     start = 0
     while True:  # leading blank lines are skipped, as csv.reader skips them
         end = raw.find(b"\n", start)

@@ -58,7 +58,7 @@ from pathlib import Path
 
 from lxml import etree
 
-from hybrid_pin._reading import read_bounded
+from hybrid_pin._reading import read_bounded, strip_bom
 from hybrid_pin.description.loop_element import HP, URDF_LOOP_TYPES, LoopRecord, read_loop
 from hybrid_pin.description.urdf_checks import (
     MAX_URDF_BODIES,
@@ -84,7 +84,6 @@ _ROLES = {"main", "loop", "split", "end_effector", "closing"}
 #: keeps them
 HP_MATERIALS = ("hp_main", "hp_loop", "hp_actuated")
 #: the UTF-8 byte-order mark some editors write first (dropped)
-_BOM = b"\xef\xbb\xbf"
 
 
 @dataclass(frozen=True)
@@ -119,8 +118,7 @@ def read_urdf_text(source: str | Path, field: str = "URDF") -> str:
     """
     path = str(source)
     data = read_bounded(path, limit=MAX_URDF_BYTES, field=field, what="URDF")
-    if data.startswith(_BOM):
-        data = data[len(_BOM):]
+    data = strip_bom(data)
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:

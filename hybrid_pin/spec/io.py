@@ -18,7 +18,7 @@ from typing import Any
 
 import yaml
 
-from hybrid_pin._reading import read_bounded
+from hybrid_pin._reading import read_bounded, strip_bom
 from hybrid_pin.exceptions import InputLimitError, SpecError
 from hybrid_pin.spec.limits import MAX_FILE_BYTES, MAX_NUMBER_CHARS, MAX_YAML_DEPTH, MAX_YAML_NODES
 from hybrid_pin.spec.parse import spec_from_dict
@@ -116,7 +116,7 @@ def _read_bounded(path: Path) -> bytes:
 
 def _decode(raw: bytes, source: str) -> str:
     """``raw`` decoded as UTF-8 with universal newlines (as ``Path.read_text`` does)."""
-    raw = raw.removeprefix(b"\xef\xbb\xbf")  # a byte-order mark (Windows editors write one)
+    raw = strip_bom(raw)  # a byte-order mark (Windows editors write one)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
