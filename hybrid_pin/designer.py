@@ -20,9 +20,8 @@ a cubic polynomial in t is fitted by least squares to the :data:`DIFF_WINDOW` ne
 (fewer at the ends, the window shifted inwards) and differentiated there; exact for motions
 that are cubic in t, O(h²) in ü otherwise. numpy only.
 
-Numbers read are checked before any work (issue 23): :func:`check_time_column` (module
-constants below) and :func:`check_magnitudes`; a pose CSV holds at most
-:data:`~hybrid_pin.workspace.MAX_GRID_POINTS` poses (each costs an assembly, like a grid point).
+Numbers are checked before any work (:func:`check_time_column`, :func:`check_magnitudes`); a
+pose CSV holds at most :data:`~hybrid_pin.workspace.MAX_GRID_POINTS` poses (each an assembly).
 
 Symbols: u (n_u,) actuated coordinates [rad, m]; τ_u (n_u,) actuator forces [N·m, N].
 """
@@ -40,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from hybrid_pin._files import write_files
-from hybrid_pin._tables import csv_text, read_columns
+from hybrid_pin._tables import MAX_CSV_ROWS, csv_text, read_columns
 from hybrid_pin.exceptions import InputLimitError, SpecError
 from hybrid_pin.reduction import ExternalLoad, ReducedDynamics
 from hybrid_pin.robot import HybridRobot
@@ -143,24 +142,25 @@ def load_poses_csv(path: str | Path, robot: HybridRobot) -> np.ndarray:
     return np.column_stack([cols[n] for n in robot.u_names])
 
 
-def load_trajectory_table(path: str | Path, robot: HybridRobot
+def load_trajectory_table(path: str | Path, robot: HybridRobot, field: str = "--trajectory",
+                          max_rows: int = MAX_CSV_ROWS
                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
     """(t, U, dU or None, ddU or None) from a CSV of ``t`` [s], the actuated joints by name and
-    optionally ``d_<joint>`` and ``dd_<joint>`` for every one of them."""
+    optionally all ``d_<joint>``, ``dd_<joint>`` (≤ ``max_rows`` samples; errors name ``field``)."""
     names = list(robot.u_names)
     allowed = ["t", *names, *(f"d_{n}" for n in names), *(f"dd_{n}" for n in names)]
-    cols = read_columns(path, "--trajectory", allowed)
+    cols = read_columns(path, field, allowed, max_rows=max_rows)
     missing = [c for c in ["t", *names] if c not in cols]
     if missing:
-        raise SpecError("--trajectory columns", sorted(cols), f"t and every actuated joint "
+        raise SpecError(f"{field} columns", sorted(cols), f"t and every actuated joint "
                         f"{names} (missing {missing})", source=str(path))
-    t = check_time_column(cols["t"], "--trajectory column t", str(path))
-    check_magnitudes({k: v for k, v in cols.items() if k != "t"}, "--trajectory", str(path))
+    t = check_time_column(cols["t"], f"{field} column t", str(path))
+    check_magnitudes({k: v for k, v in cols.items() if k != "t"}, field, str(path))
     out: list[np.ndarray | None] = []
     for prefix in ("d_", "dd_"):
         given = [n for n in names if prefix + n in cols]
         if given and len(given) != len(names):
-            raise SpecError(f"--trajectory {prefix}<joint> columns", given,
+            raise SpecError(f"{field} {prefix}<joint> columns", given,
                             f"all of {[prefix + n for n in names]} or none", source=str(path))
         out.append(np.column_stack([cols[prefix + n] for n in names]) if given else None)
     return t, np.column_stack([cols[n] for n in names]), out[0], out[1]

@@ -16,8 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_pin._tables import read_columns
-from hybrid_pin.designer import check_magnitudes, check_time_column, differentiate_samples
+from hybrid_pin.designer import differentiate_samples, load_trajectory_table
 from hybrid_pin.exceptions import InputLimitError, MissingReferenceError, SpecError, StudyError
 from hybrid_pin.robot import HybridRobot
 
@@ -80,37 +79,18 @@ def load_trajectory(path: Path, robot: HybridRobot, fld: str, given: str
             quotes no text of the file (a header cell or a value that is not a number).
     """
     names = list(robot.u_names)
-    allowed = ["t", *names, *(f"d_{n}" for n in names), *(f"dd_{n}" for n in names)]
     try:
-        cols = read_columns(path, fld, allowed, max_rows=MAX_TRAJECTORY_SAMPLES)
-        missing = [c for c in ["t", *names] if c not in cols]
-        if missing:
-            raise StudyError(f"{fld} columns", given, f"the columns {_TRAJECTORY_COLUMNS} "
-                             f"(missing {missing})")
-        t = check_time_column(cols["t"], f"{fld} column t")
-        check_magnitudes({k: v for k, v in cols.items() if k != "t"}, fld)
-        U = np.column_stack([cols[n] for n in names])
-        derived: list[np.ndarray | None] = []
-        for prefix in ("d_", "dd_"):
-            present = [n for n in names if prefix + n in cols]
-            if present and len(present) != len(names):
-                raise StudyError(f"{fld} {prefix}<joint> columns", given,
-                                 f"all of {[prefix + n for n in names]} or none")
-            derived.append(np.column_stack([cols[prefix + n] for n in names]) if present
-                           else None)
-        dU, ddU = derived
+        t, U, dU, ddU = load_trajectory_table(path, robot, fld, MAX_TRAJECTORY_SAMPLES)
         if dU is None or ddU is None:
             dU_f, ddU_f = differentiate_samples(t, U)
             dU = dU_f if dU is None else dU
             ddU = ddU_f if ddU is None else ddU
-    except StudyError:
-        raise
     except MissingReferenceError:  # its value is the header cell: not quoted
         raise StudyError(f"{fld} header", given, f"a header of the columns "
                          f"{_TRAJECTORY_COLUMNS} (actuated joints: {names}); the file has "
                          "another column") from None
     except SpecError as exc:
-        where = exc.field.replace("--trajectory", fld, 1)
+        where = exc.field
         if where.endswith((" values", " header")) and not isinstance(exc, InputLimitError):
             # the reader's words quote the cells
             what = ("numbers, one per header column, in every row" if where.endswith(
