@@ -30,8 +30,6 @@ terms with Ṙ_C vanish because the relative velocity of the two copies is zero 
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 
@@ -70,7 +68,6 @@ __all__ = [
     "mode_sign",
     "unit_axis",
     "sigma_min_2x2",
-    "sigma_min_2x2_values",
     "MODE_FLAT_TOL",
     "SINGULAR_TOL",
     "STATE_TOL",
@@ -79,17 +76,6 @@ __all__ = [
 ]
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
-
-def _loop_residual(robot: HybridModel, lp, data: pin.Data) -> np.ndarray:
-    o_p = data.oMf[lp.pred_frame]
-    o_s = data.oMf[lp.succ_frame]
-    rot_c = o_p.rotation
-    lin = rot_c.T @ (o_s.translation - o_p.translation)
-    if lp.kind == "point":
-        return lp.rows @ lin
-    ang = pin.log3(rot_c.T @ o_s.rotation)
-    return lp.rows @ np.concatenate([lin, ang])
 
 
 def compute_loop_gap(data: pin.Data, lp) -> np.ndarray:
@@ -123,7 +109,7 @@ def compute_loop_residuals(robot: HybridModel, s: np.ndarray) -> dict[str, np.nd
     """Residual of every loop at s, keyed by loop name [m, rad]."""
     model, data = robot.model, robot.data
     pin.framesForwardKinematics(model, data, s)
-    return {lp.name: _loop_residual(robot, lp, data) for lp in robot.loops}
+    return {lp.name: lp.rows @ compute_loop_gap(data, lp) for lp in robot.loops}
 
 
 def compute_residual(robot: HybridModel, s: np.ndarray) -> np.ndarray:
@@ -132,7 +118,7 @@ def compute_residual(robot: HybridModel, s: np.ndarray) -> np.ndarray:
     pin.framesForwardKinematics(model, data, s)
     out = np.empty(robot.n_constraints)
     for lp in robot.loops:
-        out[lp.row_slice] = _loop_residual(robot, lp, data)
+        out[lp.row_slice] = lp.rows @ compute_loop_gap(data, lp)
     return out
 
 
@@ -140,18 +126,15 @@ def compute_loop_rows(model: pin.Model, data: pin.Data, lp, cols: np.ndarray | N
                       ) -> tuple[np.ndarray, np.ndarray]:
     """(f_k, J_k) of one loop from the kinematics in ``data`` (joint Jacobians and frame
     placements already computed), J_k restricted to the columns ``cols`` if given."""
-    o_p, o_s = data.oMf[lp.pred_frame], data.oMf[lp.succ_frame]
-    rot_t = o_p.rotation.T
+    rot_t = data.oMf[lp.pred_frame].rotation.T
     diff = (pin.getFrameJacobian(model, data, lp.succ_frame, LWA)
             - pin.getFrameJacobian(model, data, lp.pred_frame, LWA))
     if cols is not None:
         diff = diff[:, cols]
-    lin = rot_t @ (o_s.translation - o_p.translation)
+    f = lp.rows @ compute_loop_gap(data, lp)
     if lp.kind == "point":
-        return lp.rows @ lin, lp.rows @ (rot_t @ diff[:3])
-    ang = pin.log3(rot_t @ o_s.rotation)
-    return (lp.rows @ np.concatenate([lin, ang]),
-            lp.rows @ np.vstack([rot_t @ diff[:3], rot_t @ diff[3:]]))
+        return f, lp.rows @ (rot_t @ diff[:3])
+    return f, lp.rows @ np.vstack([rot_t @ diff[:3], rot_t @ diff[3:]])
 
 
 def compute_jacobian(robot: HybridModel, s: np.ndarray) -> np.ndarray:
@@ -167,31 +150,13 @@ def compute_jacobian(robot: HybridModel, s: np.ndarray) -> np.ndarray:
 
 def sigma_min_2x2(blocks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(σ_min, det) of (..., 2, 2) blocks of J_z, in closed form: σ_min² is the smaller root
-    of σ⁴ - |B|_F² σ² + det² = 0 (the one formula of both kernels)."""
+    of σ⁴ - |B|_F² σ² + det² = 0 (the formula of the kernels; the compiled kernel's
+    :func:`~hybrid_pin.kernels.compiled_math.block_sigma` is its compiled form)."""
     a, b, c, d = blocks[..., 0, 0], blocks[..., 0, 1], blocks[..., 1, 0], blocks[..., 1, 1]
     det = a * d - b * c
     fro = a * a + b * b + c * c + d * d
     disc = np.sqrt(np.maximum(fro * fro - 4.0 * det * det, 0.0))
     return np.sqrt(np.maximum((fro - disc) / 2.0, 0.0)), det
-
-
-def sigma_min_2x2_values(vals: list[float]) -> tuple[float, list[float]]:
-    """:func:`sigma_min_2x2` for a few blocks given as Python floats, four per block (a, b, c,
-    d row by row): (smallest σ_min, signs of the dets as -1.0/0.0/1.0). The same operations in
-    the same order as the array version (so the same values); on one state, float arithmetic
-    costs less than a dozen numpy calls. NaN entries give a NaN σ_min."""
-    worst = math.inf
-    signs = []
-    for k in range(0, len(vals), 4):
-        a, b, c, d = vals[k], vals[k + 1], vals[k + 2], vals[k + 3]
-        det = a * d - b * c
-        fro = a * a + b * b + c * c + d * d
-        disc = math.sqrt(max(fro * fro - 4.0 * det * det, 0.0))
-        smin = math.sqrt(max((fro - disc) / 2.0, 0.0))
-        if not smin >= worst and worst == worst:  # (a NaN σ_min, once met, is kept)
-            worst = smin
-        signs.append(1.0 if det > 0.0 else (-1.0 if det < 0.0 else 0.0 * det))
-    return worst, signs
 
 
 def check_jz_conditioning(robot: HybridModel, jz: np.ndarray) -> float:
@@ -207,10 +172,11 @@ def check_jz_conditioning(robot: HybridModel, jz: np.ndarray) -> float:
         for loops_g, rows_g, cols_g in groups:
             blocks = jz[rows_g[:, :, None], cols_g[:, None, :]]  # (k, r, r)
             sig = np.linalg.svd(blocks, compute_uv=False)[:, -1]
-            k = int(np.argmin(sig))
-            if sig[k] < SINGULAR_TOL:
+            singular = np.flatnonzero(~(sig >= SINGULAR_TOL))
+            if singular.size:  # the first in loop order: a dead centre upstream is the cause
+                k = int(singular[0])  # of any below it (their blocks read its z)
                 raise SingularConfigurationError(loops_g[k].name, float(sig[k]), SINGULAR_TOL)
-            worst = min(worst, float(sig[k]))
+            worst = min(worst, float(sig.min()))
         return worst
     sig = np.linalg.svd(jz, compute_uv=False)
     if sig[-1] < SINGULAR_TOL:

@@ -288,11 +288,18 @@ class InputLimitError(SpecError):
 
 
 class SolverBudgetError(HybridPinError, RuntimeError):
-    """An iterative solver used up its budget (seeds, iterations or seconds) without an answer.
+    """An iterative solver ran past its safety cap without an answer.
+
+    Seeds and iterations decide every outcome of the assembly and the inverse kinematics
+    (exhausting them is a :class:`LoopClosureError` or :class:`UnreachableTargetError`, the same
+    on an idle and on a busy machine). This error is raised only by the safety cap
+    :data:`hybrid_pin.tolerances.ASSEMBLY_TIME_BUDGET` on the CPU time of one group's search
+    (the calling thread's, which a busy machine does not advance), set over ten times above
+    what the counts allow: it signals a pathological model, never a loaded machine.
 
     Attributes:
         loop: name of the loop (or loops, comma-separated) the solver was working on.
-        budget: a short description of the budget that was exhausted, e.g. ``"64 seeds"``.
+        budget: a short description of the budget that was exhausted, e.g. ``"60 s of CPU time"``.
     """
 
     def __init__(self, loop: str, budget: str, detail: str = "") -> None:

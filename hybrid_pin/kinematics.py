@@ -11,13 +11,11 @@ kinematics.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
-from hybrid_pin import tolerances
 from hybrid_pin._validate import vector
 from hybrid_pin.assembly import solve_assembly
 from hybrid_pin.closures import (
@@ -35,7 +33,6 @@ from hybrid_pin.exceptions import (
     HybridPinError,
     LoopClosureError,
     SingularConfigurationError,
-    SolverBudgetError,
     UnreachableTargetError,
     short_repr,
 )
@@ -125,11 +122,15 @@ def solve_inverse_kinematics(robot: HybridModel, target: np.ndarray, u0: np.ndar
     within the actuated joints' limits. Coordinates that do not move the frame (a wrist roll)
     keep their value from u0.
 
+    Budget: at most ``max_iter`` iterations, each one trial assembly (bounded by its own seed
+    and iteration counts, :mod:`hybrid_pin.assembly.robust`); no clock decides the outcome.
+
     Raises:
         ValueError: target not 3 finite numbers, u0 not (n,) finite numbers, tol not a
             positive number or max_iter not a positive integer (naming the argument).
         UnreachableTargetError: the distance could not be brought below ``tol``.
-        SolverBudgetError: the search used up :data:`IK_TIME_BUDGET`.
+        SolverBudgetError: only from a trial assembly's safety cap
+            (:data:`hybrid_pin.tolerances.ASSEMBLY_TIME_BUDGET`).
     """
     target = vector("target_position", target, 3, " [m], a point in the world frame")
     u0 = vector("u0", u0, robot.n_u, f" for {list(robot.u_names)}")
@@ -138,7 +139,6 @@ def solve_inverse_kinematics(robot: HybridModel, target: np.ndarray, u0: np.ndar
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) \
             or max_iter < 1:
         raise ValueError(f"max_iter must be a positive integer; got {max_iter!r}")
-    deadline = time.perf_counter() + tolerances.IK_TIME_BUDGET
     fid = robot.ee_frame if frame is None else _frame_id(robot, frame)
     fname = robot.model.frames[fid].name
     lo = robot.model.lowerPositionLimit[robot.u_idx]
@@ -159,11 +159,6 @@ def solve_inverse_kinematics(robot: HybridModel, target: np.ndarray, u0: np.ndar
     for it in range(1, max_iter + 1):
         if np.linalg.norm(e) < tol:
             return IKResult(u, s, float(np.linalg.norm(e)), it - 1)
-        if time.perf_counter() > deadline:
-            raise SolverBudgetError(
-                ", ".join(lp.name for lp in robot.loops) or "<none>", f"{tolerances.IK_TIME_BUDGET:g} s",
-                f"inverse kinematics of frame {fname!r} after {it - 1} iterations, "
-                f"distance {float(np.linalg.norm(e)):.3e} m from the target")
         try:
             r_mat = compute_R(robot, s)
         except SingularConfigurationError as exc:

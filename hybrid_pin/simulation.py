@@ -81,12 +81,6 @@ class StateDynamics(Protocol):
         """ü from M̄ ü = τ_u - C̄ u̇ - Ḡ for the ``terms`` :meth:`terms_at_velocity` gave."""
         ...
 
-    def stage_acceleration(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
-                           tau_u: np.ndarray) -> tuple[np.ndarray, ...] | None:
-        """(s, ü, M, ṡ) of ``stepper``'s step to u and Eq. (17) under τ_u in one call where it
-        can (else None: the caller takes :meth:`step_terms`); views valid until the next call."""
-        ...
-
 
 @dataclass
 class SimulationResult:
@@ -214,22 +208,17 @@ def simulate(dyn: StateDynamics, u0, du0,
                                  "forces too large or dt too long")
         u, du = x[:n], x[n:2 * n]
         tau = tau_fn(tk)  # checked (n,) float array
-        # the whole stage in one compiled call where it can, else the step and the terms
-        fused = dyn.stage_acceleration(stepper, u, du, tau) if stepper is not None \
-            and external is None else None
-        if fused is not None:
-            s, ddu, m_full, ds = fused
-            sigma = stepper.sigma_min if stepper is not None else np.inf
+        # the stepper's warm step with the lift (one compiled call where it serves), then
+        # the tree's terms from Pinocchio projected through R
+        if stepper is not None:
+            s, terms, ds = dyn.step_terms(stepper, u, du)
         else:
-            if stepper is not None:
-                s, terms, ds = dyn.step_terms(stepper, u, du)
-            else:
-                s = u.copy()
-                terms, ds = dyn.terms_at_velocity(s, du, None)
-            if external is not None:  # the loads' generalized force in minimal coordinates
-                tau = tau + terms.R.T @ external(s)
-            ddu = dyn.solve_acceleration(terms, tau)
-            m_full, sigma = terms.M, terms.sigma_min
+            s = u.copy()
+            terms, ds = dyn.terms_at_velocity(s, du, None)
+        if external is not None:  # the loads' generalized force in minimal coordinates
+            tau = tau + terms.R.T @ external(s)
+        ddu = dyn.solve_acceleration(terms, tau)
+        m_full, sigma = terms.M, terms.sigma_min
         if record is not None:
             U[record], dU[record], S[record] = u, du, s
             kin[record] = 0.5 * ds @ m_full @ ds

@@ -1,9 +1,9 @@
 """Every numeric tolerance and budget of the numeric core, each with its one-line reason.
 
 The modules that use a value import it from here (some re-export it under its old name, e.g.
-``hybrid_pin.assembly.ASSEMBLY_TOL``). Time budgets are read from this module at call time,
-so a test may patch them here. Description limits (sizes, magnitudes of a YAML or URDF) stay
-with the readers in :mod:`hybrid_pin.spec.limits`.
+``hybrid_pin.assembly.ASSEMBLY_TOL``). The assembly's time cap is read from this module at
+call time, so a test may patch it here. Description limits (sizes, magnitudes of a YAML or
+URDF) stay with the readers in :mod:`hybrid_pin.spec.limits`.
 """
 
 from __future__ import annotations
@@ -70,16 +70,27 @@ STALL_REL = 1e-3
 GRID_REVOLUTE = 12
 GRID_PRISMATIC = 7
 #: largest product grid of seeds [starts]: 12 x 12 for a loop with two revolute coordinates,
-#: so that every single loop keeps its full grid (a one-loop search costs < 0.2 s)
+#: so that every single loop keeps its full grid (a hopeless one-loop search: 0.2-0.7 s)
 MAX_GRID_STARTS = 144
 #: seeds of a coupled group whose grid would exceed MAX_GRID_STARTS [starts]: a few dozen
 #: well-spread starts (Halton points), each converging to one of the 2^m branch combinations
 MAX_COUPLED_STARTS = 64
-#: wall time of one assembly call [s], checked between seeds; a well-posed call takes ~1 ms
-#: warm-started and < 0.5 s through a full grid, so 2 s means the search is hopeless
-ASSEMBLY_TIME_BUDGET = 2.0
-#: wall time of one inverse-kinematics call [s], checked between iterations
-IK_TIME_BUDGET = 5.0
+#: a one-loop four-bar or cylinder whose pivot distance is outside its closed-form range by
+#: more than this [m] is refused before any seed (hybrid_pin.assembly.ranges); a closed state
+#: leaves an in-plane gap below sqrt(2) ASSEMBLY_TOL, so 1e-9 (700x that, far above round-off)
+#: never refuses one the search could close, and a range end (a dead centre) is left to it
+CLOSED_FORM_TOL = 1e-9
+#: safety cap on one group's seeded search [s of the calling thread's CPU time, which other
+#: processes and threads do not advance], checked between seeds; only it raises
+#: SolverBudgetError. The counts bound a group at 1 + MAX_GRID_STARTS = 145 starts (65 for a
+#: coupled group) of at most MAX_ITER + 1 evaluations of its residual and Jacobian. Measured
+#: with every start forced through all its iterations (stall rule off; forging theta1,
+#: mixed-arm A_cyl, the coupled theta1+theta3 group of the theta3 B->C mutation; 2-core
+#: machine of issue 24): 1.2-2.2 s of CPU per group, idle or with both cores busy (wall time
+#: 1.2 s idle, 2.7-5.3 s busy); 0.2-0.7 s with the stall rule. 60 s is over 25x that (and
+#: ~10x a coupled group of all MAX_LOOPS = 32 loops: 65 x 61 x 32 x ~50 us = ~6 s), so the
+#: counts decide every outcome. Inverse kinematics reads no clock: max_iter bounds it.
+ASSEMBLY_TIME_BUDGET = 60.0
 #: revolute joint values beyond this mean the iteration ran off (wrapping many turns) [rad]
 RUNAWAY = 4.0 * np.pi
 

@@ -84,23 +84,3 @@ def compiled_off(monkeypatch):
     with compiled_switched_off(monkeypatch):
         yield
 
-
-#: the wall-clock budgets of one assembly and one inverse-kinematics call during the tests [s]:
-#: the library's 2 s and 5 s are meant for users' hopeless searches; in the tests a search that
-#: ends in LoopClosureError takes ~0.5 s on an idle machine and several times that with both
-#: cores busy, which must not turn it into a SolverBudgetError (issue 23: no outcome may depend
-#: on machine load). Tests of the budgets themselves set them to 0 with monkeypatch.
-TEST_ASSEMBLY_TIME_BUDGET = 60.0
-TEST_IK_TIME_BUDGET = 120.0
-
-
-@pytest.fixture(autouse=True, scope="session")
-def load_independent_budgets():
-    """Raise the solvers' wall-clock budgets for the whole session (see above)."""
-    from hybrid_pin import tolerances
-
-    saved = tolerances.ASSEMBLY_TIME_BUDGET, tolerances.IK_TIME_BUDGET
-    tolerances.ASSEMBLY_TIME_BUDGET = TEST_ASSEMBLY_TIME_BUDGET
-    tolerances.IK_TIME_BUDGET = TEST_IK_TIME_BUDGET
-    yield
-    tolerances.ASSEMBLY_TIME_BUDGET, tolerances.IK_TIME_BUDGET = saved

@@ -35,8 +35,11 @@ MACHINE_KEYS = {"cpu", "python", "numpy", "pinocchio", "blas_threads", "blas_thr
 ID_METHODS = {"hybrid_pin", "symbolic", "full_dae", "floor"}
 STAT_KEYS = {"median", "min", "max", "q1", "q3", "rounds"}
 PER_STATE_CALLS = {"constraint_dynamics", "rnea", "inverse_dynamics_warm",
+                   "inverse_dynamics_guess", "inverse_dynamics_loads", "inverse_dynamics_payload",
                    "inverse_dynamics_tracker", "assemble_warm", "compute_terms",
-                   "forward_dynamics", "simulate_step"}
+                   "forward_dynamics", "assemble_cold", "simulate_step"}
+#: the per-state targets of issue 24: ten ratios to constraintDynamics and the cold assembly
+N_PER_STATE_TARGETS = 11
 PER_STATE_STAT_KEYS = {"median", "p99", "calls", "ratio_to_constraint_dynamics",
                        "p99_ratio_to_constraint_dynamics", "p99_over_median", "passes"}
 #: states of the per-state section in the tests (Fig. 10 at 1 kHz: 0.06 s; simulate 59 steps)
@@ -110,7 +113,7 @@ def test_forging_run_writes_json(bench: ModuleType, tmp_path: Path) -> None:
     for name, entry in ps["calls"].items():
         assert PER_STATE_STAT_KEYS <= set(entry), name
     assert ps["calls"]["simulate_step"]["calls"] == N_PER_STATE - 1
-    assert len(ps["targets"]) == 6
+    assert len(ps["targets"]) == N_PER_STATE_TARGETS
     assert all({"target", "measured", "pass"} <= set(t) for t in ps["targets"])
     assert ps["same"] is True
     assert "_tau" not in idyn  # arrays kept between sections are not written
@@ -128,9 +131,11 @@ def test_per_state_agrees_with_constraint_dynamics(bench: ModuleType) -> None:
         assert diff < TOL_SAME, f"{name}: {diff:.2e}"
     assert out["max_rel_diff"]["forward_dynamics_vs_constraint_dynamics"] < TOL_SAME
     assert out["simulate_max_residual"] < 1e-10
-    assert out["fallbacks"]["inverse_dynamics_tracker"] <= 1  # only the cold first state
+    for name in ("inverse_dynamics_tracker", "inverse_dynamics_guess", "inverse_dynamics_loads",
+                 "inverse_dynamics_payload"):
+        assert out["fallbacks"][name] <= 1, name  # only the cold first state
     targets = bench.evaluate_per_state_targets(out)
-    assert [t["pass"] in (True, False) for t in targets] == [True] * 6
+    assert [t["pass"] in (True, False) for t in targets] == [True] * N_PER_STATE_TARGETS
 
 
 def test_main_quick_arguments(bench_script: ModuleType, tmp_path: Path, capsys) -> None:

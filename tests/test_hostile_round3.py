@@ -423,19 +423,19 @@ def test_a_strided_u_is_copied_not_compiled_again(forging_robot):
     (2-4 s once inside a control loop); it is copied instead: the kernel keeps one signature."""
     if not compiled.compiled_available():
         pytest.skip("the compiled kernel is off (numba not installed or switched off)")
-    from hybrid_pin.kernels import compiled_dynamics
+    from hybrid_pin.kernels import compiled_calls
 
     dyn = hybrid_pin.ReducedDynamics(forging_robot)
     u = np.array([0.5, 0.1, 0.15, 0.0])
     zero = np.zeros(4)
     first = dyn.inverse_dynamics(u, zero, zero).tau_u
-    before = len(compiled_dynamics.step_inverse.signatures)
+    before = len(compiled_calls.step.signatures)
     wide = np.zeros((4, 3))
     wide[:, 1] = u + 1e-4
     strided = wide[:, 1]
     assert not strided.flags.c_contiguous
     second = dyn.inverse_dynamics(strided, zero[::1], zero).tau_u
-    assert len(compiled_dynamics.step_inverse.signatures) == before
+    assert len(compiled_calls.step.signatures) == before
     expected = hybrid_pin.ReducedDynamics(forging_robot.copy()).inverse_dynamics(
         np.ascontiguousarray(strided), zero, zero).tau_u
     np.testing.assert_allclose(second, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
@@ -444,10 +444,9 @@ def test_a_strided_u_is_copied_not_compiled_again(forging_robot):
 
 def _compiled_signatures() -> int:
     """How many specialisations numba holds over every compiled kernel of the package."""
-    from hybrid_pin.kernels import compiled_calls, compiled_dynamics, compiled_math, compiled_terms
+    from hybrid_pin.kernels import compiled_calls, compiled_math, compiled_terms
 
-    return sum(len(obj.signatures) for mod in (compiled_calls, compiled_dynamics, compiled_math,
-                                               compiled_terms)
+    return sum(len(obj.signatures) for mod in (compiled_calls, compiled_math, compiled_terms)
                for obj in vars(mod).values() if hasattr(obj, "signatures"))
 
 

@@ -38,6 +38,7 @@ from hybrid_pin.exceptions import (
     NotAssembledError,
     SolverBudgetError,
     SpecError,
+    UnreachableTargetError,
     UrdfLoopError,
 )
 from hybrid_pin.model import MAX_JOINTS
@@ -243,7 +244,8 @@ def test_theta3_type_c_verdict_matches_a_dense_search(theta3_c) -> None:
 
 
 def test_time_budget_raises_solver_budget_error_naming_the_loops(theta3_c, monkeypatch) -> None:
-    """With the wall-time budget spent, the search stops between seeds and names its loops."""
+    """With the safety cap spent (patched to 0 s: the shipped 60 s is 25x what the counts
+    allow), the search stops between seeds and names its loops; only the cap raises it."""
     monkeypatch.setattr(tolerances, "ASSEMBLY_TIME_BUDGET", 0.0)
     with pytest.raises(SolverBudgetError, match=r"theta\d.*after 0 s") as info:
         theta3_c.assemble(_mid_u(theta3_c))
@@ -276,9 +278,11 @@ def test_block_triangular_robot_keeps_one_loop_per_group(forging) -> None:
         assert tuple(cols) == lp.own_z
 
 
-def test_inverse_kinematics_time_budget(forging, monkeypatch) -> None:
-    monkeypatch.setattr(tolerances, "IK_TIME_BUDGET", 0.0)
-    with pytest.raises(SolverBudgetError, match=r"inverse kinematics of frame 'E'"):
+def test_inverse_kinematics_has_no_clock(forging) -> None:
+    """Inverse kinematics is bounded by its iterations, not by a wall-clock budget (issue 24):
+    an unreachable target ends in UnreachableTargetError naming the frame."""
+    assert not hasattr(tolerances, "IK_TIME_BUDGET")
+    with pytest.raises(UnreachableTargetError, match=r"'E'"):
         forging.inverse_kinematics([5.0, 0.0, 1.0], [0.0, 0.1, 0.1, 0.0])
 
 

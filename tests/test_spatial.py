@@ -238,7 +238,7 @@ def test_bennett_arm_keeps_the_angular_rows_and_checks_the_rest() -> None:
     np.testing.assert_array_equal(lp.rows, np.hstack([np.zeros((3, 3)), np.eye(3)]))
     assert rob.n_constraints == len(rob.z_idx) == 3 and rob.sequential
     assert not BatchKernel.supports(rob)
-    assert not rob.kernel.point and rob.kernel.full_check
+    assert rob.kernel.compiled is None and rob.kernel.full_check
     from hybrid_pin.symbolic import build_symbolic_model
 
     with pytest.raises(HybridPinError, match="bennett"):

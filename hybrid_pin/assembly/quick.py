@@ -20,10 +20,10 @@ import numpy as np
 
 from hybrid_pin.closures import compute_full_check
 from hybrid_pin.kernels import LoopKernel
-from hybrid_pin.kernels.compiled_math import CLOSED
+from hybrid_pin.kernels.compiled_math import CLOSED, FAILED
 from hybrid_pin.tolerances import QUICK_MAX_RESIDUAL, QUICK_NEWTON_ITERS, QUICK_POLISH_TOL
 
-__all__ = ["quick_newton", "quick_compiled", "compiled_ready", "CHORD_MAX_RESIDUAL"]
+__all__ = ["quick_newton", "quick_compiled", "compiled_ready", "undecided", "CHORD_MAX_RESIDUAL"]
 
 #: the chord step (J_z⁻¹ of the previous state) is taken only from a start this close [m, rad]
 CHORD_MAX_RESIDUAL = 1e-6
@@ -53,11 +53,13 @@ def quick_newton(kern: LoopKernel, u: np.ndarray, s0: np.ndarray, tol: float,
     """
     s = s0.copy()
     s[kern.u_idx] = u
-    if compiled_ready(kern):  # compiled: decides the usual case, else the loop below
-        if quick_compiled(kern, s, tol, singular_tol, polish_tol) is not None:
+    if compiled_ready(kern):  # compiled: the one fast path where it serves (never retried)
+        status = quick_compiled(kern, s, tol, singular_tol, polish_tol)
+        if status == CLOSED:
             return s, None
-        s = s0.copy()
-        s[kern.u_idx] = u
+        if status == FAILED:
+            return None, None
+        return undecided(kern, s, singular_tol)
     z_idx = kern.z_idx
     flipped = None
     polished = False
@@ -81,12 +83,7 @@ def quick_newton(kern: LoopKernel, u: np.ndarray, s0: np.ndarray, tol: float,
                 and not compute_full_check(kern.robot, kern.data)[1] < tol:
             return None, flipped  # rows closed, full gap open (another branch): the robust solver
         if err < tol:
-            ok, smin = kern.branch_ok(None, singular_tol)
-            if not ok and not smin < singular_tol:  # closed, in another branch
-                modes = kern.modes()
-                flipped = next((lp.name, w, m) for lp, w, m in
-                               zip(kern.loops, kern.wanted, modes) if w != m)
-            return (s if ok else None), flipped
+            return _branch_checked(kern, s, singular_tol)
         if not np.isfinite(err) or err > QUICK_MAX_RESIDUAL:
             return None, flipped
         if it == 0 and chord is not None and err < CHORD_MAX_RESIDUAL:
@@ -95,6 +92,31 @@ def quick_newton(kern: LoopKernel, u: np.ndarray, s0: np.ndarray, tol: float,
         if not _newton_step(s, jac, f, z_idx):
             return None, flipped
     return None, flipped
+
+
+def _branch_checked(kern: LoopKernel, s: np.ndarray, singular_tol: float
+                    ) -> tuple[np.ndarray | None, tuple[str, int, int] | None]:
+    """(s, None) when the closed state s (f and J of s in the kernel) is in the wanted branch
+    clear of a dead centre, else (None, flipped): (loop, wanted, got) when it closed in another
+    branch, None near a dead centre."""
+    ok, smin = kern.branch_ok(None, singular_tol)
+    if ok:
+        return s, None
+    if smin < singular_tol:
+        return None, None
+    modes = kern.modes()  # closed, in another branch
+    return None, next((lp.name, w, m) for lp, w, m in zip(kern.loops, kern.wanted, modes)
+                      if w != m)
+
+
+def undecided(kern: LoopKernel, s: np.ndarray, singular_tol: float
+              ) -> tuple[np.ndarray | None, tuple[str, int, int] | None]:
+    """The verdict on a state the compiled Newton closed but did not accept (a det sign that
+    differs from the calibrated one, or a σ_min below ``singular_tol``): the stacked kernel
+    evaluates s once and checks its branch geometrically (:func:`_branch_checked`; a Newton
+    is not run again). Returns as :func:`quick_newton`."""
+    kern.evaluate(s)
+    return _branch_checked(kern, s, singular_tol)
 
 
 def _newton_step(s: np.ndarray, jac: np.ndarray, f: np.ndarray, z_idx: np.ndarray) -> bool:
@@ -112,17 +134,16 @@ def compiled_ready(kern: LoopKernel) -> bool:
 
 
 def quick_compiled(kern: LoopKernel, s: np.ndarray, tol: float, singular_tol: float,
-                   polish_tol: float = QUICK_POLISH_TOL, u: np.ndarray | None = None
-                   ) -> tuple[float, float] | None:
+                   polish_tol: float = QUICK_POLISH_TOL, u: np.ndarray | None = None) -> int:
     """The compiled quick Newton in place on s (u set there, or given as ``u``;
-    :func:`compiled_ready`): (σ_min, max |f|) when it closed in the calibrated branch clear of a
-    dead centre (f and J at s in the kernel), else None (s then holds an iterate: restart from
-    the guess)."""
+    :func:`compiled_ready`): its status, CLOSED when it closed in the calibrated branch clear of
+    a dead centre (f and J at s in the kernel, σ_min in ``kern.last_sigma``), UNDECIDED when it
+    closed but the branch or σ_min is for the caller to decide (:func:`undecided`), FAILED
+    when it did not converge (s then holds an iterate)."""
     ck = kern.compiled
     assert ck is not None
     status, sigma = ck.quick(s, tol, singular_tol, polish_tol, QUICK_MAX_RESIDUAL,
                              QUICK_NEWTON_ITERS, u)
-    if status != CLOSED:
-        return None
-    kern.last_sigma, kern.python_state = sigma, False
-    return sigma, ck.max_residual
+    if status == CLOSED:
+        kern.last_sigma, kern.python_state = sigma, False
+    return status

@@ -7,18 +7,25 @@ coordinates (cheaper, more robust); loops that share dependent coordinates are s
 
 Budget. Every call has a stated bound (no search is exhaustive):
 
-* seeds per group: the given state first, then the product grid of :data:`GRID_REVOLUTE`
+* seeds per group: a planar four-bar's closed-form state (:mod:`.closed_form`; one start,
+  which closes it to round-off), the given state, then the product grid of :data:`GRID_REVOLUTE`
   values per revolute and :data:`GRID_PRISMATIC` per prismatic coordinate when it has at most
   :data:`MAX_GRID_STARTS` points (every one- or two-coordinate-pair loop), otherwise
   :data:`MAX_COUPLED_STARTS` points of a Halton sequence over the same box (a coupled group:
   a full grid would have 12^k points);
 * iterations per seed: :data:`MAX_ITER`, fewer where it stalls open (cost not falling by
   :data:`STALL_REL` of itself for :data:`STALL_ITER` iterations);
-* wall time per call: :data:`ASSEMBLY_TIME_BUDGET`, checked between seeds; past it
-  :class:`~hybrid_pin.exceptions.SolverBudgetError` names the loop(s) of the group.
+* before any seed, a single loop with a closed-form closable range
+  (:mod:`hybrid_pin.assembly.ranges`: a four-bar or cylinder whose own z are its two pivots)
+  that provably cannot close is refused with
+  :class:`~hybrid_pin.exceptions.LoopClosureError` naming the loop and the range.
 
-All seeds tried without a closed state give :class:`~hybrid_pin.exceptions.LoopClosureError`
-with the number of starts.
+These counts decide every outcome; none depends on the clock or on machine load. All seeds
+tried without a closed state give :class:`~hybrid_pin.exceptions.LoopClosureError` with the
+number of starts. Only a safety cap on the CPU time of one group's search in the calling
+thread, :data:`~hybrid_pin.tolerances.ASSEMBLY_TIME_BUDGET` (checked between seeds; over ten
+times what its counts allow, measured; no wall clock, which a busy machine advances), raises
+:class:`~hybrid_pin.exceptions.SolverBudgetError`, naming the loop(s) of the group.
 
 Assembly mode. A four-bar closes in two mirror branches for the same input. We label them
 *geometrically*: with M the cut point, A and B the nearest revolute pivots on the predecessor
@@ -46,7 +53,9 @@ import pinocchio as pin
 from hybrid_pin import tolerances
 from hybrid_pin._validate import vector, vector_text
 from hybrid_pin.assembly.branches import resolve_branches
+from hybrid_pin.assembly.closed_form import closed_form_start
 from hybrid_pin.assembly.quick import compiled_ready, quick_newton
+from hybrid_pin.assembly.ranges import check_closable, closable_stroke_range, joint_of_q
 from hybrid_pin.closures import (
     check_jz_conditioning,
     compute_assembly_modes,
@@ -63,7 +72,7 @@ from hybrid_pin.exceptions import (
     SolverBudgetError,
 )
 from hybrid_pin.kernels import stacked_kernel
-from hybrid_pin.model import HybridModel, LoopClosure
+from hybrid_pin.model import HybridModel
 from hybrid_pin.tolerances import (
     ASSEMBLY_TOL,
     GRID_PRISMATIC,
@@ -99,37 +108,6 @@ class AssemblyResult:
     iterations: int
     modes: dict[str, int] = field(default_factory=dict)
     sigma_min: float = np.nan
-
-
-def closable_stroke_range(robot: HybridModel, lp: LoopClosure, s: np.ndarray):
-    """(joint, lower, upper) stroke range [m] over which a cylinder loop can close, else None.
-
-    For a loop whose predecessor side slides (a rod in a barrel pivoted at A) and whose successor
-    turns about B, with A and B fixed relative to each other: the pin M stays at r = |M - B|
-    from B, so the pivot distance |A - M| lies in [|d - r|, d + r] with d = |A - B|. With the
-    rod tip beyond the barrel pivot (|A - M| = offset + stroke > 0) that is the stroke range.
-    """
-    if lp.prismatic_pred is None:
-        return None
-    s = np.array(s, dtype=float)
-    s[lp.prismatic_pred] = 0.0  # the offset |A - M| at zero stroke, whatever the stroke asked
-    pin.framesForwardKinematics(robot.model, robot.data, s)
-    data = robot.data
-    a = data.oMi[lp.pivot_pred].translation
-    b = data.oMi[lp.pivot_succ].translation
-    m_s = data.oMf[lp.succ_frame].translation
-    m_p = data.oMf[lp.pred_frame].translation
-    d, r = np.linalg.norm(a - b), np.linalg.norm(m_s - b)
-    offset = np.linalg.norm(m_p - a)
-    jname = robot.model.names[joint_of_q(robot, lp.prismatic_pred)]
-    return (jname, float(abs(d - r) - offset), float(d + r - offset))
-
-
-def joint_of_q(robot: HybridModel, iq: int) -> int:
-    for j in range(1, robot.model.njoints):
-        if robot.model.joints[j].idx_q == iq:
-            return j
-    raise KeyError(iq)
 
 
 def _loop_rj(robot: HybridModel, lps, s: np.ndarray, cols: np.ndarray):
@@ -255,10 +233,15 @@ def _seeds(robot: HybridModel, s: np.ndarray, cols: np.ndarray, revolute: np.nda
         yield from lo + _halton(MAX_COUPLED_STARTS, len(cols)) * (hi - lo)
 
 
-def _solve_block(robot: HybridModel, lps, cols: np.ndarray, s: np.ndarray, u: np.ndarray,
-                 deadline: float) -> tuple[np.ndarray, int]:
+def _solve_block(robot: HybridModel, lps, cols: np.ndarray, s: np.ndarray, u: np.ndarray
+                 ) -> tuple[np.ndarray, int]:
     """Close the loops ``lps`` over the coordinates ``cols`` (one group of
     ``robot.assembly_blocks``), within the budget of the module docstring."""
+    if len(lps) == 1:  # a loop that provably cannot close is refused before any seed
+        check_closable(robot, lps[0], s, u)
+    # the safety cap only, on this thread's CPU time: other processes and threads (a busy
+    # machine) do not advance it
+    deadline = time.thread_time() + tolerances.ASSEMBLY_TIME_BUDGET
     revolute = np.array([robot.joint_types[robot.model.names[joint_of_q(robot, int(c))]]
                          == "revolute" for c in cols], dtype=bool)
     total_it = 0
@@ -272,15 +255,19 @@ def _solve_block(robot: HybridModel, lps, cols: np.ndarray, s: np.ndarray, u: np
         trial[cols] = seed
         return trial
 
-    # the given state first, then the seeds over the group's coordinates
-    for start in itertools.chain([s], (seeded(seed) for seed in _seeds(robot, s, cols,
-                                                                        revolute))):
-        if starts and time.perf_counter() > deadline:
+    # a four-bar's closed form first (its two pivots on the circles' meeting point), then the
+    # given state, then the seeds over the group's coordinates
+    closed = closed_form_start(robot, lps[0], s) if len(lps) == 1 else None
+    first = [s] if closed is None else [closed, s]
+    for start in itertools.chain(first, (seeded(seed) for seed in _seeds(robot, s, cols,
+                                                                          revolute))):
+        if starts and time.thread_time() > deadline:
             raise SolverBudgetError(
-                ", ".join(lp.name for lp in lps), f"{tolerances.ASSEMBLY_TIME_BUDGET:g} s",
-                f"{starts} damped-Newton starts of at most {MAX_ITER} iterations over "
-                f"{len(cols)} coordinates, smallest residual {best_res:.3e}, at u="
-                f"{vector_text(u)}")
+                ", ".join(lp.name for lp in lps),
+                f"{tolerances.ASSEMBLY_TIME_BUDGET:g} s of CPU time",
+                f"the safety cap, after {starts} damped-Newton starts of at most {MAX_ITER} "
+                f"iterations over {len(cols)} coordinates, smallest residual {best_res:.3e}, "
+                f"at u={vector_text(u)}")
         starts += 1
         cand, res, it = _levenberg_marquardt(robot, lps, start, cols, revolute)
         total_it += it
@@ -342,8 +329,9 @@ def solve_assembly(robot: HybridModel, u: np.ndarray, guess: np.ndarray | None =
             for a cylinder, its closable stroke range).
         AssemblyModeError: a loop only closes in the other branch near this state.
         SingularConfigurationError: J_z is singular at the closed state (naming the loop).
-        SolverBudgetError: the search used up :data:`ASSEMBLY_TIME_BUDGET` (naming the
-            loops it was closing).
+        SolverBudgetError: only past the safety cap :data:`ASSEMBLY_TIME_BUDGET` (CPU time of
+            one group's search), far above what the seed and iteration counts allow (naming
+            the loops it was closing).
         BranchUnknownError: a loop's branch is not known (a dead centre at its URDF's zero
             configuration) and no guess in one of its branches is given
             (:mod:`hybrid_pin.assembly.branches`; with a guess, the loop closes in its branch).
@@ -376,9 +364,8 @@ def solve_assembly(robot: HybridModel, u: np.ndarray, guess: np.ndarray | None =
             return AssemblyResult(s_quick, res_q, 0,
                                   {lp.name: lp.assembly_mode for lp in robot.loops}, sigma)
     iters = 0
-    deadline = time.perf_counter() + tolerances.ASSEMBLY_TIME_BUDGET
     for lps, cols in robot.assembly_blocks:
-        s, it = _solve_block(robot, lps, cols, s, u, deadline)
+        s, it = _solve_block(robot, lps, cols, s, u)
         iters += it
     res = compute_residual(robot, s)
     resmax = float(np.max(np.abs(res))) if res.size else 0.0

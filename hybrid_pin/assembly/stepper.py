@@ -25,14 +25,13 @@ import numpy as np
 
 from hybrid_pin._validate import vector_text
 from hybrid_pin.assembly.branches import resolve_branches
-from hybrid_pin.assembly.quick import quick_newton
+from hybrid_pin.assembly.quick import quick_newton, undecided
 from hybrid_pin.assembly.robust import solve_assembly
 from hybrid_pin.closures import check_jz_conditioning
 from hybrid_pin.exceptions import AssemblyModeError, HybridPinError
 from hybrid_pin.kernels import stacked_kernel
-from hybrid_pin.kernels.compiled_calls import CLOSED, ST, ST_COEF, ST_PAR, st_size
+from hybrid_pin.kernels.compiled_calls import CLOSED, ST, ST_COEF, ST_PAR, UNDECIDED, st_size
 from hybrid_pin.kernels.compiled_calls import step as compiled_step
-from hybrid_pin.kernels.compiled_dynamics import NONFINITE, step_forward, step_inverse
 from hybrid_pin.model import HybridModel
 from hybrid_pin.tolerances import (
     ASSEMBLY_TOL,
@@ -42,7 +41,7 @@ from hybrid_pin.tolerances import (
     SINGULAR_TOL,
 )
 
-__all__ = ["TrajectoryStepper", "quick_newton", "TAYLOR_MAX_STEP"]
+__all__ = ["TrajectoryStepper", "quick_newton", "note_sample", "TAYLOR_MAX_STEP"]
 
 # positions of the predictor's flags and scalars in the stepper's state array (both paths)
 _RDOT_OK, _DU_SQ, _BEFORE_OK, _BEFORE_PENDING = (ST[k] for k in ("rdot_ok", "du_sq", "before_ok",
@@ -106,6 +105,8 @@ class TrajectoryStepper:
         self._h_own = np.zeros((nq, nc))       # H of the compiled step (written in place)
         self._empty = np.zeros(0)
         self._lw0 = np.zeros((5, nq))          # the lift's rows when nobody asks for them
+        #: the last step's compiled call also lifted the state into the caller's lw rows
+        self.lifted = False
 
     @property
     def jz_inv(self) -> np.ndarray | None:
@@ -130,23 +131,30 @@ class TrajectoryStepper:
         st[_DU_SQ], st[_RDOT_OK] = du.dot(du), 1.0
 
     def step(self, u: np.ndarray, sample: int | None = None,
-             guess: np.ndarray | None = None) -> np.ndarray:
+             guess: np.ndarray | None = None, du: np.ndarray | None = None,
+             ddu: np.ndarray | None = None, lw: np.ndarray | None = None) -> np.ndarray:
         """The assembled configuration for u (raises the robust solver's typed errors; with
         ``sample`` given, the error carries it as ``.sample`` and in a note).
+
+        One fast path, then the robust solver once: the compiled warm step where the compiled
+        kernel serves (:func:`hybrid_pin.kernels.compiled_calls.step`), else the stacked
+        kernel's quick Newton (:func:`quick_newton`); where it does not decide,
+        :func:`~hybrid_pin.assembly.robust.solve_assembly` (no fast path is tried twice).
 
         Args:
             u: (n,) actuated coordinates.
             sample: index of the sample, for error messages.
             guess: (nq,) state to start from instead of the previous one (no predictor then,
                 unless it is the previous state).
+            du, ddu, lw: with u̇ (and ü) and the (5, nq) rows of a dynamics' workspace, the
+                compiled step also lifts the state into lw (ṡ, Ṙu̇, s̈, γ) and records u̇ for the
+                next predictor; :attr:`lifted` says whether it did (else the caller lifts).
         """
         try:
-            return self._step(u, guess)
+            return self._step(u, guess, du, ddu, lw)
         except (HybridPinError, ValueError) as exc:
-            if sample is not None and getattr(exc, "sample", None) is None:
-                setattr(exc, "sample", sample)  # noqa: B010 (not every error class has it)
-                if hasattr(exc, "add_note"):  # Python >= 3.11
-                    exc.add_note(f"at sample {sample} of the trajectory")
+            if sample is not None:
+                note_sample(exc, sample)
             raise
 
     def _predict(self, u: np.ndarray) -> np.ndarray:
@@ -154,7 +162,8 @@ class TrajectoryStepper:
         of note_drift the Taylor terms along the last u̇: with Δu = h u̇ + (a part normal to
         it), ½ h² d²z/du²[u̇, u̇] = ½ h² (Ṙu̇)_z, and ⅙ h³ times the change of (Ṙu̇)_z from the
         state before over its step h. Only a start: the quick Newton closes the rest and
-        checks the result (u itself is set exactly there)."""
+        checks the result (u itself is set exactly there). The same formulas as the compiled
+        step's (:func:`hybrid_pin.kernels.compiled_calls.step`), which serves where it can."""
         n, coef, s0, st = self.robot.n_u, self._coef, self._s0, self._st
         prev_u, du = self.prev_u, self._du
         assert prev_u is not None and self.prev is not None  # (predict: a state before)
@@ -178,94 +187,55 @@ class TrajectoryStepper:
         s0 += self.prev  # type: ignore[arg-type]
         return s0
 
-    def step_compiled(self, u: np.ndarray, du: np.ndarray | None = None,
-                      ddu: np.ndarray | None = None, lw: np.ndarray | None = None
-                      ) -> np.ndarray | None:
-        """The warm step to u in one compiled call (:func:`hybrid_pin.kernels.compiled_calls.step`:
-        predictor, quick Newton, branch monitor, R and H), with ``du`` and ``lw`` also the lift
-        (rows of lw: ṡ, Ṙu̇, s̈ with ``ddu``, γ) and the record of :meth:`note_drift`; None,
-        with nothing changed, where it does not decide (the caller then takes :meth:`step`)."""
-        ck = self._compiled_ready()
-        if ck is None:
-            return None
+    def _compiled_step(self, ck: Any, u: np.ndarray, start: np.ndarray | None,
+                       du: np.ndarray | None, ddu: np.ndarray | None, lw: np.ndarray | None
+                       ) -> tuple[np.ndarray, int]:
+        """One compiled warm step to u: from the predictor of the previous state, or from
+        ``start`` (the first-order term then vanishes: Δu is taken as zero, and the Taylor
+        record is dropped). Returns (s, status); the stepper's state changes only when CLOSED
+        (:meth:`_accept`)."""
         s = np.empty(self.robot.nq)
-        empty = self._empty
         u = _contiguous(u)
-        du = None if du is None else _contiguous(du)
-        ddu = None if ddu is None else _contiguous(ddu)
+        if start is None:
+            prev, prev_u = self.prev, self.prev_u
+        else:
+            prev, prev_u = _contiguous(start), u
+            self._st[_RDOT_OK] = 0.0
+        lift = du is not None and lw is not None
         status = compiled_step(ck.ji, ck.jf, ck.li, ck.lf, ck.ix, ck.sg, ck.kw, self._st,
-                               self.prev, self.prev_u, u, self._pred, self._h_own,
+                               prev, prev_u, u, self._pred, self._h_own,
                                self.kern.amat, self.kern.f, s,
-                               empty if du is None or lw is None else du,
-                               empty if ddu is None else ddu, lw if lw is not None else self._lw0)
-        return self._compiled_done(ck, status == CLOSED, s, u)
-
-    def inverse_compiled(self, u: np.ndarray, du: np.ndarray, ddu: np.ndarray, lw: np.ndarray,
-                         tau_u: np.ndarray, lim: np.ndarray) -> np.ndarray | None:
-        """:meth:`step_compiled` with the lift and τ_u = Rᵀ rnea(s, ṡ, s̈) into tau_u, in one
-        compiled call (:func:`hybrid_pin.kernels.compiled_dynamics.step_inverse`), where the
-        compiled rnea serves. It first checks that u, u̇, ü are finite and (lim (2, n): lower,
-        upper; (2, 0): none) u within the limits. None where it does not decide: inputs it
-        refuses (nothing changed: the caller's checks then name them), a step that does not
-        close (nothing changed), or a τ_u that is not finite (the step is taken: the caller's
-        own evaluation then finds it)."""
-        return self._fused(step_inverse, _contiguous(u), _contiguous(du), _contiguous(ddu), lw,
-                           tau_u, lim)
-
-    def forward_compiled(self, u: np.ndarray, du: np.ndarray, lw: np.ndarray, tau_u: np.ndarray,
-                         mass: np.ndarray, red: np.ndarray) -> np.ndarray | None:
-        """:meth:`step_compiled` with the lift of u̇, then M (into mass), M̄, C̄u̇ + Ḡ and ü under
-        τ_u (rows of red (n + 2, n): M̄, then C̄u̇ + Ḡ, then ü) in one compiled call
-        (:func:`hybrid_pin.kernels.compiled_dynamics.step_forward`), where the compiled
-        dynamics serve. None where it does not decide: a step that does not close (nothing
-        changed), or an M̄ not positive definite or a ü not finite (the step is taken: the
-        caller's own evaluation then finds it)."""
-        return self._fused(step_forward, _contiguous(u), _contiguous(du), lw, _contiguous(tau_u),
-                           mass, red)
-
-    def _fused(self, kernel: Any, u: np.ndarray, *tail: np.ndarray) -> np.ndarray | None:
-        """One fused compiled call (step_inverse or step_forward: the warm step's arguments,
-        then the compiled dynamics' inertias and work, then ``tail``); the new state where it
-        closed and its result is finite, else None (the step kept where only the result is
-        not finite)."""
-        ck = self._compiled_ready()
-        if ck is None or ck.bi is None:
-            return None
-        s = np.empty(self.robot.nq)
-        status = kernel(ck.ji, ck.jf, ck.li, ck.lf, ck.ix, ck.sg, ck.kw, self._st, self.prev,
-                        self.prev_u, u, self._pred, self._h_own, self.kern.amat, self.kern.f, s,
-                        ck.bi, ck.tau, *tail)
-        taken = self._compiled_done(ck, status == CLOSED or status == NONFINITE, s, u)
-        return taken if status == CLOSED else None
+                               _contiguous(du) if du is not None and lift else self._empty,
+                               _contiguous(ddu) if lift and ddu is not None else self._empty,
+                               lw if lw is not None else self._lw0)
+        if status == CLOSED:
+            kern = self.kern
+            kern.last_sigma = self.sigma_min = float(self._st[ST["sigma"]])
+            self.residual = float(self._st[ST_PAR + 5])
+            kern.python_state = False
+            ck.last_s = s
+            self.H = self._h_own
+            self.prev, self.prev_u, self._ready = s, u, True
+            self.lifted = lift
+        else:
+            ck.last_s = None
+        return s, int(status)
 
     def _compiled_ready(self) -> Any:
-        """The compiled kernel, when it can take the warm step now (else None)."""
+        """The compiled kernel, when it can take a warm step now (built for this robot, the
+        det signs calibrated), else None."""
         kern = self.kern
         ck = kern.compiled
-        if ck is None or not ck.quick_ok or kern.det_sign is None or not self._ready \
-                or self.prev_u is None:  # (no compiled kernel without loops)
+        if ck is None or not ck.quick_ok or kern.det_sign is None:
             return None
         ck.sync_signs()
         return ck
 
-    def _compiled_done(self, ck: Any, closed: bool, s: np.ndarray, u: np.ndarray
-                       ) -> np.ndarray | None:
-        """The bookkeeping after a compiled step of ``ck``: s, the new state, where it closed."""
-        kern = self.kern
-        if not closed:
-            ck.last_s = None
-            return None
-        kern.last_sigma = self.sigma_min = float(self._st[ST["sigma"]])
-        self.residual = float(self._st[ST_PAR + 5])
-        kern.python_state = False
-        ck.last_s = s
-        self.H = self._h_own
-        self.prev, self.prev_u, self._ready = s, u, True
-        return s
-
-    def _step(self, u: np.ndarray, guess: np.ndarray | None = None) -> np.ndarray:
+    def _step(self, u: np.ndarray, guess: np.ndarray | None, du: np.ndarray | None,
+              ddu: np.ndarray | None, lw: np.ndarray | None) -> np.ndarray:
         robot, kern = self.robot, self.kern
         self.residual = np.nan
+        self.lifted = False
         z_idx, u_idx = robot.z_idx, robot.u_idx
         if not robot.loops:  # s = u: nothing to close
             s_tree = solve_assembly(robot, u, guess, quick=False).s
@@ -276,35 +246,41 @@ class TrajectoryStepper:
             self._st[[_RDOT_OK, _BEFORE_OK, _BEFORE_PENDING]] = 0.0
             return s_tree
         predict = self._ready and self.prev_u is not None
-        if guess is not None and not (self.prev is not None
-                                      and np.array_equal(guess, self.prev)):
-            self.prev, predict = np.asarray(guess, dtype=float), False
+        start = None  # a start without the predictor: a new guess, or a state never stepped from
+        if guess is not None and not (self.prev is not None and np.array_equal(guess, self.prev)):
+            start, predict = np.asarray(guess, dtype=float), False
+        elif not predict and self.prev is not None:
+            start = self.prev
         s: np.ndarray | None = None
+        flipped = None
         self._st[_TAYLOR] = 0.0
-        if predict and kern.det_sign is not None:  # the whole warm step compiled, if it can
-            s = self.step_compiled(u)
-            if s is not None:
-                return s
-        if self.prev is not None:
-            s0 = self._predict(u) if predict else self.prev
+        ck = self._compiled_ready() if predict or start is not None else None
+        if ck is not None:  # the fast path: the compiled warm step
+            s_new, status = self._compiled_step(ck, u, start, du, ddu, lw)
+            if status == CLOSED:
+                return s_new
+            if status == UNDECIDED:  # closed: the branch decided by one geometric check
+                s, flipped = undecided(kern, s_new, SINGULAR_TOL)
+        elif predict or start is not None:  # the fast path without the compiled kernel
+            s0 = self._predict(u) if predict or start is None else start
             s, flipped = quick_newton(kern, u, s0, ASSEMBLY_TOL, SINGULAR_TOL,
                                       chord=self.H if predict else None,
                                       polish_tol=self.polish_tol)
-            if s is None and flipped is not None and self.prev_u is not None \
-                    and self.continuation and predict:
-                # the continuation of the previous sample closes in the other branch: the
-                # motion crossed a dead centre (or the samples are too far apart); the robust
-                # solver would find the wanted branch elsewhere, a jump, not this motion
-                loop, wanted, got = flipped
-                raise AssemblyModeError(
-                    loop, wanted, got,
-                    f"continuing the motion from u = {vector_text(self.prev_u)} to u = "
-                    f"{vector_text(u)}: it "
-                    "passes a dead centre of this loop, or the samples are too far apart")
-        if s is None:
+        if s is None and flipped is not None and self.continuation and predict:
+            # the continuation of the previous sample closes in the other branch: the
+            # motion crossed a dead centre (or the samples are too far apart); the robust
+            # solver would find the wanted branch elsewhere, a jump, not this motion
+            loop, wanted, got = flipped
+            raise AssemblyModeError(
+                loop, wanted, got,
+                f"continuing the motion from u = {vector_text(self.prev_u)} to u = "
+                f"{vector_text(u)}: it "
+                "passes a dead centre of this loop, or the samples are too far apart")
+        if s is None:  # the robust solver, once
             self.fallbacks += 1
             self._st[_TAYLOR] = 0.0
-            s = solve_assembly(robot, u, self.prev, quick=False).s
+            s = solve_assembly(robot, u, start if start is not None else self.prev,
+                               quick=False).s
             kern.evaluate(s)
             check_jz_conditioning(robot, kern.J[:, z_idx])
             kern.branch_ok(kern.J[:, z_idx], SINGULAR_TOL)  # calibrates the det signs
@@ -317,6 +293,16 @@ class TrajectoryStepper:
         st[_BEFORE_PENDING], st[_H_BEFORE] = st[_TAYLOR], st[_H]
         st[_RDOT_OK] = st[_BEFORE_OK] = 0.0
         return s
+
+
+def note_sample(exc: Exception, sample: int) -> Exception:
+    """``exc`` carrying the index of the trajectory sample it happened at (``.sample`` and a
+    note), unless it names one already; returned for ``raise``."""
+    if getattr(exc, "sample", None) is None:
+        setattr(exc, "sample", sample)  # noqa: B010 (not every error class has it)
+        if hasattr(exc, "add_note"):  # Python >= 3.11
+            exc.add_note(f"at sample {sample} of the trajectory")
+    return exc
 
 
 def _contiguous(x: np.ndarray) -> np.ndarray:

@@ -9,11 +9,12 @@ import numpy as np
 from hybrid_pin._validate import finite_rows, vector
 from hybrid_pin.assembly.batch import assemble_batch
 from hybrid_pin.assembly.branches import resolve_branches
-from hybrid_pin.assembly.quick import compiled_ready, quick_compiled
+from hybrid_pin.assembly.quick import compiled_ready, quick_compiled, undecided
 from hybrid_pin.assembly.robust import check_guess, solve_assembly
 from hybrid_pin.assembly.stepper import TrajectoryStepper
 from hybrid_pin.exceptions import short_repr
 from hybrid_pin.kernels import BatchKernel, select, stacked_kernel
+from hybrid_pin.kernels.compiled_math import CLOSED, UNDECIDED
 from hybrid_pin.model import HybridModel
 from hybrid_pin.tolerances import ASSEMBLY_TOL, SINGULAR_TOL
 
@@ -27,11 +28,14 @@ def assemble_warm(robot: HybridModel, u, guess) -> np.ndarray:
     robot = resolve_branches(robot, guess)
     if guess is not None and robot.loops:
         kern = stacked_kernel(robot)
-        if compiled_ready(kern):
+        if compiled_ready(kern):  # the one fast path; the robust solver once if it does not decide
             u = vector("u", u, robot.n_u, f" for {robot.u_names}")
             s = check_guess(robot, guess)
-            if quick_compiled(kern, s, ASSEMBLY_TOL, SINGULAR_TOL, u=u) is not None:
+            status = quick_compiled(kern, s, ASSEMBLY_TOL, SINGULAR_TOL, u=u)
+            if status == CLOSED or (status == UNDECIDED
+                                    and undecided(kern, s, SINGULAR_TOL)[0] is not None):
                 return s
+            return solve_assembly(robot, u, guess, quick=False).s
     return solve_assembly(robot, u, guess).s
 
 

@@ -9,10 +9,18 @@ timed call by call:
 * ``rnea``: one ``pin.rnea`` at the assembled (s, ṡ, s̈);
 * ``inverse_dynamics_warm``: ``ReducedDynamics.inverse_dynamics(u, u̇, ü)`` (its own warm
   start, the state of its last call);
+* ``inverse_dynamics_guess``, ``inverse_dynamics_loads``, ``inverse_dynamics_payload``: the
+  same with ``guess=s_prev`` (a controller passing its measured state), with one tool wrench
+  (:data:`TOOL_FORCE` at the end effector) and with a :data:`PAYLOAD` [kg] (each its own
+  ``ReducedDynamics``; every option takes the one per-state path, issue 24);
 * ``inverse_dynamics_tracker``: ``dyn.tracker(u0).inverse_dynamics(u, u̇, ü)``;
 * ``assemble_warm``: ``robot.assemble(u, guess=s_prev)``;
 * ``compute_terms``: ``ReducedDynamics.compute_terms(s, ṡ)``;
 * ``forward_dynamics``: ``ReducedDynamics.forward_dynamics(s, ṡ, τ_u)``.
+
+Then ``assemble_cold``: ``robot.assemble(u)`` without a guess (the robust solver from the
+neutral configuration) at :data:`COLD_STATES` states of the motion, each on a robot whose
+kernels are built already (the first call's build is not part of it).
 
 Then ``simulate_step``: ``ReducedDynamics.simulate`` with dt = 1 ms, τ_u held at the Fig. 10
 inverse dynamics of each tick, in chunks of :data:`SIM_CHUNK` steps each started from the
@@ -41,7 +49,7 @@ from hybrid_pin.benchmarks.settings import (
 )
 from hybrid_pin.benchmarks.timing import rel_diff
 from hybrid_pin.paper import paper_input
-from hybrid_pin.reduction import ReducedDynamics
+from hybrid_pin.reduction import ExternalLoad, ReducedDynamics
 from hybrid_pin.robot import HybridRobot
 
 __all__ = ["PER_STATE_CALLS", "PER_STATE_TARGETS", "SIM_CHUNK", "TICK", "bench_per_state",
@@ -55,16 +63,28 @@ TICK = 1e-3
 SIM_CHUNK = 500
 #: the timed calls (in this order in the JSON and the table)
 PER_STATE_CALLS = ("constraint_dynamics", "rnea", "inverse_dynamics_warm",
+                   "inverse_dynamics_guess", "inverse_dynamics_loads", "inverse_dynamics_payload",
                    "inverse_dynamics_tracker", "assemble_warm", "compute_terms",
-                   "forward_dynamics", "simulate_step")
+                   "forward_dynamics", "assemble_cold", "simulate_step")
+#: the tool wrench of ``inverse_dynamics_loads`` [N] (world axes, at the end effector) and the
+#: payload of ``inverse_dynamics_payload`` [kg]
+TOOL_FORCE, PAYLOAD = (0.0, 0.0, -500.0), 50.0
+#: states of the motion timed for ``assemble_cold``
+COLD_STATES = 40
 #: (call, statistic, bound): the call's statistic at most bound x constraintDynamics' median;
 #: statistic "p99_over_median" bounds the call's own p99 by bound x its own median
-PER_STATE_TARGETS = (("inverse_dynamics_warm", "median", 1.0),
+PER_STATE_TARGETS = (("inverse_dynamics_warm", "median", 0.6),
+                     ("inverse_dynamics_guess", "median", 0.6),
+                     ("inverse_dynamics_loads", "median", 0.6),
+                     ("inverse_dynamics_payload", "median", 0.6),
+                     ("inverse_dynamics_tracker", "median", 0.6),
                      ("inverse_dynamics_warm", "p99_over_median", 2.0),
-                     ("forward_dynamics", "median", 1.0),
-                     ("compute_terms", "median", 1.0),
-                     ("assemble_warm", "median", 0.5),
-                     ("simulate_step", "median", 5.0))
+                     ("forward_dynamics", "median", 0.75),
+                     ("compute_terms", "median", 0.75),
+                     ("assemble_warm", "median", 0.4),
+                     ("simulate_step", "median", 4.0))
+#: cold ``robot.assemble(u)``: median at most this [ms] (issue 24)
+COLD_ASSEMBLY_TARGET_MS = 3.0
 
 
 def _stats(us: np.ndarray) -> dict[str, float]:
@@ -123,6 +143,8 @@ def _calls(robot: HybridRobot, U, dU, ddU, S, dS, ddS, TAU
     pin.initConstraintDynamics(model, cdata, cms, cds)
     prox = pin.ProximalSettings(PROX_ACCURACY, PROX_MU, PROX_MAX_ITER)
     rd_id, rd_terms = ReducedDynamics(robot), ReducedDynamics(robot)
+    rd_guess, rd_loads, rd_payload = (ReducedDynamics(robot) for _ in range(3))
+    tool = [ExternalLoad(model.frames[robot.ee_frame].name, force=TOOL_FORCE)]
     tracker = ReducedDynamics(robot).tracker(U[0])
     tau_full = np.zeros(robot.nq)
     s_prev = [S[0].copy()]
@@ -141,13 +163,37 @@ def _calls(robot: HybridRobot, U, dU, ddU, S, dS, ddS, TAU
         "constraint_dynamics": cd,
         "rnea": lambda k: pin.rnea(model, rdata, S[k], dS[k], ddS[k]),
         "inverse_dynamics_warm": lambda k: rd_id.inverse_dynamics(U[k], dU[k], ddU[k]).tau_u,
+        "inverse_dynamics_guess": lambda k: rd_guess.inverse_dynamics(
+            U[k], dU[k], ddU[k], guess=S[k - 1] if k else S[0]).tau_u,
+        "inverse_dynamics_loads": lambda k: rd_loads.inverse_dynamics(U[k], dU[k], ddU[k],
+                                                                     loads=tool).tau_u,
+        "inverse_dynamics_payload": lambda k: rd_payload.inverse_dynamics(
+            U[k], dU[k], ddU[k], payload=PAYLOAD).tau_u,
         "inverse_dynamics_tracker": lambda k: tracker.inverse_dynamics(U[k], dU[k], ddU[k]).tau_u,
         "assemble_warm": assemble,
         "compute_terms": lambda k: rd_terms.compute_terms(S[k], dS[k]),
         "forward_dynamics": lambda k: rd_terms.forward_dynamics(S[k], dS[k], TAU[k]),
     }
     return calls, lambda: {"inverse_dynamics_warm": rd_id.stepper.fallbacks,
+                           "inverse_dynamics_guess": rd_guess.stepper.fallbacks,
+                           "inverse_dynamics_loads": rd_loads.stepper.fallbacks,
+                           "inverse_dynamics_payload": rd_payload.stepper.fallbacks,
                            "inverse_dynamics_tracker": tracker.fallbacks}
+
+
+def _time_cold(robot: HybridRobot, U: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, float]:
+    """(μs per cold ``robot.assemble(u)``, max |s - reference|) at COLD_STATES states."""
+    cold = robot.copy()
+    cold.assemble(U[0])  # (builds its kernels: not timed)
+    picks = np.linspace(0, U.shape[0] - 1, min(COLD_STATES, U.shape[0])).astype(int)
+    us, worst = np.empty(picks.size), 0.0
+    for i, k in enumerate(picks):
+        t0 = time.perf_counter()
+        s = cold.assemble(U[k])
+        us[i] = time.perf_counter() - t0
+        wrapped = np.mod(s - S[k] + np.pi, 2.0 * np.pi) - np.pi  # (revolute z wrap by 2π)
+        worst = max(worst, float(np.max(np.abs(wrapped))))
+    return us * 1e6, worst
 
 
 def _interleaved_pass(calls: dict[str, Callable[[int], Any]], n_calls: int, keep: bool
@@ -220,6 +266,8 @@ def bench_per_state(robot_name: str, robot: HybridRobot, n_calls: int,
             out, fallbacks = kept, count()
         for name, us in times.items():
             per_pass[name].append(us)
+        cold_us, cold_diff = _time_cold(robot, U, S)
+        per_pass["assemble_cold"].append(cold_us)
         sim_us, res = _time_simulate(ReducedDynamics(robot), U, dU, TAU)
         per_pass["simulate_step"].append(sim_us)
         sim_res = max(sim_res, res)
@@ -238,11 +286,14 @@ def bench_per_state(robot_name: str, robot: HybridRobot, n_calls: int,
                                                             ddu_cd),
         "inverse_dynamics_warm_vs_reference": rel_diff(np.array(out["inverse_dynamics_warm"]),
                                                        TAU),
+        "inverse_dynamics_guess_vs_reference": rel_diff(
+            np.array(out["inverse_dynamics_guess"]), TAU),
         "inverse_dynamics_tracker_vs_reference": rel_diff(
             np.array(out["inverse_dynamics_tracker"]), TAU),
         "compute_terms_vs_reference_tau": rel_diff(tau_terms, TAU),
         "rnea_projected_vs_reference_tau": rel_diff(tau_rnea, TAU),
         "assemble_warm_vs_reference_s": rel_diff(np.array(out["assemble_warm"]), S),
+        "assemble_cold_vs_reference_s": cold_diff,
     }
     return {"robot": robot_name,
             "n_calls": n_calls, "passes": max(1, passes), "tick_s": TICK,
@@ -273,4 +324,7 @@ def evaluate_per_state_targets(per_state: dict[str, Any]) -> list[dict[str, Any]
             unit = "x constraintDynamics"
         out.append({"target": text, "measured": float(measured), "unit": unit,
                     "pass": bool(measured <= bound)})
+    cold_ms = calls["assemble_cold"]["median"] / 1e3
+    out.append({"target": f"assemble_cold median <= {COLD_ASSEMBLY_TARGET_MS:g} ms",
+                "measured": cold_ms, "unit": "ms", "pass": bool(cold_ms <= COLD_ASSEMBLY_TARGET_MS)})
     return out

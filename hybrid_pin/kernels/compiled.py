@@ -5,11 +5,13 @@ some forty Python calls per state (:class:`hybrid_pin.kernels.stacked.LoopKernel
 one C++ call for ``pin.constraintDynamics``. :class:`CompiledKernel` does the same arithmetic
 in compiled loops (:mod:`hybrid_pin.kernels.compiled_math`, numba): the quick Newton with the
 det-sign branch monitor, f and J at a state, R and H from one inverse, and γ = J̇ṡ with
-ṡ = R u̇, Ṙu̇ and s̈ = R ü + Ṙu̇; and the tree's inverse dynamics (:mod:`compiled_dynamics`, fused
-with the warm step into one call for :meth:`ReducedDynamics.inverse_dynamics`). It serves the
-stacked kernel's per-state callers (:func:`hybrid_pin.assembly.quick.quick_newton`, the
-stepper, the dynamics), which fall back to the Pinocchio kernel for anything it does not
-decide.
+ṡ = R u̇, Ṙu̇ and s̈ = R ü + Ṙu̇. It serves the stacked kernel's per-state callers
+(:func:`hybrid_pin.assembly.quick.quick_newton`, the stepper, the dynamics), which fall back to
+the robust solver for anything it does not decide. The tree's dynamics are Pinocchio's
+(``rnea``, ``crba``): the only tree code here is the kinematics of the loop frames that the
+compiled Newton step needs (placements, point Jacobians and classical accelerations of the cut
+points), because one compiled call per step is what makes a per-state call cheaper than
+``pin.constraintDynamics``.
 
 Which robots: every joint of the tree is a 1-DoF revolute or prismatic joint (any axis), every
 loop a point closure (planar rows, or all three) and none needs the full gap check; the
@@ -21,10 +23,9 @@ wrongly is never served). Set ``HYBRID_PIN_COMPILED=0`` (read once per process,
 kernel then serves every call). Without numba (``pip install hybrid_pin[fast]``) it is off.
 
 Not thread-safe (its work arrays belong to the robot's workspace, like the stacked kernel's).
-The geometry is copied at construction (like the batch kernel's): the model is immutable once
-used (an in-place edit of ``robot.model`` afterwards is not seen; rebuild, or edit a fresh
-``robot.copy()``). The inertias, armature and gravity are read again, and checked, by every new
-``ReducedDynamics`` (:meth:`CompiledKernel.read_inertias`).
+The geometry is copied at construction (like the batch kernel's): an in-place edit of the
+joint placements or axes of ``robot.model`` afterwards is not seen (rebuild, or edit a fresh
+``robot.copy()``); inertias, armature and gravity are Pinocchio's, read at every call.
 """
 
 from __future__ import annotations
@@ -36,9 +37,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from hybrid_pin.closures import compute_drift
 from hybrid_pin.exceptions import SpecError
 from hybrid_pin.kernels import compiled_calls as cc
-from hybrid_pin.kernels import compiled_dynamics as cdyn
 from hybrid_pin.kernels import compiled_math as cm
 from hybrid_pin.kernels import compiled_terms as ct
 
@@ -179,10 +180,6 @@ class CompiledKernel:
         self._sign_src: list[float] | None = None
         self._empty = np.zeros(0)
         self.par = np.zeros(6)  # the quick Newton's parameters, and max |f| it returns
-        #: the inertias of the compiled rnea (compiled_dynamics), None where it does not serve
-        #: (angular gravity, or its self-check against pin.rnea failed)
-        self.bi = cdyn.inertia_array(model)
-        self.tau = np.zeros(model.nv)  # τ of the last compiled rnea
         #: the configuration array whose kinematics ``kw`` holds (the last rows/quick/step)
         self.last_s: np.ndarray | None = None
 
@@ -294,21 +291,13 @@ class CompiledKernel:
         cc.at_state(*args, kern.monitor, sg, kw, s, s, f, amat, rmap, hmap, lw)
         cc.lift(self.ji, self.li, self.lf, kw, rmap, hmap, u, u, lw)
         cm.invert(kern.amat, np.empty_like(kern.amat))
-        if self.bi is not None:
-            cdyn.step_inverse(*args, self.ix, sg, kw, np.zeros(cc.st_size(n)), s.copy(), u, u,
-                              pred, hmap, amat, f, s, self.bi, s.copy(), u, u, lw, u.copy(),
-                              np.zeros((2, n)))
-            cdyn.step_forward(*args, self.ix, sg, kw, np.zeros(cc.st_size(n)), s.copy(), u, u,
-                              pred, hmap, amat, f, s, self.bi, s.copy(), u, lw, u,
-                              np.zeros((nq, nq)), np.zeros((n + 2, n)))
         compiled_algebra()  # (the projections compile and check themselves now too)
 
     # ------------------------------------------------------------------ self-check
     def self_check(self, samples: int = 3) -> bool:
-        """Placements, f, J and γ against Pinocchio (the stacked kernel's own evaluation) at
-        random configurations and velocities; True if all agree to SELF_CHECK_TOL. The
-        compiled rnea is checked too (:meth:`read_inertias`): where it differs, it alone is
-        not used."""
+        """Placements, f, J and γ against Pinocchio (the stacked kernel's own evaluation and
+        :func:`hybrid_pin.closures.compute_drift`) at random configurations and velocities;
+        True if all agree to SELF_CHECK_TOL."""
         kern = type(self.kern)(self.kern.robot)  # a kernel of its own: the robot's is left as is
         model = kern.model
         rng = np.random.default_rng(12345)
@@ -328,49 +317,10 @@ class CompiledKernel:
                 return False
             ds = rng.uniform(-1.0, 1.0, nv)
             gamma = self.drift(ds).copy()
-            if not _close(gamma, _reference_drift(kern, s, ds)):
+            if not _close(gamma, compute_drift(kern.robot, s, ds)):
                 return False
         self.last_s = None
-        if self.bi is not None:
-            self.read_inertias(self.bi)
         return True
-
-    def read_inertias(self, bi: np.ndarray | None = None) -> None:
-        """Read the model's inertias, armature and gravity (or take ``bi``) for the compiled
-        rnea and crba and check them against pin.rnea and pin.crba at random states; where
-        they differ (or the gravity has an angular part) neither is used (``bi`` None). Called at
-        construction and by every new :class:`~hybrid_pin.reduction.ReducedDynamics`."""
-        model = self.kern.model
-        self.bi = cdyn.inertia_array(model) if bi is None else bi
-        if self.bi is None:
-            return
-        data = model.createData()
-        rng = np.random.default_rng(54321)
-        kw, tau, mass = np.zeros_like(self.kw), np.zeros(model.nv), np.zeros((model.nv, model.nv))
-        for _ in range(2):
-            q, v, a = (rng.uniform(-1.0, 1.0, model.nv) for _ in range(3))
-            cdyn.rnea(self.ji, self.jf, self.bi, q, v, a, kw, tau)
-            cdyn.crba_at(self.ji, kw, self.bi, mass)
-            if not (_close(tau, pin.rnea(model, data, q, v, a))
-                    and _close(mass, _symmetric(pin.crba(model, data, q)))):
-                log.warning("compiled rnea and crba not used for %s: their self-check "
-                            "against pin.rnea and pin.crba differs", self.kern.robot.name)
-                self.bi = None
-                return
-
-
-def _reference_drift(kern: Any, s: np.ndarray, ds: np.ndarray) -> np.ndarray:
-    """γ from Pinocchio's classical frame accelerations (any state, not only closed ones)."""
-    model, data = kern.model, kern.data
-    pin.forwardKinematics(model, data, s, ds, np.zeros(model.nv))
-    pin.updateFramePlacements(model, data)
-    out = np.zeros(kern.nc)
-    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-    for lp in kern.loops:
-        acc = [pin.getFrameClassicalAcceleration(model, data, fid, lwa).linear
-               for fid in (lp.pred_frame, lp.succ_frame)]
-        out[lp.row_slice] = lp.rows @ data.oMf[lp.pred_frame].rotation.T @ (acc[1] - acc[0])
-    return out
 
 
 def _symmetric(upper: np.ndarray) -> np.ndarray:

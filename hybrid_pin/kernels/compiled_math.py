@@ -7,7 +7,7 @@ point loops f = P R_Cᵀ (p_succ - p_pred) and J = P R_Cᵀ (J_succ - J_pred), t
 with s̈ = 0, the quick Newton on z and the inverse of A = [J; S_u]. The equations are those of
 :mod:`hybrid_pin.closures` (and of :mod:`hybrid_pin.kernels.stacked`, which evaluates them on
 Pinocchio); the closed form of σ_min and the det signs of the 2x2 blocks are those of
-:func:`hybrid_pin.closures.sigma_min_2x2_values`, in the same order.
+:func:`hybrid_pin.closures.sigma_min_2x2`.
 
 Spatial algebra in world coordinates at the world origin: the motion of a body is (ω, v_O), v_O
 the velocity of the body point at the origin; a revolute joint of world axis a through o moves
@@ -166,7 +166,7 @@ def closure_rows(ji, jf, li, lf, q, kw, f, jac, blk):
 @jit
 def block_sigma(li, jac, out_sign):
     """Smallest σ_min over the 2x2 diagonal J_z blocks and the signs of their dets into
-    out_sign (:func:`hybrid_pin.closures.sigma_min_2x2_values`)."""
+    out_sign (:func:`hybrid_pin.closures.sigma_min_2x2`)."""
     worst = math.inf
     for k in range(li.shape[0]):
         a = jac[li[k, 4], li[k, 5]]

@@ -24,9 +24,12 @@ Equation (10) is ``M s̈ + C ṡ + g + Jᵀ λ = τ`` with ``f(s) = 0``; with �
 s̈ = R ü + Ṙ u̇ (Eq. 15) and Rᵀ Jᵀ = 0 (Eq. 14), multiplying by Rᵀ eliminates λ and gives
 Eq. (17): ``M̄ ü + C̄ u̇ + Ḡ = τ_u``.
 
-:class:`ReducedDynamics` evaluates these terms with Pinocchio's tree algorithms on its own
-``pin.Data`` (or compiled, :mod:`.fast`); the closure kinematics (J, γ) come from the kernels
-(:func:`hybrid_pin.kernels.select`) on the robot's workspace. Neither is thread-safe: use one
+:class:`ReducedDynamics` evaluates these terms with Pinocchio's tree algorithms (``rnea``,
+``crba``) on its own ``pin.Data``; the closure kinematics (f, J, R, γ, Ṙu̇) come from the
+kernels (:func:`hybrid_pin.kernels.select`) on the robot's workspace. Every per-state call takes
+one path with or without ``guess``, ``loads`` or ``payload``: the stepper's warm step (compiled
+where it serves, lifting ṡ and s̈ in the same call), the robust solver once where that does not
+decide, then Pinocchio's tree dynamics projected through R. Neither is thread-safe: use one
 instance per thread (with :meth:`HybridRobot.copy`); a call from a second thread while one runs
 raises :class:`~hybrid_pin.exceptions.ConcurrentUseError` (the methods of ``_GUARDED``).
 
@@ -51,26 +54,24 @@ import pinocchio as pin
 from hybrid_pin._exclusive import exclusive_methods, new_guard
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.assembly.robust import check_guess
-from hybrid_pin.kernels.compiled import compiled_algebra
 from hybrid_pin.model import HybridModel
-from hybrid_pin.reduction.fast import (
-    acceleration_at,
-    checked_vector,
-    finite_result,
-    inverse_compiled,
-    limit_array,
-    project_stage,
-    stage_compiled,
-)
+from hybrid_pin.reduction.fast import checked_vector, finite_result
 from hybrid_pin.reduction.limits import check_actuated_limits, slack_limits
-from hybrid_pin.reduction.loads import PayloadModels, ResolvedLoads, use_loads
+from hybrid_pin.reduction.loads import (
+    ExternalLoad,
+    PayloadModels,
+    ResolvedLoads,
+    check_payload,
+    resolve_loads,
+    use_loads,
+)
 from hybrid_pin.reduction.multipliers import compute_multipliers, reaction_forces
 from hybrid_pin.reduction.terms import (
     InverseDynamicsResult,
     MinimalTerms,
     StageTerms,
     Workspace,
-    compute_projected_inverse_dynamics,
+    compute_projected_bias,
     compute_projected_terms,
     solve_spd,
 )
@@ -87,10 +88,10 @@ __all__ = ["ReducedDynamics"]
 log = logging.getLogger(__name__)
 
 
-_GUARDED = ("refresh", "compute_velocity_map", "compute_terms", "inverse_dynamics",
+_GUARDED = ("compute_velocity_map", "compute_terms", "inverse_dynamics",
             "inverse_dynamics_from", "forward_dynamics_from", "tracker", "inverse_dynamics_trajectory",
             "forward_dynamics", "forward_dynamics_trajectory", "terms_at_velocity", "step_terms",
-            "stage_acceleration", "simulate", "compute_multipliers", "reaction_forces")
+            "simulate", "compute_multipliers", "reaction_forces")
 
 
 @exclusive_methods(*_GUARDED)
@@ -115,17 +116,31 @@ class ReducedDynamics:
         self.ws.R[robot.u_idx] = np.eye(self.n)
         #: the per-state fast path and its warm start (the last state assembled here)
         self.stepper = TrajectoryStepper(robot, continuation=False)
-        self.refresh()  # (the inertias as they are now: the robot may have been edited)
         self.payloads = PayloadModels(robot.model, robot.ee_frame)
         self._u_limits = list(zip(*(b.tolist() for b in slack_limits(robot))))  # (lo, hi) floats
-        self.shape_u = (self.n,)  # (for inverse_compiled, as the limits below)
-        self._lim, self._no_lim = limit_array(robot), np.zeros((2, 0))
+        self._loads_seen: tuple[object, tuple, ResolvedLoads | None] | None = None
 
-    def refresh(self) -> None:
-        """Read ``robot.model``'s inertias, armature and gravity again after an in-place edit
-        (the compiled dynamics keep a checked copy; a geometry edit needs a rebuilt robot)."""
-        if (compiled := self.stepper.kern.compiled_if_built) is not None:  # (else: read at build)
-            compiled.read_inertias()
+    def _tree(self, payload) -> tuple[pin.Model, pin.Data]:
+        """The tree model and data of a call: the robot's, or a copy carrying ``payload`` [kg]
+        at the end effector (:class:`~.loads.PayloadModels`, made once per mass)."""
+        if payload is None:
+            return self.model, self.data
+        mass = check_payload(payload)
+        return (self.model, self.data) if mass is None else self.payloads.get(mass)
+
+    def _resolved(self, model: pin.Model, loads) -> ResolvedLoads | None:
+        """``loads`` bound to ``model`` (:func:`~.loads.resolve_loads`); the loads of the last
+        call are kept while they are equal (a controller passes the same tool wrench every
+        tick)."""
+        if loads is None or isinstance(loads, ResolvedLoads):
+            return loads
+        key = (loads,) if isinstance(loads, ExternalLoad) else tuple(loads)
+        seen = self._loads_seen
+        if seen is not None and seen[0] is model and seen[1] == key:
+            return seen[2]
+        ext = resolve_loads(model, key)
+        self._loads_seen = (model, key, ext)
+        return ext
 
     def loaded(self, loads=None, payload=None) -> AbstractContextManager[ResolvedLoads | None]:
         """A block in which ``model``/``data`` carry the payload (:func:`loads.use_loads`)."""
@@ -148,11 +163,19 @@ class ReducedDynamics:
         ddu = None if ddu is None else self.check_vector("ddu", ddu, self.n)
         return compute_velocity_map(self.robot, self.ws, s, ds, du, stepper, ddu)
 
-    def _lift(self, s: np.ndarray, du: np.ndarray, ddu: np.ndarray,
-              stepper: TrajectoryStepper | None = None) -> np.ndarray | None:
-        """ṡ = R u̇ and s̈ = R ü + Ṙ u̇ (Eq. 15) into ``ws.ds``/``ws.dds``; returns J_z."""
-        _, jz = compute_velocity_map(self.robot, self.ws, s, du=du, stepper=stepper, ddu=ddu)
-        return jz
+    def _advance(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
+                 ddu: np.ndarray | None = None, guess: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, float]:
+        """``stepper``'s step to u and the lift of Eq. (15): R into ``ws.R``, ṡ = R u̇,
+        Ṙu̇ and (with ü) s̈ = R ü + Ṙu̇ into ``ws.lw``; (s, σ_min). The compiled step lifts in
+        the same call; after any other step the velocity map lifts from the step's f, J, R, H."""
+        ws = self.ws
+        s = stepper.step(u, guess=guess, du=du, ddu=ddu, lw=ws.lw)
+        if stepper.lifted:
+            np.copyto(ws.R, stepper.R)
+            return s, stepper.sigma_min
+        sigma, _ = compute_velocity_map(self.robot, ws, s, du=du, stepper=stepper, ddu=ddu)
+        return s, sigma
 
     _finite_result = staticmethod(finite_result)
 
@@ -183,8 +206,8 @@ class ReducedDynamics:
     def inverse_dynamics(self, u, du, ddu, guess: np.ndarray | None = None, *,
                          loads=None, payload=None, check_limits: bool = True) -> InverseDynamicsResult:
         """τ_u for a motion (u, u̇, ü): assemble, lift, one rnea, project (Eq. 17); with loads
-        τ_u = Rᵀ (rnea - τ_ext). From the warm start of the last call, without guess, loads
-        or payload, all of it is one compiled call where it can be (:mod:`.fast`).
+        τ_u = Rᵀ (rnea - τ_ext). The same path with or without guess, loads or payload: the
+        warm step from the last call (or from ``guess``), compiled where it serves.
 
         Args:
             u, du, ddu: (n,) u [rad, m], u̇ and ü, order of ``robot.u_names``.
@@ -198,11 +221,6 @@ class ReducedDynamics:
             LoopClosureError, AssemblyModeError: u cannot be assembled (naming the loop).
             SingularConfigurationError: a loop is at a dead centre.
         """
-        if guess is None and loads is None and payload is None:  # one compiled call, if it can
-            res = inverse_compiled(self, self.stepper, u, du, ddu,
-                                   self._lim if check_limits else self._no_lim)
-            if res is not None:
-                return res
         u = self.check_vector("u", u, self.n)
         if check_limits and not all(lo <= x <= hi for (lo, hi), x in zip(self._u_limits,
                                                                           u.tolist())):
@@ -216,10 +234,6 @@ class ReducedDynamics:
                               guess: np.ndarray | None = None, loads=None, payload=None
                               ) -> InverseDynamicsResult:
         """:meth:`inverse_dynamics` with the warm start of ``stepper`` (a tracker's)."""
-        if guess is None and loads is None and payload is None:
-            res = inverse_compiled(self, stepper, u, du, ddu, self._no_lim)
-            if res is not None:
-                return res
         return self._inverse(stepper, self.check_vector("u", u, self.n),
                              self.check_vector("du", du, self.n), self.check_vector("ddu", ddu, self.n),
                              guess, loads, payload)
@@ -228,24 +242,14 @@ class ReducedDynamics:
                  ddu: np.ndarray, guess: np.ndarray | None, loads, payload
                  ) -> InverseDynamicsResult:
         ws = self.ws
-        if loads is None and payload is None:  # nothing to swap or add (use_loads: a no-op)
-            # the warm step and the lift in one compiled call, else the step (the robust
-            # solver as fallback) and the lift
-            s = stepper.step_compiled(u, du, ddu, ws.lw) if guess is None else None
-            if s is not None:
-                np.copyto(ws.R, stepper.R)
-            else:
-                s = stepper.step(u, guess=guess)
-                self._lift(s, du, ddu, stepper=stepper)
-            tau = compute_projected_inverse_dynamics(self.model, self.data, s, ws.ds, ws.dds, ws.R)
-        else:
-            with self.loaded(loads, payload) as ext:
-                s = stepper.step(u, guess=guess)
-                self._lift(s, du, ddu, stepper=stepper)
-                t_ext = 0.0 if ext is None else ext.generalized_force(self.model, self.data, s)
-                tau = ws.R.T @ (pin.rnea(self.model, self.data, s, ws.ds, ws.dds) - t_ext)
+        model, data = self._tree(payload)
+        ext = self._resolved(model, loads)  # (a bad load is refused before the state moves)
+        s, _ = self._advance(stepper, u, du, ddu, guess)
+        tau = pin.rnea(model, data, s, ws.ds, ws.dds)
+        if ext is not None:
+            tau = tau - ext.generalized_force(model, data, s)
         tau_u = self._finite_result(
-            "tau_u", tau,
+            "tau_u", ws.R.T @ tau,
             lambda: f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
         return InverseDynamicsResult(tau_u=tau_u, s=s.copy(), ds=ws.ds.copy(), dds=ws.dds.copy())
 
@@ -254,9 +258,6 @@ class ReducedDynamics:
         u = self.check_vector("u", u, self.n)
         du = self.check_vector("du", du, self.n)
         tau_u = self.check_vector("tau_u", tau_u, self.n)
-        fused = stage_compiled(self, stepper, u, du, tau_u)  # one compiled call, if it can
-        if fused is not None:
-            return fused[1].copy()
         _, terms, _ = self.step_terms(stepper, u, du)
         return self._finite_result("ddu", self.solve_acceleration(terms, tau_u),
                                    lambda: f"u = {u.tolist()}, du = {du.tolist()}, "
@@ -297,18 +298,18 @@ class ReducedDynamics:
             loads, payload: as in :meth:`inverse_dynamics`.
         """
         tau_u = self.check_vector("tau_u", tau_u, self.n)
-        if loads is None and payload is None:  # (use_loads: a no-op)
-            ddu = acceleration_at(self, s, ds, tau_u)
-        else:
-            with self.loaded(loads, payload) as ext:
-                if ext is None:  # a payload only: the same route on the payload's model
-                    ddu = acceleration_at(self, s, ds, tau_u)
-                else:
-                    terms = self.compute_terms(s, ds)
-                    t_ext = self.external_force(ext, self.check_vector("s", s, self.nq))
-                    ddu = self.solve_acceleration(terms, tau_u + terms.R.T @ t_ext)
-        return self._finite_result("ddu", ddu, lambda: f"|ds| = {np.abs(ds).max():.3g}, "
-                                                       f"tau_u = {tau_u.tolist()}")
+        s, ds = self.check_vector("s", s, self.nq), self.check_vector("ds", ds, self.nq)
+        model, data = self._tree(payload)
+        ext = self._resolved(model, loads)
+        ws = self.ws
+        compute_velocity_map(self.robot, ws, s, ds=ds)
+        m_bar, bias = compute_projected_bias(model, data, s, ds, ws.R, ws.rdot_du, ws.M)
+        rhs = tau_u - bias
+        if ext is not None:
+            rhs += ws.R.T @ ext.generalized_force(model, data, s)
+        return self._finite_result("ddu", solve_spd(m_bar, rhs),
+                                   lambda: f"|ds| = {np.abs(ds).max():.3g}, "
+                                           f"tau_u = {tau_u.tolist()}")
 
     def forward_dynamics_trajectory(self, S, dS, TAU, *, loads=None, payload=None
                                     ) -> np.ndarray:
@@ -346,27 +347,16 @@ class ReducedDynamics:
         return terms, self.ws.ds.copy()
 
     def step_terms(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray
-                   ) -> tuple[np.ndarray, MinimalTerms | StageTerms, np.ndarray]:
+                   ) -> tuple[np.ndarray, StageTerms, np.ndarray]:
         """(s, terms, ṡ) of one simulator stage or controller tick: ``stepper``'s warm step to
-        u and the terms of Eq. (17) at (s, ṡ = R u̇), enough for :meth:`solve_acceleration`.
-        On the compiled path (step and lift in one call, then :meth:`_project_stage`) a
-        :class:`StageTerms` of workspace views, valid until the next call; else as
-        :meth:`terms_at_velocity` (copies)."""
+        u with the lift of u̇ (:meth:`_advance`), then M, M̄ and C̄u̇ + Ḡ at (s, ṡ = R u̇), enough
+        for :meth:`solve_acceleration`: a :class:`StageTerms` of workspace views, valid until
+        the next call."""
         ws = self.ws
-        s = stepper.step_compiled(u, du, None, ws.lw) if compiled_algebra() else None
-        if s is None:
-            s = stepper.step(u)
-            terms, ds = self.terms_at_velocity(s, du, stepper)
-            return s, terms, ds
-        np.copyto(ws.R, stepper.R)
-        m_bar, bias = project_stage(self, s, ws.ds)
-        return s, StageTerms(R=ws.R, M=ws.M, M_bar=m_bar, bias=bias,
-                             sigma_min=stepper.sigma_min), ws.ds
-
-    def stage_acceleration(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
-                           tau_u: np.ndarray) -> tuple[np.ndarray, ...] | None:
-        """(s, ü, M, ṡ) of a simulator stage in one compiled call, or None (:func:`fast.stage_compiled`)."""
-        return stage_compiled(self, stepper, u, du, tau_u)
+        s, sigma = self._advance(stepper, u, du)
+        m_bar, bias = compute_projected_bias(self.model, self.data, s, ws.ds, ws.R, ws.rdot_du,
+                                             ws.M)
+        return s, StageTerms(R=ws.R, M=ws.M, M_bar=m_bar, bias=bias, sigma_min=sigma), ws.ds
 
     def solve_acceleration(self, terms: MinimalTerms | StageTerms, tau_u: np.ndarray) -> np.ndarray:
         """ü from M̄ ü = τ_u - C̄ u̇ - Ḡ (Cholesky: M̄ must be positive definite)."""

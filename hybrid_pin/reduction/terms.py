@@ -28,6 +28,7 @@ __all__ = [
     "not_positive_definite",
     "solve_spd",
     "compute_projected_terms",
+    "compute_projected_bias",
     "compute_projected_inverse_dynamics",
 ]
 
@@ -108,8 +109,6 @@ class Workspace:
         #: rows ṡ, Ṙu̇, s̈, γ and J ṡ (first nc entries): what the compiled kernel writes
         self.lw = np.zeros((5, nq))
         self.H = np.zeros((nq, nq - n))  # [0; J_z⁻¹] of the last state given by a caller
-        self.tau_u = np.zeros(n)  # τ_u of the compiled inverse dynamics
-        self.red = np.zeros((n + 2, n))  # M̄, C̄u̇ + Ḡ, ü of the compiled simulator stage
         self.zero_q = np.zeros(nq)       # (read-only) zeros
         self.ds, self.rdot_du, self.dds = self.lw[0], self.lw[1], self.lw[2]
 
@@ -222,6 +221,26 @@ def compute_projected_terms(
     c_bar_du = rt @ h
     g_bar = rt @ g
     return M, m_bar, c_bar_du, g_bar, g
+
+
+def compute_projected_bias(
+    model: pin.Model, data: pin.Data, s: np.ndarray, ds: np.ndarray, R: np.ndarray,
+    rdot_du: np.ndarray, M_out: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(M̄, C̄ u̇ + Ḡ) of Eq. (17) at (s, ṡ) without a gravity pass: M = crba(s) into ``M_out``
+    (symmetrized), M̄ = Rᵀ M R and C̄ u̇ + Ḡ = Rᵀ rnea(s, ṡ, Ṙu̇) (= Rᵀ (M Ṙu̇ + C ṡ + g)): what
+    one simulator stage or forward-dynamics call needs (arguments as
+    :func:`compute_projected_terms`)."""
+    n = R.shape[1]
+    mu = pin.crba(model, data, s)
+    h = pin.rnea(model, data, s, ds, rdot_du)
+    if compiled_algebra():  # the projections compiled: one call instead of a handful
+        m_bar, cg = np.empty((n, n)), np.empty((2, n))
+        project(mu, R, h, np.zeros(R.shape[0]), M_out, m_bar, cg)
+        return m_bar, cg[0]
+    symmetrize_upper(mu, M_out)
+    m_bar = R.T @ M_out @ R
+    return 0.5 * (m_bar + m_bar.T), R.T @ h
 
 
 def compute_projected_inverse_dynamics(

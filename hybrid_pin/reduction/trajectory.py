@@ -14,7 +14,7 @@ route of :class:`hybrid_pin.reduction.ReducedDynamics` (tested against it).
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -22,13 +22,15 @@ import pinocchio as pin
 from hybrid_pin._validate import finite_rows
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.assembly.batch import close, predict
+from hybrid_pin.assembly.stepper import note_sample
 from hybrid_pin.closures import check_assembled, check_velocity
 from hybrid_pin.exceptions import (
+    HybridPinError,
     IncompatibleVelocityError,
     NotAssembledError,
     SingularConfigurationError,
 )
-from hybrid_pin.kernels import BatchKernel, select, stacked_kernel
+from hybrid_pin.kernels import BatchKernel, select
 from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction.limits import check_actuated_limits
 from hybrid_pin.reduction.loads import ResolvedLoads
@@ -41,12 +43,18 @@ __all__ = ["TreeDynamics", "inverse_dynamics_stepped", "inverse_dynamics_batch",
 
 
 class TreeDynamics(Protocol):
-    """What the stepped route needs of a dynamics object: the robot and a tree data."""
+    """What the stepped route needs of a dynamics object: the robot and its per-state inverse
+    dynamics from a given stepper."""
 
     robot: HybridModel
     model: pin.Model
     data: pin.Data
     nq: int
+
+    def inverse_dynamics_from(self, stepper: TrajectoryStepper, u, du, ddu,
+                              guess: np.ndarray | None = None, loads=None, payload=None) -> Any:
+        """:meth:`ReducedDynamics.inverse_dynamics_from`."""
+        ...
 
 
 def inverse_dynamics_batch(kern: BatchKernel, U: np.ndarray, dU: np.ndarray, ddU: np.ndarray,
@@ -166,34 +174,21 @@ def inverse_dynamics_stepped(rd: TreeDynamics, U: np.ndarray, dU: np.ndarray,
                              ddU: np.ndarray, progress: Callable[[int], None] | None,
                              ext: ResolvedLoads | None = None
                              ) -> tuple[np.ndarray, np.ndarray]:
-    """The trajectory kernel: per sample one quick Newton assembly (all loops at once, warm
-    start with a first-order predictor), one drift pass, one rnea (minus τ_ext of ``ext``);
-    J_z is inverted once and serves the predictor, ż, z̈ and the projection
-    τ_u = τ_u-rows + (dz/du)ᵀ τ_z-rows."""
-    robot = rd.robot
-    stepper = TrajectoryStepper(robot)
-    kern = stacked_kernel(robot)
-    u_idx, z_idx = robot.u_idx, robot.z_idx
+    """τ_u (N, n) and S (N, nq) sample after sample: the per-state inverse dynamics of ``rd``
+    (:meth:`ReducedDynamics.inverse_dynamics_from`: the warm step, the lift, one rnea) on a
+    stepper of its own that continues the motion (a branch flip between samples is an
+    :class:`~hybrid_pin.exceptions.AssemblyModeError`); an error names its sample."""
+    stepper = TrajectoryStepper(rd.robot)
     n_samples = U.shape[0]
     tau = np.empty_like(U)
     S = np.empty((n_samples, rd.nq))
-    ds = np.zeros(rd.nq)
-    dds = np.zeros(rd.nq)
-    model, data = rd.model, rd.data
     for k in range(n_samples):
-        s = stepper.step(U[k], k)
-        dzdu, jz_inv = stepper.dzdu, stepper.jz_inv
-        assert dzdu is not None and jz_inv is not None  # set by every step
-        ds[u_idx] = dU[k]
-        ds[z_idx] = dzdu @ dU[k]
-        gamma = kern.drift(s, ds)
-        dds[u_idx] = ddU[k]
-        dds[z_idx] = dzdu @ ddU[k] - jz_inv @ gamma
-        full = pin.rnea(model, data, s, ds, dds)
-        if ext is not None:
-            full = full - ext.generalized_force(model, data, s)
-        tau[k] = full[u_idx] + dzdu.T @ full[z_idx]
-        S[k] = s
+        try:
+            res = rd.inverse_dynamics_from(stepper, U[k], dU[k], ddU[k], loads=ext)
+        except (HybridPinError, ValueError) as exc:
+            note_sample(exc, k)
+            raise
+        tau[k], S[k] = res.tau_u, res.s
         if progress is not None:
             progress(k)
     return tau, S

@@ -1,0 +1,147 @@
+"""Closed-form closable ranges: whether one planar loop can close at all, decided before a seed.
+
+A planar point loop whose own dependent coordinates (its diagonal block of J_z) are exactly the
+two revolute pivots A (predecessor side) and B (successor side) of its cut, both turning about
+the loop normal n, closes iff two circles in its plane meet. While the robust solver closes
+this loop (:func:`hybrid_pin.assembly.robust.solve_assembly`, one group of
+``robot.assembly_blocks``) only q_A and q_B move, and
+
+* turning q_A rotates the predecessor side about A's axis (parallel to n): A stays put and the
+  cut point M_p keeps its in-plane distance r_A = |P (M_p - A)| from it (P = I - n nᵀ);
+* turning q_B likewise keeps r_B = |P (M_s - B)| and B fixed;
+* A does not move with q_B nor B with q_A (neither pivot is an ancestor of the other: they lie
+  on the two sides of the cut), so d = |P (A - B)| is fixed too.
+
+The loop's rows are the in-plane components of M_s - M_p (:func:`hybrid_pin.topology.closure_rows`),
+so it closes iff the circle of radius r_A about A meets the circle of radius r_B about B:
+
+    |r_A - r_B| <= d <= r_A + r_B                                    (triangle inequality)
+
+and no state is closer to closing than the violation ``max(|r_A - r_B| - d, d - r_A - r_B)``
+[m] (the smallest in-plane gap of M_s - M_p). Revolute limits play no part (the robust solver
+seeds and wraps the dependent revolutes over a full turn). For a cylinder loop (a stroke
+between A and M_p, an actuated coordinate then) r_A = offset + stroke, which gives
+:func:`closable_stroke_range`. Where any condition fails (a coupled group, a pivot that is not
+one of the loop's own z, a spatial loop) nothing is decided here: the search decides.
+
+At a range end the triangle is flat: the loop closes at a dead centre, and the search keeps
+deciding (a :class:`~hybrid_pin.exceptions.SingularConfigurationError` there); only a violation
+above :data:`~hybrid_pin.tolerances.CLOSED_FORM_TOL` is refused at once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from hybrid_pin.exceptions import LoopClosureError
+from hybrid_pin.model import HybridModel, LoopClosure
+from hybrid_pin.tolerances import CLOSED_FORM_TOL
+
+__all__ = [
+    "closable_stroke_range",
+    "compute_pivot_distance_range",
+    "has_pivot_distance_range",
+    "joint_of_q",
+    "check_closable",
+]
+
+
+def joint_of_q(robot: HybridModel, iq: int) -> int:
+    """The joint id whose first configuration index is ``iq`` (KeyError if none)."""
+    for j in range(1, robot.model.njoints):
+        if robot.model.joints[j].idx_q == iq:
+            return j
+    raise KeyError(iq)
+
+
+def closable_stroke_range(robot: HybridModel, lp: LoopClosure, s: np.ndarray
+                          ) -> tuple[str, float, float] | None:
+    """(joint, lower, upper) stroke range [m] over which a cylinder loop can close, else None.
+
+    For a loop whose predecessor side slides (a rod in a barrel pivoted at A) and whose successor
+    turns about B, with A and B fixed relative to each other: the pin M stays at r = |M - B|
+    from B, so the pivot distance |A - M| lies in [|d - r|, d + r] with d = |A - B|. With the
+    rod tip beyond the barrel pivot (|A - M| = offset + stroke > 0) that is the stroke range.
+    """
+    if lp.prismatic_pred is None:
+        return None
+    s = np.array(s, dtype=float)
+    s[lp.prismatic_pred] = 0.0  # the offset |A - M| at zero stroke, whatever the stroke asked
+    pin.framesForwardKinematics(robot.model, robot.data, s)
+    data = robot.data
+    a = data.oMi[lp.pivot_pred].translation
+    b = data.oMi[lp.pivot_succ].translation
+    m_s = data.oMf[lp.succ_frame].translation
+    m_p = data.oMf[lp.pred_frame].translation
+    d, r = np.linalg.norm(a - b), np.linalg.norm(m_s - b)
+    offset = np.linalg.norm(m_p - a)
+    jname = robot.model.names[joint_of_q(robot, lp.prismatic_pred)]
+    return (jname, float(abs(d - r) - offset), float(d + r - offset))
+
+
+def has_pivot_distance_range(robot: HybridModel, lp: LoopClosure) -> bool:
+    """Whether the closed form of the module docstring holds for ``lp``: a planar point loop
+    whose own z are exactly its two pivots A and B, both one-coordinate revolute joints on its
+    cycle, neither an ancestor of the other (its revolute axes are parallel to n: planar)."""
+    model = robot.model
+    a, b = lp.pivot_pred, lp.pivot_succ
+    if lp.kind != "point" or not lp.planar or lp.rank != 2 or not (a and b) or a == b:
+        return False
+    cycle = {j for j in range(1, model.njoints) if model.joints[j].idx_q in lp.cycle_q}
+    if not {a, b} <= cycle:
+        return False
+    if any(robot.joint_types[model.names[j]] != "revolute" or model.joints[j].nq != 1
+           for j in (a, b)):
+        return False
+    if a in model.supports[b] or b in model.supports[a]:
+        return False
+    return set(lp.own_z) == {model.joints[a].idx_q, model.joints[b].idx_q}
+
+
+def compute_pivot_distance_range(robot: HybridModel, lp: LoopClosure, s: np.ndarray
+                                 ) -> tuple[float, float, float]:
+    """(d, lower, upper) [m]: the in-plane pivot distance d = |P (A - B)| at s and the range
+    [|r_A - r_B|, r_A + r_B] it must lie in for ``lp`` to close (module docstring; only
+    meaningful where :func:`has_pivot_distance_range`)."""
+    pin.framesForwardKinematics(robot.model, robot.data, s)
+    data = robot.data
+    n = data.oMf[lp.pred_frame].rotation @ np.asarray(lp.record.axis, dtype=float)
+    n /= np.linalg.norm(n)
+
+    def in_plane(v: np.ndarray) -> float:
+        return float(np.linalg.norm(v - (v @ n) * n))
+
+    a = data.oMi[lp.pivot_pred].translation
+    b = data.oMi[lp.pivot_succ].translation
+    r_a = in_plane(data.oMf[lp.pred_frame].translation - a)
+    r_b = in_plane(data.oMf[lp.succ_frame].translation - b)
+    return in_plane(a - b), abs(r_a - r_b), r_a + r_b
+
+
+def check_closable(robot: HybridModel, lp: LoopClosure, s: np.ndarray, u: np.ndarray) -> None:
+    """Raise :class:`LoopClosureError` at once if ``lp`` provably cannot close at s.
+
+    Args:
+        robot: the hybrid robot.
+        lp: one loop solved on its own (a one-loop group of ``robot.assembly_blocks``).
+        s: (nq,) configuration with u and the loops solved before ``lp`` in place.
+        u: (n,) the actuated coordinates asked for (quoted in the error).
+
+    Raises:
+        LoopClosureError: the pivot distance lies outside its closable range by more than
+            :data:`~hybrid_pin.tolerances.CLOSED_FORM_TOL` (naming the loop, the distance, the
+            range and, for a cylinder, the stroke range like the search's error).
+    """
+    if not has_pivot_distance_range(robot, lp):
+        return
+    d, lo, hi = compute_pivot_distance_range(robot, lp, s)
+    gap = max(lo - d, d - hi)
+    if not gap > CLOSED_FORM_TOL:
+        return
+    names = robot.model.names
+    detail = (f"decided from the closed form before any seed: the in-plane distance {d:.6g} m "
+              f"of its pivots {names[lp.pivot_pred]!r} and {names[lp.pivot_succ]!r} lies "
+              f"outside [{lo:.6g}, {hi:.6g}] m, the distances at which it closes")
+    raise LoopClosureError(lp.name, gap, u, closable_stroke_range(robot, lp, s), detail=detail)
+

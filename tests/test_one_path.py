@@ -1,0 +1,262 @@
+"""The one per-state path of ReducedDynamics (issue 24, items 2 and 3): the stepper's warm step
+(compiled where it serves, the robust solver once where it does not decide) and Pinocchio's tree
+dynamics, with or without guess, loads or payload, for the dynamics, a tracker and a simulator.
+
+Oracles: the same robot with the compiled kernel switched off (Pinocchio and numpy only, the
+stacked kernel's Newton); a cold robust assembly; spies that count the engine calls. The input
+checks are compared with the errors of the full path (the same typed error, nothing changed in
+the warm start).
+
+Tolerance: dynamics along a motion 1e-9 relative (as tests/test_compiled: the same quantities
+by two evaluations whose Newton iterates stop at different round-off).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from _arms import compiled_switched_off, forging, pinocchio_robot, rel
+
+from hybrid_pin.exceptions import HybridPinError, JointLimitError
+from hybrid_pin.kernels.compiled import compiled_available
+from hybrid_pin.paper import paper_input
+from hybrid_pin.reduction import ReducedDynamics
+
+pytestmark = pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
+
+DYN_TOL = 1e-9
+
+
+def scaled_inertias(robot, factor: float) -> None:
+    model = robot.model
+    for j in range(1, model.njoints):
+        inertia = model.inertias[j]
+        model.inertias[j] = pin.Inertia(inertia.mass * factor, inertia.lever,
+                                        inertia.inertia * factor)
+
+
+def test_a_new_dynamics_reads_edited_inertias(monkeypatch):
+    """Inertias and gravity edited in place after the robot was used: a new ReducedDynamics
+    gives the τ_u of the Pinocchio path on the same edit (not the stale compiled copy)."""
+    robot = forging().copy()
+    U, dU, ddU = paper_input(np.arange(5) * 1e-3)
+    first = ReducedDynamics(robot)
+    for k in range(3):
+        first.inverse_dynamics(U[k], dU[k], ddU[k])
+    other = pinocchio_robot(forging(), monkeypatch)
+    for r in (robot, other):
+        scaled_inertias(r, 1.25)
+        r.model.gravity.linear = np.array([0.5, 0.0, -9.0])
+    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
+    for k in range(U.shape[0]):
+        a = fast.inverse_dynamics(U[k], dU[k], ddU[k])
+        with compiled_switched_off(monkeypatch):
+            b = slow.inverse_dynamics(U[k], dU[k], ddU[k])
+        assert rel(a.tau_u, b.tau_u) < DYN_TOL
+
+
+def engine_spy(monkeypatch, stepper) -> dict[str, int]:
+    """Counts of the engine calls of ``stepper``: compiled warm steps, stacked-kernel quick
+    Newtons and robust solves."""
+    from hybrid_pin.assembly import stepper as stepper_module
+
+    counts = {"compiled": 0, "quick": 0, "robust": 0}
+    inner = stepper._compiled_step
+
+    def compiled(*args):
+        counts["compiled"] += 1
+        return inner(*args)
+
+    def counted(name, fn, mine):
+        def spy(*args, **kwargs):
+            counts[name] += mine(args)  # (only this stepper's calls: the oracle's run too)
+            return fn(*args, **kwargs)
+        return spy
+
+    monkeypatch.setattr(stepper, "_compiled_step", compiled)
+    monkeypatch.setattr(stepper_module, "quick_newton",
+                        counted("quick", stepper_module.quick_newton,
+                                lambda args: args[0] is stepper.kern))
+    monkeypatch.setattr(stepper_module, "solve_assembly",
+                        counted("robust", stepper_module.solve_assembly,
+                                lambda args: args[0] is stepper.robot))
+    return counts
+
+
+@pytest.mark.parametrize("option", ["none", "guess", "loads", "payload"])
+def test_every_option_takes_the_one_compiled_step(monkeypatch, option):
+    """Along the Fig. 10 motion every warm call after the first takes one compiled step (no
+    quick Newton, no robust solve) with or without guess, loads or payload, and its τ_u and
+    lifted state are those of the Pinocchio path with the same option."""
+    from hybrid_pin.reduction import ExternalLoad
+
+    robot = forging().copy()
+    other = pinocchio_robot(forging(), monkeypatch)
+    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
+    U, dU, ddU = paper_input(np.arange(30) * 1e-3)
+    first = fast.inverse_dynamics(U[0], dU[0], ddU[0])
+    slow.inverse_dynamics(U[0], dU[0], ddU[0])
+    counts = engine_spy(monkeypatch, fast.stepper)
+    prev = first.s
+    for k in range(1, U.shape[0]):
+        kw = {"none": {}, "guess": {"guess": prev},
+              "loads": {"loads": [ExternalLoad("E", force=(0.0, 0.0, -500.0))]},
+              "payload": {"payload": 50.0}}[option]
+        a = fast.inverse_dynamics(U[k], dU[k], ddU[k], **kw)
+        with compiled_switched_off(monkeypatch):
+            b = slow.inverse_dynamics(U[k], dU[k], ddU[k], **kw)
+        for x, y in ((a.tau_u, b.tau_u), (a.s, b.s), (a.ds, b.ds), (a.dds, b.dds)):
+            assert rel(x, y) < DYN_TOL
+        prev = a.s
+    assert counts == {"compiled": U.shape[0] - 1, "quick": 0, "robust": 0}
+
+
+def test_a_state_the_warm_step_cannot_close_runs_the_robust_solver_once(monkeypatch):
+    """A start the warm step cannot close (a guess whose z is 1 rad off: its residual is beyond
+    what the quick Newton takes on): one compiled step, then the robust solver once; no fast
+    path is tried a second time (issue 24, item 3). The state is that of a cold assembly."""
+    robot = forging().copy()
+    rd = ReducedDynamics(robot)
+    U, dU, ddU = paper_input(np.arange(3) * 1e-3)
+    for k in range(2):
+        last = rd.inverse_dynamics(U[k], dU[k], ddU[k])
+    counts = engine_spy(monkeypatch, rd.stepper)
+    guess = last.s.copy()
+    guess[robot.z_idx] += 1.0
+    got = rd.inverse_dynamics(U[2], dU[2], ddU[2], guess=guess)
+    assert counts == {"compiled": 1, "quick": 0, "robust": 1}
+    want = forging().copy().assemble(U[2])
+    assert rel(got.s, want) < DYN_TOL
+
+
+def warm_dynamics(robot=None):
+    """A ReducedDynamics warm after two Fig. 10 ticks, and the third tick's (u, u̇, ü)."""
+    rd = ReducedDynamics(robot if robot is not None else forging().copy())
+    U, dU, ddU = paper_input(np.arange(3) * 1e-3)
+    for k in range(2):
+        rd.inverse_dynamics(U[k], dU[k], ddU[k], check_limits=False)
+    return rd, U[2], dU[2], ddU[2]
+
+
+@pytest.mark.parametrize("which", [0, 1, 2])
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_refused_inputs_raise_and_change_nothing(which, bad):
+    """A non-finite u, u̇ or ü from a warm start: the full path's ValueError naming it, and
+    the warm start as it was."""
+    rd, *args = warm_dynamics()
+    prev = rd.stepper.prev.copy()
+    args[which] = args[which].copy()
+    args[which][1] = bad
+    with pytest.raises(ValueError, match=("u", "du", "ddu")[which] + " has non-finite"):
+        rd.inverse_dynamics(*args)
+    assert np.array_equal(rd.stepper.prev, prev)
+
+
+def test_limits_from_a_warm_start():
+    """u beyond an actuated limit: JointLimitError naming the joint (nothing changed); with
+    check_limits=False the same τ_u as a robot without that limit."""
+    robot = forging().copy()
+    rd, u, du, ddu = warm_dynamics()
+    name = robot.u_names[0]
+    jid = robot.model.getJointId(name)
+    robot.model.upperPositionLimit[robot.model.joints[jid].idx_q] = u[0] - 0.01
+    limited, _, _, _ = warm_dynamics(robot)
+    prev = limited.stepper.prev.copy()
+    with pytest.raises(JointLimitError, match=name):
+        limited.inverse_dynamics(u, du, ddu)
+    assert np.array_equal(limited.stepper.prev, prev)
+    free = limited.inverse_dynamics(u, du, ddu, check_limits=False)
+    assert rel(free.tau_u, rd.inverse_dynamics(u, du, ddu).tau_u) < DYN_TOL
+
+
+def test_other_input_types_take_the_full_path():
+    """Lists, float32 and a strided view give the same τ_u as float64 arrays."""
+    rd, u, du, ddu = warm_dynamics()
+    want = warm_dynamics()[0].inverse_dynamics(u, du, ddu).tau_u
+    for conv in (lambda x: x.tolist(), lambda x: x.astype(np.float32).astype(np.float64),
+                 lambda x: np.repeat(x, 2)[::2]):
+        rd2, *_ = warm_dynamics()
+        got = rd2.inverse_dynamics(conv(u), conv(du), conv(ddu)).tau_u
+        assert rel(got, want) < 1e-6  # (float32 rounds u to 6e-8 relative)
+    with pytest.raises(ValueError, match="u has shape"):
+        rd.inverse_dynamics(u[:-1], du, ddu)
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning")
+def test_overflowing_forces_raise():
+    """u̇ so large that τ_u overflows: HybridPinError, not an inf or a NaN returned."""
+    rd, u, du, ddu = warm_dynamics()
+    with pytest.raises(HybridPinError, match="tau_u is not finite"):
+        rd.inverse_dynamics(u, np.array([1.2e154, 0.0, 0.0, 0.0]), ddu)
+
+
+def test_simulator_stages_are_one_compiled_step(monkeypatch):
+    """Every RK4 stage of a forging simulation after the first takes one compiled step (the
+    robust solver never), and the run is that of the Pinocchio path (0.1 s, state by state,
+    energies and work)."""
+    from hybrid_pin.assembly import stepper as stepper_module
+
+    robot = forging().copy()
+    other = pinocchio_robot(forging(), monkeypatch)
+    U, dU, ddU = paper_input(np.array([0.0]))
+    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
+    tau = fast.inverse_dynamics(U[0], dU[0], ddU[0]).tau_u
+    taken: list[bool] = []
+    inner = stepper_module.TrajectoryStepper._compiled_step
+
+    def spy(self, *args):
+        out = inner(self, *args)
+        taken.append(out[1] == 0)
+        return out
+
+    monkeypatch.setattr(stepper_module.TrajectoryStepper, "_compiled_step", spy)
+    a = fast.simulate(U[0], dU[0], tau, 0.1, 1e-3)
+    monkeypatch.undo()
+    with compiled_switched_off(monkeypatch):
+        b = slow.simulate(U[0], dU[0], tau, 0.1, 1e-3)
+    assert len(taken) == 4 * 100 and all(taken)
+    for field in ("U", "dU", "S", "kinetic", "potential", "work", "sigma_min"):
+        assert rel(getattr(a, field), getattr(b, field)) < DYN_TOL, field
+
+
+def test_payload_runs_on_the_loaded_tree(monkeypatch):
+    """A payload is a loaded copy of the tree model (Pinocchio's dynamics on it): simulate and
+    inverse dynamics with a payload are those of the Pinocchio path on the same payload, while
+    the unloaded run differs from them."""
+    robot = forging().copy()
+    other = pinocchio_robot(forging(), monkeypatch)
+    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
+    U, dU, ddU = paper_input(np.arange(3) * 1e-3)
+    tau = fast.inverse_dynamics(U[0], dU[0], ddU[0]).tau_u
+    a = fast.simulate(U[0], dU[0], tau, 0.1, 1e-3, payload=50.0)
+    bare = fast.simulate(U[0], dU[0], tau, 0.1, 1e-3)
+    with compiled_switched_off(monkeypatch):
+        b = slow.simulate(U[0], dU[0], tau, 0.1, 1e-3, payload=50.0)
+    assert rel(a.dU, b.dU) < DYN_TOL and rel(a.work, b.work) < DYN_TOL
+    assert rel(bare.dU, b.dU) > 1e-4  # (the payload matters: the comparison can fail)
+    for k in range(U.shape[0]):
+        x = fast.inverse_dynamics(U[k], dU[k], ddU[k], payload=50.0)
+        with compiled_switched_off(monkeypatch):
+            y = slow.inverse_dynamics(U[k], dU[k], ddU[k], payload=50.0)
+        assert rel(x.tau_u, y.tau_u) < DYN_TOL
+
+
+def test_an_edit_in_place_is_seen_by_the_next_call(monkeypatch):
+    """Inertias and gravity edited in place on a robot a ReducedDynamics already uses: its next
+    τ_u is that of the Pinocchio path on the same edit (the tree dynamics are Pinocchio's, read
+    at every call: nothing to refresh)."""
+    robot = forging().copy()
+    other = pinocchio_robot(forging(), monkeypatch)
+    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
+    U, dU, ddU = paper_input(np.arange(6) * 1e-3)
+    for k in range(3):
+        fast.inverse_dynamics(U[k], dU[k], ddU[k])
+    for r in (robot, other):
+        scaled_inertias(r, 3.0)
+        r.model.gravity.linear = np.array([0.0, 0.0, -1.62])
+    for k in range(3, U.shape[0]):
+        a = fast.inverse_dynamics(U[k], dU[k], ddU[k])
+        with compiled_switched_off(monkeypatch):
+            b = slow.inverse_dynamics(U[k], dU[k], ddU[k])
+        assert rel(a.tau_u, b.tau_u) < DYN_TOL
