@@ -30,7 +30,15 @@ from hybrid_pin.assembly.robust import solve_assembly
 from hybrid_pin.closures import check_jz_conditioning
 from hybrid_pin.exceptions import AssemblyModeError, HybridPinError
 from hybrid_pin.kernels import stacked_kernel
-from hybrid_pin.kernels.compiled_calls import CLOSED, ST, ST_COEF, ST_PAR, UNDECIDED, st_size
+from hybrid_pin.kernels.compiled_calls import (
+    CLOSED,
+    REFUSED,
+    ST,
+    ST_COEF,
+    ST_PAR,
+    UNDECIDED,
+    st_size,
+)
 from hybrid_pin.kernels.compiled_calls import step as compiled_step
 from hybrid_pin.model import HybridModel
 from hybrid_pin.tolerances import (
@@ -105,6 +113,7 @@ class TrajectoryStepper:
         self._h_own = np.zeros((nq, nc))       # H of the compiled step (written in place)
         self._empty = np.zeros(0)
         self._lw0 = np.zeros((5, nq))          # the lift's rows when nobody asks for them
+        self._no_lim = np.zeros((2, 0))        # no limits checked by the compiled step
         #: the last step's compiled call also lifted the state into the caller's lw rows
         self.lifted = False
 
@@ -151,11 +160,26 @@ class TrajectoryStepper:
                 next predictor; :attr:`lifted` says whether it did (else the caller lifts).
         """
         try:
-            return self._step(u, guess, du, ddu, lw)
+            s = self._step(u, guess, du, ddu, lw, self._no_lim)
         except (HybridPinError, ValueError) as exc:
             if sample is not None:
                 note_sample(exc, sample)
             raise
+        assert s is not None  # (refused only with limits, by step_checked)
+        return s
+
+    def step_checked(self, u: np.ndarray, du: np.ndarray, ddu: np.ndarray | None,
+                     lw: np.ndarray, lim: np.ndarray, guess: np.ndarray | None = None
+                     ) -> np.ndarray | None:
+        """:meth:`step` for a caller that has checked only the types and shapes of its arrays
+        (float64, C-contiguous, writeable): the compiled step checks that u, u̇, ü and the start
+        are finite and u within ``lim`` ((2, n) lower and upper, or (2, 0)) before anything, and
+        returns None, nothing changed, where it refuses them (the caller's full checks then name
+        the input), and where the compiled step does not serve now (no compiled kernel, not
+        calibrated yet, no state to start from)."""
+        if self._compiled_ready() is None or (self.prev is None and guess is None):
+            return None
+        return self._step(u, guess, du, ddu, lw, lim)
 
     def _predict(self, u: np.ndarray) -> np.ndarray:
         """The start for u from the previous state: s_prev + R Δu, and with the velocity terms
@@ -188,8 +212,8 @@ class TrajectoryStepper:
         return s0
 
     def _compiled_step(self, ck: Any, u: np.ndarray, start: np.ndarray | None,
-                       du: np.ndarray | None, ddu: np.ndarray | None, lw: np.ndarray | None
-                       ) -> tuple[np.ndarray, int]:
+                       du: np.ndarray | None, ddu: np.ndarray | None, lw: np.ndarray | None,
+                       lim: np.ndarray) -> tuple[np.ndarray, int]:
         """One compiled warm step to u: from the predictor of the previous state, or from
         ``start`` (the first-order term then vanishes: Δu is taken as zero, and the Taylor
         record is dropped). Returns (s, status); the stepper's state changes only when CLOSED
@@ -207,7 +231,7 @@ class TrajectoryStepper:
                                self.kern.amat, self.kern.f, s,
                                _contiguous(du) if du is not None and lift else self._empty,
                                _contiguous(ddu) if lift and ddu is not None else self._empty,
-                               lw if lw is not None else self._lw0)
+                               lw if lw is not None else self._lw0, lim)
         if status == CLOSED:
             kern = self.kern
             kern.last_sigma = self.sigma_min = float(self._st[ST["sigma"]])
@@ -232,7 +256,8 @@ class TrajectoryStepper:
         return ck
 
     def _step(self, u: np.ndarray, guess: np.ndarray | None, du: np.ndarray | None,
-              ddu: np.ndarray | None, lw: np.ndarray | None) -> np.ndarray:
+              ddu: np.ndarray | None, lw: np.ndarray | None, lim: np.ndarray
+              ) -> np.ndarray | None:
         robot, kern = self.robot, self.kern
         self.residual = np.nan
         self.lifted = False
@@ -256,9 +281,11 @@ class TrajectoryStepper:
         self._st[_TAYLOR] = 0.0
         ck = self._compiled_ready() if predict or start is not None else None
         if ck is not None:  # the fast path: the compiled warm step
-            s_new, status = self._compiled_step(ck, u, start, du, ddu, lw)
+            s_new, status = self._compiled_step(ck, u, start, du, ddu, lw, lim)
             if status == CLOSED:
                 return s_new
+            if status == REFUSED:
+                return None
             if status == UNDECIDED:  # closed: the branch decided by one geometric check
                 s, flipped = undecided(kern, s_new, SINGULAR_TOL)
         elif predict or start is not None:  # the fast path without the compiled kernel

@@ -100,8 +100,9 @@ _ALGEBRA: list[bool] = []  # [whether the compiled projections compiled and ran]
 
 
 def compiled_algebra() -> bool:
-    """The compiled projections of Eq. (17) and Cholesky solve serve (:func:`compiled_available`,
-    and they compiled and agree with numpy on a small case, checked once per process)."""
+    """The compiled projections of Eq. (17) (M̄, C̄u̇ + Ḡ, τ_u = Rᵀτ) and Cholesky solve serve
+    (:func:`compiled_available`, and they compiled and agree with numpy on a small case, checked
+    once per process)."""
     if not compiled_available():
         return False
     if not _ALGEBRA:
@@ -115,6 +116,10 @@ def compiled_algebra() -> bool:
             m_ref = _symmetric(mu)
             ok = ok and _close(mbar, rmap.T @ m_ref @ rmap) and _close(cg[0], rmap.T @ (h - g)) \
                 and _close(x, np.linalg.solve(rmap.T @ m_ref @ rmap, rmap.T @ g))
+            wide = np.zeros((3, 4))  # (R as the stepper keeps it: a column block, a strided view)
+            wide[:, :2] = rmap
+            for r_arr in (rmap, wide[:, :2]):
+                ok = ok and bool(ct.project_force(r_arr, h, x)) and _close(x, rmap.T @ h)
         except Exception as exc:  # noqa: BLE001 (numba could not compile: numpy then serves)
             log.warning("compiled projections not used: %s", exc)
             ok = False
@@ -286,7 +291,7 @@ class CompiledKernel:
         rmap, hmap, pred = np.zeros((nq, n)), np.zeros((nq, nc)), np.zeros((nq, n + 2))
         args = (self.ji, self.jf, self.li, self.lf)
         cc.step(*args, self.ix, sg, kw, np.zeros(cc.st_size(n)), s.copy(), u, u, pred, hmap,
-                amat, f, s, u, u, lw)
+                amat, f, s, u, u, lw, np.zeros((2, n)))
         cc.quick(*args, self.ix, sg, kw, s, u, np.zeros(6), f, amat[:nc])
         cc.at_state(*args, kern.monitor, sg, kw, s, s, f, amat, rmap, hmap, lw)
         cc.lift(self.ji, self.li, self.lf, kw, rmap, hmap, u, u, lw)

@@ -20,10 +20,10 @@ from __future__ import annotations
 import numpy as np
 
 from hybrid_pin.kernels import compiled_math as cm
-from hybrid_pin.kernels.compiled_math import CLOSED, FAILED, UNDECIDED, jit
+from hybrid_pin.kernels.compiled_math import CLOSED, FAILED, REFUSED, UNDECIDED, jit
 
 __all__ = ["ST", "ST_PAR", "ST_COEF", "st_size", "rows", "lift", "quick", "step", "at_state",
-           "CLOSED", "FAILED", "UNDECIDED"]
+           "CLOSED", "FAILED", "UNDECIDED", "REFUSED"]
 
 #: the stepper's flags and scalars in ``st`` (flags are 1.0 / 0.0)
 ST = {"rdot_ok": 0, "du_sq": 1, "before_ok": 2, "before_pending": 3, "h_before": 4, "h": 5,
@@ -94,11 +94,34 @@ def quick(ji, jf, li, lf, ix, sg, kw, s, u, par, f, jac):
 
 
 @jit
-def step(ji, jf, li, lf, ix, sg, kw, st, prev, prev_u, u, pred, hmap, amat, f, s, du, ddu, lw):
+def _inputs_ok(prev, u, du, ddu, lim):
+    """Every entry of prev, u, du, ddu finite and u within lim ((2, n), or (2, 0): none)."""
+    acc = 0.0
+    for i in range(prev.shape[0]):
+        acc += prev[i] * 0.0
+    for arr in (u, du, ddu):
+        for i in range(arr.shape[0]):
+            acc += arr[i] * 0.0
+    if acc != 0.0:  # (x * 0 is NaN for an inf or a NaN entry)
+        return False
+    if lim.shape[1] == u.shape[0]:
+        for i in range(u.shape[0]):
+            if not lim[0, i] <= u[i] <= lim[1, i]:
+                return False
+    return True
+
+
+@jit
+def step(ji, jf, li, lf, ix, sg, kw, st, prev, prev_u, u, pred, hmap, amat, f, s, du, ddu, lw,
+         lim):
     """One warm step from (prev, prev_u) to u into s (see the module docstring); with u̇
     (du not empty) also the lift into lw and the record of u̇, Ṙu̇ for the next predictor.
-    Returns the quick Newton's status; the stepper's maps and flags change only when CLOSED."""
+    Returns the quick Newton's status; the stepper's maps and flags change only when CLOSED.
+    First the inputs are checked: REFUSED (nothing changed) when prev, u, u̇ or ü has an entry
+    that is not finite, or u lies outside ``lim`` ((2, n) lower and upper; (2, 0): none)."""
     n, nq, nc = u.shape[0], prev.shape[0], f.shape[0]
+    if not _inputs_ok(prev, u, du, ddu, lim):
+        return REFUSED
     coef = st[ST_COEF:ST_COEF + n + 2]
     du_prev = st[ST_COEF + n + 2:ST_COEF + 2 * n + 2]
     sq = 0.0

@@ -39,7 +39,8 @@ import numpy as np
 
 from hybrid_pin._extras import optional_module
 
-__all__ = ["NUMBA", "cache_off_reason", "jit", "CLOSED", "FAILED", "UNDECIDED", "forward_kinematics",
+__all__ = ["NUMBA", "cache_off_reason", "jit", "CLOSED", "FAILED", "UNDECIDED", "REFUSED",
+           "forward_kinematics",
            "closure_rows", "block_sigma", "quick_newton", "invert", "closure_drift"]
 
 #: numba, or None when it is not installed
@@ -70,8 +71,9 @@ def jit(fn):
     return NUMBA.njit(nogil=True)(fn)
 
 #: statuses of :func:`quick_newton`: closed (in the calibrated branch, clear of a dead
-#: centre), not converged, or closed but for the caller to decide (signs, σ_min)
-CLOSED, FAILED, UNDECIDED = 0, 1, 2
+#: centre), not converged, or closed but for the caller to decide (signs, σ_min); and of a
+#: warm step whose inputs it refused (not finite, or outside the limits: nothing changed)
+CLOSED, FAILED, UNDECIDED, REFUSED = 0, 1, 2, 4
 
 
 @jit

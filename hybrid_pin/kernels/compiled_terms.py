@@ -13,7 +13,7 @@ import numpy as np
 
 from hybrid_pin.kernels.compiled_math import jit
 
-__all__ = ["project", "cholesky_solve"]
+__all__ = ["project", "project_force", "cholesky_solve"]
 
 
 @jit
@@ -42,6 +42,20 @@ def project(mu, rmap, h, g, m_out, mbar, cg):
             c0 += rmap[i, a] * (h[i] - g[i])
             c1 += rmap[i, a] * g[i]
         cg[0, a], cg[1, a] = c0, c1
+
+
+@jit
+def project_force(rmap, tau, out):
+    """out = Rᵀ τ (τ_u of Eq. 17); False when an entry is not finite."""
+    nq, n = rmap.shape
+    ok = True
+    for a in range(n):
+        acc = 0.0
+        for i in range(nq):
+            acc += rmap[i, a] * tau[i]
+        out[a] = acc
+        ok = ok and acc - acc == 0.0
+    return ok
 
 
 @jit

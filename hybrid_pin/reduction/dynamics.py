@@ -55,7 +55,13 @@ from hybrid_pin._exclusive import exclusive_methods, new_guard
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.assembly.robust import check_guess
 from hybrid_pin.model import HybridModel
-from hybrid_pin.reduction.fast import checked_vector, finite_result
+from hybrid_pin.reduction.fast import (
+    checked_vector,
+    finite_result,
+    limit_array,
+    plain_arrays,
+    project_tau,
+)
 from hybrid_pin.reduction.limits import check_actuated_limits, slack_limits
 from hybrid_pin.reduction.loads import (
     ExternalLoad,
@@ -119,6 +125,7 @@ class ReducedDynamics:
         self.payloads = PayloadModels(robot.model, robot.ee_frame)
         self._u_limits = list(zip(*(b.tolist() for b in slack_limits(robot))))  # (lo, hi) floats
         self._loads_seen: tuple[object, tuple, ResolvedLoads | None] | None = None
+        self._lim, self._no_lim = limit_array(robot), np.zeros((2, 0))  # (for the compiled step)
 
     def _tree(self, payload) -> tuple[pin.Model, pin.Data]:
         """The tree model and data of a call: the robot's, or a copy carrying ``payload`` [kg]
@@ -221,6 +228,11 @@ class ReducedDynamics:
             LoopClosureError, AssemblyModeError: u cannot be assembled (naming the loop).
             SingularConfigurationError: a loop is at a dead centre.
         """
+        if plain_arrays(self.n, u, du, ddu) and (guess is None or plain_arrays(self.nq, guess)):
+            res = self._inverse_plain(self.stepper, u, du, ddu, guess, loads, payload,
+                                      self._lim if check_limits else self._no_lim)
+            if res is not None:
+                return res
         u = self.check_vector("u", u, self.n)
         if check_limits and not all(lo <= x <= hi for (lo, hi), x in zip(self._u_limits,
                                                                           u.tolist())):
@@ -234,9 +246,38 @@ class ReducedDynamics:
                               guess: np.ndarray | None = None, loads=None, payload=None
                               ) -> InverseDynamicsResult:
         """:meth:`inverse_dynamics` with the warm start of ``stepper`` (a tracker's)."""
+        if plain_arrays(self.n, u, du, ddu) and (guess is None or plain_arrays(self.nq, guess)):
+            res = self._inverse_plain(stepper, u, du, ddu, guess, loads, payload, self._no_lim)
+            if res is not None:
+                return res
         return self._inverse(stepper, self.check_vector("u", u, self.n),
                              self.check_vector("du", du, self.n), self.check_vector("ddu", ddu, self.n),
                              guess, loads, payload)
+
+    def _inverse_plain(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
+                       ddu: np.ndarray, guess: np.ndarray | None, loads, payload,
+                       lim: np.ndarray) -> InverseDynamicsResult | None:
+        """:meth:`_inverse` for arrays of the right type and shape whose values the compiled
+        step checks (finite, u within ``lim``: :meth:`TrajectoryStepper.step_checked`); None,
+        nothing changed, where it refuses them or does not serve (the caller's full path then
+        checks, names the input and steps)."""
+        ws = self.ws
+        model, data = self._tree(payload)
+        ext = self._resolved(model, loads)
+        s = stepper.step_checked(u, du, ddu, ws.lw, lim, guess)
+        if s is None:
+            return None
+        if not stepper.lifted:  # (the robust solver closed it: lift from its maps)
+            compute_velocity_map(self.robot, ws, s, du=du, stepper=stepper, ddu=ddu)
+        tau = pin.rnea(model, data, s, ws.ds, ws.dds)
+        if ext is not None:
+            tau = tau - ext.generalized_force(model, data, s)
+        tau_u = project_tau(stepper.R, tau)
+        if tau_u is None:
+            tau_u = self._finite_result(
+                "tau_u", stepper.R.T @ tau,
+                lambda: f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
+        return InverseDynamicsResult(tau_u=tau_u, s=s.copy(), ds=ws.ds.copy(), dds=ws.dds.copy())
 
     def _inverse(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
                  ddu: np.ndarray, guess: np.ndarray | None, loads, payload

@@ -1,7 +1,9 @@
 """The input and result checks of every per-state call, with their own fast paths for a
 well-formed input: :func:`checked_vector` (a (n,) float64 array with finite entries, or the
-ValueError naming it) and :func:`finite_result` (a result that is not finite is an error, never
-a number returned)."""
+ValueError naming it), :func:`finite_result` (a result that is not finite is an error, never a
+number returned); for the compiled step, which checks the values itself, :func:`plain_arrays`
+(the types and shapes only), :func:`limit_array` and :func:`project_tau` (τ_u = Rᵀ τ and its
+finiteness in one compiled call)."""
 
 from __future__ import annotations
 
@@ -13,8 +15,11 @@ import numpy as np
 
 from hybrid_pin._validate import vector
 from hybrid_pin.exceptions import HybridPinError
+from hybrid_pin.kernels.compiled import compiled_algebra
+from hybrid_pin.kernels.compiled_terms import project_force
+from hybrid_pin.reduction.limits import slack_limits
 
-__all__ = ["checked_vector", "finite_result"]
+__all__ = ["checked_vector", "finite_result", "plain_arrays", "limit_array", "project_tau"]
 
 _F64 = np.dtype(np.float64)
 
@@ -42,3 +47,28 @@ def finite_result(name: str, value: np.ndarray, inputs: Callable[[], str]) -> np
     return value
 
 
+
+
+def plain_arrays(length: int, *arrays) -> bool:
+    """Every one of ``arrays`` is a (length,) float64 C-contiguous writeable ndarray (the type
+    the compiled step takes as it is; its values are not looked at here)."""
+    for a in arrays:
+        if not (type(a) is np.ndarray and a.dtype is _F64 and a.shape == (length,)
+                and a.flags.c_contiguous and a.flags.writeable):
+            return False
+    return True
+
+
+def limit_array(robot: Any) -> np.ndarray:
+    """(2, n) the slack lower and upper limits of the actuated joints (the compiled step's
+    check; the same as :func:`hybrid_pin.reduction.limits.check_actuated_limits`' own)."""
+    return np.ascontiguousarray(np.array(slack_limits(robot), dtype=float))
+
+
+def project_tau(rmap: np.ndarray, tau: np.ndarray) -> np.ndarray | None:
+    """τ_u = Rᵀ τ (Eq. 17), or None when an entry is not finite (or the compiled algebra does
+    not serve: the caller then projects and checks with numpy)."""
+    if not compiled_algebra():
+        return None
+    out = np.empty(rmap.shape[1])
+    return out if project_force(rmap, tau, out) else None
