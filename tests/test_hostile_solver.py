@@ -217,6 +217,7 @@ def _plain_levenberg_marquardt(rob, s: np.ndarray, cols: np.ndarray, rows: np.nd
     return s
 
 
+@pytest.mark.no_cpu_budget  # (an oracle of 300 fixed starts: its cost is the test's, not the package's)
 def test_theta3_type_c_verdict_matches_a_dense_search(theta3_c) -> None:
     """Independent oracle for the verdict above: 300 random starts of a plain damped Newton
     (written here) over the four coordinates of theta1 and theta3 (their cycles hold no

@@ -55,6 +55,7 @@ __all__ = ["TrajectoryStepper", "quick_newton", "note_sample", "TAYLOR_MAX_STEP"
 _RDOT_OK, _DU_SQ, _BEFORE_OK, _BEFORE_PENDING = (ST[k] for k in ("rdot_ok", "du_sq", "before_ok",
                                                                  "before_pending"))
 _H_BEFORE, _H, _TAYLOR = ST["h_before"], ST["h"], ST["taylor"]
+_SIGMA, _RESIDUAL = ST["sigma"], ST_PAR + 5  # σ_min and max |f| of the state a step closed
 
 #: the predictor's Taylor terms along u̇ only for a step of u up to this (Euclidean norm)
 #: [rad, m]: a controller's or a simulator's tick (~1e-3 at 1 kHz), not a jump (first order)
@@ -114,6 +115,9 @@ class TrajectoryStepper:
         self._empty = np.zeros(0)
         self._lw0 = np.zeros((5, nq))          # the lift's rows when nobody asks for them
         self._no_lim = np.zeros((2, 0))        # no limits checked by the compiled step
+        self._nq = nq
+        self._ck: Any = None                   # the compiled kernel of the last compiled step,
+        self._ck_args: tuple = ()              # and its fixed arguments
         #: the last step's compiled call also lifted the state into the caller's lw rows
         self.lifted = False
 
@@ -154,7 +158,7 @@ class TrajectoryStepper:
             u: (n,) actuated coordinates.
             sample: index of the sample, for error messages.
             guess: (nq,) state to start from instead of the previous one (no predictor then,
-                unless it is the previous state).
+                unless it is the previous state array itself).
             du, ddu, lw: with u̇ (and ü) and the (5, nq) rows of a dynamics' workspace, the
                 compiled step also lifts the state into lw (ṡ, Ṙu̇, s̈, γ) and records u̇ for the
                 next predictor; :attr:`lifted` says whether it did (else the caller lifts).
@@ -177,9 +181,10 @@ class TrajectoryStepper:
         returns None, nothing changed, where it refuses them (the caller's full checks then name
         the input), and where the compiled step does not serve now (no compiled kernel, not
         calibrated yet, no state to start from)."""
-        if self._compiled_ready() is None or (self.prev is None and guess is None):
+        ck = self._compiled_ready()
+        if ck is None or (self.prev is None and guess is None):
             return None
-        return self._step(u, guess, du, ddu, lw, lim)
+        return self._step(u, guess, du, ddu, lw, lim, ck)
 
     def _predict(self, u: np.ndarray) -> np.ndarray:
         """The start for u from the previous state: s_prev + R Δu, and with the velocity terms
@@ -216,9 +221,13 @@ class TrajectoryStepper:
                        lim: np.ndarray) -> tuple[np.ndarray, int]:
         """One compiled warm step to u: from the predictor of the previous state, or from
         ``start`` (the first-order term then vanishes: Δu is taken as zero, and the Taylor
-        record is dropped). Returns (s, status); the stepper's state changes only when CLOSED
-        (:meth:`_accept`)."""
-        s = np.empty(self.robot.nq)
+        record is dropped). Returns (s, status); the stepper's state changes only when CLOSED.
+        Arrays that are not C-contiguous and writeable are copied (another layout would make
+        numba compile the step again)."""
+        if self._ck is not ck:  # the fixed arguments of the compiled call, gathered once
+            self._ck = ck
+            self._ck_args = (ck.ji, ck.jf, ck.li, ck.lf, ck.ix, ck.sg, ck.kw, self._st)
+        s = np.empty(self._nq)
         u = _contiguous(u)
         if start is None:
             prev, prev_u = self.prev, self.prev_u
@@ -226,16 +235,15 @@ class TrajectoryStepper:
             prev, prev_u = _contiguous(start), u
             self._st[_RDOT_OK] = 0.0
         lift = du is not None and lw is not None
-        status = compiled_step(ck.ji, ck.jf, ck.li, ck.lf, ck.ix, ck.sg, ck.kw, self._st,
-                               prev, prev_u, u, self._pred, self._h_own,
+        status = compiled_step(*self._ck_args, prev, prev_u, u, self._pred, self._h_own,
                                self.kern.amat, self.kern.f, s,
                                _contiguous(du) if du is not None and lift else self._empty,
                                _contiguous(ddu) if lift and ddu is not None else self._empty,
                                lw if lw is not None else self._lw0, lim)
         if status == CLOSED:
-            kern = self.kern
-            kern.last_sigma = self.sigma_min = float(self._st[ST["sigma"]])
-            self.residual = float(self._st[ST_PAR + 5])
+            st, kern = self._st, self.kern
+            kern.last_sigma = self.sigma_min = st[_SIGMA]
+            self.residual = st[_RESIDUAL]
             kern.python_state = False
             ck.last_s = s
             self.H = self._h_own
@@ -243,7 +251,7 @@ class TrajectoryStepper:
             self.lifted = lift
         else:
             ck.last_s = None
-        return s, int(status)
+        return s, status
 
     def _compiled_ready(self) -> Any:
         """The compiled kernel, when it can take a warm step now (built for this robot, the
@@ -256,8 +264,8 @@ class TrajectoryStepper:
         return ck
 
     def _step(self, u: np.ndarray, guess: np.ndarray | None, du: np.ndarray | None,
-              ddu: np.ndarray | None, lw: np.ndarray | None, lim: np.ndarray
-              ) -> np.ndarray | None:
+              ddu: np.ndarray | None, lw: np.ndarray | None, lim: np.ndarray,
+              ck: Any = None) -> np.ndarray | None:
         robot, kern = self.robot, self.kern
         self.residual = np.nan
         self.lifted = False
@@ -272,14 +280,15 @@ class TrajectoryStepper:
             return s_tree
         predict = self._ready and self.prev_u is not None
         start = None  # a start without the predictor: a new guess, or a state never stepped from
-        if guess is not None and not (self.prev is not None and np.array_equal(guess, self.prev)):
+        if guess is not None and guess is not self.prev:
             start, predict = np.asarray(guess, dtype=float), False
         elif not predict and self.prev is not None:
             start = self.prev
         s: np.ndarray | None = None
         flipped = None
         self._st[_TAYLOR] = 0.0
-        ck = self._compiled_ready() if predict or start is not None else None
+        if ck is None and (predict or start is not None):
+            ck = self._compiled_ready()
         if ck is not None:  # the fast path: the compiled warm step
             s_new, status = self._compiled_step(ck, u, start, du, ddu, lw, lim)
             if status == CLOSED:
