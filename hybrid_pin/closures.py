@@ -328,7 +328,9 @@ def compute_loop_mode_value(data: pin.Data, lp, axis: np.ndarray | None = None) 
                             data.oMf[lp.succ_frame].translation))
 
 
-def compute_assembly_modes(robot: HybridModel, s: np.ndarray) -> dict[str, int]:
-    """Assembly mode (+1, -1, or 0 at a dead centre) of every loop at configuration s."""
+def compute_assembly_modes(robot: HybridModel, s: np.ndarray, loops=None) -> dict[str, int]:
+    """Assembly mode (+1, -1, or 0 at a dead centre) of every loop (or of ``loops``) at
+    configuration s."""
     pin.framesForwardKinematics(robot.model, robot.data, s)
-    return {lp.name: mode_sign(compute_loop_mode_value(robot.data, lp)) for lp in robot.loops}
+    return {lp.name: mode_sign(compute_loop_mode_value(robot.data, lp))
+            for lp in (robot.loops if loops is None else loops)}

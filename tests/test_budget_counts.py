@@ -270,15 +270,16 @@ def test_a_busy_clock_changes_no_outcome(forging_robot, example_robots, monkeypa
 
 def test_only_the_cpu_time_cap_raises_solver_budget_error(forging_robot, monkeypatch) -> None:
     """SolverBudgetError comes from the safety cap alone: with this thread's CPU time jumping
-    10 s per reading (a machine 1000x slower), a search stops after the cap / 10 s + 1 starts
-    naming its loop, while a refusal from the closed form, which reads no clock, is unchanged."""
+    10 s per reading (a machine 1000x slower), a search stops after the cap / 10 s + 2 starts
+    (the clock is read from the second start on) naming its loop, while a refusal from the
+    closed form, which reads no clock, is unchanged."""
     clock = _BusyClock(cpu=True)
     monkeypatch.setattr(robust, "time", clock)
     with pytest.raises(LoopClosureError, match="closed form"):
         forging_robot.assemble(ISSUE_U)
     assert clock.readings == 0
     monkeypatch.setattr(robust, "check_closable", lambda *args: None)
-    starts = int(tolerances.ASSEMBLY_TIME_BUDGET / CLOCK_JUMP) + 1
+    starts = int(tolerances.ASSEMBLY_TIME_BUDGET / CLOCK_JUMP) + 2
     with pytest.raises(SolverBudgetError, match=(
             rf"loop 'theta1' gave up after {tolerances.ASSEMBLY_TIME_BUDGET:g} s of CPU time: "
             rf"the safety cap, after {starts} "

@@ -240,8 +240,10 @@ def _solve_block(robot: HybridModel, lps, cols: np.ndarray, s: np.ndarray, u: np
     if len(lps) == 1:  # a loop that provably cannot close is refused before any seed
         check_closable(robot, lps[0], s, u)
     # the safety cap only, on this thread's CPU time: other processes and threads (a busy
-    # machine) do not advance it
-    deadline = time.thread_time() + tolerances.ASSEMBLY_TIME_BUDGET
+    # machine) do not advance it; read from the second start on (the clock costs up to a
+    # millisecond a reading on a VM, and the first start, the closed form where there is one,
+    # usually closes the group)
+    deadline: float | None = None
     revolute = np.array([robot.joint_types[robot.model.names[joint_of_q(robot, int(c))]]
                          == "revolute" for c in cols], dtype=bool)
     total_it = 0
@@ -261,7 +263,9 @@ def _solve_block(robot: HybridModel, lps, cols: np.ndarray, s: np.ndarray, u: np
     first = [s] if closed is None else [closed, s]
     for start in itertools.chain(first, (seeded(seed) for seed in _seeds(robot, s, cols,
                                                                           revolute))):
-        if starts and time.thread_time() > deadline:
+        if starts and deadline is None:
+            deadline = time.thread_time() + tolerances.ASSEMBLY_TIME_BUDGET
+        elif starts and time.thread_time() > deadline:  # type: ignore[operator]
             raise SolverBudgetError(
                 ", ".join(lp.name for lp in lps),
                 f"{tolerances.ASSEMBLY_TIME_BUDGET:g} s of CPU time",
@@ -280,7 +284,7 @@ def _solve_block(robot: HybridModel, lps, cols: np.ndarray, s: np.ndarray, u: np
             if res < best_res:
                 best_res, best_s = res, cand
             continue
-        modes = compute_assembly_modes(robot, cand)
+        modes = compute_assembly_modes(robot, cand, lps)
         if all(modes[lp.name] == lp.assembly_mode for lp in lps):
             _wrap(robot, cand, cols, revolute)
             return cand, total_it
