@@ -59,6 +59,8 @@ __all__ = [
     "compute_acceleration",
     "compute_drift",
     "compute_R",
+    "compute_velocity_maps",
+    "split_inverse",
     "check_jz_conditioning",
     "check_assembled",
     "check_velocity",
@@ -192,27 +194,38 @@ def check_jz_conditioning(robot: HybridModel, jz: np.ndarray) -> float:
     return float(sig[-1])
 
 
+def split_inverse(amat: np.ndarray, nc: int, u_idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(R, H) from A = [J; S_u] (nq, nq), S_u the rows of u (``u_idx``): A⁻¹ = [H, R] with
+    R = [E; -J_z⁻¹ J_u] (nq, n) and H = [0; J_z⁻¹] (nq, nc) in configuration rows (one inverse
+    for both: ṡ = R u̇, a Newton step s - H f, Ṙu̇ = -H γ); the rows of u set exactly (E, 0)
+    rather than to the inverse's round-off. LinAlgError if A is singular."""
+    inv = np.linalg.inv(amat)
+    r_map, h_map = inv[:, nc:], inv[:, :nc]
+    r_map[u_idx] = np.eye(len(u_idx))
+    h_map[u_idx] = 0.0
+    return r_map, h_map
+
+
+def compute_velocity_maps(robot: HybridModel, s: np.ndarray, check: bool = True
+                          ) -> tuple[np.ndarray, np.ndarray]:
+    """(R, H) at s (:func:`split_inverse`); ``check``: the dead-centre check of J_z first."""
+    jac = compute_jacobian(robot, s)
+    if check or jac.shape[0] != len(robot.z_idx):
+        check_jz_conditioning(robot, jac[:, robot.z_idx])
+    amat = np.zeros((robot.nq, robot.nq))
+    amat[:robot.n_constraints] = jac
+    amat[robot.n_constraints + np.arange(robot.n_u), robot.u_idx] = 1.0
+    return split_inverse(amat, robot.n_constraints, robot.u_idx)
+
+
 def compute_R(robot: HybridModel, s: np.ndarray, check: bool = True) -> np.ndarray:
     """R of the Lemma (Eq. 25), shape (nq, n): ṡ = R u̇, rows in configuration order."""
-    jac = compute_jacobian(robot, s)
-    ju, jz = jac[:, robot.u_idx], jac[:, robot.z_idx]
-    if check:
-        check_jz_conditioning(robot, jz)
-    out = np.zeros((robot.nq, robot.n_u))
-    out[robot.u_idx] = np.eye(robot.n_u)
-    out[robot.z_idx] = -np.linalg.solve(jz, ju)
-    return out
+    return compute_velocity_maps(robot, s, check)[0]
 
 
 def compute_velocity(robot: HybridModel, s: np.ndarray, du: np.ndarray) -> np.ndarray:
     """ṡ = R u̇ (ż = -J_z⁻¹ J_u u̇), in configuration order."""
-    jac = compute_jacobian(robot, s)
-    ju, jz = jac[:, robot.u_idx], jac[:, robot.z_idx]
-    check_jz_conditioning(robot, jz)
-    ds = np.zeros(robot.nq)
-    ds[robot.u_idx] = du
-    ds[robot.z_idx] = -np.linalg.solve(jz, ju @ du)
-    return ds
+    return compute_R(robot, s) @ du
 
 
 def compute_drift(robot: HybridModel, s: np.ndarray, ds: np.ndarray) -> np.ndarray:
@@ -241,15 +254,11 @@ def compute_loop_drift(model: pin.Model, data: pin.Data, lp) -> np.ndarray:
 def compute_acceleration(
     robot: HybridModel, s: np.ndarray, ds: np.ndarray, ddu: np.ndarray
 ) -> np.ndarray:
-    """s̈ = R ü + Ṙ u̇ (Eq. 15): z̈ = -J_z⁻¹ (J_u ü + γ) at an assembled state with J ṡ = 0."""
+    """s̈ = R ü + Ṙ u̇ (Eq. 15) with Ṙ u̇ = -H γ: z̈ = -J_z⁻¹ (J_u ü + γ) at an assembled state
+    with J ṡ = 0."""
     gamma = compute_drift(robot, s, ds)
-    jac = compute_jacobian(robot, s)
-    ju, jz = jac[:, robot.u_idx], jac[:, robot.z_idx]
-    check_jz_conditioning(robot, jz)
-    dds = np.zeros(robot.nq)
-    dds[robot.u_idx] = ddu
-    dds[robot.z_idx] = -np.linalg.solve(jz, ju @ ddu + gamma)
-    return dds
+    r_map, h_map = compute_velocity_maps(robot, s)
+    return r_map @ ddu - h_map @ gamma
 
 
 def _worst_row(robot: HybridModel, rows: np.ndarray) -> tuple[str, float]:

@@ -27,6 +27,7 @@ from hybrid_pin.closures import (
     compute_loop_rows,
     mode_sign,
     sigma_min_2x2,
+    split_inverse,
     unit_axis,
 )
 from hybrid_pin.kernels.compiled import CompiledKernel
@@ -140,8 +141,7 @@ class LoopKernel:
             maps = ck.velocity_maps(self._amat)
             if maps is not None:
                 return maps
-        inv = np.linalg.inv(self._amat)
-        return inv[:, self.nc:], inv[:, :self.nc]
+        return split_inverse(self._amat, self.nc, self.u_idx)
 
     def modes(self) -> list[int]:
         """Geometric assembly modes of all loops from the kinematics of the last evaluation."""
