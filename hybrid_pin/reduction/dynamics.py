@@ -63,14 +63,7 @@ from hybrid_pin.reduction.fast import (
     project_tau,
 )
 from hybrid_pin.reduction.limits import check_actuated_limits, slack_limits
-from hybrid_pin.reduction.loads import (
-    ExternalLoad,
-    PayloadModels,
-    ResolvedLoads,
-    check_payload,
-    resolve_loads,
-    use_loads,
-)
+from hybrid_pin.reduction.loads import PayloadModels, ResolvedLoads, use_loads
 from hybrid_pin.reduction.multipliers import compute_multipliers, reaction_forces
 from hybrid_pin.reduction.terms import (
     InverseDynamicsResult,
@@ -124,30 +117,15 @@ class ReducedDynamics:
         self.stepper = TrajectoryStepper(robot, continuation=False)
         self.payloads = PayloadModels(robot.model, robot.ee_frame)
         self._u_limits = list(zip(*(b.tolist() for b in slack_limits(robot))))  # (lo, hi) floats
-        self._loads_seen: tuple[object, tuple, ResolvedLoads | None] | None = None
         self._lim, self._no_lim = limit_array(robot), np.zeros((2, 0))  # (for the compiled step)
 
     def _tree(self, payload) -> tuple[pin.Model, pin.Data]:
-        """The tree model and data of a call: the robot's, or a copy carrying ``payload`` [kg]
-        at the end effector (:class:`~.loads.PayloadModels`, made once per mass)."""
-        if payload is None:
-            return self.model, self.data
-        mass = check_payload(payload)
-        return (self.model, self.data) if mass is None else self.payloads.get(mass)
+        """The tree model and data of a call: the current ones, or a payload's copy."""
+        return self.payloads.tree(self.model, self.data, payload)
 
     def _resolved(self, model: pin.Model, loads) -> ResolvedLoads | None:
-        """``loads`` bound to ``model`` (:func:`~.loads.resolve_loads`); the loads of the last
-        call are kept while they are equal (a controller passes the same tool wrench every
-        tick)."""
-        if loads is None or isinstance(loads, ResolvedLoads):
-            return loads
-        key = (loads,) if isinstance(loads, ExternalLoad) else tuple(loads)
-        seen = self._loads_seen
-        if seen is not None and seen[0] is model and seen[1] == key:
-            return seen[2]
-        ext = resolve_loads(model, key)
-        self._loads_seen = (model, key, ext)
-        return ext
+        """``loads`` bound to ``model`` (the last call's kept while equal)."""
+        return self.payloads.bind(model, loads)
 
     def loaded(self, loads=None, payload=None) -> AbstractContextManager[ResolvedLoads | None]:
         """A block in which ``model``/``data`` carry the payload (:func:`loads.use_loads`)."""
@@ -229,8 +207,8 @@ class ReducedDynamics:
             SingularConfigurationError: a loop is at a dead centre.
         """
         if plain_arrays(self.n, u, du, ddu) and (guess is None or plain_arrays(self.nq, guess)):
-            res = self._inverse_plain(self.stepper, u, du, ddu, guess, loads, payload,
-                                      self._lim if check_limits else self._no_lim)
+            res = self._inverse(self.stepper, u, du, ddu, guess, loads, payload,
+                                self._lim if check_limits else self._no_lim)
             if res is not None:
                 return res
         u = self.check_vector("u", u, self.n)
@@ -239,35 +217,42 @@ class ReducedDynamics:
             check_actuated_limits(self.robot, u, single=True)
         if guess is not None:
             guess = check_guess(self.robot, guess)
-        return self._inverse(self.stepper, u, self.check_vector("du", du, self.n),
-                             self.check_vector("ddu", ddu, self.n), guess, loads, payload)
+        res = self._inverse(self.stepper, u, self.check_vector("du", du, self.n),
+                            self.check_vector("ddu", ddu, self.n), guess, loads, payload)
+        assert res is not None  # (None only with limits for the compiled step to check)
+        return res
 
     def inverse_dynamics_from(self, stepper: TrajectoryStepper, u, du, ddu,
                               guess: np.ndarray | None = None, loads=None, payload=None
                               ) -> InverseDynamicsResult:
         """:meth:`inverse_dynamics` with the warm start of ``stepper`` (a tracker's)."""
         if plain_arrays(self.n, u, du, ddu) and (guess is None or plain_arrays(self.nq, guess)):
-            res = self._inverse_plain(stepper, u, du, ddu, guess, loads, payload, self._no_lim)
+            res = self._inverse(stepper, u, du, ddu, guess, loads, payload, self._no_lim)
             if res is not None:
                 return res
-        return self._inverse(stepper, self.check_vector("u", u, self.n),
-                             self.check_vector("du", du, self.n), self.check_vector("ddu", ddu, self.n),
-                             guess, loads, payload)
+        res = self._inverse(stepper, self.check_vector("u", u, self.n),
+                            self.check_vector("du", du, self.n), self.check_vector("ddu", ddu, self.n),
+                            guess, loads, payload)
+        assert res is not None  # (None only with limits for the compiled step to check)
+        return res
 
-    def _inverse_plain(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
-                       ddu: np.ndarray, guess: np.ndarray | None, loads, payload,
-                       lim: np.ndarray) -> InverseDynamicsResult | None:
-        """:meth:`_inverse` for arrays of the right type and shape whose values the compiled
-        step checks (finite, u within ``lim``: :meth:`TrajectoryStepper.step_checked`); None,
-        nothing changed, where it refuses them or does not serve (the caller's full path then
-        checks, names the input and steps)."""
+    def _inverse(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
+                 ddu: np.ndarray, guess: np.ndarray | None, loads, payload,
+                 lim: np.ndarray | None = None) -> InverseDynamicsResult | None:
+        """The inverse dynamics of the per-state calls: ``stepper``'s step to u with the lift,
+        one rnea (minus the loads' τ_ext), τ_u = Rᵀ τ. With ``lim``, for arrays of the right
+        type and shape whose values the compiled step checks (finite, u within ``lim``,
+        :meth:`TrajectoryStepper.step_checked`): None, nothing changed, where it refuses them
+        or does not serve (the caller's full checks then name the input and call again)."""
         ws = self.ws
         model, data = self._tree(payload)
-        ext = self._resolved(model, loads)
-        s = stepper.step_checked(u, du, ddu, ws.lw, lim, guess)
-        if s is None:
+        ext = self._resolved(model, loads)  # (a bad load is refused before the state moves)
+        checked = (stepper.step(u, guess=guess, du=du, ddu=ddu, lw=ws.lw) if lim is None
+                   else stepper.step_checked(u, du, ddu, ws.lw, lim, guess))
+        if checked is None:
             return None
-        if not stepper.lifted:  # (the robust solver closed it: lift from its maps)
+        s = checked
+        if not stepper.lifted:  # (a robust or Pinocchio step: lift from its maps)
             compute_velocity_map(self.robot, ws, s, du=du, stepper=stepper, ddu=ddu)
         tau = pin.rnea(model, data, s, ws.ds, ws.dds)
         if ext is not None:
@@ -277,21 +262,6 @@ class ReducedDynamics:
             tau_u = self._finite_result(
                 "tau_u", stepper.R.T @ tau,
                 lambda: f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
-        return InverseDynamicsResult(tau_u=tau_u, s=s.copy(), ds=ws.ds.copy(), dds=ws.dds.copy())
-
-    def _inverse(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
-                 ddu: np.ndarray, guess: np.ndarray | None, loads, payload
-                 ) -> InverseDynamicsResult:
-        ws = self.ws
-        model, data = self._tree(payload)
-        ext = self._resolved(model, loads)  # (a bad load is refused before the state moves)
-        s, _ = self._advance(stepper, u, du, ddu, guess)
-        tau = pin.rnea(model, data, s, ws.ds, ws.dds)
-        if ext is not None:
-            tau = tau - ext.generalized_force(model, data, s)
-        tau_u = self._finite_result(
-            "tau_u", ws.R.T @ tau,
-            lambda: f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
         return InverseDynamicsResult(tau_u=tau_u, s=s.copy(), ds=ws.ds.copy(), dds=ws.dds.copy())
 
     def forward_dynamics_from(self, stepper: TrajectoryStepper, u, du, tau_u) -> np.ndarray:

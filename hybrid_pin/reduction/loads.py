@@ -148,7 +148,8 @@ def build_payload_model(model: pin.Model, frame_id: int, mass: float) -> pin.Mod
 
 
 class PayloadModels:
-    """Copies of a model with a payload at its end-effector frame, made once per mass.
+    """Copies of a model with a payload at its end-effector frame, made once per mass, and the
+    loads of the last per-state call bound to their model.
 
     Args:
         model: the robot's Pinocchio model (never changed).
@@ -159,6 +160,29 @@ class PayloadModels:
         self.model = model
         self.ee_frame = ee_frame
         self.cache: dict[float, tuple[pin.Model, pin.Data]] = {}
+        self._seen: tuple[pin.Model, tuple, ResolvedLoads | None] | None = None  # (bind)
+
+    def tree(self, model: pin.Model, data: pin.Data, payload) -> tuple[pin.Model, pin.Data]:
+        """The tree of a per-state call: (model, data) as given for no payload (None or 0),
+        else the copy carrying ``payload`` [kg] (:meth:`get`; ValueError for a bad mass)."""
+        if payload is None:
+            return model, data
+        mass = check_payload(payload)
+        return (model, data) if mass is None else self.get(mass)
+
+    def bind(self, model: pin.Model, loads) -> ResolvedLoads | None:
+        """``loads`` bound to ``model`` (:func:`resolve_loads`); the loads of the last call are
+        kept while they are equal and the model is the same (a controller passes the same tool
+        wrench every tick)."""
+        if loads is None or isinstance(loads, ResolvedLoads):
+            return loads
+        key = (loads,) if isinstance(loads, ExternalLoad) else tuple(loads)
+        seen = self._seen
+        if seen is not None and seen[0] is model and seen[1] == key:
+            return seen[2]
+        ext = resolve_loads(model, key)
+        self._seen = (model, key, ext)
+        return ext
 
     def get(self, mass: float) -> tuple[pin.Model, pin.Data]:
         """(model, data) with a point mass ``mass`` [kg] at the end effector."""
