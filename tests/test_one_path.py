@@ -16,8 +16,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from _arms import compiled_switched_off, forging, pinocchio_robot, rel
+from _arms import compiled_switched_off, forging, model_with_point_mass, pinocchio_robot, rel
 
+from hybrid_pin.closures import compute_R
 from hybrid_pin.exceptions import HybridPinError, JointLimitError
 from hybrid_pin.kernels.compiled import compiled_available
 from hybrid_pin.paper import paper_input
@@ -222,8 +223,9 @@ def test_simulator_stages_are_one_compiled_step(monkeypatch):
 
 def test_payload_runs_on_the_loaded_tree(monkeypatch):
     """A payload is a loaded copy of the tree model (Pinocchio's dynamics on it): simulate and
-    inverse dynamics with a payload are those of the Pinocchio path on the same payload, while
-    the unloaded run differs from them."""
+    inverse dynamics with a payload are those of the Pinocchio path on the same payload and,
+    state by state, Rᵀ rnea of a model with the point mass built here, while the unloaded run
+    differs from them."""
     robot = forging().copy()
     other = pinocchio_robot(forging(), monkeypatch)
     fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
@@ -235,11 +237,15 @@ def test_payload_runs_on_the_loaded_tree(monkeypatch):
         b = slow.simulate(U[0], dU[0], tau, 0.1, 1e-3, payload=50.0)
     assert rel(a.dU, b.dU) < DYN_TOL and rel(a.work, b.work) < DYN_TOL
     assert rel(bare.dU, b.dU) > 1e-4  # (the payload matters: the comparison can fail)
+    loaded = model_with_point_mass(robot, 50.0)  # (the oracle's own payload model)
+    loaded_data = loaded.createData()
     for k in range(U.shape[0]):
         x = fast.inverse_dynamics(U[k], dU[k], ddU[k], payload=50.0)
         with compiled_switched_off(monkeypatch):
             y = slow.inverse_dynamics(U[k], dU[k], ddU[k], payload=50.0)
         assert rel(x.tau_u, y.tau_u) < DYN_TOL
+        want = compute_R(robot, x.s).T @ pin.rnea(loaded, loaded_data, x.s, x.ds, x.dds)
+        assert rel(x.tau_u, want) < DYN_TOL
 
 
 def test_an_edit_in_place_is_seen_by_the_next_call(monkeypatch):
