@@ -1,9 +1,10 @@
 """Regenerate the committed forging-robot files from robots/forging/forging.yaml.
 
 Writes robots/forging/forging.urdf.xacro and robots/forging/forging.urdf (the golden files that
-tests/test_forging.py compares byte for byte with a fresh generation), and refreshes the copy of
-the description that ships with the package, hybrid_pin/paper/forging.yaml (robots/forging/ is
-the canonical home; tests/test_forging.py checks that the copy is byte-identical).
+tests/description/test_xacro_gen.py compares byte for byte with a fresh generation), and
+refreshes the copy of the description that ships with the package, hybrid_pin/paper/forging.yaml
+(robots/forging/ is the canonical home; tests/paper/test_robot.py checks that the copy is
+byte-identical).
 
     python scripts/generate_forging.py [--out URDF] [--package-copy YAML]
 """

@@ -1,9 +1,15 @@
-"""Robots and random assembled states shared by the closure/assembly tests (built once)."""
+"""Robots, random assembled states and small helpers shared by the tests (robots built once).
+
+Every test module may import from here (never from another test file); the fixtures built on
+these are in ``tests/conftest.py``.
+"""
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
+import importlib.util
 import subprocess
 import sys
 from collections.abc import Sequence
@@ -11,15 +17,52 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+import pytest
 
 import hybrid_pin
 from hybrid_pin import examples
+from hybrid_pin.assembly import solve_assembly
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.compiled import ENV_SWITCH, reread_switch
+from hybrid_pin.paper import load_forging
+from hybrid_pin.reduction import ReducedDynamics
 
 ROOT = Path(__file__).resolve().parent.parent
 FORGING_YAML = ROOT / "robots" / "forging" / "forging.yaml"
+FORGING_URDF = ROOT / "robots" / "forging" / "forging.urdf"
+EXCAVATOR_DIR = ROOT / "robots" / "examples" / "mini_excavator"
+EXCAVATOR_YAML = EXCAVATOR_DIR / "mini_excavator.yaml"
+#: the URDF+ files written for the tests (tests/data/urdfplus/)
+URDFPLUS_DATA = ROOT / "tests" / "data" / "urdfplus"
 ARM_NAMES = ("A", "B", "C", "D", "A_cylinder", "mixed")
+
+#: example arm name -> builder of its description (a fresh dict per call)
+EXAMPLE_BUILDERS = {
+    "A": lambda: examples.single_loop_arm("A"),
+    "B": lambda: examples.single_loop_arm("B"),
+    "C": lambda: examples.single_loop_arm("C"),
+    "D": lambda: examples.single_loop_arm("D"),
+    "A_cylinder": lambda: examples.single_loop_arm("A", cylinder=True),
+    "mixed": examples.mixed_arm,
+}
+EXAMPLE_NAMES = tuple(EXAMPLE_BUILDERS)
+
+
+def repo_root() -> Path:
+    """The repository's root directory (the parent of ``tests/``)."""
+    return ROOT
+
+
+def forging_yaml_path() -> Path:
+    """Absolute path of the forging robot's description."""
+    return FORGING_YAML
+
+
+def requires(module: str) -> pytest.MarkDecorator:
+    """A mark that skips a test where the optional ``module`` is not installed (what a
+    module-level ``pytest.importorskip(module)`` does, for one test)."""
+    return pytest.mark.skipif(importlib.util.find_spec(module) is None,
+                              reason=f"could not import {module!r}")
 
 
 @functools.cache
@@ -64,6 +107,11 @@ def random_u(name: str, rng: np.random.Generator) -> np.ndarray:
     if name == "B":
         return np.array([rng.uniform(-3, 3), rng.uniform(0.4, 2.7), rng.uniform(-3, 3)])
     return np.array([rng.uniform(-3, 3), rng.uniform(-np.pi, np.pi), rng.uniform(-3, 3)])
+
+
+def joint_value(robot, s: np.ndarray, joint: str) -> float:
+    """The value of ``joint`` in the configuration ``s``."""
+    return float(s[robot.model.joints[robot.model.getJointId(joint)].idx_q])
 
 
 def robot_by_name(name: str, kind: str = "point") -> hybrid_pin.HybridRobot:
@@ -138,3 +186,61 @@ def run_without(modules: Sequence[str], code: str, cwd: Path = ROOT, timeout: fl
     prelude = "import sys\n" + "".join(f"sys.modules[{m!r}] = None\n" for m in modules)
     return subprocess.run([sys.executable, "-c", prelude + code], capture_output=True,
                           text=True, cwd=cwd, timeout=timeout, check=False)
+
+
+def mirror_state(robot, u: np.ndarray, loop: str) -> np.ndarray:
+    """A closed state for u with ``loop`` in the other assembly mode (robust solver on a copy
+    of the model whose description asks for that mode)."""
+    other = robot.copy()
+    lps = tuple(dataclasses.replace(lp, assembly_mode=-lp.assembly_mode) if lp.name == loop
+                else lp for lp in other.loops)
+    other.loops = lps
+    other.assembly_blocks = tuple(
+        (tuple(next(m for m in lps if m.name == lp.name) for lp in grp), cols)
+        for grp, cols in other.assembly_blocks)
+    return solve_assembly(other, u, quick=False).s
+
+
+def paper_equations():
+    spec = importlib.util.spec_from_file_location(
+        "paper_equations", ROOT / "robots" / "forging" / "paper_equations.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def paper_order(robot, s):
+    """s in the paper's order [u, z] = [q1, q12, q22, q4, q2, q3, q11, q21, q31, q32, q41, q42]."""
+    names = ["q1", "q12", "q22", "q4", "q2", "q3", "q11", "q21", "q31", "q32", "q41", "q42"]
+    return np.array([s[robot.model.joints[robot.model.getJointId(n)].idx_q] for n in names])
+
+
+EXCAVATOR_POSES = [  # u = (q1 [rad], boom_stroke [m], stick_stroke [m], q4 [rad])
+    (0.0, 0.0, 0.0, 0.0),
+    (0.5, 0.3, 0.225, -0.9),
+    (-1.2, 0.6, 0.45, -2.5),
+    (3.0, 0.05, 0.4, 0.7),
+    (-3.14, 0.55, 0.02, -1.5),
+]
+
+
+def residual_from_frames(robot: hybrid_pin.HybridRobot, s: np.ndarray,
+                         loops: list[str] | None = None) -> float:
+    """Largest distance between the two copies of the cut pins of ``loops`` (default all)
+    [m] (the test's own oracle)."""
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, s)
+    return max(float(np.linalg.norm(data.oMf[lp.succ_frame].translation
+                                    - data.oMf[lp.pred_frame].translation))
+               for lp in robot.loops if loops is None or lp.name in loops)
+
+
+@functools.cache
+def forging_and_dynamics():
+    robot = load_forging()
+    return robot, ReducedDynamics(robot)
+
+
+def fig8_input(t: np.ndarray) -> np.ndarray:
+    """The paper's Fig. 8 input: q1 = pi t/15, q12 = 0.1 + 0.01 t, q22 = 0.15 + 0.005 t, q4 = 0."""
+    return np.column_stack([np.pi * t / 15.0, 0.1 + 0.01 * t, 0.15 + 0.005 * t, 0.0 * t])

@@ -2,8 +2,9 @@
 
 The budget is enforced, not measured: :func:`hostile_budget` lowers the address-space limit
 (``resource.setrlimit(RLIMIT_AS)``) to the current size plus :data:`MEMORY_BUDGET_BYTES` and arms
-a :data:`TIME_BUDGET_S` timer, and restores both on exit. ``budget`` is the autouse fixture the
-hostile-input test modules import.
+a :data:`TIME_BUDGET_S` timer, and restores both on exit. ``budget`` is the fixture of it
+(registered in ``tests/conftest.py``) that hostile-input tests request with
+``@pytest.mark.usefixtures("budget")``.
 
 The 5 s are this process's CPU time (``ITIMER_PROF``), not wall time, so that a busy machine
 (both cores loaded by other work) cannot turn a pass into a failure (issue 23). A hostile input
@@ -68,9 +69,9 @@ def hostile_budget(cpu_seconds: float | None = TIME_BUDGET_S) -> Iterator[None]:
         resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
 
 
-@pytest.fixture(autouse=True)
+@pytest.fixture
 def budget(request: pytest.FixtureRequest) -> Iterator[None]:
-    """Every test of the importing module runs within the issue's budget (5 s of CPU, 500 MB).
+    """The test runs within the issue's budget (5 s of CPU, 500 MB).
 
     A test marked ``no_cpu_budget`` keeps the memory bound and the wall guard only: for work
     whose cost does not depend on the hostile input (a sympy LaTeX export of a whole arm takes

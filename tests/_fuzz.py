@@ -1,4 +1,4 @@
-"""Mutation fuzz of the shipped descriptions (worker of tests/test_fuzz.py).
+"""Mutation fuzz of the shipped descriptions (the worker that tests/_fuzz_runner.py starts).
 
 Each case takes one shipped description (the forging robot's YAML or an example arm of
 ``hybrid_pin.examples``), applies one seeded mutation — delete a key, replace a number by a
@@ -11,7 +11,7 @@ outlives its time budget (``SIGPROF``: 5 s of this process's CPU time, so that a
 cannot fail a case; a 60 s wall-clock ``SIGALRM`` catches a case that blocks).
 
 Run as a script it prints one JSON object: ``{"cases": [...], "seconds": ...}``. It runs in the
-folder it is started in and writes only there (test_fuzz.py starts it in a temporary folder, with
+folder it is started in and writes only there (_fuzz_runner.py starts it in a temporary folder, with
 an address-space limit set by ``resource.setrlimit``).
 """
 

@@ -1,43 +1,42 @@
-"""Session-wide fixtures: the forging robot and the example arms, each built once.
+"""Session-wide fixtures (the forging robot and the example arms, each built once) and the
+fixtures that test files of several folders share.
 
 Fixture names are shared by every test module: ``forging_robot``, ``example_specs``,
-``example_robots``, ``cylinder_arm_yaml``, ``cylinder_arm`` and ``compiled_off``. Spec dicts handed out by
-``example_specs`` are the session's copies: tests that mutate a spec must ``copy.deepcopy``
-it first.
+``example_robots``, ``cylinder_arm_yaml``, ``cylinder_arm`` and ``compiled_off``; ``budget`` (the
+hostile-input budget of ``_budget.py``, requested with ``@pytest.mark.usefixtures("budget")``).
+Spec dicts handed out by ``example_specs`` are the session's copies: tests that mutate a spec
+must ``copy.deepcopy`` it first. The module-scoped fixtures below them (robots, arm files,
+studies, fake schedulers) are built once per test module that uses them.
 """
 
 from __future__ import annotations
 
+import http.server
+import shutil
+import socket
+import threading
 from pathlib import Path
 
+import numpy as np
 import pytest
-from _arms import compiled_switched_off
+import yaml
+from _arms import (
+    EXAMPLE_BUILDERS,
+    EXCAVATOR_YAML,
+    FORGING_YAML,
+    ROOT,
+    compiled_switched_off,
+    forging,
+    forging_yaml_path,
+)
+from _budget import budget  # noqa: F401 - the hostile-input budget, by usefixtures
+from _descriptions import theta3_type_c
+from _studies import boom_study_raw, eager_http, small_study_raw
 
 import hybrid_pin
 from hybrid_pin import examples
-
-#: example arm name -> builder of its description (a fresh dict per call)
-EXAMPLE_BUILDERS = {
-    "A": lambda: examples.single_loop_arm("A"),
-    "B": lambda: examples.single_loop_arm("B"),
-    "C": lambda: examples.single_loop_arm("C"),
-    "D": lambda: examples.single_loop_arm("D"),
-    "A_cylinder": lambda: examples.single_loop_arm("A", cylinder=True),
-    "mixed": examples.mixed_arm,
-}
-EXAMPLE_NAMES = tuple(EXAMPLE_BUILDERS)
-
-FORGING_YAML = Path("robots") / "forging" / "forging.yaml"
-
-
-def repo_root() -> Path:
-    """The repository's root directory (the parent of ``tests/``)."""
-    return Path(__file__).resolve().parent.parent
-
-
-def forging_yaml_path() -> Path:
-    """Absolute path of the forging robot's description."""
-    return repo_root() / FORGING_YAML
+from hybrid_pin.paper import kinematic_input
+from hybrid_pin.study import run, runner, study_from_dict
 
 
 @pytest.fixture(scope="session")
@@ -64,7 +63,7 @@ def example_robots(example_specs: dict[str, dict]) -> dict[str, hybrid_pin.Hybri
 @pytest.fixture(scope="session")
 def cylinder_arm_yaml(tmp_path_factory) -> Path:
     """The type-A cylinder example arm written as a YAML description (the designer commands'
-    input in test_workspace and test_designer_cli)."""
+    input in the tests of tests/cli/ and test_workspace.py)."""
     import yaml
 
     path = tmp_path_factory.mktemp("cylinder_arm") / "arm.yaml"
@@ -104,3 +103,115 @@ def load_independent_budgets():
     tolerances.IK_TIME_BUDGET = TEST_IK_TIME_BUDGET
     yield
     tolerances.ASSEMBLY_TIME_BUDGET, tolerances.IK_TIME_BUDGET = saved
+
+
+@pytest.fixture(scope="module")
+def fig8():
+    robot = forging()
+    t = np.linspace(0.0, 15.0, 151)
+    u, _, _ = kinematic_input(t)
+    return robot, t, u, robot.assemble_trajectory(u)
+
+
+@pytest.fixture(scope="module")
+def excavator() -> hybrid_pin.HybridRobot:
+    return hybrid_pin.load(EXCAVATOR_YAML)
+
+
+@pytest.fixture(scope="module")
+def arm_files(tmp_path_factory) -> dict[str, Path]:
+    """The cylinder arm (3 actuators) and the mixed arm (5) as YAML files, each loaded once
+    here so that no test pays the first build."""
+    folder = tmp_path_factory.mktemp("hostile_numbers")
+    out = {}
+    for name, desc in (("arm", examples.single_loop_arm("A", cylinder=True)),
+                       ("mixed", examples.mixed_arm())):
+        out[name] = folder / f"{name}.yaml"
+        out[name].write_text(yaml.safe_dump(desc))
+        hybrid_pin.load(out[name])
+    return out
+
+
+@pytest.fixture(scope="module")
+def theta3_c() -> hybrid_pin.HybridRobot:
+    return theta3_type_c()
+
+
+@pytest.fixture(scope="module")
+def loaded_forging() -> hybrid_pin.HybridRobot:
+    return hybrid_pin.load(FORGING_YAML)
+
+
+@pytest.fixture(scope="module")
+def forging_state(loaded_forging):
+    u = np.array([0.5, 0.1, 0.15, 0.0])
+    s = loaded_forging.assemble(u)
+    ds = loaded_forging.velocity(s, np.ones(4))
+    return s, ds
+
+
+@pytest.fixture(scope="module")
+def small_study():
+    return study_from_dict(small_study_raw(), source="test_hostile_study", here=ROOT)
+
+
+@pytest.fixture(scope="module")
+def small_study_done(small_study, tmp_path_factory) -> Path:
+    """A results folder that holds every candidate of ``study`` (computed in this process)."""
+    out = tmp_path_factory.mktemp("done") / "out"
+    df = run(small_study, out=out, scheduler="sync")
+    assert df.attrs["computed"] == 3
+    return out
+
+
+@pytest.fixture
+def small_study_out(small_study_done, tmp_path) -> Path:
+    """A private copy of the finished results folder."""
+    copy = tmp_path / "out"
+    shutil.copytree(small_study_done, copy, symlinks=True)
+    return copy
+
+
+@pytest.fixture
+def web_server():
+    """A real HTTP server (it waits for a request, then answers 400 to Dask's bytes)."""
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    yield f"tcp://127.0.0.1:{server.server_address[1]}"
+    server.shutdown()
+    server.server_close()
+
+
+@pytest.fixture
+def eager_server():
+    server = eager_http()
+    server.start()
+    yield server.address
+    server.sock.close()
+
+
+@pytest.fixture
+def silent_server():
+    """A port that accepts connections (the kernel's backlog) and never sends a byte."""
+    sock = socket.create_server(("127.0.0.1", 0), backlog=16)
+    yield f"tcp://127.0.0.1:{sock.getsockname()[1]}"
+    sock.close()
+
+
+@pytest.fixture(scope="module")
+def study():
+    return study_from_dict(boom_study_raw(), source="test_study_run", here=ROOT)
+
+
+@pytest.fixture(scope="module")
+def sync_table(study):
+    df = run(study, scheduler="sync")
+    assert df.attrs == {"skipped": 0, "computed": 24}
+    return df
+
+
+@pytest.fixture(scope="module")
+def dask_cluster():
+    with runner.local_cluster(2) as c:
+        yield c

@@ -357,10 +357,11 @@ def check_sizes(paths: list[Path], base: Path, max_lines: int = MAX_MODULE_LINES
 
 
 def check_tests(tests: Path, root: Path) -> list[Violation]:
-    """Rule (f): the test files in ``tests`` import no private name of the package at ``root``."""
+    """Rule (f): the test files in ``tests`` (and its subfolders) import no private name of the
+    package at ``root``."""
     pkg = _Package(root)
     out: list[Violation] = []
-    for path in sorted(tests.glob("*.py")):
+    for path in sorted(tests.rglob("*.py")):
         rel = path.relative_to(tests.parent).as_posix()
         tree = ast.parse(path.read_text(), filename=rel)
         out.extend(_private_names(pkg, tree, path.stem, path, rel, "f", f"test {rel}"))
@@ -479,8 +480,11 @@ def test_checker_reports_private_names_imported_by_tests(tmp_path):
     (tests / "test_x.py").write_text(
         "from hybrid_pin._validate import vector_text\nfrom hybrid_pin.reduction import _split\n"
         "import hybrid_pin.reduction as red\n\n\ndef test():\n    red._terms()\n")
+    (tests / "reduction").mkdir()
+    (tests / "reduction" / "test_y.py").write_text("from hybrid_pin.reduction import _split\n")
     found = [(v.rule, v.where) for v in check_tests(tests, root)]
-    assert found == [("f", "tests/test_x.py:2"), ("f", "tests/test_x.py:7")]
+    assert found == [("f", "tests/reduction/test_y.py:1"), ("f", "tests/test_x.py:2"),
+                     ("f", "tests/test_x.py:7")]
 
 
 # --- the real tree -----------------------------------------------------------------------------

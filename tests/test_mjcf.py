@@ -1,9 +1,8 @@
-"""MJCF export (hybrid_pin.mjcf, ``hybrid-pin export-mjcf``) and the MuJoCo cross-check
-(scripts/crosscheck_mujoco.py).
+"""Tests of hybrid_pin.mjcf: the MJCF export and the MuJoCo cross-check.
 
 Oracles: MuJoCo itself (compile, warning counters, equality residual, mj_fullM, qfrc_bias,
-qacc) against Pinocchio on ``robot.model`` and our ReducedDynamics; Pinocchio's own MJCF reader.
-"""
+qacc) against Pinocchio on ``robot.model`` and our ReducedDynamics (scripts/crosscheck_mujoco.py);
+Pinocchio's own MJCF reader."""
 
 from __future__ import annotations
 
@@ -17,10 +16,10 @@ from _arms import ROOT, arm_dict
 
 import hybrid_pin
 from hybrid_pin import examples, mjcf
-from hybrid_pin.cli import main
 from hybrid_pin.cli.check import reference_configuration
 
 mujoco = pytest.importorskip("mujoco")
+
 
 SCRIPT = ROOT / "scripts" / "crosscheck_mujoco.py"
 SINGLE_LOOP_ARMS = ("A", "B", "C", "D", "A_cylinder")
@@ -127,24 +126,6 @@ def test_crosscheck_catches_a_perturbed_inertia(crosscheck, exported) -> None:
     mass = report["checks"]["mass_matrix"]
     assert not mass["passed"] and mass["value"] > PERTURBED_MASS_MIN
     assert not report["passed"]
-
-
-def test_cli_export_mjcf(tmp_path, capsys) -> None:
-    out = tmp_path / "forging.xml"
-    assert main(["export-mjcf", str(ROOT / "robots" / "forging" / "forging.yaml"), "-o",
-                 str(out)]) == 0
-    assert "wrote" in capsys.readouterr().out
-    _, _, warnings = mjcf.compile_mjcf(out.read_text())
-    assert warnings == []
-    assert main(["export-mjcf", str(ROOT / "robots" / "forging" / "forging.urdf"), "-o",
-                 str(out)]) == 0  # ours: overwritten without --force
-    assert "<geom " in out.read_text()  # visuals read from the URDF
-    foreign = tmp_path / "foreign.xml"
-    foreign.write_text("<mujoco/>")
-    assert main(["export-mjcf", str(ROOT / "robots" / "forging" / "forging.yaml"), "-o",
-                 str(foreign)]) == 2
-    assert "OutputFileError" in capsys.readouterr().err
-    assert foreign.read_text() == "<mujoco/>"
 
 
 def test_missing_mujoco_names_the_extra(monkeypatch) -> None:

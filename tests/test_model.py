@@ -3,19 +3,25 @@
 Oracles: the spec semantics (u, z and loops written down by hand from the descriptions),
 Grübler's count (mobility = nq - rank J = n at a regular assembled configuration) and
 Pinocchio's own constraint Jacobian (``getConstraintsJacobian``), whose row space must equal
-ours.
-"""
+ours; degenerate loop records refused at load."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
-from conftest import EXAMPLE_BUILDERS, forging_yaml_path
+from _arms import EXAMPLE_BUILDERS, FORGING_URDF, forging_yaml_path, residual_from_frames
+from _descriptions import mutated_forging_urdf, with_loop_record
 
 import hybrid_pin
 from hybrid_pin import examples
+from hybrid_pin.description.urdf_loops import UrdfRecords
+from hybrid_pin.exceptions import InputLimitError, UrdfLoopError
+from hybrid_pin.model import MAX_JOINTS
+from hybrid_pin.robot import HybridRobot
 
 #: relative singular-value cut of the numerical rank: assembled states close to ~1e-12 m, so
 #: rows that vanish only at closure (a planar loop's out-of-plane row) sit near 1e-12, while the
@@ -112,7 +118,6 @@ def _pinocchio_jacobian(robot: hybrid_pin.HybridRobot, s: np.ndarray) -> np.ndar
     return pin.getConstraintsJacobian(model, data, robot.constraint_models, datas)
 
 
-# ---------------------------------------------------------------------------- coordinates
 @pytest.mark.parametrize("case", CASES)
 def test_coordinates_and_loops(case, robot_of):
     """nq, u, z and the loops (name, type) are those of the description."""
@@ -178,8 +183,6 @@ def test_6d_variant_has_one_more_coordinate_per_loop(case, robot_of):
         assert lp.rank == 3  # planar weld: two translations and the rotation about the axis
 
 
-
-
 @pytest.mark.parametrize(
     "case", [c if c != "forging" else pytest.param(c) for c in CASES])
 def test_6d_cut_coordinates_follow_loop_order(case, robot_of):
@@ -188,7 +191,6 @@ def test_6d_cut_coordinates_follow_loop_order(case, robot_of):
     assert robot.z_names[-len(CUTS[case]):] == CUTS[case]
 
 
-# ---------------------------------------------------------------------------- mobility
 @pytest.mark.parametrize("kind", ["point", "6d"])
 @pytest.mark.parametrize("case", CASES)
 def test_mobility_equals_number_of_actuated_joints(case, kind, robot_of):
@@ -240,3 +242,52 @@ def test_end_effector_frame(robot_of):
         assert frame.name == robot.spec.end_effector.name == robot.ee_name
         parent_link = robot.model.frames[robot.model.getFrameId(robot.spec.end_effector.link)]
         assert frame.parentJoint == parent_link.parentJoint
+
+
+#: a closed loop: the library's own closure tolerance is 1e-12; 1e-10 leaves round-off room
+#: for the residual recomputed here from the frame placements
+CLOSED_TOL = 1e-10
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+def test_urdf_loop_successor_world_is_rejected_at_load(tmp_path) -> None:
+    """theta1's pin moved onto the world: its cycle then runs through the actuated q1 and q12
+    and holds one dependent joint for three rows (it used to hang in the global search)."""
+    path = mutated_forging_urdf(tmp_path, '<successor link="l2">', '<successor link="world">')
+    with pytest.raises(UrdfLoopError, match=r"loop 'theta1'.*successor 'world'.*\['q11'\]"):
+        hybrid_pin.load(path)
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+def test_loop_on_one_rigid_body_is_rejected(loaded_forging) -> None:
+    """Two different names of one body (the end effector E is fixed to l4)."""
+    recs = with_loop_record(loaded_forging.records, "theta4", predecessor="l4", successor="E")
+    with pytest.raises(UrdfLoopError, match=r"loop 'theta4'.*same rigid body"):
+        HybridRobot(loaded_forging._fresh_model(), recs, urdf_path=FORGING_URDF)
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+def test_type_d_loop_on_the_world_still_builds() -> None:
+    """A successor on the world is legitimate when the cycle has its dependent joints (a
+    type-D four-bar grounded on the world): only degenerate cycles are refused."""
+    data = hybrid_pin.examples.single_loop_arm("D")
+    data["loops"][0]["base"] = "world"
+    rob = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(data))
+    assert rob.loops[0].record.successor == "world"
+    s = rob.assemble([0.1, 0.5, 0.2])
+    assert residual_from_frames(rob, s) < CLOSED_TOL
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+def test_too_many_joints_is_refused_before_any_data() -> None:
+    """A 2000-link star (once a MemoryError in createData): InputLimitError states the limit."""
+    model = pin.Model()
+    for k in range(2000):
+        model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), f"j{k}")
+    recs = UrdfRecords(loops=(), actuated=("j0",), end_effector=None, roles={}, name="star")
+    with pytest.raises(InputLimitError, match=rf"joints.*at most {MAX_JOINTS} joints"):
+        HybridRobot(model, recs, urdf_path=Path("star.urdf"))

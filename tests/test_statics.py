@@ -1,4 +1,4 @@
-"""Holding forces, force envelopes and joint reactions (issue 14, item 2, library level).
+"""Tests of hybrid_pin.statics: holding forces, force envelopes and joint reactions.
 
 Oracles:
 
@@ -7,9 +7,9 @@ Oracles:
   the forces on each body — the reaction of its own joint, minus those of its child joints, the
   pin wrenches on it and the external loads, all from the report — equals m (a_c - g), and the
   sum of the moments about its centre of mass equals I_c ω̇ + ω × I_c ω;
-* ``reaction_forces`` (checked against constraintDynamics in test_pin_forces/test_loads) for
-  the cut pins, and the per-state inverse dynamics for the holding forces.
-"""
+* ``reaction_forces`` (checked against constraintDynamics in reduction/test_multipliers.py and
+  reduction/test_loads.py) for the cut pins, and the per-state inverse dynamics for the
+  holding forces."""
 
 from __future__ import annotations
 

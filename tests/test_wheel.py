@@ -21,8 +21,8 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from _arms import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 #: what a wheel build needs from the source tree (the xacro macros' symlink is dereferenced)
 BUILD_INPUTS = ("pyproject.toml", "README.md", "hybrid_pin")
 #: a wheel build, a venv, an install or one CLI run [s]; generous for two shared cores

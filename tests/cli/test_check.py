@@ -1,0 +1,269 @@
+"""Tests of ``hybrid-pin check`` (hybrid_pin.cli.check).
+
+What ``check`` tells a designer: the closable stroke range (closed form from the cylinder's
+triangle), the reference pose and tool point (the planar arm's forward kinematics), the
+branch of each loop and its source, the dead-centre margin (σ_min of a central-difference
+∂f/∂z), the mobility of URDF+ files; its exit statuses and one-line errors."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+import yaml
+from _arms import EXAMPLE_BUILDERS, EXCAVATOR_YAML, FORGING_URDF, FORGING_YAML, joint_value
+from _cli import assert_one_line_error, run_cli, run_cli_err
+from _descriptions import (
+    FOUR_BAR,
+    GRBDA_LOOP,
+    SIX_BAR,
+    URDFPLUS_FILES,
+    excavator_description,
+    tilted_arm,
+    urdfplus_path,
+    with_hint,
+)
+
+import hybrid_pin
+from hybrid_pin import cli, examples
+from hybrid_pin.branch_hint import drawn_u
+from hybrid_pin.cli import main
+from hybrid_pin.cli import main as cli_main
+from hybrid_pin.examples import single_loop_arm
+from hybrid_pin.robot import build_robot
+from hybrid_pin.spec import spec_from_dict
+
+#: printed values carry 6 significant digits
+PRINT_RTOL = 1e-5
+#: tool point from printed joint values: ≤ 5e-6 rad per angle times lever arms ≤ 1 m, 3 joints
+POSE_ATOL = 2e-5
+
+FD_STEP = 1e-6
+
+
+def run(argv: list[str], capsys) -> tuple[int, str, str]:
+    code = cli.main(argv)
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def write(tmp_path, arm: dict, name: str = "arm.yaml"):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(arm), encoding="utf-8")
+    return path
+
+
+def cylinder_triangle() -> tuple[float, float, float]:
+    """(d, r, offset) of single_loop_arm("A", cylinder=True) from its numbers: A = qk1's origin
+    (-0.4, 0, H) on l1, B = q2's origin (0, 0, H); the pin M sits 0.3 m out on l2; the rod tip
+    is 0.35 m from A at zero stroke (qk2's origin along the barrel, the tip at the rod origin)."""
+    arm = examples.single_loop_arm("A", cylinder=True)
+    lp = arm["loops"][0]
+    a = np.array(lp["lk1"]["joint"]["origin"]["xyz"])
+    b = np.array(arm["main_links"][1]["joint"]["origin"]["xyz"])
+    r = float(np.linalg.norm(lp["closure"]["successor"]["xyz"]))
+    offset = float(np.linalg.norm(lp["lk2"]["joint"]["origin"]["xyz"]))
+    return float(np.linalg.norm(a - b)), r, offset
+
+
+def printed_pose(out: str) -> dict[str, float]:
+    return {m[0]: float(m[1]) for m in re.findall(r"^  (\w+) \[[uz]\] = (\S+) (?:rad|m)", out,
+                                                  re.M)}
+
+
+def test_check_prints_the_closable_stroke_range_and_warns_on_a_limit_beyond(tmp_path, capsys):
+    """An upper stroke limit of 2.5 m where the triangle closes only up to d + r - offset: the
+    range printed is the closed form, the limit is a WARNING and the exit status 1."""
+    d, r, offset = cylinder_triangle()
+    lo_c, hi_c = abs(d - r) - offset, d + r - offset
+    arm = examples.single_loop_arm("A", cylinder=True)
+    code, out, err = run(["check", str(write(tmp_path, arm))], capsys)
+    assert code == 0, err
+    m = re.search(r"loop cyl: qk2 closes for strokes \[(\S+), (\S+)\] m; declared limits "
+                  r"\[0, 0.25\] m", out)
+    assert m, out
+    assert float(m[1]) == pytest.approx(lo_c, rel=PRINT_RTOL)
+    assert float(m[2]) == pytest.approx(hi_c, rel=PRINT_RTOL)
+    arm["loops"][0]["lk2"]["joint"]["limits"]["upper"] = 2.5
+    code, out, err = run(["check", str(write(tmp_path, arm, "long.yaml"))], capsys)
+    assert code == cli.EXIT_PROBLEM
+    assert re.search(r"WARNING: loop cyl: upper limit of qk2 2.5 m exceeds the closable range",
+                     err), err
+    print(f"closable stroke range [{lo_c:.4f}, {hi_c:.4f}] m (closed form)")
+
+
+def test_check_prints_the_reference_pose_and_the_tool_point(tmp_path, capsys):
+    """Every joint with its unit, and the tool point = the planar arm's forward kinematics
+    from the printed joint values and the link lengths (l2 0.6 m, l3 to the tool 0.4 m)."""
+    code, out, _ = run(["check", str(write(tmp_path, examples.single_loop_arm("A", True)))],
+                       capsys)
+    assert code == 0
+    pose = printed_pose(out)
+    assert set(pose) == {"q1", "q2", "q3", "qk1", "qk2"}
+    assert re.search(r"^  qk2 \[u\] = \S+ m$", out, re.M)
+    assert re.search(r"^  q2 \[z\] = \S+ rad \(\S+ deg\)$", out, re.M)
+    q1, q2, q3 = pose["q1"], pose["q2"], pose["q3"]
+    x = 0.6 * math.cos(q2) + 0.4 * math.cos(q2 + q3)
+    z = examples.H + 0.6 * math.sin(q2) + 0.4 * math.sin(q2 + q3)
+    expected = np.array([math.cos(q1) * x, math.sin(q1) * x, z])
+    m = re.search(r"tool point 'tool' in world \[m\]: \[(\S+), (\S+), (\S+)\]", out)
+    assert m, out
+    assert np.allclose([float(v) for v in m.groups()], expected, rtol=0.0, atol=POSE_ATOL)
+
+
+def test_a_wrong_assembly_mode_that_closes_is_visible(tmp_path, capsys):
+    """Both branches of the cylinder loop close at the reference stroke: the flipped mode is
+    accepted (exit 0, as before) but the pose it assembled and its branch are printed, and the
+    boom angle differs between the two (mirror images about the line A B)."""
+    poses = {}
+    for mode in (1, -1):
+        arm = examples.single_loop_arm("A", cylinder=True)
+        arm["loops"][0]["assembly_mode"] = mode
+        code, out, _ = run(["check", str(write(tmp_path, arm, f"m{mode}.yaml"))], capsys)
+        assert code == 0
+        assert f"loop cyl: branch (assembly mode) declared {mode:+d}, measured {mode:+d}" in out
+        poses[mode] = printed_pose(out)
+    assert abs(poses[1]["q2"] - poses[-1]["q2"]) > 0.1
+    print(f"boom q2 in the two branches: {poses[1]['q2']:.4f}, {poses[-1]['q2']:.4f} rad")
+
+
+def test_check_prints_the_dead_centre_margin(tmp_path, capsys):
+    """σ_min(J_z) at the printed pose = σ_min of the central-difference ∂f/∂z there."""
+    code, out, _ = run(["check", str(write(tmp_path, examples.single_loop_arm("A", True)))],
+                       capsys)
+    assert code == 0
+    m = re.search(r"dead-centre margin sigma_min\(J_z\) = (\S+) \(per loop: cyl (\S+)\)", out)
+    assert m, out
+    robot = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(examples.single_loop_arm("A", True)))
+    pose = printed_pose(out)
+    u = np.array([pose[n] for n in robot.u_names])
+    s = robot.assemble(u)
+    jz = np.empty((robot.n_constraints, len(robot.z_idx)))
+    for k, iq in enumerate(robot.z_idx):
+        e = np.zeros(robot.nq)
+        e[iq] = FD_STEP
+        jz[:, k] = (robot.residual(s + e) - robot.residual(s - e)) / (2 * FD_STEP)
+    sigma = np.linalg.svd(jz, compute_uv=False)[-1]
+    assert float(m[1]) == pytest.approx(sigma, rel=1e-3)  # printed to 4 digits
+    assert float(m[2]) == pytest.approx(sigma, rel=1e-3)  # one loop: its block is J_z
+
+
+def test_closable_range_is_not_claimed_for_pivots_on_different_bodies(tmp_path, capsys):
+    """The coupled bipod's cylinders run from the turntable to the forearm: the triangle rule
+    does not hold there, so no range (and no warning) is printed for them."""
+    code, out, err = run(["check", str(write(tmp_path, examples.coupled_arm()))], capsys)
+    assert code == 0, err
+    assert "loop lift: closable range not computed" in out
+    assert "WARNING" not in err
+
+
+def test_check_of_an_axis_typo_is_a_one_line_error(tmp_path, capsys):
+    code, _, err = run(["check", str(write(tmp_path, tilted_arm([0.0, 0.0, 1.0])))], capsys)
+    assert code == cli.EXIT_BAD_INPUT
+    assert err.count("\n") == 1 and "LoopGeometryError" in err and "lk1.joint.axis" in err
+
+
+def test_check_names_the_hint(tmp_path, capsys):
+    data = excavator_description()
+    signed = build_robot(spec_from_dict(data))
+    u = drawn_u(signed, signed.spec.loops[0])
+    q = joint_value(signed, signed.assemble(u), "q2")
+    path = tmp_path / "hinted.yaml"
+    path.write_text(yaml.safe_dump(with_hint(data, "boom_cyl",
+                                             {"joint": "q2", "value": round(q, 2)})))
+    cli.main(["check", str(path)])
+    out = capsys.readouterr().out
+    line = next(ln for ln in out.splitlines() if ln.startswith("loop boom_cyl: branch"))
+    assert "from assembly_hint: q2 drawn ~" in line and f"{round(q, 2):.6g}" in line
+    assert f"assembled {q:.6g}" in line and "declared -1" in line
+    other = next(ln for ln in out.splitlines() if ln.startswith("loop stick_cyl: branch"))
+    assert "from the sign assembly_mode" in other
+
+
+def test_check_passes(capsys):
+    assert main(["check", str(EXCAVATOR_YAML)]) == 0
+    out = capsys.readouterr().out
+    assert "mobility = nq - rank(J) = 8 - 4 = 4" in out
+    assert "WARNING" not in out
+    assert "boom_stroke closes for strokes" in out and "stick_stroke closes for strokes" in out
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+def test_check_exits_1_when_no_reference_configuration_closes(tmp_path, capsys):
+    """Arm B's parallelogram with its input limited to the dead centre q2 = 0."""
+    arm = single_loop_arm("B")
+    arm["main_links"][1]["joint"]["limits"] = {"lower": -1e-13, "upper": 1e-13}
+    path = tmp_path / "dead_centre.yaml"
+    path.write_text(yaml.safe_dump(arm), encoding="utf-8")
+    code, _, err = run_cli(["check", str(path)], capsys)
+    assert code == 1
+    assert "WARNING: no reference u in the joint limits closed every loop" in err
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+def test_check_of_the_forging_robot_still_exits_0(capsys):
+    """The forging description is clean: mobility 4, every stroke limit inside its closable
+    range (q22's limit was 0.35 m, beyond theta2's dead centre at 0.30 m, until issue 14's
+    check reported it), no warning."""
+    code, out, err = run_cli(["check", str(FORGING_URDF)], capsys)
+    assert code == 0 and "mobility = nq - rank(J) = 12 - 8 = 4" in out
+    assert err.strip() == ""
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+def test_unreadable_inputs_are_one_line_errors(tmp_path, capsys):
+    bad = tmp_path / "latin1.yaml"
+    bad.write_bytes(FORGING_YAML.read_bytes().replace(b"name: forging", b"name: forg\xe9", 1))
+    cases = [["check", str(tmp_path / "missing.yaml")], ["check", str(tmp_path)],
+             ["check", str(bad)], ["generate", str(bad), "-o", str(tmp_path / "x.urdf")]]
+    for argv in cases:
+        code, _, err = run_cli(argv, capsys)
+        assert code == 2, (argv, err)
+        assert_one_line_error(err, "hybrid-pin")
+    assert not (tmp_path / "x.urdf").exists()
+
+
+EXIT_BAD_INPUT = 2
+
+
+@pytest.mark.hostile
+def test_cut_frames_round_trip_through_check(tmp_path, capsys):
+    """A description's generate --cut-frames output passes its own check (exit 0)."""
+    spec = hybrid_pin.spec_from_dict(EXAMPLE_BUILDERS["A"]())
+    urdf, _ = hybrid_pin.write_urdf(spec, tmp_path / "cut.urdf", cut_frames=True)
+    status, err = run_cli_err(["check", str(urdf)], capsys)
+    assert status == 0, err
+
+
+@pytest.mark.hostile
+@pytest.mark.parametrize("path", [FOUR_BAR, SIX_BAR], ids=["four_bar", "six_bar"])
+def test_cli_assembly_mode_option(path, tmp_path, capsys):
+    """check without a branch exits 2 naming --assembly-mode; with it, check passes and
+    export-mjcf writes the model; a malformed option is exit 2."""
+    status, err = run_cli_err(["check", str(path)], capsys)
+    assert status == EXIT_BAD_INPUT and f"--assembly-mode {GRBDA_LOOP}=1" in err, err
+    status, err = run_cli_err(["check", str(path), "--assembly-mode", f"{GRBDA_LOOP}=-1"], capsys)
+    assert status == 0, err
+    out = tmp_path / "m.xml"
+    status, err = run_cli_err(["export-mjcf", str(path), "-o", str(out), "--no-check",
+                               "--assembly-mode", f"{GRBDA_LOOP}=+1"], capsys)
+    assert status == 0 and out.exists(), err
+    for bad in (f"{GRBDA_LOOP}=2", GRBDA_LOOP, "nope=1"):
+        status, err = run_cli_err(["check", str(path), "--assembly-mode", bad], capsys)
+        assert status == EXIT_BAD_INPUT, (bad, err)
+    status, err = run_cli_err(["check", str(path), "--assembly-mode", f"{GRBDA_LOOP}=1",
+                               "--assembly-mode", f"{GRBDA_LOOP}=-1"], capsys)
+    assert status == EXIT_BAD_INPUT and "twice" in err
+
+
+@pytest.mark.parametrize("name", URDFPLUS_FILES)
+def test_plain_urdfplus_check_reports_the_right_mobility(name, capsys):
+    """``hybrid-pin check`` assembles it and finds mobility 1 = the one actuated joint."""
+    assert cli_main(["check", str(urdfplus_path(name))]) == 0
+    out = capsys.readouterr().out
+    assert re.search(r"mobility = nq - rank\(J\) = \d+ - \d+ = 1 at an assembled", out), out

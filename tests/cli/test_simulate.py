@@ -1,0 +1,307 @@
+"""Tests of ``hybrid-pin simulate`` (hybrid_pin.cli.simulate) end to end.
+
+The columns, the first RK4 step against a hand RK4 step on ``ReducedDynamics.forward_dynamics``,
+the energy balance from the CSV, CSV forces interpolated, the end stop (exit 2, partial CSV,
+joint named); bad numbers and output folders refused with one typed line."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import json
+import os
+import signal
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from _arms import FORGING_YAML, arm, requires
+from _cli import assert_refused, run_cli_err, run_cli_typed, write_csv
+
+from hybrid_pin import cli, examples
+from hybrid_pin._files import MANIFEST
+from hybrid_pin.exceptions import HybridPinError
+from hybrid_pin.reduction import ReducedDynamics
+
+#: a valid pose of the cylinder arm [rad, m, rad] (inside every limit)
+POSE = "0,0.1,0"
+
+# simulate
+SIMULATE_CASES: dict[str, tuple[list[str], tuple[str, ...]]] = {
+    # the issue's examples
+    "t_end 1e9 (1e12 steps)": (["--t-end", "1e9"], ("--t-end", "--dt", "steps")),
+    "dt 1e-12": (["--t-end", "1", "--dt", "1e-12"], ("--dt",)),
+    "dt 1e300 over 0.01 s": (["--t-end", "0.01", "--dt", "1e300"], ("--dt",)),
+    "u0 of 2 values": (["--t-end", "0.01", "--u0", "0,0.1"], ("--u0", "3 values")),
+    # the rest of the options
+    "dt denormal": (["--t-end", "1", "--dt", "5e-324"], ("--dt",)),
+    "t_end denormal": (["--t-end", "1e-310"], ("--t-end",)),
+    "dt longer than t_end": (["--t-end", "0.01", "--dt", "0.02"], ("--dt", "--t-end")),
+    "t_end 1e300": (["--t-end", "1e300", "--dt", "1e300"], ("--t-end",)),
+    "steps just past the bound": (["--t-end", "1000.001", "--dt", "0.001"], ("--t-end", "--dt")),
+    "du0 of 4 values": (["--t-end", "0.01", "--du0", "0,0,0,0"], ("--du0", "3 values")),
+    "u0 huge": (["--t-end", "0.01", "--u0", "1e300,0.1,0"], ("--u0", "q1")),
+    "du0 huge": (["--t-end", "0.01", "--u0", POSE, "--du0", "0,1e300,0"], ("--du0", "qk2")),
+    "tau constant huge": (["--t-end", "0.01", "--u0", POSE, "--tau", "1e300,0,0"], ("--tau", "q1")),
+}
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+@requires("matplotlib")
+@pytest.mark.parametrize("case", list(SIMULATE_CASES))
+def test_simulate_refuses_bad_numbers(case, arm_files, tmp_path, capsys):
+    extra, words = SIMULATE_CASES[case]
+    argv = ["simulate", str(arm_files["arm"]), "--tau", "0,0,0", *extra, "--out",
+            str(tmp_path / "out"), "-q"]
+    if "--tau" in extra:  # the case's own --tau replaces the default (the last one wins)
+        argv = argv[:2] + argv[4:]
+    assert_refused(argv, capsys, *words)
+    assert not (tmp_path / "out").exists()
+
+
+TAU_CSV_CASES: dict[str, tuple[list[str], tuple[str, ...]]] = {
+    "time step 5e-324": (["0,0,0,0", "5e-324,0,0,0", "1,0,0,0"], ("--tau column t", "row 2")),
+    "time 1.7e308": (["0,0,0,0", "1,0,0,0", "1.7e308,0,0,0"], ("--tau column t", "row 3")),
+    "times back": (["0,0,0,0", "1,0,0,0", "0.5,0,0,0", "2,0,0,0"], ("--tau column t", "row 3")),
+    "force 1e300": (["0,0,0,0", "1,1e300,0,0"], ("--tau row 2 column q1",)),
+}
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+@requires("matplotlib")
+@pytest.mark.parametrize("case", list(TAU_CSV_CASES))
+def test_simulate_refuses_bad_tau_csv(case, arm_files, tmp_path, capsys):
+    rows, words = TAU_CSV_CASES[case]
+    tau = write_csv(tmp_path / "tau.csv", "t,q1,qk2,q3", rows)
+    assert_refused(["simulate", str(arm_files["arm"]), "--tau", str(tau), "--t-end", "0.01",
+                    "--u0", POSE, "--out", str(tmp_path / "out"), "-q"], capsys, *words)
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+@requires("matplotlib")
+def test_a_run_shorter_than_the_default_step_is_one_step(arm_files, tmp_path, capsys, monkeypatch):
+    """The guard of the dt <= T rule: without ``--dt`` a run shorter than 1 ms is one step of T
+    (the default step is min(1 ms, T)), not a refusal; the integrator is stubbed (it is what the
+    command hands over that is tested, fast)."""
+    asked: list[tuple[float, float]] = []
+
+    class Stub:
+        def __init__(self, robot):
+            pass
+
+        def simulate(self, u0, du0, tau, t_end, dt, **options):
+            asked.append((t_end, dt))
+            raise HybridPinError("stub: stopped before integrating")
+
+    monkeypatch.setattr("hybrid_pin.cli.simulate.ReducedDynamics", Stub)
+    code, err = run_cli_typed(["simulate", str(arm_files["arm"]), "--tau", "0,0,0", "--t-end", "0.0005",
+                               "--u0", POSE, "--out", str(tmp_path / "out"), "-q"], capsys)
+    assert code == 2 and "stub: stopped" in err, err
+    assert asked == [(0.0005, 0.0005)]
+
+
+#: the hand RK4 step and the command's differ by the assembly tolerance of z only [rad, m]
+STEP_TOL = 1e-9
+#: |Δ(K + P − W)| over a 0.2 s run at dt = 1 ms: RK4 error, measured ~1e-11 J [J]
+ENERGY_TOL = 1e-7
+DT = 1e-3
+
+
+@pytest.fixture(scope="module")
+def spec_file(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("arm") / "arm_A_cylinder.yaml"
+    path.write_text(yaml.safe_dump(examples.single_loop_arm("A", cylinder=True)))
+    return path
+
+
+def _read(path: Path) -> tuple[list[str], np.ndarray]:
+    with path.open(newline="") as fh:
+        rows = list(csv.reader(fh))
+    return rows[0], np.array(rows[1:], dtype=float)
+
+
+def _vec(v) -> str:
+    return ",".join(repr(float(x)) for x in v)
+
+
+def _holding(u0: np.ndarray) -> np.ndarray:
+    zero = np.zeros(3)
+    return ReducedDynamics(arm("A_cylinder")).inverse_dynamics(u0, zero, zero).tau_u
+
+
+@requires("matplotlib")
+def test_simulate_columns_first_step_and_energy(spec_file: Path, tmp_path: Path, capsys) -> None:
+    robot = arm("A_cylinder")
+    u0 = np.array([0.0, 0.12, 0.1])
+    du0 = np.array([0.5, 0.05, -0.3])
+    tau = _holding(u0) + np.array([1.0, 20.0, -0.5])  # near holding: stays inside the stroke
+    out = tmp_path / "sim"
+    code = cli.main(["simulate", str(spec_file), "--tau", _vec(tau),
+                     "--t-end", "0.2", "--dt", repr(DT), "--u0", _vec(u0),
+                     "--du0", _vec(du0), "--out", str(out), "-q"])
+    assert code == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["stopped_at_limit"] is None and summary["steps_recorded"] == 201
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == [
+        "simulation.csv", "simulation.json", "simulation.png"]
+    header, table = _read(out / "simulation.csv")
+    assert header == ["t [s]", "q1 [rad]", "qk2 [m]", "q3 [rad]", "d_q1 [rad/s]",
+                      "d_qk2 [m/s]", "d_q3 [rad/s]", "tau_q1 [N*m]", "tau_qk2 [N]",
+                      "tau_q3 [N*m]", "kinetic [J]", "potential [J]", "work [J]",
+                      "energy_balance [J]", "closure_residual [m or rad]", "sigma_min_Jz [-]"]
+    col = {h.split(" ")[0]: table[:, k] for k, h in enumerate(header)}
+    assert np.max(col["closure_residual"]) < 1e-10
+
+    # the first step by hand: RK4 on (u, u̇) with ü = forward_dynamics at the assembled state
+    rd = ReducedDynamics(robot)
+
+    def f(x: np.ndarray) -> np.ndarray:
+        s = robot.assemble(x[:3])
+        return np.concatenate([x[3:], rd.forward_dynamics(s, robot.velocity(s, x[3:]), tau)])
+
+    x = np.concatenate([u0, du0])
+    k1 = f(x)
+    k2 = f(x + DT / 2 * k1)
+    k3 = f(x + DT / 2 * k2)
+    k4 = f(x + DT * k3)
+    x1 = x + DT / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    row1 = np.concatenate([table[1, 1:4], table[1, 4:7]])
+    np.testing.assert_allclose(row1, x1, rtol=0, atol=STEP_TOL)
+
+    # energy balance from the CSV's own columns: W(t) − ΔE(t) ≈ 0, W = ∫ τ·u̇ dt by trapezoid
+    energy = col["kinetic"] + col["potential"]
+    power = np.einsum("ij,j->i", table[:, 4:7], tau)
+    work = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * DT)])
+    scale = max(1.0, float(np.abs(work).max()))
+    assert np.abs(work - (energy - energy[0])).max() < 1e-5 * scale  # trapezoid error
+    assert np.abs(col["energy_balance"] - col["energy_balance"][0]).max() < ENERGY_TOL
+    np.testing.assert_allclose(col["tau_qk2"], tau[1], rtol=0, atol=0)
+
+
+@requires("matplotlib")
+def test_simulate_interpolates_a_force_csv(spec_file: Path, tmp_path: Path, capsys) -> None:
+    u0 = np.array([0.0, 0.12, 0.1])
+    hold = [float(v) for v in _holding(u0)]
+    tau_csv = tmp_path / "tau.csv"
+    tau_csv.write_text("t [s],q1 [N*m],qk2 [N],q3 [N*m]\n"
+                       f"0,0,{hold[1]!r},{hold[2]!r}\n"
+                       f"0.1,2,{hold[1] + 10!r},{hold[2]!r}\n")
+    out = tmp_path / "sim"
+    assert cli.main(["simulate", str(spec_file), "--tau", str(tau_csv), "--t-end", "0.1",
+                     "--dt", "0.01", "--u0", _vec(u0), "--out", str(out),
+                     "-q"]) == 0
+    capsys.readouterr()
+    header, table = _read(out / "simulation.csv")
+    k = 5  # t = 0.05 s: half-way between the two rows
+    assert table[k, 0] == pytest.approx(0.05)
+    np.testing.assert_allclose(table[k, 7:10], [1.0, hold[1] + 5.0, hold[2]], rtol=1e-12)
+    # a CSV that does not cover [0, T] is refused (no extrapolation)
+    assert cli.main(["simulate", str(spec_file), "--tau", str(tau_csv), "--t-end", "0.2",
+                     "--out", str(tmp_path / "sim2"), "-q"]) == 2
+    assert "not extrapolated" in capsys.readouterr().err
+
+
+@requires("matplotlib")
+def test_constant_force_to_the_end_stop_names_the_joint(spec_file: Path, tmp_path: Path,
+                                                        capsys) -> None:
+    """A constant push extends the cylinder to its upper stop (0.25 m): exit 2 with the one-line
+    JointLimitError naming qk2, and the CSV holds the run up to the step before."""
+    u0 = np.array([0.0, 0.2, 0.0])
+    tau = _holding(u0) + np.array([0.0, 2000.0, 0.0])
+    out = tmp_path / "sim"
+    code = cli.main(["simulate", str(spec_file), "--tau", _vec(tau),
+                     "--t-end", "1", "--dt", "0.005", "--u0", _vec(u0),
+                     "--out", str(out), "-q"])
+    captured = capsys.readouterr()
+    assert code == 2
+    err = captured.err.strip()
+    assert err.count("\n") == 0 and err.startswith("hybrid-pin: error: JointLimitError:")
+    assert "'qk2'" in err and "above its upper limit" in err and "limits [0, 0.25]" in err
+    summary = json.loads(captured.out)
+    stop = summary["stopped_at_limit"]
+    assert stop["joint"] == "qk2" and stop["value"] > 0.25 and stop["limits"] == [0.0, 0.25]
+    _, table = _read(out / "simulation.csv")
+    assert len(table) == stop["step"] and table[-1, 0] == pytest.approx(stop["time [s]"] - 0.005)
+    assert np.all(table[:, 2] <= 0.25) and table[-1, 2] > u0[1]
+    assert f"{stop['time [s]']:.6g} s" in err
+
+
+@contextlib.contextmanager
+def wall_guard(seconds: float = 60.0) -> Iterator[None]:
+    """Fail instead of hanging when a read blocks (the bug these tests catch)."""
+
+    def on_alarm(signum, frame):
+        raise TimeoutError(f"blocked for more than {seconds} s")
+
+    previous = signal.signal(signal.SIGALRM, on_alarm)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+@pytest.mark.hostile
+@pytest.mark.parametrize("kind", ["nested", "fifo", "dev_zero_link"])
+def test_a_hostile_manifest_does_not_break_out_commands(tmp_path, capsys, kind):
+    """``DIR/.hybrid_pin_outputs.json`` nested 200,000 deep, a FIFO or /dev/zero: the command
+    still runs (the manifest is ignored: nothing in the folder counts as ours) and a file of the
+    user's under an output's name stays untouched."""
+    out = tmp_path / "out"
+    out.mkdir()
+    manifest = out / MANIFEST
+    if kind == "nested":
+        manifest.write_text("[" * 200_000 + "]" * 200_000)
+    elif kind == "fifo":
+        os.mkfifo(manifest)
+    else:
+        manifest.symlink_to("/dev/zero")
+    (out / "simulation.csv").write_text("t,mine\n0,1\n")
+    argv = ["simulate", str(FORGING_YAML), "--tau", "0,0,0,0", "--t-end", "0.004", "--dt",
+            "0.002", "--out", str(out), "-q"]
+    with wall_guard():
+        code, err = run_cli_err(argv, capsys)
+    assert code == 2 and "simulation.csv" in err and "not written by hybrid_pin" in err, err
+    assert (out / "simulation.csv").read_text() == "t,mine\n0,1\n"
+    (out / "simulation.csv").unlink()
+    with wall_guard():
+        code, err = run_cli_err(argv, capsys)
+    if kind == "dev_zero_link":  # a symlink where the manifest goes: never written through
+        assert code == 2 and MANIFEST in err and "symbolic link" in err, err
+        assert manifest.is_symlink() and not (out / "simulation.csv").exists()
+    else:
+        assert code == 0, err
+
+
+@pytest.mark.hostile
+def test_a_symlinked_out_is_refused(tmp_path, capsys):
+    real = tmp_path / "real"
+    real.mkdir()
+    link = tmp_path / "link"
+    link.symlink_to(real, target_is_directory=True)
+    code, err = run_cli_err(["simulate", str(FORGING_YAML), "--tau", "0,0,0,0", "--t-end", "0.004",
+                             "--dt", "0.002", "--out", str(link), "-q"], capsys)
+    assert code == 2 and "symbolic link" in err, err
+    assert list(real.iterdir()) == []
+
+
+@pytest.mark.hostile
+def test_out_may_hold_the_users_files(tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.txt").write_text("keep me\n")
+    (out / "scripts").mkdir()
+    (out / "scripts" / "plot.py").write_text("print(1)\n")
+    code, err = run_cli_err(["simulate", str(FORGING_YAML), "--tau", "0,0,0,0", "--t-end", "0.004",
+                             "--dt", "0.002", "--out", str(out), "-q"], capsys)
+    assert code == 0, err
+    assert (out / "notes.txt").read_text() == "keep me\n"
+    assert (out / "scripts" / "plot.py").read_text() == "print(1)\n"
+    assert (out / "simulation.csv").exists()

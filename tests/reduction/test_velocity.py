@@ -1,0 +1,70 @@
+"""Tests of hybrid_pin.reduction.velocity: R and Ṙu̇ at one state.
+
+Oracle: a central difference of R u̇ at assembled neighbours."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from _arms import compiled_switched_off, forging
+from _dynamics import ALL_NAMES, random_states, reduced_named, rel_err, robot_named
+
+from hybrid_pin.closures import compute_R
+from hybrid_pin.kernels import stacked_kernel
+from hybrid_pin.kernels.compiled import compiled_available
+from hybrid_pin.paper import paper_input
+from hybrid_pin.reduction import ReducedDynamics
+
+
+@pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
+def test_velocity_map_checks_its_inputs():
+    """compute_velocity_map takes sequences like the other methods and names a wrong input."""
+    robot = forging()
+    rd = ReducedDynamics(robot)
+    U, dU, ddU = paper_input(np.array([0.5]))
+    res = rd.inverse_dynamics(U[0], dU[0], ddU[0])
+    rd.compute_velocity_map(res.s, ds=res.ds)
+    expected = rd.ws.R.copy(), rd.ws.rdot_du.copy()
+    rd.compute_velocity_map(res.s.tolist(), ds=res.ds.tolist())
+    assert np.array_equal(rd.ws.R, expected[0]) and np.array_equal(rd.ws.rdot_du, expected[1])
+    with pytest.raises(ValueError, match="ds has shape"):
+        rd.compute_velocity_map(res.s, ds=res.ds[:-1])
+    with pytest.raises(ValueError, match="s has non-finite"):
+        rd.compute_velocity_map(np.full(robot.nq, np.nan), ds=res.ds)
+
+
+#: central differences of R along ṡ with steps h and 2h (h = FD_STEP) and one Richardson
+#: step: truncation ~h⁴ (the plain h-difference leaves h²|∂³R| ≈ 3e-6 on fast forging
+#: states) and assembly noise <= ASSEMBLY_TOL / h ≈ 1e-8 (in practice round-off: measured
+#: ≤ 4.8e-11, forging); relative to max(|Ṙ u̇|, |u̇|²): ~100x
+FD_REL_TOL = 5e-9
+FD_STEP = 1e-4
+
+
+def _central_rdot(rob, u: np.ndarray, du: np.ndarray, s: np.ndarray, h: float) -> np.ndarray:
+    """(R(s(u + h u̇)) - R(s(u - h u̇))) u̇ / 2h at assembled neighbours of s."""
+    s_plus, s_minus = rob.assemble(u + h * du, s), rob.assemble(u - h * du, s)
+    return (compute_R(rob, s_plus) @ du - compute_R(rob, s_minus) @ du) / (2 * h)
+
+
+@pytest.mark.parametrize("kernel", ["default", "pinocchio"])
+@pytest.mark.parametrize("name", ALL_NAMES)
+def test_rdot_du_matches_central_difference(name: str, kernel: str, monkeypatch) -> None:
+    """Ṙu̇ of compute_terms against a central difference of R u̇, on the default kernel (the
+    compiled one where it serves) and on the Pinocchio kernel (the compiled one switched off)."""
+    rob, rd = robot_named(name), reduced_named(name)
+    if kernel == "pinocchio":
+        with compiled_switched_off(monkeypatch):
+            rob = rob.copy()
+            assert stacked_kernel(rob).compiled is None  # (built now, while switched off)
+        rd = ReducedDynamics(rob)
+    worst = 0.0
+    for u, du, _, s in random_states(name, seed=2):
+        terms = rd.compute_terms(s, rob.velocity(s, du))
+        fd = (4.0 * _central_rdot(rob, u, du, s, FD_STEP)
+              - _central_rdot(rob, u, du, s, 2 * FD_STEP)) / 3.0
+        worst = max(worst, rel_err(terms.Rdot_du, fd, floor=float(np.max(du ** 2))))
+        if name == "B":   # an exact parallelogram: R is constant, Ṙ u̇ = 0
+            assert np.max(np.abs(terms.Rdot_du)) < 1e-12
+    print(f"{name}: Ṙu̇ vs central difference rel {worst:.1e}")
+    assert worst < FD_REL_TOL

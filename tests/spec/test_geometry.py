@@ -1,0 +1,128 @@
+"""Tests of hybrid_pin.spec.geometry: a loop's axes and side lengths in its plane.
+
+An axis typo in a loop is refused at load naming the joint and the angle off; the side lengths
+of a cylinder on a turntable are measured in the loop plane (closed form). Oracle: angles
+between axes computed here."""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+
+import numpy as np
+import pytest
+import yaml
+from _descriptions import tilted_arm
+
+import hybrid_pin
+from hybrid_pin import examples
+from hybrid_pin.exceptions import LoopGeometryError, SpecError
+from hybrid_pin.spec.geometry import four_bar_sides
+
+
+def test_an_axis_typo_in_a_loop_is_a_spec_error_at_load_naming_the_joint():
+    """The issue's typo: the barrel pivot's axis [0, 0, 1] among [0, -1, 0]. Refused when the
+    description is read (no solver runs), naming loops[cyl].lk1.joint.axis and 90 deg."""
+    t0 = time.perf_counter()
+    with pytest.raises(LoopGeometryError, match=r"loops\[cyl\]\.lk1\.joint\.axis") as err:
+        hybrid_pin.spec_from_dict(tilted_arm([0.0, 0.0, 1.0]))
+    elapsed = time.perf_counter() - t0
+    assert isinstance(err.value, SpecError)
+    assert "'qk1'" in str(err.value) and "90 deg" in str(err.value)
+    print(f"axis typo refused in {elapsed * 1e3:.1f} ms")
+
+
+@pytest.mark.parametrize("degrees", [0.5, 5.0, 30.0])
+def test_the_angle_off_is_reported(degrees):
+    a = math.radians(degrees)
+    axis = [0.0, -math.cos(a), math.sin(a)]
+    angle = math.degrees(math.acos(abs(np.dot(axis, [0.0, -1.0, 0.0]))))  # the test's own
+    with pytest.raises(LoopGeometryError, match=r"loops\[cyl\]\.lk1\.joint\.axis") as err:
+        hybrid_pin.spec_from_dict(tilted_arm(axis))
+    assert f"{angle:.3g} deg off" in str(err.value)
+
+
+def test_an_odd_pin_axis_is_named_as_the_closure_axis():
+    arm = examples.single_loop_arm("A", cylinder=True)
+    arm["loops"][0]["closure"]["axis"] = [1.0, 0.0, 0.0]
+    with pytest.raises(LoopGeometryError, match=r"loops\[cyl\]\.closure\.axis"):
+        hybrid_pin.spec_from_dict(arm)
+
+
+def test_a_turned_origin_counts_in_the_common_frame():
+    """The barrel's origin turned 90 deg about x: its own z (and that of the rod it carries)
+    is the world's [0, -1, 0], so barrel and pin axes [0, 0, 1] are parallel to the others and
+    the arm loads; the turned origin with the pin axis left at [0, -1, 0] names the pin."""
+    arm = tilted_arm([0.0, 0.0, 1.0])
+    arm["loops"][0]["lk1"]["joint"]["origin"]["rpy"] = [math.pi / 2, 0.0, 0.0]
+    bad = copy.deepcopy(arm)
+    arm["loops"][0]["closure"]["axis"] = [0.0, 0.0, 1.0]
+    hybrid_pin.spec_from_dict(arm)
+    with pytest.raises(LoopGeometryError, match=r"loops\[cyl\]\.closure\.axis.*90 deg off"):
+        hybrid_pin.spec_from_dict(bad)
+
+
+def test_spatial_welds_and_cylinders_still_load():
+    """A Bennett linkage (6d weld, axes skew by design) and every example arm load; a
+    cylinder's prismatic axis is perpendicular to its pin, which is right."""
+    hybrid_pin.spec_from_dict(examples.bennett_arm())
+    for name in examples.EXAMPLE_NAMES:
+        examples.example_spec(name)
+    hybrid_pin.load_spec("robots/forging/forging.yaml")
+
+
+# an arm whose cylinder base pivot sits straight below the shoulder on a turntable: the
+# loop's common ancestor (the turntable) turns about z, the loop plane's normal is -y
+_VERTICAL_BASE_ARM = """
+name: arm3
+actuated: [q1, qk2, q3]
+end_effector: {name: tool, link: l3, xyz: [0.4, 0, 0]}
+main_links:
+  - name: l1
+    joint: {name: q1, type: revolute, origin: {xyz: [0, 0, 0]}, axis: [0, 0, 1]}
+    inertial: {mass: 10.0, com: [0, 0, 0.15], shape: {type: cylinder, radius: 0.08,
+               length: 0.3, axis: z}}
+  - name: l2
+    joint: {name: q2, type: revolute, origin: {xyz: [0, 0, 0.3]}, axis: [0, -1, 0]}
+    inertial: {mass: 4.0, com: [0.25, 0, 0], shape: {type: box, size: [0.5, 0.06, 0.06]}}
+  - name: l3
+    joint: {name: q3, type: revolute, origin: {xyz: [0.5, 0, 0]}, axis: [0, -1, 0]}
+    inertial: {mass: 2.0, com: [0.2, 0, 0], shape: {type: rod, radius: 0.02, length: 0.4,
+               axis: x}}
+loops:
+  - name: lift
+    type: A
+    base: l1
+    link: l2
+    lk1: {name: barrel, joint: {name: qk1, type: revolute, origin: {xyz: [0, 0, 0]},
+          axis: [0, -1, 0]}, inertial: {mass: 1.5, com: [0.14, 0, 0],
+          shape: {type: rod, radius: 0.03, length: 0.28, axis: x}}}
+    lk2: {name: rod, joint: {name: qk2, type: prismatic, origin: {xyz: [0.28, 0, 0]},
+          axis: [1, 0, 0], limits: {lower: 0.0, upper: 0.2}},
+          inertial: {mass: 0.8, com: [-0.14, 0, 0],
+          shape: {type: rod, radius: 0.015, length: 0.28, axis: x}}}
+    closure: {joint: mlift, kind: point, axis: [0, -1, 0],
+              predecessor: {xyz: [0, 0, 0]}, successor: {xyz: [0.25, 0, 0]}}
+    assembly_mode: -1
+"""
+
+
+def test_cylinder_sides_on_a_turntable_are_measured_in_the_loop_plane():
+    """Closed form: base side 0.3 m (barrel pivot to shoulder), arm side 0.25 m, cylinder
+    0.28 + stroke in [0, 0.2] m. The turntable's own axis (z) is not the loop's normal; taking
+    it as one measured the base side as 0 and refused this arm (found by a newcomer test)."""
+    spec = hybrid_pin.spec_from_dict(yaml.safe_load(_VERTICAL_BASE_ARM))
+    sides = four_bar_sides(spec, spec.loops[0])
+    assert sides is not None and len(sides) == 3
+    constant = sorted(float(s[0]) for s in sides if s.size == 1)
+    stroke = next(s for s in sides if s.size > 1)
+    np.testing.assert_allclose(constant, [0.25, 0.3], atol=1e-12)
+    np.testing.assert_allclose([stroke.min(), stroke.max()], [0.28, 0.48], atol=1e-12)
+    # and it assembles: the triangle B (barrel pivot), S (shoulder), M (cut point) with
+    # |BS| = 0.3, |SM| = 0.25, |BM| = 0.28 + 0.1 gives -sin q2 = (0.3² + 0.25² - 0.38²) / (2 0.3 0.25)
+    robot = hybrid_pin.build_robot(spec)
+    s = robot.assemble(np.array([0.2, 0.1, 0.3]))
+    q2 = s[robot.model.joints[robot.model.getJointId("q2")].idx_q]
+    cos_s = (0.3 ** 2 + 0.25 ** 2 - 0.38 ** 2) / (2 * 0.3 * 0.25)
+    assert abs(-np.sin(q2) - cos_s) < 1e-12

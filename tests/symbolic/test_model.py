@@ -1,0 +1,107 @@
+"""Tests of hybrid_pin.symbolic.model: the symbolic model against Pinocchio.
+
+Oracles: ``scripts/compare_symbolic.py`` (the symbolic and the Pinocchio models of the same
+description, and the paper's printed entries), the Christoffel form of the Coriolis term."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import json
+
+import numpy as np
+import pytest
+import sympy as sp
+from _arms import ROOT
+
+import hybrid_pin as hp
+from hybrid_pin import examples
+from hybrid_pin.symbolic import build_symbolic_model
+
+SCRIPT = ROOT / "scripts" / "compare_symbolic.py"
+#: symbolic vs Pinocchio, relative to max(1, |ref|): both are exact, only rounding differs
+TOL = 1e-9
+SEED = 7
+
+
+def _load_script():
+    spec = importlib.util.spec_from_file_location("compare_symbolic", SCRIPT)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def compare_script():
+    return _load_script()
+
+
+@pytest.mark.parametrize("arm", ["A", "B", "C", "D", "A_cylinder"])
+def test_comparison_passes_on_example_arms(compare_script, arm):
+    res = compare_script.compare(arm, samples=3)
+    failed = [r["quantity"] for r in res["symbolic"] if not r["pass"]]
+    assert res["pass"], failed
+    assert {r["quantity"] for r in res["symbolic"]} >= {"R", "M_bar", "C_bar u_dot", "G_bar",
+                                                        "tau_u", "J_u", "J_z"}
+
+
+def test_comparison_fails_when_a_loop_length_changes(compare_script):
+    spec = hp.spec_from_dict(examples.single_loop_arm("A"))
+    k2 = spec.link("k2")
+    xyz = k2.joint.origin.xyz
+    moved = dataclasses.replace(k2, joint=dataclasses.replace(
+        k2.joint, origin=dataclasses.replace(k2.joint.origin, xyz=(xyz[0] + 0.01, *xyz[1:]))))
+    links = tuple(moved if lk.name == "k2" else lk for lk in spec.links)
+    wrong = dataclasses.replace(spec, links=links)
+    res = compare_script.compare("A", samples=3, spec_override=wrong)
+    failed = {r["quantity"] for r in res["symbolic"] if not r["pass"]}
+    assert not res["pass"]
+    assert {"residual", "R", "tau_u"} <= failed
+
+
+def test_forging_comparison_lists_only_excluded_paper_entries(compare_script):
+    res = compare_script.compare("forging", samples=4)
+    assert res["pass"], [r for r in res["symbolic"] if not r["pass"]]
+    paper = compare_script.load_paper()
+    listed = {r["excluded_as"] for r in res["paper"]["disagreements"]}
+    assert listed <= set(paper.EXCLUDED)
+    assert "omega_9 z component" in listed and compare_script.JZ_KEY in listed
+    json.dumps(res)  # the result is JSON-serialisable
+
+
+def test_rows_and_orders_match_the_pinocchio_model(arm_a):
+    _, robot, sm = arm_a
+    assert sm.joint_names == tuple(robot.model.names[1:])
+    assert sm.u_names == robot.u_names and sm.z_names == robot.z_names
+    for lp in robot.loops:
+        np.testing.assert_allclose(sm.rows[lp.name], lp.rows, atol=1e-12)
+
+
+def test_coriolis_equals_christoffel_form(arm_a):
+    """C ṡ from the per-body Lagrange form equals Σ Γ_ijk ṡ_j ṡ_k of M (Christoffel)."""
+    _, robot, sm = arm_a
+    s_vec, ds_vec = sp.Matrix(sm.s), sp.Matrix(sm.ds)
+    n = sm.nq
+    dM = [sm.M.diff(q) for q in sm.s]
+    c = [sum(sp.Rational(1, 2) * (dM[k][i, j] + dM[j][i, k] - dM[i][j, k])
+             * ds_vec[j] * ds_vec[k] for j in range(n) for k in range(n)) for i in range(n)]
+    f = sp.lambdify([s_vec, ds_vec], c, "numpy", cse=True)
+    rng = np.random.default_rng(SEED)
+    for _ in range(3):
+        s = robot.assemble(rng.uniform(-1.0, 1.0, robot.n_u))
+        ds = robot.velocity(s, rng.normal(size=robot.n_u))
+        ref = np.array(f(s, ds), dtype=float)
+        got = sm.compute_coriolis(s, ds)
+        assert np.abs(got - ref).max() <= TOL * max(1.0, np.abs(ref).max())
+
+
+def test_6d_closure_is_rejected_naming_the_loop():
+    spec = hp.spec_from_dict(examples.set_closure_kind(examples.single_loop_arm("A"), "6d"))
+    with pytest.raises(hp.HybridPinError, match="fourbar"):
+        build_symbolic_model(spec)
+
+
+def test_bad_joint_order_is_rejected_naming_the_joints(arm_a):
+    spec, _, _ = arm_a
+    with pytest.raises(hp.HybridPinError, match="qk2"):
+        build_symbolic_model(spec, ["q1", "q2", "qk1", "q3"])

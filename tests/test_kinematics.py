@@ -1,0 +1,111 @@
+"""Tests of hybrid_pin.kinematics: frame positions, checked velocity and acceleration, IK.
+
+Oracles: the paper's closed form of the forging robot's end effector (Eq. 37), the mini
+excavator's planar chain; the input checks name the loop or the argument."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from _arms import EXCAVATOR_POSES, joint_value, paper_equations, paper_order
+
+from hybrid_pin import UnreachableTargetError, kinematics, tolerances
+from hybrid_pin.exceptions import (
+    HybridPinError,
+    IncompatibleVelocityError,
+    NotAssembledError,
+    SolverBudgetError,
+)
+
+#: the issue's bound for the paper's equations on our assembled states [m]
+PAPER_TOL = 1e-9
+
+
+def test_end_effector_equals_paper_closed_form(fig8):
+    """Eq. (37), and Eqs. (38)-(39) for q2, q3 from the strokes."""
+    robot, _, u, S = fig8
+    paper = paper_equations()
+    for s, uk in zip(S, u):
+        sp = paper_order(robot, s)
+        assert np.linalg.norm(robot.frame_position(s) - paper.end_effector(sp)) < PAPER_TOL
+        assert abs(np.cos(sp[4]) - paper.cos_q2_from_stroke(uk[1])) < PAPER_TOL
+        assert abs(np.cos(sp[5]) - paper.cos_q3_from_stroke(uk[2])) < PAPER_TOL
+
+
+def test_inverse_kinematics_recovers_u_and_rejects_unreachable(fig8):
+    robot, _, u, S = fig8
+    for k in (0, 40, 150):
+        target = robot.frame_position(S[k])
+        got = robot.inverse_kinematics(target, u[k] + np.array([0.1, 0.03, -0.03, 0.0]))
+        assert np.max(np.abs(got[:3] - u[k, :3])) < 1e-8
+    with pytest.raises(UnreachableTargetError, match="'E'"):
+        robot.inverse_kinematics([5.0, 0.0, 0.0], u[0])
+
+
+BOOM_FOOT = (0.30, 0.25)         # q2 in the turntable
+
+
+def test_tool_point_by_planar_chain(excavator):
+    u = np.array(EXCAVATOR_POSES[1])
+    s = excavator.assemble(u)
+    q2, q3, q4 = joint_value(excavator, s, "q2"), joint_value(excavator, s, "q3"), u[3]
+    r = BOOM_FOOT[0] + 1.8 * math.cos(q2) + 1.0 * math.cos(q2 + q3) + 0.45 * math.cos(q2 + q3 + q4)
+    h = 0.45 + BOOM_FOOT[1] + 1.8 * math.sin(q2) + 1.0 * math.sin(q2 + q3) \
+        + 0.45 * math.sin(q2 + q3 + q4)
+    expected = np.array([r * math.cos(u[0]), r * math.sin(u[0]), h])
+    np.testing.assert_allclose(excavator.frame_position(s), expected, atol=1e-9)
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+def test_inverse_kinematics_time_budget(loaded_forging, monkeypatch) -> None:
+    monkeypatch.setattr(tolerances, "IK_TIME_BUDGET", 0.0)
+    with pytest.raises(SolverBudgetError, match=r"inverse kinematics of frame 'E'"):
+        loaded_forging.inverse_kinematics([5.0, 0.0, 1.0], [0.0, 0.1, 0.1, 0.0])
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+def test_acceleration_on_a_non_assembled_state_raises_like_velocity(loaded_forging,
+                                                                     forging_state) -> None:
+    s, ds = forging_state
+    bad = s.copy()
+    bad[loaded_forging.loop("theta2").own_z[0]] += 1e-3
+    with pytest.raises(NotAssembledError, match="theta2"):
+        loaded_forging.velocity(bad, np.ones(4))
+    with pytest.raises(NotAssembledError, match="theta2"):
+        loaded_forging.acceleration(bad, ds, np.zeros(4))
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+def test_acceleration_with_an_incompatible_velocity(loaded_forging, forging_state) -> None:
+    s, ds = forging_state
+    bad = ds.copy()
+    bad[loaded_forging.loop("theta4").own_z[0]] += 0.5
+    with pytest.raises(IncompatibleVelocityError, match="theta4"):
+        loaded_forging.acceleration(s, bad, np.zeros(4))
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+def test_acceleration_valid_state_unchanged(loaded_forging, forging_state) -> None:
+    """The checks add nothing on a valid state: J s̈ + γ = 0 still holds."""
+    from hybrid_pin.closures import compute_drift
+
+    s, ds = forging_state
+    dds = loaded_forging.acceleration(s, ds, np.array([0.1, -0.2, 0.3, 0.4]))
+    jac = loaded_forging.constraint_jacobian(s)
+    assert np.max(np.abs(jac @ dds + compute_drift(loaded_forging, s, ds))) < 1e-9
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+def test_frame_position_unknown_frame_is_named(loaded_forging, forging_state) -> None:
+    s, _ = forging_state
+    with pytest.raises(HybridPinError, match="no frame 'nope'"):
+        loaded_forging.frame_position(s, "nope")
+    with pytest.raises(HybridPinError, match="no frame 3"):
+        kinematics.compute_frame_position(loaded_forging, s, frame=3)  # not a str

@@ -1,0 +1,118 @@
+"""Tests of hybrid_pin.robot: loading (YAML or URDF) and the HybridRobot facade.
+
+Oracle: the robot built from the spec itself; every argument of the facade is checked."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from _arms import EXAMPLE_BUILDERS, EXCAVATOR_DIR, EXCAVATOR_POSES, FORGING_YAML
+from _descriptions import spec_of_case
+from _dynamics import robot_named
+
+import hybrid_pin
+from hybrid_pin.robot import load_reduced
+
+URDF = EXCAVATOR_DIR / "mini_excavator.urdf"
+
+#: same poses from the YAML and from its generated URDF: the same numbers up to the solver [-]
+SAME_TOL = 1e-9
+
+
+def test_generated_urdf_loads_and_agrees(excavator):
+    from_urdf = hybrid_pin.load(URDF)
+    assert from_urdf.u_names == excavator.u_names and from_urdf.z_names == excavator.z_names
+    U = np.array(EXCAVATOR_POSES)
+    np.testing.assert_allclose(from_urdf.assemble_trajectory(U), excavator.assemble_trajectory(U),
+                               atol=SAME_TOL)
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+@pytest.mark.parametrize("call, match", [
+    (lambda r, s, ds: r.frame_position(np.full(r.nq, np.nan)), "s has non-finite"),
+    (lambda r, s, ds: r.frame_position(None), "s is None"),
+    (lambda r, s, ds: r.frame_position(s[:3]), r"s has shape \(3,\); expected \(12,\)"),
+    (lambda r, s, ds: r.split_jacobian(None), "s is None"),
+    (lambda r, s, ds: r.residual(s[:5]), r"s has shape \(5,\)"),
+    (lambda r, s, ds: r.residual("abc"), "s is not a numeric array"),
+    (lambda r, s, ds: r.constraint_jacobian(np.zeros((12, 1))), r"s has shape \(12, 1\)"),
+    (lambda r, s, ds: r.assemble(None), "u is None"),
+    (lambda r, s, ds: r.assemble([0.1]), r"u has shape \(1,\); expected \(4,\)"),
+    (lambda r, s, ds: r.assemble_trajectory("abc"), "U is not a numeric"),
+    (lambda r, s, ds: r.inverse_kinematics([1.0, 0.0, 1.0], [0.1]),
+     r"u0 has shape \(1,\); expected \(4,\) for \['q1', 'q12', 'q22', 'q4'\]"),
+    (lambda r, s, ds: r.inverse_kinematics(None, np.zeros(4)), "target_position is None"),
+    (lambda r, s, ds: r.inverse_kinematics([1.0, 0.0, 1.0], np.zeros(4), tol=-1.0), "tol"),
+    (lambda r, s, ds: r.velocity(s, [1.0]), r"du has shape \(1,\)"),
+    (lambda r, s, ds: r.acceleration(None, ds, np.zeros(4)), "s is None"),
+    (lambda r, s, ds: r.acceleration(s, ds[:2], np.zeros(4)), r"ds has shape \(2,\)"),
+    (lambda r, s, ds: r.acceleration(s, ds, [np.nan] * 4), "ddu has non-finite"),
+], ids=["frame NaN", "frame None", "frame short", "split None", "residual short",
+        "residual text", "jacobian 2-D", "assemble None", "assemble short", "trajectory text",
+        "IK u0 short", "IK target None", "IK tol", "velocity du", "acc s None", "acc ds short",
+        "acc ddu NaN"])
+def test_api_arguments_are_checked(loaded_forging, forging_state, call, match) -> None:
+    s, ds = forging_state
+    with pytest.raises(ValueError, match=match):
+        call(loaded_forging, s, ds)
+
+
+def test_load_reduced_and_shape_errors() -> None:
+    rd = load_reduced(FORGING_YAML)
+    assert rd.n == 4 and rd.nq == 12
+    with pytest.raises(ValueError, match=r"q1.*q12"):
+        rd.inverse_dynamics(np.zeros(3), np.zeros(4), np.zeros(4))
+    assert load_reduced(robot_named("A")).robot is robot_named("A")
+
+
+#: assembled states close to ~1e-12 (ASSEMBLY_TOL); the same state in the URDF-loaded robot
+#: must close to the same order [m]
+CLOSURE_TOL = 1e-10
+
+LOAD_CASES = ["A", "B", "C", "D", "A_cylinder",
+              "mixed", "forging"]
+
+
+def _both(case: str, tmp_path: Path):
+    spec = spec_of_case(case)
+    from_spec = hybrid_pin.build_robot(spec)
+    urdf, _ = hybrid_pin.write_urdf(spec, tmp_path / "x.urdf")
+    return from_spec, hybrid_pin.load(urdf)
+
+
+@pytest.mark.parametrize("case", [*EXAMPLE_BUILDERS, "forging", "mixed_6d"])
+def test_load_urdf_has_the_same_coordinates_as_the_spec(case, tmp_path):
+    """Loaded from its URDF, a robot has the spec-loaded robot's nq, u, z set and loops."""
+    ref, got = _both(case, tmp_path)
+    assert got.nq == ref.nq
+    assert got.u_names == ref.u_names
+    assert np.array_equal(got.u_idx, ref.u_idx)
+    assert sorted(got.z_names) == sorted(ref.z_names)
+    assert sorted(lp.name for lp in got.loops) == sorted(lp.name for lp in ref.loops)
+    assert got.n_constraints == ref.n_constraints
+    assert got.ee_name == ref.ee_name
+
+
+@pytest.mark.parametrize("case", LOAD_CASES)
+def test_load_urdf_keeps_the_order_of_z_and_loops(case, tmp_path):
+    """... and the same order of z and of the loops (s[z_idx] is the same vector)."""
+    ref, got = _both(case, tmp_path)
+    assert got.z_names == ref.z_names
+    assert [lp.name for lp in got.loops] == [lp.name for lp in ref.loops]
+
+
+def test_load_urdf_closes_where_the_spec_robot_closes(forging_robot, tmp_path):
+    """An assembled state of the spec-loaded robot closes every loop of the URDF-loaded one."""
+    urdf, _ = hybrid_pin.write_urdf(forging_robot.spec, tmp_path / "f.urdf")
+    got = hybrid_pin.load(urdf)
+    s_ref = forging_robot.assemble(np.array([0.3, 0.15, 0.15, 0.5]))
+    names = list(forging_robot.model.names)
+    s = np.zeros(got.nq)
+    for j in range(1, got.model.njoints):
+        name = got.model.names[j]
+        s[got.model.joints[j].idx_q] = s_ref[forging_robot.model.joints[names.index(name)].idx_q]
+    res = got.residual(s)
+    assert np.max(np.abs(res)) < CLOSURE_TOL

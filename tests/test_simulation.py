@@ -1,0 +1,150 @@
+"""Tests of hybrid_pin.simulation: RK4 in the minimal state and its energy bookkeeping.
+
+Oracles: K + P - W constant along a run (Pinocchio's energies), RK4 on Pinocchio's ABA for a
+loop-free arm, written out here."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from _arms import requires
+from _dynamics import reduced_named, robot_named
+from _spatial import bennett, full_jacobian
+
+import hybrid_pin
+from hybrid_pin import examples
+from hybrid_pin.exceptions import HybridPinError, InputLimitError, SpecError
+from hybrid_pin.reduction import ReducedDynamics
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+@requires("matplotlib")
+def test_simulate_library_errors_are_typed():
+    """The integrator's own checks raise SpecError (still ValueError), naming the argument."""
+    robot = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(
+        examples.single_loop_arm("A", cylinder=True)))
+    rd, u, zero = ReducedDynamics(robot), np.array([0.0, 0.1, 0.0]), np.zeros(3)
+    calls: dict[str, tuple[Callable[[], object], type, str]] = {
+        "dt > t_end (0 steps past 1e12)": (lambda: rd.simulate(u, zero, zero, 0.01, 1e300),
+                                           SpecError, "dt"),
+        "t_end inf": (lambda: rd.simulate(u, zero, zero, np.inf, 1e-3), SpecError, "t_end"),
+        "1e300 steps": (lambda: rd.simulate(u, zero, zero, 1.0, 1e-300), InputLimitError,
+                        "steps"),
+    }
+    for name, (call, kind, word) in calls.items():
+        with pytest.raises(kind, match=word):
+            call()
+        assert issubclass(kind, HybridPinError) and issubclass(kind, ValueError), name
+
+
+#: RK4 drift of K + P - W over 2 s, relative to the largest energy exchanged in the run: the
+#: integration error ~dt⁴ (measured ≤ 5.1e-8, arm A's fast crank; others ≤ 6e-9): 20x
+DRIFT_REL_TOL = 1e-6
+#: closure residual along a simulation: the README's promise, no state above ASSEMBLY_TOL
+SIM_RESIDUAL_TOL = 1e-12
+#: smallest singular value of the J_z loop blocks that counts as clear of a dead centre [m/rad]
+#: (the loops' own scale is 0.1-0.5 m; SINGULAR_TOL of the closures is 1e-8)
+SIGMA_CLEAR = 0.05
+
+#: loop-free reduction vs rnea: identical arithmetic up to the R = E products
+SERIAL_TOL = 1e-10
+
+#: name -> (gravity override, u0, du0, dt). Arms A, C, D (crank-rocker driven at the crank,
+#: no dead centre for any crank angle) start 0.2-0.3 rad from their hanging equilibrium. For B
+#: and A_cylinder the hanging equilibrium lies on the other assembly branch, and under -z
+#: gravity the boom falls through the change point / collinear dead centre at q2 = 0 within 2 s;
+#: they run under +z gravity so they swing about q2 = π/2 on their own branch.
+SIM_CASES = {
+    "A": (None, [0.0, -1.9, 2.0], [0.3, 0.0, 0.0], 1e-3),   # fast crank (≈10 rad/s): dt 1 ms
+    "B": ((0.0, 0.0, 9.81), [0.0, 1.2, 1.0], [0.3, 0.0, 0.0], 2e-3),
+    "C": (None, [0.0, -0.5, 2.2], [0.3, 0.0, 0.0], 2e-3),
+    "D": (None, [0.0, -1.6, 2.7], [0.3, 0.0, 0.0], 2e-3),
+    "A_cylinder": ((0.0, 0.0, 9.81), [0.0, 0.1, 0.5], [0.3, 0.0, 0.0], 2e-3),
+}
+
+
+def _check_simulation(name: str, res, min_kinetic: float) -> None:
+    scale = max(res.kinetic.max(), np.ptp(res.potential), np.abs(res.work).max())
+    drift = res.energy_drift / scale
+    print(f"{name}: drift {res.energy_drift:.2e} J (rel {drift:.1e}), residual "
+          f"{res.residual.max():.1e}, min sigma {res.sigma_min.min():.3f}, K max "
+          f"{res.kinetic.max():.3f} J")
+    assert res.kinetic.max() > min_kinetic   # it really moved
+    assert drift < DRIFT_REL_TOL
+    assert res.residual.max() < SIM_RESIDUAL_TOL
+    assert res.sigma_min.min() > SIGMA_CLEAR
+    assert np.all(np.isfinite(res.S))
+
+
+@pytest.mark.parametrize("name", list(SIM_CASES))
+def test_simulation_conserves_energy_single_loop_arms(name: str) -> None:
+    gravity, u0, du0, dt = SIM_CASES[name]
+    rd = reduced_named(name, "point", gravity)
+    res = rd.simulate(np.array(u0), np.array(du0), np.zeros(3), 2.0, dt)
+    assert res.t[-1] == pytest.approx(2.0)
+    assert np.allclose(res.work, 0.0)   # τ_u = 0 does no work
+    _check_simulation(name, res, min_kinetic=0.1)
+
+
+def test_simulation_conserves_energy_forging() -> None:
+    """Constant τ_u = Ḡ(u0) holds the boom; a small initial velocity turns column and gripper.
+
+    With the strokes also given a velocity (1 cm/s) the hydraulic equilibrium is unstable and
+    the stroke runs out of its closable range within 2 s, so they start at rest here.
+    """
+    rob, rd = robot_named("forging"), reduced_named("forging")
+    u0 = np.array([0.0, 0.15, 0.2, 0.0])
+    g_bar = rd.compute_terms(rob.assemble(u0), np.zeros(rob.nq)).G_bar
+    res = rd.simulate(u0, np.array([0.05, 0.0, 0.0, 0.3]), lambda t: g_bar, 2.0, 2e-3)
+    assert np.ptp(res.U[:, 2]) > 1e-4        # the elbow cylinder moves under the rotation
+    _check_simulation("forging", res, min_kinetic=0.01)
+
+
+def test_serial_arm_simulation_is_rk4_on_aba() -> None:
+    """Loop-free: simulate() must be RK4 on Pinocchio's ABA (written out here, same steps)."""
+    rob = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(examples.serial_arm(3)))
+    rd = ReducedDynamics(rob)
+    data = rob.model.createData()
+    u0, du0, tau, h, steps = np.array([0.3, -0.5, 1.0]), np.array([0.2, 0.0, -0.4]), \
+        np.array([1.0, -2.0, 0.5]), 1e-3, 100
+
+    def f(x: np.ndarray) -> np.ndarray:
+        return np.concatenate([x[3:], pin.aba(rob.model, data, x[:3], x[3:], tau)])
+
+    x = np.concatenate([u0, du0])
+    for _ in range(steps):
+        k1 = f(x)
+        k2 = f(x + h / 2 * k1)
+        k3 = f(x + h / 2 * k2)
+        k4 = f(x + h * k3)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    res = rd.simulate(u0, du0, tau, steps * h, h)
+    np.testing.assert_allclose(res.U[-1], x[:3], rtol=0, atol=SERIAL_TOL)
+    np.testing.assert_allclose(res.dU[-1], x[3:], rtol=0, atol=SERIAL_TOL)
+
+
+#: K + P - W of a 0.4 s RK4 simulation (dt = 2 ms: error ~dt⁴, θ1 in [1.5, 1.86], clear of
+#: the folded poses) relative to the gross energy flow ptp(K + P) + max|W| (measured 4.5e-11)
+BENNETT_ENERGY_REL_TOL = 5e-9
+
+
+def test_bennett_simulation_conserves_energy() -> None:
+    """A 0.4 s simulation under gravity and constant τ_u: K + P - W stays constant."""
+    rob = bennett()
+    res = ReducedDynamics(rob).simulate([0.4, 1.5], [0.5, 0.8], np.array([0.3, 0.0]),
+                                        t_end=0.4, dt=0.002)
+    total = res.kinetic + res.potential
+    flow = float(np.ptp(total) + np.max(np.abs(res.work)))
+    err = res.energy_drift / flow
+    print(f"Bennett simulation: energy drift {res.energy_drift:.1e} J, rel {err:.1e}, "
+          f"θ1 in [{res.U[:, 1].min():.2f}, {res.U[:, 1].max():.2f}]")
+    from hybrid_pin.assembly import ASSEMBLY_TOL
+
+    # every state of the run closes all six weld components, not only the rows
+    assert max(float(np.max(np.abs(full_jacobian(rob, s)[0]))) for s in res.S) < ASSEMBLY_TOL
+    assert np.max(res.residual) < ASSEMBLY_TOL
+    assert err < BENNETT_ENERGY_REL_TOL
