@@ -22,10 +22,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pinocchio as pin
 
-from hybrid_pin.assembly.ranges import has_pivot_distance_range
-from hybrid_pin.closures import mode_value, unit_axis
+from hybrid_pin.assembly.ranges import has_pivot_distance_range, pivot_geometry
+from hybrid_pin.closures import mode_value
 from hybrid_pin.model import HybridModel, LoopClosure
 from hybrid_pin.tolerances import MODE_FLAT_TOL
 
@@ -48,7 +47,8 @@ def _turn(v0: np.ndarray, v1: np.ndarray, n: np.ndarray) -> float:
     return math.atan2(float(n @ _cross(v0, v1)), float(v0 @ v1))
 
 
-def closed_form_start(robot: HybridModel, lp: LoopClosure, s: np.ndarray) -> np.ndarray | None:
+def closed_form_start(robot: HybridModel, lp: LoopClosure, s: np.ndarray,
+                      geometry: tuple[np.ndarray, ...] | None = None) -> np.ndarray | None:
     """A copy of s with the loop's two pivots turned so that it closes in its assembly mode
     (module docstring), or None where the closed form does not apply (the loop's structure,
     circles that do not meet, a coincident pair of pivots in the plane, a triangle A M* B
@@ -58,22 +58,13 @@ def closed_form_start(robot: HybridModel, lp: LoopClosure, s: np.ndarray) -> np.
         robot: the model (``robot.data`` is used as scratch).
         lp: the loop (one group of ``robot.assembly_blocks`` by itself).
         s: (nq,) configuration with u and the z of the groups before set.
+        geometry: the loop's :func:`~hybrid_pin.assembly.ranges.pivot_geometry` at s, if
+            already known (the kinematics of s, joint Jacobians included, in ``robot.data``).
     """
     if not has_pivot_distance_range(robot, lp):
         return None
     model, data = robot.model, robot.data
-    pin.computeJointJacobians(model, data, s)
-    pin.updateFramePlacements(model, data)
-    n = data.oMf[lp.pred_frame].rotation @ unit_axis(lp)
-
-    def in_plane(v: np.ndarray) -> np.ndarray:
-        return v - (v @ n) * n
-
-    a_pt = data.oMi[lp.pivot_pred].translation.copy()
-    b_pt = data.oMi[lp.pivot_succ].translation.copy()
-    v_a = in_plane(data.oMf[lp.pred_frame].translation - a_pt)
-    v_b = in_plane(data.oMf[lp.succ_frame].translation - b_pt)
-    ab = in_plane(b_pt - a_pt)
+    n, a_pt, b_pt, v_a, v_b, ab = pivot_geometry(robot, lp, s) if geometry is None else geometry
     d, r_a, r_b = float(np.linalg.norm(ab)), float(np.linalg.norm(v_a)), float(np.linalg.norm(v_b))
     if not d > 0.0 or not (abs(r_a - r_b) <= d <= r_a + r_b):
         return None

@@ -34,6 +34,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from hybrid_pin.closures import unit_axis
 from hybrid_pin.exceptions import LoopClosureError
 from hybrid_pin.model import HybridModel, LoopClosure
 from hybrid_pin.tolerances import CLOSED_FORM_TOL
@@ -41,6 +42,7 @@ from hybrid_pin.tolerances import CLOSED_FORM_TOL
 __all__ = [
     "closable_stroke_range",
     "compute_pivot_distance_range",
+    "pivot_geometry",
     "has_pivot_distance_range",
     "joint_of_q",
     "check_closable",
@@ -107,27 +109,41 @@ def _has_pivot_distance_range(robot: HybridModel, lp: LoopClosure) -> bool:
     return set(lp.own_z) == {model.joints[a].idx_q, model.joints[b].idx_q}
 
 
-def compute_pivot_distance_range(robot: HybridModel, lp: LoopClosure, s: np.ndarray
+def pivot_geometry(robot: HybridModel, lp: LoopClosure, s: np.ndarray
+                   ) -> tuple[np.ndarray, ...]:
+    """(n, A, B, v_A, v_B, AB) of ``lp`` at s [m]: the loop normal n (world), the pivots A and
+    B, and the in-plane vectors (P v = v - (v·n) n) from A to the predecessor's copy of the cut
+    point, from B to the successor's and from A to B. The kinematics of s (joint Jacobians,
+    frame placements) are left in ``robot.data``. The one evaluation behind the closable range
+    and the closed-form start (:mod:`hybrid_pin.assembly.closed_form`)."""
+    model, data = robot.model, robot.data
+    pin.computeJointJacobians(model, data, s)
+    pin.updateFramePlacements(model, data)
+    n = data.oMf[lp.pred_frame].rotation @ unit_axis(lp)
+
+    def in_plane(v: np.ndarray) -> np.ndarray:
+        return v - (v @ n) * n
+
+    a = data.oMi[lp.pivot_pred].translation.copy()
+    b = data.oMi[lp.pivot_succ].translation.copy()
+    return (n, a, b, in_plane(data.oMf[lp.pred_frame].translation - a),
+            in_plane(data.oMf[lp.succ_frame].translation - b), in_plane(b - a))
+
+
+def compute_pivot_distance_range(robot: HybridModel, lp: LoopClosure, s: np.ndarray,
+                                 geometry: tuple[np.ndarray, ...] | None = None
                                  ) -> tuple[float, float, float]:
     """(d, lower, upper) [m]: the in-plane pivot distance d = |P (A - B)| at s and the range
     [|r_A - r_B|, r_A + r_B] it must lie in for ``lp`` to close (module docstring; only
-    meaningful where :func:`has_pivot_distance_range`)."""
-    pin.framesForwardKinematics(robot.model, robot.data, s)
-    data = robot.data
-    n = data.oMf[lp.pred_frame].rotation @ np.asarray(lp.record.axis, dtype=float)
-    n /= np.linalg.norm(n)
-
-    def in_plane(v: np.ndarray) -> float:
-        return float(np.linalg.norm(v - (v @ n) * n))
-
-    a = data.oMi[lp.pivot_pred].translation
-    b = data.oMi[lp.pivot_succ].translation
-    r_a = in_plane(data.oMf[lp.pred_frame].translation - a)
-    r_b = in_plane(data.oMf[lp.succ_frame].translation - b)
-    return in_plane(a - b), abs(r_a - r_b), r_a + r_b
+    meaningful where :func:`has_pivot_distance_range`); ``geometry``: its
+    :func:`pivot_geometry` at s, if already known."""
+    _, _, _, v_a, v_b, ab = pivot_geometry(robot, lp, s) if geometry is None else geometry
+    r_a, r_b = float(np.linalg.norm(v_a)), float(np.linalg.norm(v_b))
+    return float(np.linalg.norm(ab)), abs(r_a - r_b), r_a + r_b
 
 
-def check_closable(robot: HybridModel, lp: LoopClosure, s: np.ndarray, u: np.ndarray) -> None:
+def check_closable(robot: HybridModel, lp: LoopClosure, s: np.ndarray, u: np.ndarray,
+                   geometry: tuple[np.ndarray, ...] | None = None) -> None:
     """Raise :class:`LoopClosureError` at once if ``lp`` provably cannot close at s.
 
     Args:
@@ -135,6 +151,7 @@ def check_closable(robot: HybridModel, lp: LoopClosure, s: np.ndarray, u: np.nda
         lp: one loop solved on its own (a one-loop group of ``robot.assembly_blocks``).
         s: (nq,) configuration with u and the loops solved before ``lp`` in place.
         u: (n,) the actuated coordinates asked for (quoted in the error).
+        geometry: the loop's :func:`pivot_geometry` at s, if already known.
 
     Raises:
         LoopClosureError: the pivot distance lies outside its closable range by more than
@@ -143,7 +160,7 @@ def check_closable(robot: HybridModel, lp: LoopClosure, s: np.ndarray, u: np.nda
     """
     if not has_pivot_distance_range(robot, lp):
         return
-    d, lo, hi = compute_pivot_distance_range(robot, lp, s)
+    d, lo, hi = compute_pivot_distance_range(robot, lp, s, geometry)
     gap = max(lo - d, d - hi)
     if not gap > CLOSED_FORM_TOL:
         return

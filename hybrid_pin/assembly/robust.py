@@ -55,7 +55,13 @@ from hybrid_pin._validate import vector, vector_text
 from hybrid_pin.assembly.branches import resolve_branches
 from hybrid_pin.assembly.closed_form import closed_form_start
 from hybrid_pin.assembly.quick import compiled_ready, quick_newton
-from hybrid_pin.assembly.ranges import check_closable, closable_stroke_range, joint_of_q
+from hybrid_pin.assembly.ranges import (
+    check_closable,
+    closable_stroke_range,
+    has_pivot_distance_range,
+    joint_of_q,
+    pivot_geometry,
+)
 from hybrid_pin.closures import (
     check_jz_conditioning,
     compute_assembly_modes,
@@ -237,8 +243,11 @@ def _solve_block(robot: HybridModel, lps, cols: np.ndarray, s: np.ndarray, u: np
                  ) -> tuple[np.ndarray, int]:
     """Close the loops ``lps`` over the coordinates ``cols`` (one group of
     ``robot.assembly_blocks``), within the budget of the module docstring."""
-    if len(lps) == 1:  # a loop that provably cannot close is refused before any seed
-        check_closable(robot, lps[0], s, u)
+    # a four-bar's geometry, evaluated once: refused before any seed if it cannot close
+    geometry = (pivot_geometry(robot, lps[0], s)
+                if len(lps) == 1 and has_pivot_distance_range(robot, lps[0]) else None)
+    if geometry is not None:
+        check_closable(robot, lps[0], s, u, geometry)
     # the safety cap only, on this thread's CPU time: other processes and threads (a busy
     # machine) do not advance it; read from the second start on (the clock costs up to a
     # millisecond a reading on a VM, and the first start, the closed form where there is one,
@@ -257,9 +266,9 @@ def _solve_block(robot: HybridModel, lps, cols: np.ndarray, s: np.ndarray, u: np
         trial[cols] = seed
         return trial
 
-    # a four-bar's closed form first (its two pivots on the circles' meeting point), then the
-    # given state, then the seeds over the group's coordinates
-    closed = closed_form_start(robot, lps[0], s) if len(lps) == 1 else None
+    # a four-bar's closed form first (its two pivots on the circles' meeting point; the same
+    # geometry), then the given state, then the seeds over the group's coordinates
+    closed = None if geometry is None else closed_form_start(robot, lps[0], s, geometry)
     first = [s] if closed is None else [closed, s]
     for start in itertools.chain(first, (seeded(seed) for seed in _seeds(robot, s, cols,
                                                                           revolute))):
