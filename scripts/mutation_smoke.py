@@ -146,23 +146,18 @@ MUTATIONS = (
              "the per-state inverse dynamics adds the loads' generalized force instead of "
              "subtracting it"),
     Mutation("one-path-payload-ignored", "hybrid_pin/reduction/dynamics.py",
-             "        model, data = self._tree(payload)\n        ext = self._resolved(model, loads)"
-             "  # (a bad load",
-             "        model, data = self.model, self.data\n        ext = self._resolved(model, "
-             "loads)  # (a bad load",
+             "        model, data = self.payloads.tree(self.model, self.data, payload)\n"
+             "        ext = self.payloads.bind(model, loads)  # (a bad load",
+             "        model, data = self.model, self.data\n"
+             "        ext = self.payloads.bind(model, loads)  # (a bad load",
              ("tests/reduction/test_fast.py",),
              "the per-state inverse dynamics runs the unloaded tree when given a payload"),
     Mutation("one-path-lift-skipped", "hybrid_pin/reduction/dynamics.py",
              "        if stepper.lifted:", "        if True:",
              ("tests/reduction/test_fast.py", "tests/reduction/test_tracker.py",
               "tests/assembly/test_trajectory.py"),
-             "after a robust solve (no compiled lift) the previous state's ṡ and s̈ are used"),
-    Mutation("one-path-inverse-lift-skipped", "hybrid_pin/reduction/dynamics.py",
-             "        if not stepper.lifted:  # (a robust or Pinocchio step: lift from its maps)",
-             "        if False:  # (a robust or Pinocchio step: lift from its maps)",
-             ("tests/reduction/test_fast.py", "tests/reduction/test_tracker.py",
-              "tests/assembly/test_trajectory.py"),
-             "the inverse dynamics after a robust solve uses the previous state's ṡ and s̈"),
+             "after a robust solve (no compiled lift) the inverse dynamics and a simulator stage "
+             "use the previous state's ṡ and s̈"),
     Mutation("one-path-forward-loads-sign", "hybrid_pin/reduction/dynamics.py",
              "            rhs += ws.R.T @ ext.generalized_force(model, data, s)",
              "            rhs -= ws.R.T @ ext.generalized_force(model, data, s)",

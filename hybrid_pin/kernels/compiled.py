@@ -116,10 +116,7 @@ def compiled_algebra() -> bool:
             m_ref = _symmetric(mu)
             ok = ok and _close(mbar, rmap.T @ m_ref @ rmap) and _close(cg[0], rmap.T @ (h - g)) \
                 and _close(x, np.linalg.solve(rmap.T @ m_ref @ rmap, rmap.T @ g))
-            wide = np.zeros((3, 4))  # (R as the stepper keeps it: a column block, a strided view)
-            wide[:, :2] = rmap
-            for r_arr in (rmap, wide[:, :2]):
-                ok = ok and bool(ct.project_force(r_arr, h, x)) and _close(x, rmap.T @ h)
+            ok = ok and bool(ct.project_force(rmap, h, x)) and _close(x, rmap.T @ h)
         except Exception as exc:  # noqa: BLE001 (numba could not compile: numpy then serves)
             log.warning("compiled projections not used: %s", exc)
             ok = False

@@ -119,14 +119,6 @@ class ReducedDynamics:
         self._u_limits = list(zip(*(b.tolist() for b in slack_limits(robot))))  # (lo, hi) floats
         self._lim, self._no_lim = limit_array(robot), np.zeros((2, 0))  # (for the compiled step)
 
-    def _tree(self, payload) -> tuple[pin.Model, pin.Data]:
-        """The tree model and data of a call: the current ones, or a payload's copy."""
-        return self.payloads.tree(self.model, self.data, payload)
-
-    def _resolved(self, model: pin.Model, loads) -> ResolvedLoads | None:
-        """``loads`` bound to ``model`` (the last call's kept while equal)."""
-        return self.payloads.bind(model, loads)
-
     def loaded(self, loads=None, payload=None) -> AbstractContextManager[ResolvedLoads | None]:
         """A block in which ``model``/``data`` carry the payload (:func:`loads.use_loads`)."""
         return use_loads(self, loads, payload)
@@ -149,13 +141,19 @@ class ReducedDynamics:
         return compute_velocity_map(self.robot, self.ws, s, ds, du, stepper, ddu)
 
     def _advance(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
-                 ddu: np.ndarray | None = None, guess: np.ndarray | None = None
-                 ) -> tuple[np.ndarray, float]:
+                 ddu: np.ndarray | None = None, guess: np.ndarray | None = None,
+                 lim: np.ndarray | None = None) -> tuple[np.ndarray, float] | None:
         """``stepper``'s step to u and the lift of Eq. (15): R into ``ws.R``, ṡ = R u̇,
         Ṙu̇ and (with ü) s̈ = R ü + Ṙu̇ into ``ws.lw``; (s, σ_min). The compiled step lifts in
-        the same call; after any other step the velocity map lifts from the step's f, J, R, H."""
+        the same call; after any other step the velocity map lifts from the step's f, J, R, H.
+        With ``lim``, for arrays of the right type and shape whose values the compiled step
+        checks (finite, u within ``lim``, :meth:`TrajectoryStepper.step_checked`): None,
+        nothing changed, where it refuses them or does not serve."""
         ws = self.ws
-        s = stepper.step(u, guess=guess, du=du, ddu=ddu, lw=ws.lw)
+        s = (stepper.step(u, guess=guess, du=du, ddu=ddu, lw=ws.lw) if lim is None
+             else stepper.step_checked(u, du, ddu, ws.lw, lim, guess))
+        if s is None:
+            return None
         if stepper.lifted:
             np.copyto(ws.R, stepper.R)
             return s, stepper.sigma_min
@@ -239,28 +237,23 @@ class ReducedDynamics:
     def _inverse(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
                  ddu: np.ndarray, guess: np.ndarray | None, loads, payload,
                  lim: np.ndarray | None = None) -> InverseDynamicsResult | None:
-        """The inverse dynamics of the per-state calls: ``stepper``'s step to u with the lift,
-        one rnea (minus the loads' τ_ext), τ_u = Rᵀ τ. With ``lim``, for arrays of the right
-        type and shape whose values the compiled step checks (finite, u within ``lim``,
-        :meth:`TrajectoryStepper.step_checked`): None, nothing changed, where it refuses them
-        or does not serve (the caller's full checks then name the input and call again)."""
+        """The inverse dynamics of the per-state calls: ``stepper``'s step to u with the lift
+        (:meth:`_advance`; with ``lim`` None where the compiled step refuses the inputs: the
+        caller's full checks then name them), one rnea (minus the loads' τ_ext), τ_u = Rᵀ τ."""
         ws = self.ws
-        model, data = self._tree(payload)
-        ext = self._resolved(model, loads)  # (a bad load is refused before the state moves)
-        checked = (stepper.step(u, guess=guess, du=du, ddu=ddu, lw=ws.lw) if lim is None
-                   else stepper.step_checked(u, du, ddu, ws.lw, lim, guess))
-        if checked is None:
+        model, data = self.payloads.tree(self.model, self.data, payload)
+        ext = self.payloads.bind(model, loads)  # (a bad load is refused before the state moves)
+        advanced = self._advance(stepper, u, du, ddu, guess, lim)
+        if advanced is None:
             return None
-        s = checked
-        if not stepper.lifted:  # (a robust or Pinocchio step: lift from its maps)
-            compute_velocity_map(self.robot, ws, s, du=du, stepper=stepper, ddu=ddu)
+        s = advanced[0]
         tau = pin.rnea(model, data, s, ws.ds, ws.dds)
         if ext is not None:
             tau = tau - ext.generalized_force(model, data, s)
-        tau_u = project_tau(stepper.R, tau)
+        tau_u = project_tau(ws.R, tau)
         if tau_u is None:
             tau_u = self._finite_result(
-                "tau_u", stepper.R.T @ tau,
+                "tau_u", ws.R.T @ tau,
                 lambda: f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
         return InverseDynamicsResult(tau_u=tau_u, s=s.copy(), ds=ws.ds.copy(), dds=ws.dds.copy())
 
@@ -310,8 +303,8 @@ class ReducedDynamics:
         """
         tau_u = self.check_vector("tau_u", tau_u, self.n)
         s, ds = self.check_vector("s", s, self.nq), self.check_vector("ds", ds, self.nq)
-        model, data = self._tree(payload)
-        ext = self._resolved(model, loads)
+        model, data = self.payloads.tree(self.model, self.data, payload)
+        ext = self.payloads.bind(model, loads)
         ws = self.ws
         compute_velocity_map(self.robot, ws, s, ds=ds)
         m_bar, bias = compute_projected_bias(model, data, s, ds, ws.R, ws.rdot_du, ws.M)
@@ -364,7 +357,9 @@ class ReducedDynamics:
         for :meth:`solve_acceleration`: a :class:`StageTerms` of workspace views, valid until
         the next call."""
         ws = self.ws
-        s, sigma = self._advance(stepper, u, du)
+        advanced = self._advance(stepper, u, du)
+        assert advanced is not None  # (None only with limits for the compiled step to check)
+        s, sigma = advanced
         m_bar, bias = compute_projected_bias(self.model, self.data, s, ws.ds, ws.R, ws.rdot_du,
                                              ws.M)
         return s, StageTerms(R=ws.R, M=ws.M, M_bar=m_bar, bias=bias, sigma_min=sigma), ws.ds
