@@ -1,0 +1,40 @@
+"""The force limits of the actuated joints: one owner for "how hard may actuator k push and pull".
+
+A plain actuated joint has one symmetric limit, the URDF's ``<limit effort>`` (read by
+Pinocchio into ``model.effortLimit``): τ_k ∈ [−effort, +effort] [N m or N]. A hydraulic cylinder
+pushes harder than it pulls (p·A_bore against p·(A_bore − A_rod)); its two limits are kept as
+``(lower, upper)`` bounds. Every check that compares a force with a limit (statics, studies, the
+load chart, the MJCF actuator ranges) asks :func:`effort_bounds` and nothing else.
+
+=========  ====================================================================================
+symbol     meaning
+=========  ====================================================================================
+τ_u        generalised force of the actuated joints [N m on a revolute, N on a prismatic]
+lower      (n,) most negative τ_u allowed (pull on a cylinder) [N m or N], ≤ 0
+upper      (n,) most positive τ_u allowed (push on a cylinder) [N m or N], ≥ 0
+=========  ====================================================================================
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hybrid_pin.model import HybridModel
+
+__all__ = ["effort_bounds"]
+
+
+def effort_bounds(robot: HybridModel) -> tuple[np.ndarray, np.ndarray]:
+    """(n,) lower and upper force limits of the actuated joints, order of ``robot.u_names``.
+
+    Args:
+        robot: the hybrid model.
+
+    Returns:
+        ``(lower, upper)`` [N m or N]: −effort and +effort of each joint's URDF limit (an
+        unlimited joint gives ±inf).
+    """
+    model = robot.model
+    effort = np.array([model.effortLimit[model.joints[model.getJointId(u)].idx_v]
+                       for u in robot.u_names], dtype=float)
+    return -effort, effort
