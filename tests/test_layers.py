@@ -51,6 +51,7 @@ LAYERS: dict[str, int] = {
     "model": 7,
     "model_checks": 7,  # the input checks of the model's build (model imports them)
     "closures": 8,
+    "actuators": 8,  # the force limits of the actuated joints (effort_bounds), read from the model
     "kernels": 9,
     "assembly": 10,
     "kinematics": 11,
