@@ -29,6 +29,7 @@ from hybrid_pin.exceptions import (
     UnreachableTargetError,
     UrdfLoopError,
 )
+from hybrid_pin.hydraulics import compute_hydraulics, cylinders
 from hybrid_pin.model import LoopClosure
 from hybrid_pin.reduction import ExternalLoad, ReducedDynamics
 from hybrid_pin.robot import HybridRobot, build_robot, load, load_reduced
@@ -62,6 +63,8 @@ __all__ = [
     "UnreachableTargetError",
     "UrdfLoopError",
     "build_robot",
+    "compute_hydraulics",
+    "cylinders",
     "load",
     "load_reduced",
     "load_spec",

@@ -32,9 +32,17 @@ def effort_bounds(robot: HybridModel) -> tuple[np.ndarray, np.ndarray]:
 
     Returns:
         ``(lower, upper)`` [N m or N]: −effort and +effort of each joint's URDF limit (an
-        unlimited joint gives ±inf).
+        unlimited joint gives ±inf); for the stroke joint of a described cylinder (an
+        ``<hp:cylinder>`` record of the URDF) −pull and +push, τ > 0 extending it. A
+        hand-written loop carries no cylinder record: its stroke keeps the symmetric limit,
+        whatever the direction of its prismatic axis.
     """
     model = robot.model
     effort = np.array([model.effortLimit[model.joints[model.getJointId(u)].idx_v]
                        for u in robot.u_names], dtype=float)
-    return -effort, effort
+    lower, upper = -effort, effort.copy()
+    for cyl in robot.records.cylinders:
+        if cyl.joint in robot.u_names:
+            k = robot.u_names.index(cyl.joint)
+            lower[k], upper[k] = -cyl.pull, cyl.push
+    return lower, upper

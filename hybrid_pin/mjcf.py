@@ -10,7 +10,8 @@ and ``closing_<loop>_2`` on the successor side (``succ_frame``), and one equalit
 them: ``connect`` for a point closure (the two points coincide), ``weld`` for a 6d closure (the
 two frames coincide). Site-based equalities hold wherever the sites are; a body-anchored
 ``connect`` would take its anchor from qpos0, where our loops are open. Every actuated joint
-gets a ``motor`` (torque [N m] on a hinge, force [N] on a slide) limited to the joint's effort.
+gets a ``motor`` (torque [N m] on a hinge, force [N] on a slide) limited to its effort bounds
+(:func:`hybrid_pin.actuators.effort_bounds`: a cylinder's ctrlrange is (−pull, push)).
 
 Symbols: s = [u; z] Pinocchio's configuration q; MuJoCo's qpos holds the same joints (mapped
 by name), its keyframe ``assembled`` an s with f(s) = 0 (Eq. 9).
@@ -31,6 +32,7 @@ import pinocchio as pin
 from lxml import etree
 
 from hybrid_pin._extras import require_module
+from hybrid_pin.actuators import effort_bounds
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.robot import HybridRobot
 from hybrid_pin.spec import ArmSpec, Origin
@@ -269,13 +271,13 @@ def build_mjcf(robot: HybridRobot, keyframe_s: np.ndarray, *,
         ET.SubElement(equality, tag, name=lp.name, site1=s1, site2=s2, solref=solref,
                       solimp=solimp)
     actuator = ET.SubElement(root, "actuator")
-    for name in robot.u_names:
+    lower, upper = effort_bounds(robot)  # a cylinder: (−pull, push)
+    for k, name in enumerate(robot.u_names):
         j = model.getJointId(name)
-        effort = float(model.effortLimit[model.idx_vs[j]])
         unit = "N m" if _joint_axis(model, j)[0] == "hinge" else "N"
-        actuator.append(ET.Comment(f" {unit}, limited to the effort limit "))
+        actuator.append(ET.Comment(f" {unit}, limited to the effort bounds "))
         ET.SubElement(actuator, "motor", name=name, joint=name, gear="1",
-                      ctrlrange=_vec((-effort, effort)))
+                      ctrlrange=_vec((float(lower[k]), float(upper[k]))))
     keyframe = ET.SubElement(root, "keyframe")
     ET.SubElement(keyframe, "key", name="assembled",
                   qpos=_vec(s_key[model.idx_qs[j]] for j in order))

@@ -50,6 +50,8 @@ LAYERS: dict[str, int] = {
     "topology": 6,
     "model": 7,
     "model_checks": 7,  # the input checks of the model's build (model imports them)
+    "actuators": 7,  # force limits of u from the model's records (effort_bounds)
+    "hydraulics": 7,  # cylinder pressures/flows from the model's records and τ_u, u̇
     "closures": 8,
     "kernels": 9,
     "assembly": 10,

@@ -7,7 +7,10 @@ Without them u̇ and ü come from local least-squares cubic fits over the 5 near
 (:func:`hybrid_pin.designer.differentiate_samples`; exact for motions cubic in t). Writes
 ``dynamics.csv`` (t, u, u̇, ü, τ_u, the reactions of every tree joint and cut pin, units in the
 headers) and ``dynamics.png`` (τ_u per actuator over t, as the paper's Fig. 10) into ``--out``
-and prints the largest |τ_u| per actuator. The time column and the values are checked before
+and prints the largest |τ_u| per actuator; for a robot with described cylinders also
+``hydraulics.csv`` (per sample and cylinder: chamber, pressure [bar], filling chamber, flow
+[L/min], power [kW], relief exceeded; :mod:`hybrid_pin.hydraulics`) and the peaks in the
+printed JSON's ``hydraulics``. The time column and the values are checked before
 any work (:func:`hybrid_pin.designer.check_time_column`: |t| <= 1e9 s, steps of at least 1 ns
 and 1e-9 of the span; |values| <= 1e9).
 """
@@ -19,12 +22,12 @@ import json
 
 import numpy as np
 
-from hybrid_pin import designer, workspace
-from hybrid_pin._files import check_output_dir
+from hybrid_pin import designer, hydraulics, workspace
+from hybrid_pin._files import check_output_dir, write_files
 from hybrid_pin._progress import ProgressBar
 from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot
 from hybrid_pin.cli.options import add_output_dir_arguments
-from hybrid_pin.cli.statics import add_load_arguments, check_load_arguments
+from hybrid_pin.cli.statics import HYDRAULICS_FILE, add_load_arguments, check_load_arguments
 
 __all__ = ["HELP", "add_arguments", "run"]
 
@@ -46,7 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Compute the inverse dynamics into ``args.out``; print the peaks as JSON; returns 0."""
     workspace.require_matplotlib()  # the figure: fail now, not after the computing
-    out = check_output_dir(args.out, designer.DYNAMICS_FILES, force=args.force)
+    out = check_output_dir(args.out, (*designer.DYNAMICS_FILES, HYDRAULICS_FILE),
+                           force=args.force)
     check_load_arguments(args)
     robot = load_robot(args)  # with --assembly-mode
     t, U, dU, ddU = designer.load_trajectory_table(args.trajectory, robot)
@@ -56,7 +60,12 @@ def run(args: argparse.Namespace) -> int:
     bar.close()
     designer.write_dynamics(robot, study, out, inputs=(args.robot, args.trajectory),
                             force=args.force)
+    states = hydraulics.compute_hydraulics(robot, study.tau, study.dU)
+    if states:
+        write_files({out / HYDRAULICS_FILE: hydraulics.hydraulics_csv(states, "t [s]", t)},
+                    inputs=(args.robot, args.trajectory), force=args.force, manifest=True)
     peaks = {n: float(np.max(np.abs(study.tau[:, k]))) for k, n in enumerate(robot.u_names)}
     print(json.dumps({"samples": len(t), "differentiated": study.differentiated,
-                      "max_abs_tau": peaks}, indent=2))
+                      "max_abs_tau": peaks,
+                      "hydraulics": hydraulics.hydraulics_peaks(states, t)}, indent=2))
     return 0

@@ -5,10 +5,11 @@ Runs :func:`hybrid_pin.designer.compute_statics_study` over the workspace grid (
 ``hybrid-pin workspace``: N points per actuated joint over its limits ∩ closable range; points
 that do not close are left out and counted) or over the poses of a CSV (one column per actuated
 joint, by name), and writes ``statics.csv``, ``envelope.json`` (also printed), ``reactions.csv``
-and ``statics.png`` into ``--out``. The tool force [N] acts on the end-effector body at its
-frame's origin in world axes; the payload [kg] is a point mass there. The output folder and
-matplotlib are checked before the computing; the progress bar is on stderr where it is a
-terminal.
+and ``statics.png`` into ``--out`` (and ``hydraulics.csv``, the holding pressure of every
+described cylinder per pose, with the peaks in the printed JSON's ``hydraulics``). The tool
+force [N] acts on the end-effector body at its frame's origin in world axes; the payload [kg]
+is a point mass there. The output folder and matplotlib are checked before the computing; the
+progress bar is on stderr where it is a terminal.
 """
 
 from __future__ import annotations
@@ -18,20 +19,26 @@ import json
 import math
 import sys
 
-from hybrid_pin import designer, workspace
-from hybrid_pin._files import check_output_dir
+import numpy as np
+
+from hybrid_pin import designer, hydraulics, workspace
+from hybrid_pin._files import check_output_dir, write_files
 from hybrid_pin._progress import ProgressBar
+from hybrid_pin.actuators import effort_bounds
 from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot
 from hybrid_pin.cli.forging import samples_argument
 from hybrid_pin.cli.options import add_output_dir_arguments
 from hybrid_pin.cli.status import EXIT_OK
 from hybrid_pin.spec.limits import check_number
 
-__all__ = ["DEFAULT_GRID", "HELP", "add_arguments", "add_load_arguments",
+__all__ = ["DEFAULT_GRID", "HELP", "HYDRAULICS_FILE", "add_arguments", "add_load_arguments",
            "check_load_arguments", "payload_argument", "run", "tool_force_argument"]
 
 HELP = "holding forces, force envelope and joint/pin reactions over a grid or a CSV of poses"
 DEFAULT_GRID = 5  #: points per actuated joint
+#: per pose and cylinder: chamber, holding pressure [bar], relief exceeded (robots with
+#: described cylinders only, :mod:`hybrid_pin.hydraulics`)
+HYDRAULICS_FILE = "hydraulics.csv"
 
 
 def payload_argument(text: str) -> float:
@@ -94,7 +101,8 @@ def run(args: argparse.Namespace) -> int:
     """Compute the statics into ``args.out`` and print envelope.json (with a warning per actuator
     whose holding-force envelope exceeds its effort limit); returns 0."""
     workspace.require_matplotlib()  # the figure: fail now, not after the computing
-    out = check_output_dir(args.out, designer.STATICS_FILES, force=args.force)
+    out = check_output_dir(args.out, (*designer.STATICS_FILES, HYDRAULICS_FILE),
+                           force=args.force)
     check_load_arguments(args)
     robot = load_robot(args)  # with --assembly-mode
     enabled = False if args.quiet else None
@@ -113,27 +121,48 @@ def run(args: argparse.Namespace) -> int:
                                            guesses=S, skipped=skipped, progress=bar)
     bar.close()
     over = mark_effort_limits(robot, study.envelope)
+    states = hydraulics.compute_hydraulics(robot, study.holding.tau)
+    poses = np.arange(len(U), dtype=float)
+    hyd = hydraulics.hydraulics_peaks(states, poses, with_flow=False)
     designer.write_statics(robot, study, out, inputs=inputs, force=args.force)
+    if states:
+        write_files({out / HYDRAULICS_FILE: hydraulics.hydraulics_csv(
+            states, "pose [-]", poses, with_flow=False)}, inputs=inputs, force=args.force,
+            manifest=True)
     print(json.dumps({"poses": len(U), "unreachable_grid_points": skipped,
-                      "envelope": study.envelope}, indent=2))
+                      "envelope": study.envelope, "hydraulics": hyd}, indent=2))
     for name in over:
         e = study.envelope[name]
         at = e["pose_at_max"] if abs(e["max"]) >= abs(e["min"]) else e["pose_at_min"]
         print(f"WARNING: actuator {name}: holding force envelope [{e['min']:.6g}, {e['max']:.6g}] "
-              f"{e['unit']} exceeds its effort limit {e['effort_limit']:.6g} {e['unit']} "
+              f"{e['unit']} exceeds {_limit_text(e)} "
               f"(largest at pose {at})", file=sys.stderr)
+    for name, peak in hyd.items():
+        if peak["exceeds_relief"]:
+            print(f"WARNING: cylinder {name}: holding pressure {peak['max_pressure_bar']:.6g} bar "
+                  f"({peak['chamber_at_max']} side, pose {peak['at']:.0f}) exceeds its relief "
+                  f"{peak['relief_bar']:.6g} bar", file=sys.stderr)
     return EXIT_OK  # a report: exceeding an effort limit is a finding, not a failed run
 
 
 def mark_effort_limits(robot, envelope: dict) -> list[str]:
-    """Add each actuator's effort limit (the URDF's ``<limit effort>``, from the description's
-    ``limits.effort``) and whether the envelope exceeds it to ``envelope``; the names that do."""
+    """Add each actuator's effort bounds (:func:`hybrid_pin.actuators.effort_bounds`: ±the
+    URDF's ``<limit effort>``, or −pull/+push of a cylinder) and whether the envelope leaves
+    them to ``envelope``; the names that do. ``effort_limit`` is the larger magnitude."""
     over = []
-    for name, iq in zip(robot.u_names, robot.u_idx):
+    lower, upper = effort_bounds(robot)
+    for k, name in enumerate(robot.u_names):
         e = envelope[name]
-        limit = float(robot.model.effortLimit[int(iq)])
-        e["effort_limit"] = limit
-        e["exceeds_effort_limit"] = bool(max(abs(e["min"]), abs(e["max"])) > limit)
+        e["effort_limit"] = float(max(upper[k], -lower[k]))
+        e["effort_bounds"] = [float(lower[k]), float(upper[k])]
+        e["exceeds_effort_limit"] = bool(e["min"] < lower[k] or e["max"] > upper[k])
         if e["exceeds_effort_limit"]:
             over.append(name)
     return over
+
+
+def _limit_text(e: dict) -> str:
+    lo, up = e["effort_bounds"]
+    if lo == -up:
+        return f"its effort limit {up:.6g} {e['unit']}"
+    return f"its effort bounds [{lo:.6g}, {up:.6g}] {e['unit']} (pull, push)"

@@ -16,6 +16,10 @@ Schema (see README, "URDF schema"):
        <axis xyz="0 -1 0"/>
      </loop>
      <hp:actuated><hp:joint name="q1"/> ...</hp:actuated>
+     <hp:cylinder name="boom_cyl" loop="boom_cyl" joint="boom_stroke" bore=".." rod=".."
+                  relief_pressure=".." push=".." pull=".." dead_volume_bore=".."
+                  dead_volume_rod=".."/>   (one per described cylinder, see
+                  :mod:`~hybrid_pin.description.cylinder_element`)
    </robot>
 
 Plain URDF+ files are read too: a ``<loop>`` with only predecessor, successor, axis and type
@@ -59,6 +63,7 @@ from pathlib import Path
 from lxml import etree
 
 from hybrid_pin._reading import read_bounded, strip_bom
+from hybrid_pin.description.cylinder_element import CylinderRecord, read_cylinders
 from hybrid_pin.description.loop_element import HP, URDF_LOOP_TYPES, LoopRecord, read_loop
 from hybrid_pin.description.urdf_checks import (
     MAX_URDF_BODIES,
@@ -71,13 +76,13 @@ from hybrid_pin.description.urdf_checks import (
 from hybrid_pin.description.urdfplus import MOVING_TYPES, link_tree, read_independent
 from hybrid_pin.exceptions import InputLimitError, UrdfLoopError, short_repr
 
-__all__ = ["LoopRecord", "UrdfRecords", "read_loop_records", "read_urdf_text", "HP",
+__all__ = ["LoopRecord", "CylinderRecord", "UrdfRecords", "read_loop_records", "read_urdf_text", "HP",
            "HP_MATERIALS", "URDF_LOOP_TYPES", "MAX_URDF_BYTES", "MAX_URDF_BODIES",
            "MAX_URDF_MAGNITUDE"]
 
 _HP_LOOP_ATTRS = {"loop", "loop_type", "closure", "assembly_mode", "base", "link", "lk1", "lk2",
                   "cut_joint", "planar"}
-_HP_ELEMENTS = {"actuated", "dependent", "joint"}
+_HP_ELEMENTS = {"actuated", "dependent", "joint", "cylinder"}
 _HP_ATTRS_ON = {"link": {"role"}}
 _ROLES = {"main", "loop", "split", "end_effector", "closing"}
 #: the material names hybrid_pin writes (markup.COLOURS); a tool that drops the hp: markup
@@ -97,6 +102,7 @@ class UrdfRecords:
     name: str
     dependent: tuple[str, ...] = ()
     continuous: tuple[str, ...] = ()  # joints of type continuous (unbounded revolute)
+    cylinders: tuple[CylinderRecord, ...] = ()  # <hp:cylinder> records (hydraulic data)
 
 
 def read_urdf_text(source: str | Path, field: str = "URDF") -> str:
@@ -175,6 +181,7 @@ def read_loop_records(source: str | Path, text: str | None = None) -> UrdfRecord
                      "hp_* materials) but it holds no <loop> and no hp:actuated list; a tool "
                      "that does not know URDF+ (yourdfpy, urdf_parser_py) rewrote it. Use the "
                      "file hybrid-pin generate wrote, or generate it again")
+    cylinders = read_cylinders(root, problems, tree, loops)
     independent = _independent_joints(root, problems)
     actuated = _joint_list(root, "actuated", problems)
     dependent = _joint_list(root, "dependent", problems)
@@ -203,7 +210,7 @@ def read_loop_records(source: str | Path, text: str | None = None) -> UrdfRecord
     continuous = tuple(j.get("name", "") for j in root.findall("joint")
                        if j.get("type") == "continuous")
     return UrdfRecords(tuple(loops), tuple(actuated), ee, roles, root.get("name", ""),
-                       tuple(dependent), continuous)
+                       tuple(dependent), continuous, cylinders)
 
 
 def _parse(path: str, text: str) -> etree._Element:

@@ -177,6 +177,7 @@ def build_xacro_instance(spec: ArmSpec, source_name: str | None = None,
     for j in dependent_order(spec):
         out.append(f'    <hp:joint name="{xs(j)}"/>\n')
     out.append("  </hp:dependent>\n\n")
+    out.append(_cylinders_xml(spec))
     ee = spec.end_effector
     out.append(f"  <!-- end effector -->\n  <link name=\"{xs(ee.name)}\" hp:role=\"end_effector\"/>\n")
     out.append(
@@ -187,6 +188,24 @@ def build_xacro_instance(spec: ArmSpec, source_name: str | None = None,
     if cut_frames:
         out.append(_cut_frames_xml(spec))
     out.append("</robot>\n")
+    return "".join(out)
+
+
+def _cylinders_xml(spec: ArmSpec) -> str:
+    """One ``<hp:cylinder>`` per described cylinder (:mod:`hybrid_pin.description.cylinder_element`):
+    diameters [m], relief pressure [Pa], push and pull limits [N], dead volumes [m³]."""
+    if not spec.cylinders:
+        return ""
+    out = ["  <!-- hydraulic cylinders: diameters [m], relief pressure [Pa], force limits [N] "
+           "(the stroke joint's effort is the push), dead volumes [m^3] -->\n"]
+    for c in spec.cylinders:
+        nums = (("bore", c.bore), ("rod", c.rod), ("relief_pressure", c.relief_pressure),
+                ("push", c.push), ("pull", c.pull), ("dead_volume_bore", c.dead_volume_bore),
+                ("dead_volume_rod", c.dead_volume_rod))
+        attrs = " ".join(f'{k}="{num_text(v)}"' for k, v in nums)
+        out.append(f'  <hp:cylinder name="{xs(c.name)}" loop="{xs(c.name)}" '
+                   f'joint="{xs(c.stroke_joint)}"\n      {attrs}/>\n')
+    out.append("\n")
     return "".join(out)
 
 

@@ -2,10 +2,11 @@
 and the name rule of :mod:`hybrid_pin.spec.limits`).
 
 Modules, lowest first (each imports only the ones above it): ``limits`` (bounds and the name
-rule), ``types`` (the dataclasses), ``inertia`` (mass properties), ``geometry`` (a loop's cycle
-and closability), ``_fields`` (field readers), ``links`` (one link: joint, inertial, visuals),
-``tree`` (parents and tree order), ``parse`` (mapping → :class:`ArmSpec`), ``io`` (bounded file
-and YAML reading).
+rule), ``hydraulic`` (a cylinder's areas and force limits), ``types`` (the dataclasses),
+``inertia`` (mass properties), ``geometry`` (a loop's cycle and closability), ``_fields``
+(field readers), ``links`` (one link: joint, inertial, visuals), ``tree`` (parents and tree
+order), ``cylinders`` (a ``cylinders:`` entry → a type-A loop), ``parse`` (mapping →
+:class:`ArmSpec`), ``io`` (bounded file and YAML reading).
 """
 
 from hybrid_pin.spec.io import load_spec

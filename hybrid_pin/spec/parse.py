@@ -27,6 +27,7 @@ from hybrid_pin.spec._fields import (
     origin_from_matrix,
     parse_origin,
 )
+from hybrid_pin.spec.cylinders import check_cylinder_tree, expand_cylinders
 from hybrid_pin.spec.geometry import check_loop_axes, check_loops_closable
 from hybrid_pin.spec.limits import MAX_LINKS, MAX_LOOPS, WORLD, check_count
 from hybrid_pin.spec.links import parse_link
@@ -56,8 +57,8 @@ def spec_from_dict(data: Any, source: str | None = None) -> ArmSpec:
     """
     ctx = FieldContext(source)
     data = as_mapping(data, "<root>", ctx)
-    check_keys(data, {"name", "main_links", "loops", "actuated", "end_effector", "gravity"},
-                "<root>", ctx)
+    check_keys(data, {"name", "main_links", "loops", "cylinders", "actuated", "end_effector",
+                      "gravity"}, "<root>", ctx)
     name = as_name(data.get("name"), "name", ctx)
     gravity = as_vec3(data.get("gravity", [0.0, 0.0, -9.81]), "gravity", ctx)
 
@@ -88,6 +89,11 @@ def spec_from_dict(data: Any, source: str | None = None) -> ArmSpec:
             dh_tf[link.name] = tf
         main.append(link)
     main_names = [lk.name for lk in main]
+    cyl_loops, cylinders = expand_cylinders(  # each cylinder: one more type-A loop
+        data.get("cylinders"), main, dh_tf,
+        [str(r.get("name")) for r in raw_loops if isinstance(r, Mapping)], ctx)
+    raw_loops = [*raw_loops, *cyl_loops]
+    check_count(raw_loops, MAX_LOOPS, "loops", "loops and cylinders", source)
 
     loops: list[LoopSpec] = []
     seen_loops: set[str] = set()
@@ -162,6 +168,7 @@ def spec_from_dict(data: Any, source: str | None = None) -> ArmSpec:
         loops.append(loop)
 
     links = resolve_tree(main, loops, ctx, dh_tf)
+    check_cylinder_tree(cylinders, loops, links, ctx)
     names = [lk.name for lk in links]
     for lp in loops:
         if lp.base not in names and lp.base != WORLD:
@@ -207,7 +214,8 @@ def spec_from_dict(data: Any, source: str | None = None) -> ArmSpec:
     check_unique_frames(main, loops, ee_name, ctx)
 
     spec = ArmSpec(name, tuple(main), tuple(loops), tuple(act_raw),
-                   EndEffectorSpec(ee_name, ee_link, ee_origin), tuple(links), gravity, source)
+                   EndEffectorSpec(ee_name, ee_link, ee_origin), tuple(links), gravity, source,
+                   tuple(cylinders))
     check_loop_axes(spec)
     check_loops_closable(spec)
     return spec

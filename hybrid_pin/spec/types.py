@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hybrid_pin.exceptions import SpecError
+from hybrid_pin.spec.hydraulic import CylinderSpec
 
 __all__ = [
     "Origin",
@@ -314,6 +315,7 @@ class ArmSpec:
     links: tuple[LinkSpec, ...]
     gravity: Vec3 = (0.0, 0.0, -9.81)
     source: str | None = None
+    cylinders: tuple[CylinderSpec, ...] = ()  # hydraulic data of the ``cylinders:`` loops
 
     def __post_init__(self) -> None:
         """Refuse a name the derived cut frames take (:func:`reserved_cut_frame_names`): with

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from hybrid_pin.actuators import effort_bounds
 from hybrid_pin.assembly import closable_stroke_range
 from hybrid_pin.designer import build_tool_loads
 from hybrid_pin.exceptions import HybridPinError
@@ -113,12 +114,6 @@ def _sigma_and_mu(robot: HybridRobot, S: np.ndarray) -> tuple[float, float]:
     return sig, mu
 
 
-def _efforts(robot: HybridRobot) -> np.ndarray:
-    model = robot.model
-    return np.array([model.effortLimit[model.joints[model.getJointId(u)].idx_v]
-                     for u in robot.u_names], dtype=float)
-
-
 def _stroke_violations(robot: HybridRobot) -> list[str]:
     model, out = robot.model, []
     s0 = pin.neutral(model)
@@ -164,16 +159,17 @@ def _metrics(study: Study, robot: HybridRobot) -> tuple[dict[str, float], list[s
         tau = np.vstack(taus)
         push = np.maximum(tau.max(axis=0), 0.0)
         pull = np.maximum(-tau.min(axis=0), 0.0)
-        efforts = _efforts(robot)
+        lower, upper = effort_bounds(robot)  # a cylinder pulls less than it pushes
         for k, u in enumerate(robot.u_names):
             out[f"push:{u}"], out[f"pull:{u}"] = float(push[k]), float(pull[k])
         with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.maximum(push, pull) / efforts
+            ratio = np.maximum(push / upper, pull / -lower)
         out["peak_effort_ratio"] = float(np.max(ratio))
         if study.constraints.force_limits:
-            violations += [f"{u} needs {max(push[k], pull[k]):.6g} > effort limit "
-                           f"{efforts[k]:.6g}" for k, u in enumerate(robot.u_names)
-                           if max(push[k], pull[k]) > efforts[k]]
+            violations += [f"{u} needs push {push[k]:.6g} / pull {pull[k]:.6g} beyond its "
+                           f"effort bounds [{lower[k]:.6g}, {upper[k]:.6g}]"
+                           for k, u in enumerate(robot.u_names)
+                           if push[k] > upper[k] or pull[k] > -lower[k]]
     if states and ("min_sigma_jz" in study.metrics or "min_transmission_deg" in study.metrics):
         sig, mu = _sigma_and_mu(robot, np.vstack(states))
         out["min_sigma_jz"], out["min_transmission_deg"] = sig, mu
