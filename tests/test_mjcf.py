@@ -138,3 +138,24 @@ def test_bad_keyframe_is_refused(exported) -> None:
     robot, _ = exported["A"]
     with pytest.raises(hybrid_pin.HybridPinError, match="keyframe_s has shape"):
         mjcf.build_mjcf(robot, np.zeros(robot.model.nq + 1))
+
+
+def test_cylinder_ctrlrange_is_pull_to_push():
+    """A described cylinder's motor is limited to (−relief·π(bore² − rod²)/4, relief·π bore²/4)
+    (written out here), in the file and in the compiled MuJoCo model; the slew keeps ±effort."""
+    import math
+
+    from _cylinder_arm import described
+
+    robot, text = _export(hybrid_pin.spec_from_dict(described()))
+    want = {"lift_stroke": (0.11, 0.07), "fold_stroke": (0.10, 0.06)}
+    model, _, _ = mjcf.compile_mjcf(text)
+    for name, (bore, rod) in want.items():
+        lo, hi = -250e5 * math.pi * (bore**2 - rod**2) / 4, 250e5 * math.pi * bore**2 / 4
+        found = re.search(rf'<motor name="{name}"[^>]*ctrlrange="([^"]+)"', text)
+        assert found is not None
+        assert np.allclose([float(v) for v in found.group(1).split()], [lo, hi], rtol=1e-12)
+        k = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+        assert np.allclose(model.actuator_ctrlrange[k], [lo, hi], rtol=1e-12)
+    k = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "q1")
+    assert model.actuator_ctrlrange[k].tolist() == [-5e4, 5e4]

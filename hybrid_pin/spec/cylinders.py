@@ -133,9 +133,9 @@ def expand_cylinders(raw: Any, main: Sequence[LinkSpec], dh_tf: Mapping[str, np.
     specs: list[CylinderSpec] = []
     for i, item in enumerate(raw):
         item = as_mapping(item, f"cylinders[{i}]", ctx)
-        check_keys(item, _KEYS, f"cylinders[{i}]", ctx)
         name = as_name(item.get("name"), f"cylinders[{i}].name", ctx)
         f = f"cylinders[{name}]"
+        check_keys(item, _KEYS, f, ctx)
         if name in taken:
             raise ctx.err(f"{f}.name", name, "a name used once among loops and cylinders")
         taken.add(name)

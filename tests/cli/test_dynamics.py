@@ -116,3 +116,50 @@ def test_dynamics_refuses_bad_trajectory_numbers(case, arm_files, tmp_path, caps
     assert_refused(["dynamics", str(arm_files["arm"]), "--trajectory", str(traj), "--out",
                     str(tmp_path / "out"), "-q"], capsys, *words)
     assert not (tmp_path / "out").exists()
+
+
+@requires("matplotlib")
+def test_dynamics_reports_pressure_flow_and_power(tmp_path, capsys):
+    """Issue 26: hydraulics.csv per sample: pressure τ / (π d²/4), flow = area × stroke rate of
+    the trajectory given here, power τ·v (areas written out here; τ from dynamics.csv)."""
+    import json
+    import math
+
+    import yaml
+    from _cylinder_arm import described
+
+    path = tmp_path / "two_cyl.yaml"
+    path.write_text(yaml.safe_dump(described()))
+    t = np.linspace(0.0, 1.0, 9)
+    lift = 0.3 + 0.1 * np.sin(2 * np.pi * t)  # extends, then retracts [m]
+    d_lift = 0.2 * np.pi * np.cos(2 * np.pi * t)
+    fold = 0.2 - 0.05 * t
+    U = np.column_stack([0.2 * t, lift, fold])
+    dU = np.column_stack([np.full_like(t, 0.2), d_lift, np.full_like(t, -0.05)])
+    ddU = np.column_stack([np.zeros_like(t), -0.4 * np.pi**2 * np.sin(2 * np.pi * t),
+                           np.zeros_like(t)])
+    traj = tmp_path / "traj.csv"
+    names = ["q1", "lift_stroke", "fold_stroke"]
+    _write(traj, ["t", *names, *(f"d_{n}" for n in names), *(f"dd_{n}" for n in names)],
+           np.column_stack([t, U, dU, ddU]))
+    out = tmp_path / "dyn"
+    assert main(["dynamics", str(path), "--trajectory", str(traj), "--out", str(out), "-q"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    head, got = read_csv_rows(out / "dynamics.csv")
+    tau = got[:, head.index("tau_lift_stroke [N]")], got[:, head.index("tau_fold_stroke [N]")]
+    with open(out / "hydraulics.csv", newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == len(t)
+    for name, f_all, v_all, bore, rod in (("lift", tau[0], dU[:, 1], 0.11, 0.07),
+                                          ("fold", tau[1], dU[:, 2], 0.10, 0.06)):
+        a_bore, a_ring = math.pi * bore**2 / 4, math.pi * (bore**2 - rod**2) / 4
+        for row, f, v in zip(rows, f_all, v_all, strict=True):
+            flow = (a_bore * v if v >= 0 else a_ring * -v) * 60e3  # [L/min]
+            assert float(row[f"{name} flow [L/min]"]) == pytest.approx(flow, rel=1e-12)
+            p = (f / a_bore if f >= 0 else -f / a_ring) / 1e5
+            assert float(row[f"{name} pressure [bar]"]) == pytest.approx(p, rel=1e-12)
+            assert float(row[f"{name} power [kW]"]) == pytest.approx(f * v / 1e3, rel=1e-12)
+    peak = summary["hydraulics"]["lift"]
+    assert peak["max_flow_lpm"] == pytest.approx(
+        max(float(r["lift flow [L/min]"]) for r in rows), rel=1e-12)
+    assert peak["relief_bar"] == 250.0 and not peak["exceeds_relief"]

@@ -6,6 +6,7 @@ command uses); the effort limits; bad poses and loads refused."""
 
 from __future__ import annotations
 
+import csv
 import json
 
 import numpy as np
@@ -135,3 +136,63 @@ def test_statics_poses_are_bounded(arm_files, tmp_path, capsys):
     assert_refused(["statics", str(arm_files["arm"]), "--poses", str(poses), "--out",
                     str(tmp_path / "out"), "-q"], capsys, "--poses row 2 column q3")
     assert not (tmp_path / "out").exists()
+
+
+def _two_cylinder_yaml(tmp_path):
+    from _cylinder_arm import described
+
+    path = tmp_path / "two_cyl.yaml"
+    path.write_text(yaml.safe_dump(described()))
+    return path
+
+
+@requires("matplotlib")
+def test_statics_reports_holding_pressures_and_the_pull_limit(tmp_path, capsys):
+    """Issue 26: hydraulics.csv holds τ / (π d²/4) per pose (written out here, from the
+    command's own statics.csv); a tool force chosen so that the lift cylinder pulls midway
+    between its pull and push limits is flagged (a symmetric limit, the push, would pass it)."""
+    import math
+
+    from hybrid_pin import build_robot, spec_from_dict
+    from hybrid_pin.reduction import ExternalLoad, ReducedDynamics
+
+    path = _two_cylinder_yaml(tmp_path)
+    robot = build_robot(spec_from_dict(yaml.safe_load(path.read_text())))
+    u = np.array([0.3, 0.3, 0.2])
+    push = 250e5 * math.pi * 0.11**2 / 4
+    pull = 250e5 * math.pi * (0.11**2 - 0.07**2) / 4
+    dyn = ReducedDynamics(robot)
+    up = (0.0, 0.0, 1.0e4)  # [N], τ is affine in the tool force: scale it to τ_lift = −(pull+push)/2
+    t0 = dyn.inverse_dynamics(u, np.zeros(3), np.zeros(3)).tau_u[1]
+    t1 = dyn.inverse_dynamics(u, np.zeros(3), np.zeros(3), loads=[ExternalLoad(
+        frame=robot.ee_name, force=up, reference="world")]).tau_u[1]
+    scale = (-(pull + push) / 2 - t0) / (t1 - t0)
+    poses = write_csv(tmp_path / "poses.csv", "q1,lift_stroke,fold_stroke",
+                      ["0.3,0.3,0.2", "0.0,0.1,0.1"])
+    out = tmp_path / "st"
+    force = f"0,0,{float(scale * up[2])!r}"
+    assert main(["statics", str(path), "--poses", str(poses), "--tool-force", force, "--out",
+                 str(out), "-q"]) == 0
+    cap = capsys.readouterr()
+    _, table = read_csv_rows(out / "statics.csv")
+    tau = table[:, -3:]
+    assert tau[0, 1] == pytest.approx(-(pull + push) / 2, rel=1e-9)
+    with open(out / "hydraulics.csv", newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    for i, row in enumerate(rows):
+        for name, k, bore, rod in (("lift", 1, 0.11, 0.07), ("fold", 2, 0.10, 0.06)):
+            f = tau[i, k]
+            area = math.pi * bore**2 / 4 if f >= 0 else math.pi * (bore**2 - rod**2) / 4
+            assert float(row[f"{name} pressure [bar]"]) == pytest.approx(abs(f) / area / 1e5,
+                                                                       rel=1e-12)
+            assert row[f"{name} chamber"] == ("bore" if f >= 0 else "rod")
+    assert rows[0]["lift relief exceeded"] == "1"
+    summary = json.loads(cap.out)
+    lift = summary["envelope"]["lift_stroke"]
+    assert lift["effort_bounds"] == [pytest.approx(-pull, rel=1e-12),
+                                     pytest.approx(push, rel=1e-12)]
+    assert lift["exceeds_effort_limit"] and abs(lift["min"]) < lift["effort_limit"]
+    assert summary["hydraulics"]["lift"]["exceeds_relief"]
+    assert summary["hydraulics"]["lift"]["chamber_at_max"] == "rod"
+    assert "actuator lift_stroke" in cap.err and "(pull, push)" in cap.err
+    assert "cylinder lift" in cap.err and "exceeds its relief 250 bar" in cap.err
