@@ -15,8 +15,11 @@ modelled; the run never goes silently past a limit.
 
 Writes ``simulation.csv`` (t, u, u̇, τ_u, K, P, W, K + P − W, closure residual, σ_min(J_z),
 units in the headers), ``simulation.json`` (the summary, also printed) and ``simulation.png``
-(u over t and the energy balance) into ``--out``. The output folder and matplotlib are
-checked before the computing; the progress bar is on stderr where stderr is a terminal.
+(u over t and the energy balance) into ``--out``, and for described cylinders
+``hydraulics.csv`` (per sample: chamber, pressure [bar], flow [L/min], power [kW], relief
+exceeded; :mod:`hybrid_pin.hydraulics`) with the peaks in the summary's ``hydraulics``.
+The output folder and matplotlib are checked before the computing; the progress bar is on
+stderr where stderr is a terminal.
 
 Numbers are checked before any work (issue 23): ``--t-end`` T in [1e-9, 1e9] s; ``--dt`` in
 [:data:`~hybrid_pin.designer.MIN_TIME_STEP`, T] (default :data:`DEFAULT_DT`, or T when
@@ -36,12 +39,13 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid_pin import workspace
+from hybrid_pin import hydraulics, workspace
 from hybrid_pin._files import check_output_dir, write_files
 from hybrid_pin._progress import ProgressBar
 from hybrid_pin._tables import MAX_CSV_ROWS, csv_text, read_columns
 from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot, reference_configuration
 from hybrid_pin.cli.options import add_output_dir_arguments
+from hybrid_pin.cli.statics import HYDRAULICS_FILE
 from hybrid_pin.designer import MAX_TIME, MIN_TIME_STEP, check_magnitudes, check_time_column
 from hybrid_pin.exceptions import (
     InputLimitError,
@@ -240,7 +244,7 @@ def run(args: argparse.Namespace) -> int:
     """Simulate into ``args.out`` and print the summary as JSON; returns 0 (2 at an end stop,
     after writing the run up to it)."""
     workspace.require_matplotlib()  # the figure: fail now, not after the computing
-    out = check_output_dir(args.out, OUTPUT_FILES, force=args.force)
+    out = check_output_dir(args.out, (*OUTPUT_FILES, HYDRAULICS_FILE), force=args.force)
     if args.dt is None:  # the default step, or the whole run when it is shorter
         args.dt = min(DEFAULT_DT, args.t_end)
     steps = check_steps(args.t_end, args.dt)  # before the robot is even loaded
@@ -273,12 +277,17 @@ def run(args: argparse.Namespace) -> int:
     tau = np.array([tau_fn(tk) if callable(tau_fn) else tau_fn for tk in res.t]
                    ).reshape(len(res.t), robot.n_u)
     summary = _summary(robot, res, args, tau_source, stop)
+    states = hydraulics.compute_hydraulics(robot, tau, res.dU) if len(res.t) else ()
+    summary["hydraulics"] = hydraulics.hydraulics_peaks(states, res.t)  # cylinders' peaks
     title = f"simulation of {robot.name}" + ("" if stop is None else
                                              f" (stopped: {stop.joint} at its limit)")
     contents: tuple[bytes | str, ...] = (simulation_csv(robot, res, tau),
                                          json.dumps(summary, indent=2) + "\n",
                                          _figure(robot, res, title))
-    write_files({out / n: c for n, c in zip(OUTPUT_FILES, contents)},
+    files: dict[str | Path, bytes | str] = {out / n: c for n, c in zip(OUTPUT_FILES, contents)}
+    if states:
+        files[out / HYDRAULICS_FILE] = hydraulics.hydraulics_csv(states, "t [s]", res.t)
+    write_files(files,
                 inputs=tuple(p for p in (args.robot, args.tau) if Path(p).exists()),
                 force=args.force, manifest=True)
     print(json.dumps(summary, indent=2))

@@ -305,3 +305,43 @@ def test_out_may_hold_the_users_files(tmp_path, capsys):
     assert (out / "notes.txt").read_text() == "keep me\n"
     assert (out / "scripts" / "plot.py").read_text() == "print(1)\n"
     assert (out / "simulation.csv").exists()
+
+
+def test_simulate_reports_cylinder_pressure_and_flow(tmp_path: Path, capsys) -> None:
+    """Issue 26: hydraulics.csv per recorded sample: pressure τ / (π d²/4) and flow = area ×
+    stroke rate, with τ and u̇ from the command's own simulation.csv and the areas written out
+    here; the summary's ``hydraulics`` holds the peaks."""
+    import math
+
+    from _cylinder_arm import described
+
+    from hybrid_pin import build_robot, spec_from_dict
+
+    path = tmp_path / "two_cyl.yaml"
+    path.write_text(yaml.safe_dump(described()))
+    robot = build_robot(spec_from_dict(described()))
+    u0 = np.array([0.0, 0.3, 0.2])
+    hold = ReducedDynamics(robot).inverse_dynamics(u0, np.zeros(3), np.zeros(3)).tau_u
+    tau = hold + np.array([0.0, 3000.0, -2000.0])  # the lift extends, the fold retracts
+    out = tmp_path / "sim"
+    code = cli.main(["simulate", str(path), "--tau", ",".join(repr(float(v)) for v in tau),
+                 "--t-end", "0.05", "--dt", "0.005", "--u0", "0.0,0.3,0.2", "--out", str(out),
+                 "-q"])
+    assert code == 0
+    summary = json.loads(capsys.readouterr().out)
+    with open(out / "simulation.csv", newline="", encoding="utf-8") as fh:
+        sim = list(csv.DictReader(fh))
+    with open(out / "hydraulics.csv", newline="", encoding="utf-8") as fh:
+        hyd = list(csv.DictReader(fh))
+    assert len(sim) == len(hyd) == 11
+    for name, bore, rod in (("lift", 0.11, 0.07), ("fold", 0.10, 0.06)):
+        a_bore, a_ring = math.pi * bore**2 / 4, math.pi * (bore**2 - rod**2) / 4
+        for s_row, h_row in zip(sim[1:], hyd[1:], strict=True):
+            f, v = float(s_row[f"tau_{name}_stroke [N]"]), float(s_row[f"d_{name}_stroke [m/s]"])
+            p = (f / a_bore if f >= 0 else -f / a_ring) / 1e5
+            q = (a_bore * v if v >= 0 else -a_ring * v) * 60e3
+            assert float(h_row[f"{name} pressure [bar]"]) == pytest.approx(p, rel=1e-12)
+            assert float(h_row[f"{name} flow [L/min]"]) == pytest.approx(q, rel=1e-12)
+    assert float(sim[-1]["d_lift_stroke [m/s]"]) > 0 > float(sim[-1]["d_fold_stroke [m/s]"])
+    assert hyd[-1]["lift filling"] == "bore" and hyd[-1]["fold filling"] == "rod"
+    assert summary["hydraulics"]["lift"]["relief_bar"] == 250.0
