@@ -200,3 +200,7 @@ def test_the_stroke_may_be_passive_and_the_hint_passes_through():
     arm["cylinders"][1]["assembly_hint"] = {"joint": "q3", "value": -1.2}
     lp = next(lp for lp in spec_from_dict(arm).loops if lp.name == "fold")
     assert lp.assembly_hint is not None and lp.assembly_hint.joint == "q3"
+    robot = build_robot(spec_from_dict(arm))  # the hint picks the branch the sign picks
+    assert [lp.assembly_mode for lp in robot.spec.loops] == [LIFT["assembly_mode"],
+                                                             FOLD["assembly_mode"]]
+    assert len(robot.spec.cylinders) == len(robot.records.cylinders) == 2
