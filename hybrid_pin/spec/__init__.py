@@ -9,6 +9,7 @@ order), ``cylinders`` (a ``cylinders:`` entry → a type-A loop), ``parse`` (map
 :class:`ArmSpec`), ``io`` (bounded file and YAML reading).
 """
 
+from hybrid_pin.spec.hydraulic import CylinderSpec, cylinder_areas
 from hybrid_pin.spec.io import load_spec
 from hybrid_pin.spec.limits import WORLD, check_name, check_number
 from hybrid_pin.spec.parse import spec_from_dict
@@ -47,6 +48,8 @@ __all__ = [
     "LOOP_TYPES",
     "ArmSpec",
     "ClosureSpec",
+    "CylinderSpec",
+    "cylinder_areas",
     "DHRow",
     "EndEffectorSpec",
     "InertialSpec",

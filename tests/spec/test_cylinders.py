@@ -117,7 +117,7 @@ def test_cylinder_records_and_force_limits(pair):
     assert (loop.lk2.joint.limits.lower, loop.lk2.joint.limits.upper) == (0.0, 0.6)
 
 
-def test_given_masses_names_and_a_general_pin_axis():
+def test_given_masses_names_wall_and_dead_volumes():
     arm = described()
     arm["cylinders"][0].update(mass_barrel=20.0, mass_rod=9.0, wall=0.012,
                                names={"barrel": "b1", "rod": "r1", "stroke": "lift_stroke"},
@@ -204,3 +204,48 @@ def test_the_stroke_may_be_passive_and_the_hint_passes_through():
     assert [lp.assembly_mode for lp in robot.spec.loops] == [LIFT["assembly_mode"],
                                                              FOLD["assembly_mode"]]
     assert len(robot.spec.cylinders) == len(robot.records.cylinders) == 2
+
+
+def _length_and_axis_errors(robot, cyl: dict, u_samples) -> float:
+    """Largest |pin-to-pin − (closed + q)| and |stroke axis − pin line| over the samples."""
+    import pinocchio as pin
+
+    model, data = robot.model, robot.model.createData()
+    worst = 0.0
+    for u in u_samples:
+        s = robot.assemble(np.array(u))
+        pin.forwardKinematics(model, data, s)
+        pivot = data.oMi[model.getJointId(f"{cyl['name']}_pivot")]
+        jid = model.getJointId(f"{cyl['name']}_stroke")
+        gap = data.oMi[jid].translation - pivot.translation
+        q = s[model.joints[jid].idx_q]
+        worst = max(worst, abs(float(np.linalg.norm(gap)) - cyl["closed_length"] - q),
+                    float(np.max(np.abs(data.oMi[jid].rotation[:, 0]
+                                        - gap / np.linalg.norm(gap)))))
+    return worst
+
+
+def test_a_pin_axis_along_the_base_x_gets_the_general_barrel_frame():
+    """The link turns about the base's x axis: the barrel frame is x = pin line, z = pin axis
+    (not a turn about the axis); the cylinder still spans closed + q along its stroke axis."""
+    cyl = {"name": "tilt", "base": "post", "link": "arm", "base_pin": [0.0, 0.4, 0.0],
+           "link_pin": [0.0, 0.6, -0.15], "closed_length": 0.5, "stroke": 0.3, "bore": 0.05,
+           "rod": 0.03, "relief_pressure": 200e5, "assembly_mode": 1}
+    arm = {"name": "tilt_arm", "actuated": ["tilt_stroke"],
+           "end_effector": {"name": "tip", "link": "arm", "xyz": [0.0, 1.0, 0.0]},
+           "main_links": [
+               {"name": "post", "joint": {"name": "q0", "type": "revolute", "axis": [0, 0, 1],
+                                          "limits": {"lower": 0.0, "upper": 0.1}},
+                "inertial": {"mass": 10.0, "shape": {"type": "sphere", "radius": 0.1}}},
+               {"name": "arm", "joint": {"name": "qa", "type": "revolute",
+                                         "origin": {"xyz": [0.0, 0.0, 0.5]}, "axis": [1, 0, 0]},
+                "inertial": {"mass": 5.0, "com": [0.0, 0.5, 0.0],
+                             "shape": {"type": "box", "size": [0.1, 1.0, 0.1]}}}],
+           "cylinders": [cyl]}
+    arm["actuated"] = ["q0", "tilt_stroke"]
+    spec = spec_from_dict(arm)
+    lp = spec.loops[0]
+    assert lp.lk1.joint.axis == pytest.approx((0.0, 0.0, 1.0), abs=SAME_TOL)
+    assert lp.closure.axis == pytest.approx((0.0, 0.0, 1.0), abs=SAME_TOL)
+    robot = build_robot(spec)
+    assert _length_and_axis_errors(robot, cyl, ([0.05, 0.1], [0.0, 0.2])) < SAME_TOL
