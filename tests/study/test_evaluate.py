@@ -172,3 +172,34 @@ def test_a_field_left_at_its_default_can_be_varied():
         model = build_candidate(study, cand).model
         iv = model.joints[model.getJointId("q2")].idx_v
         assert model.velocityLimit[iv] == cand.values[0]
+
+
+def test_a_cylinder_pulling_beyond_its_pull_limit_is_infeasible():
+    """Issue 26: the loader crane folded with 800 kg on the extended telescope: the fold
+    cylinder pulls more than relief × π (bore² − rod²)/4 (written out here) though less than
+    its push limit (what the old symmetric limit allowed); the effort ratio is the larger of
+    push/push-limit and pull/pull-limit over the actuators, from the row's own push and pull."""
+    import math
+
+    from _arms import ROOT
+
+    crane = ROOT / "robots" / "examples" / "loader_crane" / "loader_crane.yaml"
+    study = study_from_dict({
+        "name": "t", "base": str(crane),
+        "parameters": [{"name": "relief", "path": "cylinders[fold].relief_pressure",
+                        "values": [250e5]}],
+        "evaluation": {"workspace": {"grid": 3, "fix": {"q_slew": 0.0, "q_tele": 1.5}},
+                       "payload": 800.0},
+        "metrics": ["peak_force"], "constraints": {"force_limits": True}}, here=crane.parent)
+    (cand,) = candidates(study)
+    row = evaluate_candidate(study, cand)
+    area = {"lift_stroke": (0.11, 0.07), "fold_stroke": (0.10, 0.06)}
+    bounds = {n: (250e5 * math.pi * (b**2 - r**2) / 4, 250e5 * math.pi * b**2 / 4)
+              for n, (b, r) in area.items()}
+    bounds |= {"q_slew": (12000.0, 12000.0), "q_tele": (20000.0, 20000.0)}
+    pull_limit, push_limit = bounds["fold_stroke"]
+    assert push_limit > row["pull:fold_stroke"] > pull_limit
+    assert row["status"] == "infeasible"
+    assert "fold_stroke needs" in row["violations"] and f"{-pull_limit:.6g}" in row["violations"]
+    ratio = max(max(row[f"push:{n}"] / up, row[f"pull:{n}"] / lo) for n, (lo, up) in bounds.items())
+    assert row["peak_effort_ratio"] == pytest.approx(ratio, rel=1e-12)

@@ -52,7 +52,7 @@ cylinders:
     stroke: 1.10                      # [m] extended: main boom at +70 deg (`check`)
     bore: 0.110
     rod: 0.070
-    relief_pressure: 25.0e6           # [Pa] = 250 bar: push 237.6 kN, pull 141.4 kN
+    relief_pressure: 25.0e+6          # [Pa] = 250 bar: push 237.6 kN, pull 141.4 kN
     velocity: 0.15                    # [m/s]: 86 L/min into the bore side at full speed
     assembly_mode: -1                 # the branch with the boom above the cylinder
   - name: fold                        # outer boom cylinder, under-slung, bore 100 / rod 60 mm
@@ -64,6 +64,6 @@ cylinders:
     stroke: 0.65                      # [m] extended: outer boom at -7.6 deg (nearly straight)
     bore: 0.100
     rod: 0.060
-    relief_pressure: 25.0e6           # [Pa] = 250 bar: push 196.3 kN, pull 125.7 kN
+    relief_pressure: 25.0e+6          # [Pa] = 250 bar: push 196.3 kN, pull 125.7 kN
     velocity: 0.15
     assembly_mode: -1                 # the branch with the outer boom unfolding upward
