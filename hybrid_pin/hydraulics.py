@@ -35,6 +35,8 @@ A cylinder whose stroke joint is not actuated (not in u) has no force in τ_u: i
 
 from __future__ import annotations
 
+import csv
+import io
 from dataclasses import dataclass
 
 import numpy as np
@@ -183,9 +185,6 @@ def hydraulics_csv(states: tuple[CylinderState, ...], index_header: str, index: 
     ``C chamber`` (bore/rod), ``C pressure [bar]``, ``C relief exceeded`` (0/1) and, with
     ``with_flow``, ``C filling`` (bore/rod), ``C flow [L/min]``, ``C power [kW]``.
     """
-    import csv
-    import io
-
     header = [index_header]
     for st in states:
         c = st.cylinder.name

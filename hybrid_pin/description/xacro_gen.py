@@ -16,7 +16,8 @@ Mesh file names must be a ``package://`` URI or a relative path that stays insid
 description's folder; they are never resolved by evaluation. Comments quote names with ``--``
 broken up, and the text is built element by element, never rewritten by string replacement.
 Numbers are written with ``repr`` (shortest exact round trip), so generation is
-byte-for-byte deterministic.
+byte-for-byte deterministic. A description's ``cylinders:`` are written as ``<hp:cylinder>``
+records (:mod:`hybrid_pin.description.cylinder_element`) beside ``hp:actuated``.
 """
 
 from __future__ import annotations
