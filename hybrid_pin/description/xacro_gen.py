@@ -16,7 +16,8 @@ Mesh file names must be a ``package://`` URI or a relative path that stays insid
 description's folder; they are never resolved by evaluation. Comments quote names with ``--``
 broken up, and the text is built element by element, never rewritten by string replacement.
 Numbers are written with ``repr`` (shortest exact round trip), so generation is
-byte-for-byte deterministic.
+byte-for-byte deterministic. A description's ``cylinders:`` are written as ``<hp:cylinder>``
+records (:mod:`hybrid_pin.description.cylinder_element`) beside ``hp:actuated``.
 """
 
 from __future__ import annotations
@@ -177,6 +178,7 @@ def build_xacro_instance(spec: ArmSpec, source_name: str | None = None,
     for j in dependent_order(spec):
         out.append(f'    <hp:joint name="{xs(j)}"/>\n')
     out.append("  </hp:dependent>\n\n")
+    out.append(_cylinders_xml(spec))
     ee = spec.end_effector
     out.append(f"  <!-- end effector -->\n  <link name=\"{xs(ee.name)}\" hp:role=\"end_effector\"/>\n")
     out.append(
@@ -187,6 +189,24 @@ def build_xacro_instance(spec: ArmSpec, source_name: str | None = None,
     if cut_frames:
         out.append(_cut_frames_xml(spec))
     out.append("</robot>\n")
+    return "".join(out)
+
+
+def _cylinders_xml(spec: ArmSpec) -> str:
+    """One ``<hp:cylinder>`` per described cylinder (:mod:`hybrid_pin.description.cylinder_element`):
+    diameters [m], relief pressure [Pa], push and pull limits [N], dead volumes [m³]."""
+    if not spec.cylinders:
+        return ""
+    out = ["  <!-- hydraulic cylinders: diameters [m], relief pressure [Pa], force limits [N] "
+           "(the stroke joint's effort is the push), dead volumes [m^3] -->\n"]
+    for c in spec.cylinders:
+        nums = (("bore", c.bore), ("rod", c.rod), ("relief_pressure", c.relief_pressure),
+                ("push", c.push), ("pull", c.pull), ("dead_volume_bore", c.dead_volume_bore),
+                ("dead_volume_rod", c.dead_volume_rod))
+        attrs = " ".join(f'{k}="{num_text(v)}"' for k, v in nums)
+        out.append(f'  <hp:cylinder name="{xs(c.name)}" loop="{xs(c.name)}" '
+                   f'joint="{xs(c.stroke_joint)}"\n      {attrs}/>\n')
+    out.append("\n")
     return "".join(out)
 
 
