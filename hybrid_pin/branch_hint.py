@@ -153,6 +153,13 @@ def _derive_group(provisional: HybridModel, spec: ArmSpec, group: list[LoopSpec]
         if plus is None and minus is None:
             why = failure.get(lp.name)
             residual = getattr(why, "residual", float("nan"))
+            if isinstance(why, LoopClosureError) and why.loop != lp.name:
+                # another loop cannot close at this drawn u: name it (and its stroke range)
+                raise LoopClosureError(
+                    why.loop, why.residual, u, why.closable_range,
+                    detail=f"met while deriving the branch of loops[{lp.name}] from its "
+                    f"assembly_hint at the drawn u (loops[{lp.name}].assembly_hint.u, mid-range "
+                    f"limits elsewhere): loops[{why.loop}] cannot close there") from why
             raise LoopClosureError(
                 lp.name, float(residual), u,
                 detail=f"assembly_hint: closes in neither branch at the drawn u (from "

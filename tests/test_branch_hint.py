@@ -141,3 +141,21 @@ def test_mirror_state_closes_in_the_flipped_branch(example_robots):
     flipped = with_assembly_modes(rob, {"fourbar": -1})
     assert np.abs(compute_residual(flipped, mirror.s)).max() < 1e-9
     assert compute_assembly_modes(rob, mirror.s)["fourbar"] == -1
+
+
+def test_hint_on_one_loop_names_the_other_loop_that_cannot_close():
+    """Issue 26, item 6: the boom rod reversed ([-1, 0, 0], limits [0.2, 0.6] m: the loop closes
+    only up to 0.361 m, below the mid-stroke 0.4 m), and a hint on stick_cyl: the drawn u puts
+    the boom at mid-stroke, and the error names boom_cyl (whose stroke is out of range) with its
+    range, not the hinted stick_cyl."""
+    data = excavator_description()
+    joint = data["loops"][0]["lk2"]["joint"]
+    joint["axis"] = [-1.0, 0.0, 0.0]
+    joint["limits"].update(lower=0.2, upper=0.6)
+    hinted = with_hint(data, "stick_cyl", {"joint": "stick_pivot", "value": 0.3})
+    with pytest.raises(LoopClosureError, match=r"loop 'boom_cyl' cannot close.*boom_stroke"
+                       r".*loops\[stick_cyl\] from its assembly_hint") as info:
+        build_robot(spec_from_dict(hinted))
+    assert info.value.loop == "boom_cyl"
+    assert info.value.closable_range[0] == "boom_stroke"
+    assert info.value.closable_range[2] < 0.4

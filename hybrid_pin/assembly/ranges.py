@@ -62,24 +62,53 @@ def closable_stroke_range(robot: HybridModel, lp: LoopClosure, s: np.ndarray
     """(joint, lower, upper) stroke range [m] over which a cylinder loop can close, else None.
 
     For a loop whose predecessor side slides (a rod in a barrel pivoted at A) and whose successor
-    turns about B, with A and B fixed relative to each other: the pin M stays at r = |M - B|
-    from B, so the pivot distance |A - M| lies in [|d - r|, d + r] with d = |A - B|. With the
-    rod tip beyond the barrel pivot (|A - M| = offset + stroke > 0) that is the stroke range.
+    turns about B, with A and B fixed relative to each other: the pin M stays at r = |P (M - B)|
+    from B, so the in-plane pin-to-pin length L = |P (M - A)| must lie in [|d - r|, d + r] with
+    d = |P (A - B)| (P = I - n nᵀ, the loop plane). The stroke q moves M along the rod axis e
+    (world): P (M - A) = w + q P e, with w = P (M - A) at q = 0, so
+
+        L(q)² = |P e|² (q - q*)² + h²,   q* = -(P e · w) / |P e|²,   h² = |w|² - |P e|² q*²
+
+    and L ∈ [L_lo, L_hi] on two stroke intervals mirrored about q* (the stroke that would put
+    the rod eye level with the barrel pivot). The one returned is on the side of q* where the
+    joint's declared mid-stroke lies (the rod tip beyond the barrel pivot, as the cylinder is
+    drawn): a rod axis pointing back from the eye (e = -x, strokes negative) gets the interval
+    below q*, one pointing out (e = +x) the interval above. This is the one place the sign of
+    the rod axis enters the closable range (``check``, studies, the workspace, the assembly's
+    errors all read it from here).
     """
     if lp.prismatic_pred is None:
         return None
+    model, data = robot.model, robot.data
+    jid = joint_of_q(robot, lp.prismatic_pred)
     s = np.array(s, dtype=float)
-    s[lp.prismatic_pred] = 0.0  # the offset |A - M| at zero stroke, whatever the stroke asked
-    pin.framesForwardKinematics(robot.model, robot.data, s)
-    data = robot.data
+    s[lp.prismatic_pred] = 0.0  # w at zero stroke, whatever the stroke asked
+    pin.computeJointJacobians(model, data, s)
+    pin.updateFramePlacements(model, data)
+    n = data.oMf[lp.pred_frame].rotation @ unit_axis(lp)
+
+    def in_plane(v: np.ndarray) -> np.ndarray:
+        return v - (v @ n) * n
+
     a = data.oMi[lp.pivot_pred].translation
     b = data.oMi[lp.pivot_succ].translation
-    m_s = data.oMf[lp.succ_frame].translation
-    m_p = data.oMf[lp.pred_frame].translation
-    d, r = np.linalg.norm(a - b), np.linalg.norm(m_s - b)
-    offset = np.linalg.norm(m_p - a)
-    jname = robot.model.names[joint_of_q(robot, lp.prismatic_pred)]
-    return (jname, float(abs(d - r) - offset), float(d + r - offset))
+    d = float(np.linalg.norm(in_plane(b - a)))
+    r = float(np.linalg.norm(in_plane(data.oMf[lp.succ_frame].translation - b)))
+    w = in_plane(data.oMf[lp.pred_frame].translation - a)
+    jac = pin.getFrameJacobian(model, data, lp.pred_frame, pin.LOCAL_WORLD_ALIGNED)
+    e = in_plane(jac[:3, model.joints[jid].idx_v])  # dM/dq: the rod axis in the plane
+    ee = float(e @ e)
+    if ee < CLOSED_FORM_TOL:  # a rod along the pin axis: the stroke does not move M in-plane
+        return None
+    q_star = -float(e @ w) / ee
+    h2 = max(float(w @ w) - ee * q_star**2, 0.0)
+    near = np.sqrt(max(abs(d - r) ** 2 - h2, 0.0) / ee)
+    far = np.sqrt(max((d + r) ** 2 - h2, 0.0) / ee)
+    mid = 0.5 * (model.lowerPositionLimit[lp.prismatic_pred]
+                 + model.upperPositionLimit[lp.prismatic_pred])
+    side = -1.0 if np.isfinite(mid) and mid < q_star else 1.0
+    lo, hi = sorted((q_star + side * near, q_star + side * far))
+    return (model.names[jid], float(lo), float(hi))
 
 
 def has_pivot_distance_range(robot: HybridModel, lp: LoopClosure) -> bool:

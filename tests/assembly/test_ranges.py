@@ -358,3 +358,74 @@ def test_a_coupled_search_is_bounded_by_its_counts(monkeypatch) -> None:
     per_group = [(1 + (tolerances.MAX_GRID_STARTS if n == 1 else tolerances.MAX_COUPLED_STARTS))
                  * (tolerances.MAX_ITER + 1) * n for n in groups]
     assert 0 < spy.calls <= sum(per_group)
+
+
+# ------------------------------------------------- the rod axis and the pin axis, every sign
+#: the cylinder of single_loop_arm("A", cylinder=True), by hand: barrel pivot A = (-0.4, 0, H)
+#: and boom foot B = (0, 0, H) on l1 (d = 0.4 m), pin M 0.3 m out on l2 (r = 0.3 m), the rod eye
+#: 0.35 m from A along the barrel at zero stroke: the pin-to-pin length 0.35 + σ q (σ = the rod
+#: axis sign) closes for [d - r, d + r] = [0.1, 0.7] m
+CYL_D, CYL_R, CYL_L0 = 0.4, 0.3, 0.35
+#: a closed-form range end vs the hand one: norms of O(1 m) positions, round-off only
+RANGE_ATOL = 1e-12
+#: strokes this far [m] inside a range end close (clear of the dead centre at the end itself)
+INSIDE = 1e-2
+#: the pin-axis directions: the loop normal ±y (the arm in the world's x-z plane), or ±z (the
+#: same arm turned by a roll of π/2 at the turntable, so its plane is the world's x-y)
+NORMALS = {"-y": ([0.0, -1.0, 0.0], 0.0), "+y": ([0.0, 1.0, 0.0], 0.0),
+           "+z": ([0.0, -1.0, 0.0], np.pi / 2), "-z": ([0.0, 1.0, 0.0], np.pi / 2)}
+
+
+def _signed_cylinder_arm(rod: int, normal: str) -> dict:
+    """single_loop_arm("A", cylinder=True) with its rod axis σ x (σ = ``rod``), stroke limits
+    ±[-0.24, 0.34] m (wider than the closable range on the side the cylinder is drawn) and
+    every revolute axis of the arm plane along the pin-axis direction ``normal``."""
+    arm = examples.single_loop_arm("A", cylinder=True)
+    axis, roll = NORMALS[normal]
+    arm["main_links"][0]["joint"]["origin"]["rpy"] = [roll, 0.0, 0.0]
+    for lk in arm["main_links"][1:]:
+        lk["joint"]["axis"] = list(axis)
+    (loop,) = arm["loops"]
+    loop["closure"]["axis"] = list(axis)
+    loop["lk1"]["joint"]["axis"] = list(axis)
+    rod_joint = loop["lk2"]["joint"]
+    rod_joint["axis"] = [float(rod), 0.0, 0.0]
+    lo, hi = (-0.24, 0.34) if rod > 0 else (-0.34, 0.24)
+    rod_joint["limits"] = {"lower": lo, "upper": hi}
+    return arm
+
+
+def _hand_stroke_range(rod: int) -> tuple[float, float]:
+    """Strokes q with |d - r| <= L0 + σ q <= d + r (the circle about B of radius r meets the
+    circle about A of radius L0 + σ q), solved for q by hand."""
+    ends = sorted(rod * (length - CYL_L0) for length in (abs(CYL_D - CYL_R), CYL_D + CYL_R))
+    return ends[0], ends[1]
+
+
+@pytest.mark.parametrize("normal", sorted(NORMALS))
+@pytest.mark.parametrize("rod", [1, -1], ids=["rod+x", "rod-x"])
+def test_closable_stroke_range_for_every_sign_of_rod_and_pin_axis(rod, normal) -> None:
+    """The reported range is the hand circle intersection for both rod-axis signs and every
+    pin-axis direction, and the robust solver agrees: strokes INSIDE the ends close, strokes
+    OUTSIDE beyond them are refused naming the loop and the same range (issue 26, item 6: a
+    rod axis -x reported the range of +x, its sign flipped)."""
+    rob = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(_signed_cylinder_arm(rod, normal)))
+    lp = rob.loop("cyl")
+    joint, lo, hi = closable_stroke_range(rob, lp, pin.neutral(rob.model))
+    hand_lo, hand_hi = _hand_stroke_range(rod)
+    assert joint == "qk2"
+    assert lo == pytest.approx(hand_lo, abs=RANGE_ATOL)
+    assert hi == pytest.approx(hand_hi, abs=RANGE_ATOL)
+    k = list(rob.u_names).index("qk2")
+    for stroke in (lo + INSIDE, hi - INSIDE):
+        u = np.zeros(rob.n_u)
+        u[k] = stroke
+        rob.assemble(u)  # closes
+    for stroke in (lo - OUTSIDE, hi + OUTSIDE):
+        u = np.zeros(rob.n_u)
+        u[k] = stroke
+        with pytest.raises(LoopClosureError, match=r"loop 'cyl' cannot close") as info:
+            rob.assemble(u)
+        assert info.value.closable_range[0] == "qk2"
+        assert info.value.closable_range[1:] == (pytest.approx(hand_lo, abs=RANGE_ATOL),
+                                                 pytest.approx(hand_hi, abs=RANGE_ATOL))

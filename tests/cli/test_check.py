@@ -267,3 +267,54 @@ def test_plain_urdfplus_check_reports_the_right_mobility(name, capsys):
     assert cli_main(["check", str(urdfplus_path(name))]) == 0
     out = capsys.readouterr().out
     assert re.search(r"mobility = nq - rank\(J\) = \d+ - \d+ = 1 at an assembled", out), out
+
+
+#: the mini excavator's boom cylinder by hand (its YAML): barrel pivot A = (0.5, 0, -0.3) and
+#: boom foot B = (0.3, 0, 0.25) on the turntable, pin M = (1.0, 0, -0.22) on the boom, the rod
+#: eye 0.80 m from A at zero stroke
+EXC_A, EXC_B, EXC_M, EXC_L0 = (0.5, -0.3), (0.3, 0.25), (1.0, -0.22), 0.80
+
+
+def _reversed_boom_rod(data: dict, lower: float, upper: float) -> dict:
+    """The excavator with its boom rod axis pointing back ([-1, 0, 0]): strokes shorten it."""
+    joint = data["loops"][0]["lk2"]["joint"]
+    joint["axis"] = [-1.0, 0.0, 0.0]
+    joint["limits"].update(lower=lower, upper=upper)
+    return data
+
+
+def test_check_of_a_reversed_rod_axis_prints_its_range_and_warns(tmp_path, capsys):
+    """Issue 26, item 6: with the boom rod axis [-1, 0, 0] and limits [0, 0.6] m the loop
+    closes for q in L0 - [d + r, |d - r|] (the triangle by hand); `check` printed that range
+    with its sign flipped and passed. Now it prints the hand range, which the assembly confirms
+    (1 cm inside the upper end closes, 1 mm beyond it is refused), and warns: exit 1."""
+    d = math.dist(EXC_A, EXC_B)
+    r = math.hypot(*EXC_M)
+    lo_c, hi_c = EXC_L0 - (d + r), EXC_L0 - abs(d - r)
+    data = _reversed_boom_rod(excavator_description(), 0.0, 0.6)
+    code, out, err = run(["check", str(write(tmp_path, data))], capsys)
+    m = re.search(r"loop boom_cyl: boom_stroke closes for strokes \[(\S+), (\S+)\] m; declared "
+                  r"limits \[0, 0.6\] m", out)
+    assert m, out
+    assert float(m[1]) == pytest.approx(lo_c, rel=PRINT_RTOL)
+    assert float(m[2]) == pytest.approx(hi_c, rel=PRINT_RTOL)
+    assert code == cli.EXIT_PROBLEM
+    assert re.search(r"WARNING: loop boom_cyl: upper limit of boom_stroke 0.6 m exceeds the "
+                     r"closable range", err), err
+    robot = build_robot(spec_from_dict(data))
+    k = list(robot.u_names).index("boom_stroke")
+    u = drawn_u(robot, robot.spec.loops[0])
+    u[k] = hi_c - 0.01
+    robot.assemble(u)
+    u[k] = hi_c + 1e-3
+    with pytest.raises(hybrid_pin.LoopClosureError, match="loop 'boom_cyl'"):
+        robot.assemble(u)
+
+
+def test_check_of_a_reversed_rod_axis_within_its_range_passes(tmp_path, capsys):
+    """The same cylinder drawn the other way round (limits [-0.6, 0] m, the lengths of the
+    original [0, 0.6] m): inside its range, no warning (today's code warned here)."""
+    data = _reversed_boom_rod(excavator_description(), -0.6, 0.0)
+    code, out, err = run(["check", str(write(tmp_path, data))], capsys)
+    assert code == 0, err
+    assert "WARNING" not in err
