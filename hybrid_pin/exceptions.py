@@ -26,6 +26,7 @@ __all__ = [
     "UnreachableTargetError",
     "MissingDependencyError",
     "InputLimitError",
+    "UnitError",
     "SolverBudgetError",
     "OutputFileError",
     "JointLimitError",
@@ -116,6 +117,12 @@ class MissingReferenceError(SpecError):
 
 class InertiaError(SpecError):
     """A mass or inertia tensor that no physical body can have."""
+
+
+class UnitError(SpecError):
+    """A value right in another unit (degrees, millimetres) than the description's SI one: an
+    angle beyond a turn, a length beyond 100 m (:mod:`hybrid_pin.spec.units`); the message
+    gives the conversion that was probably meant."""
 
 
 class LoopGeometryError(SpecError):

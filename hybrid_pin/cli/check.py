@@ -9,8 +9,8 @@ centre (σ_min of J_z, and of each loop's own block of J_z).
 
 Exit status 1 (:data:`~hybrid_pin.cli.status.EXIT_PROBLEM`) when the mobility nq - rank(J)
 differs from the number of actuated coordinates, when no reference configuration in the
-joint limits closes every loop, or when a stroke limit lies outside the range over which its
-loop can close.
+joint limits closes every loop, when a stroke limit lies outside the range over which its
+loop can close, or when a body's mass is above 1e6 kg (grams? :mod:`hybrid_pin.spec.units`).
 """
 
 from __future__ import annotations
@@ -26,11 +26,12 @@ from hybrid_pin.assembly import closable_stroke_range
 from hybrid_pin.branch_hint import branch_source, describe_branches
 from hybrid_pin.cli.status import EXIT_OK, EXIT_PROBLEM
 from hybrid_pin.exceptions import AssemblyModeError, LoopClosureError, SingularConfigurationError
+from hybrid_pin.spec.units import mass_warning
 
 __all__ = ["load_robot", "HELP", "RANK_TOL", "REFERENCE_FRACTIONS", "STROKE_LIMIT_TOL", "add_arguments",
            "add_assembly_mode_argument", "assembly_modes_of", "branch_source",
            "loop_sigma_min", "print_reference", "reference_configuration", "run",
-           "stroke_range_warnings"]
+           "stroke_range_warnings", "unit_warnings"]
 
 HELP = "print links, joints, u, z, loops and the mobility"
 #: where in [lower, upper] of each actuated joint a reference configuration is tried, in order
@@ -160,6 +161,22 @@ def stroke_range_warnings(robot, s: np.ndarray) -> list[str]:
     return warnings
 
 
+def unit_warnings(robot) -> list[str]:
+    """A warning for every body mass above :data:`~hybrid_pin.spec.units.MAX_MASS` (grams?),
+    named by its description field (a URDF: by its joint); the parser logged them already."""
+    if robot.spec is not None:
+        masses = [(f"main_links[{lk.name}].inertial.mass", lk.inertial.mass)
+                  for lk in robot.spec.main_links]
+        for lp in robot.spec.loops:
+            masses += [(f"loops[{lp.name}].{role}.inertial.mass", lk.inertial.mass)
+                       for role, lk in (("lk1", lp.lk1), ("lk2", lp.lk2))]
+    else:
+        model = robot.model
+        masses = [(f"the body of joint {model.names[j]!r}", float(model.inertias[j].mass))
+                  for j in range(1, model.njoints)]
+    return [w for w in (mass_warning(m, f) for f, m in masses) if w is not None]
+
+
 def _mode(lp) -> str:
     """A loop's declared branch, or why it is not known yet."""
     if lp.assembly_mode:
@@ -206,6 +223,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"mobility = nq - rank(J) = {model.nq} - {rank} = {mobility} at {where} configuration;"
           f" the description implies {robot.n_u} (loops do not change the arm's dof)")
     status = EXIT_OK
+    for w in unit_warnings(robot):
+        print(f"WARNING: {w}", file=sys.stderr)
+        status = EXIT_PROBLEM
     if assembled:
         print_reference(robot, s)
         for w in stroke_range_warnings(robot, s):

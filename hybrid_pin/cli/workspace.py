@@ -5,7 +5,8 @@ URDF) and writes ``workspace.csv`` (u, tool point, σ_min(J_z), transmission ang
 ``workspace.json`` (the summary, also printed) and ``workspace.png`` into ``--out``. The
 output folder and matplotlib are checked before the computing; the progress bar is on stderr
 where stderr is a terminal. ``--grid`` is bounded by the points it asks for
-(:data:`hybrid_pin.workspace.MAX_GRID_POINTS`) and each ``--fix`` value by its joint's limits,
+(:data:`hybrid_pin.workspace.MAX_GRID_POINTS`) and each ``--fix`` value by its joint's limits
+(a revolute value beyond a turn first, with a degrees hint: :func:`hybrid_pin.spec.units.check_angle`),
 before any grid point is built; a joint fixed twice is refused.
 """
 
@@ -21,6 +22,7 @@ from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot
 from hybrid_pin.cli.forging import samples_argument
 from hybrid_pin.cli.options import add_output_dir_arguments
 from hybrid_pin.exceptions import SpecError
+from hybrid_pin.spec.units import check_angle
 
 __all__ = ["DEFAULT_GRID", "HELP", "add_arguments", "fix_argument", "run"]
 
@@ -64,6 +66,9 @@ def run(args: argparse.Namespace) -> int:
         names = [name for name, _ in args.fix]
         raise SpecError("--fix", sorted({n for n in names if names.count(n) > 1}),
                         "each joint fixed once")
+    for name, value in fix.items():  # q1=180: degrees? (before its limits: say why)
+        if robot.joint_types.get(name) == "revolute":
+            check_angle(value, f"--fix {name}")
     values = workspace.compute_sweep_ranges(robot, args.grid, fix)  # bad --fix: fail now
     total = 1
     for v in values.values():

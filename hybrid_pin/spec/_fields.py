@@ -16,6 +16,7 @@ import numpy as np
 from hybrid_pin.exceptions import SpecError, short_repr
 from hybrid_pin.spec.limits import MAX_NAME_LENGTH, check_name, check_number
 from hybrid_pin.spec.types import Origin
+from hybrid_pin.spec.units import check_angle, check_position
 
 __all__ = [
     "FieldContext",
@@ -97,10 +98,12 @@ def parse_origin(obj: Any, field: str, ctx: FieldContext) -> Origin:
         return Origin()
     obj = as_mapping(obj, field, ctx)
     check_keys(obj, {"xyz", "rpy"}, field, ctx)
-    return Origin(
-        as_vec3(obj.get("xyz", [0, 0, 0]), f"{field}.xyz", ctx),
-        as_vec3(obj.get("rpy", [0, 0, 0]), f"{field}.rpy", ctx),
-    )
+    xyz = check_position(as_vec3(obj.get("xyz", [0, 0, 0]), f"{field}.xyz", ctx),
+                         f"{field}.xyz", ctx.source)  # [m]: mm? (spec.units)
+    rpy = as_vec3(obj.get("rpy", [0, 0, 0]), f"{field}.rpy", ctx)
+    for i, angle in enumerate(rpy):
+        check_angle(angle, f"{field}.rpy[{i}]", ctx.source)  # [rad]: degrees?
+    return Origin(xyz, rpy)
 
 
 def origin_from_matrix(mat: np.ndarray) -> Origin:

@@ -48,6 +48,7 @@ from hybrid_pin.spec.types import (
     Origin,
     VisualSpec,
 )
+from hybrid_pin.spec.units import check_angle, check_length, check_position, log_mass_warning
 
 __all__ = ["parse_link", "DEFAULT_REVOLUTE_LIMIT", "DEFAULT_PRISMATIC_LIMIT"]
 
@@ -74,6 +75,10 @@ def _joint(
         check_keys(row, {"theta", "d", "a", "alpha"}, f"{field}.dh", ctx)
         dh = DHRow(*(as_float(row.get(k, 0.0), f"{field}.dh.{k}", ctx)
                      for k in ("theta", "d", "a", "alpha")))
+        for k, v in zip(("theta", "d", "a", "alpha"), (dh.theta, dh.d, dh.a, dh.alpha),
+                        strict=True):
+            (check_angle if k in ("theta", "alpha") else check_length)(
+                v, f"{field}.dh.{k}", ctx.source)
         base = np.eye(4) if parent_dh is None else parent_dh
         extra = parse_origin(obj.get("origin"), f"{field}.origin", ctx).matrix()
         origin = origin_from_matrix(base @ extra)
@@ -96,6 +101,12 @@ def _joint(
         as_float(lim.get("effort", DEFAULT_EFFORT), f"{field}.limits.effort", ctx),
         as_float(lim.get("velocity", DEFAULT_VELOCITY), f"{field}.limits.velocity", ctx),
     )
+    for end in ("lower", "upper"):  # [rad] or [m]: degrees? mm? (spec.units)
+        value = getattr(limits, end)
+        if jtype == "revolute":
+            check_angle(value, f"{field}.limits.{end}", ctx.source)
+        else:
+            check_length(value, f"{field}.limits.{end}", ctx.source)
     if limits.lower >= limits.upper:
         raise ctx.err(f"{field}.limits.upper", limits.upper, f"> lower = {limits.lower}")
     if limits.effort <= 0 or limits.velocity <= 0:
@@ -123,7 +134,9 @@ def _inertial(obj: Any, field: str, ctx: FieldContext, data_tf: np.ndarray | Non
         raise InertiaError(f"{field}.mass", mass_raw, MASS_EXPECTED, ctx.source) from None
     if not math.isfinite(mass) or mass <= 0.0 or mass > MAX_MAGNITUDE:
         raise InertiaError(f"{field}.mass", mass_raw, MASS_EXPECTED, ctx.source)
-    com = as_vec3(obj.get("com", [0, 0, 0]), f"{field}.com", ctx)
+    log_mass_warning(mass, f"{field}.mass", ctx.source)  # grams? warned, not refused
+    com = check_position(as_vec3(obj.get("com", [0, 0, 0]), f"{field}.com", ctx),
+                         f"{field}.com", ctx.source)
     if ("inertia" in obj) == ("shape" in obj):
         raise ctx.err(field, dict(obj), "exactly one of 'inertia' (tensor) or 'shape'")
     if "inertia" in obj:
@@ -145,6 +158,7 @@ def _inertial(obj: Any, field: str, ctx: FieldContext, data_tf: np.ndarray | Non
             tensor = shape_inertia(mass, shape, f"{field}.shape")
         except InertiaError as exc:
             raise InertiaError(exc.field, exc.value, exc.expected, ctx.source) from None
+        _check_shape_lengths(shape, f"{field}.shape", ctx)
         formula = f"shape {shape['type']} " + ", ".join(
             f"{k}={v}" for k, v in sorted(shape.items()) if k != "type"
         )
@@ -158,6 +172,25 @@ def _inertial(obj: Any, field: str, ctx: FieldContext, data_tf: np.ndarray | Non
         tensor = rot @ tensor @ rot.T
     rows = tuple(tuple(float(x) for x in row) for row in tensor)
     return InertialSpec(mass, com, rows, formula)  # type: ignore[arg-type]
+
+
+def _check_shape_lengths(shape: Mapping[str, Any], field: str, ctx: FieldContext) -> None:
+    """The sizes [m] of a shape that :func:`shape_inertia` accepted are lengths: mm? (keys
+    its kind does not use are left alone, as it leaves them)."""
+    sizes = shape.get("size")
+    items = [(f"{field}.{k}", shape[k]) for k in ("radius", "inner_radius", "length")
+             if k in shape]
+    if isinstance(sizes, Sequence) and not isinstance(sizes, str):
+        items += [(f"{field}.size[{i}]", v) for i, v in enumerate(sizes)]
+    for name, raw in items:
+        if isinstance(raw, bool) or (isinstance(raw, str) and len(raw) > MAX_NUMBER_CHARS):
+            continue
+        try:
+            value = float(raw)
+        except (TypeError, ValueError, OverflowError):
+            continue
+        if math.isfinite(value):
+            check_length(value, name, ctx.source)
 
 
 def _visuals(obj: Any, field: str, ctx: FieldContext, inertial: Mapping[str, Any]) -> tuple[VisualSpec, ...]:
@@ -191,6 +224,10 @@ def _visuals(obj: Any, field: str, ctx: FieldContext, inertial: Mapping[str, Any
             raise ctx.err(f"{f}.shape", shape, "one of 'box', 'cylinder', 'sphere', 'mesh'")
         if any(d <= 0 for d in dims):
             raise ctx.err(f, dict(item), "positive visual dimensions")
+        names = ([f"{f}.size[{i}]" for i in range(3)] if shape == "box"
+                 else [f"{f}.radius", f"{f}.length"])
+        for name, d in zip(names, dims, strict=False):
+            check_length(d, name, ctx.source)  # [m]: mm?
         out.append(VisualSpec(shape, dims, parse_origin(item.get("origin"), f"{f}.origin", ctx),
                               item.get("mesh")))
     return tuple(out)

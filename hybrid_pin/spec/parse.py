@@ -43,6 +43,7 @@ from hybrid_pin.spec.types import (
     LoopSpec,
     Origin,
 )
+from hybrid_pin.spec.units import MAX_HINT_ANGLE, check_angle, check_length, check_position
 
 __all__ = ["spec_from_dict"]
 
@@ -191,13 +192,15 @@ def spec_from_dict(data: Any, source: str | None = None) -> ArmSpec:
     for lp in loops:
         if lp.assembly_hint is not None:
             _check_hint_references(lp, main_joint[lp.link], tuple(act_raw), ctx)
+            _check_hint_units(lp, {lk.joint.name: lk.joint.type for lk in links}, ctx)
 
     ee = as_mapping(data.get("end_effector"), "end_effector", ctx)
     check_keys(ee, {"name", "link", "xyz", "rpy"}, "end_effector", ctx)
     ee_link = ee.get("link")
     if not isinstance(ee_link, str) or ee_link not in names:
         raise MissingReferenceError("end_effector.link", ee_link, names, source)
-    ee_origin = Origin(as_vec3(ee.get("xyz", [0, 0, 0]), "end_effector.xyz", ctx),
+    ee_origin = Origin(check_position(as_vec3(ee.get("xyz", [0, 0, 0]), "end_effector.xyz", ctx),
+                                      "end_effector.xyz", source),
                        as_vec3(ee.get("rpy", [0, 0, 0]), "end_effector.rpy", ctx))
     if ee_link in dh_tf:
         ee_origin = origin_from_matrix(dh_tf[ee_link] @ ee_origin.matrix())
@@ -231,6 +234,24 @@ def _parse_hint(raw: Any, field: str, ctx: FieldContext) -> AssemblyHint:
         name = as_name(key, f"{field}.u", ctx)
         u.append((name, as_float(val, f"{field}.u.{name}", ctx)))
     return AssemblyHint(joint, value, tuple(u))
+
+
+def _check_hint_units(lp: LoopSpec, types: dict[str, str], ctx: FieldContext) -> None:
+    """A revolute hint value within ±π (a drawn angle; -30 is degrees and picks a mirror
+    branch), its ``u`` angles within a turn, lengths within 100 m (:mod:`hybrid_pin.spec.units`).
+    Run once the names are known to be the loop's own (``types``: joint -> its type)."""
+    hint = lp.assembly_hint
+    assert hint is not None
+    field = f"loops[{lp.name}].assembly_hint"
+    if types[hint.joint] == "revolute":
+        check_angle(hint.value, f"{field}.value", ctx.source, limit=MAX_HINT_ANGLE)
+    else:
+        check_length(hint.value, f"{field}.value", ctx.source)
+    for name, value in hint.u:
+        if types[name] == "revolute":
+            check_angle(value, f"{field}.u.{name}", ctx.source)
+        else:
+            check_length(value, f"{field}.u.{name}", ctx.source)
 
 
 def _check_hint_references(lp: LoopSpec, link_joint: str, actuated: tuple[str, ...],

@@ -318,3 +318,21 @@ def test_check_of_a_reversed_rod_axis_within_its_range_passes(tmp_path, capsys):
     code, out, err = run(["check", str(write(tmp_path, data))], capsys)
     assert code == 0, err
     assert "WARNING" not in err
+
+
+@pytest.mark.hostile
+def test_check_warns_about_a_mass_in_grams(tmp_path, capsys):
+    """Issue 26, item 5: a boom of 4000 g written as 4e6 (kg) builds, but `check` names the
+    field with the conversion (4e6 g = 4000 kg) and exits 1; a degrees limit is refused."""
+    arm = examples.single_loop_arm("A", cylinder=True)
+    arm["main_links"][1]["inertial"]["mass"] = 4.0e6
+    code, _, err = run(["check", str(write(tmp_path, arm))], capsys)
+    assert code == cli.EXIT_PROBLEM
+    assert re.search(r"WARNING: main_links\[l2\]\.inertial\.mass: mass 4e\+06 kg is above "
+                     r"1e\+06 kg; grams\? 4e\+06 g = 4000 kg", err), err
+    arm = examples.single_loop_arm("A", cylinder=True)
+    arm["main_links"][0]["joint"]["limits"] = {"lower": -180, "upper": 180}
+    code, _, err = run(["check", str(write(tmp_path, arm, "deg.yaml"))], capsys)
+    assert code == cli.EXIT_BAD_INPUT
+    assert_one_line_error(err, "UnitError", "main_links[l1].joint.limits.lower",
+                          "degrees? -180 deg = -3.1416 rad")

@@ -39,7 +39,8 @@ def test_grids_are_bounded(command, arm, grid, arm_files, tmp_path, capsys):
 @requires("matplotlib")
 @pytest.mark.parametrize(("fix", "words"), [
     ("q1=1e300", ("--fix q1",)),
-    ("q1=10", ("--fix q1", "limits")),   # q1's limits are [-3.1, 3.1] rad
+    ("q1=3.2", ("--fix q1", "limits")),   # q1's limits are [-3.1, 3.1] rad
+    ("q1=180", ("--fix q1", "UnitError", "degrees? 180 deg = 3.1416 rad")),  # beyond a turn
     ("qk2=-0.5", ("--fix qk2", "limits")),  # the stroke is [0, 0.25] m
     ("q1=0 --fix q1=1", ("--fix", "q1", "once")),
 ])
