@@ -14,12 +14,29 @@ inside the limits. No impact, spring or damper is modelled, and the intermediate
 of a step are not checked (the step size bounds how far past a limit the stop is detected).
 ``stop_at_limits=False`` integrates past the limits (the description's limits then mean
 nothing to the run).
+
+Held actuators (``hold={joint: None | K}``): an actuator is an ideal force source, so a boom
+"held" by a constant force creeps as soon as anything else moves. ``hold`` turns chosen
+actuated joints k into
+
+* a locked valve (``None``): u̇_k = ü_k = 0, and the force τ_k that holds the stroke is solved
+  for at every stage (mixed forward/inverse dynamics: with F the free joints and H the held,
+  M̄_FF ü_F = τ_F - b_F and τ_H = M̄_HF ü_F + b_H, b = C̄ u̇ + Ḡ - Rᵀ τ_ext; the free ones follow
+  their input forces);
+* an oil column of stiffness K [N/m, or N·m/rad on a revolute joint]: τ_k = τ_in,k - K (u_k -
+  u_k(0)) with τ_in its input force. For a cylinder K = β A² / V (β the oil's bulk modulus
+  [Pa], A the piston area on the loaded side [m²], V the oil volume under the piston [m³]).
+  Hook: :mod:`hybrid_pin.hydraulics` (cylinder bore and dead volumes) is where K of a described
+  cylinder is to come from; :func:`simulate` takes the number.
+
+``SimulationResult.tau`` records the forces applied at every sample (input, spring and held
+forces), and ``work`` their work (zero for a locked joint, which does not move).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -28,13 +45,13 @@ import pinocchio as pin
 
 from hybrid_pin.assembly import TrajectoryStepper, solve_assembly
 from hybrid_pin.closures import compute_residual
-from hybrid_pin.exceptions import HybridPinError, InputLimitError, SpecError
+from hybrid_pin.exceptions import HybridPinError, InputLimitError, MissingReferenceError, SpecError
 from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction.limits import check_actuated_limits, first_violation, slack_limits
 from hybrid_pin.tolerances import MAX_SIM_STEPS
 
 __all__ = ["SimulationResult", "StateDynamics", "Terms", "simulate", "MAX_SIM_STEPS",
-           "SIM_POLISH_TOL"]
+           "SIM_POLISH_TOL", "HeldJoints", "resolve_hold"]
 
 #: the simulator's stages are closed to this [m, rad] (a polish step above it): with states
 #: closed only to ~1e-14, the residual's round-off shows in the energy balance (forging, 2 s:
@@ -49,6 +66,16 @@ class Terms(Protocol):
     R: np.ndarray
     M: np.ndarray
     sigma_min: float
+
+    @property
+    def M_bar(self) -> np.ndarray:
+        """(n, n) Rᵀ M R."""
+        ...
+
+    @property
+    def bias(self) -> np.ndarray:
+        """(n,) C̄ u̇ + Ḡ: M̄ ü = τ_u - bias."""
+        ...
 
 
 class StateDynamics(Protocol):
@@ -99,6 +126,9 @@ class SimulationResult:
             integrated with the same RK4 stages [J].
         residual: (N,) max |f(s)| of the closures [m, rad].
         sigma_min: (N,) smallest singular value of the J_z loop blocks [m/rad].
+        tau: (N, n) the actuator forces applied [N·m, N]: the input τ_u(t), plus the oil
+            column's -K (u_k - u_k(0)) and, for a locked joint, the force that holds it
+            (``hold``); None for a result built without it.
     """
 
     t: np.ndarray
@@ -110,6 +140,7 @@ class SimulationResult:
     work: np.ndarray
     residual: np.ndarray
     sigma_min: np.ndarray
+    tau: np.ndarray | None = None
 
     @property
     def energy_balance(self) -> np.ndarray:
@@ -124,15 +155,66 @@ class SimulationResult:
 
     def head(self, rows: int) -> SimulationResult:
         """The first ``rows`` instants of the run (copies)."""
-        return SimulationResult(*(np.array(getattr(self, f)[:rows]) for f in (
-            "t", "U", "dU", "S", "kinetic", "potential", "work", "residual", "sigma_min")))
+        names = ("t", "U", "dU", "S", "kinetic", "potential", "work", "residual", "sigma_min")
+        out: dict[str, Any] = {f: np.array(getattr(self, f)[:rows]) for f in names}
+        out["tau"] = None if self.tau is None else np.array(self.tau[:rows])
+        return SimulationResult(**out)
+
+
+@dataclass(frozen=True)
+class HeldJoints:
+    """The ``hold`` of a run resolved to indices of u: ``locked`` (valves shut) and ``spring``
+    (oil columns) with their stiffnesses ``stiffness`` [N/m or N·m/rad], ``free`` the rest."""
+
+    locked: np.ndarray
+    spring: np.ndarray
+    stiffness: np.ndarray
+    free: np.ndarray
+
+
+def resolve_hold(u_names: tuple[str, ...], hold: Mapping[str, float | None] | None
+                 ) -> HeldJoints | None:
+    """``hold`` ({actuated joint: None for a locked valve, or K > 0 [N/m, N·m/rad] for an oil
+    column}) as indices of u, or None for no hold.
+
+    Raises:
+        MissingReferenceError: a name that is not an actuated joint (naming ``hold``).
+        SpecError: a stiffness that is not a finite number > 0; every actuated joint locked
+            (nothing would move: there is nothing to simulate).
+    """
+    if not hold:
+        return None
+    locked, spring, stiffness = [], [], []
+    for name, k in hold.items():
+        if name not in u_names:
+            raise MissingReferenceError(f"hold[{name}]", name, list(u_names))
+        idx = u_names.index(name)
+        if k is None:
+            locked.append(idx)
+            continue
+        try:
+            value = float(k)
+        except (TypeError, ValueError):
+            value = float("nan")
+        if not (math.isfinite(value) and value > 0.0):
+            raise SpecError(f"hold[{name}]", k, "None (a locked valve) or a stiffness K > 0 "
+                            "[N/m or N·m/rad] (an oil column, K = β A² / V)")
+        spring.append(idx)
+        stiffness.append(value)
+    if len(locked) == len(u_names):
+        raise SpecError("hold", sorted(hold), "at least one actuated joint not locked (with "
+                        "every valve shut nothing moves)")
+    free = [k for k in range(len(u_names)) if k not in locked]
+    return HeldJoints(np.array(locked, dtype=int), np.array(spring, dtype=int),
+                      np.array(stiffness, dtype=float), np.array(free, dtype=int))
 
 
 def simulate(dyn: StateDynamics, u0, du0,
              tau_of_t: Callable[[float], np.ndarray] | np.ndarray, t_end: float, dt: float,
              external: Callable[[np.ndarray], np.ndarray] | None = None, *,
              stop_at_limits: bool = True,
-             progress: Callable[[int], None] | None = None) -> SimulationResult:
+             progress: Callable[[int], None] | None = None,
+             hold: Mapping[str, float | None] | None = None) -> SimulationResult:
     """Integrate Eq. (17) with fixed-step RK4 in the minimal state (u, u̇).
 
     z is re-assembled at every RK4 stage (warm-started from the previous stage with a
@@ -150,6 +232,9 @@ def simulate(dyn: StateDynamics, u0, du0,
         stop_at_limits: the actuated joints' position limits are event stops (see the module
             docstring); False integrates past them.
         progress: called with the index of each step done (a progress bar), or None.
+        hold: {actuated joint: None (a locked valve: u̇_k = 0, its holding force solved for)
+            or K [N/m, N·m/rad] (an oil column: -K (u_k - u_k0) added to its input force)};
+            see the module docstring. A locked joint must start at rest (du0_k = 0).
 
     Raises:
         SpecError: t_end or dt not a finite number > 0, or dt > t_end (InputLimitError: more
@@ -184,6 +269,11 @@ def simulate(dyn: StateDynamics, u0, du0,
 
         def tau_fn(t: float) -> np.ndarray:
             return tau_const
+    held = resolve_hold(tuple(dyn.robot.u_names), hold)
+    if held is not None and held.locked.size and np.any(du0[held.locked] != 0.0):
+        names = [dyn.robot.u_names[k] for k in held.locked]
+        raise SpecError("du0", du0.tolist(), f"0 for the locked joints {names} (a shut valve "
+                        "holds its stroke still)")
     if stop_at_limits:
         check_actuated_limits(dyn.robot, u0, time=0.0)
     steps = int(np.ceil(t_end / dt - 1e-12))
@@ -194,6 +284,7 @@ def simulate(dyn: StateDynamics, u0, du0,
     dU = np.empty((steps + 1, n))
     S = np.empty((steps + 1, nq))
     kin, pot, work, resid, sig = (np.empty(steps + 1) for _ in range(5))
+    TAU = np.empty((steps + 1, n))
     # predictor + quick Newton from the previous stage, robust solver as fallback; the
     # branch of every loop is checked at every stage
     # closed to round-off (SIM_POLISH_TOL), not only to QUICK_POLISH_TOL: K + P - W feels it
@@ -215,9 +306,14 @@ def simulate(dyn: StateDynamics, u0, du0,
         else:
             s = u.copy()
             terms, ds = dyn.terms_at_velocity(s, du, None)
-        if external is not None:  # the loads' generalized force in minimal coordinates
-            tau = tau + terms.R.T @ external(s)
-        ddu = dyn.solve_acceleration(terms, tau)
+        if held is not None and held.spring.size:  # oil columns: -K (u_k - u_k0)
+            tau = tau.copy()
+            tau[held.spring] -= held.stiffness * (u[held.spring] - u0[held.spring])
+        tau_ext = None if external is None else terms.R.T @ external(s)
+        if held is not None and held.locked.size:
+            ddu, tau = _solve_locked(terms, tau, tau_ext, held)
+        else:
+            ddu = dyn.solve_acceleration(terms, tau if tau_ext is None else tau + tau_ext)
         m_full, sigma = terms.M, terms.sigma_min
         if record is not None:
             U[record], dU[record], S[record] = u, du, s
@@ -230,7 +326,9 @@ def simulate(dyn: StateDynamics, u0, du0,
                 res = compute_residual(dyn.robot, s)
                 resid[record] = float(np.abs(res).max()) if res.size else 0.0
             sig[record] = sigma
-        return np.concatenate([du, ddu, [tau @ du]])
+            TAU[record] = tau
+        applied = tau if tau_ext is None else tau + tau_ext  # work: τ_u and the loads
+        return np.concatenate([du, ddu, [applied @ du]])
 
     bounds = list(zip(*(b.tolist() for b in slack_limits(dyn.robot))))  # (lo, hi) floats
     x = np.concatenate([u0, du0, [0.0]])
@@ -246,9 +344,23 @@ def simulate(dyn: StateDynamics, u0, du0,
         if stop_at_limits and not all(lo <= v <= hi for (lo, hi), v in zip(bounds, x[:n].tolist())) \
                 and first_violation(dyn.robot, x[:n]) is not None:
             partial = SimulationResult(t=t, U=U, dU=dU, S=S, kinetic=kin, potential=pot,
-                                       work=work, residual=resid, sigma_min=sig).head(k + 1)
+                                       work=work, residual=resid, sigma_min=sig,
+                                       tau=TAU).head(k + 1)
             check_actuated_limits(dyn.robot, x[:n], offset=k + 1, time=float(t[k + 1]),
                                   result=partial)
     stage(t[-1], x, record=steps)
     return SimulationResult(t=t, U=U, dU=dU, S=S, kinetic=kin, potential=pot, work=work,
-                            residual=resid, sigma_min=sig)
+                            residual=resid, sigma_min=sig, tau=TAU)
+
+
+def _solve_locked(terms: Terms, tau: np.ndarray, tau_ext: np.ndarray | None, held: HeldJoints
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """(ü, τ_u) with ü = 0 on the locked joints H: M̄_FF ü_F = τ_F - b_F, τ_H = M̄_HF ü_F + b_H
+    (b = C̄ u̇ + Ḡ - Rᵀ τ_ext); τ_u is ``tau`` with the holding forces τ_H in place."""
+    b = terms.bias if tau_ext is None else terms.bias - tau_ext
+    m_bar, f, h = terms.M_bar, held.free, held.locked
+    ddu = np.zeros(len(tau))
+    ddu[f] = np.linalg.solve(m_bar[np.ix_(f, f)], tau[f] - b[f])
+    out = tau.copy()
+    out[h] = m_bar[np.ix_(h, f)] @ ddu[f] + b[h]
+    return ddu, out

@@ -10,13 +10,13 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 import pytest
-from _arms import requires
+from _arms import EXCAVATOR_YAML, requires
 from _dynamics import reduced_named, robot_named
 from _spatial import bennett, full_jacobian
 
 import hybrid_pin
 from hybrid_pin import examples
-from hybrid_pin.exceptions import HybridPinError, InputLimitError, SpecError
+from hybrid_pin.exceptions import HybridPinError, InputLimitError, MissingReferenceError, SpecError
 from hybrid_pin.reduction import ReducedDynamics
 
 
@@ -148,3 +148,94 @@ def test_bennett_simulation_conserves_energy() -> None:
     assert max(float(np.max(np.abs(full_jacobian(rob, s)[0]))) for s in res.S) < ASSEMBLY_TOL
     assert np.max(res.residual) < ASSEMBLY_TOL
     assert err < BENNETT_ENERGY_REL_TOL
+
+
+# ------------------------------------------------------------- held actuators (issue 26, 7)
+#: the mini excavator's drawn pose [rad, m, m, rad] (its limits' middles, bucket curled)
+EXC_U0 = np.array([0.0, 0.3, 0.225, -0.9])
+#: the holding force of a locked valve vs the same mixed solve on M̄ and b recovered from n + 1
+#: inverse dynamics: both are round-off of O(1e4 N) forces through solves with M̄'s condition
+#: number (~1e3): 1e-8 relative leaves a 1e4 margin and still sees any term left out
+HOLD_RTOL = 1e-8
+#: the oil column's swing 2δ = -2 F/K vs the simulated one: F and M̄ vary over the ~1 mm swing
+#: (measured 1.1e-4 relative at K = 1e7 N/m)
+SWING_RTOL = 1e-3
+
+
+@pytest.fixture(scope="module")
+def excavator():
+    robot = hybrid_pin.build_robot(hybrid_pin.load_spec(EXCAVATOR_YAML))
+    return robot, ReducedDynamics(robot)
+
+
+def _inverse_terms(dyn: ReducedDynamics, u: np.ndarray, du: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """(M̄, b) at (u, u̇) from the inverse dynamics alone (one rnea each): τ(ü) = M̄ ü + b is
+    affine in ü, so b = τ(0) and M̄ e_j = τ(e_j) - b exactly up to round-off."""
+    n = len(u)
+    b = dyn.inverse_dynamics(u, du, np.zeros(n)).tau_u
+    m_bar = np.column_stack([dyn.inverse_dynamics(u, du, e).tau_u - b for e in np.eye(n)])
+    return m_bar, b
+
+
+def test_a_locked_valve_holds_its_stroke_and_reports_the_inverse_dynamics_force(excavator):
+    """The boom valve shut, the bucket let go (its force 0): the boom stroke stays put to the
+    last bit while the bucket swings, and the boom's reported force at every 10th sample is
+    the one the inverse dynamics needs for ü_boom = 0 with the others' input forces (solved
+    here from M̄ and b of n + 1 inverse dynamics). Without the hold the same forces let the
+    boom creep."""
+    robot, dyn = excavator
+    k = list(robot.u_names).index("boom_stroke")
+    tau = dyn.inverse_dynamics(EXC_U0, np.zeros(4), np.zeros(4)).tau_u  # holding at u0
+    tau[3] = 0.0  # the bucket let go
+    held = dyn.simulate(EXC_U0, np.zeros(4), tau, 0.2, 2e-3, hold={"boom_stroke": None})
+    free = dyn.simulate(EXC_U0, np.zeros(4), tau, 0.2, 2e-3)
+    assert np.all(held.U[:, k] == EXC_U0[k]) and np.all(held.dU[:, k] == 0.0)
+    assert np.ptp(held.U[:, 3]) > 0.1  # the bucket swung: the held force had work to do
+    assert np.ptp(free.U[:, k]) > 1e-3  # a force source creeps (measured 4.6 mm in 0.2 s)
+    others = [j for j in range(4) if j != k]
+    np.testing.assert_array_equal(held.tau[:, others], np.tile(tau[others], (len(held.t), 1)))
+    f = others
+    for row in range(0, len(held.t), 10):
+        m_bar, b = _inverse_terms(dyn, held.U[row], held.dU[row])
+        ddu_f = np.linalg.solve(m_bar[np.ix_(f, f)], tau[f] - b[f])
+        expected = m_bar[k, f] @ ddu_f + b[k]
+        assert held.tau[row, k] == pytest.approx(expected, rel=HOLD_RTOL), row
+    assert held.energy_drift < 1e-6  # the locked joint does no work
+
+
+def test_an_oil_column_swings_by_twice_its_static_deflection(excavator):
+    """Every other actuator locked, the boom on an oil column of K = 1e7 N/m with no input
+    force: from rest at u0 it sinks to the static deflection δ = -F/K (F its holding force at
+    u0) and swings, undamped, between u0 and u0 + 2δ, reached after half the period
+    T = 2π sqrt(M̄_bb / K) of the one-dof oscillator (M̄ and F from the inverse dynamics)."""
+    robot, dyn = excavator
+    k = list(robot.u_names).index("boom_stroke")
+    m_bar, b = _inverse_terms(dyn, EXC_U0, np.zeros(4))
+    stiffness = 1e7
+    delta, period = -b[k] / stiffness, 2 * np.pi * np.sqrt(m_bar[k, k] / stiffness)
+    tau = b.copy()
+    tau[k] = 0.0
+    hold = {name: None for name in robot.u_names if name != "boom_stroke"}
+    hold["boom_stroke"] = stiffness
+    res = dyn.simulate(EXC_U0, np.zeros(4), tau, period, period / 200, hold=hold)
+    swing = res.U[:, k] - EXC_U0[k]
+    assert swing.max() == pytest.approx(0.0, abs=SWING_RTOL * abs(delta))
+    assert swing.min() == pytest.approx(2 * delta, rel=SWING_RTOL)
+    assert res.t[int(np.argmin(swing))] == pytest.approx(period / 2, abs=2 * period / 200)
+    np.testing.assert_allclose(res.tau[:, k], -stiffness * swing, rtol=0, atol=1e-9)
+
+
+@pytest.mark.hostile
+def test_hold_errors_name_the_joint(excavator):
+    robot, dyn = excavator
+    z = np.zeros(4)
+    with pytest.raises(MissingReferenceError, match=r"hold\[nope\].*boom_stroke"):
+        dyn.simulate(EXC_U0, z, z, 0.01, 1e-3, hold={"nope": None})
+    with pytest.raises(SpecError, match=r"hold\[boom_stroke\].*stiffness K > 0"):
+        dyn.simulate(EXC_U0, z, z, 0.01, 1e-3, hold={"boom_stroke": -1.0})
+    with pytest.raises(SpecError, match=r"hold: .*at least one actuated joint not locked"):
+        dyn.simulate(EXC_U0, z, z, 0.01, 1e-3, hold=dict.fromkeys(robot.u_names))
+    with pytest.raises(SpecError, match=r"du0.*0 for the locked joints \['boom_stroke'\]"):
+        dyn.simulate(EXC_U0, np.array([0, 0.1, 0, 0]), z, 0.01, 1e-3,
+                     hold={"boom_stroke": None})

@@ -1,5 +1,14 @@
-"""``hybrid-pin simulate ROBOT --tau CSV|CONSTANT --t-end T [--dt DT] [--u0 ...] --out DIR``:
-forward simulation of any arm (Eq. 17, RK4 in minimal coordinates).
+"""``hybrid-pin simulate ROBOT --tau CSV|CONSTANT --t-end T [--dt DT] [--u0 ...] [--payload KG]
+[--tool-force FX,FY,FZ] [--hold JOINT[=K] ...] --out DIR``: forward simulation of any arm
+(Eq. 17, RK4 in minimal coordinates).
+
+Loads as in ``statics`` and ``dynamics`` (the same options): ``--payload`` a point mass [kg] at
+the end-effector frame origin, ``--tool-force`` a force [N] there in world axes. ``--hold
+JOINT`` shuts an actuator's valve (its stroke held, u̇ = 0; its holding force solved for at
+every stage and written in its ``tau_`` column, the other actuators following their input
+forces); ``--hold JOINT=K`` puts an oil column of stiffness K [N/m or N·m/rad] on it
+(-K (u - u0) added to its input force; for a cylinder K = β A² / V): see
+:mod:`hybrid_pin.simulation`.
 
 Runs :meth:`hybrid_pin.reduction.ReducedDynamics.simulate` from u0 (default: the reference
 pose of ``check``, at mid-range u) and u̇0 (default 0) under τ_u(t): either a CSV of ``t`` [s]
@@ -42,18 +51,25 @@ from hybrid_pin._progress import ProgressBar
 from hybrid_pin._tables import MAX_CSV_ROWS, csv_text, read_columns
 from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot, reference_configuration
 from hybrid_pin.cli.options import add_output_dir_arguments
-from hybrid_pin.designer import MAX_TIME, MIN_TIME_STEP, check_magnitudes, check_time_column
+from hybrid_pin.cli.statics import add_load_arguments, check_load_arguments
+from hybrid_pin.designer import (
+    MAX_TIME,
+    MIN_TIME_STEP,
+    build_tool_loads,
+    check_magnitudes,
+    check_time_column,
+)
 from hybrid_pin.exceptions import (
     InputLimitError,
     JointLimitError,
     SpecError,
 )
 from hybrid_pin.reduction import ReducedDynamics
-from hybrid_pin.simulation import SimulationResult
+from hybrid_pin.simulation import SimulationResult, resolve_hold
 from hybrid_pin.spec.limits import MAX_MAGNITUDE, check_number
 
 __all__ = ["DEFAULT_DT", "HELP", "MAX_STEPS", "OUTPUT_FILES", "add_arguments", "check_steps", "check_vector",
-           "load_tau_table", "run", "simulation_csv"]
+           "hold_argument", "hold_of", "load_tau_table", "run", "simulation_csv"]
 
 HELP = "forward simulation under actuator forces (energy, closure residual, end stops)"
 DEFAULT_DT = 1e-3  #: largest RK4 step [s]
@@ -102,7 +118,45 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="initial u [rad or m] (default: the mid-range reference pose)")
     parser.add_argument("--du0", type=_vector_argument, metavar="V1,V2,...",
                         help="initial u̇ [rad/s or m/s] (default 0)")
+    add_load_arguments(parser)
+    parser.add_argument("--hold", type=hold_argument, action="append", default=[],
+                        metavar="JOINT[=K]",
+                        help="hold an actuated joint: JOINT alone = a locked valve (its stroke "
+                             "held, its holding force in the tau column), JOINT=K = an oil "
+                             "column of stiffness K [N/m or N*m/rad] (k = beta*A^2/V) added to "
+                             "its input force (repeatable)")
     add_output_dir_arguments(parser)
+
+
+def hold_argument(text: str) -> tuple[str, float | None]:
+    """argparse type of ``--hold``: ``JOINT`` (a locked valve) or ``JOINT=K``, K > 0 finite
+    [N/m or N·m/rad] (an oil column); the joint is checked against u once the robot is read."""
+    name, sep, value = text.partition("=")
+    if not name:
+        raise argparse.ArgumentTypeError(f"expected JOINT or JOINT=K, got {text[:80]!r}")
+    if not sep:
+        return name, None
+    try:
+        k = float(value)
+    except ValueError:
+        k = float("nan")
+    if not (np.isfinite(k) and k > 0.0):
+        raise argparse.ArgumentTypeError(f"expected JOINT=K with a stiffness K > 0 [N/m or "
+                                         f"N*m/rad], got {text[:80]!r}")
+    return name, k
+
+
+def hold_of(args: argparse.Namespace) -> dict[str, float | None]:
+    """``--hold`` as ``{joint: None | K}``; a joint held twice is refused (SpecError)."""
+    hold = dict(args.hold)
+    if len(hold) != len(args.hold):
+        names = [name for name, _ in args.hold]
+        raise SpecError("--hold", sorted({n for n in names if names.count(n) > 1}),
+                        "each joint held once")
+    for name, k in hold.items():
+        if k is not None:
+            check_number(k, f"--hold {name}")
+    return hold
 
 
 def check_steps(t_end: float, dt: float) -> int:
@@ -244,7 +298,10 @@ def run(args: argparse.Namespace) -> int:
     if args.dt is None:  # the default step, or the whole run when it is shorter
         args.dt = min(DEFAULT_DT, args.t_end)
     steps = check_steps(args.t_end, args.dt)  # before the robot is even loaded
+    check_load_arguments(args)
+    hold = hold_of(args)
     robot = load_robot(args)  # with --assembly-mode
+    resolve_hold(tuple(robot.u_names), hold)  # an unknown joint: refused before any work
     for option in ("u0", "du0"):
         if getattr(args, option) is not None:
             check_vector(f"--{option}", getattr(args, option), robot.u_names)
@@ -263,15 +320,16 @@ def run(args: argparse.Namespace) -> int:
     stop: JointLimitError | None = None
     try:
         res = dyn.simulate(u0, du0, tau_fn, args.t_end, args.dt, stop_at_limits=True,
-                           progress=bar)
+                           progress=bar, loads=build_tool_loads(robot, args.tool_force),
+                           payload=args.payload, hold=hold)
     except JointLimitError as exc:
         if exc.result is None:  # u0 itself is outside the limits: nothing simulated
             raise
         stop, res = exc, exc.result
     finally:
         bar.close()
-    tau = np.array([tau_fn(tk) if callable(tau_fn) else tau_fn for tk in res.t]
-                   ).reshape(len(res.t), robot.n_u)
+    tau = res.tau  # the forces applied: the input, an oil column's, a locked valve's
+    assert tau is not None  # simulate() records them
     summary = _summary(robot, res, args, tau_source, stop)
     title = f"simulation of {robot.name}" + ("" if stop is None else
                                              f" (stopped: {stop.joint} at its limit)")
