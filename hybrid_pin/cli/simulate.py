@@ -331,6 +331,10 @@ def run(args: argparse.Namespace) -> int:
     tau = res.tau  # the forces applied: the input, an oil column's, a locked valve's
     assert tau is not None  # simulate() records them
     summary = _summary(robot, res, args, tau_source, stop)
+    summary.update({"payload [kg]": args.payload,
+                    "tool_force [N]": None if args.tool_force is None else list(args.tool_force),
+                    "hold": {n: "locked valve" if k is None else f"oil column K = {k:.6g}"
+                             for n, k in hold.items()}})
     title = f"simulation of {robot.name}" + ("" if stop is None else
                                              f" (stopped: {stop.joint} at its limit)")
     contents: tuple[bytes | str, ...] = (simulation_csv(robot, res, tau),

@@ -17,13 +17,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from _arms import FORGING_YAML, arm, requires
+from _arms import EXCAVATOR_YAML, FORGING_YAML, arm, requires
 from _cli import assert_refused, run_cli_err, run_cli_typed, write_csv
 
+import hybrid_pin
 from hybrid_pin import cli, examples
 from hybrid_pin._files import MANIFEST
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.reduction import ReducedDynamics
+from hybrid_pin.statics import compute_holding_forces
 
 #: a valid pose of the cylinder arm [rad, m, rad] (inside every limit)
 POSE = "0,0.1,0"
@@ -45,6 +47,15 @@ SIMULATE_CASES: dict[str, tuple[list[str], tuple[str, ...]]] = {
     "u0 huge": (["--t-end", "0.01", "--u0", "1e300,0.1,0"], ("--u0", "q1")),
     "du0 huge": (["--t-end", "0.01", "--u0", POSE, "--du0", "0,1e300,0"], ("--du0", "qk2")),
     "tau constant huge": (["--t-end", "0.01", "--u0", POSE, "--tau", "1e300,0,0"], ("--tau", "q1")),
+    # loads and holds (issue 26, item 7)
+    "payload huge": (["--t-end", "0.01", "--payload", "1e300"], ("--payload",)),
+    "tool force huge": (["--t-end", "0.01", "--tool-force", "0,0,1e300"], ("--tool-force fz",)),
+    "hold unknown joint": (["--t-end", "0.01", "--hold", "nope"], ("hold[nope]", "qk2")),
+    "hold twice": (["--t-end", "0.01", "--hold", "qk2", "--hold", "qk2=1e6"],
+                   ("--hold", "once")),
+    "hold stiffness huge": (["--t-end", "0.01", "--hold", "qk2=1e300"], ("--hold qk2",)),
+    "hold every joint": (["--t-end", "0.01", "--hold", "q1", "--hold", "qk2", "--hold", "q3"],
+                         ("hold", "not locked")),
 }
 
 
@@ -305,3 +316,90 @@ def test_out_may_hold_the_users_files(tmp_path, capsys):
     assert (out / "notes.txt").read_text() == "keep me\n"
     assert (out / "scripts" / "plot.py").read_text() == "print(1)\n"
     assert (out / "simulation.csv").exists()
+
+
+# ------------------------------------------------- loads and held actuators (issue 26, item 7)
+#: the mini excavator's drawn pose [rad, m, m, rad] (its limits' middles, bucket curled)
+EXC_U0 = np.array([0.0, 0.3, 0.225, -0.9])
+#: a locked valve's force vs the mixed solve on M̄ and b of n + 1 inverse dynamics: round-off
+#: of O(1e4 N) forces through solves of condition ~1e3 (CSV values are reprs: exact)
+HOLD_RTOL = 1e-8
+#: a run started at rest under its exact holding forces: the equilibrium's round-off (~1e-12
+#: of the forces) moves it by < 1e-12 over 0.05 s (measured 0); a missing 50 kg payload by cm
+REST_TOL = 1e-9
+PAYLOAD = 50.0  # [kg]
+
+
+def _excavator_holding(payload: float | None = None) -> np.ndarray:
+    robot = hybrid_pin.build_robot(hybrid_pin.load_spec(EXCAVATOR_YAML))
+    return compute_holding_forces(robot, [EXC_U0], payload=payload).tau[0]
+
+
+def _simulate_csv(tmp_path: Path, name: str, *options: str, t_end: str = "0.05"
+                  ) -> tuple[dict[str, np.ndarray], dict]:
+    out = tmp_path / name
+    code = cli.main(["simulate", str(EXCAVATOR_YAML), "--u0", _vec(EXC_U0), "--t-end", t_end,
+                     "--dt", "2e-3", *options, "--out", str(out), "-q"])
+    assert code == 0
+    header, table = _read(out / "simulation.csv")
+    summary = json.loads((out / "simulation.json").read_text())
+    return {h.split(" ")[0]: table[:, k] for k, h in enumerate(header)}, summary
+
+
+@requires("matplotlib")
+def test_simulate_payload_or_tool_force_at_the_statics_holding_force_stays_at_rest(
+        tmp_path: Path, capsys) -> None:
+    """τ = the statics holding force for a 50 kg payload at u0 (hybrid_pin.statics): the run
+    with ``--payload 50`` stays at rest, and so does one with the payload's weight as a tool
+    force (``--tool-force 0,0,-490.5``: at rest a point mass is its weight, by hand); without
+    either the same forces lift the arm (the loads reached the simulator)."""
+    tau = _excavator_holding(PAYLOAD)
+    weight = f"0,0,{-PAYLOAD * 9.81!r}"
+    joints = ("q1", "boom_stroke", "stick_stroke", "q4")
+    for name, options in (("payload", ("--payload", repr(PAYLOAD))),
+                          ("tool", ("--tool-force", weight))):
+        col, summary = _simulate_csv(tmp_path, name, "--tau", _vec(tau), *options)
+        moved = max(np.abs(col[j] - EXC_U0[k]).max() for k, j in enumerate(joints))
+        assert moved < REST_TOL, (name, moved)
+        assert summary["payload [kg]"] == (PAYLOAD if name == "payload" else None)
+    col, _ = _simulate_csv(tmp_path, "none", "--tau", _vec(tau))
+    assert max(np.abs(col[j] - EXC_U0[k]).max() for k, j in enumerate(joints)) > 1e-3
+    capsys.readouterr()
+
+
+@requires("matplotlib")
+def test_simulate_hold_reports_the_locked_boom_force(tmp_path: Path, capsys) -> None:
+    """``--hold boom_stroke`` with the bucket let go: the boom stroke column is constant to
+    the last bit while the bucket swings, and the boom's tau column at every 5th row is the
+    force the inverse dynamics needs to keep ü_boom = 0 under the others' input forces (M̄
+    and b from n + 1 inverse dynamics at the CSV's own (u, u̇)); the input columns are as
+    given."""
+    tau = _excavator_holding()
+    tau[3] = 0.0  # the bucket let go
+    col, summary = _simulate_csv(tmp_path, "held", "--tau", _vec(tau), "--hold", "boom_stroke",
+                                 t_end="0.1")
+    assert summary["hold"] == {"boom_stroke": "locked valve"}
+    assert np.all(col["boom_stroke"] == EXC_U0[1]) and np.all(col["d_boom_stroke"] == 0.0)
+    assert np.ptp(col["q4"]) > 0.01
+    for k, j in ((0, "q1"), (2, "stick_stroke"), (3, "q4")):
+        assert np.all(col[f"tau_{j}"] == tau[k])
+    robot = hybrid_pin.build_robot(hybrid_pin.load_spec(EXCAVATOR_YAML))
+    dyn = ReducedDynamics(robot)
+    names = robot.u_names
+    free = [0, 2, 3]
+    for row in range(0, len(col["t"]), 5):
+        u = np.array([col[n][row] for n in names])
+        du = np.array([col[f"d_{n}"][row] for n in names])
+        b = dyn.inverse_dynamics(u, du, np.zeros(4)).tau_u
+        m_bar = np.column_stack([dyn.inverse_dynamics(u, du, e).tau_u - b for e in np.eye(4)])
+        ddu_f = np.linalg.solve(m_bar[np.ix_(free, free)], tau[free] - b[free])
+        expected = m_bar[1, free] @ ddu_f + b[1]
+        assert col["tau_boom_stroke"][row] == pytest.approx(expected, rel=HOLD_RTOL), row
+    capsys.readouterr()
+
+
+@pytest.mark.hostile
+def test_simulate_hold_stiffness_must_be_positive(arm_files, tmp_path, capsys) -> None:
+    code, err = run_cli_typed(["simulate", str(arm_files["arm"]), "--tau", "0,0,0", "--t-end",
+                               "0.01", "--hold", "qk2=-5", "--out", str(tmp_path / "o")], capsys)
+    assert code == 102 and "--hold" in err and "stiffness K > 0" in err, err
