@@ -22,7 +22,7 @@ actuated joints k into
 * a locked valve (``None``): u̇_k = ü_k = 0, and the force τ_k that holds the stroke is solved
   for at every stage (mixed forward/inverse dynamics: with F the free joints and H the held,
   M̄_FF ü_F = τ_F - b_F and τ_H = M̄_HF ü_F + b_H, b = C̄ u̇ + Ḡ - Rᵀ τ_ext; the free ones follow
-  their input forces);
+  their input forces, and the locked joint's own input force is not used);
 * an oil column of stiffness K [N/m, or N·m/rad on a revolute joint]: τ_k = τ_in,k - K (u_k -
   u_k(0)) with τ_in its input force. For a cylinder K = β A² / V (β the oil's bulk modulus
   [Pa], A the piston area on the loaded side [m²], V the oil volume under the piston [m³]).
