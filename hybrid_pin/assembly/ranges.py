@@ -69,13 +69,13 @@ def closable_stroke_range(robot: HybridModel, lp: LoopClosure, s: np.ndarray
 
         L(q)² = |P e|² (q - q*)² + h²,   q* = -(P e · w) / |P e|²,   h² = |w|² - |P e|² q*²
 
-    and L ∈ [L_lo, L_hi] on two stroke intervals mirrored about q* (the stroke that would put
-    the rod eye level with the barrel pivot). The one returned is on the side of q* where the
-    joint's declared mid-stroke lies (the rod tip beyond the barrel pivot, as the cylinder is
-    drawn): a rod axis pointing back from the eye (e = -x, strokes negative) gets the interval
-    below q*, one pointing out (e = +x) the interval above. This is the one place the sign of
-    the rod axis enters the closable range (``check``, studies, the workspace, the assembly's
-    errors all read it from here).
+    and L ∈ [L_lo, L_hi] on two stroke intervals mirrored about q* (the stroke at which the rod
+    eye would pass closest to the barrel pivot). The one returned is on the side of q* where
+    the joint's declared mid-stroke lies (the rod tip beyond the barrel pivot, as the cylinder
+    is drawn): a rod axis pointing from the eye back to the barrel pivot (strokes that shorten
+    the cylinder) gets the interval below q*, one pointing away from it the interval above.
+    This is the one place the sign of the rod axis enters the closable range (``check``,
+    studies, the workspace, the assembly's errors all read it from here).
     """
     if lp.prismatic_pred is None:
         return None

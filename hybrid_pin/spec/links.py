@@ -75,10 +75,10 @@ def _joint(
         check_keys(row, {"theta", "d", "a", "alpha"}, f"{field}.dh", ctx)
         dh = DHRow(*(as_float(row.get(k, 0.0), f"{field}.dh.{k}", ctx)
                      for k in ("theta", "d", "a", "alpha")))
-        for k, v in zip(("theta", "d", "a", "alpha"), (dh.theta, dh.d, dh.a, dh.alpha),
-                        strict=True):
-            (check_angle if k in ("theta", "alpha") else check_length)(
-                v, f"{field}.dh.{k}", ctx.source)
+        for k in ("theta", "alpha"):  # [rad]: degrees? (spec.units)
+            check_angle(getattr(dh, k), f"{field}.dh.{k}", ctx.source)
+        for k in ("d", "a"):  # [m]: mm?
+            check_length(getattr(dh, k), f"{field}.dh.{k}", ctx.source)
         base = np.eye(4) if parent_dh is None else parent_dh
         extra = parse_origin(obj.get("origin"), f"{field}.origin", ctx).matrix()
         origin = origin_from_matrix(base @ extra)
