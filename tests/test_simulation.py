@@ -17,7 +17,7 @@ from _spatial import bennett, full_jacobian
 import hybrid_pin
 from hybrid_pin import examples
 from hybrid_pin.exceptions import HybridPinError, InputLimitError, MissingReferenceError, SpecError
-from hybrid_pin.reduction import ReducedDynamics
+from hybrid_pin.reduction import ExternalLoad, ReducedDynamics
 
 
 @pytest.mark.hostile
@@ -168,28 +168,40 @@ def excavator():
     return robot, ReducedDynamics(robot)
 
 
-def _inverse_terms(dyn: ReducedDynamics, u: np.ndarray, du: np.ndarray
+def _inverse_terms(dyn: ReducedDynamics, u: np.ndarray, du: np.ndarray, **loads
                    ) -> tuple[np.ndarray, np.ndarray]:
     """(M̄, b) at (u, u̇) from the inverse dynamics alone (one rnea each): τ(ü) = M̄ ü + b is
-    affine in ü, so b = τ(0) and M̄ e_j = τ(e_j) - b exactly up to round-off."""
+    affine in ü, so b = τ(0) and M̄ e_j = τ(e_j) - b exactly up to round-off (``loads``: the
+    keywords loads/payload of the run)."""
     n = len(u)
-    b = dyn.inverse_dynamics(u, du, np.zeros(n)).tau_u
-    m_bar = np.column_stack([dyn.inverse_dynamics(u, du, e).tau_u - b for e in np.eye(n)])
+    b = dyn.inverse_dynamics(u, du, np.zeros(n), **loads).tau_u
+    m_bar = np.column_stack([dyn.inverse_dynamics(u, du, e, **loads).tau_u - b
+                             for e in np.eye(n)])
     return m_bar, b
 
 
-def test_a_locked_valve_holds_its_stroke_and_reports_the_inverse_dynamics_force(excavator):
+#: the loads of the locked-valve runs: none, a 500 N tool force down, a 50 kg payload
+LOCKED_LOADS = {"unloaded": {}, "tool-force": {"loads": [ExternalLoad("bucket_tip",
+                                                                      (0.0, 0.0, -500.0))]},
+                "payload": {"payload": 50.0}}
+
+
+@pytest.mark.parametrize("case", list(LOCKED_LOADS))
+def test_a_locked_valve_holds_its_stroke_and_reports_the_inverse_dynamics_force(excavator,
+                                                                                case):
     """The boom valve shut, the bucket let go (its force 0): the boom stroke stays put to the
     last bit while the bucket swings, and the boom's reported force at every 10th sample is
-    the one the inverse dynamics needs for ü_boom = 0 with the others' input forces (solved
-    here from M̄ and b of n + 1 inverse dynamics). Without the hold the same forces let the
-    boom creep."""
+    the one the inverse dynamics (with the same loads) needs for ü_boom = 0 with the others'
+    input forces (solved here from M̄ and b of n + 1 inverse dynamics). Without the hold the
+    same forces let the boom creep."""
     robot, dyn = excavator
+    loads = LOCKED_LOADS[case]
     k = list(robot.u_names).index("boom_stroke")
-    tau = dyn.inverse_dynamics(EXC_U0, np.zeros(4), np.zeros(4)).tau_u  # holding at u0
+    tau = dyn.inverse_dynamics(EXC_U0, np.zeros(4), np.zeros(4), **loads).tau_u  # holding
     tau[3] = 0.0  # the bucket let go
-    held = dyn.simulate(EXC_U0, np.zeros(4), tau, 0.2, 2e-3, hold={"boom_stroke": None})
-    free = dyn.simulate(EXC_U0, np.zeros(4), tau, 0.2, 2e-3)
+    held = dyn.simulate(EXC_U0, np.zeros(4), tau, 0.2, 2e-3, hold={"boom_stroke": None},
+                        **loads)
+    free = dyn.simulate(EXC_U0, np.zeros(4), tau, 0.2, 2e-3, **loads)
     assert np.all(held.U[:, k] == EXC_U0[k]) and np.all(held.dU[:, k] == 0.0)
     assert np.ptp(held.U[:, 3]) > 0.1  # the bucket swung: the held force had work to do
     assert np.ptp(free.U[:, k]) > 1e-3  # a force source creeps (measured 4.6 mm in 0.2 s)
@@ -197,7 +209,7 @@ def test_a_locked_valve_holds_its_stroke_and_reports_the_inverse_dynamics_force(
     np.testing.assert_array_equal(held.tau[:, others], np.tile(tau[others], (len(held.t), 1)))
     f = others
     for row in range(0, len(held.t), 10):
-        m_bar, b = _inverse_terms(dyn, held.U[row], held.dU[row])
+        m_bar, b = _inverse_terms(dyn, held.U[row], held.dU[row], **loads)
         ddu_f = np.linalg.solve(m_bar[np.ix_(f, f)], tau[f] - b[f])
         expected = m_bar[k, f] @ ddu_f + b[k]
         assert held.tau[row, k] == pytest.approx(expected, rel=HOLD_RTOL), row
