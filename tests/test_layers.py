@@ -53,7 +53,6 @@ LAYERS: dict[str, int] = {
     "actuators": 7,  # force limits of u from the model's records (effort_bounds)
     "hydraulics": 7,  # cylinder pressures/flows from the model's records and τ_u, u̇
     "closures": 8,
-    "actuators": 8,  # the force limits of the actuated joints (effort_bounds), read from the model
     "kernels": 9,
     "assembly": 10,
     "kinematics": 11,
