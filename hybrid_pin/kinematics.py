@@ -11,6 +11,7 @@ kinematics.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +33,7 @@ from hybrid_pin.exceptions import (
     AssemblyModeError,
     HybridPinError,
     LoopClosureError,
+    MissingReferenceError,
     SingularConfigurationError,
     UnreachableTargetError,
     short_repr,
@@ -70,6 +72,12 @@ def compute_frame_position(robot: HybridModel, s: np.ndarray, frame: str | None 
     fid = robot.ee_frame if frame is None else _frame_id(robot, frame)
     pin.framesForwardKinematics(robot.model, robot.data, s)
     return robot.data.oMf[fid].translation.copy()
+
+
+def _actuated_index(robot: HybridModel, name: str) -> int:
+    if name not in robot.u_names:
+        raise MissingReferenceError("fixed", name, robot.u_names)
+    return list(robot.u_names).index(name)
 
 
 def _frame_id(robot: HybridModel, frame: str) -> int:
@@ -114,13 +122,15 @@ def compute_checked_acceleration(robot: HybridModel, s, ds, ddu) -> np.ndarray:
 
 def solve_inverse_kinematics(robot: HybridModel, target: np.ndarray, u0: np.ndarray,
                              frame: str | None = None, tol: float = 1e-12,
-                             max_iter: int = 200, guess: np.ndarray | None = None) -> IKResult:
+                             max_iter: int = 200, guess: np.ndarray | None = None,
+                             fixed: Sequence[str] = ()) -> IKResult:
     """u such that the frame (end effector by default) reaches ``target`` [m, world].
 
     Damped Newton over u on e = p(s(u)) - target with dp/du = J_frame R (Lemma, Eq. 25); each
     trial u is assembled; a trial where a loop cannot close is rejected like a bad step. u stays
     within the actuated joints' limits. Coordinates that do not move the frame (a wrist roll)
-    keep their value from u0.
+    keep their value from u0, as do the actuated joints named in ``fixed`` (a redundant arm
+    with some joints held).
 
     Budget: at most ``max_iter`` iterations, each one trial assembly (bounded by its own seed
     and iteration counts, :mod:`hybrid_pin.assembly.robust`); no clock decides the outcome.
@@ -128,6 +138,7 @@ def solve_inverse_kinematics(robot: HybridModel, target: np.ndarray, u0: np.ndar
     Raises:
         ValueError: target not 3 finite numbers, u0 not (n,) finite numbers, tol not a
             positive number or max_iter not a positive integer (naming the argument).
+        MissingReferenceError: ``fixed`` names a joint that is not actuated.
         UnreachableTargetError: the distance could not be brought below ``tol``.
         SolverBudgetError: only from a trial assembly's safety cap
             (:data:`hybrid_pin.tolerances.ASSEMBLY_TIME_BUDGET`).
@@ -139,6 +150,7 @@ def solve_inverse_kinematics(robot: HybridModel, target: np.ndarray, u0: np.ndar
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) \
             or max_iter < 1:
         raise ValueError(f"max_iter must be a positive integer; got {max_iter!r}")
+    held = [_actuated_index(robot, name) for name in fixed]
     fid = robot.ee_frame if frame is None else _frame_id(robot, frame)
     fname = robot.model.frames[fid].name
     lo = robot.model.lowerPositionLimit[robot.u_idx]
@@ -166,6 +178,7 @@ def solve_inverse_kinematics(robot: HybridModel, target: np.ndarray, u0: np.ndar
         pin.computeJointJacobians(robot.model, robot.data, s)
         pin.updateFramePlacements(robot.model, robot.data)
         jf = pin.getFrameJacobian(robot.model, robot.data, fid, LWA)[:3] @ r_mat
+        jf[:, held] = 0.0  # a held joint gets no step
         jtj = jf.T @ jf
         step = -np.linalg.solve(jtj + lam * np.eye(robot.n_u), jf.T @ e)
         norm = np.linalg.norm(step)

@@ -50,6 +50,7 @@ LAYERS: dict[str, int] = {
     "topology": 6,
     "model": 7,
     "model_checks": 7,  # the input checks of the model's build (model imports them)
+    "actuators": 7,  # the actuated joints' force limits, read from the model
     "closures": 8,
     "kernels": 9,
     "assembly": 10,
@@ -64,6 +65,7 @@ LAYERS: dict[str, int] = {
     "statics": 15,
     "workspace": 15,
     "designer": 15,
+    "load_chart": 15,  # rated capacity over outreach x height, on the facade's IK and statics
     "symbolic": 15,
     "visualization": 16,
     "study": 16,  # design studies: candidates built from a description, evaluated on statics/workspace

@@ -12,6 +12,7 @@ Sub-commands::
     hybrid-pin bench [--quick]                    benchmarks (hybrid_pin.benchmarks)
     hybrid-pin export-mjcf ROBOT -o OUT.xml       MuJoCo model, one site-based connect per loop
     hybrid-pin study STUDY.yaml --out DIR         a design study (Dask), Parquet results
+    hybrid-pin load-chart ROBOT --out DIR         rated capacity over outreach x height
 
 Exit status: 0 success; 1 the command ran but found a problem (``check``: a mobility that
 differs from the description, no reference configuration that closes every loop); 2 bad input
@@ -42,6 +43,7 @@ from hybrid_pin.cli import (
     export_mjcf,
     forging,
     generate,
+    load_chart,
     simulate,
     statics,
     study,
@@ -78,6 +80,7 @@ COMMANDS: dict[str, ModuleType] = {
     "dynamics": dynamics,
     "simulate": simulate,
     "study": study,
+    "load-chart": load_chart,
 }
 
 
