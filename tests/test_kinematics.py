@@ -57,6 +57,24 @@ def test_tool_point_by_planar_chain(excavator):
     np.testing.assert_allclose(excavator.frame_position(s), expected, atol=1e-9)
 
 
+def test_inverse_kinematics_holds_the_fixed_joints(excavator):
+    """A redundant arm (the excavator's boom, stick and bucket for a point in its plane) with
+    the swing and the bucket held: the strokes of a known pose come back, q1 and q4 stay put."""
+    u = np.array(EXCAVATOR_POSES[1])
+    target = excavator.frame_position(excavator.assemble(u))
+    start = u + np.array([0.0, 0.05, -0.04, 0.0])
+    res = kinematics.solve_inverse_kinematics(excavator, target, start, fixed=("q1", "q4"))
+    assert res.u[0] == u[0] and res.u[3] == u[3]  # held exactly
+    assert np.max(np.abs(res.u - u)) < 1e-8  # the planar pair (boom, stick) is then unique
+
+
+@pytest.mark.hostile
+def test_inverse_kinematics_names_an_unknown_fixed_joint(excavator):
+    with pytest.raises(HybridPinError, match=r"fixed.*'q9'.*'boom_stroke'"):
+        kinematics.solve_inverse_kinematics(excavator, [2.0, 0.0, 0.5],
+                                            np.zeros(excavator.n_u), fixed=("q9",))
+
+
 @pytest.mark.hostile
 @pytest.mark.usefixtures("budget")
 def test_inverse_kinematics_has_no_clock(loaded_forging) -> None:

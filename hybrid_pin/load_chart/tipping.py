@@ -45,9 +45,13 @@ class Footprint:
     carrier_com: np.ndarray
 
     def __post_init__(self) -> None:
-        c = np.asarray(self.corners, dtype=float)
+        try:
+            c = np.asarray(self.corners, dtype=float)
+        except (TypeError, ValueError):
+            c = np.zeros((0, 2))
         if c.ndim != 2 or c.shape[1] != 2 or c.shape[0] < 3 or not np.isfinite(c).all():
-            raise SpecError("--footprint", self.corners, "at least 3 corners x,y [m], finite")
+            shown = c.tolist() if c.size else self.corners
+            raise SpecError("--footprint", shown, "at least 3 corners x,y [m], finite")
         for v in c.ravel():
             check_number(float(v), "--footprint")
         edges = np.roll(c, -1, axis=0) - c
@@ -62,7 +66,7 @@ class Footprint:
             raise SpecError("--carrier-mass", mass, "a mass >= 0 [kg]")
         com = np.asarray(self.carrier_com, dtype=float)
         if com.shape != (3,) or not np.isfinite(com).all():
-            raise SpecError("--carrier-com", self.carrier_com, "X,Y,Z: three finite numbers [m]")
+            raise SpecError("--carrier-com", com.tolist(), "X,Y,Z: three finite numbers [m]")
         for v in com:
             check_number(float(v), "--carrier-com")
         object.__setattr__(self, "corners", c)

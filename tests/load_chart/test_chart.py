@@ -1,0 +1,110 @@
+"""The load chart against virtual work: at every chart point the governing actuator is exactly
+at its limit and no other beyond its own.
+
+Oracle (computed in the tests, not by the code under test): the holding forces by virtual
+work (tests/_virtual_work.py: Pinocchio's Jacobians of every body's centre of mass and R from
+the closure Jacobian split). The chart's forces come from an inverse-dynamics rnea on the
+payload model, a different path.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from _virtual_work import virtual_work_tau
+
+from hybrid_pin.actuators import effort_bounds
+from hybrid_pin.exceptions import InputLimitError, MissingReferenceError, SpecError
+from hybrid_pin.load_chart import PROBE_MASS, compute_capacity, compute_load_chart
+from hybrid_pin.reduction import ReducedDynamics
+
+#: virtual work against the rnea route: both are exact up to round-off on forces of ~1e4 N
+VIRTUAL_WORK_RTOL = 1e-9
+#: the IK places the tool point to its default tolerance (1e-12 m); a little slack
+TOOL_TOL = 1e-10
+#: linearity in the payload: two evaluations of the same rnea path, round-off only
+LINEAR_RTOL = 1e-10
+RADII = np.linspace(1.6, 2.9, 5)
+HEIGHTS = np.linspace(-0.5, 1.4, 5)
+
+
+@pytest.fixture(scope="module")
+def chart(excavator):
+    return compute_load_chart(excavator, RADII, HEIGHTS, fix={"q4": 0.0})
+
+
+def test_governing_actuator_exactly_at_its_limit_by_virtual_work(excavator, chart):
+    lower, upper = effort_bounds(excavator)
+    ok = chart.reachable & np.isfinite(chart.capacity) & (chart.capacity > 0.0)
+    assert ok.sum() >= 8, chart.reachable  # the test must see a real chart
+    governing = set()
+    for i, j in zip(*np.nonzero(ok), strict=True):
+        s = chart.S[i, j]
+        p = excavator.frame_position(s)
+        assert abs(np.hypot(p[0], p[1]) - RADII[j]) < TOOL_TOL and abs(p[2] - HEIGHTS[i]) < TOOL_TOL
+        tau = virtual_work_tau(excavator, s, chart.capacity[i, j])
+        name, side = chart.governing[i, j].split(":")
+        k = excavator.u_names.index(name)
+        limit = upper[k] if side in ("push", "positive") else lower[k]
+        assert abs(tau[k] - limit) <= VIRTUAL_WORK_RTOL * abs(limit), (i, j, tau, limit)
+        slack = VIRTUAL_WORK_RTOL * np.maximum(np.abs(lower), np.abs(upper))
+        assert np.all(tau <= upper + slack) and np.all(tau >= lower - slack), (i, j, tau)
+        governing.add(chart.governing[i, j])
+    assert len(governing) >= 2, governing  # more than one actuator governs somewhere
+
+
+def test_holding_forces_are_linear_in_the_payload(excavator, chart):
+    dyn = ReducedDynamics(excavator)
+    zero = np.zeros(excavator.n_u)
+    i, j = map(int, np.argwhere(chart.reachable)[0])
+    for m in (2.5, 0.37 * PROBE_MASS, 3.1 * PROBE_MASS):
+        tau = dyn.inverse_dynamics(chart.U[i, j], zero, zero, guess=chart.S[i, j],
+                                   payload=m).tau_u
+        lin = chart.tau0[i, j] + m * chart.tau1[i, j]
+        assert np.allclose(tau, lin, rtol=LINEAR_RTOL, atol=LINEAR_RTOL * np.abs(tau).max())
+
+
+def test_capacity_of_hand_numbers():
+    # actuator 0: 100 + 10 m <= 600 -> m <= 50 (push); actuator 1: -50 - 4 m >= -250 -> m <= 50
+    # is not smaller; actuator 2 unloaded by the payload; actuator 3 already beyond unladen
+    tau0 = np.array([100.0, -50.0, 7.0, 900.0])
+    tau1 = np.array([10.0, -5.0, 0.0, 1.0])
+    lower, upper = np.full(4, -250.0), np.array([600.0, 600.0, 600.0, 800.0])
+    bound, side = compute_capacity(tau0, tau1, lower, upper)
+    assert bound.tolist() == [50.0, 40.0, np.inf, 0.0]
+    assert side.tolist() == [1, -1, 0, 1]
+
+
+def test_the_slew_joint_is_held_at_zero(chart):
+    assert chart.fixed == {"q4": 0.0, "q1": 0.0}
+    ok = chart.reachable
+    assert np.all(chart.U[ok][:, 0] == 0.0) and np.all(chart.U[ok][:, 3] == 0.0)
+    assert chart.direction.tolist() == [1.0, 0.0, 0.0]
+
+
+@pytest.mark.hostile
+def test_a_redundant_arm_asks_for_a_fixed_joint(excavator):
+    with pytest.raises(SpecError, match=r"--fix.*'boom_stroke', 'stick_stroke', 'q4'.*redundant"):
+        compute_load_chart(excavator, [2.0], [0.5])
+
+
+@pytest.mark.hostile
+@pytest.mark.parametrize(("kwargs", "match", "error"), [
+    ({"radius": np.linspace(1, 2, 101), "height": np.linspace(0, 1, 101)}, "--radius/--height",
+     InputLimitError),
+    ({"radius": [2.0, 1.0]}, "--radius.*increasing", SpecError),
+    ({"height": [0.0, np.nan]}, "--height", SpecError),
+    ({"fix": {"q9": 0.0}}, "--fix.*q9.*'q4'", MissingReferenceError),
+    ({"fix": {"q4": 9.0}}, r"--fix q4.*\[-2.5, 0.7\]", SpecError),
+    ({"fix": {"q4": 0.0}, "safety": 0.5}, "--safety.*at least 1", SpecError),
+])
+def test_bad_inputs_are_named(excavator, kwargs, match, error):
+    args = {"radius": [2.0], "height": [0.5], **kwargs}
+    with pytest.raises(error, match=match):
+        compute_load_chart(excavator, args.pop("radius"), args.pop("height"), **args)
+
+
+def test_an_unreachable_point_is_marked_not_raised(excavator):
+    c = compute_load_chart(excavator, [2.2, 40.0], [0.5], fix={"q4": 0.0})
+    assert c.reachable.tolist() == [[True, False]]
+    assert np.isnan(c.capacity[0, 1]) and c.governing[0, 1] == ""
