@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pinocchio as pin
 import pytest
-from _arms import EXCAVATOR_YAML, requires
+from _arms import EXCAVATOR_YAML, requires, run_without
 from _cli import assert_refused, run_cli
 from _virtual_work import virtual_work_tau
 
@@ -23,6 +23,8 @@ FRONT_X = 1.2  # [m]
 FOOTPRINT = f"--footprint=-1,-0.8;{FRONT_X},-0.8;{FRONT_X},0.8;-1,0.8"
 CARRIER_MASS, CARRIER_X = 300.0, -0.4  # [kg], [m]
 SAFETY = 1.3
+#: a CLI run in a fresh interpreter (pinocchio import, one command) [s]; generous on 2 cores
+SUBPROCESS_TIMEOUT = 60.0
 
 
 @requires("matplotlib")
@@ -104,3 +106,14 @@ def test_bad_ranges_are_argparse_errors(value, tmp_path, capsys):
     code, _, err = run_cli(["load-chart", str(EXCAVATOR_YAML), "--radius", value, "--out",
                             str(tmp_path / "o")], capsys)
     assert code == 2 and "START:STOP:N" in err
+
+
+@pytest.mark.hostile
+def test_without_matplotlib_the_extra_is_named(tmp_path):
+    out = tmp_path / "o"
+    argv = ["load-chart", str(EXCAVATOR_YAML), "--out", str(out)]
+    proc = run_without(["matplotlib"], f"from hybrid_pin.cli import main\nsys.exit(main({argv!r}))",
+                       cwd=tmp_path, timeout=SUBPROCESS_TIMEOUT)
+    assert proc.returncode == 2, proc.stderr
+    assert "MissingDependencyError" in proc.stderr and "hybrid_pin[plots]" in proc.stderr
+    assert not out.exists()
