@@ -59,7 +59,7 @@ MAX_MESSAGE_CHARS = 500
 def build_candidate(study: Study, cand: Candidate) -> HybridRobot:
     """The candidate's robot: the base description with its values set, validated, built."""
     data = plain_copy(study.base)
-    for p, v in zip(study.parameters, cand.values, strict=True):
+    for p, v in zip(study.parameters + study.derived, cand.values, strict=True):
         set_path(data, p.steps, float(v), p.path, f"parameters[{p.name}].path")
     return build_robot(spec_from_dict(data, source=f"{study.name} candidate {cand.index}"))
 

@@ -1,10 +1,11 @@
 """The parameters of a design study: one varied field of the description each.
 
 A parameter is a path into the base description (:mod:`hybrid_pin.study.paths`) and either a
-range (low, high; with a count on a grid), a list of values, or a distribution (uniform
-low/high, normal mean/std; for lhs/random sampling). The path is checked against the base at
-load: it must end at a number the base holds, or at a field the description format has but
-the base leaves at its default (checked by the description's own reader).
+range (low, high; with a count on a grid), a list of values, a distribution (uniform
+low/high, normal mean/std; for lhs/random sampling), or an expression of other parameters
+(``expr``: a derived parameter, :mod:`hybrid_pin.study.derived`). The path is checked against
+the base at load: it must end at a number the base holds, or at a field the description
+format has but the base leaves at its default (checked by the description's own reader).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from typing import Any
 
 from hybrid_pin.exceptions import SpecError, StudyError, short_repr
 from hybrid_pin.spec import check_name, spec_from_dict
+from hybrid_pin.study.expressions import parse_expression
 from hybrid_pin.study.paths import (
     PathStep,
     first_missing,
@@ -45,6 +47,18 @@ class Parameter:
     count: int | None = None
     values: tuple[float, ...] | None = None
     distribution: tuple[str, float, float] | None = None
+    expr: str | None = None  # a derived parameter's formula (not sampled)
+
+    def representative(self) -> float | None:
+        """A value of the parameter for checking formulas at load: the base's, else the low
+        end, the first value or the distribution's first number (None for a derived one)."""
+        if self.base_value is not None:
+            return self.base_value
+        if self.low is not None:
+            return self.low
+        if self.values:
+            return self.values[0]
+        return self.distribution[1] if self.distribution else None
 
 
 def check_fields(obj: Any, allowed: set[str], fld: str, required: tuple[str, ...] = ()) -> dict:
@@ -75,14 +89,15 @@ def integer_field(obj: Any, fld: str, low: int, high: int) -> int:
 
 def parse_parameter(raw: Any, i: int, base: dict[str, Any]) -> Parameter:
     fld = f"parameters[{i}]"
-    raw = check_fields(raw, {"name", "path", "range", "count", "values", "distribution"}, fld, ("path",))
+    raw = check_fields(raw, {"name", "path", "range", "count", "values", "distribution", "expr"},
+                       fld, ("path",))
     steps = parse_path(raw["path"], f"{fld}.path")
     base_value = resolve_path(base, steps, raw["path"], f"{fld}.path", missing_ok=True)
     name = check_name(raw.get("name", raw["path"]), f"{fld}.name")
-    given = [k for k in ("range", "values", "distribution") if k in raw]
+    given = [k for k in ("range", "values", "distribution", "expr") if k in raw]
     if len(given) != 1:
-        raise StudyError(fld, sorted(raw), "exactly one of range (with count), values or "
-                         "distribution")
+        raise StudyError(fld, sorted(raw), "exactly one of range (with count), values, "
+                         "distribution or expr")
     kw: dict[str, Any] = {}
     if "range" in raw:
         rng = raw["range"]
@@ -117,6 +132,8 @@ def parse_parameter(raw: Any, i: int, base: dict[str, Any]) -> Parameter:
         else:
             raise StudyError(f"{fld}.distribution.type", kind, "uniform or normal")
         kw["distribution"] = (kind, a, b)
+    if "expr" in raw:
+        kw["expr"] = parse_expression(raw["expr"], f"{fld}.expr").text
     if base_value is None:
         check_default_field(base, steps, raw["path"], f"{fld}.path")
     return Parameter(name=name, path=raw["path"], steps=steps, base_value=base_value, **kw)

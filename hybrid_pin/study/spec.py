@@ -46,6 +46,7 @@ from hybrid_pin.exceptions import StudyError
 from hybrid_pin.robot import HybridRobot, build_robot
 from hybrid_pin.spec import check_name, spec_from_dict
 from hybrid_pin.spec.io import read_yaml_file
+from hybrid_pin.study.derived import derived_values, split_derived
 from hybrid_pin.study.files import MAX_TRAJECTORY_SAMPLES, confined_file, file_name, load_trajectory
 from hybrid_pin.study.parameters import (
     Parameter,
@@ -136,10 +137,13 @@ class Study:
     chunk_size: int
     u_names: tuple[str, ...]
     digest: str
+    derived: tuple[Parameter, ...] = ()  # formulas of the others, in dependency order
+    derived_fields: tuple[str, ...] = ()  # their fields, ``parameters[k].expr``
 
     @property
     def param_names(self) -> tuple[str, ...]:
-        return tuple(p.name for p in self.parameters)
+        """The sampled parameters' names, then the derived ones' (the candidates' values)."""
+        return tuple(p.name for p in self.parameters + self.derived)
 
     def metric_columns(self) -> tuple[str, ...]:
         """The metric columns of the results, in order."""
@@ -263,8 +267,8 @@ def _digest(base: dict, parameters: tuple[Parameter, ...], sampling: Sampling,
             ev: Evaluation, metrics: tuple[str, ...], cons: Constraints) -> str:
     h = hashlib.sha256()
     doc = {"version": FORMAT_VERSION, "hybrid_pin": _package_version(), "base": base,
-           "parameters": [[p.name, p.path, p.low, p.high, p.count, p.values, p.distribution]
-                          for p in parameters],
+           "parameters": [[p.name, p.path, p.low, p.high, p.count, p.values, p.distribution,
+                           p.expr] for p in parameters],
            "sampling": [sampling.method, sampling.samples, sampling.seed],
            "evaluation": [ev.grid, sorted(ev.fix.items()), ev.payload, ev.tool_force],
            "metrics": list(metrics), "constraints": repr(cons)}
@@ -313,15 +317,17 @@ def study_from_dict(raw: Any, source: str | None = None, here: str | Path = ".")
     if dup:
         raise StudyError("parameters", dup, "unique parameter names")
     _check_distinct_fields(parameters, base)
+    sampled, derived, derived_fields = split_derived(parameters)
     roots = (here.resolve(),) + ((Path(base_source).parent,) if base_source else ())
     evaluation = _evaluation(raw["evaluation"], robot, tuple(dict.fromkeys(roots)))
     metrics, cons = _metrics_and_constraints(raw, evaluation)
-    sampling = Sampling.parse(raw.get("sampling", {"method": "grid"}), parameters)
+    sampling = Sampling.parse(raw.get("sampling", {"method": "grid"}), sampled)
     chunk = integer_field(raw.get("chunk_size", 8), "chunk_size", 1, 10_000)
     study = Study(name=name, source=source, base=base, base_source=base_source,
-                  parameters=parameters, sampling=sampling, evaluation=evaluation,
+                  parameters=sampled, sampling=sampling, evaluation=evaluation,
                   metrics=metrics, constraints=cons, chunk_size=chunk,
-                  u_names=tuple(robot.u_names), digest="")
+                  u_names=tuple(robot.u_names), digest="", derived=derived,
+                  derived_fields=derived_fields)
     reserved = {"index", "key", "status", "violations", "error_type", "error_message",
                 "seconds", *study.metric_columns()}
     clash = sorted(set(names) & reserved)
@@ -366,8 +372,12 @@ def candidate_key(study: Study, index: int, values: tuple[float, ...]) -> str:
 def candidates(study: Study) -> list[Candidate]:
     """The study's candidates in sampling order (:mod:`hybrid_pin.study.sampling`)."""
     table = sample_values(study.sampling, study.parameters)
-    return [Candidate(index=i, key=candidate_key(study, i, tuple(map(float, row))),
-                      values=tuple(map(float, row))) for i, row in enumerate(table)]
+    out = []
+    for i, row in enumerate(table):
+        values = tuple(map(float, row)) + derived_values(
+            study.parameters, study.derived, study.derived_fields, row, f"candidate {i}")
+        out.append(Candidate(index=i, key=candidate_key(study, i, values), values=values))
+    return out
 
 
 def candidate_count(study: Study) -> int:
