@@ -16,7 +16,11 @@ every pose and sample; ``workspace_area`` is the area of the surface the end eff
 over the two swept coordinates, the sum over grid cells whose four corners close of the two
 triangles' areas (exact for a one-to-one map of a planar arm's two coordinates to its plane;
 an overestimate where the map folds over itself); ``min_transmission_deg`` is
-min(μ, 180° − μ) of :func:`hybrid_pin.workspace.compute_transmission_angles`.
+min(μ, 180° − μ) of :func:`hybrid_pin.workspace.compute_transmission_angles`. The per-item
+metrics (``min_transmission_deg:<loop>``, ``peak_effort_ratio:<actuator>`` against
+:func:`hybrid_pin.actuators.effort_bounds`) take the same poses and samples one loop or
+actuator at a time; ``rated_capacity:<radius>`` comes from the candidate's load chart
+(:mod:`hybrid_pin.study.capacity`).
 
 A candidate never ends the study: a typed error (a description the values made invalid, a
 loop that cannot close, a dead centre on the trajectory) is a row with status ``error``, its
@@ -34,6 +38,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from hybrid_pin.actuators import effort_bounds
 from hybrid_pin.assembly import closable_stroke_range
 from hybrid_pin.designer import build_tool_loads
 from hybrid_pin.exceptions import HybridPinError
@@ -41,6 +46,8 @@ from hybrid_pin.reduction import ReducedDynamics
 from hybrid_pin.robot import HybridRobot, build_robot
 from hybrid_pin.spec import spec_from_dict
 from hybrid_pin.statics import compute_holding_forces
+from hybrid_pin.study.capacity import compute_candidate_chart
+from hybrid_pin.study.metrics import Constraints, radius_key
 from hybrid_pin.study.paths import plain_copy, set_path
 from hybrid_pin.study.spec import Candidate, Study
 from hybrid_pin.workspace import UNREACHABLE_ERRORS, compute_transmission_angles, compute_workspace
@@ -137,6 +144,49 @@ def _stroke_violations(robot: HybridRobot) -> list[str]:
     return out
 
 
+def _itemised(study: Study, robot: HybridRobot, taus: list[np.ndarray],
+              states: list[np.ndarray]) -> dict[str, float]:
+    """The per-item metrics (:mod:`hybrid_pin.study.metrics`): per loop, per actuator, per
+    load-chart radius."""
+    out: dict[str, float] = {}
+    wanted = [m for m in study.metrics if ":" in m]
+    if any(m.startswith("min_transmission_deg:") for m in wanted) and states:
+        mu = np.array([compute_transmission_angles(robot, s) for s in np.vstack(states)])
+        margin = np.minimum(mu, 180.0 - mu).min(axis=0)
+        for k, lp in enumerate(robot.loops):
+            out[f"min_transmission_deg:{lp.name}"] = float(margin[k])
+    if any(m.startswith("peak_effort_ratio:") for m in wanted) and taus:
+        tau = np.vstack(taus)
+        lower, upper = effort_bounds(robot)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.maximum(np.maximum(tau.max(axis=0), 0.0) / upper,
+                               np.maximum(-tau.min(axis=0), 0.0) / -lower)
+        out.update({f"peak_effort_ratio:{u}": float(np.nan_to_num(ratio[k], nan=0.0))
+                    for k, u in enumerate(robot.u_names)})
+    if study.evaluation.load_chart is not None:
+        chart = compute_candidate_chart(study.evaluation.load_chart, robot)
+        for r in study.evaluation.load_chart.radius:
+            out[f"rated_capacity:{radius_key(r)}"] = chart.capacity_at(r)
+    return out
+
+
+def _item_violations(c: Constraints, out: dict[str, float]) -> list[str]:
+    """The per-item bounds and the global effort ratio bound that ``out`` violates."""
+    bad = []
+    if c.max_effort_ratio is not None and not out.get("peak_effort_ratio", np.inf) \
+            <= c.max_effort_ratio:
+        bad.append(f"peak_effort_ratio {out.get('peak_effort_ratio', float('nan')):.6g} > "
+                   f"{c.max_effort_ratio:.6g}")
+    for col, bound in c.by_item.items():
+        value = out.get(col, float("nan"))
+        if col.startswith("peak_effort_ratio:"):
+            if not value <= bound:
+                bad.append(f"{col} {value:.6g} > {bound:.6g}")
+        elif not value >= bound:
+            bad.append(f"{col} {value:.6g} < {bound:.6g}")
+    return bad
+
+
 def _metrics(study: Study, robot: HybridRobot) -> tuple[dict[str, float], list[str]]:
     ev, out = study.evaluation, {}
     loads = build_tool_loads(robot, ev.tool_force)
@@ -177,7 +227,9 @@ def _metrics(study: Study, robot: HybridRobot) -> tuple[dict[str, float], list[s
     if states and ("min_sigma_jz" in study.metrics or "min_transmission_deg" in study.metrics):
         sig, mu = _sigma_and_mu(robot, np.vstack(states))
         out["min_sigma_jz"], out["min_transmission_deg"] = sig, mu
+    out.update(_itemised(study, robot, taus, states))
     c = study.constraints
+    violations += _item_violations(c, out)
     if c.strokes_closable:
         violations += _stroke_violations(robot)
     for name, metric in (("min_sigma_jz", "min_sigma_jz"),

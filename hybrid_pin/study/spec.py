@@ -18,8 +18,15 @@ every candidate and which metrics and constraints to record::
       payload: 50.0                                   # [kg] at the end effector
       tool_force: [0, 0, -500]                        # [N] at the end effector, world axes
     metrics: [peak_force, workspace_area, reachable_fraction, min_sigma_jz,
-              min_transmission_deg]
-    constraints: {strokes_closable: true, force_limits: true, min_sigma_jz: 0.02}
+              min_transmission_deg, "min_transmission_deg:boom_cyl",
+              "peak_effort_ratio:boom_stroke"]        # per loop / actuator: study.metrics
+    constraints: {strokes_closable: true, force_limits: true, min_sigma_jz: 0.02,
+                  min_transmission_deg: {boom_cyl: 20.0}}
+
+A parameter may follow others by a formula (``expr``: :mod:`hybrid_pin.study.derived`), and
+the evaluation may hold a load chart whose rated capacities are metrics and constraints
+(``evaluation.load_chart``, ``rated_capacity:<radius>``, ``min_rated_capacity``:
+:mod:`hybrid_pin.study.capacity`).
     chunk_size: 8                       # candidates per task
 
 Everything a worker needs travels inside :class:`Study` (the base description as plain data,
@@ -46,8 +53,15 @@ from hybrid_pin.exceptions import StudyError
 from hybrid_pin.robot import HybridRobot, build_robot
 from hybrid_pin.spec import check_name, spec_from_dict
 from hybrid_pin.spec.io import read_yaml_file
+from hybrid_pin.study.capacity import ChartEvaluation, parse_load_chart
 from hybrid_pin.study.derived import derived_values, split_derived
 from hybrid_pin.study.files import MAX_TRAJECTORY_SAMPLES, confined_file, file_name, load_trajectory
+from hybrid_pin.study.metrics import (
+    METRICS,
+    Constraints,
+    metric_columns,
+    parse_metrics_and_constraints,
+)
 from hybrid_pin.study.parameters import (
     Parameter,
     check_fields,
@@ -62,25 +76,6 @@ __all__ = ["Evaluation", "Constraints", "Study", "Candidate", "METRICS",
            "MAX_WORKSPACE_POINTS", "MAX_TRAJECTORY_SAMPLES", "load_study", "study_from_dict",
            "candidates", "candidate_count", "candidate_key"]
 
-#: metric -> what it records (the columns are :meth:`Study.metric_columns`)
-METRICS = {
-    "peak_force": "push:<u> and pull:<u>, the largest positive and negative force [N, N*m] per "
-                  "actuator over every pose and sample, and peak_effort_ratio (the largest "
-                  "|force| / effort limit over the actuators)",
-    "workspace_area": "area [m^2] of the surface the end effector sweeps over the two swept "
-                      "coordinates (grid cells whose four corners close)",
-    "reachable_fraction": "share of the workspace grid points that close",
-    "min_sigma_jz": "smallest sigma_min(J_z) over the poses and samples (dead-centre margin)",
-    "min_transmission_deg": "smallest transmission angle, min(mu, 180 - mu) [deg], over "
-                            "loops, poses and samples",
-}
-_WORKSPACE_METRICS = ("workspace_area", "reachable_fraction")
-#: constraint -> (kind, the metric it needs)
-_CONSTRAINTS = {"strokes_closable": ("bool", None), "force_limits": ("bool", "peak_force"),
-                "min_sigma_jz": ("float", "min_sigma_jz"),
-                "min_transmission_deg": ("float", "min_transmission_deg"),
-                "min_workspace_area": ("float", "workspace_area"),
-                "min_reachable_fraction": ("float", "reachable_fraction")}
 #: workspace grid points per candidate at most (grid ** swept coordinates)
 MAX_WORKSPACE_POINTS = 10_000
 #: the study file format's version (part of the digest)
@@ -98,18 +93,7 @@ class Evaluation:
     trajectory: tuple[np.ndarray, np.ndarray, np.ndarray] | None  # U, dU, ddU
     payload: float | None
     tool_force: tuple[float, float, float] | None
-
-
-@dataclass(frozen=True)
-class Constraints:
-    """Design constraints; a candidate that violates one is recorded as ``infeasible``."""
-
-    strokes_closable: bool = False
-    force_limits: bool = False
-    min_sigma_jz: float | None = None
-    min_transmission_deg: float | None = None
-    min_workspace_area: float | None = None
-    min_reachable_fraction: float | None = None
+    load_chart: ChartEvaluation | None = None
 
 
 @dataclass(frozen=True)
@@ -147,14 +131,7 @@ class Study:
 
     def metric_columns(self) -> tuple[str, ...]:
         """The metric columns of the results, in order."""
-        cols: list[str] = []
-        for m in self.metrics:
-            if m == "peak_force":
-                cols += [f"{side}:{u}" for u in self.u_names for side in ("push", "pull")]
-                cols.append("peak_effort_ratio")
-            else:
-                cols.append(m)
-        return tuple(cols)
+        return metric_columns(self.metrics, self.u_names)
 
     def columns(self) -> tuple[str, ...]:
         """Every column of a result row, in order."""
@@ -165,9 +142,11 @@ class Study:
 def _evaluation(raw: Any, robot: HybridRobot, roots: tuple[Path, ...]) -> Evaluation:
     """The evaluation; a trajectory file must lie inside one of the folders ``roots``."""
     fld = "evaluation"
-    raw = check_fields(raw, {"workspace", "trajectory", "payload", "tool_force"}, fld)
-    if "workspace" not in raw and "trajectory" not in raw:
-        raise StudyError(fld, sorted(raw), "a workspace and/or a trajectory to evaluate")
+    raw = check_fields(raw, {"workspace", "trajectory", "payload", "tool_force", "load_chart"},
+                       fld)
+    if "workspace" not in raw and "trajectory" not in raw and "load_chart" not in raw:
+        raise StudyError(fld, sorted(raw), "a workspace and/or a trajectory (or a load_chart) "
+                         "to evaluate")
     grid, fix = None, {}
     swept: tuple[str, ...] = ()
     if "workspace" in raw:
@@ -206,52 +185,9 @@ def _evaluation(raw: Any, robot: HybridRobot, roots: tuple[Path, ...]) -> Evalua
     if (payload is not None or tool is not None) and robot.ee_name is None:
         raise StudyError(f"{fld}.payload", payload, "an end effector in the base description "
                          "for payload and tool force")
-    return Evaluation(grid, fix, swept, tfile, traj, payload, tool)  # type: ignore[arg-type]
-
-
-def _check_metrics(metrics: tuple[str, ...], ev: Evaluation, field_of: dict[str, str]) -> None:
-    """Each metric can be computed from the evaluation (``field_of``: the study field that
-    asked for it, a constraint or ``metrics``)."""
-    for m in metrics:
-        if ev.grid is None and m in _WORKSPACE_METRICS:
-            raise StudyError(field_of[m], m, "evaluation.workspace for this metric")
-    if "workspace_area" in metrics and len(ev.swept) != 2:
-        raise StudyError(field_of["workspace_area"], "workspace_area", f"exactly two swept "
-                         f"coordinates in evaluation.workspace (swept: {list(ev.swept)}; fix "
-                         "the others)")
-
-
-def _metrics_and_constraints(raw: dict[str, Any], ev: Evaluation
-                             ) -> tuple[tuple[str, ...], Constraints]:
-    cons = check_fields(raw.get("constraints", {}) or {}, set(_CONSTRAINTS), "constraints")
-    # the default: every metric this evaluation can give (the area only over two coordinates)
-    default = [m for m in METRICS if (ev.grid is not None or m not in _WORKSPACE_METRICS)
-               and (m != "workspace_area" or len(ev.swept) == 2)]
-    given = raw.get("metrics", default)
-    if not isinstance(given, list) or not given or len(given) > 64:
-        raise StudyError("metrics", given, f"a list of metrics from {list(METRICS)}")
-    metrics = []
-    field_of: dict[str, str] = {}
-    for k, m in enumerate(given):
-        if not isinstance(m, str) or m not in METRICS:
-            raise StudyError(f"metrics[{k}]", m, f"one of {list(METRICS)}")
-        if m not in metrics:
-            metrics.append(m)
-            field_of[m] = "metrics"
-    kw: dict[str, Any] = {}
-    for name, value in cons.items():
-        kind, needs = _CONSTRAINTS[name]
-        if kind == "bool":
-            if not isinstance(value, bool):
-                raise StudyError(f"constraints.{name}", value, "true or false")
-            kw[name] = value
-        else:
-            kw[name] = number_field(value, f"constraints.{name}")
-        if needs is not None and needs not in metrics and value is not False:
-            metrics.append(needs)  # a constraint records the metric it bounds
-            field_of[needs] = f"constraints.{name}"
-    _check_metrics(tuple(metrics), ev, field_of)
-    return tuple(m for m in METRICS if m in metrics), Constraints(**kw)
+    chart = parse_load_chart(raw["load_chart"], robot) if "load_chart" in raw else None
+    return Evaluation(grid, fix, swept, tfile, traj, payload, tool,  # type: ignore[arg-type]
+                      chart)
 
 
 def _package_version() -> str:
@@ -270,7 +206,8 @@ def _digest(base: dict, parameters: tuple[Parameter, ...], sampling: Sampling,
            "parameters": [[p.name, p.path, p.low, p.high, p.count, p.values, p.distribution,
                            p.expr] for p in parameters],
            "sampling": [sampling.method, sampling.samples, sampling.seed],
-           "evaluation": [ev.grid, sorted(ev.fix.items()), ev.payload, ev.tool_force],
+           "evaluation": [ev.grid, sorted(ev.fix.items()), ev.payload, ev.tool_force,
+                          ev.load_chart.digest_items() if ev.load_chart else None],
            "metrics": list(metrics), "constraints": repr(cons)}
     h.update(json.dumps(doc, sort_keys=True, default=repr).encode())
     if ev.trajectory is not None:
@@ -320,7 +257,9 @@ def study_from_dict(raw: Any, source: str | None = None, here: str | Path = ".")
     sampled, derived, derived_fields = split_derived(parameters)
     roots = (here.resolve(),) + ((Path(base_source).parent,) if base_source else ())
     evaluation = _evaluation(raw["evaluation"], robot, tuple(dict.fromkeys(roots)))
-    metrics, cons = _metrics_and_constraints(raw, evaluation)
+    metrics, cons = parse_metrics_and_constraints(
+        raw, evaluation, [lp.name for lp in robot.loops], robot.u_names,
+        evaluation.load_chart.radius if evaluation.load_chart else ())
     sampling = Sampling.parse(raw.get("sampling", {"method": "grid"}), sampled)
     chunk = integer_field(raw.get("chunk_size", 8), "chunk_size", 1, 10_000)
     study = Study(name=name, source=source, base=base, base_source=base_source,

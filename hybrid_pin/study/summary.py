@@ -40,7 +40,8 @@ __all__ = ["MAXIMISED", "SUMMARY_FILES", "TOP", "best_by_metric", "force_measure
 SUMMARY_FILES = ("summary.json", "pareto.png")
 
 #: metrics where more is better (every other metric column, the forces, is minimised)
-MAXIMISED = ("workspace_area", "reachable_fraction", "min_sigma_jz", "min_transmission_deg")
+MAXIMISED = ("workspace_area", "reachable_fraction", "min_sigma_jz", "min_transmission_deg",
+             "rated_capacity")
 #: candidates listed per metric
 TOP = 3
 #: unit of each metric column (forces: N for a prismatic actuator, N*m for a revolute one)
@@ -91,7 +92,7 @@ def best_by_metric(study: Study, df: Any, top: int = TOP) -> dict[str, dict[str,
             continue
         values = ok[col].to_numpy(dtype=float)
         keep = np.isfinite(values)
-        sense = "max" if col in MAXIMISED else "min"
+        sense = "max" if col.split(":")[0] in MAXIMISED else "min"  # (per item: its kind's)
         sub, vals = ok[keep], values[keep]
         order = np.lexsort((sub["index"].to_numpy(), -vals if sense == "max" else vals))
         out[col] = {"sense": sense, "best": [
