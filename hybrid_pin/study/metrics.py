@@ -8,7 +8,8 @@ dominating it:
 * ``peak_effort_ratio:<actuator>``: its largest push / upper limit or pull / |lower limit|
   (:func:`hybrid_pin.actuators.effort_bounds`) over the poses and samples [-];
 * ``rated_capacity:<radius>``: the load chart's rated capacity [kg] at that outreach
-  (``evaluation.load_chart``; the smallest over the chart's heights reachable there).
+  (``evaluation.load_chart``; the smallest over the chart's heights reachable there),
+  recorded for every radius of the chart.
 
 (``peak_pressure:<cylinder>`` waits for the described cylinders: TODO once
 ``hybrid_pin.hydraulics`` is merged, ``hydraulics.peak_pressures(robot, tau)`` [Pa → bar].)
@@ -164,9 +165,8 @@ def parse_metrics_and_constraints(raw: dict[str, Any], ev: Any, loops: Sequence[
     # the default: every metric this evaluation can give (the area only over two coordinates)
     default = [m for m in METRICS if sweeps and (ev.grid is not None or m not in
                WORKSPACE_METRICS) and (m != "workspace_area" or len(ev.swept) == 2)]
-    default += [f"rated_capacity:{radius_key(r)}" for r in radii]
     given = raw.get("metrics", default)
-    if not isinstance(given, list) or not given or len(given) > 64:
+    if not isinstance(given, list) or not (given or radii) or len(given) > 64:
         raise StudyError("metrics", given, f"a list of metrics from {list(METRICS)}")
     metrics: list[str] = []
     field_of: dict[str, str] = {}
@@ -178,6 +178,8 @@ def parse_metrics_and_constraints(raw: dict[str, Any], ev: Any, loops: Sequence[
 
     for k, m in enumerate(given):
         add(_parse_metric(m, f"metrics[{k}]", loops, u_names, radii), "metrics")
+    for r in radii:  # a load chart always records its rated capacities
+        add(f"rated_capacity:{radius_key(r)}", "evaluation.load_chart")
     kw: dict[str, Any] = {}
     by_item: dict[str, float] = {}
     for name, value in cons.items():

@@ -4,6 +4,8 @@ Oracles: a brute-force Pareto front and pandas' own idxmin/idxmax."""
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 
 from hybrid_pin.study import summary
@@ -47,3 +49,18 @@ def test_force_axis_falls_back_to_the_largest_push_pull(study, sync_table):
     assert label == "largest push/pull"
     np.testing.assert_array_equal(force, df[cols].max(axis=1).to_numpy())
     assert summary.summarize(study, df)["pareto"]["force"] == "largest push/pull"
+
+
+def test_per_item_columns_take_the_sense_of_their_kind():
+    """A rated capacity and a loop's transmission are maximised, an actuator's ratio minimised
+    (oracle: the row of the largest / smallest value, picked by hand)."""
+    import pandas as pd
+
+    cols = ("rated_capacity:2.5", "min_transmission_deg:boom_cyl", "peak_effort_ratio:q2")
+    fake = SimpleNamespace(metric_columns=lambda: cols, param_names=("x",))
+    df = pd.DataFrame({"index": [0, 1, 2], "key": ["a", "b", "c"], "x": [0.1, 0.2, 0.3],
+                       "status": ["ok"] * 3, cols[0]: [500.0, 900.0, 700.0],
+                       cols[1]: [30.0, 10.0, 50.0], cols[2]: [0.4, 0.9, 0.2]})
+    best = summary.best_by_metric(fake, df)
+    assert [best[c]["sense"] for c in cols] == ["max", "max", "min"]
+    assert [best[c]["best"][0]["index"] for c in cols] == [1, 2, 2]
