@@ -152,6 +152,8 @@ class LoadChart:
                 "carrier_com_m": self.footprint.carrier_com.tolist(),
                 "edges": list(self.footprint.edge_names)},
             "governing_counts": counts,
+            # reachable points where the arm exceeds a limit (or tips) unladen: rated 0 kg
+            "zero_capacity_points": int((cap == 0.0).sum()),
             "min_capacity_kg": float(finite.min()) if finite.size else None,
             "max_capacity_kg": float(finite.max()) if finite.size else None,
         }
