@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from _arms import forging
 from _virtual_work import virtual_work_tau
 
 from hybrid_pin.actuators import effort_bounds
@@ -51,6 +52,26 @@ def test_governing_actuator_exactly_at_its_limit_by_virtual_work(excavator, char
         assert np.all(tau <= upper + slack) and np.all(tau >= lower - slack), (i, j, tau)
         governing.add(chart.governing[i, j])
     assert len(governing) >= 2, governing  # more than one actuator governs somewhere
+
+
+def test_a_pulling_cylinder_governs_the_forging_robot_by_virtual_work():
+    """The forging robot (robots/forging, q4 held): its q22 cylinder governs by its pull limit
+    over most of the chart, the other side of the bounds than the excavator's push."""
+    robot = forging()
+    chart = compute_load_chart(robot, np.linspace(0.3, 0.7, 3), np.linspace(1.05, 1.3, 3),
+                               fix={"q4": 0.0})
+    lower, upper = effort_bounds(robot)
+    sides = set()
+    for i, j in zip(*np.nonzero(chart.reachable & (chart.capacity > 0)), strict=True):
+        tau = virtual_work_tau(robot, chart.S[i, j], chart.capacity[i, j])
+        name, side = chart.governing[i, j].split(":")
+        k = robot.u_names.index(name)
+        limit = upper[k] if side in ("push", "positive") else lower[k]
+        assert abs(tau[k] - limit) <= VIRTUAL_WORK_RTOL * abs(limit), (i, j, tau, limit)
+        slack = VIRTUAL_WORK_RTOL * np.maximum(np.abs(lower), np.abs(upper))
+        assert np.all(tau <= upper + slack) and np.all(tau >= lower - slack)
+        sides.add(side)
+    assert "pull" in sides, chart.governing
 
 
 def test_holding_forces_are_linear_in_the_payload(excavator, chart):
