@@ -30,6 +30,7 @@ from hybrid_pin.cli.status import EXIT_OK
 from hybrid_pin.cli.workspace import fix_argument
 from hybrid_pin.exceptions import SpecError
 from hybrid_pin.robot import HybridRobot
+from hybrid_pin.spec.limits import check_number
 
 __all__ = ["DEFAULT_POINTS", "HELP", "add_arguments", "footprint_argument", "range_argument",
            "run", "triple_argument"]
@@ -156,6 +157,8 @@ def run(args: argparse.Namespace) -> int:
     out = check_output_dir(args.out, load_chart.OUTPUT_FILES, force=args.force)
     footprint = _footprint(args)
     fix = _fix(args)
+    if not check_number(args.safety, "--safety") >= 1.0:  # before the robot is built
+        raise SpecError("--safety", args.safety, "a factor of at least 1 [-]")
     for name, given in (("--radius", args.radius), ("--height", args.height)):
         if given is not None and given[2] > load_chart.MAX_CHART_POINTS:
             raise SpecError(name, given[2], f"at most {load_chart.MAX_CHART_POINTS:,} points")

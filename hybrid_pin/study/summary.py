@@ -147,15 +147,16 @@ def format_summary(summary: dict[str, Any], params: Sequence[str]) -> str:
     lines = [f"study {summary['study']}: {summary['candidates']} candidates ({c['ok']} ok, "
              f"{c['infeasible']} infeasible, {c['error']} error); {summary['skipped']} found "
              f"in the results, {summary['computed']} computed"]
-    head = f"  {'metric':<28} {'sense':<5} {'best':>12} {'index':>6}  " + "  ".join(
+    w = max([28, *(len(col) for col in summary["best"])])  # per-item names run longer
+    head = f"  {'metric':<{w}} {'sense':<5} {'best':>12} {'index':>6}  " + "  ".join(
         f"{p:>10}" for p in params)
     lines += ["best candidates (status ok):", head]
     for col, entry in summary["best"].items():
         if not entry["best"]:
-            lines.append(f"  {col:<28} {entry['sense']:<5} {'-':>12} {'-':>6}")
+            lines.append(f"  {col:<{w}} {entry['sense']:<5} {'-':>12} {'-':>6}")
             continue
         b = entry["best"][0]
-        lines.append(f"  {col:<28} {entry['sense']:<5} {_fmt(b['value']):>12} {b['index']:>6}  "
+        lines.append(f"  {col:<{w}} {entry['sense']:<5} {_fmt(b['value']):>12} {b['index']:>6}  "
                      + "  ".join(f"{_fmt(b['parameters'][p]):>10}" for p in params))
     fails = summary["failures_by_error_type"]
     lines.append("failures by error type: " + (", ".join(f"{k} {v}" for k, v in fails.items())

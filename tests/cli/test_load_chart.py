@@ -86,6 +86,8 @@ def test_chart_files_against_virtual_work_and_a_moment_balance(excavator, tmp_pa
     ([FOOTPRINT, "--carrier-com", "0,0,0"], ["--carrier-mass", "together"]),
     ([FOOTPRINT, "--carrier-mass", "10", "--carrier-com", "0,0,0", "--safety", "0.9"],
      ["--safety", "at least 1"]),
+    ([FOOTPRINT, "--carrier-mass", "nan", "--carrier-com", "0,0,0"], ["--carrier-mass"]),
+    (["--fix", "q4=0", "--safety", "nan"], ["--safety"]),
     (["--radius", "1:2:200", "--height", "0:1:200"], ["--radius/--height", "10,000"]),
     (["--fix", "q4=0", "--fix", "q4=0.1"], ["--fix", "each joint fixed once"]),
     (["--fix", "nope=0"], ["--fix", "nope", "'q4'"]),
