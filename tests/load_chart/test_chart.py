@@ -110,6 +110,7 @@ def test_a_redundant_arm_asks_for_a_fixed_joint(excavator):
 
 
 @pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
 @pytest.mark.parametrize(("kwargs", "match", "error"), [
     ({"radius": np.linspace(1, 2, 101), "height": np.linspace(0, 1, 101)}, "--radius/--height",
      InputLimitError),

@@ -41,6 +41,7 @@ def test_the_names_read_exclude_constants_and_functions():
 
 
 @pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
 @pytest.mark.parametrize(("text", "match"), [
     ("__import__('os').system('true')", "__import__"),
     ("pin_x.real", "Attribute"),
@@ -66,6 +67,7 @@ def test_constructs_outside_the_grammar_are_refused(text, match):
 
 
 @pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
 @pytest.mark.parametrize(("text", "match"), [
     ("1 / (a - 2)", "finite value at {a=2}.*division"),
     ("sqrt(b)", "finite value at {b=-1.5}.*math domain"),
