@@ -66,6 +66,7 @@ LAYERS: dict[str, int] = {
     "statics": 15,
     "workspace": 15,
     "designer": 15,
+    "load_chart": 15,  # rated capacity over outreach x height, on the facade's IK and statics
     "symbolic": 15,
     "visualization": 16,
     "study": 16,  # design studies: candidates built from a description, evaluated on statics/workspace
