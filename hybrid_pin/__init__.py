@@ -30,6 +30,7 @@ from hybrid_pin.exceptions import (
     UrdfLoopError,
 )
 from hybrid_pin.model import LoopClosure
+from hybrid_pin.poses import PoseResult, parse_value, pose_to_u, tool_to_u
 from hybrid_pin.reduction import ExternalLoad, ReducedDynamics
 from hybrid_pin.robot import HybridRobot, build_robot, load, load_reduced
 from hybrid_pin.spec import ArmSpec, load_spec, spec_from_dict
@@ -54,6 +55,7 @@ __all__ = [
     "MissingReferenceError",
     "NotAssembledError",
     "OutputFileError",
+    "PoseResult",
     "SingularConfigurationError",
     "SolverBudgetError",
     "ConcurrentUseError",
@@ -65,7 +67,10 @@ __all__ = [
     "load",
     "load_reduced",
     "load_spec",
+    "parse_value",
+    "pose_to_u",
     "spec_from_dict",
+    "tool_to_u",
     "write_urdf",
     "__version__",
 ]

@@ -258,15 +258,22 @@ class AssemblyModeError(HybridPinError, RuntimeError):
 
 
 class UnreachableTargetError(HybridPinError, RuntimeError):
-    """Inverse kinematics found no u that puts the frame on the target."""
+    """Inverse kinematics found no u that puts the frame on the target.
 
-    def __init__(self, target: Any, error: float, frame: str) -> None:
+    Attributes:
+        target: the target point [m, world]; error: the closest distance found [m];
+        frame: the frame's name; nearest: the closest point found [m, world], else None.
+    """
+
+    def __init__(self, target: Any, error: float, frame: str, nearest: Any = None) -> None:
         self.target = target
         self.error = error
         self.frame = frame
+        self.nearest = None if nearest is None else [float(x) for x in nearest]
+        at = "" if nearest is None else f" at the nearest reachable point {vector_text(nearest)} m"
         super().__init__(
-            f"target {list(target)!r} is out of reach of frame {frame!r}: "
-            f"closest distance {error:.3e} m"
+            f"target {vector_text(target)} m is out of reach of frame {frame!r}: "
+            f"closest distance {error:.3e} m{at}"
         )
 
 

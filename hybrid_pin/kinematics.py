@@ -114,13 +114,14 @@ def compute_checked_acceleration(robot: HybridModel, s, ds, ddu) -> np.ndarray:
 
 def solve_inverse_kinematics(robot: HybridModel, target: np.ndarray, u0: np.ndarray,
                              frame: str | None = None, tol: float = 1e-12,
-                             max_iter: int = 200, guess: np.ndarray | None = None) -> IKResult:
+                             max_iter: int = 200, guess: np.ndarray | None = None,
+                             held: tuple[str, ...] = ()) -> IKResult:
     """u such that the frame (end effector by default) reaches ``target`` [m, world].
 
     Damped Newton over u on e = p(s(u)) - target with dp/du = J_frame R (Lemma, Eq. 25); each
     trial u is assembled; a trial where a loop cannot close is rejected like a bad step. u stays
     within the actuated joints' limits. Coordinates that do not move the frame (a wrist roll)
-    keep their value from u0.
+    keep their value from u0, as do the actuated joints named in ``held`` (a redundant arm).
 
     Budget: at most ``max_iter`` iterations, each one trial assembly (bounded by its own seed
     and iteration counts, :mod:`hybrid_pin.assembly.robust`); no clock decides the outcome.
@@ -128,7 +129,8 @@ def solve_inverse_kinematics(robot: HybridModel, target: np.ndarray, u0: np.ndar
     Raises:
         ValueError: target not 3 finite numbers, u0 not (n,) finite numbers, tol not a
             positive number or max_iter not a positive integer (naming the argument).
-        UnreachableTargetError: the distance could not be brought below ``tol``.
+        UnreachableTargetError: the distance could not be brought below ``tol`` (with the
+            nearest point found, its ``nearest``).
         SolverBudgetError: only from a trial assembly's safety cap
             (:data:`hybrid_pin.tolerances.ASSEMBLY_TIME_BUDGET`).
     """
@@ -141,6 +143,11 @@ def solve_inverse_kinematics(robot: HybridModel, target: np.ndarray, u0: np.ndar
         raise ValueError(f"max_iter must be a positive integer; got {max_iter!r}")
     fid = robot.ee_frame if frame is None else _frame_id(robot, frame)
     fname = robot.model.frames[fid].name
+    unknown = [n for n in held if n not in robot.u_names]
+    if unknown:
+        raise ValueError(f"held: {unknown} are not actuated joints; actuated joints: "
+                         f"{list(robot.u_names)}")
+    free = np.array([k for k, n in enumerate(robot.u_names) if n not in held], dtype=int)
     lo = robot.model.lowerPositionLimit[robot.u_idx]
     hi = robot.model.upperPositionLimit[robot.u_idx]
     u = np.clip(u0, lo, hi)
@@ -162,12 +169,14 @@ def solve_inverse_kinematics(robot: HybridModel, target: np.ndarray, u0: np.ndar
         try:
             r_mat = compute_R(robot, s)
         except SingularConfigurationError as exc:
-            raise UnreachableTargetError(target, float(np.linalg.norm(e)), fname) from exc
+            raise UnreachableTargetError(target, float(np.linalg.norm(e)), fname,
+                                         e + target) from exc
         pin.computeJointJacobians(robot.model, robot.data, s)
         pin.updateFramePlacements(robot.model, robot.data)
-        jf = pin.getFrameJacobian(robot.model, robot.data, fid, LWA)[:3] @ r_mat
+        jf = pin.getFrameJacobian(robot.model, robot.data, fid, LWA)[:3] @ r_mat[:, free]
         jtj = jf.T @ jf
-        step = -np.linalg.solve(jtj + lam * np.eye(robot.n_u), jf.T @ e)
+        step = np.zeros(robot.n_u)
+        step[free] = -np.linalg.solve(jtj + lam * np.eye(free.size), jf.T @ e)
         norm = np.linalg.norm(step)
         if norm > MAX_STEP:
             step *= MAX_STEP / norm
@@ -189,4 +198,4 @@ def solve_inverse_kinematics(robot: HybridModel, target: np.ndarray, u0: np.ndar
                 break
     if np.linalg.norm(e) < tol:
         return IKResult(u, s, float(np.linalg.norm(e)), it)
-    raise UnreachableTargetError(target, float(np.linalg.norm(e)), fname)
+    raise UnreachableTargetError(target, float(np.linalg.norm(e)), fname, e + target)

@@ -64,6 +64,7 @@ LAYERS: dict[str, int] = {
     "statics": 15,
     "workspace": 15,
     "designer": 15,
+    "poses": 15,  # designer poses: joint values with units, tool targets -> u (on the facade)
     "symbolic": 15,
     "visualization": 16,
     "study": 16,  # design studies: candidates built from a description, evaluated on statics/workspace
