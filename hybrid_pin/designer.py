@@ -39,8 +39,9 @@ from typing import Any
 import numpy as np
 
 from hybrid_pin._files import write_files
-from hybrid_pin._tables import MAX_CSV_ROWS, csv_text, read_columns
+from hybrid_pin._tables import MAX_CSV_ROWS, csv_text
 from hybrid_pin.exceptions import InputLimitError, SpecError
+from hybrid_pin.poses import convert_pose_rows, read_pose_columns
 from hybrid_pin.reduction import ExternalLoad, ReducedDynamics
 from hybrid_pin.robot import HybridRobot
 from hybrid_pin.spec.limits import MAX_MAGNITUDE
@@ -130,32 +131,31 @@ def check_magnitudes(columns: dict[str, np.ndarray], field: str, source: str | N
             raise InputLimitError(where, value, f"{limit:g}", unit, source=source)
 
 
-def load_poses_csv(path: str | Path, robot: HybridRobot) -> np.ndarray:
-    """(N, n_u) poses u [rad, m] from a CSV with one column per actuated joint (by name);
-    at most :data:`~hybrid_pin.workspace.MAX_GRID_POINTS` poses, |u| <= MAX_MAGNITUDE."""
-    cols = read_columns(path, "--poses", robot.u_names, max_rows=MAX_GRID_POINTS)
-    missing = [n for n in robot.u_names if n not in cols]
-    if missing:
-        raise SpecError("--poses columns", sorted(cols), f"a column for each of "
-                        f"{list(robot.u_names)} (missing {missing})", source=str(path))
+def load_poses_csv(path: str | Path, robot: HybridRobot
+                   ) -> tuple[np.ndarray, np.ndarray | None]:
+    """(U (N, n_u) [rad, m], their states (N, nq) or None) from a CSV of poses: a column per
+    actuated joint, or any tree joints with units and the tool point
+    (:mod:`hybrid_pin.poses.tables`); at most :data:`~hybrid_pin.workspace.MAX_GRID_POINTS`
+    poses, |values| <= MAX_MAGNITUDE."""
+    _, cols = read_pose_columns(path, robot, "--poses", max_rows=MAX_GRID_POINTS)
     check_magnitudes(cols, "--poses", str(path))
-    return np.column_stack([cols[n] for n in robot.u_names])
+    return convert_pose_rows(robot, cols, "--poses", str(path))
 
 
 def load_trajectory_table(path: str | Path, robot: HybridRobot, field: str = "--trajectory",
                           max_rows: int = MAX_CSV_ROWS
                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
-    """(t, U, dU or None, ddU or None) from a CSV of ``t`` [s], the actuated joints by name and
+    """(t, U, dU or None, ddU or None) from a CSV of ``t`` [s], the actuated joints by name (or
+    any tree joints with units, or the tool point: :mod:`hybrid_pin.poses.tables`) and
     optionally all ``d_<joint>``, ``dd_<joint>`` (≤ ``max_rows`` samples; errors name ``field``)."""
     names = list(robot.u_names)
-    allowed = ["t", *names, *(f"d_{n}" for n in names), *(f"dd_{n}" for n in names)]
-    cols = read_columns(path, field, allowed, max_rows=max_rows)
-    missing = [c for c in ["t", *names] if c not in cols]
-    if missing:
-        raise SpecError(f"{field} columns", sorted(cols), f"t and every actuated joint "
-                        f"{names} (missing {missing})", source=str(path))
+    cols, poses = read_pose_columns(path, robot, field, max_rows=max_rows, extra=[
+        "t", *(f"d_{n}" for n in names), *(f"dd_{n}" for n in names)])
+    if "t" not in cols or (len(cols) > 1 and set(poses) != set(names)):  # (u̇, ü need u)
+        raise SpecError(f"{field} columns", sorted([*cols, *poses]), f"t and every actuated "
+                        f"joint {names}, or t and no d_/dd_ columns", source=str(path))
     t = check_time_column(cols["t"], f"{field} column t", str(path))
-    check_magnitudes({k: v for k, v in cols.items() if k != "t"}, field, str(path))
+    check_magnitudes({**{k: v for k, v in cols.items() if k != "t"}, **poses}, field, str(path))
     out: list[np.ndarray | None] = []
     for prefix in ("d_", "dd_"):
         given = [n for n in names if prefix + n in cols]
@@ -163,7 +163,7 @@ def load_trajectory_table(path: str | Path, robot: HybridRobot, field: str = "--
             raise SpecError(f"{field} {prefix}<joint> columns", given,
                             f"all of {[prefix + n for n in names]} or none", source=str(path))
         out.append(np.column_stack([cols[prefix + n] for n in names]) if given else None)
-    return t, np.column_stack([cols[n] for n in names]), out[0], out[1]
+    return t, convert_pose_rows(robot, poses, field, str(path))[0], out[0], out[1]
 
 
 def differentiate_samples(t: np.ndarray, U: np.ndarray, window: int = DIFF_WINDOW

@@ -8,7 +8,8 @@ joint, by name), and writes ``statics.csv``, ``envelope.json`` (also printed), `
 and ``statics.png`` into ``--out``. The tool force [N] acts on the end-effector body at its
 frame's origin in world axes; the payload [kg] is a point mass there. The output folder and
 matplotlib are checked before the computing; the progress bar is on stderr where it is a
-terminal.
+terminal. The CSV's columns may also be any joints with units in the header or a tool point,
+and ``--tool X,Y,Z`` [m] gives one pose by the inverse kinematics (:mod:`hybrid_pin.poses`).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot
 from hybrid_pin.cli.forging import samples_argument
 from hybrid_pin.cli.options import add_output_dir_arguments
 from hybrid_pin.cli.status import EXIT_OK
+from hybrid_pin.poses import parse_point, tool_to_u
 from hybrid_pin.spec.limits import check_number
 
 __all__ = ["DEFAULT_GRID", "HELP", "add_arguments", "add_load_arguments",
@@ -85,7 +87,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     poses.add_argument("--grid", type=samples_argument, default=None,
                        help=f"points per actuated joint, at least 2 (default {DEFAULT_GRID})")
     poses.add_argument("--poses", metavar="CSV",
-                       help="poses: a CSV with one column per actuated joint [rad or m]")
+                       help="poses: a CSV with one column per actuated joint [rad or m], or "
+                            "of any joints with units in the header (q2[deg]), or tool_x,"
+                            "tool_y,tool_z [m] (the joint columns then held)")
+    poses.add_argument("--tool", metavar="X,Y,Z",
+                       help="one pose: the end effector at this point [m, world] (inverse "
+                            "kinematics from strokes mid-range, angles 0)")
     add_load_arguments(parser)
     add_output_dir_arguments(parser)
 
@@ -100,8 +107,11 @@ def run(args: argparse.Namespace) -> int:
     enabled = False if args.quiet else None
     inputs = [args.robot]
     if args.poses is not None:
-        U, S, skipped = designer.load_poses_csv(args.poses, robot), None, 0
+        (U, S), skipped = designer.load_poses_csv(args.poses, robot), 0
         inputs.append(args.poses)
+    elif args.tool is not None:
+        pose = tool_to_u(robot, parse_point(args.tool))
+        U, S, skipped = pose.u[None, :], pose.s[None, :], 0
     else:
         grid = DEFAULT_GRID if args.grid is None else args.grid
         total = math.prod(map(len, workspace.compute_sweep_ranges(robot, grid).values()))

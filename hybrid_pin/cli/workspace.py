@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 
 from hybrid_pin import workspace
 from hybrid_pin._files import check_output_dir
@@ -21,6 +22,7 @@ from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot
 from hybrid_pin.cli.forging import samples_argument
 from hybrid_pin.cli.options import add_output_dir_arguments
 from hybrid_pin.exceptions import SpecError
+from hybrid_pin.poses import parse_assignment, parse_value
 
 __all__ = ["DEFAULT_GRID", "HELP", "add_arguments", "fix_argument", "run"]
 
@@ -29,16 +31,14 @@ DEFAULT_GRID = 11  #: points per swept actuated joint
 
 
 def fix_argument(text: str) -> tuple[str, float]:
-    """argparse type of ``--fix``: ``JOINT=VALUE`` with VALUE in rad or m."""
-    name, sep, value = text.partition("=")
+    """argparse type of ``--fix``: ``JOINT=VALUE`` with VALUE in rad or m, or with a unit
+    (``q1=30deg``, ``boom_stroke=300mm``; :func:`hybrid_pin.poses.parse_assignment`): the
+    value is a :class:`~hybrid_pin.poses.Quantity` in SI that keeps the unit written."""
     try:
-        number = float(value)
-    except ValueError:
-        number = float("nan")
-    if not sep or not name or number != number or number in (float("inf"), float("-inf")):
-        raise argparse.ArgumentTypeError(f"expected JOINT=VALUE with a finite number, got "
-                                         f"{text[:80]!r}")
-    return name, number
+        return parse_assignment(text, "--fix", limit=math.inf)  # (bounded by the limits)
+    except SpecError as exc:
+        raise argparse.ArgumentTypeError(f"expected JOINT=VALUE with a finite number and an "
+                                         f"optional unit: {exc}") from None
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -50,7 +50,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"{DEFAULT_GRID})")
     parser.add_argument("--fix", type=fix_argument, action="append", default=[],
                         metavar="JOINT=VALUE",
-                        help="hold an actuated joint at VALUE [rad or m] (repeatable)")
+                        help="hold an actuated joint at VALUE [rad or m, or with a unit: "
+                             "30deg, 300mm] (repeatable)")
     add_output_dir_arguments(parser)
 
 
@@ -64,6 +65,9 @@ def run(args: argparse.Namespace) -> int:
         names = [name for name, _ in args.fix]
         raise SpecError("--fix", sorted({n for n in names if names.count(n) > 1}),
                         "each joint fixed once")
+    for name, value in fix.items():  # a unit of the joint's kind (620mm is no angle)
+        if name in robot.joint_types:
+            parse_value(value, joint_type=robot.joint_types[name], field=f"--fix {name}")
     values = workspace.compute_sweep_ranges(robot, args.grid, fix)  # bad --fix: fail now
     total = 1
     for v in values.values():

@@ -13,6 +13,7 @@ module         what it owns
 """
 
 from hybrid_pin.poses.convert import PoseResult, pose_to_u, tool_to_u
+from hybrid_pin.poses.tables import TOOL_COLUMNS, convert_pose_rows, read_pose_columns
 from hybrid_pin.poses.values import (
     UNITS,
     Quantity,
@@ -20,11 +21,12 @@ from hybrid_pin.poses.values import (
     joint_indices,
     joint_values,
     parse_assignment,
+    parse_point,
     parse_pose_text,
     parse_quantity,
     parse_value,
 )
 
-__all__ = ["UNITS", "PoseResult", "Quantity", "default_u", "joint_indices", "joint_values",
-           "parse_assignment", "parse_pose_text", "parse_quantity", "parse_value", "pose_to_u",
-           "tool_to_u"]
+__all__ = ["TOOL_COLUMNS", "UNITS", "PoseResult", "Quantity", "convert_pose_rows", "default_u",
+           "joint_indices", "joint_values", "parse_assignment", "parse_point", "parse_pose_text",
+           "parse_quantity", "parse_value", "pose_to_u", "read_pose_columns", "tool_to_u"]

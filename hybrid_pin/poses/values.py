@@ -8,21 +8,24 @@ parser of a pose's values (``--pose``, ``--fix``, CSV headers, study ``fix``, th
 
 from __future__ import annotations
 
-import math
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from typing import Any
 
 import numpy as np
 
 from hybrid_pin.exceptions import MissingReferenceError, SpecError
 from hybrid_pin.robot import HybridRobot
-from hybrid_pin.spec.limits import check_number
+from hybrid_pin.spec.limits import MAX_MAGNITUDE, check_number
 
 __all__ = ["UNITS", "Quantity", "default_u", "joint_indices", "joint_values",
-           "parse_assignment", "parse_pose_text", "parse_quantity", "parse_value"]
+           "parse_assignment", "parse_point", "parse_pose_text", "parse_quantity", "parse_value"]
 
-UNITS = {"deg": ("revolute", math.radians), "rad": ("revolute", float),
-         "m": ("prismatic", float), "mm": ("prismatic", lambda x: x / 1000.0)}
+#: unit -> (the joint type it fits, its conversion to SI [rad or m], on floats and arrays);
+#: written right after the number
+UNITS: dict[str, tuple[str, Callable[[Any], Any]]] = {
+    "deg": ("revolute", np.radians), "rad": ("revolute", lambda x: x),
+    "m": ("prismatic", lambda x: x), "mm": ("prismatic", lambda x: x / 1000.0)}
 _NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
 _VALUE = re.compile(rf"({_NUMBER})([A-Za-z]*)")
 
@@ -47,19 +50,24 @@ class Quantity(float):
         return None if self.unit is None else UNITS[self.unit][0]
 
 
-def parse_quantity(text: str | float, field: str = "value") -> Quantity:
+def parse_quantity(text: str | float, field: str = "value",
+                   limit: float = MAX_MAGNITUDE) -> Quantity:
     """``45deg``, ``0.5rad``, ``0.62m``, ``620mm`` or a bare ``0.62`` as a :class:`Quantity`.
 
     Raises:
         SpecError: naming ``field``: not a number, a space between number and unit, an
             unknown unit (listing the valid ones), not finite.
-        InputLimitError: beyond MAX_MAGNITUDE (1e9) in magnitude, or too long a text.
+        InputLimitError: beyond ``limit`` (MAX_MAGNITUDE, 1e9) in magnitude, or too long a
+            text (a caller that checks magnitudes later with the joint's limits passes inf).
     """
     if isinstance(text, (int, float)) and not isinstance(text, bool):
-        return text if isinstance(text, Quantity) else Quantity(check_number(text, field))
+        return text if isinstance(text, Quantity) else Quantity(check_number(text, field,
+                                                                             limit=limit))
     if not isinstance(text, str):
         raise SpecError(field, text, "a number with an optional unit, e.g. 45deg or 620mm")
     raw = text.strip()
+    if raw.lower().lstrip("+-") in ("nan", "inf", "infinity"):
+        raise SpecError(field, text, "a finite number (this one is not finite)")
     match = _VALUE.fullmatch(raw)
     if match is None:
         glued = "".join(raw.split())
@@ -73,9 +81,9 @@ def parse_quantity(text: str | float, field: str = "value") -> Quantity:
     if unit and unit not in UNITS:
         raise SpecError(field, text, f"a unit of {sorted(UNITS)} (deg, rad: a revolute joint; "
                         f"m, mm: a prismatic one)")
-    value = check_number(number, field)
+    value = check_number(number, field, limit=limit)
     if unit:
-        value = check_number(UNITS[unit][1](value), field)
+        value = check_number(float(UNITS[unit][1](value)), field, limit=limit)
     return Quantity(value, unit or None)
 
 
@@ -95,7 +103,8 @@ def parse_value(text: str | float, *, joint_type: str | None = None,
     return float(q)
 
 
-def parse_assignment(text: str, field: str = "value") -> tuple[str, Quantity]:
+def parse_assignment(text: str, field: str = "value",
+                     limit: float = MAX_MAGNITUDE) -> tuple[str, Quantity]:
     """``JOINT=VALUE`` (VALUE as :func:`parse_quantity`) as ``(joint, Quantity)``.
 
     Raises:
@@ -105,7 +114,7 @@ def parse_assignment(text: str, field: str = "value") -> tuple[str, Quantity]:
     name = name.strip()
     if not sep or not name:
         raise SpecError(field, text, "JOINT=VALUE, e.g. q2=45deg or boom_stroke=620mm")
-    return name, parse_quantity(value, f"{field} {name}")
+    return name, parse_quantity(value, f"{field} {name}", limit)
 
 
 def joint_indices(robot: HybridRobot) -> dict[str, int]:
@@ -146,8 +155,8 @@ def parse_pose_text(robot: HybridRobot, text: str, field: str = "--pose") -> dic
     items = [p.strip() for p in str(text).split(",")]
     if all("=" not in p for p in items):
         if len(items) != robot.n_u:
-            raise SpecError(field, text, f"{robot.n_u} values for {list(robot.u_names)} or "
-                            "JOINT=VALUE items (e.g. q2=45deg)")
+            raise SpecError(field, text, f"{robot.n_u} for {list(robot.u_names)} in that "
+                            "order, or JOINT=VALUE items (e.g. q2=45deg)")
         pairs = [(n, parse_quantity(p, f"{field} {n}")) for n, p in zip(robot.u_names, items)]
     else:
         pairs = [parse_assignment(p, field) for p in items]
@@ -156,6 +165,19 @@ def parse_pose_text(robot: HybridRobot, text: str, field: str = "--pose") -> dic
     if twice:
         raise SpecError(field, text, f"each joint once ({twice} given twice)")
     return joint_values(robot, dict(pairs), field)
+
+
+def parse_point(text: str, field: str = "--tool") -> np.ndarray:
+    """``X,Y,Z`` [m] (each may carry ``m`` or ``mm``) as a (3,) array, e.g. ``5.0,0,2340mm``.
+
+    Raises:
+        SpecError: naming ``field`` (and the coordinate): not three values, a bad value.
+    """
+    parts = str(text).split(",")
+    if len(parts) != 3:
+        raise SpecError(field, text, "X,Y,Z: three lengths [m] (or with mm), world frame")
+    return np.array([parse_value(p, joint_type="prismatic", field=f"{field} {axis}")
+                     for axis, p in zip("xyz", parts, strict=True)])
 
 
 def default_u(robot: HybridRobot) -> np.ndarray:

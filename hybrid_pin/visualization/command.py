@@ -31,6 +31,7 @@ import numpy as np
 from hybrid_pin._files import check_targets
 from hybrid_pin.branch_hint import describe_branches, solve_mirror_branches
 from hybrid_pin.exceptions import HybridPinError
+from hybrid_pin.poses import parse_point, parse_pose_text, tool_to_u
 from hybrid_pin.robot import HybridRobot, load, parse_assembly_mode_options
 from hybrid_pin.visualization.camera import parse_camera
 from hybrid_pin.visualization.motion import (
@@ -61,8 +62,12 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPars
                         help="animate one actuated joint across its closable range, the others "
                              "held at --pose")
     parser.add_argument("--pose", metavar="U1,U2,...",
-                        help="actuated values [rad or m] in the robot's u order (default: "
-                             "strokes mid-range, angles 0)")
+                        help="actuated values [rad or m] in the robot's u order, or JOINT=VALUE,"
+                             "... of any joints with units, e.g. q2=45deg,boom_stroke=620mm "
+                             "(default: strokes mid-range, angles 0)")
+    parser.add_argument("--tool", metavar="X,Y,Z",
+                        help="put the end effector at this point [m, world] (inverse "
+                             "kinematics; --pose JOINT=VALUE items are held)")
     parser.add_argument("--branches", action="store_true",
                         help="also draw, for each loop, the mirror branch (that loop's "
                              "assembly mode flipped, the others kept) at the same pose as a "
@@ -102,12 +107,19 @@ def _port(text: str) -> int:
 def _motion(args: argparse.Namespace,
             robot: HybridRobot) -> tuple[np.ndarray | None, np.ndarray]:
     """(times or None, configurations) that the arguments ask for."""
-    if args.trajectory and args.pose:
-        raise HybridPinError("--pose and --trajectory exclude each other")
+    tool = getattr(args, "tool", None)
+    if args.trajectory and (args.pose or tool):
+        raise HybridPinError(f"{'--tool' if tool else '--pose'} and --trajectory exclude each "
+                             "other")
     if args.trajectory:
         t, U = load_trajectory_csv(args.trajectory, robot)
         return t, robot.assemble_trajectory(U)
-    u = parse_pose(args.pose, robot) if args.pose else compute_default_u(robot)
+    if tool:
+        held = parse_pose_text(robot, args.pose) if args.pose else {}
+        start = robot.assemble(compute_default_u(robot))
+        u = tool_to_u(robot, parse_point(tool), guess=start, fix=held).u
+    else:
+        u = parse_pose(args.pose, robot) if args.pose else compute_default_u(robot)
     if args.sweep:
         U, S = compute_sweep(robot, args.sweep, u)
         return np.linspace(0.0, 2.0 * SWEEP_DURATION, S.shape[0]), S

@@ -15,7 +15,8 @@ import numpy as np
 
 from hybrid_pin._tables import MAX_CSV_BYTES, read_columns
 from hybrid_pin.assembly import closable_stroke_range
-from hybrid_pin.exceptions import HybridPinError, MissingReferenceError, SpecError, short_repr
+from hybrid_pin.exceptions import HybridPinError, MissingReferenceError, SpecError
+from hybrid_pin.poses import default_u, parse_pose_text, pose_to_u
 from hybrid_pin.robot import HybridRobot
 
 __all__ = [
@@ -70,40 +71,27 @@ def load_trajectory_csv(path: str | Path, robot: HybridRobot) -> tuple[np.ndarra
 
 
 def parse_pose(text: str, robot: HybridRobot) -> np.ndarray:
-    """The actuated values u [rad or m] of ``--pose U1,U2,...`` in ``robot.u_names`` order.
+    """The actuated values u [rad or m] of ``--pose``: one value per actuated joint in
+    ``robot.u_names`` order, or ``JOINT=VALUE,...`` of any tree joints (``q2=45deg``, the
+    joints not given from :func:`compute_default_u`), units allowed
+    (:func:`hybrid_pin.poses.parse_pose_text`, converted by :func:`hybrid_pin.poses.pose_to_u`).
 
     Raises:
-        HybridPinError: not ``n_u`` finite comma-separated numbers (naming the joints).
+        SpecError: a bad value or joint, the wrong count (naming the option and the joints);
+            the errors of :func:`hybrid_pin.poses.pose_to_u`.
     """
-    shown = short_repr(text)
-    try:
-        u = np.array([float(x) for x in text.split(",")], dtype=float)
-    except ValueError as exc:
-        raise HybridPinError(f"--pose {shown}: expected {robot.n_u} comma-separated numbers "
-                             f"for {list(robot.u_names)}") from exc
-    if u.shape != (robot.n_u,):
-        raise HybridPinError(f"--pose {shown} has {u.size} values; expected {robot.n_u} for "
-                             f"{list(robot.u_names)}")
-    bad = [name for name, v in zip(robot.u_names, u) if not math.isfinite(v)]
-    if bad:
-        raise HybridPinError(f"--pose {shown}: the values of {bad} are not finite numbers")
-    return u
+    values = parse_pose_text(robot, text, "--pose")
+    if set(values) == set(robot.u_names):
+        return np.array([values[n] for n in robot.u_names])
+    return pose_to_u(robot, values, guess=robot.assemble(compute_default_u(robot))).u
 
 
 def compute_default_u(robot: HybridRobot) -> np.ndarray:
     """A pose to show when none is given: prismatic joints mid-stroke, revolute joints at 0.
 
-    Both clipped to the joint limits [rad or m].
+    Both clipped to the joint limits [rad or m] (:func:`hybrid_pin.poses.default_u`).
     """
-    lo = robot.model.lowerPositionLimit[robot.u_idx]
-    hi = robot.model.upperPositionLimit[robot.u_idx]
-    u = np.zeros(robot.n_u)
-    for k, name in enumerate(robot.u_names):
-        if robot.joint_types[name] == "prismatic" and np.isfinite(lo[k]) and np.isfinite(hi[k]):
-            u[k] = 0.5 * (lo[k] + hi[k])
-        else:
-            u[k] = min(max(0.0, lo[k]), hi[k])
-    return u
+    return default_u(robot)
 
 
 def compute_sweep(robot: HybridRobot, joint: str, u_held: np.ndarray,

@@ -86,7 +86,7 @@ def test_pose_text_named_and_positional(excavator):
 
 @pytest.mark.hostile
 @pytest.mark.parametrize(("text", "words"), [
-    ("0.1,0.2", r"4 values for \['q1', 'boom_stroke'"),
+    ("0.1,0.2", r"4 for \['q1', 'boom_stroke'"),
     ("q1=0.1,q1=0.2", r"each joint once \(\['q1'\]"),
     ("q1=0.1,=0.2", "JOINT=VALUE"),
     ("q1=0.1,0.2", "JOINT=VALUE"),
