@@ -13,7 +13,12 @@ module         what it owns
 """
 
 from hybrid_pin.poses.convert import PoseResult, pose_to_u, tool_to_u
-from hybrid_pin.poses.tables import TOOL_COLUMNS, convert_pose_rows, read_pose_columns
+from hybrid_pin.poses.tables import (
+    TOOL_COLUMNS,
+    convert_pose_rows,
+    read_pose_columns,
+    split_header,
+)
 from hybrid_pin.poses.values import (
     UNITS,
     Quantity,
@@ -29,4 +34,5 @@ from hybrid_pin.poses.values import (
 
 __all__ = ["TOOL_COLUMNS", "UNITS", "PoseResult", "Quantity", "convert_pose_rows", "default_u",
            "joint_indices", "joint_values", "parse_assignment", "parse_point", "parse_pose_text",
-           "parse_quantity", "parse_value", "pose_to_u", "read_pose_columns", "tool_to_u"]
+           "parse_quantity", "parse_value", "pose_to_u", "read_pose_columns", "split_header",
+           "tool_to_u"]
