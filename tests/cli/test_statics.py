@@ -77,6 +77,27 @@ def test_statics_poses_csv_and_bad_input(cylinder_arm, cylinder_arm_yaml, tmp_pa
         main(["statics", str(cylinder_arm_yaml), "--tool-force", "1,2", "--out", str(tmp_path / "x")])
 
 
+@requires("matplotlib")
+def test_statics_at_a_tool_target(tmp_path, capsys):
+    """--tool X,Y,Z: one pose whose end effector E, by the paper's closed form (Eq. 37) at the
+    state assembled from the u written, is the target."""
+    from _arms import FORGING_YAML, paper_equations, paper_order
+
+    import hybrid_pin
+
+    robot = hybrid_pin.load(FORGING_YAML)
+    target = np.array([0.5, 0.2, 1.0])
+    out = tmp_path / "st"
+    assert main(["statics", str(FORGING_YAML), "--tool", "0.5,0.2,1000mm", "--out", str(out),
+                 "-q"]) == 0
+    capsys.readouterr()
+    _, table = read_csv_rows(out / "statics.csv")
+    assert table.shape[0] == 1
+    s = robot.assemble(table[0, 1:5])
+    e = paper_equations().end_effector(paper_order(robot, s))
+    assert np.linalg.norm(e - target) < 1e-9  # the paper's form vs our states (test_kinematics)
+
+
 def test_statics_forging_grid(tmp_path, capsys):
     out = tmp_path / "forging"
     assert main(["statics", str(ROOT / "hybrid_pin" / "paper" / "forging.yaml"), "--grid", "3",

@@ -102,3 +102,49 @@ def test_bad_camera_is_a_one_line_error_naming_the_option(tmp_path, capsys, text
     with pytest.raises(vis_mod.CameraError, match="--camera") as info:
         vis_mod.parse_camera(text)
     assert info.value.option == "--camera"
+
+
+def _transform(html, path_end: str) -> np.ndarray:
+    """The 4x4 placement (world) of the first frame drawn at the meshcat path ending so."""
+    cmds = vis_mod.read_commands(html.read_text(encoding="utf-8"))
+    mat = next(c["matrix"] for c in cmds
+               if c["type"] == "set_transform" and c["path"].endswith(path_end))
+    return np.array(mat, dtype=float).reshape(4, 4).T  # (meshcat: column-major)
+
+
+def test_view_pose_of_a_boom_angle_in_degrees(tmp_path, capsys):
+    """--pose q2=120deg: the boom's x axis in the world is (cos q2, 0, sin q2) at q1 = 0 (its
+    joint axis is -y, turning x toward z; the forging README)."""
+    html = tmp_path / "scene.html"
+    code, _, err = run_cli(["view", str(FORGING_YAML), "--pose", "q1=0,q2=120deg,q22=150mm,q4=0",
+                            "--html", str(html)], capsys)
+    assert code == 0, err
+    x_axis = _transform(html, "visuals/l2_0")[:3, 0]
+    q2 = np.radians(120.0)
+    assert np.max(np.abs(x_axis - [np.cos(q2), 0.0, np.sin(q2)])) < 1e-12
+
+
+def test_view_tool_target(tmp_path, capsys):
+    """--tool X,Y,Z (one coordinate in mm): the end-effector frame is drawn at the target."""
+    html = tmp_path / "scene.html"
+    code, _, err = run_cli(["view", str(FORGING_YAML), "--tool", "0.5,0.2,1000mm", "--html",
+                            str(html)], capsys)
+    assert code == 0, err
+    assert np.max(np.abs(_transform(html, "end_effector")[:3, 3] - [0.5, 0.2, 1.0])) < 1e-12
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+@pytest.mark.parametrize(("argv", "words"), [
+    (["--pose", "q_main=45deg"], ("--pose joint", "'q_main'", "'q12'", "'q2'")),
+    (["--pose", "q2=45 deg"], ("--pose q2", "no space")),
+    (["--pose", "q12=10deg"], ("--pose[q12]", "prismatic")),
+    (["--tool", "1,2"], ("--tool", "X,Y,Z")),
+    (["--tool", "9,0,0"], ("UnreachableTargetError", "nearest reachable point")),
+])
+def test_view_bad_pose_or_tool_is_one_typed_line(tmp_path, capsys, argv, words):
+    html = tmp_path / "s.html"
+    code, _, err = run_cli(["view", str(FORGING_YAML), *argv, "--html", str(html)], capsys)
+    assert code == 2
+    assert_one_line_error(err, *words)
+    assert not html.exists()

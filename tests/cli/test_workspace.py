@@ -62,6 +62,19 @@ def _rows(path):
         return list(csv.reader(fh))
 
 
+@requires("matplotlib")
+def test_fix_with_units(cylinder_arm_yaml, tmp_path, capsys):
+    """--fix q1=30deg holds q1 at π/6 rad (by hand); a length unit on an angle is refused."""
+    out = tmp_path / "ws"
+    assert main(["workspace", str(cylinder_arm_yaml), "--grid", "2", "--fix", "q1=30deg",
+                 "--out", str(out), "-q"]) == 0
+    capsys.readouterr()
+    table = np.array(_rows(out / "workspace.csv")[1:], dtype=float)
+    assert np.all(np.abs(table[:, 0] - math.pi / 6) < 1e-15)
+    assert_refused(["workspace", str(cylinder_arm_yaml), "--grid", "2", "--fix", "q1=300mm",
+                    "--out", str(tmp_path / "o"), "-q"], capsys, "--fix q1", "revolute")
+
+
 def test_command_end_to_end(cylinder_arm, cylinder_arm_yaml, tmp_path, capsys):
     pytest.importorskip("matplotlib")
     out = tmp_path / "ws"
