@@ -42,7 +42,8 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_pin.exceptions import StudyError
+from hybrid_pin.exceptions import SpecError, StudyError
+from hybrid_pin.poses import parse_value
 from hybrid_pin.robot import HybridRobot, build_robot
 from hybrid_pin.spec import check_name, spec_from_dict
 from hybrid_pin.spec.io import read_yaml_file
@@ -158,6 +159,17 @@ class Study:
                 "violations", "error_type", "error_message", "seconds")
 
 
+def _fix_value(robot: HybridRobot, joint: str, value: Any, fld: str) -> float:
+    """A fixed joint's value: a number [rad or m] or text with a unit (``"30deg"``,
+    ``"300mm"``; :func:`hybrid_pin.poses.parse_value`)."""
+    if not isinstance(value, str):
+        return number_field(value, fld)
+    try:
+        return parse_value(value, joint_type=robot.joint_types[joint], field=fld)
+    except SpecError as exc:
+        raise StudyError(fld, value, exc.expected) from None
+
+
 def _evaluation(raw: Any, robot: HybridRobot, roots: tuple[Path, ...]) -> Evaluation:
     """The evaluation; a trajectory file must lie inside one of the folders ``roots``."""
     fld = "evaluation"
@@ -170,7 +182,7 @@ def _evaluation(raw: Any, robot: HybridRobot, roots: tuple[Path, ...]) -> Evalua
         ws = check_fields(raw["workspace"], {"grid", "fix"}, f"{fld}.workspace")
         grid = integer_field(ws.get("grid", 7), f"{fld}.workspace.grid", 2, 1000)
         fx = check_fields(ws.get("fix", {}), set(robot.u_names), f"{fld}.workspace.fix")
-        fix = {k: number_field(v, f"{fld}.workspace.fix.{k}") for k, v in fx.items()}
+        fix = {k: _fix_value(robot, k, v, f"{fld}.workspace.fix.{k}") for k, v in fx.items()}
         model = robot.model
         for k, v in fix.items():  # within the base's limits (as a pose of the workspace)
             iq = model.joints[model.getJointId(k)].idx_q

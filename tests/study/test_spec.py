@@ -7,6 +7,7 @@ error within the budget, no message quoting a file's text)."""
 from __future__ import annotations
 
 import copy
+import math
 import os
 from pathlib import Path
 
@@ -60,6 +61,18 @@ def test_bad_studies_are_typed_errors_naming_the_field(changes, field, word):
         study_from_dict(foot_x_study_raw(**changes), here=EXCAVATOR_YAML.parent)
     assert err.value.field == field
     assert word in str(err.value)
+
+
+def test_fixed_values_may_carry_units():
+    """``fix: {q4: "-30deg"}`` is -π/6 rad (by hand); a length unit on an angle is refused."""
+    raw = foot_x_study_raw(evaluation={"workspace": {"grid": 3,
+                                                     "fix": {"q1": "0deg", "q4": "-30deg"}}})
+    study = study_from_dict(raw, here=EXCAVATOR_YAML.parent)
+    assert study.evaluation.fix == pytest.approx({"q1": 0.0, "q4": -math.pi / 6}, abs=1e-15)
+    raw["evaluation"]["workspace"]["fix"]["q4"] = "300mm"
+    with pytest.raises(StudyError) as err:
+        study_from_dict(raw, here=EXCAVATOR_YAML.parent)
+    assert err.value.field == "evaluation.workspace.fix.q4" and "revolute" in str(err.value)
 
 
 def test_an_invalid_base_is_the_description_error():
