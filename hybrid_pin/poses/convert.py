@@ -48,6 +48,10 @@ RESTATE_TOL = 1e-9
 #: column rank test of the closure Jacobian with the given joints held [-]: the smallest
 #: singular value of its unit-normed columns (a dead centre of 1e-5 rad is ~1e-5)
 RANK_TOL = 1e-8
+#: nearby states at which the rank of a choice of solved joints is also tested, and their
+#: offsets as fractions of each actuated joint's range (irrational-looking: not a symmetry)
+RANK_STATES = 2
+RANK_OFFSETS = (0.0731, -0.1173)
 #: freed actuated values tried per coordinate when the start does not lead to the wanted
 #: branch within limits, and the most starts in all [starts]
 SEED_VALUES = 5
@@ -95,15 +99,20 @@ def _start(robot: HybridRobot, given: Mapping[str, float], guess) -> np.ndarray:
 def _choose_solved(robot: HybridRobot, s0: np.ndarray, q_of: Mapping[str, int],
                    given: Mapping[str, float]) -> list[str]:
     """Actuated joints to solve for, one per given dependent joint, so that the closure
-    Jacobian over (z not given) ∪ those has full column rank (greedy: a linear matroid)."""
-    jac = robot.constraint_jacobian(s0)
-    norms = np.linalg.norm(jac, axis=0)
-    jac = jac / np.where(norms > RANK_TOL, norms, 1.0)  # (a joint that moves no loop stays 0)
+    Jacobian over (z not given) ∪ those has full column rank (greedy: a linear matroid).
+
+    The rank is the generic one: the largest over the start and :data:`RANK_STATES` nearby
+    assembled states (a start at a turning point of the given joint, a crank at 0 where the
+    output angle is extremal, is singular for this choice alone)."""
+    jacs = [robot.constraint_jacobian(s) for s in _rank_states(robot, s0)]
+    for k, jac in enumerate(jacs):
+        norms = np.linalg.norm(jac, axis=0)
+        jacs[k] = jac / np.where(norms > RANK_TOL, norms, 1.0)  # (a joint moving no loop: 0)
     cols = [q_of[z] for z in robot.z_names if z not in given]
     solved: list[str] = []
 
     def sigma_min(c: list[int]) -> float:
-        return float(np.linalg.svd(jac[:, c], compute_uv=False)[-1])
+        return max(float(np.linalg.svd(jac[:, c], compute_uv=False)[-1]) for jac in jacs)
 
     for z in (z for z in robot.z_names if z in given):
         loops = [lp for lp in robot.loops if q_of[z] in lp.cycle_q]
@@ -123,6 +132,24 @@ def _choose_solved(robot: HybridRobot, s0: np.ndarray, q_of: Mapping[str, int],
                             f"{sorted(given)}, {z!r} is fixed by the others; leave it out or "
                             f"give fewer of that loop's joints")
     return solved
+
+
+def _rank_states(robot: HybridRobot, s0: np.ndarray) -> list[np.ndarray]:
+    """The start and up to :data:`RANK_STATES` assembled states at fixed generic offsets of its
+    u (a fraction of each actuated joint's range, at most 0.5 rad or m)."""
+    lo = robot.model.lowerPositionLimit[robot.u_idx]
+    hi = robot.model.upperPositionLimit[robot.u_idx]
+    span = np.minimum(np.where(np.isfinite(hi - lo), hi - lo, 1.0), 1.0)
+    u0 = s0[robot.u_idx]
+    states = [s0]
+    for frac in RANK_OFFSETS[:RANK_STATES]:
+        offsets = frac * span * np.resize([1.0, -0.7, 0.45], robot.n_u)
+        u = np.clip(u0 + offsets, lo, hi)
+        try:
+            states.append(robot.assemble(u, s0))
+        except HybridPinError:
+            continue
+    return states
 
 
 def _newton(robot: HybridRobot, s: np.ndarray, cols: np.ndarray) -> tuple[np.ndarray, float, int]:
@@ -167,6 +194,10 @@ def pose_to_u(robot: HybridRobot, values: Mapping[str, float | str], *,
     up to :data:`MAX_SEEDS` starts over the solved joints' limits); a solution is accepted only
     with every loop on the description's branch, the solved u within their limits and
     ``robot.assemble(u)`` returning the same state (to :data:`RESTATE_TOL`), which is returned.
+    A boom angle fixes its cylinder's stroke; but some dependent joints fix their loop in two
+    ways on one branch (a four-bar's output angle is reached by two crank angles, a barrel's
+    angle by two boom angles): then the solution reached from the start is returned, so give
+    a ``guess`` near the pose meant (a motion: the previous pose).
 
     Args:
         robot: the robot (its loops' ``assembly_mode`` are the branches kept).
@@ -212,6 +243,7 @@ def pose_to_u(robot: HybridRobot, values: Mapping[str, float | str], *,
             best = min(best, res)
             continue
         _wrap_z(robot, s, given)
+        _near_start(robot, s, s0, solved, q_of)
         why = _reject(robot, s, solved, q_of)
         if why is not None:
             failure = why
@@ -243,6 +275,18 @@ def _wrap_z(robot: HybridRobot, s: np.ndarray, keep: Mapping[str, float]) -> np.
         if z not in keep and robot.joint_types[z] == "revolute":
             s[q_of[z]] = (s[q_of[z]] + math.pi) % (2.0 * math.pi) - math.pi
     return s
+
+
+def _near_start(robot: HybridRobot, s: np.ndarray, s0: np.ndarray, solved: Sequence[str],
+                q_of: Mapping[str, int]) -> None:
+    """A solved revolute actuated joint a full turn off: the value nearest the start's, if
+    within its limits (the same placement; the limits keep the value the designer means)."""
+    for name in solved:
+        iq = q_of[name]
+        if robot.joint_types[name] == "revolute":
+            v = s[iq] + 2.0 * math.pi * round((s0[iq] - s[iq]) / (2.0 * math.pi))
+            if robot.model.lowerPositionLimit[iq] <= v <= robot.model.upperPositionLimit[iq]:
+                s[iq] = v
 
 
 def _seeds(robot: HybridRobot, s0: np.ndarray, solved: Sequence[str], q_of: Mapping[str, int]):

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 import pytest
-from _arms import joint_value, paper_equations
+from _arms import EXAMPLE_NAMES, joint_value, paper_equations
 
 from hybrid_pin import (
     AssemblyModeError,
@@ -187,3 +187,31 @@ def test_unreachable_target_names_the_nearest_point(excavator):
 def test_fix_of_a_dependent_joint_lists_the_actuated_ones(excavator):
     with pytest.raises(MissingReferenceError, match=r"fix joint.*'q2'.*'q1', 'boom_stroke'"):
         tool_to_u(excavator, [2.0, 0.0, 0.5], fix={"q2": "10deg"})
+
+
+@pytest.mark.parametrize("name", EXAMPLE_NAMES)
+def test_every_dependent_joint_of_every_loop_type_round_trips(example_robots, name):
+    """Loop types A-D (and the mixed arm): every dependent joint, both branches of each loop,
+    from a start near the pose (a four-bar's output angle is reached by two crank angles of one
+    branch: the start picks one); u and s to 1e-12."""
+    base = example_robots[name]
+    q_of = {n: int(i) for n, i in zip((*base.u_names, *base.z_names),
+                                      (*base.u_idx, *base.z_idx), strict=True)}
+    checked = 0
+    for label, robot in _branches(base):
+        lo = robot.model.lowerPositionLimit[robot.u_idx]
+        hi = robot.model.upperPositionLimit[robot.u_idx]
+        u = lo + 0.4 * (hi - lo)
+        s = robot.assemble(u)
+        start = robot.assemble(lo + 0.41 * (hi - lo))
+        for z in robot.z_names:
+            res = pose_to_u(robot, {z: float(s[q_of[z]])}, guess=start)  # the others: start's
+            kept = [k for k, n in enumerate(robot.u_names) if n not in res.solved]
+            assert len(res.solved) == 1 and np.all(res.u[kept] == start[robot.u_idx][kept])
+            again = pose_to_u(robot, {z: float(s[q_of[z]]),
+                                      **{robot.u_names[k]: float(u[k]) for k in kept}},
+                              guess=start)
+            assert np.max(np.abs(again.u - u)) < ACCEPT_TOL, (label, z)
+            assert np.max(np.abs(again.s - s)) < ACCEPT_TOL, (label, z)
+            checked += 1
+    assert checked == (1 + len(base.loops)) * len(base.z_names)
