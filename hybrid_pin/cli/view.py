@@ -3,7 +3,9 @@
 The options and the command are :func:`hybrid_pin.visualization.add_view_arguments` and
 :func:`hybrid_pin.visualization.run_view`; meshcat is the ``[viz]`` extra. The magnitudes of
 ``--pose`` and ``--camera`` are checked first (:func:`check_magnitudes`: at most
-``spec.limits.MAX_MAGNITUDE``, 1e9 rad, m); their syntax is the viewer's to check.
+``spec.limits.MAX_MAGNITUDE``, 1e9 rad, m); their syntax is the viewer's to check. ``--pose``
+also takes ``JOINT=VALUE`` items of any joints with units and ``--tool X,Y,Z`` a tool-point
+target (:mod:`hybrid_pin.poses`, which checks their values).
 """
 
 from __future__ import annotations

@@ -43,6 +43,7 @@ from hybrid_pin.tolerances import ASSEMBLY_TOL, MAX_ITER, MAX_STEP
 
 __all__ = ["MAX_SEEDS", "PoseResult", "pose_to_u", "tool_to_u"]
 
+#: a Newton solution and the package's assembly of its u differ by at most this [m, rad]:
 #: both close the loops below ASSEMBLY_TOL, so they agree to ~1e-12 unless they are two states
 RESTATE_TOL = 1e-9
 #: column rank test of the closure Jacobian with the given joints held [-]: the smallest
@@ -59,6 +60,7 @@ MAX_SEEDS = 25
 #: the tool point is polished to this distance after the inverse kinematics' own 1e-12 m
 #: (round-off at the 1 m scale of these arms is ~1e-16 m) [m]
 TOOL_POLISH_TOL = 1e-14
+
 
 @dataclass(frozen=True)
 class PoseResult:
@@ -78,6 +80,7 @@ class PoseResult:
     residual: float
     iterations: int
     solved: tuple[str, ...] = ()
+
 
 def _start(robot: HybridRobot, given: Mapping[str, float], guess) -> np.ndarray:
     """The state to start from: ``guess``, else the default u with the given u assembled."""
@@ -136,7 +139,8 @@ def _choose_solved(robot: HybridRobot, s0: np.ndarray, q_of: Mapping[str, int],
 
 def _rank_states(robot: HybridRobot, s0: np.ndarray) -> list[np.ndarray]:
     """The start and up to :data:`RANK_STATES` assembled states at fixed generic offsets of its
-    u (a fraction of each actuated joint's range, at most 0.5 rad or m)."""
+    u (:data:`RANK_OFFSETS` of each actuated joint's range, of at most 1 rad or m, clipped to
+    the limits); an offset state that does not close is left out."""
     lo = robot.model.lowerPositionLimit[robot.u_idx]
     hi = robot.model.upperPositionLimit[robot.u_idx]
     span = np.minimum(np.where(np.isfinite(hi - lo), hi - lo, 1.0), 1.0)
