@@ -9,7 +9,8 @@ and ``statics.png`` into ``--out``. The tool force [N] acts on the end-effector 
 frame's origin in world axes; the payload [kg] is a point mass there. The output folder and
 matplotlib are checked before the computing; the progress bar is on stderr where it is a
 terminal. The CSV's columns may also be any joints with units in the header or a tool point,
-and ``--tool X,Y,Z`` [m] gives one pose by the inverse kinematics (:mod:`hybrid_pin.poses`).
+``--tool X,Y,Z`` [m] gives one pose by the inverse kinematics and ``--pose JOINT=VALUE,...``
+one pose in joint values with units (:mod:`hybrid_pin.poses`).
 """
 
 from __future__ import annotations
@@ -26,7 +27,8 @@ from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot
 from hybrid_pin.cli.forging import samples_argument
 from hybrid_pin.cli.options import add_output_dir_arguments
 from hybrid_pin.cli.status import EXIT_OK
-from hybrid_pin.poses import parse_point, tool_to_u
+from hybrid_pin.exceptions import SpecError
+from hybrid_pin.poses import PoseResult, parse_point, parse_pose_text, pose_to_u, tool_to_u
 from hybrid_pin.spec.limits import check_number
 
 __all__ = ["DEFAULT_GRID", "HELP", "add_arguments", "add_load_arguments",
@@ -92,7 +94,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                             "tool_y,tool_z [m] (the joint columns then held)")
     poses.add_argument("--tool", metavar="X,Y,Z",
                        help="one pose: the end effector at this point [m, world] (inverse "
-                            "kinematics from strokes mid-range, angles 0)")
+                            "kinematics from strokes mid-range, angles 0; --pose items held)")
+    parser.add_argument("--pose", metavar="JOINT=VALUE,...",
+                        help="one pose: any joints with units (q2=45deg,boom_stroke=620mm), "
+                             "one per degree of freedom, or a value per actuated joint")
     add_load_arguments(parser)
     add_output_dir_arguments(parser)
 
@@ -109,8 +114,8 @@ def run(args: argparse.Namespace) -> int:
     if args.poses is not None:
         (U, S), skipped = designer.load_poses_csv(args.poses, robot), 0
         inputs.append(args.poses)
-    elif args.tool is not None:
-        pose = tool_to_u(robot, parse_point(args.tool))
+    elif args.tool is not None or args.pose is not None:
+        pose = _one_pose(robot, args)
         U, S, skipped = pose.u[None, :], pose.s[None, :], 0
     else:
         grid = DEFAULT_GRID if args.grid is None else args.grid
@@ -133,6 +138,17 @@ def run(args: argparse.Namespace) -> int:
               f"{e['unit']} exceeds its effort limit {e['effort_limit']:.6g} {e['unit']} "
               f"(largest at pose {at})", file=sys.stderr)
     return EXIT_OK  # a report: exceeding an effort limit is a finding, not a failed run
+
+
+def _one_pose(robot, args: argparse.Namespace) -> PoseResult:
+    """The pose of ``--tool`` (``--pose`` items held) or of ``--pose`` alone (every degree of
+    freedom given); SpecError if ``--pose`` comes with ``--grid`` or ``--poses``."""
+    if args.pose is not None and (args.grid is not None or args.poses is not None):
+        raise SpecError("--pose", args.pose, "one pose, without --grid or --poses")
+    values = {} if args.pose is None else parse_pose_text(robot, args.pose)
+    if args.tool is None:
+        return pose_to_u(robot, values)
+    return tool_to_u(robot, parse_point(args.tool), fix=values)
 
 
 def mark_effort_limits(robot, envelope: dict) -> list[str]:

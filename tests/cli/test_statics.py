@@ -98,6 +98,26 @@ def test_statics_at_a_tool_target(tmp_path, capsys):
     assert np.linalg.norm(e - target) < 1e-9  # the paper's form vs our states (test_kinematics)
 
 
+@requires("matplotlib")
+def test_statics_at_a_pose_of_angles(tmp_path, capsys):
+    """--pose with the boom angle in degrees: the boom stroke written is the hand triangle's
+    (the excavator README's geometry: barrel pin [0.50, -0.30], boom foot [0.30, 0.25], lug
+    [1.0, -0.22] on the boom, 0.80 m retracted); a pose with --grid is refused."""
+    from _arms import EXCAVATOR_YAML
+
+    out = tmp_path / "st"
+    assert main(["statics", str(EXCAVATOR_YAML), "--pose", "q1=0,q2=25deg,stick_stroke=200mm,"
+                 "q4=-30deg", "--out", str(out), "-q"]) == 0
+    capsys.readouterr()
+    _, table = read_csv_rows(out / "statics.csv")
+    c, s = np.cos(np.radians(25.0)), np.sin(np.radians(25.0))
+    stroke = np.hypot(0.30 + c + 0.22 * s - 0.50, 0.25 + s - 0.22 * c + 0.30) - 0.80
+    assert table.shape[0] == 1 and abs(table[0, 2] - stroke) < 1e-12
+    assert table[0, 3] == 0.2 and table[0, 4] == pytest.approx(np.radians(-30.0), abs=1e-15)
+    assert_refused(["statics", str(EXCAVATOR_YAML), "--grid", "2", "--pose", "q2=25deg",
+                    "--out", str(tmp_path / "o"), "-q"], capsys, "--pose", "without --grid")
+
+
 def test_statics_forging_grid(tmp_path, capsys):
     out = tmp_path / "forging"
     assert main(["statics", str(ROOT / "hybrid_pin" / "paper" / "forging.yaml"), "--grid", "3",
