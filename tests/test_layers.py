@@ -67,6 +67,7 @@ LAYERS: dict[str, int] = {
     "workspace": 15,
     "designer": 15,
     "load_chart": 15,  # rated capacity over outreach x height, on the facade's IK and statics
+    "poses": 15,  # designer poses: joint values with units, tool targets -> u (on the facade)
     "symbolic": 15,
     "visualization": 16,
     "study": 16,  # design studies: candidates built from a description, evaluated on statics/workspace

@@ -9,7 +9,10 @@ and ``statics.png`` into ``--out`` (and ``hydraulics.csv``, the holding pressure
 described cylinder per pose, with the peaks in the printed JSON's ``hydraulics``). The tool
 force [N] acts on the end-effector body at its frame's origin in world axes; the payload [kg]
 is a point mass there. The output folder and matplotlib are checked before the computing; the
-progress bar is on stderr where it is a terminal.
+progress bar is on stderr where it is a terminal. The CSV's columns may also be any joints with
+units in the header or a tool point, ``--tool X,Y,Z`` [m] gives one pose by the inverse
+kinematics and ``--pose JOINT=VALUE,...`` one pose in joint values with units
+(:mod:`hybrid_pin.poses`).
 """
 
 from __future__ import annotations
@@ -29,6 +32,8 @@ from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot
 from hybrid_pin.cli.forging import samples_argument
 from hybrid_pin.cli.options import add_output_dir_arguments
 from hybrid_pin.cli.status import EXIT_OK
+from hybrid_pin.exceptions import SpecError
+from hybrid_pin.poses import PoseResult, parse_point, parse_pose_text, pose_to_u, tool_to_u
 from hybrid_pin.spec.limits import check_number
 
 __all__ = ["DEFAULT_GRID", "HELP", "HYDRAULICS_FILE", "add_arguments", "add_load_arguments",
@@ -92,7 +97,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     poses.add_argument("--grid", type=samples_argument, default=None,
                        help=f"points per actuated joint, at least 2 (default {DEFAULT_GRID})")
     poses.add_argument("--poses", metavar="CSV",
-                       help="poses: a CSV with one column per actuated joint [rad or m]")
+                       help="poses: a CSV with one column per actuated joint [rad or m], or "
+                            "of any joints with units in the header (q2[deg]), or tool_x,"
+                            "tool_y,tool_z [m] (the joint columns then held)")
+    poses.add_argument("--tool", metavar="X,Y,Z",
+                       help="one pose: the end effector at this point [m, world] (inverse "
+                            "kinematics from strokes mid-range, angles 0; --pose items held)")
+    parser.add_argument("--pose", metavar="JOINT=VALUE,...",
+                        help="one pose: any joints with units (q2=45deg,boom_stroke=620mm), "
+                             "one per degree of freedom, or a value per actuated joint")
     add_load_arguments(parser)
     add_output_dir_arguments(parser)
 
@@ -108,8 +121,11 @@ def run(args: argparse.Namespace) -> int:
     enabled = False if args.quiet else None
     inputs = [args.robot]
     if args.poses is not None:
-        U, S, skipped = designer.load_poses_csv(args.poses, robot), None, 0
+        (U, S), skipped = designer.load_poses_csv(args.poses, robot), 0
         inputs.append(args.poses)
+    elif args.tool is not None or args.pose is not None:
+        pose = _one_pose(robot, args)
+        U, S, skipped = pose.u[None, :], pose.s[None, :], 0
     else:
         grid = DEFAULT_GRID if args.grid is None else args.grid
         total = math.prod(map(len, workspace.compute_sweep_ranges(robot, grid).values()))
@@ -143,6 +159,17 @@ def run(args: argparse.Namespace) -> int:
                   f"({peak['chamber_at_max']} side, pose {peak['at']:.0f}) exceeds its relief "
                   f"{peak['relief_bar']:.6g} bar", file=sys.stderr)
     return EXIT_OK  # a report: exceeding an effort limit is a finding, not a failed run
+
+
+def _one_pose(robot, args: argparse.Namespace) -> PoseResult:
+    """The pose of ``--tool`` (``--pose`` items held) or of ``--pose`` alone (every degree of
+    freedom given); SpecError if ``--pose`` comes with ``--grid`` or ``--poses``."""
+    if args.pose is not None and (args.grid is not None or args.poses is not None):
+        raise SpecError("--pose", args.pose, "one pose, without --grid or --poses")
+    values = {} if args.pose is None else parse_pose_text(robot, args.pose)
+    if args.tool is None:
+        return pose_to_u(robot, values)
+    return tool_to_u(robot, parse_point(args.tool), fix=values)
 
 
 def mark_effort_limits(robot, envelope: dict) -> list[str]:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 
 from hybrid_pin import workspace
 from hybrid_pin._files import check_output_dir
@@ -22,6 +23,7 @@ from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot
 from hybrid_pin.cli.forging import samples_argument
 from hybrid_pin.cli.options import add_output_dir_arguments
 from hybrid_pin.exceptions import SpecError
+from hybrid_pin.poses import parse_assignment, parse_value
 from hybrid_pin.spec.units import check_angle
 
 __all__ = ["DEFAULT_GRID", "HELP", "add_arguments", "fix_argument", "run"]
@@ -31,16 +33,14 @@ DEFAULT_GRID = 11  #: points per swept actuated joint
 
 
 def fix_argument(text: str) -> tuple[str, float]:
-    """argparse type of ``--fix``: ``JOINT=VALUE`` with VALUE in rad or m."""
-    name, sep, value = text.partition("=")
+    """argparse type of ``--fix``: ``JOINT=VALUE`` with VALUE in rad or m, or with a unit
+    (``q1=30deg``, ``boom_stroke=300mm``; :func:`hybrid_pin.poses.parse_assignment`): the
+    value is a :class:`~hybrid_pin.poses.Quantity` in SI that keeps the unit written."""
     try:
-        number = float(value)
-    except ValueError:
-        number = float("nan")
-    if not sep or not name or number != number or number in (float("inf"), float("-inf")):
-        raise argparse.ArgumentTypeError(f"expected JOINT=VALUE with a finite number, got "
-                                         f"{text[:80]!r}")
-    return name, number
+        return parse_assignment(text, "--fix", limit=math.inf)  # (bounded by the limits)
+    except SpecError as exc:
+        raise argparse.ArgumentTypeError(f"expected JOINT=VALUE with a finite number and an "
+                                         f"optional unit: {exc}") from None
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -52,7 +52,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"{DEFAULT_GRID})")
     parser.add_argument("--fix", type=fix_argument, action="append", default=[],
                         metavar="JOINT=VALUE",
-                        help="hold an actuated joint at VALUE [rad or m] (repeatable)")
+                        help="hold an actuated joint at VALUE [rad or m, or with a unit: "
+                             "30deg, 300mm] (repeatable)")
     add_output_dir_arguments(parser)
 
 
@@ -66,8 +67,10 @@ def run(args: argparse.Namespace) -> int:
         names = [name for name, _ in args.fix]
         raise SpecError("--fix", sorted({n for n in names if names.count(n) > 1}),
                         "each joint fixed once")
-    for name, value in fix.items():  # q1=180: degrees? (before its limits: say why)
-        if robot.joint_types.get(name) == "revolute":
+    for name, value in fix.items():
+        if name in robot.joint_types:  # a unit of the joint's kind (620mm is no angle)
+            parse_value(value, joint_type=robot.joint_types[name], field=f"--fix {name}")
+        if robot.joint_types.get(name) == "revolute":  # q1=180: degrees? (before its limits)
             check_angle(value, f"--fix {name}")
     values = workspace.compute_sweep_ranges(robot, args.grid, fix)  # bad --fix: fail now
     total = 1

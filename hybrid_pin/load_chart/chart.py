@@ -316,7 +316,7 @@ def compute_load_chart(robot: HybridRobot, radius, height, *,
         res = None
         for u0, guess in ((u_prev, s_prev), (u_start, s_start)):
             try:
-                res = solve_inverse_kinematics(robot, target, u0, guess=guess, fixed=held)
+                res = solve_inverse_kinematics(robot, target, u0, guess=guess, held=held)
                 break
             except _UNREACHABLE as exc:
                 log.info("load chart: r=%g h=%g from u=%s: %s", radius[j], height[i],
