@@ -7,6 +7,7 @@ Pinocchio model with one constraint per loop, closes the loops and reduces the d
 n independent coordinates u.
 """
 
+from hybrid_pin.actuators import effort_bounds
 from hybrid_pin.description.xacro_gen import write_urdf
 from hybrid_pin.exceptions import (
     AssemblyModeError,
@@ -25,11 +26,13 @@ from hybrid_pin.exceptions import (
     SingularConfigurationError,
     SolverBudgetError,
     SpecError,
+    UnitError,
     UnknownLoopTypeError,
     UnreachableTargetError,
     UrdfLoopError,
 )
 from hybrid_pin.hydraulics import compute_hydraulics, cylinders
+from hybrid_pin.load_chart import Footprint, LoadChart, compute_load_chart
 from hybrid_pin.model import LoopClosure
 from hybrid_pin.poses import PoseResult, parse_value, pose_to_u, tool_to_u
 from hybrid_pin.reduction import ExternalLoad, ReducedDynamics
@@ -42,12 +45,14 @@ __all__ = [
     "ArmSpec",
     "AssemblyModeError",
     "ExternalLoad",
+    "Footprint",
     "HybridPinError",
     "HybridRobot",
     "IncompatibleVelocityError",
     "InertiaError",
     "InputLimitError",
     "JointLimitError",
+    "LoadChart",
     "LoopClosure",
     "LoopClosureError",
     "LoopGeometryError",
@@ -61,12 +66,15 @@ __all__ = [
     "SolverBudgetError",
     "ConcurrentUseError",
     "SpecError",
+    "UnitError",
     "UnknownLoopTypeError",
     "UnreachableTargetError",
     "UrdfLoopError",
     "build_robot",
     "compute_hydraulics",
+    "compute_load_chart",
     "cylinders",
+    "effort_bounds",
     "load",
     "load_reduced",
     "load_spec",
