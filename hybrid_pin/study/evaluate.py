@@ -42,12 +42,13 @@ from hybrid_pin.actuators import effort_bounds
 from hybrid_pin.assembly import closable_stroke_range
 from hybrid_pin.designer import build_tool_loads
 from hybrid_pin.exceptions import HybridPinError
+from hybrid_pin.hydraulics import PA_PER_BAR, peak_pressures
 from hybrid_pin.reduction import ReducedDynamics
 from hybrid_pin.robot import HybridRobot, build_robot
 from hybrid_pin.spec import spec_from_dict
 from hybrid_pin.statics import compute_holding_forces
 from hybrid_pin.study.capacity import compute_candidate_chart
-from hybrid_pin.study.metrics import Constraints, radius_key
+from hybrid_pin.study.metrics import UPPER_BOUNDED, Constraints, radius_key
 from hybrid_pin.study.paths import plain_copy, set_path
 from hybrid_pin.study.spec import Candidate, Study
 from hybrid_pin.workspace import UNREACHABLE_ERRORS, compute_transmission_angles, compute_workspace
@@ -157,6 +158,9 @@ def _itemised(study: Study, robot: HybridRobot, taus: list[np.ndarray],
                                np.maximum(-tau.min(axis=0), 0.0) / -lower)
         out.update({f"peak_effort_ratio:{u}": float(np.nan_to_num(ratio[k], nan=0.0))
                     for k, u in enumerate(robot.u_names)})
+    if any(m.startswith("peak_pressure:") for m in wanted) and taus:  # [Pa] -> [bar]
+        out.update({f"peak_pressure:{c}": p / PA_PER_BAR
+                    for c, p in peak_pressures(robot, np.vstack(taus)).items()})
     if study.evaluation.load_chart is not None:
         chart = compute_candidate_chart(study.evaluation.load_chart, robot)
         for r in study.evaluation.load_chart.radius:
@@ -173,7 +177,7 @@ def _item_violations(c: Constraints, out: dict[str, float]) -> list[str]:
                    f"{c.max_effort_ratio:.6g}")
     for col, bound in c.by_item.items():
         value = out.get(col, float("nan"))
-        if col.startswith("peak_effort_ratio:"):
+        if col.partition(":")[0] in UPPER_BOUNDED:
             if not value <= bound:
                 bad.append(f"{col} {value:.6g} > {bound:.6g}")
         elif not value >= bound:

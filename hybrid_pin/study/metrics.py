@@ -9,15 +9,15 @@ dominating it:
   (:func:`hybrid_pin.actuators.effort_bounds`) over the poses and samples [-];
 * ``rated_capacity:<radius>``: the load chart's rated capacity [kg] at that outreach
   (``evaluation.load_chart``; the smallest over the chart's heights reachable there),
-  recorded for every radius of the chart.
-
-(``peak_pressure:<cylinder>`` waits for the described cylinders: TODO once
-``hybrid_pin.hydraulics`` is merged, ``hydraulics.peak_pressures(robot, tau)`` [Pa → bar].)
+  recorded for every radius of the chart;
+* ``peak_pressure:<cylinder>``: the largest chamber pressure [bar] of that described cylinder
+  (``cylinders:``) over the poses and samples, bore side pushing, rod side pulling
+  (:func:`hybrid_pin.hydraulics.peak_pressures`).
 
 Constraints (:data:`CONSTRAINTS`) bound metrics; ``min_transmission_deg``,
-``max_effort_ratio`` and ``min_rated_capacity`` take a number (every loop / actuator / chart
-radius) or a mapping per item (``{boom_cyl: 20}``, ``{2.5: 500}``). A constraint records the
-metric columns it bounds.
+``max_effort_ratio``, ``min_rated_capacity`` and ``max_pressure_bar`` take a number (every
+loop / actuator / chart radius / cylinder) or a mapping per item (``{boom_cyl: 20}``,
+``{2.5: 500}``, ``{lift: 230}``). A constraint records the metric columns it bounds.
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ from typing import Any
 from hybrid_pin.exceptions import StudyError
 from hybrid_pin.study.parameters import check_fields, number_field
 
-__all__ = ["CONSTRAINTS", "ITEMISED", "METRICS", "WORKSPACE_METRICS", "Constraints",
-           "metric_columns", "parse_metrics_and_constraints", "radius_key"]
+__all__ = ["CONSTRAINTS", "ITEMISED", "METRICS", "UPPER_BOUNDED", "WORKSPACE_METRICS",
+           "Constraints", "metric_columns", "parse_metrics_and_constraints", "radius_key"]
 
 #: metric -> what it records (the columns are :func:`metric_columns`)
 METRICS = {
@@ -46,7 +46,9 @@ METRICS = {
 }
 #: itemised metric -> what its item names (the column is ``<metric>:<item>``)
 ITEMISED = {"min_transmission_deg": "loop", "peak_effort_ratio": "actuator",
-            "rated_capacity": "radius"}
+            "rated_capacity": "radius", "peak_pressure": "cylinder"}
+#: itemised metrics bounded from above by their constraint (the others from below)
+UPPER_BOUNDED = ("peak_effort_ratio", "peak_pressure")
 WORKSPACE_METRICS = ("workspace_area", "reachable_fraction")
 #: constraint -> (kind, the metric it needs); "item": a number or a mapping per item
 CONSTRAINTS = {"strokes_closable": ("bool", None), "force_limits": ("bool", "peak_force"),
@@ -55,7 +57,8 @@ CONSTRAINTS = {"strokes_closable": ("bool", None), "force_limits": ("bool", "pea
                "min_workspace_area": ("float", "workspace_area"),
                "min_reachable_fraction": ("float", "reachable_fraction"),
                "max_effort_ratio": ("item", "peak_effort_ratio"),
-               "min_rated_capacity": ("item", "rated_capacity")}
+               "min_rated_capacity": ("item", "rated_capacity"),
+               "max_pressure_bar": ("item", "peak_pressure")}
 
 
 @dataclass(frozen=True)
@@ -63,8 +66,9 @@ class Constraints:
     """Design constraints; a candidate that violates one is recorded as ``infeasible``.
 
     ``by_item`` holds the bounds per item: ``{"min_transmission_deg:boom_cyl": 20.0,
-    "rated_capacity:2.5": 500.0, "peak_effort_ratio:boom_stroke": 0.9}`` (a lower bound for
-    the first two kinds, an upper bound for the effort ratio).
+    "rated_capacity:2.5": 500.0, "peak_effort_ratio:boom_stroke": 0.9,
+    "peak_pressure:lift": 230.0}`` (a lower bound for the first two kinds, an upper bound for
+    the effort ratio and the pressure [bar]: :data:`UPPER_BOUNDED`).
     """
 
     strokes_closable: bool = False
@@ -95,16 +99,19 @@ def metric_columns(metrics: Sequence[str], u_names: Sequence[str]) -> tuple[str,
 
 
 def _items(kind: str, loops: Sequence[str], u_names: Sequence[str],
-           radii: Sequence[float]) -> list[str]:
+           radii: Sequence[float], cyls: Sequence[str]) -> list[str]:
     return {"loop": list(loops), "actuator": list(u_names),
-            "radius": [radius_key(r) for r in radii]}[kind]
+            "radius": [radius_key(r) for r in radii], "cylinder": list(cyls)}[kind]
 
 
 def _item(metric: str, item: Any, fld: str, loops: Sequence[str], u_names: Sequence[str],
-          radii: Sequence[float]) -> str:
+          radii: Sequence[float], cyls: Sequence[str] = ()) -> str:
     """The column ``metric:item`` after the item is checked against the robot / chart."""
     kind = ITEMISED[metric]
-    valid = _items(kind, loops, u_names, radii)
+    valid = _items(kind, loops, u_names, radii, cyls)
+    if kind == "cylinder" and not cyls:
+        raise StudyError(fld, f"{metric}:{item}", "a described cylinder (``cylinders:`` with "
+                         "an actuated stroke): the base description has none")
     if kind == "radius":
         if not radii:
             raise StudyError(fld, f"{metric}:{item}", "evaluation.load_chart for a rated "
@@ -119,17 +126,14 @@ def _item(metric: str, item: Any, fld: str, loops: Sequence[str], u_names: Seque
     return f"{metric}:{item}"
 
 
-def _parse_metric(m: Any, fld: str, loops, u_names, radii) -> str:
+def _parse_metric(m: Any, fld: str, loops, u_names, radii, cyls) -> str:
     if isinstance(m, str) and m in METRICS:
         return m
     if isinstance(m, str) and m.partition(":")[0] in ITEMISED and m.partition(":")[2]:
         name, _, item = m.partition(":")
-        return _item(name, item, fld, loops, u_names, radii)
-    if isinstance(m, str) and m.startswith("peak_pressure:"):  # TODO(issue 26, H1 merge)
-        raise StudyError(fld, m, "a metric of this build: peak_pressure needs the described "
-                         "cylinders (hybrid_pin.hydraulics), not yet merged")
+        return _item(name, item, fld, loops, u_names, radii, cyls)
     raise StudyError(fld, m, f"one of {list(METRICS)} or <metric>:<item> for "
-                     f"{sorted(ITEMISED)} (a loop, an actuator, a chart radius)")
+                     f"{sorted(ITEMISED)} (a loop, an actuator, a chart radius, a cylinder)")
 
 
 def _check_metrics(metrics: Sequence[str], ev: Any, field_of: dict[str, str]) -> None:
@@ -148,14 +152,16 @@ def _check_metrics(metrics: Sequence[str], ev: Any, field_of: dict[str, str]) ->
 
 
 def parse_metrics_and_constraints(raw: dict[str, Any], ev: Any, loops: Sequence[str],
-                                  u_names: Sequence[str], radii: Sequence[float]
+                                  u_names: Sequence[str], radii: Sequence[float],
+                                  cyls: Sequence[str] = ()
                                   ) -> tuple[tuple[str, ...], Constraints]:
     """The study's metrics (canonical order: :data:`METRICS`, then the itemised ones as given)
     and constraints.
 
     Args:
         raw: the study; ev: its :class:`~hybrid_pin.study.spec.Evaluation`; loops, u_names:
-            the base description's loops and actuators; radii: the load chart's radii [m].
+            the base description's loops and actuators; radii: the load chart's radii [m];
+            cyls: its described cylinders whose stroke is actuated.
 
     Raises:
         StudyError: an unknown metric or item (listing the valid ones), a bad constraint.
@@ -177,7 +183,7 @@ def parse_metrics_and_constraints(raw: dict[str, Any], ev: Any, loops: Sequence[
             field_of[m] = fld
 
     for k, m in enumerate(given):
-        add(_parse_metric(m, f"metrics[{k}]", loops, u_names, radii), "metrics")
+        add(_parse_metric(m, f"metrics[{k}]", loops, u_names, radii, cyls), "metrics")
     for r in radii:  # a load chart always records its rated capacities
         add(f"rated_capacity:{radius_key(r)}", "evaluation.load_chart")
     kw: dict[str, Any] = {}
@@ -196,16 +202,20 @@ def parse_metrics_and_constraints(raw: dict[str, Any], ev: Any, loops: Sequence[
                 raise StudyError(fld, value, "a number or a mapping of items to numbers")
             assert needs is not None  # (every "item" constraint bounds a metric)
             for item, bound in value.items():
-                col = _item(needs, item, f"{fld}.{item}", loops, u_names, radii)
+                col = _item(needs, item, f"{fld}.{item}", loops, u_names, radii, cyls)
                 by_item[col] = number_field(bound, f"{fld}.{item}")
                 add(col, fld)
-        elif name == "min_rated_capacity":  # a number: at every radius of the chart
+        elif name in ("min_rated_capacity", "max_pressure_bar"):  # a number: every item
             bound = number_field(value, fld)
-            if not radii:
-                raise StudyError(fld, value, "evaluation.load_chart for a rated capacity")
-            for r in radii:
-                by_item[f"rated_capacity:{radius_key(r)}"] = bound
-                add(f"rated_capacity:{radius_key(r)}", fld)
+            assert needs is not None
+            items = _items(ITEMISED[needs], loops, u_names, radii, cyls)
+            if not items:
+                raise StudyError(fld, value, "evaluation.load_chart for a rated capacity"
+                                 if needs == "rated_capacity" else "a described cylinder "
+                                 "(``cylinders:`` with an actuated stroke)")
+            for item in items:
+                by_item[f"{needs}:{item}"] = bound
+                add(f"{needs}:{item}", fld)
         else:  # a number: over every loop / actuator, as the global metric
             kw[name] = number_field(value, fld)
             add("peak_force" if needs == "peak_effort_ratio" else str(needs), fld)

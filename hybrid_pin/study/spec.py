@@ -50,6 +50,7 @@ from typing import Any
 import numpy as np
 
 from hybrid_pin.exceptions import SpecError, StudyError
+from hybrid_pin.hydraulics import cylinders
 from hybrid_pin.poses import parse_value
 from hybrid_pin.robot import HybridRobot, build_robot
 from hybrid_pin.spec import check_name, spec_from_dict
@@ -271,7 +272,8 @@ def study_from_dict(raw: Any, source: str | None = None, here: str | Path = ".")
     evaluation = _evaluation(raw["evaluation"], robot, tuple(dict.fromkeys(roots)))
     metrics, cons = parse_metrics_and_constraints(
         raw, evaluation, [lp.name for lp in robot.loops], robot.u_names,
-        evaluation.load_chart.radius if evaluation.load_chart else ())
+        evaluation.load_chart.radius if evaluation.load_chart else (),
+        [c.name for c in cylinders(robot) if c.u_index is not None])
     sampling = Sampling.parse(raw.get("sampling", {"method": "grid"}), sampled)
     chunk = integer_field(raw.get("chunk_size", 8), "chunk_size", 1, 10_000)
     study = Study(name=name, source=source, base=base, base_source=base_source,

@@ -3,7 +3,8 @@
 Oracles: the boom cylinder's transmission angle by the law of cosines on the description's
 numbers (pivot, foot, lug, closed length + stroke); the per-actuator effort ratio from the
 row's push/pull and the description's effort limit; the rated capacity from holding forces by
-virtual work at the chart's states (tests/_virtual_work.py)."""
+virtual work at the chart's states (tests/_virtual_work.py); the loader crane's peak lift
+pressure from the holding force by virtual work over the cylinder's areas written out here."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import math
 
 import numpy as np
 import pytest
+from _arms import ROOT
 from _studies import small_study_raw
 from _virtual_work import virtual_work_tau
 
@@ -18,7 +20,7 @@ from hybrid_pin.actuators import effort_bounds
 from hybrid_pin.exceptions import StudyError
 from hybrid_pin.study import build_candidate, candidates, evaluate_candidate, study_from_dict
 from hybrid_pin.study.capacity import compute_candidate_chart
-from hybrid_pin.workspace import compute_sweep_ranges
+from hybrid_pin.workspace import compute_sweep_ranges, compute_workspace
 
 #: the law of cosines against the assembled pivots (closures to ~1e-12 m on ~1 m sides)
 ANGLE_TOL_DEG = 1e-8
@@ -109,7 +111,6 @@ def test_per_item_constraints_make_rows_infeasible():
     ({"metrics": ["peak_effort_ratio:q9"]}, None, r"metrics\[0\].*'boom_stroke'"),
     ({"metrics": ["rated_capacity:2.5"]}, None, r"metrics\[0\].*evaluation.load_chart"),
     ({"metrics": ["rated_capacity:3.0"]}, CHART, r"metrics\[0\].*one of \['2.0', '2.5'\]"),
-    ({"metrics": ["peak_pressure:boom_cyl"]}, None, r"metrics\[0\].*not yet merged"),
     ({"metrics": ["bogus:x"]}, None, r"metrics\[0\].*<metric>:<item>"),
     ({"constraints": {"max_effort_ratio": {"q9": 0.5}}}, None,
      r"constraints.max_effort_ratio.q9.*'boom_stroke'"),
@@ -139,3 +140,72 @@ def test_a_chart_only_study_records_capacities_only():
     raw.pop("metrics")
     study = study_from_dict(raw)
     assert study.metric_columns() == ("rated_capacity:2.0", "rated_capacity:2.5")
+
+
+# --- peak_pressure:<cylinder>, on the loader crane (robots/examples/loader_crane) ---------
+CRANE_YAML = ROOT / "robots" / "examples" / "loader_crane" / "loader_crane.yaml"
+#: the lift cylinder, bore 110 / rod 70 mm: its areas written out here [m²]
+LIFT_BORE_AREA = math.pi * 0.110**2 / 4
+LIFT_RING_AREA = math.pi * (0.110**2 - 0.070**2) / 4
+#: virtual work against the statics' rnea route, relative (forces ~1e5 N, round-off)
+PRESSURE_RTOL = 1e-9
+CRANE_FIX = {"q_slew": 0.0, "q_tele": 0.75}
+
+
+def _crane_raw(**changes) -> dict:
+    raw = {"name": "crane_pressure", "base": str(CRANE_YAML),
+           "parameters": [{"name": "pin_x", "path": "cylinders[lift].base_pin[0]",
+                           "values": [0.25]}],
+           "evaluation": {"workspace": {"grid": 2, "fix": CRANE_FIX}, "payload": 500.0},
+           "metrics": ["peak_pressure:lift", "peak_pressure:fold"], "chunk_size": 1}
+    raw.update(changes)
+    return raw
+
+
+def test_peak_pressure_is_the_statics_force_over_the_chamber_area():
+    study = study_from_dict(_crane_raw())
+    assert study.metric_columns() == ("peak_pressure:lift", "peak_pressure:fold")
+    cand = candidates(study)[0]
+    row = evaluate_candidate(study, cand)
+    robot = build_candidate(study, cand)
+    ws = compute_workspace(robot, 2, CRANE_FIX)  # the study's poses (its states)
+    k = robot.u_names.index("lift_stroke")
+    pressures = []
+    for s in ws.S[ws.reachable]:
+        force = virtual_work_tau(robot, s, 500.0)[k]  # [N], > 0 pushes
+        pressures.append(force / LIFT_BORE_AREA if force >= 0 else -force / LIFT_RING_AREA)
+    assert len(pressures) == 4
+    assert row["status"] == "ok", row
+    assert row["peak_pressure:lift"] == pytest.approx(max(pressures) / 1e5, rel=PRESSURE_RTOL)
+    assert 0 < row["peak_pressure:lift"] < 250  # [bar]: 500 kg well within the relief
+
+
+def test_max_pressure_bar_bounds_one_cylinder():
+    study = study_from_dict(_crane_raw(metrics=["reachable_fraction"],
+                                       constraints={"max_pressure_bar": {"lift": 1.0}}))
+    assert "peak_pressure:lift" in study.metric_columns()
+    row = evaluate_candidate(study, candidates(study)[0])
+    assert row["status"] == "infeasible"
+    assert "peak_pressure:lift" in row["violations"] and "fold" not in row["violations"]
+    loose = study_from_dict(_crane_raw(constraints={"max_pressure_bar": 250.0}))
+    assert {"peak_pressure:lift", "peak_pressure:fold"} <= set(loose.metric_columns())
+    assert evaluate_candidate(loose, candidates(loose)[0])["status"] == "ok"
+
+
+@pytest.mark.hostile
+@pytest.mark.parametrize(("changes", "match"), [
+    ({"metrics": ["peak_pressure:boom"]}, r"metrics\[0\].*cylinder.*one of \['lift', 'fold'\]"),
+    ({"constraints": {"max_pressure_bar": {"tele": 200}}},
+     r"constraints.max_pressure_bar.tele.*one of \['lift', 'fold'\]"),
+])
+def test_unknown_cylinders_are_named_with_the_valid_ones(changes, match):
+    with pytest.raises(StudyError, match=match):
+        study_from_dict(_crane_raw(**changes))
+
+
+@pytest.mark.hostile
+@pytest.mark.parametrize("changes", [{"metrics": ["peak_pressure:boom_cyl"]},
+                                     {"constraints": {"max_pressure_bar": 250.0}}])
+def test_peak_pressure_without_described_cylinders_is_refused(changes):
+    with pytest.raises(StudyError, match=r"described cylinder.*cylinders:"):
+        study_from_dict(small_study_raw(**changes))
