@@ -13,7 +13,7 @@ import re
 import numpy as np
 import pytest
 import yaml
-from _arms import EXAMPLE_BUILDERS, EXCAVATOR_YAML, FORGING_URDF, FORGING_YAML, joint_value
+from _arms import EXAMPLE_BUILDERS, EXCAVATOR_YAML, FORGING_URDF, FORGING_YAML, ROOT, joint_value
 from _cli import assert_one_line_error, run_cli, run_cli_err
 from _descriptions import (
     FOUR_BAR,
@@ -336,3 +336,87 @@ def test_check_warns_about_a_mass_in_grams(tmp_path, capsys):
     assert code == cli.EXIT_BAD_INPUT
     assert_one_line_error(err, "UnitError", "main_links[l1].joint.limits.lower",
                           "degrees? -180 deg = -3.1416 rad")
+
+
+# the loader crane's lift cylinder (robots/examples/loader_crane), column frame [m]
+CRANE_PIVOT, CRANE_BASE_PIN, CRANE_LUG, CRANE_L0 = (0.15, 2.0), (0.25, 0.2), (0.9, -0.25), 1.50
+CRANE_YAML = ROOT / "robots" / "examples" / "loader_crane" / "loader_crane.yaml"
+#: the mirrored loop and the expanded cylinder assemble to the same hook (closures ~1e-12) [m]
+SAME_GEOMETRY_ATOL = 1e-9
+
+
+def _crane_with_a_hand_written_lift(rod_x: float, lower: float, upper: float) -> dict:
+    """The loader crane with its lift cylinder written as a type-A loop (what ``cylinders:``
+    expands to), the rod axis reversed ([-1, 0, 0]) and the rod eye at ``rod_x`` on the
+    barrel's x axis: pin-to-pin = -rod_x + stroke for rod_x < 0 (mirrored: the description's
+    geometry), rod_x - stroke for rod_x > 0."""
+    data = yaml.safe_load(CRANE_YAML.read_text(encoding="utf-8"))
+    data["cylinders"] = [c for c in data["cylinders"] if c["name"] != "lift"]
+    zero_line = math.atan2(CRANE_PIVOT[1] + CRANE_LUG[1] - CRANE_BASE_PIN[1],
+                           CRANE_PIVOT[0] + CRANE_LUG[0] - CRANE_BASE_PIN[0])
+    side = -1.0 if rod_x < 0 else 1.0  # the masses on the cylinder's side of the barrel pin
+    data["loops"] = [{
+        "name": "lift", "type": "A", "base": "column", "link": "main_boom",
+        "lk1": {"name": "lift_barrel",
+                "joint": {"name": "lift_pivot", "type": "revolute", "axis": [0, -1, 0],
+                          "origin": {"xyz": [CRANE_BASE_PIN[0], 0, CRANE_BASE_PIN[1]],
+                                     "rpy": [0, -zero_line, 0]}},
+                "inertial": {"mass": 49.2, "com": [side * 0.75, 0, 0],
+                             "shape": {"type": "tube", "radius": 0.066, "inner_radius": 0.055,
+                                       "length": 1.5, "axis": "x"}}},
+        "lk2": {"name": "lift_rod",
+                "joint": {"name": "lift_stroke", "type": "prismatic", "axis": [-1, 0, 0],
+                          "origin": {"xyz": [rod_x, 0, 0]},
+                          "limits": {"lower": lower, "upper": upper, "effort": 237582.9,
+                                     "velocity": 0.15}},
+                "inertial": {"mass": 39.3, "com": [-side * 0.65, 0, 0],
+                             "shape": {"type": "rod", "radius": 0.035, "length": 1.3,
+                                       "axis": "x"}}},
+        "closure": {"joint": "lift_pin", "kind": "point", "axis": [0, -1, 0],
+                    "predecessor": {"xyz": [0, 0, 0]},
+                    "successor": {"xyz": [CRANE_LUG[0], 0, CRANE_LUG[1]]}},
+        "assembly_mode": -1}]
+    return data
+
+
+def test_check_on_the_crane_with_a_reversed_rod_axis_warns(tmp_path, capsys):
+    """Issue 26's acceptance test: the crane's lift rod axis reversed with the eye left at
+    +L0 (pin-to-pin L0 - q) and the description's limits [0, 1.1] m, which exceed the closable
+    range L0 - [d + r, |d - r|] (the triangle by hand): `check` passed before H2's fix (it
+    printed the range of the unreversed cylinder) and now warns, naming the loop and the range
+    (exit 1), which the assembly confirms. With the eye mirrored to -L0 (the description's
+    geometry) the range is the unreversed one and [0, 1.1] m passes."""
+    d = math.dist(CRANE_PIVOT, CRANE_BASE_PIN)
+    r = math.hypot(*CRANE_LUG)
+    lo_c, hi_c = CRANE_L0 - (d + r), CRANE_L0 - abs(d - r)
+    data = _crane_with_a_hand_written_lift(CRANE_L0, 0.0, 1.1)
+    code, out, err = run(["check", str(write(tmp_path, data))], capsys)
+    m = re.search(r"loop lift: lift_stroke closes for strokes \[(\S+), (\S+)\] m; declared "
+                  r"limits \[0, 1.1\] m", out)
+    assert m, out
+    assert float(m[1]) == pytest.approx(lo_c, rel=PRINT_RTOL)
+    assert float(m[2]) == pytest.approx(hi_c, rel=PRINT_RTOL)
+    assert code == cli.EXIT_PROBLEM
+    assert re.search(r"WARNING: loop lift: upper limit of lift_stroke 1.1 m exceeds the "
+                     r"closable range \[-1.2368\d*, 0.6313\d*\] m", err), err
+    robot = build_robot(spec_from_dict(data))
+    k = list(robot.u_names).index("lift_stroke")
+    u = np.array([0.0, hi_c - 0.01, 0.3, 0.0])
+    robot.assemble(u)
+    u[k] = hi_c + 1e-3
+    with pytest.raises(hybrid_pin.LoopClosureError, match="loop 'lift'"):
+        robot.assemble(u)
+    # mirrored: the same geometry as the description, so its range and a pass
+    data = _crane_with_a_hand_written_lift(-CRANE_L0, 0.0, 1.1)
+    code, out, err = run(["check", str(write(tmp_path, data, "mirrored.yaml"))], capsys)
+    assert code == 0, err
+    m = re.search(r"loop lift: lift_stroke closes for strokes \[(\S+), (\S+)\] m", out)
+    assert m, out
+    assert float(m[1]) == pytest.approx(abs(d - r) - CRANE_L0, rel=PRINT_RTOL)
+    assert float(m[2]) == pytest.approx(d + r - CRANE_L0, rel=PRINT_RTOL)
+    crane, mirrored = hybrid_pin.load(CRANE_YAML), build_robot(spec_from_dict(data))
+    for stroke in (0.0, 0.55, 1.1):
+        u = np.array([0.0, stroke, 0.3, 0.0])
+        np.testing.assert_allclose(mirrored.frame_position(mirrored.assemble(u)),
+                                   crane.frame_position(crane.assemble(u)),
+                                   atol=SAME_GEOMETRY_ATOL)
