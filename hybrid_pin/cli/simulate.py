@@ -14,7 +14,10 @@ Runs :meth:`hybrid_pin.reduction.ReducedDynamics.simulate` from u0 (default: the
 pose of ``check``, at mid-range u) and u̇0 (default 0) under τ_u(t): either a CSV of ``t`` [s]
 and one column per actuated joint by name [N·m or N] (a ``[unit]`` suffix in a header is
 ignored), linearly interpolated and covering [0, T] (no extrapolation), or a constant
-``v1,v2,...`` in the order of the actuated joints.
+``v1,v2,...`` in the order of the actuated joints. ``--u0`` is written as ``--pose`` is
+(:func:`hybrid_pin.poses.parse_pose_text`, units allowed): one value per actuated joint
+(``0,300mm,0.2,1.5``) or ``JOINT=VALUE`` items of any tree joints (``q_main=30deg``), the
+actuated joints not given kept at the reference pose (:func:`hybrid_pin.poses.pose_to_u`).
 
 End stops: the actuated joints' position limits are *event stops*
 (:mod:`hybrid_pin.simulation`): the run stops at the first RK4 step whose state is outside a
@@ -67,6 +70,7 @@ from hybrid_pin.exceptions import (
     JointLimitError,
     SpecError,
 )
+from hybrid_pin.poses import parse_pose_text, pose_to_u
 from hybrid_pin.reduction import ReducedDynamics
 from hybrid_pin.simulation import SimulationResult, resolve_hold
 from hybrid_pin.spec.limits import MAX_MAGNITUDE, check_number
@@ -117,8 +121,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dt", type=_positive, default=None,
                         help=f"largest RK4 step [s], at most T (default {DEFAULT_DT:g} s, or T "
                              "when shorter)")
-    parser.add_argument("--u0", type=_vector_argument, metavar="U1,U2,...",
-                        help="initial u [rad or m] (default: the mid-range reference pose)")
+    parser.add_argument("--u0", metavar="U1,U2,...|JOINT=VALUE,...",
+                        help="initial pose: one value per actuated joint [rad or m, or with "
+                             "deg/mm], or JOINT=VALUE items of any joints (e.g. "
+                             "q_main=30deg,fold_stroke=300mm; the others at the reference "
+                             "pose) (default: the mid-range reference pose)")
     parser.add_argument("--du0", type=_vector_argument, metavar="V1,V2,...",
                         help="initial u̇ [rad/s or m/s] (default 0)")
     add_load_arguments(parser)
@@ -178,6 +185,16 @@ def check_steps(t_end: float, dt: float) -> int:
                               MAX_STEPS, "RK4 steps (one CSV row each: shorten --t-end or "
                               "raise --dt)")
     return steps
+
+
+def _u0_values(robot, text: str) -> dict[str, float]:
+    """``--u0`` as ``{joint: value}`` [rad or m] (:func:`hybrid_pin.poses.parse_pose_text`);
+    a positional list must have one value per actuated joint (SpecError naming them)."""
+    if "=" not in text and len(text.split(",")) != robot.n_u:
+        raise SpecError("--u0", text, f"{robot.n_u} values, one per actuated joint "
+                        f"{list(robot.u_names)} (units allowed: 30deg, 620mm), or "
+                        "JOINT=VALUE items")
+    return parse_pose_text(robot, text, "--u0")
 
 
 def check_vector(option: str, value: np.ndarray, names: tuple[str, ...],
@@ -305,18 +322,20 @@ def run(args: argparse.Namespace) -> int:
     hold = hold_of(args)
     robot = load_robot(args)  # with --assembly-mode
     resolve_hold(tuple(robot.u_names), hold)  # an unknown joint: refused before any work
-    for option in ("u0", "du0"):
-        if getattr(args, option) is not None:
-            check_vector(f"--{option}", getattr(args, option), robot.u_names)
+    u0_values = None if args.u0 is None else _u0_values(robot, args.u0)
+    if args.du0 is not None:
+        check_vector("--du0", args.du0, robot.u_names)
     tau_fn, tau_source = _tau_function(args.tau, robot.u_names, args.t_end)
-    if args.u0 is None:
+    if u0_values is not None and set(u0_values) == set(robot.u_names):
+        u0 = np.array([u0_values[n] for n in robot.u_names])
+    else:
         s0, ok = reference_configuration(robot)
         if not ok:
-            raise SpecError("--u0", None, "an initial u: no mid-range reference pose closes "
-                            "every loop")
-        u0 = s0[robot.u_idx]
-    else:
-        u0 = args.u0
+            raise SpecError("--u0", args.u0, "an initial u: no mid-range reference pose "
+                            "closes every loop; give every actuated joint "
+                            f"{list(robot.u_names)}")
+        u0 = s0[robot.u_idx] if u0_values is None else \
+            pose_to_u(robot, u0_values, guess=s0).u
     du0 = np.zeros(robot.n_u) if args.du0 is None else args.du0
     dyn = ReducedDynamics(robot)
     bar = ProgressBar(steps, "simulating", enabled=False if args.quiet else None)

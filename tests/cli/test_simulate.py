@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import json
+import math
 import os
 import signal
 from collections.abc import Iterator
@@ -443,3 +444,55 @@ def test_simulate_hold_stiffness_must_be_positive(arm_files, tmp_path, capsys) -
     code, err = run_cli_typed(["simulate", str(arm_files["arm"]), "--tau", "0,0,0", "--t-end",
                                "0.01", "--hold", "qk2=-5", "--out", str(tmp_path / "o")], capsys)
     assert code == 102 and "--hold" in err and "stiffness K > 0" in err, err
+
+
+#: a boom angle given in degrees: the pose_to_u solve closes it to ~1e-12 rad
+POSE_ANGLE_TOL = 1e-9
+#: radians(degrees(x)) and mm / 1000 round off by an ulp or two
+UNIT_TOL = 1e-15
+
+
+@requires("matplotlib")
+def test_simulate_u0_takes_units_and_joint_names(tmp_path: Path, capsys) -> None:
+    """``--u0`` as ``--pose`` (issue 26, item 4): positional values with units, and
+    JOINT=VALUE items, start the run at the same u as the SI numbers (300 mm = 0.3 m and
+    -51.566 deg = -0.9 rad by hand); a boom angle q2 (a dependent joint) with the others left
+    at the reference pose starts at a state whose q2 is that angle."""
+    deg = math.degrees(EXC_U0[3])
+    starts = {"positional": f"0deg,300mm,225mm,{deg!r}deg",
+              "named": f"q4={deg!r}deg,stick_stroke=225mm,boom_stroke=300mm,q1=0"}
+    for name, text in starts.items():
+        out = tmp_path / name
+        code = cli.main(["simulate", str(EXCAVATOR_YAML), "--u0", text, "--tau",
+                         _vec(_excavator_holding()), "--t-end", "0.004", "--dt", "2e-3",
+                         "--out", str(out), "-q"])
+        assert code == 0
+        header, table = _read(out / "simulation.csv")
+        col = {h.split(" ")[0]: table[:, k] for k, h in enumerate(header)}
+        got = [col[j][0] for j in ("q1", "boom_stroke", "stick_stroke", "q4")]
+        np.testing.assert_allclose(got, [0.0, 0.300, 0.225, -0.9], rtol=UNIT_TOL, atol=UNIT_TOL)
+    out = tmp_path / "boom_angle"
+    code = cli.main(["simulate", str(EXCAVATOR_YAML), "--u0", "q2=30deg", "--tau",
+                     "0,0,0,0", "--t-end", "0.002", "--dt", "2e-3", "--out", str(out), "-q"])
+    assert code == 0
+    header, table = _read(out / "simulation.csv")
+    col = {h.split(" ")[0]: table[:, k] for k, h in enumerate(header)}
+    robot = hybrid_pin.build_robot(hybrid_pin.load_spec(EXCAVATOR_YAML))
+    u = np.array([col[j][0] for j in robot.u_names])
+    s = robot.assemble(u)
+    assert s[robot.z_idx[robot.z_names.index("q2")]] == pytest.approx(math.radians(30.0),
+                                                                      abs=POSE_ANGLE_TOL)
+    capsys.readouterr()
+
+
+@pytest.mark.hostile
+@requires("matplotlib")
+@pytest.mark.parametrize(("u0", "words"), [
+    ("0deg,300deg,225mm,0", ("--u0[boom_stroke]", "prismatic")),
+    ("q1=0,nope=3", ("--u0 joint", "nope", "boom_stroke")),
+    ("0,300 mm,225mm,0", ("--u0",)),
+])
+def test_simulate_u0_bad_units_are_named(u0, words, tmp_path, capsys):
+    assert_refused(["simulate", str(EXCAVATOR_YAML), "--u0", u0, "--tau", "0,0,0,0",
+                    "--t-end", "0.01", "--out", str(tmp_path / "out"), "-q"], capsys, *words)
+    assert not (tmp_path / "out").exists()
