@@ -25,7 +25,7 @@ from hybrid_pin import load_chart, workspace
 from hybrid_pin._files import check_output_dir
 from hybrid_pin._progress import ProgressBar
 from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot
-from hybrid_pin.cli.options import add_output_dir_arguments
+from hybrid_pin.cli.options import add_output_dir_arguments, three_numbers
 from hybrid_pin.cli.status import EXIT_OK
 from hybrid_pin.cli.workspace import fix_argument
 from hybrid_pin.exceptions import SpecError
@@ -56,14 +56,7 @@ def range_argument(text: str) -> tuple[float, float, int]:
 
 def triple_argument(text: str) -> tuple[float, float, float]:
     """argparse type of ``--carrier-com``: ``X,Y,Z`` [m], finite."""
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        values = ()
-    if len(values) != 3 or not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f"expected X,Y,Z: three finite numbers [m], got "
-                                         f"{text[:80]!r}")
-    return values[0], values[1], values[2]
+    return three_numbers(text, "X,Y,Z", "m")
 
 
 def footprint_argument(text: str) -> list[tuple[float, float]]:

@@ -3,8 +3,22 @@
 from __future__ import annotations
 
 import argparse
+import math
 
-__all__ = ["add_output_dir_arguments"]
+__all__ = ["add_output_dir_arguments", "three_numbers"]
+
+
+def three_numbers(text: str, names: str, unit: str) -> tuple[float, float, float]:
+    """An argparse value of three finite comma-separated numbers (``names``, e.g. ``"FX,FY,FZ"``,
+    in ``unit``, e.g. ``"N"``, for the message), else :class:`argparse.ArgumentTypeError`."""
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected {names}: three finite numbers [{unit}], got "
+                                         f"{text[:80]!r}")
+    return values[0], values[1], values[2]
 
 
 def add_output_dir_arguments(parser: argparse.ArgumentParser) -> None:

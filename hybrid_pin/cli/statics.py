@@ -30,7 +30,7 @@ from hybrid_pin._progress import ProgressBar
 from hybrid_pin.actuators import effort_bounds
 from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot
 from hybrid_pin.cli.forging import samples_argument
-from hybrid_pin.cli.options import add_output_dir_arguments
+from hybrid_pin.cli.options import add_output_dir_arguments, three_numbers
 from hybrid_pin.cli.status import EXIT_OK
 from hybrid_pin.exceptions import SpecError
 from hybrid_pin.poses import PoseResult, parse_point, parse_pose_text, pose_to_u, tool_to_u
@@ -61,14 +61,7 @@ def payload_argument(text: str) -> float:
 def tool_force_argument(text: str) -> tuple[float, float, float]:
     """argparse type of ``--tool-force``: ``FX,FY,FZ`` [N], finite, world axes (magnitudes:
     :func:`check_load_arguments`)."""
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        values = ()
-    if len(values) != 3 or not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f"expected FX,FY,FZ: three finite numbers [N], got "
-                                         f"{text[:80]!r}")
-    return values[0], values[1], values[2]
+    return three_numbers(text, "FX,FY,FZ", "N")
 
 
 def add_load_arguments(parser: argparse.ArgumentParser) -> None:
