@@ -45,8 +45,8 @@ from hybrid_pin.model import HybridModel
 from hybrid_pin.spec.hydraulic import cylinder_areas
 
 __all__ = ["Cylinder", "CylinderState", "cylinders", "compute_hydraulics", "peak_pressures",
-           "hydraulics_csv", "hydraulics_peaks",
-           "PA_PER_BAR", "M3S_PER_LPM", "W_PER_KW"]
+           "hydraulics_csv", "hydraulics_peaks", "oil_column_stiffness",
+           "PA_PER_BAR", "M3S_PER_LPM", "W_PER_KW", "BULK_MODULUS"]
 
 #: pascal per bar [Pa/bar]
 PA_PER_BAR = 1.0e5
@@ -54,6 +54,9 @@ PA_PER_BAR = 1.0e5
 M3S_PER_LPM = 1.0e-3 / 60.0
 #: watt per kilowatt [W/kW]
 W_PER_KW = 1.0e3
+#: bulk modulus β of mineral hydraulic oil free of air [Pa] (1.4-1.8 GPa in the data sheets;
+#: hoses and entrained air lower the effective value: give a measured β where known)
+BULK_MODULUS = 1.4e9
 
 
 @dataclass(frozen=True)
@@ -226,3 +229,35 @@ def hydraulics_peaks(states: tuple[CylinderState, ...], index: np.ndarray,
                         min_power_kw=float(np.min(st.power) / W_PER_KW))
         out[st.cylinder.name] = peak
     return out
+
+
+def oil_column_stiffness(robot: HybridModel, joint: str, stroke: float,
+                         bulk_modulus: float = BULK_MODULUS) -> float:
+    """Stiffness k [N/m] of a described cylinder with both chambers shut at stroke q [m].
+
+    Each trapped oil column is a spring β A² / V: k = β (A_bore² / V_bore + A_annulus² / V_rod)
+    with V_bore = A_bore q + dead_volume_bore and V_rod = A_annulus (q_max − q) +
+    dead_volume_rod, q_max the stroke joint's upper limit (the cylinder's stroke). Linear about
+    q: valid for strokes small against the oil columns.
+
+    Raises:
+        MissingReferenceError: ``joint`` is not the stroke joint of a described cylinder.
+        SpecError: ``bulk_modulus`` not a finite number > 0, or a chamber holds no oil at q
+            (q at an end of the stroke without a dead volume: the column would be rigid).
+    """
+    from hybrid_pin.exceptions import MissingReferenceError, SpecError
+
+    cyls = {c.joint: c for c in cylinders(robot)}
+    if joint not in cyls:
+        raise MissingReferenceError("--hold", joint, sorted(cyls))
+    if not (np.isfinite(bulk_modulus) and bulk_modulus > 0.0):
+        raise SpecError(f"--hold {joint}", bulk_modulus, "a bulk modulus β > 0 [Pa]")
+    c = cyls[joint]
+    q_max = float(robot.model.upperPositionLimit[robot.model.joints[
+        robot.model.getJointId(joint)].idx_q])
+    v_bore = c.area_bore * stroke + c.dead_volume_bore
+    v_rod = c.area_annulus * (q_max - stroke) + c.dead_volume_rod
+    if not (v_bore > 0.0 and v_rod > 0.0):
+        raise SpecError(f"--hold {joint}", stroke, f"a stroke with oil in both chambers (bore "
+                        f"{v_bore:.3g} m³, rod {v_rod:.3g} m³): give the cylinder's dead_volume")
+    return bulk_modulus * (c.area_bore**2 / v_bore + c.area_annulus**2 / v_rod)

@@ -7,8 +7,8 @@ the end-effector frame origin, ``--tool-force`` a force [N] there in world axes.
 JOINT`` shuts an actuator's valve (its stroke held, u̇ = 0; its holding force solved for at
 every stage and written in its ``tau_`` column, the other actuators following their input
 forces); ``--hold JOINT=K`` puts an oil column of stiffness K [N/m or N·m/rad] on it
-(-K (u - u0) added to its input force; for a cylinder K = β A² / V): see
-:mod:`hybrid_pin.simulation`.
+(-K (u - u0) added to its input force), ``--hold JOINT=oil[:BETA]`` the described cylinder's
+own trapped oil (K = β Σ A²/V at u0, :func:`hybrid_pin.hydraulics.oil_column_stiffness`).
 
 Runs :meth:`hybrid_pin.reduction.ReducedDynamics.simulate` from u0 (default: the reference
 pose of ``check``, at mid-range u) and u̇0 (default 0) under τ_u(t): either a CSV of ``t`` [s]
@@ -99,13 +99,13 @@ def _vector_argument(text: str) -> np.ndarray:
     return v
 
 
-def _positive(text: str) -> float:
+def _positive(text: str, what: str = "a positive number [s]") -> float:
     try:
         value = float(text)
     except ValueError:
         value = float("nan")
     if not (np.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"expected a positive number [s], got {text[:80]!r}")
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text[:80]!r}")
     return value
 
 
@@ -130,30 +130,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="initial u̇ [rad/s or m/s] (default 0)")
     add_load_arguments(parser)
     parser.add_argument("--hold", type=hold_argument, action="append", default=[],
-                        metavar="JOINT[=K]",
+                        metavar="JOINT[=K|=oil[:BETA]]",
                         help="hold an actuated joint: JOINT alone = a locked valve (its stroke "
                              "held, its holding force in the tau column), JOINT=K = an oil "
-                             "column of stiffness K [N/m or N*m/rad] (k = beta*A^2/V) added to "
-                             "its input force (repeatable)")
+                             "column of stiffness K [N/m or N*m/rad] added to its input force, "
+                             "JOINT=oil[:BETA] = a cylinder's own oil (K = beta*sum A^2/V at "
+                             "u0, beta [Pa] default 1.4e9) (repeatable)")
     add_output_dir_arguments(parser)
 
 
-def hold_argument(text: str) -> tuple[str, float | None]:
-    """argparse type of ``--hold``: ``JOINT`` (a locked valve) or ``JOINT=K``, K > 0 finite
-    [N/m or N·m/rad] (an oil column); the joint is checked against u once the robot is read."""
+def hold_argument(text: str) -> tuple[str, float | str | None]:
+    """argparse type of ``--hold``: ``JOINT`` (a locked valve), ``JOINT=K``, K > 0 finite
+    [N/m or N·m/rad] (an oil column), or ``JOINT=oil[:BETA]`` (a described cylinder's own oil
+    columns, :func:`hybrid_pin.hydraulics.oil_column_stiffness` at u0, β [Pa] default
+    :data:`~hybrid_pin.hydraulics.BULK_MODULUS`); the joint is checked once the robot is read."""
     name, sep, value = text.partition("=")
     if not name:
         raise argparse.ArgumentTypeError(f"expected JOINT or JOINT=K, got {text[:80]!r}")
     if not sep:
         return name, None
-    try:
-        k = float(value)
-    except ValueError:
-        k = float("nan")
-    if not (np.isfinite(k) and k > 0.0):
-        raise argparse.ArgumentTypeError(f"expected JOINT=K with a stiffness K > 0 [N/m or "
-                                         f"N*m/rad], got {text[:80]!r}")
-    return name, k
+    word, _, beta = value.partition(":")
+    what = "JOINT=K with a stiffness K > 0 [N/m or N*m/rad], or JOINT=oil[:BETA > 0 Pa]"
+    if word == "oil":
+        return name, repr(_positive(beta, what)) if beta else repr(hydraulics.BULK_MODULUS)
+    return name, _positive(value, what)
 
 
 def hold_of(args: argparse.Namespace) -> dict[str, float | None]:
@@ -164,9 +164,24 @@ def hold_of(args: argparse.Namespace) -> dict[str, float | None]:
         raise SpecError("--hold", sorted({n for n in names if names.count(n) > 1}),
                         "each joint held once")
     for name, k in hold.items():
-        if k is not None:
+        if k is not None and not isinstance(k, str):  # (β of oil [Pa] passes 1e9: unbounded)
             check_number(k, f"--hold {name}")
     return hold
+
+
+def _oil_columns(robot, hold: dict, u0: np.ndarray) -> tuple[dict, dict]:
+    """``hold`` with each ``JOINT=oil`` (β as text) as the cylinder's stiffness at u0; the
+    summary's words for every hold."""
+    out, said = {}, {}
+    for name, k in hold.items():
+        if isinstance(k, str):
+            q = float(u0[list(robot.u_names).index(name)])
+            out[name] = hydraulics.oil_column_stiffness(robot, name, q, float(k))
+            said[name] = f"oil column K = {out[name]:.6g} (beta = {float(k):.6g} Pa at {q:.6g} m)"
+        else:
+            out[name] = k
+            said[name] = "locked valve" if k is None else f"oil column K = {k:.6g}"
+    return out, said
 
 
 def check_steps(t_end: float, dt: float) -> int:
@@ -321,7 +336,8 @@ def run(args: argparse.Namespace) -> int:
     check_load_arguments(args)
     hold = hold_of(args)
     robot = load_robot(args)  # with --assembly-mode
-    resolve_hold(tuple(robot.u_names), hold)  # an unknown joint: refused before any work
+    resolve_hold(tuple(robot.u_names), {n: None if isinstance(k, str) else k
+                                        for n, k in hold.items()})  # unknown: refused now
     u0_values = None if args.u0 is None else _u0_values(robot, args.u0)
     if args.du0 is not None:
         check_vector("--du0", args.du0, robot.u_names)
@@ -337,6 +353,7 @@ def run(args: argparse.Namespace) -> int:
         u0 = s0[robot.u_idx] if u0_values is None else \
             pose_to_u(robot, u0_values, guess=s0).u
     du0 = np.zeros(robot.n_u) if args.du0 is None else args.du0
+    hold, held_as = _oil_columns(robot, hold, u0)
     dyn = ReducedDynamics(robot)
     bar = ProgressBar(steps, "simulating", enabled=False if args.quiet else None)
     stop: JointLimitError | None = None
@@ -357,8 +374,7 @@ def run(args: argparse.Namespace) -> int:
     summary["hydraulics"] = hydraulics.hydraulics_peaks(states, res.t)  # cylinders' peaks
     summary.update({"payload [kg]": args.payload,
                     "tool_force [N]": None if args.tool_force is None else list(args.tool_force),
-                    "hold": {n: "locked valve" if k is None else f"oil column K = {k:.6g}"
-                             for n, k in hold.items()}})
+                    "hold": held_as})
     title = f"simulation of {robot.name}" + ("" if stop is None else
                                              f" (stopped: {stop.joint} at its limit)")
     contents: tuple[bytes | str, ...] = (simulation_csv(robot, res, tau),

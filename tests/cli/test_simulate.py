@@ -11,6 +11,7 @@ import csv
 import json
 import math
 import os
+import re
 import signal
 from collections.abc import Iterator
 from pathlib import Path
@@ -496,3 +497,50 @@ def test_simulate_u0_bad_units_are_named(u0, words, tmp_path, capsys):
     assert_refused(["simulate", str(EXCAVATOR_YAML), "--u0", u0, "--tau", "0,0,0,0",
                     "--t-end", "0.01", "--out", str(tmp_path / "out"), "-q"], capsys, *words)
     assert not (tmp_path / "out").exists()
+
+
+# ------------------------------------------------- a cylinder's own oil column (issue 26, item 7)
+CRANE_YAML = EXCAVATOR_YAML.parents[1] / "loader_crane" / "loader_crane.yaml"
+#: K by hand vs the command's: the same five products in another order (round-off)
+OIL_RTOL = 1e-12
+
+
+def test_simulate_hold_oil_uses_the_cylinders_own_oil_columns(tmp_path: Path, capsys) -> None:
+    """``--hold lift_stroke=oil:1.2e9`` on the crane: the summary's K is β (A_b²/V_b + A_r²/V_r)
+    with V_b = A_b q0, V_r = A_r (1.10 − q0) and the areas of bore 110 / rod 70 mm written out
+    here (the crane has no dead volumes); the run is the one of ``--hold lift_stroke=K`` with
+    that number; at the end of the stroke (no oil in the bore) the oil hold is refused."""
+    import math
+
+    a_b, a_r = math.pi * 0.110**2 / 4, math.pi * (0.110**2 - 0.070**2) / 4
+    q0, beta = 0.5, 1.2e9
+    k_hand = beta * (a_b**2 / (a_b * q0) + a_r**2 / (a_r * (1.10 - q0)))
+    u0 = "q_slew=0,lift_stroke=500mm,fold_stroke=300mm,q_tele=0.5m"
+    runs = {}
+    for name, hold in (("oil", "lift_stroke=oil:1.2e9"), ("k", f"lift_stroke={k_hand!r}")):
+        out = tmp_path / name
+        code = cli.main(["simulate", str(CRANE_YAML), "--u0", u0, "--tau", "0,0,0,0",
+                         "--hold", hold, "--hold", "fold_stroke", "--hold", "q_tele",
+                         "--t-end", "0.02", "--dt", "2e-3", "--out", str(out), "-q"])
+        assert code == 0
+        summary = json.loads((out / "simulation.json").read_text())
+        runs[name] = (_read(out / "simulation.csv")[1], summary["hold"]["lift_stroke"])
+    k_cmd = float(re.search(r"K = (\S+)", runs["oil"][1])[1])
+    assert k_cmd == pytest.approx(k_hand, rel=1e-6)  # the summary prints 6 digits
+    from hybrid_pin.hydraulics import oil_column_stiffness
+    crane = hybrid_pin.load(CRANE_YAML)
+    assert oil_column_stiffness(crane, "lift_stroke", q0, beta) == pytest.approx(k_hand,
+                                                                                rel=OIL_RTOL)
+    np.testing.assert_allclose(runs["oil"][0], runs["k"][0], rtol=1e-9, atol=1e-12)
+    lift = [h.split(" ")[0] for h in _read(tmp_path / "oil" / "simulation.csv")[0]].index(
+        "lift_stroke")
+    assert np.ptp(runs["oil"][0][:, lift]) > 0  # the oil column gives: the boom sags
+    code, err = run_cli_typed(["simulate", str(CRANE_YAML), "--u0",
+                               "q_slew=0,lift_stroke=0mm,fold_stroke=300mm,q_tele=0.5m",
+                               "--tau", "0,0,0,0", "--hold", "lift_stroke=oil", "--t-end",
+                               "0.01", "--out", str(tmp_path / "end")], capsys)
+    assert code == 2 and "dead_volume" in err and "lift_stroke" in err, err  # typed, one line
+    code, err = run_cli_typed(["simulate", str(CRANE_YAML), "--tau", "0,0,0,0", "--hold",
+                               "q_tele=oil", "--t-end", "0.01", "--out", str(tmp_path / "nc")],
+                              capsys)
+    assert code == 2 and "'lift_stroke'" in err and "'fold_stroke'" in err, err
