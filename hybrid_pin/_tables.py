@@ -1,7 +1,7 @@
 """CSV tables in and out: the one writer (every float as its repr) and the one bounded reader
-the studies and commands share.
+the commands, reports and design studies share.
 
-Nobody's API: the commands and studies (workspace, designer, paper, cli) call these so that a
+Nobody's API: workspace, reports, poses, paper, study, visualization and cli call these so that a
 table is written and read the same way everywhere.
 """
 

@@ -62,10 +62,10 @@ LAYERS: dict[str, int] = {
     "simulation": 12,
     "branch_hint": 13,  # a loop's sign from a drawn pose: assembles on a model, used by robot
     "robot": 14,
-    # designer studies on the facade: statics/joint reactions over poses, workspace maps
+    # reports on the facade: statics/joint reactions over poses, workspace maps
     "statics": 15,
     "workspace": 15,
-    "designer": 15,
+    "reports": 15,
     "load_chart": 15,  # rated capacity over outreach x height, on the facade's IK and statics
     "poses": 15,  # designer poses: joint values with units, tool targets -> u (on the facade)
     "symbolic": 15,

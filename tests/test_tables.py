@@ -24,13 +24,13 @@ CSV_READERS = ("trajectory", "poses", "tau", "view")
 
 
 def _csv_readers(robot):
-    from hybrid_pin import designer
+    from hybrid_pin import reports
     from hybrid_pin.cli.simulate import load_tau_table
     from hybrid_pin.visualization.motion import load_trajectory_csv
 
     return {
-        "trajectory": lambda p: designer.load_trajectory_table(p, robot),
-        "poses": lambda p: designer.load_poses_csv(p, robot),
+        "trajectory": lambda p: reports.load_trajectory_table(p, robot),
+        "poses": lambda p: reports.load_poses_csv(p, robot),
         "tau": lambda p: load_tau_table(p, robot.u_names),
         "view": lambda p: load_trajectory_csv(p, robot),
     }

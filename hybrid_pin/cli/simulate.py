@@ -31,11 +31,11 @@ The output folder and matplotlib are checked before the computing; the progress 
 stderr where stderr is a terminal.
 
 Numbers are checked before any work (issue 23): ``--t-end`` T in [1e-9, 1e9] s; ``--dt`` in
-[:data:`~hybrid_pin.designer.MIN_TIME_STEP`, T] (default :data:`DEFAULT_DT`, or T when
+[:data:`~hybrid_pin.reports.MIN_TIME_STEP`, T] (default :data:`DEFAULT_DT`, or T when
 shorter); at most :data:`MAX_STEPS` steps ceil(T / dt); ``--u0``, ``--du0`` and a constant
 ``--tau`` with one value per actuated joint, each of
 magnitude at most 1e9 (``spec.limits.MAX_MAGNITUDE``); a ``--tau`` CSV's time column as
-:func:`hybrid_pin.designer.check_time_column`, its forces at most 1e9 [N, N·m].
+:func:`hybrid_pin.reports.check_time_column`, its forces at most 1e9 [N, N·m].
 """
 
 from __future__ import annotations
@@ -55,19 +55,19 @@ from hybrid_pin._tables import MAX_CSV_ROWS, csv_text, read_columns
 from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot, reference_configuration
 from hybrid_pin.cli.options import add_output_dir_arguments
 from hybrid_pin.cli.statics import HYDRAULICS_FILE, add_load_arguments, check_load_arguments
-from hybrid_pin.designer import (
-    MAX_TIME,
-    MIN_TIME_STEP,
-    build_tool_loads,
-    check_magnitudes,
-    check_time_column,
-)
 from hybrid_pin.exceptions import (
     InputLimitError,
     JointLimitError,
     SpecError,
 )
 from hybrid_pin.reduction import ReducedDynamics
+from hybrid_pin.reports import (
+    MAX_TIME,
+    MIN_TIME_STEP,
+    build_tool_loads,
+    check_magnitudes,
+    check_time_column,
+)
 from hybrid_pin.simulation import SimulationResult, resolve_hold
 from hybrid_pin.spec.limits import MAX_MAGNITUDE, check_number
 
@@ -198,7 +198,7 @@ def load_tau_table(path: str | Path, u_names: tuple[str, ...]) -> tuple[np.ndarr
     Raises:
         SpecError, MissingReferenceError, InputLimitError: an unreadable file, an unknown or
             missing column, a value that is not a finite number or beyond 1e9, times that
-            :func:`hybrid_pin.designer.check_time_column` refuses.
+            :func:`hybrid_pin.reports.check_time_column` refuses.
     """
     field = "--tau"
     cols = read_columns(path, field, ["t", *u_names], min_rows=2, strip_units=True)

@@ -1,7 +1,7 @@
 """``hybrid-pin statics ROBOT [--grid N | --poses CSV] [--payload KG] [--tool-force FX,FY,FZ]
 --out DIR``: holding forces, force envelope and joint/pin reactions of any arm.
 
-Runs :func:`hybrid_pin.designer.compute_statics_study` over the workspace grid (the rule of
+Runs :func:`hybrid_pin.reports.compute_statics_report` over the workspace grid (the rule of
 ``hybrid-pin workspace``: N points per actuated joint over its limits ∩ closable range; points
 that do not close are left out and counted) or over the poses of a CSV (one column per actuated
 joint, by name), and writes ``statics.csv``, ``envelope.json`` (also printed), ``reactions.csv``
@@ -24,7 +24,7 @@ import sys
 
 import numpy as np
 
-from hybrid_pin import designer, hydraulics, workspace
+from hybrid_pin import hydraulics, reports, workspace
 from hybrid_pin._files import check_output_dir, write_files
 from hybrid_pin._progress import ProgressBar
 from hybrid_pin.actuators import effort_bounds
@@ -114,14 +114,14 @@ def run(args: argparse.Namespace) -> int:
     """Compute the statics into ``args.out`` and print envelope.json (with a warning per actuator
     whose holding-force envelope exceeds its effort limit); returns 0."""
     workspace.require_matplotlib()  # the figure: fail now, not after the computing
-    out = check_output_dir(args.out, (*designer.STATICS_FILES, HYDRAULICS_FILE),
+    out = check_output_dir(args.out, (*reports.STATICS_FILES, HYDRAULICS_FILE),
                            force=args.force)
     check_load_arguments(args)
     robot = load_robot(args)  # with --assembly-mode
     enabled = False if args.quiet else None
     inputs = [args.robot]
     if args.poses is not None:
-        (U, S), skipped = designer.load_poses_csv(args.poses, robot), 0
+        (U, S), skipped = reports.load_poses_csv(args.poses, robot), 0
         inputs.append(args.poses)
     elif args.tool is not None or args.pose is not None:
         pose = _one_pose(robot, args)
@@ -130,25 +130,25 @@ def run(args: argparse.Namespace) -> int:
         grid = DEFAULT_GRID if args.grid is None else args.grid
         total = math.prod(map(len, workspace.compute_sweep_ranges(robot, grid).values()))
         bar = ProgressBar(total, "assembling the grid", enabled=enabled)
-        U, S, skipped = designer.grid_poses(robot, grid, progress=bar)
+        U, S, skipped = reports.grid_poses(robot, grid, progress=bar)
         bar.close()
     bar = ProgressBar(len(U), "reactions", enabled=enabled)
-    study = designer.compute_statics_study(robot, U, args.tool_force, args.payload,
+    report = reports.compute_statics_report(robot, U, args.tool_force, args.payload,
                                            guesses=S, skipped=skipped, progress=bar)
     bar.close()
-    over = mark_effort_limits(robot, study.envelope)
-    states = hydraulics.compute_hydraulics(robot, study.holding.tau)
+    over = mark_effort_limits(robot, report.envelope)
+    states = hydraulics.compute_hydraulics(robot, report.holding.tau)
     poses = np.arange(len(U), dtype=float)
     hyd = hydraulics.hydraulics_peaks(states, poses, with_flow=False)
-    designer.write_statics(robot, study, out, inputs=inputs, force=args.force)
+    reports.write_statics(robot, report, out, inputs=inputs, force=args.force)
     if states:
         write_files({out / HYDRAULICS_FILE: hydraulics.hydraulics_csv(
             states, "pose [-]", poses, with_flow=False)}, inputs=inputs, force=args.force,
             manifest=True)
     print(json.dumps({"poses": len(U), "unreachable_grid_points": skipped,
-                      "envelope": study.envelope, "hydraulics": hyd}, indent=2))
+                      "envelope": report.envelope, "hydraulics": hyd}, indent=2))
     for name in over:
-        e = study.envelope[name]
+        e = report.envelope[name]
         at = e["pose_at_max"] if abs(e["max"]) >= abs(e["min"]) else e["pose_at_min"]
         print(f"WARNING: actuator {name}: holding force envelope [{e['min']:.6g}, {e['max']:.6g}] "
               f"{e['unit']} exceeds {_limit_text(e)} "

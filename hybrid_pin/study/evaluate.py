@@ -40,9 +40,9 @@ import pinocchio as pin
 
 from hybrid_pin.actuators import effort_bounds
 from hybrid_pin.assembly import closable_stroke_range
-from hybrid_pin.designer import build_tool_loads
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.reduction import ReducedDynamics
+from hybrid_pin.reports import build_tool_loads
 from hybrid_pin.robot import HybridRobot, build_robot
 from hybrid_pin.spec import spec_from_dict
 from hybrid_pin.statics import compute_holding_forces

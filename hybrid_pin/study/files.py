@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_pin.designer import differentiate_samples, load_trajectory_table
 from hybrid_pin.exceptions import InputLimitError, MissingReferenceError, SpecError, StudyError
+from hybrid_pin.reports import differentiate_samples, load_trajectory_table
 from hybrid_pin.robot import HybridRobot
 
 __all__ = ["MAX_TRAJECTORY_SAMPLES", "file_name", "confined_file", "load_trajectory"]

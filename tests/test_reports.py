@@ -1,4 +1,4 @@
-"""Tests of hybrid_pin.designer: the trajectory and pose CSVs of statics and dynamics."""
+"""Tests of hybrid_pin.reports: the trajectory and pose CSVs of statics and dynamics."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from _arms import FORGING_YAML, requires
 
-from hybrid_pin import cli, designer
+from hybrid_pin import cli, reports
 from hybrid_pin.exceptions import SpecError
 
 
@@ -37,6 +37,6 @@ def test_differentiation_checks_its_times():
     for t in (np.arange(5) * 5e-324, np.array([0.0, 1.0, 1.0, 2.0, 3.0]),
               np.array([-1.7e308, -1e308, 0.0, 1e308, 1.7e308])):
         with pytest.raises(SpecError, match="column t"):
-            designer.differentiate_samples(t, U)
-    dU, ddU = designer.differentiate_samples(np.arange(5.0), np.arange(15.0).reshape(5, 3))
+            reports.differentiate_samples(t, U)
+    dU, ddU = reports.differentiate_samples(np.arange(5.0), np.arange(15.0).reshape(5, 3))
     assert np.allclose(dU, 3.0) and np.allclose(ddU, 0.0, atol=1e-9)

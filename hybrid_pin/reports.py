@@ -1,4 +1,4 @@
-"""Designer studies from files: statics over poses and inverse dynamics along a CSV trajectory.
+"""Statics and dynamics reports from files: holding forces over poses, τ_u along a trajectory.
 
 The library side of ``hybrid-pin statics`` and ``hybrid-pin dynamics`` (issue 14, items 2-3):
 the pose and trajectory CSVs, the tool force as an :class:`~hybrid_pin.reduction.ExternalLoad`,
@@ -54,9 +54,9 @@ from hybrid_pin.workspace import (
 )
 
 __all__ = ["DIFF_WINDOW", "DYNAMICS_FILES", "MAX_TIME", "STATICS_FILES", "MIN_RELATIVE_STEP",
-           "MIN_TIME_STEP", "DynamicsStudy", "StaticsStudy", "build_tool_loads", "check_magnitudes",
+           "MIN_TIME_STEP", "DynamicsReport", "StaticsReport", "build_tool_loads", "check_magnitudes",
            "check_time_column",
-           "compute_dynamics_study", "compute_statics_study", "differentiate_samples",
+           "compute_dynamics_report", "compute_statics_report", "differentiate_samples",
            "grid_poses", "load_poses_csv", "load_trajectory_table", "reaction_header",
            "write_dynamics", "write_statics"]
 
@@ -219,7 +219,7 @@ def _reactions(robot: HybridRobot, dyn: ReducedDynamics, S: np.ndarray, dU: np.n
 
 
 @dataclass
-class StaticsStudy:
+class StaticsReport:
     """Holding forces, envelope and reactions over poses (``hybrid-pin statics``).
 
     Attributes:
@@ -258,9 +258,9 @@ def _holding_per_pose(robot: HybridRobot, dyn: ReducedDynamics, U: np.ndarray,
                          np.array([r.tau_u for r in res]))
 
 
-def compute_statics_study(robot: HybridRobot, U: np.ndarray, tool_force=None, payload=None,
+def compute_statics_report(robot: HybridRobot, U: np.ndarray, tool_force=None, payload=None,
                           guesses: np.ndarray | None = None, skipped: int = 0,
-                          progress: Callable[[int], None] | None = None) -> StaticsStudy:
+                          progress: Callable[[int], None] | None = None) -> StaticsReport:
     """Holding forces, envelope and reactions at the poses U (N, n_u) [rad, m].
 
     Poses that are far apart (a grid, a CSV of unrelated poses) may defeat the warm start of
@@ -289,7 +289,7 @@ def compute_statics_study(robot: HybridRobot, U: np.ndarray, tool_force=None, pa
            for name, e in force_envelope(holding).items()}
     desc = {"tool_force_N": None if tool_force is None else [float(f) for f in tool_force],
             "payload_kg": payload, "end_effector": robot.ee_name}
-    return StaticsStudy(holding, env, reactions, tool, skipped, desc)
+    return StaticsReport(holding, env, reactions, tool, skipped, desc)
 
 
 def _force_figure(robot: HybridRobot, x: np.ndarray, tau: np.ndarray, xlabel: str,
@@ -326,20 +326,20 @@ def _u_tau_header(robot: HybridRobot) -> tuple[list[str], list[str]]:
     return u, tau
 
 
-def write_statics(robot: HybridRobot, study: StaticsStudy, out: str | Path, *,
+def write_statics(robot: HybridRobot, report: StaticsReport, out: str | Path, *,
                   inputs: Sequence[str | Path] = (), force: bool = False) -> list[Path]:
     """Write statics.csv, envelope.json, reactions.csv and statics.png into ``out``."""
     out = Path(out)
-    h = study.holding
+    h = report.holding
     u_h, tau_h = _u_tau_header(robot)
     n = len(h.U)
     idx = np.arange(n, dtype=float)[:, None]
     statics = csv_text(["pose [-]", *u_h, "x [m]", "y [m]", "z [m]", *tau_h],
-                   np.column_stack([idx, h.U, study.tool, h.tau]))
+                   np.column_stack([idx, h.U, report.tool, h.tau]))
     reactions = csv_text(["pose [-]", *u_h, *reaction_header(robot)],
-                     np.column_stack([idx, h.U, study.reactions]))
-    summary = {"robot": robot.name, "poses": n, "unreachable_grid_points": study.skipped,
-               "loads": study.loads, "frames": FRAMES, "envelope": study.envelope}
+                     np.column_stack([idx, h.U, report.reactions]))
+    summary = {"robot": robot.name, "poses": n, "unreachable_grid_points": report.skipped,
+               "loads": report.loads, "frames": FRAMES, "envelope": report.envelope}
     png = _force_figure(robot, idx[:, 0], h.tau, "pose index (statics.csv row)",
                         f"holding forces of {robot.name} over {n} poses")
     contents: tuple[bytes | str, ...] = (statics, json.dumps(summary, indent=2) + "\n", reactions, png)
@@ -348,7 +348,7 @@ def write_statics(robot: HybridRobot, study: StaticsStudy, out: str | Path, *,
 
 
 @dataclass
-class DynamicsStudy:
+class DynamicsReport:
     """τ_u and reactions along a trajectory (``hybrid-pin dynamics``).
 
     Attributes:
@@ -366,9 +366,9 @@ class DynamicsStudy:
     differentiated: bool
 
 
-def compute_dynamics_study(robot: HybridRobot, t, U, dU=None, ddU=None, tool_force=None,
+def compute_dynamics_report(robot: HybridRobot, t, U, dU=None, ddU=None, tool_force=None,
                            payload=None, progress: Callable[[int], None] | None = None
-                           ) -> DynamicsStudy:
+                           ) -> DynamicsReport:
     """Inverse dynamics and reactions along samples of u (u̇, ü differentiated if None)."""
     t, U = np.asarray(t, dtype=float), np.asarray(U, dtype=float)
     diff = dU is None or ddU is None
@@ -380,10 +380,10 @@ def compute_dynamics_study(robot: HybridRobot, t, U, dU=None, ddU=None, tool_for
     dyn = ReducedDynamics(robot)
     tau, S = dyn.inverse_dynamics_trajectory(U, dU, ddU, loads=loads, payload=payload)
     reactions = _reactions(robot, dyn, S, dU, ddU, loads, payload, progress)
-    return DynamicsStudy(t, U, np.asarray(dU), np.asarray(ddU), tau, reactions, diff)
+    return DynamicsReport(t, U, np.asarray(dU), np.asarray(ddU), tau, reactions, diff)
 
 
-def write_dynamics(robot: HybridRobot, study: DynamicsStudy, out: str | Path, *,
+def write_dynamics(robot: HybridRobot, report: DynamicsReport, out: str | Path, *,
                    inputs: Sequence[str | Path] = (), force: bool = False) -> list[Path]:
     """Write dynamics.csv (t, u, u̇, ü, τ_u, reactions) and dynamics.png into ``out``."""
     out = Path(out)
@@ -391,9 +391,9 @@ def write_dynamics(robot: HybridRobot, study: DynamicsStudy, out: str | Path, *,
     du_h = [f"d_{n} [{_unit(robot, n)[0]}/s]" for n in robot.u_names]
     ddu_h = [f"dd_{n} [{_unit(robot, n)[0]}/s^2]" for n in robot.u_names]
     text = csv_text(["t [s]", *u_h, *du_h, *ddu_h, *tau_h, *reaction_header(robot)],
-                np.column_stack([study.t, study.U, study.dU, study.ddU, study.tau,
-                                 study.reactions]))
-    png = _force_figure(robot, study.t, study.tau, "t [s]",
+                np.column_stack([report.t, report.U, report.dU, report.ddU, report.tau,
+                                 report.reactions]))
+    png = _force_figure(robot, report.t, report.tau, "t [s]",
                         f"inverse dynamics of {robot.name} along the trajectory")
     contents: tuple[bytes | str, ...] = (text, png)
     return write_files({out / n: c for n, c in zip(DYNAMICS_FILES, contents)}, inputs=inputs,
