@@ -1,7 +1,7 @@
 """One caller at a time: the guard that turns a shared ReducedDynamics or tracker into an error.
 
 Nobody's API. A :class:`~hybrid_pin.reduction.ReducedDynamics` keeps one ``pin.Data`` and one
-workspace; its trackers share them. Two threads calling into it at once would overwrite each
+set of buffers; its trackers share them. Two threads calling into it at once would overwrite each
 other's intermediate arrays and return wrong numbers silently. :func:`exclusive` wraps a method
 so that a call from a second thread while another call is running raises
 :class:`~hybrid_pin.exceptions.ConcurrentUseError` at once (a non-blocking re-entrant lock:

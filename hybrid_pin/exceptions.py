@@ -381,7 +381,7 @@ class StudyError(SpecError):
 
 class ConcurrentUseError(HybridPinError, RuntimeError):
     """A ReducedDynamics (or one of its trackers) was called from a second thread while a call
-    was running: they share one workspace, so the answer would be wrong.
+    was running: they share one set of buffers, so the answer would be wrong.
 
     Attributes:
         owner: the class of the object (``ReducedDynamics``, ``Tracker``).
@@ -393,5 +393,5 @@ class ConcurrentUseError(HybridPinError, RuntimeError):
         self.method = method
         super().__init__(
             f"{owner}.{method} was called from a second thread while another call was running; "
-            "a ReducedDynamics and its trackers share one workspace and are not thread-safe: "
+            "a ReducedDynamics and its trackers share one set of buffers and are not thread-safe: "
             "give each thread its own robot (robot.copy()), ReducedDynamics and tracker")

@@ -15,10 +15,10 @@
   ``assembly_blocks``, ``block_groups``;
 * ``ee_frame``: the end-effector frame.
 
-Nothing of it changes after the build. The workspaces live in a :class:`HybridData`
+Nothing of it changes after the build. The buffers live in a :class:`HybridData`
 (Pinocchio data, constraint datas, the kernels' preallocated arrays): :meth:`create_data` makes
-one; ``workspace`` (and its ``data``, the Pinocchio data) is the one the numeric functions of
-the package use. A model with its workspace is not thread-safe: use one per thread
+one; ``hybrid_data`` (and its ``data``, the Pinocchio data) is the one the numeric functions of
+the package use. A model with its data is not thread-safe: use one per thread
 (:meth:`hybrid_pin.robot.HybridRobot.copy`).
 
 Configurations ``s`` are always in Pinocchio's order; ``s[u_idx]`` is u and ``s[z_idx]`` is z.
@@ -144,13 +144,13 @@ class LoopClosure:
 
 
 class HybridData:
-    """The workspaces of one :class:`HybridModel` (overwritten by every numeric call).
+    """The buffers of one :class:`HybridModel` (overwritten by every numeric call).
 
     Attributes:
         pin: the Pinocchio data of the model (frames included).
         constraint_datas: one ``RigidConstraintData`` per loop.
         zero_v: (nv,) zeros, s̈ = 0 for the drift (read-only).
-        kernels: the kernels' own workspaces by name (:mod:`hybrid_pin.kernels`), made on
+        kernels: the kernels' own buffers by name (:mod:`hybrid_pin.kernels`), made on
             first use.
     """
 
@@ -250,13 +250,13 @@ class HybridModel:
         self.constraint_models = pin.StdVec_RigidConstraintModel()
         for lp in self.loops:
             self.constraint_models.append(lp.constraint_model)
-        self.workspace = self.create_data()
-        self.data = self.workspace.pin  # the Pinocchio data of the workspace
-        self.constraint_datas = self.workspace.constraint_datas
-        self.zero_v = self.workspace.zero_v
+        self.hybrid_data = self.create_data()
+        self.data = self.hybrid_data.pin  # the Pinocchio data of hybrid_data
+        self.constraint_datas = self.hybrid_data.constraint_datas
+        self.zero_v = self.hybrid_data.zero_v
 
     def create_data(self) -> HybridData:
-        """A fresh set of workspaces for this model (one per thread)."""
+        """A fresh set of buffers for this model (one per thread)."""
         return HybridData(self)
 
     # ------------------------------------------------------------------ construction helpers

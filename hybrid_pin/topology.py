@@ -117,7 +117,7 @@ def spatial_weld_rows(model: pin.Model, data: pin.Data, cycle: Sequence[int],
     (``full_check``: another branch of the orientation equations leaves them open). The axes
     are tested at a generic configuration: at the neutral one a DH-built loop lies folded with
     all its axes normal to one line (the Bennett linkage at theta = 0). ``data`` is used as a
-    workspace.
+    scratch buffer.
     """
     dep = [j for j in cycle if model.joints[j].idx_q in z_set]
     if not (revolute and len(dep) == 3):

@@ -1,4 +1,4 @@
-"""Mutation smoke study: do the tests notice a one-line bug in the numeric core?
+"""Mutation smoke test: do the tests notice a one-line bug in the numeric core?
 
 Each mutation replaces one line fragment of ``hybrid_pin`` (a sign, an operand order, a
 disabled check) in a temporary **copy** of the repository (the working tree is never
@@ -79,8 +79,8 @@ MUTATIONS = (
              ("tests/reduction/test_multipliers.py",),
              "λ with the wrong sign: pins push where they pull"),
     Mutation("rdot-sign", "hybrid_pin/reduction/velocity.py",
-             "np.negative(np.matmul(H, gamma, out=ws.rdot_du), out=ws.rdot_du)",
-             "np.matmul(H, gamma, out=ws.rdot_du)",
+             "np.negative(np.matmul(H, gamma, out=buf.rdot_du), out=buf.rdot_du)",
+             "np.matmul(H, gamma, out=buf.rdot_du)",
              ("tests/reduction/test_velocity.py::test_rdot_du_matches_central_difference",),
              "Ṙu̇ with the wrong sign"),
     Mutation("coriolis-plus-gravity", "hybrid_pin/reduction/terms.py",
@@ -159,8 +159,8 @@ MUTATIONS = (
              "after a robust solve (no compiled lift) the inverse dynamics and a simulator stage "
              "use the previous state's ṡ and s̈"),
     Mutation("one-path-forward-loads-sign", "hybrid_pin/reduction/dynamics.py",
-             "            rhs += ws.R.T @ ext.generalized_force(model, data, s)",
-             "            rhs -= ws.R.T @ ext.generalized_force(model, data, s)",
+             "            rhs += buf.R.T @ ext.generalized_force(model, data, s)",
+             "            rhs -= buf.R.T @ ext.generalized_force(model, data, s)",
              ("tests/reduction/test_loads.py",),
              "the forward dynamics subtracts the loads' generalized force instead of adding it"),
     Mutation("stage-bias-sign", "hybrid_pin/reduction/terms.py",
@@ -259,7 +259,7 @@ def table(results: list[Outcome]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the study; 0 when every mutation is killed."""
+    """Run the mutations; 0 when every mutation is killed."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", nargs="*", default=None, help="mutation names to run")
     parser.add_argument("--json", type=Path, default=ROOT / "out" / "mutation_smoke.json")

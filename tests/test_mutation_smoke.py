@@ -1,4 +1,4 @@
-"""The mutation smoke study (scripts/mutation_smoke.py) as a slow test: every mutation of its
+"""The mutation smoke test (scripts/mutation_smoke.py) as a slow test: every mutation of its
 default list is killed by the tests it names (about 75 s on 2 cores; ``pytest -m slow``)."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import pytest
 from _arms import ROOT
 
 
-def _study():
+def _script():
     spec = importlib.util.spec_from_file_location("mutation_smoke",
                                                   ROOT / "scripts" / "mutation_smoke.py")
     mod = importlib.util.module_from_spec(spec)
@@ -22,12 +22,12 @@ def _study():
 
 def test_mutation_list_fragments_occur_once() -> None:
     """Cheap guard for the default run: every mutation still targets one line of the source."""
-    for m in _study().MUTATIONS:
+    for m in _script().MUTATIONS:
         text = (ROOT / m.path).read_text(encoding="utf-8")
         assert text.count(m.old) == 1, (m.name, m.path)
 
 
 @pytest.mark.slow
 def test_every_mutation_is_killed(tmp_path: Path) -> None:
-    study = _study()
-    assert study.main(["--json", str(tmp_path / "mutation_smoke.json")]) == 0
+    script = _script()
+    assert script.main(["--json", str(tmp_path / "mutation_smoke.json")]) == 0

@@ -144,7 +144,7 @@ def test_fuzz_csv_inputs(tmp_path: Path) -> None:
 
 @pytest.mark.hostile
 @pytest.mark.slow
-def test_fuzz_csv_inputs_study(tmp_path: Path) -> None:
+def test_fuzz_csv_inputs_many(tmp_path: Path) -> None:
     """3,000 mutated CSVs (``-m slow``)."""
     check_cases(_fuzz_csv(tmp_path, 3000, seed=1))
 

@@ -10,7 +10,7 @@ six-bar are drawn so), the branch is undefined there and the loop is loaded with
   ``--assembly-mode LOOP=±1`` (nothing is left unknown then), or
 * from the first assembly that is given a state: :func:`resolve_branches` measures the mode of
   every unknown loop at the given state (``guess``) and the assembly closes each loop in that
-  branch (the robot with these modes is kept in the robot's workspace, so later calls with a
+  branch (the robot with these modes is kept in the robot's data, so later calls with a
   state in the same branches cost nothing more).
 
 An assembly that needs a branch that is not known (no state given, or a state that is itself
@@ -35,9 +35,9 @@ __all__ = ["BranchUnknownError", "MAX_BRANCH_VARIANTS", "check_assembly_modes",
            "resolve_branches", "unknown_branches", "with_assembly_modes"]
 
 #: robots with chosen branches kept per robot (2 per unknown loop in practice; bounded so that
-#: a caller cycling through many branch combinations cannot grow the workspace without end)
+#: a caller cycling through many branch combinations cannot grow the robot's data without end)
 MAX_BRANCH_VARIANTS = 8
-_VARIANTS = "branch_variants"  # key of the cache in the workspace's kernel dict
+_VARIANTS = "branch_variants"  # key of the cache in the hybrid data's kernel dict
 
 
 class BranchUnknownError(SpecError):
@@ -126,7 +126,7 @@ def resolve_branches(robot: HybridModel, state: np.ndarray | None) -> HybridMode
         raise BranchUnknownError(flat[0], "is at a dead centre at the URDF's zero "
                                  "configuration and also at the state given to start from",
                                  source)
-    variants = robot.workspace.kernels.setdefault(_VARIANTS, {})
+    variants = robot.hybrid_data.kernels.setdefault(_VARIANTS, {})
     key = tuple(modes[name] for name in pending)
     variant = variants.get(key)
     if variant is None:

@@ -115,8 +115,8 @@ def has_pivot_distance_range(robot: HybridModel, lp: LoopClosure) -> bool:
     """Whether the closed form of the module docstring holds for ``lp``: a planar point loop
     whose own z are exactly its two pivots A and B, both one-coordinate revolute joints on its
     cycle, neither an ancestor of the other (its revolute axes are parallel to n: planar).
-    A property of the structure: decided once per model and loop (kept in its workspace)."""
-    known = robot.workspace.kernels.setdefault("pivot_distance_range", {})
+    A property of the structure: decided once per model and loop (kept in its hybrid data)."""
+    known = robot.hybrid_data.kernels.setdefault("pivot_distance_range", {})
     if lp.name not in known:
         known[lp.name] = _has_pivot_distance_range(robot, lp)
     return known[lp.name]

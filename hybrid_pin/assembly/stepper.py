@@ -159,7 +159,7 @@ class TrajectoryStepper:
             sample: index of the sample, for error messages.
             guess: (nq,) state to start from instead of the previous one (no predictor then,
                 unless it is the previous state array itself).
-            du, ddu, lw: with u̇ (and ü) and the (5, nq) rows of a dynamics' workspace, the
+            du, ddu, lw: with u̇ (and ü) and the (5, nq) rows of a dynamics' buffers, the
                 compiled step also lifts the state into lw (ṡ, Ṙu̇, s̈, γ) and records u̇ for the
                 next predictor; :attr:`lifted` says whether it did (else the caller lifts).
         """

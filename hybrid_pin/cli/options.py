@@ -8,7 +8,7 @@ __all__ = ["add_output_dir_arguments"]
 
 
 def add_output_dir_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--out DIR`` (required), ``--force`` and ``-q/--quiet`` of a study that writes a folder."""
+    """``--out DIR`` (required), ``--force`` and ``-q/--quiet`` of a command that writes a folder."""
     parser.add_argument("--out", required=True, help="output directory (refused if it holds "
                                                      "files hybrid_pin did not write)")
     parser.add_argument("--force", action="store_true",

@@ -13,7 +13,7 @@ implementations differ in how they evaluate the kinematics:
   closures with a block-triangular J_z).
 
 :func:`select` is the one place that decides which serves a call of N samples. Each model's
-kernels are built on first use and kept in its workspace (:class:`hybrid_pin.model.HybridData`).
+kernels are built on first use and kept in its data (:class:`hybrid_pin.model.HybridData`).
 """
 
 from __future__ import annotations
@@ -52,8 +52,8 @@ class Kernel(Protocol):
 
 
 def stacked_kernel(model: HybridModel) -> LoopKernel:
-    """The stacked Pinocchio kernel of ``model``'s workspace (built once)."""
-    kernels = model.workspace.kernels
+    """The stacked Pinocchio kernel of ``model``'s hybrid data (built once)."""
+    kernels = model.hybrid_data.kernels
     kern = kernels.get("stacked")
     if kern is None:
         kern = kernels["stacked"] = LoopKernel(model)
@@ -61,9 +61,9 @@ def stacked_kernel(model: HybridModel) -> LoopKernel:
 
 
 def batch_kernel(model: HybridModel) -> BatchKernel:
-    """The numpy batch kernel of ``model``'s workspace (built once; see
+    """The numpy batch kernel of ``model``'s hybrid data (built once; see
     :meth:`BatchKernel.supports`)."""
-    kernels = model.workspace.kernels
+    kernels = model.hybrid_data.kernels
     kern = kernels.get("batch")
     if kern is None:
         kern = kernels["batch"] = BatchKernel(model)

@@ -42,7 +42,7 @@ class LoopKernel:
     def __init__(self, robot: HybridModel) -> None:
         self.robot = robot
         self.model = robot.model
-        self.data = robot.model.createData()  # its own: the kernel's workspace
+        self.data = robot.model.createData()  # its own: the kernel's buffer
         self.loops = robot.loops
         nc, nv = robot.n_constraints, robot.model.nv
         self.nc, self.nv = nc, nv

@@ -26,7 +26,7 @@ Eq. (17): ``M̄ ü + C̄ u̇ + Ḡ = τ_u``.
 
 :class:`ReducedDynamics` evaluates these terms with Pinocchio's tree algorithms (``rnea``,
 ``crba``) on its own ``pin.Data``; the closure kinematics (f, J, R, γ, Ṙu̇) come from the
-kernels (:func:`hybrid_pin.kernels.select`) on the robot's workspace. Every per-state call takes
+kernels (:func:`hybrid_pin.kernels.select`) on the robot's data. Every per-state call takes
 one path with or without ``guess``, ``loads`` or ``payload``: the stepper's warm step (compiled
 where it serves, lifting ṡ and s̈ in the same call), the robust solver once where that does not
 decide, then Pinocchio's tree dynamics projected through R. Neither is thread-safe: use one
@@ -69,7 +69,7 @@ from hybrid_pin.reduction.terms import (
     InverseDynamicsResult,
     MinimalTerms,
     StageTerms,
-    Workspace,
+    TermBuffers,
     compute_projected_bias,
     compute_projected_terms,
     solve_spd,
@@ -111,8 +111,8 @@ class ReducedDynamics:
         self.model = robot.model
         self.data = robot.model.createData()  # created once; every method reuses it
         self.n, self.nq = robot.n_u, robot.nq
-        self.ws = Workspace(self.nq, self.n)
-        self.ws.R[robot.u_idx] = np.eye(self.n)
+        self.buffers = TermBuffers(self.nq, self.n)
+        self.buffers.R[robot.u_idx] = np.eye(self.n)
         #: the per-state fast path and its warm start (the last state assembled here)
         self.stepper = TrajectoryStepper(robot, continuation=False)
         self.payloads = PayloadModels(robot.model, robot.ee_frame)
@@ -131,33 +131,33 @@ class ReducedDynamics:
     def compute_velocity_map(self, s: np.ndarray, ds: np.ndarray | None = None,
                    du: np.ndarray | None = None, stepper: TrajectoryStepper | None = None,
                    ddu: np.ndarray | None = None) -> tuple[float, np.ndarray | None]:
-        """R into ``ws.R`` and, for a velocity, Ṙ u̇ into ``ws.rdot_du``: see
+        """R into ``buf.R`` and, for a velocity, Ṙ u̇ into ``buf.rdot_du``: see
         :func:`hybrid_pin.reduction.velocity.compute_velocity_map` (arguments, errors; the
         arrays are checked here: ValueError naming a wrong shape or a non-finite entry)."""
         s = self.check_vector("s", s, self.nq)
         ds = None if ds is None else self.check_vector("ds", ds, self.nq)
         du = None if du is None else self.check_vector("du", du, self.n)
         ddu = None if ddu is None else self.check_vector("ddu", ddu, self.n)
-        return compute_velocity_map(self.robot, self.ws, s, ds, du, stepper, ddu)
+        return compute_velocity_map(self.robot, self.buffers, s, ds, du, stepper, ddu)
 
     def _advance(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
                  ddu: np.ndarray | None = None, guess: np.ndarray | None = None,
                  lim: np.ndarray | None = None) -> tuple[np.ndarray, float] | None:
-        """``stepper``'s step to u and the lift of Eq. (15): R into ``ws.R``, ṡ = R u̇,
-        Ṙu̇ and (with ü) s̈ = R ü + Ṙu̇ into ``ws.lw``; (s, σ_min). The compiled step lifts in
+        """``stepper``'s step to u and the lift of Eq. (15): R into ``buf.R``, ṡ = R u̇,
+        Ṙu̇ and (with ü) s̈ = R ü + Ṙu̇ into ``buf.lw``; (s, σ_min). The compiled step lifts in
         the same call; after any other step the velocity map lifts from the step's f, J, R, H.
         With ``lim``, for arrays of the right type and shape whose values the compiled step
         checks (finite, u within ``lim``, :meth:`TrajectoryStepper.step_checked`): None,
         nothing changed, where it refuses them or does not serve."""
-        ws = self.ws
-        s = (stepper.step(u, guess=guess, du=du, ddu=ddu, lw=ws.lw) if lim is None
-             else stepper.step_checked(u, du, ddu, ws.lw, lim, guess))
+        buf = self.buffers
+        s = (stepper.step(u, guess=guess, du=du, ddu=ddu, lw=buf.lw) if lim is None
+             else stepper.step_checked(u, du, ddu, buf.lw, lim, guess))
         if s is None:
             return None
         if stepper.lifted:
-            np.copyto(ws.R, stepper.R)
+            np.copyto(buf.R, stepper.R)
             return s, stepper.sigma_min
-        sigma, _ = compute_velocity_map(self.robot, ws, s, du=du, stepper=stepper, ddu=ddu)
+        sigma, _ = compute_velocity_map(self.robot, buf, s, du=du, stepper=stepper, ddu=ddu)
         return s, sigma
 
     _finite_result = staticmethod(finite_result)
@@ -179,11 +179,11 @@ class ReducedDynamics:
 
     def _terms(self, s: np.ndarray, ds: np.ndarray | None = None,
                du: np.ndarray | None = None, stepper: TrajectoryStepper | None = None) -> MinimalTerms:
-        sigma, _ = compute_velocity_map(self.robot, self.ws, s, ds=ds, du=du, stepper=stepper)
-        ds = self.ws.ds if ds is None else ds
+        sigma, _ = compute_velocity_map(self.robot, self.buffers, s, ds=ds, du=du, stepper=stepper)
+        ds = self.buffers.ds if ds is None else ds
         M, m_bar, c_bar, g_bar, g = compute_projected_terms(
-            self.model, self.data, s, ds, self.ws.R, self.ws.rdot_du, self.ws.M)
-        return MinimalTerms(R=self.ws.R.copy(), Rdot_du=self.ws.rdot_du.copy(), M=M.copy(),
+            self.model, self.data, s, ds, self.buffers.R, self.buffers.rdot_du, self.buffers.M)
+        return MinimalTerms(R=self.buffers.R.copy(), Rdot_du=self.buffers.rdot_du.copy(), M=M.copy(),
                             M_bar=m_bar, C_bar_du=c_bar, G_bar=g_bar, g=g, sigma_min=sigma)
 
     def inverse_dynamics(self, u, du, ddu, guess: np.ndarray | None = None, *,
@@ -240,22 +240,22 @@ class ReducedDynamics:
         """The inverse dynamics of the per-state calls: ``stepper``'s step to u with the lift
         (:meth:`_advance`; with ``lim`` None where the compiled step refuses the inputs: the
         caller's full checks then name them), one rnea (minus the loads' τ_ext), τ_u = Rᵀ τ."""
-        ws = self.ws
+        buf = self.buffers
         model, data = self.payloads.tree(self.model, self.data, payload)
         ext = self.payloads.bind(model, loads)  # (a bad load is refused before the state moves)
         advanced = self._advance(stepper, u, du, ddu, guess, lim)
         if advanced is None:
             return None
         s = advanced[0]
-        tau = pin.rnea(model, data, s, ws.ds, ws.dds)
+        tau = pin.rnea(model, data, s, buf.ds, buf.dds)
         if ext is not None:
             tau = tau - ext.generalized_force(model, data, s)
-        tau_u = project_tau(ws.R, tau)
+        tau_u = project_tau(buf.R, tau)
         if tau_u is None:
             tau_u = self._finite_result(
-                "tau_u", ws.R.T @ tau,
+                "tau_u", buf.R.T @ tau,
                 lambda: f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
-        return InverseDynamicsResult(tau_u=tau_u, s=s.copy(), ds=ws.ds.copy(), dds=ws.dds.copy())
+        return InverseDynamicsResult(tau_u=tau_u, s=s.copy(), ds=buf.ds.copy(), dds=buf.dds.copy())
 
     def forward_dynamics_from(self, stepper: TrajectoryStepper, u, du, tau_u) -> np.ndarray:
         """ü for (u, u̇, τ_u): u assembled by ``stepper`` (a tracker's), then Eq. (17)."""
@@ -305,12 +305,12 @@ class ReducedDynamics:
         s, ds = self.check_vector("s", s, self.nq), self.check_vector("ds", ds, self.nq)
         model, data = self.payloads.tree(self.model, self.data, payload)
         ext = self.payloads.bind(model, loads)
-        ws = self.ws
-        compute_velocity_map(self.robot, ws, s, ds=ds)
-        m_bar, bias = compute_projected_bias(model, data, s, ds, ws.R, ws.rdot_du, ws.M)
+        buf = self.buffers
+        compute_velocity_map(self.robot, buf, s, ds=ds)
+        m_bar, bias = compute_projected_bias(model, data, s, ds, buf.R, buf.rdot_du, buf.M)
         rhs = tau_u - bias
         if ext is not None:
-            rhs += ws.R.T @ ext.generalized_force(model, data, s)
+            rhs += buf.R.T @ ext.generalized_force(model, data, s)
         return self._finite_result("ddu", solve_spd(m_bar, rhs),
                                    lambda: f"|ds| = {np.abs(ds).max():.3g}, "
                                            f"tau_u = {tau_u.tolist()}")
@@ -348,21 +348,21 @@ class ReducedDynamics:
         """The terms of Eq. (17) at the assembled s with ṡ = R u̇, and that ṡ (a copy);
         ``stepper``: the one whose last step returned s (its kinematics are reused)."""
         terms = self._terms(s, du=du, stepper=stepper)
-        return terms, self.ws.ds.copy()
+        return terms, self.buffers.ds.copy()
 
     def step_terms(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray
                    ) -> tuple[np.ndarray, StageTerms, np.ndarray]:
         """(s, terms, ṡ) of one simulator stage or controller tick: ``stepper``'s warm step to
         u with the lift of u̇ (:meth:`_advance`), then M, M̄ and C̄u̇ + Ḡ at (s, ṡ = R u̇), enough
-        for :meth:`solve_acceleration`: a :class:`StageTerms` of workspace views, valid until
+        for :meth:`solve_acceleration`: a :class:`StageTerms` of views of its buffers, valid until
         the next call."""
-        ws = self.ws
+        buf = self.buffers
         advanced = self._advance(stepper, u, du)
         assert advanced is not None  # (None only with limits for the compiled step to check)
         s, sigma = advanced
-        m_bar, bias = compute_projected_bias(self.model, self.data, s, ws.ds, ws.R, ws.rdot_du,
-                                             ws.M)
-        return s, StageTerms(R=ws.R, M=ws.M, M_bar=m_bar, bias=bias, sigma_min=sigma), ws.ds
+        m_bar, bias = compute_projected_bias(self.model, self.data, s, buf.ds, buf.R, buf.rdot_du,
+                                             buf.M)
+        return s, StageTerms(R=buf.R, M=buf.M, M_bar=m_bar, bias=bias, sigma_min=sigma), buf.ds
 
     def solve_acceleration(self, terms: MinimalTerms | StageTerms, tau_u: np.ndarray) -> np.ndarray:
         """ü from M̄ ü = τ_u - C̄ u̇ - Ḡ (Cholesky: M̄ must be positive definite)."""

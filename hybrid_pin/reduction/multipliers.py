@@ -30,16 +30,16 @@ def compute_multipliers(rd: Any, s: np.ndarray, ds: np.ndarray, ddu, loads=None,
     s = rd.check_vector("s", s, rd.nq)
     ds = rd.check_vector("ds", ds, rd.nq)
     ddu = rd.check_vector("ddu", ddu, rd.n)
-    robot, ws = rd.robot, rd.ws
+    robot, buf = rd.robot, rd.buffers
     if not robot.loops:
         return np.zeros(0)
     _, jz = rd.compute_velocity_map(s, ds=ds)
     assert jz is not None  # the robot has loops
-    np.matmul(ws.R, ddu, out=ws.dds)
-    ws.dds += ws.rdot_du
+    np.matmul(buf.R, ddu, out=buf.dds)
+    buf.dds += buf.rdot_du
     with rd.loaded(loads, payload) as ext:
         t_ext = rd.external_force(ext, s)
-        tau = pin.rnea(rd.model, rd.data, s, ds, ws.dds)
+        tau = pin.rnea(rd.model, rd.data, s, ds, buf.dds)
         if t_ext is not None:
             tau = tau - t_ext
     return -np.linalg.solve(jz.T, tau[robot.z_idx])

@@ -23,7 +23,7 @@ __all__ = [
     "MinimalTerms",
     "StageTerms",
     "InverseDynamicsResult",
-    "Workspace",
+    "TermBuffers",
     "symmetrize_upper",
     "not_positive_definite",
     "solve_spd",
@@ -67,7 +67,7 @@ class MinimalTerms:
 @dataclass
 class StageTerms:
     """What one simulator stage or controller tick needs of Eq. (17) at (s, ṡ = R u̇): views of
-    the dynamics' workspace, valid until its next call (no gravity pass: the bias is one
+    the dynamics' buffers, valid until its next call (no gravity pass: the bias is one
     ``rnea``).
 
     Attributes:
@@ -100,7 +100,7 @@ class InverseDynamicsResult:
     dds: np.ndarray
 
 
-class Workspace:
+class TermBuffers:
     """Preallocated arrays of :class:`ReducedDynamics` (overwritten by every call)."""
 
     def __init__(self, nq: int, n: int) -> None:

@@ -9,7 +9,7 @@ then evaluates Eq. (17) on the kinematics that step left in the stacked kernel.
 Threads. A tracker is not thread-safe (a call from a second thread while one runs raises
 :class:`~hybrid_pin.exceptions.ConcurrentUseError`), and neither is what it runs on: it shares the
 ``pin.Data`` and arrays of its :class:`ReducedDynamics` and the stacked kernel in the robot's
-workspace. Several trackers of one ``ReducedDynamics`` may be used in turn from one thread
+data. Several trackers of one ``ReducedDynamics`` may be used in turn from one thread
 (each keeps its own warm start). For parallel use give every thread its own robot
 (``robot.copy()``), its own ``ReducedDynamics`` and its own tracker.
 """
@@ -38,7 +38,7 @@ class Tracker:
     """
 
     def __init__(self, dyn: Any, stepper: TrajectoryStepper, u0) -> None:
-        self._in_use = dyn._in_use  # its dynamics' workspace: one caller at a time for both
+        self._in_use = dyn._in_use  # its dynamics' buffers: one caller at a time for both
         self.dyn = dyn
         self.stepper = stepper
         stepper.step(dyn.check_vector("u0", u0, dyn.n))

@@ -15,28 +15,28 @@ from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.closures import check_assembled, check_jz_conditioning, check_velocity
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.model import HybridModel
-from hybrid_pin.reduction.terms import Workspace
+from hybrid_pin.reduction.terms import TermBuffers
 from hybrid_pin.tolerances import SINGULAR_TOL
 
 __all__ = ["compute_velocity_map"]
 
 
-def compute_velocity_map(robot: HybridModel, ws: Workspace, s: np.ndarray,
+def compute_velocity_map(robot: HybridModel, buf: TermBuffers, s: np.ndarray,
                          ds: np.ndarray | None = None, du: np.ndarray | None = None,
                          stepper: TrajectoryStepper | None = None, ddu: np.ndarray | None = None
                          ) -> tuple[float, np.ndarray | None]:
-    """R into ``ws.R`` (one closure Jacobian) and, for a velocity, Ṙ u̇ into ``ws.rdot_du``.
+    """R into ``buf.R`` (one closure Jacobian) and, for a velocity, Ṙ u̇ into ``buf.rdot_du``.
 
     Args:
-        robot, ws: the robot and the workspace of its dynamics.
+        robot, buf: the robot and the buffers of its dynamics.
         s: (nq,) assembled configuration.
-        ds: (nq,) ṡ, or None; with ``du`` instead, ṡ = R u̇ is formed into ``ws.ds``.
+        ds: (nq,) ṡ, or None; with ``du`` instead, ṡ = R u̇ is formed into ``buf.ds``.
         du: (n,) u̇, or None.
         stepper: the stepper whose last step returned s (the fast path): f and J at s are
             in the stacked kernel, R and H = [0; J_z⁻¹] in the stepper, closure and
             branch checked, so nothing is evaluated twice; None for a state given by the
             caller.
-        ddu: (n,) ü with ``du``: s̈ = R ü + Ṙ u̇ is formed into ``ws.dds`` as well.
+        ddu: (n,) ü with ``du``: s̈ = R ü + Ṙ u̇ is formed into ``buf.dds`` as well.
 
     Returns:
         (sigma_min, J_z), J_z None without loops and on the stepper's path.
@@ -45,24 +45,24 @@ def compute_velocity_map(robot: HybridModel, ws: Workspace, s: np.ndarray,
         SingularConfigurationError: a loop is at a dead centre (naming it).
     """
     if du is not None:
-        ds = ws.ds
+        ds = buf.ds
     if not robot.loops:  # R = E (rows of u), Ṙ = 0
         if du is not None:
-            np.matmul(ws.R, du, out=ws.ds)
+            np.matmul(buf.R, du, out=buf.ds)
             if ddu is not None:
-                np.matmul(ws.R, ddu, out=ws.dds)
+                np.matmul(buf.R, ddu, out=buf.dds)
         return np.inf, None
     kern = stacked_kernel(robot)  # all loops in one kinematics pass, its own Data
     ck = kern.compiled  # the compiled per-state kernel, or None
     jz = None
     if stepper is not None:  # its maps are those of s: copied, not recomputed
         sigma, H = stepper.sigma_min, stepper.H
-        np.copyto(ws.R, stepper.R)
+        np.copyto(buf.R, stepper.R)
         if not sigma >= SINGULAR_TOL:  # no closed-form σ_min (or NaN): the SVD check
             sigma = check_jz_conditioning(robot, kern.J[:, robot.z_idx])
     elif ck is not None:  # compiled: f, J, σ_min, R, H (and J ṡ, γ, Ṙu̇) in one call
         given = ds is not None and du is None
-        sigma, regular = ck.at_state(s, ds if given else None, ws.R, ws.H, ws.lw)
+        sigma, regular = ck.at_state(s, ds if given else None, buf.R, buf.H, buf.lw)
         check_assembled(robot, kern.f, data=kern.data)  # (no full_check loops here)
         jz = kern.J.take(robot.z_idx, axis=1)
         if not sigma >= SINGULAR_TOL:  # closed form below the tolerance: name the loop
@@ -72,9 +72,9 @@ def compute_velocity_map(robot: HybridModel, ws: Workspace, s: np.ndarray,
         if ds is None:
             return sigma, jz
         if given:  # a velocity given by the caller must satisfy J ṡ = 0
-            check_velocity(robot, ws.lw[4, :robot.n_constraints], ds)
+            check_velocity(robot, buf.lw[4, :robot.n_constraints], ds)
         elif du is not None:
-            ck.lift(ws.R, ws.H, du, ddu, ws.lw)
+            ck.lift(buf.R, buf.H, du, ddu, buf.lw)
         return sigma, jz
     else:
         f, jac = kern.evaluate(s)
@@ -84,25 +84,25 @@ def compute_velocity_map(robot: HybridModel, ws: Workspace, s: np.ndarray,
         if not sigma >= SINGULAR_TOL:  # closed form below the tolerance: name the loop
             sigma = check_jz_conditioning(robot, jz)
         r_map, H = kern.velocity_maps()  # conditioning checked; one inverse: R and Ṙu̇
-        np.copyto(ws.R, r_map)
+        np.copyto(buf.R, r_map)
     if ds is None:
         return sigma, jz
     if ck is not None and ck.last_s is s:  # compiled: ṡ, γ, Ṙu̇ (and s̈) in one call
         if du is not None:
-            ck.lift(ws.R, H, du, ddu, ws.lw)
+            ck.lift(buf.R, H, du, ddu, buf.lw)
         else:
             check_velocity(robot, kern.J @ ds, ds)
-            np.negative(np.matmul(H, ck.drift(ds), out=ws.rdot_du), out=ws.rdot_du)
+            np.negative(np.matmul(H, ck.drift(ds), out=buf.rdot_du), out=buf.rdot_du)
     else:
         if du is not None:
-            np.matmul(ws.R, du, out=ws.ds)
+            np.matmul(buf.R, du, out=buf.ds)
         else:  # a velocity given by the caller must satisfy J ṡ = 0
             check_velocity(robot, kern.J @ ds, ds)
         gamma = kern.drift(s, ds, same_state=True)   # J̇ ṡ; the last evaluation was at s
-        np.negative(np.matmul(H, gamma, out=ws.rdot_du), out=ws.rdot_du)  # Ṙu̇ = -H γ
+        np.negative(np.matmul(H, gamma, out=buf.rdot_du), out=buf.rdot_du)  # Ṙu̇ = -H γ
         if ddu is not None:
-            np.matmul(ws.R, ddu, out=ws.dds)
-            ws.dds += ws.rdot_du
+            np.matmul(buf.R, ddu, out=buf.dds)
+            buf.dds += buf.rdot_du
     if stepper is not None and du is not None:  # its next predictor: higher order
-        stepper.note_drift(du, ws.rdot_du)
+        stepper.note_drift(du, buf.rdot_du)
     return sigma, jz

@@ -77,7 +77,7 @@ def test_select_picks_one_kernel_per_call_size():
     robot = robot_by_name("forging")
     assert isinstance(kernels.select(robot, kernels.BATCH_MIN_SAMPLES), BatchKernel)
     assert isinstance(kernels.select(robot, kernels.BATCH_MIN_SAMPLES - 1), LoopKernel)
-    assert kernels.select(robot, 10) is robot.kernel  # built once, kept in the workspace
+    assert kernels.select(robot, 10) is robot.kernel  # built once, kept in the robot's data
     six = robot_by_name("forging", "6d")
     assert isinstance(kernels.select(six, 10_000), LoopKernel)
 

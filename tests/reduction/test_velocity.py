@@ -24,9 +24,9 @@ def test_velocity_map_checks_its_inputs():
     U, dU, ddU = paper_input(np.array([0.5]))
     res = rd.inverse_dynamics(U[0], dU[0], ddU[0])
     rd.compute_velocity_map(res.s, ds=res.ds)
-    expected = rd.ws.R.copy(), rd.ws.rdot_du.copy()
+    expected = rd.buffers.R.copy(), rd.buffers.rdot_du.copy()
     rd.compute_velocity_map(res.s.tolist(), ds=res.ds.tolist())
-    assert np.array_equal(rd.ws.R, expected[0]) and np.array_equal(rd.ws.rdot_du, expected[1])
+    assert np.array_equal(rd.buffers.R, expected[0]) and np.array_equal(rd.buffers.rdot_du, expected[1])
     with pytest.raises(ValueError, match="ds has shape"):
         rd.compute_velocity_map(res.s, ds=res.ds[:-1])
     with pytest.raises(ValueError, match="s has non-finite"):

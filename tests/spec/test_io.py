@@ -39,7 +39,7 @@ def test_fuzz_shipped_descriptions(tmp_path: Path) -> None:
 
 @pytest.mark.hostile
 @pytest.mark.slow
-def test_fuzz_shipped_descriptions_study(tmp_path: Path) -> None:
+def test_fuzz_shipped_descriptions_many(tmp_path: Path) -> None:
     """The 3,000-mutation study (``-m slow``)."""
     check_cases(_run_fuzz(tmp_path, 3000, seed=1))
 

@@ -170,7 +170,7 @@ def test_fuzz_study_files(tmp_path: Path) -> None:
 
 @pytest.mark.hostile
 @pytest.mark.slow
-def test_fuzz_study_formats_study(tmp_path: Path) -> None:
+def test_fuzz_study_formats_many(tmp_path: Path) -> None:
     """1,000 mutations of each study format (``-m slow``)."""
     for fmt in ("study", "results"):
         (tmp_path / fmt).mkdir()
