@@ -212,15 +212,16 @@ def compute_joint_reactions(robot: HybridRobot, s: np.ndarray, ds: np.ndarray, d
         dyn: the :class:`ReducedDynamics` to use (a new one by default).
     """
     dyn = ReducedDynamics(robot) if dyn is None else dyn
-    s = dyn.check_vector("s", s, robot.nq)
-    ds = dyn.check_vector("ds", ds, robot.nq)
-    ddu = dyn.check_vector("ddu", ddu, robot.n_u)
+    engine = dyn.engine
+    s = engine.check_vector("s", s, robot.nq)
+    ds = engine.check_vector("ds", ds, robot.nq)
+    ddu = engine.check_vector("ddu", ddu, robot.n_u)
     lam = dyn.compute_multipliers(s, ds, ddu, loads=loads, payload=payload)
     terms = dyn.compute_terms(s, ds)
     dds = terms.R @ ddu + terms.Rdot_du
     pins = compute_pin_wrenches(robot, lam)
-    with dyn.loaded(loads, payload) as ext:
-        model, data = dyn.model, dyn.data
+    with engine.loaded(loads, payload) as ext:
+        model, data = engine.model, engine.data
         pin.framesForwardKinematics(model, data, s)
         fext = pin.StdVec_Force()
         for _ in range(model.njoints):

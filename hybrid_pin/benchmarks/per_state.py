@@ -174,10 +174,10 @@ def _calls(robot: HybridRobot, U, dU, ddU, S, dS, ddS, TAU
         "compute_terms": lambda k: rd_terms.compute_terms(S[k], dS[k]),
         "forward_dynamics": lambda k: rd_terms.forward_dynamics(S[k], dS[k], TAU[k]),
     }
-    return calls, lambda: {"inverse_dynamics_warm": rd_id.stepper.fallbacks,
-                           "inverse_dynamics_guess": rd_guess.stepper.fallbacks,
-                           "inverse_dynamics_loads": rd_loads.stepper.fallbacks,
-                           "inverse_dynamics_payload": rd_payload.stepper.fallbacks,
+    return calls, lambda: {"inverse_dynamics_warm": rd_id.engine.stepper.fallbacks,
+                           "inverse_dynamics_guess": rd_guess.engine.stepper.fallbacks,
+                           "inverse_dynamics_loads": rd_loads.engine.stepper.fallbacks,
+                           "inverse_dynamics_payload": rd_payload.engine.stepper.fallbacks,
                            "inverse_dynamics_tracker": tracker.fallbacks}
 
 

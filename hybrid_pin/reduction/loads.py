@@ -26,10 +26,13 @@ import contextlib
 import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
+
+if TYPE_CHECKING:
+    from hybrid_pin.reduction._engine import DynamicsEngine
 
 __all__ = ["ExternalLoad", "REFERENCES", "ResolvedLoads", "resolve_loads",
            "build_payload_model", "check_payload", "PayloadModels", "use_loads"]
@@ -195,8 +198,8 @@ class PayloadModels:
 
 
 @contextlib.contextmanager
-def use_loads(dyn: Any, loads=None, payload=None) -> Iterator[ResolvedLoads | None]:
-    """Within the block, ``dyn.model``/``dyn.data`` (a ReducedDynamics') carry the payload
+def use_loads(dyn: DynamicsEngine, loads=None, payload=None) -> Iterator[ResolvedLoads | None]:
+    """Within the block, ``dyn.model``/``dyn.data`` (a ReducedDynamics' engine) carry the payload
     [kg] at the end effector (a model copy from ``dyn.payloads``, cached per mass); yields
     the loads bound to the model (None for none). Without a payload nothing is swapped."""
     mass = check_payload(payload)

@@ -6,15 +6,18 @@ README's *Pin-force convention*.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
+if TYPE_CHECKING:
+    from hybrid_pin.reduction._engine import DynamicsEngine
+
 __all__ = ["compute_multipliers", "reaction_forces"]
 
 
-def compute_multipliers(rd: Any, s: np.ndarray, ds: np.ndarray, ddu, loads=None,
+def compute_multipliers(rd: DynamicsEngine, s: np.ndarray, ds: np.ndarray, ddu, loads=None,
                         payload=None) -> np.ndarray:
     """λ of Eq. (10), stacked like the closure rows, for τ = [τ_u on u, 0 on z].
 
@@ -45,7 +48,7 @@ def compute_multipliers(rd: Any, s: np.ndarray, ds: np.ndarray, ddu, loads=None,
     return -np.linalg.solve(jz.T, tau[robot.z_idx])
 
 
-def reaction_forces(rd: Any, s: np.ndarray, ds: np.ndarray, ddu, loads=None,
+def reaction_forces(rd: DynamicsEngine, s: np.ndarray, ds: np.ndarray, ddu, loads=None,
                     payload=None) -> dict[str, np.ndarray]:
     """Force of each cut pin on its successor side, in the closure frame C.
 

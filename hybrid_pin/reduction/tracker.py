@@ -16,13 +16,16 @@ data. Several trackers of one ``ReducedDynamics`` may be used in turn from one t
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from hybrid_pin._exclusive import exclusive_methods
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.reduction.terms import InverseDynamicsResult
+
+if TYPE_CHECKING:
+    from hybrid_pin.reduction._engine import DynamicsEngine
 
 __all__ = ["Tracker"]
 
@@ -32,16 +35,17 @@ class Tracker:
     """Per-state inverse and forward dynamics with a warm start of its own.
 
     Args:
-        dyn: the :class:`ReducedDynamics` it evaluates on.
+        engine: the engine of the :class:`ReducedDynamics` it evaluates on
+            (``dyn.engine``).
         stepper: its own stepper (``continuation=False``).
         u0: (n,) first u [rad, m]; assembled now (cold unless the stepper has a guess).
     """
 
-    def __init__(self, dyn: Any, stepper: TrajectoryStepper, u0) -> None:
-        self._in_use = dyn._in_use  # its dynamics' buffers: one caller at a time for both
-        self.dyn = dyn
+    def __init__(self, engine: DynamicsEngine, stepper: TrajectoryStepper, u0) -> None:
+        self._in_use = engine.in_use  # its dynamics' buffers: one caller at a time for both
+        self.engine = engine
         self.stepper = stepper
-        stepper.step(dyn.check_vector("u0", u0, dyn.n))
+        stepper.step(engine.check_vector("u0", u0, engine.n))
 
     @property
     def s(self) -> np.ndarray:
@@ -51,15 +55,15 @@ class Tracker:
 
     def assemble(self, u) -> np.ndarray:
         """(nq,) the configuration for u, warm-started from the last call (a copy)."""
-        return self.stepper.step(self.dyn.check_vector("u", u, self.dyn.n)).copy()
+        return self.stepper.step(self.engine.check_vector("u", u, self.engine.n)).copy()
 
     def inverse_dynamics(self, u, du, ddu) -> InverseDynamicsResult:
         """τ_u for (u, u̇, ü) (see :meth:`ReducedDynamics.inverse_dynamics`)."""
-        return self.dyn.inverse_dynamics_from(self.stepper, u, du, ddu)
+        return self.engine.inverse_dynamics_from(self.stepper, u, du, ddu)
 
     def forward_dynamics(self, u, du, tau_u) -> np.ndarray:
         """ü for (u, u̇) and τ_u [N·m, N], by Eq. (17) at the state assembled for u."""
-        return self.dyn.forward_dynamics_from(self.stepper, u, du, tau_u)
+        return self.engine.forward_dynamics_from(self.stepper, u, du, tau_u)
 
     @property
     def fallbacks(self) -> int:

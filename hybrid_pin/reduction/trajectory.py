@@ -14,7 +14,7 @@ route of :class:`hybrid_pin.reduction.ReducedDynamics` (tested against it).
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -37,6 +37,9 @@ from hybrid_pin.reduction.loads import ResolvedLoads
 from hybrid_pin.reduction.terms import not_positive_definite
 from hybrid_pin.tolerances import ASSEMBLY_TOL, SINGULAR_TOL, STATE_TOL, velocity_tol
 
+if TYPE_CHECKING:
+    from hybrid_pin.reduction._engine import DynamicsEngine
+
 __all__ = ["TreeDynamics", "inverse_dynamics_stepped", "inverse_dynamics_batch",
            "inverse_dynamics_trajectory", "forward_dynamics_trajectory",
            "forward_dynamics_batch"]
@@ -53,7 +56,7 @@ class TreeDynamics(Protocol):
 
     def inverse_dynamics_from(self, stepper: TrajectoryStepper, u, du, ddu,
                               guess: np.ndarray | None = None, loads=None, payload=None) -> Any:
-        """:meth:`ReducedDynamics.inverse_dynamics_from`."""
+        """``DynamicsEngine.inverse_dynamics_from`` (``ReducedDynamics(robot).engine``)."""
         ...
 
 
@@ -175,7 +178,7 @@ def inverse_dynamics_stepped(rd: TreeDynamics, U: np.ndarray, dU: np.ndarray,
                              ext: ResolvedLoads | None = None
                              ) -> tuple[np.ndarray, np.ndarray]:
     """τ_u (N, n) and S (N, nq) sample after sample: the per-state inverse dynamics of ``rd``
-    (:meth:`ReducedDynamics.inverse_dynamics_from`: the warm step, the lift, one rnea) on a
+    (a ReducedDynamics' ``engine``; its ``inverse_dynamics_from``: the warm step, the lift, one rnea) on a
     stepper of its own that continues the motion (a branch flip between samples is an
     :class:`~hybrid_pin.exceptions.AssemblyModeError`); an error names its sample."""
     stepper = TrajectoryStepper(rd.robot)
@@ -194,10 +197,10 @@ def inverse_dynamics_stepped(rd: TreeDynamics, U: np.ndarray, dU: np.ndarray,
     return tau, S
 
 
-def inverse_dynamics_trajectory(rd, U, dU, ddU, progress: Callable[[int], None] | None = None,
+def inverse_dynamics_trajectory(rd: DynamicsEngine, U, dU, ddU, progress: Callable[[int], None] | None = None,
                                 ext: ResolvedLoads | None = None, *, check_limits: bool = True
                                 ) -> tuple[np.ndarray, np.ndarray]:
-    """Body of :meth:`ReducedDynamics.inverse_dynamics_trajectory` (``rd``, its model carrying
+    """Body of :meth:`ReducedDynamics.inverse_dynamics_trajectory` (``rd`` its engine, its model carrying
     any payload; ``ext`` the loads): checks (shapes, finite values, the actuated limits unless
     ``check_limits`` is False), then the batch kernel or the stepper
     (:func:`hybrid_pin.kernels.select`)."""
@@ -225,9 +228,9 @@ def inverse_dynamics_trajectory(rd, U, dU, ddU, progress: Callable[[int], None] 
     return inverse_dynamics_stepped(rd, U, dU, ddU, progress, ext)
 
 
-def forward_dynamics_trajectory(rd, S, dS, TAU, ext: ResolvedLoads | None = None
+def forward_dynamics_trajectory(rd: DynamicsEngine, S, dS, TAU, ext: ResolvedLoads | None = None
                                 ) -> np.ndarray:
-    """Body of :meth:`ReducedDynamics.forward_dynamics_trajectory` (``rd``; ``ext``: loads)."""
+    """Body of :meth:`ReducedDynamics.forward_dynamics_trajectory` (``rd`` its engine; ``ext``: loads)."""
     S, dS, TAU = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (S, dS, TAU))
     if not (S.shape == dS.shape and S.shape[1] == rd.nq and TAU.shape == (len(S), rd.n)):
         raise ValueError(f"S, dS, TAU have shapes {S.shape}, {dS.shape}, {TAU.shape}; "

@@ -101,7 +101,7 @@ def test_every_option_takes_the_one_compiled_step(monkeypatch, option):
     U, dU, ddU = paper_input(np.arange(30) * 1e-3)
     first = fast.inverse_dynamics(U[0], dU[0], ddU[0])
     slow.inverse_dynamics(U[0], dU[0], ddU[0])
-    counts = engine_spy(monkeypatch, fast.stepper)
+    counts = engine_spy(monkeypatch, fast.engine.stepper)
     prev = first.s
     for k in range(1, U.shape[0]):
         kw = {"none": {}, "guess": {"guess": prev},
@@ -125,7 +125,7 @@ def test_a_state_the_warm_step_cannot_close_runs_the_robust_solver_once(monkeypa
     U, dU, ddU = paper_input(np.arange(3) * 1e-3)
     for k in range(2):
         last = rd.inverse_dynamics(U[k], dU[k], ddU[k])
-    counts = engine_spy(monkeypatch, rd.stepper)
+    counts = engine_spy(monkeypatch, rd.engine.stepper)
     guess = last.s.copy()
     guess[robot.z_idx] += 1.0
     got = rd.inverse_dynamics(U[2], dU[2], ddU[2], guess=guess)
@@ -149,12 +149,12 @@ def test_refused_inputs_raise_and_change_nothing(which, bad):
     """A non-finite u, u̇ or ü from a warm start: the full path's ValueError naming it, and
     the warm start as it was."""
     rd, *args = warm_dynamics()
-    prev = rd.stepper.prev.copy()
+    prev = rd.engine.stepper.prev.copy()
     args[which] = args[which].copy()
     args[which][1] = bad
     with pytest.raises(ValueError, match=("u", "du", "ddu")[which] + " has non-finite"):
         rd.inverse_dynamics(*args)
-    assert np.array_equal(rd.stepper.prev, prev)
+    assert np.array_equal(rd.engine.stepper.prev, prev)
 
 
 def test_limits_from_a_warm_start():
@@ -166,10 +166,10 @@ def test_limits_from_a_warm_start():
     jid = robot.model.getJointId(name)
     robot.model.upperPositionLimit[robot.model.joints[jid].idx_q] = u[0] - 0.01
     limited, _, _, _ = warm_dynamics(robot)
-    prev = limited.stepper.prev.copy()
+    prev = limited.engine.stepper.prev.copy()
     with pytest.raises(JointLimitError, match=name):
         limited.inverse_dynamics(u, du, ddu)
-    assert np.array_equal(limited.stepper.prev, prev)
+    assert np.array_equal(limited.engine.stepper.prev, prev)
     free = limited.inverse_dynamics(u, du, ddu, check_limits=False)
     assert rel(free.tau_u, rd.inverse_dynamics(u, du, ddu).tau_u) < DYN_TOL
 

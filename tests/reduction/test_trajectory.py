@@ -39,7 +39,7 @@ def test_batch_inverse_dynamics_equals_per_sample_kernel_forging():
     t = np.linspace(0.0, 15.0, 600)
     U, dU, ddU = paper_input(t)
     tau_b, S_b = inverse_dynamics_batch(robot.batch_kernel(), U, dU, ddU, ASSEMBLY_TOL, rd.data)
-    tau_s, S_s = inverse_dynamics_stepped(rd, U, dU, ddU, None)
+    tau_s, S_s = inverse_dynamics_stepped(rd.engine, U, dU, ddU, None)
     assert np.abs(tau_b - tau_s).max() <= AGREE_RTOL * np.abs(tau_s).max()
     assert max(np.abs(compute_residual(robot, s)).max() for s in S_b) < ASSEMBLY_TOL
     wanted = {lp.name: lp.assembly_mode for lp in robot.loops}
@@ -60,7 +60,7 @@ def test_batch_on_chain_arms(m):
         dU[:, k] = 0.03 * np.cos(t + k)
         ddU[:, k] = -0.03 * np.sin(t + k)
     tau_b, _ = inverse_dynamics_batch(robot.batch_kernel(), U, dU, ddU, ASSEMBLY_TOL, rd.data)
-    tau_s, _ = inverse_dynamics_stepped(rd, U, dU, ddU, None)
+    tau_s, _ = inverse_dynamics_stepped(rd.engine, U, dU, ddU, None)
     assert np.abs(tau_b - tau_s).max() <= AGREE_RTOL * max(1.0, np.abs(tau_s).max())
 
 
@@ -76,7 +76,7 @@ def test_batch_jump_between_held_poses_no_warning():
     U = np.vstack([np.tile(ua, (20, 1)), np.tile(ub, (20, 1))])
     zero = np.zeros_like(U)
     tau_b, _ = inverse_dynamics_batch(robot.batch_kernel(), U, zero, zero, ASSEMBLY_TOL, rd.data)
-    tau_s, _ = inverse_dynamics_stepped(rd, U, zero, zero, None)
+    tau_s, _ = inverse_dynamics_stepped(rd.engine, U, zero, zero, None)
     assert np.abs(tau_b - tau_s).max() <= AGREE_RTOL * max(1.0, np.abs(tau_s).max())
 
 
@@ -122,7 +122,7 @@ def assert_same(robot, U, dU, ddU):
     rd = ReducedDynamics(robot)
     batch, err_b = outcome(lambda: inverse_dynamics_batch(robot.batch_kernel(),
         U, dU, ddU, ASSEMBLY_TOL, rd.data))
-    single, err_s = outcome(lambda: inverse_dynamics_stepped(rd, U, dU, ddU, None))
+    single, err_s = outcome(lambda: inverse_dynamics_stepped(rd.engine, U, dU, ddU, None))
     TALLY["examples"] += 1
     if err_s is not None or err_b is not None:
         assert err_b is not None and err_s is not None, (err_b, err_s)

@@ -21,16 +21,18 @@ def test_velocity_map_checks_its_inputs():
     """compute_velocity_map takes sequences like the other methods and names a wrong input."""
     robot = forging()
     rd = ReducedDynamics(robot)
+    engine = rd.engine  # the hook lives on the package-private engine
     U, dU, ddU = paper_input(np.array([0.5]))
     res = rd.inverse_dynamics(U[0], dU[0], ddU[0])
-    rd.compute_velocity_map(res.s, ds=res.ds)
-    expected = rd.buffers.R.copy(), rd.buffers.rdot_du.copy()
-    rd.compute_velocity_map(res.s.tolist(), ds=res.ds.tolist())
-    assert np.array_equal(rd.buffers.R, expected[0]) and np.array_equal(rd.buffers.rdot_du, expected[1])
+    engine.compute_velocity_map(res.s, ds=res.ds)
+    expected = engine.buffers.R.copy(), engine.buffers.rdot_du.copy()
+    engine.compute_velocity_map(res.s.tolist(), ds=res.ds.tolist())
+    buf = engine.buffers
+    assert np.array_equal(buf.R, expected[0]) and np.array_equal(buf.rdot_du, expected[1])
     with pytest.raises(ValueError, match="ds has shape"):
-        rd.compute_velocity_map(res.s, ds=res.ds[:-1])
+        engine.compute_velocity_map(res.s, ds=res.ds[:-1])
     with pytest.raises(ValueError, match="s has non-finite"):
-        rd.compute_velocity_map(np.full(robot.nq, np.nan), ds=res.ds)
+        engine.compute_velocity_map(np.full(robot.nq, np.nan), ds=res.ds)
 
 
 #: central differences of R along ṡ with steps h and 2h (h = FD_STEP) and one Richardson

@@ -1,0 +1,248 @@
+"""Package-private: the state and the per-state hooks behind one :class:`ReducedDynamics`.
+
+Nobody's API (``ReducedDynamics(robot).engine``; the user's methods are those of
+:class:`~hybrid_pin.reduction.ReducedDynamics`, which are thin calls of the ones here).
+:class:`DynamicsEngine` owns what the dynamics computes with: its own ``pin.Data`` (the
+payload model's within :meth:`loaded`), the buffers of R, Ṙu̇, M (:class:`TermBuffers`), the
+warm-start stepper, the payload models, the actuated limits and the one-caller lock. Its
+methods other modules of the package call: the tracker (:meth:`inverse_dynamics_from`,
+:meth:`forward_dynamics_from`), the simulator (:meth:`step_terms`, :meth:`terms_at_velocity`,
+:meth:`solve_acceleration`; :class:`~hybrid_pin.simulation.StateDynamics`), the trajectory
+routes (:class:`~hybrid_pin.reduction.trajectory.TreeDynamics`), the multipliers and statics
+(:meth:`loaded`, :meth:`external_force`, :meth:`compute_velocity_map`, :meth:`check_vector`).
+Symbols, paths and sign conventions: :mod:`hybrid_pin.reduction.dynamics`.
+"""
+
+from __future__ import annotations
+
+from contextlib import AbstractContextManager
+
+import numpy as np
+import pinocchio as pin
+
+from hybrid_pin._exclusive import exclusive_methods, new_guard
+from hybrid_pin.assembly import TrajectoryStepper
+from hybrid_pin.assembly.robust import check_guess
+from hybrid_pin.model import HybridModel
+from hybrid_pin.reduction.fast import (
+    checked_vector,
+    finite_result,
+    limit_array,
+    plain_arrays,
+    project_tau,
+)
+from hybrid_pin.reduction.limits import check_actuated_limits, slack_limits
+from hybrid_pin.reduction.loads import PayloadModels, ResolvedLoads, use_loads
+from hybrid_pin.reduction.terms import (
+    InverseDynamicsResult,
+    MinimalTerms,
+    StageTerms,
+    TermBuffers,
+    compute_projected_bias,
+    compute_projected_terms,
+    solve_spd,
+)
+from hybrid_pin.reduction.velocity import compute_velocity_map
+
+__all__ = ["DynamicsEngine"]
+
+#: the hooks that touch the buffers (the user's methods of ReducedDynamics are guarded there)
+_GUARDED = ("compute_velocity_map", "inverse_dynamics_from", "forward_dynamics_from",
+            "terms_at_velocity", "step_terms")
+
+
+@exclusive_methods(*_GUARDED)
+class DynamicsEngine:
+    """The state and hooks of one :class:`~hybrid_pin.reduction.ReducedDynamics` (see the
+    module docstring; not thread-safe: a call from a second thread while one runs raises
+    :class:`~hybrid_pin.exceptions.ConcurrentUseError`).
+
+    Args:
+        robot: the hybrid robot; its ``model`` gravity is used throughout.
+    """
+
+    def __init__(self, robot: HybridModel) -> None:
+        self._in_use = self.in_use = new_guard()  # one caller at a time (hybrid_pin._exclusive)
+        self.robot = robot
+        self.model = robot.model
+        self.data = robot.model.createData()  # created once; every method reuses it
+        self.n, self.nq = robot.n_u, robot.nq
+        self.buffers = TermBuffers(self.nq, self.n)
+        self.buffers.R[robot.u_idx] = np.eye(self.n)
+        #: the per-state fast path and its warm start (the last state assembled here)
+        self.stepper = TrajectoryStepper(robot, continuation=False)
+        self.payloads = PayloadModels(robot.model, robot.ee_frame)
+        self.u_limits = list(zip(*(b.tolist() for b in slack_limits(robot))))  # (lo, hi) floats
+        self.lim, self.no_lim = limit_array(robot), np.zeros((2, 0))  # (for the compiled step)
+
+    def loaded(self, loads=None, payload=None) -> AbstractContextManager[ResolvedLoads | None]:
+        """A block in which ``model``/``data`` carry the payload (:func:`loads.use_loads`)."""
+        return use_loads(self, loads, payload)
+
+    def external_force(self, ext: ResolvedLoads | None, s: np.ndarray) -> np.ndarray | None:
+        """(nq,) τ_ext of the loads at s on the current model (None without loads)."""
+        return None if ext is None else ext.generalized_force(self.model, self.data, s)
+
+    # ------------------------------------------------------------------ kinematics of R
+    def compute_velocity_map(self, s: np.ndarray, ds: np.ndarray | None = None,
+                             du: np.ndarray | None = None, stepper: TrajectoryStepper | None = None,
+                             ddu: np.ndarray | None = None) -> tuple[float, np.ndarray | None]:
+        """R into ``buf.R`` and, for a velocity, Ṙ u̇ into ``buf.rdot_du``: see
+        :func:`hybrid_pin.reduction.velocity.compute_velocity_map` (arguments, errors; the
+        arrays are checked here: ValueError naming a wrong shape or a non-finite entry)."""
+        s = self.check_vector("s", s, self.nq)
+        ds = None if ds is None else self.check_vector("ds", ds, self.nq)
+        du = None if du is None else self.check_vector("du", du, self.n)
+        ddu = None if ddu is None else self.check_vector("ddu", ddu, self.n)
+        return compute_velocity_map(self.robot, self.buffers, s, ds, du, stepper, ddu)
+
+    def _advance(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
+                 ddu: np.ndarray | None = None, guess: np.ndarray | None = None,
+                 lim: np.ndarray | None = None) -> tuple[np.ndarray, float] | None:
+        """``stepper``'s step to u and the lift of Eq. (15): R into ``buf.R``, ṡ = R u̇,
+        Ṙu̇ and (with ü) s̈ = R ü + Ṙu̇ into ``buf.lw``; (s, σ_min). The compiled step lifts in
+        the same call; after any other step the velocity map lifts from the step's f, J, R, H.
+        With ``lim``, for arrays of the right type and shape whose values the compiled step
+        checks (finite, u within ``lim``, :meth:`TrajectoryStepper.step_checked`): None,
+        nothing changed, where it refuses them or does not serve."""
+        buf = self.buffers
+        s = (stepper.step(u, guess=guess, du=du, ddu=ddu, lw=buf.lw) if lim is None
+             else stepper.step_checked(u, du, ddu, buf.lw, lim, guess))
+        if s is None:
+            return None
+        if stepper.lifted:
+            np.copyto(buf.R, stepper.R)
+            return s, stepper.sigma_min
+        sigma, _ = compute_velocity_map(self.robot, buf, s, du=du, stepper=stepper, ddu=ddu)
+        return s, sigma
+
+    # ------------------------------------------------------------------ Eq. (17)
+    def compute_terms(self, s: np.ndarray, ds: np.ndarray) -> MinimalTerms:
+        """Body of :meth:`ReducedDynamics.compute_terms` (arguments, errors)."""
+        s = self.check_vector("s", s, self.nq)
+        ds = self.check_vector("ds", ds, self.nq)
+        return self._terms(s, ds=ds)
+
+    def _terms(self, s: np.ndarray, ds: np.ndarray | None = None,
+               du: np.ndarray | None = None, stepper: TrajectoryStepper | None = None) -> MinimalTerms:
+        sigma, _ = compute_velocity_map(self.robot, self.buffers, s, ds=ds, du=du, stepper=stepper)
+        ds = self.buffers.ds if ds is None else ds
+        M, m_bar, c_bar, g_bar, g = compute_projected_terms(
+            self.model, self.data, s, ds, self.buffers.R, self.buffers.rdot_du, self.buffers.M)
+        return MinimalTerms(R=self.buffers.R.copy(), Rdot_du=self.buffers.rdot_du.copy(), M=M.copy(),
+                            M_bar=m_bar, C_bar_du=c_bar, G_bar=g_bar, g=g, sigma_min=sigma)
+
+    def inverse_dynamics(self, u, du, ddu, guess: np.ndarray | None = None, *,
+                         loads=None, payload=None, check_limits: bool = True) -> InverseDynamicsResult:
+        """Body of :meth:`ReducedDynamics.inverse_dynamics` (arguments, errors): the warm
+        step from the last call (or from ``guess``), compiled where it serves."""
+        if plain_arrays(self.n, u, du, ddu) and (guess is None or plain_arrays(self.nq, guess)):
+            res = self._inverse(self.stepper, u, du, ddu, guess, loads, payload,
+                                self.lim if check_limits else self.no_lim)
+            if res is not None:
+                return res
+        u = self.check_vector("u", u, self.n)
+        if check_limits and not all(lo <= x <= hi for (lo, hi), x in zip(self.u_limits,
+                                                                          u.tolist())):
+            check_actuated_limits(self.robot, u, single=True)
+        if guess is not None:
+            guess = check_guess(self.robot, guess)
+        res = self._inverse(self.stepper, u, self.check_vector("du", du, self.n),
+                            self.check_vector("ddu", ddu, self.n), guess, loads, payload)
+        assert res is not None  # (None only with limits for the compiled step to check)
+        return res
+
+    def inverse_dynamics_from(self, stepper: TrajectoryStepper, u, du, ddu,
+                              guess: np.ndarray | None = None, loads=None, payload=None
+                              ) -> InverseDynamicsResult:
+        """:meth:`inverse_dynamics` with the warm start of ``stepper`` (a tracker's)."""
+        if plain_arrays(self.n, u, du, ddu) and (guess is None or plain_arrays(self.nq, guess)):
+            res = self._inverse(stepper, u, du, ddu, guess, loads, payload, self.no_lim)
+            if res is not None:
+                return res
+        res = self._inverse(stepper, self.check_vector("u", u, self.n),
+                            self.check_vector("du", du, self.n), self.check_vector("ddu", ddu, self.n),
+                            guess, loads, payload)
+        assert res is not None  # (None only with limits for the compiled step to check)
+        return res
+
+    def _inverse(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
+                 ddu: np.ndarray, guess: np.ndarray | None, loads, payload,
+                 lim: np.ndarray | None = None) -> InverseDynamicsResult | None:
+        """The inverse dynamics of the per-state calls: ``stepper``'s step to u with the lift
+        (:meth:`_advance`; with ``lim`` None where the compiled step refuses the inputs: the
+        caller's full checks then name them), one rnea (minus the loads' τ_ext), τ_u = Rᵀ τ."""
+        buf = self.buffers
+        model, data = self.payloads.tree(self.model, self.data, payload)
+        ext = self.payloads.bind(model, loads)  # (a bad load is refused before the state moves)
+        advanced = self._advance(stepper, u, du, ddu, guess, lim)
+        if advanced is None:
+            return None
+        s = advanced[0]
+        tau = pin.rnea(model, data, s, buf.ds, buf.dds)
+        if ext is not None:
+            tau = tau - ext.generalized_force(model, data, s)
+        tau_u = project_tau(buf.R, tau)
+        if tau_u is None:
+            tau_u = finite_result(
+                "tau_u", buf.R.T @ tau,
+                lambda: f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
+        return InverseDynamicsResult(tau_u=tau_u, s=s.copy(), ds=buf.ds.copy(), dds=buf.dds.copy())
+
+    def forward_dynamics_from(self, stepper: TrajectoryStepper, u, du, tau_u) -> np.ndarray:
+        """ü for (u, u̇, τ_u): u assembled by ``stepper`` (a tracker's), then Eq. (17)."""
+        u = self.check_vector("u", u, self.n)
+        du = self.check_vector("du", du, self.n)
+        tau_u = self.check_vector("tau_u", tau_u, self.n)
+        _, terms, _ = self.step_terms(stepper, u, du)
+        return finite_result("ddu", self.solve_acceleration(terms, tau_u),
+                             lambda: f"u = {u.tolist()}, du = {du.tolist()}, "
+                                     f"tau_u = {tau_u.tolist()}")
+
+    def forward_dynamics(self, s: np.ndarray, ds: np.ndarray, tau_u, *, loads=None,
+                         payload=None) -> np.ndarray:
+        """Body of :meth:`ReducedDynamics.forward_dynamics` (arguments, errors)."""
+        tau_u = self.check_vector("tau_u", tau_u, self.n)
+        s, ds = self.check_vector("s", s, self.nq), self.check_vector("ds", ds, self.nq)
+        model, data = self.payloads.tree(self.model, self.data, payload)
+        ext = self.payloads.bind(model, loads)
+        buf = self.buffers
+        compute_velocity_map(self.robot, buf, s, ds=ds)
+        m_bar, bias = compute_projected_bias(model, data, s, ds, buf.R, buf.rdot_du, buf.M)
+        rhs = tau_u - bias
+        if ext is not None:
+            rhs += buf.R.T @ ext.generalized_force(model, data, s)
+        return finite_result("ddu", solve_spd(m_bar, rhs),
+                             lambda: f"|ds| = {np.abs(ds).max():.3g}, "
+                                     f"tau_u = {tau_u.tolist()}")
+
+    # ------------------------------------------------------------------ hooks
+    def check_vector(self, name: str, value, length: int) -> np.ndarray:
+        """``value`` as a checked (length,) float array (n: of u, else nq), or ValueError."""
+        return checked_vector(self.robot, name, value, length)
+
+    def terms_at_velocity(self, s: np.ndarray, du: np.ndarray,
+                          stepper: TrajectoryStepper | None = None
+                          ) -> tuple[MinimalTerms, np.ndarray]:
+        """The terms of Eq. (17) at the assembled s with ṡ = R u̇, and that ṡ (a copy);
+        ``stepper``: the one whose last step returned s (its kinematics are reused)."""
+        terms = self._terms(s, du=du, stepper=stepper)
+        return terms, self.buffers.ds.copy()
+
+    def step_terms(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray
+                   ) -> tuple[np.ndarray, StageTerms, np.ndarray]:
+        """(s, terms, ṡ) of one simulator stage or controller tick: ``stepper``'s warm step to
+        u with the lift of u̇ (:meth:`_advance`), then M, M̄ and C̄u̇ + Ḡ at (s, ṡ = R u̇), enough
+        for :meth:`solve_acceleration`: a :class:`StageTerms` of views of its buffers, valid until
+        the next call."""
+        buf = self.buffers
+        advanced = self._advance(stepper, u, du)
+        assert advanced is not None  # (None only with limits for the compiled step to check)
+        s, sigma = advanced
+        m_bar, bias = compute_projected_bias(self.model, self.data, s, buf.ds, buf.R, buf.rdot_du,
+                                             buf.M)
+        return s, StageTerms(R=buf.R, M=buf.M, M_bar=m_bar, bias=bias, sigma_min=sigma), buf.ds
+
+    def solve_acceleration(self, terms: MinimalTerms | StageTerms, tau_u: np.ndarray) -> np.ndarray:
+        """ü from M̄ ü = τ_u - C̄ u̇ - Ḡ (Cholesky: M̄ must be positive definite)."""
+        return solve_spd(terms.M_bar, tau_u - terms.bias)
