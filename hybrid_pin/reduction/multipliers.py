@@ -6,15 +6,18 @@ README's *Pin-force convention*.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
+if TYPE_CHECKING:
+    from hybrid_pin.reduction._engine import DynamicsEngine
+
 __all__ = ["compute_multipliers", "reaction_forces"]
 
 
-def compute_multipliers(rd: Any, s: np.ndarray, ds: np.ndarray, ddu, loads=None,
+def compute_multipliers(rd: DynamicsEngine, s: np.ndarray, ds: np.ndarray, ddu, loads=None,
                         payload=None) -> np.ndarray:
     """λ of Eq. (10), stacked like the closure rows, for τ = [τ_u on u, 0 on z].
 
@@ -30,22 +33,22 @@ def compute_multipliers(rd: Any, s: np.ndarray, ds: np.ndarray, ddu, loads=None,
     s = rd.check_vector("s", s, rd.nq)
     ds = rd.check_vector("ds", ds, rd.nq)
     ddu = rd.check_vector("ddu", ddu, rd.n)
-    robot, ws = rd.robot, rd.ws
+    robot, buf = rd.robot, rd.buffers
     if not robot.loops:
         return np.zeros(0)
     _, jz = rd.compute_velocity_map(s, ds=ds)
     assert jz is not None  # the robot has loops
-    np.matmul(ws.R, ddu, out=ws.dds)
-    ws.dds += ws.rdot_du
+    np.matmul(buf.R, ddu, out=buf.dds)
+    buf.dds += buf.rdot_du
     with rd.loaded(loads, payload) as ext:
         t_ext = rd.external_force(ext, s)
-        tau = pin.rnea(rd.model, rd.data, s, ds, ws.dds)
+        tau = pin.rnea(rd.model, rd.data, s, ds, buf.dds)
         if t_ext is not None:
             tau = tau - t_ext
     return -np.linalg.solve(jz.T, tau[robot.z_idx])
 
 
-def reaction_forces(rd: Any, s: np.ndarray, ds: np.ndarray, ddu, loads=None,
+def reaction_forces(rd: DynamicsEngine, s: np.ndarray, ds: np.ndarray, ddu, loads=None,
                     payload=None) -> dict[str, np.ndarray]:
     """Force of each cut pin on its successor side, in the closure frame C.
 
