@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hybrid_pin.exceptions import MissingReferenceError, SpecError
 from hybrid_pin.model import HybridModel
 from hybrid_pin.spec.hydraulic import cylinder_areas
 
@@ -245,8 +246,6 @@ def oil_column_stiffness(robot: HybridModel, joint: str, stroke: float,
         SpecError: ``bulk_modulus`` not a finite number > 0, or a chamber holds no oil at q
             (q at an end of the stroke without a dead volume: the column would be rigid).
     """
-    from hybrid_pin.exceptions import MissingReferenceError, SpecError
-
     cyls = {c.joint: c for c in cylinders(robot)}
     if joint not in cyls:
         raise MissingReferenceError("--hold", joint, sorted(cyls))
