@@ -27,7 +27,7 @@ from hybrid_pin._progress import ProgressBar
 from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot
 from hybrid_pin.cli.options import add_output_dir_arguments, three_numbers
 from hybrid_pin.cli.status import EXIT_OK
-from hybrid_pin.cli.workspace import fix_argument
+from hybrid_pin.cli.workspace import check_fix_units, fix_argument, unique_fix
 from hybrid_pin.exceptions import SpecError
 from hybrid_pin.robot import HybridRobot
 from hybrid_pin.spec.limits import check_number
@@ -118,15 +118,6 @@ def _footprint(args: argparse.Namespace) -> load_chart.Footprint | None:
                                 np.array(args.carrier_com, dtype=float))
 
 
-def _fix(args: argparse.Namespace) -> dict[str, float]:
-    fix = dict(args.fix)
-    if len(fix) != len(args.fix):
-        names = [name for name, _ in args.fix]
-        raise SpecError("--fix", sorted({n for n in names if names.count(n) > 1}),
-                        "each joint fixed once")
-    return fix
-
-
 def default_ranges(robot: HybridRobot, fix: dict[str, float]
                    ) -> tuple[tuple[float, float], tuple[float, float]]:
     """(r0, r1), (h0, h1) [m]: the outreach and height of the tool points of a workspace
@@ -149,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
     load_chart.require_matplotlib()  # the figure: fail now, not after the computing
     out = check_output_dir(args.out, load_chart.OUTPUT_FILES, force=args.force)
     footprint = _footprint(args)
-    fix = _fix(args)
+    fix = unique_fix(args.fix)
     if not check_number(args.safety, "--safety") >= 1.0:  # before the robot is built
         raise SpecError("--safety", args.safety, "a factor of at least 1 [-]")
     for name, given in (("--radius", args.radius), ("--height", args.height)):
@@ -161,6 +152,7 @@ def run(args: argparse.Namespace) -> int:
         raise SpecError("--radius/--height", f"{n_r} x {n_h} points",
                         f"at most {load_chart.MAX_CHART_POINTS:,} grid points")
     robot = load_robot(args)
+    check_fix_units(robot, fix)
     if args.radius is None or args.height is None:
         r_rng, h_rng = default_ranges(robot, fix)
     radius = np.linspace(*args.radius) if args.radius is not None else \

@@ -26,7 +26,8 @@ from hybrid_pin.exceptions import SpecError
 from hybrid_pin.poses import parse_assignment, parse_value
 from hybrid_pin.spec.units import check_angle
 
-__all__ = ["DEFAULT_GRID", "HELP", "add_arguments", "fix_argument", "run"]
+__all__ = ["DEFAULT_GRID", "HELP", "add_arguments", "check_fix_units", "fix_argument", "run",
+           "unique_fix"]
 
 HELP = "map the workspace: tool points, dead-centre margin and transmission angles over a grid"
 DEFAULT_GRID = 11  #: points per swept actuated joint
@@ -41,6 +42,27 @@ def fix_argument(text: str) -> tuple[str, float]:
     except SpecError as exc:
         raise argparse.ArgumentTypeError(f"expected JOINT=VALUE with a finite number and an "
                                          f"optional unit: {exc}") from None
+
+
+def unique_fix(items: list[tuple[str, float]]) -> dict[str, float]:
+    """The ``--fix`` items as ``{joint: value}``; a joint fixed twice is refused (SpecError):
+    ``--fix q1=0 --fix q1=1``, which one was meant?"""
+    fix = dict(items)
+    if len(fix) != len(items):
+        names = [name for name, _ in items]
+        raise SpecError("--fix", sorted({n for n in names if names.count(n) > 1}),
+                        "each joint fixed once")
+    return fix
+
+
+def check_fix_units(robot, fix: dict[str, float]) -> None:
+    """Each ``--fix`` value's unit fits its joint (620mm is no angle), and a revolute value
+    beyond a turn is refused with a degrees hint (before its limits are checked)."""
+    for name, value in fix.items():
+        if name in robot.joint_types:
+            parse_value(value, joint_type=robot.joint_types[name], field=f"--fix {name}")
+        if robot.joint_types.get(name) == "revolute":
+            check_angle(value, f"--fix {name}")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -62,16 +84,8 @@ def run(args: argparse.Namespace) -> int:
     workspace.require_matplotlib()  # the figure: fail now, not after the computing
     out = check_output_dir(args.out, workspace.OUTPUT_FILES, force=args.force)
     robot = load_robot(args)  # with --assembly-mode
-    fix = dict(args.fix)
-    if len(fix) != len(args.fix):  # --fix q1=0 --fix q1=1: which one was meant?
-        names = [name for name, _ in args.fix]
-        raise SpecError("--fix", sorted({n for n in names if names.count(n) > 1}),
-                        "each joint fixed once")
-    for name, value in fix.items():
-        if name in robot.joint_types:  # a unit of the joint's kind (620mm is no angle)
-            parse_value(value, joint_type=robot.joint_types[name], field=f"--fix {name}")
-        if robot.joint_types.get(name) == "revolute":  # q1=180: degrees? (before its limits)
-            check_angle(value, f"--fix {name}")
+    fix = unique_fix(args.fix)
+    check_fix_units(robot, fix)
     values = workspace.compute_sweep_ranges(robot, args.grid, fix)  # bad --fix: fail now
     total = 1
     for v in values.values():

@@ -91,6 +91,8 @@ def test_chart_files_against_virtual_work_and_a_moment_balance(excavator, tmp_pa
     (["--radius", "1:2:200", "--height", "0:1:200"], ["--radius/--height", "10,000"]),
     (["--fix", "q4=0", "--fix", "q4=0.1"], ["--fix", "each joint fixed once"]),
     (["--fix", "nope=0"], ["--fix", "nope", "'q4'"]),
+    (["--fix", "q4=180"], ["--fix q4", "degrees?"]),  # as workspace --fix (one check)
+    (["--fix", "q4=30mm"], ["--fix q4", "revolute"]),
     (["--footprint=0,0;1,0;1,1;0.9,0.1", "--carrier-mass", "1", "--carrier-com", "0,0,0"],
      ["--footprint", "convex"]),
 ])
