@@ -139,6 +139,15 @@ def _stroke_violations(robot: HybridRobot) -> list[str]:
     return out
 
 
+def _effort_ratios(robot: HybridRobot, tau: np.ndarray) -> np.ndarray:
+    """(n,) each actuator's largest push / upper bound or pull / |lower bound| over the rows
+    of ``tau`` (N, n) [-] (:func:`hybrid_pin.actuators.effort_bounds`)."""
+    lower, upper = effort_bounds(robot)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.maximum(np.maximum(tau.max(axis=0), 0.0) / upper,
+                          np.maximum(-tau.min(axis=0), 0.0) / -lower)
+
+
 def _itemised(study: Study, robot: HybridRobot, taus: list[np.ndarray],
               states: list[np.ndarray]) -> dict[str, float]:
     """The per-item metrics (:mod:`hybrid_pin.study.metrics`): per loop, per actuator, per
@@ -151,11 +160,7 @@ def _itemised(study: Study, robot: HybridRobot, taus: list[np.ndarray],
         for k, lp in enumerate(robot.loops):
             out[f"min_transmission_deg:{lp.name}"] = float(margin[k])
     if any(m.startswith("peak_effort_ratio:") for m in wanted) and taus:
-        tau = np.vstack(taus)
-        lower, upper = effort_bounds(robot)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.maximum(np.maximum(tau.max(axis=0), 0.0) / upper,
-                               np.maximum(-tau.min(axis=0), 0.0) / -lower)
+        ratio = _effort_ratios(robot, np.vstack(taus))
         out.update({f"peak_effort_ratio:{u}": float(np.nan_to_num(ratio[k], nan=0.0))
                     for k, u in enumerate(robot.u_names)})
     if any(m.startswith("peak_pressure:") for m in wanted) and taus:  # [Pa] -> [bar]
@@ -215,9 +220,7 @@ def _metrics(study: Study, robot: HybridRobot) -> tuple[dict[str, float], list[s
         lower, upper = effort_bounds(robot)  # a cylinder pulls less than it pushes
         for k, u in enumerate(robot.u_names):
             out[f"push:{u}"], out[f"pull:{u}"] = float(push[k]), float(pull[k])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.maximum(push / upper, pull / -lower)
-        out["peak_effort_ratio"] = float(np.max(ratio))
+        out["peak_effort_ratio"] = float(np.max(_effort_ratios(robot, tau)))
         if study.constraints.force_limits:
             violations += [f"{u} needs push {push[k]:.6g} / pull {pull[k]:.6g} beyond its "
                            f"effort bounds [{lower[k]:.6g}, {upper[k]:.6g}]"
