@@ -108,17 +108,21 @@ def _holding(robot: HybridRobot, dyn: ReducedDynamics, U: np.ndarray, S: np.ndar
                                           payload=payload).tau_u for u, s in zip(U, S)])
 
 
-def _sigma_and_mu(robot: HybridRobot, S: np.ndarray) -> tuple[float, float]:
-    """Smallest σ_min(J_z) and transmission margin min(μ, 180 − μ) [deg] over states S."""
-    sig, mu = np.inf, np.inf
+def _min_sigma(robot: HybridRobot, S: np.ndarray) -> float:
+    """Smallest σ_min(J_z) over states S."""
+    sig = np.inf
     for s in S:
         jz = robot.split_jacobian(s)[1]
         if jz.size:
             sig = min(sig, float(np.linalg.svd(jz, compute_uv=False)[-1]))
-        m = compute_transmission_angles(robot, s)
-        if m.size:
-            mu = min(mu, float(np.min(np.minimum(m, 180.0 - m))))
-    return sig, mu
+    return sig
+
+
+def _transmission_margins(robot: HybridRobot, S: np.ndarray) -> np.ndarray:
+    """(m,) each loop's smallest transmission margin min(μ, 180 − μ) [deg] over states S (the
+    one evaluation behind ``min_transmission_deg`` and its per-loop form)."""
+    mu = np.array([compute_transmission_angles(robot, s) for s in S]).reshape(len(S), -1)
+    return np.minimum(mu, 180.0 - mu).min(axis=0, initial=np.inf)
 
 
 def _stroke_violations(robot: HybridRobot) -> list[str]:
@@ -149,14 +153,12 @@ def _effort_ratios(robot: HybridRobot, tau: np.ndarray) -> np.ndarray:
 
 
 def _itemised(study: Study, robot: HybridRobot, taus: list[np.ndarray],
-              states: list[np.ndarray]) -> dict[str, float]:
-    """The per-item metrics (:mod:`hybrid_pin.study.metrics`): per loop, per actuator, per
-    load-chart radius."""
+              margin: np.ndarray | None) -> dict[str, float]:
+    """The per-item metrics (:mod:`hybrid_pin.study.metrics`): per loop (``margin``: the
+    loops' transmission margins, when computed), per actuator, per load-chart radius."""
     out: dict[str, float] = {}
     wanted = [m for m in study.metrics if ":" in m]
-    if any(m.startswith("min_transmission_deg:") for m in wanted) and states:
-        mu = np.array([compute_transmission_angles(robot, s) for s in np.vstack(states)])
-        margin = np.minimum(mu, 180.0 - mu).min(axis=0)
+    if any(m.startswith("min_transmission_deg:") for m in wanted) and margin is not None:
         for k, lp in enumerate(robot.loops):
             out[f"min_transmission_deg:{lp.name}"] = float(margin[k])
     if any(m.startswith("peak_effort_ratio:") for m in wanted) and taus:
@@ -226,10 +228,14 @@ def _metrics(study: Study, robot: HybridRobot) -> tuple[dict[str, float], list[s
                            f"effort bounds [{lower[k]:.6g}, {upper[k]:.6g}]"
                            for k, u in enumerate(robot.u_names)
                            if push[k] > upper[k] or pull[k] > -lower[k]]
-    if states and ("min_sigma_jz" in study.metrics or "min_transmission_deg" in study.metrics):
-        sig, mu = _sigma_and_mu(robot, np.vstack(states))
-        out["min_sigma_jz"], out["min_transmission_deg"] = sig, mu
-    out.update(_itemised(study, robot, taus, states))
+    whole = "min_sigma_jz" in study.metrics or "min_transmission_deg" in study.metrics
+    margin = None
+    if states and (whole or any(m.startswith("min_transmission_deg:") for m in study.metrics)):
+        margin = _transmission_margins(robot, np.vstack(states))
+    if margin is not None and whole:
+        out["min_sigma_jz"] = _min_sigma(robot, np.vstack(states))
+        out["min_transmission_deg"] = float(margin.min(initial=np.inf))
+    out.update(_itemised(study, robot, taus, margin))
     c = study.constraints
     violations += _item_violations(c, out)
     if c.strokes_closable:
