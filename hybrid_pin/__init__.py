@@ -39,6 +39,7 @@ from hybrid_pin.reduction import ExternalLoad, ReducedDynamics
 from hybrid_pin.robot import HybridRobot, build_robot, load, load_reduced
 from hybrid_pin.spec import ArmSpec, load_spec, spec_from_dict
 
+#: the package version
 __version__ = "0.1.0"
 
 __all__ = [

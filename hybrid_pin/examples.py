@@ -28,6 +28,7 @@ __all__ = ["single_loop_arm", "mixed_arm", "serial_arm", "chain_arm", "bennett_a
            "bennett_output_angle", "BENNETT", "coupled_arm", "LOOP_TYPES", "set_closure_kind",
            "EXAMPLE_NAMES", "example_spec"]
 
+#: the paper's four loop types, one example arm each
 LOOP_TYPES = ("A", "B", "C", "D")
 Y = [0.0, -1.0, 0.0]
 H = 0.3  # [m] height of the arm plane's pivots above the turntable

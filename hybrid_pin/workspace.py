@@ -66,6 +66,7 @@ logger = logging.getLogger(__name__)
 
 #: a grid point is marked as near a dead centre when a loop's μ is within this of 0° or 180°
 DEAD_CENTRE_DEG = 10.0
+#: the pip command that installs matplotlib for ``workspace.png``
 PLOTS_INSTALL = "pip install 'hybrid_pin[plots]'"
 #: the typed errors that make a grid point unreachable (anything else is a bug and propagates)
 UNREACHABLE_ERRORS = (LoopClosureError, AssemblyModeError, SingularConfigurationError,

@@ -17,9 +17,11 @@ from hybrid_pin.exceptions import InputLimitError, SpecError
 
 __all__ = ["COUNT_LIMITS", "HELP", "PASS_THROUGH", "PROG", "add_arguments", "check_counts", "run"]
 
+#: one-line help of the command in ``hybrid-pin --help``
 HELP = "run the benchmarks (arguments passed through: hybrid-pin bench --help)"
 #: the command's arguments go unparsed to the benchmark's own parser (``args.passed_args``)
 PASS_THROUGH = True
+#: the program name the benchmark's own parser shows in its usage line
 PROG = "hybrid-pin bench"
 #: option -> (attribute, smallest, largest): 10x the full run's 10,000 samples (a trajectory of
 #: that many states per method, ~0.1 GB), rounds and per-state calls of minutes, not days

@@ -33,6 +33,7 @@ __all__ = ["load_robot", "HELP", "RANK_TOL", "REFERENCE_FRACTIONS", "STROKE_LIMI
            "loop_sigma_min", "print_reference", "reference_configuration", "run",
            "stroke_range_warnings", "unit_warnings"]
 
+#: one-line help of the command in ``hybrid-pin --help``
 HELP = "print links, joints, u, z, loops and the mobility"
 #: where in [lower, upper] of each actuated joint a reference configuration is tried, in order
 REFERENCE_FRACTIONS = (0.5, 0.3, 0.7, 0.1, 0.9)

@@ -31,6 +31,7 @@ from hybrid_pin.cli.statics import HYDRAULICS_FILE, add_load_arguments, check_lo
 
 __all__ = ["HELP", "add_arguments", "run"]
 
+#: one-line help of the command in ``hybrid-pin --help``
 HELP = "inverse dynamics (τ_u, joint and pin reactions) along a CSV trajectory of u"
 
 

@@ -23,6 +23,7 @@ from hybrid_pin.spec import load_spec
 
 __all__ = ["HELP", "add_arguments", "mjcf_for", "run"]
 
+#: one-line help of the command in ``hybrid-pin --help``
 HELP = "write the robot as a MuJoCo model (MJCF) with its loops as site-based equalities"
 LOGGER = logging.getLogger(__name__)
 

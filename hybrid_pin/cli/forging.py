@@ -21,6 +21,7 @@ from hybrid_pin.exceptions import InputLimitError
 __all__ = ["DYNAMICS_SAMPLES", "HELP", "KINEMATICS_SAMPLES", "MAX_SAMPLES", "add_arguments",
            "progress_factory", "run", "samples_argument"]
 
+#: one-line help of the command in ``hybrid-pin --help``
 HELP = "reproduce the paper's forging-robot experiments"
 KINEMATICS_SAMPLES = 151   #: default samples over [0, 15] s of Figs. 8-9 (every 0.1 s)
 DYNAMICS_SAMPLES = 1501    #: default samples over [0, 15] s of Fig. 10 (every 10 ms)

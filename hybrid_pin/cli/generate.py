@@ -11,6 +11,7 @@ from hybrid_pin.spec import load_spec
 
 __all__ = ["HELP", "add_arguments", "run"]
 
+#: one-line help of the command in ``hybrid-pin --help``
 HELP = "write the xacro instance and the URDF of a description"
 
 

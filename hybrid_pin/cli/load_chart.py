@@ -35,6 +35,7 @@ from hybrid_pin.spec.limits import check_number
 __all__ = ["DEFAULT_POINTS", "HELP", "add_arguments", "footprint_argument", "range_argument",
            "run", "triple_argument"]
 
+#: one-line help of the command in ``hybrid-pin --help``
 HELP = "load chart: rated capacity at the tool point over outreach x height (limits, tipping)"
 #: grid points per axis by default, and of the workspace sweep that sets the default ranges
 DEFAULT_POINTS = 11

@@ -78,6 +78,7 @@ from hybrid_pin.spec.limits import MAX_MAGNITUDE, check_number
 __all__ = ["DEFAULT_DT", "HELP", "MAX_STEPS", "OUTPUT_FILES", "add_arguments", "check_steps", "check_vector",
            "hold_argument", "hold_of", "load_tau_table", "run", "simulation_csv"]
 
+#: one-line help of the command in ``hybrid-pin --help``
 HELP = "forward simulation under actuator forces (energy, closure residual, end stops)"
 DEFAULT_DT = 1e-3  #: largest RK4 step [s]
 #: the files a run writes into its folder (checked before the computing)

@@ -39,6 +39,7 @@ from hybrid_pin.spec.limits import check_number
 __all__ = ["DEFAULT_GRID", "HELP", "HYDRAULICS_FILE", "add_arguments", "add_load_arguments",
            "check_load_arguments", "payload_argument", "run", "tool_force_argument"]
 
+#: one-line help of the command in ``hybrid-pin --help``
 HELP = "holding forces, force envelope and joint/pin reactions over a grid or a CSV of poses"
 DEFAULT_GRID = 5  #: points per actuated joint
 #: per pose and cylinder: chamber, holding pressure [bar], relief exceeded (robots with

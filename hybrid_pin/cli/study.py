@@ -32,6 +32,7 @@ from hybrid_pin.study import runner, summary
 
 __all__ = ["HELP", "add_arguments", "run", "scheduler_argument", "workers_argument"]
 
+#: one-line help of the command in ``hybrid-pin --help``
 HELP = "a design study: sweep a description's parameters (Dask or in-process), Parquet results"
 
 

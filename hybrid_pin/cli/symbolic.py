@@ -13,6 +13,7 @@ from hybrid_pin.symbolic import add_symbolic_arguments, run_symbolic
 
 __all__ = ["HELP", "SYMBOLIC_INSTALL", "add_arguments", "run"]
 
+#: one-line help of the command in ``hybrid-pin --help``
 HELP = "export the symbolic minimal-form model"
 #: how to install what the command needs
 SYMBOLIC_INSTALL = "pip install 'hybrid_pin[symbolic]'"

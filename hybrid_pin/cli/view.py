@@ -18,6 +18,7 @@ from hybrid_pin.visualization import add_view_arguments, run_view
 
 __all__ = ["HELP", "add_arguments", "check_magnitudes", "run"]
 
+#: one-line help of the command in ``hybrid-pin --help``
 HELP = "show a robot in meshcat (server on 127.0.0.1 only)"
 
 

@@ -29,6 +29,7 @@ from hybrid_pin.spec.units import check_angle
 __all__ = ["DEFAULT_GRID", "HELP", "add_arguments", "check_fix_units", "fix_argument", "run",
            "unique_fix"]
 
+#: one-line help of the command in ``hybrid-pin --help``
 HELP = "map the workspace: tool points, dead-centre margin and transmission angles over a grid"
 DEFAULT_GRID = 11  #: points per swept actuated joint
 

@@ -21,6 +21,7 @@ __all__ = [
     "inertial_xml", "visual_xml", "content_xml",
 ]
 
+#: URDF material (name, rgba) of a link by its role: main, loop or actuated member
 COLOURS = {  # rgba of the materials by role
     "main": ("hp_main", "0.55 0.62 0.72 1"),
     "loop": ("hp_loop", "0.35 0.70 0.40 1"),
@@ -157,6 +158,7 @@ def check_urdf_meshes(spec: ArmSpec, urdf: str) -> None:
 
 
 def num_text(x: float) -> str:
+    """A float as URDF text: ``repr`` (round-trip exact), ``0.0`` for both zeros."""
     x = float(x)
     if x == 0.0:
         return "0.0"
@@ -164,10 +166,12 @@ def num_text(x: float) -> str:
 
 
 def vec_text(v) -> str:
+    """A vector as URDF text: its :func:`num_text` values, space-separated."""
     return " ".join(num_text(c) for c in v)
 
 
 def inertial_xml(inertial: InertialSpec, indent: str) -> str:
+    """The ``<inertial>`` element of a link (mass [kg], centre of mass [m], tensor [kg m²])."""
     i = inertial.tensor()
     return (
         f'{indent}<inertial>\n'
@@ -180,6 +184,7 @@ def inertial_xml(inertial: InertialSpec, indent: str) -> str:
 
 
 def visual_xml(vis: VisualSpec, colour: str, indent: str, passes: int) -> str:
+    """The ``<visual>`` element of one visual of a link, in the material ``colour``."""
     if vis.shape == "box":
         geom = f'<box size="{vec_text(vis.dims)}"/>'
     elif vis.shape == "cylinder":

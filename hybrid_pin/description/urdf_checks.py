@@ -94,6 +94,10 @@ def read_axis(el: etree._Element, path: str) -> tuple:
 
 
 def read_origin(el: etree._Element, path: str) -> Origin:
+    """The ``<origin>`` child of ``el`` (xyz [m], rpy [rad]); identity if absent.
+
+    Raises UrdfLoopError on an unknown attribute or a bad number.
+    """
     orig = el.find("origin")
     if orig is None:
         return Origin()

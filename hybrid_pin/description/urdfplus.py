@@ -38,6 +38,7 @@ __all__ = ["GENERIC", "TRUE_WORDS", "FALSE_WORDS", "MOVING_TYPES", "read_indepen
 GENERIC = "generic"
 #: values of ``independent`` read as true / false (compared in lower case)
 TRUE_WORDS = ("true", "1")
+#: values of ``independent`` read as false (compared in lower case)
 FALSE_WORDS = ("false", "0")
 #: joint types with a coordinate (``continuous`` becomes an unbounded revolute coordinate)
 MOVING_TYPES = ("revolute", "prismatic", "continuous")

@@ -60,6 +60,7 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
+#: XML namespace of the ``hp:`` attributes and elements hybrid_pin adds to URDF+
 HP_NAMESPACE = "https://hybrid-pin.github.io/ns/hybrid-arm/1"
 XACRO_NAMESPACE = "http://www.ros.org/wiki/xacro"
 

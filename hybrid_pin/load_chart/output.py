@@ -26,6 +26,7 @@ __all__ = ["OUTPUT_FILES", "PLOTS_INSTALL", "load_chart_csv", "load_chart_json",
 
 #: the files :func:`write_load_chart` writes into its folder (checked before the computing)
 OUTPUT_FILES = ("load_chart.csv", "load_chart.json", "load_chart.png")
+#: the pip command that installs matplotlib for ``load_chart.png``
 PLOTS_INSTALL = "pip install 'hybrid_pin[plots]'"
 
 

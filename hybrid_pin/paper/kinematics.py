@@ -37,6 +37,7 @@ KINEMATICS_FILES = ("kinematics.csv", "inverse_kinematics.csv", "fig8.png", "fig
 
 log = logging.getLogger(__name__)
 
+#: columns of ``kinematics.csv``: t [s], u, then z and the end effector [m]
 KINEMATICS_HEADER = ["t", "q1", "q12", "q22", "q4", "q2", "q3", "q11", "q21", "q31", "q32",
                      "q41", "q42", "xE", "yE", "zE"]
 #: the inverse kinematics starts this far from the answer [rad, m, m, rad]

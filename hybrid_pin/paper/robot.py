@@ -24,6 +24,7 @@ from hybrid_pin.robot import HybridRobot, load
 __all__ = ["FORGING_U_NAMES", "T_END", "forging_spec_path", "kinematic_input", "load_forging",
            "paper_input"]
 
+#: duration of the paper's experiments [s]
 T_END = 15.0  # [s] duration of the paper's experiments
 #: the forging robot's actuated coordinates u, in the paper's order
 FORGING_U_NAMES = ("q1", "q12", "q22", "q4")

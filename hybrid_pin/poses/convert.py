@@ -56,6 +56,7 @@ RANK_OFFSETS = (0.0731, -0.1173)
 #: freed actuated values tried per coordinate when the start does not lead to the wanted
 #: branch within limits, and the most starts in all [starts]
 SEED_VALUES = 5
+#: the most starts a pose's solve tries in all [starts]
 MAX_SEEDS = 25
 #: the tool point is polished to this distance after the inverse kinematics' own 1e-12 m
 #: (round-off at the 1 m scale of these arms is ~1e-16 m) [m]

@@ -27,6 +27,7 @@ from hybrid_pin.spec.limits import MAX_INERTIA, MAX_MAGNITUDE, MAX_NUMBER_CHARS
 
 __all__ = ["shape_inertia", "validate_mass_properties", "AXES"]
 
+#: index of a shape's ``axis`` name (x, y, z) in the link frame
 AXES = {"x": 0, "y": 1, "z": 2}
 
 #: relative slack on the triangle inequality: tensors computed from shapes land on it exactly

@@ -52,7 +52,9 @@ from hybrid_pin.spec.units import check_angle, check_length, check_position, log
 
 __all__ = ["parse_link", "DEFAULT_REVOLUTE_LIMIT", "DEFAULT_PRISMATIC_LIMIT"]
 
+#: position limit of a loop's revolute joint without limits [rad]: one turn
 DEFAULT_REVOLUTE_LIMIT = 2.0 * math.pi  # [rad] loop joints swing freely within one turn
+#: position limit of a loop's prismatic joint without limits [m]
 DEFAULT_PRISMATIC_LIMIT = 1.0  # [m]
 
 

@@ -54,8 +54,11 @@ __all__ = [
     "reserved_cut_frame_names",
 ]
 
+#: the loop types of the paper (Figs. 3-4): A, B, C, D
 LOOP_TYPES = ("A", "B", "C", "D")
+#: the joint types of a description (1 dof each)
 JOINT_TYPES = ("revolute", "prismatic")
+#: how a loop is closed: a pin (``point``) or a weld of a split member (``6d``)
 CLOSURE_KINDS = ("point", "6d")
 
 #: (predecessor, successor) of the cut joint per loop type, as member roles.

@@ -32,6 +32,7 @@ __all__ = ["STUDY_INSTALL", "WORKER_CONFIG", "SCHEDULERS", "MAX_WORKERS", "PROBE
            "require_study_extras", "is_scheduler_address", "probe_scheduler", "check_scheduler",
            "local_cluster", "scratch_folder"]
 
+#: the pip command that installs the study runner's dependencies
 STUDY_INSTALL = "pip install 'hybrid_pin[study]'"
 #: Dask settings of the local cluster's workers. A worker's statistical profiler (a stack
 #: sample of every thread each 10 ms), its 20 ms event-loop tick and its 100 ms/500 ms memory
@@ -42,6 +43,7 @@ WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
                  "distributed.admin.tick.interval": "1s",
                  "distributed.admin.system-monitor.interval": "5s",
                  "distributed.worker.memory.monitor-interval": "1s"}
+#: the values ``--scheduler`` takes (``tcp://HOST:PORT``: an existing scheduler)
 SCHEDULERS = ("local", "sync", "tcp://HOST:PORT")
 #: most processes of a local cluster: each worker is a process of its own (176 MB resident
 #: with hybrid_pin imported, measured, before any model) and workers beyond the machine's

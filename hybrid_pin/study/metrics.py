@@ -49,6 +49,7 @@ ITEMISED = {"min_transmission_deg": "loop", "peak_effort_ratio": "actuator",
             "rated_capacity": "radius", "peak_pressure": "cylinder"}
 #: itemised metrics bounded from above by their constraint (the others from below)
 UPPER_BOUNDED = ("peak_effort_ratio", "peak_pressure")
+#: the metrics read from the workspace grid
 WORKSPACE_METRICS = ("workspace_area", "reachable_fraction")
 #: constraint -> (kind, the metric it needs); "item": a number or a mapping per item
 CONSTRAINTS = {"strokes_closable": ("bool", None), "force_limits": ("bool", "peak_force"),

@@ -62,6 +62,7 @@ class Parameter:
 
 
 def check_fields(obj: Any, allowed: set[str], fld: str, required: tuple[str, ...] = ()) -> dict:
+    """``obj`` as a mapping of only ``allowed`` keys, ``required`` ones present (else StudyError)."""
     if not isinstance(obj, dict):
         raise StudyError(fld, obj, "a mapping")
     unknown = [k for k in obj if not isinstance(k, str) or k not in allowed]
@@ -76,18 +77,24 @@ def check_fields(obj: Any, allowed: set[str], fld: str, required: tuple[str, ...
 
 
 def number_field(obj: Any, fld: str, low: float = -1e9, high: float = 1e9) -> float:
+    """``obj`` as a float in [low, high] (StudyError naming ``fld`` otherwise; a bool is not a number)."""
     if isinstance(obj, bool) or not isinstance(obj, (int, float)) or not low <= obj <= high:
         raise StudyError(fld, obj, f"a finite number in [{low:g}, {high:g}]")
     return float(obj)
 
 
 def integer_field(obj: Any, fld: str, low: int, high: int) -> int:
+    """``obj`` as an int in [low, high] (StudyError naming ``fld`` otherwise; a bool is not a number)."""
     if isinstance(obj, bool) or not isinstance(obj, int) or not low <= obj <= high:
         raise StudyError(fld, obj, f"an integer in [{low}, {high}]")
     return int(obj)
 
 
 def parse_parameter(raw: Any, i: int, base: dict[str, Any]) -> Parameter:
+    """Parameter ``i`` of a study file, checked against the ``base`` description.
+
+    Raises StudyError naming ``parameters[i]`` and the field.
+    """
     fld = f"parameters[{i}]"
     raw = check_fields(raw, {"name", "path", "range", "count", "values", "distribution", "expr"},
                        fld, ("path",))

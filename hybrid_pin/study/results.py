@@ -66,6 +66,7 @@ def result_schema(study: Study) -> Any:
 
 
 def study_record(study: Study, n: int) -> dict[str, Any]:
+    """The ``_study.json`` record of a results folder: marker, study name, digest, source, count, columns."""
     return {"generator": MARKER, "study": study.name, "digest": study.digest,
             "source": study.source, "candidates": n, "columns": list(study.columns())}
 

@@ -27,6 +27,7 @@ from hybrid_pin.exceptions import StudyError
 
 __all__ = ["SAMPLING_METHODS", "MAX_CANDIDATES", "Sampling", "sample_values"]
 
+#: the values of ``sampling.method``
 SAMPLING_METHODS = ("grid", "lhs", "random")
 #: candidates of one study at most (a 10 x 10 x 10 x 10 x 10 grid is 1e5; a million
 #: candidates is a cluster's job: split it into studies of this size)

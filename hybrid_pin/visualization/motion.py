@@ -34,6 +34,7 @@ log = logging.getLogger(__name__)
 
 #: samples of a sweep from one end of the range to the other, and its duration [s]
 SWEEP_SAMPLES = 81
+#: duration of a sweep's animation [s]
 SWEEP_DURATION = 4.0
 #: largest trajectory CSV read by ``--trajectory`` [bytes] (a 15 s run at 1 kHz is ~2 MB)
 MAX_TRAJECTORY_BYTES = MAX_CSV_BYTES

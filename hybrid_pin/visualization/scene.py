@@ -61,9 +61,13 @@ log = logging.getLogger(__name__)
 MARKER_ROOT = "/meshcat/hybrid_pin"
 #: marker radii [m]: the successor copy is larger and translucent, so both show when they meet
 PRED_MARKER_RADIUS = 0.025
+#: radius of the successor's (larger, translucent) pin marker [m]
 SUCC_MARKER_RADIUS = 0.035
+#: colour of the predecessor's pin marker (red)
 PRED_MARKER_COLOUR = 0xD62728  # red
+#: colour of the successor's pin marker (gold)
 SUCC_MARKER_COLOUR = 0xFFD700  # gold
+#: opacity of the successor's pin marker
 SUCC_MARKER_OPACITY = 0.45
 #: length of the end-effector triad's axes [m]
 EE_TRIAD_SCALE = 0.15
@@ -71,7 +75,9 @@ EE_TRIAD_SCALE = 0.15
 #: (bodies under ``visuals/``, closure markers under ``closures/<loop>/pred|succ``), one
 #: translucent colour
 GHOST_PREFIX = "/meshcat/ghost_"
+#: opacity of a mirror-branch ghost
 GHOST_OPACITY = 0.3
+#: colour of a mirror-branch ghost (RGB 0..1)
 GHOST_COLOUR = (0.35, 0.55, 0.95)  # light blue (RGB 0..1)
 #: animation key rate: key times are t [s] x FPS frames
 FPS = 30
