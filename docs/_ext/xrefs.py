@@ -1,0 +1,173 @@
+"""Resolve the docstrings' cross-references the way Python resolves the names (issue 27).
+
+The docstrings were written for Sphinx before any site existed: they name objects as their
+module sees them (``:class:`ReducedDynamics``` in a module that imports it,
+``:func:`hybrid_pin.poses.pose_to_u``` through a package's re-export). On a missing reference
+this handler imports the target — dotted from the top, or relative to the referencing module
+and class — and, when that yields an object with an entry in the reference, links to that entry
+(:func:`apigen.owners` says where). A target that resolves to nothing stays a warning, so
+``-n -W`` still fails on a name that does not exist. Private modules and names (a component
+starting with ``_``) are internals outside the reference: they render as code, unlinked.
+
+Also: ``|x|`` in a docstring means an absolute value, not a substitution (escaped here outside
+literals and tables); a data or property docstring is prose, not napoleon's ``type: text``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import re
+from typing import Any
+
+from docutils import nodes
+
+import apigen
+
+_DOCUMENTED: dict[int, str] = {}
+
+
+def _documented() -> dict[int, str]:
+    """``id(object)`` -> its full documented name, for every entry of the reference."""
+    if not _DOCUMENTED:
+        for key, module in apigen.owners().items():
+            for name in apigen.exports(module):
+                obj = getattr(importlib.import_module(module), name)
+                if id(obj) == key:
+                    _DOCUMENTED[key] = f"{module}.{name}"
+    return _DOCUMENTED
+
+
+def _lookup(path: str) -> Any:
+    """The object at a dotted ``path`` (module prefix imported, the rest by attribute)."""
+    parts = path.split(".")
+    for cut in range(len(parts), 0, -1):
+        try:
+            obj: Any = importlib.import_module(".".join(parts[:cut]))
+        except ImportError:
+            continue
+        for attr in parts[cut:]:
+            obj = getattr(obj, attr)
+        return obj
+    raise LookupError(path)
+
+
+def _candidates(target: str, module: str | None, cls: str | None) -> list[str]:
+    out = [target]
+    if module:
+        if cls:
+            out.append(f"{module}.{cls}.{target}")
+        out.append(f"{module}.{target}")
+        if "." in module:  # a package's name seen from one of its modules
+            out.append(f"{module.rsplit('.', 1)[0]}.{target}")
+    return out
+
+
+def resolve(target: str, module: str | None, cls: str | None) -> str | None:
+    """The documented full name that ``target`` means, seen from ``module``/``cls``."""
+    documented = _documented()
+    for path in _candidates(target, module, cls):
+        try:
+            obj = _lookup(path)
+        except (LookupError, AttributeError):
+            continue
+        if id(obj) in documented:
+            return documented[id(obj)]
+        # a method or attribute of a documented class: Class.member
+        head, _, member = path.rpartition(".")
+        try:
+            owner = _lookup(head)
+        except (LookupError, AttributeError):
+            continue
+        if inspect.isclass(owner) and id(owner) in documented:
+            return f"{documented[id(owner)]}.{member}"
+        if inspect.ismodule(obj) and obj.__name__ in apigen.public_modules():
+            return obj.__name__
+    return None
+
+
+#: targets that name an existing object outside every ``__all__`` (rendered unlinked); the
+#: docs test reports them
+UNEXPORTED: set[str] = set()
+
+
+def _exists(target: str, module: str | None, cls: str | None) -> bool:
+    for path in _candidates(target, module, cls):
+        if not path.startswith("hybrid_pin"):
+            continue
+        try:
+            _lookup(path)
+        except (LookupError, AttributeError):
+            continue
+        return True
+    return False
+
+
+def on_missing_reference(app, env, node, contnode):  # noqa: ANN001, ANN201 - Sphinx's hook
+    """Link a reference Python can resolve; render a private one as code."""
+    if node.get("refdomain") != "py":
+        return None
+    target = node["reftarget"]
+    if any(part.startswith("_") and not part.startswith("__") for part in target.split(".")):
+        return contnode  # an internal: shown as code, never a link
+    full = resolve(target, node.get("py:module"), node.get("py:class"))
+    if full is None:
+        if _exists(target, node.get("py:module"), node.get("py:class")):
+            UNEXPORTED.add(target)
+            return contnode  # a real name of the package outside every __all__: code, unlinked
+        return None
+    if full == target:
+        return None
+    domain = env.domains["py"]
+    for role in (node["reftype"], "obj"):
+        ref = domain.resolve_xref(env, node["refdoc"], app.builder, role, full, node, contnode)
+        if ref is not None:
+            return ref
+    return None
+
+
+_LITERAL = re.compile(r"(``.+?``|`[^`]+`_?)")
+_TABLE_LINE = re.compile(r"^\s*(\+[-=+]+\+|\|.*\|)\s*$")
+
+
+def escape_bars(lines: list[str]) -> None:
+    """``|x|`` outside literals, literal blocks and table lines -> ``\\|x\\|`` (in place)."""
+    block_indent: int | None = None  # indentation of the paragraph that opened a ``::`` block
+    opened = False
+    for i, line in enumerate(lines):
+        indent = len(line) - len(line.lstrip())
+        if block_indent is not None:
+            if not line.strip() or indent > block_indent:
+                continue
+            block_indent = None
+        if opened and line.strip():
+            opened = False
+        if line.rstrip().endswith("::"):
+            block_indent, opened = indent, True
+        if "|" not in line or _TABLE_LINE.match(line):
+            continue
+        parts = _LITERAL.split(line)
+        lines[i] = "".join(p if k % 2 else p.replace("|", "\\|") for k, p in enumerate(parts))
+
+
+def on_process_docstring(app, what, name, obj, options, lines):  # noqa: ANN001, ANN201
+    """Escape absolute-value bars before napoleon and docutils read the docstring."""
+    escape_bars(lines)
+
+
+def plain_attribute_docstrings() -> None:
+    """Napoleon reads ``text: more`` on a data or property docstring as ``type: description``;
+    ours are prose (the type is the annotation), so keep the whole text as the description."""
+    from sphinx.ext.napoleon.docstring import GoogleDocstring
+
+    def _consume_inline_attribute(self):  # noqa: ANN001, ANN202
+        return "", self.__class__(self._consume_to_end(), self._config).lines()
+
+    GoogleDocstring._consume_inline_attribute = _consume_inline_attribute
+
+
+def setup(app) -> dict[str, Any]:  # noqa: ANN001
+    plain_attribute_docstrings()
+    app.connect("missing-reference", on_missing_reference)
+    app.connect("autodoc-process-docstring", on_process_docstring, priority=100)
+    return {"parallel_read_safe": True, "parallel_write_safe": True}
