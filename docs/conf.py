@@ -23,9 +23,14 @@ sys.path.insert(0, str(HERE / "_ext"))
 sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MPLBACKEND", "Agg")
 
+import logging  # noqa: E402
+
 import apigen  # noqa: E402
 
 import hybrid_pin  # noqa: E402
+
+# the examples' INFO lines (files written, points out of reach) are not the build's news
+logging.getLogger("hybrid_pin").setLevel(logging.WARNING)
 
 project = "hybrid_pin"
 author = "the hybrid_pin authors"
@@ -47,7 +52,7 @@ extensions = [
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
-exclude_patterns = ["_build", "_ext", "gallery",
+exclude_patterns = ["_build", "_ext", "gallery", "cookbook",
                     "**.ipynb", "auto_examples/*.py", "auto_examples/*.ipynb",
                     "auto_examples/*.md5", "auto_examples/*.zip", "auto_examples/*.json",
                     "auto_examples/*.pickle", "auto_examples/*.codeobj.json"]
@@ -84,13 +89,12 @@ nitpick_ignore_regex = [
 ]
 
 sphinx_gallery_conf = {
-    "examples_dirs": ["gallery"],
-    "gallery_dirs": ["auto_examples"],
-    "filename_pattern": r"/plot_",
+    "examples_dirs": ["gallery", "cookbook"],
+    "gallery_dirs": ["auto_examples", "auto_cookbook"],
+    "filename_pattern": r"/(plot|recipe)_",
     "download_all_examples": True,
     "remove_config_comments": True,
     "image_scrapers": ("matplotlib",),
-    "matplotlib_animations": False,
     "within_subsection_order": "FileNameSortKey",
     "show_memory": False,
     "reset_modules": ("matplotlib",),

@@ -8,11 +8,11 @@ symbol       meaning                                                            
 τ_u          actuator forces [N·m, N] holding (or moving) the arm, u̇ = ü = 0 for     (17)
              holding, with the external loads and payload
 λ            the loop multipliers; ``λ @ rows`` is the wrench of a cut pin on its      (10)
-             predecessor in the closure frame C, its opposite acts on the successor
-f_j          Pinocchio's ``data.f[j]`` after ``rnea`` with the pin wrenches and the
-             external loads as external forces: the wrench that joint j transmits
-             from its parent body to its child body, in joint j's frame, about its
-             origin
+             predecessor in the closure frame C, its opposite on the successor
+f_j          Pinocchio's ``data.f[j]`` after ``rnea`` with the pin wrenches and
+             the external loads as external forces: the wrench that joint j
+             transmits from its parent body to its child body, in the frame of
+             joint j, about its origin
 ===========  ====================================================================  =========
 
 With the pin wrenches applied as external forces the tree is free of constraints, so one

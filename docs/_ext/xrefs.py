@@ -20,8 +20,6 @@ import inspect
 import re
 from typing import Any
 
-from docutils import nodes
-
 import apigen
 
 _DOCUMENTED: dict[int, str] = {}
@@ -83,6 +81,13 @@ def resolve(target: str, module: str | None, cls: str | None) -> str | None:
             return f"{documented[id(owner)]}.{member}"
         if inspect.ismodule(obj) and obj.__name__ in apigen.public_modules():
             return obj.__name__
+    # a bare name seen from nowhere (a summary table has no current module): the one
+    # documented object of that name, if it is one
+    head, _, rest = target.partition(".")
+    hits = {full for full in documented.values() if full.rsplit(".", 1)[-1] == head}
+    if len(hits) == 1:
+        full = hits.pop()
+        return f"{full}.{rest}" if rest else full
     return None
 
 

@@ -9,7 +9,7 @@ so that component is not determined. :meth:`hybrid_pin.reduction.ReducedDynamics
 reports the determined part with a stated convention, per loop, in the cut frame C on the
 predecessor side with n the pin axis:
 
-* e1 = n × x_C / |n × x_C| and e2 = n × e1, so (e1, e2, n) is right-handed;
+* e1 = n × x_C / ‖n × x_C‖ and e2 = n × e1, so (e1, e2, n) is right-handed;
 * ``[F_e1, F_e2]`` [N] is the force the pin exerts on the **successor** body (the predecessor
   receives the opposite).
 

@@ -5,7 +5,7 @@ copy of the canonical ``robots/forging/forging.yaml``, refreshed by
 ``scripts/generate_forging.py``), so the studies run from an installed wheel.
 
 Inputs (paper Section 4; the garbled q1(t) read as π t / 15 and q4 of Fig. 10 a low-confidence
-reading, see robots/forging/README.md, "Trajectory readings"):
+reading, see robots/forging/README.md, "Trajectory readings")::
 
     kinematics (Figs. 8-9): q1 = π t / 15 [rad], q12 = 0.1 + 0.01 t [m],
                             q22 = 0.15 + 0.005 t [m], q4 = 0, t ∈ [0, 15] s;

@@ -7,8 +7,8 @@ symbol       meaning                                                            
 ===========  ====================================================================  =========
 F_f          (6,) wrench [N, N·m] (force; moment) applied to the body of frame f,
              at the origin of f, in the axes of the world or of f
-J_f          (6, nq) frame Jacobian of f at its origin (pin LOCAL_WORLD_ALIGNED for
-             ``reference="world"``, LOCAL for ``"local"``), so that v_f = J_f ṡ
+J_f          (6, nq) frame Jacobian of f at its origin (pin LOCAL_WORLD_ALIGNED
+             for ``reference="world"``, LOCAL for ``"local"``): v_f = J_f ṡ
 τ_ext        Σ_f J_fᵀ F_f, the generalized force of the loads                      (10)
 τ_u          Rᵀ (rnea(s, ṡ, s̈) - τ_ext)                                            (17)
 ===========  ====================================================================  =========

@@ -22,12 +22,12 @@ every candidate and which metrics and constraints to record::
               "peak_effort_ratio:boom_stroke"]        # per loop / actuator: study.metrics
     constraints: {strokes_closable: true, force_limits: true, min_sigma_jz: 0.02,
                   min_transmission_deg: {boom_cyl: 20.0}}
+    chunk_size: 8                       # candidates per task
 
 A parameter may follow others by a formula (``expr``: :mod:`hybrid_pin.study.derived`), and
 the evaluation may hold a load chart whose rated capacities are metrics and constraints
 (``evaluation.load_chart``, ``rated_capacity:<radius>``, ``min_rated_capacity``:
 :mod:`hybrid_pin.study.capacity`).
-    chunk_size: 8                       # candidates per task
 
 Everything a worker needs travels inside :class:`Study` (the base description as plain data,
 the trajectory as arrays), so workers on other hosts need no files. The study's

@@ -9,14 +9,14 @@ printer. This module holds the result, :class:`SymbolicModel`, and its builder.
 Symbol table (paper Section 3; the expressions' own table is in
 :mod:`hybrid_pin.symbolic.expressions`):
 
-===========  =============================================================  ==========
-symbol       meaning                                                        equation
-===========  =============================================================  ==========
-u, z         actuated and dependent coordinates                              (14)
-J_u, J_z     ∂f/∂u, ∂f/∂z                                                    (16)
-R, Ṙ u̇       [E; -J_z⁻¹ J_u] and [0; -J_z⁻¹ J̇ ṡ]  (J_z inverted numerically)   (25), (15)
-M̄, C̄u̇, Ḡ     Rᵀ M R, Rᵀ (M Ṙ u̇ + C ṡ), Rᵀ g                                   (17)
-===========  =============================================================  ==========
+===============  =============================================================  ==========
+symbol           meaning                                                        equation
+===============  =============================================================  ==========
+u, z             actuated and dependent coordinates                             (14)
+J_u, J_z         ∂f/∂u, ∂f/∂z                                                   (16)
+R, Ṙ u̇           [E; -J_z⁻¹ J_u] and [0; -J_z⁻¹ J̇ ṡ] (J_z⁻¹ numerical)          (25), (15)
+M̄, C̄u̇, Ḡ         Rᵀ M R, Rᵀ (M Ṙ u̇ + C ṡ), Rᵀ g                                 (17)
+===============  =============================================================  ==========
 
 Only ``point`` closures are supported symbolically (a ``6d`` weld raises
 :class:`HybridPinError`). Units: lengths [m], angles [rad], masses [kg], forces [N] or
