@@ -57,6 +57,10 @@ exclude_patterns = ["_build", "_ext", "gallery", "cookbook",
                     "auto_examples/*.md5", "auto_examples/*.zip", "auto_examples/*.json",
                     "auto_examples/*.pickle", "auto_examples/*.codeobj.json"]
 
+# a docstring's schema sketch (``<loop ... [hp:cut_joint=".." for 6d]>``) is not strict XML:
+# Pygments then highlights it leniently, which is fine
+suppress_warnings = ["misc.highlighting_failure"]
+
 myst_enable_extensions = ["dollarmath", "colon_fence", "deflist"]
 myst_heading_anchors = 3
 

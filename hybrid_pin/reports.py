@@ -64,8 +64,7 @@ logger = logging.getLogger(__name__)
 
 #: the files :func:`write_statics` and :func:`write_dynamics` write (checked before computing)
 STATICS_FILES = ("statics.csv", "envelope.json", "reactions.csv", "statics.png")
-#: the files :func:`write_dynamics` writes (checked before computing)
-DYNAMICS_FILES = ("dynamics.csv", "dynamics.png")
+DYNAMICS_FILES = ("dynamics.csv", "dynamics.png")  #: the files of :func:`write_dynamics`
 
 #: samples in each local cubic fit of the differentiation (module docstring)
 DIFF_WINDOW = 5

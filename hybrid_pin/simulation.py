@@ -61,7 +61,7 @@ SIM_POLISH_TOL = 2e-16
 
 class Terms(Protocol):
     """What :func:`simulate` records of the terms of Eq. (17) at a state
-    (:class:`hybrid_pin.reduction.Terms` has them)."""
+    (:class:`hybrid_pin.reduction.MinimalTerms` has them)."""
 
     R: np.ndarray
     M: np.ndarray

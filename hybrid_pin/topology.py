@@ -199,9 +199,10 @@ def assembly_blocks(loops: Sequence[Any], z_set: set[int], sequential: bool,
     ``sequential`` robot every group is one loop with its ``own_z``, in ``loop_order``.
 
     Raises:
-        the error ``error(loop record, message)`` builds when a loop, or a group of loops,
-        constrains fewer dependent coordinates than it has closure rows (J_z singular whatever
-        the configuration); ``cycle_message(loop, its cycle's z)`` words it for one loop.
+        Exception: the error ``error(loop record, message)`` builds when a loop, or a group
+            of loops, constrains fewer dependent coordinates than it has closure rows (J_z
+            singular whatever the configuration); ``cycle_message(loop, its cycle's z)`` words
+            it for one loop.
     """
     cycle_z = {lp.name: {q for q in lp.cycle_q if q in z_set} for lp in loops}
     for lp in loops:

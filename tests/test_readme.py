@@ -1,10 +1,9 @@
-"""The README's two commands and .ci/run stay in step."""
+"""The README's two commands and .ci/run stay in step; its Python example runs."""
 
 from __future__ import annotations
 
 import re
 
-import pytest
 from _arms import ROOT
 
 
@@ -29,55 +28,21 @@ def test_ci_runs_exactly_the_readme_test_command():
     assert "rm -rf .venv" in "\n".join(ci)  # a fresh environment every run
 
 
-def test_readme_arm_description_builds_and_assembles():
-    """The YAML of "Describing an arm" is a working description: it loads, its mobility is
-    its number of actuated joints, it assembles in the stated branch and its inverse
-    dynamics run (a newcomer pasted an earlier version that did not load)."""
-    import numpy as np
-    import yaml
-
-    import hybrid_pin
-    from hybrid_pin.assembly import compute_assembly_modes
-    from hybrid_pin.reduction import ReducedDynamics
-
+def test_readme_python_example_runs(monkeypatch):
+    """The README's Python example runs from the repository's root as printed (the guide's
+    own blocks run in tests/docs/test_guide.py, the descriptions moved there with the text)."""
+    monkeypatch.chdir(ROOT)
     text = (ROOT / "README.md").read_text()
-    section = text.split("## Describing an arm", 1)[1].split("\n## ", 1)[0]
-    block = re.findall(r"```yaml\n(.+?)\n```", section, flags=re.S)
-    assert len(block) == 2  # the arm, then "Hydraulic cylinders as parts"
-    robot = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(yaml.safe_load(block[0])))
-    assert list(robot.u_names) == ["q1", "qk2", "q3"]
-    u = np.array([0.3, 0.1, -0.4])
-    s = robot.assemble(u)
-    _, jz = robot.split_jacobian(s)
-    assert np.linalg.matrix_rank(jz) == jz.shape[0]  # J_z invertible: mobility = n_u
-    assert compute_assembly_modes(robot, s) == {"lift": -1}
-    tau = ReducedDynamics(robot).inverse_dynamics(u, np.zeros(3), np.zeros(3)).tau_u
-    # holding the boom against gravity from below, the cylinder pushes (extension force > 0)
-    assert np.all(np.isfinite(tau)) and tau[1] > 0.0
+    (block,) = re.findall(r"```python\n(.+?)\n```", text, flags=re.S)
+    namespace: dict = {"__name__": "__readme__"}
+    exec(compile(block, "README.md", "exec"), namespace)
+    # the example's own last line: the simulated loops stay closed (assembly tolerance)
+    assert abs(namespace["run"].residual).max() < 1e-12
 
 
-def test_readme_cylinder_description_builds_with_its_push_and_pull():
-    """The YAML of "Hydraulic cylinders as parts" is a whole description: it builds, its
-    cylinder's push and pull are relief × π bore²/4 and relief × π (bore² − rod²)/4 by hand
-    (1e-12 relative: two roundings), and holding the boom up the cylinder pushes."""
-    import math
-
-    import numpy as np
-    import yaml
-
-    import hybrid_pin
-    from hybrid_pin.actuators import effort_bounds
-    from hybrid_pin.reduction import ReducedDynamics
-
-    text = (ROOT / "README.md").read_text()
-    section = text.split("## Describing an arm", 1)[1].split("\n## ", 1)[0]
-    data = yaml.safe_load(re.findall(r"```yaml\n(.+?)\n```", section, flags=re.S)[1])
-    robot = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(data))
-    assert list(robot.u_names) == ["q1", "lift_stroke"]
-    lower, upper = effort_bounds(robot)
-    relief, bore, rod = 25.0e6, 0.110, 0.070
-    assert upper[1] == pytest.approx(relief * math.pi * bore**2 / 4, rel=1e-12)
-    assert lower[1] == pytest.approx(-relief * math.pi * (bore**2 - rod**2) / 4, rel=1e-12)
-    u = np.array([0.0, 0.4])
-    tau = ReducedDynamics(robot).inverse_dynamics(u, np.zeros(2), np.zeros(2)).tau_u
-    assert 0.0 < tau[1] < upper[1]
+def test_readme_names_the_docs_build_command():
+    """The README and the install page give the same command, building into docs/_build/html."""
+    readme = (ROOT / "README.md").read_text()
+    install = (ROOT / "docs" / "getting-started" / "install.md").read_text()
+    cmd = [c for c in re.findall(r"```bash\n(.+?)\n```", readme, flags=re.S) if "sphinx" in c]
+    assert len(cmd) == 1 and cmd[0].endswith("docs docs/_build/html") and cmd[0] in install

@@ -42,7 +42,7 @@ def _lookup(path: str) -> Any:
     for cut in range(len(parts), 0, -1):
         try:
             obj: Any = importlib.import_module(".".join(parts[:cut]))
-        except ImportError:
+        except (ImportError, ValueError):  # ValueError: an empty name (".x")
             continue
         for attr in parts[cut:]:
             obj = getattr(obj, attr)
@@ -77,8 +77,12 @@ def resolve(target: str, module: str | None, cls: str | None) -> str | None:
             owner = _lookup(head)
         except (LookupError, AttributeError):
             continue
-        if inspect.isclass(owner) and id(owner) in documented:
-            return f"{documented[id(owner)]}.{member}"
+        if inspect.isclass(owner):  # the documented class in its MRO that defines member
+            for klass in owner.__mro__:
+                if member in vars(klass) and id(klass) in documented:
+                    return f"{documented[id(klass)]}.{member}"
+            if id(owner) in documented:
+                return f"{documented[id(owner)]}.{member}"
         if inspect.ismodule(obj) and obj.__name__ in apigen.public_modules():
             return obj.__name__
     # a bare name seen from nowhere (a summary table has no current module): the one
@@ -88,7 +92,22 @@ def resolve(target: str, module: str | None, cls: str | None) -> str | None:
     if len(hits) == 1:
         full = hits.pop()
         return f"{full}.{rest}" if rest else full
+    if not rest:  # a method named alone: the one documented class that has it
+        owners = _classes_with(head)
+        if len(owners) == 1:
+            return f"{owners[0]}.{head}"
     return None
+
+
+def _classes_with(member: str) -> list[str]:
+    """Documented classes (full names) that define ``member`` themselves."""
+    out = []
+    for key, full in _documented().items():
+        module, _, name = full.rpartition(".")
+        obj = getattr(importlib.import_module(module), name)
+        if id(obj) == key and inspect.isclass(obj) and member in vars(obj):
+            out.append(full)
+    return out
 
 
 #: targets that name an existing object outside every ``__all__`` (rendered unlinked); the
@@ -97,6 +116,11 @@ UNEXPORTED: set[str] = set()
 
 
 def _exists(target: str, module: str | None, cls: str | None) -> bool:
+    head = target.split(".", 1)[0]
+    if head and any(head in vars(importlib.import_module(m)) for m in apigen.public_modules()):
+        return True  # a module-level name of the package (seen from a summary table)
+    if head and _classes_with(head):
+        return True  # a method named alone that several classes define
     for path in _candidates(target, module, cls):
         if not path.startswith("hybrid_pin"):
             continue
@@ -147,7 +171,7 @@ def escape_bars(lines: list[str]) -> None:
             block_indent = None
         if opened and line.strip():
             opened = False
-        if line.rstrip().endswith("::"):
+        if line.rstrip().endswith("::") or re.match(r"\s*\.\. (code-block|code|math)::", line):
             block_indent, opened = indent, True
         if "|" not in line or _TABLE_LINE.match(line):
             continue

@@ -39,7 +39,7 @@ def forging_spec_path() -> Path:
 
 
 def load_forging() -> HybridRobot:
-    """The forging robot as a :class:`~hybrid_pin.model.HybridRobot`."""
+    """The forging robot as a :class:`~hybrid_pin.robot.HybridRobot`."""
     return load(forging_spec_path())
 
 

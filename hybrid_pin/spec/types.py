@@ -238,7 +238,7 @@ class AssemblyHint:
 
     ``joint`` is a dependent joint of the loop and ``value`` its approximate value [rad or m] in
     the drawn pose; ``u`` gives the drawn values [rad or m] of some actuated joints, by name
-    (the others at mid-range of their limits). :func:`hybrid_pin.branch_hint.resolve_assembly_hints`
+    (the others at mid-range of their limits). :func:`hybrid_pin.branch_hint.derive_assembly_modes`
     derives the sign from it and fills ``assembled`` (the hint joint's value in the chosen
     branch at the drawn u).
     """
@@ -257,7 +257,7 @@ class LoopSpec:
     of n · ((A - M) × (B - M)), where M is the cut point, A and B the nearest loop pivots on the
     predecessor and successor side, and n the cut axis (see :mod:`hybrid_pin.assembly`).
     A loop described by an ``assembly_hint`` instead has ``assembly_mode`` 0 until the sign is
-    derived (:func:`hybrid_pin.branch_hint.resolve_assembly_hints`, run by
+    derived (:func:`hybrid_pin.branch_hint.derive_assembly_modes`, run by
     :func:`hybrid_pin.build_robot`); the hint is kept, with its assembled value.
     """
 

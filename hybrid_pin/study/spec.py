@@ -31,7 +31,7 @@ the evaluation may hold a load chart whose rated capacities are metrics and cons
 
 Everything a worker needs travels inside :class:`Study` (the base description as plain data,
 the trajectory as arrays), so workers on other hosts need no files. The study's
-:attr:`Study.digest` hashes everything but the name and chunk size (base, parameters with their
+``Study.digest`` hashes everything but the name and chunk size (base, parameters with their
 ranges, sampling, evaluation, metrics, constraints, the installed hybrid_pin version): a changed
 study is another study. A candidate's key hashes the digest, its index and its values (resume
 skips keys already in the results).
@@ -238,7 +238,7 @@ def study_from_dict(raw: Any, source: str | None = None, here: str | Path = ".")
 
     Raises:
         StudyError: a bad field of the study (naming it).
-        SpecError (or a subclass): the base description itself is invalid.
+        SpecError: the base description itself is invalid (or a subclass of it).
     """
     here = Path(here)
     raw = check_fields(raw, {"name", "base", "parameters", "sampling", "evaluation", "metrics",

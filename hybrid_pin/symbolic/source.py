@@ -1,8 +1,9 @@
 """The generated numpy module of a symbolic model: its source, its safety check, its namespace.
 
-:func:`build_source` prints every quantity of an :class:`~hybrid_pin.symbolic.expressions.
-Expressions` record as one numpy function (:mod:`hybrid_pin.symbolic._codegen`), adds the
-fixed template of the minimal form (R, Ṙu̇, M̄, C̄u̇, Ḡ and τ_u of Eqs. 15, 17, 25) and proves
+:func:`build_source` prints every quantity of an
+:class:`~hybrid_pin.symbolic.expressions.Expressions` record as one numpy function
+(:mod:`hybrid_pin.symbolic._codegen`), adds the fixed template of the minimal form (R, Ṙu̇,
+M̄, C̄u̇, Ḡ and τ_u of Eqs. 15, 17, 25) and proves
 with :func:`check_source` that the text holds only what the generator writes, so that no name
 from a description can inject code. :func:`compile_source` runs it in memory; the very same
 text is what :func:`~hybrid_pin.symbolic.export.export_python` writes, so what is tested is
