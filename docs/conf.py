@@ -8,7 +8,8 @@ Markdown, as the README they came from); autodoc + napoleon (the docstrings are 
 + autosummary (the summary tables of the reference, generated from each ``__all__`` by
 ``_ext/apigen.py``); sphinx-gallery (the examples run at build time, their figures are kept and
 each is also a downloadable notebook); sphinx-copybutton (a copy button on every code block);
-doctest (the guide's ``{doctest}`` blocks run in the tests' build).
+doctest (available to ``{doctest}`` blocks; the guide's ``python`` blocks are run by
+tests/docs/test_guide.py).
 """
 
 from __future__ import annotations
@@ -43,7 +44,6 @@ extensions = [
     "sphinx.ext.autosummary",
     "sphinx.ext.napoleon",
     "sphinx.ext.doctest",
-    "sphinx.ext.mathjax",
     "myst_parser",
     "sphinx_copybutton",
     "sphinx_gallery.gen_gallery",
@@ -61,7 +61,9 @@ exclude_patterns = ["_build", "_ext", "gallery", "cookbook",
 # Pygments then highlights it leniently, which is fine
 suppress_warnings = ["misc.highlighting_failure"]
 
-myst_enable_extensions = ["dollarmath", "colon_fence", "deflist"]
+# no math extension: MathJax would load from a CDN (offline, a console error); the pages
+# write equations in Unicode, as the docstrings do
+myst_enable_extensions = ["colon_fence", "deflist"]
 myst_heading_anchors = 3
 
 autodoc_member_order = "bysource"
