@@ -18,6 +18,7 @@ from __future__ import annotations
 import importlib
 import inspect
 import re
+from pathlib import Path
 from typing import Any
 
 import apigen
@@ -195,8 +196,16 @@ def plain_attribute_docstrings() -> None:
     GoogleDocstring._consume_inline_attribute = _consume_inline_attribute
 
 
+def write_unexported(app, exception) -> None:  # noqa: ANN001
+    """List the unlinked real names in ``<outdir>/unexported_refs.txt`` (for their owners)."""
+    if exception is None:
+        (Path(app.outdir) / "unexported_refs.txt").write_text(
+            "".join(f"{name}\n" for name in sorted(UNEXPORTED)), encoding="utf-8")
+
+
 def setup(app) -> dict[str, Any]:  # noqa: ANN001
     plain_attribute_docstrings()
+    app.connect("build-finished", write_unexported)
     app.connect("missing-reference", on_missing_reference)
     app.connect("autodoc-process-docstring", on_process_docstring, priority=100)
     return {"parallel_read_safe": True, "parallel_write_safe": True}

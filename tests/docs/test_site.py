@@ -171,7 +171,7 @@ def test_gallery_and_cookbook_ran_with_figures_and_notebooks(site):
 def _chromium_dom(html: Path, profile: Path) -> tuple[str, str]:
     proc = subprocess.run(
         [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--enable-logging=stderr",
-         "--v=0", "--disable-background-networking", "--disable-component-update",
+         "--v=1", "--disable-background-networking", "--disable-component-update",
          "--disable-sync", "--no-first-run", f"--user-data-dir={profile}",
          "--virtual-time-budget=5000", "--dump-dom", html.resolve().as_uri()],
         capture_output=True, text=True, timeout=CHROMIUM_TIMEOUT)
@@ -184,10 +184,14 @@ def _chromium_dom(html: Path, profile: Path) -> tuple[str, str]:
 @pytest.mark.parametrize("page", ["index.html", "auto_examples/plot_02_forging_dynamics.html"])
 def test_chromium_renders_the_page(site, tmp_path, page):
     """The front page and a gallery page render in headless Chromium: a title, the site's
-    navigation, an image that loaded, and no console message (errors, failed loads)."""
+    navigation, an image, no console message (a script error, ``console.error``; ``--v=1``
+    makes Chromium log them), and nothing loaded from outside the site (it must work
+    offline: a CDN script would fail silently here)."""
     dom, log = _chromium_dom(site / page, tmp_path / "profile")
     assert re.search(r"<title>[^<]*hybrid_pin[^<]*</title>", dom)
     assert 'class="sidebar-tree"' in dom and "Getting started" in dom
     assert re.search(r"<img[^>]+src=", dom)
-    console = [line for line in log.splitlines() if "CONSOLE" in line]
+    console = [line for line in log.splitlines() if ":CONSOLE" in line]
     assert not console, "\n".join(console)
+    external = re.findall(r'<(?:script|img|link)[^>]+(?:src|href)="(https?://[^"]+)"', dom)
+    assert not external, external
