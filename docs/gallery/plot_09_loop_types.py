@@ -5,7 +5,8 @@ The four loop types, assembled
 The paper's loop types A-D (Figs. 3-4) differ in which members form the tree and which pin is
 cut (:doc:`/guide/loops`). :func:`hybrid_pin.examples.single_loop_arm` builds one small arm per
 type; each is assembled at the middle of its actuated ranges and drawn in its plane: joint
-origins joined along the tree, the cut pin's two copies marked (they coincide).
+origins joined along the tree (blue), the two cut bodies drawn out to the cut pin (green),
+the pin's two copies marked red and gold (they coincide).
 """
 
 import matplotlib.pyplot as plt
@@ -30,6 +31,9 @@ for ax, kind in zip(axes, LOOP_TYPES):
     for cm in robot.constraint_models:
         p1 = (data.oMi[cm.joint1_id] * cm.joint1_placement).translation
         p2 = (data.oMi[cm.joint2_id] * cm.joint2_placement).translation
+        for joint, point in ((cm.joint1_id, p1), (cm.joint2_id, p2)):  # the bodies to the pin
+            origin = data.oMi[joint].translation
+            ax.plot([origin[0], point[0]], [origin[2], point[2]], "-", color="tab:green")
         ax.plot(*p1[[0, 2]], "o", ms=9, color="tab:red")
         ax.plot(*p2[[0, 2]], "o", ms=5, color="gold")
     ax.set(title=f"type {kind}", aspect="equal", xticks=[], yticks=[])
