@@ -101,6 +101,8 @@ class TrajectoryStepper:
         # predictor matrix [R | Ṙu̇ | Ṙu̇ of the state before] and its coefficients
         self._pred = np.zeros((nq, n + 2))
         self.R = self._pred[:, :n]  # (a view) R of the current state, configuration order
+        #: (nq, n + 2) C-contiguous, R in its first n columns (for a compiled projection)
+        self.maps = self._pred
         self.H = np.zeros((nq, nc))
         self._s0 = np.zeros(nq)
         # the predictor's state, shared with the compiled step (compiled_calls.ST): flags,
@@ -184,7 +186,7 @@ class TrajectoryStepper:
         ck = self._compiled_ready()
         if ck is None or (self.prev is None and guess is None):
             return None
-        return self._step(u, guess, du, ddu, lw, lim, ck)
+        return self._step(u, guess, du, ddu, lw, lim, ck, plain=True)
 
     def _predict(self, u: np.ndarray) -> np.ndarray:
         """The start for u from the previous state: s_prev + R Δu, and with the velocity terms
@@ -218,27 +220,30 @@ class TrajectoryStepper:
 
     def _compiled_step(self, ck: Any, u: np.ndarray, start: np.ndarray | None,
                        du: np.ndarray | None, ddu: np.ndarray | None, lw: np.ndarray | None,
-                       lim: np.ndarray) -> tuple[np.ndarray, int]:
+                       lim: np.ndarray, plain: bool = False) -> tuple[np.ndarray, int]:
         """One compiled warm step to u: from the predictor of the previous state, or from
         ``start`` (the first-order term then vanishes: Δu is taken as zero, and the Taylor
         record is dropped). Returns (s, status); the stepper's state changes only when CLOSED.
         Arrays that are not C-contiguous and writeable are copied (another layout would make
-        numba compile the step again)."""
+        numba compile the step again), unless ``plain`` (the caller checked them)."""
         if self._ck is not ck:  # the fixed arguments of the compiled call, gathered once
             self._ck = ck
             self._ck_args = (ck.ji, ck.jf, ck.li, ck.lf, ck.ix, ck.sg, ck.kw, self._st)
         s = np.empty(self._nq)
-        u = _contiguous(u)
+        lift = du is not None and lw is not None
+        if not plain:
+            u = _contiguous(u)
+            du = _contiguous(du) if du is not None and lift else self._empty
+            ddu = _contiguous(ddu) if lift and ddu is not None else self._empty
+        elif ddu is None:
+            ddu = self._empty
         if start is None:
             prev, prev_u = self.prev, self.prev_u
         else:
-            prev, prev_u = _contiguous(start), u
+            prev, prev_u = (start if plain else _contiguous(start)), u
             self._st[_RDOT_OK] = 0.0
-        lift = du is not None and lw is not None
         status = compiled_step(*self._ck_args, prev, prev_u, u, self._pred, self._h_own,
-                               self.kern.amat, self.kern.f, s,
-                               _contiguous(du) if du is not None and lift else self._empty,
-                               _contiguous(ddu) if lift and ddu is not None else self._empty,
+                               self.kern.amat, self.kern.f, s, du, ddu,
                                lw if lw is not None else self._lw0, lim)
         if status == CLOSED:
             st, kern = self._st, self.kern
@@ -265,7 +270,7 @@ class TrajectoryStepper:
 
     def _step(self, u: np.ndarray, guess: np.ndarray | None, du: np.ndarray | None,
               ddu: np.ndarray | None, lw: np.ndarray | None, lim: np.ndarray,
-              ck: Any = None) -> np.ndarray | None:
+              ck: Any = None, plain: bool = False) -> np.ndarray | None:
         robot, kern = self.robot, self.kern
         self.residual = np.nan
         self.lifted = False
@@ -290,7 +295,7 @@ class TrajectoryStepper:
         if ck is None and (predict or start is not None):
             ck = self._compiled_ready()
         if ck is not None:  # the fast path: the compiled warm step
-            s_new, status = self._compiled_step(ck, u, start, du, ddu, lw, lim)
+            s_new, status = self._compiled_step(ck, u, start, du, ddu, lw, lim, plain)
             if status == CLOSED:
                 return s_new
             if status == REFUSED:

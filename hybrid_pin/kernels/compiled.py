@@ -117,6 +117,9 @@ def compiled_algebra() -> bool:
             ok = ok and _close(mbar, rmap.T @ m_ref @ rmap) and _close(cg[0], rmap.T @ (h - g)) \
                 and _close(x, np.linalg.solve(rmap.T @ m_ref @ rmap, rmap.T @ g))
             ok = ok and bool(ct.project_force(rmap, h, x)) and _close(x, rmap.T @ h)
+            wide, lw, state = np.hstack([rmap, g[:, None]]), np.vstack([h, g, -h]), np.empty((3, 3))
+            ok = ok and bool(ct.project_state(wide, mu[0], lw, g, x, state)) \
+                and _close(x, rmap.T @ mu[0]) and _close(state, np.vstack([g, h, -h]))
         except Exception as exc:  # noqa: BLE001 (numba could not compile: numpy then serves)
             log.warning("compiled projections not used: %s", exc)
             ok = False

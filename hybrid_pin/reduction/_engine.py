@@ -29,7 +29,7 @@ from hybrid_pin.reduction.fast import (
     finite_result,
     limit_array,
     plain_arrays,
-    project_tau,
+    project_result,
 )
 from hybrid_pin.reduction.limits import check_actuated_limits, slack_limits
 from hybrid_pin.reduction.loads import PayloadModels, ResolvedLoads, use_loads
@@ -98,8 +98,10 @@ class DynamicsEngine:
 
     def _advance(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
                  ddu: np.ndarray | None = None, guess: np.ndarray | None = None,
-                 lim: np.ndarray | None = None) -> tuple[np.ndarray, float] | None:
-        """``stepper``'s step to u and the lift of Eq. (15): R into ``buf.R``, ṡ = R u̇,
+                 lim: np.ndarray | None = None, copy_r: bool = True
+                 ) -> tuple[np.ndarray, float] | None:
+        """``stepper``'s step to u and the lift of Eq. (15): R into ``buf.R`` (with ``copy_r``
+        False and a compiled lift R stays in ``stepper.R`` only), ṡ = R u̇,
         Ṙu̇ and (with ü) s̈ = R ü + Ṙu̇ into ``buf.lw``; (s, σ_min). The compiled step lifts in
         the same call; after any other step the velocity map lifts from the step's f, J, R, H.
         With ``lim``, for arrays of the right type and shape whose values the compiled step
@@ -111,7 +113,8 @@ class DynamicsEngine:
         if s is None:
             return None
         if stepper.lifted:
-            np.copyto(buf.R, stepper.R)
+            if copy_r:
+                np.copyto(buf.R, stepper.R)
             return s, stepper.sigma_min
         sigma, _ = compute_velocity_map(self.robot, buf, s, du=du, stepper=stepper, ddu=ddu)
         return s, sigma
@@ -175,18 +178,23 @@ class DynamicsEngine:
         buf = self.buffers
         model, data = self.payloads.tree(self.model, self.data, payload)
         ext = self.payloads.bind(model, loads)  # (a bad load is refused before the state moves)
-        advanced = self._advance(stepper, u, du, ddu, guess, lim)
+        advanced = self._advance(stepper, u, du, ddu, guess, lim, copy_r=False)
         if advanced is None:
             return None
         s = advanced[0]
-        tau = pin.rnea(model, data, s, buf.ds, buf.dds)
+        lw = buf.lw
+        tau = pin.rnea(model, data, s, lw[0], lw[2])
         if ext is not None:
             tau = tau - ext.generalized_force(model, data, s)
-        tau_u = project_tau(buf.R, tau)
-        if tau_u is None:
-            tau_u = finite_result(
-                "tau_u", buf.R.T @ tau,
-                lambda: f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
+        lifted = stepper.lifted  # (R in the stepper's maps, else in buf.R)
+        done = project_result(stepper.maps if lifted else buf.R, self.n, tau, lw, s)
+        if done is not None:
+            state = done[1]
+            return InverseDynamicsResult(done[0], state[0], state[1], state[2])
+        r_map = stepper.R if lifted else buf.R
+        tau_u = finite_result(
+            "tau_u", r_map.T @ tau,
+            lambda: f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
         return InverseDynamicsResult(tau_u=tau_u, s=s.copy(), ds=buf.ds.copy(), dds=buf.dds.copy())
 
     def forward_dynamics_from(self, stepper: TrajectoryStepper, u, du, tau_u) -> np.ndarray:

@@ -2,8 +2,8 @@
 well-formed input: :func:`checked_vector` (a (n,) float64 array with finite entries, or the
 ValueError naming it), :func:`finite_result` (a result that is not finite is an error, never a
 number returned); for the compiled step, which checks the values itself, :func:`plain_arrays`
-(the types and shapes only), :func:`limit_array` and :func:`project_tau` (τ_u = Rᵀ τ and its
-finiteness in one compiled call)."""
+(the types and shapes only), :func:`limit_array` and :func:`project_result` (τ_u = Rᵀ τ, its
+finiteness and the result's state rows in one compiled call)."""
 
 from __future__ import annotations
 
@@ -15,11 +15,11 @@ import numpy as np
 from hybrid_pin._validate import vector
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.kernels.compiled import compiled_algebra
-from hybrid_pin.kernels.compiled_terms import project_force
+from hybrid_pin.kernels.compiled_terms import project_state
 from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction.limits import slack_limits
 
-__all__ = ["checked_vector", "finite_result", "plain_arrays", "limit_array", "project_tau"]
+__all__ = ["checked_vector", "finite_result", "plain_arrays", "limit_array", "project_result"]
 
 _F64 = np.dtype(np.float64)
 
@@ -29,10 +29,10 @@ def checked_vector(robot: HybridModel, name: str, value, length: int) -> np.ndar
     the coordinates (those of u for length n_u, else nq)."""
     # the fast path: a (length,) float64 array whose v·v is finite has only finite entries
     # (NaN, inf or an overflowing v·v go the full check, which decides)
-    if type(value) is np.ndarray and value.dtype is _F64 and value.shape == (length,) \
-            and value.flags.c_contiguous and value.flags.writeable \
-            and math.isfinite(value.dot(value)):
-        return value
+    if type(value) is np.ndarray and value.dtype is _F64 and value.shape == (length,):
+        flags = value.flags
+        if flags.c_contiguous and flags.writeable and math.isfinite(value.dot(value)):
+            return value
     return vector(name, value, length,
                   f" for {list(robot.u_names) if length == robot.n_u else 'nq'}")
 
@@ -52,9 +52,12 @@ def finite_result(name: str, value: np.ndarray, inputs: Callable[[], str]) -> np
 def plain_arrays(length: int, *arrays) -> bool:
     """Every one of ``arrays`` is a (length,) float64 C-contiguous writeable ndarray (the type
     the compiled step takes as it is; its values are not looked at here)."""
+    shape = (length,)
     for a in arrays:
-        if not (type(a) is np.ndarray and a.dtype is _F64 and a.shape == (length,)
-                and a.flags.c_contiguous and a.flags.writeable):
+        if not (type(a) is np.ndarray and a.dtype is _F64 and a.shape == shape):
+            return False
+        flags = a.flags
+        if not (flags.c_contiguous and flags.writeable):
             return False
     return True
 
@@ -65,10 +68,13 @@ def limit_array(robot: HybridModel) -> np.ndarray:
     return np.ascontiguousarray(np.array(slack_limits(robot), dtype=float))
 
 
-def project_tau(rmap: np.ndarray, tau: np.ndarray) -> np.ndarray | None:
-    """τ_u = Rᵀ τ (Eq. 17), or None when an entry is not finite (or the compiled algebra does
-    not serve: the caller then projects and checks with numpy)."""
+def project_result(rmap: np.ndarray, n: int, tau: np.ndarray, lw: np.ndarray, s: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray] | None:
+    """(τ_u, [s; ṡ; s̈]) in one compiled call: τ_u = Rᵀ τ (Eq. 17) with R the first n columns
+    of ``rmap`` (C-contiguous (nq, >= n)), the (3, nq) state rows copied from s and from the
+    lift rows ``lw`` (0: ṡ, 2: s̈); None when an entry of τ_u is not finite or the compiled
+    algebra does not serve (the caller then projects and checks with numpy)."""
     if not compiled_algebra():
         return None
-    out = np.empty(rmap.shape[1])
-    return out if project_force(rmap, tau, out) else None
+    out, state = np.empty(n), np.empty((3, s.shape[0]))
+    return (out, state) if project_state(rmap, tau, lw, s, out, state) else None
