@@ -108,6 +108,13 @@ class StateDynamics(Protocol):
         """ü from M̄ ü = τ_u - C̄ u̇ - Ḡ for the ``terms`` :meth:`terms_at_velocity` gave."""
         ...
 
+    def stage_acceleration(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
+                           tau_u: np.ndarray
+                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray]:
+        """(s, ü, M, σ_min, ṡ): :meth:`step_terms` and :meth:`solve_acceleration` in one
+        (no loads; M and ṡ may be views valid until the next call)."""
+        ...
+
 
 @dataclass
 class SimulationResult:
@@ -301,20 +308,24 @@ def simulate(dyn: StateDynamics, u0, du0,
         tau = tau_fn(tk)  # checked (n,) float array
         # the stepper's warm step with the lift (one compiled call where it serves), then
         # the tree's terms from Pinocchio projected through R
-        if stepper is not None:
-            s, terms, ds = dyn.step_terms(stepper, u, du)
+        tau_ext = None
+        if stepper is not None and held is None and external is None:  # (the usual stage)
+            s, ddu, m_full, sigma, ds = dyn.stage_acceleration(stepper, u, du, tau)
         else:
-            s = u.copy()
-            terms, ds = dyn.terms_at_velocity(s, du, None)
-        if held is not None and held.spring.size:  # oil columns: -K (u_k - u_k0)
-            tau = tau.copy()
-            tau[held.spring] -= held.stiffness * (u[held.spring] - u0[held.spring])
-        tau_ext = None if external is None else terms.R.T @ external(s)
-        if held is not None and held.locked.size:
-            ddu, tau = _solve_locked(terms, tau, tau_ext, held)
-        else:
-            ddu = dyn.solve_acceleration(terms, tau if tau_ext is None else tau + tau_ext)
-        m_full, sigma = terms.M, terms.sigma_min
+            if stepper is not None:
+                s, terms, ds = dyn.step_terms(stepper, u, du)
+            else:
+                s = u.copy()
+                terms, ds = dyn.terms_at_velocity(s, du, None)
+            if held is not None and held.spring.size:  # oil columns: -K (u_k - u_k0)
+                tau = tau.copy()
+                tau[held.spring] -= held.stiffness * (u[held.spring] - u0[held.spring])
+            tau_ext = None if external is None else terms.R.T @ external(s)
+            if held is not None and held.locked.size:
+                ddu, tau = _solve_locked(terms, tau, tau_ext, held)
+            else:
+                ddu = dyn.solve_acceleration(terms, tau if tau_ext is None else tau + tau_ext)
+            m_full, sigma = terms.M, terms.sigma_min
         if record is not None:
             U[record], dU[record], S[record] = u, du, s
             kin[record] = 0.5 * ds @ m_full @ ds

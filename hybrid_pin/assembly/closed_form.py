@@ -65,7 +65,7 @@ def closed_form_start(robot: HybridModel, lp: LoopClosure, s: np.ndarray,
         return None
     model, data = robot.model, robot.data
     n, a_pt, b_pt, v_a, v_b, ab = pivot_geometry(robot, lp, s) if geometry is None else geometry
-    d, r_a, r_b = float(np.linalg.norm(ab)), float(np.linalg.norm(v_a)), float(np.linalg.norm(v_b))
+    d, r_a, r_b = (math.sqrt(float(v @ v)) for v in (ab, v_a, v_b))  # (norm costs more)
     if not d > 0.0 or not (abs(r_a - r_b) <= d <= r_a + r_b):
         return None
     e = ab / d

@@ -18,12 +18,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from hybrid_pin.closures import compute_full_check
+from hybrid_pin.closures import compute_full_check, sigma_min_2x2
 from hybrid_pin.kernels import LoopKernel
 from hybrid_pin.kernels.compiled_math import CLOSED, FAILED
 from hybrid_pin.tolerances import QUICK_MAX_RESIDUAL, QUICK_NEWTON_ITERS, QUICK_POLISH_TOL
 
-__all__ = ["quick_newton", "quick_compiled", "compiled_ready", "undecided", "CHORD_MAX_RESIDUAL"]
+__all__ = ["quick_newton", "quick_compiled", "compiled_ready", "undecided", "closed_state_check",
+           "CHORD_MAX_RESIDUAL"]
 
 #: the chord step (J_z⁻¹ of the previous state) is taken only from a start this close [m, rad]
 CHORD_MAX_RESIDUAL = 1e-6
@@ -131,6 +132,19 @@ def _newton_step(s: np.ndarray, jac: np.ndarray, f: np.ndarray, z_idx: np.ndarra
 def compiled_ready(kern: LoopKernel) -> bool:
     """The compiled quick Newton serves this kernel now (built, branch monitor calibrated)."""
     return kern.det_sign is not None and kern.compiled is not None and kern.compiled.quick_ok
+
+
+def closed_state_check(kern: LoopKernel, s: np.ndarray) -> float:
+    """σ_min of the J_z blocks at s (NaN without the 2x2 monitor), f and J at s into the
+    kernel (no Newton: the robust solver's last look at the state it closed): one compiled call
+    where the compiled kernel is built, else one pass of the stacked kernel."""
+    ck = kern.compiled_if_built
+    if ck is None:
+        kern.evaluate(s)
+        return float(sigma_min_2x2(kern.J.take(kern.blk_flat).reshape(-1, 2, 2))[0].min()) \
+            if kern.monitor else np.nan
+    nq, nc = s.shape[0], kern.f.shape[0]
+    return ck.at_state(s, None, np.empty((nq, nq - nc)), np.empty((nq, nc)), np.empty((5, nq)))[0]
 
 
 def quick_compiled(kern: LoopKernel, s: np.ndarray, tol: float, singular_tol: float,

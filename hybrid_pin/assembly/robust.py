@@ -42,7 +42,6 @@ typed error names the loop.
 from __future__ import annotations
 
 import itertools
-import logging
 import math
 import time
 from dataclasses import dataclass, field
@@ -54,7 +53,7 @@ from hybrid_pin import tolerances
 from hybrid_pin._validate import vector, vector_text
 from hybrid_pin.assembly.branches import resolve_branches
 from hybrid_pin.assembly.closed_form import closed_form_start
-from hybrid_pin.assembly.quick import compiled_ready, quick_newton
+from hybrid_pin.assembly.quick import closed_state_check, compiled_ready, quick_newton
 from hybrid_pin.assembly.ranges import (
     check_closable,
     closable_stroke_range,
@@ -62,6 +61,7 @@ from hybrid_pin.assembly.ranges import (
     joint_of_q,
     pivot_geometry,
 )
+from hybrid_pin.assembly.seeds import seeds
 from hybrid_pin.closures import (
     check_jz_conditioning,
     compute_assembly_modes,
@@ -81,10 +81,6 @@ from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.model import HybridModel
 from hybrid_pin.tolerances import (
     ASSEMBLY_TOL,
-    GRID_PRISMATIC,
-    GRID_REVOLUTE,
-    MAX_COUPLED_STARTS,
-    MAX_GRID_STARTS,
     MAX_ITER,
     MAX_STEP,
     MODE_FLAT_TOL,
@@ -103,7 +99,9 @@ __all__ = [
     "check_guess",
 ]
 
-log = logging.getLogger(__name__)
+#: a start whose largest residual is at most this is closed to round-off [m, rad] (a few ulps
+#: at the 1 m scale of these arms: a Gauss-Newton step cannot improve it, so none is taken)
+ROUNDOFF_RESIDUAL = 1e-15
 
 @dataclass
 class AssemblyResult:
@@ -134,6 +132,8 @@ def _levenberg_marquardt(robot: HybridModel, lps, s: np.ndarray, cols: np.ndarra
     """
     s = s.copy()
     r, jac = _loop_rj(robot, lps, s, cols)
+    if float(np.abs(r).max()) <= ROUNDOFF_RESIDUAL:  # (a closed-form start, usually)
+        return s, float(np.abs(r).max()), 0
     cost = float(r @ r)
     lam = 1e-8
     it = 0
@@ -184,59 +184,8 @@ def _levenberg_marquardt(robot: HybridModel, lps, s: np.ndarray, cols: np.ndarra
 
 
 def _wrap(robot: HybridModel, s: np.ndarray, cols: np.ndarray, revolute: np.ndarray) -> None:
-    for c, rev in zip(cols, revolute):
-        if rev:
-            s[c] = (s[c] + np.pi) % (2.0 * np.pi) - np.pi
-
-
-def _seed_box(robot: HybridModel, s: np.ndarray, cols: np.ndarray,
-              revolute: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(lower, upper) of the seed box: a full turn per revolute coordinate, the joint limits
-    per prismatic one (the current value ± 1 m where the limits are not finite)."""
-    lo = np.where(revolute, -np.pi, robot.model.lowerPositionLimit[cols])
-    hi = np.where(revolute, np.pi, robot.model.upperPositionLimit[cols])
-    bad = ~(np.isfinite(lo) & np.isfinite(hi)) | (hi - lo > 1e3)
-    lo = np.where(bad, s[cols] - 1.0, lo)
-    hi = np.where(bad, s[cols] + 1.0, hi)
-    return lo, hi
-
-
-def _halton(n: int, dim: int) -> np.ndarray:
-    """The first n points (index 1..n) of the Halton sequence in [0, 1)^dim."""
-    primes: list[int] = []
-    k = 2
-    while len(primes) < dim:
-        if all(k % p for p in primes):
-            primes.append(k)
-        k += 1
-    out = np.zeros((n, dim))
-    for d, base in enumerate(primes):
-        for i in range(n):
-            f, x, idx = 1.0, 0.0, i + 1
-            while idx:
-                f /= base
-                x += f * (idx % base)
-                idx //= base
-            out[i, d] = x
-    return out
-
-
-def _seeds(robot: HybridModel, s: np.ndarray, cols: np.ndarray, revolute: np.ndarray):
-    """Seeds of a group: its product grid if small enough, else Halton points (see Budget).
-    A generator: nothing is computed unless the given state fails to close."""
-    lo, hi = _seed_box(robot, s, cols, revolute)
-    sizes = np.where(revolute, GRID_REVOLUTE, GRID_PRISMATIC)
-    if float(np.prod(sizes.astype(float))) <= MAX_GRID_STARTS:
-        grids = []
-        for rev, a, b in zip(revolute, lo, hi):
-            if rev:
-                grids.append(np.linspace(-np.pi, np.pi, GRID_REVOLUTE, endpoint=False)
-                             + np.pi / GRID_REVOLUTE)
-            else:
-                grids.append(np.linspace(a, b, GRID_PRISMATIC))
-        yield from itertools.product(*grids)
-    else:
-        yield from lo + _halton(MAX_COUPLED_STARTS, len(cols)) * (hi - lo)
+    rev = cols[revolute]
+    s[rev] = (s[rev] + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def _solve_block(robot: HybridModel, lps, cols: np.ndarray, s: np.ndarray, u: np.ndarray
@@ -253,8 +202,11 @@ def _solve_block(robot: HybridModel, lps, cols: np.ndarray, s: np.ndarray, u: np
     # millisecond a reading on a VM, and the first start, the closed form where there is one,
     # usually closes the group)
     deadline: float | None = None
-    revolute = np.array([robot.joint_types[robot.model.names[joint_of_q(robot, int(c))]]
-                         == "revolute" for c in cols], dtype=bool)
+    known = robot.hybrid_data.kernels.setdefault("robust_revolute", {})  # (per block, once)
+    revolute = known.get(key := tuple(cols.tolist()))
+    if revolute is None:
+        revolute = known[key] = np.array([robot.joint_types[robot.model.names[
+            joint_of_q(robot, int(c))]] == "revolute" for c in cols], dtype=bool)
     total_it = 0
     best_res = np.inf  # smallest residual reached by a start that did not close
     best_s = s
@@ -270,7 +222,7 @@ def _solve_block(robot: HybridModel, lps, cols: np.ndarray, s: np.ndarray, u: np
     # geometry), then the given state, then the seeds over the group's coordinates
     closed = None if geometry is None else closed_form_start(robot, lps[0], s, geometry)
     first = [s] if closed is None else [closed, s]
-    for start in itertools.chain(first, (seeded(seed) for seed in _seeds(robot, s, cols,
+    for start in itertools.chain(first, (seeded(seed) for seed in seeds(robot, s, cols,
                                                                           revolute))):
         if starts and deadline is None:
             deadline = time.thread_time() + tolerances.ASSEMBLY_TIME_BUDGET
@@ -293,7 +245,9 @@ def _solve_block(robot: HybridModel, lps, cols: np.ndarray, s: np.ndarray, u: np
             if res < best_res:
                 best_res, best_s = res, cand
             continue
-        modes = compute_assembly_modes(robot, cand, lps)
+        # (the closed form closed to round-off is in the loop's mode by construction)
+        modes = ({lps[0].name: lps[0].assembly_mode} if start is closed and not it
+                 else compute_assembly_modes(robot, cand, lps))
         if all(modes[lp.name] == lp.assembly_mode for lp in lps):
             _wrap(robot, cand, cols, revolute)
             return cand, total_it
@@ -380,7 +334,11 @@ def solve_assembly(robot: HybridModel, u: np.ndarray, guess: np.ndarray | None =
     for lps, cols in robot.assembly_blocks:
         s, it = _solve_block(robot, lps, cols, s, u)
         iters += it
-    res = compute_residual(robot, s)
+    # f, J and σ_min at s in one pass of the stacked kernel (each block closed in its mode,
+    # and a later block moves none of an earlier loop's joints: the modes are known)
+    kern = stacked_kernel(robot) if robot.loops and not robot.full_check_loops else None
+    fast = None if kern is None else closed_state_check(kern, s)
+    res = kern.f if kern is not None else compute_residual(robot, s)
     resmax = float(np.max(np.abs(res))) if res.size else 0.0
     if resmax >= ASSEMBLY_TOL:  # cannot happen if the blocks converged; guard anyway
         raise LoopClosureError(robot.loop_at_row(int(np.argmax(np.abs(res)))).name, resmax, u)
@@ -390,10 +348,11 @@ def solve_assembly(robot: HybridModel, u: np.ndarray, guess: np.ndarray | None =
             raise LoopClosureError(name, gap, u, detail=(
                 "its closure rows are met but its full closure gap (position and orientation) "
                 "is open: another branch of its orientation equations"))
-    modes = compute_assembly_modes(robot, s)
-    sigma = np.nan
-    if check_conditioning and robot.loops:
-        jac = compute_jacobian(robot, s)
+    modes = ({lp.name: lp.assembly_mode for lp in robot.loops} if kern is not None
+             else compute_assembly_modes(robot, s))
+    sigma = np.nan if fast is None else fast
+    if check_conditioning and robot.loops and not sigma >= tolerances.SINGULAR_TOL:
+        jac = compute_jacobian(robot, s) if kern is None else kern.J
         sigma = check_jz_conditioning(robot, jac[:, robot.z_idx])
     return AssemblyResult(s, resmax, iters, modes, sigma)
 

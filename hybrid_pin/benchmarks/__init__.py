@@ -35,11 +35,16 @@ Sections:
    ``inverse_dynamics``, a tracker's ``inverse_dynamics``, warm ``assemble``, ``compute_terms``,
    ``forward_dynamics`` and one ``simulate`` RK4 step (dt 1 ms), call by call in the same pass
    as ``pin.constraintDynamics`` and ``pin.rnea`` at the same states: median, p99, ratio to
-   constraintDynamics and the issue-13 targets (PASS/MISS, kept apart from those of 5).
+   constraintDynamics and the issue-13 and issue-24 targets (PASS/MISS, kept apart from those
+   of 5; cold ``robot.assemble(u)`` in ms).
+7. Work-precision (forging robot, :mod:`~.work_precision`): 1 s of simulation, ours (RK4 in the
+   minimal coordinates) and MuJoCo's on our MJCF export, end-state error against ours at a tiny
+   step per dt, and the wall of each at the step it needs for 1e-6 (target: ours <= 0.5x).
 
 Modules: :mod:`~.settings` (every number and target), :mod:`~.timing` (interleaved rounds,
 machine), :mod:`~.cases` (robots and motions), :mod:`~.routes` (symbolic, full DAE, floor),
-:mod:`~.sections` (1-4), :mod:`~.targets` (5), :mod:`~.per_state` (6), :mod:`~.report` (the
+:mod:`~.sections` (1-4), :mod:`~.targets` (5), :mod:`~.per_state` (6),
+:mod:`~.work_precision` (7), :mod:`~.report` (the
 tables), :mod:`~.run` (the run, the JSON and the command line).
 
 Usage::

@@ -36,6 +36,30 @@ def _per_state_lines(ps: dict[str, Any] | None) -> list[str]:
     return out
 
 
+def _work_precision_lines(wp: dict[str, Any] | None) -> list[str]:
+    """Section 7: error and wall per step of both simulators, the steps needed, the target."""
+    if not wp:
+        return []
+    if "skipped" in wp:
+        return ["", f"7. work-precision: skipped ({wp['skipped']})"]
+    out = ["", f"7. work-precision: {wp['t_end_s']:g} s of the forging robot, end-state error "
+               f"max |(u, du) - reference| (ours at dt {wp['reference_dt_s']:g} s); wall median "
+               f"of {wp['rounds']} interleaved rounds",
+           f"   MuJoCo at dt {wp['mujoco_reference_dt_s']:g} s vs that reference: "
+           f"{wp['mujoco_ref_vs_ours']:.2e}",
+           f"   {'simulator':<12}{'dt [s]':>10} {'steps':>7} {'error':>10} {'wall [ms]':>10}"]
+    for name in ("hybrid_pin", "mujoco"):
+        need = wp[name]["needed"]
+        for r in wp[name]["rows"]:
+            mark = "  <- needed" if need is not None and r["dt"] == need["dt"] else ""
+            out.append(f"   {name:<12}{r['dt']:10.3g} {r['steps']:7d} {r['error']:10.2e} "
+                       f"{r['wall_ms']:10.2f}{mark}")
+    for tg in wp["targets"]:
+        out.append(f"   [{'PASS' if tg['pass'] else 'MISS'}] {tg['target']}: measured "
+                   f"{tg['measured']:.3g} {tg['unit']}")
+    return out
+
+
 def format_report(result: dict[str, Any]) -> str:
     """The printed tables."""
     out = []
@@ -97,6 +121,7 @@ def format_report(result: dict[str, Any]) -> str:
         out.append(f"   [{'PASS' if tg['pass'] else 'MISS'}] {tg['target']}: measured "
                    f"{tg['measured']:.3g} {tg['unit']}")
     out.extend(_per_state_lines(result.get("per_state")))
+    out.extend(_work_precision_lines(result.get("work_precision")))
     prof = result.get("profile")
     if prof:
         out.append("")

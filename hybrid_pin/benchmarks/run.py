@@ -1,6 +1,6 @@
 """The benchmark run: all sections in order, the JSON, and the command line (``hybrid-pin bench``).
 
-:func:`run_benchmark` runs sections 1-6 and writes the JSON; :func:`build_parser` and
+:func:`run_benchmark` runs sections 1-7 and writes the JSON; :func:`build_parser` and
 :func:`main` are the command line shared by ``hybrid-pin bench`` and ``scripts/bench.py``
 (progress goes to stderr through the ``hybrid_pin.benchmarks`` logger, the table to stdout).
 """
@@ -46,6 +46,7 @@ from hybrid_pin.benchmarks.settings import (
 )
 from hybrid_pin.benchmarks.targets import evaluate_targets, profile_hybrid_pin
 from hybrid_pin.benchmarks.timing import machine_info
+from hybrid_pin.benchmarks.work_precision import bench_work_precision, evaluate_work_precision
 
 __all__ = ["DESCRIPTION", "build_parser", "main", "run_benchmark"]
 
@@ -78,7 +79,8 @@ def run_benchmark(samples: int, repeats: int, ms: tuple[int, ...], robot_name: s
     Sub-sections use fewer samples: forward dynamics and scaling a fifth (at least 50), cold
     assembly a hundredth (at least 10); never more than ``samples``. The per-state section
     (forging robot only: it follows the Fig. 10 input) visits ``per_state_calls`` states
-    (default: FULL_PER_STATE_CALLS, quick QUICK_PER_STATE_CALLS; 0 skips it). ``json_out`` is
+    (default: FULL_PER_STATE_CALLS, quick QUICK_PER_STATE_CALLS; 0 skips it, and the
+    work-precision section with it, which needs MuJoCo: skipped without). ``json_out`` is
     checked before any work and written like every output (:mod:`hybrid_pin._files`: never
     through a symlink, never over a file hybrid_pin did not write unless ``force``; the JSON is
     recorded in its folder's manifest).
@@ -110,6 +112,10 @@ def run_benchmark(samples: int, repeats: int, ms: tuple[int, ...], robot_name: s
                                     QUICK_PER_STATE_PASSES if quick else FULL_PER_STATE_PASSES)
         per_state["targets"] = evaluate_per_state_targets(per_state)
         per_state["all_targets_pass"] = bool(all(t["pass"] for t in per_state["targets"]))
+    work_precision = None
+    if robot_name == "forging" and per_state_calls > 0:
+        work_precision = bench_work_precision(robot, rounds=1 if quick else 3, quick=quick)
+        work_precision["targets"] = evaluate_work_precision(work_precision)
     result: dict[str, Any] = {
         "machine": machine_info(),
         "config": {"samples": samples, "repeats": repeats, "quick": quick, "robot": robot_name,
@@ -119,6 +125,7 @@ def run_benchmark(samples: int, repeats: int, ms: tuple[int, ...], robot_name: s
                              "min/max/IQR over rounds of us per sample"},
         "inverse_dynamics": idyn, "forward_dynamics": fdyn, "assembly": asm,
         "scaling": scaling, "targets": targets, "per_state": per_state,
+        "work_precision": work_precision,
         "all_targets_pass": bool(all(t["pass"] for t in targets)),
         "agree": bool(idyn["same_tau"] and fdyn["same_ddu"] and scaling["same_tau"]
                       and (per_state is None or per_state["same"])),

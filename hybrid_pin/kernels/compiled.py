@@ -117,6 +117,8 @@ def compiled_algebra() -> bool:
             ok = ok and _close(mbar, rmap.T @ m_ref @ rmap) and _close(cg[0], rmap.T @ (h - g)) \
                 and _close(x, np.linalg.solve(rmap.T @ m_ref @ rmap, rmap.T @ g))
             ok = ok and bool(ct.project_force(rmap, h, x)) and _close(x, rmap.T @ h)
+            ok = ok and bool(ct.solve_projected(mu, rmap, h, g[:2], m_full, x)) and _close(
+                x, np.linalg.solve(rmap.T @ m_ref @ rmap, g[:2] - rmap.T @ h))
             wide, lw, state = np.hstack([rmap, g[:, None]]), np.vstack([h, g, -h]), np.empty((3, 3))
             ok = ok and bool(ct.project_state(wide, mu[0], lw, g, x, state)) \
                 and _close(x, rmap.T @ mu[0]) and _close(state, np.vstack([g, h, -h]))
@@ -247,6 +249,18 @@ class CompiledKernel:
         """max |f| at the state the last CLOSED :meth:`quick` returned."""
         return float(self.par[5])
 
+    def at_state_checked(self, s: np.ndarray, ds: np.ndarray, rmap: np.ndarray,
+                         hmap: np.ndarray, lw: np.ndarray, out: np.ndarray) -> bool:
+        """:meth:`at_state` with ṡ and its checks' figures into ``out``
+        (compiled_calls.at_state_checked); False, nothing evaluated, for a non-finite input."""
+        kern = self.kern
+        if not cc.at_state_checked(self.ji, self.jf, self.li, self.lf, kern.monitor, self.sg,
+                                   self.kw, s, ds, kern.f, kern.amat, rmap, hmap, lw, out):
+            return False
+        self.last_s = s
+        kern.python_state = False
+        return True
+
     def at_state(self, s: np.ndarray, ds: np.ndarray | None, rmap: np.ndarray,
                  hmap: np.ndarray, lw: np.ndarray) -> tuple[float, bool]:
         """f, J (the kernel's), σ_min, R, H at a state given by the caller and, with ṡ, J ṡ,
@@ -294,6 +308,8 @@ class CompiledKernel:
                 amat, f, s, u, u, lw, np.zeros((2, n)))
         cc.quick(*args, self.ix, sg, kw, s, u, np.zeros(6), f, amat[:nc])
         cc.at_state(*args, kern.monitor, sg, kw, s, s, f, amat, rmap, hmap, lw)
+        cc.at_state_checked(*args, kern.monitor, sg, kw, s, s, f, amat, rmap, hmap, lw,
+                            np.zeros(5))
         cc.lift(self.ji, self.li, self.lf, kw, rmap, hmap, u, u, lw)
         cm.invert(kern.amat, np.empty_like(kern.amat))
         compiled_algebra()  # (the projections compile and check themselves now too)

@@ -201,3 +201,24 @@ def at_state(ji, jf, li, lf, monitor, sg, kw, s, ds, f, amat, rmap, hmap, lw):
                 acc -= hmap[i, k] * lw[3, k]
             lw[1, i] = acc
     return sigma, True
+
+
+@jit
+def at_state_checked(ji, jf, li, lf, monitor, sg, kw, s, ds, f, amat, rmap, hmap, lw, out):
+    """:func:`at_state` with ṡ for a caller that checked only the types and shapes: False,
+    nothing evaluated, when s or ṡ has an entry that is not finite; else out = (σ_min, A
+    regular, max |f|, max |J ṡ|, max |ṡ|) for the caller's checks, and True."""
+    acc = 0.0
+    for i in range(s.shape[0]):
+        acc += s[i] * 0.0 + ds[i] * 0.0
+    if acc != 0.0:  # (x * 0 is NaN for an inf or a NaN entry)
+        return False
+    sigma, regular = at_state(ji, jf, li, lf, monitor, sg, kw, s, ds, f, amat, rmap, hmap, lw)
+    fmax, jmax, dmax = 0.0, 0.0, 0.0
+    for r in range(f.shape[0]):
+        fmax = max(fmax, abs(f[r]))
+        jmax = max(jmax, abs(lw[4, r]))
+    for i in range(ds.shape[0]):
+        dmax = max(dmax, abs(ds[i]))
+    out[0], out[1], out[2], out[3], out[4] = sigma, 1.0 if regular else 0.0, fmax, jmax, dmax
+    return True

@@ -13,7 +13,7 @@ import numpy as np
 
 from hybrid_pin.kernels.compiled_math import jit
 
-__all__ = ["project", "project_force", "project_state", "cholesky_solve"]
+__all__ = ["project", "project_force", "project_state", "cholesky_solve", "solve_projected"]
 
 
 @jit
@@ -107,3 +107,23 @@ def cholesky_solve(a, b, x):
         x[i] = v / low[i, i]
     return True
 
+
+
+@jit
+def solve_projected(mu, rmap, h, tau_u, m_out, x):
+    """Forward dynamics of Eq. (17) from the tree terms in one call: M from the upper triangle
+    of mu (pin.crba) into m_out, M̄ = Rᵀ M R, x = ü from M̄ ü = τ_u - Rᵀ h (h = M Ṙu̇ + C ṡ + g,
+    pin.rnea at (s, ṡ, Ṙu̇)) by :func:`cholesky_solve`; False when M̄ is not positive definite
+    or an entry of ü is not finite (the caller's full path then names it)."""
+    n = x.shape[0]
+    mbar, cg = np.empty((n, n)), np.empty((2, n))
+    project(mu, rmap, h, np.zeros(rmap.shape[0]), m_out, mbar, cg)
+    rhs = np.empty(n)
+    for a in range(n):
+        rhs[a] = tau_u[a] - cg[0, a]
+    if not cholesky_solve(mbar, rhs, x):
+        return False
+    acc = 0.0
+    for a in range(n):
+        acc += x[a] * 0.0
+    return acc == 0.0

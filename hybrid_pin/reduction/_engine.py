@@ -16,6 +16,7 @@ Symbols, paths and sign conventions: :mod:`hybrid_pin.reduction.dynamics`.
 from __future__ import annotations
 
 from contextlib import AbstractContextManager
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -23,10 +24,14 @@ import pinocchio as pin
 from hybrid_pin._exclusive import exclusive_methods, new_guard
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.assembly.robust import check_guess
+from hybrid_pin.kernels import stacked_kernel
+from hybrid_pin.kernels.compiled import compiled_algebra
+from hybrid_pin.kernels.compiled_terms import solve_projected
 from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction.fast import (
     checked_vector,
     finite_result,
+    lift_given_state,
     limit_array,
     plain_arrays,
     project_result,
@@ -48,7 +53,7 @@ __all__ = ["DynamicsEngine"]
 
 #: the hooks that touch the buffers (the user's methods of ReducedDynamics are guarded there)
 _GUARDED = ("compute_velocity_map", "inverse_dynamics_from", "forward_dynamics_from",
-            "terms_at_velocity", "step_terms")
+            "terms_at_velocity", "step_terms", "stage_acceleration")
 
 
 @exclusive_methods(*_GUARDED)
@@ -74,6 +79,8 @@ class DynamicsEngine:
         self.payloads = PayloadModels(robot.model, robot.ee_frame)
         self.u_limits = list(zip(*(b.tolist() for b in slack_limits(robot))))  # (lo, hi) floats
         self.lim, self.no_lim = limit_array(robot), np.zeros((2, 0))  # (for the compiled step)
+        self._ck: Any = False  # the compiled kernel of a given state (found on first use)
+        self._figures = np.zeros(5)
 
     def loaded(self, loads=None, payload=None) -> AbstractContextManager[ResolvedLoads | None]:
         """A block in which ``model``/``data`` carry the payload (:func:`loads.use_loads`)."""
@@ -119,16 +126,35 @@ class DynamicsEngine:
         sigma, _ = compute_velocity_map(self.robot, buf, s, du=du, stepper=stepper, ddu=ddu)
         return s, sigma
 
+    def _given_state(self, s, ds) -> float | None:
+        """R, H and Ṙu̇ into the buffers at a state given by the caller in one compiled call
+        (:func:`~.fast.lift_given_state`; plain arrays, a robot the compiled kernel serves with
+        its 2x2 monitor): σ_min, or None where that does not decide (nothing raised here: the
+        caller's full path, :func:`compute_velocity_map`, checks and names the failure)."""
+        ck = self._ck
+        if ck is False:
+            kern = stacked_kernel(self.robot) if self.robot.loops else None
+            ck = self._ck = kern.compiled if kern is not None and kern.monitor else None
+        if ck is None or not plain_arrays(self.nq, s, ds):
+            return None
+        buf = self.buffers
+        return lift_given_state(ck, buf.R, buf.H, buf.lw, s, ds, self._figures)
+
     # ------------------------------------------------------------------ Eq. (17)
     def compute_terms(self, s: np.ndarray, ds: np.ndarray) -> MinimalTerms:
         """Body of :meth:`ReducedDynamics.compute_terms` (arguments, errors)."""
-        s = self.check_vector("s", s, self.nq)
-        ds = self.check_vector("ds", ds, self.nq)
-        return self._terms(s, ds=ds)
+        sigma = self._given_state(s, ds)
+        if sigma is None:
+            s = self.check_vector("s", s, self.nq)
+            ds = self.check_vector("ds", ds, self.nq)
+        return self._terms(s, ds=ds, sigma=sigma)
 
     def _terms(self, s: np.ndarray, ds: np.ndarray | None = None,
-               du: np.ndarray | None = None, stepper: TrajectoryStepper | None = None) -> MinimalTerms:
-        sigma, _ = compute_velocity_map(self.robot, self.buffers, s, ds=ds, du=du, stepper=stepper)
+               du: np.ndarray | None = None, stepper: TrajectoryStepper | None = None,
+               sigma: float | None = None) -> MinimalTerms:
+        if sigma is None:  # (else the velocity map at s is in the buffers already)
+            sigma, _ = compute_velocity_map(self.robot, self.buffers, s, ds=ds, du=du,
+                                            stepper=stepper)
         ds = self.buffers.ds if ds is None else ds
         M, m_bar, c_bar, g_bar, g = compute_projected_terms(
             self.model, self.data, s, ds, self.buffers.R, self.buffers.rdot_du, self.buffers.M)
@@ -209,7 +235,17 @@ class DynamicsEngine:
 
     def forward_dynamics(self, s: np.ndarray, ds: np.ndarray, tau_u, *, loads=None,
                          payload=None) -> np.ndarray:
-        """Body of :meth:`ReducedDynamics.forward_dynamics` (arguments, errors)."""
+        """Body of :meth:`ReducedDynamics.forward_dynamics` (arguments, errors): without loads
+        and payload, a state that passes the compiled checks and a τ_u of the plain type, two
+        compiled calls around Pinocchio's crba and rnea; anything else (or a result that is not
+        finite, an M̄ not positive definite) the full path, which checks and names it."""
+        if loads is None and payload is None and plain_arrays(self.n, tau_u) \
+                and self._given_state(s, ds) is not None:
+            buf, ddu = self.buffers, np.empty(self.n)
+            mu = pin.crba(self.model, self.data, s)
+            h = pin.rnea(self.model, self.data, s, ds, buf.rdot_du)
+            if solve_projected(mu, buf.R, h, tau_u, buf.M, ddu):
+                return ddu
         tau_u = self.check_vector("tau_u", tau_u, self.n)
         s, ds = self.check_vector("s", s, self.nq), self.check_vector("ds", ds, self.nq)
         model, data = self.payloads.tree(self.model, self.data, payload)
@@ -250,6 +286,33 @@ class DynamicsEngine:
         m_bar, bias = compute_projected_bias(self.model, self.data, s, buf.ds, buf.R, buf.rdot_du,
                                              buf.M)
         return s, StageTerms(R=buf.R, M=buf.M, M_bar=m_bar, bias=bias, sigma_min=sigma), buf.ds
+
+    def stage_acceleration(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
+                           tau_u: np.ndarray
+                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray]:
+        """(s, ü, M, σ_min, ṡ) of one simulator stage without loads: ``stepper``'s warm step
+        to u with the lift (the compiled step on u, u̇ as they are where it serves, the
+        simulator having checked them finite; else :meth:`_advance`'s full step), Pinocchio's
+        crba and rnea, then M̄ ü = τ_u - C̄u̇ - Ḡ in one compiled call
+        (:func:`~hybrid_pin.kernels.compiled_terms.solve_projected`; where it does not
+        decide, :meth:`step_terms`' projection and :meth:`solve_acceleration`, which name an
+        M̄ that is not positive definite). M and ṡ are views of the buffers."""
+        buf = self.buffers
+        advanced = (self._advance(stepper, u, du, None, None, self.no_lim)
+                    if plain_arrays(self.n, u, du) else None)
+        if advanced is None:
+            advanced = self._advance(stepper, u, du)
+            assert advanced is not None  # (None only with limits for the compiled step to check)
+        s, sigma = advanced
+        if compiled_algebra():
+            ddu = np.empty(self.n)
+            mu = pin.crba(self.model, self.data, s)
+            h = pin.rnea(self.model, self.data, s, buf.ds, buf.rdot_du)
+            if solve_projected(mu, buf.R, h, tau_u, buf.M, ddu):
+                return s, ddu, buf.M, sigma, buf.ds
+        m_bar, bias = compute_projected_bias(self.model, self.data, s, buf.ds, buf.R, buf.rdot_du,
+                                             buf.M)
+        return s, solve_spd(m_bar, tau_u - bias), buf.M, sigma, buf.ds
 
     def solve_acceleration(self, terms: MinimalTerms | StageTerms, tau_u: np.ndarray) -> np.ndarray:
         """ü from M̄ ü = τ_u - C̄ u̇ - Ḡ (Cholesky: M̄ must be positive definite)."""

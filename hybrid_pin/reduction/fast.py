@@ -14,12 +14,14 @@ import numpy as np
 
 from hybrid_pin._validate import vector
 from hybrid_pin.exceptions import HybridPinError
-from hybrid_pin.kernels.compiled import compiled_algebra
+from hybrid_pin.kernels.compiled import CompiledKernel, compiled_algebra
 from hybrid_pin.kernels.compiled_terms import project_state
 from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction.limits import slack_limits
+from hybrid_pin.tolerances import SINGULAR_TOL, STATE_TOL, VELOCITY_TOL
 
-__all__ = ["checked_vector", "finite_result", "plain_arrays", "limit_array", "project_result"]
+__all__ = ["checked_vector", "finite_result", "plain_arrays", "limit_array", "project_result",
+           "lift_given_state"]
 
 _F64 = np.dtype(np.float64)
 
@@ -78,3 +80,20 @@ def project_result(rmap: np.ndarray, n: int, tau: np.ndarray, lw: np.ndarray, s:
         return None
     out, state = np.empty(n), np.empty((3, s.shape[0]))
     return (out, state) if project_state(rmap, tau, lw, s, out, state) else None
+
+
+def lift_given_state(ck: CompiledKernel, rmap: np.ndarray, hmap: np.ndarray, lw: np.ndarray,
+                     s: np.ndarray, ds: np.ndarray, figures: np.ndarray) -> float | None:
+    """R, H and Ṙu̇ (lw row 1) at a state (s, ṡ) given by the caller, by one compiled call
+    (:meth:`~hybrid_pin.kernels.compiled.CompiledKernel.at_state_checked`), when its figures
+    pass every check of :func:`~hybrid_pin.reduction.velocity.compute_velocity_map` (entries
+    finite, closed to STATE_TOL, A regular, σ_min >= SINGULAR_TOL, |J ṡ| within
+    :func:`~hybrid_pin.tolerances.velocity_tol`): σ_min; else None (the caller then runs
+    compute_velocity_map, which names what failed). s, ds: plain arrays (:func:`plain_arrays`)."""
+    if not ck.at_state_checked(s, ds, rmap, hmap, lw, figures):
+        return None
+    sigma, regular, fmax, jmax, dmax = figures.tolist()
+    if regular and fmax <= STATE_TOL and sigma >= SINGULAR_TOL \
+            and jmax <= VELOCITY_TOL * max(1.0, dmax):
+        return sigma
+    return None

@@ -64,6 +64,8 @@ def test_forging_run_writes_json(bench: ModuleType, tmp_path: Path) -> None:
     assert len(ps["targets"]) == N_PER_STATE_TARGETS
     assert all({"target", "measured", "pass"} <= set(t) for t in ps["targets"])
     assert ps["same"] is True
+    wp = data["work_precision"]  # (section 7; its figures: tests/benchmarks/test_work_precision.py)
+    assert "skipped" in wp or {"hybrid_pin", "mujoco", "ratio", "targets"} <= set(wp)
     assert "_tau" not in idyn  # arrays kept between sections are not written
     assert result["config"]["samples"] == N_SAMPLES
     assert isinstance(bench.format_report(result), str)
