@@ -187,6 +187,7 @@ class CompiledKernel:
         self._sign_src: list[float] | None = None
         self._empty = np.zeros(0)
         self.par = np.zeros(6)  # the quick Newton's parameters, and max |f| it returns
+        self._par_key: tuple = ()  # (the parameters last written into par)
         #: the configuration array whose kinematics ``kw`` holds (the last rows/quick/step)
         self.last_s: np.ndarray | None = None
 
@@ -236,9 +237,10 @@ class CompiledKernel:
         compiled_math.quick_newton)."""
         self.sync_signs()
         kern, par = self.kern, self.par
-        if (par[0], par[1], par[2], par[3], par[4]) != (tol, polish_tol, singular_tol,
-                                                       max_residual, iters):
-            par[:5] = tol, polish_tol, singular_tol, max_residual, iters
+        key = (tol, polish_tol, singular_tol, max_residual, iters)
+        if key != self._par_key:  # (par's first five entries, as floats)
+            par[:5] = key
+            self._par_key = key
         status, sigma = cc.quick(self.ji, self.jf, self.li, self.lf, self.ix, self.sg, self.kw,
                                  s, self._empty if u is None else u, par, kern.f, kern.J)
         self.last_s = s if status == cc.CLOSED else None

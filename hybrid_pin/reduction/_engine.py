@@ -202,14 +202,16 @@ class DynamicsEngine:
         (:meth:`_advance`; with ``lim`` None where the compiled step refuses the inputs: the
         caller's full checks then name them), one rnea (minus the loads' τ_ext), τ_u = Rᵀ τ."""
         buf = self.buffers
-        model, data = self.payloads.tree(self.model, self.data, payload)
-        ext = self.payloads.bind(model, loads)  # (a bad load is refused before the state moves)
+        model, data = (self.model, self.data) if payload is None else \
+            self.payloads.tree(self.model, self.data, payload)
+        # (a bad load is refused before the state moves)
+        ext = None if loads is None else self.payloads.bind(model, loads)
         advanced = self._advance(stepper, u, du, ddu, guess, lim, copy_r=False)
         if advanced is None:
             return None
         s = advanced[0]
         lw = buf.lw
-        tau = pin.rnea(model, data, s, lw[0], lw[2])
+        tau = pin.rnea(model, data, s, buf.ds, buf.dds)  # (rows 0 and 2 of lw)
         if ext is not None:
             tau = tau - ext.generalized_force(model, data, s)
         lifted = stepper.lifted  # (R in the stepper's maps, else in buf.R)

@@ -19,7 +19,12 @@ from _spatial import BIPOD_POSES, bennett_cases, bipod, bipod_state, wrapped
 import hybrid_pin
 from hybrid_pin import LoopClosureError, assembly, examples, tolerances
 from hybrid_pin.assembly import ASSEMBLY_TOL
-from hybrid_pin.closures import compute_residual
+from hybrid_pin.closures import (
+    check_jz_conditioning,
+    compute_assembly_modes,
+    compute_jacobian,
+    compute_residual,
+)
 from hybrid_pin.exceptions import AssemblyModeError, SolverBudgetError
 
 
@@ -358,3 +363,27 @@ def test_bipod_hand_states_are_closed_and_assembled_back() -> None:
         got = rob.assemble(s[rob.u_idx], guess=s + 1e-3)
         np.testing.assert_allclose(got, s, atol=1e-10)
         assert np.max(np.abs(compute_residual(rob, got))) < 1e-12
+
+
+@pytest.mark.parametrize("name", ["forging", "A", "A_cylinder", "mixed"])
+def test_cold_result_reports_the_modes_and_sigma_of_its_state(name):
+    """A cold assembly's modes and σ_min (from its block solves and one kernel pass at the end)
+    are those measured at the state it returns: the geometric modes of every loop
+    (closures.compute_assembly_modes) and the SVD of the J_z blocks (check_jz_conditioning on
+    closures.compute_jacobian); its residual is the one recomputed from the state."""
+    robot = robot_by_name(name)
+    rng = np.random.default_rng(7)
+    mid = 0.5 * (robot.model.lowerPositionLimit + robot.model.upperPositionLimit)[robot.u_idx]
+    for _ in range(3):
+        u = mid + rng.uniform(-0.02, 0.02, robot.n_u)
+        res = assembly.solve_assembly(robot, u)
+        assert res.modes == compute_assembly_modes(robot, res.s)
+        assert res.modes == {lp.name: lp.assembly_mode for lp in robot.loops}
+        sigma = check_jz_conditioning(robot, compute_jacobian(robot, res.s)[:, robot.z_idx])
+        assert res.sigma_min == pytest.approx(sigma, rel=SIGMA_REL)
+        assert res.residual == pytest.approx(float(np.abs(compute_residual(robot, res.s)).max()),
+                                             abs=ASSEMBLY_TOL)
+
+
+#: σ_min of a 2x2 block in closed form vs numpy's SVD: round-off of either
+SIGMA_REL = 1e-9

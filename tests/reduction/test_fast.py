@@ -17,7 +17,14 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from _arms import compiled_switched_off, forging, model_with_point_mass, pinocchio_robot, rel
+from _arms import (
+    compiled_switched_off,
+    forging,
+    kkt_dynamics,
+    model_with_point_mass,
+    pinocchio_robot,
+    rel,
+)
 
 import hybrid_pin
 from hybrid_pin.closures import compute_R
@@ -328,3 +335,65 @@ def test_read_only_and_broadcast_inputs_are_copied_not_compiled_again(forging_ro
     ro_u.flags.writeable = False
     dyn.inverse_dynamics(ro_u, np.zeros(4), np.zeros(4))
     assert _compiled_signatures() == before
+
+
+def given_state_spy(monkeypatch) -> dict[str, int]:
+    """Counts of the compiled kernel's state evaluations (the checked one of the lean path and
+    the plain one of the full path)."""
+    counts = {"checked": 0, "plain": 0}
+    for name, key in (("at_state_checked", "checked"), ("at_state", "plain")):
+        orig = getattr(compiled.CompiledKernel, name)
+
+        def spy(self, *args, _orig=orig, _key=key):
+            counts[_key] += 1
+            return _orig(self, *args)
+
+        monkeypatch.setattr(compiled.CompiledKernel, name, spy)
+    return counts
+
+
+def test_given_states_take_one_compiled_call(monkeypatch):
+    """forward_dynamics and compute_terms at given Fig. 10 states: one checked compiled call
+    each (no second evaluation), the same ü as constraintDynamics and the same terms as the
+    robot with the compiled kernel switched off."""
+    robot = forging().copy()
+    rd = ReducedDynamics(robot)
+    other = pinocchio_robot(forging(), monkeypatch)
+    slow = ReducedDynamics(other)
+    U, dU, ddU = paper_input(np.arange(0, 40, 13) * 1e-2)
+    states = [rd.inverse_dynamics(U[k], dU[k], ddU[k]) for k in range(U.shape[0])]
+    counts = given_state_spy(monkeypatch)
+    for st in states:
+        tau_u = st.tau_u + 10.0  # (not the inverse dynamics' own: ü differs from the input)
+        ddu = rd.forward_dynamics(st.s, st.ds, tau_u)
+        terms = rd.compute_terms(st.s, st.ds)
+        tau = np.zeros(robot.nq)
+        tau[robot.u_idx] = tau_u
+        dds, _, _ = kkt_dynamics(robot, st.s, st.ds, tau)
+        assert rel(ddu, dds[robot.u_idx]) < DYN_TOL
+        with compiled_switched_off(monkeypatch):
+            want = slow.compute_terms(st.s, st.ds)
+        for name in ("R", "Rdot_du", "M_bar", "C_bar_du", "G_bar"):
+            assert rel(getattr(terms, name), getattr(want, name)) < DYN_TOL, name
+    assert counts == {"checked": 2 * len(states), "plain": 0}
+
+
+@pytest.mark.hostile
+def test_given_states_failing_a_compiled_check_get_the_full_paths_error():
+    """A velocity off the closures and an unassembled configuration, of the plain type the
+    lean path takes: the full path's typed errors, naming the loop."""
+    robot = forging().copy()
+    rd = ReducedDynamics(robot)
+    U, dU, ddU = paper_input(np.array([0.1]))
+    st = rd.inverse_dynamics(U[0], dU[0], ddU[0])
+    bad_ds = st.ds.copy()
+    bad_ds[robot.z_idx[0]] += 0.1
+    loop = "|".join(lp.name for lp in robot.loops)
+    with pytest.raises(hybrid_pin.IncompatibleVelocityError, match=f"loop '({loop})'"):
+        rd.forward_dynamics(st.s, bad_ds, st.tau_u)
+    bad_s = st.s.copy()
+    bad_s[robot.z_idx[0]] += 0.01
+    with pytest.raises(hybrid_pin.NotAssembledError, match=f"loop '({loop})'"):
+        rd.compute_terms(bad_s, st.ds)
+    with pytest.raises(ValueError, match="tau_u"):
+        rd.forward_dynamics(st.s, st.ds, np.full(robot.n_u, np.nan))
