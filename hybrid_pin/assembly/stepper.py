@@ -183,10 +183,27 @@ class TrajectoryStepper:
         returns None, nothing changed, where it refuses them (the caller's full checks then name
         the input), and where the compiled step does not serve now (no compiled kernel, not
         calibrated yet, no state to start from)."""
-        ck = self._compiled_ready()
-        if ck is None or (self.prev is None and guess is None):
+        kern = self.kern
+        ck = kern.compiled_if_built
+        guessed = guess is not None and guess is not self.prev  # (as _step reads a guess)
+        if ck is None or ck is not self._ck or not ck.quick_ok or kern.det_sign is None \
+                or not (guessed or (self._ready and self.prev_u is not None)):
+            ck = self._compiled_ready()
+            if ck is None or (self.prev is None and guess is None):
+                return None
+            return self._step(u, guess, du, ddu, lw, lim, ck, plain=True)
+        # the usual call: from the previous state's predictor or from the guess, the compiled
+        # step once (_step's own choice of the start, without its other branches)
+        ck.sync_signs()
+        self._st[_TAYLOR] = 0.0
+        s, status = self._compiled_step(ck, u, guess if guessed else None, du, ddu, lw, lim,
+                                        True)
+        if status == CLOSED:
+            return s
+        if status == REFUSED:
             return None
-        return self._step(u, guess, du, ddu, lw, lim, ck, plain=True)
+        # (the rest of _step decides, without a second compiled step)
+        return self._step(u, guess, du, ddu, lw, lim, ck, plain=True, done=(s, status))
 
     def _predict(self, u: np.ndarray) -> np.ndarray:
         """The start for u from the previous state: s_prev + R Δu, and with the velocity terms
@@ -246,17 +263,21 @@ class TrajectoryStepper:
                                self.kern.amat, self.kern.f, s, du, ddu,
                                lw if lw is not None else self._lw0, lim)
         if status == CLOSED:
-            st, kern = self._st, self.kern
-            kern.last_sigma = self.sigma_min = st[_SIGMA]
-            self.residual = st[_RESIDUAL]
-            kern.python_state = False
-            ck.last_s = s
-            self.H = self._h_own
-            self.prev, self.prev_u, self._ready = s, u, True
-            self.lifted = lift
+            self._closed(ck, s, u, lift)
         else:
             ck.last_s = None
         return s, status
+
+    def _closed(self, ck: Any, s: np.ndarray, u: np.ndarray, lift: bool) -> None:
+        """The stepper's state after a compiled step that closed at s (for u)."""
+        st, kern = self._st, self.kern
+        kern.last_sigma = self.sigma_min = st[_SIGMA]
+        self.residual = st[_RESIDUAL]
+        kern.python_state = False
+        ck.last_s = s
+        self.H = self._h_own
+        self.prev, self.prev_u, self._ready = s, u, True
+        self.lifted = lift
 
     def _compiled_ready(self) -> Any:
         """The compiled kernel, when it can take a warm step now (built for this robot, the
@@ -270,7 +291,9 @@ class TrajectoryStepper:
 
     def _step(self, u: np.ndarray, guess: np.ndarray | None, du: np.ndarray | None,
               ddu: np.ndarray | None, lw: np.ndarray | None, lim: np.ndarray,
-              ck: Any = None, plain: bool = False) -> np.ndarray | None:
+              ck: Any = None, plain: bool = False,
+              done: tuple[np.ndarray, int] | None = None) -> np.ndarray | None:
+        # (done: the (s, status) of the compiled step step_checked took already)
         robot, kern = self.robot, self.kern
         self.residual = np.nan
         self.lifted = False
@@ -295,7 +318,8 @@ class TrajectoryStepper:
         if ck is None and (predict or start is not None):
             ck = self._compiled_ready()
         if ck is not None:  # the fast path: the compiled warm step
-            s_new, status = self._compiled_step(ck, u, start, du, ddu, lw, lim, plain)
+            s_new, status = (self._compiled_step(ck, u, start, du, ddu, lw, lim, plain)
+                             if done is None else done)
             if status == CLOSED:
                 return s_new
             if status == REFUSED:
