@@ -146,10 +146,9 @@ MUTATIONS = (
              "the per-state inverse dynamics adds the loads' generalized force instead of "
              "subtracting it"),
     Mutation("one-path-payload-ignored", "hybrid_pin/reduction/_engine.py",
-             "        model, data = self.payloads.tree(self.model, self.data, payload)\n"
-             "        ext = self.payloads.bind(model, loads)  # (a bad load",
-             "        model, data = self.model, self.data\n"
-             "        ext = self.payloads.bind(model, loads)  # (a bad load",
+             "        model, data = (self.model, self.data) if payload is None else \\\n"
+             "            self.payloads.tree(self.model, self.data, payload)\n",
+             "        model, data = self.model, self.data\n",
              ("tests/reduction/test_fast.py",),
              "the per-state inverse dynamics runs the unloaded tree when given a payload"),
     Mutation("one-path-lift-skipped", "hybrid_pin/reduction/_engine.py",
@@ -166,7 +165,14 @@ MUTATIONS = (
     Mutation("stage-bias-sign", "hybrid_pin/reduction/terms.py",
              "        return m_bar, cg[0]", "        return m_bar, -cg[0]",
              ("tests/reduction/test_fast.py",),
-             "a simulator stage adds C̄u̇ + Ḡ to τ_u instead of subtracting it"),
+             "off the compiled path (a stage with loads, a forward dynamics of inputs the lean "
+             "path does not take) C̄u̇ + Ḡ is added to τ_u instead of subtracted"),
+    Mutation("compiled-stage-bias-sign", "hybrid_pin/kernels/compiled_terms.py",
+             "        rhs[a] = tau_u[a] - cg[0, a]", "        rhs[a] = tau_u[a] + cg[0, a]",
+             ("tests/reduction/test_fast.py", "tests/kernels/test_compiled.py"),
+             "the compiled forward dynamics of a stage or a given state adds C̄u̇ + Ḡ to τ_u: "
+             "its self-check then turns the compiled algebra off, which "
+             "tests/kernels/test_compiled.py refuses"),
 )
 
 
