@@ -13,7 +13,7 @@ import numpy as np
 
 from hybrid_pin.kernels.compiled_math import jit
 
-__all__ = ["project", "project_force", "cholesky_solve"]
+__all__ = ["project", "project_force", "project_state", "cholesky_solve", "solve_projected"]
 
 
 @jit
@@ -59,6 +59,24 @@ def project_force(rmap, tau, out):
 
 
 @jit
+def project_state(rmap, tau, lw, s, out, state):
+    """The end of an inverse-dynamics call in one call: out = Rᵀ τ (τ_u of Eq. 17) with R the
+    first n = len(out) columns of rmap ((nq, >= n)), and state = [s; ṡ; s̈] (rows 0 and 2 of
+    the lift rows lw); False when an entry of τ_u is not finite."""
+    nq, n = rmap.shape[0], out.shape[0]
+    ok = True
+    for a in range(n):
+        acc = 0.0
+        for i in range(nq):
+            acc += rmap[i, a] * tau[i]
+        out[a] = acc
+        ok = ok and acc - acc == 0.0
+    for i in range(nq):
+        state[0, i], state[1, i], state[2, i] = s[i], lw[0, i], lw[2, i]
+    return ok
+
+
+@jit
 def cholesky_solve(a, b, x):
     """x from A x = b by the Cholesky factorization A = L Lᵀ (the same operations as
     :func:`hybrid_pin.reduction.terms.solve_spd`'s small-n path); False when a pivot is not
@@ -89,3 +107,23 @@ def cholesky_solve(a, b, x):
         x[i] = v / low[i, i]
     return True
 
+
+
+@jit
+def solve_projected(mu, rmap, h, tau_u, m_out, x):
+    """Forward dynamics of Eq. (17) from the tree terms in one call: M from the upper triangle
+    of mu (pin.crba) into m_out, M̄ = Rᵀ M R, x = ü from M̄ ü = τ_u - Rᵀ h (h = M Ṙu̇ + C ṡ + g,
+    pin.rnea at (s, ṡ, Ṙu̇)) by :func:`cholesky_solve`; False when M̄ is not positive definite
+    or an entry of ü is not finite (the caller's full path then names it)."""
+    n = x.shape[0]
+    mbar, cg = np.empty((n, n)), np.empty((2, n))
+    project(mu, rmap, h, np.zeros(rmap.shape[0]), m_out, mbar, cg)
+    rhs = np.empty(n)
+    for a in range(n):
+        rhs[a] = tau_u[a] - cg[0, a]
+    if not cholesky_solve(mbar, rhs, x):
+        return False
+    acc = 0.0
+    for a in range(n):
+        acc += x[a] * 0.0
+    return acc == 0.0

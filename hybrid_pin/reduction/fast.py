@@ -2,8 +2,8 @@
 well-formed input: :func:`checked_vector` (a (n,) float64 array with finite entries, or the
 ValueError naming it), :func:`finite_result` (a result that is not finite is an error, never a
 number returned); for the compiled step, which checks the values itself, :func:`plain_arrays`
-(the types and shapes only), :func:`limit_array` and :func:`project_tau` (τ_u = Rᵀ τ and its
-finiteness in one compiled call)."""
+(the types and shapes only), :func:`limit_array` and :func:`project_result` (τ_u = Rᵀ τ, its
+finiteness and the result's state rows in one compiled call)."""
 
 from __future__ import annotations
 
@@ -14,12 +14,14 @@ import numpy as np
 
 from hybrid_pin._validate import vector
 from hybrid_pin.exceptions import HybridPinError
-from hybrid_pin.kernels.compiled import compiled_algebra
-from hybrid_pin.kernels.compiled_terms import project_force
+from hybrid_pin.kernels.compiled import CompiledKernel, compiled_algebra
+from hybrid_pin.kernels.compiled_terms import project_state
 from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction.limits import slack_limits
+from hybrid_pin.tolerances import SINGULAR_TOL, STATE_TOL, VELOCITY_TOL
 
-__all__ = ["checked_vector", "finite_result", "plain_arrays", "limit_array", "project_tau"]
+__all__ = ["checked_vector", "finite_result", "plain_arrays", "limit_array", "project_result",
+           "lift_given_state"]
 
 _F64 = np.dtype(np.float64)
 
@@ -29,10 +31,10 @@ def checked_vector(robot: HybridModel, name: str, value, length: int) -> np.ndar
     the coordinates (those of u for length n_u, else nq)."""
     # the fast path: a (length,) float64 array whose v·v is finite has only finite entries
     # (NaN, inf or an overflowing v·v go the full check, which decides)
-    if type(value) is np.ndarray and value.dtype is _F64 and value.shape == (length,) \
-            and value.flags.c_contiguous and value.flags.writeable \
-            and math.isfinite(value.dot(value)):
-        return value
+    if type(value) is np.ndarray and value.dtype is _F64 and value.shape == (length,):
+        flags = value.flags
+        if flags.c_contiguous and flags.writeable and math.isfinite(value.dot(value)):
+            return value
     return vector(name, value, length,
                   f" for {list(robot.u_names) if length == robot.n_u else 'nq'}")
 
@@ -52,9 +54,12 @@ def finite_result(name: str, value: np.ndarray, inputs: Callable[[], str]) -> np
 def plain_arrays(length: int, *arrays) -> bool:
     """Every one of ``arrays`` is a (length,) float64 C-contiguous writeable ndarray (the type
     the compiled step takes as it is; its values are not looked at here)."""
+    shape = (length,)
     for a in arrays:
-        if not (type(a) is np.ndarray and a.dtype is _F64 and a.shape == (length,)
-                and a.flags.c_contiguous and a.flags.writeable):
+        if not (type(a) is np.ndarray and a.dtype is _F64 and a.shape == shape):
+            return False
+        flags = a.flags
+        if not (flags.c_contiguous and flags.writeable):
             return False
     return True
 
@@ -65,10 +70,30 @@ def limit_array(robot: HybridModel) -> np.ndarray:
     return np.ascontiguousarray(np.array(slack_limits(robot), dtype=float))
 
 
-def project_tau(rmap: np.ndarray, tau: np.ndarray) -> np.ndarray | None:
-    """τ_u = Rᵀ τ (Eq. 17), or None when an entry is not finite (or the compiled algebra does
-    not serve: the caller then projects and checks with numpy)."""
+def project_result(rmap: np.ndarray, n: int, tau: np.ndarray, lw: np.ndarray, s: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray] | None:
+    """(τ_u, [s; ṡ; s̈]) in one compiled call: τ_u = Rᵀ τ (Eq. 17) with R the first n columns
+    of ``rmap`` (C-contiguous (nq, >= n)), the (3, nq) state rows copied from s and from the
+    lift rows ``lw`` (0: ṡ, 2: s̈); None when an entry of τ_u is not finite or the compiled
+    algebra does not serve (the caller then projects and checks with numpy)."""
     if not compiled_algebra():
         return None
-    out = np.empty(rmap.shape[1])
-    return out if project_force(rmap, tau, out) else None
+    out, state = np.empty(n), np.empty((3, s.shape[0]))
+    return (out, state) if project_state(rmap, tau, lw, s, out, state) else None
+
+
+def lift_given_state(ck: CompiledKernel, rmap: np.ndarray, hmap: np.ndarray, lw: np.ndarray,
+                     s: np.ndarray, ds: np.ndarray, figures: np.ndarray) -> float | None:
+    """R, H and Ṙu̇ (lw row 1) at a state (s, ṡ) given by the caller, by one compiled call
+    (:meth:`~hybrid_pin.kernels.compiled.CompiledKernel.at_state_checked`), when its figures
+    pass every check of :func:`~hybrid_pin.reduction.velocity.compute_velocity_map` (entries
+    finite, closed to STATE_TOL, A regular, σ_min >= SINGULAR_TOL, |J ṡ| within
+    :func:`~hybrid_pin.tolerances.velocity_tol`): σ_min; else None (the caller then runs
+    compute_velocity_map, which names what failed). s, ds: plain arrays (:func:`plain_arrays`)."""
+    if not ck.at_state_checked(s, ds, rmap, hmap, lw, figures):
+        return None
+    sigma, regular, fmax, jmax, dmax = figures.tolist()
+    if regular and fmax <= STATE_TOL and sigma >= SINGULAR_TOL \
+            and jmax <= VELOCITY_TOL * max(1.0, dmax):
+        return sigma
+    return None
