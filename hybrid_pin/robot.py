@@ -30,7 +30,6 @@ from hybrid_pin.description.urdf_loops import UrdfRecords, read_loop_records, re
 from hybrid_pin.description.urdfplus import build_tree_model
 from hybrid_pin.description.xacro_gen import write_urdf
 from hybrid_pin.exceptions import HybridPinError, SpecError, short_repr
-from hybrid_pin.kernels.batch import BatchKernel
 from hybrid_pin.kernels.stacked import LoopKernel
 from hybrid_pin.kinematics import (
     compute_checked_acceleration,
@@ -55,11 +54,6 @@ class HybridRobot(HybridModel):
     def kernel(self) -> LoopKernel:
         """The stacked per-state kernel of this robot (:mod:`hybrid_pin.kernels.stacked`)."""
         return kernels.stacked_kernel(self)
-
-    def batch_kernel(self) -> BatchKernel:
-        """The batched trajectory kernel of this robot (:mod:`hybrid_pin.kernels.batch`),
-        built once."""
-        return kernels.batch_kernel(self)
 
     def copy(self) -> HybridRobot:
         """An independent robot (own data and buffers) sharing nothing mutable."""

@@ -94,7 +94,7 @@ ASSEMBLY_TIME_BUDGET = 60.0
 #: revolute joint values beyond this mean the iteration ran off (wrapping many turns) [rad]
 RUNAWAY = 4.0 * np.pi
 
-# --------------------------------------------------------------------- quick and batched Newton
+# --------------------------------------------------------------------- quick Newton
 #: Newton iterations of the per-state quick assembly before the robust solver takes over
 QUICK_NEWTON_ITERS = 6
 #: a quick-Newton state closed below ASSEMBLY_TOL but above this [m, rad] gets one more Newton
@@ -103,16 +103,8 @@ QUICK_NEWTON_ITERS = 6
 QUICK_POLISH_TOL = 1e-14
 #: a quick-Newton residual above this [m] means the predictor was off: use the robust solver
 QUICK_MAX_RESIDUAL = 0.1
-#: Newton passes over a chunk; samples still open after them go to the robust solver
-BATCH_NEWTON_ITERS = 4
-#: below this many samples the per-sample stepper is as fast and the batch is not used
-BATCH_MIN_SAMPLES = 32
-#: largest change of u [rad, m] (max norm) between two nodes assembled one after the other
-NODE_STEP = 0.1
-#: samples evaluated together (bounds the memory of the (N, rows, nv) arrays)
+#: samples of a trajectory walked per compiled call (bounds the memory of the (N, nq, n) R)
 CHUNK = 2048
-#: an axis within this of ±e_k (componentwise) is taken as ±e_k
-AXIS_SNAP = 1e-12
 
 # --------------------------------------------------------------------- simulation
 #: most RK4 steps a simulation accepts (t_end / dt)

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-from hybrid_pin.kernels import BATCH_MIN_SAMPLES
-
-#: enough samples that hybrid_pin takes its batch path (the one the full benchmark times)
-N_SAMPLES = BATCH_MIN_SAMPLES + 8
+#: a short trajectory (the compiled walk, the path the full benchmark times, serves any length)
+N_SAMPLES = 40
 
 ID_METHODS = {"hybrid_pin", "symbolic", "full_dae", "floor"}

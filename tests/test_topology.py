@@ -36,15 +36,16 @@ def test_block_triangular_robot_keeps_one_loop_per_group(loaded_forging) -> None
 
 def test_bennett_arm_keeps_the_angular_rows_and_checks_the_rest() -> None:
     """The spatial weld keeps [0 | I3] (3 rows for its 3 dependent joints), is flagged for the
-    full check, stays out of the batched (planar point) kernels and the symbolic model."""
-    from hybrid_pin.kernels import BatchKernel
+    full check, stays out of the compiled engine (per state and walked over a trajectory) and
+    the symbolic model."""
+    from hybrid_pin.assembly.trajectory import walks
 
     rob = bennett()
     (lp,) = rob.loops
     assert not lp.planar and lp.full_check and rob.full_check_loops == (lp,)
     np.testing.assert_array_equal(lp.rows, np.hstack([np.zeros((3, 3)), np.eye(3)]))
     assert rob.n_constraints == len(rob.z_idx) == 3 and rob.sequential
-    assert not BatchKernel.supports(rob)
+    assert not walks(rob)
     assert rob.kernel.compiled is None and rob.kernel.full_check
     from hybrid_pin.symbolic import build_symbolic_model
 

@@ -49,7 +49,7 @@ from hybrid_pin.tolerances import (
     SINGULAR_TOL,
 )
 
-__all__ = ["TrajectoryStepper", "quick_newton", "note_sample", "TAYLOR_MAX_STEP"]
+__all__ = ["TrajectoryStepper", "quick_newton", "robust_step", "note_sample", "TAYLOR_MAX_STEP"]
 
 # positions of the predictor's flags and scalars in the stepper's state array (both paths)
 _RDOT_OK, _DU_SQ, _BEFORE_OK, _BEFORE_PENDING = (ST[k] for k in ("rdot_ok", "du_sq", "before_ok",
@@ -269,7 +269,7 @@ class TrajectoryStepper:
         robot, kern = self.robot, self.kern
         self.residual = np.nan
         self.lifted = False
-        z_idx, u_idx = robot.z_idx, robot.u_idx
+        u_idx = robot.u_idx
         if not robot.loops:  # s = u: nothing to close
             s_tree = solve_assembly(robot, u, guess, quick=False).s
             self.sigma_min, self.prev, self.prev_u = np.inf, s_tree, u
@@ -302,24 +302,11 @@ class TrajectoryStepper:
             s, flipped = quick_newton(kern, u, s0, ASSEMBLY_TOL, SINGULAR_TOL,
                                       chord=self.H if predict else None,
                                       polish_tol=self.polish_tol)
-        if s is None and flipped is not None and self.continuation and predict:
-            # the continuation of the previous sample closes in the other branch: the
-            # motion crossed a dead centre (or the samples are too far apart); the robust
-            # solver would find the wanted branch elsewhere, a jump, not this motion
-            loop, wanted, got = flipped
-            raise AssemblyModeError(
-                loop, wanted, got,
-                f"continuing the motion from u = {vector_text(self.prev_u)} to u = "
-                f"{vector_text(u)}: it "
-                "passes a dead centre of this loop, or the samples are too far apart")
         if s is None:  # the robust solver, once
             self.fallbacks += 1
             self._st[_TAYLOR] = 0.0
-            s = solve_assembly(robot, u, start if start is not None else self.prev,
-                               quick=False).s
-            kern.evaluate(s)
-            check_jz_conditioning(robot, kern.J[:, z_idx])
-            kern.branch_ok(kern.J[:, z_idx], SINGULAR_TOL)  # calibrates the det signs
+            s = robust_step(robot, u, start if start is not None else self.prev,
+                            flipped if self.continuation and predict else None, self.prev_u)
         self.sigma_min = kern.last_sigma
         r_map, self.H = kern.velocity_maps()
         np.copyto(self.R, r_map)
@@ -329,6 +316,30 @@ class TrajectoryStepper:
         st[_BEFORE_PENDING], st[_H_BEFORE] = st[_TAYLOR], st[_H]
         st[_RDOT_OK] = st[_BEFORE_OK] = 0.0
         return s
+
+
+def robust_step(robot: HybridModel, u: np.ndarray, start: np.ndarray | None,
+                flipped: tuple[str, int, int] | None, prev_u: np.ndarray | None) -> np.ndarray:
+    """The step to u where the fast step did not decide: :class:`AssemblyModeError` when a
+    continued motion closed in another branch (``flipped``: (loop, wanted, got)), else the
+    robust solver once from ``start``; f and J of the result are left in the stacked kernel,
+    its J_z conditioning checked and the det signs calibrated there."""
+    if flipped is not None:
+        # the continuation of the previous sample closes in the other branch: the
+        # motion crossed a dead centre (or the samples are too far apart); the robust
+        # solver would find the wanted branch elsewhere, a jump, not this motion
+        loop, wanted, got = flipped
+        raise AssemblyModeError(
+            loop, wanted, got,
+            f"continuing the motion from u = {vector_text(prev_u)} to u = "
+            f"{vector_text(u)}: it "
+            "passes a dead centre of this loop, or the samples are too far apart")
+    s = solve_assembly(robot, u, start, quick=False).s
+    kern, z_idx = stacked_kernel(robot), robot.z_idx
+    kern.evaluate(s)
+    check_jz_conditioning(robot, kern.J[:, z_idx])
+    kern.branch_ok(kern.J[:, z_idx], SINGULAR_TOL)  # calibrates the det signs
+    return s
 
 
 def note_sample(exc: Exception, sample: int) -> Exception:

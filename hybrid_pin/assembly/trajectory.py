@@ -1,24 +1,115 @@
-"""Assembly of a whole trajectory of u: one entry point, the kernel chosen by
-:func:`hybrid_pin.kernels.select` (the batched close of :mod:`hybrid_pin.assembly.batch` on the
-numpy kernel, else the stepper of :mod:`hybrid_pin.assembly.stepper`)."""
+"""Assembly of a whole trajectory of u: one entry point, one engine, one fallback.
+
+Where the compiled warm step serves the robot (``CompiledKernel.quick_ok``: point loops with
+block-triangular J_z and the det-sign branch monitor), :func:`walk_trajectory` walks the samples
+in compiled loops (:func:`hybrid_pin.kernels.compiled_batch.walk`: predictor, quick Newton,
+branch monitor, R, ṡ, s̈); a sample it does not decide gets the stepper's verdict
+(:func:`hybrid_pin.assembly.quick.undecided`, then
+:func:`hybrid_pin.assembly.stepper.robust_step`: the robust solver once), and the walk goes on
+from it. Everywhere else the per-state stepper of :mod:`hybrid_pin.assembly.stepper` serves.
+"""
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 
 from hybrid_pin._validate import finite_rows, vector
-from hybrid_pin.assembly.batch import assemble_batch
 from hybrid_pin.assembly.branches import resolve_branches
 from hybrid_pin.assembly.quick import compiled_ready, quick_compiled, undecided
 from hybrid_pin.assembly.robust import check_guess, solve_assembly
-from hybrid_pin.assembly.stepper import TrajectoryStepper
-from hybrid_pin.exceptions import short_repr
-from hybrid_pin.kernels import BatchKernel, select, stacked_kernel
+from hybrid_pin.assembly.stepper import TrajectoryStepper, note_sample, robust_step
+from hybrid_pin.exceptions import HybridPinError, short_repr
+from hybrid_pin.kernels import compiled_batch as cb
+from hybrid_pin.kernels import stacked_kernel
+from hybrid_pin.kernels.compiled import compiled_algebra
 from hybrid_pin.kernels.compiled_math import CLOSED, UNDECIDED
 from hybrid_pin.model import HybridModel
-from hybrid_pin.tolerances import ASSEMBLY_TOL, SINGULAR_TOL
+from hybrid_pin.tolerances import (
+    ASSEMBLY_TOL,
+    CHUNK,
+    QUICK_MAX_RESIDUAL,
+    QUICK_NEWTON_ITERS,
+    QUICK_POLISH_TOL,
+    SINGULAR_TOL,
+)
 
-__all__ = ["solve_assembly_trajectory", "assemble_warm"]
+__all__ = ["solve_assembly_trajectory", "assemble_warm", "walk_trajectory", "walks"]
+
+#: what the walk hands its caller after each chunk: the slice of its samples, and their S, dS,
+#: ddS (len, nq) and R (len, nq, n) (views; R valid until the next chunk)
+ChunkFn = Callable[[slice, np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]
+
+
+def walks(robot: HybridModel) -> bool:
+    """Whether :func:`walk_trajectory` serves ``robot`` (its compiled warm step serves; the
+    robot's branches known)."""
+    if not robot.loops or not compiled_algebra():
+        return False
+    ck = stacked_kernel(robot).compiled
+    return ck is not None and ck.quick_ok
+
+
+def walk_trajectory(robot: HybridModel, U: np.ndarray, dU: np.ndarray, ddU: np.ndarray,
+                    guess: np.ndarray | None = None, chunk: ChunkFn | None = None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(S, dS, ddS) (N, nq) of a sampled motion (U, dU, ddU (N, n), checked by the caller) on
+    the compiled engine (:func:`walks` must hold): sample 0 by
+    :func:`~hybrid_pin.assembly.robust.solve_assembly` (from ``guess``), every other one by the
+    compiled walk from the previous one; ``chunk`` is called after every :data:`CHUNK` samples
+    (:data:`ChunkFn`).
+
+    Raises the stepper's typed errors (AssemblyModeError when the motion crosses a dead centre,
+    LoopClosureError, SingularConfigurationError), carrying the sample (``.sample``)."""
+    robot = resolve_branches(robot, guess)
+    kern = stacked_kernel(robot)
+    ck = kern.compiled
+    assert ck is not None
+    n_samples, nq, n = U.shape[0], robot.nq, robot.n_u
+    S, dS, ddS = np.empty((n_samples, nq)), np.empty((n_samples, nq)), np.empty((n_samples, nq))
+    R, r_prev = np.empty((min(CHUNK, n_samples), nq, n)), np.empty((nq, n))
+    par = np.array([ASSEMBLY_TOL, QUICK_POLISH_TOL, SINGULAR_TOL, QUICK_MAX_RESIDUAL,
+                    QUICK_NEWTON_ITERS, 0.0])
+    order = np.array([robot.loops.index(lp) for lp in robot.loop_order], dtype=np.int64)
+    U, dU, ddU = (np.ascontiguousarray(a, dtype=float) for a in (U, dU, ddU))
+    kern.det_sign = None  # (calibrated again by the first sample, as a new stepper does)
+    try:  # sample 0: the robust solver (from the guess), which calibrates the det signs
+        S[0] = robust_step(robot, U[0], guess, None, None)
+    except (HybridPinError, ValueError) as exc:
+        note_sample(exc, 0)
+        raise
+    for c0 in range(0, n_samples, CHUNK):
+        c1 = min(n_samples, c0 + CHUNK)
+        k, given = c0, c0 == 0
+        while k < c1:
+            ck.sync_signs()
+            stop, status = cb.walk(ck.ji, ck.jf, ck.li, ck.lf, order, ck.ix, ck.sg, ck.kw, par,
+                                   U, dU, ddU, S, dS, ddS, R, c0, r_prev, k, c1, given)
+            if stop == c1:
+                break
+            try:
+                S[stop] = _verdict(robot, kern, U, S, stop, status)
+            except (HybridPinError, ValueError) as exc:
+                note_sample(exc, stop)
+                raise
+            k, given = stop, True
+        if chunk is not None:
+            chunk(slice(c0, c1), S[c0:c1], dS[c0:c1], ddS[c0:c1], R[:c1 - c0])
+    return S, dS, ddS
+
+
+def _verdict(robot: HybridModel, kern, U: np.ndarray, S: np.ndarray, k: int, status: int
+             ) -> np.ndarray:
+    """Sample k, which the compiled walk did not decide (S[k] its last iterate), as the
+    stepper decides it: a state closed but not accepted gets one geometric branch check; a
+    flip raises AssemblyModeError; otherwise the robust solver once, from sample k - 1."""
+    flipped = None
+    if status == UNDECIDED:
+        s, flipped = undecided(kern, S[k].copy(), SINGULAR_TOL)
+        if s is not None:
+            return s
+    return robust_step(robot, U[k], S[k - 1].copy(), flipped, U[k - 1])
 
 
 def assemble_warm(robot: HybridModel, u, guess) -> np.ndarray:
@@ -44,11 +135,10 @@ def solve_assembly_trajectory(robot: HybridModel, U: np.ndarray,
     """Assemble every sample of a (N, n) trajectory of u, warm-starting from the previous one.
 
     Between samples z is predicted to first order, z ≈ z_prev + (dz/du)(u - u_prev) with
-    dz/du = -J_z⁻¹ J_u, then a Newton iteration over all loops at once closes them (one
-    kinematics pass per iteration, :mod:`hybrid_pin.kernels.stacked`; from BATCH_MIN_SAMPLES
-    samples without a guess, the numpy kernel's batched close of :mod:`hybrid_pin.assembly.batch`);
-    a sample where that does not converge, changes branch or nears a dead centre goes to
-    :func:`solve_assembly`. The branch
+    dz/du = -J_z⁻¹ J_u, then a Newton iteration over all loops at once closes them (the
+    compiled walk, :func:`walk_trajectory`, where it serves; else the stepper on the stacked
+    kernel); a sample where that does not converge, changes branch or nears a dead centre goes
+    to :func:`solve_assembly`. The branch
     of every loop is checked at every sample (a flip raises :class:`AssemblyModeError`).
     ``progress``, if given, is called with the sample index.
     """
@@ -70,9 +160,10 @@ def solve_assembly_trajectory(robot: HybridModel, U: np.ndarray,
             if progress is not None:
                 progress(k)
         return out
-    kern = select(robot, U.shape[0]) if guess is None else None
-    if isinstance(kern, BatchKernel):
-        S, _ = assemble_batch(kern, U, ASSEMBLY_TOL, progress)
+    if walks(robot):
+        zero = np.zeros_like(U)
+        S, _, _ = walk_trajectory(robot, U, zero, zero, guess, None if progress is None
+                                  else lambda sl, *_: progress(sl.stop - 1))
         return S
     stepper = TrajectoryStepper(robot, guess)
     for k, u in enumerate(U):

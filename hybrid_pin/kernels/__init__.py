@@ -4,16 +4,16 @@ A kernel evaluates, for given states of one model, what the algebra of
 :mod:`hybrid_pin.closures` is built on: the closure rows f and their Jacobian J, the drift
 γ = J̇ṡ, the assembly modes and σ_min of the diagonal J_z blocks (:class:`Kernel`). The
 formulas of the mode and of σ_min are the ones of :mod:`hybrid_pin.closures`
-(:func:`~hybrid_pin.closures.mode_value`, :func:`~hybrid_pin.closures.sigma_min_2x2`); the two
-implementations differ in how they evaluate the kinematics:
+(:func:`~hybrid_pin.closures.mode_value`, :func:`~hybrid_pin.closures.sigma_min_2x2`):
 
 * :class:`~hybrid_pin.kernels.stacked.LoopKernel`: one state on Pinocchio, all loops stacked
-  in one pass, its own ``pin.Data`` (any loop: point, 6d, spatial);
-* :class:`~hybrid_pin.kernels.batch.BatchKernel`: N states at once in numpy (planar point
-  closures with a block-triangular J_z).
+  in one pass, its own ``pin.Data`` (any loop: point, 6d, spatial); its compiled form
+  (:mod:`~hybrid_pin.kernels.compiled`, numba) serves the per-state calls of point loops, and
+  :mod:`~hybrid_pin.kernels.compiled_batch` walks the same compiled math over the N states of
+  a trajectory.
 
-:func:`select` is the one place that decides which serves a call of N samples. Each model's
-kernels are built on first use and kept in its data (:class:`hybrid_pin.model.HybridData`).
+Each model's kernel is built on first use and kept in its data
+(:class:`hybrid_pin.model.HybridData`).
 """
 
 from __future__ import annotations
@@ -22,13 +22,10 @@ from typing import Protocol
 
 import numpy as np
 
-from hybrid_pin.kernels.batch import BatchKernel
 from hybrid_pin.kernels.stacked import LoopKernel
 from hybrid_pin.model import HybridModel
-from hybrid_pin.tolerances import BATCH_MIN_SAMPLES
 
-__all__ = ["Kernel", "LoopKernel", "BatchKernel", "stacked_kernel", "batch_kernel", "select",
-           "BATCH_MIN_SAMPLES"]
+__all__ = ["Kernel", "LoopKernel", "stacked_kernel"]
 
 
 class Kernel(Protocol):
@@ -58,21 +55,3 @@ def stacked_kernel(model: HybridModel) -> LoopKernel:
     if kern is None:
         kern = kernels["stacked"] = LoopKernel(model)
     return kern
-
-
-def batch_kernel(model: HybridModel) -> BatchKernel:
-    """The numpy batch kernel of ``model``'s hybrid data (built once; see
-    :meth:`BatchKernel.supports`)."""
-    kernels = model.hybrid_data.kernels
-    kern = kernels.get("batch")
-    if kern is None:
-        kern = kernels["batch"] = BatchKernel(model)
-    return kern
-
-
-def select(model: HybridModel, n_samples: int) -> LoopKernel | BatchKernel:
-    """The kernel for a call over ``n_samples`` states: the batch kernel from
-    :data:`BATCH_MIN_SAMPLES` samples on when it supports the model, else the stacked one."""
-    if n_samples >= BATCH_MIN_SAMPLES and BatchKernel.supports(model):
-        return batch_kernel(model)
-    return stacked_kernel(model)

@@ -3,9 +3,9 @@
 * :mod:`~hybrid_pin.reduction.terms`: the terms of Eq. (17) for any velocity map R (M̄, C̄ u̇,
   Ḡ, τ_u = Rᵀ τ) and the result types;
 * :mod:`~hybrid_pin.reduction.dynamics`: :class:`ReducedDynamics`, inverse and forward dynamics
-  per state and per trajectory (the kernel chosen by :func:`hybrid_pin.kernels.select`),
-  multipliers and pin forces; the symbol table;
-* :mod:`~hybrid_pin.reduction.trajectory`: the same for many states at once on the numpy kernel;
+  per state and per trajectory, multipliers and pin forces; the symbol table;
+* :mod:`~hybrid_pin.reduction.trajectory`: the same for many states at once (the compiled walk
+  of :mod:`hybrid_pin.kernels.compiled_batch` where it serves, else state by state);
 * :mod:`~hybrid_pin.reduction.loads`: external wrenches at named frames and a payload mass;
 * :mod:`~hybrid_pin.reduction.multipliers`: the multipliers λ of Eq. (10) and the pin forces.
 

@@ -26,7 +26,7 @@ Eq. (17): ``M̄ ü + C̄ u̇ + Ḡ = τ_u``.
 
 :class:`ReducedDynamics` evaluates these terms with Pinocchio's tree algorithms (``rnea``,
 ``crba``) on its own ``pin.Data``; the closure kinematics (f, J, R, γ, Ṙu̇) come from the
-kernels (:func:`hybrid_pin.kernels.select`) on the robot's data. Every per-state call takes
+kernels (:mod:`hybrid_pin.kernels`) on the robot's data. Every per-state call takes
 one path with or without ``guess``, ``loads`` or ``payload``: the stepper's warm step (compiled
 where it serves, lifting ṡ and s̈ in the same call), the robust solver once where that does not
 decide, then Pinocchio's tree dynamics projected through R. Neither is thread-safe: use one
@@ -156,7 +156,7 @@ class ReducedDynamics:
         Args:
             U, dU, ddU: (N, n) samples of u, u̇, ü.
             progress: called with the index of the last sample done (after each sample,
-                or after each chunk of samples on the batch path).
+                or after each chunk of samples on the compiled walk).
             loads, payload: as in :meth:`inverse_dynamics` (the same at every sample).
             check_limits: JointLimitError at the first sample and joint outside the limits (default).
 
@@ -190,9 +190,9 @@ class ReducedDynamics:
             loads, payload: as in :meth:`inverse_dynamics` (the same at every state).
 
         Returns:
-            (N, n) ü, the same as :meth:`forward_dynamics` state by state; for planar point
-            closures and at least BATCH_MIN_SAMPLES states the closure kinematics are
-            evaluated for all states together (:mod:`hybrid_pin.kernels.batch`).
+            (N, n) ü, the same as :meth:`forward_dynamics` state by state; where the
+            compiled engine serves the robot the closure kinematics of all states are one
+            compiled call (:func:`hybrid_pin.kernels.compiled_batch.at_states`).
 
         Raises:
             NotAssembledError, SingularConfigurationError: as :meth:`forward_dynamics`, naming
