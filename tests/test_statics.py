@@ -141,7 +141,7 @@ def test_holding_forces_and_envelope() -> None:
     rob = robot_by_name("forging")
     rd = ReducedDynamics(rob)
     rng = np.random.default_rng(26)
-    U = np.array([random_u("forging", rng) for _ in range(40)])  # ≥ 32: the batch kernel
+    U = np.array([random_u("forging", rng) for _ in range(40)])  # the compiled walk
     loads = [ExternalLoad("E", force=(0.0, 0.0, -500.0))]
     hold = compute_holding_forces(rob, U, loads=loads, payload=10.0, dyn=rd)
     zero = np.zeros(rob.n_u)

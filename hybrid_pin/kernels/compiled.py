@@ -23,7 +23,7 @@ wrongly is never served). Set ``HYBRID_PIN_COMPILED=0`` (read once per process,
 kernel then serves every call). Without numba (``pip install hybrid_pin[fast]``) it is off.
 
 Not thread-safe (its work arrays belong to the robot's data, like the stacked kernel's).
-The geometry is copied at construction (like the batch kernel's): an in-place edit of the
+The geometry is copied at construction: an in-place edit of the
 joint placements or axes of ``robot.model`` afterwards is not seen (rebuild, or edit a fresh
 ``robot.copy()``); inertias, armature and gravity are Pinocchio's, read at every call.
 """

@@ -11,13 +11,11 @@ from _arms import arm, forging
 
 import hybrid_pin
 from hybrid_pin import JointLimitError, ReducedDynamics
-from hybrid_pin.kernels import BatchKernel, select
+from hybrid_pin.assembly.trajectory import walks
 from hybrid_pin.paper.dynamics import paper_input
 
-#: samples on the batch route (the numpy kernel serves at least BATCH_MIN_SAMPLES = 32)
+#: samples of the trajectories
 BATCH_SAMPLES = 60
-#: samples on the stepped route
-STEPPED_SAMPLES = 10
 #: cylinder stroke limits of the A_cylinder example arm [m]
 QK2_LIMITS = (0.0, 0.25)
 
@@ -29,11 +27,19 @@ def _stroke_motion(n_samples: int, lo: float, hi: float) -> tuple[np.ndarray, ..
     return U, np.zeros_like(U), np.zeros_like(U)
 
 
-@pytest.mark.parametrize("n_samples", [STEPPED_SAMPLES, BATCH_SAMPLES])
-def test_trajectory_past_a_stroke_limit_names_sample_and_joint(n_samples: int) -> None:
+def route(request, name: str) -> None:
+    """The compiled walk, or with the compiled code switched off the stepped route."""
+    if name == "stepped":
+        request.getfixturevalue("compiled_off")
+    assert walks(arm("A_cylinder")) == (name == "walked")
+
+
+@pytest.mark.parametrize("name", ["walked", "stepped"])
+def test_trajectory_past_a_stroke_limit_names_sample_and_joint(name: str, request) -> None:
     robot = arm("A_cylinder")
     assert robot.u_names == ("q1", "qk2", "q3")
-    assert isinstance(select(robot, n_samples), BatchKernel) == (n_samples == BATCH_SAMPLES)
+    route(request, name)
+    n_samples = BATCH_SAMPLES
     U, dU, ddU = _stroke_motion(n_samples, 0.1, 0.3)
     first = int(np.argmax(U[:, 1] > QK2_LIMITS[1]))
     with pytest.raises(JointLimitError, match=rf"'qk2'.* sample {first}\b") as info:
@@ -44,11 +50,13 @@ def test_trajectory_past_a_stroke_limit_names_sample_and_joint(n_samples: int) -
     assert isinstance(err, hybrid_pin.HybridPinError) and isinstance(err, ValueError)
 
 
-@pytest.mark.parametrize("n_samples", [STEPPED_SAMPLES, BATCH_SAMPLES])
-def test_lower_limit_and_unchecked_route(n_samples: int) -> None:
+@pytest.mark.parametrize("name", ["walked", "stepped"])
+def test_lower_limit_and_unchecked_route(name: str, request) -> None:
     """Below the lower limit too; ``check_limits=False`` computes, and inside the limits the
     result is the same with and without the check (the check changes no number)."""
     robot = arm("A_cylinder")
+    route(request, name)
+    n_samples = BATCH_SAMPLES
     rd = ReducedDynamics(robot)
     U, dU, ddU = _stroke_motion(n_samples, 0.05, -0.01)
     with pytest.raises(JointLimitError, match="'qk2'.*below its lower limit"):

@@ -207,8 +207,13 @@ def test_payload_equals_its_weight_at_rest() -> None:
     np.testing.assert_allclose(a, b, rtol=0, atol=PAYLOAD_RTOL * np.abs(b).max())
 
 
-@pytest.mark.parametrize("n_samples", [8, 64])  # the stepped route and the batch kernel
-def test_batch_forms_with_loads_equal_per_state(n_samples: int) -> None:
+@pytest.mark.parametrize("route", ["walked", "stepped"])
+def test_batch_forms_with_loads_equal_per_state(route: str, request) -> None:
+    """The trajectory forms on the compiled walk, and with the compiled code switched off on
+    the stepped route, against the per-state calls."""
+    if route == "stepped":
+        request.getfixturevalue("compiled_off")
+    n_samples = 40
     rob = robot_by_name("forging")
     rd = ReducedDynamics(rob)
     rng = np.random.default_rng(18)

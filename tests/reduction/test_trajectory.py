@@ -1,11 +1,15 @@
 """Tests of hybrid_pin.reduction.trajectory: the dynamics of many states at once.
 
-The batch route (numpy kernel, all samples) against the per-sample route (stacked Pinocchio
-kernel), which share no kinematics code, on the forging robot, chain arms and, by property
-(hypothesis), random arms and smooth motions: the same τ_u (relative 1e-9) at states that
-close, or the same typed error for the same loop; the batched forward dynamics against
-Pinocchio's constrained dynamics. Property examples are derandomized and no example database
-is written."""
+The compiled walk (:func:`inverse_dynamics_walked`: the compiled engine over all samples, one
+rnea per sample) against a second algorithm, the per-state stepper on the stacked Pinocchio
+kernel (:func:`inverse_dynamics_stepped` on a copy of the robot built with
+``HYBRID_PIN_COMPILED=0``: its closure kinematics, Newton and R all Pinocchio and numpy), on
+the forging robot, chain arms and, by property (hypothesis), random arms and smooth motions:
+the same τ_u (relative 1e-9) at states that close, or the same typed error for the same loop;
+the forward dynamics of many states against Pinocchio's constrained dynamics, the per-state
+call and the compiled-off route. Arms the compiled walk does not serve (D, mixed: loops without
+the structural det-sign monitor) take the stepped route on both sides. Property examples are
+derandomized and no example database is written."""
 
 from __future__ import annotations
 
@@ -14,7 +18,7 @@ import traceback
 
 import numpy as np
 import pytest
-from _arms import arm, random_u, robot_by_name
+from _arms import arm, compiled_switched_off, random_u, robot_by_name
 from _dynamics import constraint_dynamics, random_u_assembling, reduced_named, rel_err, robot_named
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -22,24 +26,54 @@ from hypothesis import strategies as st
 import hybrid_pin
 from hybrid_pin import AssemblyModeError, HybridPinError, build_robot, examples, spec_from_dict
 from hybrid_pin.assembly import ASSEMBLY_TOL, compute_assembly_modes
+from hybrid_pin.assembly.trajectory import walks
 from hybrid_pin.closures import compute_residual
-from hybrid_pin.kernels import BATCH_MIN_SAMPLES
+from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.paper import paper_input
 from hybrid_pin.reduction import ReducedDynamics, inverse_dynamics_stepped
-from hybrid_pin.reduction.trajectory import inverse_dynamics_batch
+from hybrid_pin.reduction.trajectory import inverse_dynamics_walked, walks_states
 
 #: same quantities by two algorithms in double precision; both assemble to 1e-12 residual,
 #: which moves z by ~1e-12 and τ_u by ~1e-12 relative
 AGREE_RTOL = 1e-9
+#: fewest samples of a property example (the walk serves any length; 32 keeps the derandomized
+#: examples of the former batch-kernel tests, MIN_ERRORS of which reach an error)
+MIN_SAMPLES = 32
 
 
-def test_batch_inverse_dynamics_equals_per_sample_kernel_forging():
-    robot = robot_by_name("forging")
+@functools.cache
+def pinocchio_twin(robot):
+    """A copy of ``robot`` whose kernels were built with the compiled code switched off, and
+    its ReducedDynamics: the per-state stepper with the closure kinematics on Pinocchio and
+    numpy (the second algorithm of these tests)."""
+    mp = pytest.MonkeyPatch()
+    try:
+        with compiled_switched_off(mp):
+            other = robot.copy()
+            assert stacked_kernel(other).compiled is None
+    finally:
+        mp.undo()
+    return ReducedDynamics(other)
+
+
+def walked(robot, U, dU, ddU):
+    """τ_u, S by the compiled walk (asserting that it serves ``robot``)."""
+    assert walks(robot)
     rd = ReducedDynamics(robot)
+    return inverse_dynamics_walked(robot, U, dU, ddU, rd.model, rd.data)
+
+
+def stepped(robot, U, dU, ddU):
+    """τ_u, S by the per-state stepper on the Pinocchio kernel (no compiled code)."""
+    return inverse_dynamics_stepped(pinocchio_twin(robot).engine, U, dU, ddU, None)
+
+
+def test_walked_inverse_dynamics_equals_the_pinocchio_stepper_forging():
+    robot = robot_by_name("forging")
     t = np.linspace(0.0, 15.0, 600)
     U, dU, ddU = paper_input(t)
-    tau_b, S_b = inverse_dynamics_batch(robot.batch_kernel(), U, dU, ddU, ASSEMBLY_TOL, rd.data)
-    tau_s, S_s = inverse_dynamics_stepped(rd.engine, U, dU, ddU, None)
+    tau_b, S_b = walked(robot, U, dU, ddU)
+    tau_s, S_s = stepped(robot, U, dU, ddU)
     assert np.abs(tau_b - tau_s).max() <= AGREE_RTOL * np.abs(tau_s).max()
     assert max(np.abs(compute_residual(robot, s)).max() for s in S_b) < ASSEMBLY_TOL
     wanted = {lp.name: lp.assembly_mode for lp in robot.loops}
@@ -47,9 +81,8 @@ def test_batch_inverse_dynamics_equals_per_sample_kernel_forging():
 
 
 @pytest.mark.parametrize("m", [1, 3, 8])
-def test_batch_on_chain_arms(m):
+def test_walk_on_chain_arms(m):
     robot = build_robot(spec_from_dict(examples.chain_arm(m)))
-    rd = ReducedDynamics(robot)
     t = np.linspace(0.0, 2.0, 120)
     U = np.zeros((len(t), robot.n_u))
     dU = np.zeros_like(U)
@@ -59,24 +92,22 @@ def test_batch_on_chain_arms(m):
         U[:, k] = 0.05 + 0.03 * np.sin(t + k)
         dU[:, k] = 0.03 * np.cos(t + k)
         ddU[:, k] = -0.03 * np.sin(t + k)
-    tau_b, _ = inverse_dynamics_batch(robot.batch_kernel(), U, dU, ddU, ASSEMBLY_TOL, rd.data)
-    tau_s, _ = inverse_dynamics_stepped(rd.engine, U, dU, ddU, None)
+    tau_b, _ = walked(robot, U, dU, ddU)
+    tau_s, _ = stepped(robot, U, dU, ddU)
     assert np.abs(tau_b - tau_s).max() <= AGREE_RTOL * max(1.0, np.abs(tau_s).max())
 
 
 @pytest.mark.filterwarnings("error")
-def test_batch_jump_between_held_poses_no_warning():
-    """u held, then a jump to another held pose (the batch gives up on samples mid-way and
-    hands them to the robust solver): same τ_u as per sample, and no numpy warning from the
-    rows given up on (found in review)."""
-    robot = robot_by_name("mixed")
-    rd = ReducedDynamics(robot)
-    ua = np.array([-1.42, 0.204, -2.12, -2.48, 0.583])
-    ub = np.array([-1.33, 0.198, -1.94, -0.646, 1.47])
+def test_walk_jump_between_held_poses_no_warning():
+    """u held, then a jump to another held pose (the walk stops at the sample its Newton does
+    not close and hands it to the robust solver, then goes on): same τ_u as the Pinocchio
+    stepper, and no numpy warning (found in review of the former batch kernel)."""
+    robot = robot_by_name("forging")
+    ua, ub = np.array([0.3, 0.1, 0.2, 0.4]), np.array([2.5, 0.25, 0.08, -2.0])
     U = np.vstack([np.tile(ua, (20, 1)), np.tile(ub, (20, 1))])
     zero = np.zeros_like(U)
-    tau_b, _ = inverse_dynamics_batch(robot.batch_kernel(), U, zero, zero, ASSEMBLY_TOL, rd.data)
-    tau_s, _ = inverse_dynamics_stepped(rd.engine, U, zero, zero, None)
+    tau_b, _ = walked(robot, U, zero, zero)
+    tau_s, _ = stepped(robot, U, zero, zero)
     assert np.abs(tau_b - tau_s).max() <= AGREE_RTOL * max(1.0, np.abs(tau_s).max())
 
 
@@ -101,34 +132,36 @@ def sine_motion(n_samples: int, mid: np.ndarray, amp: np.ndarray, rate: np.ndarr
     return (mid + amp * np.sin(arg), amp * rate * np.cos(arg), -amp * rate ** 2 * np.sin(arg))
 
 
-#: examples run, examples where both routes raised, and of those the ones the batch route
-#: raised from its own check (before any per-sample fallback)
-TALLY = {"examples": 0, "errors": 0, "batch_own": 0}
+#: examples run, examples where both routes raised, and of those the ones the compiled walk
+#: stopped at (decided by the stepper's verdict on the sample it did not close)
+TALLY = {"examples": 0, "errors": 0, "walked": 0}
 #: the default run's arm property must reach at least this many error cases (of 25)
 MIN_ERRORS = 3
 
 
 def outcome(fn):
-    """(result, None) or (None, (error type, loop/joint named, message, raised by the batch's
-    own check))."""
+    """(result, None) or (None, (error type, loop/joint named, message, raised where the
+    compiled walk stopped))."""
     try:
         return fn(), None
     except HybridPinError as exc:
-        own = any(fr.name == "_raise_own_failure" for fr in traceback.extract_tb(exc.__traceback__))
+        own = any(fr.name == "_verdict" for fr in traceback.extract_tb(exc.__traceback__))
         return None, (type(exc).__name__, getattr(exc, "loop", None), str(exc), own)
 
 
 def assert_same(robot, U, dU, ddU):
+    """The public trajectory route (the compiled walk where it serves) against the Pinocchio
+    stepper: the same τ_u, or the same error for the same loop."""
     rd = ReducedDynamics(robot)
-    batch, err_b = outcome(lambda: inverse_dynamics_batch(robot.batch_kernel(),
-        U, dU, ddU, ASSEMBLY_TOL, rd.data))
-    single, err_s = outcome(lambda: inverse_dynamics_stepped(rd.engine, U, dU, ddU, None))
+    batch, err_b = outcome(lambda: rd.inverse_dynamics_trajectory(U, dU, ddU,
+                                                                  check_limits=False))
+    single, err_s = outcome(lambda: stepped(robot, U, dU, ddU))
     TALLY["examples"] += 1
     if err_s is not None or err_b is not None:
         assert err_b is not None and err_s is not None, (err_b, err_s)
         assert err_b[:2] == err_s[:2], (err_b, err_s)
         TALLY["errors"] += 1
-        TALLY["batch_own"] += bool(err_b[3])
+        TALLY["walked"] += bool(err_b[3])
         return False
     (tau_b, S_b), (tau_s, _) = batch, single
     scale = max(1.0, float(np.abs(tau_s).max()))
@@ -138,10 +171,10 @@ def assert_same(robot, U, dU, ddU):
 
 
 CHAIN_ARGS = dict(m=st.integers(1, 4), length=st.sampled_from([0.25, 0.3, 0.4]),
-                  n_samples=st.integers(BATCH_MIN_SAMPLES, 400),
+                  n_samples=st.integers(MIN_SAMPLES, 400),
                   seed=st.integers(0, 2 ** 32 - 1), stroke_amp=st.floats(0.0, 0.06))
 ARM_ARGS = dict(name=st.sampled_from(["A", "B", "C", "D", "A_cylinder", "mixed"]),
-                n_samples=st.integers(BATCH_MIN_SAMPLES, 300), seed=st.integers(0, 2 ** 32 - 1),
+                n_samples=st.integers(MIN_SAMPLES, 300), seed=st.integers(0, 2 ** 32 - 1),
                 scale=st.floats(0.0, 3.0))
 
 
@@ -176,7 +209,7 @@ def arm_property(name, n_samples, seed, scale):
 @pytest.mark.property
 @SETTINGS
 @given(**CHAIN_ARGS)
-def test_chain_arms_batch_equals_per_sample(**kw):
+def test_chain_arms_walk_equals_pinocchio_stepper(**kw):
     chain_property(**kw)
 
 
@@ -187,13 +220,13 @@ def _example_arms_property(**kw):
 
 
 @pytest.mark.property
-def test_example_arms_batch_equals_per_sample():
+def test_example_arms_walk_equals_pinocchio_stepper():
     """The arm property over the default examples; errors must be among them."""
     before = dict(TALLY)
     _example_arms_property()
-    runs, errors, own = (TALLY[k] - before[k] for k in ("examples", "errors", "batch_own"))
+    runs, errors, own = (TALLY[k] - before[k] for k in ("examples", "errors", "walked"))
     print(f"arm property: {runs} examples, {errors} reached an error on both routes, "
-          f"{own} of them raised by the batch's own check")
+          f"{own} of them where the compiled walk stopped")
     assert errors >= MIN_ERRORS
 
 
@@ -201,7 +234,7 @@ def test_example_arms_batch_equals_per_sample():
 @pytest.mark.slow
 @settings(SETTINGS, max_examples=SLOW_EXAMPLES)
 @given(**CHAIN_ARGS)
-def test_chain_arms_batch_equals_per_sample_long(**kw):
+def test_chain_arms_walk_equals_pinocchio_stepper_long(**kw):
     """The same property over SLOW_EXAMPLES examples (``pytest -m slow``)."""
     chain_property(**kw)
 
@@ -210,14 +243,14 @@ def test_chain_arms_batch_equals_per_sample_long(**kw):
 @pytest.mark.slow
 @settings(SETTINGS, max_examples=SLOW_EXAMPLES)
 @given(**ARM_ARGS)
-def test_example_arms_batch_equals_per_sample_long(**kw):
+def test_example_arms_walk_equals_pinocchio_stepper_long(**kw):
     arm_property(**kw)
 
 
 @pytest.mark.property
 def test_unclosable_stroke_raises_the_same_error_on_both_routes():
-    """A stroke driven past the cylinder's closable range: the batch route raises the same
-    LoopClosureError, for the same loop, as the per-sample route (not a wrong number)."""
+    """A stroke driven past the cylinder's closable range: the compiled walk raises the same
+    LoopClosureError, for the same loop, as the Pinocchio stepper (not a wrong number)."""
     robot = chain(2, 0.3)
     n = robot.n_u
     strokes = np.array([name.startswith("qr") for name in robot.u_names])
@@ -251,43 +284,63 @@ def test_motion_through_a_dead_centre_raises_on_both_routes():
 #: algorithm, regularized by mu = 1e-12; measured ≤ 2.6e-12, mixed arm): relative, max norm
 DDS_REL_TOL = 3e-10
 
-#: batched vs per-state forward dynamics: the same equations through different kernels
-#: (README: 3e-13): ~300x
+#: forward dynamics of many states vs the per-state call and the compiled-off route: the same
+#: equations through different kernels (README: 3e-13): ~300x
 ROUTES_REL_TOL = 1e-10
 
 
 @pytest.mark.parametrize("name", ["forging", "A_cylinder", "mixed"])
 def test_forward_dynamics_trajectory_matches_constraint_dynamics(name: str) -> None:
-    """The batched forward dynamics (40 random assembled states, random u̇ and τ_u: the batch
-    path) against Pinocchio's constrained dynamics under τ = [τ_u; 0], state by state, and
-    against the per-sample forward_dynamics."""
-    from hybrid_pin.kernels import BATCH_MIN_SAMPLES
-
+    """The forward dynamics of 40 random assembled states (random u̇ and τ_u; the compiled
+    engine's at_states, which serves the mixed arm too) against Pinocchio's constrained
+    dynamics under τ = [τ_u; 0], state by state, against the per-state forward_dynamics and
+    against the same call with the compiled code switched off."""
     rob, rd = robot_named(name), reduced_named(name)
+    assert walks_states(rob)
     rng = np.random.default_rng(11)
-    n_states = BATCH_MIN_SAMPLES + 8
+    n_states = 40
     S = np.array([rob.assemble(random_u_assembling(name, rng)) for _ in range(n_states)])
     dS = np.array([rob.velocity(s, rng.normal(size=rob.n_u)) for s in S])
     TAU = rng.normal(scale=20.0, size=(n_states, rob.n_u))
     ddu = rd.forward_dynamics_trajectory(S, dS, TAU)
+    other = pinocchio_twin(rob)
+    assert not walks_states(other.robot)
+    ddu_off = other.forward_dynamics_trajectory(S, dS, TAU)
     tau = np.zeros(rob.nq)
     for k in range(n_states):
         tau[rob.u_idx] = TAU[k]
         dds_pin, _ = constraint_dynamics(rob, S[k], dS[k], tau)
         assert rel_err(ddu[k], dds_pin[rob.u_idx]) < DDS_REL_TOL, k
         assert rel_err(ddu[k], rd.forward_dynamics(S[k], dS[k], TAU[k])) < ROUTES_REL_TOL, k
+        assert rel_err(ddu[k], ddu_off[k]) < ROUTES_REL_TOL, k
+
+
+@pytest.mark.parametrize("field", ["s", "ds"])
+def test_forward_dynamics_trajectory_refuses_bad_states(field: str) -> None:
+    """A state that is not closed, or whose ṡ violates J ṡ = 0, among closed ones: both routes
+    raise the per-state call's error naming the loop and the state."""
+    rob, rd = robot_named("forging"), reduced_named("forging")
+    rng = np.random.default_rng(4)
+    S = np.array([rob.assemble(random_u_assembling("forging", rng)) for _ in range(12)])
+    dS = np.array([rob.velocity(s, rng.normal(size=rob.n_u)) for s in S])
+    (S if field == "s" else dS)[5, rob.z_idx[0]] += 1e-3
+    error = hybrid_pin.NotAssembledError if field == "s" else hybrid_pin.IncompatibleVelocityError
+    for dyn in (rd, pinocchio_twin(rob)):
+        with pytest.raises(error, match="theta") as err:
+            dyn.forward_dynamics_trajectory(S, dS, np.zeros((12, rob.n_u)))
+        assert err.value.sample == 5
 
 
 def test_forward_dynamics_trajectory_refuses_a_dead_centre() -> None:
     """Arm B's parallelogram 1e-7 rad from flat (assembled without the conditioning check):
-    the batch and the per-sample routes raise SingularConfigurationError naming it."""
+    the compiled route and the compiled-off route raise SingularConfigurationError naming it."""
     from hybrid_pin.assembly import solve_assembly
 
     rob, rd = robot_named("B"), reduced_named("B")
     S = np.array([rob.assemble(np.array([0.1, 0.5 + 0.01 * k, 0.2])) for k in range(40)])
     S[7] = solve_assembly(rob, np.array([0.0, 1e-7, 0.0]), check_conditioning=False).s
     dS, TAU = np.zeros_like(S), np.zeros((40, rob.n_u))
-    for count in (40, 10):  # batch path, per-sample path
+    for dyn in (rd, pinocchio_twin(rob)):
         with pytest.raises(hybrid_pin.SingularConfigurationError, match="parallelogram") as err:
-            rd.forward_dynamics_trajectory(S[:count], dS[:count], TAU[:count])
+            dyn.forward_dynamics_trajectory(S, dS, TAU)
         assert err.value.sample == 7
