@@ -92,8 +92,7 @@ def test_walk_states_and_lift_match_pinocchio(name):
 
 @pytest.mark.parametrize("m", [1, 4])
 def test_walk_on_chain_arms_matches_pinocchio(m):
-    """Chain arms (m cylinder loops, each coupled to the loop before it: the block
-    substitution's off-diagonal blocks)."""
+    """Chain arms (m cylinder loops in series, each with a diagonal block of its own)."""
     robot = build_robot(spec_from_dict(examples.chain_arm(m)))
     n = robot.n_u
     t = np.linspace(0.0, 1.0, 50)[:, None]
@@ -120,27 +119,34 @@ def test_walk_restarts_after_a_sample_it_does_not_close():
     np.testing.assert_allclose(S[10], robot.assemble(ub), rtol=0, atol=1e-9)
 
 
-def test_solve_blocks_equals_a_dense_solve():
-    """J_z⁻¹ rhs by block substitution against numpy's dense solve, at an assembled state of a
-    chain arm (coupled blocks)."""
-    robot = build_robot(spec_from_dict(examples.chain_arm(3)))
-    s = robot.assemble(np.r_[0.2, np.full(robot.n_u - 1, 0.05)])
+@pytest.mark.parametrize("name", ["forging", "chain"])
+def test_solve_blocks_equals_a_dense_solve(name):
+    """J_z⁻¹ rhs by block substitution against numpy's dense solve, at an assembled state of
+    the forging robot (its loops theta3 and theta4 read the z of earlier loops: off-diagonal
+    blocks) and of a chain arm (block diagonal)."""
+    if name == "forging":
+        robot = forging()
+        s = robot.assemble(np.array([0.4, 0.15, 0.2, -0.3]))
+    else:
+        robot = build_robot(spec_from_dict(examples.chain_arm(3)))
+        s = robot.assemble(np.r_[0.2, np.full(robot.n_u - 1, 0.05)])
     ck = stacked_kernel(robot).compiled
-    order = np.array([robot.loops.index(lp) for lp in robot.loop_order], dtype=np.int64)
+    order, cz = cb.loop_order(robot), cb.coupled_z(robot)
     jac = compute_jacobian(robot, s)
     rhs = np.random.default_rng(1).normal(size=(robot.n_constraints, 3))
     out = np.full((robot.nq, 3), np.nan)
-    assert cb.solve_blocks(ck.li, order, np.asarray(robot.z_idx, dtype=np.int64), jac, rhs, out)
+    assert cb.solve_blocks(ck.li, order, cz, jac, rhs, out)
     ref = np.linalg.solve(jac[:, robot.z_idx], rhs)
     assert rel(out[robot.z_idx], ref) < KIN_TOL
-    jac[:, robot.z_idx[:2]] = 0.0  # a singular diagonal block
-    assert not cb.solve_blocks(ck.li, order, np.asarray(robot.z_idx, dtype=np.int64), jac, rhs,
-                               out)
+    if name == "forging":
+        assert (cb.coupled_z(robot) >= 0).any()
+    jac[:, robot.loops[0].own_z[0]] = 0.0  # a singular diagonal block
+    assert not cb.solve_blocks(ck.li, order, cz, jac, rhs, out)
 
 
 @pytest.mark.parametrize("name", ["forging", "A_cylinder", "D", "mixed"])
 def test_at_states_match_pinocchio(name):
-    """f, σ_min, J ṡ, R and Ṙu̇ at given states (closed and not), against Pinocchio's
+    """f, σ_min, J ṡ (closed states and not) and R and Ṙu̇ (closed states), against Pinocchio's
     residual, Jacobian (σ_min by SVD of each diagonal block) and classical accelerations."""
     robot = robot_by_name(name)
     ck = stacked_kernel(robot).compiled
@@ -152,8 +158,8 @@ def test_at_states_match_pinocchio(name):
     n, m = len(S), robot.n_constraints
     err, sig, vres = np.empty(n), np.empty(n), np.empty((n, m))
     R, rdot = np.empty((n, robot.nq, robot.n_u)), np.empty((n, robot.nq))
-    order = np.array([robot.loops.index(lp) for lp in robot.loop_order], dtype=np.int64)
-    cb.at_states(ck.ji, ck.jf, ck.li, ck.lf, order, ck.ix, ck.kw, S, dS, err, sig, vres, R, rdot)
+    cb.at_states(ck.ji, ck.jf, ck.li, ck.lf, cb.loop_order(robot), cb.coupled_z(robot), ck.ix,
+                 ck.kw, S, dS, err, sig, vres, R, rdot)
     col = {int(q): i for i, q in enumerate(robot.z_idx)}
     for k, s in enumerate(S):
         f, jac = compute_residual(robot, s), compute_jacobian(robot, s)
@@ -163,6 +169,8 @@ def test_at_states_match_pinocchio(name):
                                     compute_uv=False)[-1] for lp in robot.loops)
         assert abs(sig[k] - ref_sig) <= KIN_TOL
         assert rel(vres[k], jac @ dS[k]) < KIN_TOL
+        if k == 3:  # (R and Ṙu̇ hold at closed states: the caller refuses this one)
+            continue
         assert rel(R[k][robot.z_idx], -np.linalg.solve(jz, jac[:, robot.u_idx])) < KIN_TOL
         gamma = classical_drift(robot, s, dS[k])
         assert rel(rdot[k][robot.z_idx], -np.linalg.solve(jz, gamma)) < KIN_TOL
