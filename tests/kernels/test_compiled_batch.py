@@ -105,15 +105,22 @@ def test_walk_on_chain_arms_matches_pinocchio(m):
         assert_lifted(robot, S[k], dS[k], ddS[k], dU[k], ddU[k])
 
 
-def test_walk_restarts_after_a_sample_it_does_not_close():
+def test_walk_restarts_after_a_sample_it_does_not_close(monkeypatch):
     """A jump between two held poses: the walk stops at the sample its Newton does not close,
-    the robust solver decides it, and the walk goes on from there (every sample still lifted
-    correctly, the samples after the jump included)."""
+    the robust solver decides it (once: a spy counts its calls, sample 0 and the jump), and the
+    walk goes on from there (every sample still lifted correctly, those after the jump too)."""
+    from hybrid_pin.assembly import stepper
+
+    calls = []
+    robust = stepper.solve_assembly
+    monkeypatch.setattr(stepper, "solve_assembly",
+                        lambda *a, **kw: calls.append(a[1].copy()) or robust(*a, **kw))
     robot = forging()
-    ua, ub = np.array([0.3, 0.1, 0.2, 0.4]), np.array([2.5, 0.25, 0.08, -2.0])
+    ua, ub = np.array([0.3, 0.05, 0.05, 0.4]), np.array([0.3, 0.3, 0.28, 0.4])  # strokes [m]
     U = np.vstack([np.tile(ua, (10, 1)), np.tile(ub, (10, 1))])
     zero = np.zeros_like(U)
     S, dS, ddS = walk_trajectory(robot, U, zero, zero)
+    assert len(calls) == 2 and (calls[0] == ua).all() and (calls[1] == ub).all()
     for k in (0, 9, 10, 11, 19):
         assert_lifted(robot, S[k], dS[k], ddS[k], zero[k], zero[k])
     np.testing.assert_allclose(S[10], robot.assemble(ub), rtol=0, atol=1e-9)

@@ -103,7 +103,7 @@ def test_walk_jump_between_held_poses_no_warning():
     not close and hands it to the robust solver, then goes on): same τ_u as the Pinocchio
     stepper, and no numpy warning (found in review of the former batch kernel)."""
     robot = robot_by_name("forging")
-    ua, ub = np.array([0.3, 0.1, 0.2, 0.4]), np.array([2.5, 0.25, 0.08, -2.0])
+    ua, ub = np.array([0.3, 0.05, 0.05, 0.4]), np.array([0.3, 0.3, 0.28, 0.4])
     U = np.vstack([np.tile(ua, (20, 1)), np.tile(ub, (20, 1))])
     zero = np.zeros_like(U)
     tau_b, _ = walked(robot, U, zero, zero)
