@@ -161,9 +161,13 @@ def solve_assembly_trajectory(robot: HybridModel, U: np.ndarray,
                 progress(k)
         return out
     if walks(robot):
+        def samples_done(sl: slice, *_arrays: np.ndarray) -> None:
+            for k in range(sl.start, sl.stop):
+                progress(k)
+
         zero = np.zeros_like(U)
-        S, _, _ = walk_trajectory(robot, U, zero, zero, guess, None if progress is None
-                                  else lambda sl, *_: progress(sl.stop - 1))
+        S, _, _ = walk_trajectory(robot, U, zero, zero, guess,
+                                  None if progress is None else samples_done)
         return S
     stepper = TrajectoryStepper(robot, guess)
     for k, u in enumerate(U):

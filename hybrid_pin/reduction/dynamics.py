@@ -155,8 +155,8 @@ class ReducedDynamics:
 
         Args:
             U, dU, ddU: (N, n) samples of u, u̇, ü.
-            progress: called with the index of the last sample done (after each sample,
-                or after each chunk of samples on the compiled walk).
+            progress: called with the index of each sample done, in order (on the compiled
+                walk after its chunk's kinematics and its own rnea).
             loads, payload: as in :meth:`inverse_dynamics` (the same at every sample).
             check_limits: JointLimitError at the first sample and joint outside the limits (default).
 

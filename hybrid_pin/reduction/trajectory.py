@@ -82,13 +82,13 @@ def inverse_dynamics_walked(robot: HybridModel, U: np.ndarray, dU: np.ndarray,
             full[k] = rnea(model, data, S[k], dS[k], ddS[k])
             if ext is not None:
                 full[k] -= ext.generalized_force(model, data, S[k])
+            if progress is not None:
+                progress(sl.start + k)
         bad = cb.project_forces(rmaps, full[:len(S)], tau[sl])
         if bad >= 0:
             raise HybridPinError(f"tau_u is not finite ({tau[sl.start + bad].tolist()}) at "
                                  f"sample {sl.start + bad}: the inputs are too large for double "
                                  "precision")
-        if progress is not None:
-            progress(sl.stop - 1)
 
     S, _, _ = walk_trajectory(robot, U, dU, ddU, chunk=chunk)
     return tau, S
