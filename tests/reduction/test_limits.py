@@ -12,6 +12,7 @@ from _arms import arm, forging
 import hybrid_pin
 from hybrid_pin import JointLimitError, ReducedDynamics
 from hybrid_pin.assembly.trajectory import walks
+from hybrid_pin.kernels.compiled import compiled_available
 from hybrid_pin.paper.dynamics import paper_input
 
 #: samples of the trajectories
@@ -31,6 +32,8 @@ def route(request, name: str) -> None:
     """The compiled walk, or with the compiled code switched off the stepped route."""
     if name == "stepped":
         request.getfixturevalue("compiled_off")
+    elif not compiled_available():
+        pytest.skip("numba is not installed")
     assert walks(arm("A_cylinder")) == (name == "walked")
 
 

@@ -29,6 +29,7 @@ from hybrid_pin.assembly import ASSEMBLY_TOL, compute_assembly_modes
 from hybrid_pin.assembly.trajectory import walks
 from hybrid_pin.closures import compute_residual
 from hybrid_pin.kernels import stacked_kernel
+from hybrid_pin.kernels.compiled import compiled_available
 from hybrid_pin.paper import paper_input
 from hybrid_pin.reduction import ReducedDynamics, inverse_dynamics_stepped
 from hybrid_pin.reduction.trajectory import inverse_dynamics_walked, walks_states
@@ -36,6 +37,9 @@ from hybrid_pin.reduction.trajectory import inverse_dynamics_walked, walks_state
 #: same quantities by two algorithms in double precision; both assemble to 1e-12 residual,
 #: which moves z by ~1e-12 and τ_u by ~1e-12 relative
 AGREE_RTOL = 1e-9
+#: the tests of the compiled walk itself (without numba the public route is the stepped one)
+needs_walk = pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
+
 #: fewest samples of a property example (the walk serves any length; 32 keeps the derandomized
 #: examples of the former batch-kernel tests, MIN_ERRORS of which reach an error)
 MIN_SAMPLES = 32
@@ -68,6 +72,7 @@ def stepped(robot, U, dU, ddU):
     return inverse_dynamics_stepped(pinocchio_twin(robot).engine, U, dU, ddU, None)
 
 
+@needs_walk
 def test_walked_inverse_dynamics_equals_the_pinocchio_stepper_forging():
     robot = robot_by_name("forging")
     t = np.linspace(0.0, 15.0, 600)
@@ -80,6 +85,7 @@ def test_walked_inverse_dynamics_equals_the_pinocchio_stepper_forging():
     assert all(compute_assembly_modes(robot, s) == wanted for s in S_b[::25])
 
 
+@needs_walk
 @pytest.mark.parametrize("m", [1, 3, 8])
 def test_walk_on_chain_arms(m):
     robot = build_robot(spec_from_dict(examples.chain_arm(m)))
@@ -97,6 +103,7 @@ def test_walk_on_chain_arms(m):
     assert np.abs(tau_b - tau_s).max() <= AGREE_RTOL * max(1.0, np.abs(tau_s).max())
 
 
+@needs_walk
 @pytest.mark.filterwarnings("error")
 def test_walk_jump_between_held_poses_no_warning():
     """u held, then a jump to another held pose (the walk stops at the sample its Newton does
@@ -289,6 +296,7 @@ DDS_REL_TOL = 3e-10
 ROUTES_REL_TOL = 1e-10
 
 
+@needs_walk
 @pytest.mark.parametrize("name", ["forging", "A_cylinder", "mixed"])
 def test_forward_dynamics_trajectory_matches_constraint_dynamics(name: str) -> None:
     """The forward dynamics of 40 random assembled states (random u̇ and τ_u; the compiled
