@@ -9,17 +9,18 @@ diagonal blocks: the robots whose compiled warm step serves, ``CompiledKernel.qu
 instead of the inverse of A = [J; S_u], whose cost grows with the cube of nq. The tree's
 dynamics stay Pinocchio's (one ``rnea``, or ``crba`` and ``rnea``, per sample, called by
 :mod:`hybrid_pin.reduction.trajectory`); the projections and the Cholesky solve are those of
-:mod:`hybrid_pin.kernels.compiled_terms`, called sample by sample in a compiled loop.
+:mod:`hybrid_pin.kernels.compiled_terms` (τ_u = Rᵀτ of a chunk in one compiled loop,
+:func:`project_forces`; M̄ and the solve per state, :func:`project_solve`).
 
 Symbols (the paper's Eqs. 13-17, configuration order): s = (u, z), f(s) the closure rows,
 J = [J_u J_z] = ∂f/∂s, R = [E; -J_z⁻¹ J_u] (ṡ = R u̇), γ = J̇ ṡ (s̈ = 0), Ṙu̇ = [0; -J_z⁻¹ γ],
 s̈ = R ü + Ṙu̇, τ_u = Rᵀ τ.
 
 Arrays of a walk (``ji``, ``jf``, ``li``, ``lf``, ``kw`` as in :mod:`compiled_math`):
-``order`` the loops in block order (``robot.loop_order``), ``cz`` the coupled z of each loop
-(:func:`coupled_z`), ``ix`` the z then the u
-configuration indices, ``sg`` (2, m) the calibrated det signs and the signs of the last check,
-``par`` the quick Newton's parameters (``compiled_math.quick_newton``).
+``order`` the loops in block order (:func:`loop_order`), ``cz`` the coupled z of each loop
+(:func:`coupled_z`), ``ix`` the z then the u configuration indices, ``sg`` (2, m) the
+calibrated det signs and the signs of the last check, ``par`` the quick Newton's parameters
+(``compiled_math.quick_newton``).
 """
 
 from __future__ import annotations
