@@ -32,43 +32,15 @@ then not used, :func:`hybrid_pin.kernels.compiled.compiled_available`).
 
 from __future__ import annotations
 
-import logging
 import math
 
 import numpy as np
 
-from hybrid_pin._extras import optional_module
+from hybrid_pin.kernels.compiled_cache import NUMBA, cache_off_reason, jit
 
 __all__ = ["NUMBA", "cache_off_reason", "jit", "CLOSED", "FAILED", "UNDECIDED", "REFUSED",
            "forward_kinematics",
            "closure_rows", "block_sigma", "quick_newton", "invert", "closure_drift"]
-
-#: numba, or None when it is not installed
-NUMBA = optional_module("numba")
-
-_NO_CACHE: list[str] = []  # why numba's cache is not used (said once), empty while it is
-
-
-def cache_off_reason() -> str:
-    """Why numba compiles without a cache in this process ("" while it keeps one)."""
-    return _NO_CACHE[0] if _NO_CACHE else ""
-
-
-def jit(fn):
-    """``numba.njit(cache=True, nogil=True)(fn)``; where numba finds no writable cache folder
-    (a read-only install and a read-only home), the function is compiled without a cache
-    (one INFO line per process) instead of failing the import. Without numba, ``fn``."""
-    if NUMBA is None:  # pragma: no cover - without numba these are never called
-        return fn
-    if not _NO_CACHE:
-        try:
-            return NUMBA.njit(cache=True, nogil=True)(fn)
-        except RuntimeError as exc:  # "cannot cache function ...: no locator available"
-            _NO_CACHE.append(str(exc))
-            logging.getLogger("hybrid_pin").info(
-                "numba has no writable cache folder (%s); compiling without a cache (set "
-                "NUMBA_CACHE_DIR to a writable folder to keep the compiled code)", exc)
-    return NUMBA.njit(nogil=True)(fn)
 
 #: statuses of :func:`quick_newton`: closed (in the calibrated branch, clear of a dead
 #: centre), not converged, or closed but for the caller to decide (signs, σ_min); and of a

@@ -1,0 +1,95 @@
+"""numba's compile cache for the compiled kernels: ``jit``, and the guard against a stale cache.
+
+numba keeps each compiled function in a cache keyed on the function's own source file (its
+time stamp and size). A compiled function that calls compiled functions of other files inlines
+them, so after a change of ``compiled_math.py`` alone (a ``git pull``, an edited checkout) the
+cached callers in ``compiled_calls.py`` would still run the old arithmetic. :func:`jit` stamps
+every cached function with the digest of all compiled sources (:data:`COMPILED_SOURCES`) and
+empties the cache of a function stamped with another digest; where it cannot check, it
+compiles without a cache.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+from pathlib import Path
+
+from hybrid_pin._extras import optional_module
+
+__all__ = ["NUMBA", "cache_off_reason", "jit", "COMPILED_SOURCES", "sources_digest"]
+
+#: numba, or None when it is not installed
+NUMBA = optional_module("numba")
+
+_NO_CACHE: list[str] = []  # why numba's cache is not used (said once), empty while it is
+
+
+def cache_off_reason() -> str:
+    """Why numba compiles without a cache in this process ("" while it keeps one)."""
+    return _NO_CACHE[0] if _NO_CACHE else ""
+
+
+#: every module (relative to the package) holding numba-compiled functions: numba's cache keys
+#: a function on its own file only, and a compiled caller inlines the compiled functions it
+#: calls from other files, so each cached function is stamped with the digest of all of them
+#: (:func:`sources_digest`); ``tests/kernels/test_compiled_math.py`` keeps the list complete
+COMPILED_SOURCES = ("kernels/compiled_math.py", "kernels/compiled_calls.py",
+                    "kernels/compiled_terms.py", "kernels/compiled_batch.py")
+_DIGEST: list[str] = []
+
+
+def sources_digest() -> str:
+    """SHA-256 (16 hex digits) of the text of :data:`COMPILED_SOURCES` (a file missing from an
+    install counts as empty)."""
+    if not _DIGEST:
+        root, h = Path(__file__).resolve().parents[1], hashlib.sha256()
+        for rel in COMPILED_SOURCES:
+            path = root / rel
+            h.update(rel.encode() + b"\0" + (path.read_bytes() if path.is_file() else b""))
+        _DIGEST.append(h.hexdigest()[:16])
+    return _DIGEST[0]
+
+
+def _stamp_path(disp, fn) -> Path:
+    """The stamp file beside numba's index of ``fn``: the digest of the sources it was cached
+    with."""
+    name = f"{fn.__module__.rsplit('.', 1)[-1]}.{fn.__qualname__}-{fn.__code__.co_firstlineno}"
+    return Path(disp._cache.cache_path) / f"{name}.hybrid_pin_sources"
+
+
+def _cache_checked(disp, fn):
+    """``disp`` with its cache emptied when that cache was written from other sources than
+    today's (numba would not see a change in another compiled file: its index keys on the
+    function's own file), then stamped with :func:`sources_digest`. Where the stamp cannot be
+    read or written (numba's internals changed, a read-only folder), ``fn`` is compiled
+    without a cache instead: a stale cached function must never be run."""
+    try:
+        stamp = _stamp_path(disp, fn)
+        if not (stamp.is_file() and stamp.read_text(encoding="ascii") == sources_digest()):
+            disp._cache.flush()
+            stamp.write_text(sources_digest(), encoding="ascii")
+        return disp
+    except (AttributeError, OSError, UnicodeDecodeError) as exc:
+        logging.getLogger("hybrid_pin").info(
+            "numba's cache of %s cannot be checked against its sources (%s); compiling it "
+            "without a cache", fn.__qualname__, exc)
+        return NUMBA.njit(nogil=True)(fn)
+
+
+def jit(fn):
+    """``numba.njit(cache=True, nogil=True)(fn)``, its cache checked against today's sources
+    (:func:`_cache_checked`); where numba finds no writable cache folder (a read-only install
+    and a read-only home), the function is compiled without a cache (one INFO line per
+    process) instead of failing the import. Without numba, ``fn``."""
+    if NUMBA is None:  # pragma: no cover - without numba these are never called
+        return fn
+    if not _NO_CACHE:
+        try:
+            return _cache_checked(NUMBA.njit(cache=True, nogil=True)(fn), fn)
+        except RuntimeError as exc:  # "cannot cache function ...: no locator available"
+            _NO_CACHE.append(str(exc))
+            logging.getLogger("hybrid_pin").info(
+                "numba has no writable cache folder (%s); compiling without a cache (set "
+                "NUMBA_CACHE_DIR to a writable folder to keep the compiled code)", exc)
+    return NUMBA.njit(nogil=True)(fn)

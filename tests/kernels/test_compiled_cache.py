@@ -1,0 +1,55 @@
+"""Tests of hybrid_pin.kernels.compiled_cache: numba's cache never runs stale compiled code."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+
+import pytest
+from _arms import ROOT
+
+from hybrid_pin.kernels import compiled_cache
+
+pytestmark = pytest.mark.skipif(compiled_cache.NUMBA is None, reason="numba is not installed")
+
+#: a compiled callee in one file, its compiled caller in another (the caller inlines it)
+_CALLEE = "from hybrid_pin.kernels.compiled_cache import jit\n\n@jit\ndef k():\n    return {value}\n"
+_CALLER = ("from hybrid_pin.kernels.compiled_cache import jit\nfrom callee import k\n\n"
+           "@jit\ndef f():\n    return k() + 0\n")
+#: run the caller with the sources' digest forced to argv[1] (as if the package's compiled
+#: files had that digest)
+_RUN = ("import sys\nfrom hybrid_pin.kernels import compiled_cache as cc\n"
+        "cc._DIGEST[:] = [sys.argv[1]]\nimport caller\nprint(caller.f())\n")
+
+
+def _run(folder, digest: str) -> int:
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+    env["PYTHONPATH"] = os.pathsep.join([str(folder), str(ROOT)])
+    res = subprocess.run([sys.executable, "-c", _RUN, digest], cwd=folder, env=env,
+                         capture_output=True, text=True, timeout=240)
+    assert res.returncode == 0, res.stderr
+    return int(res.stdout.split()[-1])
+
+
+def test_a_changed_callee_in_another_file_is_recompiled_in_its_cached_caller(tmp_path):
+    """numba keys a cached function on its own file only: after the callee's file changes,
+    the cached caller still returns the old value (shown first, with the digest unchanged: the
+    hazard is real). With the sources' digest changed, as a change of any compiled file of the
+    package changes it, the caller's cache is emptied and it returns the new value."""
+    (tmp_path / "callee.py").write_text(_CALLEE.format(value=1))
+    (tmp_path / "caller.py").write_text(_CALLER)
+    assert _run(tmp_path, "digest-a") == 1
+    (tmp_path / "callee.py").write_text(_CALLEE.format(value=2))
+    assert _run(tmp_path, "digest-a") == 1  # numba alone: stale
+    assert _run(tmp_path, "digest-b") == 2  # stamped with another digest: recompiled
+    assert _run(tmp_path, "digest-b") == 2
+
+
+def test_compiled_sources_lists_every_module_with_compiled_functions():
+    """The digest covers every file of the package that defines numba functions."""
+    package = ROOT / "hybrid_pin"
+    found = {p.relative_to(package).as_posix() for p in package.rglob("*.py")
+             if re.search(r"^@jit\b|= jit\(", p.read_text(encoding="utf-8"), flags=re.M)}
+    assert found == set(compiled_cache.COMPILED_SOURCES)
