@@ -32,9 +32,10 @@ from hybrid_pin.spec import ArmSpec
 
 
 def readme_arm() -> dict:
-    text = (ROOT / "README.md").read_text()
-    section = text.split("## Describing an arm", 1)[1].split("\n## ", 1)[0]
-    return yaml.safe_load(re.findall(r"```yaml\n(.+?)\n```", section, flags=re.S)[0])
+    """The arm of the guide's "Describing an arm" (docs/guide/describing.md; it was the
+    README's until the docs site): its first YAML block."""
+    text = (ROOT / "docs" / "guide" / "describing.md").read_text(encoding="utf-8")
+    return yaml.safe_load(re.findall(r"```yaml\n(.+?)\n```", text, flags=re.S)[0])
 
 
 def excavator_description() -> dict:

@@ -39,18 +39,35 @@ CHROMIUM_TIMEOUT = 120
 CHROMIUM = shutil.which("chromium")
 
 
+#: what a build writes into its source folder (gitignored in a checkout)
+BUILD_OUTPUTS = ("_build", "api", "auto_examples", "auto_cookbook", "sg_execution_times.rst")
+
+
+def source_mirror(folder: Path) -> Path:
+    """``folder`` holding a copy of docs/ beside links to the rest of the checkout: the build
+    writes its generated pages (the API reference, the executed gallery) into its source
+    folder, and a build in the checkout would change files that other tests (the fuzz tests'
+    "nothing outside the temporary folder changed") and the user own."""
+    shutil.copytree(DOCS, folder / "docs", ignore=shutil.ignore_patterns(*BUILD_OUTPUTS))
+    for entry in ROOT.iterdir():
+        if entry.name != "docs" and not entry.name.startswith("."):
+            (folder / entry.name).symlink_to(entry)
+    return folder
+
+
 @pytest.fixture(scope="module")
 def site(tmp_path_factory) -> Path:
-    """Build the site once; returns the HTML folder."""
+    """Build the site once, from a mirror of the checkout (:func:`source_mirror`); returns the
+    HTML folder."""
     out = tmp_path_factory.mktemp("site")
+    src = source_mirror(tmp_path_factory.mktemp("site_source"))
     env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=os.pathsep.join(
         [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])]))
     proc = subprocess.run(
         [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-n", "-q", "-b", "html",
-         "-d", str(out / "doctrees"), str(DOCS), str(out / "html")],
-        capture_output=True, text=True, env=env, cwd=ROOT)
+         "-d", str(out / "doctrees"), str(src / "docs"), str(out / "html")],
+        capture_output=True, text=True, env=env, cwd=src)
     assert proc.returncode == 0, f"the docs build failed:\n{proc.stderr[-6000:]}"
-    # the build writes these into the source tree: keep a clean checkout clean
     return out / "html"
 
 
