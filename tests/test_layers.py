@@ -53,9 +53,11 @@ LAYERS: dict[str, int] = {
     "actuators": 7,  # force limits of u from the model's records (effort_bounds)
     "hydraulics": 7,  # cylinder pressures/flows from the model's records and τ_u, u̇
     "closures": 8,
+    "closure_derivatives": 8,  # second-order kinematics of the closure rows (closures' companion)
     "kernels": 9,
     "assembly": 10,
     "kinematics": 11,
+    "frame_kinematics": 11,  # a frame as a function of u through the loops, its derivatives
     "reduction": 12,
     # the RK4 integrator of Eq. 17: ReducedDynamics.simulate (reduction) runs it on the
     # reduction's per-state terms, so both share a layer (one way: simulation -> reduction.terms)

@@ -189,6 +189,22 @@ class DynamicsEngine:
                 lambda: f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
         return InverseDynamicsResult(tau_u=tau_u, s=s.copy(), ds=buf.ds.copy(), dds=buf.dds.copy())
 
+    def lift_checked(self, u, du, ddu, guess: np.ndarray | None = None,
+                     check_limits: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """The per-state path's state at (u, u̇, ü), inputs checked as :meth:`inverse_dynamics`
+        does: (s, H) copies, with R, ṡ and s̈ = R ü + Ṙu̇ in ``buffers`` (valid until the next
+        call; H = [0; J_z⁻¹], (nq, nc)). The derivatives' entry (:mod:`.derivatives`)."""
+        u = self.check_vector("u", u, self.n)
+        du, ddu = self.check_vector("du", du, self.n), self.check_vector("ddu", ddu, self.n)
+        if check_limits and not all(lo <= x <= hi for (lo, hi), x in zip(self.u_limits,
+                                                                          u.tolist())):
+            check_actuated_limits(self.robot, u, single=True)
+        if guess is not None:
+            guess = check_guess(self.robot, guess)
+        advanced = self._advance(self.stepper, u, du, ddu, guess)
+        assert advanced is not None  # (None only with limits for the compiled step to check)
+        return advanced[0].copy(), self.stepper.H.copy()
+
     def forward_dynamics_from(self, stepper: TrajectoryStepper, u, du, tau_u) -> np.ndarray:
         """ü for (u, u̇, τ_u): u assembled by ``stepper`` (a tracker's), then Eq. (17)."""
         u = self.check_vector("u", u, self.n)

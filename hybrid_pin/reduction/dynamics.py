@@ -58,6 +58,13 @@ from hybrid_pin._exclusive import exclusive_methods
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction._engine import DynamicsEngine
+from hybrid_pin.reduction.derivatives import (
+    DerivativeWorkspace,
+    ForwardDynamicsDerivatives,
+    InverseDynamicsDerivatives,
+    forward_dynamics_derivatives,
+    inverse_dynamics_derivatives,
+)
 from hybrid_pin.reduction.fast import finite_result
 from hybrid_pin.reduction.multipliers import compute_multipliers, reaction_forces
 from hybrid_pin.reduction.terms import InverseDynamicsResult, MinimalTerms
@@ -73,7 +80,8 @@ __all__ = ["ReducedDynamics"]
 
 _GUARDED = ("compute_terms", "inverse_dynamics", "tracker", "inverse_dynamics_trajectory",
             "forward_dynamics", "forward_dynamics_trajectory", "simulate",
-            "compute_multipliers", "reaction_forces")
+            "compute_multipliers", "reaction_forces", "inverse_dynamics_derivatives",
+            "forward_dynamics_derivatives")
 
 
 @exclusive_methods(*_GUARDED)
@@ -97,6 +105,7 @@ class ReducedDynamics:
         self._in_use = self.engine.in_use  # one caller at a time, shared with the engine
         self.robot = robot
         self.n, self.nq = robot.n_u, robot.nq
+        self.derivative_workspace = DerivativeWorkspace(robot.model.njoints)
 
     @property
     def model(self) -> pin.Model:
@@ -141,6 +150,47 @@ class ReducedDynamics:
         """
         return self.engine.inverse_dynamics(u, du, ddu, guess, loads=loads, payload=payload,
                                             check_limits=check_limits)
+
+    def inverse_dynamics_derivatives(self, u, du, ddu, *, guess: np.ndarray | None = None,
+                                     loads=None, payload=None, check_limits: bool = True
+                                     ) -> InverseDynamicsDerivatives:
+        """τ_u(u, u̇, ü) and its analytic derivatives ∂τ_u/∂u, ∂τ_u/∂u̇, ∂τ_u/∂ü = M̄
+        (:mod:`hybrid_pin.reduction.derivatives`): u assembled on the per-state path as in
+        :meth:`inverse_dynamics`, then one ``pin.computeRNEADerivatives`` and the closures'
+        second-order terms from Pinocchio's frame derivatives; no finite differences.
+
+        Args:
+            u, du, ddu: (n,) u [rad, m], u̇ and ü, order of ``robot.u_names``.
+            guess, loads, payload, check_limits: as in :meth:`inverse_dynamics` (the loads and
+                the payload are differentiated too).
+
+        Raises:
+            ValueError: an argument of the wrong shape or not finite (naming it).
+            JointLimitError, LoopClosureError, AssemblyModeError, SingularConfigurationError:
+                as :meth:`inverse_dynamics`.
+        """
+        return inverse_dynamics_derivatives(self.engine, self.derivative_workspace, u, du, ddu,
+                                            guess, loads, payload, check_limits)
+
+    def forward_dynamics_derivatives(self, u, du, tau_u, *, guess: np.ndarray | None = None,
+                                     loads=None, payload=None, check_limits: bool = True
+                                     ) -> ForwardDynamicsDerivatives:
+        """ü(u, u̇, τ_u) and its analytic derivatives ∂ü/∂u, ∂ü/∂u̇, ∂ü/∂τ_u = M̄⁻¹, from the
+        inverse ones at ü (∂ü/∂x = -M̄⁻¹ ∂τ_u/∂x). Unlike :meth:`forward_dynamics`, which takes
+        an assembled state (s, ṡ), this takes (u, u̇) and assembles s(u) like
+        :meth:`inverse_dynamics` (warm step from the last state or ``guess``).
+
+        Args:
+            u, du: (n,) u [rad, m] and u̇, order of ``robot.u_names``.
+            tau_u: (n,) actuator forces [N·m, N].
+            guess, loads, payload, check_limits: as in :meth:`inverse_dynamics`.
+
+        Raises:
+            as :meth:`inverse_dynamics_derivatives`; HybridPinError if M̄ is not positive
+            definite.
+        """
+        return forward_dynamics_derivatives(self.engine, self.derivative_workspace, u, du, tau_u,
+                                            guess, loads, payload, check_limits)
 
     def tracker(self, u0, guess: np.ndarray | None = None) -> Tracker:
         """A controller's handle with its own warm start, assembled at u0
