@@ -1,0 +1,111 @@
+"""Robots, random states and the central-difference oracles of the derivative tests.
+
+Shared by ``tests/reduction/test_derivatives.py`` and ``tests/test_frame_kinematics.py``
+The oracles call only the
+package's own ``inverse_dynamics`` / ``forward_dynamics`` and Pinocchio, never the code under
+test.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+from _arms import EXCAVATOR_YAML, arm, forging, random_u
+
+import hybrid_pin
+from hybrid_pin import build_robot, examples, spec_from_dict
+
+#: every example arm of the issue: types A-D, cylinder, mixed, 6d closures, the Bennett weld,
+#: the coupled bipod, a chain of cylinders, a loop-free arm, the forging robot, the excavator
+DERIVATIVE_ARMS = ("forging", "excavator", "A", "B", "C", "D", "A_cylinder", "mixed", "A:6d",
+                   "mixed:6d", "forging:6d", "bennett", "bipod", "chain2", "serial")
+
+
+@functools.cache
+def robot_of(name: str) -> hybrid_pin.HybridRobot:
+    """The robot of a name of :data:`DERIVATIVE_ARMS` (built once)."""
+    if name == "excavator":
+        return hybrid_pin.load(EXCAVATOR_YAML)
+    if name == "bennett":
+        return build_robot(spec_from_dict(examples.bennett_arm()))
+    if name == "bipod":
+        return build_robot(spec_from_dict(examples.coupled_arm()))
+    if name == "chain2":
+        return build_robot(spec_from_dict(examples.chain_arm(2)))
+    if name == "serial":
+        return build_robot(spec_from_dict(examples.serial_arm(3)))
+    base, _, kind = name.partition(":")
+    return forging(kind or "point") if base == "forging" else arm(base, kind or "point")
+
+
+def state_u(name: str, rng: np.random.Generator) -> np.ndarray:
+    """A random u of the arm, inside its limits by more than a difference step and away from
+    dead centres (ranges of the other property tests)."""
+    base = name.partition(":")[0]
+    if base == "forging":
+        return np.array([rng.uniform(-3.0, 3.0), rng.uniform(0.05, 0.25),
+                         rng.uniform(0.05, 0.25), rng.uniform(-3.0, 3.0)])
+    if base == "excavator":
+        return np.array([rng.uniform(-3.0, 3.0), rng.uniform(0.05, 0.55),
+                         rng.uniform(0.03, 0.42), rng.uniform(-2.4, 0.6)])
+    if base == "bennett":
+        return np.array([rng.uniform(-3.0, 3.0), rng.uniform(0.3, 2.9)])
+    if base == "bipod":
+        return np.array([rng.uniform(-3.0, 3.0), rng.uniform(0.05, 0.5), rng.uniform(0.05, 0.5)])
+    if base == "chain2":
+        return np.concatenate([[rng.uniform(-3.0, 3.0)], rng.uniform(0.0, 0.12, 2),
+                               rng.uniform(-3.0, 3.0, 3)])
+    if base == "serial":
+        return rng.uniform(-3.0, 3.0, 3)
+    return random_u(base, rng)
+
+
+def loads_of(robot) -> list:
+    """One world-axes and one local-axes wrench at the end effector (both kinds of load)."""
+    name = robot.model.frames[robot.ee_frame].name
+    return [hybrid_pin.ExternalLoad(frame=name, force=(30.0, -20.0, 40.0), moment=(2.0, -3.0, 1.0),
+                                    reference="world"),
+            hybrid_pin.ExternalLoad(frame=name, force=(-10.0, 15.0, 5.0), moment=(1.0, 0.5, -2.0),
+                                    reference="local")]
+
+
+#: the central-difference step, relative to max(1, |x|): truncation ~h² and round-off ~ε/h
+#: balance near 1e-5; 1e-6 keeps the round-off (the closure solved to ~1e-15) below ~1e-9
+STEP = 1e-6
+
+
+def central_differences(fun, x: np.ndarray) -> np.ndarray:
+    """(m, n) ∂fun/∂x by central differences with steps STEP · max(1, |x_k|)."""
+    cols = []
+    for k in range(x.size):
+        h = STEP * max(1.0, abs(float(x[k])))
+        e = np.zeros(x.size)
+        e[k] = h
+        cols.append((fun(x + e) - fun(x - e)) / (2.0 * h))
+    return np.column_stack(cols)
+
+
+def inverse_fd(dyn, u, du, ddu, s0, **opts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Central differences of ``dyn.inverse_dynamics`` in u, u̇ and ü (warm-started from s0)."""
+    def tau(a, b, c):
+        return dyn.inverse_dynamics(a, b, c, guess=s0, **opts).tau_u
+    return (central_differences(lambda x: tau(x, du, ddu), u),
+            central_differences(lambda x: tau(u, x, ddu), du),
+            central_differences(lambda x: tau(u, du, x), ddu))
+
+
+def forward_fd(dyn, u, du, tau_u, s0, **opts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Central differences of ``dyn.forward_dynamics`` at the state assembled for (u, u̇) by
+    ``inverse_dynamics`` (warm-started from s0), in u, u̇ and τ_u."""
+    def ddu(a, b, c):
+        st = dyn.inverse_dynamics(a, b, np.zeros(a.size), guess=s0, **opts)
+        return dyn.forward_dynamics(st.s, st.ds, c, **opts)
+    return (central_differences(lambda x: ddu(x, du, tau_u), u),
+            central_differences(lambda x: ddu(u, x, tau_u), du),
+            central_differences(lambda x: ddu(u, du, x), tau_u))
+
+
+def rel_norm(a: np.ndarray, b: np.ndarray) -> float:
+    """‖a - b‖ / max(‖b‖, 1e-12): the norm-wise relative error of a matrix (b the oracle)."""
+    return float(np.linalg.norm(a - b) / max(float(np.linalg.norm(b)), 1e-12))
