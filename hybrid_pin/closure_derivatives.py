@@ -3,18 +3,23 @@
 The companion of :mod:`hybrid_pin.closures` (same rows, same kinds; symbols there and in
 :mod:`hybrid_pin.reduction.derivatives`): the rows of a loop are ``P R_Cᵀ (p_succ - p_pred)``
 (``point``) and, for ``6d``, ``P [·; R_Cᵀ (ω_succ - ω_pred)]`` at the velocity level. From
-Pinocchio's LOCAL frame derivatives (``getFrameAccelerationDerivatives``, exact derivatives of
-the LOCAL frame velocity and spatial acceleration; its LOCAL_WORLD_ALIGNED ones are not the
-derivatives of the world-axes vectors) of the two closure frames, with Q = R_Cᵀ R_succ
-(C is the predecessor's closure frame) and x a LOCAL vector of each frame (linear velocity of
-the origin, its classical acceleration, angular velocity or acceleration), the row quantity is
-y = Q x_succ - x_pred and
+Pinocchio's LOCAL frame derivatives (``getFrameAccelerationDerivatives``: the exact derivatives
+of the LOCAL frame velocity and spatial acceleration, and the LOCAL Jacobian J_L; its
+LOCAL_WORLD_ALIGNED ones are not the derivatives of the world-axes vectors) of the two closure
+frames, with Q = R_Cᵀ R_succ (C is the predecessor's closure frame) and x a LOCAL vector of
+each frame (linear velocity of the origin, its classical acceleration a + ω × v, angular
+velocity or acceleration), the row quantity is y = Q x_succ - x_pred and
 
     ∂y/∂s = Q ∂x_succ/∂s - ∂x_pred/∂s - [Q x_succ]× J_rel,   J_rel = R_Cᵀ (J_ω,succ - J_ω,pred)
 
-(the last term: R_C turns with the predecessor, x_succ with the successor). The classical
-acceleration of an origin is a + ω × v (LOCAL), differentiated by the product rule. Every
-closure kind of the package (planar and spatial point loops, 6d welds) is served.
+(the last term: R_C turns with the predecessor, x_succ with the successor). The frame's LOCAL
+velocity is J_L ṡ and its spatial acceleration J_L s̈ + ½ (∂a/∂ṡ) ṡ (the drift is quadratic
+in ṡ). Every closure kind of the package (planar and spatial point loops, 6d welds) is served:
+a point loop's rows are padded with zero angular columns.
+
+:func:`closure_row_derivatives` is the one implementation of this algebra (compiled with numba
+where :func:`hybrid_pin.kernels.compiled.compiled_algebra` serves, the same function in Python
+otherwise); :func:`compute_closure_derivatives` gathers Pinocchio's frame derivatives for it.
 """
 
 from __future__ import annotations
@@ -22,7 +27,12 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["skew", "frame_terms", "compute_closure_derivatives"]
+from hybrid_pin.kernels.compiled import compiled_algebra
+from hybrid_pin.kernels.compiled_math import jit
+
+__all__ = ["skew", "mm", "mv", "skew3", "ClosureFrames", "closure_row_derivatives",
+           "compute_closure_derivatives",
+           "frame_derivatives"]
 
 LOCAL = pin.ReferenceFrame.LOCAL
 
@@ -32,50 +42,175 @@ def skew(x: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
 
 
-def frame_terms(model: pin.Model, data: pin.Data, fid: int):
-    """LOCAL quantities of frame ``fid`` after Pinocchio's kinematics derivatives: the linear
-    velocity and the classical acceleration of its origin and the angular velocity and
-    acceleration, each with ∂/∂s (and the accelerations with ∂/∂ṡ), and its LOCAL Jacobian."""
-    v_dq, a_dq, a_dv, jac = pin.getFrameAccelerationDerivatives(model, data, fid, LOCAL)
-    vel = pin.getFrameVelocity(model, data, fid, LOCAL)
-    acc = pin.getFrameAcceleration(model, data, fid, LOCAL)
-    lin, ang = vel.linear, vel.angular
-    sk_w, sk_v = skew(ang), skew(lin)
-    a_cl = acc.linear + np.cross(ang, lin)  # classical acceleration of the origin
-    a_cl_dq = a_dq[:3] + sk_w @ v_dq[:3] - sk_v @ v_dq[3:]
-    a_cl_dv = a_dv[:3] + sk_w @ jac[:3] - sk_v @ jac[3:]
-    return (lin, v_dq[:3], ang, v_dq[3:], a_cl, a_cl_dq, acc.angular, a_dq[3:],
-            a_cl_dv, a_dv[3:], jac)
+class ClosureFrames:
+    """Buffers of the closure frames' derivatives of one robot (pred at 2k, succ at 2k + 1).
+
+    Args:
+        robot: the hybrid model (its loops, rows and number of rows).
+    """
+
+    def __init__(self, robot) -> None:
+        nv, m, nc = robot.model.nv, len(robot.loops), robot.n_constraints
+        self.frames = [f for lp in robot.loops for f in (lp.pred_frame, lp.succ_frame)]
+        self.vdq, self.adq = np.zeros((2 * m, 6, nv)), np.zeros((2 * m, 6, nv))
+        self.adv, self.jac = np.zeros((2 * m, 6, nv)), np.zeros((2 * m, 6, nv))
+        self.rot = np.zeros((2 * m, 3, 3))
+        self.rows6 = np.zeros((nc, 6))  # the rows P, a point loop's padded with zeros
+        self.loop_rows = np.zeros((m, 2), dtype=np.int64)  # (first row, number of rows)
+        for k, lp in enumerate(robot.loops):
+            sl = lp.row_slice
+            self.rows6[sl, :lp.rows.shape[1]] = lp.rows
+            self.loop_rows[k] = (sl.start, sl.stop - sl.start)
+        self.B, self.A, self.Gv = np.zeros((nc, nv)), np.zeros((nc, nv)), np.zeros((nc, nv))
+        self.Q, self.j_rel = np.zeros((m, 3, 3)), np.zeros((m, 3, nv))
+
+    def gather_rotations(self, data: pin.Data) -> None:
+        """The frames' rotations R_f (world) into ``rot`` from ``data.oMf``."""
+        for i, fid in enumerate(self.frames):
+            self.rot[i] = data.oMf[fid].rotation
+
+    def gather(self, model: pin.Model, data: pin.Data, rotations: bool = True) -> None:
+        """Pinocchio's LOCAL frame derivatives (and the frames' rotations) into the buffers
+        (after ``computeRNEADerivatives`` or ``computeForwardKinematicsDerivatives`` and the
+        frame placements at the state)."""
+        vdq, adq, adv, jac = self.vdq, self.adq, self.adv, self.jac
+        for i, fid in enumerate(self.frames):
+            vdq[i], adq[i], adv[i], jac[i] = pin.getFrameAccelerationDerivatives(
+                model, data, fid, LOCAL)
+        if rotations:
+            self.gather_rotations(data)
 
 
-def _row_derivative(Q: np.ndarray, ts, tp, j_rel: np.ndarray, k: int) -> np.ndarray:
-    """∂(Q x_succ - x_pred)/∂s for the quantity at index ``k`` of :func:`frame_terms`."""
-    return Q @ ts[k + 1] - tp[k + 1] - skew(Q @ ts[k]) @ j_rel
+@jit
+def mm(a, b):
+    """a @ b for small 2-D arrays (explicit loops: no BLAS call)."""
+    out = np.zeros((a.shape[0], b.shape[1]))
+    for i in range(a.shape[0]):
+        for k in range(a.shape[1]):
+            aik = a[i, k]
+            if aik != 0.0:
+                for j in range(b.shape[1]):
+                    out[i, j] += aik * b[k, j]
+    return out
 
 
-def compute_closure_derivatives(model: pin.Model, data: pin.Data, loops, nc: int
-                                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list]:
-    """(B, A, G_v, per-loop (Q, J_rel, J_succ LOCAL)) of the closure rows (module docstring)
-    from Pinocchio's kinematics derivatives in ``data`` (``computeRNEADerivatives`` or
-    ``computeForwardKinematicsDerivatives`` at (s, ṡ, s̈), frame placements updated)."""
-    nv = model.nv
-    B, A, Gv = np.empty((nc, nv)), np.empty((nc, nv)), np.empty((nc, nv))
-    extra = []
-    for lp in loops:
-        tp = frame_terms(model, data, lp.pred_frame)
-        ts = frame_terms(model, data, lp.succ_frame)
-        Q = data.oMf[lp.pred_frame].rotation.T @ data.oMf[lp.succ_frame].rotation
-        j_rel = Q @ ts[10][3:] - tp[10][3:]  # R_Cᵀ (J_ω,succ - J_ω,pred), in C
-        b = _row_derivative(Q, ts, tp, j_rel, 0)
-        a = _row_derivative(Q, ts, tp, j_rel, 4)
-        g = Q @ ts[8] - tp[8]
-        if lp.kind != "point":
-            b = np.vstack([b, _row_derivative(Q, ts, tp, j_rel, 2)])
-            a = np.vstack([a, _row_derivative(Q, ts, tp, j_rel, 6)])
-            g = np.vstack([g, Q @ ts[9] - tp[9]])
-        rows = lp.rows
-        B[lp.row_slice] = rows @ b
-        A[lp.row_slice] = rows @ a
-        Gv[lp.row_slice] = rows @ g
-        extra.append((Q, j_rel, ts[10]))
-    return B, A, Gv, extra
+@jit
+def mv(a, x):
+    """a @ x for a small 2-D array and a vector."""
+    out = np.zeros(a.shape[0])
+    for i in range(a.shape[0]):
+        acc = 0.0
+        for k in range(a.shape[1]):
+            acc += a[i, k] * x[k]
+        out[i] = acc
+    return out
+
+
+@jit
+def skew3(x):
+    """[x]×, compiled (the form of :func:`skew` inside compiled code)."""
+    out = np.zeros((3, 3))
+    out[0, 1], out[0, 2], out[1, 2] = -x[2], x[1], -x[0]
+    out[1, 0], out[2, 0], out[2, 1] = x[2], -x[1], x[0]
+    return out
+
+
+@jit
+def closure_row_derivatives(rows6, loop_rows, rot, vdq, adq, adv, jac, ds, dds, B, A, Gv, Q,
+                            j_rel):
+    """B = ∂(J ṡ)/∂s, A = ∂(J s̈ + γ)/∂s, Gv = ∂γ/∂ṡ (nc, nv) and per loop Q = R_Cᵀ R_succ and
+    J_rel (module docstring) from the frames' LOCAL derivatives (ClosureFrames' arrays)."""
+    nv = ds.shape[0]
+    dy = np.empty((18, nv))  # rows 0-5: ∂(row velocity), 6-11: ∂(row accel.), 12-17: Gv
+    x = np.empty((2, 12))    # per side: LOCAL v (6), spatial a (6)
+    for k in range(loop_rows.shape[0]):
+        r0, nr = loop_rows[k, 0], loop_rows[k, 1]
+        ip, i_s = 2 * k, 2 * k + 1
+        qk = Q[k]
+        for a in range(3):
+            for b in range(3):
+                qk[a, b] = rot[ip, 0, a] * rot[i_s, 0, b] + rot[ip, 1, a] * rot[i_s, 1, b] \
+                    + rot[ip, 2, a] * rot[i_s, 2, b]
+        jr = j_rel[k]
+        for a in range(3):
+            for c in range(nv):
+                jr[a, c] = qk[a, 0] * jac[i_s, 3, c] + qk[a, 1] * jac[i_s, 4, c] \
+                    + qk[a, 2] * jac[i_s, 5, c] - jac[ip, 3 + a, c]
+        dy[:] = 0.0
+        for side in range(2):
+            i = i_s if side == 1 else ip
+            for r in range(6):
+                v, acc = 0.0, 0.0
+                for c in range(nv):
+                    v += jac[i, r, c] * ds[c]
+                    acc += jac[i, r, c] * dds[c] + 0.5 * adv[i, r, c] * ds[c]
+                x[side, r], x[side, 6 + r] = v, acc
+            lin, ang = x[side, 0:3], x[side, 3:6]
+            # LOCAL derivatives of (v_lin, ω, a_cl, α) in q and of (a_cl, α) in v: (4+2) x 3
+            loc = np.empty((18, nv))
+            for c in range(nv):
+                for r in range(3):
+                    loc[r, c] = vdq[i, r, c]
+                    loc[3 + r, c] = vdq[i, 3 + r, c]
+                    loc[9 + r, c] = adq[i, 3 + r, c]
+                    loc[15 + r, c] = adv[i, 3 + r, c]
+                # a_cl = a_lin + ω × v: its derivatives by the product rule
+                for r in range(3):
+                    r1, r2 = (r + 1) % 3, (r + 2) % 3
+                    loc[6 + r, c] = adq[i, r, c] + ang[r1] * vdq[i, r2, c] - ang[r2] * vdq[i, r1, c] \
+                        - (lin[r1] * vdq[i, 3 + r2, c] - lin[r2] * vdq[i, 3 + r1, c])
+                    loc[12 + r, c] = adv[i, r, c] + ang[r1] * jac[i, r2, c] - ang[r2] * jac[i, r1, c] \
+                        - (lin[r1] * jac[i, 3 + r2, c] - lin[r2] * jac[i, 3 + r1, c])
+            sign = 1.0 if side == 1 else -1.0
+            for blk in range(6):  # rotate into C (Q for the successor, I for C itself)
+                for r in range(3):
+                    for c in range(nv):
+                        if side == 1:
+                            val = qk[r, 0] * loc[3 * blk, c] + qk[r, 1] * loc[3 * blk + 1, c] \
+                                + qk[r, 2] * loc[3 * blk + 2, c]
+                        else:
+                            val = loc[3 * blk + r, c]
+                        dy[3 * blk + r, c] += sign * val
+            if side == 1:  # R_C turns with the predecessor: - [Q x_succ]× J_rel
+                a_cl = x[1, 6:9] + np.cross(ang, lin)
+                vecs = np.empty((4, 3))
+                for r in range(3):
+                    vecs[0, r] = qk[r, 0] * lin[0] + qk[r, 1] * lin[1] + qk[r, 2] * lin[2]
+                    vecs[1, r] = qk[r, 0] * ang[0] + qk[r, 1] * ang[1] + qk[r, 2] * ang[2]
+                    vecs[2, r] = qk[r, 0] * a_cl[0] + qk[r, 1] * a_cl[1] + qk[r, 2] * a_cl[2]
+                    vecs[3, r] = (qk[r, 0] * x[1, 9] + qk[r, 1] * x[1, 10]
+                                  + qk[r, 2] * x[1, 11])
+                for blk in range(4):
+                    y = vecs[blk]
+                    for r in range(3):
+                        r1, r2 = (r + 1) % 3, (r + 2) % 3
+                        for c in range(nv):  # ([y]× jr)[r] = y[r1] jr[r2] - y[r2] jr[r1]
+                            dy[3 * blk + r, c] -= y[r1] * jr[r2, c] - y[r2] * jr[r1, c]
+        for rr in range(nr):
+            for c in range(nv):
+                b, a, g = 0.0, 0.0, 0.0
+                for q in range(6):
+                    p = rows6[r0 + rr, q]
+                    if p != 0.0:
+                        b += p * dy[q, c]
+                        a += p * dy[6 + q, c]
+                        g += p * dy[12 + q, c]
+                B[r0 + rr, c], A[r0 + rr, c], Gv[r0 + rr, c] = b, a, g
+
+
+def frame_derivatives(fn):
+    """``fn`` compiled where the compiled algebra serves, else the same function in Python."""
+    return fn if compiled_algebra() else getattr(fn, "py_func", fn)
+
+
+def compute_closure_derivatives(model: pin.Model, data: pin.Data, cf: ClosureFrames,
+                                ds: np.ndarray, dds: np.ndarray, rotations: bool = True
+                                ) -> ClosureFrames:
+    """B, A, Gv, Q and J_rel into ``cf`` at the state of ``data`` (Pinocchio's kinematics
+    derivatives at (s, ṡ, s̈) and the frame placements computed; ``rotations=False``: ``cf.rot``
+    already holds this state's); returns ``cf``."""
+    cf.gather(model, data, rotations)
+    frame_derivatives(closure_row_derivatives)(
+        cf.rows6, cf.loop_rows, cf.rot, cf.vdq, cf.adq, cf.adv, cf.jac, ds, dds, cf.B, cf.A,
+        cf.Gv, cf.Q, cf.j_rel)
+    return cf

@@ -28,7 +28,7 @@ import pinocchio as pin
 
 from hybrid_pin._validate import vector
 from hybrid_pin.assembly import solve_assembly
-from hybrid_pin.closure_derivatives import compute_closure_derivatives, frame_terms, skew
+from hybrid_pin.closure_derivatives import ClosureFrames, compute_closure_derivatives, skew
 from hybrid_pin.closures import compute_velocity_maps
 from hybrid_pin.exceptions import MissingReferenceError
 from hybrid_pin.model import HybridModel
@@ -36,6 +36,7 @@ from hybrid_pin.model import HybridModel
 __all__ = ["FrameKinematics", "frame_kinematics"]
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+LOCAL = pin.ReferenceFrame.LOCAL
 
 
 @dataclass(frozen=True)
@@ -108,16 +109,17 @@ def _position_hessian(robot: HybridModel, model: pin.Model, data: pin.Data, fid:
     out = np.empty((3, n, n))
     zero = np.zeros(model.nv)
     j_lin = pin.getFrameJacobian(model, data, fid, LWA)[:3]
+    cf = ClosureFrames(robot) if robot.loops else None
     for j in range(n):
         pin.computeForwardKinematicsDerivatives(model, data, s, R[:, j], zero)
         pin.updateFramePlacements(model, data)
-        lin, d_lin, *_, jac_local = frame_terms(model, data, fid)
+        v_dq, _, _, jac_local = pin.getFrameAccelerationDerivatives(model, data, fid, LOCAL)
         rot = data.oMf[fid].rotation
-        p_dot = rot @ lin
-        d_pdot = rot @ d_lin - skew(p_dot) @ (rot @ jac_local[3:])  # ∂(J_lin R e_j)/∂s
+        p_dot = rot @ (jac_local[:3] @ R[:, j])
+        d_pdot = rot @ v_dq[:3] - skew(p_dot) @ (rot @ jac_local[3:])  # ∂(J_lin R e_j)/∂s
         term = d_pdot @ R
-        if robot.loops:
-            b = compute_closure_derivatives(model, data, robot.loops, robot.n_constraints)[0]
-            term -= j_lin @ (H @ (b @ R))  # J_lin ∂R/∂u_k e_j
+        if cf is not None:
+            compute_closure_derivatives(model, data, cf, R[:, j].copy(), zero)
+            term -= j_lin @ (H @ (cf.B @ R))  # J_lin ∂R/∂u_k e_j
         out[:, j, :] = term
     return out

@@ -53,7 +53,7 @@ LAYERS: dict[str, int] = {
     "actuators": 7,  # force limits of u from the model's records (effort_bounds)
     "hydraulics": 7,  # cylinder pressures/flows from the model's records and τ_u, u̇
     "closures": 8,
-    "closure_derivatives": 8,  # second-order kinematics of the closure rows (closures' companion)
+    "closure_derivatives": 9,  # second-order kinematics of the closure rows (compiled algebra)
     "kernels": 9,
     "assembly": 10,
     "kinematics": 11,

@@ -55,7 +55,16 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from hybrid_pin.closure_derivatives import compute_closure_derivatives, skew
+from hybrid_pin.closure_derivatives import (
+    ClosureFrames,
+    compute_closure_derivatives,
+    frame_derivatives,
+    mm,
+    mv,
+    skew,
+    skew3,
+)
+from hybrid_pin.kernels.compiled_math import jit
 from hybrid_pin.reduction.fast import finite_result
 from hybrid_pin.reduction.loads import ResolvedLoads
 from hybrid_pin.reduction.terms import solve_spd, symmetrize_upper
@@ -112,37 +121,47 @@ class ForwardDynamicsDerivatives:
 
 
 class DerivativeWorkspace:
-    """Preallocated external-force vector of one dynamics (joint-local forces, reset per call).
+    """Preallocated buffers of the derivatives of one robot's dynamics: the external forces
+    (joint-local, ``F`` (njoints, 6) and Pinocchio's vector of them) and the closure frames'
+    derivatives (:class:`~hybrid_pin.closure_derivatives.ClosureFrames`).
 
     Args:
-        njoints: Pinocchio's number of joints (the universe included).
+        robot: the hybrid model.
     """
 
-    def __init__(self, njoints: int) -> None:
+    def __init__(self, robot) -> None:
+        model = robot.model
         self.fext = pin.StdVec_Force()
-        for _ in range(njoints):
+        for _ in range(model.njoints):
             self.fext.append(pin.Force.Zero())
-        self.touched: set[int] = set()
+        self.F = np.zeros((model.njoints, 6))
+        self.cf = ClosureFrames(robot)
+        frames = [model.frames[f] for f in self.cf.frames]
+        self.parents = np.array([f.parentJoint for f in frames], dtype=np.int64)
+        self.jmf_rot = np.array([f.placement.rotation for f in frames]).reshape(-1, 3, 3)
+        self.jmf_trans = np.array([f.placement.translation for f in frames]).reshape(-1, 3)
+        self.loop_joints = sorted(set(self.parents.tolist()))
+        self.touched: list[int] = []
 
-    def clear(self) -> None:
-        """Zero the forces set by the last call."""
+    def push(self, joints: list[int]) -> None:
+        """Pinocchio's external forces of ``joints`` from ``F`` (the others stay zero)."""
+        fext, F = self.fext, self.F
         for j in self.touched:
-            self.fext[j] = pin.Force.Zero()
-        self.touched.clear()
-
-    def add(self, joint: int, force: pin.Force) -> None:
-        """Add a force (in the joint's frame, about its origin) to joint ``joint``."""
-        self.fext[joint] = self.fext[joint] + force
-        self.touched.add(joint)
+            if j not in joints:
+                fext[j] = pin.Force.Zero()
+        for j in joints:
+            fext[j] = pin.Force(F[j])
+        self.touched = joints
 
 
 def _load_forces(model: pin.Model, data: pin.Data, ext: ResolvedLoads | None,
-                 ws: DerivativeWorkspace) -> list:
-    """The loads into ``ws`` as joint-local forces (at the current ``data.oMf``); returns the
-    world-axes ones as (frame, f_local, m_local) for their rotation term."""
+                 ws: DerivativeWorkspace) -> tuple[list, list]:
+    """The loads into ``ws.F`` as joint-local forces (at the current ``data.oMf``); returns
+    their joints and the world-axes ones as (frame, f_local, m_local) for their rotation term."""
     world: list[tuple[int, np.ndarray, np.ndarray]] = []
+    joints: list[int] = []
     if ext is None:
-        return world
+        return joints, world
     for fid, ref, w in ext.items:
         frame = model.frames[fid]
         if ref == LWA:
@@ -151,8 +170,63 @@ def _load_forces(model: pin.Model, data: pin.Data, ext: ResolvedLoads | None,
             world.append((fid, f_loc, m_loc))
         else:
             f_loc, m_loc = w[:3], w[3:]
-        ws.add(frame.parentJoint, frame.placement.act(pin.Force(f_loc, m_loc)))
-    return world
+        ws.F[frame.parentJoint] += frame.placement.act(pin.Force(f_loc, m_loc)).vector
+        joints.append(frame.parentJoint)
+    return joints, world
+
+
+@jit
+def closure_forces(rows6, loop_rows, rot, jmf_rot, jmf_trans, parents, mu, F):
+    """Add to F (njoints, 6), joint-local, the closure forces of μ: W = Pᵀ μ (in C) on the
+    successor at its cut point and -W on the predecessor (Φ = τ' - Jᵀ μ is rnea with them)."""
+    for k in range(loop_rows.shape[0]):
+        r0, nr = loop_rows[k, 0], loop_rows[k, 1]
+        w = np.zeros(6)
+        for r in range(nr):
+            for c in range(6):
+                w[c] += rows6[r0 + r, c] * mu[r0 + r]
+        q_t = mm(rot[2 * k + 1].T.copy(), rot[2 * k])  # R_succᵀ R_C
+        for side in range(2):
+            i = 2 * k + side
+            f = -w[:3] if side == 0 else mv(q_t, w[:3])
+            m = -w[3:] if side == 0 else mv(q_t, w[3:])
+            fj, mj = mv(jmf_rot[i], f), mv(jmf_rot[i], m)
+            mj = mj + np.cross(jmf_trans[i], fj)
+            F[parents[i], :3] += fj
+            F[parents[i], 3:] += mj
+
+
+@jit
+def closure_force_rotation(rows6, loop_rows, Q, j_rel, jac, mu, phi_q):
+    """phi_q -= J_succᵀ [[f]× Qᵀ J_rel; [m]× Qᵀ J_rel] (LOCAL, successor axes): the force on the
+    successor is fixed in C, which turns with the predecessor, not with the successor."""
+    for k in range(loop_rows.shape[0]):
+        r0, nr = loop_rows[k, 0], loop_rows[k, 1]
+        w = np.zeros(6)
+        for r in range(nr):
+            for c in range(6):
+                w[c] += rows6[r0 + r, c] * mu[r0 + r]
+        qt = Q[k].T.copy()
+        qj = mm(qt, j_rel[k])
+        rot = np.zeros((6, qj.shape[1]))
+        rot[:3] = mm(skew3(mv(qt, w[:3])), qj)
+        rot[3:] = mm(skew3(mv(qt, w[3:])), qj)
+        phi_q -= mm(jac[2 * k + 1].T.copy(), rot)
+
+
+@jit
+def project_derivatives(R, H, B, A, Gv, phi_q, dv, M, tau_prime, d_u, d_du, m_bar, tau_u):
+    """The chain rule of the module docstring: ∂τ_u/∂u, ∂τ_u/∂u̇, M̄ and τ_u = Rᵀ τ'."""
+    rt = R.T.copy()
+    ds_du = -mm(H, mm(B, R))
+    dds_du = -mm(H, mm(A, R) + mm(Gv, ds_du))
+    dds_ddu = -mm(H, mm(Gv, R))
+    mr = mm(M, R)
+    d_u[:] = mm(rt, mm(phi_q, R) + mm(dv, ds_du) + mm(M, dds_du))
+    d_du[:] = mm(rt, mm(dv, R) + mm(M, dds_ddu))
+    mb = mm(rt, mr)
+    m_bar[:] = 0.5 * (mb + mb.T)
+    tau_u[:] = mv(rt, tau_prime)
 
 
 def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.ndarray,
@@ -168,46 +242,38 @@ def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.n
         s, ds, dds: (nq,) s, ṡ = R u̇, s̈ = R ü + Ṙu̇.
         R, H: (nq, n) and (nq, nc) velocity maps at s.
         ext: the loads bound to ``model``, or None.
-        ws: the external-force workspace.
+        ws: the workspace of the robot.
         tau_prime: (nq,) τ' if known (rnea minus τ_ext at the state), else one rnea here.
     """
-    ws.clear()
-    pin.framesForwardKinematics(model, data, s)
-    world = _load_forces(model, data, ext, ws)
+    ws.F[:] = 0.0
+    cf = ws.cf
+    pin.framesForwardKinematics(model, data, s)  # (rnea does not update data.oMi)
+    load_joints, world = _load_forces(model, data, ext, ws)
     if tau_prime is None:
-        tau_prime = (pin.rnea(model, data, s, ds, dds) if not ws.touched
-                     else pin.rnea(model, data, s, ds, dds, ws.fext))
+        if load_joints:
+            ws.push(load_joints)
+            tau_prime = pin.rnea(model, data, s, ds, dds, ws.fext)
+        else:
+            tau_prime = pin.rnea(model, data, s, ds, dds)
+    cf.gather_rotations(data)
     mu = H.T @ tau_prime
-    for lp in robot.loops:  # +W on the successor, -W on the predecessor (W = Pᵀ μ, in C)
-        w_c = lp.rows.T @ mu[lp.row_slice]
-        f_c, m_c = w_c[:3], (w_c[3:] if lp.kind != "point" else np.zeros(3))
-        fp, fs = model.frames[lp.pred_frame], model.frames[lp.succ_frame]
-        q_t = data.oMf[lp.succ_frame].rotation.T @ data.oMf[lp.pred_frame].rotation
-        ws.add(fp.parentJoint, fp.placement.act(pin.Force(-f_c, -m_c)))
-        ws.add(fs.parentJoint, fs.placement.act(pin.Force(q_t @ f_c, q_t @ m_c)))
-    dq, dv, _ = pin.computeRNEADerivatives(model, data, s, ds, dds, ws.fext)
-    phi_q = dq.copy()
-    M = symmetrize_upper(data.M, np.empty_like(data.M))
-    pin.updateFramePlacements(model, data)
-    B, Aq, Gv, extra = compute_closure_derivatives(model, data, robot.loops, robot.n_constraints)
-    for lp, (Q, j_rel, j_s) in zip(robot.loops, extra):  # the successor force turns with C
-        w_c = lp.rows.T @ mu[lp.row_slice]
-        f_s = Q.T @ w_c[:3]
-        rot = np.vstack([skew(f_s) @ (Q.T @ j_rel),
-                         skew(Q.T @ w_c[3:]) @ (Q.T @ j_rel) if lp.kind != "point"
-                         else np.zeros_like(j_rel)])
-        phi_q -= j_s.T @ rot
+    compiled = frame_derivatives
+    compiled(closure_forces)(cf.rows6, cf.loop_rows, cf.rot, ws.jmf_rot, ws.jmf_trans,
+                             ws.parents, mu, ws.F)
+    ws.push(sorted(set(load_joints) | set(ws.loop_joints)))
+    dq, dv, M = pin.computeRNEADerivatives(model, data, s, ds, dds, ws.fext)
+    # (copies: Pinocchio's buffers; this call fills both triangles of data.M)
+    phi_q, dv, M = dq.copy(), dv.copy(), M.copy()
+    compute_closure_derivatives(model, data, cf, ds, dds, rotations=False)
+    compiled(closure_force_rotation)(cf.rows6, cf.loop_rows, cf.Q, cf.j_rel, cf.jac, mu, phi_q)
     for fid, f_loc, m_loc in world:  # a world-axes load does not turn with its body
         j_f = pin.getFrameJacobian(model, data, fid, LOCAL)
         phi_q -= j_f.T @ np.vstack([skew(f_loc) @ j_f[3:], skew(m_loc) @ j_f[3:]])
-    rt = R.T
-    ds_du = -H @ (B @ R)
-    dds_du = -H @ (Aq @ R + Gv @ ds_du)
-    dds_ddu = -H @ (Gv @ R)
-    dtau_du = rt @ (phi_q @ R + dv @ ds_du + M @ dds_du)
-    dtau_ddu = rt @ (dv @ R + M @ dds_ddu)
-    m_bar = rt @ M @ R
-    return rt @ tau_prime, dtau_du, dtau_ddu, 0.5 * (m_bar + m_bar.T)
+    n = R.shape[1]
+    d_u, d_du, m_bar, tau_u = np.empty((n, n)), np.empty((n, n)), np.empty((n, n)), np.empty(n)
+    compiled(project_derivatives)(R, H, cf.B, cf.A, cf.Gv, phi_q, dv, M, tau_prime, d_u, d_du,
+                                  m_bar, tau_u)
+    return tau_u, d_u, d_du, m_bar
 
 
 def inverse_dynamics_derivatives(engine, ws: DerivativeWorkspace, u, du, ddu, guess=None,
@@ -239,11 +305,15 @@ def forward_dynamics_derivatives(engine, ws: DerivativeWorkspace, u, du, tau_u, 
     s, H = engine.lift_checked(u, du, np.zeros(engine.n), guess, check_limits)
     buf = engine.buffers
     R, ds, rdot_du = buf.R.copy(), buf.ds.copy(), buf.dds.copy()  # s̈ of ü = 0 is Ṙu̇
-    ws.clear()
-    pin.framesForwardKinematics(model, data, s)
-    _load_forces(model, data, ext, ws)
-    h0 = (pin.rnea(model, data, s, ds, rdot_du) if not ws.touched
-          else pin.rnea(model, data, s, ds, rdot_du, ws.fext))  # τ' at ü = 0
+    ws.F[:] = 0.0
+    if ext is not None:
+        pin.framesForwardKinematics(model, data, s)
+    load_joints, _ = _load_forces(model, data, ext, ws)
+    if load_joints:
+        ws.push(load_joints)
+        h0 = pin.rnea(model, data, s, ds, rdot_du, ws.fext)  # τ' at ü = 0
+    else:
+        h0 = pin.rnea(model, data, s, ds, rdot_du)
     M = symmetrize_upper(pin.crba(model, data, s), np.empty((engine.nq, engine.nq)))
     m_bar = R.T @ M @ R
     m_bar = 0.5 * (m_bar + m_bar.T)

@@ -105,7 +105,7 @@ class ReducedDynamics:
         self._in_use = self.engine.in_use  # one caller at a time, shared with the engine
         self.robot = robot
         self.n, self.nq = robot.n_u, robot.nq
-        self.derivative_workspace = DerivativeWorkspace(robot.model.njoints)
+        self.derivative_workspace = DerivativeWorkspace(robot)
 
     @property
     def model(self) -> pin.Model:

@@ -203,12 +203,11 @@ def test_no_loads_is_bit_equal_to_empty_loads():
 def test_a_mutated_second_order_term_is_killed(monkeypatch, part):
     """Scaling one of the closure's second-order terms by 1.01 breaks the sweep's tolerance."""
     real = derivatives_module.compute_closure_derivatives
-    k = ("B", "A", "Gv").index(part)
 
-    def mutated(*args):
-        out = list(real(*args))
-        out[k] = 1.01 * out[k]
-        return tuple(out)
+    def mutated(*args, **kwargs):
+        cf = real(*args, **kwargs)
+        getattr(cf, part)[:] *= 1.01
+        return cf
 
     monkeypatch.setattr(derivatives_module, "compute_closure_derivatives", mutated)
     worst = sweep("forging", "plain", 3, seed=11)
