@@ -21,6 +21,14 @@ import numpy as np
 
 from hybrid_pin._files import check_targets, write_text
 from hybrid_pin.benchmarks.cases import load_case, motion_of
+from hybrid_pin.benchmarks.derivatives import (
+    FULL_DERIVATIVE_CALLS,
+    FULL_DERIVATIVE_PASSES,
+    QUICK_DERIVATIVE_CALLS,
+    QUICK_DERIVATIVE_PASSES,
+    bench_derivatives,
+    format_derivatives,
+)
 from hybrid_pin.benchmarks.per_state import bench_per_state, evaluate_per_state_targets
 from hybrid_pin.benchmarks.report import format_report
 from hybrid_pin.benchmarks.sections import (
@@ -123,6 +131,9 @@ def run_benchmark(samples: int, repeats: int, ms: tuple[int, ...], robot_name: s
         "agree": bool(idyn["same_tau"] and fdyn["same_ddu"] and scaling["same_tau"]
                       and (per_state is None or per_state["same"])),
         "profile": None,
+        "derivatives": bench_derivatives(  # section 7 (issue 25)
+            robot_name, robot, QUICK_DERIVATIVE_CALLS if quick else FULL_DERIVATIVE_CALLS,
+            QUICK_DERIVATIVE_PASSES if quick else FULL_DERIVATIVE_PASSES),
     }
     if profile or (profile is None and not result["all_targets_pass"]):
         log.info("[bench] profiling hybrid_pin's batch ...")
@@ -201,6 +212,7 @@ def main(argv: list[str] | None = None, parser: argparse.ArgumentParser | None =
                                profile=True if args.profile else None,
                                per_state_calls=args.per_state_calls, force=args.force)
     print(format_report(result))
+    print("\n" + format_derivatives(result["derivatives"]))
     print(f"\nwrote {args.json} ({result['seconds']:.1f} s)")
     if not result["agree"]:
         print("methods DISAGREE beyond the tolerance (see max rel diff above)")
