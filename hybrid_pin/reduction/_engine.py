@@ -194,6 +194,11 @@ class DynamicsEngine:
         """The per-state path's state at (u, u̇, ü), inputs checked as :meth:`inverse_dynamics`
         does: (s, H) copies, with R, ṡ and s̈ = R ü + Ṙu̇ in ``buffers`` (valid until the next
         call; H = [0; J_z⁻¹], (nq, nc)). The derivatives' entry (:mod:`.derivatives`)."""
+        if plain_arrays(self.n, u, du, ddu) and (guess is None or plain_arrays(self.nq, guess)):
+            fast = self._advance(self.stepper, u, du, ddu, guess,
+                                 self.lim if check_limits else self.no_lim)
+            if fast is not None:  # the compiled step checked the values
+                return fast[0].copy(), self.stepper.H.copy()
         u = self.check_vector("u", u, self.n)
         du, ddu = self.check_vector("du", du, self.n), self.check_vector("ddu", ddu, self.n)
         if check_limits and not all(lo <= x <= hi for (lo, hi), x in zip(self.u_limits,

@@ -215,8 +215,11 @@ def closure_force_rotation(rows6, loop_rows, Q, j_rel, jac, mu, phi_q):
 
 
 @jit
-def project_derivatives(R, H, B, A, Gv, phi_q, dv, M, tau_prime, d_u, d_du, m_bar, tau_u):
-    """The chain rule of the module docstring: ∂τ_u/∂u, ∂τ_u/∂u̇, M̄ and τ_u = Rᵀ τ'."""
+def project_derivatives(R, H, B, A, Gv, phi_q, dv, M, tau_prime, d_u, d_du, m_bar, tau_u, rows6,
+                        loop_rows, Q, j_rel, jac, mu):
+    """The chain rule of the module docstring: ∂τ_u/∂u, ∂τ_u/∂u̇, M̄ and τ_u = Rᵀ τ', after the
+    closure forces' rotation term on phi_q (:func:`closure_force_rotation`; one compiled call)."""
+    closure_force_rotation(rows6, loop_rows, Q, j_rel, jac, mu, phi_q)
     rt = R.T.copy()
     ds_du = -mm(H, mm(B, R))
     dds_du = -mm(H, mm(A, R) + mm(Gv, ds_du))
@@ -265,14 +268,14 @@ def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.n
     # (copies: Pinocchio's buffers; this call fills both triangles of data.M)
     phi_q, dv, M = dq.copy(), dv.copy(), M.copy()
     compute_closure_derivatives(model, data, cf, ds, dds, rotations=False)
-    compiled(closure_force_rotation)(cf.rows6, cf.loop_rows, cf.Q, cf.j_rel, cf.jac, mu, phi_q)
     for fid, f_loc, m_loc in world:  # a world-axes load does not turn with its body
         j_f = pin.getFrameJacobian(model, data, fid, LOCAL)
         phi_q -= j_f.T @ np.vstack([skew(f_loc) @ j_f[3:], skew(m_loc) @ j_f[3:]])
     n = R.shape[1]
     d_u, d_du, m_bar, tau_u = np.empty((n, n)), np.empty((n, n)), np.empty((n, n)), np.empty(n)
     compiled(project_derivatives)(R, H, cf.B, cf.A, cf.Gv, phi_q, dv, M, tau_prime, d_u, d_du,
-                                  m_bar, tau_u)
+                                  m_bar, tau_u, cf.rows6, cf.loop_rows, cf.Q, cf.j_rel, cf.jac,
+                                  mu)
     return tau_u, d_u, d_du, m_bar
 
 
@@ -283,10 +286,9 @@ def inverse_dynamics_derivatives(engine, ws: DerivativeWorkspace, u, du, ddu, gu
     model, data = engine.payloads.tree(engine.model, engine.data, payload)
     ext = engine.payloads.bind(model, loads)
     s, H = engine.lift_checked(u, du, ddu, guess, check_limits)
-    buf = engine.buffers
-    R = buf.R.copy()
+    buf = engine.buffers  # (views: nothing below writes them)
     tau_u, d_u, d_du, m_bar = compute_minimal_derivatives(
-        engine.robot, model, data, s, buf.ds.copy(), buf.dds.copy(), R, H, ext, ws)
+        engine.robot, model, data, s, buf.ds, buf.dds, buf.R, H, ext, ws)
     where = lambda: f"u = {np.asarray(u).tolist()}, du = {np.asarray(du).tolist()}"  # noqa: E731
     finite_result("tau_u", tau_u, where)
     finite_result("dtau_du", d_u.ravel(), where)
@@ -332,8 +334,7 @@ def forward_dynamics_derivatives(engine, ws: DerivativeWorkspace, u, du, tau_u, 
 
 
 def solve_spd_matrix(m_bar: np.ndarray) -> np.ndarray:
-    """M̄⁻¹ by Cholesky (:func:`~hybrid_pin.reduction.terms.solve_spd` column by column is the
-    positive-definiteness check), symmetrized."""
-    n = m_bar.shape[0]
-    inv = np.column_stack([solve_spd(m_bar, e) for e in np.eye(n)])
+    """M̄⁻¹ (symmetrized) of a reduced mass matrix already found positive definite (by the
+    Cholesky solve of ü)."""
+    inv = np.linalg.inv(m_bar)
     return 0.5 * (inv + inv.T)
