@@ -31,6 +31,7 @@ from hybrid_pin.exceptions import (
     UnreachableTargetError,
     UrdfLoopError,
 )
+from hybrid_pin.frame_kinematics import FrameKinematics, frame_kinematics
 from hybrid_pin.hydraulics import compute_hydraulics, cylinders
 from hybrid_pin.load_chart import Footprint, LoadChart, compute_load_chart
 from hybrid_pin.model import LoopClosure
@@ -46,6 +47,7 @@ __all__ = [
     "AssemblyModeError",
     "ExternalLoad",
     "Footprint",
+    "FrameKinematics",
     "HybridPinError",
     "HybridRobot",
     "IncompatibleVelocityError",
@@ -75,6 +77,7 @@ __all__ = [
     "compute_load_chart",
     "cylinders",
     "effort_bounds",
+    "frame_kinematics",
     "load",
     "load_reduced",
     "load_spec",

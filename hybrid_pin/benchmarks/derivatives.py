@@ -148,7 +148,7 @@ def bench_derivatives(robot_name: str, robot, calls: int, passes: int) -> dict[s
         med, w = _one_pass(robot, U, dU, ddU, TAU)
         medians.append(med)
         worst = {k: max(worst[k], w[k]) for k in worst}
-    methods = {}
+    methods: dict[str, dict[str, Any]] = {}
     for m in medians[0]:
         us = [md[m] for md in medians]
         ratio = [md[m] / md["kkt_route"] for md in medians]
@@ -157,7 +157,7 @@ def bench_derivatives(robot_name: str, robot, calls: int, passes: int) -> dict[s
                       "ratio_to_kkt_route_per_pass": ratio}
     targets = []
     for m, _ref, bound, label in TARGETS:
-        r = methods[m]["ratio_to_kkt_route"]
+        r = float(methods[m]["ratio_to_kkt_route"])
         targets.append({"name": f"{m} {label}", "value": r, "bound": bound,
                         "pass": bool(r <= bound)})
     for m, ref_m, factor in SPEEDUP:

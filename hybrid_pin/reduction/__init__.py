@@ -5,6 +5,7 @@
 * :mod:`~hybrid_pin.reduction.dynamics`: :class:`ReducedDynamics`, inverse and forward dynamics
   per state and per trajectory (the kernel chosen by :func:`hybrid_pin.kernels.select`),
   multipliers and pin forces; the symbol table;
+* :mod:`~hybrid_pin.reduction.derivatives`: analytic ∂τ_u and ∂ü in u, u̇, ü, τ_u (issue 25);
 * :mod:`~hybrid_pin.reduction.trajectory`: the same for many states at once on the numpy kernel;
 * :mod:`~hybrid_pin.reduction.loads`: external wrenches at named frames and a payload mass;
 * :mod:`~hybrid_pin.reduction.multipliers`: the multipliers λ of Eq. (10) and the pin forces.
@@ -12,6 +13,10 @@
 Forward simulation is in :mod:`hybrid_pin.simulation`.
 """
 
+from hybrid_pin.reduction.derivatives import (
+    ForwardDynamicsDerivatives,
+    InverseDynamicsDerivatives,
+)
 from hybrid_pin.reduction.dynamics import ReducedDynamics
 from hybrid_pin.reduction.loads import ExternalLoad, build_payload_model
 from hybrid_pin.reduction.terms import (
@@ -30,6 +35,8 @@ __all__ = [
     "build_payload_model",
     "MinimalTerms",
     "InverseDynamicsResult",
+    "InverseDynamicsDerivatives",
+    "ForwardDynamicsDerivatives",
     "SimulationResult",
     "ReducedDynamics",
     "Tracker",
