@@ -123,6 +123,9 @@ def closure_row_derivatives(rows6, loop_rows, rot, vdq, adq, adv, jac, ds, dds, 
     nv = ds.shape[0]
     dy = np.empty((18, nv))  # rows 0-5: ∂(row velocity), 6-11: ∂(row accel.), 12-17: Gv
     x = np.empty((2, 12))    # per side: LOCAL v (6), spatial a (6)
+    loc = np.empty((18, nv))  # per side: LOCAL ∂(v_lin, ω, a_cl, α)/∂s and ∂(a_cl, α)/∂ṡ
+    vecs = np.empty((4, 3))
+    a_cl = np.empty(3)
     for k in range(loop_rows.shape[0]):
         r0, nr = loop_rows[k, 0], loop_rows[k, 1]
         ip, i_s = 2 * k, 2 * k + 1
@@ -146,8 +149,6 @@ def closure_row_derivatives(rows6, loop_rows, rot, vdq, adq, adv, jac, ds, dds, 
                     acc += jac[i, r, c] * dds[c] + 0.5 * adv[i, r, c] * ds[c]
                 x[side, r], x[side, 6 + r] = v, acc
             lin, ang = x[side, 0:3], x[side, 3:6]
-            # LOCAL derivatives of (v_lin, ω, a_cl, α) in q and of (a_cl, α) in v: (4+2) x 3
-            loc = np.empty((18, nv))
             for c in range(nv):
                 for r in range(3):
                     loc[r, c] = vdq[i, r, c]
@@ -172,8 +173,9 @@ def closure_row_derivatives(rows6, loop_rows, rot, vdq, adq, adv, jac, ds, dds, 
                             val = loc[3 * blk + r, c]
                         dy[3 * blk + r, c] += sign * val
             if side == 1:  # R_C turns with the predecessor: - [Q x_succ]× J_rel
-                a_cl = x[1, 6:9] + np.cross(ang, lin)
-                vecs = np.empty((4, 3))
+                a_cl[0] = x[1, 6] + ang[1] * lin[2] - ang[2] * lin[1]
+                a_cl[1] = x[1, 7] + ang[2] * lin[0] - ang[0] * lin[2]
+                a_cl[2] = x[1, 8] + ang[0] * lin[1] - ang[1] * lin[0]
                 for r in range(3):
                     vecs[0, r] = qk[r, 0] * lin[0] + qk[r, 1] * lin[1] + qk[r, 2] * lin[2]
                     vecs[1, r] = qk[r, 0] * ang[0] + qk[r, 1] * ang[1] + qk[r, 2] * ang[2]

@@ -62,7 +62,6 @@ from hybrid_pin.closure_derivatives import (
     mm,
     mv,
     skew,
-    skew3,
 )
 from hybrid_pin.kernels.compiled_math import jit
 from hybrid_pin.reduction.fast import finite_result
@@ -179,39 +178,78 @@ def _load_forces(model: pin.Model, data: pin.Data, ext: ResolvedLoads | None,
 def closure_forces(rows6, loop_rows, rot, jmf_rot, jmf_trans, parents, mu, F):
     """Add to F (njoints, 6), joint-local, the closure forces of μ: W = Pᵀ μ (in C) on the
     successor at its cut point and -W on the predecessor (Φ = τ' - Jᵀ μ is rnea with them)."""
+    tmp = np.empty((6, 3))  # rows: f, m in C; in world; in the frame of the side
     for k in range(loop_rows.shape[0]):
         r0, nr = loop_rows[k, 0], loop_rows[k, 1]
-        w = np.zeros(6)
-        for r in range(nr):
-            for c in range(6):
-                w[c] += rows6[r0 + r, c] * mu[r0 + r]
-        q_t = mm(rot[2 * k + 1].T.copy(), rot[2 * k])  # R_succᵀ R_C
+        for c in range(3):
+            f, m = 0.0, 0.0
+            for r in range(nr):
+                f += rows6[r0 + r, c] * mu[r0 + r]
+                m += rows6[r0 + r, 3 + c] * mu[r0 + r]
+            tmp[0, c], tmp[1, c] = f, m
+        ip, i_s = 2 * k, 2 * k + 1
+        for a in range(3):  # world: R_C (f, m)
+            tmp[2, a] = rot[ip, a, 0] * tmp[0, 0] + rot[ip, a, 1] * tmp[0, 1] + rot[ip, a, 2] * tmp[0, 2]
+            tmp[3, a] = rot[ip, a, 0] * tmp[1, 0] + rot[ip, a, 1] * tmp[1, 1] + rot[ip, a, 2] * tmp[1, 2]
         for side in range(2):
-            i = 2 * k + side
-            f = -w[:3] if side == 0 else mv(q_t, w[:3])
-            m = -w[3:] if side == 0 else mv(q_t, w[3:])
-            fj, mj = mv(jmf_rot[i], f), mv(jmf_rot[i], m)
-            mj = mj + np.cross(jmf_trans[i], fj)
-            F[parents[i], :3] += fj
-            F[parents[i], 3:] += mj
+            i = i_s if side == 1 else ip
+            for a in range(3):
+                if side == 1:  # successor axes: R_succᵀ R_C (f, m)
+                    tmp[4, a] = rot[i, 0, a] * tmp[2, 0] + rot[i, 1, a] * tmp[2, 1] + rot[i, 2, a] * tmp[2, 2]
+                    tmp[5, a] = rot[i, 0, a] * tmp[3, 0] + rot[i, 1, a] * tmp[3, 1] + rot[i, 2, a] * tmp[3, 2]
+                else:  # -W on the predecessor, in C = its frame
+                    tmp[4, a], tmp[5, a] = -tmp[0, a], -tmp[1, a]
+            j = parents[i]
+            fj0 = jmf_rot[i, 0, 0] * tmp[4, 0] + jmf_rot[i, 0, 1] * tmp[4, 1] + jmf_rot[i, 0, 2] * tmp[4, 2]
+            fj1 = jmf_rot[i, 1, 0] * tmp[4, 0] + jmf_rot[i, 1, 1] * tmp[4, 1] + jmf_rot[i, 1, 2] * tmp[4, 2]
+            fj2 = jmf_rot[i, 2, 0] * tmp[4, 0] + jmf_rot[i, 2, 1] * tmp[4, 1] + jmf_rot[i, 2, 2] * tmp[4, 2]
+            t0, t1, t2 = jmf_trans[i, 0], jmf_trans[i, 1], jmf_trans[i, 2]
+            F[j, 0] += fj0
+            F[j, 1] += fj1
+            F[j, 2] += fj2
+            for a in range(3):
+                F[j, 3 + a] += jmf_rot[i, a, 0] * tmp[5, 0] + jmf_rot[i, a, 1] * tmp[5, 1] \
+                    + jmf_rot[i, a, 2] * tmp[5, 2]
+            F[j, 3] += t1 * fj2 - t2 * fj1
+            F[j, 4] += t2 * fj0 - t0 * fj2
+            F[j, 5] += t0 * fj1 - t1 * fj0
 
 
 @jit
 def closure_force_rotation(rows6, loop_rows, Q, j_rel, jac, mu, phi_q):
     """phi_q -= J_succᵀ [[f]× Qᵀ J_rel; [m]× Qᵀ J_rel] (LOCAL, successor axes): the force on the
     successor is fixed in C, which turns with the predecessor, not with the successor."""
+    nv = phi_q.shape[1]
+    qj = np.empty((3, nv))
+    rotm = np.empty((6, nv))
+    w = np.empty(6)
+    ws = np.empty(6)
     for k in range(loop_rows.shape[0]):
         r0, nr = loop_rows[k, 0], loop_rows[k, 1]
-        w = np.zeros(6)
-        for r in range(nr):
-            for c in range(6):
-                w[c] += rows6[r0 + r, c] * mu[r0 + r]
-        qt = Q[k].T.copy()
-        qj = mm(qt, j_rel[k])
-        rot = np.zeros((6, qj.shape[1]))
-        rot[:3] = mm(skew3(mv(qt, w[:3])), qj)
-        rot[3:] = mm(skew3(mv(qt, w[3:])), qj)
-        phi_q -= mm(jac[2 * k + 1].T.copy(), rot)
+        for c in range(6):
+            acc = 0.0
+            for r in range(nr):
+                acc += rows6[r0 + r, c] * mu[r0 + r]
+            w[c] = acc
+        qk = Q[k]
+        for a in range(3):  # successor axes: Qᵀ (f, m), Qᵀ J_rel
+            ws[a] = qk[0, a] * w[0] + qk[1, a] * w[1] + qk[2, a] * w[2]
+            ws[3 + a] = qk[0, a] * w[3] + qk[1, a] * w[4] + qk[2, a] * w[5]
+            for c in range(nv):
+                qj[a, c] = qk[0, a] * j_rel[k, 0, c] + qk[1, a] * j_rel[k, 1, c] \
+                    + qk[2, a] * j_rel[k, 2, c]
+        for blk in range(2):
+            for a in range(3):
+                a1, a2 = (a + 1) % 3, (a + 2) % 3
+                for c in range(nv):  # ([y]× qj)[a] = y[a1] qj[a2] - y[a2] qj[a1]
+                    rotm[3 * blk + a, c] = ws[3 * blk + a1] * qj[a2, c] - ws[3 * blk + a2] * qj[a1, c]
+        js = jac[2 * k + 1]
+        for i in range(phi_q.shape[0]):
+            for c in range(nv):
+                acc = 0.0
+                for r in range(6):
+                    acc += js[r, i] * rotm[r, c]
+                phi_q[i, c] -= acc
 
 
 @jit
