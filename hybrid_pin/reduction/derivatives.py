@@ -293,9 +293,9 @@ def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.n
     if tau_prime is None:
         if load_joints:
             ws.push(load_joints)
-            tau_prime = pin.rnea(model, data, s, ds, dds, ws.fext)
+            tau_prime = pin.rnea(model, data, s, ds, dds, ws.fext).copy()  # (data.tau)
         else:
-            tau_prime = pin.rnea(model, data, s, ds, dds)
+            tau_prime = pin.rnea(model, data, s, ds, dds).copy()
     cf.gather_rotations(data)
     mu = H.T @ tau_prime
     compiled = frame_derivatives
