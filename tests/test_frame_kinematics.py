@@ -20,6 +20,8 @@ from hybrid_pin.frame_kinematics import frame_kinematics
 FD_TOL = 1e-6
 #: the same product J_f R formed by two callers (round-off)
 EXACT_TOL = 1e-12
+#: random states per arm and frame (the default run stays short: 13 arms x 2 frames)
+STATES = 2
 ARMS = ("forging", "excavator", "A", "B", "C", "D", "A_cylinder", "mixed", "mixed:6d",
         "bennett", "bipod", "chain2", "serial")
 
@@ -38,7 +40,7 @@ def test_jacobian_and_hessian_match_differences_and_pinocchio(name):
     robot = robot_of(name)
     rng = np.random.default_rng(4)
     for frame in frames_of(robot):
-        for _ in range(3):
+        for _ in range(STATES):
             u = state_u(name, rng)
             fk = frame_kinematics(robot, frame, u, hessian=True)
             assert np.abs(compute_residual(robot, fk.s)).max(initial=0.0) < 1e-10
