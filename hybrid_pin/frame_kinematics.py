@@ -91,7 +91,7 @@ def frame_kinematics(robot: HybridModel, frame: str, u, *, guess: np.ndarray | N
     u = vector("u", u, robot.n_u, f" for {list(robot.u_names)}")
     s = solve_assembly(robot, u, guess).s.copy()
     R, H = compute_velocity_maps(robot, s)
-    model, data = robot.model, robot.model.createData()
+    model, data = robot.model, robot.data  # (the package's data of the robot: no allocation)
     pin.computeJointJacobians(model, data, s)
     pin.updateFramePlacements(model, data)
     placement = pin.SE3(data.oMf[fid])
