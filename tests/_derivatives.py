@@ -14,6 +14,8 @@ from _arms import EXCAVATOR_YAML, arm, forging, random_u
 
 import hybrid_pin
 from hybrid_pin import build_robot, examples, spec_from_dict
+from hybrid_pin.assembly import solve_assembly
+from hybrid_pin.exceptions import AssemblyModeError, LoopClosureError, SingularConfigurationError
 
 #: every example arm of the issue: types A-D, cylinder, mixed, 6d closures, the Bennett weld,
 #: the coupled bipod, a chain of cylinders, a loop-free arm, the forging robot, the excavator
@@ -50,8 +52,15 @@ def state_u(name: str, rng: np.random.Generator) -> np.ndarray:
                          rng.uniform(0.03, 0.42), rng.uniform(-2.4, 0.6)])
     if base == "bennett":
         return np.array([rng.uniform(-3.0, 3.0), rng.uniform(0.3, 2.9)])
-    if base == "bipod":
-        return np.array([rng.uniform(-3.0, 3.0), rng.uniform(0.05, 0.5), rng.uniform(0.05, 0.5)])
+    if base == "bipod":  # both strokes drawn at once: redraw where the pair does not close
+        for _ in range(BIPOD_DRAWS):
+            u = np.array([rng.uniform(-3.0, 3.0), rng.uniform(0.05, 0.5), rng.uniform(0.05, 0.5)])
+            try:
+                solve_assembly(robot_of(name), u)
+            except (LoopClosureError, AssemblyModeError, SingularConfigurationError):
+                continue
+            return u
+        raise AssertionError(f"no closable bipod state in {BIPOD_DRAWS} draws")
     if base == "chain2":
         return np.concatenate([[rng.uniform(-3.0, 3.0)], rng.uniform(0.0, 0.12, 2),
                                rng.uniform(-3.0, 3.0, 3)])
@@ -69,19 +78,26 @@ def loads_of(robot) -> list:
                                     reference="local")]
 
 
-#: the central-difference step, relative to max(1, |x|): truncation ~h² and round-off ~ε/h
-#: balance near 1e-5; 1e-6 keeps the round-off (the closure solved to ~1e-15) below ~1e-9
-STEP = 1e-6
+#: the central-difference step, relative to max(1, |x|), extrapolated (Richardson) from h and
+#: h/2: truncation O(h⁴) and round-off ~ε |f| / (h |f′|) ~ 1e-11 relative. A plain central
+#: difference at 1e-6 erred by 1.6e-6 on a small ∂ü/∂u̇ (round-off) and at 1e-5 by 1.8e-5 near
+#: a bipod dead centre (truncation ∝ h², the analytic value the limit of both)
+STEP = 2e-5
+#: random draws of the coupled bipod's strokes before giving up (most of them close)
+BIPOD_DRAWS = 50
 
 
 def central_differences(fun, x: np.ndarray) -> np.ndarray:
-    """(m, n) ∂fun/∂x by central differences with steps STEP · max(1, |x_k|)."""
+    """(m, n) ∂fun/∂x by central differences with steps h = STEP · max(1, |x_k|) and h/2,
+    extrapolated: (4 D(h/2) - D(h)) / 3."""
     cols = []
     for k in range(x.size):
         h = STEP * max(1.0, abs(float(x[k])))
         e = np.zeros(x.size)
         e[k] = h
-        cols.append((fun(x + e) - fun(x - e)) / (2.0 * h))
+        d1 = (fun(x + e) - fun(x - e)) / (2.0 * h)
+        d2 = (fun(x + e / 2) - fun(x - e / 2)) / h
+        cols.append((4.0 * d2 - d1) / 3.0)
     return np.column_stack(cols)
 
 

@@ -16,7 +16,7 @@ from hybrid_pin.closures import compute_R, compute_residual
 from hybrid_pin.exceptions import MissingReferenceError
 from hybrid_pin.frame_kinematics import frame_kinematics
 
-#: central differences (step 1e-6 scaled) of a smooth map: truncation and round-off ~1e-9
+#: central differences (tests/_derivatives.STEP, extrapolated) of a smooth map: ~1e-10
 FD_TOL = 1e-6
 #: the same product J_f R formed by two callers (round-off)
 EXACT_TOL = 1e-12

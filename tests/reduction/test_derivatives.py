@@ -40,17 +40,17 @@ from hybrid_pin.closures import compute_velocity
 from hybrid_pin.exceptions import HybridPinError, JointLimitError
 from hybrid_pin.reduction import ReducedDynamics
 
-#: the issue's accuracy target against central differences (step 1e-6 scaled): truncation
-#: ~h² · |third derivative| and round-off ~ε/h · |τ| stay near 1e-9..1e-7 (measured worst 2e-7)
+#: the issue's accuracy target against central differences (tests/_derivatives.STEP, extrapolated:
+#: truncation O(h⁴), round-off ~ε/h · |τ|; measured worst 2e-7 with plain differences)
 FD_TOL = 1e-6
 #: against Pinocchio's KKT derivatives: two exact algorithms in double precision (measured
 #: worst 8e-11 on the 6d arms with a central-difference ∂ṡ/∂u, 6e-14 for ∂/∂u̇ and ∂/∂τ_u)
 KKT_TOL = 1e-8
 #: the identities M̄ and M̄⁻¹: the same products in another order (round-off)
 IDENTITY_TOL = 1e-12
-#: states per arm and load case in the default run (20 per arm), and the arm run in full there
-#: (the issue's 200 states on every arm and case: the slow test)
-DEFAULT_STATES, FULL_STATES = 5, 200
+#: states per arm and load case in the default run (20 per arm), 100 on the forging robot without
+#: loads; the issue's 200 states on every arm and case: the slow test
+DEFAULT_STATES, FULL_STATES, DEFAULT_FULL_STATES = 5, 200, 100
 FULL_ARMS = ("forging",)
 CASES = ("plain", "loads", "payload", "loads+payload")
 
@@ -95,7 +95,7 @@ def sweep(name: str, case: str, states: int, seed: int) -> np.ndarray:
 @pytest.mark.parametrize("case", CASES)
 @pytest.mark.parametrize("name", DERIVATIVE_ARMS)
 def test_derivatives_match_central_differences(name, case):
-    states = FULL_STATES if name in FULL_ARMS and case == "plain" else DEFAULT_STATES
+    states = DEFAULT_FULL_STATES if name in FULL_ARMS and case == "plain" else DEFAULT_STATES
     worst = sweep(name, case, states, seed=zlib.crc32(f'{name}/{case}'.encode()))
     assert worst.max() <= FD_TOL, f"{name} {case}: worst relative errors {worst}"
 
