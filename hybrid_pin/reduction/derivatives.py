@@ -6,7 +6,7 @@ Symbols as in :mod:`hybrid_pin.reduction.dynamics` (configuration order unless `
 symbol       meaning                                                               equation
 ===========  ====================================================================  =========
 s(u)         the assembled configuration of the per-state path; ∂s/∂u = R          (25)
-ṡ, s̈         R u̇ and R ü + Ṙu̇, Ṙu̇ = -H γ(s, ṡ), H = [0; J_z⁻¹] (A⁻¹ = [H, R])    (15)
+ṡ, s̈         R u̇ and R ü + Ṙu̇, Ṙu̇ = -H γ(s, ṡ), H = [0; J_z⁻¹] ([J; S_u]⁻¹ = [H, R]) (15)
 τ'           τ_tree(s, ṡ, s̈) - τ_ext(s): Pinocchio's rnea minus the loads' Jᵀ F     (10)
 τ_u          Rᵀ τ'                                                                 (17)
 μ            Hᵀ τ' (= -λ): τ' = Jᵀ μ + S_uᵀ τ_u
@@ -16,7 +16,7 @@ G_v          ∂γ/∂ṡ, (nc, nq)
 Φ(s,ṡ,s̈)     τ' - J(s)ᵀ μ with μ frozen: Φ = S_uᵀ τ_u at the state
 ===========  ====================================================================  =========
 
-Derivation. With A = [J; S_u] and A⁻¹ = [H, R], ∂R/∂u_k = -H (∂J/∂u_k) R, where
+Derivation. With [J; S_u]⁻¹ = [H, R] (S_u: the rows of u), ∂R/∂u_k = -H (∂J/∂u_k) R, where
 ∂J/∂u_k = Σ_i ∂J/∂s_i R_ik. Differentiating J ṡ = 0 and J s̈ + γ = 0 along s(u):
 
 * ∂ṡ/∂u = -H B R,              ∂ṡ/∂u̇ = R;
