@@ -35,7 +35,8 @@ def cache_off_reason() -> str:
 #: calls from other files, so each cached function is stamped with the digest of all of them
 #: (:func:`sources_digest`); ``tests/kernels/test_compiled_math.py`` keeps the list complete
 COMPILED_SOURCES = ("kernels/compiled_math.py", "kernels/compiled_calls.py",
-                    "kernels/compiled_terms.py", "kernels/compiled_batch.py")
+                    "kernels/compiled_terms.py", "kernels/compiled_batch.py",
+                    "closure_derivatives.py", "reduction/derivatives.py")
 _DIGEST: list[str] = []
 
 

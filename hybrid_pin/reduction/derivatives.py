@@ -71,7 +71,7 @@ from hybrid_pin.reduction.terms import solve_spd, symmetrize_upper
 __all__ = [
     "InverseDynamicsDerivatives",
     "ForwardDynamicsDerivatives",
-    "DerivativeWorkspace",
+    "DerivativeBuffers",
     "compute_minimal_derivatives",
     "inverse_dynamics_derivatives",
     "forward_dynamics_derivatives",
@@ -119,7 +119,7 @@ class ForwardDynamicsDerivatives:
     s: np.ndarray
 
 
-class DerivativeWorkspace:
+class DerivativeBuffers:
     """Preallocated buffers of the derivatives of one robot's dynamics: the external forces
     (joint-local, ``F`` (njoints, 6) and Pinocchio's vector of them) and the closure frames'
     derivatives (:class:`~hybrid_pin.closure_derivatives.ClosureFrames`).
@@ -154,7 +154,7 @@ class DerivativeWorkspace:
 
 
 def _load_forces(model: pin.Model, data: pin.Data, ext: ResolvedLoads | None,
-                 ws: DerivativeWorkspace) -> tuple[list, list]:
+                 ws: DerivativeBuffers) -> tuple[list, list]:
     """The loads into ``ws.F`` as joint-local forces (at the current ``data.oMf``); returns
     their joints and the world-axes ones as (frame, f_local, m_local) for their rotation term."""
     world: list[tuple[int, np.ndarray, np.ndarray]] = []
@@ -272,7 +272,7 @@ def project_derivatives(R, H, B, A, Gv, phi_q, dv, M, tau_prime, d_u, d_du, m_ba
 
 def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.ndarray,
                                 ds: np.ndarray, dds: np.ndarray, R: np.ndarray, H: np.ndarray,
-                                ext: ResolvedLoads | None, ws: DerivativeWorkspace,
+                                ext: ResolvedLoads | None, ws: DerivativeBuffers,
                                 tau_prime: np.ndarray | None = None
                                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(τ_u, ∂τ_u/∂u, ∂τ_u/∂u̇, M̄) at the assembled state (s, ṡ, s̈) (module docstring).
@@ -283,7 +283,7 @@ def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.n
         s, ds, dds: (nq,) s, ṡ = R u̇, s̈ = R ü + Ṙu̇.
         R, H: (nq, n) and (nq, nc) velocity maps at s.
         ext: the loads bound to ``model``, or None.
-        ws: the workspace of the robot.
+        ws: the derivative buffers of the robot.
         tau_prime: (nq,) τ' if known (rnea minus τ_ext at the state), else one rnea here.
     """
     ws.F[:] = 0.0
@@ -317,7 +317,7 @@ def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.n
     return tau_u, d_u, d_du, m_bar
 
 
-def inverse_dynamics_derivatives(engine, ws: DerivativeWorkspace, u, du, ddu, guess=None,
+def inverse_dynamics_derivatives(engine, ws: DerivativeBuffers, u, du, ddu, guess=None,
                                  loads=None, payload=None, check_limits: bool = True
                                  ) -> InverseDynamicsDerivatives:
     """Body of :meth:`ReducedDynamics.inverse_dynamics_derivatives` (arguments, errors)."""
@@ -335,7 +335,7 @@ def inverse_dynamics_derivatives(engine, ws: DerivativeWorkspace, u, du, ddu, gu
                                       s=s)
 
 
-def forward_dynamics_derivatives(engine, ws: DerivativeWorkspace, u, du, tau_u, guess=None,
+def forward_dynamics_derivatives(engine, ws: DerivativeBuffers, u, du, tau_u, guess=None,
                                  loads=None, payload=None, check_limits: bool = True
                                  ) -> ForwardDynamicsDerivatives:
     """Body of :meth:`ReducedDynamics.forward_dynamics_derivatives` (arguments, errors)."""

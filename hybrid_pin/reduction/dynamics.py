@@ -59,7 +59,7 @@ from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction._engine import DynamicsEngine
 from hybrid_pin.reduction.derivatives import (
-    DerivativeWorkspace,
+    DerivativeBuffers,
     ForwardDynamicsDerivatives,
     InverseDynamicsDerivatives,
     forward_dynamics_derivatives,
@@ -105,7 +105,7 @@ class ReducedDynamics:
         self._in_use = self.engine.in_use  # one caller at a time, shared with the engine
         self.robot = robot
         self.n, self.nq = robot.n_u, robot.nq
-        self.derivative_workspace = DerivativeWorkspace(robot)
+        self.derivative_buffers = DerivativeBuffers(robot)
 
     @property
     def model(self) -> pin.Model:
@@ -169,7 +169,7 @@ class ReducedDynamics:
             JointLimitError, LoopClosureError, AssemblyModeError, SingularConfigurationError:
                 as :meth:`inverse_dynamics`.
         """
-        return inverse_dynamics_derivatives(self.engine, self.derivative_workspace, u, du, ddu,
+        return inverse_dynamics_derivatives(self.engine, self.derivative_buffers, u, du, ddu,
                                             guess, loads, payload, check_limits)
 
     def forward_dynamics_derivatives(self, u, du, tau_u, *, guess: np.ndarray | None = None,
@@ -189,7 +189,7 @@ class ReducedDynamics:
             as :meth:`inverse_dynamics_derivatives`; HybridPinError if M̄ is not positive
             definite.
         """
-        return forward_dynamics_derivatives(self.engine, self.derivative_workspace, u, du, tau_u,
+        return forward_dynamics_derivatives(self.engine, self.derivative_buffers, u, du, tau_u,
                                             guess, loads, payload, check_limits)
 
     def tracker(self, u0, guess: np.ndarray | None = None) -> Tracker:
