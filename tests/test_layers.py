@@ -72,6 +72,7 @@ LAYERS: dict[str, int] = {
     "visualization": 16,
     "study": 16,  # design studies: candidates built from a description, evaluated on statics/workspace
     "mjcf": 16,  # MJCF export of a robot (like the visualization, an output of the facade)
+    "ocp": 16,  # optimal control on crocoddyl in minimal coordinates (replays on mjcf, poses)
     "paper": 17,
     "examples": 18,
     "benchmarks": 19,

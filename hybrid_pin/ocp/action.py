@@ -1,0 +1,142 @@
+"""A crocoddyl differential action model of a hybrid arm in minimal coordinates.
+
+The loops are gone from the optimal control problem: the state is x = [u, u̇], the control
+τ_u, and every x is assembled by construction (z from u, on the description's branches).
+
+====================  ===========================================================  ==========
+symbol                meaning                                                      equation
+====================  ===========================================================  ==========
+x = [u, u̇]            the state (:class:`~hybrid_pin.ocp.state.MinimalState`)
+ẋ = [u̇, ü]            ``data.xout`` = ü from M̄ ü = τ_u + Rᵀτ_ext − C̄u̇ − Ḡ            (17)
+F_x = [∂ü/∂u, ∂ü/∂u̇]  ``data.Fx`` (n, 2n), analytic
+F_u = ∂ü/∂τ_u = M̄⁻¹   ``data.Fu`` (n, n)
+ℓ(x, τ_u)             the cost, a ``crocoddyl.CostModelSum`` on the same state
+====================  ===========================================================  ==========
+
+``calc`` runs the forward dynamics on the state's tracker (its warm start: the last state
+assembled, in a rollout the previous knot or integrator stage), ``calcDiff`` the analytic
+derivatives :meth:`hybrid_pin.reduction.ReducedDynamics.forward_dynamics_derivatives`,
+warm-started from the s this knot's ``calc`` assembled. Costs are crocoddyl's own
+(``ResidualModelState``, ``ResidualModelControl`` ... on the :class:`MinimalState`) or the
+residuals of :mod:`hybrid_pin.ocp.residuals`. Integrate with
+``crocoddyl.IntegratedActionModelEuler`` or ``IntegratedActionModelRK``; solve with
+``SolverFDDP`` or ``SolverBoxFDDP`` (control bounds: :attr:`u_lb`, :attr:`u_ub`, e.g.
+:func:`hybrid_pin.ocp.bounds.control_bounds`).
+
+A state that cannot be assembled (a trial step of a line search beyond a loop's closable
+range) gives a NaN ü and cost in ``calc`` (a Python exception would abort crocoddyl's solver
+instead of rejecting the step): crocoddyl's line search rejects such a trial step and
+shortens it. The error is counted and kept (:meth:`MinimalState.reject`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from hybrid_pin.closures import compute_velocity
+from hybrid_pin.exceptions import HybridPinError
+from hybrid_pin.ocp._croco import crocoddyl
+from hybrid_pin.ocp.state import MinimalState, NonFiniteStateError
+
+__all__ = ["DifferentialActionModelMinimal", "DifferentialActionDataMinimal"]
+
+
+class DifferentialActionModelMinimal(crocoddyl.DifferentialActionModelAbstract):
+    """Forward dynamics of Eq. (17) with costs, for crocoddyl (see the module docstring).
+
+    Args:
+        state: the :class:`MinimalState` of the robot (shared by all models of a problem).
+        costs: a ``crocoddyl.CostModelSum(state, state.n)``.
+        loads: ``ExternalLoad`` list (wrenches at named frames), or None.
+        payload: a point mass [kg] at the end-effector frame, or None.
+
+    Attributes:
+        costs: the cost sum; ``hstate``: the :class:`MinimalState`.
+    """
+
+    def __init__(self, state: MinimalState, costs: Any, *, loads=None,
+                 payload: float | None = None) -> None:
+        crocoddyl.DifferentialActionModelAbstract.__init__(self, state, state.n, costs.nr)
+        self.hstate = state
+        self.costs = costs
+        self.loads, self.payload = loads, payload
+        self._plain = loads is None and payload is None  # the tracker's path
+        self._n = state.n
+
+    def calc(self, data: DifferentialActionDataMinimal, x: np.ndarray,
+             u: np.ndarray | None = None) -> None:
+        """ü into ``data.xout`` and the cost into ``data.cost`` (u None: the cost only, a
+        terminal node). A state that does not assemble (or a non-finite x, τ_u) gives NaN
+        ü and cost, which crocoddyl's line search rejects, and is counted in
+        :attr:`MinimalState.rejected`."""
+        try:
+            self._calc(data, x, u)
+        except HybridPinError as exc:  # (a trial state the loops cannot take)
+            self.hstate.reject(exc)
+            data.xout[:] = np.nan
+            data.cost = np.nan
+            data.s = None
+
+    def _calc(self, data: DifferentialActionDataMinimal, x: np.ndarray,
+              u: np.ndarray | None) -> None:
+        n = self._n
+        q, dq = x[:n], x[n:]
+        st = self.hstate
+        if not (np.isfinite(x).all() and (u is None or np.isfinite(u).all())):
+            raise NonFiniteStateError(x, u)
+        if u is None:
+            data.s = st.assemble(q)
+            self.costs.calc(data.costs, x)
+            data.cost = data.costs.cost
+            return
+        if self._plain:
+            tracker = st.tracker
+            data.xout[:] = tracker.forward_dynamics(q, dq, u)
+            data.s = tracker.s
+            st.note(q, data.s)
+        else:
+            data.s = st.assemble(q)
+            ds = compute_velocity(st.robot, data.s, dq)
+            data.xout[:] = st.dynamics.forward_dynamics(data.s, ds, u, loads=self.loads,
+                                                        payload=self.payload)
+        self.costs.calc(data.costs, x, u)
+        data.cost = data.costs.cost
+
+    def calcDiff(self, data: DifferentialActionDataMinimal, x: np.ndarray,  # noqa: N802
+                 u: np.ndarray | None = None) -> None:
+        """F_x, F_u (analytic) and the cost's derivatives, after :meth:`calc` at the same x."""
+        n = self._n
+        if u is None:
+            self.costs.calcDiff(data.costs, x)
+        else:
+            d = self.hstate.dynamics.forward_dynamics_derivatives(
+                x[:n], x[n:], u, guess=data.s, loads=self.loads, payload=self.payload)
+            data.Fx[:, :n] = d.dddu_du
+            data.Fx[:, n:] = d.dddu_ddu
+            data.Fu[:, :] = d.dddu_dtau
+            self.costs.calcDiff(data.costs, x, u)
+            data.Lu[:] = data.costs.Lu
+            data.Luu[:, :] = data.costs.Luu
+            data.Lxu[:, :] = data.costs.Lxu
+        data.Lx[:] = data.costs.Lx
+        data.Lxx[:, :] = data.costs.Lxx
+
+    def createData(self) -> DifferentialActionDataMinimal:  # noqa: N802
+        """A data object with the cost sum's data."""
+        return DifferentialActionDataMinimal(self)
+
+
+class DifferentialActionDataMinimal(crocoddyl.DifferentialActionDataAbstract):
+    """The data of :class:`DifferentialActionModelMinimal`.
+
+    Attributes:
+        costs: the cost sum's data; ``s``: (nq,) the configuration the last ``calc``
+            assembled (None before the first).
+    """
+
+    def __init__(self, model: DifferentialActionModelMinimal) -> None:
+        crocoddyl.DifferentialActionDataAbstract.__init__(self, model)
+        self.costs = model.costs.createData(crocoddyl.DataCollectorAbstract())
+        self.s: np.ndarray | None = None

@@ -1,0 +1,231 @@
+"""An optimal control problem as a file (``hybrid-pin optimize PROBLEM.yaml``), validated into
+an :class:`OcpSpec` before any solving.
+
+A problem file (YAML, read bounded like a description: :func:`hybrid_pin.spec.io.read_yaml_file`)::
+
+    robot: ../forging.yaml          # description or URDF, relative to this file
+    horizon: 2.0                    # [s]
+    dt: 0.02                        # [s] between knots (horizon / dt knots, an integer)
+    integrator: rk4                 # rk4 | euler (crocoddyl's IntegratedActionModelRK / Euler)
+    frame: E                        # the frame of the goal, the waypoints and the report
+    start: {u: [0.0, 0.15, 0.12, 0.0]}            # or {u: {q1: 0deg, q12: 150mm, ...}}
+                                                  # or {tool: [x, y, z], fix: {q4: 0}}
+    goal: {position: [0.6, 0.2, 1.0]}             # [m], world; or {u: [...]} / {u: {...}}
+    waypoints:                                    # optional: the frame at given times
+      - {time: 1.0, position: [0.55, 0.1, 1.1]}   # [s], [m]
+    weights: {effort: 1.0, velocity: 1.0e-3, goal: 1.0e6, terminal_velocity: 1.0e3,
+              waypoints: 1.0e5, limits: 1.0e6}
+    limits: {margin: 0.005, forces: true}         # stroke/angle barrier margin [m, rad];
+                                                  # forces: effort bounds on τ_u (BoxFDDP)
+    solver: {max_iterations: 200, stop: 1.0e-9}
+
+Costs (:func:`hybrid_pin.ocp.problem.build_problem`): effort Σ |τ_u / τ_max|² dt (τ_max the
+larger force limit of each actuator, 1 where unlimited), velocity Σ |u̇|² dt, the goal (frame
+position or u) and u̇ = 0 at the end, the waypoints at their knots, the limits' barrier at
+every knot. Every bad field is a :class:`~hybrid_pin.exceptions.SpecError` naming it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hybrid_pin.exceptions import SpecError
+from hybrid_pin.poses import pose_to_u, tool_to_u
+from hybrid_pin.robot import HybridRobot, load
+from hybrid_pin.spec.io import read_yaml_file
+from hybrid_pin.spec.limits import MAX_MAGNITUDE
+
+__all__ = ["INTEGRATORS", "MAX_KNOTS", "OcpSpec", "Waypoint", "Weights", "load_problem",
+           "problem_from_dict"]
+
+INTEGRATORS = ("rk4", "euler")
+#: most knots of a problem: 10 s at 1 kHz; each knot holds a crocoddyl data object
+MAX_KNOTS = 10_000
+#: most waypoints of a problem
+MAX_WAYPOINTS = 1_000
+_KEYS = {"robot", "horizon", "dt", "integrator", "frame", "start", "goal", "waypoints",
+         "weights", "limits", "solver"}
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Cost weights [-] (see the module docstring)."""
+
+    effort: float = 1.0
+    velocity: float = 1e-3
+    goal: float = 1e6
+    terminal_velocity: float = 1e3
+    waypoints: float = 1e5
+    limits: float = 1e6
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """The frame at ``position`` [m, world] at ``time`` [s] (the nearest knot)."""
+
+    time: float
+    position: np.ndarray
+
+
+@dataclass(frozen=True)
+class OcpSpec:
+    """A validated problem (the fields of the module docstring; SI units).
+
+    Attributes:
+        robot: the robot; ``source``: the problem file (or None).
+        u0: (n,) the start u; ``goal_position`` (3,) or ``goal_u`` (n,): one of them.
+        knots: horizon / dt.
+    """
+
+    robot: HybridRobot
+    horizon: float
+    dt: float
+    u0: np.ndarray
+    frame: str
+    integrator: str = "rk4"
+    goal_position: np.ndarray | None = None
+    goal_u: np.ndarray | None = None
+    waypoints: tuple[Waypoint, ...] = ()
+    weights: Weights = field(default_factory=Weights)
+    limit_margin: float = 0.005
+    force_bounds: bool = True
+    max_iterations: int = 200
+    stop: float = 1e-9
+    source: str | None = None
+
+    @property
+    def knots(self) -> int:
+        """The number of intervals N = horizon / dt."""
+        return int(round(self.horizon / self.dt))
+
+
+def _err(fld: str, value: Any, expected: str, source: str | None) -> SpecError:
+    return SpecError(fld, value, expected, source)
+
+
+def _number(raw: Any, fld: str, source: str | None, *, low: float = -MAX_MAGNITUDE,
+            high: float = MAX_MAGNITUDE, what: str = "a number") -> float:
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not math.isfinite(raw) \
+            or not low <= raw <= high:
+        raise _err(fld, raw, f"{what} in [{low:g}, {high:g}]", source)
+    return float(raw)
+
+
+def _vector(raw: Any, size: int, fld: str, source: str | None, what: str) -> np.ndarray:
+    if not isinstance(raw, list) or len(raw) != size:
+        raise _err(fld, raw, f"a list of {size} numbers {what}", source)
+    return np.array([_number(v, f"{fld}[{k}]", source) for k, v in enumerate(raw)])
+
+
+def _mapping(raw: Any, fld: str, source: str | None, keys: set[str]) -> Mapping[str, Any]:
+    if not isinstance(raw, Mapping):
+        raise _err(fld, raw, f"a mapping of {sorted(keys)}", source)
+    bad = [k for k in raw if k not in keys]
+    if bad:
+        raise _err(f"{fld}.{bad[0]}" if isinstance(bad[0], str) else fld, bad[0],
+                   f"one of {sorted(keys)}", source)
+    return raw
+
+
+def _u_of(robot: HybridRobot, raw: Any, fld: str, source: str | None) -> np.ndarray:
+    """u from a list (order of ``robot.u_names``) or a ``{joint: value}`` pose (units)."""
+    if isinstance(raw, list):
+        return _vector(raw, robot.n_u, fld, source, f"for {list(robot.u_names)} [rad, m]")
+    if isinstance(raw, Mapping):
+        return pose_to_u(robot, dict(raw)).u
+    raise _err(fld, raw, f"a list of {robot.n_u} values for {list(robot.u_names)} or a "
+               "mapping {joint: value}", source)
+
+
+def problem_from_dict(raw: Any, source: str | None = None, here: str | Path = ".",
+                      robot: HybridRobot | None = None) -> OcpSpec:
+    """Validate a parsed problem file; ``here``: the folder a relative ``robot`` starts from;
+    ``robot``: use this robot instead of loading the file's (then ``robot`` may be absent).
+
+    Raises:
+        SpecError: a bad field (naming it); the robot's own errors when it is loaded.
+    """
+    raw = _mapping(raw, "<root>", source, _KEYS)
+    if robot is None:
+        name = raw.get("robot")
+        if not isinstance(name, str) or not name:
+            raise _err("robot", name, "the robot's description or URDF file name", source)
+        path = Path(name) if Path(name).is_absolute() else Path(here) / name
+        if not path.is_file():
+            raise _err("robot", name, f"an existing file (looked for {path})", source)
+        robot = load(path)
+    horizon = _number(raw.get("horizon"), "horizon", source, low=1e-6, high=1e6,
+                      what="a duration [s]")
+    dt = _number(raw.get("dt"), "dt", source, low=1e-6, high=horizon, what="a knot step [s]")
+    knots = horizon / dt
+    if abs(knots - round(knots)) > 1e-9 * knots or round(knots) > MAX_KNOTS:
+        raise _err("dt", dt, f"a divisor of horizon {horizon:g} s into at most {MAX_KNOTS} "
+                   "knots", source)
+    integrator = raw.get("integrator", "rk4")
+    if integrator not in INTEGRATORS:
+        raise _err("integrator", integrator, f"one of {list(INTEGRATORS)}", source)
+    frames = [f.name for f in robot.model.frames]
+    frame = raw.get("frame", frames[robot.ee_frame])
+    if frame not in frames:
+        raise _err("frame", frame, f"a frame of {robot.name}: one of {frames}", source)
+    start = _mapping(raw.get("start"), "start", source, {"u", "tool", "fix"})
+    if "u" in start and "tool" not in start and "fix" not in start:
+        u0 = _u_of(robot, start["u"], "start.u", source)
+    elif "tool" in start and "u" not in start:
+        fix = start.get("fix") or {}
+        if not isinstance(fix, Mapping):
+            raise _err("start.fix", fix, "a mapping {actuated joint: value}", source)
+        u0 = tool_to_u(robot, _vector(start["tool"], 3, "start.tool", source, "[m]"),
+                       fix=dict(fix)).u
+    else:
+        raise _err("start", dict(start), "either {u: ...} or {tool: [x, y, z], fix: ...}",
+                   source)
+    goal = _mapping(raw.get("goal"), "goal", source, {"position", "u"})
+    if len(goal) != 1:
+        raise _err("goal", dict(goal), "either {position: [x, y, z]} or {u: ...}", source)
+    goal_position = _vector(goal["position"], 3, "goal.position", source, "[m]") \
+        if "position" in goal else None
+    goal_u = _u_of(robot, goal["u"], "goal.u", source) if "u" in goal else None
+    wp_raw = raw.get("waypoints") or []
+    if not isinstance(wp_raw, list) or len(wp_raw) > MAX_WAYPOINTS:
+        raise _err("waypoints", wp_raw, f"a list of at most {MAX_WAYPOINTS} waypoints", source)
+    waypoints = []
+    for k, w in enumerate(wp_raw):
+        w = _mapping(w, f"waypoints[{k}]", source, {"time", "position"})
+        waypoints.append(Waypoint(
+            _number(w.get("time"), f"waypoints[{k}].time", source, low=0.0, high=horizon,
+                    what="a time [s] within the horizon"),
+            _vector(w.get("position"), 3, f"waypoints[{k}].position", source, "[m]")))
+    wr = _mapping(raw.get("weights", {}), "weights", source, set(Weights.__dataclass_fields__))
+    weights = Weights(**{k: _number(v, f"weights.{k}", source, low=0.0, what="a weight")
+                         for k, v in wr.items()})
+    lim = _mapping(raw.get("limits", {}), "limits", source, {"margin", "forces"})
+    margin = _number(lim.get("margin", 0.005), "limits.margin", source, low=0.0, high=1.0,
+                     what="a margin [m or rad]")
+    forces = lim.get("forces", True)
+    if not isinstance(forces, bool):
+        raise _err("limits.forces", forces, "true or false", source)
+    sv = _mapping(raw.get("solver", {}), "solver", source, {"max_iterations", "stop"})
+    iters = sv.get("max_iterations", 200)
+    if isinstance(iters, bool) or not isinstance(iters, int) or not 1 <= iters <= 10_000:
+        raise _err("solver.max_iterations", iters, "an integer in [1, 10000]", source)
+    stop = _number(sv.get("stop", 1e-9), "solver.stop", source, low=0.0, high=1e6,
+                   what="crocoddyl's stopping threshold")
+    return OcpSpec(robot=robot, horizon=horizon, dt=dt, u0=u0, frame=frame,
+                   integrator=integrator, goal_position=goal_position, goal_u=goal_u,
+                   waypoints=tuple(waypoints), weights=weights, limit_margin=margin,
+                   force_bounds=forces, max_iterations=iters, stop=stop, source=source)
+
+
+def load_problem(path: str | Path) -> OcpSpec:
+    """Read and validate a problem file (:func:`problem_from_dict`; the robot path relative to
+    the file's folder)."""
+    path = Path(path)
+    return problem_from_dict(read_yaml_file(path), source=str(path),
+                             here=path.resolve().parent)
