@@ -8,6 +8,8 @@ hybrid_pin imports and runs without it).
 
 from __future__ import annotations
 
+from typing import Any
+
 from hybrid_pin._extras import require_module
 
 __all__ = ["OCP_INSTALL", "crocoddyl"]
@@ -15,5 +17,6 @@ __all__ = ["OCP_INSTALL", "crocoddyl"]
 #: the pip command of the extra
 OCP_INSTALL = "pip install 'hybrid_pin[ocp]'"
 
-crocoddyl = require_module("crocoddyl", "optimal control (hybrid_pin.ocp, hybrid-pin optimize) "
+#: the crocoddyl module (typed Any: it ships no stubs, and the models subclass its classes)
+crocoddyl: Any = require_module("crocoddyl", "optimal control (hybrid_pin.ocp, hybrid-pin optimize) "
                                         f"needs crocoddyl, which is not installed: {OCP_INSTALL}")

@@ -112,7 +112,8 @@ class DifferentialActionModelMinimal(crocoddyl.DifferentialActionModelAbstract):
             self.costs.calcDiff(data.costs, x)
         else:
             d = self.hstate.dynamics.forward_dynamics_derivatives(
-                x[:n], x[n:], u, guess=data.s, loads=self.loads, payload=self.payload)
+                x[:n], x[n:], u, guess=data.s, loads=self.loads, payload=self.payload,
+                check_limits=False)  # (limits: the problem's costs)
             data.Fx[:, :n] = d.dddu_du
             data.Fx[:, n:] = d.dddu_ddu
             data.Fu[:, :] = d.dddu_dtau

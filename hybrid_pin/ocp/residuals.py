@@ -14,7 +14,7 @@ import numpy as np
 
 from hybrid_pin._validate import vector
 from hybrid_pin.exceptions import HybridPinError, MissingReferenceError
-from hybrid_pin.kinematics import frame_kinematics
+from hybrid_pin.frame_kinematics import frame_kinematics
 from hybrid_pin.ocp._croco import crocoddyl
 from hybrid_pin.ocp.state import MinimalState
 
