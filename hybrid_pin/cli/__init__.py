@@ -13,6 +13,7 @@ Sub-commands::
     hybrid-pin export-mjcf ROBOT -o OUT.xml       MuJoCo model, one site-based connect per loop
     hybrid-pin study STUDY.yaml --out DIR         a design study (Dask), Parquet results
     hybrid-pin load-chart ROBOT --out DIR         rated capacity over outreach x height
+    hybrid-pin optimize PROBLEM.yaml --out DIR    optimal motion on crocoddyl (needs [ocp])
 
 Exit status: 0 success; 1 the command ran but found a problem (``check``: a mobility that
 differs from the description, no reference configuration that closes every loop); 2 bad input
@@ -44,6 +45,7 @@ from hybrid_pin.cli import (
     forging,
     generate,
     load_chart,
+    optimize,
     simulate,
     statics,
     study,
@@ -81,6 +83,7 @@ COMMANDS: dict[str, ModuleType] = {
     "simulate": simulate,
     "study": study,
     "load-chart": load_chart,
+    "optimize": optimize,
 }
 
 

@@ -27,7 +27,6 @@ every knot. Every bad field is a :class:`~hybrid_pin.exceptions.SpecError` namin
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,7 +38,7 @@ from hybrid_pin.exceptions import SpecError
 from hybrid_pin.poses import pose_to_u, tool_to_u
 from hybrid_pin.robot import HybridRobot, load
 from hybrid_pin.spec.io import read_yaml_file
-from hybrid_pin.spec.limits import MAX_MAGNITUDE
+from hybrid_pin.spec.limits import MAX_MAGNITUDE, check_number
 
 __all__ = ["INTEGRATORS", "MAX_KNOTS", "OcpSpec", "Waypoint", "Weights", "load_problem",
            "problem_from_dict"]
@@ -78,7 +77,8 @@ class OcpSpec:
     """A validated problem (the fields of the module docstring; SI units).
 
     Attributes:
-        robot: the robot; ``source``: the problem file (or None).
+        robot: the robot; ``source``: the problem file, ``robot_path``: the robot's file
+            (None when given in Python).
         u0: (n,) the start u; ``goal_position`` (3,) or ``goal_u`` (n,): one of them.
         knots: horizon / dt.
     """
@@ -98,6 +98,7 @@ class OcpSpec:
     max_iterations: int = 200
     stop: float = 1e-9
     source: str | None = None
+    robot_path: str | None = None
 
     @property
     def knots(self) -> int:
@@ -111,10 +112,12 @@ def _err(fld: str, value: Any, expected: str, source: str | None) -> SpecError:
 
 def _number(raw: Any, fld: str, source: str | None, *, low: float = -MAX_MAGNITUDE,
             high: float = MAX_MAGNITUDE, what: str = "a number") -> float:
-    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not math.isfinite(raw) \
-            or not low <= raw <= high:
+    """A finite number in [low, high] (text such as YAML's ``1.0e6`` read as a number:
+    :func:`hybrid_pin.spec.limits.check_number`)."""
+    value = check_number(raw, fld, source)
+    if not low <= value <= high:
         raise _err(fld, raw, f"{what} in [{low:g}, {high:g}]", source)
-    return float(raw)
+    return value
 
 
 def _vector(raw: Any, size: int, fld: str, source: str | None, what: str) -> np.ndarray:
@@ -152,6 +155,7 @@ def problem_from_dict(raw: Any, source: str | None = None, here: str | Path = ".
         SpecError: a bad field (naming it); the robot's own errors when it is loaded.
     """
     raw = _mapping(raw, "<root>", source, _KEYS)
+    robot_path = None
     if robot is None:
         name = raw.get("robot")
         if not isinstance(name, str) or not name:
@@ -159,7 +163,7 @@ def problem_from_dict(raw: Any, source: str | None = None, here: str | Path = ".
         path = Path(name) if Path(name).is_absolute() else Path(here) / name
         if not path.is_file():
             raise _err("robot", name, f"an existing file (looked for {path})", source)
-        robot = load(path)
+        robot, robot_path = load(path), str(path)
     horizon = _number(raw.get("horizon"), "horizon", source, low=1e-6, high=1e6,
                       what="a duration [s]")
     dt = _number(raw.get("dt"), "dt", source, low=1e-6, high=horizon, what="a knot step [s]")
@@ -220,7 +224,8 @@ def problem_from_dict(raw: Any, source: str | None = None, here: str | Path = ".
     return OcpSpec(robot=robot, horizon=horizon, dt=dt, u0=u0, frame=frame,
                    integrator=integrator, goal_position=goal_position, goal_u=goal_u,
                    waypoints=tuple(waypoints), weights=weights, limit_margin=margin,
-                   force_bounds=forces, max_iterations=iters, stop=stop, source=source)
+                   force_bounds=forces, max_iterations=iters, stop=stop, source=source,
+                   robot_path=robot_path)
 
 
 def load_problem(path: str | Path) -> OcpSpec:

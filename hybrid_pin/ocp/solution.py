@@ -39,6 +39,7 @@ class OcpSolution:
             test passed, and its last stopping criterion; feasible: no gaps between knots.
         wall: solve time [s]; position_margin (n,) [rad, m], force_margin (n,) [N·m, N]:
             smallest distance to a limit over the knots (negative: violated).
+        rejected: trial states of the line search that did not assemble (NaN cost).
     """
 
     spec: OcpSpec
@@ -57,6 +58,7 @@ class OcpSolution:
     wall: float
     position_margin: np.ndarray
     force_margin: np.ndarray
+    rejected: int = 0
 
     def summary(self) -> dict[str, Any]:
         """A JSON-able summary (units in the keys)."""
@@ -69,6 +71,7 @@ class OcpSolution:
             "dt [s]": spec.dt, "horizon [s]": spec.horizon, "integrator": spec.integrator,
             "cost": self.cost, "iterations": self.iterations, "converged": self.converged,
             "stop": self.stop, "feasible": self.feasible, "solve_time [s]": self.wall,
+            "rejected_trial_states": self.rejected,
             "max_closure_residual": float(self.residual.max()),
             "goal_error [m]": goal,
             "final_speed": float(np.abs(self.dU[-1]).max()),
@@ -97,4 +100,4 @@ def report_solution(spec: OcpSpec, state: MinimalState, solver: Any, *, converge
         residual=residual, cost=float(solver.cost), iterations=int(solver.iter),
         converged=converged, stop=float(solver.stop), feasible=bool(solver.isFeasible),
         wall=wall, position_margin=np.minimum(U - lo, hi - U).min(axis=0),
-        force_margin=np.minimum(tau - flo, fhi - tau).min(axis=0))
+        force_margin=np.minimum(tau - flo, fhi - tau).min(axis=0), rejected=state.rejected)

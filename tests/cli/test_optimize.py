@@ -1,0 +1,73 @@
+"""``hybrid-pin optimize``: a tiny problem file runs end to end (CSV, JSON, PNG in the folder;
+the CSV's knots closed and its τ_u within the force limits; the summary's numbers those of the
+CSV), and bad input is one line naming the field."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+from _arms import FORGING_YAML
+from _cli import assert_one_line_error, read_csv_rows, run_cli, run_cli_typed
+
+pytest.importorskip("crocoddyl")
+pytest.importorskip("matplotlib")
+
+from hybrid_pin.actuators import effort_bounds  # noqa: E402
+from hybrid_pin.closures import compute_residual  # noqa: E402
+
+TINY = {"robot": str(FORGING_YAML), "horizon": 0.2, "dt": 0.04, "integrator": "euler",
+        "frame": "E", "start": {"u": [0.0, 0.15, 0.12, 0.0]},
+        "goal": {"u": [0.05, 0.155, 0.125, 0.0]}, "solver": {"max_iterations": 50}}
+#: the package closes every assembly to 1e-12; the CSV's residual column says so per knot
+TOL_CLOSURE = 1e-10
+
+
+def test_optimize_writes_its_files(tmp_path, capsys, forging_robot):
+    problem = tmp_path / "tiny.yaml"
+    problem.write_text(yaml.safe_dump(TINY))
+    out = tmp_path / "out"
+    code, stdout, _ = run_cli(["optimize", str(problem), "--out", str(out), "-q"], capsys)
+    assert code == 0
+    summary = json.loads((out / "optimization.json").read_text())
+    assert summary == json.loads(stdout)
+    assert summary["converged"] and summary["limits_respected"]
+    header, rows = read_csv_rows(out / "optimization.csv")
+    assert header[0] == "t [s]" and header[-1] == "closure_residual" and len(rows) == 6
+    assert (out / "optimization.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # every knot of the CSV re-assembled independently closes, and matches the column
+    U = rows[:, 1:5]
+    for u, r in zip(U, rows[:, -1]):
+        s = forging_robot.assemble(u)
+        assert np.abs(compute_residual(forging_robot, s)).max() < TOL_CLOSURE
+        assert r < TOL_CLOSURE
+    lo, hi = effort_bounds(forging_robot)
+    tau = rows[:, 9:13]
+    assert (tau >= lo).all() and (tau <= hi).all()
+    assert summary["max_closure_residual"] == pytest.approx(rows[:, -1].max(), rel=1e-12)
+    assert np.allclose(U[-1], TINY["goal"]["u"], atol=1e-3)
+    # a second run writes over its own files
+    assert run_cli(["optimize", str(problem), "--out", str(out), "-q"], capsys)[0] == 0
+
+
+@pytest.mark.hostile
+def test_bad_problem_is_one_line_naming_the_field(tmp_path, capsys):
+    problem = tmp_path / "bad.yaml"
+    problem.write_text(yaml.safe_dump({**TINY, "integrator": "leapfrog"}))
+    code, err = run_cli_typed(["optimize", str(problem), "--out", str(tmp_path / "o")], capsys)
+    assert code == 2
+    assert_one_line_error(err, "SpecError", "integrator", "rk4")
+
+
+@pytest.mark.hostile
+def test_a_foreign_file_is_not_overwritten(tmp_path, capsys):
+    problem = tmp_path / "tiny.yaml"
+    problem.write_text(yaml.safe_dump(TINY))
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "optimization.csv").write_text("my own notes\n")
+    code, err = run_cli_typed(["optimize", str(problem), "--out", str(out)], capsys)
+    assert code == 2 and "optimization.csv" in err
+    assert (out / "optimization.csv").read_text() == "my own notes\n"

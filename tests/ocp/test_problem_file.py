@@ -1,0 +1,74 @@
+"""The problem file (hybrid_pin.ocp.problem_file): a valid file becomes an OcpSpec in SI units;
+every bad field is a SpecError naming it and what was expected."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from _arms import FORGING_YAML, ROOT, forging
+
+pytest.importorskip("crocoddyl")
+
+from hybrid_pin.exceptions import SpecError  # noqa: E402
+from hybrid_pin.ocp import load_problem, problem_from_dict  # noqa: E402
+
+BASE = {"horizon": 2.0, "dt": 0.02, "start": {"u": [0.0, 0.15, 0.12, 0.0]},
+        "goal": {"position": [0.46, 0.47, 1.0]}}
+
+
+def _with(**changes):
+    raw = {**BASE, **changes}
+    return {k: v for k, v in raw.items() if v is not None}
+
+
+def test_shipped_problem_files_are_valid():
+    a = load_problem(ROOT / "robots" / "forging" / "ocp" / "carry.yaml")
+    assert a.knots == 100 and a.frame == "E" and a.robot.name == "forging"
+    assert a.robot_path is not None and a.goal_position is not None
+    b = load_problem(ROOT / "robots" / "examples" / "mini_excavator" / "ocp" / "dig.yaml")
+    assert b.frame == "bucket_tip" and len(b.waypoints) == 2 and b.knots == 100
+
+
+def test_units_in_poses_and_numbers_as_text():
+    spec = problem_from_dict(_with(start={"u": {"q1": "10deg", "q12": "150mm", "q22": 0.12,
+                                                "q4": 0.0}},
+                                   weights={"goal": "1.0e6"}), robot=forging())
+    assert np.allclose(spec.u0, [np.radians(10), 0.15, 0.12, 0.0])
+    assert spec.weights.goal == 1e6
+
+
+@pytest.mark.hostile
+@pytest.mark.parametrize(("changes", "words"), [
+    ({"horizon": -1.0}, "horizon"),
+    ({"horizon": "soon"}, "horizon"),
+    ({"dt": 0.03}, "dt.*divisor"),
+    ({"dt": 1e-7}, "dt"),
+    ({"integrator": "rk45"}, "integrator.*rk4.*euler"),
+    ({"frame": "gripper"}, "frame.*'E'"),
+    ({"start": {"u": [0.0, 0.15]}}, r"start.u.*4 numbers"),
+    ({"start": {"u": [0.0, 0.15, 0.12], "tool": [1, 2, 3]}}, "start"),
+    ({"start": {"u": {"q99": 0.0}}}, "q99"),
+    ({"goal": {"position": [0, 0, 1], "u": [0, 0, 0, 0]}}, "goal"),
+    ({"goal": {"where": [0, 0, 1]}}, "goal.where"),
+    ({"goal": {"position": [0, float("nan"), 1]}}, r"goal.position\[1\]"),
+    ({"waypoints": [{"time": 3.0, "position": [0, 0, 1]}]}, r"waypoints\[0\].time"),
+    ({"waypoints": [{"time": 1.0, "position": [0, 0]}]}, r"waypoints\[0\].position"),
+    ({"weights": {"effort": -1.0}}, "weights.effort"),
+    ({"weights": {"fun": 1.0}}, "weights.fun"),
+    ({"limits": {"forces": "yes"}}, "limits.forces"),
+    ({"solver": {"max_iterations": 0}}, "solver.max_iterations"),
+    ({"colour": "red"}, "colour"),
+])
+def test_bad_fields_are_named(changes, words):
+    with pytest.raises(SpecError, match=words):
+        problem_from_dict(_with(**changes), robot=forging())
+
+
+@pytest.mark.hostile
+def test_robot_file_is_checked(tmp_path):
+    with pytest.raises(SpecError, match="robot"):
+        problem_from_dict(_with(), here=tmp_path)
+    with pytest.raises(SpecError, match="robot.*existing file"):
+        problem_from_dict(_with(robot="nowhere.yaml"), here=tmp_path)
+    spec = problem_from_dict(_with(robot=str(FORGING_YAML)), here=tmp_path)
+    assert spec.robot_path == str(FORGING_YAML)
