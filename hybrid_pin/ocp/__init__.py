@@ -21,7 +21,7 @@ Importing it without crocoddyl raises :class:`~hybrid_pin.exceptions.MissingDepe
 
 from hybrid_pin.ocp.action import DifferentialActionDataMinimal, DifferentialActionModelMinimal
 from hybrid_pin.ocp.bounds import control_bounds, limit_cost, state_limits
-from hybrid_pin.ocp.problem import build_problem, effort_scale, solve_problem
+from hybrid_pin.ocp.problem import build_problem, effort_scale, effort_scale_of, solve_problem
 from hybrid_pin.ocp.problem_file import OcpSpec, Waypoint, Weights, load_problem, problem_from_dict
 from hybrid_pin.ocp.residuals import ResidualModelFramePositionMinimal
 from hybrid_pin.ocp.solution import OcpSolution, report_solution
@@ -39,6 +39,7 @@ __all__ = [
     "build_problem",
     "control_bounds",
     "effort_scale",
+    "effort_scale_of",
     "limit_cost",
     "load_problem",
     "problem_from_dict",

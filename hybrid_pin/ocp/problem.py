@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from hybrid_pin.model import HybridModel
 from hybrid_pin.ocp._croco import crocoddyl
 from hybrid_pin.ocp.action import DifferentialActionModelMinimal
 from hybrid_pin.ocp.bounds import control_bounds, limit_cost
@@ -38,12 +39,17 @@ from hybrid_pin.ocp.residuals import ResidualModelFramePositionMinimal
 from hybrid_pin.ocp.solution import OcpSolution, report_solution
 from hybrid_pin.ocp.state import MinimalState
 
-__all__ = ["build_problem", "effort_scale", "solve_problem"]
+__all__ = ["build_problem", "effort_scale", "effort_scale_of", "solve_problem"]
 
 
 def effort_scale(spec: OcpSpec) -> np.ndarray:
+    """(n,) τ_max of the spec's robot (:func:`effort_scale_of`)."""
+    return effort_scale_of(spec.robot)
+
+
+def effort_scale_of(robot: HybridModel) -> np.ndarray:
     """(n,) τ_max: the larger force limit of each actuator [N·m, N], 1 where unlimited."""
-    lo, hi = control_bounds(spec.robot)
+    lo, hi = control_bounds(robot)
     scale = np.maximum(np.abs(lo), np.abs(hi))
     return np.where(np.isfinite(scale) & (scale > 0), scale, 1.0)
 
