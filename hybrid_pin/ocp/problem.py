@@ -120,8 +120,7 @@ def build_problem(spec: OcpSpec, state: MinimalState | None = None, *, loads=Non
 
     plain = running()
     models = [plain] * spec.knots
-    for wp in spec.waypoints:
-        k = min(int(round(wp.time / spec.dt)), spec.knots - 1)
+    for wp, k in zip(spec.waypoints, spec.waypoint_knots()):
         models[k] = running(wp.position)
     terminal = _integrated(spec, DifferentialActionModelMinimal(
         state, _costs(spec, state, terminal=True), loads=loads, payload=payload), 0.0)

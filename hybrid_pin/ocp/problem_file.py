@@ -11,8 +11,8 @@ A problem file (YAML, read bounded like a description: :func:`hybrid_pin.spec.io
     start: {u: [0.0, 0.15, 0.12, 0.0]}            # or {u: {q1: 0deg, q12: 150mm, ...}}
                                                   # or {tool: [x, y, z], fix: {q4: 0}}
     goal: {position: [0.6, 0.2, 1.0]}             # [m], world; or {u: [...]} / {u: {...}}
-    waypoints:                                    # optional: the frame at given times
-      - {time: 1.0, position: [0.55, 0.1, 1.1]}   # [s], [m]
+    waypoints:                                    # optional: the frame at knot times
+      - {time: 1.0, position: [0.55, 0.1, 1.1]}   # [s] (a multiple of dt), [m]
     weights: {effort: 1.0, velocity: 1.0e-3, goal: 1.0e6, terminal_velocity: 1.0e3,
               waypoints: 1.0e5, limits: 1.0e6}
     limits: {margin: 0.005, forces: true}         # stroke/angle barrier margin [m, rad];
@@ -66,7 +66,8 @@ class Weights:
 
 @dataclass(frozen=True)
 class Waypoint:
-    """The frame at ``position`` [m, world] at ``time`` [s] (the nearest knot)."""
+    """The frame at ``position`` [m, world] at ``time`` [s], a running knot's time (a
+    multiple of dt in [dt, horizon − dt])."""
 
     time: float
     position: np.ndarray
@@ -104,6 +105,10 @@ class OcpSpec:
     def knots(self) -> int:
         """The number of intervals N = horizon / dt."""
         return int(round(self.horizon / self.dt))
+
+    def waypoint_knots(self) -> list[int]:
+        """The running knot of each waypoint (time / dt)."""
+        return [int(round(wp.time / self.dt)) for wp in self.waypoints]
 
 
 def _err(fld: str, value: Any, expected: str, source: str | None) -> SpecError:
@@ -202,10 +207,13 @@ def problem_from_dict(raw: Any, source: str | None = None, here: str | Path = ".
     waypoints = []
     for k, w in enumerate(wp_raw):
         w = _mapping(w, f"waypoints[{k}]", source, {"time", "position"})
-        waypoints.append(Waypoint(
-            _number(w.get("time"), f"waypoints[{k}].time", source, low=0.0, high=horizon,
-                    what="a time [s] within the horizon"),
-            _vector(w.get("position"), 3, f"waypoints[{k}].position", source, "[m]")))
+        time = _number(w.get("time"), f"waypoints[{k}].time", source, low=dt,
+                       high=horizon - dt, what="a time [s] of a running knot")
+        if abs(time / dt - round(time / dt)) > 1e-9 * max(1.0, time / dt):
+            raise _err(f"waypoints[{k}].time", time, f"a multiple of dt = {dt:g} s (a knot's "
+                       "time)", source)
+        waypoints.append(Waypoint(time, _vector(w.get("position"), 3,
+                                                f"waypoints[{k}].position", source, "[m]")))
     wr = _mapping(raw.get("weights", {}), "weights", source, set(Weights.__dataclass_fields__))
     weights = Weights(**{k: _number(v, f"weights.{k}", source, low=0.0, what="a weight")
                          for k, v in wr.items()})

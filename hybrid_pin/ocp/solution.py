@@ -66,6 +66,9 @@ class OcpSolution:
         goal = None
         if spec.goal_position is not None:
             goal = float(np.linalg.norm(self.tip[-1] - spec.goal_position))
+        waypoints = [{"time [s]": wp.time, "knot": k,
+                      "error [m]": float(np.linalg.norm(self.tip[k] - wp.position))}
+                     for wp, k in zip(spec.waypoints, spec.waypoint_knots())]
         return {
             "robot": spec.robot.name, "frame": spec.frame, "knots": spec.knots,
             "dt [s]": spec.dt, "horizon [s]": spec.horizon, "integrator": spec.integrator,
@@ -74,6 +77,7 @@ class OcpSolution:
             "rejected_trial_states": self.rejected,
             "max_closure_residual": float(self.residual.max()),
             "goal_error [m]": goal,
+            "waypoints": waypoints,
             "final_speed": float(np.abs(self.dU[-1]).max()),
             "position_margin": dict(zip(names, self.position_margin.tolist())),
             "force_margin": dict(zip(names, self.force_margin.tolist())),

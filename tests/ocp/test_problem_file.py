@@ -52,6 +52,7 @@ def test_units_in_poses_and_numbers_as_text():
     ({"goal": {"where": [0, 0, 1]}}, "goal.where"),
     ({"goal": {"position": [0, float("nan"), 1]}}, r"goal.position\[1\]"),
     ({"waypoints": [{"time": 3.0, "position": [0, 0, 1]}]}, r"waypoints\[0\].time"),
+    ({"waypoints": [{"time": 1.01, "position": [0, 0, 1]}]}, r"waypoints\[0\].time.*multiple"),
     ({"waypoints": [{"time": 1.0, "position": [0, 0]}]}, r"waypoints\[0\].position"),
     ({"weights": {"effort": -1.0}}, "weights.effort"),
     ({"weights": {"fun": 1.0}}, "weights.fun"),

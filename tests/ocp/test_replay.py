@@ -40,8 +40,7 @@ def test_worked_problem_is_closed_bounded_and_replays(name):
     assert sol.residual.max() <= TOL_CLOSURE
     assert summary["limits_respected"]
     assert summary["goal_error [m]"] < TOL_GOAL
-    for wp in spec.waypoints:
-        k = int(round(wp.time / spec.dt))
+    for wp, k in zip(spec.waypoints, spec.waypoint_knots()):
         assert np.linalg.norm(sol.tip[k] - wp.position) < TOL_GOAL
     for replay in (replay_on_simulator(sol), replay_on_mujoco(sol)):
         assert replay.tip_error < TOL_REPLAY_TIP, replay.engine
