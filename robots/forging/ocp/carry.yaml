@@ -9,6 +9,6 @@ integrator: rk4
 frame: E
 start: {u: [0.0, 0.15, 0.12, 0.0]}          # E at (0.397, 0, 1.266) m
 goal: {position: [0.4615, 0.4752, 0.998]}   # [m], world (E at u = [0.8, 0.22, 0.2, 0.6])
-weights: {effort: 1.0, velocity: 1.0e-3, goal: 1.0e6, terminal_velocity: 1.0e3, limits: 1.0e6}
+weights: {effort: 1.0, velocity: 1.0e-2, goal: 1.0e4, terminal_velocity: 1.0e2, limits: 1.0e6}
 limits: {margin: 0.005, forces: true}
-solver: {max_iterations: 200, stop: 1.0e-9}
+solver: {max_iterations: 200, stop: 1.0e-7}   # crocoddyl's stopping test (cost ~0.1)
