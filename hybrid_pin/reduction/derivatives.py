@@ -62,7 +62,6 @@ from hybrid_pin.closure_derivatives import (
     mm,
     mv,
     skew,
-    skew3,
 )
 from hybrid_pin.kernels.compiled_math import jit
 from hybrid_pin.reduction.fast import finite_result
@@ -179,44 +178,86 @@ def _load_forces(model: pin.Model, data: pin.Data, ext: ResolvedLoads | None,
 def closure_forces(rows6, loop_rows, rot, jmf_rot, jmf_trans, parents, mu, F):
     """Add to F (njoints, 6), joint-local, the closure forces of μ: W = Pᵀ μ (in C) on the
     successor at its cut point and -W on the predecessor (Φ = τ' - Jᵀ μ is rnea with them)."""
+    tmp = np.empty((6, 3))  # rows: f, m in C; in world; in the frame of the side
     for k in range(loop_rows.shape[0]):
         r0, nr = loop_rows[k, 0], loop_rows[k, 1]
-        w = np.zeros(6)
-        for r in range(nr):
-            for c in range(6):
-                w[c] += rows6[r0 + r, c] * mu[r0 + r]
-        q_t = mm(rot[2 * k + 1].T.copy(), rot[2 * k])  # R_succᵀ R_C
+        for c in range(3):
+            f, m = 0.0, 0.0
+            for r in range(nr):
+                f += rows6[r0 + r, c] * mu[r0 + r]
+                m += rows6[r0 + r, 3 + c] * mu[r0 + r]
+            tmp[0, c], tmp[1, c] = f, m
+        ip, i_s = 2 * k, 2 * k + 1
+        for a in range(3):  # world: R_C (f, m)
+            tmp[2, a] = rot[ip, a, 0] * tmp[0, 0] + rot[ip, a, 1] * tmp[0, 1] + rot[ip, a, 2] * tmp[0, 2]
+            tmp[3, a] = rot[ip, a, 0] * tmp[1, 0] + rot[ip, a, 1] * tmp[1, 1] + rot[ip, a, 2] * tmp[1, 2]
         for side in range(2):
-            i = 2 * k + side
-            f = -w[:3] if side == 0 else mv(q_t, w[:3])
-            m = -w[3:] if side == 0 else mv(q_t, w[3:])
-            fj, mj = mv(jmf_rot[i], f), mv(jmf_rot[i], m)
-            mj = mj + np.cross(jmf_trans[i], fj)
-            F[parents[i], :3] += fj
-            F[parents[i], 3:] += mj
+            i = i_s if side == 1 else ip
+            for a in range(3):
+                if side == 1:  # successor axes: R_succᵀ R_C (f, m)
+                    tmp[4, a] = rot[i, 0, a] * tmp[2, 0] + rot[i, 1, a] * tmp[2, 1] + rot[i, 2, a] * tmp[2, 2]
+                    tmp[5, a] = rot[i, 0, a] * tmp[3, 0] + rot[i, 1, a] * tmp[3, 1] + rot[i, 2, a] * tmp[3, 2]
+                else:  # -W on the predecessor, in C = its frame
+                    tmp[4, a], tmp[5, a] = -tmp[0, a], -tmp[1, a]
+            j = parents[i]
+            fj0 = jmf_rot[i, 0, 0] * tmp[4, 0] + jmf_rot[i, 0, 1] * tmp[4, 1] + jmf_rot[i, 0, 2] * tmp[4, 2]
+            fj1 = jmf_rot[i, 1, 0] * tmp[4, 0] + jmf_rot[i, 1, 1] * tmp[4, 1] + jmf_rot[i, 1, 2] * tmp[4, 2]
+            fj2 = jmf_rot[i, 2, 0] * tmp[4, 0] + jmf_rot[i, 2, 1] * tmp[4, 1] + jmf_rot[i, 2, 2] * tmp[4, 2]
+            t0, t1, t2 = jmf_trans[i, 0], jmf_trans[i, 1], jmf_trans[i, 2]
+            F[j, 0] += fj0
+            F[j, 1] += fj1
+            F[j, 2] += fj2
+            for a in range(3):
+                F[j, 3 + a] += jmf_rot[i, a, 0] * tmp[5, 0] + jmf_rot[i, a, 1] * tmp[5, 1] \
+                    + jmf_rot[i, a, 2] * tmp[5, 2]
+            F[j, 3] += t1 * fj2 - t2 * fj1
+            F[j, 4] += t2 * fj0 - t0 * fj2
+            F[j, 5] += t0 * fj1 - t1 * fj0
 
 
 @jit
 def closure_force_rotation(rows6, loop_rows, Q, j_rel, jac, mu, phi_q):
     """phi_q -= J_succᵀ [[f]× Qᵀ J_rel; [m]× Qᵀ J_rel] (LOCAL, successor axes): the force on the
     successor is fixed in C, which turns with the predecessor, not with the successor."""
+    nv = phi_q.shape[1]
+    qj = np.empty((3, nv))
+    rotm = np.empty((6, nv))
+    w = np.empty(6)
+    ws = np.empty(6)
     for k in range(loop_rows.shape[0]):
         r0, nr = loop_rows[k, 0], loop_rows[k, 1]
-        w = np.zeros(6)
-        for r in range(nr):
-            for c in range(6):
-                w[c] += rows6[r0 + r, c] * mu[r0 + r]
-        qt = Q[k].T.copy()
-        qj = mm(qt, j_rel[k])
-        rot = np.zeros((6, qj.shape[1]))
-        rot[:3] = mm(skew3(mv(qt, w[:3])), qj)
-        rot[3:] = mm(skew3(mv(qt, w[3:])), qj)
-        phi_q -= mm(jac[2 * k + 1].T.copy(), rot)
+        for c in range(6):
+            acc = 0.0
+            for r in range(nr):
+                acc += rows6[r0 + r, c] * mu[r0 + r]
+            w[c] = acc
+        qk = Q[k]
+        for a in range(3):  # successor axes: Qᵀ (f, m), Qᵀ J_rel
+            ws[a] = qk[0, a] * w[0] + qk[1, a] * w[1] + qk[2, a] * w[2]
+            ws[3 + a] = qk[0, a] * w[3] + qk[1, a] * w[4] + qk[2, a] * w[5]
+            for c in range(nv):
+                qj[a, c] = qk[0, a] * j_rel[k, 0, c] + qk[1, a] * j_rel[k, 1, c] \
+                    + qk[2, a] * j_rel[k, 2, c]
+        for blk in range(2):
+            for a in range(3):
+                a1, a2 = (a + 1) % 3, (a + 2) % 3
+                for c in range(nv):  # ([y]× qj)[a] = y[a1] qj[a2] - y[a2] qj[a1]
+                    rotm[3 * blk + a, c] = ws[3 * blk + a1] * qj[a2, c] - ws[3 * blk + a2] * qj[a1, c]
+        js = jac[2 * k + 1]
+        for i in range(phi_q.shape[0]):
+            for c in range(nv):
+                acc = 0.0
+                for r in range(6):
+                    acc += js[r, i] * rotm[r, c]
+                phi_q[i, c] -= acc
 
 
 @jit
-def project_derivatives(R, H, B, A, Gv, phi_q, dv, M, tau_prime, d_u, d_du, m_bar, tau_u):
-    """The chain rule of the module docstring: ∂τ_u/∂u, ∂τ_u/∂u̇, M̄ and τ_u = Rᵀ τ'."""
+def project_derivatives(R, H, B, A, Gv, phi_q, dv, M, tau_prime, d_u, d_du, m_bar, tau_u, rows6,
+                        loop_rows, Q, j_rel, jac, mu):
+    """The chain rule of the module docstring: ∂τ_u/∂u, ∂τ_u/∂u̇, M̄ and τ_u = Rᵀ τ', after the
+    closure forces' rotation term on phi_q (:func:`closure_force_rotation`; one compiled call)."""
+    closure_force_rotation(rows6, loop_rows, Q, j_rel, jac, mu, phi_q)
     rt = R.T.copy()
     ds_du = -mm(H, mm(B, R))
     dds_du = -mm(H, mm(A, R) + mm(Gv, ds_du))
@@ -265,14 +306,14 @@ def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.n
     # (copies: Pinocchio's buffers; this call fills both triangles of data.M)
     phi_q, dv, M = dq.copy(), dv.copy(), M.copy()
     compute_closure_derivatives(model, data, cf, ds, dds, rotations=False)
-    compiled(closure_force_rotation)(cf.rows6, cf.loop_rows, cf.Q, cf.j_rel, cf.jac, mu, phi_q)
     for fid, f_loc, m_loc in world:  # a world-axes load does not turn with its body
         j_f = pin.getFrameJacobian(model, data, fid, LOCAL)
         phi_q -= j_f.T @ np.vstack([skew(f_loc) @ j_f[3:], skew(m_loc) @ j_f[3:]])
     n = R.shape[1]
     d_u, d_du, m_bar, tau_u = np.empty((n, n)), np.empty((n, n)), np.empty((n, n)), np.empty(n)
     compiled(project_derivatives)(R, H, cf.B, cf.A, cf.Gv, phi_q, dv, M, tau_prime, d_u, d_du,
-                                  m_bar, tau_u)
+                                  m_bar, tau_u, cf.rows6, cf.loop_rows, cf.Q, cf.j_rel, cf.jac,
+                                  mu)
     return tau_u, d_u, d_du, m_bar
 
 
@@ -283,10 +324,9 @@ def inverse_dynamics_derivatives(engine, ws: DerivativeWorkspace, u, du, ddu, gu
     model, data = engine.payloads.tree(engine.model, engine.data, payload)
     ext = engine.payloads.bind(model, loads)
     s, H = engine.lift_checked(u, du, ddu, guess, check_limits)
-    buf = engine.buffers
-    R = buf.R.copy()
+    buf = engine.buffers  # (views: nothing below writes them)
     tau_u, d_u, d_du, m_bar = compute_minimal_derivatives(
-        engine.robot, model, data, s, buf.ds.copy(), buf.dds.copy(), R, H, ext, ws)
+        engine.robot, model, data, s, buf.ds, buf.dds, buf.R, H, ext, ws)
     where = lambda: f"u = {np.asarray(u).tolist()}, du = {np.asarray(du).tolist()}"  # noqa: E731
     finite_result("tau_u", tau_u, where)
     finite_result("dtau_du", d_u.ravel(), where)
@@ -332,8 +372,7 @@ def forward_dynamics_derivatives(engine, ws: DerivativeWorkspace, u, du, tau_u, 
 
 
 def solve_spd_matrix(m_bar: np.ndarray) -> np.ndarray:
-    """M̄⁻¹ by Cholesky (:func:`~hybrid_pin.reduction.terms.solve_spd` column by column is the
-    positive-definiteness check), symmetrized."""
-    n = m_bar.shape[0]
-    inv = np.column_stack([solve_spd(m_bar, e) for e in np.eye(n)])
+    """M̄⁻¹ (symmetrized) of a reduced mass matrix already found positive definite (by the
+    Cholesky solve of ü)."""
+    inv = np.linalg.inv(m_bar)
     return 0.5 * (inv + inv.T)
