@@ -31,11 +31,11 @@ TOL_REPLAY_TIP = 1e-5  # [m]
 TOL_MUJOCO_TIP = 1e-5
 
 
-def _spec(robot, **extra):
+def _spec(robot, iterations=100):
     goal = robot.frame_position(robot.assemble(U1))
     raw = {"horizon": 0.3, "dt": 0.03, "integrator": "rk4", "frame": "E",
            "start": {"u": U0}, "goal": {"position": goal.tolist()},
-           "solver": {"max_iterations": 100}, **extra}
+           "solver": {"max_iterations": iterations}}
     return problem_from_dict(raw, robot=robot), goal
 
 
@@ -74,7 +74,7 @@ def test_tight_force_bounds_hold_and_are_active():
     # q22's cylinder may push at most 3 kN here: the free optimum needs more (measured 5.5 kN)
     idx = robot.model.joints[robot.model.getJointId("q22")].idx_v
     robot.model.effortLimit[idx] = 3000.0
-    spec, _ = _spec(robot)
+    spec, _ = _spec(robot, iterations=10)  # BoxFDDP keeps every iterate within the bounds
     sol = solve_problem(spec)
     k = list(robot.u_names).index("q22")
     assert np.abs(sol.tau[:, k]).max() <= 3000.0 + 1e-6
