@@ -13,8 +13,10 @@ BoxFDDP (FDDP without force bounds), replays the optimal τ_u(t) on the package'
   printed;
 * ``optimization.png``: u(t), τ_u(t) / τ_max and the frame's path.
 
-Exit 0 when the solver converged and no limit is violated, 1 when it ran but did not
-converge or a limit is violated (the files are written either way), 2 on bad input.
+Exit 0 when the solver converged, no limit is violated and the replays ran; 1 when it ran
+but did not converge, a limit is violated or a replay failed (an open-loop replay that leaves a
+loop's closable range: its error is in the summary's ``replay``); the files are written
+either way; 2 on bad input.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from hybrid_pin._files import check_output_dir, write_files
 from hybrid_pin._tables import csv_text
 from hybrid_pin.cli.options import add_output_dir_arguments
 from hybrid_pin.cli.status import EXIT_OK, EXIT_PROBLEM
+from hybrid_pin.exceptions import HybridPinError
 
 __all__ = ["HELP", "OUTPUT_FILES", "add_arguments", "run"]
 
@@ -113,9 +116,17 @@ def run(args: argparse.Namespace) -> int:
     sol = solve_problem(spec)
     summary = sol.summary()
     summary["problem"] = str(args.problem)
-    replays = [replay_on_simulator(sol)] + ([replay_on_mujoco(sol)] if args.mujoco else [])
-    summary["replay"] = {r.engine: {"max_u_error [rad or m]": r.u_error,
-                                    "max_tip_error [m]": r.tip_error} for r in replays}
+    summary["replay"], replayed = {}, True
+    for name, replay in (("hybrid_pin simulate (RK4)", replay_on_simulator),
+                         ("MuJoCo", replay_on_mujoco))[:2 if args.mujoco else 1]:
+        try:
+            r = replay(sol)
+        except HybridPinError as exc:  # the open-loop motion left the closable range, ...
+            summary["replay"][name] = {"error": f"{type(exc).__name__}: {exc}"}
+            replayed = False
+            continue
+        summary["replay"][name] = {"max_u_error [rad or m]": r.u_error,
+                                   "max_tip_error [m]": r.tip_error}
     files: dict[str | Path, bytes | str] = {
         out / OUTPUT_FILES[0]: _csv(sol),
         out / OUTPUT_FILES[1]: json.dumps(summary, indent=2) + "\n",
@@ -124,4 +135,5 @@ def run(args: argparse.Namespace) -> int:
     inputs = tuple(p for p in (args.problem, spec.robot_path) if p and Path(p).exists())
     write_files(files, inputs=inputs, force=args.force, manifest=True)
     print(json.dumps(summary, indent=2))
-    return EXIT_OK if sol.converged and summary["limits_respected"] else EXIT_PROBLEM
+    ok = sol.converged and summary["limits_respected"] and replayed
+    return EXIT_OK if ok else EXIT_PROBLEM

@@ -71,3 +71,25 @@ def test_a_foreign_file_is_not_overwritten(tmp_path, capsys):
     code, err = run_cli_typed(["optimize", str(problem), "--out", str(out)], capsys)
     assert code == 2 and "optimization.csv" in err
     assert (out / "optimization.csv").read_text() == "my own notes\n"
+
+
+@pytest.mark.hostile
+def test_a_failed_replay_is_reported_not_lost(tmp_path, capsys, monkeypatch):
+    """An open-loop replay that leaves a loop's closable range (a coarse Euler solution
+    replayed on RK4 can) must not lose the solution: the files are written, the summary names
+    the error, the exit status is 1."""
+    from hybrid_pin.exceptions import LoopClosureError
+    from hybrid_pin.ocp import replay
+
+    def leaves_the_range(sol):
+        raise LoopClosureError("theta2", 5e-7, sol.U[-1])
+
+    monkeypatch.setattr(replay, "replay_on_simulator", leaves_the_range)
+    problem = tmp_path / "tiny.yaml"
+    problem.write_text(yaml.safe_dump(TINY))
+    out = tmp_path / "out"
+    code, stdout, _ = run_cli(["optimize", str(problem), "--out", str(out), "-q"], capsys)
+    assert code == 1
+    summary = json.loads((out / "optimization.json").read_text())
+    assert "theta2" in summary["replay"]["hybrid_pin simulate (RK4)"]["error"]
+    assert (out / "optimization.csv").exists()
