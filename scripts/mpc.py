@@ -17,7 +17,9 @@ Usage::
                           [--iterations 2] [--json OUT]
 
 Prints the tracking error, the solve time per replan (median, p99) against the replan period,
-the plant's time per step and whether the loop ran faster than real time. Exit status 0 if it
+the plant's time per step, both also in units of one ``pin.constraintDynamics`` timed in the
+same run (the machine's speed: a loaded machine slows all of them alike), and whether the loop
+ran faster than real time. Exit status 0 if it
 tracked (error over the last second below 1e-2 rad / m) and kept up (p99 replan time below the
 replan period, and the whole loop faster than real time), 1 otherwise.
 """
@@ -31,6 +33,7 @@ from pathlib import Path
 
 import crocoddyl
 import numpy as np
+import pinocchio as pin
 
 from hybrid_pin.actuators import effort_bounds
 from hybrid_pin.ocp import DifferentialActionModelMinimal, MinimalState, effort_scale_of
@@ -46,6 +49,32 @@ W_DU = np.array([1.0, 1e2, 1e2, 1.0])
 W_EFFORT = 1.0
 #: a run tracks if its largest error over the last second is below this [rad or m]
 TRACK_TOL = 1e-2
+
+
+class KktClock:
+    """Times one ``pin.constraintDynamics`` at the robot's state (the unit the benchmarks use
+    to compare runs on machines of different load)."""
+
+    def __init__(self, robot) -> None:
+        self.robot = robot
+        self.data = robot.model.createData()
+        self.cms = robot.constraint_models
+        self.cds = pin.StdVec_RigidConstraintData()
+        for cm in self.cms:
+            self.cds.append(cm.createData())
+        pin.initConstraintDynamics(robot.model, self.data, self.cms, self.cds)
+        self.prox = pin.ProximalSettings(1e-14, 1e-12, 50)
+        self.tau = np.zeros(robot.model.nv)
+
+    def time(self, x: np.ndarray) -> float:
+        """Seconds of one call at the state assembled for x's u (ṡ = R u̇)."""
+        n = self.robot.n_u
+        s = self.robot.assemble(x[:n])
+        ds = self.robot.velocity(s, x[n:])
+        t0 = time.perf_counter()
+        pin.constraintDynamics(self.robot.model, self.data, s, ds, self.tau, self.cms, self.cds,
+                               self.prox)
+        return time.perf_counter() - t0
 
 
 def reference(t: float) -> np.ndarray:
@@ -102,6 +131,8 @@ def run(duration: float, rate: float, replan: float, knots: int, iterations: int
     xs = [x.copy() for _ in range(knots + 1)]
     us = [tau_g.copy() for _ in range(knots)]
     solve_times, plant_times, err = [], np.empty(steps), np.empty(steps)
+    kkt = KktClock(robot)
+    kkt_times = []
     plan_xs = plan_us = gain = None
     t_plan = 0.0
     wall0 = time.perf_counter()
@@ -115,6 +146,7 @@ def run(duration: float, rate: float, replan: float, knots: int, iterations: int
             t0 = time.perf_counter()
             solver.solve(xs, us, iterations, False)
             solve_times.append(time.perf_counter() - t0)
+            kkt_times.append(kkt.time(x))  # the machine's speed, in the same pass
             plan_xs, plan_us, gain = list(solver.xs), list(solver.us), np.array(solver.K[0])
             t_plan = t
             xs = plan_xs[1:] + [plan_xs[-1]]  # the warm start of the next replan
@@ -140,6 +172,7 @@ def run(duration: float, rate: float, replan: float, knots: int, iterations: int
     last = err[-int(rate):] if steps > rate else err
     st = np.array(solve_times)
     period = 1.0 / replan
+    kkt_median = float(np.median(kkt_times))
     return {
         "duration_s": duration, "rate_hz": rate, "replan_hz": replan, "knots": knots,
         "knot_dt_s": dt_knot, "horizon_s": knots * dt_knot, "iterations_per_replan": iterations,
@@ -150,6 +183,9 @@ def run(duration: float, rate: float, replan: float, knots: int, iterations: int
                       "period": period * 1e3},
         "plant_step_us": {"median": float(np.median(plant_times) * 1e6),
                           "p99": float(np.percentile(plant_times, 99) * 1e6)},
+        "constraint_dynamics_us": kkt_median * 1e6,
+        "replan_median_in_constraint_dynamics": float(np.median(st)) / kkt_median,
+        "plant_step_in_constraint_dynamics": float(np.median(plant_times)) / kkt_median,
         "wall_s": wall, "faster_than_real_time": bool(wall < duration),
         "p99_below_period": bool(np.percentile(st, 99) < period),
         "rejected_trial_states": state.rejected,
@@ -188,6 +224,9 @@ def main(argv: list[str] | None = None) -> int:
           f"{r['max']:.1f} ms (period {r['period']:.0f} ms)")
     print(f"  plant per step (RK4): median {res['plant_step_us']['median']:.0f} us, p99 "
           f"{res['plant_step_us']['p99']:.0f} us")
+    print(f"  pin.constraintDynamics in the same run: {res['constraint_dynamics_us']:.0f} us "
+          f"(replan = {res['replan_median_in_constraint_dynamics']:.0f}x, plant step = "
+          f"{res['plant_step_in_constraint_dynamics']:.1f}x)")
     print(f"  loop: {res['wall_s']:.2f} s wall for {res['duration_s']:g} s simulated: "
           f"{'faster' if res['faster_than_real_time'] else 'SLOWER'} than real time")
     if args.json is not None:
