@@ -13,8 +13,8 @@ T = 4 s), costs on u − u_ref, u̇ − u̇_ref and τ_u / τ_max at every knot.
 
 Usage::
 
-    python scripts/mpc.py [--duration 4] [--rate 1000] [--replan 50] [--knots 25]
-                          [--iterations 2] [--json OUT]
+    python scripts/mpc.py [--duration 4] [--rate 1000] [--replan 50] [--knots 10]
+                          [--iterations 1] [--json OUT]
 
 Prints the tracking error, the solve time per replan (median, p99) against the replan period,
 the plant's time per step, both also in units of one ``pin.constraintDynamics`` timed in the
@@ -199,8 +199,9 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--duration", type=float, default=4.0, help="simulated time [s]")
     ap.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz]")
     ap.add_argument("--replan", type=float, default=50.0, help="replan rate [Hz]")
-    ap.add_argument("--knots", type=int, default=25, help="knots of the horizon")
-    ap.add_argument("--iterations", type=int, default=2, help="FDDP iterations per replan")
+    ap.add_argument("--knots", type=int, default=10,
+                    help="knots of the horizon (one per replan period)")
+    ap.add_argument("--iterations", type=int, default=1, help="FDDP iterations per replan")
     ap.add_argument("--json", type=Path, default=None, help="write the figures to this file")
     return ap
 
