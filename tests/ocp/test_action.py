@@ -128,3 +128,34 @@ def hybrid_pin_errors():
     import hybrid_pin.exceptions
 
     return hybrid_pin.exceptions
+
+
+@pytest.mark.property
+def test_loaded_model_matches_numdiff_and_the_loaded_dynamics():
+    """With a payload and a tool force (calc through forward_dynamics with the loads, calcDiff
+    through their analytic derivatives): F_x, F_u against NumDiff; the loads change ü."""
+    from hybrid_pin.reduction import ExternalLoad
+
+    robot = forging()
+    state = MinimalState(robot)
+    n = state.n
+    loads = [ExternalLoad(frame="E", force=(30.0, -20.0, -150.0), reference="world")]
+    costs = crocoddyl.CostModelSum(state, n)
+    costs.addCost("effort", crocoddyl.CostModelResidual(
+        state, crocoddyl.ResidualModelControl(state, n)), 1e-4)
+    model = DifferentialActionModelMinimal(state, costs, loads=loads, payload=12.0)
+    numdiff = crocoddyl.DifferentialActionModelNumDiff(model, False)
+    data, nd_data = model.createData(), numdiff.createData()
+    rng = np.random.default_rng(11)
+    for _ in range(3):
+        x = np.concatenate([random_u("forging", rng), rng.normal(0.0, 0.3, n)])
+        tau = rng.normal(0.0, 50.0, n)
+        model.calc(data, x, tau)
+        model.calcDiff(data, x, tau)
+        numdiff.calc(nd_data, x, tau)
+        numdiff.calcDiff(nd_data, x, tau)
+        assert _rel(data.Fx, nd_data.Fx) < TOL_NUMDIFF
+        assert _rel(data.Fu, nd_data.Fu) < TOL_NUMDIFF
+        s = data.s
+        unloaded = state.dynamics.forward_dynamics(s, compute_velocity(robot, s, x[n:]), tau)
+        assert _rel(data.xout, unloaded) > 1e-3  # the loads do act

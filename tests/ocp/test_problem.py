@@ -80,3 +80,15 @@ def test_tight_force_bounds_hold_and_are_active():
     assert np.abs(sol.tau[:, k]).max() <= 3000.0 + 1e-6
     assert np.isclose(np.abs(sol.tau[:, k]).max(), 3000.0, rtol=1e-6)  # the bound is active
     assert sol.force_margin.min() >= -1e-6
+
+
+def test_plain_fddp_and_euler_without_force_bounds():
+    """limits.forces false: crocoddyl's SolverFDDP (no control bounds) on Euler knots."""
+    robot = forging()
+    goal = robot.frame_position(robot.assemble(U1))
+    spec = problem_from_dict({"horizon": 0.3, "dt": 0.03, "integrator": "euler", "frame": "E",
+                              "start": {"u": U0}, "goal": {"position": goal.tolist()},
+                              "limits": {"forces": False}}, robot=robot)
+    sol = solve_problem(spec)
+    assert sol.converged and sol.residual.max() < TOL_CLOSURE
+    assert np.linalg.norm(sol.tip[-1] - goal) < TOL_GOAL
