@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 import yaml
-from _arms import FORGING_YAML
+from _arms import FORGING_YAML, requires
 from _cli import assert_one_line_error, read_csv_rows, run_cli, run_cli_typed
 
 pytest.importorskip("crocoddyl")
@@ -93,3 +93,17 @@ def test_a_failed_replay_is_reported_not_lost(tmp_path, capsys, monkeypatch):
     summary = json.loads((out / "optimization.json").read_text())
     assert "theta2" in summary["replay"]["hybrid_pin simulate (RK4)"]["error"]
     assert (out / "optimization.csv").exists()
+
+
+@requires("mujoco")
+def test_mujoco_replay_in_the_summary(tmp_path, capsys):
+    problem = tmp_path / "tiny.yaml"
+    problem.write_text(yaml.safe_dump({**TINY, "integrator": "rk4"}))
+    out = tmp_path / "out"
+    code, stdout, _ = run_cli(["optimize", str(problem), "--out", str(out), "-q", "--mujoco"],
+                              capsys)
+    assert code == 0
+    replay = json.loads(stdout)["replay"]
+    # 0.2 s of RK4 knots at 40 ms replayed open-loop: both within a millimetre (issue 25)
+    assert replay["MuJoCo"]["max_tip_error [m]"] < 1e-3
+    assert replay["hybrid_pin simulate (RK4)"]["max_tip_error [m]"] < 1e-3
