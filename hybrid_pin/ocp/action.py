@@ -26,7 +26,10 @@ residuals of :mod:`hybrid_pin.ocp.residuals`. Integrate with
 A state that cannot be assembled (a trial step of a line search beyond a loop's closable
 range) gives a NaN ü and cost in ``calc`` (a Python exception would abort crocoddyl's solver
 instead of rejecting the step): crocoddyl's line search rejects such a trial step and
-shortens it. The error is counted and kept (:meth:`MinimalState.reject`).
+shortens it. The error is counted and kept (:meth:`MinimalState.reject`). A
+:class:`~hybrid_pin.exceptions.ConcurrentUseError` is raised, never turned into a NaN: the
+models of one :class:`MinimalState` must run in one thread (``problem.nthreads = 1``, crocoddyl's
+default).
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from hybrid_pin.closures import compute_velocity
-from hybrid_pin.exceptions import HybridPinError
+from hybrid_pin.exceptions import ConcurrentUseError, HybridPinError
 from hybrid_pin.ocp._croco import crocoddyl
 from hybrid_pin.ocp.state import MinimalState, NonFiniteStateError
 
@@ -73,6 +76,8 @@ class DifferentialActionModelMinimal(crocoddyl.DifferentialActionModelAbstract):
         :attr:`MinimalState.rejected`."""
         try:
             self._calc(data, x, u)
+        except ConcurrentUseError:  # a second thread (crocoddyl's nthreads > 1): never a NaN
+            raise
         except HybridPinError as exc:  # (a trial state the loops cannot take)
             self.hstate.reject(exc)
             data.xout[:] = np.nan

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from hybrid_pin._validate import vector
-from hybrid_pin.exceptions import HybridPinError, MissingReferenceError
+from hybrid_pin.exceptions import ConcurrentUseError, HybridPinError, MissingReferenceError
 from hybrid_pin.frame_kinematics import frame_kinematics
 from hybrid_pin.ocp._croco import crocoddyl
 from hybrid_pin.ocp.state import MinimalState
@@ -53,6 +53,8 @@ class ResidualModelFramePositionMinimal(crocoddyl.ResidualModelAbstract):
         q = x[:st.n]
         try:
             fk = frame_kinematics(st.robot, self.frame, q, guess=st.assemble(q))
+        except ConcurrentUseError:  # a second thread: an error, never a NaN
+            raise
         except HybridPinError as exc:  # a trial state that does not assemble: NaN, rejected
             st.reject(exc)
             data.r[:] = np.nan

@@ -159,3 +159,24 @@ def test_loaded_model_matches_numdiff_and_the_loaded_dynamics():
         s = data.s
         unloaded = state.dynamics.forward_dynamics(s, compute_velocity(robot, s, x[n:]), tau)
         assert _rel(data.xout, unloaded) > 1e-3  # the loads do act
+
+
+@pytest.mark.hostile
+def test_a_second_thread_is_an_error_not_a_rejected_step(monkeypatch):
+    """crocoddyl with nthreads > 1 would call one state's models from two threads: the
+    dynamics' guard raises ConcurrentUseError, which must reach the caller (a NaN would make
+    the solver silently reject good steps)."""
+    from hybrid_pin.exceptions import ConcurrentUseError
+
+    robot = forging()
+    model, state = _model(robot, "E")
+    data = model.createData()
+
+    def busy(*args):
+        raise ConcurrentUseError("Tracker", "forward_dynamics")
+
+    monkeypatch.setattr(state.tracker, "forward_dynamics", busy)
+    x = np.concatenate([np.array([0.3, 0.17, 0.15, 0.1]), np.zeros(4)])
+    with pytest.raises(ConcurrentUseError, match="second thread"):
+        model.calc(data, x, np.zeros(4))
+    assert state.rejected == 0
