@@ -34,7 +34,7 @@ from hybrid_pin._files import check_output_dir, write_files
 from hybrid_pin._tables import csv_text
 from hybrid_pin.cli.options import add_output_dir_arguments
 from hybrid_pin.cli.status import EXIT_OK, EXIT_PROBLEM
-from hybrid_pin.exceptions import HybridPinError
+from hybrid_pin.exceptions import HybridPinError, SpecError
 
 __all__ = ["HELP", "OUTPUT_FILES", "add_arguments", "run"]
 
@@ -113,6 +113,9 @@ def run(args: argparse.Namespace) -> int:
     from hybrid_pin.ocp.replay import replay_on_mujoco, replay_on_simulator
 
     spec = load_problem(args.problem)
+    if args.mujoco and (spec.payload is not None or spec.tool_force is not None):
+        raise SpecError("--mujoco", True, "a problem without payload and tool_force (the MJCF "
+                        "export carries neither)", str(args.problem))
     sol = solve_problem(spec)
     summary = sol.summary()
     summary["problem"] = str(args.problem)

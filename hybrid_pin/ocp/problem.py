@@ -131,7 +131,8 @@ def build_problem(spec: OcpSpec, state: MinimalState | None = None, *, loads=Non
 def solve_problem(spec: OcpSpec, state: MinimalState | None = None, *,
                   init: tuple[list[np.ndarray], list[np.ndarray]] | None = None,
                   callbacks: list[Any] | None = None) -> OcpSolution:
-    """Solve ``spec`` (see the module docstring) and report the solution.
+    """Solve ``spec`` (see the module docstring) with its payload and tool force, and report
+    the solution.
 
     Args:
         spec: the problem.
@@ -139,10 +140,12 @@ def solve_problem(spec: OcpSpec, state: MinimalState | None = None, *,
         init: (xs, us) to start from (default: gravity compensation at u0).
         callbacks: crocoddyl callbacks (e.g. ``crocoddyl.CallbackVerbose()``).
     """
-    problem, state = build_problem(spec, state)
+    loads = spec.loads()
+    problem, state = build_problem(spec, state, loads=loads, payload=spec.payload)
     x0 = problem.x0
     if init is None:
         tau_g = state.dynamics.inverse_dynamics(spec.u0, np.zeros(state.n), np.zeros(state.n),
+                                                loads=loads, payload=spec.payload,
                                                 check_limits=False).tau_u
         xs = [x0.copy() for _ in range(spec.knots + 1)]
         us = [tau_g.copy() for _ in range(spec.knots)]

@@ -18,6 +18,8 @@ A problem file (YAML, read bounded like a description: :func:`hybrid_pin.spec.io
     limits: {margin: 0.005, forces: true}         # stroke/angle barrier margin [m, rad];
                                                   # forces: effort bounds on τ_u (BoxFDDP)
     solver: {max_iterations: 200, stop: 1.0e-9}
+    payload: 20.0                                 # optional: [kg] at the end-effector frame
+    tool_force: [0.0, 0.0, -100.0]                # optional: [N] there, world axes
 
 Costs (:func:`hybrid_pin.ocp.problem.build_problem`): effort Σ |τ_u / τ_max|² dt (τ_max the
 larger force limit of each actuator, 1 where unlimited), velocity Σ |u̇|² dt, the goal (frame
@@ -36,6 +38,7 @@ import numpy as np
 
 from hybrid_pin.exceptions import SpecError
 from hybrid_pin.poses import pose_to_u, tool_to_u
+from hybrid_pin.reports import build_tool_loads
 from hybrid_pin.robot import HybridRobot, load
 from hybrid_pin.spec.io import read_yaml_file
 from hybrid_pin.spec.limits import MAX_MAGNITUDE, check_number
@@ -49,7 +52,7 @@ MAX_KNOTS = 10_000
 #: most waypoints of a problem
 MAX_WAYPOINTS = 1_000
 _KEYS = {"robot", "horizon", "dt", "integrator", "frame", "start", "goal", "waypoints",
-         "weights", "limits", "solver"}
+         "weights", "limits", "solver", "payload", "tool_force"}
 
 
 @dataclass(frozen=True)
@@ -82,7 +85,14 @@ class OcpSpec:
             (None when given in Python).
         u0: (n,) the start u; ``goal_position`` (3,) or ``goal_u`` (n,): one of them.
         knots: horizon / dt.
+        payload: [kg] at the end-effector frame; tool_force: (3,) [N] there, world axes (the
+            loads of ``hybrid-pin statics``, :func:`hybrid_pin.reports.build_tool_loads`).
     """
+
+    def loads(self) -> list | None:
+        """The tool force as an ``ExternalLoad`` list, or None."""
+        return build_tool_loads(self.robot, None if self.tool_force is None
+                                else self.tool_force.tolist())
 
     robot: HybridRobot
     horizon: float
@@ -100,6 +110,8 @@ class OcpSpec:
     stop: float = 1e-9
     source: str | None = None
     robot_path: str | None = None
+    payload: float | None = None
+    tool_force: np.ndarray | None = None
 
     @property
     def knots(self) -> int:
@@ -229,11 +241,15 @@ def problem_from_dict(raw: Any, source: str | None = None, here: str | Path = ".
         raise _err("solver.max_iterations", iters, "an integer in [1, 10000]", source)
     stop = _number(sv.get("stop", 1e-9), "solver.stop", source, low=0.0, high=1e6,
                    what="crocoddyl's stopping threshold")
+    payload = None if raw.get("payload") is None else _number(
+        raw["payload"], "payload", source, low=0.0, high=1e6, what="a mass [kg]")
+    tool_force = None if raw.get("tool_force") is None else _vector(
+        raw["tool_force"], 3, "tool_force", source, "[N], world axes")
     return OcpSpec(robot=robot, horizon=horizon, dt=dt, u0=u0, frame=frame,
                    integrator=integrator, goal_position=goal_position, goal_u=goal_u,
                    waypoints=tuple(waypoints), weights=weights, limit_margin=margin,
                    force_bounds=forces, max_iterations=iters, stop=stop, source=source,
-                   robot_path=robot_path)
+                   robot_path=robot_path, payload=payload, tool_force=tool_force)
 
 
 def load_problem(path: str | Path) -> OcpSpec:

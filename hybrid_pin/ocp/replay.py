@@ -58,7 +58,8 @@ def replay_on_simulator(sol: OcpSolution, dt: float = REPLAY_DT) -> ReplayResult
     u, du = sol.U[0].copy(), sol.dU[0].copy()
     U[0], tip[0] = u, compute_frame_position(robot, sol.S[0], spec.frame)
     for k in range(spec.knots):
-        res = dyn.simulate(u, du, sol.tau[k], spec.dt, min(dt, spec.dt), stop_at_limits=False)
+        res = dyn.simulate(u, du, sol.tau[k], spec.dt, min(dt, spec.dt), stop_at_limits=False,
+                           loads=spec.loads(), payload=spec.payload)
         u, du = res.U[-1].copy(), res.dU[-1].copy()
         U[k + 1], tip[k + 1] = u, compute_frame_position(robot, res.S[-1], spec.frame)
     return _result("hybrid_pin simulate (RK4)", sol, U, tip)
@@ -86,11 +87,15 @@ def replay_on_mujoco(sol: OcpSolution, settings: MjcfSettings | None = None) -> 
 
     Raises:
         MissingDependencyError: MuJoCo is not installed (``pip install 'hybrid_pin[mujoco]'``).
-        HybridPinError: the knot step is not a whole number of MuJoCo steps.
+        HybridPinError: the knot step is not a whole number of MuJoCo steps; the problem has a
+            payload or a tool force (the MJCF export carries neither).
     """
     import mujoco  # (compile_mjcf has checked that it is installed)
 
     robot, spec = sol.spec.robot, sol.spec
+    if spec.payload is not None or spec.tool_force is not None:
+        raise HybridPinError("the MuJoCo replay does not carry the problem's payload or tool "
+                             "force (the MJCF export has neither); replay on the simulator")
     mj_model, data, _ = compile_mjcf(build_mjcf(robot, sol.S[0],
                                                     settings=settings or MjcfSettings()))
     h = float(mj_model.opt.timestep)

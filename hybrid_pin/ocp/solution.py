@@ -81,6 +81,8 @@ class OcpSolution:
             "final_speed": float(np.abs(self.dU[-1]).max()),
             "position_margin": dict(zip(names, self.position_margin.tolist())),
             "force_margin": dict(zip(names, self.force_margin.tolist())),
+            "payload [kg]": spec.payload,
+            "tool_force [N]": None if spec.tool_force is None else spec.tool_force.tolist(),
             "limits_respected": bool((self.position_margin >= 0).all()
                                      and (self.force_margin >= 0).all()),
         }

@@ -62,6 +62,17 @@ def test_bad_problem_is_one_line_naming_the_field(tmp_path, capsys):
 
 
 @pytest.mark.hostile
+def test_mujoco_replay_of_a_loaded_problem_is_refused_before_solving(tmp_path, capsys):
+    problem = tmp_path / "loaded.yaml"
+    problem.write_text(yaml.safe_dump({**TINY, "payload": 10.0}))
+    code, err = run_cli_typed(["optimize", str(problem), "--out", str(tmp_path / "o"),
+                               "--mujoco"], capsys)
+    assert code == 2
+    assert_one_line_error(err, "SpecError", "--mujoco", "payload")
+    assert not (tmp_path / "o" / "optimization.json").exists()
+
+
+@pytest.mark.hostile
 def test_a_foreign_file_is_not_overwritten(tmp_path, capsys):
     problem = tmp_path / "tiny.yaml"
     problem.write_text(yaml.safe_dump(TINY))

@@ -12,6 +12,7 @@ from _arms import forging, requires
 
 pytest.importorskip("crocoddyl")
 
+from hybrid_pin.exceptions import HybridPinError  # noqa: E402
 from hybrid_pin.ocp import problem_from_dict, solve_problem  # noqa: E402
 from hybrid_pin.ocp.replay import replay_on_mujoco, replay_on_simulator  # noqa: E402
 
@@ -92,3 +93,23 @@ def test_plain_fddp_and_euler_without_force_bounds():
     sol = solve_problem(spec)
     assert sol.converged and sol.residual.max() < TOL_CLOSURE
     assert np.linalg.norm(sol.tip[-1] - goal) < TOL_GOAL
+
+
+def test_payload_and_tool_force_are_in_the_dynamics():
+    """A problem with a payload and a tool force: its optimal τ_u replayed on the simulator
+    with the same loads follows the knots (the optimiser's model carries them), and the
+    unloaded simulator does not (they matter)."""
+    from hybrid_pin.reduction import ReducedDynamics
+
+    robot = forging()
+    goal = robot.frame_position(robot.assemble(U1))
+    spec = problem_from_dict({"horizon": 0.3, "dt": 0.03, "frame": "E", "start": {"u": U0},
+                              "goal": {"position": goal.tolist()}, "payload": 40.0,
+                              "tool_force": [0.0, 0.0, -300.0]}, robot=robot)
+    sol = solve_problem(spec)
+    assert sol.converged and np.linalg.norm(sol.tip[-1] - goal) < TOL_GOAL
+    assert replay_on_simulator(sol).tip_error < TOL_REPLAY_TIP
+    free = ReducedDynamics(robot).simulate(sol.U[0], sol.dU[0], sol.tau[0], spec.dt, 1e-3)
+    assert np.abs(free.U[-1] - sol.U[1]).max() > 100 * TOL_REPLAY_U
+    with pytest.raises(HybridPinError, match="payload or tool force"):
+        replay_on_mujoco(sol)

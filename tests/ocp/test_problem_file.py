@@ -59,6 +59,8 @@ def test_units_in_poses_and_numbers_as_text():
     ({"limits": {"forces": "yes"}}, "limits.forces"),
     ({"solver": {"max_iterations": 0}}, "solver.max_iterations"),
     ({"colour": "red"}, "colour"),
+    ({"payload": -1.0}, "payload.*mass"),
+    ({"tool_force": [0.0, 0.0]}, "tool_force.*3 numbers"),
 ])
 def test_bad_fields_are_named(changes, words):
     with pytest.raises(SpecError, match=words):
