@@ -6,7 +6,7 @@ Symbols as in :mod:`hybrid_pin.reduction.dynamics` (configuration order unless `
 symbol       meaning                                                               equation
 ===========  ====================================================================  =========
 s(u)         the assembled configuration of the per-state path; ∂s/∂u = R          (25)
-ṡ, s̈         R u̇ and R ü + Ṙu̇, Ṙu̇ = -H γ(s, ṡ), H = [0; J_z⁻¹] ([J; S_u]⁻¹ = [H, R]) (15)
+ṡ, s̈         R u̇ and R ü + Ṙu̇, Ṙu̇ = -H γ(s, ṡ), H = [0; J_z⁻¹]                (15)
 τ'           τ_tree(s, ṡ, s̈) - τ_ext(s): Pinocchio's rnea minus the loads' Jᵀ F     (10)
 τ_u          Rᵀ τ'                                                                 (17)
 μ            Hᵀ τ' (= -λ): τ' = Jᵀ μ + S_uᵀ τ_u
@@ -320,7 +320,8 @@ def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.n
 def inverse_dynamics_derivatives(engine, ws: DerivativeBuffers, u, du, ddu, guess=None,
                                  loads=None, payload=None, check_limits: bool = True
                                  ) -> InverseDynamicsDerivatives:
-    """Body of :meth:`ReducedDynamics.inverse_dynamics_derivatives` (arguments, errors)."""
+    """Body of :meth:`hybrid_pin.reduction.ReducedDynamics.inverse_dynamics_derivatives`
+    (arguments, errors)."""
     model, data = engine.payloads.tree(engine.model, engine.data, payload)
     ext = engine.payloads.bind(model, loads)
     s, H = engine.lift_checked(u, du, ddu, guess, check_limits)
@@ -338,7 +339,8 @@ def inverse_dynamics_derivatives(engine, ws: DerivativeBuffers, u, du, ddu, gues
 def forward_dynamics_derivatives(engine, ws: DerivativeBuffers, u, du, tau_u, guess=None,
                                  loads=None, payload=None, check_limits: bool = True
                                  ) -> ForwardDynamicsDerivatives:
-    """Body of :meth:`ReducedDynamics.forward_dynamics_derivatives` (arguments, errors)."""
+    """Body of :meth:`hybrid_pin.reduction.ReducedDynamics.forward_dynamics_derivatives`
+    (arguments, errors)."""
     tau_u = engine.check_vector("tau_u", tau_u, engine.n)
     model, data = engine.payloads.tree(engine.model, engine.data, payload)
     ext = engine.payloads.bind(model, loads)
