@@ -31,7 +31,7 @@ from hybrid_pin.exceptions import (
     UnreachableTargetError,
     UrdfLoopError,
 )
-from hybrid_pin.frame_kinematics import FrameKinematics, frame_kinematics
+from hybrid_pin.frames import FrameKinematics, frame_kinematics
 from hybrid_pin.hydraulics import compute_hydraulics, cylinders
 from hybrid_pin.load_chart import Footprint, LoadChart, compute_load_chart
 from hybrid_pin.model import LoopClosure

@@ -1,6 +1,6 @@
 """Robots, random states and the central-difference oracles of the derivative tests.
 
-Shared by ``tests/reduction/test_derivatives.py`` and ``tests/test_frame_kinematics.py``. The
+Shared by ``tests/reduction/test_derivatives.py`` and ``tests/test_frames.py``. The
 oracles call only the package's own ``inverse_dynamics`` / ``forward_dynamics`` and Pinocchio,
 never the code under test.
 """

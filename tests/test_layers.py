@@ -57,7 +57,7 @@ LAYERS: dict[str, int] = {
     "kernels": 9,
     "assembly": 10,
     "kinematics": 11,
-    "frame_kinematics": 11,  # a frame as a function of u through the loops, its derivatives
+    "frames": 11,  # a frame as a function of u through the loops, its derivatives
     "reduction": 12,
     # the RK4 integrator of Eq. 17: ReducedDynamics.simulate (reduction) runs it on the
     # reduction's per-state terms, so both share a layer (one way: simulation -> reduction.terms)

@@ -20,7 +20,7 @@ warm-started from the s this knot's ``calc`` assembled. Costs are crocoddyl's ow
 (``ResidualModelState``, ``ResidualModelControl`` ... on the :class:`MinimalState`) or the
 residuals of :mod:`hybrid_pin.ocp.residuals`. Integrate with
 ``crocoddyl.IntegratedActionModelEuler`` or ``IntegratedActionModelRK``; solve with
-``SolverFDDP`` or ``SolverBoxFDDP`` (control bounds: :attr:`u_lb`, :attr:`u_ub`, e.g.
+``SolverFDDP`` or ``SolverBoxFDDP`` (control bounds: ``u_lb``, ``u_ub``, e.g.
 :func:`hybrid_pin.ocp.bounds.control_bounds`).
 
 A state that cannot be assembled (a trial step of a line search beyond a loop's closable

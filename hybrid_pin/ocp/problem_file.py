@@ -84,7 +84,6 @@ class OcpSpec:
         robot: the robot; ``source``: the problem file, ``robot_path``: the robot's file
             (None when given in Python).
         u0: (n,) the start u; ``goal_position`` (3,) or ``goal_u`` (n,): one of them.
-        knots: horizon / dt.
         payload: [kg] at the end-effector frame; tool_force: (3,) [N] there, world axes (the
             loads of ``hybrid-pin statics``, :func:`hybrid_pin.reports.build_tool_loads`).
     """

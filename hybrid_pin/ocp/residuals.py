@@ -3,7 +3,7 @@
 :class:`ResidualModelFramePositionMinimal`: r = p_frame(s(u)) − p_ref (3,) [m], the world
 position of a Pinocchio frame (the gripper point E, the bucket tip, any body) at the
 configuration assembled for u; its Jacobian R_x = [∂p/∂u, 0] with ∂p/∂u = J_frame(s) R
-(world-aligned, :func:`hybrid_pin.kinematics.frame_kinematics`: the one owner of a frame's
+(world-aligned, :func:`hybrid_pin.frames.frame_kinematics`: the one owner of a frame's
 position and Jacobian through the loops). Use it in a ``crocoddyl.CostModelResidual`` on the
 problem's :class:`~hybrid_pin.ocp.state.MinimalState` like crocoddyl's own residuals.
 """
@@ -14,7 +14,7 @@ import numpy as np
 
 from hybrid_pin._validate import vector
 from hybrid_pin.exceptions import ConcurrentUseError, HybridPinError, MissingReferenceError
-from hybrid_pin.frame_kinematics import frame_kinematics
+from hybrid_pin.frames import frame_kinematics
 from hybrid_pin.ocp._croco import crocoddyl
 from hybrid_pin.ocp.state import MinimalState
 

@@ -6,8 +6,8 @@ Symbols as in :mod:`hybrid_pin.reduction.dynamics` (configuration order unless `
 symbol       meaning                                                               equation
 ===========  ====================================================================  =========
 s(u)         the assembled configuration of the per-state path; ∂s/∂u = R          (25)
-ṡ, s̈         R u̇ and R ü + Ṙu̇, Ṙu̇ = -H γ(s, ṡ), H = [0; J_z⁻¹]                (15)
-τ'           τ_tree(s, ṡ, s̈) - τ_ext(s): Pinocchio's rnea minus the loads' Jᵀ F     (10)
+ṡ, s̈         R u̇ and R ü + Ṙu̇, Ṙu̇ = -H γ(s, ṡ), H = [0; J_z⁻¹]                     (15)
+τ'           τ_tree(s, ṡ, s̈) - τ_ext(s): Pinocchio's rnea minus the loads' Jᵀ F    (10)
 τ_u          Rᵀ τ'                                                                 (17)
 μ            Hᵀ τ' (= -λ): τ' = Jᵀ μ + S_uᵀ τ_u
 B            ∂(J(s) ṡ)/∂s at fixed ṡ, (nc, nq)

@@ -1,4 +1,4 @@
-"""Tests of hybrid_pin.frame_kinematics: a frame through the loops as a function of u.
+"""Tests of hybrid_pin.frames: a frame through the loops as a function of u.
 
 Oracles: central differences of the position (over u, each state assembled by the robust
 solver) and of the Jacobian; Pinocchio's ``getFrameJacobian`` at the assembled state times the
@@ -14,7 +14,7 @@ from _derivatives import central_differences, rel_norm, robot_of, state_u
 
 from hybrid_pin.closures import compute_R, compute_residual
 from hybrid_pin.exceptions import MissingReferenceError
-from hybrid_pin.frame_kinematics import frame_kinematics
+from hybrid_pin.frames import frame_kinematics
 
 #: central differences (tests/_derivatives.STEP, extrapolated) of a smooth map: ~1e-10
 FD_TOL = 1e-6
