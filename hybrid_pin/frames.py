@@ -8,9 +8,9 @@ symbol       meaning                                                            
 s(u)         the assembled configuration; ∂s/∂u = R                                (25)
 p(u)         world position of the frame's origin [m]
 J_f          (6, nq) frame Jacobian at its origin, LOCAL_WORLD_ALIGNED
-J_f R        (6, n) ∂(v_f)/∂u̇: [∂p/∂u; the angular part] in world axes            (25)
+J_f R        (6, n) ∂(v_f)/∂u̇: [∂p/∂u; the angular part] in world axes             (25)
 ∂²p/∂u∂u     (3, n, n): Hess(p)[R e_j, R e_k] + J_lin ∂R/∂u_k e_j,
-             ∂R/∂u_k e_j = -H ∂(J R e_j)/∂s R e_k                                   (25)
+             ∂R/∂u_k e_j = -H ∂(J R e_j)/∂s R e_k                                  (25)
 ===========  ====================================================================  =========
 
 The Hessian takes, per column j of R, one ``pin.computeForwardKinematicsDerivatives`` at

@@ -51,6 +51,7 @@ from hybrid_pin.exceptions import (
     SolverBudgetError,
 )
 from hybrid_pin.mjcf import compile_mjcf, site_names
+from hybrid_pin.mjcf_maps import joint_addresses
 from hybrid_pin.paper import FORGING_U_NAMES, paper_input
 
 #: MuJoCo's equality residual at our s: both sides are exact kinematics of the same tree [m]
@@ -80,22 +81,6 @@ def is_revolute(robot: Any, joint: str) -> bool:
     """Whether a joint of the robot is revolute (else prismatic)."""
     model = robot.model
     return model.joints[model.getJointId(joint)].shortname().startswith("JointModelR")
-
-
-def joint_maps(robot: Any, mj_model: Any) -> tuple[np.ndarray, np.ndarray]:
-    """(qadr, dofadr): MuJoCo's qpos / dof address of each Pinocchio q index, by joint name."""
-    import mujoco
-
-    model = robot.model
-    qadr = np.empty(model.nq, dtype=int)
-    dofadr = np.empty(model.nv, dtype=int)
-    for j in range(1, model.njoints):
-        jid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, model.names[j])
-        if jid < 0:
-            raise hybrid_pin.HybridPinError(f"joint {model.names[j]!r} is missing in the MJCF")
-        qadr[model.idx_qs[j]] = mj_model.jnt_qposadr[jid]
-        dofadr[model.idx_vs[j]] = mj_model.jnt_dofadr[jid]
-    return qadr, dofadr
 
 
 def full_mass_matrix(mj_model: Any, data: Any, out: np.ndarray) -> None:
@@ -163,7 +148,7 @@ def check_states(robot: Any, mj_models: list[Any], states: list[np.ndarray],
     model, pdata = robot.model, robot.model.createData()
     dyn = hybrid_pin.ReducedDynamics(robot)
     mj_model = mj_models[0]
-    qadr, dofadr = joint_maps(robot, mj_model)
+    qadr, dofadr = joint_addresses(robot.model, mj_model)
     datas = [mujoco.MjData(m) for m in mj_models]
     worst = {"residual": 0.0, "mass_matrix": 0.0, "bias": 0.0, "passive_ddu": 0.0,
              "passive_ddu_rigid_limit": 0.0}
@@ -229,7 +214,7 @@ def replay(robot: Any, mj_model: Any, first_s: np.ndarray) -> float:
     tau, S = dyn.inverse_dynamics_trajectory(U, dU, ddU)
     n = steps + 1
     u_ref, tau_mid = U[:n], tau[n:]
-    qadr, dofadr = joint_maps(robot, mj_model)
+    qadr, dofadr = joint_addresses(robot.model, mj_model)
     act = [mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
            for name in robot.u_names]
     data = mujoco.MjData(mj_model)

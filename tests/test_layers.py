@@ -73,6 +73,7 @@ LAYERS: dict[str, int] = {
     "symbolic": 15,
     "visualization": 16,
     "study": 16,  # design studies: candidates built from a description, evaluated on statics/workspace
+    "mjcf_maps": 16,  # Pinocchio q, v -> MuJoCo qpos, dof addresses of an exported model
     "mjcf": 16,  # MJCF export of a robot (like the visualization, an output of the facade)
     "ocp": 16,  # optimal control on crocoddyl in minimal coordinates (replays on mjcf, poses)
     "paper": 17,

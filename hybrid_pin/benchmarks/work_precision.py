@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from hybrid_pin.mjcf import build_mjcf, compile_mjcf
+from hybrid_pin.mjcf_maps import joint_addresses
 from hybrid_pin.paper import paper_input
 from hybrid_pin.reduction import ReducedDynamics
 from hybrid_pin.robot import HybridRobot
@@ -68,12 +69,8 @@ class _MujocoRun:
 
         self.mujoco = mujoco
         self.model, _, _ = compile_mjcf(build_mjcf(robot, s0))
-        pm, mm = robot.model, self.model
-        joint = mujoco.mjtObj.mjOBJ_JOINT
-        qadr, dofadr = np.empty(pm.nq, dtype=int), np.empty(pm.nv, dtype=int)
-        for j in range(1, pm.njoints):
-            jid = mujoco.mj_name2id(mm, joint, pm.names[j])
-            qadr[pm.idx_qs[j]], dofadr[pm.idx_vs[j]] = mm.jnt_qposadr[jid], mm.jnt_dofadr[jid]
+        mm = self.model
+        qadr, dofadr = joint_addresses(robot.model, mm)
         self.act = [mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
                     for name in robot.u_names]
         self.qadr, self.dofadr = qadr, dofadr

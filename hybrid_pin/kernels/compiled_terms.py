@@ -63,14 +63,8 @@ def project_state(rmap, tau, lw, s, out, state):
     """The end of an inverse-dynamics call in one call: out = Rᵀ τ (τ_u of Eq. 17) with R the
     first n = len(out) columns of rmap ((nq, >= n)), and state = [s; ṡ; s̈] (rows 0 and 2 of
     the lift rows lw); False when an entry of τ_u is not finite."""
-    nq, n = rmap.shape[0], out.shape[0]
-    ok = True
-    for a in range(n):
-        acc = 0.0
-        for i in range(nq):
-            acc += rmap[i, a] * tau[i]
-        out[a] = acc
-        ok = ok and acc - acc == 0.0
+    nq = rmap.shape[0]
+    ok = project_force(rmap[:, :out.shape[0]], tau, out)
     for i in range(nq):
         state[0, i], state[1, i], state[2, i] = s[i], lw[0, i], lw[2, i]
     return ok

@@ -22,6 +22,7 @@ from hybrid_pin.closures import compute_velocity
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.kinematics import compute_frame_position
 from hybrid_pin.mjcf import MjcfSettings, build_mjcf, compile_mjcf
+from hybrid_pin.mjcf_maps import joint_addresses
 from hybrid_pin.ocp.solution import OcpSolution
 from hybrid_pin.reduction import ReducedDynamics
 
@@ -65,22 +66,6 @@ def replay_on_simulator(sol: OcpSolution, dt: float = REPLAY_DT) -> ReplayResult
     return _result("hybrid_pin simulate (RK4)", sol, U, tip)
 
 
-def _joint_addresses(robot, mj_model) -> tuple[np.ndarray, np.ndarray]:
-    """MuJoCo's qpos and dof address of each Pinocchio q index (joints by name)."""
-    import mujoco
-
-    model = robot.model
-    qadr = np.empty(model.nq, dtype=int)
-    vadr = np.empty(model.nv, dtype=int)
-    for j in range(1, model.njoints):
-        jid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, model.names[j])
-        if jid < 0:
-            raise HybridPinError(f"joint {model.names[j]!r} is missing in the MJCF")
-        qadr[model.idx_qs[j]] = mj_model.jnt_qposadr[jid]
-        vadr[model.idx_vs[j]] = mj_model.jnt_dofadr[jid]
-    return qadr, vadr
-
-
 def replay_on_mujoco(sol: OcpSolution, settings: MjcfSettings | None = None) -> ReplayResult:
     """τ_u of ``sol`` replayed on MuJoCo (see the module docstring); ``settings``: the
     MJCF's constraint and integrator settings (default :class:`MjcfSettings`).
@@ -103,7 +88,7 @@ def replay_on_mujoco(sol: OcpSolution, settings: MjcfSettings | None = None) -> 
     if per_knot < 1 or abs(per_knot * h - spec.dt) > 1e-9 * spec.dt:
         raise HybridPinError(f"the knot step {spec.dt:g} s is not a whole number of MuJoCo "
                              f"steps of {h:g} s")
-    qadr, vadr = _joint_addresses(robot, mj_model)
+    qadr, vadr = joint_addresses(robot.model, mj_model)
     act = [mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
            for name in robot.u_names]
     data.qpos[qadr] = sol.S[0]
