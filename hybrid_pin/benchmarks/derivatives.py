@@ -37,8 +37,9 @@ __all__ = ["FULL_DERIVATIVE_CALLS", "QUICK_DERIVATIVE_CALLS", "bench_derivatives
 
 log = logging.getLogger(__name__)
 
-#: states per pass and passes of a full and of a quick run
+#: states per pass and passes of a full run
 FULL_DERIVATIVE_CALLS, FULL_DERIVATIVE_PASSES = 400, 5
+#: states per pass and passes of a quick run (``--quick``)
 QUICK_DERIVATIVE_CALLS, QUICK_DERIVATIVE_PASSES = 40, 1
 #: the step of the central differences (relative to max(1, |x|)) and the KKT settings
 FD_STEP = 1e-6

@@ -38,7 +38,9 @@ from hybrid_pin.exceptions import HybridPinError, SpecError
 
 __all__ = ["HELP", "OUTPUT_FILES", "add_arguments", "run"]
 
+#: one-line help of the command in ``hybrid-pin --help``
 HELP = "optimal motion (crocoddyl in minimal coordinates): CSV, JSON and plot (needs [ocp])"
+#: the files the command writes into ``--out`` (ours to overwrite on a rerun)
 OUTPUT_FILES = ("optimization.csv", "optimization.json", "optimization.png")
 OCP_INSTALL = "pip install 'hybrid_pin[ocp]'"
 

@@ -46,6 +46,7 @@ from hybrid_pin.spec.limits import MAX_MAGNITUDE, check_number
 __all__ = ["INTEGRATORS", "MAX_KNOTS", "OcpSpec", "Waypoint", "Weights", "load_problem",
            "problem_from_dict"]
 
+#: the integrators of a problem file's ``integrator`` (crocoddyl's RK4 and Euler knots)
 INTEGRATORS = ("rk4", "euler")
 #: most knots of a problem: 10 s at 1 kHz; each knot holds a crocoddyl data object
 MAX_KNOTS = 10_000

@@ -18,7 +18,7 @@ def test_registry_modules_have_the_command_interface():
     parser = cli.build_parser()
     assert set(cli.COMMANDS) == {"generate", "check", "forging", "view", "symbolic", "bench",
                                  "export-mjcf", "workspace", "statics", "dynamics", "simulate",
-                                 "study", "load-chart"}
+                                 "study", "load-chart", "optimize"}
     for name, module in cli.COMMANDS.items():
         assert module.__name__ == f"hybrid_pin.cli.{name.replace('-', '_')}"
         assert isinstance(module.HELP, str) and "\n" not in module.HELP
