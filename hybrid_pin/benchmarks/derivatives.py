@@ -172,7 +172,7 @@ def bench_derivatives(robot_name: str, robot, calls: int, passes: int) -> dict[s
 
 def format_derivatives(sec: dict[str, Any]) -> str:
     """The printed table of the section."""
-    out = [f"7. derivatives, {sec['robot']} (n {sec['n']}, nq {sec['nq']}), {sec['states']} "
+    out = [f"8. derivatives, {sec['robot']} (n {sec['n']}, nq {sec['nq']}), {sec['states']} "
            f"states x {sec['passes']} passes [us per call, median over states]",
            f"   {'call':<32}{'median':>9} {'x KKT route':>12}  per pass"]
     for m, e in sec["methods"].items():

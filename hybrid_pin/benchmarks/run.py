@@ -138,7 +138,7 @@ def run_benchmark(samples: int, repeats: int, ms: tuple[int, ...], robot_name: s
         "agree": bool(idyn["same_tau"] and fdyn["same_ddu"] and scaling["same_tau"]
                       and (per_state is None or per_state["same"])),
         "profile": None,
-        "derivatives": bench_derivatives(  # section 7 (issue 25)
+        "derivatives": bench_derivatives(  # section 8 (issue 25)
             robot_name, robot, QUICK_DERIVATIVE_CALLS if quick else FULL_DERIVATIVE_CALLS,
             QUICK_DERIVATIVE_PASSES if quick else FULL_DERIVATIVE_PASSES),
     }

@@ -24,4 +24,4 @@ def test_section_on_a_small_run() -> None:
     assert all({"name", "value", "bound", "pass"} <= set(t) for t in sec["targets"])
     assert sec["methods"]["kkt_route"]["ratio_to_kkt_route"] == 1.0
     text = format_derivatives(sec)
-    assert "7. derivatives" in text and ("PASS" in text or "MISS" in text)
+    assert "8. derivatives" in text and ("PASS" in text or "MISS" in text)
