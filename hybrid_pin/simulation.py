@@ -50,7 +50,7 @@ from hybrid_pin.model import HybridModel
 from hybrid_pin.reduction.limits import check_actuated_limits, first_violation, slack_limits
 from hybrid_pin.tolerances import MAX_SIM_STEPS
 
-__all__ = ["SimulationResult", "StateDynamics", "Terms", "simulate", "MAX_SIM_STEPS",
+__all__ = ["SimulationResult", "StateDynamics", "Terms", "simulate", "rk4_step", "MAX_SIM_STEPS",
            "SIM_POLISH_TOL", "HeldJoints", "resolve_hold"]
 
 #: the simulator's stages are closed to this [m, rad] (a polish step above it): with states
@@ -216,6 +216,19 @@ def resolve_hold(u_names: tuple[str, ...], hold: Mapping[str, float | None] | No
                       np.array(stiffness, dtype=float), np.array(free, dtype=int))
 
 
+def rk4_step(rate: Callable[[float, np.ndarray], np.ndarray], t: float, x: np.ndarray,
+             h: float, k1: np.ndarray | None = None) -> np.ndarray:
+    """One classical Runge–Kutta step of dx/dt = rate(t, x) from (t, x) over h (``k1``: the
+    rate at (t, x) when the caller has it already). The integrator of :func:`simulate`; the
+    plants of ``scripts/mpc.py`` and ``scripts/computed_torque.py`` take the same step."""
+    if k1 is None:
+        k1 = rate(t, x)
+    k2 = rate(t + h / 2, x + h / 2 * k1)
+    k3 = rate(t + h / 2, x + h / 2 * k2)
+    k4 = rate(t + h, x + h * k3)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
 def simulate(dyn: StateDynamics, u0, du0,
              tau_of_t: Callable[[float], np.ndarray] | np.ndarray, t_end: float, dt: float,
              external: Callable[[np.ndarray], np.ndarray] | None = None, *,
@@ -345,11 +358,7 @@ def simulate(dyn: StateDynamics, u0, du0,
     x = np.concatenate([u0, du0, [0.0]])
     for k in range(steps):
         tk = t[k]
-        k1 = stage(tk, x, record=k)
-        k2 = stage(tk + h / 2, x + h / 2 * k1)
-        k3 = stage(tk + h / 2, x + h / 2 * k2)
-        k4 = stage(tk + h, x + h * k3)
-        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = rk4_step(stage, tk, x, h, k1=stage(tk, x, record=k))
         if progress is not None:
             progress(k)
         if stop_at_limits and not all(lo <= v <= hi for (lo, hi), v in zip(bounds, x[:n].tolist())) \

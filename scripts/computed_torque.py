@@ -29,6 +29,7 @@ import pinocchio as pin
 
 from hybrid_pin.paper import load_forging, paper_input
 from hybrid_pin.reduction import ReducedDynamics
+from hybrid_pin.simulation import rk4_step
 
 #: relative error of every link's mass and rotational inertia in the controller's model
 MASS_ERROR = 0.01
@@ -62,6 +63,7 @@ def run(duration: float, rate: float) -> dict:
     t_sim = np.empty(steps)
     err = np.empty(steps)
     x_u, x_du = u.copy(), du.copy()
+    n = len(x_u)
     wall0 = time.perf_counter()
     for k in range(steps):
         t = k * dt
@@ -70,15 +72,9 @@ def run(duration: float, rate: float) -> dict:
         cmd = ddud + KD * (dud - x_du) + KP * (ud - x_u)
         tau = ctrl.inverse_dynamics(x_u, x_du, cmd).tau_u
         t1 = time.perf_counter()
-        k1u, k1v = x_du, sim.forward_dynamics(x_u, x_du, tau)
-        k2u = x_du + dt / 2 * k1v
-        k2v = sim.forward_dynamics(x_u + dt / 2 * k1u, k2u, tau)
-        k3u = x_du + dt / 2 * k2v
-        k3v = sim.forward_dynamics(x_u + dt / 2 * k2u, k3u, tau)
-        k4u = x_du + dt * k3v
-        k4v = sim.forward_dynamics(x_u + dt * k3u, k4u, tau)
-        x_u = x_u + dt / 6 * (k1u + 2 * k2u + 2 * k3u + k4u)
-        x_du = x_du + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        x = rk4_step(lambda _t, y, tau=tau: np.concatenate(
+            [y[n:], sim.forward_dynamics(y[:n], y[n:], tau)]), 0.0, np.concatenate([x_u, x_du]), dt)
+        x_u, x_du = x[:n], x[n:]
         t2 = time.perf_counter()
         t_ctrl[k], t_sim[k] = t1 - t0, t2 - t1
         err[k] = float(np.max(np.abs(paper_input(t + dt)[0] - x_u)))

@@ -38,6 +38,7 @@ import pinocchio as pin
 from hybrid_pin.actuators import effort_bounds
 from hybrid_pin.ocp import DifferentialActionModelMinimal, MinimalState, effort_scale_of
 from hybrid_pin.paper import load_forging
+from hybrid_pin.simulation import rk4_step
 
 #: the reference: centre, amplitude [rad, m, m, rad] and period [s]
 U_CENTRE = np.array([0.0, 0.17, 0.15, 0.0])
@@ -156,16 +157,8 @@ def run(duration: float, rate: float, replan: float, knots: int, iterations: int
         x_plan = (1.0 - a) * plan_xs[0] + a * plan_xs[1]
         tau = np.clip(plan_us[0] - gain @ (x - x_plan), lo, hi)
         t1 = time.perf_counter()
-        u, du = x[:n], x[n:]
-        k1u, k1v = du, plant.forward_dynamics(u, du, tau)
-        k2u = du + dt / 2 * k1v
-        k2v = plant.forward_dynamics(u + dt / 2 * k1u, k2u, tau)
-        k3u = du + dt / 2 * k2v
-        k3v = plant.forward_dynamics(u + dt / 2 * k2u, k3u, tau)
-        k4u = du + dt * k3v
-        k4v = plant.forward_dynamics(u + dt * k3u, k4u, tau)
-        x = np.concatenate([u + dt / 6 * (k1u + 2 * k2u + 2 * k3u + k4u),
-                            du + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)])
+        x = rk4_step(lambda _t, y, tau=tau: np.concatenate(
+            [y[n:], plant.forward_dynamics(y[:n], y[n:], tau)]), t, x, dt)
         plant_times[k] = time.perf_counter() - t1
         err[k] = float(np.max(np.abs(x[:n] - reference(t + dt)[:n])))
     wall = time.perf_counter() - wall0
