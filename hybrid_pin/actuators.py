@@ -19,12 +19,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 
 __all__ = ["effort_bounds"]
 
 
-def effort_bounds(robot: HybridModel) -> tuple[np.ndarray, np.ndarray]:
+def effort_bounds(robot: ModelData) -> tuple[np.ndarray, np.ndarray]:
     """(n,) lower and upper force limits of the actuated joints, order of ``robot.u_names``.
 
     Args:

@@ -36,6 +36,7 @@ from hybrid_pin.exceptions import (
     SpecError,
 )
 from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.spec import ArmSpec, LoopSpec
 
 __all__ = ["ASSEMBLY_HINT_TIE_TOL", "MAX_HINTED_LOOPS", "MirrorBranch", "branch_source",
@@ -49,7 +50,7 @@ ASSEMBLY_HINT_TIE_TOL = 1e-3
 MAX_HINTED_LOOPS = 6
 
 
-def drawn_u(provisional: HybridModel, lp: LoopSpec) -> np.ndarray:
+def drawn_u(provisional: ModelData, lp: LoopSpec) -> np.ndarray:
     """The drawn actuated coordinates of a hinted loop [rad or m], in ``u_names`` order: the
     hint's ``u`` where given, else mid-range of the joint's limits (0 without limits)."""
     lo = provisional.model.lowerPositionLimit[provisional.u_idx]
@@ -70,7 +71,7 @@ def _distance(value: float, hint: float, revolute: bool) -> float:
     return abs(d)
 
 
-def derive_assembly_modes(provisional: HybridModel, spec: ArmSpec) -> ArmSpec:
+def derive_assembly_modes(provisional: ModelData, spec: ArmSpec) -> ArmSpec:
     """``spec`` with the sign of every hinted loop derived from its hint (see the module
     docstring).
 
@@ -108,16 +109,17 @@ def derive_assembly_modes(provisional: HybridModel, spec: ArmSpec) -> ArmSpec:
     return dataclasses.replace(spec, loops=tuple(loops))
 
 
-def with_assembly_modes(provisional: HybridModel, modes: dict[str, int]) -> HybridModel:
+def with_assembly_modes(provisional: ModelData, modes: dict[str, int]) -> ModelData:
     """A model like ``provisional`` (same ``pin.Model``, spec and URDF) whose loops named in
     ``modes`` close in the given branch (+1 or -1); the others keep theirs."""
     recs = tuple(dataclasses.replace(rec, assembly_mode=modes.get(rec.loop, rec.assembly_mode))
                  for rec in provisional.records.loops)
-    return HybridModel(provisional.model, dataclasses.replace(provisional.records, loops=recs),
-                       provisional.spec, provisional.urdf_path, provisional.urdf_text)
+    return ModelData(HybridModel(
+        provisional.model, dataclasses.replace(provisional.records, loops=recs),
+        provisional.spec, provisional.urdf_path, provisional.urdf_text))
 
 
-def _derive_group(provisional: HybridModel, spec: ArmSpec, group: list[LoopSpec],
+def _derive_group(provisional: ModelData, spec: ArmSpec, group: list[LoopSpec],
                   u: np.ndarray) -> dict[str, tuple[int, float]]:
     """(mode, assembled hint-joint value) of each loop of ``group``, all drawn at ``u``."""
     model = provisional.model
@@ -179,7 +181,7 @@ def _derive_group(provisional: HybridModel, spec: ArmSpec, group: list[LoopSpec]
     return out
 
 
-def branch_source(robot: HybridModel, loop: str) -> str:
+def branch_source(robot: ModelData, loop: str) -> str:
     """Where a loop's branch came from: the description's sign, its ``assembly_hint`` (with the
     hint joint, the drawn value and the value assembled in the chosen branch at the drawn u),
     or the URDF's ``hp:assembly_mode``."""
@@ -196,7 +198,7 @@ def branch_source(robot: HybridModel, loop: str) -> str:
             f"{got} {unit} at the drawn u in the branch nearest it)")
 
 
-def describe_branches(robot: HybridModel, s: np.ndarray) -> dict[str, str]:
+def describe_branches(robot: ModelData, s: np.ndarray) -> dict[str, str]:
     """``{loop: "branch (assembly mode) declared +1, measured +1 at this pose (from ...)"}``:
     each loop's declared sign, the sign measured at the configuration ``s`` (0 at a dead
     centre) and :func:`branch_source`, the wording of ``hybrid-pin check``."""
@@ -225,7 +227,7 @@ class MirrorBranch:
     error: str | None
 
 
-def solve_mirror_branches(robot: HybridModel, s: np.ndarray) -> dict[str, MirrorBranch]:
+def solve_mirror_branches(robot: ModelData, s: np.ndarray) -> dict[str, MirrorBranch]:
     """For each loop, assemble the robot at the u of ``s`` with that loop's ``assembly_mode``
     flipped (other loops in their declared branch), from a neutral start (the seeded search
     picks the branch).

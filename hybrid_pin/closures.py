@@ -38,7 +38,7 @@ from hybrid_pin.exceptions import (
     NotAssembledError,
     SingularConfigurationError,
 )
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.tolerances import (
     MODE_FLAT_TOL,
     SINGULAR_TOL,
@@ -92,7 +92,7 @@ def compute_loop_gap(data: pin.Data, lp) -> np.ndarray:
     return np.concatenate([lin, pin.log3(rot_t @ o_s.rotation)])
 
 
-def compute_full_check(robot: HybridModel, data: pin.Data, loops=None) -> tuple[str, float]:
+def compute_full_check(robot: ModelData, data: pin.Data, loops=None) -> tuple[str, float]:
     """(loop, max |gap|) of the worst loop with ``full_check`` (rows that do not imply closure,
     see :class:`hybrid_pin.model.LoopClosure`) among ``loops`` (default: all), from the frame
     placements in ``data``; ("", 0.0) when there is none. A NaN gap counts as infinite."""
@@ -107,14 +107,14 @@ def compute_full_check(robot: HybridModel, data: pin.Data, loops=None) -> tuple[
     return name, worst
 
 
-def compute_loop_residuals(robot: HybridModel, s: np.ndarray) -> dict[str, np.ndarray]:
+def compute_loop_residuals(robot: ModelData, s: np.ndarray) -> dict[str, np.ndarray]:
     """Residual of every loop at s, keyed by loop name [m, rad]."""
     model, data = robot.model, robot.data
     pin.framesForwardKinematics(model, data, s)
     return {lp.name: lp.rows @ compute_loop_gap(data, lp) for lp in robot.loops}
 
 
-def compute_residual(robot: HybridModel, s: np.ndarray) -> np.ndarray:
+def compute_residual(robot: ModelData, s: np.ndarray) -> np.ndarray:
     """Stacked residual f(s) of all loops (independent rows) [m, rad]."""
     model, data = robot.model, robot.data
     pin.framesForwardKinematics(model, data, s)
@@ -139,7 +139,7 @@ def compute_loop_rows(model: pin.Model, data: pin.Data, lp, cols: np.ndarray | N
     return f, lp.rows @ np.vstack([rot_t @ diff[:3], rot_t @ diff[3:]])
 
 
-def compute_jacobian(robot: HybridModel, s: np.ndarray) -> np.ndarray:
+def compute_jacobian(robot: ModelData, s: np.ndarray) -> np.ndarray:
     """J(s) = ∂f/∂s, shape (n_constraints, nq), exact at assembled configurations."""
     model, data = robot.model, robot.data
     pin.computeJointJacobians(model, data, s)
@@ -161,7 +161,7 @@ def sigma_min_2x2(blocks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.sqrt(np.maximum((fro - disc) / 2.0, 0.0)), det
 
 
-def check_jz_conditioning(robot: HybridModel, jz: np.ndarray) -> float:
+def check_jz_conditioning(robot: ModelData, jz: np.ndarray) -> float:
     """Raise :class:`SingularConfigurationError` naming the loop whose J_z block is singular.
 
     Returns the smallest singular value over the loop blocks (or of J_z when loops are coupled).
@@ -206,7 +206,7 @@ def split_inverse(amat: np.ndarray, nc: int, u_idx: np.ndarray) -> tuple[np.ndar
     return r_map, h_map
 
 
-def compute_velocity_maps(robot: HybridModel, s: np.ndarray, check: bool = True
+def compute_velocity_maps(robot: ModelData, s: np.ndarray, check: bool = True
                           ) -> tuple[np.ndarray, np.ndarray]:
     """(R, H) at s (:func:`split_inverse`); ``check``: the dead-centre check of J_z first."""
     jac = compute_jacobian(robot, s)
@@ -218,17 +218,17 @@ def compute_velocity_maps(robot: HybridModel, s: np.ndarray, check: bool = True
     return split_inverse(amat, robot.n_constraints, robot.u_idx)
 
 
-def compute_R(robot: HybridModel, s: np.ndarray, check: bool = True) -> np.ndarray:
+def compute_R(robot: ModelData, s: np.ndarray, check: bool = True) -> np.ndarray:
     """R of the Lemma (Eq. 25), shape (nq, n): ṡ = R u̇, rows in configuration order."""
     return compute_velocity_maps(robot, s, check)[0]
 
 
-def compute_velocity(robot: HybridModel, s: np.ndarray, du: np.ndarray) -> np.ndarray:
+def compute_velocity(robot: ModelData, s: np.ndarray, du: np.ndarray) -> np.ndarray:
     """ṡ = R u̇ (ż = -J_z⁻¹ J_u u̇), in configuration order."""
     return compute_R(robot, s) @ du
 
 
-def compute_drift(robot: HybridModel, s: np.ndarray, ds: np.ndarray) -> np.ndarray:
+def compute_drift(robot: ModelData, s: np.ndarray, ds: np.ndarray) -> np.ndarray:
     """γ = J̇(s, ṡ) ṡ from the classical accelerations of the closure frames (s̈ = 0)."""
     model, data = robot.model, robot.data
     pin.forwardKinematics(model, data, s, ds, robot.zero_v)
@@ -252,7 +252,7 @@ def compute_loop_drift(model: pin.Model, data: pin.Data, lp) -> np.ndarray:
 
 
 def compute_acceleration(
-    robot: HybridModel, s: np.ndarray, ds: np.ndarray, ddu: np.ndarray
+    robot: ModelData, s: np.ndarray, ds: np.ndarray, ddu: np.ndarray
 ) -> np.ndarray:
     """s̈ = R ü + Ṙ u̇ (Eq. 15) with Ṙ u̇ = -H γ: z̈ = -J_z⁻¹ (J_u ü + γ) at an assembled state
     with J ṡ = 0."""
@@ -261,14 +261,14 @@ def compute_acceleration(
     return r_map @ ddu - h_map @ gamma
 
 
-def _worst_row(robot: HybridModel, rows: np.ndarray) -> tuple[str, float]:
+def _worst_row(robot: ModelData, rows: np.ndarray) -> tuple[str, float]:
     """(loop, |value|) of the largest entry of a vector over the closure rows (NaN ignored,
     the first row when all are NaN)."""
     k = int(np.nanargmax(np.abs(rows))) if np.isfinite(rows).any() else 0
     return robot.loop_at_row(k).name, float(np.abs(rows[k]))
 
 
-def check_assembled(robot: HybridModel, f: np.ndarray, sample: int | None = None,
+def check_assembled(robot: ModelData, f: np.ndarray, sample: int | None = None,
                      data: pin.Data | None = None) -> None:
     """Raise :class:`NotAssembledError` naming the loop when max |f| > STATE_TOL, or when a
     loop with ``full_check`` has a full closure gap (all six components) above it.
@@ -290,7 +290,7 @@ def check_assembled(robot: HybridModel, f: np.ndarray, sample: int | None = None
             raise NotAssembledError(name, gap, STATE_TOL, sample)
 
 
-def check_velocity(robot: HybridModel, jds: np.ndarray, ds: np.ndarray,
+def check_velocity(robot: ModelData, jds: np.ndarray, ds: np.ndarray,
                     sample: int | None = None) -> None:
     """Raise :class:`IncompatibleVelocityError` naming the loop when |J ṡ| is not round-off."""
     if jds.size and jds.dot(jds) <= VELOCITY_TOL * VELOCITY_TOL:  # below the smallest tol
@@ -337,7 +337,7 @@ def compute_loop_mode_value(data: pin.Data, lp, axis: np.ndarray | None = None) 
                             data.oMf[lp.succ_frame].translation))
 
 
-def compute_assembly_modes(robot: HybridModel, s: np.ndarray, loops=None) -> dict[str, int]:
+def compute_assembly_modes(robot: ModelData, s: np.ndarray, loops=None) -> dict[str, int]:
     """Assembly mode (+1, -1, or 0 at a dead centre) of every loop (or of ``loops``) at
     configuration s."""
     pin.framesForwardKinematics(robot.model, robot.data, s)

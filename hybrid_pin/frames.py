@@ -31,7 +31,7 @@ from hybrid_pin.assembly import solve_assembly
 from hybrid_pin.closure_derivatives import ClosureFrames, compute_closure_derivatives, skew
 from hybrid_pin.closures import compute_velocity_maps
 from hybrid_pin.exceptions import MissingReferenceError
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 
 __all__ = ["FrameKinematics", "frame_kinematics"]
 
@@ -63,13 +63,13 @@ class FrameKinematics:
     s: np.ndarray
 
 
-def _frame_id(robot: HybridModel, frame) -> int:
+def _frame_id(robot: ModelData, frame) -> int:
     if not isinstance(frame, str) or not robot.model.existFrame(frame):
         raise MissingReferenceError("frame", frame, [f.name for f in robot.model.frames])
     return robot.model.getFrameId(frame)
 
 
-def frame_kinematics(robot: HybridModel, frame: str, u, *, guess: np.ndarray | None = None,
+def frame_kinematics(robot: ModelData, frame: str, u, *, guess: np.ndarray | None = None,
                      hessian: bool = False) -> FrameKinematics:
     """The placement of ``frame`` at the assembled s(u), its Jacobian J_f R over u and (with
     ``hessian``) the second derivatives of its position.
@@ -102,7 +102,7 @@ def frame_kinematics(robot: HybridModel, frame: str, u, *, guess: np.ndarray | N
                            position_jacobian=jac[:3].copy(), position_hessian=hess, s=s)
 
 
-def _position_hessian(robot: HybridModel, model: pin.Model, data: pin.Data, fid: int,
+def _position_hessian(robot: ModelData, model: pin.Model, data: pin.Data, fid: int,
                       s: np.ndarray, R: np.ndarray, H: np.ndarray) -> np.ndarray:
     """(3, n, n) ∂²p/∂u_j∂u_k (module docstring)."""
     n = R.shape[1]

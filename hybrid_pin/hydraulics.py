@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hybrid_pin.exceptions import MissingReferenceError, SpecError
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.spec.hydraulic import cylinder_areas
 
 __all__ = ["Cylinder", "CylinderState", "cylinders", "compute_hydraulics", "peak_pressures",
@@ -110,7 +110,7 @@ class CylinderState:
     relief_exceeded: np.ndarray
 
 
-def cylinders(robot: HybridModel) -> tuple[Cylinder, ...]:
+def cylinders(robot: ModelData) -> tuple[Cylinder, ...]:
     """The described cylinders of ``robot`` (from its URDF's ``<hp:cylinder>`` records), in
     file order; empty for an arm with hand-written loops only."""
     out = []
@@ -135,7 +135,7 @@ def _rows(x: np.ndarray, n: int, what: str) -> np.ndarray:
     return arr
 
 
-def compute_hydraulics(robot: HybridModel, tau_u: np.ndarray,
+def compute_hydraulics(robot: ModelData, tau_u: np.ndarray,
                        du: np.ndarray | None = None) -> tuple[CylinderState, ...]:
     """Pressure, flow, power and relief of every actuated cylinder (symbols: module docstring).
 
@@ -174,7 +174,7 @@ def compute_hydraulics(robot: HybridModel, tau_u: np.ndarray,
     return tuple(out)
 
 
-def peak_pressures(robot: HybridModel, tau_u: np.ndarray) -> dict[str, float]:
+def peak_pressures(robot: ModelData, tau_u: np.ndarray) -> dict[str, float]:
     """Largest chamber pressure [Pa] of each actuated cylinder over the rows of ``tau_u``
     ((n,) or (N, n) [N m or N]), by cylinder name: the metric ``peak_pressure:<cylinder>``."""
     return {st.cylinder.name: float(np.max(st.pressure))
@@ -232,7 +232,7 @@ def hydraulics_peaks(states: tuple[CylinderState, ...], index: np.ndarray,
     return out
 
 
-def oil_column_stiffness(robot: HybridModel, joint: str, stroke: float,
+def oil_column_stiffness(robot: ModelData, joint: str, stroke: float,
                          bulk_modulus: float = BULK_MODULUS) -> float:
     """Stiffness k [N/m] of a described cylinder with both chambers shut at stroke q [m].
 

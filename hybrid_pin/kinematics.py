@@ -38,7 +38,7 @@ from hybrid_pin.exceptions import (
     UnreachableTargetError,
     short_repr,
 )
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.tolerances import MAX_STEP
 
 __all__ = [
@@ -61,7 +61,7 @@ class IKResult:
 
 
 
-def compute_frame_position(robot: HybridModel, s: np.ndarray, frame: str | None = None):
+def compute_frame_position(robot: ModelData, s: np.ndarray, frame: str | None = None):
     """World position [m] of ``frame`` (default: the end effector) at configuration s.
 
     Raises:
@@ -74,20 +74,20 @@ def compute_frame_position(robot: HybridModel, s: np.ndarray, frame: str | None 
     return robot.data.oMf[fid].translation.copy()
 
 
-def _actuated_index(robot: HybridModel, name: str) -> int:
+def _actuated_index(robot: ModelData, name: str) -> int:
     if name not in robot.u_names:
         raise MissingReferenceError("held", name, robot.u_names)
     return list(robot.u_names).index(name)
 
 
-def _frame_id(robot: HybridModel, frame: str) -> int:
+def _frame_id(robot: ModelData, frame: str) -> int:
     if not isinstance(frame, str) or not robot.model.existFrame(frame):
         raise HybridPinError(f"no frame {short_repr(frame)}; frames: "
                              f"{[f.name for f in robot.model.frames]}")
     return robot.model.getFrameId(frame)
 
 
-def compute_checked_velocity(robot: HybridModel, s, du) -> np.ndarray:
+def compute_checked_velocity(robot: ModelData, s, du) -> np.ndarray:
     """ṡ = R u̇ (paper Eq. 15 with the Lemma), in configuration order, at a checked state.
 
     Raises:
@@ -102,7 +102,7 @@ def compute_checked_velocity(robot: HybridModel, s, du) -> np.ndarray:
     return compute_velocity(robot, s_arr, du_arr)
 
 
-def compute_checked_acceleration(robot: HybridModel, s, ds, ddu) -> np.ndarray:
+def compute_checked_acceleration(robot: ModelData, s, ds, ddu) -> np.ndarray:
     """s̈ = R ü + Ṙ u̇ (paper Eq. 15) at an assembled state with ṡ = R u̇, checked.
 
     Raises:
@@ -120,7 +120,7 @@ def compute_checked_acceleration(robot: HybridModel, s, ds, ddu) -> np.ndarray:
     return compute_acceleration(robot, s_arr, ds_arr, ddu_arr)
 
 
-def solve_inverse_kinematics(robot: HybridModel, target: np.ndarray, u0: np.ndarray,
+def solve_inverse_kinematics(robot: ModelData, target: np.ndarray, u0: np.ndarray,
                              frame: str | None = None, tol: float = 1e-12,
                              max_iter: int = 200, guess: np.ndarray | None = None,
                              held: Sequence[str] = ()) -> IKResult:

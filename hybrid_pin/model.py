@@ -15,11 +15,12 @@
   ``assembly_blocks``, ``block_groups``;
 * ``ee_frame``: the end-effector frame.
 
-Nothing of it changes after the build. The buffers live in a :class:`HybridData`
-(Pinocchio data, constraint datas, the kernels' preallocated arrays): :meth:`create_data` makes
-one; ``hybrid_data`` (and its ``data``, the Pinocchio data) is the one the numeric functions of
-the package use. A model with its data is not thread-safe: use one per thread
-(:meth:`hybrid_pin.robot.HybridRobot.copy`).
+Model and data, as in Pinocchio: a :class:`HybridModel` is not changed after the build (its
+attributes cannot be set) and holds no buffers; :meth:`HybridModel.create_data` makes a fresh
+:class:`HybridData` (Pinocchio data, constraint datas, the kernels' arrays). The package's rule:
+every numeric function takes the *robot*, a :class:`hybrid_pin.model_data.ModelData` (a
+:class:`hybrid_pin.robot.HybridRobot` is one), i.e. one model with the one data it writes into.
+A model may be shared (threads, copies); a data belongs to one robot, one thread at a time.
 
 Configurations ``s`` are always in Pinocchio's order; ``s[u_idx]`` is u and ``s[z_idx]`` is z.
 """
@@ -27,6 +28,7 @@ Configurations ``s`` are always in Pinocchio's order; ``s[u_idx]`` is u and ``s[
 from __future__ import annotations
 
 import dataclasses
+import functools
 import logging
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,7 +37,6 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from hybrid_pin._validate import vector
 from hybrid_pin.description.urdf_loops import LoopRecord, UrdfRecords, read_urdf_text
 from hybrid_pin.description.urdfplus import build_tree_model
 from hybrid_pin.exceptions import (
@@ -65,6 +66,7 @@ from hybrid_pin.topology import (
     assign_own_z,
     block_groups,
     closure_rows,
+    cycle_message,
     is_planar,
     loop_cycle,
     loop_pivots,
@@ -144,7 +146,8 @@ class LoopClosure:
 
 
 class HybridData:
-    """The buffers of one :class:`HybridModel` (overwritten by every numeric call).
+    """The buffers of one :class:`HybridModel` (overwritten by every numeric call): made by
+    :meth:`HybridModel.create_data`, held by one :class:`~hybrid_pin.model_data.ModelData`.
 
     Attributes:
         pin: the Pinocchio data of the model (frames included).
@@ -164,7 +167,8 @@ class HybridData:
 
 
 class HybridModel:
-    """A Class III hybrid robot's model: tree, loop closures, u/z (see the module docstring).
+    """A Class III hybrid robot's model: tree, loop closures, u/z (see the module docstring);
+    immutable, without data (:meth:`create_data`).
 
     Args:
         model: the tree (not changed: the closure frames are added to a copy).
@@ -245,19 +249,30 @@ class HybridModel:
         self.loop_order = tuple(self.loop(name) for name in order)
         self.assembly_blocks = assembly_blocks(
             self.loops, {int(q) for q in self.z_idx}, self.sequential, self.loop_order,
-            self._loop_error, self._cycle_message)
+            self._loop_error, functools.partial(cycle_message, model))
         self.block_groups = block_groups(self.loops, self.z_idx, self.sequential)
         self.constraint_models = pin.StdVec_RigidConstraintModel()
         for lp in self.loops:
             self.constraint_models.append(lp.constraint_model)
-        self.hybrid_data = self.create_data()
-        self.data = self.hybrid_data.pin  # the Pinocchio data of hybrid_data
-        self.constraint_datas = self.hybrid_data.constraint_datas
-        self.zero_v = self.hybrid_data.zero_v
+        self._built = True  # from here on, nothing is set (__setattr__)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if getattr(self, "_built", False):
+            raise AttributeError(f"a HybridModel is immutable: {name!r} cannot be set (build "
+                                 "another, e.g. with HybridModel.copy(records=...))")
+        object.__setattr__(self, name, value)
 
     def create_data(self) -> HybridData:
-        """A fresh set of buffers for this model (one per thread)."""
+        """A fresh set of buffers for this model (nothing shared with any other data)."""
         return HybridData(self)
+
+    def copy(self, records: UrdfRecords | None = None) -> HybridModel:
+        """This model built again from its URDF: its own ``pin.Model`` (gravity kept), with
+        ``records`` in place of its loop records when given (e.g. other assembly modes)."""
+        tree = self._fresh_model()
+        tree.gravity = self.model.gravity
+        return HybridModel(tree, self.records if records is None else records, self.spec,
+                           self.urdf_path, self.urdf_text)
 
     # ------------------------------------------------------------------ construction helpers
     def _loop_error(self, rec: LoopRecord, message: str) -> UrdfLoopError:
@@ -341,22 +356,6 @@ class HybridModel:
             full_check=full_check,
         )
 
-    def _cycle_message(self, lp: LoopClosure, cycle_z: set[int]) -> str:
-        """Why a loop's cycle cannot make J_z square (fewer dependent joints than rows)."""
-        free_names = [self.model.names[j] for j in range(1, self.model.njoints)
-                      if self.model.joints[j].idx_q in cycle_z]
-        row_kind = "planar rows" if lp.planar else "rows (spatial loop: all rows kept)"
-        return (f"its cycle (predecessor {short_repr(lp.record.predecessor)}, "
-                f"successor {short_repr(lp.record.successor)}) holds "
-                f"{len(free_names)} dependent joint(s) {free_names} for "
-                f"{lp.rank} closure {row_kind}: J_z cannot be square and "
-                "invertible, so R (Eq. 25) is undefined at every configuration "
-                "(does the cut close a cycle through the loop's own members? "
-                "over-constrained spatial linkages are supported only as a 6d "
-                "weld of revolute joints with three dependent ones, such as a "
-                "Bennett linkage)")
-
-    # ------------------------------------------------------------------ conveniences
     @property
     def nq(self) -> int:
         """Number of generalized coordinates n + 2m (+1 per 6d cut)."""
@@ -388,10 +387,6 @@ class HybridModel:
     def loop_at_row(self, row: int) -> LoopClosure:
         """The loop whose closure rows include ``row`` (of f, J, λ)."""
         return next(lp for lp in self.loops if lp.row_slice.start <= row < lp.row_slice.stop)
-
-    def _s(self, s, name: str = "s") -> np.ndarray:
-        """``s`` as a checked (nq,) configuration, or ValueError naming it."""
-        return vector(name, s, self.nq, ", a configuration in Pinocchio's q order")
 
     def __repr__(self) -> str:
         return (f"{type(self).__name__}({self.name!r}, nq={self.nq}, u={list(self.u_names)}, "

@@ -46,7 +46,7 @@ import pinocchio as pin
 from hybrid_pin.assembly import TrajectoryStepper, solve_assembly
 from hybrid_pin.closures import compute_residual
 from hybrid_pin.exceptions import HybridPinError, InputLimitError, MissingReferenceError, SpecError
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.reduction.limits import check_actuated_limits, first_violation, slack_limits
 from hybrid_pin.tolerances import MAX_SIM_STEPS
 
@@ -81,7 +81,7 @@ class Terms(Protocol):
 class StateDynamics(Protocol):
     """What :func:`simulate` needs of a dynamics object (Eq. 17 at one state)."""
 
-    robot: HybridModel
+    robot: ModelData
     model: pin.Model
     data: pin.Data
     n: int

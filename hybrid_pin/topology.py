@@ -11,7 +11,8 @@ Pure functions on a ``pin.Model`` (and a data of it at the neutral configuration
   joints keeps its three angular rows, :func:`spatial_weld_rows`);
 * :func:`loop_pivots`: the pivots A and B of the assembly-mode label;
 * :func:`assign_own_z`, :func:`assembly_blocks`, :func:`block_groups`: which dependent
-  coordinates each loop (or group of loops) solves, i.e. the block structure of J_z.
+  coordinates each loop (or group of loops) solves, i.e. the block structure of J_z
+  (:func:`cycle_message` words why a loop's cycle cannot give a square J_z).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import pinocchio as pin
 from hybrid_pin.description.planarity import moves_in_plane
 from hybrid_pin.description.urdf_loops import UrdfRecords
 from hybrid_pin.description.xacro_gen import dependent_order
+from hybrid_pin.exceptions import short_repr
 from hybrid_pin.spec import ArmSpec
 from hybrid_pin.tolerances import (
     GENERIC_SEED,
@@ -36,6 +38,7 @@ from hybrid_pin.tolerances import (
 )
 
 __all__ = [
+    "cycle_message",
     "path_to_root",
     "loop_cycle",
     "moves_in_plane",
@@ -239,6 +242,28 @@ def assembly_blocks(loops: Sequence[Any], z_set: set[int], sequential: bool,
         claimed |= free
         pending = [lp for lp in pending if lp not in group]
     return tuple(blocks)
+
+
+def cycle_message(model: pin.Model, lp: Any, cycle_z: set[int]) -> str:
+    """Why the cycle of loop ``lp`` cannot make J_z square (fewer dependent joints than rows).
+
+    Args:
+        model: the tree.
+        lp: the loop (a :class:`hybrid_pin.model.LoopClosure`).
+        cycle_z: configuration indices of the dependent coordinates on its cycle.
+    """
+    free_names = [model.names[j] for j in range(1, model.njoints)
+                  if model.joints[j].idx_q in cycle_z]
+    row_kind = "planar rows" if lp.planar else "rows (spatial loop: all rows kept)"
+    return (f"its cycle (predecessor {short_repr(lp.record.predecessor)}, "
+            f"successor {short_repr(lp.record.successor)}) holds "
+            f"{len(free_names)} dependent joint(s) {free_names} for "
+            f"{lp.rank} closure {row_kind}: J_z cannot be square and "
+            "invertible, so R (Eq. 25) is undefined at every configuration "
+            "(does the cut close a cycle through the loop's own members? "
+            "over-constrained spatial linkages are supported only as a 6d "
+            "weld of revolute joints with three dependent ones, such as a "
+            "Bennett linkage)")
 
 
 def block_groups(loops: Sequence[Any], z_idx: np.ndarray, sequential: bool

@@ -7,7 +7,6 @@ these are in ``tests/conftest.py``.
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import functools
 import importlib.util
 import subprocess
@@ -191,13 +190,7 @@ def run_without(modules: Sequence[str], code: str, cwd: Path = ROOT, timeout: fl
 def mirror_state(robot, u: np.ndarray, loop: str) -> np.ndarray:
     """A closed state for u with ``loop`` in the other assembly mode (robust solver on a copy
     of the model whose description asks for that mode)."""
-    other = robot.copy()
-    lps = tuple(dataclasses.replace(lp, assembly_mode=-lp.assembly_mode) if lp.name == loop
-                else lp for lp in other.loops)
-    other.loops = lps
-    other.assembly_blocks = tuple(
-        (tuple(next(m for m in lps if m.name == lp.name) for lp in grp), cols)
-        for grp, cols in other.assembly_blocks)
+    other = robot.with_assembly_modes({loop: -robot.loop(loop).assembly_mode})
     return solve_assembly(other, u, quick=False).s
 
 

@@ -49,6 +49,7 @@ LAYERS: dict[str, int] = {
     "description": 5,
     "topology": 6,
     "model": 7,
+    "model_data": 7,  # a model with its data: the robot every numeric function takes
     "model_checks": 7,  # the input checks of the model's build (model imports them)
     "actuators": 7,  # force limits of u from the model's records (effort_bounds)
     "hydraulics": 7,  # cylinder pressures/flows from the model's records and τ_u, u̇

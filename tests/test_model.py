@@ -20,8 +20,7 @@ import hybrid_pin
 from hybrid_pin import examples
 from hybrid_pin.description.urdf_loops import UrdfRecords
 from hybrid_pin.exceptions import InputLimitError, UrdfLoopError
-from hybrid_pin.model import MAX_JOINTS
-from hybrid_pin.robot import HybridRobot
+from hybrid_pin.model import MAX_JOINTS, HybridModel
 
 #: relative singular-value cut of the numerical rank: assembled states close to ~1e-12 m, so
 #: rows that vanish only at closure (a planar loop's out-of-plane row) sit near 1e-12, while the
@@ -265,7 +264,7 @@ def test_loop_on_one_rigid_body_is_rejected(loaded_forging) -> None:
     """Two different names of one body (the end effector E is fixed to l4)."""
     recs = with_loop_record(loaded_forging.records, "theta4", predecessor="l4", successor="E")
     with pytest.raises(UrdfLoopError, match=r"loop 'theta4'.*same rigid body"):
-        HybridRobot(loaded_forging._fresh_model(), recs, urdf_path=FORGING_URDF)
+        HybridModel(loaded_forging.hybrid_model._fresh_model(), recs, urdf_path=FORGING_URDF)
 
 
 @pytest.mark.hostile
@@ -290,4 +289,4 @@ def test_too_many_joints_is_refused_before_any_data() -> None:
         model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), f"j{k}")
     recs = UrdfRecords(loops=(), actuated=("j0",), end_effector=None, roles={}, name="star")
     with pytest.raises(InputLimitError, match=rf"joints.*at most {MAX_JOINTS} joints"):
-        HybridRobot(model, recs, urdf_path=Path("star.urdf"))
+        HybridModel(model, recs, urdf_path=Path("star.urdf"))

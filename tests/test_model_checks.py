@@ -15,7 +15,7 @@ from _descriptions import mutated_forging_urdf, with_loop_record
 
 import hybrid_pin
 from hybrid_pin.exceptions import HybridPinError, MissingReferenceError, SpecError, UrdfLoopError
-from hybrid_pin.robot import HybridRobot
+from hybrid_pin.model import HybridModel
 
 
 @pytest.mark.hostile
@@ -29,7 +29,7 @@ def test_urdf_actuated_joint_listed_twice(tmp_path) -> None:
     forging = hybrid_pin.load(FORGING_URDF)
     recs = dataclasses.replace(forging.records, actuated=("q1", "q12", "q22", "q4", "q1"))
     with pytest.raises(SpecError, match=r"hp:actuated.*'q1'.*each joint once"):
-        HybridRobot(forging._fresh_model(), recs, urdf_path=FORGING_URDF)
+        HybridModel(forging.hybrid_model._fresh_model(), recs, urdf_path=FORGING_URDF)
 
 
 @pytest.mark.hostile
@@ -41,7 +41,7 @@ def test_urdf_loop_predecessor_equal_successor_is_rejected_at_load(tmp_path) -> 
     forging = hybrid_pin.load(FORGING_URDF)
     recs = with_loop_record(forging.records, "theta1", predecessor="l2")
     with pytest.raises(UrdfLoopError, match=r"loop 'theta1'.*same link 'l2'"):
-        HybridRobot(forging._fresh_model(), recs, urdf_path=FORGING_URDF)
+        HybridModel(forging.hybrid_model._fresh_model(), recs, urdf_path=FORGING_URDF)
 
 
 @pytest.mark.hostile
@@ -50,7 +50,7 @@ def test_loop_recorded_twice_is_rejected(loaded_forging) -> None:
     recs = dataclasses.replace(loaded_forging.records,
                                loops=loaded_forging.records.loops + loaded_forging.records.loops[:1])
     with pytest.raises(UrdfLoopError, match=r"loop 'theta1'.*second loop record"):
-        HybridRobot(loaded_forging._fresh_model(), recs, urdf_path=FORGING_URDF)
+        HybridModel(loaded_forging.hybrid_model._fresh_model(), recs, urdf_path=FORGING_URDF)
 
 
 @pytest.mark.hostile
@@ -62,7 +62,7 @@ def test_bad_loop_axis_names_the_loop(loaded_forging, axis) -> None:
     the line), the model checks records however they were made."""
     recs = with_loop_record(loaded_forging.records, "theta2", axis=axis)
     with pytest.raises(UrdfLoopError, match=r"loop 'theta2'.*axis"):
-        HybridRobot(loaded_forging._fresh_model(), recs, urdf_path=FORGING_URDF)
+        HybridModel(loaded_forging.hybrid_model._fresh_model(), recs, urdf_path=FORGING_URDF)
 
 
 @pytest.mark.hostile
@@ -72,7 +72,7 @@ def test_bad_loop_origin_names_the_loop(loaded_forging) -> None:
     bad = dataclasses.replace(rec.succ_origin, xyz=(np.nan, 0.0, 0.0))
     recs = with_loop_record(loaded_forging.records, "theta1", succ_origin=bad)
     with pytest.raises(UrdfLoopError, match=r"loop 'theta1'.*successor origin"):
-        HybridRobot(loaded_forging._fresh_model(), recs, urdf_path=FORGING_URDF)
+        HybridModel(loaded_forging.hybrid_model._fresh_model(), recs, urdf_path=FORGING_URDF)
 
 
 @pytest.mark.hostile
@@ -81,7 +81,7 @@ def test_missing_joint_with_whitespace_is_named(loaded_forging) -> None:
     """Once an IndexError (model.py:130): a listed joint the model lacks is named."""
     recs = dataclasses.replace(loaded_forging.records, actuated=("q1", "q 12", "q22", "q4"))
     with pytest.raises(MissingReferenceError, match=r"hp:actuated.*'q 12'.*'q12'"):
-        HybridRobot(loaded_forging._fresh_model(), recs, urdf_path=FORGING_URDF)
+        HybridModel(loaded_forging.hybrid_model._fresh_model(), recs, urdf_path=FORGING_URDF)
 
 
 @pytest.mark.hostile
@@ -99,26 +99,26 @@ def test_joint_named_like_a_link_names_both(tmp_path) -> None:
     recs = dataclasses.replace(hybrid_pin.load(FORGING_URDF).records,
                                dependent=(), actuated=("q1", "q12", "q22", "q4"))
     with pytest.raises(SpecError, match=r"joint 'l3'.*link 'l3'.*link 'l2'"):
-        HybridRobot(model, recs, urdf_path=path)
+        HybridModel(model, recs, urdf_path=path)
 
 
 @pytest.mark.hostile
 @pytest.mark.usefixtures("budget")
 def test_huge_inertia_is_typed(loaded_forging) -> None:
     """Once a LinAlgError in the dynamics: an inertia of 1e308 is refused at build."""
-    model = loaded_forging._fresh_model()
+    model = loaded_forging.hybrid_model._fresh_model()
     jid = model.getJointId("q2")
     old = model.inertias[jid]
     model.inertias[jid] = pin.Inertia(old.mass, old.lever, np.diag([1e308, 1.0, 1.0]))
     with pytest.raises(SpecError, match=r"inertial of the body of joint 'q2'"):
-        HybridRobot(model, loaded_forging.records, urdf_path=FORGING_URDF)
+        HybridModel(model, loaded_forging.records, urdf_path=FORGING_URDF)
 
 
 @pytest.mark.hostile
 @pytest.mark.usefixtures("budget")
 def test_non_finite_joint_placement_is_typed(loaded_forging) -> None:
-    model = loaded_forging._fresh_model()
+    model = loaded_forging.hybrid_model._fresh_model()
     jid = model.getJointId("q3")
     model.jointPlacements[jid] = pin.SE3(np.eye(3), np.array([np.nan, 0.0, 0.0]))
     with pytest.raises(SpecError, match=r"joint 'q3'\.origin"):
-        HybridRobot(model, loaded_forging.records, urdf_path=FORGING_URDF)
+        HybridModel(model, loaded_forging.records, urdf_path=FORGING_URDF)

@@ -29,7 +29,7 @@ import numpy as np
 
 from hybrid_pin.closures import compute_assembly_modes
 from hybrid_pin.exceptions import MissingReferenceError, SpecError, short_repr
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 
 __all__ = ["BranchUnknownError", "MAX_BRANCH_VARIANTS", "check_assembly_modes",
            "resolve_branches", "unknown_branches", "with_assembly_modes"]
@@ -58,7 +58,7 @@ class BranchUnknownError(SpecError):
             "in the wanted branch (guess=...)", source)
 
 
-def unknown_branches(robot: HybridModel) -> tuple[str, ...]:
+def unknown_branches(robot: ModelData) -> tuple[str, ...]:
     """Names of the loops of ``robot`` whose branch is not known (``assembly_mode`` 0)."""
     return tuple(lp.name for lp in robot.loops if not lp.assembly_mode)
 
@@ -86,18 +86,15 @@ def check_assembly_modes(modes: Any, loops: tuple[str, ...], source: str | None 
     return out
 
 
-def with_assembly_modes(robot: HybridModel, modes: Mapping[str, int]) -> HybridModel:
-    """A model like ``robot`` (same tree, spec and URDF; the same class) whose loops named in
+def with_assembly_modes(robot: ModelData, modes: Mapping[str, int]) -> ModelData:
+    """A robot like ``robot`` (same tree, spec and URDF; the same class) whose loops named in
     ``modes`` close in the given branch (+1 or -1); the others keep theirs."""
     recs = tuple(dataclasses.replace(rec, assembly_mode=modes.get(rec.loop, rec.assembly_mode))
                  for rec in robot.records.loops)
-    tree = robot._fresh_model()  # the tree without the closure frames of ``robot.model``
-    tree.gravity = robot.model.gravity
-    return type(robot)(tree, dataclasses.replace(robot.records, loops=recs), robot.spec,
-                       robot.urdf_path, robot.urdf_text)
+    return type(robot)(robot.hybrid_model.copy(dataclasses.replace(robot.records, loops=recs)))
 
 
-def resolve_branches(robot: HybridModel, state: np.ndarray | None) -> HybridModel:
+def resolve_branches(robot: ModelData, state: np.ndarray | None) -> ModelData:
     """``robot`` itself when every loop's branch is known; else the robot whose unknown loops
     close in the branches measured at ``state`` (the configuration an assembly starts from).
 

@@ -25,7 +25,8 @@ import numpy as np
 
 from hybrid_pin.assembly.ranges import has_pivot_distance_range, pivot_geometry
 from hybrid_pin.closures import mode_value
-from hybrid_pin.model import HybridModel, LoopClosure
+from hybrid_pin.model import LoopClosure
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.tolerances import MODE_FLAT_TOL
 
 __all__ = ["closed_form_start", "NEAR_FLAT"]
@@ -47,7 +48,7 @@ def _turn(v0: np.ndarray, v1: np.ndarray, n: np.ndarray) -> float:
     return math.atan2(float(n @ _cross(v0, v1)), float(v0 @ v1))
 
 
-def closed_form_start(robot: HybridModel, lp: LoopClosure, s: np.ndarray,
+def closed_form_start(robot: ModelData, lp: LoopClosure, s: np.ndarray,
                       geometry: tuple[np.ndarray, ...] | None = None) -> np.ndarray | None:
     """A copy of s with the loop's two pivots turned so that it closes in its assembly mode
     (module docstring), or None where the closed form does not apply (the loop's structure,

@@ -36,7 +36,8 @@ import pinocchio as pin
 
 from hybrid_pin.closures import unit_axis
 from hybrid_pin.exceptions import LoopClosureError
-from hybrid_pin.model import HybridModel, LoopClosure
+from hybrid_pin.model import LoopClosure
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.tolerances import CLOSED_FORM_TOL
 
 __all__ = [
@@ -49,7 +50,7 @@ __all__ = [
 ]
 
 
-def joint_of_q(robot: HybridModel, iq: int) -> int:
+def joint_of_q(robot: ModelData, iq: int) -> int:
     """The joint id whose first configuration index is ``iq`` (KeyError if none)."""
     for j in range(1, robot.model.njoints):
         if robot.model.joints[j].idx_q == iq:
@@ -57,7 +58,7 @@ def joint_of_q(robot: HybridModel, iq: int) -> int:
     raise KeyError(iq)
 
 
-def closable_stroke_range(robot: HybridModel, lp: LoopClosure, s: np.ndarray
+def closable_stroke_range(robot: ModelData, lp: LoopClosure, s: np.ndarray
                           ) -> tuple[str, float, float] | None:
     """(joint, lower, upper) stroke range [m] over which a cylinder loop can close, else None.
 
@@ -111,7 +112,7 @@ def closable_stroke_range(robot: HybridModel, lp: LoopClosure, s: np.ndarray
     return (model.names[jid], float(lo), float(hi))
 
 
-def has_pivot_distance_range(robot: HybridModel, lp: LoopClosure) -> bool:
+def has_pivot_distance_range(robot: ModelData, lp: LoopClosure) -> bool:
     """Whether the closed form of the module docstring holds for ``lp``: a planar point loop
     whose own z are exactly its two pivots A and B, both one-coordinate revolute joints on its
     cycle, neither an ancestor of the other (its revolute axes are parallel to n: planar).
@@ -122,7 +123,7 @@ def has_pivot_distance_range(robot: HybridModel, lp: LoopClosure) -> bool:
     return known[lp.name]
 
 
-def _has_pivot_distance_range(robot: HybridModel, lp: LoopClosure) -> bool:
+def _has_pivot_distance_range(robot: ModelData, lp: LoopClosure) -> bool:
     model = robot.model
     a, b = lp.pivot_pred, lp.pivot_succ
     if lp.kind != "point" or not lp.planar or lp.rank != 2 or not (a and b) or a == b:
@@ -138,7 +139,7 @@ def _has_pivot_distance_range(robot: HybridModel, lp: LoopClosure) -> bool:
     return set(lp.own_z) == {model.joints[a].idx_q, model.joints[b].idx_q}
 
 
-def pivot_geometry(robot: HybridModel, lp: LoopClosure, s: np.ndarray
+def pivot_geometry(robot: ModelData, lp: LoopClosure, s: np.ndarray
                    ) -> tuple[np.ndarray, ...]:
     """(n, A, B, v_A, v_B, AB) of ``lp`` at s [m]: the loop normal n (world), the pivots A and
     B, and the in-plane vectors (P v = v - (v·n) n) from A to the predecessor's copy of the cut
@@ -159,7 +160,7 @@ def pivot_geometry(robot: HybridModel, lp: LoopClosure, s: np.ndarray
             in_plane(data.oMf[lp.succ_frame].translation - b), in_plane(b - a))
 
 
-def compute_pivot_distance_range(robot: HybridModel, lp: LoopClosure, s: np.ndarray,
+def compute_pivot_distance_range(robot: ModelData, lp: LoopClosure, s: np.ndarray,
                                  geometry: tuple[np.ndarray, ...] | None = None
                                  ) -> tuple[float, float, float]:
     """(d, lower, upper) [m]: the in-plane pivot distance d = |P (A - B)| at s and the range
@@ -171,7 +172,7 @@ def compute_pivot_distance_range(robot: HybridModel, lp: LoopClosure, s: np.ndar
     return float(np.linalg.norm(ab)), abs(r_a - r_b), r_a + r_b
 
 
-def check_closable(robot: HybridModel, lp: LoopClosure, s: np.ndarray, u: np.ndarray,
+def check_closable(robot: ModelData, lp: LoopClosure, s: np.ndarray, u: np.ndarray,
                    geometry: tuple[np.ndarray, ...] | None = None) -> None:
     """Raise :class:`LoopClosureError` at once if ``lp`` provably cannot close at s.
 

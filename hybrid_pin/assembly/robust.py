@@ -78,7 +78,7 @@ from hybrid_pin.exceptions import (
     SolverBudgetError,
 )
 from hybrid_pin.kernels import stacked_kernel
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.tolerances import (
     ASSEMBLY_TOL,
     MAX_ITER,
@@ -114,7 +114,7 @@ class AssemblyResult:
     sigma_min: float = np.nan
 
 
-def _loop_rj(robot: HybridModel, lps, s: np.ndarray, cols: np.ndarray):
+def _loop_rj(robot: ModelData, lps, s: np.ndarray, cols: np.ndarray):
     """Residual and Jacobian columns ``cols`` of the loops ``lps`` at s."""
     pin.computeJointJacobians(robot.model, robot.data, s)
     pin.updateFramePlacements(robot.model, robot.data)
@@ -124,7 +124,7 @@ def _loop_rj(robot: HybridModel, lps, s: np.ndarray, cols: np.ndarray):
     return np.concatenate([p[0] for p in parts]), np.vstack([p[1] for p in parts])
 
 
-def _levenberg_marquardt(robot: HybridModel, lps, s: np.ndarray, cols: np.ndarray,
+def _levenberg_marquardt(robot: ModelData, lps, s: np.ndarray, cols: np.ndarray,
                          revolute: np.ndarray) -> tuple[np.ndarray, float, int]:
     """Damped Newton on the residual of ``lps`` over the coordinates ``cols``.
 
@@ -183,12 +183,12 @@ def _levenberg_marquardt(robot: HybridModel, lps, s: np.ndarray, cols: np.ndarra
     return s, res, it
 
 
-def _wrap(robot: HybridModel, s: np.ndarray, cols: np.ndarray, revolute: np.ndarray) -> None:
+def _wrap(robot: ModelData, s: np.ndarray, cols: np.ndarray, revolute: np.ndarray) -> None:
     rev = cols[revolute]
     s[rev] = (s[rev] + np.pi) % (2.0 * np.pi) - np.pi
 
 
-def _solve_block(robot: HybridModel, lps, cols: np.ndarray, s: np.ndarray, u: np.ndarray
+def _solve_block(robot: ModelData, lps, cols: np.ndarray, s: np.ndarray, u: np.ndarray
                  ) -> tuple[np.ndarray, int]:
     """Close the loops ``lps`` over the coordinates ``cols`` (one group of
     ``robot.assembly_blocks``), within the budget of the module docstring."""
@@ -269,13 +269,13 @@ def _solve_block(robot: HybridModel, lps, cols: np.ndarray, s: np.ndarray, u: np
     raise LoopClosureError(worst.name, float(best_res), u, rng, detail=detail)
 
 
-def check_guess(robot: HybridModel, guess) -> np.ndarray:
+def check_guess(robot: ModelData, guess) -> np.ndarray:
     """The guess as a fresh (nq,) float array, or ValueError naming it."""
     return vector("guess", guess, robot.nq, ", a configuration in Pinocchio's q order",
                   copy=True)
 
 
-def solve_assembly(robot: HybridModel, u: np.ndarray, guess: np.ndarray | None = None,
+def solve_assembly(robot: ModelData, u: np.ndarray, guess: np.ndarray | None = None,
                    check_conditioning: bool = True, quick: bool = True) -> AssemblyResult:
     """Solve the loops for z given u (see the module docstring).
 

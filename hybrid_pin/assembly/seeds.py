@@ -14,13 +14,13 @@ import itertools
 
 import numpy as np
 
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.tolerances import GRID_PRISMATIC, GRID_REVOLUTE, MAX_COUPLED_STARTS, MAX_GRID_STARTS
 
 __all__ = ["halton", "seed_box", "seeds"]
 
 
-def seed_box(robot: HybridModel, s: np.ndarray, cols: np.ndarray,
+def seed_box(robot: ModelData, s: np.ndarray, cols: np.ndarray,
              revolute: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(lower, upper) of the seed box: a full turn per revolute coordinate, the joint limits
     per prismatic one (the current value ± 1 m where the limits are not finite)."""
@@ -52,7 +52,7 @@ def halton(n: int, dim: int) -> np.ndarray:
     return out
 
 
-def seeds(robot: HybridModel, s: np.ndarray, cols: np.ndarray, revolute: np.ndarray):
+def seeds(robot: ModelData, s: np.ndarray, cols: np.ndarray, revolute: np.ndarray):
     """Seeds of a group: its product grid if small enough, else Halton points (see Budget).
     A generator: nothing is computed unless the given state fails to close."""
     lo, hi = seed_box(robot, s, cols, revolute)

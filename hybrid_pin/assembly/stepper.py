@@ -40,7 +40,7 @@ from hybrid_pin.kernels.compiled_calls import (
     st_size,
 )
 from hybrid_pin.kernels.compiled_calls import step as compiled_step
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.tolerances import (
     ASSEMBLY_TOL,
     QUICK_MAX_RESIDUAL,
@@ -81,7 +81,7 @@ class TrajectoryStepper:
         polish_tol: the quick Newton's polish threshold (:func:`quick_newton`).
     """
 
-    def __init__(self, robot: HybridModel, guess: np.ndarray | None = None,
+    def __init__(self, robot: ModelData, guess: np.ndarray | None = None,
                  continuation: bool = True, polish_tol: float = QUICK_POLISH_TOL) -> None:
         # a loop whose branch is unknown takes the one of ``guess`` (BranchUnknownError
         # without a guess): the kernel below compares against known branches only
@@ -347,7 +347,7 @@ class TrajectoryStepper:
         return s
 
 
-def robust_step(robot: HybridModel, u: np.ndarray, start: np.ndarray | None,
+def robust_step(robot: ModelData, u: np.ndarray, start: np.ndarray | None,
                 flipped: tuple[str, int, int] | None, prev_u: np.ndarray | None) -> np.ndarray:
     """The step to u where the fast step did not decide: :class:`AssemblyModeError` when a
     continued motion closed in another branch (``flipped``: (loop, wanted, got)), else the

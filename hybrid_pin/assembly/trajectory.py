@@ -25,7 +25,7 @@ from hybrid_pin.kernels import compiled_batch as cb
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.compiled import compiled_algebra
 from hybrid_pin.kernels.compiled_math import CLOSED, UNDECIDED
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.tolerances import (
     ASSEMBLY_TOL,
     CHUNK,
@@ -42,7 +42,7 @@ __all__ = ["solve_assembly_trajectory", "assemble_warm", "walk_trajectory", "wal
 ChunkFn = Callable[[slice, np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]
 
 
-def walks(robot: HybridModel) -> bool:
+def walks(robot: ModelData) -> bool:
     """Whether :func:`walk_trajectory` serves ``robot`` (its compiled warm step serves; the
     robot's branches known)."""
     if not robot.loops or not compiled_algebra():
@@ -51,7 +51,7 @@ def walks(robot: HybridModel) -> bool:
     return ck is not None and ck.quick_ok
 
 
-def walk_trajectory(robot: HybridModel, U: np.ndarray, dU: np.ndarray, ddU: np.ndarray,
+def walk_trajectory(robot: ModelData, U: np.ndarray, dU: np.ndarray, ddU: np.ndarray,
                     guess: np.ndarray | None = None, chunk: ChunkFn | None = None
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(S, dS, ddS) (N, nq) of a sampled motion (U, dU, ddU (N, n), checked by the caller) on
@@ -99,7 +99,7 @@ def walk_trajectory(robot: HybridModel, U: np.ndarray, dU: np.ndarray, ddU: np.n
     return S, dS, ddS
 
 
-def _verdict(robot: HybridModel, kern, U: np.ndarray, S: np.ndarray, k: int, status: int
+def _verdict(robot: ModelData, kern, U: np.ndarray, S: np.ndarray, k: int, status: int
              ) -> np.ndarray:
     """Sample k, which the compiled walk did not decide (S[k] its last iterate), as the
     stepper decides it: a state closed but not accepted gets one geometric branch check; a
@@ -112,7 +112,7 @@ def _verdict(robot: HybridModel, kern, U: np.ndarray, S: np.ndarray, k: int, sta
     return robust_step(robot, U[k], S[k - 1].copy(), flipped, U[k - 1])
 
 
-def assemble_warm(robot: HybridModel, u, guess) -> np.ndarray:
+def assemble_warm(robot: ModelData, u, guess) -> np.ndarray:
     """The configuration for u from ``guess``: :func:`solve_assembly` (the same checks and
     errors) without its diagnostics, with the compiled quick Newton tried first (a loop whose
     branch is unknown closes in the branch of ``guess``, :mod:`hybrid_pin.assembly.branches`)."""
@@ -130,7 +130,7 @@ def assemble_warm(robot: HybridModel, u, guess) -> np.ndarray:
     return solve_assembly(robot, u, guess).s
 
 
-def solve_assembly_trajectory(robot: HybridModel, U: np.ndarray,
+def solve_assembly_trajectory(robot: ModelData, U: np.ndarray,
                               guess: np.ndarray | None = None, progress=None) -> np.ndarray:
     """Assemble every sample of a (N, n) trajectory of u, warm-starting from the previous one.
 

@@ -23,7 +23,7 @@ from typing import Protocol
 import numpy as np
 
 from hybrid_pin.kernels.stacked import LoopKernel
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 
 __all__ = ["Kernel", "LoopKernel", "stacked_kernel"]
 
@@ -48,7 +48,7 @@ class Kernel(Protocol):
         ...
 
 
-def stacked_kernel(model: HybridModel) -> LoopKernel:
+def stacked_kernel(model: ModelData) -> LoopKernel:
     """The stacked Pinocchio kernel of ``model``'s hybrid data (built once)."""
     kernels = model.hybrid_data.kernels
     kern = kernels.get("stacked")

@@ -31,7 +31,7 @@ from hybrid_pin.closures import (
     unit_axis,
 )
 from hybrid_pin.kernels.compiled import CompiledKernel
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 
 __all__ = ["LoopKernel"]
 
@@ -39,7 +39,7 @@ __all__ = ["LoopKernel"]
 class LoopKernel:
     """All-loops closure kernel of one robot (its own pin.Data, made once)."""
 
-    def __init__(self, robot: HybridModel) -> None:
+    def __init__(self, robot: ModelData) -> None:
         self.robot = robot
         self.model = robot.model
         self.data = robot.model.createData()  # its own: the kernel's buffer

@@ -19,7 +19,7 @@ import numpy as np
 
 from hybrid_pin.actuators import effort_bounds
 from hybrid_pin.exceptions import SpecError
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.ocp._croco import crocoddyl
 from hybrid_pin.ocp.state import MinimalState
 from hybrid_pin.reduction.limits import actuated_limits
@@ -27,12 +27,12 @@ from hybrid_pin.reduction.limits import actuated_limits
 __all__ = ["control_bounds", "limit_cost", "state_limits"]
 
 
-def control_bounds(robot: HybridModel) -> tuple[np.ndarray, np.ndarray]:
+def control_bounds(robot: ModelData) -> tuple[np.ndarray, np.ndarray]:
     """(n,) lower and upper τ_u [N·m, N]: :func:`~hybrid_pin.actuators.effort_bounds`."""
     return effort_bounds(robot)
 
 
-def state_limits(robot: HybridModel, margin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+def state_limits(robot: ModelData, margin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """(2n,) lower and upper x = [u, u̇]: the actuated joints' limits shrunk by ``margin``
     [rad or m] on each side (±inf where a joint has none), u̇ unbounded.
 

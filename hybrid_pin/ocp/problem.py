@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.ocp._croco import crocoddyl
 from hybrid_pin.ocp.action import DifferentialActionModelMinimal
 from hybrid_pin.ocp.bounds import control_bounds, limit_cost
@@ -47,7 +47,7 @@ def effort_scale(spec: OcpSpec) -> np.ndarray:
     return effort_scale_of(spec.robot)
 
 
-def effort_scale_of(robot: HybridModel) -> np.ndarray:
+def effort_scale_of(robot: ModelData) -> np.ndarray:
     """(n,) τ_max: the larger force limit of each actuator [N·m, N], 1 where unlimited."""
     lo, hi = control_bounds(robot)
     scale = np.maximum(np.abs(lo), np.abs(hi))

@@ -26,7 +26,7 @@ import numpy as np
 
 from hybrid_pin._validate import vector
 from hybrid_pin.exceptions import HybridPinError
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.ocp._croco import crocoddyl
 from hybrid_pin.reduction import ReducedDynamics, Tracker
 
@@ -52,7 +52,7 @@ class MinimalState(crocoddyl.StateVector):
         robot, dynamics: as given; ``n``: the number of actuated coordinates.
     """
 
-    def __init__(self, robot: HybridModel, dynamics: ReducedDynamics | None = None) -> None:
+    def __init__(self, robot: ModelData, dynamics: ReducedDynamics | None = None) -> None:
         crocoddyl.StateVector.__init__(self, 2 * robot.n_u)
         self.robot = robot
         self.dynamics = ReducedDynamics(robot) if dynamics is None else dynamics

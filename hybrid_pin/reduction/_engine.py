@@ -27,7 +27,7 @@ from hybrid_pin.assembly.robust import check_guess
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.compiled import compiled_algebra
 from hybrid_pin.kernels.compiled_terms import solve_projected
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.reduction.fast import (
     checked_vector,
     finite_result,
@@ -66,7 +66,7 @@ class DynamicsEngine:
         robot: the hybrid robot; its ``model`` gravity is used throughout.
     """
 
-    def __init__(self, robot: HybridModel) -> None:
+    def __init__(self, robot: ModelData) -> None:
         self._in_use = self.in_use = new_guard()  # one caller at a time (hybrid_pin._exclusive)
         self.robot = robot
         self.model = robot.model

@@ -56,7 +56,7 @@ import pinocchio as pin
 
 from hybrid_pin._exclusive import exclusive_methods
 from hybrid_pin.assembly import TrajectoryStepper
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.reduction._engine import DynamicsEngine
 from hybrid_pin.reduction.derivatives import (
     DerivativeBuffers,
@@ -86,7 +86,8 @@ _GUARDED = ("compute_terms", "inverse_dynamics", "tracker", "inverse_dynamics_tr
 
 @exclusive_methods(*_GUARDED)
 class ReducedDynamics:
-    """Minimal-form dynamics of a :class:`HybridModel` (see the module docstring).
+    """Minimal-form dynamics of a robot (a :class:`~hybrid_pin.model_data.ModelData`; see the
+    module docstring).
 
     Every dynamics method takes the keywords ``loads`` (:class:`~.loads.ExternalLoad` list,
     wrenches at named frames) and ``payload`` (a point mass [kg] at the end-effector frame);
@@ -100,7 +101,7 @@ class ReducedDynamics:
         engine: package-private (the state and the hooks of the other modules).
     """
 
-    def __init__(self, robot: HybridModel) -> None:
+    def __init__(self, robot: ModelData) -> None:
         self.engine = DynamicsEngine(robot)
         self._in_use = self.engine.in_use  # one caller at a time, shared with the engine
         self.robot = robot

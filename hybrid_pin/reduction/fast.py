@@ -16,7 +16,7 @@ from hybrid_pin._validate import vector
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.kernels.compiled import CompiledKernel, compiled_algebra
 from hybrid_pin.kernels.compiled_terms import project_state
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.reduction.limits import slack_limits
 from hybrid_pin.tolerances import SINGULAR_TOL, STATE_TOL, VELOCITY_TOL
 
@@ -26,7 +26,7 @@ __all__ = ["checked_vector", "finite_result", "plain_arrays", "limit_array", "pr
 _F64 = np.dtype(np.float64)
 
 
-def checked_vector(robot: HybridModel, name: str, value, length: int) -> np.ndarray:
+def checked_vector(robot: ModelData, name: str, value, length: int) -> np.ndarray:
     """``value`` as a (length,) float64 array with finite entries, or ValueError naming it and
     the coordinates (those of u for length n_u, else nq)."""
     # the fast path: a (length,) float64 array whose v·v is finite has only finite entries
@@ -64,7 +64,7 @@ def plain_arrays(length: int, *arrays) -> bool:
     return True
 
 
-def limit_array(robot: HybridModel) -> np.ndarray:
+def limit_array(robot: ModelData) -> np.ndarray:
     """(2, n) the slack lower and upper limits of the actuated joints (the compiled step's
     check; the same as :func:`hybrid_pin.reduction.limits.check_actuated_limits`' own)."""
     return np.ascontiguousarray(np.array(slack_limits(robot), dtype=float))

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from hybrid_pin.exceptions import JointLimitError
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 
 __all__ = ["LIMIT_TOL", "actuated_limits", "check_actuated_limits", "first_violation",
            "slack_limits"]
@@ -23,19 +23,19 @@ __all__ = ["LIMIT_TOL", "actuated_limits", "check_actuated_limits", "first_viola
 LIMIT_TOL = 1e-9
 
 
-def actuated_limits(robot: HybridModel) -> tuple[np.ndarray, np.ndarray]:
+def actuated_limits(robot: ModelData) -> tuple[np.ndarray, np.ndarray]:
     """(n,) lower and upper position limits of the actuated joints [rad, m] (±inf: none)."""
     return (robot.model.lowerPositionLimit[robot.u_idx].copy(),
             robot.model.upperPositionLimit[robot.u_idx].copy())
 
 
-def slack_limits(robot: HybridModel) -> tuple[np.ndarray, np.ndarray]:
+def slack_limits(robot: ModelData) -> tuple[np.ndarray, np.ndarray]:
     """(n,) lower - LIMIT_TOL and upper + LIMIT_TOL: the bounds a value must stay within."""
     lo, hi = actuated_limits(robot)
     return lo - LIMIT_TOL, hi + LIMIT_TOL
 
 
-def first_violation(robot: HybridModel, U: np.ndarray) -> tuple[int, int] | None:
+def first_violation(robot: ModelData, U: np.ndarray) -> tuple[int, int] | None:
     """``(sample, column)`` of the first value of U (N, n) outside its limits, or None."""
     lo, hi = slack_limits(robot)
     U = np.atleast_2d(U)
@@ -46,7 +46,7 @@ def first_violation(robot: HybridModel, U: np.ndarray) -> tuple[int, int] | None
     return k, int(np.argmax(bad[k]))
 
 
-def check_actuated_limits(robot: HybridModel, U: np.ndarray, *, single: bool = False,
+def check_actuated_limits(robot: ModelData, U: np.ndarray, *, single: bool = False,
                           offset: int = 0, time: float | None = None, result=None) -> None:
     """Raise JointLimitError at the first sample and joint of U outside the limits.
 

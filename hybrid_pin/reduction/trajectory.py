@@ -35,7 +35,7 @@ from hybrid_pin.exceptions import (
 from hybrid_pin.kernels import compiled_batch as cb
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.compiled import compiled_algebra
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.reduction.limits import check_actuated_limits
 from hybrid_pin.reduction.loads import ResolvedLoads
 from hybrid_pin.reduction.terms import not_positive_definite
@@ -53,7 +53,7 @@ class TreeDynamics(Protocol):
     """What the stepped route needs of a dynamics object: the robot and its per-state inverse
     dynamics from a given stepper."""
 
-    robot: HybridModel
+    robot: ModelData
     model: pin.Model
     data: pin.Data
     nq: int
@@ -64,7 +64,7 @@ class TreeDynamics(Protocol):
         ...
 
 
-def inverse_dynamics_walked(robot: HybridModel, U: np.ndarray, dU: np.ndarray,
+def inverse_dynamics_walked(robot: ModelData, U: np.ndarray, dU: np.ndarray,
                             ddU: np.ndarray, model: pin.Model, data: pin.Data,
                             progress: Callable[[int], None] | None = None,
                             ext: ResolvedLoads | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -142,7 +142,7 @@ def forward_dynamics_walked(rd: DynamicsEngine, S: np.ndarray, dS: np.ndarray,
     return out
 
 
-def walks_states(robot: HybridModel) -> bool:
+def walks_states(robot: ModelData) -> bool:
     """Whether :func:`forward_dynamics_walked` serves ``robot`` (the compiled kernel serves it,
     with the det-sign monitor's block-triangular J_z)."""
     if not robot.loops or not compiled_algebra():

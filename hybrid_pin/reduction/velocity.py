@@ -14,14 +14,14 @@ import numpy as np
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.closures import check_assembled, check_jz_conditioning, check_velocity
 from hybrid_pin.kernels import stacked_kernel
-from hybrid_pin.model import HybridModel
+from hybrid_pin.model_data import ModelData
 from hybrid_pin.reduction.terms import TermBuffers
 from hybrid_pin.tolerances import SINGULAR_TOL
 
 __all__ = ["compute_velocity_map"]
 
 
-def compute_velocity_map(robot: HybridModel, buf: TermBuffers, s: np.ndarray,
+def compute_velocity_map(robot: ModelData, buf: TermBuffers, s: np.ndarray,
                          ds: np.ndarray | None = None, du: np.ndarray | None = None,
                          stepper: TrajectoryStepper | None = None, ddu: np.ndarray | None = None
                          ) -> tuple[float, np.ndarray | None]:

@@ -10,7 +10,10 @@ from _scenes import command_types
 
 import hybrid_pin
 from hybrid_pin import visualization as vis_mod
+from hybrid_pin.description.urdfplus import build_tree_model
 from hybrid_pin.exceptions import HybridPinError
+from hybrid_pin.model import HybridModel
+from hybrid_pin.robot import HybridRobot
 
 #: two copies of a closed cut point coincide to assembly precision (ASSEMBLY_TOL is 1e-12;
 #: positions pass through msgpack as float64), far below anything visible
@@ -82,7 +85,8 @@ def test_visual_model_never_resolves_a_mesh_outside(tmp_path):
     text = robot.urdf_text.replace(
         '<link name="link2">',
         f'<link name="link2"><visual><geometry><mesh filename="{outside}"/></geometry></visual>')
-    robot.urdf_text = text  # as a caller could build it; the loader would refuse the file
-    robot.urdf_path = tmp_path / "robot" / "robot.urdf"
+    # a model as a caller could build it (the loader would refuse the file)
+    model = HybridModel(build_tree_model(text, "robot.urdf"), robot.records,
+                        urdf_path=tmp_path / "robot" / "robot.urdf", urdf_text=text)
     with pytest.raises(HybridPinError, match=r"outside the URDF's folder.*not drawn"):
-        build_visual_model(robot)
+        build_visual_model(HybridRobot(model))
