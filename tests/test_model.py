@@ -20,7 +20,7 @@ import hybrid_pin
 from hybrid_pin import examples
 from hybrid_pin.description.urdf_loops import UrdfRecords
 from hybrid_pin.exceptions import InputLimitError, UrdfLoopError
-from hybrid_pin.model import MAX_JOINTS, HybridModel
+from hybrid_pin.model import MAX_JOINTS, HybridData, HybridModel
 
 #: relative singular-value cut of the numerical rank: assembled states close to ~1e-12 m, so
 #: rows that vanish only at closure (a planar loop's out-of-plane row) sit near 1e-12, while the
@@ -290,3 +290,40 @@ def test_too_many_joints_is_refused_before_any_data() -> None:
     recs = UrdfRecords(loops=(), actuated=("j0",), end_effector=None, roles={}, name="star")
     with pytest.raises(InputLimitError, match=rf"joints.*at most {MAX_JOINTS} joints"):
         HybridModel(model, recs, urdf_path=Path("star.urdf"))
+
+
+#: placements written into one data and read back from it: Pinocchio's own arithmetic on the
+#: same inputs, so bit for bit (any other data's writes would show as a difference) [m]
+SAME_PLACEMENT_TOL = 0.0
+
+
+def test_a_model_holds_no_data_and_is_immutable(loaded_forging) -> None:
+    """Pinocchio's split: the HybridModel carries no buffers, and nothing of it can be set."""
+    model = loaded_forging.hybrid_model
+    for name in ("data", "hybrid_data", "constraint_datas", "zero_v"):
+        assert not hasattr(model, name), name
+    with pytest.raises(AttributeError, match=r"HybridModel is immutable: 'loops' cannot be set"):
+        model.loops = ()
+    assert isinstance(loaded_forging.hybrid_data, HybridData)
+    assert loaded_forging.data is loaded_forging.hybrid_data.pin
+
+
+def test_create_data_gives_independent_buffers(loaded_forging, forging_state) -> None:
+    """Two datas of one model share no buffer: kinematics written into the second leave the
+    first at the placements a fresh ``pin.Data`` computes for its own state (the oracle)."""
+    model = loaded_forging.hybrid_model
+    first, second = model.create_data(), model.create_data()
+    assert first.pin is not second.pin and first.kernels is not second.kernels
+    assert not np.shares_memory(first.zero_v, second.zero_v)
+    assert all(a is not b for a, b in zip(first.constraint_datas, second.constraint_datas,
+                                          strict=True))
+    assert len(first.constraint_datas) == len(model.loops)
+    s1 = forging_state[0]
+    s2 = loaded_forging.assemble([0.2, 0.12, 0.17, 0.3])
+    pin.framesForwardKinematics(model.model, first.pin, s1)
+    pin.framesForwardKinematics(model.model, second.pin, s2)
+    fresh = model.model.createData()
+    pin.framesForwardKinematics(model.model, fresh, s1)
+    for fid in (model.ee_frame, *(lp.succ_frame for lp in model.loops)):
+        gap = np.max(np.abs(first.pin.oMf[fid].homogeneous - fresh.oMf[fid].homogeneous))
+        assert gap <= SAME_PLACEMENT_TOL, model.model.frames[fid].name

@@ -4,16 +4,21 @@ Oracle: the robot built from the spec itself; every argument of the facade is ch
 
 from __future__ import annotations
 
+import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from _arms import EXAMPLE_BUILDERS, EXCAVATOR_DIR, EXCAVATOR_POSES, FORGING_YAML
 from _descriptions import spec_of_case
 from _dynamics import robot_named
 
 import hybrid_pin
-from hybrid_pin.robot import load_reduced
+from hybrid_pin.paper import paper_input
+from hybrid_pin.reduction import ReducedDynamics
+from hybrid_pin.robot import HybridRobot, load_reduced
 
 URDF = EXCAVATOR_DIR / "mini_excavator.urdf"
 
@@ -66,6 +71,71 @@ def test_load_reduced_and_shape_errors() -> None:
     with pytest.raises(ValueError, match=r"q1.*q12"):
         rd.inverse_dynamics(np.zeros(3), np.zeros(4), np.zeros(4))
     assert load_reduced(robot_named("A")).robot is robot_named("A")
+    on_model = load_reduced(robot_named("A").hybrid_model).robot  # a new robot of the model
+    assert on_model.hybrid_model is robot_named("A").hybrid_model
+    assert on_model.hybrid_data is not robot_named("A").hybrid_data
+
+
+#: a thread's answers equal the serial ones bit for bit: the same code on the same inputs in
+#: the same order (another robot's writes into shared buffers would show)
+THREAD_TOL = 0.0
+#: the end effector from Pinocchio's own placements at the state a thread assembled [m]
+PLACEMENT_TOL = 1e-15
+
+
+def _walk(robot: HybridRobot, samples: range) -> list[np.ndarray]:
+    """Assembly (warm, from the robot's last state), the end effector and τ_u along the
+    Fig. 10 input at ``samples``, all on ``robot``'s own data."""
+    U, dU, ddU = paper_input(np.linspace(0.0, 4.0, 48))
+    dyn = ReducedDynamics(robot)
+    out = []
+    for k in samples:
+        s = robot.assemble(U[k])
+        res = dyn.inverse_dynamics(U[k], dU[k], ddU[k])
+        out += [s, robot.frame_position(s), res.tau_u.copy(), res.dds.copy()]
+    return out
+
+
+def test_robots_on_one_model_in_two_threads_give_the_serial_answers(forging_robot) -> None:
+    """Two robots on one shared HybridModel, each in its own thread on its own states (the
+    even and the odd samples, the interpreter switching threads every microsecond): each gets
+    exactly what it gets alone, and every assembled state puts the end effector where
+    Pinocchio's placements on a fresh data put it."""
+    model = forging_robot.hybrid_model
+    halves = (range(0, 48, 2), range(1, 48, 2))
+    serial = [_walk(HybridRobot(model), half) for half in halves]
+    robots = [HybridRobot(model), HybridRobot(model)]
+    assert robots[0].hybrid_model is robots[1].hybrid_model
+    assert robots[0].data is not robots[1].data
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            threaded = list(pool.map(_walk, robots, halves))
+    finally:
+        sys.setswitchinterval(interval)
+    fresh = model.model.createData()
+    for alone, together in zip(serial, threaded, strict=True):
+        for a, b in zip(alone, together, strict=True):
+            assert np.max(np.abs(a - b)) <= THREAD_TOL
+        for s, p in zip(together[0::4], together[1::4], strict=True):
+            pin.framesForwardKinematics(model.model, fresh, s)
+            assert np.max(np.abs(fresh.oMf[model.ee_frame].translation - p)) <= PLACEMENT_TOL
+
+
+def test_copy_and_branches_keep_their_meaning(forging_robot) -> None:
+    """``copy`` shares nothing (its own model and ``pin.Model``); ``with_assembly_modes`` is a
+    new robot on a new model with the loop's branch flipped (its closed state mirrors the
+    loop's assembly-mode sign, from Pinocchio's placements)."""
+    other = forging_robot.copy()
+    assert other.hybrid_model is not forging_robot.hybrid_model
+    assert other.model is not forging_robot.model and other.data is not forging_robot.data
+    np.testing.assert_array_equal(other.model.gravity.vector, forging_robot.model.gravity.vector)
+    loop = forging_robot.loops[0].name
+    mode = forging_robot.loop(loop).assembly_mode
+    flipped = forging_robot.with_assembly_modes({loop: -mode})
+    assert isinstance(flipped, HybridRobot) and flipped.loop(loop).assembly_mode == -mode
+    assert forging_robot.loop(loop).assembly_mode == mode  # the original is unchanged
 
 
 #: assembled states close to ~1e-12 (ASSEMBLY_TOL); the same state in the URDF-loaded robot
