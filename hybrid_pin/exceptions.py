@@ -394,4 +394,5 @@ class ConcurrentUseError(HybridPinError, RuntimeError):
         super().__init__(
             f"{owner}.{method} was called from a second thread while another call was running; "
             "a ReducedDynamics and its trackers share one set of buffers and are not thread-safe: "
-            "give each thread its own robot (robot.copy()), ReducedDynamics and tracker")
+            "give each thread its own robot (HybridRobot(robot.hybrid_model) or robot.copy()), "
+            "ReducedDynamics and tracker")

@@ -1,4 +1,4 @@
-"""The paper's studies of its forging robot (Chu et al. 2020, Section 4).
+"""The paper's experiments on its forging robot, reproduced (Chu et al. 2020, Section 4).
 
 * :mod:`~hybrid_pin.paper.robot`: the shipped description (``forging.yaml``) and the inputs;
 * :mod:`~hybrid_pin.paper.kinematics`: Figs. 8-9 (assembly along u(t), inverse kinematics);

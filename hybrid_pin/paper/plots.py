@@ -26,7 +26,7 @@ DPI_FIG10 = 120   # [dots per inch]
 def require_matplotlib() -> None:
     """Raise MissingDependencyError (with the pip command) unless matplotlib imports.
 
-    The studies call it before any computing, so a missing extra fails in a second, not
+    The reproductions call it before any computing, so a missing extra fails in a second, not
     after minutes.
     """
     require_module("matplotlib", f"the forging figures need matplotlib: {PLOTS_INSTALL}")

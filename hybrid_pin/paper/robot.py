@@ -2,7 +2,7 @@
 
 The description ships with the package (``hybrid_pin/paper/forging.yaml``, a byte-identical
 copy of the canonical ``robots/forging/forging.yaml``, refreshed by
-``scripts/generate_forging.py``), so the studies run from an installed wheel.
+``scripts/generate_forging.py``), so the reproductions run from an installed wheel.
 
 Inputs (paper Section 4; the garbled q1(t) read as π t / 15 and q4 of Fig. 10 a low-confidence
 reading, see robots/forging/README.md, "Trajectory readings")::

@@ -11,7 +11,8 @@ Threads. A tracker is not thread-safe (a call from a second thread while one run
 ``pin.Data`` and arrays of its :class:`ReducedDynamics` and the stacked kernel in the robot's
 data. Several trackers of one ``ReducedDynamics`` may be used in turn from one thread
 (each keeps its own warm start). For parallel use give every thread its own robot
-(``robot.copy()``), its own ``ReducedDynamics`` and its own tracker.
+(``HybridRobot(robot.hybrid_model)``: the same model, its own data; or ``robot.copy()``),
+its own ``ReducedDynamics`` and its own tracker.
 """
 
 from __future__ import annotations
