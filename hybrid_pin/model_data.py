@@ -16,6 +16,7 @@ data each and may run in parallel; one robot is used by one thread at a time.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -24,175 +25,118 @@ from hybrid_pin.description.urdf_loops import UrdfRecords
 from hybrid_pin.model import HybridData, HybridModel, LoopClosure
 from hybrid_pin.spec import ArmSpec
 
-__all__ = ["ModelData"]
+__all__ = ["DATA_ATTRIBUTES", "MODEL_ATTRIBUTES", "ModelData"]
+
+
+#: the model's attributes a robot reads as its own (the same objects, never copies)
+MODEL_ATTRIBUTES = (
+    "model", "spec", "records", "urdf_path", "urdf_text", "name", "u_names", "u_idx",
+    "z_names", "z_idx", "joint_types", "ee_name", "ee_frame", "loops", "n_constraints",
+    "full_check_loops", "sequential", "loop_order", "assembly_blocks", "block_groups",
+    "constraint_models", "nq", "n_u",
+)
+#: what a robot holds of its data, and the data and model themselves
+DATA_ATTRIBUTES = ("hybrid_model", "hybrid_data", "data", "constraint_datas", "zero_v")
 
 
 class ModelData:
     """One :class:`~hybrid_pin.model.HybridModel` with one fresh
     :class:`~hybrid_pin.model.HybridData` of its own (see the module docstring).
 
+    The attributes below are read-only (setting one raises AttributeError). They are plain
+    instance attributes, bound once to the model's and the data's own objects, so the hot
+    paths read them at attribute speed (a property costs ~4x more per read, and an assembly
+    reads ~70 of them).
+
     Args:
         hybrid_model: the model (shared, never changed).
     """
 
+    #: the immutable model (tree, loops, u/z)
+    hybrid_model: HybridModel
+    #: this robot's buffers (written by every numeric call on it)
+    hybrid_data: HybridData
+    #: the Pinocchio data of :attr:`hybrid_data` (of :attr:`model`)
+    data: pin.Data
+    #: one ``RigidConstraintData`` per loop (of :attr:`constraint_models`)
+    constraint_datas: pin.StdVec_RigidConstraintData
+    #: (nv,) zeros, s̈ = 0 for the drift (read-only)
+    zero_v: np.ndarray
+    #: the tree with the closure frames (``HybridModel.model``)
+    model: pin.Model
+    #: the description the model was generated from, if any
+    spec: ArmSpec | None
+    #: the loop records and joint lists of the URDF
+    records: UrdfRecords
+    #: where the URDF came from
+    urdf_path: Path | None
+    #: the URDF's text
+    urdf_text: str | None
+    #: the robot's name (of its URDF)
+    name: str
+    #: names of the independent (actuated) joints, the order of u
+    u_names: tuple[str, ...]
+    #: (n,) indices of u in the configuration s
+    u_idx: np.ndarray
+    #: names of the dependent joints, the order of z
+    z_names: tuple[str, ...]
+    #: (nq - n,) indices of z in the configuration s
+    z_idx: np.ndarray
+    #: ``revolute`` or ``prismatic`` by joint name
+    joint_types: dict[str, str]
+    #: the end-effector link
+    ee_name: str
+    #: Pinocchio frame id of the end-effector link
+    ee_frame: int
+    #: one :class:`~hybrid_pin.model.LoopClosure` per loop
+    loops: tuple[LoopClosure, ...]
+    #: number of independent closure rows of all loops
+    n_constraints: int
+    #: loops whose rows do not imply closure (accepted states are checked on all rows)
+    full_check_loops: tuple[LoopClosure, ...]
+    #: whether J_z is block-triangular with one diagonal block per loop
+    sequential: bool
+    #: the loops in the order they are solved
+    loop_order: tuple[LoopClosure, ...]
+    #: groups of loops solved together, with the coordinates each group solves
+    assembly_blocks: tuple[tuple[tuple[LoopClosure, ...], np.ndarray], ...]
+    #: diagonal blocks of J_z grouped by size (:func:`hybrid_pin.topology.block_groups`)
+    block_groups: list[tuple[tuple[LoopClosure, ...], np.ndarray, np.ndarray]]
+    #: Pinocchio's constraint model of every loop
+    constraint_models: pin.StdVec_RigidConstraintModel
+    #: number of generalized coordinates n + 2m (+1 per 6d cut)
+    nq: int
+    #: number of independent coordinates u
+    n_u: int
+
     def __init__(self, hybrid_model: HybridModel) -> None:
-        self._hybrid_model = hybrid_model
-        self._hybrid_data = hybrid_model.create_data()
+        data = hybrid_model.create_data()
+        bound = {name: getattr(hybrid_model, name) for name in MODEL_ATTRIBUTES}
+        bound.update(hybrid_model=hybrid_model, hybrid_data=data, data=data.pin,
+                     constraint_datas=data.constraint_datas, zero_v=data.zero_v)
+        self.__dict__.update(bound)
 
-    # ------------------------------------------------------------------ model and data
-    @property
-    def hybrid_model(self) -> HybridModel:
-        """The immutable model (tree, loops, u/z)."""
-        return self._hybrid_model
-
-    @property
-    def hybrid_data(self) -> HybridData:
-        """This robot's buffers (written by every numeric call on it)."""
-        return self._hybrid_data
-
-    @property
-    def data(self) -> pin.Data:
-        """The Pinocchio data of :attr:`hybrid_data` (of :attr:`model`)."""
-        return self._hybrid_data.pin
-
-    @property
-    def constraint_datas(self) -> pin.StdVec_RigidConstraintData:
-        """One ``RigidConstraintData`` per loop (of :attr:`constraint_models`)."""
-        return self._hybrid_data.constraint_datas
-
-    @property
-    def zero_v(self) -> np.ndarray:
-        """(nv,) zeros, s̈ = 0 for the drift (read-only)."""
-        return self._hybrid_data.zero_v
-
-    # ------------------------------------------------------------------ the model's attributes
-    @property
-    def model(self) -> pin.Model:
-        """The tree with the closure frames (:attr:`HybridModel.model`)."""
-        return self._hybrid_model.model
-
-    @property
-    def spec(self) -> ArmSpec | None:
-        """The description the model was generated from, if any."""
-        return self._hybrid_model.spec
-
-    @property
-    def records(self) -> UrdfRecords:
-        """The loop records and joint lists of the URDF."""
-        return self._hybrid_model.records
-
-    @property
-    def urdf_path(self) -> Path | None:
-        """Where the URDF came from."""
-        return self._hybrid_model.urdf_path
-
-    @property
-    def urdf_text(self) -> str | None:
-        """The URDF's text."""
-        return self._hybrid_model.urdf_text
-
-    @property
-    def name(self) -> str:
-        """The robot's name (of its URDF)."""
-        return self._hybrid_model.name
-
-    @property
-    def u_names(self) -> tuple[str, ...]:
-        """Names of the independent (actuated) joints, the order of u."""
-        return self._hybrid_model.u_names
-
-    @property
-    def u_idx(self) -> np.ndarray:
-        """(n,) indices of u in the configuration s."""
-        return self._hybrid_model.u_idx
-
-    @property
-    def z_names(self) -> tuple[str, ...]:
-        """Names of the dependent joints, the order of z."""
-        return self._hybrid_model.z_names
-
-    @property
-    def z_idx(self) -> np.ndarray:
-        """(nq - n,) indices of z in the configuration s."""
-        return self._hybrid_model.z_idx
-
-    @property
-    def joint_types(self) -> dict[str, str]:
-        """``revolute`` or ``prismatic`` by joint name."""
-        return self._hybrid_model.joint_types
-
-    @property
-    def ee_name(self) -> str:
-        """The end-effector link."""
-        return self._hybrid_model.ee_name
-
-    @property
-    def ee_frame(self) -> int:
-        """Pinocchio frame id of the end-effector link."""
-        return self._hybrid_model.ee_frame
-
-    @property
-    def loops(self) -> tuple[LoopClosure, ...]:
-        """One :class:`~hybrid_pin.model.LoopClosure` per loop."""
-        return self._hybrid_model.loops
-
-    @property
-    def n_constraints(self) -> int:
-        """Number of independent closure rows of all loops."""
-        return self._hybrid_model.n_constraints
-
-    @property
-    def full_check_loops(self) -> tuple[LoopClosure, ...]:
-        """Loops whose rows do not imply closure (accepted states are checked on all rows)."""
-        return self._hybrid_model.full_check_loops
-
-    @property
-    def sequential(self) -> bool:
-        """Whether J_z is block-triangular with one diagonal block per loop."""
-        return self._hybrid_model.sequential
-
-    @property
-    def loop_order(self) -> tuple[LoopClosure, ...]:
-        """The loops in the order they are solved."""
-        return self._hybrid_model.loop_order
-
-    @property
-    def assembly_blocks(self) -> tuple[tuple[tuple[LoopClosure, ...], np.ndarray], ...]:
-        """Groups of loops solved together, with the coordinates each group solves."""
-        return self._hybrid_model.assembly_blocks
-
-    @property
-    def block_groups(self) -> list[tuple[tuple[LoopClosure, ...], np.ndarray, np.ndarray]]:
-        """Diagonal blocks of J_z grouped by size (:func:`hybrid_pin.topology.block_groups`)."""
-        return self._hybrid_model.block_groups
-
-    @property
-    def constraint_models(self) -> pin.StdVec_RigidConstraintModel:
-        """Pinocchio's constraint model of every loop."""
-        return self._hybrid_model.constraint_models
-
-    @property
-    def nq(self) -> int:
-        """Number of generalized coordinates n + 2m (+1 per 6d cut)."""
-        return self._hybrid_model.nq
-
-    @property
-    def n_u(self) -> int:
-        """Number of independent coordinates u."""
-        return self._hybrid_model.n_u
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name in _READ_ONLY:
+            raise AttributeError(f"a robot's {name!r} is its model's or its data's and cannot be "
+                                 "set (build a robot on another model: HybridRobot(model))")
+        object.__setattr__(self, name, value)
 
     def s_from(self, u: np.ndarray, z: np.ndarray) -> np.ndarray:
         """Configuration vector from u and z (:meth:`HybridModel.s_from`)."""
-        return self._hybrid_model.s_from(u, z)
+        return self.hybrid_model.s_from(u, z)
 
     def loop(self, name: str) -> LoopClosure:
         """The loop called ``name`` (KeyError listing the loops)."""
-        return self._hybrid_model.loop(name)
+        return self.hybrid_model.loop(name)
 
     def loop_at_row(self, row: int) -> LoopClosure:
         """The loop whose closure rows include ``row`` (of f, J, λ)."""
-        return self._hybrid_model.loop_at_row(row)
+        return self.hybrid_model.loop_at_row(row)
 
     def __repr__(self) -> str:
-        return repr(self._hybrid_model).replace(type(self._hybrid_model).__name__,
-                                                type(self).__name__, 1)
+        return repr(self.hybrid_model).replace(type(self.hybrid_model).__name__,
+                                               type(self).__name__, 1)
+
+
+_READ_ONLY = frozenset(MODEL_ATTRIBUTES + DATA_ATTRIBUTES)

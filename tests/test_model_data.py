@@ -10,20 +10,13 @@ import pinocchio as pin
 import pytest
 
 from hybrid_pin.model import HybridModel
-from hybrid_pin.model_data import ModelData
-
-#: the model's public attributes and properties (what the numeric functions read of a robot)
-MODEL_ATTRIBUTES = (
-    "model", "spec", "records", "urdf_path", "urdf_text", "name", "u_names", "u_idx",
-    "z_names", "z_idx", "joint_types", "ee_name", "ee_frame", "loops", "n_constraints",
-    "full_check_loops", "sequential", "loop_order", "assembly_blocks", "block_groups",
-    "constraint_models", "nq", "n_u",
-)
+from hybrid_pin.model_data import DATA_ATTRIBUTES, MODEL_ATTRIBUTES, ModelData
 
 
 def test_every_public_attribute_of_the_model_is_forwarded(loaded_forging) -> None:
-    """Nothing of the model is copied: a robot reads the model's own objects, and the list
-    above is every public attribute a HybridModel has (so a new one cannot be forgotten)."""
+    """Nothing of the model is copied: a robot reads the model's own objects, and
+    MODEL_ATTRIBUTES is every public attribute a HybridModel has, read from the model's own
+    ``vars`` and properties (so a new one cannot be forgotten)."""
     model = loaded_forging.hybrid_model
     public = {n for n in vars(model) if not n.startswith("_")} | {
         n for n, v in vars(HybridModel).items() if isinstance(v, property)}
@@ -41,9 +34,11 @@ def test_every_public_attribute_of_the_model_is_forwarded(loaded_forging) -> Non
 def test_a_robot_s_model_and_data_cannot_be_replaced(loaded_forging) -> None:
     """The model and the data are read-only attributes of the robot."""
     robot = ModelData(loaded_forging.hybrid_model)
-    for name in ("hybrid_model", "hybrid_data", "data", "model", "loops"):
-        with pytest.raises(AttributeError):
+    for name in (*DATA_ATTRIBUTES, *MODEL_ATTRIBUTES):
+        with pytest.raises(AttributeError, match=rf"robot's '{name}' is its model's or its data's"):
             setattr(robot, name, None)
+    robot.note = "a caller's own attribute"  # other names stay the caller's
+    assert robot.note == "a caller's own attribute"
 
 
 def test_each_robot_has_a_data_of_its_model(loaded_forging) -> None:
