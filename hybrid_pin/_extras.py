@@ -12,7 +12,10 @@ from types import ModuleType
 
 from hybrid_pin.exceptions import MissingDependencyError
 
-__all__ = ["require_module", "optional_module"]
+__all__ = ["PLOTS_INSTALL", "require_module", "optional_module", "require_plots"]
+
+#: the pip command that installs matplotlib (the ``[plots]`` extra) for every figure
+PLOTS_INSTALL = "pip install 'hybrid_pin[plots]'"
 
 
 def require_module(name: str, message: str) -> ModuleType:
@@ -35,3 +38,10 @@ def optional_module(name: str) -> ModuleType | None:
         return importlib.import_module(name)
     except ImportError:
         return None
+
+
+def require_plots(what: str) -> None:
+    """Raise MissingDependencyError naming ``what`` (e.g. ``"the workspace plot"``) and the
+    pip command unless matplotlib imports: a command calls it before any computing, so a
+    missing extra fails in a second, not after minutes."""
+    require_module("matplotlib", f"matplotlib is needed for {what}: {PLOTS_INSTALL}")

@@ -39,7 +39,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from hybrid_pin._extras import require_module
+from hybrid_pin import _extras
+from hybrid_pin._extras import require_plots
 from hybrid_pin._files import write_files
 from hybrid_pin._tables import csv_text
 from hybrid_pin.assembly import closable_stroke_range
@@ -67,7 +68,7 @@ logger = logging.getLogger(__name__)
 #: a grid point is marked as near a dead centre when a loop's μ is within this of 0° or 180°
 DEAD_CENTRE_DEG = 10.0
 #: the pip command that installs matplotlib for ``workspace.png``
-PLOTS_INSTALL = "pip install 'hybrid_pin[plots]'"
+PLOTS_INSTALL = _extras.PLOTS_INSTALL
 #: the typed errors that make a grid point unreachable (anything else is a bug and propagates)
 UNREACHABLE_ERRORS = (LoopClosureError, AssemblyModeError, SingularConfigurationError,
                       SolverBudgetError)
@@ -139,7 +140,7 @@ class WorkspaceResult:
 
 def require_matplotlib() -> None:
     """Raise MissingDependencyError (with the pip command) unless matplotlib imports."""
-    require_module("matplotlib", f"the workspace plot needs matplotlib: {PLOTS_INSTALL}")
+    require_plots("the workspace plot (workspace.png)")
 
 
 def compute_sweep_ranges(robot: HybridRobot, grid: int,

@@ -22,7 +22,8 @@ import json
 
 import numpy as np
 
-from hybrid_pin import hydraulics, reports, workspace
+from hybrid_pin import hydraulics, reports
+from hybrid_pin._extras import require_plots
 from hybrid_pin._files import check_output_dir, write_files
 from hybrid_pin._progress import ProgressBar
 from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot
@@ -49,7 +50,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Compute the inverse dynamics into ``args.out``; print the peaks as JSON; returns 0."""
-    workspace.require_matplotlib()  # the figure: fail now, not after the computing
+    require_plots("the dynamics plots")  # the figure: fail now, not after the computing
     out = check_output_dir(args.out, (*reports.DYNAMICS_FILES, HYDRAULICS_FILE),
                            force=args.force)
     check_load_arguments(args)

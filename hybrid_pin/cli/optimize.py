@@ -28,8 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid_pin import workspace
-from hybrid_pin._extras import require_module
+from hybrid_pin._extras import require_module, require_plots
 from hybrid_pin._files import check_output_dir, write_files
 from hybrid_pin._tables import csv_text
 from hybrid_pin.cli.options import add_output_dir_arguments
@@ -107,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
     """Solve, replay, write; print the summary. Returns 0, or 1 (not converged, a limit
     violated)."""
     require_module("crocoddyl", f"hybrid-pin optimize needs crocoddyl: {OCP_INSTALL}")
-    workspace.require_matplotlib()  # the figure: fail now, not after the solve
+    require_plots("the optimize plots")  # the figure: fail now, not after the solve
     if args.mujoco:
         require_module("mujoco", "--mujoco needs mujoco: pip install 'hybrid_pin[mujoco]'")
     out = check_output_dir(args.out, OUTPUT_FILES, force=args.force)

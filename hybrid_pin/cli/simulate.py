@@ -51,7 +51,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid_pin import hydraulics, workspace
+from hybrid_pin import hydraulics
+from hybrid_pin._extras import require_plots
 from hybrid_pin._files import check_output_dir, write_files
 from hybrid_pin._progress import ProgressBar
 from hybrid_pin._tables import MAX_CSV_ROWS, csv_text, read_columns
@@ -329,7 +330,7 @@ def _figure(robot, res: SimulationResult, title: str) -> bytes:
 def run(args: argparse.Namespace) -> int:
     """Simulate into ``args.out`` and print the summary as JSON; returns 0 (2 at an end stop,
     after writing the run up to it)."""
-    workspace.require_matplotlib()  # the figure: fail now, not after the computing
+    require_plots("the simulate plots")  # the figure: fail now, not after the computing
     out = check_output_dir(args.out, (*OUTPUT_FILES, HYDRAULICS_FILE), force=args.force)
     if args.dt is None:  # the default step, or the whole run when it is shorter
         args.dt = min(DEFAULT_DT, args.t_end)

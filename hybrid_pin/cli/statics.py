@@ -25,6 +25,7 @@ import sys
 import numpy as np
 
 from hybrid_pin import hydraulics, reports, workspace
+from hybrid_pin._extras import require_plots
 from hybrid_pin._files import check_output_dir, write_files
 from hybrid_pin._progress import ProgressBar
 from hybrid_pin.actuators import effort_bounds
@@ -107,7 +108,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Compute the statics into ``args.out`` and print envelope.json (with a warning per actuator
     whose holding-force envelope exceeds its effort limit); returns 0."""
-    workspace.require_matplotlib()  # the figure: fail now, not after the computing
+    require_plots("the statics plots")  # the figure: fail now, not after the computing
     out = check_output_dir(args.out, (*reports.STATICS_FILES, HYDRAULICS_FILE),
                            force=args.force)
     check_load_arguments(args)

@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid_pin._extras import require_module
+from hybrid_pin import _extras
+from hybrid_pin._extras import require_plots
 from hybrid_pin._files import write_files
 from hybrid_pin.load_chart.chart import LoadChart
 
@@ -27,12 +28,12 @@ __all__ = ["OUTPUT_FILES", "PLOTS_INSTALL", "load_chart_csv", "load_chart_json",
 #: the files :func:`write_load_chart` writes into its folder (checked before the computing)
 OUTPUT_FILES = ("load_chart.csv", "load_chart.json", "load_chart.png")
 #: the pip command that installs matplotlib for ``load_chart.png``
-PLOTS_INSTALL = "pip install 'hybrid_pin[plots]'"
+PLOTS_INSTALL = _extras.PLOTS_INSTALL
 
 
 def require_matplotlib() -> None:
     """Raise MissingDependencyError (with the pip command) unless matplotlib imports."""
-    require_module("matplotlib", f"the load chart plot needs matplotlib: {PLOTS_INSTALL}")
+    require_plots("the load chart plot (load_chart.png)")
 
 
 def _unit(chart: LoadChart, k: int, unit_of_u: dict[str, str]) -> tuple[str, str]:

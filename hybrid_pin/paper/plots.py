@@ -13,12 +13,13 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_pin._extras import require_module
+from hybrid_pin import _extras
+from hybrid_pin._extras import require_plots
 
 __all__ = ["PLOTS_INSTALL", "figure_fig8", "figure_fig9", "figure_fig10", "require_matplotlib"]
 
 #: how to install what this module needs
-PLOTS_INSTALL = "pip install 'hybrid_pin[plots]'"
+PLOTS_INSTALL = _extras.PLOTS_INSTALL
 DPI_FIG89 = 110   # [dots per inch]
 DPI_FIG10 = 120   # [dots per inch]
 
@@ -29,7 +30,7 @@ def require_matplotlib() -> None:
     The reproductions call it before any computing, so a missing extra fails in a second, not
     after minutes.
     """
-    require_module("matplotlib", f"the forging figures need matplotlib: {PLOTS_INSTALL}")
+    require_plots("the forging figures")
 
 
 def _new_figure(figsize: tuple[float, float]) -> Any:

@@ -28,10 +28,9 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_pin._extras import require_module
+from hybrid_pin._extras import require_plots
 from hybrid_pin._files import png_with_marker, write_files
 from hybrid_pin.study.spec import Study
-from hybrid_pin.workspace import PLOTS_INSTALL
 
 __all__ = ["MAXIMISED", "SUMMARY_FILES", "TOP", "best_by_metric", "force_measure", "format_summary",
            "pareto_front", "plot_pareto", "require_matplotlib", "summarize", "write_summary"]
@@ -51,7 +50,7 @@ _UNITS = {"workspace_area": "m^2", "reachable_fraction": "-", "min_sigma_jz": "-
 
 def require_matplotlib() -> None:
     """Raise MissingDependencyError (with the pip command) unless matplotlib imports."""
-    require_module("matplotlib", f"the study's Pareto plot needs matplotlib: {PLOTS_INSTALL}")
+    require_plots("the study's Pareto plot")
 
 
 def _num(x: Any) -> float | None:
