@@ -5,9 +5,9 @@ a :class:`ModelData` holds one immutable :class:`~hybrid_pin.model.HybridModel`
 (``hybrid_model``) and one :class:`~hybrid_pin.model.HybridData` made for it
 (``hybrid_data``), and forwards what callers read of either as read-only attributes (``model``,
 ``loops``, ``u_idx``, ..., ``data``, ``constraint_datas``). Every ``compute_*``/``solve_*``
-function of the closures, assembly, kinematics and reduction takes such a robot and writes only
-into its data; a bare :class:`~hybrid_pin.model.HybridModel` has no data and is not accepted.
-:class:`hybrid_pin.robot.HybridRobot` is the ModelData with the user's methods.
+function of the closures, assembly, kinematics and reduction takes such a robot and writes into
+its data, never into the model; a bare :class:`~hybrid_pin.model.HybridModel` has no data and
+is not accepted. :class:`hybrid_pin.robot.HybridRobot` is the ModelData with the user's methods.
 
 Threads: robots built on one shared model (``HybridRobot(robot.hybrid_model)``) have their own
 data each and may run in parallel; one robot is used by one thread at a time.
@@ -56,9 +56,9 @@ class ModelData:
     hybrid_model: HybridModel
     #: this robot's buffers (written by every numeric call on it)
     hybrid_data: HybridData
-    #: the Pinocchio data of :attr:`hybrid_data` (of :attr:`model`)
+    #: the Pinocchio data of ``hybrid_data`` (of ``model``)
     data: pin.Data
-    #: one ``RigidConstraintData`` per loop (of :attr:`constraint_models`)
+    #: one ``RigidConstraintData`` per loop (of ``constraint_models``)
     constraint_datas: pin.StdVec_RigidConstraintData
     #: (nv,) zeros, s̈ = 0 for the drift (read-only)
     zero_v: np.ndarray
@@ -123,7 +123,7 @@ class ModelData:
         object.__setattr__(self, name, value)
 
     def s_from(self, u: np.ndarray, z: np.ndarray) -> np.ndarray:
-        """Configuration vector from u and z (:meth:`HybridModel.s_from`)."""
+        """Configuration vector from u and z (:meth:`hybrid_pin.model.HybridModel.s_from`)."""
         return self.hybrid_model.s_from(u, z)
 
     def loop(self, name: str) -> LoopClosure:

@@ -53,8 +53,8 @@ log = logging.getLogger(__name__)
 
 
 class HybridRobot(ModelData):
-    """A Class III hybrid robot: its immutable model (:attr:`hybrid_model`) with one data of it
-    (:attr:`hybrid_data`) and the numeric methods.
+    """A Class III hybrid robot: its immutable model (``hybrid_model``) with one data of it
+    (``hybrid_data``) and the numeric methods.
 
     Args:
         hybrid_model: the model (shared with other robots on it, never changed).
