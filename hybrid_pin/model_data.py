@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_pin.description.urdf_loops import UrdfRecords
+from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.model import HybridData, HybridModel, LoopClosure
 from hybrid_pin.spec import ArmSpec
 
@@ -50,6 +51,9 @@ class ModelData:
 
     Args:
         hybrid_model: the model (shared, never changed).
+
+    Raises:
+        HybridPinError: ``hybrid_model`` is not a HybridModel (a ``pin.Model``, say).
     """
 
     #: the immutable model (tree, loops, u/z)
@@ -110,6 +114,11 @@ class ModelData:
     n_u: int
 
     def __init__(self, hybrid_model: HybridModel) -> None:
+        if not isinstance(hybrid_model, HybridModel):
+            raise HybridPinError(
+                f"{type(self).__name__}(hybrid_model) takes a hybrid_pin.model.HybridModel, got "
+                f"{type(hybrid_model).__name__}: build it with HybridModel(model, records, ...) "
+                "(or load a robot with hybrid_pin.load)")
         data = hybrid_model.create_data()
         bound = {name: getattr(hybrid_model, name) for name in MODEL_ATTRIBUTES}
         bound.update(hybrid_model=hybrid_model, hybrid_data=data, data=data.pin,

@@ -13,6 +13,7 @@ from hybrid_pin._extras import PLOTS_INSTALL
 
 
 @pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
 @pytest.mark.parametrize("argv, feature", [
     (["simulate", str(FORGING_YAML), "--tau", "0", "--t-end", "0.01"], "the simulate plots"),
     (["dynamics", str(FORGING_YAML), "--trajectory", "none.csv"], "the dynamics plots"),

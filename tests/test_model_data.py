@@ -9,8 +9,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.model import HybridModel
 from hybrid_pin.model_data import DATA_ATTRIBUTES, MODEL_ATTRIBUTES, ModelData
+from hybrid_pin.robot import HybridRobot
 
 
 def test_every_public_attribute_of_the_model_is_forwarded(loaded_forging) -> None:
@@ -52,3 +54,15 @@ def test_each_robot_has_a_data_of_its_model(loaded_forging) -> None:
     assert len(a.constraint_datas) == len(model.constraint_models) == len(model.loops)
     assert all(isinstance(cd, pin.RigidConstraintData) for cd in a.constraint_datas)
     assert repr(a).startswith("ModelData(") and repr(loaded_forging).startswith("HybridRobot(")
+
+
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+def test_a_robot_of_something_else_than_a_model_is_refused(loaded_forging) -> None:
+    """The old call ``HybridRobot(pin_model, records, ...)`` and a ``pin.Model`` alone: the
+    error names what is expected and how to build it."""
+    with pytest.raises(HybridPinError, match=r"HybridRobot\(hybrid_model\) takes a "
+                                             r"hybrid_pin.model.HybridModel, got Model: build it"):
+        HybridRobot(loaded_forging.model)
+    with pytest.raises(TypeError):
+        HybridRobot(loaded_forging.model, loaded_forging.records)  # type: ignore[call-arg]
