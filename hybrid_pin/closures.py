@@ -269,25 +269,28 @@ def _worst_row(robot: HybridModel, rows: np.ndarray) -> tuple[str, float]:
 
 
 def check_assembled(robot: HybridModel, f: np.ndarray, sample: int | None = None,
-                     data: pin.Data | None = None) -> None:
+                     data: pin.Data | None = None, gap: tuple[str, float] | None = None
+                     ) -> None:
     """Raise :class:`NotAssembledError` naming the loop when max |f| > STATE_TOL, or when a
     loop with ``full_check`` has a full closure gap (all six components) above it.
 
-    ``data`` holds the frame placements of the state f was evaluated at; it is required when
-    the robot has ``full_check`` loops (their rows alone do not prove closure).
+    ``data`` holds the frame placements of the state f was evaluated at, or ``gap`` is the
+    (loop, max |gap|) of :func:`compute_full_check` there (the compiled engine's
+    ``full_gap``); one is required when the robot has ``full_check`` loops (their rows alone
+    do not prove closure).
     """
     # (f·f <= STATE_TOL² bounds every |f_i|: one dot product decides the usual case)
     if f.size and not f.dot(f) <= STATE_TOL * STATE_TOL \
             and not float(np.abs(f).max()) <= STATE_TOL:
         raise NotAssembledError(*_worst_row(robot, f), STATE_TOL, sample)
     if robot.full_check_loops:
-        if data is None:
+        if gap is None and data is None:
             raise TypeError("check_assembled: the robot has loops with full_check "
                             f"{[lp.name for lp in robot.full_check_loops]}; pass the data "
                             "holding the frame placements of the state")
-        name, gap = compute_full_check(robot, data)
-        if not gap <= STATE_TOL:
-            raise NotAssembledError(name, gap, STATE_TOL, sample)
+        name, worst = gap if gap is not None else compute_full_check(robot, data)
+        if not worst <= STATE_TOL:
+            raise NotAssembledError(name, worst, STATE_TOL, sample)
 
 
 def check_velocity(robot: HybridModel, jds: np.ndarray, ds: np.ndarray,

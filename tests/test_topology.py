@@ -36,8 +36,8 @@ def test_block_triangular_robot_keeps_one_loop_per_group(loaded_forging) -> None
 
 def test_bennett_arm_keeps_the_angular_rows_and_checks_the_rest() -> None:
     """The spatial weld keeps [0 | I3] (3 rows for its 3 dependent joints), is flagged for the
-    full check, stays out of the compiled engine (per state and walked over a trajectory) and
-    the symbolic model."""
+    full check (the compiled engine evaluates it per state, but walks no trajectory of it) and
+    stays out of the symbolic model."""
     from hybrid_pin.assembly.trajectory import walks
 
     rob = bennett()
@@ -46,7 +46,7 @@ def test_bennett_arm_keeps_the_angular_rows_and_checks_the_rest() -> None:
     np.testing.assert_array_equal(lp.rows, np.hstack([np.zeros((3, 3)), np.eye(3)]))
     assert rob.n_constraints == len(rob.z_idx) == 3 and rob.sequential
     assert not walks(rob)
-    assert rob.kernel.compiled is None and rob.kernel.full_check
+    assert rob.kernel.compiled is not None and rob.kernel.full_check
     from hybrid_pin.symbolic import build_symbolic_model
 
     with pytest.raises(HybridPinError, match="bennett"):

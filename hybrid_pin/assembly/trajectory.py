@@ -1,6 +1,6 @@
 """Assembly of a whole trajectory of u: one entry point, one engine, one fallback.
 
-Where the compiled warm step serves the robot (``CompiledKernel.quick_ok``: point loops with
+Where the compiled warm step serves the robot (``CompiledKernel.quick_ok``: 2x2 loop blocks with
 block-triangular J_z and the det-sign branch monitor), :func:`walk_trajectory` walks the samples
 in compiled loops (:func:`hybrid_pin.kernels.compiled_batch.walk`: predictor, quick Newton,
 branch monitor, R, ṡ, s̈); a sample it does not decide gets the stepper's verdict

@@ -8,7 +8,8 @@ formulas of the mode and of σ_min are the ones of :mod:`hybrid_pin.closures`
 
 * :class:`~hybrid_pin.kernels.stacked.LoopKernel`: one state on Pinocchio, all loops stacked
   in one pass, its own ``pin.Data`` (any loop: point, 6d, spatial); its compiled form
-  (:mod:`~hybrid_pin.kernels.compiled`, numba) serves the per-state calls of point loops, and
+  (:mod:`~hybrid_pin.kernels.compiled`, numba) evaluates the same quantities for every loop
+  (point, 6d, full-check) and serves the per-state calls, and
   :mod:`~hybrid_pin.kernels.compiled_batch` walks the same compiled math over the N states of
   a trajectory.
 

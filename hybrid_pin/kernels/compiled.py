@@ -13,14 +13,15 @@ compiled Newton step needs (placements, point Jacobians and classical accelerati
 points), because one compiled call per step is what makes a per-state call cheaper than
 ``pin.constraintDynamics``.
 
-Which robots: every joint of the tree is a 1-DoF revolute or prismatic joint (any axis), every
-loop a point closure (planar rows, or all three) and none needs the full gap check; the
-quick Newton also needs the det-sign monitor (2x2 blocks, each loop's own z its two pivots).
-At construction the kernel checks itself against Pinocchio at a few random configurations
-(placements, f, J, γ to 1e-9 relative): if any differs, it is not used (a model it reads
-wrongly is never served). Set ``HYBRID_PIN_COMPILED=0`` (read once per process,
-:func:`reread_switch`) to switch it off (the Pinocchio
-kernel then serves every call). Without numba (``pip install hybrid_pin[fast]``) it is off.
+Which robots: every robot the package accepts (every joint of the tree a 1-DoF revolute or
+prismatic joint, any axis): point and 6d loops, planar or spatial rows, loops with the full gap
+check (:meth:`CompiledKernel.full_gap`); R, H and the Newton step need a square J_z, the quick
+Newton also the det-sign monitor (2x2 blocks, each loop's own z its two pivots; elsewhere the
+stacked kernel's Newton serves). At construction the kernel checks itself against Pinocchio at
+a few random configurations (placements, f, J, the full gap, γ to 1e-9 relative): if any
+differs, it is not used (a model it reads wrongly is never served). Set
+``HYBRID_PIN_COMPILED=0`` (read once per process, :func:`reread_switch`) to switch it off (the
+Pinocchio kernel then serves every call). Without numba (``pip install hybrid_pin[fast]``) it is off.
 
 Not thread-safe (its work arrays belong to the robot's data, like the stacked kernel's).
 The geometry is copied at construction: an in-place edit of the
@@ -37,7 +38,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from hybrid_pin.closures import compute_drift
+from hybrid_pin.closures import compute_drift, compute_full_check
 from hybrid_pin.exceptions import SpecError
 from hybrid_pin.kernels import compiled_calls as cc
 from hybrid_pin.kernels import compiled_math as cm
@@ -164,12 +165,13 @@ class CompiledKernel:
         self.kern = kern
         loops = robot.loops
         m, nc = len(loops), robot.n_constraints
-        li, lf = np.zeros((m, 12), dtype=np.int64), np.zeros((m, 33))
+        li, lf = np.zeros((m, 14), dtype=np.int64), np.zeros((m, 60))
         for k, lp in enumerate(loops):
             frames = [model.frames[fid] for fid in (lp.pred_frame, lp.succ_frame)]
-            prow = np.zeros((3, 3))
-            prow[:lp.rank] = lp.rows
+            prow = np.zeros((6, 6))
+            prow[:lp.rank, :lp.rows.shape[1]] = lp.rows
             li[k, :4] = frames[0].parentJoint, frames[1].parentJoint, lp.rank, lp.row_slice.start
+            li[k, 12:] = lp.kind == "6d", lp.full_check
             lf[k] = np.concatenate([np.concatenate([fr.placement.rotation.ravel(),
                                                     fr.placement.translation]) for fr in frames]
                                    + [prow.ravel()])
@@ -178,7 +180,7 @@ class CompiledKernel:
             zcol = np.asarray(robot.z_idx)[kern.blk_cols]
             for k in range(m):
                 r, c = kern.blk_rows[k], zcol[k]
-                li[k, 4:] = r[0], c[0], r[0], c[1], r[1], c[0], r[1], c[1]
+                li[k, 4:12] = r[0], c[0], r[0], c[1], r[1], c[0], r[1], c[1]
         self.ji, self.jf, self.li, self.lf = ji, jf, li, lf
         self.ix = np.concatenate([robot.z_idx, robot.u_idx]).astype(np.int64)
         self.sg = np.zeros((2, m))  # calibrated det signs, signs of the last check
@@ -196,9 +198,7 @@ class CompiledKernel:
         """The compiled kernel of ``kern``, or None (numba missing or switched off, a joint or
         loop it does not serve, or a self-check against Pinocchio that failed)."""
         robot = kern.robot
-        if not compiled_available() or not robot.loops or not kern.square:
-            return None
-        if robot.full_check_loops or any(lp.kind != "point" for lp in robot.loops):
+        if not compiled_available() or not robot.loops:
             return None
         tree = tree_arrays(kern.model)
         if tree is None:
@@ -290,6 +290,13 @@ class CompiledKernel:
         cc.lift(self.ji, self.li, self.lf, self.kw, rmap, hmap, du,
                 self._empty if ddu is None else ddu, lw)
 
+    def full_gap(self) -> tuple[str, float]:
+        """(loop, max |gap|) of the worst loop with ``full_check`` at the state of the last
+        :meth:`rows`, :meth:`quick`, :meth:`at_state` or step, all components of its full
+        closure gap (:func:`hybrid_pin.closures.compute_full_check`); ("", 0.0) without one."""
+        k, gap = cm.full_gap(self.li, self.lf, self.kw)
+        return (self.kern.loops[k].name, float(gap)) if k >= 0 else ("", 0.0)
+
     def drift(self, ds: np.ndarray) -> np.ndarray:
         """γ = J̇ ṡ at the state of the last :meth:`rows`, :meth:`quick` or step."""
         cm.closure_drift(self.ji, self.li, self.lf, ds, self.kw, self.gamma)
@@ -306,19 +313,22 @@ class CompiledKernel:
         u, lw = np.zeros(n), np.zeros((5, nq))
         rmap, hmap, pred = np.zeros((nq, n)), np.zeros((nq, nc)), np.zeros((nq, n + 2))
         args = (self.ji, self.jf, self.li, self.lf)
-        cc.step(*args, self.ix, sg, kw, np.zeros(cc.st_size(n)), s.copy(), u, u, pred, hmap,
-                amat, f, s, u, u, lw, np.zeros((2, n)))
-        cc.quick(*args, self.ix, sg, kw, s, u, np.zeros(6), f, amat[:nc])
+        if kern.square:  # (the Newton step and the maps need a square J_z)
+            cc.step(*args, self.ix, sg, kw, np.zeros(cc.st_size(n)), s.copy(), u, u, pred,
+                    hmap, amat, f, s, u, u, lw, np.zeros((2, n)))
+            cc.quick(*args, self.ix, sg, kw, s, u, np.zeros(6), f, amat[:nc])
+            cm.invert(kern.amat, np.empty_like(kern.amat))
         cc.at_state(*args, kern.monitor, sg, kw, s, s, f, amat, rmap, hmap, lw)
         cc.at_state_checked(*args, kern.monitor, sg, kw, s, s, f, amat, rmap, hmap, lw,
                             np.zeros(5))
         cc.lift(self.ji, self.li, self.lf, kw, rmap, hmap, u, u, lw)
-        cm.invert(kern.amat, np.empty_like(kern.amat))
+        cm.full_gap(self.li, self.lf, kw)
         compiled_algebra()  # (the projections compile and check themselves now too)
 
     # ------------------------------------------------------------------ self-check
     def self_check(self, samples: int = 3) -> bool:
-        """Placements, f, J and γ against Pinocchio (the stacked kernel's own evaluation and
+        """Placements, f, J, the full gap and γ against Pinocchio (the stacked kernel's own
+        evaluation, :func:`hybrid_pin.closures.compute_full_check` and
         :func:`hybrid_pin.closures.compute_drift`) at random configurations and velocities;
         True if all agree to SELF_CHECK_TOL."""
         kern = type(self.kern)(self.kern.robot)  # a kernel of its own: the robot's is left as is
@@ -337,6 +347,9 @@ class CompiledKernel:
                     return False
             f_ref, j_ref = kern.evaluate(s)
             if not (_close(f, f_ref) and _close(jac, j_ref)):
+                return False
+            if kern.full_check and not _close(np.array([self.full_gap()[1]]), np.array(
+                    [compute_full_check(kern.robot, kern.data)[1]])):
                 return False
             ds = rng.uniform(-1.0, 1.0, nv)
             gamma = self.drift(ds).copy()

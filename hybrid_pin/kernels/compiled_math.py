@@ -1,12 +1,15 @@
 """The compiled arithmetic of :class:`hybrid_pin.kernels.compiled.CompiledKernel` (numba).
 
 Plain loops over small arrays, compiled once per machine (``cache=True``) by numba: the
-kinematics of a tree of 1-DoF revolute and prismatic joints (any axis), the closure rows of
-point loops f = P R_Cᵀ (p_succ - p_pred) and J = P R_Cᵀ (J_succ - J_pred), the drift
-γ = P R_Cᵀ (a_succ - a_pred) from the classical accelerations of the two copies of the cut point
-with s̈ = 0, the quick Newton on z and the inverse of A = [J; S_u]. The equations are those of
-:mod:`hybrid_pin.closures` (and of :mod:`hybrid_pin.kernels.stacked`, which evaluates them on
-Pinocchio); the closed form of σ_min and the det signs of the 2x2 blocks are those of
+kinematics of a tree of 1-DoF revolute and prismatic joints (any axis), the closure rows
+f = P [R_Cᵀ (p_succ - p_pred); log(R_Cᵀ R_succ)] (the log for a ``6d`` loop) and
+J = P [R_Cᵀ (J_succ - J_pred)] (point, and for 6d angular, Jacobians of the two copies), the
+drift γ = P [R_Cᵀ (a_succ - a_pred); R_Cᵀ (α_succ - α_pred)] from the classical accelerations
+of the two copies of the cut point with s̈ = 0, the full closure gap of the loops with
+``full_check`` (:func:`full_gap`), the quick Newton on z and (:mod:`.compiled_linalg`) the
+inverse of A = [J; S_u]. The equations are those of :mod:`hybrid_pin.closures` (and of
+:mod:`hybrid_pin.kernels.stacked`, which evaluates them on Pinocchio); the closed form of
+σ_min and the det signs of the 2x2 blocks are those of
 :func:`hybrid_pin.closures.sigma_min_2x2`.
 
 Spatial algebra in world coordinates at the world origin: the motion of a body is (ω, v_O), v_O
@@ -20,10 +23,12 @@ argument), built by :class:`~hybrid_pin.kernels.compiled.CompiledKernel`:
 
 * ``ji`` (nj, 3) int: parent, type (0 revolute, 1 prismatic), q index of every joint;
 * ``jf`` (nj, 15): local axis, placement in the parent (rotation row-major, translation);
-* ``li`` (m, 12) int: joint of the closure frame on the predecessor and on the successor side,
-  rank, first row, then (row, column) in J of the 2x2 block's a, b, c, d;
-* ``lf`` (m, 33): placement of the two closure frames on their joints (rotation row-major,
-  translation; predecessor, successor), the rows P (row-major, 3 x 3, zero padded);
+* ``li`` (m, 14) int: joint of the closure frame on the predecessor and on the successor side,
+  rank, first row, then (row, column) in J of the 2x2 block's a, b, c, d (with the monitor),
+  kind (0 point, 1 6d), full_check (1: its full gap is checked at accepted states);
+* ``lf`` (m, 60): placement of the two closure frames on their joints (rotation row-major,
+  translation; predecessor, successor), the rows P (row-major, 6 x 6, zero padded; a point
+  loop's in the first three columns);
 * ``kw`` (nj, 27) work: world rotation, origin, axis; ω, v_O, α, a_O (drift).
 
 Without numba installed, the functions stay plain Python (never called: the compiled kernel is
@@ -37,10 +42,12 @@ import math
 import numpy as np
 
 from hybrid_pin.kernels.compiled_cache import NUMBA, cache_off_reason, jit
+from hybrid_pin.kernels.compiled_linalg import invert, log3, solve_z
 
 __all__ = ["NUMBA", "cache_off_reason", "jit", "CLOSED", "FAILED", "UNDECIDED", "REFUSED",
            "forward_kinematics",
-           "closure_rows", "block_sigma", "quick_newton", "invert", "closure_drift"]
+           "closure_rows", "block_sigma", "quick_newton", "invert", "closure_drift", "full_gap",
+           "log3"]
 
 #: statuses of :func:`quick_newton`: closed (in the calibrated branch, clear of a dead
 #: centre), not converged, or closed but for the caller to decide (signs, σ_min); and of a
@@ -88,52 +95,110 @@ def forward_kinematics(ji, jf, q, kw):
 
 
 @jit
-def _loop_blocks(kw, li, lf, k, blk, pp, ps):
-    """Loop k: B = P R_Cᵀ into blk (rank rows), the two copies pp (pred), ps (succ) of the
-    cut point, world coordinates."""
+def _loop_blocks(kw, li, lf, k, blk, pp, ps, rc):
+    """Loop k: B = P diag(R_Cᵀ, R_Cᵀ) into blk (rank rows; columns 0:3 act on a linear, 3:6 on
+    an angular world vector; 3:6 zero for a point loop), the two copies pp (pred), ps (succ)
+    of the cut point and R_C into rc, world coordinates."""
     jp, js = li[k, 0], li[k, 1]
     for i in range(3):
         pp[i] = kw[jp, 9 + i] + kw[jp, 3 * i] * lf[k, 9] + kw[jp, 3 * i + 1] * lf[k, 10] \
             + kw[jp, 3 * i + 2] * lf[k, 11]
         ps[i] = kw[js, 9 + i] + kw[js, 3 * i] * lf[k, 21] + kw[js, 3 * i + 1] * lf[k, 22] \
             + kw[js, 3 * i + 2] * lf[k, 23]
-    # R_C = R_jp · F (F = lf[k, 0:9]); B[r, i] = Σ_c P[r, c] R_C[i, c]
-    for r in range(li[k, 2]):
-        for i in range(3):
+        for c in range(3):  # R_C = R_jp · F (F = lf[k, 0:9])
+            rc[i, c] = (kw[jp, 3 * i] * lf[k, c] + kw[jp, 3 * i + 1] * lf[k, 3 + c]
+                        + kw[jp, 3 * i + 2] * lf[k, 6 + c])
+    ncol = 6 if li[k, 12] == 1 else 3
+    for r in range(li[k, 2]):  # B[r, h + i] = Σ_c P[r, h + c] R_C[i, c]
+        for h in range(0, ncol, 3):
+            for i in range(3):
+                acc = 0.0
+                for c in range(3):
+                    acc += lf[k, 24 + 6 * r + h + c] * rc[i, c]
+                blk[r, h + i] = acc
+
+
+@jit
+def _gap(kw, li, lf, k, pp, ps, rc, lin, ang, rel):
+    """The full closure gap of loop k (its blocks computed: pp, ps, rc): R_Cᵀ (ps - pp) into
+    lin [m] and, for a 6d loop, log(R_Cᵀ R_succ) into ang [rad] (rel: 3x3 scratch)."""
+    for i in range(3):
+        lin[i] = rc[0, i] * (ps[0] - pp[0]) + rc[1, i] * (ps[1] - pp[1]) + rc[2, i] * (ps[2] - pp[2])
+    if li[k, 12] != 1:
+        return
+    js = li[k, 1]
+    for i in range(3):
+        for c in range(3):  # R_Cᵀ R_succ, R_succ = R_js · F_succ (lf[k, 12:21])
             acc = 0.0
-            for c in range(3):
-                rci = (kw[jp, 3 * i] * lf[k, c] + kw[jp, 3 * i + 1] * lf[k, 3 + c]
-                       + kw[jp, 3 * i + 2] * lf[k, 6 + c])
-                acc += lf[k, 24 + 3 * r + c] * rci
-            blk[r, i] = acc
+            for a in range(3):
+                rsac = (kw[js, 3 * a] * lf[k, 12 + c] + kw[js, 3 * a + 1] * lf[k, 15 + c]
+                        + kw[js, 3 * a + 2] * lf[k, 18 + c])
+                acc += rc[a, i] * rsac
+            rel[i, c] = acc
+    log3(rel, ang)
+
+
+@jit
+def full_gap(li, lf, kw):
+    """(loop index, max |gap|) of the worst loop that carries ``full_check`` (li[k, 13]), all
+    components of its full gap (:func:`_gap`), at the state whose kinematics are in kw;
+    (-1, 0.0) when there is none; a NaN gap counts as infinite."""
+    blk, rc, rel = np.empty((6, 6)), np.empty((3, 3)), np.empty((3, 3))
+    pp, ps, lin, ang = np.empty(3), np.empty(3), np.empty(3), np.zeros(3)
+    worst, name = 0.0, -1
+    for k in range(li.shape[0]):
+        if li[k, 13] != 1:
+            continue
+        _loop_blocks(kw, li, lf, k, blk, pp, ps, rc)
+        _gap(kw, li, lf, k, pp, ps, rc, lin, ang, rel)
+        g = 0.0
+        for i in range(3):
+            g = max(g, abs(lin[i]), abs(ang[i]))
+        if not (g == g and g < math.inf):  # NaN or inf
+            g = math.inf
+        if g > worst or name < 0:
+            worst, name = g, k
+    return name, worst
 
 
 @jit
 def closure_rows(ji, jf, li, lf, q, kw, f, jac, blk):
-    """f and J of all point loops at q (the kinematics left in kw; blk: (3, 3) scratch)."""
+    """f and J of all loops at q (the kinematics left in kw; blk: (6, 6) scratch): per loop
+    f = P [R_Cᵀ (p_succ - p_pred); log(R_Cᵀ R_succ)] (the log for a 6d loop) and
+    J = P [R_Cᵀ (J_succ - J_pred)] from the point (and angular) Jacobians of the two copies."""
     forward_kinematics(ji, jf, q, kw)
     jac[:, :] = 0.0
-    pp, ps = np.empty(3), np.empty(3)
+    pp, ps, rc, rel = np.empty(3), np.empty(3), np.empty((3, 3)), np.empty((3, 3))
+    lin, ang = np.empty(3), np.zeros(3)
     for k in range(li.shape[0]):
-        _loop_blocks(kw, li, lf, k, blk, pp, ps)
-        r0, rank = li[k, 3], li[k, 2]
-        d0, d1, d2 = ps[0] - pp[0], ps[1] - pp[1], ps[2] - pp[2]
+        _loop_blocks(kw, li, lf, k, blk, pp, ps, rc)
+        r0, rank, six = li[k, 3], li[k, 2], li[k, 12] == 1
+        _gap(kw, li, lf, k, pp, ps, rc, lin, ang, rel)
         for r in range(rank):
-            f[r0 + r] = blk[r, 0] * d0 + blk[r, 1] * d1 + blk[r, 2] * d2
+            acc = lf[k, 24 + 6 * r] * lin[0] + lf[k, 25 + 6 * r] * lin[1] \
+                + lf[k, 26 + 6 * r] * lin[2]
+            if six:
+                acc += lf[k, 27 + 6 * r] * ang[0] + lf[k, 28 + 6 * r] * ang[1] \
+                    + lf[k, 29 + 6 * r] * ang[2]
+            f[r0 + r] = acc
         for side in range(2):
             x0, x1, x2 = (ps[0], ps[1], ps[2]) if side == 1 else (pp[0], pp[1], pp[2])
             sign = 1.0 if side == 1 else -1.0
             j = li[k, side]
             while j > 0:
                 a0, a1, a2 = kw[j, 12], kw[j, 13], kw[j, 14]
-                if ji[j, 1] == 0:  # a × (x - o_j)
+                rev = ji[j, 1] == 0
+                if rev:  # a × (x - o_j)
                     dx, dy, dz = x0 - kw[j, 9], x1 - kw[j, 10], x2 - kw[j, 11]
                     c0, c1, c2 = a1 * dz - a2 * dy, a2 * dx - a0 * dz, a0 * dy - a1 * dx
                 else:
                     c0, c1, c2 = a0, a1, a2
                 c = ji[j, 2]
                 for r in range(rank):
-                    jac[r0 + r, c] += sign * (blk[r, 0] * c0 + blk[r, 1] * c1 + blk[r, 2] * c2)
+                    v = blk[r, 0] * c0 + blk[r, 1] * c1 + blk[r, 2] * c2
+                    if six and rev:  # the angular column: a
+                        v += blk[r, 3] * a0 + blk[r, 4] * a1 + blk[r, 5] * a2
+                    jac[r0 + r, c] += sign * v
                 j = ji[j, 0]
 
 
@@ -158,45 +223,6 @@ def block_sigma(li, jac, out_sign):
 
 
 @jit
-def _pivot(a, c, n):
-    """Row of the largest |a[i, c]| for i ≥ c (partial pivoting), -1 if it is not > 0 (or NaN)."""
-    piv, best = c, abs(a[c, c])
-    for i in range(c + 1, n):
-        if abs(a[i, c]) > best:
-            piv, best = i, abs(a[i, c])
-    return piv if best > 0.0 else -1
-
-
-@jit
-def _solve_z(jac, zidx, f, dz, a):
-    """dz = J_z⁻¹ f by Gaussian elimination with partial pivoting (a: (nz, nz+1) scratch);
-    False if J_z is singular."""
-    n = zidx.shape[0]
-    for i in range(n):
-        for k in range(n):
-            a[i, k] = jac[i, zidx[k]]
-        a[i, n] = f[i]
-    for c in range(n):
-        piv = _pivot(a, c, n)
-        if piv < 0:
-            return False
-        if piv != c:
-            for k in range(n + 1):
-                a[c, k], a[piv, k] = a[piv, k], a[c, k]
-        for i in range(c + 1, n):
-            m = a[i, c] / a[c, c]
-            if m != 0.0:
-                for k in range(c, n + 1):
-                    a[i, k] -= m * a[c, k]
-    for i in range(n - 1, -1, -1):
-        v = a[i, n]
-        for k in range(i + 1, n):
-            v -= a[i, k] * dz[k]
-        dz[i] = v / a[i, i]
-    return True
-
-
-@jit
 def quick_newton(ji, jf, li, lf, zidx, det_sign, s, par, kw, f, jac, sign):
     """Newton on z in place from s (u set), as :func:`hybrid_pin.assembly.quick.quick_newton`
     with the det-sign branch monitor; par = (tol, polish_tol, singular_tol, max_residual,
@@ -206,7 +232,10 @@ def quick_newton(ji, jf, li, lf, zidx, det_sign, s, par, kw, f, jac, sign):
     n = zidx.shape[0]
     dz = np.empty(n)
     scratch = np.empty((n, n + 1))
-    blk = np.empty((3, 3))
+    blk = np.empty((6, 6))
+    full = False  # a loop whose rows do not imply closure: its full gap is checked too
+    for k in range(li.shape[0]):
+        full = full or li[k, 13] == 1
     polished = False
     for _ in range(int(par[4])):
         closure_rows(ji, jf, li, lf, s, kw, f, jac, blk)
@@ -221,11 +250,13 @@ def quick_newton(ji, jf, li, lf, zidx, det_sign, s, par, kw, f, jac, sign):
                     err = e
             if tol > err >= polish_tol and not polished:
                 polished = True
-                if not _solve_z(jac, zidx, f, dz, scratch):
+                if not solve_z(jac, zidx, f, dz, scratch):
                     return FAILED, math.nan
                 for i in range(n):
                     s[zidx[i]] -= dz[i]
                 continue
+        if err < tol and full and not full_gap(li, lf, kw)[1] < tol:
+            return FAILED, math.nan  # rows closed, full gap open (another branch)
         if err < tol:
             worst = block_sigma(li, jac, sign)
             if not worst >= singular_tol:
@@ -240,7 +271,7 @@ def quick_newton(ji, jf, li, lf, zidx, det_sign, s, par, kw, f, jac, sign):
             return CLOSED, worst
         if not err <= max_residual:
             return FAILED, math.nan
-        if not _solve_z(jac, zidx, f, dz, scratch):
+        if not solve_z(jac, zidx, f, dz, scratch):
             return FAILED, math.nan
         for i in range(n):
             s[zidx[i]] -= dz[i]
@@ -248,38 +279,10 @@ def quick_newton(ji, jf, li, lf, zidx, det_sign, s, par, kw, f, jac, sign):
 
 
 @jit
-def invert(amat, out):
-    """out = A⁻¹ by Gauss-Jordan elimination with partial pivoting; False if singular."""
-    n = amat.shape[0]
-    a = amat.copy()
-    for i in range(n):
-        for k in range(n):
-            out[i, k] = 1.0 if i == k else 0.0
-    for c in range(n):
-        piv = _pivot(a, c, n)
-        if piv < 0:
-            return False
-        if piv != c:
-            for k in range(n):
-                a[c, k], a[piv, k] = a[piv, k], a[c, k]
-                out[c, k], out[piv, k] = out[piv, k], out[c, k]
-        d = 1.0 / a[c, c]
-        for k in range(n):
-            a[c, k] *= d
-            out[c, k] *= d
-        for i in range(n):
-            if i != c:
-                m = a[i, c]
-                if m != 0.0:
-                    for k in range(n):
-                        a[i, k] -= m * a[c, k]
-                        out[i, k] -= m * out[c, k]
-    return True
-
-
-@jit
 def closure_drift(ji, li, lf, ds, kw, gamma):
-    """γ = J̇ ṡ of the point loops at the state whose kinematics are in kw."""
+    """γ = J̇ ṡ of all loops at the state whose kinematics are in kw: per loop
+    P [R_Cᵀ (a_succ - a_pred); R_Cᵀ (α_succ - α_pred)] (the angular rows for a 6d loop), from
+    the classical accelerations of the two copies of the cut point with s̈ = 0."""
     nj = ji.shape[0]
     for i in range(15, 27):
         kw[0, i] = 0.0
@@ -304,11 +307,11 @@ def closure_drift(ji, li, lf, ds, kw, gamma):
         kw[j, 24] = kw[p, 24] + om1 * v2 - om2 * v1 + ve1 * w2 - ve2 * w1
         kw[j, 25] = kw[p, 25] + om2 * v0 - om0 * v2 + ve2 * w0 - ve0 * w2
         kw[j, 26] = kw[p, 26] + om0 * v1 - om1 * v0 + ve0 * w1 - ve1 * w0
-    blk = np.empty((3, 3))
+    blk, rc = np.empty((6, 6)), np.empty((3, 3))
     pp, ps = np.empty(3), np.empty(3)
-    acc = np.empty((2, 3))
+    acc = np.empty((2, 6))
     for k in range(li.shape[0]):
-        _loop_blocks(kw, li, lf, k, blk, pp, ps)
+        _loop_blocks(kw, li, lf, k, blk, pp, ps, rc)
         for side in range(2):
             j = li[k, side]
             x0, x1, x2 = (ps[0], ps[1], ps[2]) if side == 1 else (pp[0], pp[1], pp[2])
@@ -320,8 +323,13 @@ def closure_drift(ji, li, lf, ds, kw, gamma):
             acc[side, 0] = kw[j, 24] + al1 * x2 - al2 * x1 + om1 * vp2 - om2 * vp1
             acc[side, 1] = kw[j, 25] + al2 * x0 - al0 * x2 + om2 * vp0 - om0 * vp2
             acc[side, 2] = kw[j, 26] + al0 * x1 - al1 * x0 + om0 * vp1 - om1 * vp0
+            acc[side, 3], acc[side, 4], acc[side, 5] = al0, al1, al2  # (zero for the world)
         r0 = li[k, 3]
         d0, d1, d2 = acc[1, 0] - acc[0, 0], acc[1, 1] - acc[0, 1], acc[1, 2] - acc[0, 2]
+        e0, e1, e2 = acc[1, 3] - acc[0, 3], acc[1, 4] - acc[0, 4], acc[1, 5] - acc[0, 5]
+        six = li[k, 12] == 1
         for r in range(li[k, 2]):
-            gamma[r0 + r] = blk[r, 0] * d0 + blk[r, 1] * d1 + blk[r, 2] * d2
-
+            g = blk[r, 0] * d0 + blk[r, 1] * d1 + blk[r, 2] * d2
+            if six:  # the angular rows: R_Cᵀ (α_succ - α_pred)
+                g += blk[r, 3] * e0 + blk[r, 4] * e1 + blk[r, 5] * e2
+            gamma[r0 + r] = g

@@ -5,7 +5,7 @@ implementation of f, J and γ on Pinocchio) for all loops of one state on its ow
 (one ``computeJointJacobians`` per Newton iteration, whatever m), and keeps what the per-state
 callers reuse: f and J, A = [J; S_u] for R and H from one inverse, the det-sign branch monitor.
 It only evaluates: the quick Newton on it is :mod:`hybrid_pin.assembly.quick`'s. Where the
-compiled kernel serves (:mod:`.compiled`, point loops), it takes the per-state calls and this
+compiled kernel serves (:mod:`.compiled`, every loop), it takes the per-state calls and this
 kernel is its fallback and its self-check's reference.
 
 Branch monitoring. For a loop whose own dependent coordinates are the two pivots A and B of its

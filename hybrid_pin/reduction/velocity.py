@@ -63,7 +63,7 @@ def compute_velocity_map(robot: HybridModel, buf: TermBuffers, s: np.ndarray,
     elif ck is not None:  # compiled: f, J, σ_min, R, H (and J ṡ, γ, Ṙu̇) in one call
         given = ds is not None and du is None
         sigma, regular = ck.at_state(s, ds if given else None, buf.R, buf.H, buf.lw)
-        check_assembled(robot, kern.f, data=kern.data)  # (no full_check loops here)
+        check_assembled(robot, kern.f, gap=ck.full_gap() if robot.full_check_loops else None)
         jz = kern.J.take(robot.z_idx, axis=1)
         if not sigma >= SINGULAR_TOL:  # closed form below the tolerance: name the loop
             sigma = check_jz_conditioning(robot, jz)

@@ -82,9 +82,10 @@ def test_compiled_projections_serve():
 
 @pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
 def test_declines_what_it_does_not_serve(monkeypatch):
-    """6d loops, the spatial Bennett weld, the switch, and a model it reads wrongly."""
-    assert stacked_kernel(arm("A", "6d")).compiled is None
-    assert stacked_kernel(build_robot(spec_from_dict(examples.bennett_arm()))).compiled is None
+    """The switch and a model it reads wrongly (6d loops and the spatial Bennett weld it
+    serves: tests/kernels/test_compiled_math.py)."""
+    assert stacked_kernel(arm("A", "6d")).compiled is not None
+    assert stacked_kernel(build_robot(spec_from_dict(examples.bennett_arm()))).compiled is not None
     with compiled_switched_off(monkeypatch):
         assert not compiled_available()
         assert stacked_kernel(forging().copy()).compiled is None

@@ -1,4 +1,6 @@
-"""Tests of hybrid_pin.kernels.compiled_math: compiling where numba can keep no cache."""
+"""Tests of hybrid_pin.kernels.compiled_math: the compiled closure engine against Pinocchio
+(tests/_closure_oracle.py: placements, frame Jacobians, classical accelerations, log3) on every
+example arm, and compiling where numba can keep no cache."""
 
 from __future__ import annotations
 
@@ -7,8 +9,16 @@ import shutil
 import subprocess
 import sys
 
+import _closure_oracle as oracle
+import numpy as np
+import pinocchio as pin
 import pytest
-from _arms import ROOT
+from _arms import ARM_NAMES, EXCAVATOR_YAML, ROOT, arm, forging, rel
+from _spatial import bennett, bennett_motion, bipod
+
+from hybrid_pin import build_robot, examples, load, spec_from_dict
+from hybrid_pin.kernels import stacked_kernel
+from hybrid_pin.kernels.compiled import compiled_available
 
 
 @pytest.mark.hostile
@@ -44,3 +54,88 @@ def test_a_read_only_install_starts_and_compiles_without_a_cache(tmp_path):
     assert res.returncode == 0, res.stderr
     if res.stdout.strip() == "True":  # numba installed: it said so, once
         assert res.stderr.count("no writable cache folder") == 1, res.stderr
+
+
+# ----------------------------------------------------------------------------- the engine
+#: the engine's placements, f, J, γ and full gap against Pinocchio's: the same products in
+#: another order, relative to the size of the quantity
+ENGINE_TOL = 1e-12
+#: [rad] 6d states are drawn with every relative rotation below this angle: closer to π
+#: Pinocchio's own log3 (the oracle) loses digits (tests/kernels/test_compiled_linalg.py)
+ORACLE_ANGLE = 2.8
+
+
+def _non_square_arm():
+    """Arm A with its last main joint left dependent: a z on no loop (J_z is 2 x 3)."""
+    desc = examples.single_loop_arm("A")
+    desc["actuated"] = ["q1", "qk1"]
+    return build_robot(spec_from_dict(desc))
+
+
+#: every arm the package ships as an example, with both closure kinds where it has them
+ENGINE_ROBOTS = {
+    **{name: (lambda n=name: arm(n)) for name in ARM_NAMES},
+    **{f"{name}_6d": (lambda n=name: arm(n, "6d")) for name in ("A", "B", "C", "D", "mixed")},
+    "forging": forging, "forging_6d": lambda: forging("6d"),
+    "bennett": bennett, "bipod": bipod,
+    "chain3": lambda: build_robot(spec_from_dict(examples.chain_arm(3))),
+    "mini_excavator": lambda: load(EXCAVATOR_YAML),
+    "non_square": _non_square_arm,
+}
+
+
+def _state(robot, rng: np.random.Generator) -> np.ndarray:
+    """A random configuration whose 6d loops turn by less than ORACLE_ANGLE."""
+    while True:
+        s = rng.uniform(-np.pi, np.pi, robot.nq)
+        data = robot.model.createData()
+        pin.framesForwardKinematics(robot.model, data, s)
+        if all(np.linalg.norm(oracle.loop_gap(data, lp)[3:]) < ORACLE_ANGLE
+               for lp in robot.loops if lp.kind == "6d"):
+            return s
+
+
+@pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
+@pytest.mark.parametrize("name", list(ENGINE_ROBOTS))
+def test_engine_equals_pinocchio_on_every_example_arm(name):
+    """At random configurations and velocities (closed or not): the placements of every joint,
+    f, J, γ and, for a loop with ``full_check``, the full gap, from Pinocchio's placements,
+    frame Jacobians, classical accelerations and log3 (tests/_closure_oracle.py)."""
+    robot = ENGINE_ROBOTS[name]()
+    ck = stacked_kernel(robot).compiled
+    assert ck is not None, f"{name}: the compiled engine serves every arm the package accepts"
+    nc, nv = robot.n_constraints, robot.model.nv
+    f, jac = np.zeros(nc), np.zeros((nc, nv))
+    rng = np.random.default_rng(17)
+    for _ in range(10):
+        s, ds = _state(robot, rng), rng.normal(size=nv)
+        ck.rows(s, f, jac)
+        for j, placement in enumerate(oracle.placements(robot, s)[1:], start=1):
+            assert rel(ck.kw[j, :9].reshape(3, 3), placement.rotation) < ENGINE_TOL
+            assert rel(ck.kw[j, 9:12], placement.translation) < ENGINE_TOL
+        assert rel(f, oracle.residual(robot, s)) < ENGINE_TOL
+        assert rel(jac, oracle.jacobian(robot, s)) < ENGINE_TOL
+        loop, gap = ck.full_gap()
+        ref_loop, ref_gap = oracle.full_gap(robot, s)
+        assert loop == ref_loop and abs(gap - ref_gap) < ENGINE_TOL * max(1.0, ref_gap)
+        assert rel(ck.drift(ds), oracle.drift(robot, s, ds)) < ENGINE_TOL
+
+
+@pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
+def test_full_gap_sees_a_closed_orientation_with_an_open_position():
+    """A spatial 4R that is not a Bennett linkage (one side 0.31 m instead of 0.3): at the
+    Bennett's closed-form angles its orientation rows close (a spherical four-bar: they do not
+    depend on the lengths), its position does not; the engine's f is zero to round-off and its
+    full gap is the position gap (Pinocchio's), so no state of it is ever accepted."""
+    desc = examples.bennett_arm()
+    desc["loops"][0]["lk2"]["joint"]["origin"]["xyz"] = [-0.31, 0.0, 0.0]
+    robot = build_robot(spec_from_dict(desc))
+    ck = stacked_kernel(robot).compiled
+    assert ck is not None
+    s = bennett_motion(robot.model, 0.4, 1.0, 0.0, 0.0)[0]
+    f, jac = np.zeros(robot.n_constraints), np.zeros((robot.n_constraints, robot.model.nv))
+    ck.rows(s, f, jac)
+    assert np.abs(f).max() < ENGINE_TOL
+    loop, gap = ck.full_gap()
+    assert loop == "bennett" and gap > 1e-3
+    assert abs(gap - oracle.full_gap(robot, s)[1]) < ENGINE_TOL
