@@ -135,11 +135,13 @@ def _checked_environment(func: Callable[[argparse.Namespace], int]
                          ) -> Callable[[argparse.Namespace], int]:
     """``func`` after the environment switch ``HYBRID_PIN_COMPILED`` is read (a typo is a
     one-line error for every command, not only for those that reach the compiled kernel);
-    the cache notice of a read-only install is repeated at INFO (``-v``)."""
+    the cache notice of a read-only install is repeated at INFO (``-v``); the notice of the
+    engine's first compile is shown without ``-v``."""
     def run(args: argparse.Namespace) -> int:
         from hybrid_pin.kernels import compiled, compiled_math
 
         compiled.reread_switch()
+        logging.getLogger("hybrid_pin.compile").setLevel(logging.INFO)  # (a minute, once)
         if compiled_math.cache_off_reason():
             logging.getLogger("hybrid_pin").info("numba compiles without a cache: %s",
                                                  compiled_math.cache_off_reason())

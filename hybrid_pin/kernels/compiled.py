@@ -21,7 +21,9 @@ stacked kernel's Newton serves). At construction the kernel checks itself agains
 a few random configurations (placements, f, J, the full gap, γ to 1e-9 relative): if any
 differs, it is not used (a model it reads wrongly is never served). Set
 ``HYBRID_PIN_COMPILED=0`` (read once per process, :func:`reread_switch`) to switch it off (the
-Pinocchio kernel then serves every call). Without numba (``pip install hybrid_pin[fast]``) it is off.
+Pinocchio kernel then serves every call). numba is a core dependency; the first build in a
+process whose numba cache lacks the engine says so (:func:`.compiled_cache.announce_compile`),
+and an install without numba gets the Pinocchio kernel.
 
 Not thread-safe (its work arrays belong to the robot's data, like the stacked kernel's).
 The geometry is copied at construction: an in-place edit of the
@@ -43,6 +45,7 @@ from hybrid_pin.exceptions import SpecError
 from hybrid_pin.kernels import compiled_calls as cc
 from hybrid_pin.kernels import compiled_math as cm
 from hybrid_pin.kernels import compiled_terms as ct
+from hybrid_pin.kernels.compiled_cache import announce_compile, compiled_notice
 
 __all__ = ["CompiledKernel", "compiled_available", "compiled_algebra", "reread_switch",
            "tree_arrays", "ENV_SWITCH", "SELF_CHECK_TOL"]
@@ -204,10 +207,12 @@ class CompiledKernel:
         if tree is None:
             return None
         ck = cls(kern, *tree)
+        start = announce_compile(cc.step)  # (once per process, when numba will compile)
         try:
             ok = ck.self_check()
             if ok:
                 ck.compile_calls()
+            compiled_notice(start)
         except Exception as exc:  # noqa: BLE001 (a kernel that cannot check itself is not used)
             log.warning("compiled kernel not used for %s: %s", robot.name, exc)
             return None

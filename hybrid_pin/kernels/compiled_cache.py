@@ -13,11 +13,13 @@ from __future__ import annotations
 
 import hashlib
 import logging
+import time
 from pathlib import Path
 
 from hybrid_pin._extras import optional_module
 
-__all__ = ["NUMBA", "cache_off_reason", "jit", "COMPILED_SOURCES", "sources_digest"]
+__all__ = ["NUMBA", "cache_off_reason", "jit", "is_cached", "announce_compile",
+           "compiled_notice", "COMPILE_LOG", "COMPILED_SOURCES", "sources_digest"]
 
 #: numba, or None when it is not installed
 NUMBA = optional_module("numba")
@@ -77,6 +79,48 @@ def _cache_checked(disp, fn):
             "numba's cache of %s cannot be checked against its sources (%s); compiling it "
             "without a cache", fn.__qualname__, exc)
         return NUMBA.njit(nogil=True)(fn)
+
+
+def is_cached(disp) -> bool:
+    """Whether numba's cache holds an index of the compiled function ``disp`` (its compiled
+    code from an earlier process); False where the cache is off or numba's internals changed
+    (the caller then announces a compile that may not come)."""
+    try:
+        return Path(disp._cache._cache_file._index_path).is_file()
+    except (AttributeError, OSError, TypeError):
+        return False
+
+
+#: the logger of the compile notice (the CLI shows its INFO lines without ``-v``)
+COMPILE_LOG = logging.getLogger("hybrid_pin.compile")
+_ANNOUNCED: list[bool] = []
+
+
+def announce_compile(disp) -> float | None:
+    """Say, once per process and before numba compiles the closure engine, that it does and
+    where the compiled code goes (INFO on :data:`COMPILE_LOG`): when numba's cache is off, or
+    holds no index of ``disp`` (an entry point of the engine). Returns the start time
+    (``time.perf_counter``) when it announced, else None (see :func:`compiled_notice`)."""
+    if _ANNOUNCED or NUMBA is None:
+        return None
+    _ANNOUNCED.append(True)
+    if cache_off_reason():
+        COMPILE_LOG.info("compiling the closure engine in this process (about a minute on two "
+                         "cores; numba's cache is off: %s; set NUMBA_CACHE_DIR to a writable "
+                         "folder to keep it)", cache_off_reason())
+    elif not is_cached(disp):
+        COMPILE_LOG.info("compiling the closure engine: first use of this version on this "
+                         "machine (about a minute on two cores), then cached in %s",
+                         getattr(disp.stats, "cache_path", "numba's cache"))
+    else:
+        return None
+    return time.perf_counter()
+
+
+def compiled_notice(start: float | None) -> None:
+    """The closing line of :func:`announce_compile` (nothing when it did not announce)."""
+    if start is not None:
+        COMPILE_LOG.info("closure engine compiled in %.1f s", time.perf_counter() - start)
 
 
 def jit(fn):

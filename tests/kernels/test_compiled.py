@@ -14,7 +14,16 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from _arms import arm, compiled_switched_off, forging, pinocchio_robot, random_u, rel, run_without
+from _arms import (
+    ROOT,
+    arm,
+    compiled_switched_off,
+    forging,
+    pinocchio_robot,
+    random_u,
+    rel,
+    run_without,
+)
 
 from hybrid_pin import build_robot, examples, spec_from_dict
 from hybrid_pin.exceptions import SpecError
@@ -213,3 +222,14 @@ def test_off_switches_the_compiled_code_off(monkeypatch):
     finally:
         monkeypatch.delenv("HYBRID_PIN_COMPILED")
         compiled.reread_switch()
+
+
+def test_numba_is_a_core_dependency():
+    """numba is installed with the package (no extra to ask for it: the ``fast`` extra is
+    gone, and ``all`` does not name it)."""
+    import tomllib
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    assert any(dep.split(">")[0].strip() == "numba" for dep in project["dependencies"])
+    extras = project["optional-dependencies"]
+    assert "fast" not in extras and "fast" not in extras["all"][0]

@@ -53,3 +53,47 @@ def test_compiled_sources_lists_every_module_with_compiled_functions():
     found = {p.relative_to(package).as_posix() for p in package.rglob("*.py")
              if re.search(r"^@jit\b|= jit\(", p.read_text(encoding="utf-8"), flags=re.M)}
     assert found == set(compiled_cache.COMPILED_SOURCES)
+
+
+@pytest.mark.parametrize("off", ["", "cannot cache function 'rows': no locator available"])
+def test_the_first_compile_announces_itself_once(off, monkeypatch, caplog):
+    """Where numba's cache holds no compiled engine (or is off: a read-only install), building
+    a kernel says so before it compiles, on the logger the CLI shows, and how long it took;
+    once per process. Where the cache holds it, nothing is said."""
+    from _arms import arm
+
+    from hybrid_pin.kernels import stacked_kernel
+
+    monkeypatch.setattr(compiled_cache, "_ANNOUNCED", [])
+    monkeypatch.setattr(compiled_cache, "_NO_CACHE", [off] if off else [])
+    monkeypatch.setattr(compiled_cache, "is_cached", lambda disp: False)
+    with caplog.at_level("INFO", logger="hybrid_pin.compile"):
+        assert stacked_kernel(arm("A").copy()).compiled is not None
+        assert stacked_kernel(arm("B").copy()).compiled is not None
+    said = [r.getMessage() for r in caplog.records if r.name == "hybrid_pin.compile"]
+    assert len(said) == 2, said
+    assert said[0].startswith("compiling the closure engine")
+    assert ("cache is off: " + off in said[0]) if off else ("then cached in" in said[0])
+    assert re.fullmatch(r"closure engine compiled in \d+\.\d s", said[1])
+    caplog.clear()
+    monkeypatch.setattr(compiled_cache, "_ANNOUNCED", [])
+    monkeypatch.setattr(compiled_cache, "_NO_CACHE", [])
+    monkeypatch.setattr(compiled_cache, "is_cached", lambda disp: True)
+    with caplog.at_level("INFO", logger="hybrid_pin.compile"):
+        assert stacked_kernel(arm("C").copy()).compiled is not None
+    assert not [r for r in caplog.records if r.name == "hybrid_pin.compile"]
+
+
+def test_is_cached_reads_numbas_index():
+    """After a compiled call in a process whose cache is on, numba's index of it exists."""
+    import numpy as np
+    from _arms import arm
+
+    from hybrid_pin.kernels import compiled_calls, stacked_kernel
+
+    if compiled_cache.cache_off_reason():
+        pytest.skip("numba's cache is off here")
+    ck = stacked_kernel(arm("A")).compiled
+    ck.rows(np.zeros(arm("A").nq), np.zeros(2), np.zeros((2, arm("A").nq)))
+    assert compiled_cache.is_cached(compiled_calls.rows)
+    assert not compiled_cache.is_cached(object())
