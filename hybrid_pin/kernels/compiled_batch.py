@@ -132,7 +132,7 @@ def walk(ji, jf, li, lf, order, cz, ix, sg, kw, par, U, dU, ddU, S, dS, ddS, R, 
     n, nv = U.shape[1], S.shape[1]
     nc = ix.shape[0] - n
     f, jac = np.zeros(nc), np.zeros((nc, nv))
-    blk = np.empty((6, 6))
+    blk = np.empty((12, 6))
     rhs, col, gamma = np.empty((nc, n)), np.zeros((nv, 1)), np.empty(nc)
     s, step = np.empty(nv), np.empty(n)
     zidx = ix[:nc]
@@ -185,7 +185,7 @@ def at_states(ji, jf, li, lf, order, cz, ix, kw, S, dS, err, sigma, vres, R, rdo
     whose diagonal block is singular gets NaN in R and rdot (and its σ_min, zero)."""
     nc, nv = vres.shape[1], S.shape[1]
     f, jac = np.zeros(nc), np.zeros((nc, nv))
-    blk, sign = np.empty((6, 6)), np.empty(li.shape[0])
+    blk, sign = np.empty((12, 6)), np.empty(li.shape[0])
     rhs, col, gamma = np.empty((nc, R.shape[2])), np.zeros((nv, 1)), np.empty(nc)
     for k in range(S.shape[0]):
         cm.closure_rows(ji, jf, li, lf, S[k], kw, f, jac, blk)

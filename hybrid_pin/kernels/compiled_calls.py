@@ -42,7 +42,7 @@ def st_size(n: int) -> int:
 @jit
 def rows(ji, jf, li, lf, q, kw, f, jac):
     """f and J at q (the kinematics of q kept in kw)."""
-    cm.closure_rows(ji, jf, li, lf, q, kw, f, jac, np.empty((6, 6)))
+    cm.closure_rows(ji, jf, li, lf, q, kw, f, jac, np.empty((12, 6)))
 
 
 @jit
@@ -185,7 +185,7 @@ def at_state(ji, jf, li, lf, monitor, sg, kw, s, ds, f, amat, rmap, hmap, lw):
     2x2 blocks (sg[1]; with ``monitor``, else NaN), R and H, and with ṡ (ds not empty) J ṡ
     (lw[4], first nc entries), γ (lw[3]) and Ṙu̇ = -H γ (lw[1]). Returns (σ_min, A regular)."""
     nc = f.shape[0]
-    cm.closure_rows(ji, jf, li, lf, s, kw, f, amat[:nc], np.empty((6, 6)))
+    cm.closure_rows(ji, jf, li, lf, s, kw, f, amat[:nc], np.empty((12, 6)))
     sigma = cm.block_sigma(li, amat[:nc], sg[1]) if monitor else np.nan
     if not _maps(amat, nc, rmap, hmap):
         return sigma, False

@@ -163,24 +163,27 @@ def full_gap(li, lf, kw):
 
 @jit
 def closure_rows(ji, jf, li, lf, q, kw, f, jac, blk):
-    """f and J of all loops at q (the kinematics left in kw; blk: (6, 6) scratch): per loop
+    """f and J of all loops at q (the kinematics left in kw; blk: (12, 6) scratch): per loop
     f = P [R_Cᵀ (p_succ - p_pred); log(R_Cᵀ R_succ)] (the log for a 6d loop) and
     J = P [R_Cᵀ (J_succ - J_pred)] from the point (and angular) Jacobians of the two copies."""
     forward_kinematics(ji, jf, q, kw)
     jac[:, :] = 0.0
-    pp, ps, rc, rel = np.empty(3), np.empty(3), np.empty((3, 3)), np.empty((3, 3))
-    lin, ang = np.empty(3), np.zeros(3)
+    pp, ps, rc, rel = blk[6, :3], blk[6, 3:], blk[7:10, :3], blk[7:10, 3:]
+    lin, ang = blk[10, :3], blk[10, 3:]
     for k in range(li.shape[0]):
         _loop_blocks(kw, li, lf, k, blk, pp, ps, rc)
         r0, rank, six = li[k, 3], li[k, 2], li[k, 12] == 1
-        _gap(kw, li, lf, k, pp, ps, rc, lin, ang, rel)
-        for r in range(rank):
-            acc = lf[k, 24 + 6 * r] * lin[0] + lf[k, 25 + 6 * r] * lin[1] \
-                + lf[k, 26 + 6 * r] * lin[2]
-            if six:
-                acc += lf[k, 27 + 6 * r] * ang[0] + lf[k, 28 + 6 * r] * ang[1] \
-                    + lf[k, 29 + 6 * r] * ang[2]
-            f[r0 + r] = acc
+        if six:
+            _gap(kw, li, lf, k, pp, ps, rc, lin, ang, rel)
+            for r in range(rank):
+                acc = 0.0
+                for c in range(3):
+                    acc += lf[k, 24 + 6 * r + c] * lin[c] + lf[k, 27 + 6 * r + c] * ang[c]
+                f[r0 + r] = acc
+        else:
+            d0, d1, d2 = ps[0] - pp[0], ps[1] - pp[1], ps[2] - pp[2]
+            for r in range(rank):
+                f[r0 + r] = blk[r, 0] * d0 + blk[r, 1] * d1 + blk[r, 2] * d2
         for side in range(2):
             x0, x1, x2 = (ps[0], ps[1], ps[2]) if side == 1 else (pp[0], pp[1], pp[2])
             sign = 1.0 if side == 1 else -1.0
@@ -195,10 +198,11 @@ def closure_rows(ji, jf, li, lf, q, kw, f, jac, blk):
                     c0, c1, c2 = a0, a1, a2
                 c = ji[j, 2]
                 for r in range(rank):
-                    v = blk[r, 0] * c0 + blk[r, 1] * c1 + blk[r, 2] * c2
-                    if six and rev:  # the angular column: a
-                        v += blk[r, 3] * a0 + blk[r, 4] * a1 + blk[r, 5] * a2
-                    jac[r0 + r, c] += sign * v
+                    jac[r0 + r, c] += sign * (blk[r, 0] * c0 + blk[r, 1] * c1 + blk[r, 2] * c2)
+                if six and rev:  # the angular column: a
+                    for r in range(rank):
+                        jac[r0 + r, c] += sign * (blk[r, 3] * a0 + blk[r, 4] * a1
+                                                  + blk[r, 5] * a2)
                 j = ji[j, 0]
 
 
@@ -232,7 +236,7 @@ def quick_newton(ji, jf, li, lf, zidx, det_sign, s, par, kw, f, jac, sign):
     n = zidx.shape[0]
     dz = np.empty(n)
     scratch = np.empty((n, n + 1))
-    blk = np.empty((6, 6))
+    blk = np.empty((12, 6))
     full = False  # a loop whose rows do not imply closure: its full gap is checked too
     for k in range(li.shape[0]):
         full = full or li[k, 13] == 1

@@ -70,3 +70,28 @@ def test_rdot_du_matches_central_difference(name: str, kernel: str, monkeypatch)
             assert np.max(np.abs(terms.Rdot_du)) < 1e-12
     print(f"{name}: Ṙu̇ vs central difference rel {worst:.1e}")
     assert worst < FD_REL_TOL
+
+
+@pytest.mark.hostile
+@pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
+def test_a_closed_orientation_with_an_open_position_is_refused_naming_the_loop():
+    """A spatial 4R that is not a Bennett linkage (one side 0.31 m): at the Bennett's angles
+    its three angular rows close and its position gap (Pinocchio's placements) is open. The
+    dynamics at that state go through the compiled engine's full gap and refuse it, naming
+    the loop and the gap."""
+    import _closure_oracle as oracle
+    from _spatial import bennett_motion
+
+    from hybrid_pin import build_robot, examples, spec_from_dict
+    from hybrid_pin.exceptions import NotAssembledError
+
+    desc = examples.bennett_arm()
+    desc["loops"][0]["lk2"]["joint"]["origin"]["xyz"] = [-0.31, 0.0, 0.0]
+    robot = build_robot(spec_from_dict(desc))
+    s, ds, _ = bennett_motion(robot.model, 0.4, 1.0, 0.0, 0.0)
+    loop, gap = oracle.full_gap(robot, s)  # (Pinocchio's placements, all components)
+    assert loop == "bennett" and gap > 1e-3 and stacked_kernel(robot).compiled is not None
+    assert np.abs(oracle.residual(robot, s)).max() < 1e-12  # (the rows alone: closed)
+    with pytest.raises(NotAssembledError, match="'bennett'") as err:
+        ReducedDynamics(robot).compute_terms(s, ds)
+    assert abs(err.value.residual - gap) < 1e-12
