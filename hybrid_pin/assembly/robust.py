@@ -91,6 +91,7 @@ from hybrid_pin.tolerances import (
 
 __all__ = [
     "ASSEMBLY_TOL",
+    "compute_group_rows",
     "AssemblyResult",
     "solve_assembly",
     "compute_assembly_modes",
@@ -114,8 +115,18 @@ class AssemblyResult:
     sigma_min: float = np.nan
 
 
-def _loop_rj(robot: HybridModel, lps, s: np.ndarray, cols: np.ndarray):
-    """Residual and Jacobian columns ``cols`` of the loops ``lps`` at s."""
+def compute_group_rows(robot: HybridModel, lps, s: np.ndarray, cols: np.ndarray):
+    """Residual and Jacobian columns ``cols`` of the loops ``lps`` at s: the rows of the
+    compiled engine (one call for all loops, then the rows of ``lps``) where it serves, else
+    Pinocchio's frame Jacobians."""
+    kern = stacked_kernel(robot)
+    ck = kern.compiled
+    if ck is not None:
+        f, jac = np.empty(kern.nc), np.empty((kern.nc, kern.nv))
+        ck.rows(s, f, jac)
+        ck.last_s = None  # (its kinematics are of a trial state: nobody else's)
+        rows = np.concatenate([np.arange(lp.row_slice.start, lp.row_slice.stop) for lp in lps])
+        return f[rows], jac[np.ix_(rows, cols)]
     pin.computeJointJacobians(robot.model, robot.data, s)
     pin.updateFramePlacements(robot.model, robot.data)
     parts = [compute_loop_rows(robot.model, robot.data, lp, cols) for lp in lps]
@@ -131,7 +142,7 @@ def _levenberg_marquardt(robot: HybridModel, lps, s: np.ndarray, cols: np.ndarra
     Returns (s, max abs residual, iterations). Never raises; the caller judges convergence.
     """
     s = s.copy()
-    r, jac = _loop_rj(robot, lps, s, cols)
+    r, jac = compute_group_rows(robot, lps, s, cols)
     if float(np.abs(r).max()) <= ROUNDOFF_RESIDUAL:  # (a closed-form start, usually)
         return s, float(np.abs(r).max()), 0
     cost = float(r @ r)
@@ -163,7 +174,7 @@ def _levenberg_marquardt(robot: HybridModel, lps, s: np.ndarray, cols: np.ndarra
             step *= MAX_STEP / norm
         trial = s.copy()
         trial[cols] += step
-        r_t, j_t = _loop_rj(robot, lps, trial, cols)
+        r_t, j_t = compute_group_rows(robot, lps, trial, cols)
         c_t = float(r_t @ r_t)
         if c_t < cost:
             s, r, jac, cost = trial, r_t, j_t, c_t

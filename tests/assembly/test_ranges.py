@@ -73,18 +73,18 @@ def arms(example_robots, forging_robot, long_crank) -> dict[str, hybrid_pin.Hybr
 
 
 class _Spy:
-    """Counts the calls of ``robust.compute_loop_rows``: one per loop per evaluation of a
-    group's residual and Jacobian inside the damped Newton."""
+    """Counts the evaluations of a group's residual and Jacobian inside the damped Newton
+    (``robust.compute_group_rows``: the compiled engine's rows, or Pinocchio's)."""
 
     def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
         self.calls = 0
-        real = robust.compute_loop_rows
+        real = robust.compute_group_rows
 
         def spy(*args, **kwargs):
             self.calls += 1
             return real(*args, **kwargs)
 
-        monkeypatch.setattr(robust, "compute_loop_rows", spy)
+        monkeypatch.setattr(robust, "compute_group_rows", spy)
 
 
 class _BusyClock:
