@@ -82,12 +82,14 @@ def _cache_checked(disp, fn):
 
 
 def is_cached(disp) -> bool:
-    """Whether numba's cache holds an index of the compiled function ``disp`` (its compiled
-    code from an earlier process); False where the cache is off or numba's internals changed
-    (the caller then announces a compile that may not come)."""
+    """Whether numba's cache holds compiled code of the function ``disp`` from an earlier
+    process (a non-empty index: :func:`_cache_checked` leaves an empty one when it flushes);
+    False where the cache is off or numba's internals changed (the caller then announces a
+    compile that may not come)."""
     try:
-        return Path(disp._cache._cache_file._index_path).is_file()
-    except (AttributeError, OSError, TypeError):
+        cache_file = disp._cache._cache_file
+        return Path(cache_file._index_path).is_file() and bool(cache_file._load_index())
+    except (AttributeError, OSError, TypeError, ValueError, EOFError):
         return False
 
 

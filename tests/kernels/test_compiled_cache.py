@@ -97,3 +97,17 @@ def test_is_cached_reads_numbas_index():
     ck.rows(np.zeros(arm("A").nq), np.zeros(2), np.zeros((2, arm("A").nq)))
     assert compiled_cache.is_cached(compiled_calls.rows)
     assert not compiled_cache.is_cached(object())
+
+
+def test_a_fresh_cache_holds_no_engine(tmp_path):
+    """In a process with an empty NUMBA_CACHE_DIR the stamp check leaves empty indexes: none
+    counts as cached (so the first build announces its compile; the import compiles nothing)."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("NUMBA_", "HYBRID_PIN_"))}
+    env.update(NUMBA_CACHE_DIR=str(tmp_path / "cache"), PYTHONPATH=str(ROOT))
+    code = ("from hybrid_pin.kernels import compiled_cache, compiled_calls\n"
+            "print(compiled_cache.is_cached(compiled_calls.step),"
+            " compiled_cache.is_cached(compiled_calls.rows))\n")
+    res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         timeout=240)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.split() == ["False", "False"]
