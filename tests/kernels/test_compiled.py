@@ -14,7 +14,16 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from _arms import arm, compiled_switched_off, forging, pinocchio_robot, random_u, rel, run_without
+from _arms import (
+    ROOT,
+    arm,
+    compiled_switched_off,
+    forging,
+    pinocchio_robot,
+    random_u,
+    rel,
+    run_without,
+)
 
 from hybrid_pin import build_robot, examples, spec_from_dict
 from hybrid_pin.exceptions import SpecError
@@ -82,9 +91,10 @@ def test_compiled_projections_serve():
 
 @pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
 def test_declines_what_it_does_not_serve(monkeypatch):
-    """6d loops, the spatial Bennett weld, the switch, and a model it reads wrongly."""
-    assert stacked_kernel(arm("A", "6d")).compiled is None
-    assert stacked_kernel(build_robot(spec_from_dict(examples.bennett_arm()))).compiled is None
+    """The switch and a model it reads wrongly (6d loops and the spatial Bennett weld it
+    serves: tests/kernels/test_compiled_math.py)."""
+    assert stacked_kernel(arm("A", "6d")).compiled is not None
+    assert stacked_kernel(build_robot(spec_from_dict(examples.bennett_arm()))).compiled is not None
     with compiled_switched_off(monkeypatch):
         assert not compiled_available()
         assert stacked_kernel(forging().copy()).compiled is None
@@ -212,3 +222,14 @@ def test_off_switches_the_compiled_code_off(monkeypatch):
     finally:
         monkeypatch.delenv("HYBRID_PIN_COMPILED")
         compiled.reread_switch()
+
+
+def test_numba_is_a_core_dependency():
+    """numba is installed with the package (no extra to ask for it: the ``fast`` extra is
+    gone, and ``all`` does not name it)."""
+    import tomllib
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    assert any(dep.split(">")[0].strip() == "numba" for dep in project["dependencies"])
+    extras = project["optional-dependencies"]
+    assert "fast" not in extras and "fast" not in extras["all"][0]
