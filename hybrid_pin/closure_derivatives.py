@@ -30,16 +30,43 @@ import pinocchio as pin
 from hybrid_pin.kernels.compiled import compiled_algebra
 from hybrid_pin.kernels.compiled_math import jit
 
-__all__ = ["skew", "mm", "mv", "skew3", "ClosureFrames", "closure_row_derivatives",
-           "compute_closure_derivatives",
-           "frame_derivatives"]
+__all__ = ["skew", "mm", "mv", "skew3", "element_view", "ClosureFrames",
+           "closure_row_derivatives", "compute_closure_derivatives", "frame_derivatives"]
 
 LOCAL = pin.ReferenceFrame.LOCAL
+#: the ``pin.Data`` objects whose frame-rotation view a :class:`ClosureFrames` keeps (the
+#: dynamics' own and the payload copies a controller alternates between)
+VIEWS_KEPT = 8
 
 
 def skew(x: np.ndarray) -> np.ndarray:
     """[x]×, the (3, 3) matrix of x × ·."""
     return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
+
+
+def element_view(elements, attr: str, count: int) -> np.ndarray | None:
+    """One (count, ...) numpy view of the arrays ``getattr(elements[i], attr)`` of a Pinocchio
+    vector (``data.oMf`` and ``rotation``, a ``StdVec_Force`` and ``vector``), so one numpy or
+    compiled call reads or writes them all without a Python→Pinocchio crossing per element.
+
+    Pinocchio's std::vector keeps its elements at one stride, and each element's array is a
+    view of it; the view is made only when every element's array is found at that stride with
+    the first one's strides (checked here, element by element), else None (the caller then
+    copies element by element). The view aliases the vector's memory: the caller keeps the
+    vector's owner (the ``pin.Data``, the force vector) alive and never resizes the vector.
+    """
+    first = getattr(elements[0], attr)
+    base = first.ctypes.data
+    stride = getattr(elements[1], attr).ctypes.data - base if count > 1 else first.nbytes
+    if stride <= 0 or not first.flags.writeable:
+        return None
+    for i in range(count):
+        a = getattr(elements[i], attr)
+        if a.ctypes.data != base + i * stride or a.strides != first.strides \
+                or a.shape != first.shape:
+            return None
+    return np.lib.stride_tricks.as_strided(first, shape=(count, *first.shape),
+                                           strides=(stride, *first.strides))
 
 
 class ClosureFrames:
@@ -63,9 +90,29 @@ class ClosureFrames:
             self.loop_rows[k] = (sl.start, sl.stop - sl.start)
         self.B, self.A, self.Gv = np.zeros((nc, nv)), np.zeros((nc, nv)), np.zeros((nc, nv))
         self.Q, self.j_rel = np.zeros((m, 3, 3)), np.zeros((m, 3, nv))
+        self.frame_ids = np.array(self.frames, dtype=np.int64)
+        self.nframes = robot.model.nframes
+        #: id(data) -> (data, view of its oMf rotations or None): the tree and payload copies
+        self.views: dict[int, tuple[pin.Data, np.ndarray | None]] = {}
+
+    def rotation_view(self, data: pin.Data) -> np.ndarray | None:
+        """(nframes, 3, 3) view of the rotations of ``data.oMf`` (:func:`element_view`; kept
+        for the last few ``data`` objects, each held alive here), or None."""
+        entry = self.views.get(id(data))
+        if entry is None or entry[0] is not data:
+            if len(self.views) >= VIEWS_KEPT:
+                self.views.pop(next(iter(self.views)))
+            entry = self.views[id(data)] = (data, element_view(data.oMf, "rotation",
+                                                               self.nframes))
+        return entry[1]
 
     def gather_rotations(self, data: pin.Data) -> None:
-        """The frames' rotations R_f (world) into ``rot`` from ``data.oMf``."""
+        """The frames' rotations R_f (world) into ``rot`` from ``data.oMf`` (one numpy call on
+        the view of :meth:`rotation_view`; element by element where there is none)."""
+        view = self.rotation_view(data) if self.frames else None
+        if view is not None:
+            np.take(view, self.frame_ids, axis=0, out=self.rot)
+            return
         for i, fid in enumerate(self.frames):
             self.rot[i] = data.oMf[fid].rotation
 

@@ -55,18 +55,13 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from hybrid_pin.closure_derivatives import (
-    ClosureFrames,
-    compute_closure_derivatives,
-    frame_derivatives,
-    mm,
-    mv,
-    skew,
-)
+from hybrid_pin.closure_derivatives import compute_closure_derivatives, frame_derivatives, mm, skew
+from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.kernels.compiled_math import jit
+from hybrid_pin.kernels.compiled_terms import cholesky_solve, solve_projected
+from hybrid_pin.reduction.derivative_buffers import DerivativeBuffers, load_forces
 from hybrid_pin.reduction.fast import finite_result
-from hybrid_pin.reduction.loads import ResolvedLoads
-from hybrid_pin.reduction.terms import solve_spd, symmetrize_upper
+from hybrid_pin.reduction.terms import not_positive_definite, solve_spd, symmetrize_upper
 
 __all__ = [
     "InverseDynamicsDerivatives",
@@ -78,7 +73,6 @@ __all__ = [
 ]
 
 LOCAL = pin.ReferenceFrame.LOCAL
-LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 @dataclass(frozen=True)
@@ -119,65 +113,16 @@ class ForwardDynamicsDerivatives:
     s: np.ndarray
 
 
-class DerivativeBuffers:
-    """Preallocated buffers of the derivatives of one robot's dynamics: the external forces
-    (joint-local, ``F`` (njoints, 6) and Pinocchio's vector of them) and the closure frames'
-    derivatives (:class:`~hybrid_pin.closure_derivatives.ClosureFrames`).
-
-    Args:
-        robot: the hybrid model.
-    """
-
-    def __init__(self, robot) -> None:
-        model = robot.model
-        self.fext = pin.StdVec_Force()
-        for _ in range(model.njoints):
-            self.fext.append(pin.Force.Zero())
-        self.F = np.zeros((model.njoints, 6))
-        self.cf = ClosureFrames(robot)
-        frames = [model.frames[f] for f in self.cf.frames]
-        self.parents = np.array([f.parentJoint for f in frames], dtype=np.int64)
-        self.jmf_rot = np.array([f.placement.rotation for f in frames]).reshape(-1, 3, 3)
-        self.jmf_trans = np.array([f.placement.translation for f in frames]).reshape(-1, 3)
-        self.loop_joints = sorted(set(self.parents.tolist()))
-        self.touched: list[int] = []
-
-    def push(self, joints: list[int]) -> None:
-        """Pinocchio's external forces of ``joints`` from ``F`` (the others stay zero)."""
-        fext, F = self.fext, self.F
-        for j in self.touched:
-            if j not in joints:
-                fext[j] = pin.Force.Zero()
-        for j in joints:
-            fext[j] = pin.Force(F[j])
-        self.touched = joints
-
-
-def _load_forces(model: pin.Model, data: pin.Data, ext: ResolvedLoads | None,
-                 ws: DerivativeBuffers) -> tuple[list, list]:
-    """The loads into ``ws.F`` as joint-local forces (at the current ``data.oMf``); returns
-    their joints and the world-axes ones as (frame, f_local, m_local) for their rotation term."""
-    world: list[tuple[int, np.ndarray, np.ndarray]] = []
-    joints: list[int] = []
-    if ext is None:
-        return joints, world
-    for fid, ref, w in ext.items:
-        frame = model.frames[fid]
-        if ref == LWA:
-            rot_t = data.oMf[fid].rotation.T
-            f_loc, m_loc = rot_t @ w[:3], rot_t @ w[3:]
-            world.append((fid, f_loc, m_loc))
-        else:
-            f_loc, m_loc = w[:3], w[3:]
-        ws.F[frame.parentJoint] += frame.placement.act(pin.Force(f_loc, m_loc)).vector
-        joints.append(frame.parentJoint)
-    return joints, world
-
-
 @jit
-def closure_forces(rows6, loop_rows, rot, jmf_rot, jmf_trans, parents, mu, F):
-    """Add to F (njoints, 6), joint-local, the closure forces of μ: W = Pᵀ μ (in C) on the
-    successor at its cut point and -W on the predecessor (Φ = τ' - Jᵀ μ is rnea with them)."""
+def closure_forces(H, tau_prime, mu, rows6, loop_rows, rot, jmf_rot, jmf_trans, parents, F):
+    """μ = Hᵀ τ' into mu, then add to F (njoints, 6), joint-local, the closure forces of μ:
+    W = Pᵀ μ (in C) on the successor at its cut point and -W on the predecessor (Φ = τ' - Jᵀ μ
+    is rnea with them)."""
+    for r in range(mu.shape[0]):
+        acc = 0.0
+        for i in range(H.shape[0]):
+            acc += H[i, r] * tau_prime[i]
+        mu[r] = acc
     tmp = np.empty((6, 3))  # rows: f, m in C; in world; in the frame of the side
     for k in range(loop_rows.shape[0]):
         r0, nr = loop_rows[k, 0], loop_rows[k, 1]
@@ -256,7 +201,8 @@ def closure_force_rotation(rows6, loop_rows, Q, j_rel, jac, mu, phi_q):
 def project_derivatives(R, H, B, A, Gv, phi_q, dv, M, tau_prime, d_u, d_du, m_bar, tau_u, rows6,
                         loop_rows, Q, j_rel, jac, mu):
     """The chain rule of the module docstring: ∂τ_u/∂u, ∂τ_u/∂u̇, M̄ and τ_u = Rᵀ τ', after the
-    closure forces' rotation term on phi_q (:func:`closure_force_rotation`; one compiled call)."""
+    closure forces' rotation term on phi_q (:func:`closure_force_rotation`; one compiled call);
+    False when an entry of τ_u, ∂τ_u/∂u or ∂τ_u/∂u̇ is not finite."""
     closure_force_rotation(rows6, loop_rows, Q, j_rel, jac, mu, phi_q)
     rt = R.T.copy()
     ds_du = -mm(H, mm(B, R))
@@ -267,54 +213,117 @@ def project_derivatives(R, H, B, A, Gv, phi_q, dv, M, tau_prime, d_u, d_du, m_ba
     d_du[:] = mm(rt, mm(dv, R) + mm(M, dds_ddu))
     mb = mm(rt, mr)
     m_bar[:] = 0.5 * (mb + mb.T)
-    tau_u[:] = mv(rt, tau_prime)
+    acc = 0.0
+    for a in range(tau_u.shape[0]):
+        t = 0.0
+        for i in range(R.shape[0]):
+            t += R[i, a] * tau_prime[i]
+        tau_u[a] = t
+        acc += t * 0.0
+        for b in range(tau_u.shape[0]):
+            acc += d_u[a, b] * 0.0 + d_du[a, b] * 0.0
+    return acc == 0.0
+
+
+@jit
+def forward_state(mu_crba, R, h0, tau_u, dds0, M, ddu, dds, tau_prime):
+    """ü of Eq. (17) (:func:`~hybrid_pin.kernels.compiled_terms.solve_projected`: M from the
+    upper triangle of pin.crba into M, M̄ ü = τ_u - Rᵀ h0), then s̈ = Ṙu̇ + R ü and τ' = h0 + M R ü
+    at that ü; False when M̄ is not positive definite or ü is not finite."""
+    if not solve_projected(mu_crba, R, h0, tau_u, M, ddu):
+        return False
+    nq, n = R.shape
+    rddu = np.empty(nq)
+    for i in range(nq):
+        acc = 0.0
+        for a in range(n):
+            acc += R[i, a] * ddu[a]
+        rddu[i] = acc
+        dds[i] = dds0[i] + acc
+    for i in range(nq):
+        acc = h0[i]
+        for j in range(nq):
+            acc += M[i, j] * rddu[j]
+        tau_prime[i] = acc
+    return True
+
+
+@jit
+def invert_derivatives(m_bar, d_u, d_du, m_inv, out_u, out_du):
+    """M̄⁻¹ (Cholesky, symmetrized) into m_inv and ∂ü/∂x = -M̄⁻¹ ∂τ_u/∂x (x = u, u̇) into out_u,
+    out_du; False when M̄ is not positive definite or an entry is not finite."""
+    n = m_bar.shape[0]
+    e, col = np.zeros(n), np.empty(n)
+    for j in range(n):
+        e[:] = 0.0
+        e[j] = 1.0
+        if not cholesky_solve(m_bar, e, col):
+            return False
+        m_inv[:, j] = col
+    acc = 0.0
+    for a in range(n):
+        for b in range(a + 1, n):
+            m_inv[a, b] = m_inv[b, a] = 0.5 * (m_inv[a, b] + m_inv[b, a])
+    for a in range(n):
+        for b in range(n):
+            su, sdu = 0.0, 0.0
+            for k in range(n):
+                su += m_inv[a, k] * d_u[k, b]
+                sdu += m_inv[a, k] * d_du[k, b]
+            out_u[a, b], out_du[a, b] = -su, -sdu
+            acc += su * 0.0 + sdu * 0.0
+    return acc == 0.0
+
+
+def _tree_forces(model: pin.Model, data: pin.Data, s: np.ndarray, ext, ws: DerivativeBuffers
+                 ) -> tuple[bool, list]:
+    """The frame placements at s (Pinocchio's rnea does not update ``data.oMf``) and the loads
+    into ``ws.F`` (its other rows zero): (whether there are loads, the world-axes ones)."""
+    pin.framesForwardKinematics(model, data, s)
+    ws.F.fill(0.0)
+    loaded = ext is not None and len(ext.items) > 0
+    world = load_forces(model, data, ext, ws) if loaded else []
+    if loaded:
+        ws.sync()
+    return loaded, world
 
 
 def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.ndarray,
                                 ds: np.ndarray, dds: np.ndarray, R: np.ndarray, H: np.ndarray,
-                                ext: ResolvedLoads | None, ws: DerivativeBuffers,
-                                tau_prime: np.ndarray | None = None
-                                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(τ_u, ∂τ_u/∂u, ∂τ_u/∂u̇, M̄) at the assembled state (s, ṡ, s̈) (module docstring).
+                                ws: DerivativeBuffers, tau_prime: np.ndarray, world: list
+                                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
+    """(τ_u, ∂τ_u/∂u, ∂τ_u/∂u̇, M̄, all finite) at the assembled state (s, ṡ, s̈) (module
+    docstring), after :func:`_tree_forces` at s.
 
     Args:
         robot: the hybrid model (its loops and rows).
         model, data: the tree the dynamics runs on (the payload's copy with a payload).
         s, ds, dds: (nq,) s, ṡ = R u̇, s̈ = R ü + Ṙu̇.
         R, H: (nq, n) and (nq, nc) velocity maps at s.
-        ext: the loads bound to ``model``, or None.
-        ws: the derivative buffers of the robot.
-        tau_prime: (nq,) τ' if known (rnea minus τ_ext at the state), else one rnea here.
+        ws: the derivative buffers of the robot (``ws.F`` holds the loads).
+        tau_prime: (nq,) τ' (rnea minus τ_ext at the state).
+        world: the world-axes loads (:func:`~.derivative_buffers.load_forces`).
     """
-    ws.F[:] = 0.0
     cf = ws.cf
-    pin.framesForwardKinematics(model, data, s)  # (rnea does not update data.oMi)
-    load_joints, world = _load_forces(model, data, ext, ws)
-    if tau_prime is None:
-        if load_joints:
-            ws.push(load_joints)
-            tau_prime = pin.rnea(model, data, s, ds, dds, ws.fext).copy()  # (data.tau)
-        else:
-            tau_prime = pin.rnea(model, data, s, ds, dds).copy()
     cf.gather_rotations(data)
-    mu = H.T @ tau_prime
-    compiled = frame_derivatives
-    compiled(closure_forces)(cf.rows6, cf.loop_rows, cf.rot, ws.jmf_rot, ws.jmf_trans,
-                             ws.parents, mu, ws.F)
-    ws.push(sorted(set(load_joints) | set(ws.loop_joints)))
+    frame_derivatives(closure_forces)(H, tau_prime, ws.mu, cf.rows6, cf.loop_rows, cf.rot,
+                                      ws.jmf_rot, ws.jmf_trans, ws.parents, ws.F)
+    ws.sync()
     dq, dv, M = pin.computeRNEADerivatives(model, data, s, ds, dds, ws.fext)
-    # (copies: Pinocchio's buffers; this call fills both triangles of data.M)
-    phi_q, dv, M = dq.copy(), dv.copy(), M.copy()
+    # (views of Pinocchio's buffers; this call fills both triangles of data.M. ∂τ/∂s is
+    # copied: the terms added below fall outside the tree's pattern, which Pinocchio keeps)
+    phi_q = ws.phi_q
+    np.copyto(phi_q, dq)
     compute_closure_derivatives(model, data, cf, ds, dds, rotations=False)
     for fid, f_loc, m_loc in world:  # a world-axes load does not turn with its body
         j_f = pin.getFrameJacobian(model, data, fid, LOCAL)
         phi_q -= j_f.T @ np.vstack([skew(f_loc) @ j_f[3:], skew(m_loc) @ j_f[3:]])
     n = R.shape[1]
     d_u, d_du, m_bar, tau_u = np.empty((n, n)), np.empty((n, n)), np.empty((n, n)), np.empty(n)
-    compiled(project_derivatives)(R, H, cf.B, cf.A, cf.Gv, phi_q, dv, M, tau_prime, d_u, d_du,
-                                  m_bar, tau_u, cf.rows6, cf.loop_rows, cf.Q, cf.j_rel, cf.jac,
-                                  mu)
-    return tau_u, d_u, d_du, m_bar
+    ok = frame_derivatives(project_derivatives)(
+        R, H, cf.B, cf.A, cf.Gv, phi_q, dv, M, tau_prime, d_u, d_du, m_bar, tau_u, cf.rows6,
+        cf.loop_rows, cf.Q, cf.j_rel, cf.jac, ws.mu)
+    return tau_u, d_u, d_du, m_bar, bool(ok)
 
 
 def inverse_dynamics_derivatives(engine, ws: DerivativeBuffers, u, du, ddu, guess=None,
@@ -326,12 +335,16 @@ def inverse_dynamics_derivatives(engine, ws: DerivativeBuffers, u, du, ddu, gues
     ext = engine.payloads.bind(model, loads)
     s, H = engine.lift_checked(u, du, ddu, guess, check_limits)
     buf = engine.buffers  # (views: nothing below writes them)
-    tau_u, d_u, d_du, m_bar = compute_minimal_derivatives(
-        engine.robot, model, data, s, buf.ds, buf.dds, buf.R, H, ext, ws)
-    where = lambda: f"u = {np.asarray(u).tolist()}, du = {np.asarray(du).tolist()}"  # noqa: E731
-    finite_result("tau_u", tau_u, where)
-    finite_result("dtau_du", d_u.ravel(), where)
-    finite_result("dtau_ddu", d_du.ravel(), where)
+    loaded, world = _tree_forces(model, data, s, ext, ws)
+    tau_prime = pin.rnea(model, data, s, buf.ds, buf.dds, ws.fext) if loaded \
+        else pin.rnea(model, data, s, buf.ds, buf.dds)  # (a copy of data.tau)
+    tau_u, d_u, d_du, m_bar, ok = compute_minimal_derivatives(
+        engine.robot, model, data, s, buf.ds, buf.dds, buf.R, H, ws, tau_prime, world)
+    if not ok:
+        where = lambda: f"u = {np.asarray(u).tolist()}, du = {np.asarray(du).tolist()}"  # noqa: E731
+        finite_result("tau_u", tau_u, where)
+        finite_result("dtau_du", d_u.ravel(), where)
+        finite_result("dtau_ddu", d_du.ravel(), where)
     return InverseDynamicsDerivatives(tau_u=tau_u, dtau_du=d_u, dtau_ddu=d_du, dtau_dddu=m_bar,
                                       s=s)
 
@@ -346,35 +359,27 @@ def forward_dynamics_derivatives(engine, ws: DerivativeBuffers, u, du, tau_u, gu
     ext = engine.payloads.bind(model, loads)
     s, H = engine.lift_checked(u, du, np.zeros(engine.n), guess, check_limits)
     buf = engine.buffers
-    R, ds, rdot_du = buf.R.copy(), buf.ds.copy(), buf.dds.copy()  # s̈ of ü = 0 is Ṙu̇
-    ws.F[:] = 0.0
-    if ext is not None:
-        pin.framesForwardKinematics(model, data, s)
-    load_joints, _ = _load_forces(model, data, ext, ws)
-    if load_joints:
-        ws.push(load_joints)
-        h0 = pin.rnea(model, data, s, ds, rdot_du, ws.fext)  # τ' at ü = 0
-    else:
-        h0 = pin.rnea(model, data, s, ds, rdot_du)
-    M = symmetrize_upper(pin.crba(model, data, s), np.empty((engine.nq, engine.nq)))
-    m_bar = R.T @ M @ R
-    m_bar = 0.5 * (m_bar + m_bar.T)
+    R, ds = buf.R, buf.ds  # (views: nothing below writes them; s̈ of ü = 0 is Ṙu̇)
+    loaded, world = _tree_forces(model, data, s, ext, ws)
+    h0 = pin.rnea(model, data, s, ds, buf.dds, ws.fext) if loaded \
+        else pin.rnea(model, data, s, ds, buf.dds)  # τ' at ü = 0
+    n = engine.n
+    ddu, dds, tau_prime = np.empty(n), ws.dds, ws.tau_prime
     where = lambda: f"u = {np.asarray(u).tolist()}, tau_u = {tau_u.tolist()}"  # noqa: E731
-    ddu = finite_result("ddu", solve_spd(m_bar, tau_u - R.T @ h0), where)
-    dds = rdot_du + R @ ddu
-    tau_prime = h0 + M @ (R @ ddu)
-    _, d_u, d_du, m_bar = compute_minimal_derivatives(engine.robot, model, data, s, ds, dds, R, H,
-                                                      ext, ws, tau_prime)
-    m_inv = solve_spd_matrix(m_bar)
-    out_u, out_du = -m_inv @ d_u, -m_inv @ d_du
-    finite_result("dddu_du", out_u.ravel(), where)
-    finite_result("dddu_ddu", out_du.ravel(), where)
+    if not frame_derivatives(forward_state)(pin.crba(model, data, s), R, h0, tau_u, buf.dds,
+                                            ws.M, ddu, dds, tau_prime):
+        M = symmetrize_upper(pin.crba(model, data, s), ws.M)  # (names the failure)
+        m_bar = R.T @ M @ R
+        finite_result("ddu", solve_spd(0.5 * (m_bar + m_bar.T), tau_u - R.T @ h0), where)
+        raise HybridPinError(f"the forward dynamics at {where()} failed in the compiled solve "
+                             "but not in numpy's (a bug: please report it)")
+    _, d_u, d_du, m_bar, ok = compute_minimal_derivatives(engine.robot, model, data, s, ds, dds,
+                                                          R, H, ws, tau_prime, world)
+    m_inv, out_u, out_du = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
+    if not (frame_derivatives(invert_derivatives)(m_bar, d_u, d_du, m_inv, out_u, out_du) and ok):
+        if not np.isfinite(m_bar).all() or np.linalg.eigvalsh(m_bar).min() <= 0.0:
+            raise not_positive_definite(m_bar)
+        finite_result("dddu_du", out_u.ravel(), where)
+        finite_result("dddu_ddu", out_du.ravel(), where)
     return ForwardDynamicsDerivatives(ddu=ddu, dddu_du=out_u, dddu_ddu=out_du, dddu_dtau=m_inv,
                                       s=s)
-
-
-def solve_spd_matrix(m_bar: np.ndarray) -> np.ndarray:
-    """M̄⁻¹ (symmetrized) of a reduced mass matrix already found positive definite (by the
-    Cholesky solve of ü)."""
-    inv = np.linalg.inv(m_bar)
-    return 0.5 * (inv + inv.T)
