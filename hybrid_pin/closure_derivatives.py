@@ -91,6 +91,9 @@ class ClosureFrames:
         self.B, self.A, self.Gv = np.zeros((nc, nv)), np.zeros((nc, nv)), np.zeros((nc, nv))
         self.Q, self.j_rel = np.zeros((m, 3, 3)), np.zeros((m, 3, nv))
         self.frame_ids = np.array(self.frames, dtype=np.int64)
+        #: per frame, the views of its rows of vdq, adq, adv, jac (filled by :meth:`gather`)
+        self.slots = [(self.vdq[i], self.adq[i], self.adv[i], self.jac[i])
+                      for i in range(2 * m)]
         self.nframes = robot.model.nframes
         #: id(data) -> (data, view of its oMf rotations or None): the tree and payload copies
         self.views: dict[int, tuple[pin.Data, np.ndarray | None]] = {}
@@ -98,6 +101,8 @@ class ClosureFrames:
     def rotation_view(self, data: pin.Data) -> np.ndarray | None:
         """(nframes, 3, 3) view of the rotations of ``data.oMf`` (:func:`element_view`; kept
         for the last few ``data`` objects, each held alive here), or None."""
+        if not self.frames:
+            return None
         entry = self.views.get(id(data))
         if entry is None or entry[0] is not data:
             if len(self.views) >= VIEWS_KEPT:
@@ -109,7 +114,7 @@ class ClosureFrames:
     def gather_rotations(self, data: pin.Data) -> None:
         """The frames' rotations R_f (world) into ``rot`` from ``data.oMf`` (one numpy call on
         the view of :meth:`rotation_view`; element by element where there is none)."""
-        view = self.rotation_view(data) if self.frames else None
+        view = self.rotation_view(data)
         if view is not None:
             np.take(view, self.frame_ids, axis=0, out=self.rot)
             return
@@ -120,10 +125,9 @@ class ClosureFrames:
         """Pinocchio's LOCAL frame derivatives (and the frames' rotations) into the buffers
         (after ``computeRNEADerivatives`` or ``computeForwardKinematicsDerivatives`` and the
         frame placements at the state)."""
-        vdq, adq, adv, jac = self.vdq, self.adq, self.adv, self.jac
-        for i, fid in enumerate(self.frames):
-            vdq[i], adq[i], adv[i], jac[i] = pin.getFrameAccelerationDerivatives(
-                model, data, fid, LOCAL)
+        get = pin.getFrameAccelerationDerivatives
+        for fid, (vdq, adq, adv, jac) in zip(self.frames, self.slots):
+            vdq[...], adq[...], adv[...], jac[...] = get(model, data, fid, LOCAL)
         if rotations:
             self.gather_rotations(data)
 

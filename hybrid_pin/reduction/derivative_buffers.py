@@ -48,6 +48,7 @@ class DerivativeBuffers:
         self.jmf_rot = np.array([f.placement.rotation for f in frames]).reshape(-1, 3, 3)
         self.jmf_trans = np.array([f.placement.translation for f in frames]).reshape(-1, 3)
         self.mu = np.zeros(robot.n_constraints)
+        self.no_rotations = np.zeros((0, 3, 3))  # (no view of data.oMf: cf.rot is gathered)
         self.phi_q = np.zeros((nq, nq))
         self.tau_prime, self.dds, self.M = np.zeros(nq), np.zeros(nq), np.zeros((nq, nq))
 

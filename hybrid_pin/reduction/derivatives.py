@@ -114,10 +114,17 @@ class ForwardDynamicsDerivatives:
 
 
 @jit
-def closure_forces(H, tau_prime, mu, rows6, loop_rows, rot, jmf_rot, jmf_trans, parents, F):
-    """μ = Hᵀ τ' into mu, then add to F (njoints, 6), joint-local, the closure forces of μ:
-    W = Pᵀ μ (in C) on the successor at its cut point and -W on the predecessor (Φ = τ' - Jᵀ μ
-    is rnea with them)."""
+def closure_forces(H, tau_prime, mu, rows6, loop_rows, rot, jmf_rot, jmf_trans, parents, F,
+                   oMf_rot, frame_ids):
+    """The closure frames' rotations into rot from oMf_rot (all frames' rotations, a view of
+    ``data.oMf``) when it has rows (else rot holds them already), μ = Hᵀ τ' into mu, then add
+    to F (njoints, 6), joint-local, the closure forces of μ: W = Pᵀ μ (in C) on the successor
+    at its cut point and -W on the predecessor (Φ = τ' - Jᵀ μ is rnea with them)."""
+    if oMf_rot.shape[0] > 0:
+        for i in range(frame_ids.shape[0]):
+            for a in range(3):
+                for b in range(3):
+                    rot[i, a, b] = oMf_rot[frame_ids[i], a, b]
     for r in range(mu.shape[0]):
         acc = 0.0
         for i in range(H.shape[0]):
@@ -305,9 +312,12 @@ def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.n
         world: the world-axes loads (:func:`~.derivative_buffers.load_forces`).
     """
     cf = ws.cf
-    cf.gather_rotations(data)
+    view = cf.rotation_view(data)
+    if view is None:
+        cf.gather_rotations(data)
     frame_derivatives(closure_forces)(H, tau_prime, ws.mu, cf.rows6, cf.loop_rows, cf.rot,
-                                      ws.jmf_rot, ws.jmf_trans, ws.parents, ws.F)
+                                      ws.jmf_rot, ws.jmf_trans, ws.parents, ws.F,
+                                      ws.no_rotations if view is None else view, cf.frame_ids)
     ws.sync()
     dq, dv, M = pin.computeRNEADerivatives(model, data, s, ds, dds, ws.fext)
     # (views of Pinocchio's buffers; this call fills both triangles of data.M. ∂τ/∂s is
