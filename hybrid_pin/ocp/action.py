@@ -34,6 +34,7 @@ default).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -89,7 +90,8 @@ class DifferentialActionModelMinimal(crocoddyl.DifferentialActionModelAbstract):
         n = self._n
         q, dq = x[:n], x[n:]
         st = self.hstate
-        if not (np.isfinite(x).all() and (u is None or np.isfinite(u).all())):
+        if not (math.isfinite(x.dot(x)) and (u is None or math.isfinite(u.dot(u)))) and not (
+                np.isfinite(x).all() and (u is None or np.isfinite(u).all())):  # (fast path: v·v)
             raise NonFiniteStateError(x, u)
         if u is None:
             data.s = st.assemble(q)

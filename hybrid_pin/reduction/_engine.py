@@ -247,14 +247,14 @@ class DynamicsEngine:
         return advanced[0].copy(), self.stepper.H.copy()
 
     def forward_dynamics_from(self, stepper: TrajectoryStepper, u, du, tau_u) -> np.ndarray:
-        """ü for (u, u̇, τ_u): u assembled by ``stepper`` (a tracker's), then Eq. (17)."""
+        """ü for (u, u̇, τ_u): u assembled by ``stepper`` (a tracker's), then Eq. (17) (the
+        inputs checked, then :meth:`stage_acceleration`: compiled where it serves)."""
         u = self.check_vector("u", u, self.n)
         du = self.check_vector("du", du, self.n)
         tau_u = self.check_vector("tau_u", tau_u, self.n)
-        _, terms, _ = self.step_terms(stepper, u, du)
-        return finite_result("ddu", self.solve_acceleration(terms, tau_u),
-                             lambda: f"u = {u.tolist()}, du = {du.tolist()}, "
-                                     f"tau_u = {tau_u.tolist()}")
+        ddu = self.stage_acceleration(stepper, u, du, tau_u)[1]
+        return finite_result("ddu", ddu, lambda: f"u = {u.tolist()}, du = {du.tolist()}, "
+                                                 f"tau_u = {tau_u.tolist()}")
 
     def forward_dynamics(self, s: np.ndarray, ds: np.ndarray, tau_u, *, loads=None,
                          payload=None) -> np.ndarray:
