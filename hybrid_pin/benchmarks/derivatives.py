@@ -30,6 +30,7 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_pin.benchmarks.cases import motion_of
+from hybrid_pin.benchmarks.report import target_lines
 from hybrid_pin.reduction import ReducedDynamics
 
 __all__ = ["FULL_DERIVATIVE_CALLS", "QUICK_DERIVATIVE_CALLS", "bench_derivatives",
@@ -160,11 +161,14 @@ def bench_derivatives(robot_name: str, robot, calls: int, passes: int) -> dict[s
     for m, _ref, bound, label in TARGETS:
         r = float(methods[m]["ratio_to_kkt_route"])
         targets.append({"name": f"{m} {label}", "value": r, "bound": bound,
-                        "pass": bool(r <= bound)})
+                        "pass": bool(r <= bound), "target": f"{m} {label}", "measured": r,
+                        "unit": "x KKT route"})
     for m, ref_m, factor in SPEEDUP:
         speedup = float(np.median([md[ref_m] / md[m] for md in medians]))
-        targets.append({"name": f"{m} ≥ {factor:g}× faster than {ref_m}", "value": speedup,
-                        "bound": factor, "pass": bool(speedup >= factor)})
+        name = f"{m} ≥ {factor:g}× faster than {ref_m}"
+        targets.append({"name": name, "value": speedup, "bound": factor,
+                        "pass": bool(speedup >= factor), "target": name, "measured": speedup,
+                        "unit": "x faster"})
     return {"robot": robot_name, "n": robot.n_u, "nq": robot.nq, "states": len(U),
             "passes": passes, "methods": methods, "max_rel_diff": worst, "targets": targets,
             "all_targets_pass": bool(all(t["pass"] for t in targets[:2] + targets[4:]))}
@@ -180,6 +184,5 @@ def format_derivatives(sec: dict[str, Any]) -> str:
         out.append(f"   {m:<32}{e['us_median']:9.1f} {e['ratio_to_kkt_route']:12.2f}  {per}")
     for k, v in sec["max_rel_diff"].items():
         out.append(f"   max rel diff {k}: {v:.2e}")
-    for t in sec["targets"]:
-        out.append(f"   {'PASS' if t['pass'] else 'MISS'}  {t['name']}: {t['value']:.2f}")
+    out.extend(target_lines(sec["targets"]))
     return "\n".join(out)

@@ -6,7 +6,7 @@ from typing import Any
 
 from hybrid_pin.benchmarks.settings import FULL_SAMPLES
 
-__all__ = ["format_report"]
+__all__ = ["format_report", "target_lines"]
 
 
 def _fmt_stats(st: dict[str, float]) -> str:
@@ -30,11 +30,11 @@ def _per_state_lines(ps: dict[str, Any] | None) -> list[str]:
     worst = max(ps["max_rel_diff"].items(), key=lambda kv: kv[1])
     out.append(f"   largest rel diff: {worst[1]:.2e} ({worst[0]}); fallbacks to the robust "
                f"solver {ps['fallbacks']}; simulate residual {ps['simulate_max_residual']:.1e}")
-    out.extend(_target_lines(ps["targets"]))
+    out.extend(target_lines(ps["targets"]))
     return out
 
 
-def _target_lines(targets: list[dict[str, Any]]) -> list[str]:
+def target_lines(targets: list[dict[str, Any]]) -> list[str]:
     """One ``[PASS]``/``[MISS]`` line per target: its statement, the measured figure, its unit."""
     return [f"   [{'PASS' if tg['pass'] else 'MISS'}] {tg['target']}: measured "
             f"{tg['measured']:.3g} {tg['unit']}" for tg in targets]
@@ -58,7 +58,7 @@ def _work_precision_lines(wp: dict[str, Any] | None) -> list[str]:
             mark = "  <- needed" if need is not None and r["dt"] == need["dt"] else ""
             out.append(f"   {name:<12}{r['dt']:10.3g} {r['steps']:7d} {r['error']:10.2e} "
                        f"{r['wall_ms']:10.2f}{mark}")
-    out.extend(_target_lines(wp["targets"]))
+    out.extend(target_lines(wp["targets"]))
     return out
 
 
@@ -119,7 +119,7 @@ def format_report(result: dict[str, Any]) -> str:
         out.append(f"   (this run: {cfg['robot']}, {cfg['samples']} samples; the targets are stated "
                    f"for the forging robot over {FULL_SAMPLES} samples, where the cold assembly "
                    "of sample 0 is amortized: judge them on the full run)")
-    out.extend(_target_lines(result["targets"]))
+    out.extend(target_lines(result["targets"]))
     out.extend(_per_state_lines(result.get("per_state")))
     out.extend(_work_precision_lines(result.get("work_precision")))
     prof = result.get("profile")

@@ -21,7 +21,10 @@ def test_section_on_a_small_run() -> None:
     assert set(sec["methods"]) == METHODS
     assert all(v <= FD_TOL for v in sec["max_rel_diff"].values()), sec["max_rel_diff"]
     assert len(sec["targets"]) == 6
-    assert all({"name", "value", "bound", "pass"} <= set(t) for t in sec["targets"])
+    assert all({"name", "value", "bound", "pass", "target", "measured", "unit"} <= set(t)
+               for t in sec["targets"])
     assert sec["methods"]["kkt_route"]["ratio_to_kkt_route"] == 1.0
     text = format_derivatives(sec)
-    assert "8. derivatives" in text and ("PASS" in text or "MISS" in text)
+    assert "8. derivatives" in text
+    # the report's target lines (benchmarks.report.target_lines), one per target
+    assert sum(line.lstrip().startswith(("[PASS] ", "[MISS] ")) for line in text.splitlines()) == 6
