@@ -262,3 +262,29 @@ def test_compiled_switch_off_gives_the_same_numbers(monkeypatch):
     for a, b in ((on.dtau_du, off.dtau_du), (on.dtau_ddu, off.dtau_ddu),
                  (on.dtau_dddu, off.dtau_dddu), (on.tau_u, off.tau_u)):
         assert rel_norm(a, b) <= 1e-12
+
+
+@pytest.mark.parametrize("case", ["plain", "loads"])
+def test_without_views_of_pinocchio_vectors(monkeypatch, case):
+    """Where no numpy view of Pinocchio's force vector and frame placements can be made
+    (closure_derivatives.element_view gives None), the buffers copy element by element: the
+    derivatives still match central differences."""
+    import hybrid_pin.closure_derivatives as cd_module
+    import hybrid_pin.reduction.derivative_buffers as buffers_module
+
+    monkeypatch.setattr(buffers_module, "element_view", lambda *args: None)
+    monkeypatch.setattr(cd_module, "element_view", lambda *args: None)
+    dyn = ReducedDynamics(robot_of("forging"))
+    assert dyn.derivative_buffers.rows is not None  # (the copying path is the one tested)
+    opts = options(case, dyn.robot)
+    rng = np.random.default_rng(21)
+    for _ in range(2):
+        u, du, ddu = state_u("forging", rng), rng.normal(size=dyn.n), rng.normal(size=dyn.n)
+        d = dyn.inverse_dynamics_derivatives(u, du, ddu, **opts)
+        errs = [rel_norm(a, b) for a, b in zip((d.dtau_du, d.dtau_ddu, d.dtau_dddu),
+                                               inverse_fd(dyn, u, du, ddu, d.s, **opts))]
+        tau = 20.0 * rng.normal(size=dyn.n)
+        f = dyn.forward_dynamics_derivatives(u, du, tau, **opts)
+        errs += [rel_norm(a, b) for a, b in zip((f.dddu_du, f.dddu_ddu, f.dddu_dtau),
+                                                forward_fd(dyn, u, du, tau, f.s, **opts))]
+        assert max(errs) <= FD_TOL, errs
