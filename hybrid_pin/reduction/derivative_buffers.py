@@ -17,7 +17,7 @@ import pinocchio as pin
 from hybrid_pin.closure_derivatives import ClosureFrames, element_view
 from hybrid_pin.reduction.loads import ResolvedLoads
 
-__all__ = ["DerivativeBuffers", "load_forces"]
+__all__ = ["DerivativeBuffers", "load_forces", "tree_forces"]
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -40,7 +40,7 @@ class DerivativeBuffers:
             self.fext.append(pin.Force.Zero())
         view = element_view(self.fext, "vector", nj)
         self.F = np.zeros((nj, 6)) if view is None else view
-        #: where F is not a view of fext: fext's elements' own views (for :meth:`sync`)
+        #: where F is not a view of fext: fext's elements' own views (for ``sync``)
         self.rows = None if view is not None else [self.fext[j].vector for j in range(nj)]
         self.cf = ClosureFrames(robot)
         frames = [model.frames[f] for f in self.cf.frames]
@@ -77,3 +77,17 @@ def load_forces(model: pin.Model, data: pin.Data, ext: ResolvedLoads | None,
             f_loc, m_loc = w[:3], w[3:]
         ws.F[frame.parentJoint] += frame.placement.act(pin.Force(f_loc, m_loc)).vector
     return world
+
+
+def tree_forces(model: pin.Model, data: pin.Data, s: np.ndarray, ext: ResolvedLoads | None,
+                ws: DerivativeBuffers) -> tuple[bool, list[tuple[int, np.ndarray, np.ndarray]]]:
+    """The frame placements at s (Pinocchio's rnea does not update ``data.oMf``) and the loads
+    into ``ws.F`` (its other rows zero): (whether there are loads, the world-axes ones of
+    :func:`load_forces`)."""
+    pin.framesForwardKinematics(model, data, s)
+    ws.F.fill(0.0)
+    loaded = ext is not None and len(ext.items) > 0
+    world = load_forces(model, data, ext, ws) if loaded else []
+    if loaded:
+        ws.sync()
+    return loaded, world

@@ -43,6 +43,13 @@ acceleration), the row quantity is y = Q x_succ - x_pred and
 Every closure kind of the package (planar and spatial point loops, 6d welds) is served by these
 rows. No finite differences, no complex steps.
 
+Calls per state: Pinocchio's ``framesForwardKinematics``, ``rnea`` (and ``crba`` for the forward
+form), ``computeRNEADerivatives`` and one ``getFrameAccelerationDerivatives`` per closure frame;
+the algebra between them in compiled calls (``closure_forces``, the closure rows'
+derivatives, ``project_derivatives``; ``forward_state``, ``invert_derivatives``),
+which read the frame rotations from and write the closure forces into views of Pinocchio's own
+vectors (:mod:`.derivative_buffers`): no ``pin.Force`` or ``SE3`` is built or read per call.
+
 The derivative forms take u and u̇ (and ü or τ_u) and assemble s(u) on the per-state path (the
 warm step from the last state or from ``guess``), as :meth:`ReducedDynamics.inverse_dynamics`
 does; :meth:`ReducedDynamics.forward_dynamics` takes an assembled state (s, ṡ) instead.
@@ -59,7 +66,7 @@ from hybrid_pin.closure_derivatives import compute_closure_derivatives, frame_de
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.kernels.compiled_math import jit
 from hybrid_pin.kernels.compiled_terms import cholesky_solve, solve_projected
-from hybrid_pin.reduction.derivative_buffers import DerivativeBuffers, load_forces
+from hybrid_pin.reduction.derivative_buffers import DerivativeBuffers, tree_forces
 from hybrid_pin.reduction.fast import finite_result
 from hybrid_pin.reduction.terms import not_positive_definite, solve_spd, symmetrize_upper
 
@@ -282,25 +289,12 @@ def invert_derivatives(m_bar, d_u, d_du, m_inv, out_u, out_du):
     return acc == 0.0
 
 
-def _tree_forces(model: pin.Model, data: pin.Data, s: np.ndarray, ext, ws: DerivativeBuffers
-                 ) -> tuple[bool, list]:
-    """The frame placements at s (Pinocchio's rnea does not update ``data.oMf``) and the loads
-    into ``ws.F`` (its other rows zero): (whether there are loads, the world-axes ones)."""
-    pin.framesForwardKinematics(model, data, s)
-    ws.F.fill(0.0)
-    loaded = ext is not None and len(ext.items) > 0
-    world = load_forces(model, data, ext, ws) if loaded else []
-    if loaded:
-        ws.sync()
-    return loaded, world
-
-
 def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.ndarray,
                                 ds: np.ndarray, dds: np.ndarray, R: np.ndarray, H: np.ndarray,
                                 ws: DerivativeBuffers, tau_prime: np.ndarray, world: list
                                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
     """(τ_u, ∂τ_u/∂u, ∂τ_u/∂u̇, M̄, all finite) at the assembled state (s, ṡ, s̈) (module
-    docstring), after :func:`_tree_forces` at s.
+    docstring), after :func:`~.derivative_buffers.tree_forces` at s.
 
     Args:
         robot: the hybrid model (its loops and rows).
@@ -345,7 +339,7 @@ def inverse_dynamics_derivatives(engine, ws: DerivativeBuffers, u, du, ddu, gues
     ext = engine.payloads.bind(model, loads)
     s, H = engine.lift_checked(u, du, ddu, guess, check_limits)
     buf = engine.buffers  # (views: nothing below writes them)
-    loaded, world = _tree_forces(model, data, s, ext, ws)
+    loaded, world = tree_forces(model, data, s, ext, ws)
     tau_prime = pin.rnea(model, data, s, buf.ds, buf.dds, ws.fext) if loaded \
         else pin.rnea(model, data, s, buf.ds, buf.dds)  # (a copy of data.tau)
     tau_u, d_u, d_du, m_bar, ok = compute_minimal_derivatives(
@@ -370,7 +364,7 @@ def forward_dynamics_derivatives(engine, ws: DerivativeBuffers, u, du, tau_u, gu
     s, H = engine.lift_checked(u, du, np.zeros(engine.n), guess, check_limits)
     buf = engine.buffers
     R, ds = buf.R, buf.ds  # (views: nothing below writes them; s̈ of ü = 0 is Ṙu̇)
-    loaded, world = _tree_forces(model, data, s, ext, ws)
+    loaded, world = tree_forces(model, data, s, ext, ws)
     h0 = pin.rnea(model, data, s, ds, buf.dds, ws.fext) if loaded \
         else pin.rnea(model, data, s, ds, buf.dds)  # τ' at ü = 0
     n = engine.n
