@@ -1,5 +1,6 @@
-"""The preallocated buffers of the minimal-form derivatives (:mod:`.derivatives`) and the loads
-as joint-local external forces of Pinocchio's ``computeRNEADerivatives``.
+"""The preallocated buffers of the minimal-form derivatives
+(:mod:`hybrid_pin.reduction.derivatives`) and the loads as joint-local external forces of
+Pinocchio's ``computeRNEADerivatives``.
 
 Pinocchio takes external forces as a ``StdVec_Force`` (one ``pin.Force`` per joint, in the
 joint's frame). :class:`DerivativeBuffers` keeps one such vector and ``F``, a (njoints, 6)
