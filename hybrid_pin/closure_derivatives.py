@@ -24,6 +24,8 @@ otherwise); :func:`compute_closure_derivatives` gathers Pinocchio's frame deriva
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 import pinocchio as pin
 
@@ -44,23 +46,33 @@ def skew(x: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
 
 
-def element_view(elements, attr: str, count: int) -> np.ndarray | None:
+def element_view(elements, attr: str, count: int, used: Iterable[int] | None = None
+                 ) -> np.ndarray | None:
     """One (count, ...) numpy view of the arrays ``getattr(elements[i], attr)`` of a Pinocchio
     vector (``data.oMf`` and ``rotation``, a ``StdVec_Force`` and ``vector``), so one numpy or
     compiled call reads or writes them all without a Python→Pinocchio crossing per element.
 
     Pinocchio's std::vector keeps its elements at one stride, and each element's array is a
     view of it; the view is made only when every element's array is found at that stride with
-    the first one's strides (checked here, element by element), else None (the caller then
-    copies element by element). The view aliases the vector's memory: the caller keeps the
-    vector's owner (the ``pin.Data``, the force vector) alive and never resizes the vector.
+    the first one's strides (checked here element by element: all of them, or with ``used``
+    the first, second and last and those the caller will read or write), else None (the caller
+    then copies element by element). The view aliases the vector's memory: the caller keeps
+    the vector's owner (the ``pin.Data``, the force vector) alive and never resizes the vector.
+
+    Args:
+        elements: the Pinocchio vector (indexable, ``count`` elements).
+        attr: the name of each element's numpy array.
+        count: the number of elements.
+        used: the indices the caller will use (fewer crossings to check), or None for all.
     """
     first = getattr(elements[0], attr)
     base = first.ctypes.data
     stride = getattr(elements[1], attr).ctypes.data - base if count > 1 else first.nbytes
     if stride <= 0 or not first.flags.writeable:
         return None
-    for i in range(count):
+    checked = range(count) if used is None else sorted({0, min(1, count - 1), count - 1,
+                                                          *(int(i) for i in used)})
+    for i in checked:
         a = getattr(elements[i], attr)
         if a.ctypes.data != base + i * stride or a.strides != first.strides \
                 or a.shape != first.shape:
@@ -108,7 +120,7 @@ class ClosureFrames:
             if len(self.views) >= VIEWS_KEPT:
                 self.views.pop(next(iter(self.views)))
             entry = self.views[id(data)] = (data, element_view(data.oMf, "rotation",
-                                                               self.nframes))
+                                                               self.nframes, self.frames))
         return entry[1]
 
     def gather_rotations(self, data: pin.Data) -> None:

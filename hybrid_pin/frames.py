@@ -21,6 +21,7 @@ No finite differences.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,6 +62,17 @@ class FrameKinematics:
     position_jacobian: np.ndarray
     position_hessian: np.ndarray | None
     s: np.ndarray
+
+
+#: the closure-frame buffers of each robot (built once: their view of ``robot.data.oMf`` too)
+_CLOSURE_FRAMES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _closure_frames(robot: HybridModel) -> ClosureFrames:
+    cf = _CLOSURE_FRAMES.get(robot)
+    if cf is None:
+        cf = _CLOSURE_FRAMES[robot] = ClosureFrames(robot)
+    return cf
 
 
 def _frame_id(robot: HybridModel, frame) -> int:
@@ -109,7 +121,7 @@ def _position_hessian(robot: HybridModel, model: pin.Model, data: pin.Data, fid:
     out = np.empty((3, n, n))
     zero = np.zeros(model.nv)
     j_lin = pin.getFrameJacobian(model, data, fid, LWA)[:3]
-    cf = ClosureFrames(robot) if robot.loops else None
+    cf = _closure_frames(robot) if robot.loops else None
     for j in range(n):
         pin.computeForwardKinematicsDerivatives(model, data, s, R[:, j], zero)
         pin.updateFramePlacements(model, data)

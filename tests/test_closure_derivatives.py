@@ -32,6 +32,8 @@ def test_rotation_view_is_pinocchio_placements(name):
     ref = np.array([data.oMf[i].rotation for i in range(model.nframes)])
     assert np.abs(view - ref).max() <= EXACT
     assert np.abs(ref - np.eye(3)).max() > 0.1  # (a state away from the identity)
+    used = [lp.succ_frame for lp in robot.loops]  # (checking only the elements a caller uses)
+    assert np.array_equal(element_view(data.oMf, "rotation", model.nframes, used), view)
 
 
 def test_force_view_writes_pinocchio_forces():
