@@ -48,6 +48,7 @@ __all__ = [
     "spatial_weld_rows",
     "loop_pivots",
     "assign_own_z",
+    "free_dependent_joints",
     "assembly_blocks",
     "block_groups",
     "z_order",
@@ -150,6 +151,18 @@ def loop_pivots(model: pin.Model, data: pin.Data, side: Sequence[int], frame: in
         if np.linalg.norm(data.oMi[j].translation - at_cut) > PIVOT_TOL:
             return j, stroke
     return anc, stroke
+
+
+def free_dependent_joints(loops: Sequence[Any], z_idx: np.ndarray,
+                          z_names: Sequence[str]) -> list[str]:
+    """The dependent joints on no loop's cycle (loops: objects with ``cycle_q``).
+
+    Such a joint is neither actuated nor set by a closure: its motion is free, the arm has more
+    degrees of freedom than actuated joints and J_z has more columns than rows (no R of
+    Eq. 25). The model refuses it at build, naming these joints.
+    """
+    on_cycle = {int(q) for lp in loops for q in lp.cycle_q}
+    return [name for name, q in zip(z_names, z_idx) if int(q) not in on_cycle]
 
 
 def assign_own_z(loops: Sequence[Any], z_idx: np.ndarray

@@ -19,8 +19,10 @@ from _descriptions import mutated_forging_urdf, with_loop_record
 import hybrid_pin
 from hybrid_pin import examples
 from hybrid_pin.description.urdf_loops import UrdfRecords
-from hybrid_pin.exceptions import InputLimitError, UrdfLoopError
+from hybrid_pin.exceptions import InputLimitError, SpecError, UrdfLoopError
 from hybrid_pin.model import MAX_JOINTS, HybridData, HybridModel
+from hybrid_pin.robot import build_robot
+from hybrid_pin.spec import spec_from_dict
 
 #: relative singular-value cut of the numerical rank: assembled states close to ~1e-12 m, so
 #: rows that vanish only at closure (a planar loop's out-of-plane row) sit near 1e-12, while the
@@ -290,6 +292,18 @@ def test_too_many_joints_is_refused_before_any_data() -> None:
     recs = UrdfRecords(loops=(), actuated=("j0",), end_effector=None, roles={}, name="star")
     with pytest.raises(InputLimitError, match=rf"joints.*at most {MAX_JOINTS} joints"):
         HybridModel(model, recs, urdf_path=Path("star.urdf"))
+
+
+@pytest.mark.hostile
+def test_a_dependent_joint_on_no_loop_is_refused_naming_it() -> None:
+    """Arm A with its last main joint q3 left out of ``actuated``: q3 lies on no loop's cycle,
+    nothing sets it (J_z 2 x 3, no R). Refused at build, naming q3 and both ways out; before,
+    every solve failed later with a misleading dead-centre error."""
+    desc = examples.single_loop_arm("A")
+    desc["actuated"] = ["q1", "qk1"]
+    with pytest.raises(SpecError, match=r"actuated.*nothing sets \['q3'\].*list them, or close "
+                                        r"a loop through them"):
+        build_robot(spec_from_dict(desc))
 
 
 #: placements written into one data and read back from it: Pinocchio's own arithmetic on the

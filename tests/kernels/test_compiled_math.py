@@ -65,13 +65,6 @@ ENGINE_TOL = 1e-12
 ORACLE_ANGLE = 2.8
 
 
-def _non_square_arm():
-    """Arm A with its last main joint left dependent: a z on no loop (J_z is 2 x 3)."""
-    desc = examples.single_loop_arm("A")
-    desc["actuated"] = ["q1", "qk1"]
-    return build_robot(spec_from_dict(desc))
-
-
 #: every arm the package ships as an example, with both closure kinds where it has them
 ENGINE_ROBOTS = {
     **{name: (lambda n=name: arm(n)) for name in ARM_NAMES},
@@ -80,7 +73,6 @@ ENGINE_ROBOTS = {
     "bennett": bennett, "bipod": bipod,
     "chain3": lambda: build_robot(spec_from_dict(examples.chain_arm(3))),
     "mini_excavator": lambda: load(EXCAVATOR_YAML),
-    "non_square": _non_square_arm,
 }
 
 
