@@ -12,6 +12,7 @@ studies, fake schedulers) are built once per test module that uses them.
 from __future__ import annotations
 
 import http.server
+import os
 import shutil
 import socket
 import threading
@@ -32,11 +33,64 @@ from _arms import (
 from _budget import budget  # noqa: F401 - the hostile-input budget, by usefixtures
 from _descriptions import theta3_type_c
 from _studies import boom_study_raw, eager_http, small_study_raw
+from _warm import warm_cache
 
 import hybrid_pin
 from hybrid_pin import examples
 from hybrid_pin.paper import kinematic_input
 from hybrid_pin.study import run, runner, study_from_dict
+
+#: test modules that cost the most on two cores, largest first (CPU seconds of each, measured
+#: with `-n 2` on a fresh clone, NOTES-suite.md): they run first, each on one worker, so the
+#: run ends on short modules instead of one worker finishing the docs build alone
+LONG_FIRST = (
+    "tests/docs/test_site.py",
+    "tests/symbolic/test_latex.py",
+    "tests/cli/test_study.py",
+    "tests/study/test_runner.py",
+    "tests/cli/test_simulate.py",
+    "tests/benchmarks/test_run.py",
+    "tests/study/test_results.py",
+    "tests/benchmarks/test_derivatives.py",
+    "tests/spec/test_io.py",
+    "tests/study/test_spec.py",
+    "tests/reduction/test_derivatives.py",
+    "tests/assembly/test_ranges.py",
+    "tests/symbolic/test_model.py",
+    "tests/symbolic/test_export.py",
+    "tests/symbolic/test_command.py",
+)
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """On the xdist controller of a whole run (``pytest -n 2``, no paths given), fill numba's
+    compile cache before the workers start (``_warm.py``): otherwise both workers and the
+    subprocesses they start compile the same kernels at once on a fresh clone."""
+    whole_run = config.args_source == pytest.Config.ArgsSource.TESTPATHS
+    if whole_run and getattr(config.option, "numprocesses", None) \
+            and not hasattr(config, "workerinput"):
+        warm_cache(dict(os.environ, PYTHONPATH=os.pathsep.join(
+            [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])))
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """:data:`LONG_FIRST` modules first (in that order), the others after in collection
+    order; the order within a module is kept."""
+    rank = {path: k for k, path in enumerate(LONG_FIRST)}
+    items.sort(key=lambda item: rank.get(item.nodeid.split("::", 1)[0], len(rank)))
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_make_scheduler(config: pytest.Config, log):  # noqa: ANN001, ANN201
+    """``-n N`` hands out whole modules (xdist's ``loadscope``) in collection order, instead
+    of runs of tests that may split a module over two workers (each then builds its module
+    fixtures: the docs site, a symbolic model); an explicit ``--dist`` mode is kept."""
+    if config.getoption("dist") != "load":
+        return None
+    from xdist.scheduler import LoadScopeScheduling
+
+    config.option.loadscopereorder = False  # (not by number of tests: by LONG_FIRST)
+    return LoadScopeScheduling(config, log)
 
 
 @pytest.fixture(scope="session")

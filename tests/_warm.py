@@ -1,0 +1,91 @@
+"""Fill numba's compile cache of the checkout before the test workers start (``conftest.py``'s
+``pytest_configure``, on the xdist controller of a whole run).
+
+On a fresh clone every process that first calls a compiled kernel compiles it (the robot's
+entry points and the trajectory walk ~20 s, the derivative algebra 15-45 s): the two workers,
+and the CLI, benchmark and docs subprocesses they start, at the same time, each for itself.
+Compiled here once, they read numba's cache (``__pycache__`` of the checkout, stamped by
+``hybrid_pin/kernels/compiled_cache.py``) instead. Run as ``python tests/_warm.py PART``: the
+parts run in two processes side by side (:data:`PARTS`). Nothing here checks a result; a part
+that fails only leaves its kernels to be compiled by the tests (which report the failure).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+#: the two parts, run side by side after the robot's entry points are compiled ("calls")
+PARTS = ("walk", "derivatives")
+#: a part that takes longer has hung; the tests then compile what it did not [s]
+PART_TIMEOUT = 300
+
+
+def _forging():
+    import hybrid_pin
+
+    return hybrid_pin.load(ROOT / "robots" / "forging" / "forging.yaml")
+
+
+def warm_calls() -> None:
+    """The compiled entry points of a point-loop robot (``CompiledKernel.compile_calls`` runs
+    when the robot is built) and the compiled projections."""
+    _forging()
+
+
+def warm_walk() -> None:
+    """The trajectory walk and the batch inverse/forward dynamics, the warm step, the
+    simulator's stages, and the per-state calls with a guess, loads and a payload."""
+    import numpy as np
+
+    from hybrid_pin.paper import kinematic_input
+    from hybrid_pin.reduction import ReducedDynamics
+
+    robot = _forging()
+    dyn = ReducedDynamics(robot)
+    t = np.linspace(0.0, 1.0, 11)
+    u, du, ddu = kinematic_input(t)
+    robot.assemble_trajectory(u)
+    tau, S = dyn.inverse_dynamics_trajectory(u, du, ddu)
+    dS = np.array([robot.velocity(s, v) for s, v in zip(S, du, strict=True)])
+    dyn.forward_dynamics_trajectory(S, dS, tau)
+    dyn.forward_dynamics(S[0], dS[0], tau[0])
+    dyn.inverse_dynamics(u[1], du[1], ddu[1], guess=S[0], payload=1.0)
+    dyn.compute_multipliers(S[0], dS[0], ddu[0])
+    dyn.simulate(u[0], du[0], tau[0], t_end=0.01, dt=0.005)
+
+
+def warm_derivatives() -> None:
+    """The derivative algebra (closure rows, closure forces, the projection), with a payload
+    too."""
+    import numpy as np
+
+    from hybrid_pin.reduction import ReducedDynamics
+
+    dyn = ReducedDynamics(_forging())
+    u, du = np.array([0.5, 0.1, 0.15, 0.0]), np.full(4, 0.1)
+    dyn.inverse_dynamics_derivatives(u, du, du)
+    dyn.forward_dynamics_derivatives(u, du, np.zeros(4), payload=1.0)
+
+
+def warm_cache(env: dict[str, str]) -> None:
+    """Compile the kernels into the checkout's cache: the entry points first (both parts
+    build a robot), then :data:`PARTS` side by side. Errors and timeouts are ignored."""
+    def run(part: str) -> subprocess.Popen:
+        return subprocess.Popen([sys.executable, __file__, part], env=env, cwd=ROOT,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    for group in (("calls",), PARTS):
+        procs = [run(part) for part in group]
+        for proc in procs:
+            try:
+                proc.wait(timeout=PART_TIMEOUT)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
+
+if __name__ == "__main__":
+    {"calls": warm_calls, "walk": warm_walk, "derivatives": warm_derivatives}[sys.argv[1]]()
