@@ -17,36 +17,31 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-#: the two parts, run side by side after the robot's entry points are compiled ("calls")
+#: the parts, run side by side: "walk" (the robot's compiled entry points, ~35 s of a fresh
+#: clone's compiles, then the trajectory walk) and "derivatives" (the derivative algebra, on the
+#: forging robot with 6d closures: a robot without a compiled kernel, so that this part does
+#: not compile the entry points a second time; its kernels take the same argument types)
 PARTS = ("walk", "derivatives")
 #: a part that takes longer has hung; the tests then compile what it did not [s]
 PART_TIMEOUT = 300
 
 
-def _forging():
-    import hybrid_pin
-
-    return hybrid_pin.load(ROOT / "robots" / "forging" / "forging.yaml")
-
-
-def warm_calls() -> None:
-    """The compiled entry points of a point-loop robot (``CompiledKernel.compile_calls`` runs
-    when the robot is built) and the compiled projections."""
-    _forging()
-
-
 def warm_walk() -> None:
-    """The trajectory walk and the batch inverse/forward dynamics, the warm step, the
-    simulator's stages, and the per-state calls with a guess, loads and a payload."""
+    """The compiled entry points of a point-loop robot and the compiled projections
+    (``CompiledKernel.compile_calls``, run when a robot's compiled kernel is first used), then
+    the trajectory walk, the batch inverse/forward dynamics, the warm step with a guess and a
+    payload, and the simulator's stages."""
     import numpy as np
+    from _arms import forging
 
     from hybrid_pin.paper import kinematic_input
     from hybrid_pin.reduction import ReducedDynamics
 
-    robot = _forging()
+    robot = forging()
     dyn = ReducedDynamics(robot)
     t = np.linspace(0.0, 1.0, 11)
     u, du, ddu = kinematic_input(t)
+    dyn.inverse_dynamics(u[0], du[0], ddu[0])
     robot.assemble_trajectory(u)
     tau, S = dyn.inverse_dynamics_trajectory(u, du, ddu)
     dS = np.array([robot.velocity(s, v) for s, v in zip(S, du, strict=True)])
@@ -61,31 +56,29 @@ def warm_derivatives() -> None:
     """The derivative algebra (closure rows, closure forces, the projection), with a payload
     too."""
     import numpy as np
+    from _arms import forging
 
     from hybrid_pin.reduction import ReducedDynamics
 
-    dyn = ReducedDynamics(_forging())
+    dyn = ReducedDynamics(forging("6d"))
     u, du = np.array([0.5, 0.1, 0.15, 0.0]), np.full(4, 0.1)
     dyn.inverse_dynamics_derivatives(u, du, du)
     dyn.forward_dynamics_derivatives(u, du, np.zeros(4), payload=1.0)
 
 
 def warm_cache(env: dict[str, str]) -> None:
-    """Compile the kernels into the checkout's cache: the entry points first (both parts
-    build a robot), then :data:`PARTS` side by side. Errors and timeouts are ignored."""
-    def run(part: str) -> subprocess.Popen:
-        return subprocess.Popen([sys.executable, __file__, part], env=env, cwd=ROOT,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-
-    for group in (("calls",), PARTS):
-        procs = [run(part) for part in group]
-        for proc in procs:
-            try:
-                proc.wait(timeout=PART_TIMEOUT)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+    """Compile the kernels into the checkout's cache, :data:`PARTS` side by side (each in a
+    process of its own, from the checkout's root). Errors and timeouts are ignored."""
+    procs = [subprocess.Popen([sys.executable, __file__, part], env=env, cwd=ROOT,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+             for part in PARTS]
+    for proc in procs:
+        try:
+            proc.wait(timeout=PART_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
 
 
 if __name__ == "__main__":
-    {"calls": warm_calls, "walk": warm_walk, "derivatives": warm_derivatives}[sys.argv[1]]()
+    {"walk": warm_walk, "derivatives": warm_derivatives}[sys.argv[1]]()
