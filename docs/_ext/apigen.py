@@ -11,6 +11,7 @@ appear without editing a page; :func:`public_names` is what the docs test checks
 
 from __future__ import annotations
 
+import functools
 import importlib
 import inspect
 import pkgutil
@@ -22,6 +23,13 @@ PACKAGE = "hybrid_pin"
 
 def public_modules() -> list[str]:
     """Dotted names of the package's public modules, sorted (the package itself first)."""
+    return list(_walk_modules())
+
+
+@functools.cache
+def _walk_modules() -> tuple[str, ...]:
+    """:func:`public_modules`, walked once per process (the cross-reference handler asks for
+    them at each missing reference: ~40 % of its time was this walk)."""
     pkg = importlib.import_module(PACKAGE)
     names = [PACKAGE]
     for info in pkgutil.walk_packages(pkg.__path__, PACKAGE + "."):
@@ -29,7 +37,7 @@ def public_modules() -> list[str]:
         if any(p.startswith("_") for p in parts[1:]):
             continue
         names.append(info.name)
-    return sorted(names, key=lambda n: (n != PACKAGE, n))
+    return tuple(sorted(names, key=lambda n: (n != PACKAGE, n)))
 
 
 def exports(module: str) -> list[str]:

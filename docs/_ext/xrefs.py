@@ -15,6 +15,7 @@ literals and tables); a data or property docstring is prose, not napoleon's ``ty
 
 from __future__ import annotations
 
+import functools
 import importlib
 import inspect
 import re
@@ -62,8 +63,10 @@ def _candidates(target: str, module: str | None, cls: str | None) -> list[str]:
     return out
 
 
+@functools.cache
 def resolve(target: str, module: str | None, cls: str | None) -> str | None:
-    """The documented full name that ``target`` means, seen from ``module``/``cls``."""
+    """The documented full name that ``target`` means, seen from ``module``/``cls`` (once per
+    target and place: the package does not change during a build)."""
     documented = _documented()
     for path in _candidates(target, module, cls):
         try:
@@ -100,7 +103,8 @@ def resolve(target: str, module: str | None, cls: str | None) -> str | None:
     return None
 
 
-def _classes_with(member: str) -> list[str]:
+@functools.cache
+def _classes_with(member: str) -> tuple[str, ...]:
     """Documented classes (full names) that define ``member`` themselves."""
     out = []
     for key, full in _documented().items():
@@ -108,7 +112,7 @@ def _classes_with(member: str) -> list[str]:
         obj = getattr(importlib.import_module(module), name)
         if id(obj) == key and inspect.isclass(obj) and member in vars(obj):
             out.append(full)
-    return out
+    return tuple(out)
 
 
 #: targets that name an existing object outside every ``__all__`` (rendered unlinked); the
@@ -116,6 +120,7 @@ def _classes_with(member: str) -> list[str]:
 UNEXPORTED: set[str] = set()
 
 
+@functools.cache
 def _exists(target: str, module: str | None, cls: str | None) -> bool:
     head = target.split(".", 1)[0]
     if head and any(head in vars(importlib.import_module(m)) for m in apigen.public_modules()):
