@@ -40,25 +40,29 @@ from hybrid_pin import examples
 from hybrid_pin.paper import kinematic_input
 from hybrid_pin.study import run, runner, study_from_dict
 
-#: test modules that cost the most on two cores, largest first (CPU seconds of each, measured
-#: with `-n 2` on a fresh clone, NOTES-suite.md): they run first, each on one worker, so the
-#: run ends on short modules instead of one worker finishing the docs build alone
+#: test modules that cost the most, largest first (CPU seconds of each, own and children's,
+#: measured in a whole `-n 2` run on a fresh clone, NOTES-suite.md): they run first, each on
+#: one worker, so the run ends on short modules instead of one worker finishing the docs build
+#: alone
 LONG_FIRST = (
-    "tests/docs/test_site.py",
-    "tests/symbolic/test_latex.py",
-    "tests/cli/test_study.py",
-    "tests/study/test_runner.py",
-    "tests/cli/test_simulate.py",
-    "tests/benchmarks/test_run.py",
-    "tests/study/test_results.py",
-    "tests/benchmarks/test_derivatives.py",
-    "tests/spec/test_io.py",
-    "tests/study/test_spec.py",
-    "tests/reduction/test_derivatives.py",
-    "tests/assembly/test_ranges.py",
-    "tests/symbolic/test_model.py",
-    "tests/symbolic/test_export.py",
-    "tests/symbolic/test_command.py",
+    "tests/docs/test_site.py",  # 161 s
+    "tests/study/test_runner.py",  # 88 s (and its Dask workers)
+    "tests/symbolic/test_latex.py",  # 69 s
+    "tests/symbolic/test_model.py",  # 45 s
+    "tests/spec/test_io.py",  # 41 s
+    "tests/study/test_spec.py",  # 40 s
+    "tests/cli/test_study.py",  # 40 s
+    "tests/symbolic/test_export.py",  # 40 s
+    "tests/test_lint.py",  # 36 s
+    "tests/study/test_results.py",  # 35 s
+    "tests/reduction/test_derivatives.py",  # 32 s
+    "tests/assembly/test_ranges.py",  # 28 s
+    "tests/cli/test_simulate.py",  # 27 s
+    "tests/symbolic/test_command.py",  # 24 s
+    "tests/benchmarks/test_run.py",  # 23 s
+    "tests/test_layers.py",  # 20 s
+    "tests/test_loader_crane.py",  # 17 s
+    "tests/docs/test_guide.py",  # 17 s
 )
 
 
