@@ -12,6 +12,7 @@ studies, fake schedulers) are built once per test module that uses them.
 from __future__ import annotations
 
 import http.server
+import os
 import shutil
 import socket
 import threading
@@ -32,11 +33,68 @@ from _arms import (
 from _budget import budget  # noqa: F401 - the hostile-input budget, by usefixtures
 from _descriptions import theta3_type_c
 from _studies import boom_study_raw, eager_http, small_study_raw
+from _warm import warm_cache
 
 import hybrid_pin
 from hybrid_pin import examples
 from hybrid_pin.paper import kinematic_input
 from hybrid_pin.study import run, runner, study_from_dict
+
+#: test modules that cost the most, largest first (CPU seconds of each, own and children's,
+#: measured in a whole `-n 2` run on a fresh clone, NOTES-suite.md): they run first, each on
+#: one worker, so the run ends on short modules instead of one worker finishing the docs build
+#: alone
+LONG_FIRST = (
+    "tests/docs/test_site.py",  # 161 s
+    "tests/study/test_runner.py",  # 88 s (and its Dask workers)
+    "tests/symbolic/test_latex.py",  # 69 s
+    "tests/symbolic/test_model.py",  # 45 s
+    "tests/spec/test_io.py",  # 41 s
+    "tests/study/test_spec.py",  # 40 s
+    "tests/cli/test_study.py",  # 40 s
+    "tests/symbolic/test_export.py",  # 40 s
+    "tests/test_lint.py",  # 36 s
+    "tests/study/test_results.py",  # 35 s
+    "tests/reduction/test_derivatives.py",  # 32 s
+    "tests/assembly/test_ranges.py",  # 28 s
+    "tests/cli/test_simulate.py",  # 27 s
+    "tests/symbolic/test_command.py",  # 24 s
+    "tests/benchmarks/test_run.py",  # 23 s
+    "tests/test_layers.py",  # 20 s
+    "tests/test_loader_crane.py",  # 17 s
+    "tests/docs/test_guide.py",  # 17 s
+)
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """On the xdist controller of a whole run (``pytest -n 2``, no paths given), fill numba's
+    compile cache before the workers start (``_warm.py``): otherwise both workers and the
+    subprocesses they start compile the same kernels at once on a fresh clone."""
+    whole_run = config.args_source == pytest.Config.ArgsSource.TESTPATHS
+    if whole_run and getattr(config.option, "numprocesses", None) \
+            and not hasattr(config, "workerinput"):
+        warm_cache(dict(os.environ, PYTHONPATH=os.pathsep.join(
+            [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])))
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """:data:`LONG_FIRST` modules first (in that order), the others after in collection
+    order; the order within a module is kept."""
+    rank = {path: k for k, path in enumerate(LONG_FIRST)}
+    items.sort(key=lambda item: rank.get(item.nodeid.split("::", 1)[0], len(rank)))
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_make_scheduler(config: pytest.Config, log):  # noqa: ANN001, ANN201
+    """``-n N`` hands out whole modules (xdist's ``loadscope``) in collection order, instead
+    of runs of tests that may split a module over two workers (each then builds its module
+    fixtures: the docs site, a symbolic model); an explicit ``--dist`` mode is kept."""
+    if config.getoption("dist") != "load":
+        return None
+    from xdist.scheduler import LoadScopeScheduling
+
+    config.option.loadscopereorder = False  # (not by number of tests: by LONG_FIRST)
+    return LoadScopeScheduling(config, log)
 
 
 @pytest.fixture(scope="session")
