@@ -19,8 +19,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 #: the parts, run side by side: "walk" (the robot's compiled entry points, ~35 s of a fresh
 #: clone's compiles, then the trajectory walk) and "derivatives" (the derivative algebra, on the
-#: forging robot with 6d closures: a robot without a compiled kernel, so that this part does
-#: not compile the entry points a second time; its kernels take the same argument types)
+#: forging robot with 6d closures; since the compiled engine serves 6d closures too, this part
+#: also compiles the engine's entry points, the same signatures as "walk": both cores are
+#: otherwise idle before the workers start, so that costs no wall time)
 PARTS = ("walk", "derivatives")
 #: a part that takes longer has hung; the tests then compile what it did not [s]
 PART_TIMEOUT = 300
