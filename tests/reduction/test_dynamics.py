@@ -110,6 +110,9 @@ ENERGY_REL_TOL = 1e-13
 #: the same mechanism closed by a point or a 6d constraint: same τ_u up to rounding (measured
 #: ≤ 5.4e-15, mixed arm): ~200x
 KIND_REL_TOL = 1e-12
+#: M̄ ü + C̄u̇ + Ḡ of compute_terms against the τ_u whose s̈ Pinocchio's constrained dynamics
+#: reproduces in the same test: the same products in another grouping (measured ≤ 2.3e-14)
+TERMS_REL_TOL = 1e-12
 
 #: loop-free reduction vs rnea: identical arithmetic up to the R = E products
 SERIAL_TOL = 1e-10
@@ -164,7 +167,7 @@ def test_acceleration_and_multipliers_match_constraint_dynamics(name: str, kind:
         request.getfixturevalue("compiled_off")
         rob = rob.copy()
         rd = ReducedDynamics(rob)
-    worst_a, worst_l, worst_fwd = 0.0, 0.0, 0.0
+    worst_a, worst_l, worst_fwd, worst_t = 0.0, 0.0, 0.0, 0.0
     for u, du, ddu, s in random_states(name, kind, seed=1):
         res = rd.inverse_dynamics(u, du, ddu, guess=s)
         tau = np.zeros(rob.nq)
@@ -175,6 +178,10 @@ def test_acceleration_and_multipliers_match_constraint_dynamics(name: str, kind:
         # forward dynamics of Eq. (17) recovers ü (and Pinocchio's u part)
         worst_fwd = max(worst_fwd, rel_err(rd.forward_dynamics(res.s, res.ds, res.tau_u),
                                            dds_pin[rob.u_idx]))
+        # the terms of Eq. (17) at that state give back the τ_u Pinocchio just checked
+        terms = rd.compute_terms(res.s, res.ds)
+        worst_t = max(worst_t, rel_err(terms.M_bar @ ddu + terms.C_bar_du + terms.G_bar,
+                                       res.tau_u))
         forces = rd.reaction_forces(res.s, res.ds, ddu)
         ours, theirs = [], []
         start = 0
@@ -186,10 +193,11 @@ def test_acceleration_and_multipliers_match_constraint_dynamics(name: str, kind:
         assert start == lam_pin.size
         worst_l = max(worst_l, rel_err(np.concatenate(ours), np.concatenate(theirs)))
     print(f"{name}/{kind}: s̈ rel {worst_a:.1e}, ü fwd rel {worst_fwd:.1e}, "
-          f"λ rel {worst_l:.1e}")
+          f"λ rel {worst_l:.1e}, terms rel {worst_t:.1e}")
     assert worst_a < DDS_REL_TOL
     assert worst_fwd < DDS_REL_TOL
     assert worst_l < LAMBDA_REL_TOL
+    assert worst_t < TERMS_REL_TOL
 
 
 def test_dynamics_refuse_states_that_are_not_assembled() -> None:
