@@ -28,13 +28,14 @@ import math
 import numpy as np
 
 from hybrid_pin.assembly import solve_assembly
-from hybrid_pin.closures import compute_assembly_modes, compute_residual
+from hybrid_pin.closures import compute_assembly_modes
 from hybrid_pin.exceptions import (
     AssemblyModeError,
     LoopClosureError,
     SingularConfigurationError,
     SpecError,
 )
+from hybrid_pin.kernels.at_state import state_rows
 from hybrid_pin.model import HybridModel
 from hybrid_pin.model_data import ModelData
 from hybrid_pin.spec import ArmSpec, LoopSpec
@@ -247,6 +248,6 @@ def solve_mirror_branches(robot: ModelData, s: np.ndarray) -> dict[str, MirrorBr
             why = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
             out[lp.name] = MirrorBranch(lp.name, mode, None, float("nan"), why)
             continue
-        res = float(np.abs(compute_residual(trial, mirror)).max()) if trial.loops else 0.0
+        res = float(np.abs(state_rows(trial, mirror)[0]).max()) if trial.loops else 0.0
         out[lp.name] = MirrorBranch(lp.name, mode, mirror, res, None)
     return out

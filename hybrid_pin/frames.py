@@ -30,8 +30,8 @@ import pinocchio as pin
 from hybrid_pin._validate import vector
 from hybrid_pin.assembly import solve_assembly
 from hybrid_pin.closure_derivatives import ClosureFrames, compute_closure_derivatives, skew
-from hybrid_pin.closures import compute_velocity_maps
 from hybrid_pin.exceptions import MissingReferenceError
+from hybrid_pin.kernels.at_state import state_velocity_maps
 from hybrid_pin.model_data import ModelData
 
 __all__ = ["FrameKinematics", "frame_kinematics"]
@@ -102,7 +102,7 @@ def frame_kinematics(robot: ModelData, frame: str, u, *, guess: np.ndarray | Non
     fid = _frame_id(robot, frame)
     u = vector("u", u, robot.n_u, f" for {list(robot.u_names)}")
     s = solve_assembly(robot, u, guess).s.copy()
-    R, H = compute_velocity_maps(robot, s)
+    R, H = state_velocity_maps(robot, s)
     model, data = robot.model, robot.data  # (the package's data of the robot: no allocation)
     pin.computeJointJacobians(model, data, s)
     pin.updateFramePlacements(model, data)

@@ -19,16 +19,7 @@ import pinocchio as pin
 
 from hybrid_pin._validate import vector
 from hybrid_pin.assembly import solve_assembly
-from hybrid_pin.closures import (
-    LWA,
-    check_assembled,
-    check_velocity,
-    compute_acceleration,
-    compute_jacobian,
-    compute_R,
-    compute_residual,
-    compute_velocity,
-)
+from hybrid_pin.closures import LWA
 from hybrid_pin.exceptions import (
     AssemblyModeError,
     HybridPinError,
@@ -38,6 +29,7 @@ from hybrid_pin.exceptions import (
     UnreachableTargetError,
     short_repr,
 )
+from hybrid_pin.kernels.at_state import state_acceleration, state_velocity, state_velocity_maps
 from hybrid_pin.model_data import ModelData
 from hybrid_pin.tolerances import MAX_STEP
 
@@ -97,9 +89,7 @@ def compute_checked_velocity(robot: ModelData, s, du) -> np.ndarray:
     """
     s_arr = vector("s", s, robot.nq, ", a configuration in Pinocchio's q order")
     du_arr = vector("du", du, robot.n_u, f" for {list(robot.u_names)}")
-    if robot.loops:
-        check_assembled(robot, compute_residual(robot, s_arr), data=robot.data)
-    return compute_velocity(robot, s_arr, du_arr)
+    return state_velocity(robot, s_arr, du_arr, assembled=bool(robot.loops))
 
 
 def compute_checked_acceleration(robot: ModelData, s, ds, ddu) -> np.ndarray:
@@ -114,10 +104,8 @@ def compute_checked_acceleration(robot: ModelData, s, ds, ddu) -> np.ndarray:
     s_arr = vector("s", s, robot.nq, ", a configuration in Pinocchio's q order")
     ds_arr = vector("ds", ds, robot.nq, ", a velocity in Pinocchio's v order")
     ddu_arr = vector("ddu", ddu, robot.n_u, f" for {list(robot.u_names)}")
-    if robot.loops:
-        check_assembled(robot, compute_residual(robot, s_arr), data=robot.data)
-        check_velocity(robot, compute_jacobian(robot, s_arr) @ ds_arr, ds_arr)
-    return compute_acceleration(robot, s_arr, ds_arr, ddu_arr)
+    loops = bool(robot.loops)
+    return state_acceleration(robot, s_arr, ds_arr, ddu_arr, assembled=loops, velocity=loops)
 
 
 def solve_inverse_kinematics(robot: ModelData, target: np.ndarray, u0: np.ndarray,
@@ -174,7 +162,7 @@ def solve_inverse_kinematics(robot: ModelData, target: np.ndarray, u0: np.ndarra
         if np.linalg.norm(e) < tol:
             return IKResult(u, s, float(np.linalg.norm(e)), it - 1)
         try:
-            r_mat = compute_R(robot, s)
+            r_mat = state_velocity_maps(robot, s)[0]
         except SingularConfigurationError as exc:
             raise UnreachableTargetError(target, float(np.linalg.norm(e)), fname,
                                          e + target) from exc

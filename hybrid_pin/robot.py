@@ -30,11 +30,12 @@ from hybrid_pin.assembly import solve_assembly_trajectory
 from hybrid_pin.assembly.branches import check_assembly_modes, with_assembly_modes
 from hybrid_pin.assembly.trajectory import assemble_warm
 from hybrid_pin.branch_hint import derive_assembly_modes
-from hybrid_pin.closures import compute_assembly_modes, compute_jacobian, compute_residual
+from hybrid_pin.closures import compute_assembly_modes
 from hybrid_pin.description.urdf_loops import UrdfRecords, read_loop_records, read_urdf_text
 from hybrid_pin.description.urdfplus import build_tree_model
 from hybrid_pin.description.xacro_gen import write_urdf
 from hybrid_pin.exceptions import HybridPinError, SpecError, short_repr
+from hybrid_pin.kernels.at_state import state_rows
 from hybrid_pin.kernels.stacked import LoopKernel
 from hybrid_pin.kinematics import (
     compute_checked_acceleration,
@@ -86,11 +87,11 @@ class HybridRobot(ModelData):
 
     def residual(self, s: np.ndarray) -> np.ndarray:
         """Stacked closure residuals f(s) (independent rows) [m, rad]; zero when assembled."""
-        return compute_residual(self, self._checked_s(s))
+        return state_rows(self, self._checked_s(s))[0]
 
     def constraint_jacobian(self, s: np.ndarray) -> np.ndarray:
         """J(s) = ∂f/∂s (rows of all loops, columns in configuration order)."""
-        return compute_jacobian(self, self._checked_s(s))
+        return state_rows(self, self._checked_s(s))[1]
 
     def split_jacobian(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(J_u, J_z) of the paper's Eq. (25), columns in the order of u and z."""

@@ -44,8 +44,8 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_pin.assembly import TrajectoryStepper, solve_assembly
-from hybrid_pin.closures import compute_residual
 from hybrid_pin.exceptions import HybridPinError, InputLimitError, MissingReferenceError, SpecError
+from hybrid_pin.kernels.at_state import state_rows
 from hybrid_pin.model_data import ModelData
 from hybrid_pin.reduction.limits import check_actuated_limits, first_violation, slack_limits
 from hybrid_pin.tolerances import MAX_SIM_STEPS
@@ -347,7 +347,7 @@ def simulate(dyn: StateDynamics, u0, du0,
             if stepper is not None and stepper.residual == stepper.residual:
                 resid[record] = stepper.residual  # max |f| at s, from the step that closed it
             else:
-                res = compute_residual(dyn.robot, s)
+                res = state_rows(dyn.robot, s)[0]
                 resid[record] = float(np.abs(res).max()) if res.size else 0.0
             sig[record] = sigma
             TAU[record] = tau

@@ -19,7 +19,7 @@ import pinocchio as pin
 
 from hybrid_pin.assembly import ASSEMBLY_TOL, solve_assembly
 from hybrid_pin.benchmarks.settings import SYMBOLIC_MAX_NEWTON
-from hybrid_pin.closures import compute_drift, compute_jacobian
+from hybrid_pin.kernels.at_state import state_drift, state_rows
 from hybrid_pin.robot import HybridRobot
 from hybrid_pin.spec import ArmSpec
 from hybrid_pin.symbolic import build_symbolic_model
@@ -120,12 +120,12 @@ class FullDAE:
             pin.crba(model, data, s)
             M = np.triu(data.M)
             M += np.triu(data.M, 1).T
-            jac = compute_jacobian(robot, s)
+            jac = state_rows(robot, s)[1]
             ju, jz = jac[:, u_idx], jac[:, z_idx]
             ds[u_idx] = dU[k]
             ds[z_idx] = -np.linalg.solve(jz, ju @ dU[k])
             h = pin.nonLinearEffects(model, data, s, ds)
-            gamma = compute_drift(robot, s, ds)
+            gamma = state_drift(robot, s, ds)
             A[:nq, :nz] = M[:, z_idx]
             A[:nq, nz + n:] = jac.T
             A[nq:, :nz] = jz

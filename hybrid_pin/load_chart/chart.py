@@ -47,9 +47,10 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_pin.actuators import effort_bounds
-from hybrid_pin.closures import LWA, compute_R
+from hybrid_pin.closures import LWA
 from hybrid_pin.exceptions import InputLimitError, MissingReferenceError, SpecError
 from hybrid_pin.exceptions import UnreachableTargetError as _Unreachable
+from hybrid_pin.kernels.at_state import state_velocity_maps
 from hybrid_pin.kinematics import solve_inverse_kinematics
 from hybrid_pin.load_chart.tipping import Footprint, compute_body_masses, compute_tipping_bounds
 from hybrid_pin.reduction import ReducedDynamics
@@ -235,7 +236,7 @@ def _check_redundancy(robot: HybridRobot, s: np.ndarray, free: list[str]) -> Non
     pin.computeJointJacobians(robot.model, robot.data, s)
     pin.updateFramePlacements(robot.model, robot.data)
     jac = pin.getFrameJacobian(robot.model, robot.data, robot.ee_frame, LWA)[:3] @ \
-        compute_R(robot, s)
+        state_velocity_maps(robot, s)[0]
     jac = jac[:, [robot.u_names.index(n) for n in free]]
     sv = np.linalg.svd(jac, compute_uv=False) if jac.size else np.zeros(0)
     rank = int((sv > RANK_TOL * sv.max()).sum()) if sv.size and sv.max() > 0 else 0

@@ -39,8 +39,8 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_pin.closures import compute_velocity
 from hybrid_pin.exceptions import ConcurrentUseError, HybridPinError
+from hybrid_pin.kernels.at_state import state_velocity
 from hybrid_pin.ocp._croco import crocoddyl
 from hybrid_pin.ocp.state import MinimalState, NonFiniteStateError
 
@@ -105,7 +105,7 @@ class DifferentialActionModelMinimal(crocoddyl.DifferentialActionModelAbstract):
             st.note(q, data.s)
         else:
             data.s = st.assemble(q)
-            ds = compute_velocity(st.robot, data.s, dq)
+            ds = state_velocity(st.robot, data.s, dq)
             data.xout[:] = st.dynamics.forward_dynamics(data.s, ds, u, loads=self.loads,
                                                         payload=self.payload)
         self.costs.calc(data.costs, x, u)

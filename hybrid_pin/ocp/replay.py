@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hybrid_pin.closures import compute_velocity
 from hybrid_pin.exceptions import HybridPinError
+from hybrid_pin.kernels.at_state import state_velocity
 from hybrid_pin.kinematics import compute_frame_position
 from hybrid_pin.mjcf import MjcfSettings, build_mjcf, compile_mjcf
 from hybrid_pin.mjcf_maps import joint_addresses
@@ -92,7 +92,7 @@ def replay_on_mujoco(sol: OcpSolution, settings: MjcfSettings | None = None) -> 
     act = [mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
            for name in robot.u_names]
     data.qpos[qadr] = sol.S[0]
-    data.qvel[vadr] = compute_velocity(robot, sol.S[0], sol.dU[0])
+    data.qvel[vadr] = state_velocity(robot, sol.S[0], sol.dU[0])
     U = np.empty_like(sol.U)
     tip = np.empty_like(sol.tip)
     U[0], tip[0] = sol.U[0], compute_frame_position(robot, sol.S[0], spec.frame)

@@ -3,7 +3,7 @@ position and the closure residual, and a summary (cost, iterations, convergence,
 residual, limit margins).
 
 The knots of a solution are re-assembled from their u (warm, along the trajectory) and each
-one's closure residual max |f(s)| [m, rad] is recorded (:func:`hybrid_pin.closures.compute_residual`),
+one's closure residual max |f(s)| [m, rad] is recorded (:func:`hybrid_pin.kernels.at_state.state_rows`),
 so a reader sees that every knot is a state of the closed-loop arm, not only that the
 optimiser's own model says so. Margins: per actuated joint the smallest distance of u to its
 position limits over the knots [rad, m] (negative: violated), and of τ_u to its force limits
@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_pin.closures import compute_residual
+from hybrid_pin.kernels.at_state import state_rows
 from hybrid_pin.kinematics import compute_frame_position
 from hybrid_pin.ocp.bounds import control_bounds
 from hybrid_pin.ocp.problem_file import OcpSpec
@@ -96,7 +96,7 @@ def report_solution(spec: OcpSpec, state: MinimalState, solver: Any, *, converge
     tau = np.array(solver.us).reshape(spec.knots, n)
     U, dU = X[:, :n].copy(), X[:, n:].copy()
     S = np.array([state.assemble(u).copy() for u in U])
-    residual = np.array([float(np.abs(compute_residual(robot, s)).max()) if robot.loops else 0.0
+    residual = np.array([float(np.abs(state_rows(robot, s)[0]).max()) if robot.loops else 0.0
                          for s in S])
     tip = np.array([compute_frame_position(robot, s, spec.frame) for s in S])
     lo, hi = actuated_limits(robot)

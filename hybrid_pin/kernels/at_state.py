@@ -1,0 +1,110 @@
+"""The closure kinematics of one state given by the caller, on the engine: the one owner.
+
+f, J, (R, H), ṡ = R u̇, γ = J̇ṡ and s̈ = R ü + Ṙu̇ at a state s chosen by the caller (not a
+Newton iterate), for the package's per-state callers (the facade's residual and Jacobian, the
+checked kinematics, the frames, the simulation's and the replays' checks). Each evaluates the
+robot's stacked kernel (:func:`hybrid_pin.kernels.stacked_kernel`) once: its compiled form
+(:class:`~hybrid_pin.kernels.compiled.CompiledKernel`: ``rows``, ``drift``, ``velocity_maps``)
+where it serves, else the kernel's Pinocchio evaluation. The returned arrays are new (the
+kernel's buffers are not handed out).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hybrid_pin.closures import check_assembled, check_jz_conditioning, check_velocity
+from hybrid_pin.kernels import stacked_kernel
+from hybrid_pin.kernels.compiled import CompiledKernel
+from hybrid_pin.kernels.stacked import LoopKernel
+from hybrid_pin.model_data import ModelData
+
+__all__ = ["state_rows", "state_velocity_maps", "state_velocity", "state_drift",
+           "state_acceleration"]
+
+
+def _evaluate(robot: ModelData, s: np.ndarray, assembled: bool
+              ) -> tuple[LoopKernel, CompiledKernel | None]:
+    """The stacked kernel with f and J of s (and, compiled, the kinematics of s in its work
+    arrays); ``assembled``: raise NotAssembledError naming the loop if s is not closed."""
+    kern = stacked_kernel(robot)
+    ck = kern.compiled
+    s = np.array(s, dtype=float)  # (a copy: the kernel keeps no reference to the caller's s)
+    if ck is not None:
+        ck.rows(s, kern.f, kern.J)
+        ck.last_s = None  # (a state of the caller's: no step or lift of anyone else's)
+        kern.python_state = False
+    else:
+        kern.evaluate(s)
+    if assembled:
+        if ck is not None:
+            gap = ck.full_gap() if robot.full_check_loops else None
+            check_assembled(robot, kern.f, gap=gap)
+        else:
+            check_assembled(robot, kern.f, data=kern.data)
+    return kern, ck
+
+
+def state_rows(robot: ModelData, s: np.ndarray, assembled: bool = False
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """(f, J) at s: the stacked closure rows f [m, rad] (n_constraints,) and J = ∂f/∂s
+    (n_constraints, nv); ``assembled``: check first that s is closed (NotAssembledError)."""
+    kern, _ = _evaluate(robot, s, assembled)
+    return kern.f.copy(), kern.J.copy()
+
+
+def _maps(robot: ModelData, kern: LoopKernel, check: bool) -> tuple[np.ndarray, np.ndarray]:
+    if check or not kern.square:
+        check_jz_conditioning(robot, kern.J[:, robot.z_idx])
+    r_map, h_map = kern.velocity_maps()
+    return r_map.copy(), h_map.copy()
+
+
+def state_velocity_maps(robot: ModelData, s: np.ndarray, check: bool = True,
+                        assembled: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(R, H) at s: R = [E; -J_z⁻¹ J_u] (nq, n), ṡ = R u̇, and H = [0; J_z⁻¹] (nq, nc), in
+    configuration rows (:meth:`LoopKernel.velocity_maps`).
+
+    Args:
+        check: the dead-centre check of J_z first (SingularConfigurationError naming the loop).
+        assembled: check first that s is closed (NotAssembledError naming the loop).
+    """
+    kern, _ = _evaluate(robot, s, assembled)
+    return _maps(robot, kern, check)
+
+
+def state_velocity(robot: ModelData, s: np.ndarray, du: np.ndarray,
+                   assembled: bool = False) -> np.ndarray:
+    """ṡ = R u̇ (ż = -J_z⁻¹ J_u u̇) at s, configuration order [rad/s, m/s]."""
+    return state_velocity_maps(robot, s, assembled=assembled)[0] @ du
+
+
+def _gamma(kern: LoopKernel, ck: CompiledKernel | None, s: np.ndarray, ds: np.ndarray
+           ) -> np.ndarray:
+    """γ at the state of the last :func:`_evaluate` (s)."""
+    if ck is not None:
+        return ck.drift(np.asarray(ds, dtype=float)).copy()
+    return kern.drift(np.asarray(s, dtype=float), np.asarray(ds, dtype=float),
+                      same_state=True).copy()
+
+
+def state_drift(robot: ModelData, s: np.ndarray, ds: np.ndarray) -> np.ndarray:
+    """γ = J̇(s, ṡ) ṡ (n_constraints,) from the classical accelerations of the closure frames
+    with s̈ = 0."""
+    kern, ck = _evaluate(robot, s, False)
+    return _gamma(kern, ck, s, ds)
+
+
+def state_acceleration(robot: ModelData, s: np.ndarray, ds: np.ndarray, ddu: np.ndarray,
+                       assembled: bool = False, velocity: bool = False) -> np.ndarray:
+    """s̈ = R ü + Ṙ u̇ (Eq. 15) with Ṙ u̇ = -H γ at an assembled state with J ṡ = 0.
+
+    Args:
+        assembled: check first that s is closed (NotAssembledError naming the loop).
+        velocity: check first that J ṡ is round-off (IncompatibleVelocityError naming it).
+    """
+    kern, ck = _evaluate(robot, s, assembled)
+    if velocity:
+        check_velocity(robot, kern.J @ ds, ds)
+    r_map, h_map = _maps(robot, kern, True)
+    return r_map @ ddu - h_map @ _gamma(kern, ck, s, ds)
