@@ -55,11 +55,7 @@ __all__ = [
     "compute_loop_gap",
     "compute_full_check",
     "compute_jacobian",
-    "compute_velocity",
-    "compute_acceleration",
     "compute_drift",
-    "compute_R",
-    "compute_velocity_maps",
     "split_inverse",
     "check_jz_conditioning",
     "check_assembled",
@@ -206,28 +202,6 @@ def split_inverse(amat: np.ndarray, nc: int, u_idx: np.ndarray) -> tuple[np.ndar
     return r_map, h_map
 
 
-def compute_velocity_maps(robot: ModelData, s: np.ndarray, check: bool = True
-                          ) -> tuple[np.ndarray, np.ndarray]:
-    """(R, H) at s (:func:`split_inverse`); ``check``: the dead-centre check of J_z first."""
-    jac = compute_jacobian(robot, s)
-    if check or jac.shape[0] != len(robot.z_idx):
-        check_jz_conditioning(robot, jac[:, robot.z_idx])
-    amat = np.zeros((robot.nq, robot.nq))
-    amat[:robot.n_constraints] = jac
-    amat[robot.n_constraints + np.arange(robot.n_u), robot.u_idx] = 1.0
-    return split_inverse(amat, robot.n_constraints, robot.u_idx)
-
-
-def compute_R(robot: ModelData, s: np.ndarray, check: bool = True) -> np.ndarray:
-    """R of the Lemma (Eq. 25), shape (nq, n): ṡ = R u̇, rows in configuration order."""
-    return compute_velocity_maps(robot, s, check)[0]
-
-
-def compute_velocity(robot: ModelData, s: np.ndarray, du: np.ndarray) -> np.ndarray:
-    """ṡ = R u̇ (ż = -J_z⁻¹ J_u u̇), in configuration order."""
-    return compute_R(robot, s) @ du
-
-
 def compute_drift(robot: ModelData, s: np.ndarray, ds: np.ndarray) -> np.ndarray:
     """γ = J̇(s, ṡ) ṡ from the classical accelerations of the closure frames (s̈ = 0)."""
     model, data = robot.model, robot.data
@@ -249,16 +223,6 @@ def compute_loop_drift(model: pin.Model, data: pin.Data, lp) -> np.ndarray:
     if lp.kind == "point":
         return lp.rows @ lin
     return lp.rows @ np.concatenate([lin, rot_t @ (as_.angular - ap.angular)])
-
-
-def compute_acceleration(
-    robot: ModelData, s: np.ndarray, ds: np.ndarray, ddu: np.ndarray
-) -> np.ndarray:
-    """s̈ = R ü + Ṙ u̇ (Eq. 15) with Ṙ u̇ = -H γ: z̈ = -J_z⁻¹ (J_u ü + γ) at an assembled state
-    with J ṡ = 0."""
-    gamma = compute_drift(robot, s, ds)
-    r_map, h_map = compute_velocity_maps(robot, s)
-    return r_map @ ddu - h_map @ gamma
 
 
 def _worst_row(robot: ModelData, rows: np.ndarray) -> tuple[str, float]:

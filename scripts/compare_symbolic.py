@@ -35,7 +35,7 @@ import pinocchio as pin
 
 import hybrid_pin as hp
 from hybrid_pin import examples
-from hybrid_pin.closures import compute_R
+from hybrid_pin.kernels.at_state import state_velocity_maps
 from hybrid_pin.reduction import ReducedDynamics
 from hybrid_pin.symbolic import SymbolicModel, build_symbolic_model
 
@@ -145,7 +145,7 @@ def pinocchio_terms(robot, reduced, s, u, du, ddu) -> dict[str, np.ndarray]:
             raise RuntimeError(f"ReducedDynamics assembled another branch at u = {u}")
         tau = res.tau_u
     else:
-        R = compute_R(robot, s)
+        R = state_velocity_maps(robot, s)[0]
         rdu = robot.acceleration(s, ds, np.zeros(robot.n_u))
         rdu[robot.u_idx] = 0.0
         M = pin.crba(model, data, s).copy()

@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 import hybrid_pin as hp
-from hybrid_pin.closures import compute_R
+from hybrid_pin.kernels.at_state import state_velocity_maps
 from hybrid_pin.symbolic import SymbolicModel
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -178,7 +178,7 @@ class PaperCheck:
                 self._add(f"J_z[{i + 1},{n}]", jz_pr[i, c], (sigma * j_pin)[i, z_cols[c]],
                           (sigma * j_sym)[i, z_cols[c]], JZ_KEY if bad else None)
         # R = [E; -J_z⁻¹ J_u] from the printed and the corrected Jacobians
-        r_pin = compute_R(robot, s)[self.perm]
+        r_pin = state_velocity_maps(robot, s)[0][self.perm]
         r_sym = sm.compute_R(s)[self.perm]
         r_pr, r_fix = p.R_matrix(sp_, as_printed=True), p.R_matrix(sp_, as_printed=False)
         for i, n in enumerate(p.S_NAMES):

@@ -97,3 +97,33 @@ def full_gap(robot, s: np.ndarray) -> tuple[str, float]:
             if gap > worst or not name:
                 name, worst = lp.name, gap
     return name, worst
+
+
+def velocity_maps(robot, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(R, H) at s in configuration rows from the oracle's J and numpy's solve: R = [E; -J_z⁻¹
+    J_u] (nq, n) (ṡ = R u̇, the Lemma, Eq. 25) and H = [0; J_z⁻¹] (nq, nc)."""
+    jac = jacobian(robot, s)
+    u_idx, z_idx = np.asarray(robot.u_idx), np.asarray(robot.z_idx)
+    jz_inv = np.linalg.inv(jac[:, z_idx])
+    r_map = np.zeros((robot.nq, len(u_idx)))
+    r_map[u_idx] = np.eye(len(u_idx))
+    r_map[z_idx] = -jz_inv @ jac[:, u_idx]
+    h_map = np.zeros((robot.nq, robot.n_constraints))
+    h_map[z_idx] = jz_inv
+    return r_map, h_map
+
+
+def r_map(robot, s: np.ndarray) -> np.ndarray:
+    """R of the Lemma at s, (nq, n)."""
+    return velocity_maps(robot, s)[0]
+
+
+def velocity(robot, s: np.ndarray, du: np.ndarray) -> np.ndarray:
+    """ṡ = R u̇ at s, configuration order."""
+    return r_map(robot, s) @ du
+
+
+def acceleration(robot, s: np.ndarray, ds: np.ndarray, ddu: np.ndarray) -> np.ndarray:
+    """s̈ = R ü - H γ (Eq. 15, Ṙu̇ = -H γ) at an assembled state with J ṡ = 0."""
+    r, h = velocity_maps(robot, s)
+    return r @ ddu - h @ drift(robot, s, ds)

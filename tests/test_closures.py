@@ -31,7 +31,8 @@ from _spatial import (
 
 import hybrid_pin
 from hybrid_pin import SingularConfigurationError, examples
-from hybrid_pin.closures import compute_loop_drift, compute_loop_rows, compute_R, compute_residual
+from hybrid_pin.closures import compute_loop_drift, compute_loop_rows, compute_residual
+from hybrid_pin.kernels.at_state import state_velocity_maps
 from hybrid_pin.reduction import ReducedDynamics
 
 #: step of the central differences [rad, m]: truncation ~h² ≈ 1e-12, round-off ~1e-16/h ≈ 1e-10
@@ -113,7 +114,7 @@ def test_lemma_R_annihilates_J():
     robot = robot_by_name("forging")
     rng = np.random.default_rng(3)
     s = robot.assemble(random_u("forging", rng))
-    r_mat = compute_R(robot, s)
+    r_mat = state_velocity_maps(robot, s)[0]
     assert np.max(np.abs(robot.constraint_jacobian(s) @ r_mat)) < 1e-10
     assert np.array_equal(r_mat[robot.u_idx], np.eye(robot.n_u))
 

@@ -56,8 +56,10 @@ def state_rows(robot: ModelData, s: np.ndarray, assembled: bool = False
 def _maps(robot: ModelData, kern: LoopKernel, check: bool) -> tuple[np.ndarray, np.ndarray]:
     if check or not kern.square:
         check_jz_conditioning(robot, kern.J[:, robot.z_idx])
-    r_map, h_map = kern.velocity_maps()
-    return r_map.copy(), h_map.copy()
+    r_map, h_map = (m.copy() for m in kern.velocity_maps())
+    r_map[robot.u_idx] = np.eye(robot.n_u)  # the rows of u exactly (E, 0), as split_inverse
+    h_map[robot.u_idx] = 0.0
+    return r_map, h_map
 
 
 def state_velocity_maps(robot: ModelData, s: np.ndarray, check: bool = True,

@@ -8,10 +8,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from _arms import arm, forging, random_u
+from _closure_oracle import velocity as compute_velocity
 
 crocoddyl = pytest.importorskip("crocoddyl")
 
-from hybrid_pin.closures import compute_velocity  # noqa: E402
 from hybrid_pin.ocp import (  # noqa: E402
     DifferentialActionModelMinimal,
     MinimalState,

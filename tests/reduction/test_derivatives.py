@@ -24,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from _arms import PROX
+from _closure_oracle import velocity as compute_velocity
 from _derivatives import (
     DERIVATIVE_ARMS,
     central_differences,
@@ -36,7 +37,6 @@ from _derivatives import (
 )
 
 import hybrid_pin.reduction.derivatives as derivatives_module
-from hybrid_pin.closures import compute_velocity
 from hybrid_pin.exceptions import HybridPinError, JointLimitError
 from hybrid_pin.reduction import ReducedDynamics
 

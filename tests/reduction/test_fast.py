@@ -25,9 +25,9 @@ from _arms import (
     pinocchio_robot,
     rel,
 )
+from _closure_oracle import r_map as compute_R
 
 import hybrid_pin
-from hybrid_pin.closures import compute_R
 from hybrid_pin.exceptions import HybridPinError, JointLimitError
 from hybrid_pin.kernels import compiled
 from hybrid_pin.kernels.compiled import compiled_available

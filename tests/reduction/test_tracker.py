@@ -20,19 +20,16 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from _arms import arm, forging, forging_and_dynamics, kkt_dynamics, mirror_state, random_u, rel
+from _closure_oracle import acceleration as compute_acceleration
+from _closure_oracle import r_map as compute_R
+from _closure_oracle import velocity as compute_velocity
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from hybrid_pin import HybridPinError, build_robot, examples, spec_from_dict
 from hybrid_pin.assembly import solve_assembly
 from hybrid_pin.assembly.quick import quick_newton
-from hybrid_pin.closures import (
-    compute_acceleration,
-    compute_assembly_modes,
-    compute_R,
-    compute_residual,
-    compute_velocity,
-)
+from hybrid_pin.closures import compute_assembly_modes, compute_residual
 from hybrid_pin.exceptions import AssemblyModeError, LoopClosureError, SingularConfigurationError
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.paper import paper_input

@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from _arms import compiled_switched_off, forging
+from _closure_oracle import r_map as compute_R
 from _dynamics import ALL_NAMES, random_states, reduced_named, rel_err, robot_named
 
-from hybrid_pin.closures import compute_R
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.compiled import compiled_available
 from hybrid_pin.paper import paper_input
