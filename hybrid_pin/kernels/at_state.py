@@ -14,10 +14,12 @@ from __future__ import annotations
 import numpy as np
 
 from hybrid_pin.closures import check_assembled, check_jz_conditioning, check_velocity
+from hybrid_pin.kernels import compiled_math as cm
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.compiled import CompiledKernel
 from hybrid_pin.kernels.stacked import LoopKernel
 from hybrid_pin.model_data import ModelData
+from hybrid_pin.tolerances import SINGULAR_TOL
 
 __all__ = ["state_rows", "state_velocity_maps", "state_velocity", "state_drift",
            "state_acceleration"]
@@ -53,9 +55,15 @@ def state_rows(robot: ModelData, s: np.ndarray, assembled: bool = False
     return kern.f.copy(), kern.J.copy()
 
 
-def _maps(robot: ModelData, kern: LoopKernel, check: bool) -> tuple[np.ndarray, np.ndarray]:
+def _maps(robot: ModelData, kern: LoopKernel, ck: CompiledKernel | None, check: bool
+          ) -> tuple[np.ndarray, np.ndarray]:
+    """(R, H) from J of the last :func:`_evaluate`, J_z checked first (``check``): the closed
+    form σ_min of the 2x2 blocks where the monitor serves (compiled_math.block_sigma), the SVD
+    check (naming the loop) when that is below SINGULAR_TOL or elsewhere."""
     if check or not kern.square:
-        check_jz_conditioning(robot, kern.J[:, robot.z_idx])
+        if ck is None or not kern.monitor or not cm.block_sigma(
+                ck.li, kern.J, np.empty(len(kern.loops))) >= SINGULAR_TOL:
+            check_jz_conditioning(robot, kern.J[:, robot.z_idx])
     r_map, h_map = (m.copy() for m in kern.velocity_maps())
     r_map[robot.u_idx] = np.eye(robot.n_u)  # the rows of u exactly (E, 0), as split_inverse
     h_map[robot.u_idx] = 0.0
@@ -71,8 +79,8 @@ def state_velocity_maps(robot: ModelData, s: np.ndarray, check: bool = True,
         check: the dead-centre check of J_z first (SingularConfigurationError naming the loop).
         assembled: check first that s is closed (NotAssembledError naming the loop).
     """
-    kern, _ = _evaluate(robot, s, assembled)
-    return _maps(robot, kern, check)
+    kern, ck = _evaluate(robot, s, assembled)
+    return _maps(robot, kern, ck, check)
 
 
 def state_velocity(robot: ModelData, s: np.ndarray, du: np.ndarray,
@@ -108,5 +116,5 @@ def state_acceleration(robot: ModelData, s: np.ndarray, ds: np.ndarray, ddu: np.
     kern, ck = _evaluate(robot, s, assembled)
     if velocity:
         check_velocity(robot, kern.J @ ds, ds)
-    r_map, h_map = _maps(robot, kern, True)
+    r_map, h_map = _maps(robot, kern, ck, True)
     return r_map @ ddu - h_map @ _gamma(kern, ck, s, ds)

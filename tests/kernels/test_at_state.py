@@ -14,7 +14,11 @@ import pytest
 from _arms import pinocchio_robot, rel
 from _derivatives import robot_of, state_u
 
-from hybrid_pin.exceptions import IncompatibleVelocityError, NotAssembledError
+from hybrid_pin.exceptions import (
+    IncompatibleVelocityError,
+    NotAssembledError,
+    SingularConfigurationError,
+)
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.at_state import (
     state_acceleration,
@@ -88,3 +92,17 @@ def test_caller_state_is_not_kept():
     state_rows(robot, s)
     ck = stacked_kernel(robot).compiled
     assert ck is None or ck.last_s is None
+
+
+@pytest.mark.hostile
+def test_dead_centre_names_the_loop():
+    """Arm B at s = 0 (q2 = 0, ż pinned by nothing: the parallelogram flat, f = 0 there): the
+    closed-form σ_min of its 2x2 block is below SINGULAR_TOL and the SVD check names it."""
+    robot = robot_of("B")
+    assert stacked_kernel(robot).monitor and stacked_kernel(robot).compiled is not None
+    s = np.zeros(robot.nq)
+    assert rel(oracle.residual(robot, s), np.zeros(robot.n_constraints)) <= EXACT_TOL
+    with pytest.raises(SingularConfigurationError, match="parallelogram"):
+        state_velocity_maps(robot, s)
+    with pytest.raises(SingularConfigurationError, match="parallelogram"):
+        state_velocity(robot, s, np.ones(robot.n_u), assembled=True)
