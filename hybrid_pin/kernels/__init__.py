@@ -11,7 +11,9 @@ formulas of the mode and of σ_min are the ones of :mod:`hybrid_pin.closures`
   (:mod:`~hybrid_pin.kernels.compiled`, numba) evaluates the same quantities for every loop
   (point, 6d, full-check) and serves the per-state calls, and
   :mod:`~hybrid_pin.kernels.compiled_batch` walks the same compiled math over the N states of
-  a trajectory.
+  a trajectory;
+* :mod:`~hybrid_pin.kernels.at_state`: f, J, R, H, ṡ, γ, s̈ at one state a caller gives, on
+  the robot's kernel (its compiled form where it serves): the one owner for those callers.
 
 Each model's kernel is built on first use and kept in its data
 (:class:`hybrid_pin.model.HybridData`).
