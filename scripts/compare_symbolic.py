@@ -180,14 +180,17 @@ def _table(rows: list[dict]) -> str:
 
 
 def compare(robot_name: str, samples: int, seed: int = SEED,
-            spec_override: hp.ArmSpec | None = None) -> dict:
-    """Run every comparison; ``spec_override`` builds the symbolic model from another spec."""
+            spec_override: hp.ArmSpec | None = None,
+            symbolic: SymbolicModel | None = None) -> dict:
+    """Run every comparison; ``spec_override`` builds the symbolic model from another spec;
+    ``symbolic`` is a model already built from the robot's spec in its orders (the tests'
+    shared build), used instead of building one."""
     t0 = time.perf_counter()
     spec, robot = load_case(robot_name)
     log(f"[compare] {robot!r} loaded in {time.perf_counter() - t0:.1f} s; building the "
         "symbolic model ...")
-    sm = build_symbolic_model(spec_override or spec, list(robot.model.names[1:]),
-                              list(robot.z_names))
+    sm = symbolic or build_symbolic_model(spec_override or spec, list(robot.model.names[1:]),
+                                          list(robot.z_names))
     log(f"[compare] symbolic model built in {sm.build_seconds:.1f} s")
     for lp in robot.loops:
         if lp.name in sm.rows and (sm.rows[lp.name].shape != lp.rows.shape

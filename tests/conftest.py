@@ -84,17 +84,34 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     items.sort(key=lambda item: rank.get(item.nodeid.split("::", 1)[0], len(rank)))
 
 
+#: modules that go to one worker together, by path prefix -> one scheduling unit: they share
+#: session fixtures that cost more than the imbalance (the symbolic models of
+#: ``tests/symbolic/conftest.py``; the Dask cluster ``dask_cluster``, 11-22 s CPU each)
+ONE_WORKER = {
+    "tests/symbolic/": "tests/symbolic",
+    "tests/study/test_runner.py": "dask_cluster",
+    "tests/cli/test_study.py": "dask_cluster",
+    "tests/study/test_cluster.py": "dask_cluster",
+}
+
+
 @pytest.hookimpl(optionalhook=True)
 def pytest_xdist_make_scheduler(config: pytest.Config, log):  # noqa: ANN001, ANN201
     """``-n N`` hands out whole modules (xdist's ``loadscope``) in collection order, instead
     of runs of tests that may split a module over two workers (each then builds its module
-    fixtures: the docs site, a symbolic model); an explicit ``--dist`` mode is kept."""
+    fixtures: the docs site), and each group of :data:`ONE_WORKER` modules as one unit;
+    an explicit ``--dist`` mode is kept."""
     if config.getoption("dist") != "load":
         return None
     from xdist.scheduler import LoadScopeScheduling
 
+    class _Scheduling(LoadScopeScheduling):
+        def _split_scope(self, nodeid: str) -> str:
+            unit = next((u for f, u in ONE_WORKER.items() if nodeid.startswith(f)), None)
+            return unit or super()._split_scope(nodeid)
+
     config.option.loadscopereorder = False  # (not by number of tests: by LONG_FIRST)
-    return LoadScopeScheduling(config, log)
+    return _Scheduling(config, log)
 
 
 @pytest.fixture(scope="session")
@@ -248,7 +265,10 @@ def sync_table(study):
     return df
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def dask_cluster():
+    """A local Dask cluster of two workers for the tests that need one running (not those
+    that kill its workers or test how ``run`` starts one): once per worker, its modules on
+    one worker (:data:`ONE_WORKER`), so each module's tests leave it as they found it."""
     with runner.local_cluster(2) as c:
         yield c

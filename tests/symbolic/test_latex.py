@@ -8,10 +8,8 @@ import subprocess
 
 import pytest
 import sympy as sp
-from _arms import ROOT
 
-import hybrid_pin as hp
-from hybrid_pin.symbolic import build_symbolic_model, export_latex
+from hybrid_pin.symbolic import export_latex
 
 #: a float printed with this many significant digits or more is rounding noise
 NOISY_DIGITS = 15
@@ -19,11 +17,6 @@ _FLOAT = re.compile(r"\d+\.\d+")
 _SQUARE = r"\\{f}\^\{{2\}}\{{\\left\((?P<arg>.*?) \\right\)\}}"
 _PAIRS = [re.compile(_SQUARE.format(f=a) + r" \+ " + _SQUARE.format(f=b).replace("arg>", "arg2>"))
           for a, b in (("sin", "cos"), ("cos", "sin"))]
-
-
-@pytest.fixture(scope="module")
-def forging_sm():
-    return build_symbolic_model(hp.load_spec(ROOT / "robots" / "forging" / "forging.yaml"))
 
 
 def _assert_clean_tex(text: str) -> None:
@@ -49,8 +42,8 @@ def test_latex_simplifies_pythagoras_and_prints_short_floats():
 
 @pytest.fixture(scope="module")
 def latex_exports(arm_a, forging_sm, tmp_path_factory):
-    """The LaTeX export of arm A and of the forging robot, once per module (each test reads
-    its own copy: the forging export takes ~15 s)."""
+    """The LaTeX export of arm A and of the forging robot (the session's symbolic models),
+    once per module (each test reads its own copy: the forging export takes ~15 s)."""
     return {arm: export_latex(sm, tmp_path_factory.mktemp(f"tex_{arm}") / "model.tex").read_text(
         encoding="utf-8") for arm, sm in (("A", arm_a[2]), ("forging", forging_sm))}
 

@@ -37,8 +37,8 @@ def compare_script():
 
 
 @pytest.mark.parametrize("arm", ["A", "B", "C", "D", "A_cylinder"])
-def test_comparison_passes_on_example_arms(compare_script, arm):
-    res = compare_script.compare(arm, samples=3)
+def test_comparison_passes_on_example_arms(compare_script, arm, arm_a):
+    res = compare_script.compare(arm, samples=3, symbolic=arm_a[2] if arm == "A" else None)
     failed = [r["quantity"] for r in res["symbolic"] if not r["pass"]]
     assert res["pass"], failed
     assert {r["quantity"] for r in res["symbolic"]} >= {"R", "M_bar", "C_bar u_dot", "G_bar",
@@ -59,8 +59,8 @@ def test_comparison_fails_when_a_loop_length_changes(compare_script):
     assert {"residual", "R", "tau_u"} <= failed
 
 
-def test_forging_comparison_lists_only_excluded_paper_entries(compare_script):
-    res = compare_script.compare("forging", samples=4)
+def test_forging_comparison_lists_only_excluded_paper_entries(compare_script, forging_sm):
+    res = compare_script.compare("forging", samples=4, symbolic=forging_sm)
     assert res["pass"], [r for r in res["symbolic"] if not r["pass"]]
     paper = compare_script.load_paper()
     listed = {r["excluded_as"] for r in res["paper"]["disagreements"]}
