@@ -8,6 +8,7 @@ from __future__ import annotations
 import collections
 import json
 import os
+import re
 import resource
 import subprocess
 import sys
@@ -65,6 +66,29 @@ def report(cases: list[dict]) -> str:
     slowest = max(cases, key=lambda c: c["seconds"])
     return (f"{len(cases)} mutations: " + ", ".join(f"{k} {v}" for k, v in counts.most_common())
             + f"; slowest {slowest['seconds']:.2f} s ({slowest['mutation']})")
+
+
+#: the mutation operators of ``_fuzz.mutate`` (descriptions), by the label each one writes
+DESCRIPTION_OPERATORS = {
+    "delete": r"^delete ", "number": r"^number ", "swap_type": r"^loop .* type -> ",
+    "swap_mode": r"^loop .* assembly_mode -> ", "duplicate_name": r" renamed to the name at ",
+    "rename": r"^rename ",
+}
+#: the study-specific operators of ``_fuzz.mutate_study`` (its "generic" ones are
+#: ``mutate``'s; a study has no loops, so no swap_type or swap_mode)
+STUDY_OPERATORS = {
+    "path": r"^parameter .* path = ", "trajectory_file": r"^trajectory file = ",
+    "base_file": r"^base = ", "sampling": r"^sampling = ", "grid": r"^grid = ",
+    "metrics": r"^metrics = ", "duplicate_field": r"^parameter \d+ varies parameter",
+    "chunk": r"^chunk_size = ",
+    **{k: v for k, v in DESCRIPTION_OPERATORS.items() if not k.startswith("swap")},
+}
+
+
+def operators_drawn(cases: list[dict], operators: dict[str, str]) -> set[str]:
+    """The names of ``operators`` whose label pattern matches some case's mutation."""
+    return {name for name, pat in operators.items()
+            if any(re.search(pat, c["mutation"]) for c in cases)}
 
 
 def check_cases(cases: list[dict]) -> None:

@@ -15,7 +15,7 @@ import pytest
 import yaml
 from _arms import forging_yaml_path
 from _descriptions import base_description, check_message
-from _fuzz_runner import WORKER, check_cases, run_worker
+from _fuzz_runner import DESCRIPTION_OPERATORS, WORKER, check_cases, operators_drawn, run_worker
 
 import hybrid_pin
 from hybrid_pin import InertiaError, InputLimitError, SpecError, UnknownLoopTypeError, load_spec
@@ -27,14 +27,23 @@ def _run_fuzz(tmp_path: Path, cases: int, seed: int) -> list[dict]:
     return run_worker(tmp_path, [str(WORKER), "--seed", str(seed)], cases)
 
 
+#: mutations of the default run: the first 48 of seed 0's sequence, six per shipped
+#: description (they take turns), which draw every operator of ``_fuzz.mutate``; the 300 of
+#: seed 0 (every hostile name too) under ``-m slow``
+DEFAULT_FUZZ_CASES = 48
+
+
 @pytest.mark.hostile
-def test_fuzz_shipped_descriptions(tmp_path: Path) -> None:
-    """300 mutations: success or a typed error, each within the budget, nothing else touched."""
-    cases = _run_fuzz(tmp_path, 300, seed=0)
+@pytest.mark.parametrize("count", [DEFAULT_FUZZ_CASES, pytest.param(300, marks=pytest.mark.slow)])
+def test_fuzz_shipped_descriptions(tmp_path: Path, count: int) -> None:
+    """``count`` mutations: success or a typed error, each within the budget, nothing else
+    touched; every mutation operator drawn."""
+    cases = _run_fuzz(tmp_path, count, seed=0)
     check_cases(cases)
-    # the fuzz must exercise both outcomes, or it tests nothing
+    # the fuzz must exercise both outcomes and every operator, or it tests less than it says
     outcomes = {c["outcome"] for c in cases}
     assert "ok" in outcomes and len(outcomes - {"ok"}) >= 3
+    assert operators_drawn(cases, DESCRIPTION_OPERATORS) == set(DESCRIPTION_OPERATORS)
 
 
 @pytest.mark.hostile

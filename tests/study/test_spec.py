@@ -15,7 +15,7 @@ import pytest
 import yaml
 from _arms import EXCAVATOR_YAML, ROOT
 from _budget import hostile_budget
-from _fuzz_runner import check_cases, run_study_fuzz
+from _fuzz_runner import STUDY_OPERATORS, check_cases, operators_drawn, run_study_fuzz
 from _studies import FOOT_X, foot_x_study_raw, small_study_raw
 
 from hybrid_pin.exceptions import HybridPinError, InertiaError, StudyError
@@ -158,14 +158,23 @@ def test_a_study_file_that_is_a_pipe_is_refused_without_blocking(tmp_path):
         load_study(fifo)
 
 
+#: mutations of the default run: the first 25 of seed 0's sequence, which draw every operator
+#: of ``_fuzz.mutate_study`` (and the generic ones of ``mutate`` a study can take); the 100 of
+#: seed 0 under ``-m slow``
+DEFAULT_FUZZ_CASES = 25
+
+
 @pytest.mark.hostile
-def test_fuzz_study_files(tmp_path: Path) -> None:
-    """100 mutations of the shipped study file: load and sampling end in success or a typed
-    error within the budget, no message quotes a file's text, nothing else touched."""
-    cases = run_study_fuzz(tmp_path, "study", 100, seed=0)
+@pytest.mark.parametrize("count", [DEFAULT_FUZZ_CASES, pytest.param(100, marks=pytest.mark.slow)])
+def test_fuzz_study_files(tmp_path: Path, count: int) -> None:
+    """``count`` mutations of the shipped study file: load and sampling end in success or a
+    typed error within the budget, no message quotes a file's text, nothing else touched;
+    every mutation operator drawn."""
+    cases = run_study_fuzz(tmp_path, "study", count, seed=0)
     check_cases(cases)
     outcomes = {c["outcome"] for c in cases}
     assert "ok" in outcomes and "StudyError" in outcomes and len(outcomes) >= 3
+    assert operators_drawn(cases, STUDY_OPERATORS) == set(STUDY_OPERATORS)
 
 
 @pytest.mark.hostile
