@@ -12,7 +12,7 @@ import pytest
 
 import hybrid_pin as hp
 from hybrid_pin import examples
-from hybrid_pin.symbolic import build_symbolic_model
+from hybrid_pin.symbolic import build_symbolic_model, export_latex
 
 
 @pytest.fixture(scope="session")
@@ -31,3 +31,11 @@ def forging_sm():
     spec = examples.example_spec("forging")
     robot = hp.build_robot(spec)
     return build_symbolic_model(spec, list(robot.model.names[1:]), list(robot.z_names))
+
+
+@pytest.fixture(scope="session")
+def arm_a_tex(arm_a, tmp_path_factory) -> str:
+    """The LaTeX export of :func:`arm_a`'s model (written to a file, read back), once per
+    session: test_export.py and test_latex.py check the same text (~4 s of CPU)."""
+    return export_latex(arm_a[2], tmp_path_factory.mktemp("tex_A") / "model.tex").read_text(
+        encoding="utf-8")

@@ -41,11 +41,11 @@ def test_latex_simplifies_pythagoras_and_prints_short_floats():
 
 
 @pytest.fixture(scope="module")
-def latex_exports(arm_a, forging_sm, tmp_path_factory):
-    """The LaTeX export of arm A and of the forging robot (the session's symbolic models),
-    once per module (each test reads its own copy: the forging export takes ~15 s)."""
-    return {arm: export_latex(sm, tmp_path_factory.mktemp(f"tex_{arm}") / "model.tex").read_text(
-        encoding="utf-8") for arm, sm in (("A", arm_a[2]), ("forging", forging_sm))}
+def latex_exports(arm_a_tex, forging_sm, tmp_path_factory):
+    """The LaTeX export of arm A (the session's) and of the forging robot (of the session's
+    model), once per module (each test reads its own copy: the forging export takes ~15 s)."""
+    forging = export_latex(forging_sm, tmp_path_factory.mktemp("tex_forging") / "model.tex")
+    return {"A": arm_a_tex, "forging": forging.read_text(encoding="utf-8")}
 
 
 @pytest.mark.parametrize("arm", ["A", "forging"])
