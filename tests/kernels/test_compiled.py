@@ -1,16 +1,18 @@
 """Tests of hybrid_pin.kernels.compiled: the compiled per-state kernel (issue 13).
 
-Oracles, none of which runs compiled code: Pinocchio's placements (``forwardKinematics``), the
-stacked Pinocchio kernel's f and J (``LoopKernel.evaluate``), the classical frame accelerations
-(``getFrameClassicalAcceleration``) for γ, and, end to end, the same robot with the compiled
-kernel switched off (``HYBRID_PIN_COMPILED=0``), whose dynamics run on Pinocchio and numpy only.
+Oracles, none of which runs the package's code: Pinocchio's placements (``forwardKinematics``),
+the closure oracle's f, J and γ (tests/_closure_oracle.py: frame placements, frame Jacobians,
+classical accelerations) and, end to end, the minimal-form oracle (tests/_minimal_oracle.py:
+rnea, crba and the closure oracle's R and Ṙu̇; an RK4 written in the test for simulate).
 
 Tolerances: the kinematics are the same products in another order, 1e-12 relative to the size
-of the quantity; dynamics along a motion 1e-9 relative (the issue's bound: both paths close the
-loops to round-off and then solve the same equations, with different round-off)."""
+of the quantity; dynamics along a motion 1e-9 relative (the issue's bound: both routes close
+the loops to round-off and then solve the same equations, with different round-off)."""
 
 from __future__ import annotations
 
+import _closure_oracle as closure_oracle
+import _minimal_oracle as minimal
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -19,7 +21,6 @@ from _arms import (
     arm,
     compiled_switched_off,
     forging,
-    pinocchio_robot,
     random_u,
     rel,
     run_without,
@@ -41,21 +42,6 @@ def robot_of(name: str):
     return forging() if name == "forging" else arm(name)
 
 
-def classical_drift(robot, s: np.ndarray, ds: np.ndarray) -> np.ndarray:
-    """γ = P R_Cᵀ (a_succ - a_pred) from Pinocchio's classical accelerations with s̈ = 0."""
-    model = robot.model
-    data = model.createData()
-    pin.forwardKinematics(model, data, s, ds, np.zeros(model.nv))
-    pin.updateFramePlacements(model, data)
-    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-    out = np.zeros(robot.n_constraints)
-    for lp in robot.loops:
-        acc = [pin.getFrameClassicalAcceleration(model, data, fid, lwa).linear
-               for fid in (lp.pred_frame, lp.succ_frame)]
-        out[lp.row_slice] = lp.rows @ data.oMf[lp.pred_frame].rotation.T @ (acc[1] - acc[0])
-    return out
-
-
 @pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
 @pytest.mark.parametrize("name", POINT_ARMS)
 def test_kinematics_equal_pinocchio_at_any_state(name):
@@ -66,7 +52,6 @@ def test_kinematics_equal_pinocchio_at_any_state(name):
     assert ck is not None, f"{name}: the compiled kernel should serve this arm"
     model = robot.model
     data = model.createData()
-    ref = type(kern)(robot)  # a Pinocchio kernel of its own
     rng = np.random.default_rng(7)
     f, jac = np.zeros(robot.n_constraints), np.zeros((robot.n_constraints, model.nv))
     for _ in range(25):
@@ -77,10 +62,9 @@ def test_kinematics_equal_pinocchio_at_any_state(name):
         for j in range(1, model.njoints):
             assert rel(ck.kw[j, :9].reshape(3, 3), data.oMi[j].rotation) < KIN_TOL
             assert rel(ck.kw[j, 9:12], data.oMi[j].translation) < KIN_TOL
-        f_ref, j_ref = ref.evaluate(s)
-        assert rel(f, f_ref) < KIN_TOL
-        assert rel(jac, j_ref) < KIN_TOL
-        assert rel(ck.drift(ds), classical_drift(robot, s, ds)) < KIN_TOL
+        assert rel(f, closure_oracle.residual(robot, s)) < KIN_TOL
+        assert rel(jac, closure_oracle.jacobian(robot, s)) < KIN_TOL
+        assert rel(ck.drift(ds), closure_oracle.drift(robot, s, ds)) < KIN_TOL
 
 
 @pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
@@ -106,11 +90,11 @@ def test_declines_what_it_does_not_serve(monkeypatch):
 
 @pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
 @pytest.mark.parametrize("name", POINT_ARMS)
-def test_dynamics_equal_the_pinocchio_path(name, monkeypatch):
-    """Inverse and forward dynamics, terms and assembly along a motion: compiled vs off."""
+def test_dynamics_equal_the_oracle_along_a_motion(name):
+    """Inverse and forward dynamics, terms and warm assembly along a motion against the
+    minimal-form oracle (Pinocchio's rnea/crba and the closure oracle, tests/_minimal_oracle)."""
     robot = robot_of(name)
-    other = pinocchio_robot(robot, monkeypatch)
-    fast, slow = ReducedDynamics(robot.copy()), ReducedDynamics(other)
+    fast = ReducedDynamics(robot.copy())
     assert stacked_kernel(fast.robot).compiled is not None
     rng = np.random.default_rng(3)
     if name == "forging":
@@ -123,54 +107,55 @@ def test_dynamics_equal_the_pinocchio_path(name, monkeypatch):
     s_prev = None
     for k in range(U.shape[0]):
         a = fast.inverse_dynamics(U[k], dU[k], ddU[k])
-        ta, fa = fast.compute_terms(a.s, a.ds), fast.forward_dynamics(a.s, a.ds, a.tau_u)
-        with compiled_switched_off(monkeypatch):
-            b = slow.inverse_dynamics(U[k], dU[k], ddU[k])
-            tb, fb = slow.compute_terms(a.s, a.ds), slow.forward_dynamics(a.s, a.ds, a.tau_u)
-        for x, y in ((a.tau_u, b.tau_u), (a.s, b.s), (a.ds, b.ds), (a.dds, b.dds), (fa, fb)):
+        minimal.check_assembled(robot, a.s, U[k])
+        tau_u, ds, dds = minimal.inverse_dynamics(robot, a.s, dU[k], ddU[k])
+        for x, y in ((a.tau_u, tau_u), (a.ds, ds), (a.dds, dds)):
             assert rel(x, y) < DYN_TOL
+        ta, want = fast.compute_terms(a.s, a.ds), minimal.terms(robot, a.s, a.ds)
         for field in ("R", "Rdot_du", "M", "M_bar", "C_bar_du", "G_bar", "g"):
-            assert rel(getattr(ta, field), getattr(tb, field)) < DYN_TOL, field
-        assert rel(np.array(ta.sigma_min), np.array(tb.sigma_min)) < DYN_TOL
-        if s_prev is not None:
-            assert rel(fast.robot.assemble(U[k], guess=s_prev), b.s) < DYN_TOL
-        s_prev = b.s
+            assert rel(getattr(ta, field), getattr(want, field)) < DYN_TOL, field
+        assert rel(np.array(ta.sigma_min), np.array(minimal.sigma_min(robot, a.s))) < DYN_TOL
+        fa = fast.forward_dynamics(a.s, a.ds, a.tau_u)
+        assert rel(fa, minimal.forward_dynamics(robot, a.s, a.ds, a.tau_u)) < DYN_TOL
+        if s_prev is not None:  # the same branch: 1 ms of a smooth motion moves s little
+            assert rel(a.s, s_prev) < 0.05
+            assert rel(fast.robot.assemble(U[k], guess=s_prev), a.s) < DYN_TOL
+        s_prev = a.s
 
 
 @pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
-def test_simulation_equals_the_pinocchio_path(monkeypatch):
-    """0.3 s of the forging robot under the Fig. 10 forces: compiled vs off, state by state,
-    and the recorded residual is that of an independent evaluation (closures) to round-off."""
+def test_simulation_equals_an_rk4_of_the_oracle():
+    """0.3 s of the forging robot under a constant τ_u: the compiled simulate against a
+    classical RK4 in (u, u̇) written here on the oracle's forward dynamics (z of each stage
+    assembled by the robot and checked closed by the closure oracle); the recorded residual is
+    that of the oracle to round-off."""
     robot = forging()
-    other = pinocchio_robot(robot, monkeypatch)
     U, dU, ddU = paper_input(np.array([0.0]))
-    with compiled_switched_off(monkeypatch):
-        tau = ReducedDynamics(other).inverse_dynamics(U[0], dU[0], ddU[0]).tau_u
-        b = ReducedDynamics(other).simulate(U[0], dU[0], tau, 0.3, 1e-3)
-    a = ReducedDynamics(robot.copy()).simulate(U[0], dU[0], tau, 0.3, 1e-3)
-    for field in ("U", "dU", "S", "kinetic", "potential", "work"):
-        assert rel(getattr(a, field), getattr(b, field)) < DYN_TOL, field
-    assert np.max(a.residual) < 1e-14 and np.max(b.residual) < 1e-14
-    assert abs(a.energy_drift - b.energy_drift) < 1e-9
+    rd = ReducedDynamics(robot.copy())
+    tau = rd.inverse_dynamics(U[0], dU[0], ddU[0]).tau_u
+    dt, n_steps = 1e-3, 300
+    a = rd.simulate(U[0], dU[0], tau, n_steps * dt, dt)
+    want_u, want_du = minimal.simulate_rk4(robot, U[0], dU[0], tau, dt, n_steps)
+    assert rel(a.U, want_u) < DYN_TOL and rel(a.dU, want_du) < DYN_TOL
+    for k in range(0, n_steps + 1, 50):
+        minimal.check_assembled(robot, a.S[k], a.U[k])
+        assert a.residual[k] < 1e-14
+        worst = float(np.max(np.abs(closure_oracle.residual(robot, a.S[k]))))
+        assert abs(a.residual[k] - worst) < 1e-14
 
 
 @pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
-def test_tracker_equals_the_pinocchio_path(monkeypatch):
+def test_tracker_equals_the_oracle():
     robot = forging()
-    other = pinocchio_robot(robot, monkeypatch)
     U, dU, ddU = paper_input(np.arange(30) * 1e-3)
     fast = ReducedDynamics(robot.copy()).tracker(U[0])
-    with compiled_switched_off(monkeypatch):
-        slow = ReducedDynamics(other).tracker(U[0])
     for k in range(U.shape[0]):
         a = fast.inverse_dynamics(U[k], dU[k], ddU[k])
+        minimal.check_assembled(robot, a.s, U[k])
+        assert rel(a.tau_u, minimal.inverse_dynamics(robot, a.s, dU[k], ddU[k])[0]) < DYN_TOL
         fa = fast.forward_dynamics(U[k], dU[k], a.tau_u)
-        with compiled_switched_off(monkeypatch):
-            b = slow.inverse_dynamics(U[k], dU[k], ddU[k])
-            fb = slow.forward_dynamics(U[k], dU[k], a.tau_u)
-        assert rel(a.tau_u, b.tau_u) < DYN_TOL
-        assert rel(fa, fb) < DYN_TOL
-    assert fast.fallbacks == slow.fallbacks == 1  # (the cold assembly at u0 only)
+        assert rel(fa, minimal.forward_dynamics(robot, a.s, a.ds, a.tau_u)) < DYN_TOL
+    assert fast.fallbacks == 1  # (the cold assembly at u0 only)
 
 
 @pytest.mark.skipif(not compiled_available(), reason="numba is not installed")

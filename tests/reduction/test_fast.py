@@ -3,8 +3,9 @@ ReducedDynamics they serve (issue 24, items 2 and 3): the stepper's warm step
 (compiled where it serves, the robust solver once where it does not decide) and Pinocchio's tree
 dynamics, with or without guess, loads or payload, for the dynamics, a tracker and a simulator.
 
-Oracles: the same robot with the compiled kernel switched off (Pinocchio and numpy only, the
-stacked kernel's Newton); a cold robust assembly; spies that count the engine calls. The input
+Oracles: the minimal-form oracle (tests/_minimal_oracle.py: rnea, crba, the closure oracle's
+R and Ṙu̇, an RK4 on its forward dynamics); Pinocchio's constraintDynamics; a cold robust
+assembly; spies that count the engine calls. The input
 checks are compared with the errors of the full path (the same typed error, nothing changed in
 the warm start).
 
@@ -14,15 +15,14 @@ by two evaluations whose Newton iterates stop at different round-off).
 
 from __future__ import annotations
 
+import _minimal_oracle as minimal
 import numpy as np
 import pinocchio as pin
 import pytest
 from _arms import (
-    compiled_switched_off,
     forging,
     kkt_dynamics,
     model_with_point_mass,
-    pinocchio_robot,
     rel,
 )
 from _closure_oracle import r_map as compute_R
@@ -55,16 +55,12 @@ def test_a_new_dynamics_reads_edited_inertias(monkeypatch):
     first = ReducedDynamics(robot)
     for k in range(3):
         first.inverse_dynamics(U[k], dU[k], ddU[k])
-    other = pinocchio_robot(forging(), monkeypatch)
-    for r in (robot, other):
-        scaled_inertias(r, 1.25)
-        r.model.gravity.linear = np.array([0.5, 0.0, -9.0])
-    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
+    scaled_inertias(robot, 1.25)
+    robot.model.gravity.linear = np.array([0.5, 0.0, -9.0])
+    fast = ReducedDynamics(robot)
     for k in range(U.shape[0]):
         a = fast.inverse_dynamics(U[k], dU[k], ddU[k])
-        with compiled_switched_off(monkeypatch):
-            b = slow.inverse_dynamics(U[k], dU[k], ddU[k])
-        assert rel(a.tau_u, b.tau_u) < DYN_TOL
+        assert rel(a.tau_u, minimal.inverse_dynamics(robot, a.s, dU[k], ddU[k])[0]) < DYN_TOL
 
 
 def engine_spy(monkeypatch, stepper) -> dict[str, int]:
@@ -103,11 +99,9 @@ def test_every_option_takes_the_one_compiled_step(monkeypatch, option):
     from hybrid_pin.reduction import ExternalLoad
 
     robot = forging().copy()
-    other = pinocchio_robot(forging(), monkeypatch)
-    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
+    fast = ReducedDynamics(robot)
     U, dU, ddU = paper_input(np.arange(30) * 1e-3)
     first = fast.inverse_dynamics(U[0], dU[0], ddU[0])
-    slow.inverse_dynamics(U[0], dU[0], ddU[0])
     counts = engine_spy(monkeypatch, fast.engine.stepper)
     prev = first.s
     for k in range(1, U.shape[0]):
@@ -115,9 +109,11 @@ def test_every_option_takes_the_one_compiled_step(monkeypatch, option):
               "loads": {"loads": [ExternalLoad("E", force=(0.0, 0.0, -500.0))]},
               "payload": {"payload": 50.0}}[option]
         a = fast.inverse_dynamics(U[k], dU[k], ddU[k], **kw)
-        with compiled_switched_off(monkeypatch):
-            b = slow.inverse_dynamics(U[k], dU[k], ddU[k], **kw)
-        for x, y in ((a.tau_u, b.tau_u), (a.s, b.s), (a.ds, b.ds), (a.dds, b.dds)):
+        minimal.check_assembled(robot, a.s, U[k])
+        assert rel(a.s, prev) < 0.05  # (the same branch: 1 ms of a smooth motion)
+        want = minimal.inverse_dynamics(robot, a.s, dU[k], ddU[k], loads=kw.get("loads", ()),
+                                        payload=kw.get("payload", 0.0))
+        for x, y in zip((a.tau_u, a.ds, a.dds), want):
             assert rel(x, y) < DYN_TOL
         prev = a.s
     assert counts == {"compiled": U.shape[0] - 1, "quick": 0, "robust": 0}
@@ -209,9 +205,8 @@ def test_simulator_stages_are_one_compiled_step(monkeypatch):
     from hybrid_pin.assembly import stepper as stepper_module
 
     robot = forging().copy()
-    other = pinocchio_robot(forging(), monkeypatch)
     U, dU, ddU = paper_input(np.array([0.0]))
-    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
+    fast = ReducedDynamics(robot)
     tau = fast.inverse_dynamics(U[0], dU[0], ddU[0]).tau_u
     taken: list[bool] = []
     inner = stepper_module.TrajectoryStepper._compiled_step
@@ -224,11 +219,9 @@ def test_simulator_stages_are_one_compiled_step(monkeypatch):
     monkeypatch.setattr(stepper_module.TrajectoryStepper, "_compiled_step", spy)
     a = fast.simulate(U[0], dU[0], tau, 0.1, 1e-3)
     monkeypatch.undo()
-    with compiled_switched_off(monkeypatch):
-        b = slow.simulate(U[0], dU[0], tau, 0.1, 1e-3)
     assert len(taken) == 4 * 100 and all(taken)
-    for field in ("U", "dU", "S", "kinetic", "potential", "work", "sigma_min"):
-        assert rel(getattr(a, field), getattr(b, field)) < DYN_TOL, field
+    want_u, want_du = minimal.simulate_rk4(forging().copy(), U[0], dU[0], tau, 1e-3, 100)
+    assert rel(a.U, want_u) < DYN_TOL and rel(a.dU, want_du) < DYN_TOL
 
 
 def test_payload_runs_on_the_loaded_tree(monkeypatch):
@@ -237,23 +230,19 @@ def test_payload_runs_on_the_loaded_tree(monkeypatch):
     state by state, Rᵀ rnea of a model with the point mass built here, while the unloaded run
     differs from them."""
     robot = forging().copy()
-    other = pinocchio_robot(forging(), monkeypatch)
-    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
+    fast = ReducedDynamics(robot)
     U, dU, ddU = paper_input(np.arange(3) * 1e-3)
     tau = fast.inverse_dynamics(U[0], dU[0], ddU[0]).tau_u
     a = fast.simulate(U[0], dU[0], tau, 0.1, 1e-3, payload=50.0)
     bare = fast.simulate(U[0], dU[0], tau, 0.1, 1e-3)
-    with compiled_switched_off(monkeypatch):
-        b = slow.simulate(U[0], dU[0], tau, 0.1, 1e-3, payload=50.0)
-    assert rel(a.dU, b.dU) < DYN_TOL and rel(a.work, b.work) < DYN_TOL
-    assert rel(bare.dU, b.dU) > 1e-4  # (the payload matters: the comparison can fail)
+    want_u, want_du = minimal.simulate_rk4(forging().copy(), U[0], dU[0], tau, 1e-3, 100,
+                                           payload=50.0)
+    assert rel(a.U, want_u) < DYN_TOL and rel(a.dU, want_du) < DYN_TOL
+    assert rel(bare.dU, want_du) > 1e-4  # (the payload matters: the comparison can fail)
     loaded = model_with_point_mass(robot, 50.0)  # (the oracle's own payload model)
     loaded_data = loaded.createData()
     for k in range(U.shape[0]):
         x = fast.inverse_dynamics(U[k], dU[k], ddU[k], payload=50.0)
-        with compiled_switched_off(monkeypatch):
-            y = slow.inverse_dynamics(U[k], dU[k], ddU[k], payload=50.0)
-        assert rel(x.tau_u, y.tau_u) < DYN_TOL
         want = compute_R(robot, x.s).T @ pin.rnea(loaded, loaded_data, x.s, x.ds, x.dds)
         assert rel(x.tau_u, want) < DYN_TOL
 
@@ -263,19 +252,15 @@ def test_an_edit_in_place_is_seen_by_the_next_call(monkeypatch):
     τ_u is that of the Pinocchio path on the same edit (the tree dynamics are Pinocchio's, read
     at every call: nothing to refresh)."""
     robot = forging().copy()
-    other = pinocchio_robot(forging(), monkeypatch)
-    fast, slow = ReducedDynamics(robot), ReducedDynamics(other)
+    fast = ReducedDynamics(robot)
     U, dU, ddU = paper_input(np.arange(6) * 1e-3)
     for k in range(3):
         fast.inverse_dynamics(U[k], dU[k], ddU[k])
-    for r in (robot, other):
-        scaled_inertias(r, 3.0)
-        r.model.gravity.linear = np.array([0.0, 0.0, -1.62])
+    scaled_inertias(robot, 3.0)
+    robot.model.gravity.linear = np.array([0.0, 0.0, -1.62])
     for k in range(3, U.shape[0]):
         a = fast.inverse_dynamics(U[k], dU[k], ddU[k])
-        with compiled_switched_off(monkeypatch):
-            b = slow.inverse_dynamics(U[k], dU[k], ddU[k])
-        assert rel(a.tau_u, b.tau_u) < DYN_TOL
+        assert rel(a.tau_u, minimal.inverse_dynamics(robot, a.s, dU[k], ddU[k])[0]) < DYN_TOL
 
 
 @pytest.mark.hostile
@@ -358,8 +343,6 @@ def test_given_states_take_one_compiled_call(monkeypatch):
     robot with the compiled kernel switched off."""
     robot = forging().copy()
     rd = ReducedDynamics(robot)
-    other = pinocchio_robot(forging(), monkeypatch)
-    slow = ReducedDynamics(other)
     U, dU, ddU = paper_input(np.arange(0, 40, 13) * 1e-2)
     states = [rd.inverse_dynamics(U[k], dU[k], ddU[k]) for k in range(U.shape[0])]
     counts = given_state_spy(monkeypatch)
@@ -371,8 +354,7 @@ def test_given_states_take_one_compiled_call(monkeypatch):
         tau[robot.u_idx] = tau_u
         dds, _, _ = kkt_dynamics(robot, st.s, st.ds, tau)
         assert rel(ddu, dds[robot.u_idx]) < DYN_TOL
-        with compiled_switched_off(monkeypatch):
-            want = slow.compute_terms(st.s, st.ds)
+        want = minimal.terms(robot, st.s, st.ds)
         for name in ("R", "Rdot_du", "M_bar", "C_bar_du", "G_bar"):
             assert rel(getattr(terms, name), getattr(want, name)) < DYN_TOL, name
     assert counts == {"checked": 2 * len(states), "plain": 0}

@@ -1,11 +1,11 @@
 """Tests of hybrid_pin.reduction.trajectory: the dynamics of many states at once.
 
 The compiled walk (:func:`inverse_dynamics_walked`: the compiled engine over all samples, one
-rnea per sample) against a second algorithm, the per-state stepper on the stacked Pinocchio
-kernel (:func:`inverse_dynamics_stepped` on a copy of the robot built with
-``HYBRID_PIN_COMPILED=0``: its closure kinematics, Newton and R all Pinocchio and numpy), on
-the forging robot, chain arms and, by property (hypothesis), random arms and smooth motions:
-the same τ_u (relative 1e-9) at states that close, or the same typed error for the same loop;
+rnea per sample) against the minimal-form oracle at the walk's own states
+(tests/_minimal_oracle.py: rnea and the closure oracle's R and Ṙu̇), and against the per-state
+stepper (:func:`inverse_dynamics_stepped`) for its errors, on the forging robot, chain arms
+and, by property (hypothesis), random arms and smooth motions: the same τ_u (relative 1e-9) at
+states that close, or the same typed error for the same loop;
 the forward dynamics of many states against Pinocchio's constrained dynamics, the per-state
 call and the compiled-off route. Arms the compiled walk does not serve (D, mixed: loops without
 the structural det-sign monitor) take the stepped route on both sides. Property examples are
@@ -16,6 +16,7 @@ from __future__ import annotations
 import functools
 import traceback
 
+import _minimal_oracle as minimal
 import numpy as np
 import pytest
 from _arms import arm, compiled_switched_off, random_u, robot_by_name
@@ -48,8 +49,7 @@ MIN_SAMPLES = 32
 @functools.cache
 def pinocchio_twin(robot):
     """A copy of ``robot`` whose kernels were built with the compiled code switched off, and
-    its ReducedDynamics: the per-state stepper with the closure kinematics on Pinocchio and
-    numpy (the second algorithm of these tests)."""
+    its ReducedDynamics (the fallback route, whose own checks the last tests here test)."""
     mp = pytest.MonkeyPatch()
     try:
         with compiled_switched_off(mp):
@@ -68,8 +68,16 @@ def walked(robot, U, dU, ddU):
 
 
 def stepped(robot, U, dU, ddU):
-    """τ_u, S by the per-state stepper on the Pinocchio kernel (no compiled code)."""
-    return inverse_dynamics_stepped(pinocchio_twin(robot).engine, U, dU, ddU, None)
+    """τ_u, S by the per-state stepper (the warm step of each sample: the second route whose
+    errors the walk's must equal)."""
+    return inverse_dynamics_stepped(ReducedDynamics(robot.copy()).engine, U, dU, ddU, None)
+
+
+def oracle_tau(robot, S, dU, ddU):
+    """τ_u of each sample at the walk's own states by the minimal-form oracle (rnea and the
+    closure oracle's R and Ṙu̇, tests/_minimal_oracle.py), each state checked closed."""
+    return np.array([minimal.inverse_dynamics(robot, s, du, ddu)[0]
+                     for s, du, ddu in zip(S, dU, ddU)])
 
 
 @needs_walk
@@ -78,8 +86,9 @@ def test_walked_inverse_dynamics_equals_the_pinocchio_stepper_forging():
     t = np.linspace(0.0, 15.0, 600)
     U, dU, ddU = paper_input(t)
     tau_b, S_b = walked(robot, U, dU, ddU)
-    tau_s, S_s = stepped(robot, U, dU, ddU)
-    assert np.abs(tau_b - tau_s).max() <= AGREE_RTOL * np.abs(tau_s).max()
+    tau_o = oracle_tau(robot, S_b, dU, ddU)
+    assert np.abs(tau_b - tau_o).max() <= AGREE_RTOL * np.abs(tau_o).max()
+    assert np.array_equal(S_b[:, list(robot.u_idx)], U)
     assert max(np.abs(compute_residual(robot, s)).max() for s in S_b) < ASSEMBLY_TOL
     wanted = {lp.name: lp.assembly_mode for lp in robot.loops}
     assert all(compute_assembly_modes(robot, s) == wanted for s in S_b[::25])
@@ -98,24 +107,26 @@ def test_walk_on_chain_arms(m):
         U[:, k] = 0.05 + 0.03 * np.sin(t + k)
         dU[:, k] = 0.03 * np.cos(t + k)
         ddU[:, k] = -0.03 * np.sin(t + k)
-    tau_b, _ = walked(robot, U, dU, ddU)
-    tau_s, _ = stepped(robot, U, dU, ddU)
-    assert np.abs(tau_b - tau_s).max() <= AGREE_RTOL * max(1.0, np.abs(tau_s).max())
+    tau_b, S_b = walked(robot, U, dU, ddU)
+    tau_o = oracle_tau(robot, S_b, dU, ddU)
+    assert np.abs(tau_b - tau_o).max() <= AGREE_RTOL * max(1.0, np.abs(tau_o).max())
 
 
 @needs_walk
 @pytest.mark.filterwarnings("error")
 def test_walk_jump_between_held_poses_no_warning():
     """u held, then a jump to another held pose (the walk stops at the sample its Newton does
-    not close and hands it to the robust solver, then goes on): same τ_u as the Pinocchio
-    stepper, and no numpy warning (found in review of the former batch kernel)."""
+    not close and hands it to the robust solver, then goes on): the stepper's branch, the
+    oracle's τ_u, and no numpy warning (found in review of the former batch kernel)."""
     robot = robot_by_name("forging")
     ua, ub = np.array([0.3, 0.05, 0.05, 0.4]), np.array([0.3, 0.3, 0.28, 0.4])
     U = np.vstack([np.tile(ua, (20, 1)), np.tile(ub, (20, 1))])
     zero = np.zeros_like(U)
-    tau_b, _ = walked(robot, U, zero, zero)
-    tau_s, _ = stepped(robot, U, zero, zero)
-    assert np.abs(tau_b - tau_s).max() <= AGREE_RTOL * max(1.0, np.abs(tau_s).max())
+    tau_b, S_b = walked(robot, U, zero, zero)
+    tau_s, S_s = stepped(robot, U, zero, zero)
+    assert np.allclose(S_b, S_s, rtol=0.0, atol=1e-9)  # (the same branch after the jump)
+    tau_o = oracle_tau(robot, S_b, zero, zero)
+    assert np.abs(tau_b - tau_o).max() <= AGREE_RTOL * max(1.0, np.abs(tau_o).max())
 
 
 T_END = 2.0  # [s]
@@ -157,8 +168,8 @@ def outcome(fn):
 
 
 def assert_same(robot, U, dU, ddU):
-    """The public trajectory route (the compiled walk where it serves) against the Pinocchio
-    stepper: the same τ_u, or the same error for the same loop."""
+    """The public trajectory route (the compiled walk where it serves) against the oracle and
+    the per-state stepper: the same τ_u, or the same error for the same loop."""
     rd = ReducedDynamics(robot)
     batch, err_b = outcome(lambda: rd.inverse_dynamics_trajectory(U, dU, ddU,
                                                                   check_limits=False))
@@ -171,8 +182,10 @@ def assert_same(robot, U, dU, ddU):
         TALLY["walked"] += bool(err_b[3])
         return False
     (tau_b, S_b), (tau_s, _) = batch, single
-    scale = max(1.0, float(np.abs(tau_s).max()))
-    assert np.abs(tau_b - tau_s).max() <= AGREE_RTOL * scale
+    tau_o = oracle_tau(robot, S_b, dU, ddU)
+    scale = max(1.0, float(np.abs(tau_o).max()))
+    assert np.abs(tau_b - tau_o).max() <= AGREE_RTOL * scale
+    assert np.abs(tau_s - tau_o).max() <= AGREE_RTOL * scale
     assert max(float(np.abs(compute_residual(robot, s)).max()) for s in S_b) < ASSEMBLY_TOL
     return True
 
@@ -257,7 +270,7 @@ def test_example_arms_walk_equals_pinocchio_stepper_long(**kw):
 @pytest.mark.property
 def test_unclosable_stroke_raises_the_same_error_on_both_routes():
     """A stroke driven past the cylinder's closable range: the compiled walk raises the same
-    LoopClosureError, for the same loop, as the Pinocchio stepper (not a wrong number)."""
+    LoopClosureError, for the same loop, as the per-state stepper (not a wrong number)."""
     robot = chain(2, 0.3)
     n = robot.n_u
     strokes = np.array([name.startswith("qr") for name in robot.u_names])
