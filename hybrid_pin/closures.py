@@ -23,7 +23,9 @@ p_pred, p_succ the two copies of the cut point:
   :func:`compute_loop_gap`)
 
 J = P · R_Cᵀ (J_succ - J_pred) from Pinocchio's frame Jacobians (LOCAL_WORLD_ALIGNED), which is
-the exact derivative of f at assembled configurations (f = 0). γ = P · R_Cᵀ (a_succ - a_pred)
+the exact derivative of f at assembled configurations, where the two copies coincide (a planar
+loop's cut points given apart along the pin are brought onto one plane at build:
+:func:`hybrid_pin.topology.onto_pin_plane`). γ = P · R_Cᵀ (a_succ - a_pred)
 from Pinocchio's *classical* accelerations of the two closure frames computed with s̈ = 0; the
 terms with Ṙ_C vanish because the relative velocity of the two copies is zero (J ṡ = 0).
 """

@@ -66,11 +66,13 @@ from hybrid_pin.topology import (
     assign_own_z,
     block_groups,
     closure_rows,
+    cut_constraint,
     cycle_message,
     free_dependent_joints,
     is_planar,
     loop_cycle,
     loop_pivots,
+    onto_pin_plane,
     spatial_weld_rows,
     z_order,
 )
@@ -211,11 +213,9 @@ class HybridModel:
         check_numbers(model, joint_names, self._source)
         check_joint_list("hp:actuated", records.actuated, joint_names, self._source)
         check_joint_list("hp:dependent", records.dependent, joint_names, self._source)
-        both = set(records.actuated) & set(records.dependent)
-        if both:
-            name = sorted(both)[0]
-            raise SpecError("hp:dependent", name, "a joint not also listed in hp:actuated",
-                            self._source)
+        if both := set(records.actuated) & set(records.dependent):
+            raise SpecError("hp:dependent", sorted(both)[0],
+                            "a joint not also listed in hp:actuated", self._source)
         self.u_names = tuple(records.actuated)
         self.u_idx = np.array([model.joints[self._joint_id(n, "hp:actuated")].idx_q
                                for n in self.u_names], dtype=int)
@@ -321,10 +321,6 @@ class HybridModel:
                                           m_pred, pin.FrameType.OP_FRAME))
         f_succ = model.addFrame(pin.Frame(f"{rec.cut}@{rec.successor}", j_succ,
                                           m_succ, pin.FrameType.OP_FRAME))
-        ctype = pin.ContactType.CONTACT_3D if rec.closure == "point" else pin.ContactType.CONTACT_6D
-        cm = pin.RigidConstraintModel(ctype, model, j_pred, m_pred, j_succ, m_succ,
-                                      pin.ReferenceFrame.LOCAL)
-        cm.name = rec.loop
         cyc, side_p, side_s, anc = loop_cycle(model, j_pred, j_succ)
         cycle_q = tuple(model.joints[j].idx_q for j in cyc)
         q0 = pin.neutral(model)
@@ -336,8 +332,12 @@ class HybridModel:
         if rec.planar is not None and rec.planar != planar:  # the flag is for other tools
             log.warning("%s: loop %r says hp:planar=%s; its joints at s = 0 say %s (used)",
                         self._source, rec.loop, rec.planar, planar)
-        axis_c = np.array(rec.axis, dtype=float)
-        rows = closure_rows(axis_c / np.linalg.norm(axis_c), rec.closure, planar)
+        axis_c = np.array(rec.axis, dtype=float) / np.linalg.norm(rec.axis)
+        if planar:  # the pin is a line along the axis: both cut points onto one plane
+            m_succ = onto_pin_plane(model, data, f_pred, f_succ, axis_c,
+                                    f"{self._source}: loop {rec.loop!r}")
+        cm = cut_constraint(model, rec.closure, rec.loop, j_pred, m_pred, j_succ, m_succ)
+        rows = closure_rows(axis_c, rec.closure, planar)
         full_check = False
         if not planar and rec.closure == "6d":
             revolute = all(self.joint_types[model.names[j]] == "revolute" for j in cyc)

@@ -50,6 +50,9 @@ SPATIAL_AXES_TOL = 1e-6
 GENERIC_SEED = 17
 #: a pivot closer than this to the cut point is the cut pin itself, not a pivot A or B [m]
 PIVOT_TOL = 1e-12
+#: cut points of a planar loop farther apart than this along the pin axis are brought onto
+#: one plane (:func:`hybrid_pin.topology.onto_pin_plane`) [m]
+AXIAL_OFFSET_TOL = 1e-12
 #: most candidate groups of loops tried per step when splitting a coupled J_z into blocks
 #: (all groups of up to 3 among 20 loops); beyond, the rest is solved as one coupled group
 MAX_BLOCK_COMBINATIONS = 1500

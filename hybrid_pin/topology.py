@@ -31,6 +31,7 @@ from hybrid_pin.description.xacro_gen import dependent_order
 from hybrid_pin.exceptions import short_repr
 from hybrid_pin.spec import ArmSpec
 from hybrid_pin.tolerances import (
+    AXIAL_OFFSET_TOL,
     GENERIC_SEED,
     MAX_BLOCK_COMBINATIONS,
     PIVOT_TOL,
@@ -45,6 +46,8 @@ __all__ = [
     "is_planar",
     "plane_directions",
     "closure_rows",
+    "onto_pin_plane",
+    "cut_constraint",
     "spatial_weld_rows",
     "loop_pivots",
     "assign_own_z",
@@ -96,6 +99,50 @@ def plane_directions(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         e1 = np.cross(axis, [0.0, 1.0, 0.0])
     e1 /= np.linalg.norm(e1)
     return e1, np.cross(axis, e1)
+
+
+def onto_pin_plane(model: pin.Model, data: pin.Data, f_pred: int, f_succ: int,
+                   axis: np.ndarray, where: str) -> pin.SE3:
+    """The successor's cut frame of a planar loop, moved along the pin onto the plane of the
+    predecessor's cut point (``model.frames[f_succ]`` is updated, and the move logged at INFO
+    with ``where``); its placement in its joint's frame is returned.
+
+    A planar loop's pin is a line along its unit axis n (in C): f = P R_Cᵀ (p_succ - p_pred)
+    leaves the axial component free, and that component is the same at every configuration,
+    since every joint of the cycle moves in the plane. J = P R_Cᵀ (J_succ - J_pred) and the
+    drift γ are the derivatives of f only where the two points coincide (otherwise a rotation
+    of the predecessor out of the plane, e.g. a slewing base, enters J through R_C), and
+    Pinocchio's CONTACT_3D and MuJoCo's ``connect`` close all three components: the successor
+    point is therefore taken where the pin meets that plane, which is the same constraint.
+
+    Args:
+        model, data: the tree with both cut frames; ``data`` holds ``oMi`` and ``oMf`` at one
+            configuration (any: the axial offset is the same at all).
+        f_pred, f_succ: the two cut frames.
+        axis: unit pin axis in C.
+        where: the source and loop, for the log.
+    """
+    frame = model.frames[f_succ]
+    o_pred, o_joint = data.oMf[f_pred], data.oMi[frame.parentJoint]
+    n_world = o_pred.rotation @ axis
+    offset = float(n_world @ (data.oMf[f_succ].translation - o_pred.translation))
+    if abs(offset) > AXIAL_OFFSET_TOL:
+        moved = frame.placement.translation - offset * (o_joint.rotation.T @ n_world)
+        model.frames[f_succ].placement = pin.SE3(frame.placement.rotation, moved)
+        log.info("%s: the successor's cut point is %.6g m along the pin from the "
+                 "predecessor's; taken on its plane", where, offset)
+    return pin.SE3(model.frames[f_succ].placement)
+
+
+def cut_constraint(model: pin.Model, kind: str, name: str, j_pred: int, m_pred: pin.SE3,
+                   j_succ: int, m_succ: pin.SE3) -> pin.RigidConstraintModel:
+    """Pinocchio's constraint model of a cut: CONTACT_3D at the pin of a ``point`` closure,
+    CONTACT_6D for a ``6d`` weld, between the two cut frames (LOCAL)."""
+    ctype = pin.ContactType.CONTACT_3D if kind == "point" else pin.ContactType.CONTACT_6D
+    cm = pin.RigidConstraintModel(ctype, model, j_pred, m_pred, j_succ, m_succ,
+                                  pin.ReferenceFrame.LOCAL)
+    cm.name = name
+    return cm
 
 
 def closure_rows(axis: np.ndarray, kind: str, planar: bool) -> np.ndarray:

@@ -63,3 +63,59 @@ def test_bipod_loops_share_their_dependent_joints() -> None:
     for lp in rob.loops:
         assert np.linalg.matrix_rank(jz[lp.row_slice][:, shared]) == 2, lp.name
         assert np.count_nonzero(np.abs(jz[lp.row_slice]).max(axis=0) > 1e-9) == 3, lp.name
+
+
+def _offset_arm(dy: float, kind: str):
+    """Arm A with a cylinder, its rod eye ``dy`` [m] from the lug along the pin axis (y)."""
+    from hybrid_pin import build_robot, examples, spec_from_dict
+
+    arm = examples.single_loop_arm("A", cylinder=True)
+    if kind == "6d":
+        examples.set_closure_kind(arm, "6d")
+    arm["loops"][0]["closure"]["successor"]["xyz"][1] += dy
+    return build_robot(spec_from_dict(arm))
+
+
+#: the two descriptions give the same constraint: their states and torques agree to round-off
+SAME_PIN_TOL = 1e-12
+#: central differences of f with step 1e-6: truncation ~1e-12, round-off ~1e-10
+FD_JAC_TOL = 1e-7
+
+
+@pytest.mark.hostile
+@pytest.mark.parametrize("kind", ["point", "6d"])
+def test_cut_points_apart_along_the_pin_close_the_same_pin(kind, caplog) -> None:
+    """The rod eye 0.15 m beside the lug along the pin axis (a cylinder on a side bracket): the
+    same pin as with both points in one plane. Before, J = P R_Cᵀ (J_succ - J_pred) missed the
+    turn of C out of the plane (the slew q1 entered the loop's rows: τ off by ~1 %, the
+    per-state and batch routes disagreeing). Oracles: the description with the point moved
+    onto the plane by hand (states and τ_u to 1e-12), central differences of the closure
+    oracle's f (J to 1e-7) and the closed form τ_q1 = 0 at rest (q1 is a vertical axis under
+    vertical gravity)."""
+    import logging
+
+    import _closure_oracle as oracle
+
+    from hybrid_pin.reduction import ReducedDynamics
+
+    with caplog.at_level(logging.INFO, logger="hybrid_pin.topology"):
+        apart = _offset_arm(0.15, kind)
+    assert "0.15 m along the pin" in caplog.text and "'cyl'" in caplog.text
+    plane = _offset_arm(0.0, kind)
+    rd_apart, rd_plane = ReducedDynamics(apart), ReducedDynamics(plane)
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        u = np.array([rng.uniform(-2, 2), rng.uniform(0.05, 0.2), rng.uniform(-1, 1)])
+        du, ddu = rng.normal(size=3), rng.normal(size=3)
+        a = rd_apart.inverse_dynamics(u, du, ddu)
+        b = rd_plane.inverse_dynamics(u, du, ddu)
+        assert np.max(np.abs(a.s - b.s)) < SAME_PIN_TOL
+        assert np.max(np.abs(a.tau_u - b.tau_u)) < SAME_PIN_TOL * max(1.0, np.abs(b.tau_u).max())
+        rest = rd_apart.inverse_dynamics(u, 0 * du, 0 * ddu).tau_u
+        assert abs(rest[0]) < SAME_PIN_TOL * np.abs(rest).max()
+        h, jac = 1e-6, oracle.jacobian(apart, a.s)
+        for i in range(apart.nq):
+            e = np.zeros(apart.nq)
+            e[i] = h
+            fd = (oracle.residual(apart, a.s + e) - oracle.residual(apart, a.s - e)) / (2 * h)
+            assert np.max(np.abs(jac[:, i] - fd)) < FD_JAC_TOL, i
