@@ -6,8 +6,10 @@ ROBOT is a description (``.yaml``) or a generated URDF. The robot is exported wi
 ``hybrid-pin export-mjcf``'s route (:func:`hybrid_pin.cli.export_mjcf.mjcf_for`), compiled in
 MuJoCo, and compared at ``--states`` assembled random states (seeded; u uniform inside the
 actuated joints' ranges, revolute ones within ±π; a state whose assembly fails with a typed
-error, or whose J_z has a singular value below ``DEAD_CENTRE_MARGIN`` = 0.05, is drawn again and
-counted as skipped), joints mapped by name:
+error, whose J_z has a singular value below ``DEAD_CENTRE_MARGIN`` = 0.05, or where a joint
+(a dependent one: the actuated are drawn inside) lies outside its URDF range, is drawn again and
+counted as skipped: MuJoCo enforces every joint's range as an end stop, which the minimal form
+does not model), joints mapped by name:
 
 * ``residual``: MuJoCo's equality residual (``efc_pos`` of its equality rows) at our s [m, rad];
 * ``mass_matrix``: ``mj_fullM`` against ``pin.crba`` on ``robot.model`` (relative, max norm);
@@ -97,8 +99,9 @@ def random_states(robot: Any, n: int, seed: int) -> tuple[list[np.ndarray], list
     """n assembled states (s, u̇) and the number of draws skipped (typed assembly errors)."""
     rng = np.random.default_rng(seed)
     model = robot.model
-    lo = model.lowerPositionLimit[robot.u_idx].copy()
-    hi = model.upperPositionLimit[robot.u_idx].copy()
+    lo_all, hi_all = model.lowerPositionLimit, model.upperPositionLimit
+    lo = lo_all[robot.u_idx].copy()
+    hi = hi_all[robot.u_idx].copy()
     rev = np.array([is_revolute(robot, name) for name in robot.u_names])
     lo[rev] = np.maximum(lo[rev], -np.pi)
     hi[rev] = np.minimum(hi[rev], np.pi)
@@ -119,6 +122,9 @@ def random_states(robot: Any, n: int, seed: int) -> tuple[list[np.ndarray], list
         if robot.loops and np.linalg.svd(robot.split_jacobian(s)[1], compute_uv=False)[-1] \
                 < DEAD_CENTRE_MARGIN:
             skipped += 1  # too near a dead centre for a soft-loop simulator (module docstring)
+            continue
+        if np.any(s < lo_all) or np.any(s > hi_all):
+            skipped += 1  # a joint against its end stop in MuJoCo (module docstring)
             continue
         states.append(s)
         rates.append(du)

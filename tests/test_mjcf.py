@@ -159,3 +159,21 @@ def test_cylinder_ctrlrange_is_pull_to_push():
         assert np.allclose(model.actuator_ctrlrange[k], [lo, hi], rtol=1e-12)
     k = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "q1")
     assert model.actuator_ctrlrange[k].tolist() == [-5e4, 5e4]
+
+
+@pytest.mark.hostile
+def test_crosscheck_skips_states_against_an_end_stop(crosscheck, tmp_path) -> None:
+    """A dependent joint whose URDF range the actuated ranges reach beyond (arm A's q2 given
+    [1.3, 1.9] rad; it spans ~1.13-2.10 over the drawn states): MuJoCo holds it at its end
+    stop, which the minimal form does not model, so those states are drawn again and counted
+    as skipped; the states compared lie inside every range and agree with MuJoCo."""
+    arm = arm_dict("A_cylinder")
+    arm["main_links"][1]["joint"]["limits"] = {"lower": 1.3, "upper": 1.9}
+    robot, text = _export(hybrid_pin.spec_from_dict(arm))
+    xml = tmp_path / "arm.xml"
+    xml.write_text(text)
+    report = crosscheck.crosscheck(robot, text, FEW_STATES, seed=0, xml_path=xml)
+    assert report["skipped"] > 0 and report["states"] == FEW_STATES
+    failed = [k for k, c in report["checks"].items() if not c["passed"] and k != "passive_ddu"]
+    assert failed == [], report["checks"]
+    assert report["checks"]["passive_ddu"]["value"] <= SOFT_DDU_BOUND
