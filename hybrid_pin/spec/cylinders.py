@@ -26,9 +26,9 @@ type-A loop:
 
 Units are SI: lengths and diameters [m], ``relief_pressure`` [Pa] (250 bar = 25e6 Pa),
 ``velocity`` [m/s], ``dead_volume`` [m³], masses [kg]. Pins are given as loops' origins are:
-``base_pin`` in the base's link frame (like a loop's ``lk1`` joint origin), ``link_pin`` in the
-link's frame (like ``closure.successor``, in O_i on a DH link); ``axis`` in the base's frame
-(default: the link joint's axis).
+``base_pin`` in the base's frame (like a loop's ``lk1`` joint origin), ``link_pin`` in the
+link's frame (like ``closure.successor``), both in O_i on a DH link; ``axis`` in the base's frame
+(O_i on a DH base; default: the link joint's axis).
 """
 
 from __future__ import annotations
@@ -193,7 +193,12 @@ def _expand_one(item: Mapping[str, Any], name: str, f: str, links: Mapping[str, 
             raise ctx.err(f"{f}.dead_volume.{side}", dead[side], "a volume >= 0 [m^3]")
         dead_v[side] = v
 
+    # the geometry below is in the base's and the link's link frames; on a DH link the
+    # description's coordinates are in O_i (D_i maps them), as for any loop origin
+    base_tf = dh_tf.get(base)
     base_pin = np.array(as_vec3(item.get("base_pin"), f"{f}.base_pin", ctx))
+    if base_tf is not None:
+        base_pin = base_tf[:3, :3] @ base_pin + base_tf[:3, 3]
     link_pin_raw = as_vec3(item.get("link_pin"), f"{f}.link_pin", ctx)
     pin_in_link = np.array(link_pin_raw)
     if link_name in dh_tf:
@@ -201,6 +206,8 @@ def _expand_one(item: Mapping[str, Any], name: str, f: str, links: Mapping[str, 
     link_in_base = link.joint.origin.matrix()  # the link's joint at 0: the zero pose
     if "axis" in item:
         axis = np.array(as_unit_axis(item["axis"], f"{f}.axis", ctx))
+        if base_tf is not None:
+            axis = base_tf[:3, :3] @ axis
     else:
         axis = link_in_base[:3, :3] @ np.array(link.joint.axis)
     pin_in_base = link_in_base[:3, :3] @ pin_in_link + link_in_base[:3, 3]
@@ -217,8 +224,10 @@ def _expand_one(item: Mapping[str, Any], name: str, f: str, links: Mapping[str, 
                       "a pin distinct from base_pin (at the zero pose they coincide)")
     rot, axis_b = barrel_frame(line / dist, axis)
     mat = np.eye(4)
-    mat[:3, :3] = rot
-    rpy = origin_from_matrix(mat).rpy
+    mat[:3, :3], mat[:3, 3] = rot, base_pin
+    if base_tf is not None:  # the barrel's joint origin is read in O_base, as any loop link's
+        mat = np.linalg.inv(base_tf) @ mat
+    barrel = origin_from_matrix(mat)
 
     r_in, r_out = bore / 2.0, bore / 2.0 + wall
     barrel_len, rod_len = closed, (closed + stroke) / 2.0
@@ -232,7 +241,8 @@ def _expand_one(item: Mapping[str, Any], name: str, f: str, links: Mapping[str, 
         "name": name, "type": "A", "base": base, "link": link_name,
         "lk1": {"name": names["barrel"],
                 "joint": {"name": names["pivot"], "type": "revolute",
-                          "origin": {"xyz": [float(v) for v in base_pin], "rpy": list(rpy)},
+                          "origin": {"xyz": [float(v) for v in barrel.xyz],
+                                     "rpy": list(barrel.rpy)},
                           "axis": axis_list},
                 "inertial": {"mass": m_barrel, "com": [barrel_len / 2.0, 0.0, 0.0],
                              "shape": {"type": "tube", "radius": r_out, "inner_radius": r_in,

@@ -13,6 +13,7 @@ import copy
 import math
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from _cylinder_arm import FOLD, LIFT, described, hand_written
 from lxml import etree
@@ -249,3 +250,52 @@ def test_a_pin_axis_along_the_base_x_gets_the_general_barrel_frame():
     assert lp.closure.axis == pytest.approx((0.0, 0.0, 1.0), abs=SAME_TOL)
     robot = build_robot(spec)
     assert _length_and_axis_errors(robot, cyl, ([0.05, 0.1], [0.0, 0.2])) < SAME_TOL
+
+
+def _dh(theta: float, d: float, a: float, alpha: float) -> np.ndarray:
+    """The paper's standard DH matrix Rot_z(θ) Trans_z(d) Trans_x(a) Rot_x(α)."""
+    ct, st, ca, sa = math.cos(theta), math.sin(theta), math.cos(alpha), math.sin(alpha)
+    return np.array([[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st],
+                     [0.0, sa, ca, d], [0.0, 0.0, 0.0, 1.0]])
+
+
+#: the DH rows (θ, d, a, α) of a slewing column and a boom, and the cylinder between them
+DH_COLUMN, DH_BOOM = (0.0, 0.8, 0.3, math.pi / 2), (0.4, 0.0, 2.2, 0.0)
+DH_CYLINDER = {"name": "lift", "base": "l1", "link": "l2", "base_pin": [-0.1, -0.3, 0.0],
+               "link_pin": [-1.3, -0.15, 0.0], "closed_length": 1.0, "stroke": 0.6,
+               "bore": 0.1, "rod": 0.06, "relief_pressure": 25.0e6, "assembly_mode": 1}
+#: DH products and Pinocchio's placements of the same points, 2 m arm [m]
+DH_POINT_TOL = 1e-12
+
+
+def test_cylinder_on_dh_links_takes_its_pins_in_the_paper_frames():
+    """On DH links both pins are in the paper's frames O_i (as loops' origins are): the
+    barrel pivot sits at H_1(q1) · base_pin and the rod eye at H_1(q1) H_2(q2) · link_pin, by
+    the DH products written here, and the pin-to-pin length is closed_length + stroke. Before,
+    the barrel's origin and axis on a DH base were mapped into O_1 twice (the expansion worked
+    in the link frame, the loop parser then applied D_1 again), so the loop was refused as
+    non-planar."""
+    links = [{"name": f"l{i}", "joint": {"name": f"q{i}", "type": "revolute",
+                                          "dh": dict(zip(("theta", "d", "a", "alpha"), row))},
+              "inertial": {"mass": 20.0, "com": [-row[2] / 2, 0.0, 0.0],
+                           "shape": {"type": "sphere", "radius": 0.1}}}
+             for i, row in enumerate((DH_COLUMN, DH_BOOM), start=1)]
+    robot = build_robot(spec_from_dict({
+        "name": "dh_lift", "main_links": links, "cylinders": [DH_CYLINDER],
+        "actuated": ["q1", "lift_stroke"],
+        "end_effector": {"name": "tip", "link": "l2", "xyz": [0.0, 0.0, 0.0]}}))
+    model = robot.model
+    data = model.createData()
+    for q1, stroke in ((0.0, 0.1), (0.7, 0.2), (-1.2, 0.05)):
+        s = robot.assemble(np.array([q1, stroke]))
+        pin.computeJointJacobians(model, data, s)
+        q2 = s[model.joints[model.getJointId("q2")].idx_q]
+        h1 = _dh(DH_COLUMN[0] + q1, *DH_COLUMN[1:])
+        h2 = h1 @ _dh(DH_BOOM[0] + q2, *DH_BOOM[1:])
+        pivot = (h1 @ np.array([*DH_CYLINDER["base_pin"], 1.0]))[:3]
+        eye = (h2 @ np.array([*DH_CYLINDER["link_pin"], 1.0]))[:3]
+        got_pivot = data.oMi[model.getJointId("lift_pivot")].translation
+        assert np.max(np.abs(got_pivot - pivot)) < DH_POINT_TOL
+        assert abs(np.linalg.norm(eye - pivot) - (1.0 + stroke)) < DH_POINT_TOL
+        axis = data.J[3:, model.joints[model.getJointId("lift_pivot")].idx_v]  # world axis
+        assert abs(abs(float(axis @ h1[:3, 2])) - 1.0) < DH_POINT_TOL  # parallel to q2's axis
