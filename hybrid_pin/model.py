@@ -47,12 +47,7 @@ from hybrid_pin.exceptions import (
     UrdfLoopError,
     short_repr,
 )
-from hybrid_pin.model_checks import (
-    check_joint_list,
-    check_loop_records,
-    check_names,
-    check_numbers,
-)
+from hybrid_pin.model_checks import check_joint_list, check_loop_records, check_names, check_numbers
 from hybrid_pin.spec import ArmSpec
 from hybrid_pin.spec.limits import MAX_LINKS
 from hybrid_pin.tolerances import (  # noqa: F401 (PARALLEL_TOL, SPATIAL_AXES_TOL: old names)
@@ -351,8 +346,9 @@ class HybridModel:
         def prismatic(j: int) -> bool:
             return self.joint_types[model.names[j]] == "prismatic"
 
-        piv_p, pris_p = loop_pivots(model, data, side_p, f_pred, prismatic, anc)
-        piv_s, _ = loop_pivots(model, data, side_s, f_succ, prismatic, anc)
+        n_pin = data.oMf[f_pred].rotation @ axis_c if planar else None
+        piv_p, pris_p = loop_pivots(model, data, side_p, f_pred, prismatic, anc, n_pin)
+        piv_s, _ = loop_pivots(model, data, side_s, f_succ, prismatic, anc, n_pin)
         return LoopClosure(
             name=rec.loop, loop_type=rec.loop_type, kind=rec.closure,
             assembly_mode=rec.assembly_mode, cut=rec.cut_joint, pred_frame=f_pred,

@@ -184,18 +184,24 @@ def spatial_weld_rows(model: pin.Model, data: pin.Data, cycle: Sequence[int],
 
 
 def loop_pivots(model: pin.Model, data: pin.Data, side: Sequence[int], frame: int,
-                prismatic: Callable[[int], bool], anc: int) -> tuple[int, int | None]:
+                prismatic: Callable[[int], bool], anc: int,
+                pin_axis: np.ndarray | None = None) -> tuple[int, int | None]:
     """(pivot, prismatic q index) of one side of a cut: its first revolute joint that is not
-    the cut pin itself (at least :data:`PIVOT_TOL` from the closure frame ``frame``; the common
-    ancestor ``anc`` if none), and the configuration index of a prismatic joint met before it
-    (a cylinder's stroke), from the placements in ``data``."""
+    the cut pin itself (at least :data:`PIVOT_TOL` from the closure frame ``frame``, or from the
+    pin's line along the unit world axis ``pin_axis`` of a planar loop: a joint on that line,
+    e.g. a 6d loop's pin joint beside its weld point, is the pin; the common ancestor ``anc``
+    if none), and the configuration index of a prismatic joint met before it (a cylinder's
+    stroke), from the placements in ``data``."""
     stroke = None
     at_cut = data.oMf[frame].translation
     for j in side:
         if prismatic(j):
             stroke = model.joints[j].idx_q
             continue
-        if np.linalg.norm(data.oMi[j].translation - at_cut) > PIVOT_TOL:
+        off = data.oMi[j].translation - at_cut
+        if pin_axis is not None:
+            off = off - (off @ pin_axis) * pin_axis
+        if np.linalg.norm(off) > PIVOT_TOL:
             return j, stroke
     return anc, stroke
 

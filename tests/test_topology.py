@@ -71,7 +71,7 @@ def _offset_arm(dy: float, kind: str):
 
     arm = examples.single_loop_arm("A", cylinder=True)
     if kind == "6d":
-        examples.set_closure_kind(arm, "6d")
+        arm = examples.set_closure_kind(arm, "6d")
     arm["loops"][0]["closure"]["successor"]["xyz"][1] += dy
     return build_robot(spec_from_dict(arm))
 
@@ -80,37 +80,58 @@ def _offset_arm(dy: float, kind: str):
 SAME_PIN_TOL = 1e-12
 #: central differences of f with step 1e-6: truncation ~1e-12, round-off ~1e-10
 FD_JAC_TOL = 1e-7
+#: s̈ against constraintDynamics (regularised by mu = 1e-12, another algorithm), relative
+KKT_TOL = 1e-9
 
 
 @pytest.mark.hostile
 @pytest.mark.parametrize("kind", ["point", "6d"])
 def test_cut_points_apart_along_the_pin_close_the_same_pin(kind, caplog) -> None:
-    """The rod eye 0.15 m beside the lug along the pin axis (a cylinder on a side bracket): the
-    same pin as with both points in one plane. Before, J = P R_Cᵀ (J_succ - J_pred) missed the
-    turn of C out of the plane (the slew q1 entered the loop's rows: τ off by ~1 %, the
-    per-state and batch routes disagreeing). Oracles: the description with the point moved
-    onto the plane by hand (states and τ_u to 1e-12), central differences of the closure
-    oracle's f (J to 1e-7) and the closed form τ_q1 = 0 at rest (q1 is a vertical axis under
-    vertical gravity)."""
+    """The rod eye 0.15 m beside the lug along the pin axis (a cylinder on a side bracket).
+    Before, J = P R_Cᵀ (J_succ - J_pred) missed the turn of C out of the plane (the slew q1
+    entered the loop's rows: τ_q1 9.5 instead of 0.34 N·m, the per-state and batch routes
+    disagreeing), and a 6d loop took its own pin joint as the pivot of its mode label (a flat
+    mode: every assembly refused as a dead centre). Oracles: central differences of the
+    closure oracle's f (J to 1e-7); Pinocchio's constraintDynamics (s̈); the closed form
+    τ_q1 = 0 at rest (q1 is a vertical axis under vertical gravity); for a point loop, the
+    description with the point moved onto the plane by hand, the same pin (states and τ_u to
+    1e-12; a 6d loop's pin joint moves with the point, another mechanism); the batch route."""
     import logging
 
     import _closure_oracle as oracle
+    from _arms import kkt_dynamics
 
     from hybrid_pin.reduction import ReducedDynamics
 
     with caplog.at_level(logging.INFO, logger="hybrid_pin.topology"):
         apart = _offset_arm(0.15, kind)
     assert "0.15 m along the pin" in caplog.text and "'cyl'" in caplog.text
+    assert apart.loops[0].kind == kind
     plane = _offset_arm(0.0, kind)
+    # the pivots A, B of the mode label: not the pin joint of a 6d loop beside its weld point
+    assert [(lp.pivot_pred, lp.pivot_succ) for lp in apart.loops] == \
+        [(lp.pivot_pred, lp.pivot_succ) for lp in plane.loops]
     rd_apart, rd_plane = ReducedDynamics(apart), ReducedDynamics(plane)
+    t = np.linspace(0.0, 1.0, 25)[:, None]
+    U = np.array([0.3, 0.1, 0.2]) + 0.05 * np.sin(3 * t)
+    dU, ddU = 0.15 * np.cos(3 * t) + 0 * U, -0.45 * np.sin(3 * t) + 0 * U
+    tau_walk, _ = rd_apart.inverse_dynamics_trajectory(U, dU, ddU)
+    for k in range(0, 25, 6):
+        tau_k = rd_apart.inverse_dynamics(U[k], dU[k], ddU[k]).tau_u
+        assert np.max(np.abs(tau_walk[k] - tau_k)) < SAME_PIN_TOL * np.abs(tau_k).max()
     rng = np.random.default_rng(5)
     for _ in range(5):
         u = np.array([rng.uniform(-2, 2), rng.uniform(0.05, 0.2), rng.uniform(-1, 1)])
         du, ddu = rng.normal(size=3), rng.normal(size=3)
         a = rd_apart.inverse_dynamics(u, du, ddu)
-        b = rd_plane.inverse_dynamics(u, du, ddu)
-        assert np.max(np.abs(a.s - b.s)) < SAME_PIN_TOL
-        assert np.max(np.abs(a.tau_u - b.tau_u)) < SAME_PIN_TOL * max(1.0, np.abs(b.tau_u).max())
+        if kind == "point":
+            b = rd_plane.inverse_dynamics(u, du, ddu)
+            assert np.max(np.abs(a.s - b.s)) < SAME_PIN_TOL
+            assert np.max(np.abs(a.tau_u - b.tau_u)) < SAME_PIN_TOL * max(1.0, np.abs(b.tau_u).max())
+        tau = np.zeros(apart.nq)
+        tau[apart.u_idx] = a.tau_u
+        dds, _, _ = kkt_dynamics(apart, a.s, a.ds, tau)
+        assert np.max(np.abs(dds - a.dds)) < KKT_TOL * max(1.0, np.abs(dds).max())
         rest = rd_apart.inverse_dynamics(u, 0 * du, 0 * ddu).tau_u
         assert abs(rest[0]) < SAME_PIN_TOL * np.abs(rest).max()
         h, jac = 1e-6, oracle.jacobian(apart, a.s)
