@@ -116,6 +116,8 @@ class LoopClosure:
             leave the position gap open (another branch of the orientation equations); every
             accepted state is then checked on all six components
             (:func:`hybrid_pin.closures.compute_loop_gap`).
+        pin_offset: how far [m] the description's successor point lay from the predecessor's
+            along the pin of a planar loop (it was moved onto that plane: the same pin).
     """
 
     name: str
@@ -135,6 +137,7 @@ class LoopClosure:
     planar: bool = True
     prismatic_pred: int | None = None
     full_check: bool = False
+    pin_offset: float = 0.0
     row_slice: slice = field(default_factory=lambda: slice(0, 0))
 
     @property
@@ -328,9 +331,10 @@ class HybridModel:
             log.warning("%s: loop %r says hp:planar=%s; its joints at s = 0 say %s (used)",
                         self._source, rec.loop, rec.planar, planar)
         axis_c = np.array(rec.axis, dtype=float) / np.linalg.norm(rec.axis)
+        offset = 0.0
         if planar:  # the pin is a line along the axis: both cut points onto one plane
-            m_succ = onto_pin_plane(model, data, f_pred, f_succ, axis_c,
-                                    f"{self._source}: loop {rec.loop!r}")
+            m_succ, offset = onto_pin_plane(model, data, f_pred, f_succ, axis_c,
+                                            f"{self._source}: loop {rec.loop!r}")
         cm = cut_constraint(model, rec.closure, rec.loop, j_pred, m_pred, j_succ, m_succ)
         rows = closure_rows(axis_c, rec.closure, planar)
         full_check = False
@@ -354,7 +358,7 @@ class HybridModel:
             assembly_mode=rec.assembly_mode, cut=rec.cut_joint, pred_frame=f_pred,
             succ_frame=f_succ, rows=rows, constraint_model=cm, cycle_q=cycle_q, record=rec,
             pivot_pred=piv_p, pivot_succ=piv_s, planar=planar, prismatic_pred=pris_p,
-            full_check=full_check,
+            full_check=full_check, pin_offset=offset,
         )
 
     @property

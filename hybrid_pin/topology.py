@@ -102,10 +102,11 @@ def plane_directions(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def onto_pin_plane(model: pin.Model, data: pin.Data, f_pred: int, f_succ: int,
-                   axis: np.ndarray, where: str) -> pin.SE3:
+                   axis: np.ndarray, where: str) -> tuple[pin.SE3, float]:
     """The successor's cut frame of a planar loop, moved along the pin onto the plane of the
     predecessor's cut point (``model.frames[f_succ]`` is updated, and the move logged at INFO
-    with ``where``); its placement in its joint's frame is returned.
+    with ``where``): its placement in its joint's frame, and the distance moved [m] (0.0 when
+    the two points already lie in one plane).
 
     A planar loop's pin is a line along its unit axis n (in C): f = P R_Cᵀ (p_succ - p_pred)
     leaves the axial component free, and that component is the same at every configuration,
@@ -131,7 +132,8 @@ def onto_pin_plane(model: pin.Model, data: pin.Data, f_pred: int, f_succ: int,
         model.frames[f_succ].placement = pin.SE3(frame.placement.rotation, moved)
         log.info("%s: the successor's cut point is %.6g m along the pin from the "
                  "predecessor's; taken on its plane", where, offset)
-    return pin.SE3(model.frames[f_succ].placement)
+        return pin.SE3(model.frames[f_succ].placement), offset
+    return pin.SE3(frame.placement), 0.0
 
 
 def cut_constraint(model: pin.Model, kind: str, name: str, j_pred: int, m_pred: pin.SE3,

@@ -107,7 +107,9 @@ def test_cut_points_apart_along_the_pin_close_the_same_pin(kind, caplog) -> None
         apart = _offset_arm(0.15, kind)
     assert "0.15 m along the pin" in caplog.text and "'cyl'" in caplog.text
     assert apart.loops[0].kind == kind
+    assert abs(abs(apart.loops[0].pin_offset) - 0.15) < 1e-12
     plane = _offset_arm(0.0, kind)
+    assert plane.loops[0].pin_offset == 0.0
     # the pivots A, B of the mode label: not the pin joint of a 6d loop beside its weld point
     assert [(lp.pivot_pred, lp.pivot_succ) for lp in apart.loops] == \
         [(lp.pivot_pred, lp.pivot_succ) for lp in plane.loops]

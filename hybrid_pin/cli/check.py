@@ -212,6 +212,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"loop {lp.name}: type {lp.loop_type}, closure {lp.kind}, cut {lp.cut} "
               f"({rec.predecessor} | {rec.successor}), rows {lp.rank}, mode {_mode(lp)}, "
               f"{'planar' if lp.planar else 'spatial'}")
+        if lp.pin_offset:
+            print(f"loop {lp.name}: the cut points lie {lp.pin_offset:.6g} m apart along the "
+                  "pin; the successor's is taken on the predecessor's plane (the same pin)")
     s, assembled = reference_configuration(robot)
     if robot.loops:
         jac = robot.constraint_jacobian(s)

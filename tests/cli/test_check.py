@@ -94,6 +94,22 @@ def test_check_prints_the_closable_stroke_range_and_warns_on_a_limit_beyond(tmp_
     print(f"closable stroke range [{lo_c:.4f}, {hi_c:.4f}] m (closed form)")
 
 
+def test_check_says_the_cut_points_were_brought_onto_one_plane(tmp_path, capsys):
+    """The rod eye 0.12 m beside the lug along the pin (y): check names the loop and the
+    offset, and still exits 0 (the same pin); the closable range is that of the coplanar
+    arm, computed in closed form (the offset changes no in-plane length)."""
+    arm = examples.single_loop_arm("A", cylinder=True)
+    arm["loops"][0]["closure"]["successor"]["xyz"][1] += 0.12
+    code, out, err = run(["check", str(write(tmp_path, arm))], capsys)
+    assert code == 0, err
+    m = re.search(r"loop cyl: the cut points lie (\S+) m apart along the pin; the successor's "
+                  r"is taken on the predecessor's plane", out)
+    assert m, out
+    assert abs(float(m[1])) == pytest.approx(0.12, rel=PRINT_RTOL)
+    d, r, offset = cylinder_triangle()
+    assert f"qk2 closes for strokes [{abs(d - r) - offset:.6g}, {d + r - offset:.6g}] m" in out
+
+
 def test_check_prints_the_reference_pose_and_the_tool_point(tmp_path, capsys):
     """Every joint with its unit, and the tool point = the planar arm's forward kinematics
     from the printed joint values and the link lengths (l2 0.6 m, l3 to the tool 0.4 m)."""
