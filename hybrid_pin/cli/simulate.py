@@ -13,11 +13,12 @@ own trapped oil (K = β Σ A²/V at u0, :func:`hybrid_pin.hydraulics.oil_column_
 Runs :meth:`hybrid_pin.reduction.ReducedDynamics.simulate` from u0 (default: the reference
 pose of ``check``, at mid-range u) and u̇0 (default 0) under τ_u(t): either a CSV of ``t`` [s]
 and one column per actuated joint by name [N·m or N] (a ``[unit]`` suffix in a header is
-ignored), linearly interpolated and covering [0, T] (no extrapolation), or a constant
-``v1,v2,...`` in the order of the actuated joints. ``--u0`` is written as ``--pose`` is
-(:func:`hybrid_pin.poses.parse_pose_text`, units allowed): one value per actuated joint
-(``0,300mm,0.2,1.5``) or ``JOINT=VALUE`` items of any tree joints (``q_main=30deg``), the
-actuated joints not given kept at the reference pose (:func:`hybrid_pin.poses.pose_to_u`).
+ignored), or an output of ``dynamics``, ``simulate`` or ``optimize`` (its ``t`` and
+``tau_<joint>`` columns are read, the others skipped), linearly interpolated and covering
+[0, T] (no extrapolation), or a constant ``v1,v2,...`` in the order of the actuated joints.
+``--u0`` is written as ``--pose`` is (:func:`hybrid_pin.poses.parse_pose_text`, units
+allowed): one value per actuated joint (``0,300mm,0.2,1.5``) or ``JOINT=VALUE`` items of any
+tree joints (``q_main=30deg``), the others at the reference pose (``poses.pose_to_u``).
 
 End stops: the actuated joints' position limits are *event stops*
 (:mod:`hybrid_pin.simulation`): the run stops at the first RK4 step whose state is outside a
@@ -36,8 +37,8 @@ stderr where stderr is a terminal.
 Numbers are checked before any work (issue 23): ``--t-end`` T in [1e-9, 1e9] s; ``--dt`` in
 [:data:`~hybrid_pin.reports.MIN_TIME_STEP`, T] (default :data:`DEFAULT_DT`, or T when
 shorter); at most :data:`MAX_STEPS` steps ceil(T / dt); ``--u0``, ``--du0`` and a constant
-``--tau`` with one value per actuated joint, each of
-magnitude at most 1e9 (``spec.limits.MAX_MAGNITUDE``); a ``--tau`` CSV's time column as
+``--tau`` with one value per actuated joint, each of magnitude at most 1e9
+(``spec.limits.MAX_MAGNITUDE``); a ``--tau`` CSV's time column as
 :func:`hybrid_pin.reports.check_time_column`, its forces at most 1e9 [N, N·m].
 """
 
@@ -82,8 +83,7 @@ __all__ = ["DEFAULT_DT", "HELP", "MAX_STEPS", "OUTPUT_FILES", "add_arguments", "
 #: one-line help of the command in ``hybrid-pin --help``
 HELP = "forward simulation under actuator forces (energy, closure residual, end stops)"
 DEFAULT_DT = 1e-3  #: largest RK4 step [s]
-#: the files a run writes into its folder (checked before the computing)
-OUTPUT_FILES = ("simulation.csv", "simulation.json", "simulation.png")
+OUTPUT_FILES = ("simulation.csv", "simulation.json", "simulation.png")  #: written (checked first)
 #: most RK4 steps of one run: simulation.csv has steps + 1 rows, which the package's own CSV
 #: reader reads back (MAX_CSV_ROWS); 1e6 steps are 17 min at 1 kHz, minutes of RK4, ~0.5 GB
 MAX_STEPS = MAX_CSV_ROWS - 1
@@ -117,7 +117,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_assembly_mode_argument(parser)
     parser.add_argument("--tau", required=True, metavar="CSV|CONSTANT",
                         help="actuator forces [N*m or N]: a CSV of t and the actuated joints by "
-                             "name (linearly interpolated), or v1,v2,... constant")
+                             "name, or an output of dynamics/simulate/optimize (its tau_ "
+                             "columns; linearly interpolated), or v1,v2,... constant")
     parser.add_argument("--t-end", required=True, type=_positive, metavar="T",
                         help="duration [s]")
     parser.add_argument("--dt", type=_positive, default=None,
@@ -227,17 +228,21 @@ def check_vector(option: str, value: np.ndarray, names: tuple[str, ...],
 
 
 def load_tau_table(path: str | Path, u_names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """(t (N,), TAU (N, n)) from a CSV of ``t`` [s] and one column per actuated joint.
+    """(t (N,), TAU (N, n)) from a CSV of ``t`` [s] and one column per actuated joint, or of
+    ``t`` and every ``tau_<joint>`` among other columns (the package's own outputs).
 
     Raises:
         SpecError, MissingReferenceError, InputLimitError: an unreadable file, an unknown or
             missing column, a value that is not a finite number or beyond 1e9, times that
             :func:`hybrid_pin.reports.check_time_column` refuses.
     """
-    field = "--tau"
-    cols = read_columns(path, field, ["t", *u_names], min_rows=2, strip_units=True)
-    missing = [c for c in ["t", *u_names] if c not in cols]
-    if missing:
+    field, tau_names = "--tau", [f"tau_{n}" for n in u_names]
+    cols = read_columns(path, field, ["t", *tau_names], 2, True, ignore_others=True)
+    if all(c in cols for c in tau_names):  # dynamics.csv, simulation.csv, optimization.csv
+        cols = {k.removeprefix("tau_"): v for k, v in cols.items()}
+    else:
+        cols = read_columns(path, field, ["t", *u_names], min_rows=2, strip_units=True)
+    if missing := [c for c in ["t", *u_names] if c not in cols]:
         raise SpecError(f"{field} columns", sorted(cols), f"each of {['t', *u_names]} once "
                         f"(missing {missing})", source=str(path))
     t = check_time_column(cols["t"], f"{field} column t", str(path))

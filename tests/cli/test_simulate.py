@@ -221,6 +221,42 @@ def test_simulate_interpolates_a_force_csv(spec_file: Path, tmp_path: Path, caps
 
 
 @requires("matplotlib")
+def test_simulate_replays_the_forces_of_a_dynamics_output(spec_file: Path, tmp_path: Path,
+                                                          capsys) -> None:
+    """``dynamics`` writes τ_u along a trajectory (tau_<joint> columns among ~20 others);
+    ``simulate --tau`` reads that file as it is: at each of its sample times the forces the
+    run used (simulation.csv's tau_ columns) are the file's, and the replay from the
+    trajectory's first state follows the trajectory (the forces are exact at the samples and
+    linear between them: measured 1.9e-7, bound 1e-5 m or rad over 0.1 s). A file with only
+    some tau_ columns is read by the plain rule and its first unknown column named."""
+    t = np.arange(11) * 0.01
+    u = np.column_stack([0.2 * t, 0.12 + 0.05 * t, 0.1 + 0.0 * t])
+    traj = tmp_path / "traj.csv"
+    traj.write_text("t,q1,qk2,q3\n" + "".join(f"{a:.17g},{b:.17g},{c:.17g},{d:.17g}\n"
+                                            for a, (b, c, d) in zip(t, u)))
+    dyn = tmp_path / "dyn"
+    assert cli.main(["dynamics", str(spec_file), "--trajectory", str(traj), "--out", str(dyn),
+                     "-q"]) == 0
+    header, table = _read(dyn / "dynamics.csv")
+    cols = [header.index(h) for h in header if h.startswith("tau_")]
+    du0 = table[0, [header.index(h) for h in header if h.startswith("d_")]]
+    out = tmp_path / "sim"
+    assert cli.main(["simulate", str(spec_file), "--tau", str(dyn / "dynamics.csv"), "--t-end",
+                     "0.1", "--dt", "0.01", "--u0", _vec(u[0]), "--du0", _vec(du0), "--out",
+                     str(out), "-q"]) == 0
+    capsys.readouterr()
+    sim_header, sim = _read(out / "simulation.csv")
+    np.testing.assert_allclose(sim[:, [sim_header.index(h) for h in sim_header
+                                       if h.startswith("tau_")]], table[:, cols], rtol=1e-12)
+    assert np.max(np.abs(sim[:, 1:4] - u)) < 1e-5
+    partial = tmp_path / "partial.csv"
+    partial.write_text("t,tau_q1,qk2,q3\n0,0,0,0\n0.1,0,0,0\n")
+    code, err = run_cli_err(["simulate", str(spec_file), "--tau", str(partial), "--t-end",
+                             "0.1", "--out", str(tmp_path / "sim2"), "-q"], capsys)
+    assert code == 2 and "MissingReferenceError" in err and "'tau_q1'" in err
+
+
+@requires("matplotlib")
 def test_constant_force_to_the_end_stop_names_the_joint(spec_file: Path, tmp_path: Path,
                                                         capsys) -> None:
     """A constant push extends the cylinder to its upper stop (0.25 m): exit 2 with the one-line
