@@ -16,6 +16,7 @@ loop can close, or when a body's mass is above 1e6 kg (grams? :mod:`hybrid_pin.s
 from __future__ import annotations
 
 import argparse
+import itertools
 import sys
 
 import numpy as np
@@ -25,13 +26,18 @@ from hybrid_pin import robot as robot_api
 from hybrid_pin.assembly import closable_stroke_range
 from hybrid_pin.branch_hint import branch_source, describe_branches
 from hybrid_pin.cli.status import EXIT_OK, EXIT_PROBLEM
-from hybrid_pin.exceptions import AssemblyModeError, LoopClosureError, SingularConfigurationError
+from hybrid_pin.exceptions import (
+    AssemblyModeError,
+    LoopClosureError,
+    SingularConfigurationError,
+    SolverBudgetError,
+)
 from hybrid_pin.spec.units import mass_warning
 
 __all__ = ["load_robot", "HELP", "RANK_TOL", "REFERENCE_FRACTIONS", "STROKE_LIMIT_TOL", "add_arguments",
            "add_assembly_mode_argument", "assembly_modes_of", "branch_source",
            "loop_sigma_min", "print_reference", "reference_configuration", "run",
-           "stroke_range_warnings", "unit_warnings"]
+           "stroke_range_warnings", "unit_warnings", "dependent_limit_warnings"]
 
 #: one-line help of the command in ``hybrid-pin --help``
 HELP = "print links, joints, u, z, loops and the mobility"
@@ -42,6 +48,11 @@ RANK_TOL = 1e-9
 #: a stroke limit this far [m] outside the closable range counts (round-off of the range's
 #: norms of O(1 m) positions is ~1e-15; a designer's limit is given to ~0.1 mm at best)
 STROKE_LIMIT_TOL = 1e-9
+#: poses of the dependent-limit sweep: 3 levels per actuated joint (lower, middle, upper) up
+#: to this many poses, else the 2^n corners and the middle (a cold assembly each, ~ms)
+MAX_SWEEP_POSES = 81
+#: a revolute limit at least this large [rad] is the unbounded default (no end stop declared)
+UNBOUNDED_ANGLE = 2 * np.pi - 1e-6
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -162,6 +173,46 @@ def stroke_range_warnings(robot, s: np.ndarray) -> list[str]:
     return warnings
 
 
+def dependent_limit_warnings(robot) -> list[str]:
+    """A warning for every dependent joint that leaves its declared range at a pose inside the
+    actuated joints' ranges (a sweep of at most :data:`MAX_SWEEP_POSES` poses of the levels
+    lower, middle, upper, else the corners and the middle; poses that do not close are
+    skipped). The minimal form does not stop such a
+    joint at its end stop (a simulator with end stops, MuJoCo, does): the actuated ranges
+    are then not all usable. Joints without a declared range are not checked."""
+    model = robot.model
+    lo, hi = model.lowerPositionLimit[robot.u_idx], model.upperPositionLimit[robot.u_idx]
+    if not robot.loops or not (np.isfinite(lo).all() and np.isfinite(hi).all()):
+        return []
+    lo, hi = np.maximum(lo, -np.pi), np.minimum(hi, np.pi)  # (an unbounded revolute: one turn)
+    levels = [(a, 0.5 * (a + b), b) for a, b in zip(lo, hi)]
+    poses = list(itertools.product(*levels)) if 3 ** len(levels) <= MAX_SWEEP_POSES else \
+        [*itertools.product(*[(a, b) for a, _, b in levels]), tuple(m for _, m, _ in levels)]
+    worst: dict[str, tuple[float, float, np.ndarray]] = {}
+    for u in poses:
+        try:
+            s = robot.assemble(np.array(u))
+        except (LoopClosureError, AssemblyModeError, SingularConfigurationError,
+                SolverBudgetError):
+            continue
+        for name, iq in zip(robot.z_names, robot.z_idx):
+            a, b = float(model.lowerPositionLimit[iq]), float(model.upperPositionLimit[iq])
+            if robot.joint_types[name] == "revolute" and min(-a, b) >= UNBOUNDED_ANGLE:
+                continue
+            over = max(a - s[iq], s[iq] - b)
+            if over > STROKE_LIMIT_TOL and over > worst.get(name, (0.0,))[0]:
+                worst[name] = (over, float(s[iq]), np.array(u))
+    out = []
+    for name, (_, value, u) in worst.items():
+        iq = robot.z_idx[robot.z_names.index(name)]
+        unit = "m" if robot.joint_types[name] == "prismatic" else "rad"
+        out.append(f"dependent joint {name} reaches {value:.6g} {unit}, outside its limits "
+                   f"[{model.lowerPositionLimit[iq]:.6g}, {model.upperPositionLimit[iq]:.6g}] "
+                   f"{unit}, at u = {np.round(u, 6).tolist()} inside the actuated ranges (an "
+                   "end stop the minimal form does not model)")
+    return out
+
+
 def unit_warnings(robot) -> list[str]:
     """A warning for every body mass above :data:`~hybrid_pin.spec.units.MAX_MASS` (grams?),
     named by its description field (a URDF: by its joint); the parser logged them already."""
@@ -232,7 +283,7 @@ def run(args: argparse.Namespace) -> int:
         status = EXIT_PROBLEM
     if assembled:
         print_reference(robot, s)
-        for w in stroke_range_warnings(robot, s):
+        for w in stroke_range_warnings(robot, s) + dependent_limit_warnings(robot):
             print(f"WARNING: {w}", file=sys.stderr)
             status = EXIT_PROBLEM
     if mobility != robot.n_u:

@@ -110,6 +110,26 @@ def test_check_says_the_cut_points_were_brought_onto_one_plane(tmp_path, capsys)
     assert f"qk2 closes for strokes [{abs(d - r) - offset:.6g}, {d + r - offset:.6g}] m" in out
 
 
+def test_check_warns_of_a_dependent_joint_beyond_its_limits(tmp_path, capsys):
+    """Arm A's q2 (dependent) given [1.3, 1.9] rad while the actuated ranges move it over
+    ~1.1-2.1 rad: a WARNING names q2, the value and the pose, exit 1; the value is that of a
+    cold assembly at the printed pose (evaluated here), outside [1.3, 1.9]. With q2's range
+    left open, no such warning."""
+    arm = examples.single_loop_arm("A", cylinder=True)
+    code, out, err = run(["check", str(write(tmp_path, arm))], capsys)
+    assert code == 0 and "dependent joint" not in err, err
+    arm["main_links"][1]["joint"]["limits"] = {"lower": 1.3, "upper": 1.9}
+    code, out, err = run(["check", str(write(tmp_path, arm, "narrow.yaml"))], capsys)
+    assert code == cli.EXIT_PROBLEM
+    m = re.search(r"WARNING: dependent joint q2 reaches (\S+) rad, outside its limits "
+                  r"\[1.3, 1.9\] rad, at u = \[([^\]]+)\]", err)
+    assert m, err
+    robot = build_robot(spec_from_dict(arm))
+    s = robot.assemble(np.array([float(v) for v in m[2].split(",")]))
+    assert joint_value(robot, s, "q2") == pytest.approx(float(m[1]), abs=1e-5)
+    assert not 1.3 <= float(m[1]) <= 1.9
+
+
 def test_check_prints_the_reference_pose_and_the_tool_point(tmp_path, capsys):
     """Every joint with its unit, and the tool point = the planar arm's forward kinematics
     from the printed joint values and the link lengths (l2 0.6 m, l3 to the tool 0.4 m)."""
