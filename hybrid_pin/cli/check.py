@@ -203,12 +203,12 @@ def dependent_limit_warnings(robot) -> list[str]:
             if over > STROKE_LIMIT_TOL and over > worst.get(name, (0.0,))[0]:
                 worst[name] = (over, float(s[iq]), np.array(u))
     out = []
-    for name, (_, value, u) in worst.items():
+    for name, (_, value, at) in worst.items():
         iq = robot.z_idx[robot.z_names.index(name)]
         unit = "m" if robot.joint_types[name] == "prismatic" else "rad"
         out.append(f"dependent joint {name} reaches {value:.6g} {unit}, outside its limits "
                    f"[{model.lowerPositionLimit[iq]:.6g}, {model.upperPositionLimit[iq]:.6g}] "
-                   f"{unit}, at u = {np.round(u, 6).tolist()} inside the actuated ranges (an "
+                   f"{unit}, at u = {np.round(at, 6).tolist()} inside the actuated ranges (an "
                    "end stop the minimal form does not model)")
     return out
 
