@@ -47,12 +47,7 @@ from hybrid_pin.exceptions import (
     UrdfLoopError,
     short_repr,
 )
-from hybrid_pin.model_checks import (
-    check_joint_list,
-    check_loop_records,
-    check_names,
-    check_numbers,
-)
+from hybrid_pin.model_checks import check_joint_list, check_loop_records, check_names, check_numbers
 from hybrid_pin.spec import ArmSpec
 from hybrid_pin.spec.limits import MAX_LINKS
 from hybrid_pin.tolerances import (  # noqa: F401 (PARALLEL_TOL, SPATIAL_AXES_TOL: old names)
@@ -72,6 +67,7 @@ from hybrid_pin.topology import (
     loop_cycle,
     loop_pivots,
     spatial_weld_rows,
+    surplus_dependent_joints,
     z_order,
 )
 
@@ -255,6 +251,8 @@ class HybridModel:
         self.assembly_blocks = assembly_blocks(
             self.loops, {int(q) for q in self.z_idx}, self.sequential, self.loop_order,
             self._loop_error, functools.partial(cycle_message, model))
+        if surplus := surplus_dependent_joints(self.loops, self.z_names):  # (J_z square)
+            raise SpecError("hp:actuated", list(self.u_names), surplus, self._source)
         self.block_groups = block_groups(self.loops, self.z_idx, self.sequential)
         self.constraint_models = pin.StdVec_RigidConstraintModel()
         for lp in self.loops:

@@ -49,6 +49,7 @@ __all__ = [
     "loop_pivots",
     "assign_own_z",
     "free_dependent_joints",
+    "surplus_dependent_joints",
     "assembly_blocks",
     "block_groups",
     "z_order",
@@ -163,6 +164,22 @@ def free_dependent_joints(loops: Sequence[Any], z_idx: np.ndarray,
     """
     on_cycle = {int(q) for lp in loops for q in lp.cycle_q}
     return [name for name, q in zip(z_names, z_idx) if int(q) not in on_cycle]
+
+
+def surplus_dependent_joints(loops: Sequence[Any], z_names: Sequence[str]) -> str:
+    """Why J_z has more columns than rows although every dependent joint lies on a loop's
+    cycle ("" when it is square, or has fewer: :func:`assembly_blocks` names that loop).
+
+    The loops' rows (objects with ``name`` and ``rank``) then do not set all dependent joints:
+    the mechanism has unactuated freedoms, there is no R of Eq. 25. The model refuses it at
+    build, saying how many more joints to actuate.
+    """
+    rows = sum(lp.rank for lp in loops)
+    if len(z_names) <= rows:
+        return ""
+    return (f"{len(z_names) - rows} more of the dependent joints {list(z_names)} actuated: the "
+            f"{rows} closure rows of loops {[lp.name for lp in loops]} do not set all "
+            f"{len(z_names)} of them (J_z {rows} x {len(z_names)}, no R)")
 
 
 def assign_own_z(loops: Sequence[Any], z_idx: np.ndarray

@@ -306,6 +306,20 @@ def test_a_dependent_joint_on_no_loop_is_refused_naming_it() -> None:
         build_robot(spec_from_dict(desc))
 
 
+@pytest.mark.hostile
+def test_more_dependent_joints_than_closure_rows_are_refused_naming_them() -> None:
+    """Arm A with the loop's actuator qk1 left out of ``actuated`` (q1, q3 only): every
+    dependent joint lies on the four-bar's cycle, but its 2 rows cannot set the 3 of them
+    (J_z 2 x 3, the mechanism has one unactuated freedom). Refused at build, naming the
+    joints, the loop and how many more to actuate; before, every solve said "dead centre"."""
+    desc = examples.single_loop_arm("A")
+    desc["actuated"] = ["q1", "q3"]
+    with pytest.raises(SpecError, match=r"actuated.*1 more of the dependent joints "
+                                        r"\['q2', 'qk1', 'qk2'\] actuated.*loops \['fourbar'\]"
+                                        r".*J_z 2 x 3"):
+        build_robot(spec_from_dict(desc))
+
+
 #: placements written into one data and read back from it: Pinocchio's own arithmetic on the
 #: same inputs, so bit for bit (any other data's writes would show as a difference) [m]
 SAME_PLACEMENT_TOL = 0.0

@@ -60,7 +60,7 @@ def _maps(robot: ModelData, kern: LoopKernel, ck: CompiledKernel | None, check: 
     """(R, H) from J of the last :func:`_evaluate`, J_z checked first (``check``): the closed
     form σ_min of the 2x2 blocks where the monitor serves (compiled_math.block_sigma), the SVD
     check (naming the loop) when that is below SINGULAR_TOL or elsewhere."""
-    if check or not kern.square:
+    if check:
         if ck is None or not kern.monitor or not cm.block_sigma(
                 ck.li, kern.J, np.empty(len(kern.loops))) >= SINGULAR_TOL:
             check_jz_conditioning(robot, kern.J[:, robot.z_idx])

@@ -15,8 +15,8 @@ points), because one compiled call per step is what makes a per-state call cheap
 
 Which robots: every robot the package accepts (every joint of the tree a 1-DoF revolute or
 prismatic joint, any axis): point and 6d loops, planar or spatial rows, loops with the full gap
-check (:meth:`CompiledKernel.full_gap`); R, H and the Newton step need a square J_z, the quick
-Newton also the det-sign monitor (2x2 blocks, each loop's own z its two pivots; elsewhere the
+check (:meth:`CompiledKernel.full_gap`; J_z is square: the model refuses any other); the quick
+Newton needs the det-sign monitor (2x2 blocks, each loop's own z its two pivots; elsewhere the
 stacked kernel's Newton serves). At construction the kernel checks itself against Pinocchio at
 a few random configurations (placements, f, J, the full gap, γ to 1e-9 relative): if any
 differs, it is not used (a model it reads wrongly is never served). Set
@@ -178,7 +178,7 @@ class CompiledKernel:
             lf[k] = np.concatenate([np.concatenate([fr.placement.rotation.ravel(),
                                                     fr.placement.translation]) for fr in frames]
                                    + [prow.ravel()])
-        self.quick_ok = bool(kern.monitor and kern.all_structural and kern.square)
+        self.quick_ok = bool(kern.monitor and kern.all_structural)
         if kern.monitor:
             zcol = np.asarray(robot.z_idx)[kern.blk_cols]
             for k in range(m):
@@ -318,11 +318,10 @@ class CompiledKernel:
         u, lw = np.zeros(n), np.zeros((5, nq))
         rmap, hmap, pred = np.zeros((nq, n)), np.zeros((nq, nc)), np.zeros((nq, n + 2))
         args = (self.ji, self.jf, self.li, self.lf)
-        if kern.square:  # (the Newton step and the maps need a square J_z)
-            cc.step(*args, self.ix, sg, kw, np.zeros(cc.st_size(n)), s.copy(), u, u, pred,
-                    hmap, amat, f, s, u, u, lw, np.zeros((2, n)))
-            cc.quick(*args, self.ix, sg, kw, s, u, np.zeros(6), f, amat[:nc])
-            cm.invert(kern.amat, np.empty_like(kern.amat))
+        cc.step(*args, self.ix, sg, kw, np.zeros(cc.st_size(n)), s.copy(), u, u, pred,
+                hmap, amat, f, s, u, u, lw, np.zeros((2, n)))
+        cc.quick(*args, self.ix, sg, kw, s, u, np.zeros(6), f, amat[:nc])
+        cm.invert(kern.amat, np.empty_like(kern.amat))
         cc.at_state(*args, kern.monitor, sg, kw, s, s, f, amat, rmap, hmap, lw)
         cc.at_state_checked(*args, kern.monitor, sg, kw, s, s, f, amat, rmap, hmap, lw,
                             np.zeros(5))

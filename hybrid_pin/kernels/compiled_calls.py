@@ -73,8 +73,6 @@ def _maps(amat, nc, rmap, hmap):
     """A⁻¹ = [H, R] (A = [J; S_u], J the first nc rows) into hmap and rmap; False if A is
     singular (nothing written)."""
     nv = amat.shape[0]
-    if amat.shape[1] != nv:  # J_z not square (A = J, nc x nv): R is undefined
-        return False
     inv = np.empty((nv, nv))
     if not cm.invert(amat, inv):
         return False

@@ -47,12 +47,11 @@ class LoopKernel:
         nc, nv = robot.n_constraints, robot.model.nv
         self.nc, self.nv = nc, nv
         self.f = np.zeros(nc)
-        # J lives in the top rows of A = [J; S_u] (S_u: the rows of u): with J_z square,
-        # A⁻¹ = [[0; J_z⁻¹], R] in configuration order, one inverse for both (velocity_maps)
-        self.square = nc == len(robot.z_idx)
-        self._amat = np.zeros((nv, nv) if self.square else (nc, nv))
-        if self.square:
-            self._amat[nc + np.arange(len(robot.u_idx)), robot.u_idx] = 1.0
+        # J lives in the top rows of A = [J; S_u] (S_u: the rows of u): J_z is square (the
+        # model refuses any other), so A⁻¹ = [[0; J_z⁻¹], R] in configuration order, one
+        # inverse for both (velocity_maps)
+        self._amat = np.zeros((nv, nv))
+        self._amat[nc + np.arange(len(robot.u_idx)), robot.u_idx] = 1.0
         self.J = self._amat[:nc]
         self.amat = self._amat  # A = [J; S_u] (the compiled step writes J into it)
         self._closed: np.ndarray | None = None  # the last state closed, and J there
@@ -133,9 +132,7 @@ class LoopKernel:
         """(R, H) from J of the last evaluation, configuration rows: R = [E; -J_z⁻¹ J_u]
         (nq, n), ṡ = R u̇, and H = [0; J_z⁻¹] (nq, nc), so that a Newton step is s - H f and
         Ṙu̇ = -H γ: the two column blocks of A⁻¹, A = [J; S_u] (one inverse). The caller has
-        checked the conditioning; raises LinAlgError for a singular (or non-square) J_z."""
-        if not self.square:
-            raise np.linalg.LinAlgError(f"J_z is {self.nc} x {len(self.z_idx)}, not square")
+        checked the conditioning; raises LinAlgError for a singular J_z."""
         ck = self.compiled
         if ck is not None:
             maps = ck.velocity_maps(self._amat)
