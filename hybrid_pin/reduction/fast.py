@@ -70,16 +70,18 @@ def limit_array(robot: ModelData) -> np.ndarray:
     return np.ascontiguousarray(np.array(slack_limits(robot), dtype=float))
 
 
-def project_result(rmap: np.ndarray, n: int, tau: np.ndarray, lw: np.ndarray, s: np.ndarray
-                   ) -> tuple[np.ndarray, np.ndarray] | None:
-    """(τ_u, [s; ṡ; s̈]) in one compiled call: τ_u = Rᵀ τ (Eq. 17) with R the first n columns
-    of ``rmap`` (C-contiguous (nq, >= n)), the (3, nq) state rows copied from s and from the
-    lift rows ``lw`` (0: ṡ, 2: s̈); None when an entry of τ_u is not finite or the compiled
-    algebra does not serve (the caller then projects and checks with numpy)."""
+def project_result(rmap: np.ndarray, n: int, tau: np.ndarray, jac: np.ndarray, w: np.ndarray,
+                   lw: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """(τ_u, [s; ṡ; s̈]) in one compiled call: τ_u = Rᵀ (τ - Jᵀ w) (Eq. 17 with the loads'
+    τ_ext = Jᵀ w, :meth:`~hybrid_pin.reduction.loads.ResolvedLoads.jacobians`; (0, nq) and
+    (0,) without loads) with R the first n columns of ``rmap`` (C-contiguous (nq, >= n)), the
+    (3, nq) state rows copied from s and from the lift rows ``lw`` (0: ṡ, 2: s̈); None when an
+    entry of τ_u is not finite or the compiled algebra does not serve (the caller then
+    projects and checks with numpy)."""
     if not compiled_algebra():
         return None
     out, state = np.empty(n), np.empty((3, s.shape[0]))
-    return (out, state) if project_state(rmap, tau, lw, s, out, state) else None
+    return (out, state) if project_state(rmap, tau, jac, w, lw, s, out, state) else None
 
 
 def lift_given_state(ck: CompiledKernel, rmap: np.ndarray, hmap: np.ndarray, lw: np.ndarray,

@@ -105,13 +105,25 @@ class ResolvedLoads:
                                  f"model; valid frames: {names}")
             self.items.append((model.getFrameId(ld.frame), REFERENCES[ld.reference],
                                ld.wrench))
+        #: the wrenches stacked (6 k,) and a buffer for the k frame Jacobians stacked (k > 1)
+        self.w = np.concatenate([w for _, _, w in self.items]) if self.items else np.zeros(0)
+        self._jac = np.zeros((self.w.shape[0], model.nv))
+
+    def jacobians(self, model: pin.Model, data: pin.Data, s: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """(J, w) with τ_ext = Jᵀ w: J (6 k, nq) the k frame Jacobians J_f(s) stacked
+        (C-contiguous; valid until the next call), w = :attr:`w` (uses ``data``)."""
+        if len(self.items) == 1:
+            fid, ref, _ = self.items[0]
+            return pin.computeFrameJacobian(model, data, s, fid, ref), self.w
+        for k, (fid, ref, _) in enumerate(self.items):
+            self._jac[6 * k:6 * k + 6] = pin.computeFrameJacobian(model, data, s, fid, ref)
+        return self._jac, self.w
 
     def generalized_force(self, model: pin.Model, data: pin.Data, s: np.ndarray) -> np.ndarray:
         """(nq,) τ_ext = Σ J_f(s)ᵀ F_f [N·m, N] at configuration s (uses ``data``)."""
-        tau = np.zeros(model.nv)
-        for fid, ref, w in self.items:
-            tau += pin.computeFrameJacobian(model, data, s, fid, ref).T @ w
-        return tau
+        jac, w = self.jacobians(model, data, s)
+        return w @ jac
 
 
 def resolve_loads(model: pin.Model, loads: Sequence[ExternalLoad] | ResolvedLoads | None

@@ -235,6 +235,28 @@ def test_batch_forms_with_loads_equal_per_state(route: str, request) -> None:
     assert np.abs(ddu - ddU).max() <= BATCH_RTOL * np.abs(ddU).max()  # and back to ü
 
 
+@pytest.mark.parametrize("count", [1, 2])
+def test_warm_inverse_dynamics_with_loads_equals_constraint_dynamics(count: int) -> None:
+    """A controller's warm calls along the Fig. 10 motion with one tool wrench (the single
+    frame Jacobian) or two loads (stacked), projected in the compiled call: constraintDynamics
+    under τ = Sᵀ τ_u + τ_ext (τ_ext from rnea with fext) gives back the lifted s̈."""
+    from hybrid_pin.paper import paper_input
+
+    rob = robot_by_name("forging")
+    rd = ReducedDynamics(rob)
+    loads = _loads(rob, np.random.default_rng(23))[:count]
+    U, dU, ddU = paper_input(np.arange(6) * 1e-3)
+    worst = 0.0
+    for k in range(U.shape[0]):
+        res = rd.inverse_dynamics(U[k], dU[k], ddU[k], loads=loads)
+        tau = _fext_torque(rob.model, res.s, loads)
+        tau[rob.u_idx] += res.tau_u
+        ddq, _, _ = kkt_dynamics(rob, res.s, res.ds, tau)
+        worst = max(worst, float(np.abs(res.dds - ddq).max() / np.abs(ddq).max()))
+    assert rd.engine.stepper.fallbacks == 1  # (the first call only: all others compiled)
+    assert worst <= DDS_RTOL
+
+
 def test_no_loads_is_byte_identical() -> None:
     """Without loads (None, []) and payload (None, 0) every result is bit for bit today's."""
     rob = robot_by_name("forging")
