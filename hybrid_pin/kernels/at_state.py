@@ -6,7 +6,9 @@ checked kinematics, the frames, the simulation's and the replays' checks). Each 
 robot's stacked kernel (:func:`hybrid_pin.kernels.stacked_kernel`) once: its compiled form
 (:class:`~hybrid_pin.kernels.compiled.CompiledKernel`: ``rows``, ``drift``, ``velocity_maps``)
 where it serves, else the kernel's Pinocchio evaluation. The returned arrays are new (the
-kernel's buffers are not handed out).
+kernel's buffers are not handed out). The checks of an evaluated state, :func:`check_closed`
+(closed, with the full gap) and :func:`checked_sigma` (the closed-form σ_min, the SVD check
+below SINGULAR_TOL), are also those of :func:`hybrid_pin.reduction.velocity.compute_velocity_map`.
 """
 
 from __future__ import annotations
@@ -22,7 +24,26 @@ from hybrid_pin.model_data import ModelData
 from hybrid_pin.tolerances import SINGULAR_TOL
 
 __all__ = ["state_rows", "state_velocity_maps", "state_velocity", "state_drift",
-           "state_acceleration"]
+           "state_acceleration", "check_closed", "checked_sigma"]
+
+
+def check_closed(robot: ModelData, kern: LoopKernel, ck: CompiledKernel | None) -> None:
+    """NotAssembledError naming the loop unless the state of the kernel's last evaluation is
+    closed: f of ``kern``, with the full gap of the spatial welds from the engine's kinematics
+    (``ck``) or, evaluated on Pinocchio (``ck`` None), from the kernel's pin.Data."""
+    if ck is not None:
+        check_assembled(robot, kern.f, gap=ck.full_gap() if robot.full_check_loops else None)
+    else:
+        check_assembled(robot, kern.f, data=kern.data)
+
+
+def checked_sigma(robot: ModelData, kern: LoopKernel, sigma: float) -> float:
+    """σ_min [m/rad] of J_z at the kernel's last evaluation: ``sigma``, the closed form of the
+    2x2 blocks, when it is at least SINGULAR_TOL, else (below it, or NaN: no closed form) the
+    SVD check, which raises SingularConfigurationError naming the loop."""
+    if not sigma >= SINGULAR_TOL:
+        sigma = check_jz_conditioning(robot, kern.J[:, robot.z_idx])
+    return sigma
 
 
 def _evaluate(robot: ModelData, s: np.ndarray, assembled: bool
@@ -39,11 +60,7 @@ def _evaluate(robot: ModelData, s: np.ndarray, assembled: bool
     else:
         kern.evaluate(s)
     if assembled:
-        if ck is not None:
-            gap = ck.full_gap() if robot.full_check_loops else None
-            check_assembled(robot, kern.f, gap=gap)
-        else:
-            check_assembled(robot, kern.f, data=kern.data)
+        check_closed(robot, kern, ck)
     return kern, ck
 
 
@@ -61,9 +78,8 @@ def _maps(robot: ModelData, kern: LoopKernel, ck: CompiledKernel | None, check: 
     form σ_min of the 2x2 blocks where the monitor serves (compiled_math.block_sigma), the SVD
     check (naming the loop) when that is below SINGULAR_TOL or elsewhere."""
     if check:
-        if ck is None or not kern.monitor or not cm.block_sigma(
-                ck.li, kern.J, np.empty(len(kern.loops))) >= SINGULAR_TOL:
-            check_jz_conditioning(robot, kern.J[:, robot.z_idx])
+        checked_sigma(robot, kern, cm.block_sigma(ck.li, kern.J, np.empty(len(kern.loops)))
+                      if ck is not None and kern.monitor else np.nan)
     r_map, h_map = (m.copy() for m in kern.velocity_maps())
     r_map[robot.u_idx] = np.eye(robot.n_u)  # the rows of u exactly (E, 0), as split_inverse
     h_map[robot.u_idx] = 0.0

@@ -5,6 +5,8 @@ Three routes give the same quantities: the stepper's (its last step left f, J, R
 copied, not recomputed), the compiled kernel's at a state given by the caller (one call:
 f, J, σ_min, R, H, J ṡ, γ and Ṙu̇, :class:`hybrid_pin.kernels.compiled.CompiledKernel`) and the
 stacked Pinocchio kernel's (:class:`hybrid_pin.kernels.LoopKernel`) for every other robot.
+Each route checks its state with :mod:`hybrid_pin.kernels.at_state`'s ``check_closed`` and
+``checked_sigma`` (one owner of those decisions).
 """
 
 from __future__ import annotations
@@ -12,8 +14,9 @@ from __future__ import annotations
 import numpy as np
 
 from hybrid_pin.assembly import TrajectoryStepper
-from hybrid_pin.closures import check_assembled, check_jz_conditioning, check_velocity
+from hybrid_pin.closures import check_velocity
 from hybrid_pin.kernels import stacked_kernel
+from hybrid_pin.kernels.at_state import check_closed, checked_sigma
 from hybrid_pin.model_data import ModelData
 from hybrid_pin.reduction.terms import TermBuffers
 from hybrid_pin.tolerances import SINGULAR_TOL
@@ -58,15 +61,13 @@ def compute_velocity_map(robot: ModelData, buf: TermBuffers, s: np.ndarray,
     if stepper is not None:  # its maps are those of s: copied, not recomputed
         sigma, H = stepper.sigma_min, stepper.H
         np.copyto(buf.R, stepper.R)
-        if not sigma >= SINGULAR_TOL:  # no closed-form σ_min (or NaN): the SVD check
-            sigma = check_jz_conditioning(robot, kern.J[:, robot.z_idx])
+        sigma = checked_sigma(robot, kern, sigma)
     elif ck is not None:  # compiled: f, J, σ_min, R, H (and J ṡ, γ, Ṙu̇) in one call
         given = ds is not None and du is None
         sigma, regular = ck.at_state(s, ds if given else None, buf.R, buf.H, buf.lw)
-        check_assembled(robot, kern.f, gap=ck.full_gap() if robot.full_check_loops else None)
+        check_closed(robot, kern, ck)  # (the checks of kernels.at_state, one owner)
+        sigma = checked_sigma(robot, kern, sigma)
         jz = kern.J.take(robot.z_idx, axis=1)
-        if not sigma >= SINGULAR_TOL:  # closed form below the tolerance: name the loop
-            sigma = check_jz_conditioning(robot, jz)
         if not regular:
             kern.velocity_maps()  # (raises the LinAlgError of a singular A)
         if ds is None:
@@ -77,12 +78,11 @@ def compute_velocity_map(robot: ModelData, buf: TermBuffers, s: np.ndarray,
             ck.lift(buf.R, buf.H, du, ddu, buf.lw)
         return sigma, jz
     else:
-        f, jac = kern.evaluate(s)
-        check_assembled(robot, f, data=kern.data)
-        sigma = kern.branch_ok(None, SINGULAR_TOL)[1] if kern.monitor else np.nan
-        jz = jac.take(robot.z_idx, axis=1)
-        if not sigma >= SINGULAR_TOL:  # closed form below the tolerance: name the loop
-            sigma = check_jz_conditioning(robot, jz)
+        kern.evaluate(s)
+        check_closed(robot, kern, None)
+        sigma = checked_sigma(robot, kern, kern.branch_ok(None, SINGULAR_TOL)[1]
+                              if kern.monitor else np.nan)
+        jz = kern.J.take(robot.z_idx, axis=1)
         r_map, H = kern.velocity_maps()  # conditioning checked; one inverse: R and Ṙu̇
         np.copyto(buf.R, r_map)
     if ds is None:
