@@ -51,9 +51,10 @@ from hybrid_pin.reduction.velocity import compute_velocity_map
 
 __all__ = ["DynamicsEngine"]
 
-#: the hooks that touch the buffers (the user's methods of ReducedDynamics are guarded there)
-_GUARDED = ("compute_velocity_map", "inverse_dynamics_from", "forward_dynamics_from",
-            "terms_at_velocity", "step_terms", "stage_acceleration")
+#: the hooks that touch the buffers (the user's methods of ReducedDynamics are guarded there;
+#: so are the callers of inverse_dynamics_from and forward_dynamics_from, the tracker's
+#: methods and the trajectory routes, on the same lock: a second guard there cost ~1 μs a call)
+_GUARDED = ("compute_velocity_map", "terms_at_velocity", "step_terms", "stage_acceleration")
 
 
 @exclusive_methods(*_GUARDED)
@@ -157,9 +158,10 @@ class DynamicsEngine:
             sigma, _ = compute_velocity_map(self.robot, self.buffers, s, ds=ds, du=du,
                                             stepper=stepper)
         ds = self.buffers.ds if ds is None else ds
-        M, m_bar, c_bar, g_bar, g = compute_projected_terms(
-            self.model, self.data, s, ds, self.buffers.R, self.buffers.rdot_du, self.buffers.M)
-        return MinimalTerms(R=self.buffers.R.copy(), Rdot_du=self.buffers.rdot_du.copy(), M=M.copy(),
+        M, m_bar, c_bar, g_bar, g = compute_projected_terms(  # (M: the caller's, not a copy)
+            self.model, self.data, s, ds, self.buffers.R, self.buffers.rdot_du,
+            np.empty((self.nq, self.nq)))
+        return MinimalTerms(R=self.buffers.R.copy(), Rdot_du=self.buffers.rdot_du.copy(), M=M,
                             M_bar=m_bar, C_bar_du=c_bar, G_bar=g_bar, g=g, sigma_min=sigma)
 
     def inverse_dynamics(self, u, du, ddu, guess: np.ndarray | None = None, *,
