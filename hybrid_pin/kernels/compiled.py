@@ -124,8 +124,10 @@ def compiled_algebra() -> bool:
             ok = ok and bool(ct.solve_projected(mu, rmap, h, g[:2], m_full, x)) and _close(
                 x, np.linalg.solve(rmap.T @ m_ref @ rmap, g[:2] - rmap.T @ h))
             wide, lw, state = np.hstack([rmap, g[:, None]]), np.vstack([h, g, -h]), np.empty((3, 3))
+            ok = ok and bool(ct.project_state(wide, mu[0], lw, g, x, state)) \
+                and _close(x, rmap.T @ mu[0]) and _close(state, np.vstack([g, h, -h]))
             jac, w = mu[1:], np.array([0.5, -2.0])
-            ok = ok and bool(ct.project_state(wide, mu[0], jac, w, lw, g, x, state)) \
+            ok = ok and bool(ct.project_loaded_state(wide, mu[0], jac, w, lw, g, x, state)) \
                 and _close(x, rmap.T @ (mu[0] - jac.T @ w)) and _close(state, np.vstack([g, h, -h]))
         except Exception as exc:  # noqa: BLE001 (numba could not compile: numpy then serves)
             log.warning("compiled projections not used: %s", exc)

@@ -13,7 +13,8 @@ import numpy as np
 
 from hybrid_pin.kernels.compiled_math import jit
 
-__all__ = ["project", "project_force", "project_state", "cholesky_solve", "solve_projected"]
+__all__ = ["project", "project_force", "project_state", "project_loaded_state", "cholesky_solve",
+           "solve_projected"]
 
 
 @jit
@@ -59,22 +60,28 @@ def project_force(rmap, tau, out):
 
 
 @jit
-def project_state(rmap, tau, jac, w, lw, s, out, state):
-    """The end of an inverse-dynamics call in one call: out = Rᵀ (τ - Jᵀ w) (τ_u of Eq. 17,
-    minus the loads' τ_ext = Jᵀ w: jac (m, nq) their stacked frame Jacobians, w (m,) their
-    wrenches; m = 0 without loads) with R the first n = len(out) columns of rmap ((nq, >= n)),
-    and state = [s; ṡ; s̈] (rows 0 and 2 of the lift rows lw); False when an entry of τ_u is
-    not finite. tau is left as it is."""
+def project_state(rmap, tau, lw, s, out, state):
+    """The end of an inverse-dynamics call in one call: out = Rᵀ τ (τ_u of Eq. 17) with R the
+    first n = len(out) columns of rmap ((nq, >= n)), and state = [s; ṡ; s̈] (rows 0 and 2 of
+    the lift rows lw); False when an entry of τ_u is not finite."""
+    nq = rmap.shape[0]
+    ok = project_force(rmap[:, :out.shape[0]], tau, out)
+    for i in range(nq):
+        state[0, i], state[1, i], state[2, i] = s[i], lw[0, i], lw[2, i]
+    return ok
+
+
+@jit
+def project_loaded_state(rmap, tau, jac, w, lw, s, out, state):
+    """:func:`project_state` with loads: out = Rᵀ (τ - Jᵀ w), τ_ext = Jᵀ w of the loads (jac
+    (m, nq) their stacked frame Jacobians, w (m,) their wrenches); tau is left as it is."""
     nq = rmap.shape[0]
     for i in range(nq):
         acc = tau[i]
         for r in range(w.shape[0]):
             acc -= jac[r, i] * w[r]
         state[1, i] = acc  # (row 1 as scratch for τ - Jᵀ w)
-    ok = project_force(rmap[:, :out.shape[0]], state[1], out)
-    for i in range(nq):
-        state[0, i], state[1, i], state[2, i] = s[i], lw[0, i], lw[2, i]
-    return ok
+    return project_state(rmap, state[1], lw, s, out, state)
 
 
 @jit

@@ -80,7 +80,6 @@ class DynamicsEngine:
         self.payloads = PayloadModels(robot.model, robot.ee_frame)
         self.u_limits = list(zip(*(b.tolist() for b in slack_limits(robot))))  # (lo, hi) floats
         self.lim, self.no_lim = limit_array(robot), np.zeros((2, 0))  # (for the compiled step)
-        self.no_jac, self.no_w = np.zeros((0, self.nq)), np.zeros(0)  # (no loads: τ_ext = 0)
         self._ck: Any = False  # the compiled kernel of a given state (found on first use)
         self._figures = np.zeros(5)
 
@@ -215,17 +214,15 @@ class DynamicsEngine:
         s = advanced[0]
         lw = buf.lw
         tau = pin.rnea(model, data, s, buf.ds, buf.dds)  # (rows 0 and 2 of lw)
-        jac, w = self.no_jac, self.no_w  # τ_ext = Jᵀ w of the loads, projected with τ
-        if ext is not None:
-            jac, w = ext.jacobians(model, data, s)
+        jw = None if ext is None else ext.jacobians(model, data, s)  # τ_ext = Jᵀ w, projected
         lifted = stepper.lifted  # (R in the stepper's maps, else in buf.R)
-        done = project_result(stepper.maps if lifted else buf.R, self.n, tau, jac, w, lw, s)
+        done = project_result(stepper.maps if lifted else buf.R, self.n, tau, lw, s, jw)
         if done is not None:
             state = done[1]
             return InverseDynamicsResult(done[0], state[0], state[1], state[2])
         r_map = stepper.R if lifted else buf.R
         tau_u = finite_result(
-            "tau_u", r_map.T @ (tau - w @ jac),
+            "tau_u", r_map.T @ (tau if jw is None else tau - jw[1] @ jw[0]),
             lambda: f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
         return InverseDynamicsResult(tau_u=tau_u, s=s.copy(), ds=buf.ds.copy(), dds=buf.dds.copy())
 

@@ -15,7 +15,7 @@ import numpy as np
 from hybrid_pin._validate import vector
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.kernels.compiled import CompiledKernel, compiled_algebra
-from hybrid_pin.kernels.compiled_terms import project_state
+from hybrid_pin.kernels.compiled_terms import project_loaded_state, project_state
 from hybrid_pin.model_data import ModelData
 from hybrid_pin.reduction.limits import slack_limits
 from hybrid_pin.tolerances import SINGULAR_TOL, STATE_TOL, VELOCITY_TOL
@@ -70,18 +70,22 @@ def limit_array(robot: ModelData) -> np.ndarray:
     return np.ascontiguousarray(np.array(slack_limits(robot), dtype=float))
 
 
-def project_result(rmap: np.ndarray, n: int, tau: np.ndarray, jac: np.ndarray, w: np.ndarray,
-                   lw: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """(τ_u, [s; ṡ; s̈]) in one compiled call: τ_u = Rᵀ (τ - Jᵀ w) (Eq. 17 with the loads'
-    τ_ext = Jᵀ w, :meth:`~hybrid_pin.reduction.loads.ResolvedLoads.jacobians`; (0, nq) and
-    (0,) without loads) with R the first n columns of ``rmap`` (C-contiguous (nq, >= n)), the
+def project_result(rmap: np.ndarray, n: int, tau: np.ndarray, lw: np.ndarray, s: np.ndarray,
+                   loads: tuple[np.ndarray, np.ndarray] | None = None
+                   ) -> tuple[np.ndarray, np.ndarray] | None:
+    """(τ_u, [s; ṡ; s̈]) in one compiled call: τ_u = Rᵀ τ (Eq. 17), with ``loads`` = (J, w)
+    Rᵀ (τ - Jᵀ w) (the loads' τ_ext = Jᵀ w,
+    :meth:`~hybrid_pin.reduction.loads.ResolvedLoads.jacobians`), with R the first n columns
+    of ``rmap`` (C-contiguous (nq, >= n)), the
     (3, nq) state rows copied from s and from the lift rows ``lw`` (0: ṡ, 2: s̈); None when an
     entry of τ_u is not finite or the compiled algebra does not serve (the caller then
     projects and checks with numpy)."""
     if not compiled_algebra():
         return None
     out, state = np.empty(n), np.empty((3, s.shape[0]))
-    return (out, state) if project_state(rmap, tau, jac, w, lw, s, out, state) else None
+    ok = (project_state(rmap, tau, lw, s, out, state) if loads is None
+          else project_loaded_state(rmap, tau, loads[0], loads[1], lw, s, out, state))
+    return (out, state) if ok else None
 
 
 def lift_given_state(ck: CompiledKernel, rmap: np.ndarray, hmap: np.ndarray, lw: np.ndarray,

@@ -115,7 +115,7 @@ class ResolvedLoads:
         (C-contiguous; valid until the next call), w = :attr:`w` (uses ``data``)."""
         if len(self.items) == 1:
             fid, ref, _ = self.items[0]
-            return pin.computeFrameJacobian(model, data, s, fid, ref), self.w
+            return np.ascontiguousarray(pin.computeFrameJacobian(model, data, s, fid, ref)), self.w
         for k, (fid, ref, _) in enumerate(self.items):
             self._jac[6 * k:6 * k + 6] = pin.computeFrameJacobian(model, data, s, fid, ref)
         return self._jac, self.w
@@ -176,14 +176,21 @@ class PayloadModels:
         self.ee_frame = ee_frame
         self.cache: dict[float, tuple[pin.Model, pin.Data]] = {}
         self._seen: tuple[pin.Model, tuple, ResolvedLoads | None] | None = None  # (bind)
+        self._last: tuple[pin.Model, float, tuple[pin.Model, pin.Data]] | None = None  # (tree)
 
     def tree(self, model: pin.Model, data: pin.Data, payload) -> tuple[pin.Model, pin.Data]:
         """The tree of a per-state call: (model, data) as given for no payload (None or 0),
         else the copy carrying ``payload`` [kg] (:meth:`get`; ValueError for a bad mass)."""
         if payload is None:
             return model, data
+        last = self._last  # (a controller passes the same mass every tick: checked once)
+        if last is not None and type(payload) is float and last[0] is model and payload == last[1]:
+            return last[2]
         mass = check_payload(payload)
-        return (model, data) if mass is None else self.get(mass)
+        tree = (model, data) if mass is None else self.get(mass)
+        if type(payload) is float:
+            self._last = (model, payload, tree)
+        return tree
 
     def bind(self, model: pin.Model, loads) -> ResolvedLoads | None:
         """``loads`` bound to ``model`` (:func:`resolve_loads`); the loads of the last call are
