@@ -76,3 +76,46 @@ def test_threads_sharing_one_dynamics_get_right_answers_or_the_error(forging_rob
     for th in threads:
         th.join()
     assert wrong == []
+
+
+def test_the_guard_passes_every_kind_of_argument_as_the_method_takes_it():
+    """The guard's wrapper is generated with the method's own parameters (no *args/**kwargs
+    packing): positional, defaults, keyword-only, *args and **kwargs reach the method as
+    they reach the unwrapped one (the oracle), the signature reads the same, a missing
+    argument is the same TypeError, and a held lock still refuses another thread."""
+    import inspect
+
+    from hybrid_pin._exclusive import exclusive_methods, new_guard
+
+    class Probe:
+        def __init__(self) -> None:
+            self._in_use = new_guard()
+
+        def f(self, a, b=2, *rest, c, d=4, **extra):
+            return a, b, rest, c, d, extra
+
+    guarded_cls = exclusive_methods("f")(type("Guarded", (Probe,), {"f": Probe.f}))
+    obj = guarded_cls()
+    for args, kwargs in (((1,), {"c": 3}), ((1, 5, 6, 7), {"c": 3, "d": 8, "e": 9}),
+                         ((), {"a": 0, "b": 1, "c": 2})):
+        assert obj.f(*args, **kwargs) == Probe.f(obj, *args, **kwargs)
+    assert inspect.signature(guarded_cls.f) == inspect.signature(Probe.f)
+    with pytest.raises(TypeError, match="'c'"):
+        obj.f(1)
+    held = threading.Event()
+    done = threading.Event()
+
+    def hold():
+        with obj._in_use:
+            held.set()
+            done.wait(5.0)
+
+    worker = threading.Thread(target=hold)
+    worker.start()
+    held.wait(5.0)
+    try:
+        with pytest.raises(ConcurrentUseError, match="Guarded"):
+            obj.f(1, c=3)
+    finally:
+        done.set()
+        worker.join()
