@@ -112,7 +112,7 @@ class ResolvedLoads:
     def jacobians(self, model: pin.Model, data: pin.Data, s: np.ndarray
                   ) -> tuple[np.ndarray, np.ndarray]:
         """(J, w) with τ_ext = Jᵀ w: J (6 k, nq) the k frame Jacobians J_f(s) stacked
-        (C-contiguous; valid until the next call), w = :attr:`w` (uses ``data``)."""
+        (C-contiguous; valid until the next call), w = ``self.w`` (uses ``data``)."""
         if len(self.items) == 1:
             fid, ref, _ = self.items[0]
             return np.ascontiguousarray(pin.computeFrameJacobian(model, data, s, fid, ref)), self.w
