@@ -73,13 +73,12 @@ def limit_array(robot: ModelData) -> np.ndarray:
 def project_result(rmap: np.ndarray, n: int, tau: np.ndarray, lw: np.ndarray, s: np.ndarray,
                    loads: tuple[np.ndarray, np.ndarray] | None = None
                    ) -> tuple[np.ndarray, np.ndarray] | None:
-    """(τ_u, [s; ṡ; s̈]) in one compiled call: τ_u = Rᵀ τ (Eq. 17), with ``loads`` = (J, w)
-    Rᵀ (τ - Jᵀ w) (the loads' τ_ext = Jᵀ w,
-    :meth:`~hybrid_pin.reduction.loads.ResolvedLoads.jacobians`), with R the first n columns
-    of ``rmap`` (C-contiguous (nq, >= n)), the
-    (3, nq) state rows copied from s and from the lift rows ``lw`` (0: ṡ, 2: s̈); None when an
-    entry of τ_u is not finite or the compiled algebra does not serve (the caller then
-    projects and checks with numpy)."""
+    """(τ_u, [s; ṡ; s̈]) in one compiled call: τ_u = Rᵀ τ (Eq. 17), or Rᵀ (τ - Jᵀ w) with
+    ``loads`` = (J, w), the loads' τ_ext = Jᵀ w
+    (:meth:`~hybrid_pin.reduction.loads.ResolvedLoads.jacobians`); R the first n columns of
+    ``rmap`` (C-contiguous (nq, >= n)), the (3, nq) state rows copied from s and from the lift
+    rows ``lw`` (0: ṡ, 2: s̈); None when an entry of τ_u is not finite or the compiled algebra
+    does not serve (the caller then projects and checks with numpy)."""
     if not compiled_algebra():
         return None
     out, state = np.empty(n), np.empty((3, s.shape[0]))
