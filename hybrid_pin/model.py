@@ -69,6 +69,7 @@ from hybrid_pin.topology import (
     loop_pivots,
     onto_pin_plane,
     spatial_weld_rows,
+    surplus_dependent_joints,
     z_order,
 )
 
@@ -253,6 +254,8 @@ class HybridModel:
         self.assembly_blocks = assembly_blocks(
             self.loops, {int(q) for q in self.z_idx}, self.sequential, self.loop_order,
             self._loop_error, functools.partial(cycle_message, model))
+        if surplus := surplus_dependent_joints(self.loops, self.z_names):  # (J_z square)
+            raise SpecError("hp:actuated", list(self.u_names), surplus, self._source)
         self.block_groups = block_groups(self.loops, self.z_idx, self.sequential)
         self.constraint_models = pin.StdVec_RigidConstraintModel()
         for lp in self.loops:

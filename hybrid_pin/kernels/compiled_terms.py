@@ -13,7 +13,8 @@ import numpy as np
 
 from hybrid_pin.kernels.compiled_math import jit
 
-__all__ = ["project", "project_force", "project_state", "cholesky_solve", "solve_projected"]
+__all__ = ["project", "project_force", "project_state", "project_loaded_state", "cholesky_solve",
+           "solve_projected"]
 
 
 @jit
@@ -68,6 +69,19 @@ def project_state(rmap, tau, lw, s, out, state):
     for i in range(nq):
         state[0, i], state[1, i], state[2, i] = s[i], lw[0, i], lw[2, i]
     return ok
+
+
+@jit
+def project_loaded_state(rmap, tau, jac, w, lw, s, out, state):
+    """:func:`project_state` with loads: out = Rᵀ (τ - Jᵀ w), τ_ext = Jᵀ w of the loads (jac
+    (m, nq) their stacked frame Jacobians, w (m,) their wrenches); tau is left as it is."""
+    nq = rmap.shape[0]
+    for i in range(nq):
+        acc = tau[i]
+        for r in range(w.shape[0]):
+            acc -= jac[r, i] * w[r]
+        state[1, i] = acc  # (row 1 as scratch for τ - Jᵀ w)
+    return project_state(rmap, state[1], lw, s, out, state)
 
 
 @jit

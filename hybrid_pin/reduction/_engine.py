@@ -51,9 +51,10 @@ from hybrid_pin.reduction.velocity import compute_velocity_map
 
 __all__ = ["DynamicsEngine"]
 
-#: the hooks that touch the buffers (the user's methods of ReducedDynamics are guarded there)
-_GUARDED = ("compute_velocity_map", "inverse_dynamics_from", "forward_dynamics_from",
-            "terms_at_velocity", "step_terms", "stage_acceleration")
+#: the hooks that touch the buffers (the user's methods of ReducedDynamics are guarded there;
+#: so are the callers of inverse_dynamics_from and forward_dynamics_from, the tracker's
+#: methods and the trajectory routes, on the same lock: a second guard there cost ~1 μs a call)
+_GUARDED = ("compute_velocity_map", "terms_at_velocity", "step_terms", "stage_acceleration")
 
 
 @exclusive_methods(*_GUARDED)
@@ -156,9 +157,10 @@ class DynamicsEngine:
             sigma, _ = compute_velocity_map(self.robot, self.buffers, s, ds=ds, du=du,
                                             stepper=stepper)
         ds = self.buffers.ds if ds is None else ds
-        M, m_bar, c_bar, g_bar, g = compute_projected_terms(
-            self.model, self.data, s, ds, self.buffers.R, self.buffers.rdot_du, self.buffers.M)
-        return MinimalTerms(R=self.buffers.R.copy(), Rdot_du=self.buffers.rdot_du.copy(), M=M.copy(),
+        M, m_bar, c_bar, g_bar, g = compute_projected_terms(  # (M: the caller's, not a copy)
+            self.model, self.data, s, ds, self.buffers.R, self.buffers.rdot_du,
+            np.empty((self.nq, self.nq)))
+        return MinimalTerms(R=self.buffers.R.copy(), Rdot_du=self.buffers.rdot_du.copy(), M=M,
                             M_bar=m_bar, C_bar_du=c_bar, G_bar=g_bar, g=g, sigma_min=sigma)
 
     def inverse_dynamics(self, u, du, ddu, guess: np.ndarray | None = None, *,
@@ -212,16 +214,15 @@ class DynamicsEngine:
         s = advanced[0]
         lw = buf.lw
         tau = pin.rnea(model, data, s, buf.ds, buf.dds)  # (rows 0 and 2 of lw)
-        if ext is not None:
-            tau = tau - ext.generalized_force(model, data, s)
+        jw = None if ext is None else ext.jacobians(model, data, s)  # τ_ext = Jᵀ w, projected
         lifted = stepper.lifted  # (R in the stepper's maps, else in buf.R)
-        done = project_result(stepper.maps if lifted else buf.R, self.n, tau, lw, s)
+        done = project_result(stepper.maps if lifted else buf.R, self.n, tau, lw, s, jw)
         if done is not None:
             state = done[1]
             return InverseDynamicsResult(done[0], state[0], state[1], state[2])
         r_map = stepper.R if lifted else buf.R
         tau_u = finite_result(
-            "tau_u", r_map.T @ tau,
+            "tau_u", r_map.T @ (tau if jw is None else tau - jw[1] @ jw[0]),
             lambda: f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
         return InverseDynamicsResult(tau_u=tau_u, s=s.copy(), ds=buf.ds.copy(), dds=buf.dds.copy())
 
