@@ -334,10 +334,9 @@ class HybridModel:
             log.warning("%s: loop %r says hp:planar=%s; its joints at s = 0 say %s (used)",
                         self._source, rec.loop, rec.planar, planar)
         axis_c = np.array(rec.axis, dtype=float) / np.linalg.norm(rec.axis)
-        offset = 0.0
-        if planar:  # the pin is a line along the axis: both cut points onto one plane
-            m_succ, offset = onto_pin_plane(model, data, f_pred, f_succ, axis_c,
-                                            f"{self._source}: loop {rec.loop!r}")
+        m_succ, offset = onto_pin_plane(  # a planar loop's pin is a line: points onto one plane
+            model, data, f_pred, f_succ, axis_c, f"{self._source}: loop {rec.loop!r}"
+        ) if planar else (m_succ, 0.0)
         cm = cut_constraint(model, rec.closure, rec.loop, j_pred, m_pred, j_succ, m_succ)
         rows = closure_rows(axis_c, rec.closure, planar)
         full_check = False
@@ -346,14 +345,12 @@ class HybridModel:
             weld = spatial_weld_rows(model, data, cyc, {int(q) for q in self.z_idx}, revolute)
             if weld is not None:
                 rows, full_check = weld, True
-        # pivots for the assembly-mode label: first revolute joint on each side off the cut point
+        # pivots for the assembly-mode label: first revolute joint on each side off the cut pin
         pin.forwardKinematics(model, data, q0)
         pin.updateFramePlacements(model, data)
-
-        def prismatic(j: int) -> bool:
-            return self.joint_types[model.names[j]] == "prismatic"
-
         n_pin = data.oMf[f_pred].rotation @ axis_c if planar else None
+        prismatic = {j for j in range(1, model.njoints)
+                     if self.joint_types[model.names[j]] == "prismatic"}.__contains__
         piv_p, pris_p = loop_pivots(model, data, side_p, f_pred, prismatic, anc, n_pin)
         piv_s, _ = loop_pivots(model, data, side_s, f_succ, prismatic, anc, n_pin)
         return LoopClosure(
