@@ -15,8 +15,9 @@ F_u = ∂ü/∂τ_u = M̄⁻¹   ``data.Fu`` (n, n)
 
 ``calc`` runs the forward dynamics on the state's tracker (its warm start: the last state
 assembled, in a rollout the previous knot or integrator stage), ``calcDiff`` the analytic
-derivatives :meth:`hybrid_pin.reduction.ReducedDynamics.forward_dynamics_derivatives`,
-warm-started from the s this knot's ``calc`` assembled. Costs are crocoddyl's own
+derivatives :meth:`hybrid_pin.reduction.ReducedDynamics.forward_dynamics_derivatives` at the
+state this knot's ``calc`` assembled (kept in ``data.stage``: no second assembly, crba, rnea
+or solve; warm-started from that s where the state was not kept). Costs are crocoddyl's own
 (``ResidualModelState``, ``ResidualModelControl`` ... on the :class:`MinimalState`) or the
 residuals of :mod:`hybrid_pin.ocp.residuals`. Integrate with
 ``crocoddyl.IntegratedActionModelEuler`` or ``IntegratedActionModelRK``; solve with
@@ -84,6 +85,7 @@ class DifferentialActionModelMinimal(crocoddyl.DifferentialActionModelAbstract):
             data.xout[:] = np.nan
             data.cost = np.nan
             data.s = None
+            data.stage.valid = False
 
     def _calc(self, data: DifferentialActionDataMinimal, x: np.ndarray,
               u: np.ndarray | None) -> None:
@@ -100,7 +102,7 @@ class DifferentialActionModelMinimal(crocoddyl.DifferentialActionModelAbstract):
             return
         if self._plain:
             tracker = st.tracker
-            data.xout[:] = tracker.forward_dynamics(q, dq, u)
+            data.xout[:] = tracker.forward_dynamics(q, dq, u, data.stage)
             data.s = tracker.s
             st.note(q, data.s)
         else:
@@ -120,7 +122,7 @@ class DifferentialActionModelMinimal(crocoddyl.DifferentialActionModelAbstract):
         else:
             d = self.hstate.dynamics.forward_dynamics_derivatives(
                 x[:n], x[n:], u, guess=data.s, loads=self.loads, payload=self.payload,
-                check_limits=False)  # (limits: the problem's costs)
+                check_limits=False, stage=data.stage)  # (limits: the problem's costs)
             data.Fx[:, :n] = d.dddu_du
             data.Fx[:, n:] = d.dddu_ddu
             data.Fu[:, :] = d.dddu_dtau
@@ -141,10 +143,12 @@ class DifferentialActionDataMinimal(crocoddyl.DifferentialActionDataAbstract):
 
     Attributes:
         costs: the cost sum's data; ``s``: (nq,) the configuration the last ``calc``
-            assembled (None before the first).
+            assembled (None before the first); ``stage``: its state for ``calcDiff``.
     """
 
     def __init__(self, model: DifferentialActionModelMinimal) -> None:
         crocoddyl.DifferentialActionDataAbstract.__init__(self, model)
         self.costs = model.costs.createData(crocoddyl.DataCollectorAbstract())
         self.s: np.ndarray | None = None
+        #: the state ``calc`` assembled (tracker path), for ``calcDiff`` at the same x, τ_u
+        self.stage = model.hstate.dynamics.kept_stage()

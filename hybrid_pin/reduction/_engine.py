@@ -38,6 +38,7 @@ from hybrid_pin.reduction.fast import (
 )
 from hybrid_pin.reduction.limits import check_actuated_limits, slack_limits
 from hybrid_pin.reduction.loads import PayloadModels, ResolvedLoads, use_loads
+from hybrid_pin.reduction.stage import KeptStage
 from hybrid_pin.reduction.terms import (
     InverseDynamicsResult,
     MinimalTerms,
@@ -246,13 +247,15 @@ class DynamicsEngine:
         assert advanced is not None  # (None only with limits for the compiled step to check)
         return advanced[0].copy(), self.stepper.H.copy()
 
-    def forward_dynamics_from(self, stepper: TrajectoryStepper, u, du, tau_u) -> np.ndarray:
+    def forward_dynamics_from(self, stepper: TrajectoryStepper, u, du, tau_u,
+                              keep: KeptStage | None = None) -> np.ndarray:
         """ü for (u, u̇, τ_u): u assembled by ``stepper`` (a tracker's), then Eq. (17) (the
-        inputs checked, then :meth:`stage_acceleration`: compiled where it serves)."""
+        inputs checked, then :meth:`stage_acceleration`: compiled where it serves; its state
+        copied into ``keep`` when that path served, else ``keep`` cleared)."""
         u = self.check_vector("u", u, self.n)
         du = self.check_vector("du", du, self.n)
         tau_u = self.check_vector("tau_u", tau_u, self.n)
-        ddu = self.stage_acceleration(stepper, u, du, tau_u)[1]
+        ddu = self.stage_acceleration(stepper, u, du, tau_u, keep)[1]
         return finite_result("ddu", ddu, lambda: f"u = {u.tolist()}, du = {du.tolist()}, "
                                                  f"tau_u = {tau_u.tolist()}")
 
@@ -311,7 +314,7 @@ class DynamicsEngine:
         return s, StageTerms(R=buf.R, M=buf.M, M_bar=m_bar, bias=bias, sigma_min=sigma), buf.ds
 
     def stage_acceleration(self, stepper: TrajectoryStepper, u: np.ndarray, du: np.ndarray,
-                           tau_u: np.ndarray
+                           tau_u: np.ndarray, keep: KeptStage | None = None
                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, np.ndarray]:
         """(s, ü, M, σ_min, ṡ) of one simulator stage without loads: ``stepper``'s warm step
         to u with the lift (the compiled step on u, u̇ as they are where it serves, the
@@ -319,7 +322,8 @@ class DynamicsEngine:
         crba and rnea, then M̄ ü = τ_u - C̄u̇ - Ḡ in one compiled call
         (:func:`~hybrid_pin.kernels.compiled_terms.solve_projected`; where it does not
         decide, :meth:`step_terms`' projection and :meth:`solve_acceleration`, which name an
-        M̄ that is not positive definite). M and ṡ are views of the buffers."""
+        M̄ that is not positive definite). M and ṡ are views of the buffers. ``keep``: a
+        :class:`~.stage.KeptStage` that gets the compiled path's state, or is cleared."""
         buf = self.buffers
         advanced = (self._advance(stepper, u, du, None, None, self.no_lim)
                     if plain_arrays(self.n, u, du) else None)
@@ -332,7 +336,12 @@ class DynamicsEngine:
             mu = pin.crba(self.model, self.data, s)
             h = pin.rnea(self.model, self.data, s, buf.ds, buf.rdot_du)
             if solve_projected(mu, buf.R, h, tau_u, buf.M, ddu):
+                if keep is not None:  # (for the derivatives at this state)
+                    keep.store(u, du, tau_u, s, buf.R, stepper.H, buf.ds, buf.rdot_du, buf.M,
+                               h, ddu)
                 return s, ddu, buf.M, sigma, buf.ds
+        if keep is not None:
+            keep.valid = False
         m_bar, bias = compute_projected_bias(self.model, self.data, s, buf.ds, buf.R, buf.rdot_du,
                                              buf.M)
         return s, solve_spd(m_bar, tau_u - bias), buf.M, sigma, buf.ds

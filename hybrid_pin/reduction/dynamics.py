@@ -67,6 +67,7 @@ from hybrid_pin.reduction.derivatives import (
 )
 from hybrid_pin.reduction.fast import finite_result
 from hybrid_pin.reduction.multipliers import compute_multipliers, reaction_forces
+from hybrid_pin.reduction.stage import KeptStage, forward_derivatives_at
 from hybrid_pin.reduction.terms import InverseDynamicsResult, MinimalTerms
 from hybrid_pin.reduction.tracker import Tracker
 from hybrid_pin.reduction.trajectory import (
@@ -174,7 +175,8 @@ class ReducedDynamics:
                                             guess, loads, payload, check_limits)
 
     def forward_dynamics_derivatives(self, u, du, tau_u, *, guess: np.ndarray | None = None,
-                                     loads=None, payload=None, check_limits: bool = True
+                                     loads=None, payload=None, check_limits: bool = True,
+                                     stage: KeptStage | None = None
                                      ) -> ForwardDynamicsDerivatives:
         """ü(u, u̇, τ_u) and its analytic derivatives ∂ü/∂u, ∂ü/∂u̇, ∂ü/∂τ_u = M̄⁻¹, from the
         inverse ones at ü (∂ü/∂x = -M̄⁻¹ ∂τ_u/∂x). Unlike :meth:`forward_dynamics`, which takes
@@ -185,13 +187,27 @@ class ReducedDynamics:
             u, du: (n,) u [rad, m] and u̇, order of ``robot.u_names``.
             tau_u: (n,) actuator forces [N·m, N].
             guess, loads, payload, check_limits: as in :meth:`inverse_dynamics`.
+            stage: the state a tracker's ``forward_dynamics(u, du, tau_u, keep=stage)`` kept
+                (:meth:`kept_stage`): where it holds these (u, u̇, τ_u) bit for bit, without
+                loads and payload, s, R, ü ... are taken from it (no assembly, crba, rnea or
+                solve; limits not checked); else it is ignored.
 
         Raises:
             as :meth:`inverse_dynamics_derivatives`; HybridPinError if M̄ is not positive
             definite.
         """
+        if stage is not None and loads is None and payload is None \
+                and stage.serves(u, du, tau_u):
+            kept = forward_derivatives_at(self.engine, self.derivative_buffers, stage)
+            if kept is not None:
+                return kept
         return forward_dynamics_derivatives(self.engine, self.derivative_buffers, u, du, tau_u,
                                             guess, loads, payload, check_limits)
+
+    def kept_stage(self) -> KeptStage:
+        """An empty :class:`~hybrid_pin.reduction.stage.KeptStage` for this robot (see
+        :meth:`forward_dynamics_derivatives`' ``stage``)."""
+        return KeptStage(self.robot.nq, self.robot.n_u)
 
     def tracker(self, u0, guess: np.ndarray | None = None) -> Tracker:
         """A controller's handle with its own warm start, assembled at u0

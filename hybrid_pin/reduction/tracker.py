@@ -27,6 +27,7 @@ from hybrid_pin.reduction.terms import InverseDynamicsResult
 
 if TYPE_CHECKING:
     from hybrid_pin.reduction._engine import DynamicsEngine
+    from hybrid_pin.reduction.stage import KeptStage
 
 __all__ = ["Tracker"]
 
@@ -62,9 +63,12 @@ class Tracker:
         """τ_u for (u, u̇, ü) (see :meth:`ReducedDynamics.inverse_dynamics`)."""
         return self.engine.inverse_dynamics_from(self.stepper, u, du, ddu)
 
-    def forward_dynamics(self, u, du, tau_u) -> np.ndarray:
-        """ü for (u, u̇) and τ_u [N·m, N], by Eq. (17) at the state assembled for u."""
-        return self.engine.forward_dynamics_from(self.stepper, u, du, tau_u)
+    def forward_dynamics(self, u, du, tau_u, keep: KeptStage | None = None) -> np.ndarray:
+        """ü for (u, u̇) and τ_u [N·m, N], by Eq. (17) at the state assembled for u;
+        ``keep``: a :class:`~hybrid_pin.reduction.stage.KeptStage` (``dyn.kept_stage()``) that
+        gets that state, for :meth:`ReducedDynamics.forward_dynamics_derivatives` at the same
+        (u, u̇, τ_u) (``stage=``; cleared where the compiled path did not serve)."""
+        return self.engine.forward_dynamics_from(self.stepper, u, du, tau_u, keep)
 
     @property
     def fallbacks(self) -> int:
