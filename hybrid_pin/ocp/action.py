@@ -42,6 +42,7 @@ import numpy as np
 
 from hybrid_pin.exceptions import ConcurrentUseError, HybridPinError
 from hybrid_pin.kernels.at_state import state_velocity
+from hybrid_pin.kernels.compiled_math import jit
 from hybrid_pin.ocp._croco import crocoddyl
 from hybrid_pin.ocp.state import MinimalState, NonFiniteStateError
 
@@ -123,19 +124,38 @@ class DifferentialActionModelMinimal(crocoddyl.DifferentialActionModelAbstract):
             d = self.hstate.dynamics.forward_dynamics_derivatives(
                 x[:n], x[n:], u, guess=data.s, loads=self.loads, payload=self.payload,
                 check_limits=False, stage=data.stage)  # (limits: the problem's costs)
-            data.Fx[:, :n] = d.dddu_du
-            data.Fx[:, n:] = d.dddu_ddu
-            data.Fu[:, :] = d.dddu_dtau
             self.costs.calcDiff(data.costs, x, u)
-            data.Lu[:] = data.costs.Lu
-            data.Luu[:, :] = data.costs.Luu
-            data.Lxu[:, :] = data.costs.Lxu
+            c = data.costs
+            fill_derivatives(data.fx, data.fu, data.lx, data.lxx, data.lu, data.luu, data.lxu,
+                             d.dddu_du, d.dddu_ddu, d.dddu_dtau, c.Lx, c.Lxx, c.Lu, c.Luu, c.Lxu)
+            return
         data.Lx[:] = data.costs.Lx
         data.Lxx[:, :] = data.costs.Lxx
 
     def createData(self) -> DifferentialActionDataMinimal:  # noqa: N802
         """A data object with the cost sum's data."""
         return DifferentialActionDataMinimal(self)
+
+
+@jit
+def fill_derivatives(fx, fu, lx, lxx, lu, luu, lxu, dddu_du, dddu_ddu, dddu_dtau, c_lx, c_lxx,
+                     c_lu, c_luu, c_lxu):
+    """F_x = [∂ü/∂u, ∂ü/∂u̇], F_u = M̄⁻¹ and the cost's derivatives into the data's arrays (one
+    compiled call instead of eight crossings into crocoddyl's data)."""
+    n = fu.shape[0]
+    for a in range(n):
+        for b in range(n):
+            fx[a, b], fx[a, n + b], fu[a, b] = dddu_du[a, b], dddu_ddu[a, b], dddu_dtau[a, b]
+    for i in range(lx.shape[0]):
+        lx[i] = c_lx[i]
+        for j in range(lx.shape[0]):
+            lxx[i, j] = c_lxx[i, j]
+        for b in range(lu.shape[0]):
+            lxu[i, b] = c_lxu[i, b]
+    for a in range(lu.shape[0]):
+        lu[a] = c_lu[a]
+        for b in range(lu.shape[0]):
+            luu[a, b] = c_luu[a, b]
 
 
 class DifferentialActionDataMinimal(crocoddyl.DifferentialActionDataAbstract):
@@ -152,3 +172,6 @@ class DifferentialActionDataMinimal(crocoddyl.DifferentialActionDataAbstract):
         self.s: np.ndarray | None = None
         #: the state ``calc`` assembled (tracker path), for ``calcDiff`` at the same x, τ_u
         self.stage = model.hstate.dynamics.kept_stage()
+        # views of this data's own arrays (crocoddyl keeps them in place: fetched once)
+        self.fx, self.fu, self.lx, self.lxx = self.Fx, self.Fu, self.Lx, self.Lxx
+        self.lu, self.luu, self.lxu = self.Lu, self.Luu, self.Lxu

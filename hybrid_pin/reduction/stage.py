@@ -23,6 +23,7 @@ from hybrid_pin.reduction.derivatives import (
     compute_minimal_derivatives,
     invert_derivatives,
 )
+from hybrid_pin.reduction.fast import plain_arrays
 
 __all__ = ["KeptStage", "forward_derivatives_at"]
 
@@ -49,21 +50,43 @@ class KeptStage:
         self.M, self.ddu = np.zeros((nq, nq)), np.zeros(n)
 
     def store(self, u, du, tau_u, s, R, H, ds, rdot_du, M, h0, ddu) -> None:
-        """Copy one state in (all arrays of the shapes of the attributes)."""
-        n, key = self.n, self.key
-        key[:n], key[n:2 * n], key[2 * n:] = u, du, tau_u
-        for dst, src in ((self.s, s), (self.R, R), (self.H, H), (self.ds, ds),
-                         (self.rdot_du, rdot_du), (self.M, M), (self.h0, h0), (self.ddu, ddu)):
-            np.copyto(dst, src)
+        """Copy one state in (all arrays of the shapes of the attributes; one compiled call)."""
+        frame_derivatives(keep_state)(self.key, u, du, tau_u, self.s, s, self.R, R, self.H, H,
+                                      self.ds, ds, self.rdot_du, rdot_du, self.M, M, self.h0, h0,
+                                      self.ddu, ddu)
         self.valid = True
 
     def serves(self, u, du, tau_u) -> bool:
-        """Whether the state kept is that of (u, u̇, τ_u), bit for bit."""
-        if not self.valid:
+        """Whether the state kept is that of (u, u̇, τ_u), bit for bit ((n,) float arrays)."""
+        return self.valid and plain_arrays(self.n, u, du, tau_u) \
+            and bool(frame_derivatives(same_key)(self.key, u, du, tau_u))
+
+
+@jit
+def keep_state(key, u, du, tau_u, s_to, s, r_to, R, h_to, H, ds_to, ds, rd_to, rdot_du, m_to,
+               M, h0_to, h0, ddu_to, ddu):
+    """key = [u, u̇, τ_u] and each ``*_to`` = its source (:meth:`KeptStage.store`)."""
+    n = u.shape[0]
+    for a in range(n):
+        key[a], key[n + a], key[2 * n + a], ddu_to[a] = u[a], du[a], tau_u[a], ddu[a]
+    for i in range(s.shape[0]):
+        s_to[i], ds_to[i], rd_to[i], h0_to[i] = s[i], ds[i], rdot_du[i], h0[i]
+        for a in range(n):
+            r_to[i, a] = R[i, a]
+        for c in range(H.shape[1]):
+            h_to[i, c] = H[i, c]
+        for j in range(M.shape[1]):
+            m_to[i, j] = M[i, j]
+
+
+@jit
+def same_key(key, u, du, tau_u):
+    """Whether key = [u, u̇, τ_u] entry by entry (a NaN never matches)."""
+    n = u.shape[0]
+    for a in range(n):
+        if not (key[a] == u[a] and key[n + a] == du[a] and key[2 * n + a] == tau_u[a]):
             return False
-        n, key = self.n, self.key
-        return bool(np.array_equal(key[:n], u) and np.array_equal(key[n:2 * n], du)
-                    and np.array_equal(key[2 * n:], tau_u))
+    return True
 
 
 @jit
