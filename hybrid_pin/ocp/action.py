@@ -103,7 +103,7 @@ class DifferentialActionModelMinimal(crocoddyl.DifferentialActionModelAbstract):
             return
         if self._plain:
             tracker = st.tracker
-            data.xout[:] = tracker.forward_dynamics(q, dq, u, data.stage)
+            data.xo[:] = tracker.forward_dynamics(q, dq, u, data.stage)
             data.s = tracker.s
             st.note(q, data.s)
         else:
@@ -174,4 +174,4 @@ class DifferentialActionDataMinimal(crocoddyl.DifferentialActionDataAbstract):
         self.stage = model.hstate.dynamics.kept_stage()
         # views of this data's own arrays (crocoddyl keeps them in place: fetched once)
         self.fx, self.fu, self.lx, self.lxx = self.Fx, self.Fu, self.Lx, self.Lxx
-        self.lu, self.luu, self.lxu = self.Lu, self.Luu, self.Lxu
+        self.lu, self.luu, self.lxu, self.xo = self.Lu, self.Luu, self.Lxu, self.xout
