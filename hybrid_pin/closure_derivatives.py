@@ -3,12 +3,14 @@
 The companion of :mod:`hybrid_pin.closures` (same rows, same kinds; symbols there and in
 :mod:`hybrid_pin.reduction.derivatives`): the rows of a loop are ``P R_Cᵀ (p_succ - p_pred)``
 (``point``) and, for ``6d``, ``P [·; R_Cᵀ (ω_succ - ω_pred)]`` at the velocity level. From
-Pinocchio's LOCAL frame derivatives (``getFrameAccelerationDerivatives``: the exact derivatives
-of the LOCAL frame velocity and spatial acceleration, and the LOCAL Jacobian J_L; its
-LOCAL_WORLD_ALIGNED ones are not the derivatives of the world-axes vectors) of the two closure
-frames, with Q = R_Cᵀ R_succ (C is the predecessor's closure frame) and x a LOCAL vector of
-each frame (linear velocity of the origin, its classical acceleration a + ω × v, angular
-velocity or acceleration), the row quantity is y = Q x_succ - x_pred and
+the LOCAL frame derivatives of the two closure frames (those of Pinocchio's
+``getFrameAccelerationDerivatives``: the exact derivatives of the LOCAL frame velocity and
+spatial acceleration, and the LOCAL Jacobian J_L; computed here by
+:func:`local_frame_derivatives` from the world kinematics Pinocchio's derivative pass leaves in
+its data, one compiled call for all frames), with Q = R_Cᵀ R_succ (C is the predecessor's
+closure frame) and x a LOCAL vector of each frame (linear velocity of the origin, its
+classical acceleration a + ω × v, angular velocity or acceleration), the row quantity is
+y = Q x_succ - x_pred and
 
     ∂y/∂s = Q ∂x_succ/∂s - ∂x_pred/∂s - [Q x_succ]× J_rel,   J_rel = R_Cᵀ (J_ω,succ - J_ω,pred)
 
@@ -17,9 +19,10 @@ velocity is J_L ṡ and its spatial acceleration J_L s̈ + ½ (∂a/∂ṡ) ṡ 
 in ṡ). Every closure kind of the package (planar and spatial point loops, 6d welds) is served:
 a point loop's rows are padded with zero angular columns.
 
-:func:`closure_row_derivatives` is the one implementation of this algebra (compiled with numba
-where :func:`hybrid_pin.kernels.compiled.compiled_algebra` serves, the same function in Python
-otherwise); :func:`compute_closure_derivatives` gathers Pinocchio's frame derivatives for it.
+:func:`closure_row_derivatives` is the one implementation of this algebra and
+:func:`local_frame_derivatives` of the frames' derivatives (compiled with numba where
+:func:`hybrid_pin.kernels.compiled.compiled_algebra` serves, the same functions in Python
+otherwise); Pinocchio's own ``getFrameAccelerationDerivatives`` is the tests' oracle.
 """
 
 from __future__ import annotations
@@ -29,13 +32,13 @@ from collections.abc import Iterable
 import numpy as np
 import pinocchio as pin
 
+from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.kernels.compiled import compiled_algebra
 from hybrid_pin.kernels.compiled_math import jit
 
 __all__ = ["skew", "mm", "mv", "skew3", "element_view", "ClosureFrames",
            "closure_row_derivatives", "compute_closure_derivatives", "frame_derivatives"]
 
-LOCAL = pin.ReferenceFrame.LOCAL
 #: the ``pin.Data`` objects whose frame-rotation view a :class:`ClosureFrames` keeps (the
 #: dynamics' own and the payload copies a controller alternates between)
 VIEWS_KEPT = 8
@@ -107,6 +110,28 @@ class ClosureFrames:
         self.slots = [(self.vdq[i], self.adq[i], self.adv[i], self.jac[i])
                       for i in range(2 * m)]
         self.nframes = robot.model.nframes
+        model = robot.model
+        for j in range(1, model.njoints):  # (the formulas of local_frame_derivatives: 1-DoF)
+            if model.joints[j].nv != 1:
+                raise HybridPinError(f"joint {model.names[j]!r} has {model.joints[j].nv} "
+                                     "velocity coordinates; the closure derivatives take "
+                                     "revolute and prismatic joints (1 each)")
+        placed = [model.frames[f] for f in self.frames]
+        self.parents = np.array([f.parentJoint for f in placed], dtype=np.int64)
+        self.jmf_rot = np.array([f.placement.rotation for f in placed]).reshape(-1, 3, 3)
+        self.jmf_trans = np.array([f.placement.translation for f in placed]).reshape(-1, 3)
+        self.idx_v = np.array([0] + [model.joints[j].idx_v for j in range(1, model.njoints)],
+                              dtype=np.int64)
+        #: per frame, the joints supporting it (root first, the world left out), -1 padded
+        self.support = np.full((2 * m, model.njoints), -1, dtype=np.int64)
+        for i, f in enumerate(placed):
+            sup = list(model.supports[f.parentJoint])[1:]
+            self.support[i, :len(sup)] = sup
+        nj = model.njoints
+        self.ov, self.oa = np.zeros((nj, 6)), np.zeros((nj, 6))
+        self.o_rot, self.o_trans = np.zeros((nj, 3, 3)), np.zeros((nj, 3))
+        #: id(data) -> (data, views of its ov, oa, oMi rotations, translations, or None)
+        self.tree_views: dict[int, tuple[pin.Data, tuple | None]] = {}
         #: id(data) -> (data, view of its oMf rotations or None): the tree and payload copies
         self.views: dict[int, tuple[pin.Data, np.ndarray | None]] = {}
 
@@ -133,15 +158,103 @@ class ClosureFrames:
         for i, fid in enumerate(self.frames):
             self.rot[i] = data.oMf[fid].rotation
 
+    def world_kinematics(self, data: pin.Data) -> tuple:
+        """(ov, oa, oMi rotations, oMi translations) of ``data``: views of its vectors
+        (:func:`element_view`; kept for the last few ``data`` objects), else copies into this
+        object's arrays."""
+        entry = self.tree_views.get(id(data))
+        if entry is None or entry[0] is not data:
+            if len(self.tree_views) >= VIEWS_KEPT:
+                self.tree_views.pop(next(iter(self.tree_views)))
+            nj = self.ov.shape[0]
+            views = (element_view(data.ov, "vector", nj), element_view(data.oa, "vector", nj),
+                     element_view(data.oMi, "rotation", nj),
+                     element_view(data.oMi, "translation", nj))
+            entry = self.tree_views[id(data)] = (data, None if any(
+                v is None for v in views) else views)
+        if entry[1] is not None:
+            return entry[1]
+        for j in range(self.ov.shape[0]):
+            self.ov[j], self.oa[j] = data.ov[j].vector, data.oa[j].vector
+            self.o_rot[j], self.o_trans[j] = data.oMi[j].rotation, data.oMi[j].translation
+        return self.ov, self.oa, self.o_rot, self.o_trans
+
     def gather(self, model: pin.Model, data: pin.Data, rotations: bool = True) -> None:
-        """Pinocchio's LOCAL frame derivatives (and the frames' rotations) into the buffers
-        (after ``computeRNEADerivatives`` or ``computeForwardKinematicsDerivatives`` and the
-        frame placements at the state)."""
-        get = pin.getFrameAccelerationDerivatives
-        for fid, (vdq, adq, adv, jac) in zip(self.frames, self.slots):
-            vdq[...], adq[...], adv[...], jac[...] = get(model, data, fid, LOCAL)
+        """The closure frames' LOCAL velocity and acceleration derivatives and Jacobians
+        (:func:`local_frame_derivatives`, and with ``rotations`` their rotations) into the
+        buffers, from the world kinematics ``computeRNEADerivatives`` or
+        ``computeForwardKinematicsDerivatives`` left in ``data`` (``J``, ``ov``, ``oa``,
+        ``oMi``)."""
+        ov, oa, o_rot, o_trans = self.world_kinematics(data)
+        frame_derivatives(local_frame_derivatives)(
+            data.J, ov, oa, o_rot, o_trans, self.parents, self.jmf_rot, self.jmf_trans,
+            self.support, self.idx_v, self.vdq, self.adq, self.adv, self.jac, self.rot,
+            rotations)
+
+
+@jit
+def local_frame_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_trans, support,
+                            idx_v, vdq, adq, adv, jac, rot, rotations):
+    """Per closure frame f on joint b, the LOCAL derivatives of Pinocchio's
+    ``getFrameAccelerationDerivatives`` from the world kinematics (motions [v; ω] at the world
+    origin: S_k the column of joint k in ``jw`` = data.J, V_k = ov[k], A_k = oa[k]), for every
+    joint k supporting b, with X_f the frame's placement: J_L e_k = X_f⁻¹ S_k,
+    ∂v_L/∂q_k = X_f⁻¹ (V_k × S_k), ∂a_L/∂q̇_k = X_f⁻¹ (S_k × (V_b - 2 V_k)),
+    ∂a_L/∂q_k = X_f⁻¹ (A_k × S_k + (V_b - V_k) × (S_k × V_k)) (revolute and prismatic
+    joints; × the motion cross product). With ``rotations`` R_f into rot."""
+    m6 = np.empty((4, 6))
+    for i in range(parents.shape[0]):
+        b = parents[i]
+        rf = np.empty((3, 3))
+        pf = np.empty(3)
+        for a in range(3):
+            acc = o_trans[b, a]
+            for c in range(3):
+                acc += o_rot[b, a, c] * jmf_trans[i, c]
+                rf[a, c] = o_rot[b, a, 0] * jmf_rot[i, 0, c] + o_rot[b, a, 1] * jmf_rot[i, 1, c] \
+                    + o_rot[b, a, 2] * jmf_rot[i, 2, c]
+            pf[a] = acc
         if rotations:
-            self.gather_rotations(data)
+            for a in range(3):
+                for c in range(3):
+                    rot[i, a, c] = rf[a, c]
+        vdq[i] = 0.0
+        adq[i] = 0.0
+        adv[i] = 0.0
+        jac[i] = 0.0
+        vb = ov[b]
+        for t in range(support.shape[1]):
+            k = support[i, t]
+            if k < 0:
+                break
+            col = idx_v[k]
+            s_, vk, ak = jw[:, col], ov[k], oa[k]
+            m6[0], m6[1] = s_, _cross(vk, s_)
+            m6[2] = _cross(s_, vb - 2.0 * vk)
+            m6[3] = _cross(ak, s_) + _cross(vb - vk, _cross(s_, vk))
+            for blk in range(4):  # X_f⁻¹: ω_L = R_fᵀ ω, v_L = R_fᵀ (v + ω × p_f)
+                w0, w1_, w2_ = m6[blk, 3], m6[blk, 4], m6[blk, 5]
+                l0 = m6[blk, 0] + w1_ * pf[2] - w2_ * pf[1]
+                l1 = m6[blk, 1] + w2_ * pf[0] - w0 * pf[2]
+                l2 = m6[blk, 2] + w0 * pf[1] - w1_ * pf[0]
+                out = jac[i] if blk == 0 else (vdq[i] if blk == 1 else (adv[i] if blk == 2
+                                                                        else adq[i]))
+                for a in range(3):
+                    out[a, col] = rf[0, a] * l0 + rf[1, a] * l1 + rf[2, a] * l2
+                    out[3 + a, col] = rf[0, a] * w0 + rf[1, a] * w1_ + rf[2, a] * w2_
+
+
+@jit
+def _cross(x, y):
+    """The motion cross product x × y of [v; ω] motions: [ω_x × v_y + v_x × ω_y; ω_x × ω_y]."""
+    out = np.empty(6)
+    out[0] = x[4] * y[2] - x[5] * y[1] + x[1] * y[5] - x[2] * y[4]
+    out[1] = x[5] * y[0] - x[3] * y[2] + x[2] * y[3] - x[0] * y[5]
+    out[2] = x[3] * y[1] - x[4] * y[0] + x[0] * y[4] - x[1] * y[3]
+    out[3] = x[4] * y[5] - x[5] * y[4]
+    out[4] = x[5] * y[3] - x[3] * y[5]
+    out[5] = x[3] * y[4] - x[4] * y[3]
+    return out
 
 
 @jit

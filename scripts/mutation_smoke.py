@@ -186,6 +186,12 @@ MUTATIONS = (
              ("tests/reduction/test_fast.py",),
              "off the compiled path (a stage with loads, a forward dynamics of inputs the lean "
              "path does not take) C̄u̇ + Ḡ is added to τ_u instead of subtracted"),
+    Mutation("frame-derivative-dadv", "hybrid_pin/closure_derivatives.py",
+             "            m6[2] = _cross(s_, vb - 2.0 * vk)\n",
+             "            m6[2] = _cross(s_, vb - vk)\n",
+             ("tests/test_closure_derivatives.py",),
+             "the closure frames' ∂a/∂ṡ (the rows' G_v, the second-order term of the "
+             "derivatives) drops one V_k × S_k"),
     Mutation("compiled-stage-bias-sign", "hybrid_pin/kernels/compiled_terms.py",
              "        rhs[a] = tau_u[a] - cg[0, a]", "        rhs[a] = tau_u[a] + cg[0, a]",
              ("tests/reduction/test_fast.py", "tests/kernels/test_compiled.py"),

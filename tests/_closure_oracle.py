@@ -127,3 +127,17 @@ def acceleration(robot, s: np.ndarray, ds: np.ndarray, ddu: np.ndarray) -> np.nd
     """s̈ = R ü - H γ (Eq. 15, Ṙu̇ = -H γ) at an assembled state with J ṡ = 0."""
     r, h = velocity_maps(robot, s)
     return r @ ddu - h @ drift(robot, s, ds)
+
+
+def frame_acceleration_derivatives(model, data, frames) -> tuple[np.ndarray, ...]:
+    """(vdq, adq, adv, jac), each (len(frames), 6, nv): Pinocchio's LOCAL
+    ``getFrameAccelerationDerivatives`` of each frame, after its derivative pass in ``data``
+    (``computeRNEADerivatives`` or ``computeForwardKinematicsDerivatives``); and (len(frames),
+    3, 3) the frames' rotations (``framesForwardKinematics`` is not needed: the placements
+    are rebuilt from ``oMi``)."""
+    out = [np.array(x) for x in zip(*(pin.getFrameAccelerationDerivatives(model, data, f,
+                                                                           pin.LOCAL)
+                                      for f in frames))]
+    rot = np.array([(data.oMi[model.frames[f].parentJoint] * model.frames[f].placement).rotation
+                    for f in frames])
+    return (*out, rot)

@@ -33,10 +33,12 @@ Who computes what. The tree: one ``pin.computeRNEADerivatives`` at (s, ṡ, s̈)
 the closure forces μ as external forces (∂τ/∂s, ∂τ/∂ṡ, M: Pinocchio's, never reimplemented);
 Pinocchio holds an external force fixed in its joint's frame, so the loads given in world axes
 and the closure force on the successor side (fixed in the predecessor's frame C) get their
-rotation term (F × ω) added here. The closures: B, A and G_v from Pinocchio's LOCAL frame
-velocity and acceleration derivatives (``getFrameAccelerationDerivatives``) of the two
-closure frames, turned into the rows of :mod:`hybrid_pin.closures` (``f = P R_Cᵀ (p_succ -
-p_pred)``, the ``6d`` rows with ``R_Cᵀ (ω_succ - ω_pred)``): with Q = R_Cᵀ R_succ and a local
+rotation term (F × ω) added here. The closures: B, A and G_v from the LOCAL frame velocity
+and acceleration derivatives of the two closure frames (those of Pinocchio's
+``getFrameAccelerationDerivatives``, computed in one compiled call from the world kinematics
+``computeRNEADerivatives`` leaves in its data: :mod:`hybrid_pin.closure_derivatives`), turned
+into the rows of :mod:`hybrid_pin.closures` (``f = P R_Cᵀ (p_succ - p_pred)``, the ``6d`` rows
+with ``R_Cᵀ (ω_succ - ω_pred)``): with Q = R_Cᵀ R_succ and a local
 vector x of each frame (linear velocity, classical acceleration, angular velocity or
 acceleration), the row quantity is y = Q x_succ - x_pred and
 ∂y/∂s = Q ∂x_succ/∂s - ∂x_pred/∂s - [Q x_succ]× J_rel, J_rel = R_Cᵀ (J_ω,succ - J_ω,pred).
@@ -44,11 +46,11 @@ Every closure kind of the package (planar and spatial point loops, 6d welds) is 
 rows. No finite differences, no complex steps.
 
 Calls per state: Pinocchio's ``framesForwardKinematics``, ``rnea`` (and ``crba`` for the forward
-form), ``computeRNEADerivatives`` and one ``getFrameAccelerationDerivatives`` per closure frame;
-the algebra between them in compiled calls (``closure_forces``, the closure rows'
-derivatives, ``project_derivatives``; ``forward_state``, ``invert_derivatives``),
-which read the frame rotations from and write the closure forces into views of Pinocchio's own
-vectors (:mod:`.derivative_buffers`): no ``pin.Force`` or ``SE3`` is built or read per call.
+form) and ``computeRNEADerivatives``; the algebra between them in compiled calls
+(``closure_forces``, the closure frames' and rows' derivatives, ``project_derivatives``;
+``forward_state``, ``invert_derivatives``), which read the frame rotations from and write the
+closure forces into views of Pinocchio's own vectors (:mod:`.derivative_buffers`): no
+``pin.Force`` or ``SE3`` is built or read per call.
 
 The derivative forms take u and u̇ (and ü or τ_u) and assemble s(u) on the per-state path (the
 warm step from the last state or from ``guess``), as :meth:`ReducedDynamics.inverse_dynamics`

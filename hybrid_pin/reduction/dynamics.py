@@ -159,7 +159,7 @@ class ReducedDynamics:
         """τ_u(u, u̇, ü) and its analytic derivatives ∂τ_u/∂u, ∂τ_u/∂u̇, ∂τ_u/∂ü = M̄
         (:mod:`hybrid_pin.reduction.derivatives`): u assembled on the per-state path as in
         :meth:`inverse_dynamics`, then one ``pin.computeRNEADerivatives`` and the closures'
-        second-order terms from Pinocchio's frame derivatives; no finite differences.
+        second-order terms (compiled, from that call's world kinematics); no finite differences.
 
         Args:
             u, du, ddu: (n,) u [rad, m], u̇ and ü, order of ``robot.u_names``.
