@@ -14,8 +14,8 @@ from hybrid_pin.reduction import ReducedDynamics
 #: the accuracy target of the derivatives against central differences (as
 #: tests/reduction/test_derivatives.py: extrapolated differences, truncation O(h⁴))
 FD_TOL = 1e-6
-#: arms with point planar, point spatial and 6d closures, and the excavator
-STAGE_ARMS = ("forging", "mixed", "mixed:6d", "excavator")
+#: arms with point planar, point spatial and 6d closures, the excavator and a loop-free arm
+STAGE_ARMS = ("forging", "mixed", "mixed:6d", "excavator", "serial")
 #: random states per arm
 STATES = 3
 
