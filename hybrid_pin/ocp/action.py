@@ -15,8 +15,9 @@ F_u = ∂ü/∂τ_u = M̄⁻¹   ``data.Fu`` (n, n)
 
 ``calc`` runs the forward dynamics on the state's tracker (its warm start: the last state
 assembled, in a rollout the previous knot or integrator stage), ``calcDiff`` the analytic
-derivatives :meth:`hybrid_pin.reduction.ReducedDynamics.forward_dynamics_derivatives`,
-warm-started from the s this knot's ``calc`` assembled. Costs are crocoddyl's own
+derivatives :meth:`hybrid_pin.reduction.ReducedDynamics.forward_dynamics_derivatives` at the
+state this knot's ``calc`` assembled (kept in ``data.stage``: no second assembly, crba, rnea
+or solve; warm-started from that s where the state was not kept). Costs are crocoddyl's own
 (``ResidualModelState``, ``ResidualModelControl`` ... on the :class:`MinimalState`) or the
 residuals of :mod:`hybrid_pin.ocp.residuals`. Integrate with
 ``crocoddyl.IntegratedActionModelEuler`` or ``IntegratedActionModelRK``; solve with
@@ -41,6 +42,7 @@ import numpy as np
 
 from hybrid_pin.exceptions import ConcurrentUseError, HybridPinError
 from hybrid_pin.kernels.at_state import state_velocity
+from hybrid_pin.kernels.compiled_math import jit
 from hybrid_pin.ocp._croco import crocoddyl
 from hybrid_pin.ocp.state import MinimalState, NonFiniteStateError
 
@@ -84,6 +86,7 @@ class DifferentialActionModelMinimal(crocoddyl.DifferentialActionModelAbstract):
             data.xout[:] = np.nan
             data.cost = np.nan
             data.s = None
+            data.stage.valid = False
 
     def _calc(self, data: DifferentialActionDataMinimal, x: np.ndarray,
               u: np.ndarray | None) -> None:
@@ -100,7 +103,7 @@ class DifferentialActionModelMinimal(crocoddyl.DifferentialActionModelAbstract):
             return
         if self._plain:
             tracker = st.tracker
-            data.xout[:] = tracker.forward_dynamics(q, dq, u)
+            data.xo[:] = tracker.forward_dynamics(q, dq, u, data.stage)
             data.s = tracker.s
             st.note(q, data.s)
         else:
@@ -120,14 +123,12 @@ class DifferentialActionModelMinimal(crocoddyl.DifferentialActionModelAbstract):
         else:
             d = self.hstate.dynamics.forward_dynamics_derivatives(
                 x[:n], x[n:], u, guess=data.s, loads=self.loads, payload=self.payload,
-                check_limits=False)  # (limits: the problem's costs)
-            data.Fx[:, :n] = d.dddu_du
-            data.Fx[:, n:] = d.dddu_ddu
-            data.Fu[:, :] = d.dddu_dtau
+                check_limits=False, stage=data.stage)  # (limits: the problem's costs)
             self.costs.calcDiff(data.costs, x, u)
-            data.Lu[:] = data.costs.Lu
-            data.Luu[:, :] = data.costs.Luu
-            data.Lxu[:, :] = data.costs.Lxu
+            c = data.costs
+            fill_derivatives(data.fx, data.fu, data.lx, data.lxx, data.lu, data.luu, data.lxu,
+                             d.dddu_du, d.dddu_ddu, d.dddu_dtau, c.Lx, c.Lxx, c.Lu, c.Luu, c.Lxu)
+            return
         data.Lx[:] = data.costs.Lx
         data.Lxx[:, :] = data.costs.Lxx
 
@@ -136,15 +137,41 @@ class DifferentialActionModelMinimal(crocoddyl.DifferentialActionModelAbstract):
         return DifferentialActionDataMinimal(self)
 
 
+@jit
+def fill_derivatives(fx, fu, lx, lxx, lu, luu, lxu, dddu_du, dddu_ddu, dddu_dtau, c_lx, c_lxx,
+                     c_lu, c_luu, c_lxu):
+    """F_x = [∂ü/∂u, ∂ü/∂u̇], F_u = M̄⁻¹ and the cost's derivatives into the data's arrays (one
+    compiled call instead of eight crossings into crocoddyl's data)."""
+    n = fu.shape[0]
+    for a in range(n):
+        for b in range(n):
+            fx[a, b], fx[a, n + b], fu[a, b] = dddu_du[a, b], dddu_ddu[a, b], dddu_dtau[a, b]
+    for i in range(lx.shape[0]):
+        lx[i] = c_lx[i]
+        for j in range(lx.shape[0]):
+            lxx[i, j] = c_lxx[i, j]
+        for b in range(lu.shape[0]):
+            lxu[i, b] = c_lxu[i, b]
+    for a in range(lu.shape[0]):
+        lu[a] = c_lu[a]
+        for b in range(lu.shape[0]):
+            luu[a, b] = c_luu[a, b]
+
+
 class DifferentialActionDataMinimal(crocoddyl.DifferentialActionDataAbstract):
     """The data of :class:`DifferentialActionModelMinimal`.
 
     Attributes:
         costs: the cost sum's data; ``s``: (nq,) the configuration the last ``calc``
-            assembled (None before the first).
+            assembled (None before the first); ``stage``: its state for ``calcDiff``.
     """
 
     def __init__(self, model: DifferentialActionModelMinimal) -> None:
         crocoddyl.DifferentialActionDataAbstract.__init__(self, model)
         self.costs = model.costs.createData(crocoddyl.DataCollectorAbstract())
         self.s: np.ndarray | None = None
+        #: the state ``calc`` assembled (tracker path), for ``calcDiff`` at the same x, τ_u
+        self.stage = model.hstate.dynamics.kept_stage()
+        # views of this data's own arrays (crocoddyl keeps them in place: fetched once)
+        self.fx, self.fu, self.lx, self.lxx = self.Fx, self.Fu, self.Lx, self.Lxx
+        self.lu, self.luu, self.lxu, self.xo = self.Lu, self.Luu, self.Lxu, self.xout
