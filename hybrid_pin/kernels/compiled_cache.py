@@ -35,11 +35,12 @@ def cache_off_reason() -> str:
 #: every module (relative to the package) holding numba-compiled functions: numba's cache keys
 #: a function on its own file only, and a compiled caller inlines the compiled functions it
 #: calls from other files, so each cached function is stamped with the digest of all of them
-#: (:func:`sources_digest`); ``tests/kernels/test_compiled_math.py`` keeps the list complete
+#: (:func:`sources_digest`); ``tests/kernels/test_compiled_cache.py`` keeps the list complete
 COMPILED_SOURCES = ("kernels/compiled_math.py", "kernels/compiled_linalg.py",
                     "kernels/compiled_calls.py",
                     "kernels/compiled_terms.py", "kernels/compiled_batch.py",
-                    "closure_derivatives.py", "reduction/derivatives.py")
+                    "closure_derivatives.py", "reduction/derivatives.py",
+                    "reduction/stage.py", "ocp/action.py")
 _DIGEST: list[str] = []
 
 
