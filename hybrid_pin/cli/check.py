@@ -181,10 +181,13 @@ def dependent_limit_warnings(robot) -> list[str]:
     joint at its end stop (a simulator with end stops, MuJoCo, does): the actuated ranges
     are then not all usable. Joints without a declared range are not checked."""
     model = robot.model
-    lo, hi = model.lowerPositionLimit[robot.u_idx], model.upperPositionLimit[robot.u_idx]
+    rev = np.array([robot.joint_types[n] == "revolute" for n in robot.u_names], dtype=bool)
+    lo = np.where(rev, np.maximum(model.lowerPositionLimit[robot.u_idx], -np.pi),
+                  model.lowerPositionLimit[robot.u_idx])  # (an unbounded revolute: one turn)
+    hi = np.where(rev, np.minimum(model.upperPositionLimit[robot.u_idx], np.pi),
+                  model.upperPositionLimit[robot.u_idx])
     if not robot.loops or not (np.isfinite(lo).all() and np.isfinite(hi).all()):
         return []
-    lo, hi = np.maximum(lo, -np.pi), np.minimum(hi, np.pi)  # (an unbounded revolute: one turn)
     levels = [(a, 0.5 * (a + b), b) for a, b in zip(lo, hi)]
     poses = list(itertools.product(*levels)) if 3 ** len(levels) <= MAX_SWEEP_POSES else \
         [*itertools.product(*[(a, b) for a, _, b in levels]), tuple(m for _, m, _ in levels)]
