@@ -158,12 +158,12 @@ MUTATIONS = (
              "                if False:",
              ("tests/reduction/test_tracker.py",),
              "the compiled quick Newton accepts a state closed in the mirror branch"),
-    Mutation("one-path-loads-sign", "hybrid_pin/reduction/_engine.py",
-             "            tau = tau - ext.generalized_force(model, data, s)",
-             "            tau = tau + ext.generalized_force(model, data, s)",
+    Mutation("one-path-loads-sign", "hybrid_pin/kernels/compiled_terms.py",
+             "            acc -= jac[r, i] * w[r]",
+             "            acc += jac[r, i] * w[r]",
              ("tests/reduction/test_loads.py",),
              "the per-state inverse dynamics adds the loads' generalized force instead of "
-             "subtracting it"),
+             "subtracting it (in the compiled projection that ends it)"),
     Mutation("one-path-payload-ignored", "hybrid_pin/reduction/_engine.py",
              "        model, data = (self.model, self.data) if payload is None else \\\n"
              "            self.payloads.tree(self.model, self.data, payload)\n",
