@@ -48,6 +48,7 @@ extensions = [
     "sphinx_copybutton",
     "sphinx_gallery.gen_gallery",
     "xrefs",
+    "navtree",  # furo's navigation tree once per build, not per page (_ext/navtree.py)
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
