@@ -74,11 +74,29 @@ def _short_float(value: float) -> str:
 
 
 def make_printer(names: dict):
-    """A LaTeX printer with the model's symbol names, ``\\cdot`` and short floats."""
+    """A LaTeX printer with the model's symbol names, ``\\cdot`` and short floats.
+
+    It remembers the text of every object it printed (by identity, for its lifetime):
+    :func:`break_lines` prints an entry, then its terms and factors (the same objects) again,
+    level by level, and the text of an object printed without options depends on nothing else.
+    """
     sp = require_sympy()
     from sympy.printing.latex import LatexPrinter
 
     class _Printer(LatexPrinter):
+        _memo: dict[int, tuple[object, str]]
+
+        def _print(self, expr, **kwargs) -> str:
+            if kwargs:  # (exp=..., the power a function is printed with: not remembered)
+                return super()._print(expr, **kwargs)
+            memo = self.__dict__.setdefault("_memo", {})
+            hit = memo.get(id(expr))
+            if hit is not None and hit[0] is expr:
+                return hit[1]
+            tex = super()._print(expr)
+            memo[id(expr)] = (expr, tex)  # (the object kept alive: its id stays its own)
+            return tex
+
         def _print_Float(self, expr):  # noqa: N802 (sympy's dispatch name)
             return _short_float(float(expr))
 
