@@ -237,3 +237,54 @@ def forging_and_dynamics():
 def fig8_input(t: np.ndarray) -> np.ndarray:
     """The paper's Fig. 8 input: q1 = pi t/15, q12 = 0.1 + 0.01 t, q22 = 0.15 + 0.005 t, q4 = 0."""
     return np.column_stack([np.pi * t / 15.0, 0.1 + 0.01 * t, 0.15 + 0.005 * t, 0.0 * t])
+
+
+#: the switch of :func:`cache_xacro_expansions` (``0``: every build runs xacro, as before)
+XACRO_CACHE_SWITCH = "HYBRID_PIN_TEST_XACRO_CACHE"
+#: URDF texts expanded in this test process, by (instance text, macro file path, its text,
+#: instance file name): everything :func:`~hybrid_pin.description.xacro_gen.expand_xacro`'s
+#: output depends on
+_XACRO: dict[tuple[str, str, str, str], str] = {}
+#: test modules about the expansion itself (generating twice gives the same bytes, the
+#: instance expands with the macros beside it): xacro runs on every build there
+XACRO_UNCACHED = ("tests/description/", "tests/cli/test_generate.py")
+#: whether the running test may use the cache (set per test by tests/conftest.py)
+XACRO_IN_USE = {"on": True}
+
+
+def cache_xacro_expansions() -> None:
+    """Expand each distinct xacro instance once per test process.
+
+    Building a robot runs xacro on the generated instance (~60 % of a build, ~135 s of CPU
+    over a whole run): the same arms are built again and again by fixtures, the designer
+    commands run in-process and the studies. ``expand_xacro`` is a pure function of its
+    instance text, the macro file and the instance's file name, so the first expansion of
+    each is kept and later ones return its text. Not cached: a failing expansion (it raises
+    each time), a call while a test has replaced ``xacro.process_file``, the tests of
+    :data:`XACRO_UNCACHED`, and any call when the environment sets :data:`XACRO_CACHE_SWITCH`
+    to ``0``. The macro file is part of the
+    key by path, so a test expanding with another copy of it runs xacro."""
+    import os
+
+    import xacro
+    from hybrid_pin.description import xacro_gen
+
+    if os.environ.get(XACRO_CACHE_SWITCH) == "0" or hasattr(xacro_gen.expand_xacro, "cached"):
+        return
+    expand = xacro_gen.expand_xacro
+    process_file = xacro.process_file
+
+    @functools.wraps(expand)
+    def cached(instance_path: Path, macros: Path | None = None) -> str:
+        if not XACRO_IN_USE["on"] or xacro.process_file is not process_file:
+            return expand(instance_path, macros)
+        instance_path = Path(instance_path)
+        mpath = Path(macros or xacro_gen.macros_path())
+        key = (instance_path.read_text(encoding="utf-8"), str(mpath),
+               mpath.read_text(encoding="utf-8"), instance_path.name)
+        if key not in _XACRO:
+            _XACRO[key] = expand(instance_path, macros)
+        return _XACRO[key]
+
+    cached.cached = True
+    xacro_gen.expand_xacro = cached

@@ -26,6 +26,9 @@ from _arms import (
     EXCAVATOR_YAML,
     FORGING_YAML,
     ROOT,
+    XACRO_IN_USE,
+    XACRO_UNCACHED,
+    cache_xacro_expansions,
     compiled_switched_off,
     forging,
     forging_yaml_path,
@@ -69,7 +72,9 @@ LONG_FIRST = (
 def pytest_configure(config: pytest.Config) -> None:
     """On the xdist controller of a whole run (``pytest -n 2``, no paths given), fill numba's
     compile cache before the workers start (``_warm.py``): otherwise both workers and the
-    subprocesses they start compile the same kernels at once on a fresh clone."""
+    subprocesses they start compile the same kernels at once on a fresh clone. In every
+    test process: xacro expansions are cached (``_arms.cache_xacro_expansions``)."""
+    cache_xacro_expansions()  # (each distinct robot's URDF expanded once per process)
     whole_run = config.args_source == pytest.Config.ArgsSource.TESTPATHS
     if whole_run and getattr(config.option, "numprocesses", None) \
             and not hasattr(config, "workerinput"):
@@ -77,11 +82,33 @@ def pytest_configure(config: pytest.Config) -> None:
             [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])))
 
 
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_setup(item: pytest.Item) -> None:
+    """The xacro cache is off for the tests of :data:`_arms.XACRO_UNCACHED`."""
+    XACRO_IN_USE["on"] = not item.nodeid.startswith(XACRO_UNCACHED)
+
+
+def _unit(nodeid: str) -> str:
+    """The scheduling unit of a test: its :data:`ONE_WORKER` group, else its module."""
+    return next((u for f, u in ONE_WORKER.items() if nodeid.startswith(f)),
+                nodeid.split("::", 1)[0])
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """:data:`LONG_FIRST` modules first (in that order), the others after in collection
-    order; the order within a module is kept."""
+    order; the order within a module is kept. The modules of a :data:`ONE_WORKER` group
+    run in a row (at the rank of its first module), also without xdist: the shared Dask
+    cluster then starts once."""
     rank = {path: k for k, path in enumerate(LONG_FIRST)}
-    items.sort(key=lambda item: rank.get(item.nodeid.split("::", 1)[0], len(rank)))
+    module_rank: dict[str, tuple[int, int]] = {}
+    unit_rank: dict[str, tuple[int, int]] = {}
+    for k, item in enumerate(items):
+        module = item.nodeid.split("::", 1)[0]
+        own = module_rank.setdefault(module, (rank.get(module, len(rank)), k))
+        unit = _unit(item.nodeid)
+        unit_rank[unit] = min(unit_rank.get(unit, own), own)
+    items.sort(key=lambda item: (unit_rank[_unit(item.nodeid)],
+                                 module_rank[item.nodeid.split("::", 1)[0]]))
 
 
 #: modules that go to one worker together, by path prefix -> one scheduling unit: they share
@@ -265,10 +292,33 @@ def sync_table(study):
     return df
 
 
-@pytest.fixture(scope="session")
+#: the shared Dask cluster while it runs (:func:`dask_cluster`): [the LocalCluster]
+_DASK: list = []
+
+
+@pytest.fixture
 def dask_cluster():
     """A local Dask cluster of two workers for the tests that need one running (not those
-    that kill its workers or test how ``run`` starts one): once per worker, its modules on
-    one worker (:data:`ONE_WORKER`), so each module's tests leave it as they found it."""
-    with runner.local_cluster(2) as c:
-        yield c
+    that kill its workers or test how ``run`` starts one), shared by the tests that ask for it
+    in a row: its modules run in a row on one worker (:data:`ONE_WORKER`), so each module's
+    tests leave it as they found it. It is closed after the last test of that group
+    (:func:`pytest_runtest_teardown`), not at the end of the session: its processes and
+    its scheduler (a thread of this process) would idle until then."""
+    if not _DASK:
+        _DASK.append(runner.local_cluster(2).__enter__())
+    return _DASK[0]
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_runtest_teardown(item: pytest.Item, nextitem: pytest.Item | None) -> None:
+    """Close the shared Dask cluster when the next test is neither in its
+    :data:`ONE_WORKER` group nor uses it."""
+    if _DASK and (nextitem is None or (_unit(nextitem.nodeid) != "dask_cluster"
+                                       and "dask_cluster" not in nextitem.fixturenames)):
+        _DASK.pop().__exit__(None, None, None)
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """Close the shared Dask cluster if a stopped session left it running."""
+    while _DASK:
+        _DASK.pop().__exit__(None, None, None)
