@@ -161,9 +161,10 @@ MUTATIONS = (
     Mutation("one-path-loads-sign", "hybrid_pin/kernels/compiled_terms.py",
              "            acc -= jac[r, i] * w[r]",
              "            acc += jac[r, i] * w[r]",
-             ("tests/reduction/test_loads.py",),
+             ("tests/reduction/test_loads.py", "tests/kernels/test_compiled.py"),
              "the per-state inverse dynamics adds the loads' generalized force instead of "
-             "subtracting it (in the compiled projection that ends it)"),
+             "subtracting it (in the compiled projection that ends it; the compiled algebra's "
+             "self-check then switches it off, which test_compiled_projections_serve sees)"),
     Mutation("one-path-payload-ignored", "hybrid_pin/reduction/_engine.py",
              "        model, data = (self.model, self.data) if payload is None else \\\n"
              "            self.payloads.tree(self.model, self.data, payload)\n",
