@@ -129,6 +129,9 @@ def compiled_algebra() -> bool:
             jac, w = mu[1:], np.array([0.5, -2.0])
             ok = ok and bool(ct.project_loaded_state(wide, mu[0], jac, w, lw, g, x, state)) \
                 and _close(x, rmap.T @ (mu[0] - jac.T @ w)) and _close(state, np.vstack([g, h, -h]))
+            if not ok:  # (a numba or package bug: the slower numpy forms serve, said once)
+                log.warning("compiled projections not used: their self-check disagrees with "
+                            "numpy (please report it)")
         except Exception as exc:  # noqa: BLE001 (numba could not compile: numpy then serves)
             log.warning("compiled projections not used: %s", exc)
             ok = False

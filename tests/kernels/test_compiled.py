@@ -73,6 +73,30 @@ def test_compiled_projections_serve():
     assert compiled_algebra()
 
 
+@pytest.mark.hostile
+@pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
+def test_a_self_check_that_disagrees_is_said(monkeypatch, caplog):
+    """A compiled projection that disagrees with numpy (here τ_u = Rᵀτ doubled) switches the
+    compiled algebra off, and says so once on the package's logger (not silently)."""
+    from hybrid_pin.kernels import compiled_terms
+
+    good = compiled_terms.project_force
+
+    def doubled(rmap, tau, out):
+        ok = good(rmap, tau, out)
+        out *= 2.0
+        return ok
+
+    monkeypatch.setattr(compiled, "_ALGEBRA", [])
+    monkeypatch.setattr(compiled.ct, "project_force", doubled)
+    with caplog.at_level("WARNING", logger="hybrid_pin"):
+        assert not compiled_algebra()
+        assert not compiled_algebra()
+    said = [r.getMessage() for r in caplog.records if "compiled projections" in r.getMessage()]
+    assert said == ["compiled projections not used: their self-check disagrees with numpy "
+                    "(please report it)"]
+
+
 @pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
 def test_declines_what_it_does_not_serve(monkeypatch):
     """The switch and a model it reads wrongly (6d loops and the spatial Bennett weld it
