@@ -242,12 +242,9 @@ def project_derivatives(R, H, B, A, Gv, phi_q, dv, M, tau_prime, d_u, d_du, m_ba
 
 
 @jit
-def forward_state(mu_crba, R, h0, tau_u, dds0, M, ddu, dds, tau_prime):
-    """ü of Eq. (17) (:func:`~hybrid_pin.kernels.compiled_terms.solve_projected`: M from the
-    upper triangle of pin.crba into M, M̄ ü = τ_u - Rᵀ h0), then s̈ = Ṙu̇ + R ü and τ' = h0 + M R ü
-    at that ü; False when M̄ is not positive definite or ü is not finite."""
-    if not solve_projected(mu_crba, R, h0, tau_u, M, ddu):
-        return False
+def lifted_accelerations(R, dds0, M, h0, ddu, dds, tau_prime):
+    """s̈ = s̈₀ + R ü (s̈₀ = Ṙu̇) and τ' = h₀ + M R ü at ü (M the full mass matrix, h₀ = rnea at
+    s̈₀), into dds and tau_prime."""
     nq, n = R.shape
     rddu = np.empty(nq)
     for i in range(nq):
@@ -261,6 +258,16 @@ def forward_state(mu_crba, R, h0, tau_u, dds0, M, ddu, dds, tau_prime):
         for j in range(nq):
             acc += M[i, j] * rddu[j]
         tau_prime[i] = acc
+
+
+@jit
+def forward_state(mu_crba, R, h0, tau_u, dds0, M, ddu, dds, tau_prime):
+    """ü of Eq. (17) (:func:`~hybrid_pin.kernels.compiled_terms.solve_projected`: M from the
+    upper triangle of pin.crba into M, M̄ ü = τ_u - Rᵀ h0), then s̈ and τ' at that ü
+    (:func:`lifted_accelerations`); False when M̄ is not positive definite or ü is not finite."""
+    if not solve_projected(mu_crba, R, h0, tau_u, M, ddu):
+        return False
+    lifted_accelerations(R, dds0, M, h0, ddu, dds, tau_prime)
     return True
 
 

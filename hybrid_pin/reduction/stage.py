@@ -22,6 +22,7 @@ from hybrid_pin.reduction.derivatives import (
     ForwardDynamicsDerivatives,
     compute_minimal_derivatives,
     invert_derivatives,
+    lifted_accelerations,
 )
 from hybrid_pin.reduction.fast import plain_arrays
 
@@ -89,25 +90,6 @@ def same_key(key, u, du, tau_u):
     return True
 
 
-@jit
-def stage_accelerations(R, rdot_du, M, h0, ddu, dds, tau_prime):
-    """s̈ = Ṙu̇ + R ü and τ' = h₀ + M R ü at the kept ü (the end of
-    :func:`~hybrid_pin.reduction.derivatives.forward_state`, whose solve was done)."""
-    nq, n = R.shape
-    rddu = np.empty(nq)
-    for i in range(nq):
-        acc = 0.0
-        for a in range(n):
-            acc += R[i, a] * ddu[a]
-        rddu[i] = acc
-        dds[i] = rdot_du[i] + acc
-    for i in range(nq):
-        acc = h0[i]
-        for j in range(nq):
-            acc += M[i, j] * rddu[j]
-        tau_prime[i] = acc
-
-
 def forward_derivatives_at(engine, ws: DerivativeBuffers, stage: KeptStage
                            ) -> ForwardDynamicsDerivatives | None:
     """The forward derivatives at the kept state (no loads, no payload; the caller checked
@@ -115,7 +97,8 @@ def forward_derivatives_at(engine, ws: DerivativeBuffers, stage: KeptStage
     positive definite, an entry not finite): the caller's full path then names it."""
     model, data = engine.model, engine.data
     s, R, ds, dds, tau_prime = stage.s, stage.R, stage.ds, ws.dds, ws.tau_prime
-    frame_derivatives(stage_accelerations)(R, stage.rdot_du, stage.M, stage.h0, stage.ddu, dds, tau_prime)
+    frame_derivatives(lifted_accelerations)(R, stage.rdot_du, stage.M, stage.h0, stage.ddu, dds,
+                                             tau_prime)
     tree_forces(model, data, s, None, ws)
     _, d_u, d_du, m_bar, ok = compute_minimal_derivatives(engine.robot, model, data, s, ds, dds,
                                                           R, stage.H, ws, tau_prime, [])
