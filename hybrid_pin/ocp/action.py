@@ -45,6 +45,7 @@ from hybrid_pin.kernels.at_state import state_velocity
 from hybrid_pin.kernels.compiled_math import jit
 from hybrid_pin.ocp._croco import crocoddyl
 from hybrid_pin.ocp.state import MinimalState, NonFiniteStateError
+from hybrid_pin.reduction.fast import plain_arrays
 
 __all__ = ["DifferentialActionModelMinimal", "DifferentialActionDataMinimal"]
 
@@ -102,9 +103,11 @@ class DifferentialActionModelMinimal(crocoddyl.DifferentialActionModelAbstract):
             data.cost = data.costs.cost
             return
         if self._plain:
-            tracker = st.tracker
-            data.xo[:] = tracker.forward_dynamics(q, dq, u, data.stage)
-            data.s = tracker.s
+            tracker, stage = st.tracker, data.stage
+            # (crocoddyl's arrays, finite as checked above: not checked again by the tracker)
+            checked = plain_arrays(2 * n, x) and plain_arrays(n, u)
+            data.xo[:] = tracker.forward_dynamics(q, dq, u, stage, checked)
+            data.s = stage.s if stage.valid else tracker.s  # (the kept copy: no second one)
             st.note(q, data.s)
         else:
             data.s = st.assemble(q)

@@ -249,14 +249,20 @@ class DynamicsEngine:
         return advanced[0].copy(), self.stepper.H.copy()
 
     def forward_dynamics_from(self, stepper: TrajectoryStepper, u, du, tau_u,
-                              keep: KeptStage | None = None) -> np.ndarray:
+                              keep: KeptStage | None = None, checked: bool = False
+                              ) -> np.ndarray:
         """ü for (u, u̇, τ_u): u assembled by ``stepper`` (a tracker's), then Eq. (17) (the
         inputs checked, then :meth:`stage_acceleration`: compiled where it serves; its state
-        copied into ``keep`` when that path served, else ``keep`` cleared)."""
-        u = self.check_vector("u", u, self.n)
-        du = self.check_vector("du", du, self.n)
-        tau_u = self.check_vector("tau_u", tau_u, self.n)
+        copied into ``keep`` when that path served, else ``keep`` cleared). ``checked``: the
+        caller checked u, u̇, τ_u ((n,) float64 C-contiguous writeable arrays, finite; not
+        checked again); ü is then ``keep.ddu`` itself where the state was kept."""
+        if not checked:
+            u = self.check_vector("u", u, self.n)
+            du = self.check_vector("du", du, self.n)
+            tau_u = self.check_vector("tau_u", tau_u, self.n)
         ddu = self.stage_acceleration(stepper, u, du, tau_u, keep)[1]
+        if keep is not None and keep.valid:  # (the compiled solve: ü finite, the stage's array)
+            return ddu if checked else ddu.copy()
         return finite_result("ddu", ddu, lambda: f"u = {u.tolist()}, du = {du.tolist()}, "
                                                  f"tau_u = {tau_u.tolist()}")
 
@@ -333,14 +339,14 @@ class DynamicsEngine:
             assert advanced is not None  # (None only with limits for the compiled step to check)
         s, sigma = advanced
         if compiled_algebra():
-            ddu = np.empty(self.n)
+            # (kept: M and ü solved straight into the stage, no copy; ü is then its array)
+            ddu, m_out = (np.empty(self.n), buf.M) if keep is None else (keep.ddu, keep.M)
             mu = pin.crba(self.model, self.data, s)
             h = pin.rnea(self.model, self.data, s, buf.ds, buf.rdot_du)
-            if solve_projected(mu, buf.R, h, tau_u, buf.M, ddu):
+            if solve_projected(mu, buf.R, h, tau_u, m_out, ddu):
                 if keep is not None:  # (for the derivatives at this state)
-                    keep.store(u, du, tau_u, s, buf.R, stepper.H, buf.ds, buf.rdot_du, buf.M,
-                               h, ddu)
-                return s, ddu, buf.M, sigma, buf.ds
+                    keep.store(u, du, tau_u, s, buf.R, stepper.H, buf.ds, buf.rdot_du, h)
+                return s, ddu, m_out, sigma, buf.ds
         if keep is not None:
             keep.valid = False
         m_bar, bias = compute_projected_bias(self.model, self.data, s, buf.ds, buf.R, buf.rdot_du,

@@ -49,11 +49,13 @@ class KeptStage:
         self.ds, self.rdot_du, self.h0 = np.zeros(nq), np.zeros(nq), np.zeros(nq)
         self.M, self.ddu = np.zeros((nq, nq)), np.zeros(n)
 
-    def store(self, u, du, tau_u, s, R, H, ds, rdot_du, M, h0, ddu) -> None:
-        """Copy one state in (all arrays of the shapes of the attributes; one compiled call)."""
+    def store(self, u, du, tau_u, s, R, H, ds, rdot_du, h0) -> None:
+        """Copy one state in (arrays of the shapes of the attributes; one compiled call). M
+        and ü are not copied: the solve wrote them into :attr:`M` and :attr:`ddu` (the caller
+        passes those as its outputs); h₀ is taken as it is (a fresh array of ``pin.rnea``)."""
         frame_derivatives(keep_state)(self.key, u, du, tau_u, self.s, s, self.R, R, self.H, H,
-                                      self.ds, ds, self.rdot_du, rdot_du, self.M, M, self.h0, h0,
-                                      self.ddu, ddu)
+                                      self.ds, ds, self.rdot_du, rdot_du)
+        self.h0 = h0
         self.valid = True
 
     def serves(self, u, du, tau_u) -> bool:
@@ -63,20 +65,17 @@ class KeptStage:
 
 
 @jit
-def keep_state(key, u, du, tau_u, s_to, s, r_to, R, h_to, H, ds_to, ds, rd_to, rdot_du, m_to,
-               M, h0_to, h0, ddu_to, ddu):
+def keep_state(key, u, du, tau_u, s_to, s, r_to, R, h_to, H, ds_to, ds, rd_to, rdot_du):
     """key = [u, u̇, τ_u] and each ``*_to`` = its source (:meth:`KeptStage.store`)."""
     n = u.shape[0]
     for a in range(n):
-        key[a], key[n + a], key[2 * n + a], ddu_to[a] = u[a], du[a], tau_u[a], ddu[a]
+        key[a], key[n + a], key[2 * n + a] = u[a], du[a], tau_u[a]
     for i in range(s.shape[0]):
-        s_to[i], ds_to[i], rd_to[i], h0_to[i] = s[i], ds[i], rdot_du[i], h0[i]
+        s_to[i], ds_to[i], rd_to[i] = s[i], ds[i], rdot_du[i]
         for a in range(n):
             r_to[i, a] = R[i, a]
         for c in range(H.shape[1]):
             h_to[i, c] = H[i, c]
-        for j in range(M.shape[1]):
-            m_to[i, j] = M[i, j]
 
 
 @jit

@@ -63,12 +63,16 @@ class Tracker:
         """τ_u for (u, u̇, ü) (see :meth:`ReducedDynamics.inverse_dynamics`)."""
         return self.engine.inverse_dynamics_from(self.stepper, u, du, ddu)
 
-    def forward_dynamics(self, u, du, tau_u, keep: KeptStage | None = None) -> np.ndarray:
+    def forward_dynamics(self, u, du, tau_u, keep: KeptStage | None = None,
+                         checked: bool = False) -> np.ndarray:
         """ü for (u, u̇) and τ_u [N·m, N], by Eq. (17) at the state assembled for u;
         ``keep``: a :class:`~hybrid_pin.reduction.stage.KeptStage` (``dyn.kept_stage()``) that
         gets that state, for :meth:`ReducedDynamics.forward_dynamics_derivatives` at the same
-        (u, u̇, τ_u) (``stage=``; cleared where the compiled path did not serve)."""
-        return self.engine.forward_dynamics_from(self.stepper, u, du, tau_u, keep)
+        (u, u̇, τ_u) (``stage=``; cleared where the compiled path did not serve).
+        ``checked``: the caller has checked that u, u̇, τ_u are (n,) float64 C-contiguous
+        writeable arrays with finite entries (an action model on crocoddyl's arrays): they are
+        not checked again, and where the state was kept ü is ``keep.ddu`` itself (no copy)."""
+        return self.engine.forward_dynamics_from(self.stepper, u, du, tau_u, keep, checked)
 
     @property
     def fallbacks(self) -> int:
