@@ -202,11 +202,10 @@ def local_frame_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_tr
     ∂v_L/∂q_k = X_f⁻¹ (V_k × S_k), ∂a_L/∂q̇_k = X_f⁻¹ (S_k × (V_b - 2 V_k)),
     ∂a_L/∂q_k = X_f⁻¹ (A_k × S_k + (V_b - V_k) × (S_k × V_k)) (revolute and prismatic
     joints; × the motion cross product). With ``rotations`` R_f into rot."""
-    m6 = np.empty((4, 6))
+    m6, tw = np.empty((4, 6)), np.empty((3, 6))  # (rows filled in place: no temporaries)
+    rf, pf = np.empty((3, 3)), np.empty(3)
     for i in range(parents.shape[0]):
         b = parents[i]
-        rf = np.empty((3, 3))
-        pf = np.empty(3)
         for a in range(3):
             acc = o_trans[b, a]
             for c in range(3):
@@ -229,9 +228,13 @@ def local_frame_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_tr
                 break
             col = idx_v[k]
             s_, vk, ak = jw[:, col], ov[k], oa[k]
-            m6[0], m6[1] = s_, _cross(vk, s_)
-            m6[2] = _cross(s_, vb - 2.0 * vk)
-            m6[3] = _cross(ak, s_) + _cross(vb - vk, _cross(s_, vk))
+            for a in range(6):  # tw: V_b - 2 V_k, V_b - V_k, then S_k × V_k
+                m6[0, a], tw[0, a], tw[1, a] = s_[a], vb[a] - 2.0 * vk[a], vb[a] - vk[a]
+            _cross_to(vk, s_, m6, 1, False)
+            _cross_to(s_, tw[0], m6, 2, False)
+            _cross_to(s_, vk, tw, 2, False)
+            _cross_to(ak, s_, m6, 3, False)
+            _cross_to(tw[1], tw[2], m6, 3, True)
             for blk in range(4):  # X_f⁻¹: ω_L = R_fᵀ ω, v_L = R_fᵀ (v + ω × p_f)
                 w0, w1_, w2_ = m6[blk, 3], m6[blk, 4], m6[blk, 5]
                 l0 = m6[blk, 0] + w1_ * pf[2] - w2_ * pf[1]
@@ -245,16 +248,15 @@ def local_frame_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_tr
 
 
 @jit
-def _cross(x, y):
-    """The motion cross product x × y of [v; ω] motions: [ω_x × v_y + v_x × ω_y; ω_x × ω_y]."""
-    out = np.empty(6)
-    out[0] = x[4] * y[2] - x[5] * y[1] + x[1] * y[5] - x[2] * y[4]
-    out[1] = x[5] * y[0] - x[3] * y[2] + x[2] * y[3] - x[0] * y[5]
-    out[2] = x[3] * y[1] - x[4] * y[0] + x[0] * y[4] - x[1] * y[3]
-    out[3] = x[4] * y[5] - x[5] * y[4]
-    out[4] = x[5] * y[3] - x[3] * y[5]
-    out[5] = x[3] * y[4] - x[4] * y[3]
-    return out
+def _cross_to(x, y, out, r, add):
+    """out[r] = x × y (``add``: out[r] += x × y), the motion cross product of [v; ω] motions:
+    [ω_x × v_y + v_x × ω_y; ω_x × ω_y]."""
+    c = (x[4] * y[2] - x[5] * y[1] + x[1] * y[5] - x[2] * y[4],
+         x[5] * y[0] - x[3] * y[2] + x[2] * y[3] - x[0] * y[5],
+         x[3] * y[1] - x[4] * y[0] + x[0] * y[4] - x[1] * y[3],
+         x[4] * y[5] - x[5] * y[4], x[5] * y[3] - x[3] * y[5], x[3] * y[4] - x[4] * y[3])
+    for a in range(6):
+        out[r, a] = out[r, a] + c[a] if add else c[a]
 
 
 @jit
