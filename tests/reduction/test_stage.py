@@ -64,3 +64,22 @@ def test_a_stage_of_other_arguments_is_not_used():
         oracle = forward_fd(dyn, *args, d.s)
         assert rel_norm(d.dddu_du, oracle[0]) <= FD_TOL
         assert rel_norm(d.dddu_ddu, oracle[1]) <= FD_TOL
+
+
+@pytest.mark.hostile
+def test_writing_into_the_returned_acceleration_leaves_the_stage():
+    """ü returned by the (unchecked) call is the caller's copy: writing into it changes neither
+    the kept ü nor the derivatives there (central differences at the arguments)."""
+    name = "forging"
+    dyn = ReducedDynamics(robot_of(name))
+    rng = np.random.default_rng(11)
+    n = dyn.n
+    u, du, tau = state_u(name, rng), rng.normal(size=n), 20.0 * rng.normal(size=n)
+    stage = dyn.kept_stage()
+    ddu = dyn.tracker(u).forward_dynamics(u, du, tau, keep=stage)
+    ddu[:] = np.nan
+    assert stage.serves(u, du, tau) and np.isfinite(stage.ddu).all()
+    d = dyn.forward_dynamics_derivatives(u, du, tau, stage=stage)
+    oracle = forward_fd(dyn, u, du, tau, d.s)
+    ref = dyn.forward_dynamics(*_state(dyn, u, du, d.s), tau)
+    assert rel_norm(d.ddu, ref) <= FD_TOL and rel_norm(d.dddu_du, oracle[0]) <= FD_TOL

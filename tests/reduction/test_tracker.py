@@ -297,15 +297,19 @@ def test_warm_inverse_dynamics_matches_robust_path_along_fig10() -> None:
     assert ctrl.fallbacks <= 1  # only the cold first state
 
 
-def test_fast_forward_dynamics_matches_constraint_dynamics() -> None:
+@pytest.mark.parametrize("checked", [False, True])
+def test_fast_forward_dynamics_matches_constraint_dynamics(checked: bool) -> None:
+    """Also with ``checked`` (the action model's call: the inputs not checked again, the state
+    kept) against Pinocchio's KKT dynamics."""
     robot, rd = forging_and_dynamics()
     ctrl = rd.tracker(paper_input(2.0)[0])
     rng = np.random.default_rng(13)
     worst = 0.0
+    stage = rd.kept_stage() if checked else None
     for k in range(50):
         u, du, _ = paper_input(2.0 + 0.01 * k)
         tau_u = rng.normal(scale=50.0, size=robot.n_u)
-        ddu = ctrl.forward_dynamics(u, du, tau_u)
+        ddu = ctrl.forward_dynamics(u, du, tau_u, stage, checked).copy()
         s = ctrl.s
         ds = robot.velocity(s, du)
         tau = np.zeros(robot.nq)
