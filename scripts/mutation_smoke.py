@@ -187,8 +187,8 @@ MUTATIONS = (
              "off the compiled path (a stage with loads, a forward dynamics of inputs the lean "
              "path does not take) C̄u̇ + Ḡ is added to τ_u instead of subtracted"),
     Mutation("frame-derivative-dadv", "hybrid_pin/closure_derivatives.py",
-             "            m6[2] = _cross(s_, vb - 2.0 * vk)\n",
-             "            m6[2] = _cross(s_, vb - vk)\n",
+             "m6[0, a], tw[0, a], tw[1, a] = s_[a], vb[a] - 2.0 * vk[a], vb[a] - vk[a]\n",
+             "m6[0, a], tw[0, a], tw[1, a] = s_[a], vb[a] - vk[a], vb[a] - vk[a]\n",
              ("tests/test_closure_derivatives.py",),
              "the closure frames' ∂a/∂ṡ (the rows' G_v, the second-order term of the "
              "derivatives) drops one V_k × S_k"),
