@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from _arms import kkt_dynamics, model_with_point_mass, random_u, robot_by_name
+from _minimal_oracle import external_torque
 
 import hybrid_pin
 from hybrid_pin.reduction import ExternalLoad, ReducedDynamics
@@ -47,25 +48,6 @@ def _loads(rob, rng) -> list[ExternalLoad]:
                          moment=tuple(rng.normal(size=3) * 10), reference="world"),
             ExternalLoad(other, force=tuple(rng.normal(size=3) * 50),
                          moment=tuple(rng.normal(size=3) * 5), reference="local")]
-
-
-def _fext_torque(model: pin.Model, s: np.ndarray, loads) -> np.ndarray:
-    """τ_ext by pin.rnea with per-joint external forces (no frame Jacobian involved)."""
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, s)
-    fext = pin.StdVec_Force()
-    for _ in range(model.njoints):
-        fext.append(pin.Force.Zero())
-    for ld in loads:
-        fid = model.getFrameId(ld.frame)
-        frame = model.frames[fid]
-        f, m = np.asarray(ld.force), np.asarray(ld.moment)
-        if ld.reference == "world":  # world axes at the frame origin -> frame axes
-            rot = data.oMf[fid].rotation
-            f, m = rot.T @ f, rot.T @ m
-        fext[frame.parentJoint] += frame.placement.act(pin.Force(f, m))  # to the joint frame
-    zero = np.zeros(model.nv)  # rnea with fext gives M a + b - τ_ext
-    return pin.rnea(model, data, s, zero, zero) - pin.rnea(model, data, s, zero, zero, fext)
 
 
 def _state(rob, rd, name, rng):
@@ -117,7 +99,7 @@ def test_forward_dynamics_with_loads_equals_constraint_dynamics(name: str) -> No
         loads = _loads(rob, rng)
         tau_u = rng.normal(size=rob.n_u) * 50
         ddu = rd.forward_dynamics(s, ds, tau_u, loads=loads)
-        tau = _fext_torque(rob.model, s, loads)
+        tau = external_torque(rob, s, loads)
         tau[rob.u_idx] += tau_u
         ddq, _, _ = kkt_dynamics(rob, s, ds, tau)
         ours = terms.R @ ddu + terms.Rdot_du
@@ -140,7 +122,7 @@ def test_reaction_forces_with_loads_equal_constraint_dynamics(name: str, kind: s
         du, ddu = rng.normal(size=rob.n_u), rng.normal(size=rob.n_u)
         loads = _loads(rob, rng)
         res = rd.inverse_dynamics(s[rob.u_idx], du, ddu, guess=s, loads=loads)
-        tau = _fext_torque(rob.model, res.s, loads)
+        tau = external_torque(rob, res.s, loads)
         tau[rob.u_idx] += res.tau_u
         ddq, lam, _ = kkt_dynamics(rob, res.s, res.ds, tau)
         np.testing.assert_allclose(ddq, res.dds, rtol=0, atol=DDS_RTOL * np.abs(ddq).max())
@@ -249,7 +231,7 @@ def test_warm_inverse_dynamics_with_loads_equals_constraint_dynamics(count: int)
     worst = 0.0
     for k in range(U.shape[0]):
         res = rd.inverse_dynamics(U[k], dU[k], ddU[k], loads=loads)
-        tau = _fext_torque(rob.model, res.s, loads)
+        tau = external_torque(rob, res.s, loads)
         tau[rob.u_idx] += res.tau_u
         ddq, _, _ = kkt_dynamics(rob, res.s, res.ds, tau)
         worst = max(worst, float(np.abs(res.dds - ddq).max() / np.abs(ddq).max()))
