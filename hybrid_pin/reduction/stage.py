@@ -52,7 +52,7 @@ class KeptStage:
 
     def store(self, u, du, tau_u, s, R, H, ds, rdot_du, h0) -> None:
         """Copy one state in (arrays of the shapes of the attributes; one compiled call). M
-        and ü are not copied: the solve wrote them into :attr:`M` and :attr:`ddu` (the caller
+        and ü are not copied: the solve wrote them into ``self.M`` and ``self.ddu`` (the caller
         passes those as its outputs); h₀ is taken as it is (a fresh array of ``pin.rnea``)."""
         frame_derivatives(keep_state)(self.key, u, du, tau_u, self.s, s, self.R, R, self.H, H,
                                       self.ds, ds, self.rdot_du, rdot_du)
