@@ -106,9 +106,6 @@ class ClosureFrames:
         self.B, self.A, self.Gv = np.zeros((nc, nv)), np.zeros((nc, nv)), np.zeros((nc, nv))
         self.Q, self.j_rel = np.zeros((m, 3, 3)), np.zeros((m, 3, nv))
         self.frame_ids = np.array(self.frames, dtype=np.int64)
-        #: per frame, the views of its rows of vdq, adq, adv, jac (filled by ``gather``)
-        self.slots = [(self.vdq[i], self.adq[i], self.adv[i], self.jac[i])
-                      for i in range(2 * m)]
         self.nframes = robot.model.nframes
         model = robot.model
         for j in range(1, model.njoints):  # (the formulas of local_frame_derivatives: 1-DoF)

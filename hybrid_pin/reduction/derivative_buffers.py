@@ -43,11 +43,7 @@ class DerivativeBuffers:
         self.F = np.zeros((nj, 6)) if view is None else view
         #: where F is not a view of fext: fext's elements' own views (for ``sync``)
         self.rows = None if view is not None else [self.fext[j].vector for j in range(nj)]
-        self.cf = ClosureFrames(robot)
-        frames = [model.frames[f] for f in self.cf.frames]
-        self.parents = np.array([f.parentJoint for f in frames], dtype=np.int64)
-        self.jmf_rot = np.array([f.placement.rotation for f in frames]).reshape(-1, 3, 3)
-        self.jmf_trans = np.array([f.placement.translation for f in frames]).reshape(-1, 3)
+        self.cf = ClosureFrames(robot)  # (its frames' parents and placements too)
         self.mu = np.zeros(robot.n_constraints)
         self.no_rotations = np.zeros((0, 3, 3))  # (no view of data.oMf: cf.rot is gathered)
         self.phi_q = np.zeros((nq, nq))

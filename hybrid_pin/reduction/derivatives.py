@@ -319,7 +319,7 @@ def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.n
     if view is None:
         cf.gather_rotations(data)
     frame_derivatives(closure_forces)(H, tau_prime, ws.mu, cf.rows6, cf.loop_rows, cf.rot,
-                                      ws.jmf_rot, ws.jmf_trans, ws.parents, ws.F,
+                                      cf.jmf_rot, cf.jmf_trans, cf.parents, ws.F,
                                       ws.no_rotations if view is None else view, cf.frame_ids)
     ws.sync()
     dq, dv, M = pin.computeRNEADerivatives(model, data, s, ds, dds, ws.fext)
