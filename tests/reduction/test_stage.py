@@ -46,16 +46,20 @@ def _state(dyn, u, du, s0):
     return st.s, st.ds
 
 
+def _forging_arguments(seed: int):
+    """The forging robot's dynamics, random (u, u̇, τ_u) of ``seed`` and an empty stage."""
+    dyn = ReducedDynamics(robot_of("forging"))
+    rng = np.random.default_rng(seed)
+    n = dyn.n
+    u, du, tau = state_u("forging", rng), rng.normal(size=n), 20.0 * rng.normal(size=n)
+    return dyn, u, du, tau, dyn.kept_stage()
+
+
 @pytest.mark.hostile
 def test_a_stage_of_other_arguments_is_not_used():
     """A stage kept at other (u, u̇, τ_u) is ignored: the derivatives are those of the arguments
     given (central differences there), not of the state kept."""
-    name = "forging"
-    dyn = ReducedDynamics(robot_of(name))
-    rng = np.random.default_rng(7)
-    n = dyn.n
-    u, du, tau = state_u(name, rng), rng.normal(size=n), 20.0 * rng.normal(size=n)
-    stage = dyn.kept_stage()
+    dyn, u, du, tau, stage = _forging_arguments(7)
     assert not stage.serves(u, du, tau)  # (empty)
     dyn.tracker(u).forward_dynamics(u, du, tau, keep=stage)
     for args in ((u + 1e-3, du, tau), (u, du + 0.1, tau), (u, du, tau + 1.0)):
@@ -70,12 +74,7 @@ def test_a_stage_of_other_arguments_is_not_used():
 def test_writing_into_the_returned_acceleration_leaves_the_stage():
     """ü returned by the (unchecked) call is the caller's copy: writing into it changes neither
     the kept ü nor the derivatives there (central differences at the arguments)."""
-    name = "forging"
-    dyn = ReducedDynamics(robot_of(name))
-    rng = np.random.default_rng(11)
-    n = dyn.n
-    u, du, tau = state_u(name, rng), rng.normal(size=n), 20.0 * rng.normal(size=n)
-    stage = dyn.kept_stage()
+    dyn, u, du, tau, stage = _forging_arguments(11)
     ddu = dyn.tracker(u).forward_dynamics(u, du, tau, keep=stage)
     ddu[:] = np.nan
     assert stage.serves(u, du, tau) and np.isfinite(stage.ddu).all()
