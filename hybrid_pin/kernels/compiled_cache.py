@@ -39,7 +39,7 @@ def cache_off_reason() -> str:
 COMPILED_SOURCES = ("kernels/compiled_math.py", "kernels/compiled_linalg.py",
                     "kernels/compiled_calls.py",
                     "kernels/compiled_terms.py", "kernels/compiled_batch.py",
-                    "closure_derivatives.py", "reduction/derivatives.py",
+                    "closure_derivatives.py", "reduction/derivative_algebra.py",
                     "reduction/stage.py", "ocp/action.py")
 _DIGEST: list[str] = []
 

@@ -46,7 +46,8 @@ class DerivativeBuffers:
         self.cf = ClosureFrames(robot)  # (its frames' parents and placements too)
         self.mu = np.zeros(robot.n_constraints)
         self.no_rotations = np.zeros((0, 3, 3))  # (no view of data.oMf: cf.rot is gathered)
-        self.phi_q = np.zeros((nq, nq))
+        #: no world-axes load: no rotation term on ∂τ/∂s (a (0, 0) array; else (nq, nq))
+        self.no_correction = np.zeros((0, 0))
         self.tau_prime, self.dds, self.M = np.zeros(nq), np.zeros(nq), np.zeros((nq, nq))
 
     def sync(self) -> None:

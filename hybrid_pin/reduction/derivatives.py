@@ -64,10 +64,14 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from hybrid_pin.closure_derivatives import compute_closure_derivatives, frame_derivatives, mm, skew
+from hybrid_pin.closure_derivatives import compute_closure_derivatives, frame_derivatives, skew
 from hybrid_pin.exceptions import HybridPinError
-from hybrid_pin.kernels.compiled_math import jit
-from hybrid_pin.kernels.compiled_terms import cholesky_solve, solve_projected
+from hybrid_pin.reduction.derivative_algebra import (
+    closure_forces,
+    forward_state,
+    invert_derivatives,
+    project_derivatives,
+)
 from hybrid_pin.reduction.derivative_buffers import DerivativeBuffers, tree_forces
 from hybrid_pin.reduction.fast import finite_result
 from hybrid_pin.reduction.terms import not_positive_definite, solve_spd, symmetrize_upper
@@ -122,182 +126,6 @@ class ForwardDynamicsDerivatives:
     s: np.ndarray
 
 
-@jit
-def closure_forces(H, tau_prime, mu, rows6, loop_rows, rot, jmf_rot, jmf_trans, parents, F,
-                   oMf_rot, frame_ids):
-    """The closure frames' rotations into rot from oMf_rot (all frames' rotations, a view of
-    ``data.oMf``) when it has rows (else rot holds them already), μ = Hᵀ τ' into mu, then add
-    to F (njoints, 6), joint-local, the closure forces of μ: W = Pᵀ μ (in C) on the successor
-    at its cut point and -W on the predecessor (Φ = τ' - Jᵀ μ is rnea with them)."""
-    if oMf_rot.shape[0] > 0:
-        for i in range(frame_ids.shape[0]):
-            for a in range(3):
-                for b in range(3):
-                    rot[i, a, b] = oMf_rot[frame_ids[i], a, b]
-    for r in range(mu.shape[0]):
-        acc = 0.0
-        for i in range(H.shape[0]):
-            acc += H[i, r] * tau_prime[i]
-        mu[r] = acc
-    tmp = np.empty((6, 3))  # rows: f, m in C; in world; in the frame of the side
-    for k in range(loop_rows.shape[0]):
-        r0, nr = loop_rows[k, 0], loop_rows[k, 1]
-        for c in range(3):
-            f, m = 0.0, 0.0
-            for r in range(nr):
-                f += rows6[r0 + r, c] * mu[r0 + r]
-                m += rows6[r0 + r, 3 + c] * mu[r0 + r]
-            tmp[0, c], tmp[1, c] = f, m
-        ip, i_s = 2 * k, 2 * k + 1
-        for a in range(3):  # world: R_C (f, m)
-            tmp[2, a] = rot[ip, a, 0] * tmp[0, 0] + rot[ip, a, 1] * tmp[0, 1] + rot[ip, a, 2] * tmp[0, 2]
-            tmp[3, a] = rot[ip, a, 0] * tmp[1, 0] + rot[ip, a, 1] * tmp[1, 1] + rot[ip, a, 2] * tmp[1, 2]
-        for side in range(2):
-            i = i_s if side == 1 else ip
-            for a in range(3):
-                if side == 1:  # successor axes: R_succᵀ R_C (f, m)
-                    tmp[4, a] = rot[i, 0, a] * tmp[2, 0] + rot[i, 1, a] * tmp[2, 1] + rot[i, 2, a] * tmp[2, 2]
-                    tmp[5, a] = rot[i, 0, a] * tmp[3, 0] + rot[i, 1, a] * tmp[3, 1] + rot[i, 2, a] * tmp[3, 2]
-                else:  # -W on the predecessor, in C = its frame
-                    tmp[4, a], tmp[5, a] = -tmp[0, a], -tmp[1, a]
-            j = parents[i]
-            fj0 = jmf_rot[i, 0, 0] * tmp[4, 0] + jmf_rot[i, 0, 1] * tmp[4, 1] + jmf_rot[i, 0, 2] * tmp[4, 2]
-            fj1 = jmf_rot[i, 1, 0] * tmp[4, 0] + jmf_rot[i, 1, 1] * tmp[4, 1] + jmf_rot[i, 1, 2] * tmp[4, 2]
-            fj2 = jmf_rot[i, 2, 0] * tmp[4, 0] + jmf_rot[i, 2, 1] * tmp[4, 1] + jmf_rot[i, 2, 2] * tmp[4, 2]
-            t0, t1, t2 = jmf_trans[i, 0], jmf_trans[i, 1], jmf_trans[i, 2]
-            F[j, 0] += fj0
-            F[j, 1] += fj1
-            F[j, 2] += fj2
-            for a in range(3):
-                F[j, 3 + a] += jmf_rot[i, a, 0] * tmp[5, 0] + jmf_rot[i, a, 1] * tmp[5, 1] \
-                    + jmf_rot[i, a, 2] * tmp[5, 2]
-            F[j, 3] += t1 * fj2 - t2 * fj1
-            F[j, 4] += t2 * fj0 - t0 * fj2
-            F[j, 5] += t0 * fj1 - t1 * fj0
-
-
-@jit
-def closure_force_rotation(rows6, loop_rows, Q, j_rel, jac, mu, phi_q):
-    """phi_q -= J_succᵀ [[f]× Qᵀ J_rel; [m]× Qᵀ J_rel] (LOCAL, successor axes): the force on the
-    successor is fixed in C, which turns with the predecessor, not with the successor."""
-    nv = phi_q.shape[1]
-    qj = np.empty((3, nv))
-    rotm = np.empty((6, nv))
-    w = np.empty(6)
-    ws = np.empty(6)
-    for k in range(loop_rows.shape[0]):
-        r0, nr = loop_rows[k, 0], loop_rows[k, 1]
-        for c in range(6):
-            acc = 0.0
-            for r in range(nr):
-                acc += rows6[r0 + r, c] * mu[r0 + r]
-            w[c] = acc
-        qk = Q[k]
-        for a in range(3):  # successor axes: Qᵀ (f, m), Qᵀ J_rel
-            ws[a] = qk[0, a] * w[0] + qk[1, a] * w[1] + qk[2, a] * w[2]
-            ws[3 + a] = qk[0, a] * w[3] + qk[1, a] * w[4] + qk[2, a] * w[5]
-            for c in range(nv):
-                qj[a, c] = qk[0, a] * j_rel[k, 0, c] + qk[1, a] * j_rel[k, 1, c] \
-                    + qk[2, a] * j_rel[k, 2, c]
-        for blk in range(2):
-            for a in range(3):
-                a1, a2 = (a + 1) % 3, (a + 2) % 3
-                for c in range(nv):  # ([y]× qj)[a] = y[a1] qj[a2] - y[a2] qj[a1]
-                    rotm[3 * blk + a, c] = ws[3 * blk + a1] * qj[a2, c] - ws[3 * blk + a2] * qj[a1, c]
-        js = jac[2 * k + 1]
-        for i in range(phi_q.shape[0]):
-            for c in range(nv):
-                acc = 0.0
-                for r in range(6):
-                    acc += js[r, i] * rotm[r, c]
-                phi_q[i, c] -= acc
-
-
-@jit
-def project_derivatives(R, H, B, A, Gv, phi_q, dv, M, tau_prime, d_u, d_du, m_bar, tau_u, rows6,
-                        loop_rows, Q, j_rel, jac, mu):
-    """The chain rule of the module docstring: ∂τ_u/∂u, ∂τ_u/∂u̇, M̄ and τ_u = Rᵀ τ', after the
-    closure forces' rotation term on phi_q (:func:`closure_force_rotation`; one compiled call);
-    False when an entry of τ_u, ∂τ_u/∂u or ∂τ_u/∂u̇ is not finite."""
-    closure_force_rotation(rows6, loop_rows, Q, j_rel, jac, mu, phi_q)
-    rt = R.T.copy()
-    ds_du = -mm(H, mm(B, R))
-    dds_du = -mm(H, mm(A, R) + mm(Gv, ds_du))
-    dds_ddu = -mm(H, mm(Gv, R))
-    mr = mm(M, R)
-    d_u[:] = mm(rt, mm(phi_q, R) + mm(dv, ds_du) + mm(M, dds_du))
-    d_du[:] = mm(rt, mm(dv, R) + mm(M, dds_ddu))
-    mb = mm(rt, mr)
-    m_bar[:] = 0.5 * (mb + mb.T)
-    acc = 0.0
-    for a in range(tau_u.shape[0]):
-        t = 0.0
-        for i in range(R.shape[0]):
-            t += R[i, a] * tau_prime[i]
-        tau_u[a] = t
-        acc += t * 0.0
-        for b in range(tau_u.shape[0]):
-            acc += d_u[a, b] * 0.0 + d_du[a, b] * 0.0
-    return acc == 0.0
-
-
-@jit
-def lifted_accelerations(R, dds0, M, h0, ddu, dds, tau_prime):
-    """s̈ = s̈₀ + R ü (s̈₀ = Ṙu̇) and τ' = h₀ + M R ü at ü (M the full mass matrix, h₀ = rnea at
-    s̈₀), into dds and tau_prime."""
-    nq, n = R.shape
-    rddu = np.empty(nq)
-    for i in range(nq):
-        acc = 0.0
-        for a in range(n):
-            acc += R[i, a] * ddu[a]
-        rddu[i] = acc
-        dds[i] = dds0[i] + acc
-    for i in range(nq):
-        acc = h0[i]
-        for j in range(nq):
-            acc += M[i, j] * rddu[j]
-        tau_prime[i] = acc
-
-
-@jit
-def forward_state(mu_crba, R, h0, tau_u, dds0, M, ddu, dds, tau_prime):
-    """ü of Eq. (17) (:func:`~hybrid_pin.kernels.compiled_terms.solve_projected`: M from the
-    upper triangle of pin.crba into M, M̄ ü = τ_u - Rᵀ h0), then s̈ and τ' at that ü
-    (:func:`lifted_accelerations`); False when M̄ is not positive definite or ü is not finite."""
-    if not solve_projected(mu_crba, R, h0, tau_u, M, ddu):
-        return False
-    lifted_accelerations(R, dds0, M, h0, ddu, dds, tau_prime)
-    return True
-
-
-@jit
-def invert_derivatives(m_bar, d_u, d_du, m_inv, out_u, out_du):
-    """M̄⁻¹ (Cholesky, symmetrized) into m_inv and ∂ü/∂x = -M̄⁻¹ ∂τ_u/∂x (x = u, u̇) into out_u,
-    out_du; False when M̄ is not positive definite or an entry is not finite."""
-    n = m_bar.shape[0]
-    e, col = np.zeros(n), np.empty(n)
-    for j in range(n):
-        e[:] = 0.0
-        e[j] = 1.0
-        if not cholesky_solve(m_bar, e, col):
-            return False
-        m_inv[:, j] = col
-    acc = 0.0
-    for a in range(n):
-        for b in range(a + 1, n):
-            m_inv[a, b] = m_inv[b, a] = 0.5 * (m_inv[a, b] + m_inv[b, a])
-    for a in range(n):
-        for b in range(n):
-            su, sdu = 0.0, 0.0
-            for k in range(n):
-                su += m_inv[a, k] * d_u[k, b]
-                sdu += m_inv[a, k] * d_du[k, b]
-            out_u[a, b], out_du[a, b] = -su, -sdu
-            acc += su * 0.0 + sdu * 0.0
-    return acc == 0.0
-
-
 def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.ndarray,
                                 ds: np.ndarray, dds: np.ndarray, R: np.ndarray, H: np.ndarray,
                                 ws: DerivativeBuffers, tau_prime: np.ndarray, world: list
@@ -323,19 +151,18 @@ def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.n
                                       ws.no_rotations if view is None else view, cf.frame_ids)
     ws.sync()
     dq, dv, M = pin.computeRNEADerivatives(model, data, s, ds, dds, ws.fext)
-    # (views of Pinocchio's buffers; this call fills both triangles of data.M. ∂τ/∂s is
-    # copied: the terms added below fall outside the tree's pattern, which Pinocchio keeps)
-    phi_q = ws.phi_q
-    np.copyto(phi_q, dq)
+    # (views of Pinocchio's buffers, read only; this call fills both triangles of data.M)
     compute_closure_derivatives(model, data, cf, ds, dds, rotations=False)
+    w_corr = ws.no_correction
     for fid, f_loc, m_loc in world:  # a world-axes load does not turn with its body
         j_f = pin.getFrameJacobian(model, data, fid, LOCAL)
-        phi_q -= j_f.T @ np.vstack([skew(f_loc) @ j_f[3:], skew(m_loc) @ j_f[3:]])
+        term = j_f.T @ np.vstack([skew(f_loc) @ j_f[3:], skew(m_loc) @ j_f[3:]])
+        w_corr = term if w_corr.size == 0 else w_corr + term
     n = R.shape[1]
     d_u, d_du, m_bar, tau_u = np.empty((n, n)), np.empty((n, n)), np.empty((n, n)), np.empty(n)
     ok = frame_derivatives(project_derivatives)(
-        R, H, cf.B, cf.A, cf.Gv, phi_q, dv, M, tau_prime, d_u, d_du, m_bar, tau_u, cf.rows6,
-        cf.loop_rows, cf.Q, cf.j_rel, cf.jac, ws.mu)
+        R, H, cf.B, cf.A, cf.Gv, dq, dv, M, tau_prime, d_u, d_du, m_bar, tau_u, cf.rows6,
+        cf.loop_rows, cf.Q, cf.j_rel, cf.jac, ws.mu, w_corr)
     return tau_u, d_u, d_du, m_bar, bool(ok)
 
 
