@@ -304,6 +304,10 @@ def closure_row_derivatives(rows6, loop_rows, rot, vdq, adq, adv, jac, ds, dds, 
     for k in range(loop_rows.shape[0]):
         r0, nr = loop_rows[k, 0], loop_rows[k, 1]
         ip, i_s = 2 * k, 2 * k + 1
+        angular = False  # rows on the angular quantities (a 6d loop): else their blocks go unused
+        for rr in range(nr):
+            for q in range(3, 6):
+                angular = angular or rows6[r0 + rr, q] != 0.0
         qk = Q[k]
         for a in range(3):
             for b in range(3):
@@ -339,6 +343,8 @@ def closure_row_derivatives(rows6, loop_rows, rot, vdq, adq, adv, jac, ds, dds, 
                         - (lin[r1] * jac[i, 3 + r2, c] - lin[r2] * jac[i, 3 + r1, c])
             sign = 1.0 if side == 1 else -1.0
             for blk in range(6):  # rotate into C (Q for the successor, I for C itself)
+                if blk % 2 == 1 and not angular:
+                    continue
                 for r in range(3):
                     for c in range(nv):
                         if side == 1:
@@ -358,6 +364,8 @@ def closure_row_derivatives(rows6, loop_rows, rot, vdq, adq, adv, jac, ds, dds, 
                     vecs[3, r] = (qk[r, 0] * x[1, 9] + qk[r, 1] * x[1, 10]
                                   + qk[r, 2] * x[1, 11])
                 for blk in range(4):
+                    if blk % 2 == 1 and not angular:
+                        continue
                     y = vecs[blk]
                     for r in range(3):
                         r1, r2 = (r + 1) % 3, (r + 2) % 3
