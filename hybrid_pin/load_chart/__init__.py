@@ -2,7 +2,9 @@
 
 :mod:`~hybrid_pin.load_chart.chart` computes the chart (inverse kinematics per grid point,
 holding forces linear in the payload, actuator limits and tipping);
-:mod:`~hybrid_pin.load_chart.tipping` the payload each footprint edge allows;
+:mod:`~hybrid_pin.load_chart.targets` where the grid points lie (the arm's plane, the tool
+point's lateral offset from the slew axis); :mod:`~hybrid_pin.load_chart.tipping` the
+payload each footprint edge allows;
 :mod:`~hybrid_pin.load_chart.output` writes it as CSV, JSON and a PNG chart.
 """
 

@@ -3,12 +3,16 @@
 A crane's load chart gives, for each position of the hook, the largest payload the machine may
 hold there. :func:`compute_load_chart` builds it on a grid of outreach r (the horizontal
 distance of the tool point, the end-effector frame's origin, from the slew axis) and height h
-(the tool point's world z), in the arm's vertical plane at slew 0:
+(the tool point's world z), with the slew joint held (at 0 unless ``fix`` gives it):
 
 1. the tool point is placed at (r, h) by the package's inverse kinematics
    (:func:`hybrid_pin.kinematics.solve_inverse_kinematics`) with the held joints fixed
-   (``fix``; the slew joint at 0). A point the IK cannot reach (from its grid neighbour, then
-   from the start pose) is marked unreachable, not an error;
+   (``fix``; the slew joint at 0), on the plane the free joints move it in
+   (:mod:`hybrid_pin.load_chart.targets`: a held wrist tilt or a tool beside the boom keeps
+   it at a lateral offset c from the slew axis, and the point of outreach r lies at the
+   in-plane reach √(r² − c²)). A point the IK cannot reach (from its grid neighbour, then
+   from the start pose), or an outreach below |c|, is marked unreachable with the reason in
+   a sentence (:attr:`LoadChart.reason`), not an error;
 2. the holding forces are linear in the payload mass m (a point mass at the tool point adds
    m·g to the gravity load): τ_u(m) = τ0 + m·τ1, from two statics evaluations of
    :class:`~hybrid_pin.reduction.ReducedDynamics` (no payload and :data:`PROBE_MASS`);
@@ -52,6 +56,7 @@ from hybrid_pin.exceptions import InputLimitError, MissingReferenceError, SpecEr
 from hybrid_pin.exceptions import UnreachableTargetError as _Unreachable
 from hybrid_pin.kernels.at_state import state_velocity_maps
 from hybrid_pin.kinematics import solve_inverse_kinematics
+from hybrid_pin.load_chart.targets import build_chart_plane, lateral_offset_reason
 from hybrid_pin.load_chart.tipping import Footprint, compute_body_masses, compute_tipping_bounds
 from hybrid_pin.reduction import ReducedDynamics
 from hybrid_pin.robot import HybridRobot
@@ -91,13 +96,17 @@ class LoadChart:
         u_names: actuated joints, the last axis of ``U``, ``tau0``, ``tau1``.
         fixed: joint -> held value [rad, m] (the slew joint at 0 included).
         axis_point: (3,) a point of the slew axis [m]; direction: (3,) the horizontal unit
-            vector of the arm's plane at slew 0, from the axis toward the tool.
+            vector of the arm's plane, toward the tool (:class:`~.targets.ChartPlane`).
         reachable: (nh, nr) bool; capacity: (nh, nr) [kg] (NaN unreachable, inf unbounded).
         governing: (nh, nr) the governing limit per point ("" where unreachable).
         U: (nh, nr, n) [rad, m]; S: (nh, nr, nq); tau0: (nh, nr, n) [N, N·m];
         tau1: (nh, nr, n) [N/kg, N·m/kg] (NaN where unreachable).
         lower, upper: (n,) the actuators' force limits used [N, N·m].
         safety: the tipping safety factor [-]; footprint: the support polygon, or None.
+        reason: (nh, nr) why a point is unreachable, a sentence ("" where reachable).
+        normal: (3,) unit normal of the plane the free joints move the tool point in, or
+            None (they move it in space); lateral: (nh,) its lateral offset from the slew
+            axis per height [m] (0: the plane holds the axis).
     """
 
     radius: np.ndarray
@@ -117,6 +126,9 @@ class LoadChart:
     safety: float
     footprint: Footprint | None
     S: np.ndarray = field(repr=False)
+    reason: np.ndarray | None = field(default=None, repr=False)
+    normal: np.ndarray | None = None
+    lateral: np.ndarray | None = None
 
     def capacity_at(self, radius: float, height: float | None = None) -> float:
         """Capacity [kg] at the grid point nearest (radius, height) (with no height: the
@@ -142,6 +154,9 @@ class LoadChart:
             "points": int(ok.size), "reachable": int(ok.sum()),
             "fixed": dict(self.fixed), "axis_point_m": self.axis_point.tolist(),
             "plane_direction": self.direction.tolist(),
+            "plane_normal": None if self.normal is None else self.normal.tolist(),
+            "lateral_offset_m": None if self.lateral is None else self.lateral.tolist(),
+            "unreachable": self.unreachable_reasons(),
             "effort_lower": dict(zip(self.u_names, self.lower.tolist(), strict=True)),
             "effort_upper": dict(zip(self.u_names, self.upper.tolist(), strict=True)),
             "tipping_rule": "sum of dead-weight moments + safety * payload moment <= 0 about "
@@ -158,6 +173,15 @@ class LoadChart:
             "min_capacity_kg": float(finite.min()) if finite.size else None,
             "max_capacity_kg": float(finite.max()) if finite.size else None,
         }
+
+    def unreachable_reasons(self) -> list[dict[str, Any]]:
+        """The distinct reasons of the unreachable points, each with its point count."""
+        if self.reason is None:
+            return []
+        counts: dict[str, int] = {}
+        for text in self.reason[~self.reachable]:
+            counts[str(text)] = counts.get(str(text), 0) + 1
+        return [{"points": k, "reason": text} for text, k in counts.items()]
 
 
 def compute_capacity(tau0: np.ndarray, tau1: np.ndarray, lower: np.ndarray,
@@ -231,8 +255,9 @@ def _check_fix(robot: HybridRobot, fix: Mapping[str, float] | None) -> dict[str,
     return out
 
 
-def _check_redundancy(robot: HybridRobot, s: np.ndarray, free: list[str]) -> None:
-    """SpecError unless the free joints move the tool point independently at s."""
+def _check_redundancy(robot: HybridRobot, s: np.ndarray, free: list[str]) -> np.ndarray:
+    """SpecError unless the free joints move the tool point independently at s; returns
+    their (3, len(free)) tool Jacobian [m/s per unit rate]."""
     pin.computeJointJacobians(robot.model, robot.data, s)
     pin.updateFramePlacements(robot.model, robot.data)
     jac = pin.getFrameJacobian(robot.model, robot.data, robot.ee_frame, LWA)[:3] @ \
@@ -244,6 +269,7 @@ def _check_redundancy(robot: HybridRobot, s: np.ndarray, free: list[str]) -> Non
         raise SpecError("--fix", sorted(set(robot.u_names) - set(free)),
                         f"{len(free) - rank} more of the free joints {free} held (the tool "
                         f"point has {rank} independent directions: a redundant arm)")
+    return np.asarray(jac)
 
 
 def _grid(name: str, values: np.ndarray) -> np.ndarray:
@@ -295,11 +321,8 @@ def compute_load_chart(robot: HybridRobot, radius, height, *,
     free = [n for n in robot.u_names if n not in fixed]
     u_start = _start_pose(robot, fixed)
     s_start = robot.assemble(u_start)
-    _check_redundancy(robot, s_start, free)
-    tool0 = robot.frame_position(s_start)
-    d = tool0 - axis_point
-    d[2] = 0.0
-    direction = d / np.linalg.norm(d) if np.linalg.norm(d) > 1e-9 else np.array([1.0, 0, 0])
+    plane = build_chart_plane(axis_point, robot.frame_position(s_start),
+                              _check_redundancy(robot, s_start, free))
     lower, upper = effort_bounds(robot)
     dyn = ReducedDynamics(robot)
     n, nq, nh, nr = robot.n_u, robot.nq, height.size, radius.size
@@ -307,22 +330,29 @@ def compute_load_chart(robot: HybridRobot, radius, height, *,
     tau0, tau1 = np.full((nh, nr, n), np.nan), np.full((nh, nr, n), np.nan)
     capacity = np.full((nh, nr), np.nan)
     governing = np.full((nh, nr), "", dtype=object)
+    reason = np.full((nh, nr), "", dtype=object)
+    held_text = _held_text(robot, fixed, free)
     edges = footprint.edge_names if footprint is not None else ()
     zero = np.zeros(n)
     u_prev, s_prev = u_start, s_start
     held = tuple(fixed)
     for k, (i, j) in enumerate(serpentine_order((nh, nr))):
-        target = axis_point + radius[j] * direction
-        target[2] = height[i]
+        goal = plane.target(radius[j], height[i])
         res = None
-        for u0, guess in ((u_prev, s_prev), (u_start, s_start)):
+        if goal is None:
+            reason[i, j] = lateral_offset_reason(plane.lateral_offset(height[i]), held_text)
+        attempts = [] if goal is None else [(goal, u_prev, s_prev), (goal, u_start, s_start)]
+        for target, u0, guess in attempts:
             try:
                 res = solve_inverse_kinematics(robot, target, u0, guess=guess, held=held)
                 break
             except _UNREACHABLE as exc:
                 log.info("load chart: r=%g h=%g from u=%s: %s", radius[j], height[i],
                          u0.tolist(), exc)
+                reason[i, j] = ("out of reach: no pose of the free joints within their "
+                                f"limits (and with every loop closed) was found ({held_text})")
         if res is not None:
+            reason[i, j] = ""
             u_prev, s_prev = res.u, res.s
             t0 = dyn.inverse_dynamics(res.u, zero, zero, guess=res.s).tau_u
             tm = dyn.inverse_dynamics(res.u, zero, zero, guess=res.s, payload=PROBE_MASS).tau_u
@@ -344,9 +374,17 @@ def compute_load_chart(robot: HybridRobot, radius, height, *,
     reachable = np.asarray(np.isfinite(U).all(axis=2))
     log.info("load chart of %s: %d of %d points reachable", robot.name, int(reachable.sum()),
              reachable.size)
-    return LoadChart(radius, height, tuple(robot.u_names), fixed, axis_point, direction,
+    lateral = np.array([plane.lateral_offset(h) for h in height])
+    return LoadChart(radius, height, tuple(robot.u_names), fixed, axis_point, plane.direction,
                      reachable, capacity, governing, U, tau0, tau1, lower, upper, safety,
-                     footprint, S)
+                     footprint, S, reason, plane.normal, lateral)
+
+
+def _held_text(robot: HybridRobot, fixed: Mapping[str, float], free: list[str]) -> str:
+    """``"free: lift, knuckle; held: tilt_stroke = 0.02 m, slew = 0 rad"``."""
+    unit = {u: "m" if robot.joint_types[u] == "prismatic" else "rad" for u in robot.u_names}
+    return (f"free: {', '.join(free)}; held: "
+            + ", ".join(f"{k} = {v:.4g} {unit[k]}" for k, v in fixed.items()))
 
 
 def _side_name(robot: HybridRobot, k: int, side: int) -> str:

@@ -3,9 +3,10 @@
 The CSV has one row per grid point (radius, height, reachable, capacity, governing limit, the
 pose u and the holding forces at the rated load, units in the headers); the JSON the grid,
 the rule, the limits used and the chart as nested lists (rows: heights; ``null`` where a point
-is unreachable or nothing bounds the payload); the PNG the capacity contours over outreach ×
-height (a crane's sticker) over the governing limit, shaded (matplotlib, the ``[plots]`` extra).
-All three are written together through :mod:`hybrid_pin._files`.
+is unreachable or nothing bounds the payload; why a point is unreachable, a sentence per point
+in ``unreachable_reason`` and counted per reason in ``unreachable``); the PNG the capacity
+contours over outreach × height (a crane's sticker) over the governing limit, shaded
+(matplotlib, the ``[plots]`` extra). All three are written together through :mod:`hybrid_pin._files`.
 """
 
 from __future__ import annotations
@@ -74,7 +75,9 @@ def load_chart_json(chart: LoadChart, name: str = "") -> str:
     """JSON text: :meth:`LoadChart.summary`, the robot's name and the chart's grids."""
     out = {"robot": name, **chart.summary(),
            "capacity_kg": _nested(chart.capacity),
-           "governing": [[str(g) or None for g in row] for row in chart.governing]}
+           "governing": [[str(g) or None for g in row] for row in chart.governing],
+           "unreachable_reason": None if chart.reason is None else
+           [[str(t) or None for t in row] for row in chart.reason]}
     return json.dumps(out, indent=2) + "\n"
 
 

@@ -9,11 +9,16 @@ payload model, a different path.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
+import pinocchio as pin
 import pytest
-from _arms import forging
+import yaml
+from _arms import EXCAVATOR_YAML, forging
 from _virtual_work import virtual_work_tau
 
+from hybrid_pin import build_robot, spec_from_dict
 from hybrid_pin.actuators import effort_bounds
 from hybrid_pin.exceptions import InputLimitError, MissingReferenceError, SpecError
 from hybrid_pin.load_chart import PROBE_MASS, compute_capacity, compute_load_chart
@@ -130,3 +135,79 @@ def test_an_unreachable_point_is_marked_not_raised(excavator):
     c = compute_load_chart(excavator, [2.2, 40.0], [0.5], fix={"q4": 0.0})
     assert c.reachable.tolist() == [[True, False]]
     assert np.isnan(c.capacity[0, 1]) and c.governing[0, 1] == ""
+
+
+# --- a tool point off the arm's plane (a held tilt rotator) -------------------------------------
+#: the tilt rotator: the bucket joint q4 turns about the stick's axis (x), the tooth 0.3 m below
+TILT, TOOTH_DROP = 0.6, 0.3  # [rad], [m]
+#: its lateral offset from the boom's plane, by hand: the drop turned by the tilt
+LATERAL = TOOTH_DROP * np.sin(TILT)  # [m]
+#: outreach [m]: one inside the lateral offset (unreachable), two of the arm's reach
+RADII_TILT = (0.1, 1.8, 2.5)
+
+
+@pytest.fixture(scope="module")
+def tilt_rotator():
+    """The mini excavator with a tilt rotator instead of the bucket's curl joint."""
+    data = yaml.safe_load(EXCAVATOR_YAML.read_text())
+    bucket = next(link for link in data["main_links"] if link["joint"]["name"] == "q4")
+    bucket["joint"]["axis"] = [1, 0, 0]
+    data["end_effector"]["xyz"] = [0.45, 0.0, -TOOTH_DROP]
+    return build_robot(spec_from_dict(data))
+
+
+@pytest.fixture(scope="module")
+def tilted_chart(tilt_rotator):
+    return compute_load_chart(tilt_rotator, RADII_TILT, [0.0, 0.8], fix={"q4": TILT})
+
+
+def test_a_held_tilt_reaches_the_grid_by_forward_kinematics(tilt_rotator, tilted_chart):
+    model, data = tilt_rotator.model, tilt_rotator.model.createData()
+    chart = tilted_chart
+    assert chart.reachable[:, 1:].sum() >= 3, chart.reason  # the bug: 0 of N reachable
+    for i, j in zip(*np.nonzero(chart.reachable), strict=True):
+        pin.forwardKinematics(model, data, chart.S[i, j])
+        pin.updateFramePlacements(model, data)
+        p = data.oMf[tilt_rotator.ee_frame].translation
+        # the excavator's slew axis is the world z axis: outreach = horizontal distance
+        assert abs(np.hypot(p[0], p[1]) - RADII_TILT[j]) < TOOL_TOL, (i, j, p)
+        assert abs(p[2] - chart.height[i]) < TOOL_TOL
+        assert abs(abs(p[1]) - LATERAL) < TOOL_TOL  # slew held at 0: the offset is along y
+        assert chart.U[i, j, 0] == 0.0 and chart.U[i, j, 3] == TILT
+    assert np.allclose(np.abs(chart.lateral), LATERAL, rtol=0.0, atol=TOOL_TOL)
+
+
+def test_a_held_tilt_capacity_by_virtual_work(tilt_rotator, tilted_chart):
+    lower, upper = effort_bounds(tilt_rotator)
+    chart = tilted_chart
+    ok = chart.reachable & np.isfinite(chart.capacity) & (chart.capacity > 0.0)
+    assert ok.any(), chart.capacity
+    for i, j in zip(*np.nonzero(ok), strict=True):
+        tau = virtual_work_tau(tilt_rotator, chart.S[i, j], chart.capacity[i, j])
+        name, side = chart.governing[i, j].split(":")
+        k = tilt_rotator.u_names.index(name)
+        limit = upper[k] if side in ("push", "positive") else lower[k]
+        assert abs(tau[k] - limit) <= VIRTUAL_WORK_RTOL * abs(limit), (i, j, tau, limit)
+        slack = VIRTUAL_WORK_RTOL * np.maximum(np.abs(lower), np.abs(upper))
+        assert np.all(tau <= upper + slack) and np.all(tau >= lower - slack), (i, j, tau)
+
+
+def test_outreach_inside_the_lateral_offset_is_unreachable_with_a_reason(tilted_chart):
+    chart = tilted_chart
+    assert not chart.reachable[:, 0].any() and np.isnan(chart.capacity[:, 0]).all()
+    text = f"{LATERAL:.4g}".replace(".", r"\.")
+    for reason in chart.reason[:, 0]:
+        assert re.search(rf"lateral offset of {text} m .*outreach below {text} m is "
+                         r"unreachable", reason), reason
+        assert "q4 = 0.6 rad" in reason and "q1 = 0 rad" in reason
+    summary = chart.summary()
+    assert sum(r["points"] for r in summary["unreachable"]) == \
+        summary["points"] - summary["reachable"]
+    assert all(r["reason"] for r in summary["unreachable"])
+
+
+def test_an_out_of_reach_point_says_why(excavator):
+    c = compute_load_chart(excavator, [2.2, 40.0], [0.5], fix={"q4": 0.0})
+    assert c.reason[0, 0] == "" and c.reason[0, 1].startswith("out of reach")
+    assert c.summary()["unreachable"] == [{"points": 1, "reason": c.reason[0, 1]}]
+    assert c.normal is not None and c.lateral.tolist() == [0.0]  # the plane holds the axis
