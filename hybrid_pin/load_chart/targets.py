@@ -58,8 +58,9 @@ class ChartPlane:
     origin: np.ndarray
 
     def lateral_offset(self, height: float) -> float:
-        """c [m]: the signed horizontal distance of the slew axis from the plane at ``height``
-        (0 below :data:`LATERAL_TOL` or without a plane)."""
+        """c [m]: the signed horizontal distance of the plane from the slew axis at ``height``,
+        positive to the left looking out along ``direction`` (0 below :data:`LATERAL_TOL` or
+        without a plane)."""
         if self.normal is None:
             return 0.0
         n = self.normal
@@ -103,12 +104,14 @@ def build_chart_plane(axis_point: np.ndarray, tool: np.ndarray,
     nu = math.hypot(n[0], n[1])
     if nu < HORIZONTAL_TOL:  # the free joints move the tool point in a horizontal plane
         return ChartPlane(axis_point, toward, None, np.asarray(tool, dtype=float))
-    plane = ChartPlane(axis_point, toward, n, np.asarray(tool, dtype=float))
-    if plane.lateral_offset(float(tool[2])) == 0.0 and rho > 1e-9:
-        return plane  # the plane holds the axis: e toward the tool point, as before
     e = np.array([-n[1], n[0], 0.0]) / nu
     if e @ q0 < 0.0 or (abs(e @ q0) <= 1e-9 and e @ toward < 0.0):
         e = -e
+    if n[0] * -e[1] + n[1] * e[0] < 0.0:  # n̂_xy along ẑ × e: c > 0 left of e
+        n = -n
+    plane = ChartPlane(axis_point, toward, n, np.asarray(tool, dtype=float))
+    if plane.lateral_offset(float(tool[2])) == 0.0 and rho > 1e-9:
+        return plane  # the plane holds the axis: e toward the tool point, as before
     return ChartPlane(axis_point, e, n, np.asarray(tool, dtype=float))
 
 

@@ -80,6 +80,32 @@ def test_chart_files_against_virtual_work_and_a_moment_balance(excavator, tmp_pa
     assert "tipping" in kinds and len(kinds) >= 2, gov
 
 
+
+@requires("matplotlib")
+def test_an_outreach_inside_the_tools_lateral_offset_is_explained(tmp_path, capsys):
+    """A tool 0.2 m beside the boom's plane (the tooth moved sideways): the 0.1 m column is
+    unreachable and stdout and load_chart.json say why; the rest is reached."""
+    import yaml
+
+    data = yaml.safe_load(EXCAVATOR_YAML.read_text())
+    data["end_effector"]["xyz"] = [0.45, 0.2, 0.0]
+    arm = tmp_path / "side_tool.yaml"
+    arm.write_text(yaml.safe_dump(data))
+    out = tmp_path / "chart"
+    code, stdout, err = run_cli(["load-chart", str(arm), "--radius", "0.1:2.2:2", "--height",
+                                 "0.0:0.5:2", "--fix", "q4=0", "--out", str(out), "-q"], capsys)
+    assert code == 0, err
+    summary = json.loads(stdout)
+    assert summary["reachable"] == 2 and summary["lateral_offset_m"] == pytest.approx([0.2] * 2)
+    sentence = ("the tool point keeps a lateral offset of 0.2 m from the boom's plane through "
+                "the slew axis (free: boom_stroke, stick_stroke; held: q4 = 0 rad, q1 = 0 "
+                "rad): outreach below 0.2 m is unreachable")
+    assert summary["unreachable"] == [{"points": 2, "reason": sentence}]
+    written = json.loads((out / "load_chart.json").read_text())
+    assert [row[0] for row in written["unreachable_reason"]] == [sentence, sentence]
+    assert [row[1] for row in written["unreachable_reason"]] == [None, None]
+
+
 @pytest.mark.hostile
 @requires("matplotlib")
 @pytest.mark.parametrize(("extra", "words"), [

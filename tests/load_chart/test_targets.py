@@ -30,7 +30,8 @@ def _check(plane, target, radius, height):
 def test_a_planar_arm_beside_the_axis(side):
     tool = AXIS + np.array([side * 2.0, 0.35, 0.4])
     plane = build_chart_plane(AXIS, tool, PLANAR_JAC)
-    assert abs(plane.lateral_offset(0.0)) == pytest.approx(0.35, abs=GEOMETRY_TOL)
+    # positive to the left looking out along the direction (+y is left of +x, right of -x)
+    assert plane.lateral_offset(0.0) == pytest.approx(side * 0.35, abs=GEOMETRY_TOL)
     for r, h in ((0.35, 0.0), (1.0, 1.5), (3.0, -0.7)):
         t = plane.target(r, h)
         _check(plane, t, r, h)
