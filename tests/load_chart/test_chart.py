@@ -21,7 +21,7 @@ from _virtual_work import virtual_work_tau
 from hybrid_pin import build_robot, spec_from_dict
 from hybrid_pin.actuators import effort_bounds
 from hybrid_pin.exceptions import InputLimitError, MissingReferenceError, SpecError
-from hybrid_pin.load_chart import PROBE_MASS, compute_capacity, compute_load_chart
+from hybrid_pin.load_chart import PROBE_MASS, compute_capacity, compute_load_chart, slew_axis
 from hybrid_pin.reduction import ReducedDynamics
 
 #: virtual work against the rnea route: both are exact up to round-off on forces of ~1e4 N
@@ -146,14 +146,20 @@ LATERAL = TOOTH_DROP * np.sin(TILT)  # [m]
 RADII_TILT = (0.1, 1.8, 2.5)
 
 
-@pytest.fixture(scope="module")
-def tilt_rotator():
-    """The mini excavator with a tilt rotator instead of the bucket's curl joint."""
+def _tilt_rotator(first_axis=(0, 0, 1)):
+    """The mini excavator with a tilt rotator instead of the bucket's curl joint (and its
+    first joint about ``first_axis``: not vertical, the arm has no slew joint)."""
     data = yaml.safe_load(EXCAVATOR_YAML.read_text())
     bucket = next(link for link in data["main_links"] if link["joint"]["name"] == "q4")
     bucket["joint"]["axis"] = [1, 0, 0]
+    data["main_links"][0]["joint"]["axis"] = list(first_axis)
     data["end_effector"]["xyz"] = [0.45, 0.0, -TOOTH_DROP]
     return build_robot(spec_from_dict(data))
+
+
+@pytest.fixture(scope="module")
+def tilt_rotator():
+    return _tilt_rotator()
 
 
 @pytest.fixture(scope="module")
@@ -211,3 +217,21 @@ def test_an_out_of_reach_point_says_why(excavator):
     assert c.reason[0, 0] == "" and c.reason[0, 1].startswith("out of reach")
     assert c.summary()["unreachable"] == [{"points": 1, "reason": c.reason[0, 1]}]
     assert c.normal is not None and c.lateral.tolist() == [0.0]  # the plane holds the axis
+
+
+def test_no_slew_joint_and_a_rolled_plane_by_forward_kinematics():
+    """q1 about x held at 0.1 rad (no slew joint: the outreach is taken from the vertical
+    through q1's origin, the world z axis here): the arm's plane leans, so the lateral offset
+    changes with the height; every reached point is where the grid asks."""
+    robot = _tilt_rotator(first_axis=(1, 0, 0))
+    assert slew_axis(robot)[1] is None
+    chart = compute_load_chart(robot, RADII_TILT[1:], [0.0, 0.8], fix={"q1": 0.1, "q4": TILT})
+    assert chart.reachable.sum() >= 2, chart.reason
+    assert abs(chart.lateral[1] - chart.lateral[0]) > 0.05  # the plane leans: tan(0.1) x 0.8 m
+    model, data = robot.model, robot.model.createData()
+    for i, j in zip(*np.nonzero(chart.reachable), strict=True):
+        pin.forwardKinematics(model, data, chart.S[i, j])
+        pin.updateFramePlacements(model, data)
+        p = data.oMf[robot.ee_frame].translation
+        assert abs(np.hypot(p[0], p[1]) - RADII_TILT[1:][j]) < TOOL_TOL, (i, j, p)
+        assert abs(p[2] - chart.height[i]) < TOOL_TOL
