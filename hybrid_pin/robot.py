@@ -48,7 +48,8 @@ from hybrid_pin.model_data import ModelData
 from hybrid_pin.reduction import ReducedDynamics
 from hybrid_pin.spec import ArmSpec, load_spec
 
-__all__ = ["HybridRobot", "load", "build_robot", "load_reduced", "parse_assembly_mode_options"]
+__all__ = ["HybridRobot", "load", "build_robot", "load_reduced", "parse_assembly_mode_options",
+           "successor_cut_points"]
 
 log = logging.getLogger(__name__)
 
@@ -165,6 +166,34 @@ def _build(spec: ArmSpec) -> HybridRobot:
         urdf_path, _ = write_urdf(spec, Path(tmp) / f"{_safe(spec.name)}.urdf")
         text = read_urdf_text(urdf_path)
     return _from_urdf_text(text, Path(spec.source or spec.name), spec)
+
+
+def successor_cut_points(robot: ModelData, links: Mapping[str, str] | None = None
+                         ) -> dict[str, tuple[float, float, float]]:
+    """Loop -> (x, y, z) the successor's cut point [m] in the successor link's frame, where the
+    model closes the loop, for the loops whose point the model moved along the pin onto the
+    predecessor's plane (:func:`hybrid_pin.topology.onto_pin_plane`, ``pin_offset`` ≠ 0).
+
+    The point is the model's own cut frame (``succ_frame``) read back in the link's frame at
+    the neutral configuration: ``generate --cut-frames`` writes it as ``closing_<loop>_2`` so
+    that the two cut frames coincide wherever the model's loop is closed.
+
+    Args:
+        robot: the model; links: loop -> the description's successor link, where it is not
+            the model's (a ``6d`` loop welds a link of its own, ``<link>__cut``, on the pin).
+    """
+    model, data = robot.model, robot.model.createData()
+    pin.framesForwardKinematics(model, data, pin.neutral(model))
+    out: dict[str, tuple[float, float, float]] = {}
+    for lp in robot.loops:
+        if not lp.pin_offset:
+            continue
+        link = dict(links or {}).get(lp.name, lp.record.successor)
+        o_link = data.oMf[model.getFrameId(link, pin.FrameType.BODY)] \
+            if model.existFrame(link, pin.FrameType.BODY) else pin.SE3.Identity()
+        x, y, z = (float(v) for v in o_link.actInv(data.oMf[lp.succ_frame]).translation)
+        out[lp.name] = (x, y, z)
+    return out
 
 
 def _safe(name: str) -> str:

@@ -30,14 +30,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Write the instance and the URDF (atomically, never over an input); returns 0."""
+    """Write the instance and the URDF (atomically, never over an input); returns 0.
+
+    With ``--cut-frames`` the robot is built first: a planar loop whose successor point lies
+    along the pin from the predecessor's is closed by the model at the point moved onto the
+    predecessor's plane (``check`` prints it), and ``closing_<loop>_2`` is written there
+    (:func:`hybrid_pin.robot.successor_cut_points`), so that the two cut frames coincide.
+    """
     spec = load_spec(args.spec)
-    if any(lp.assembly_hint is not None for lp in spec.loops):
-        derived = robot_api.build_robot(spec).spec  # the hinted signs, derived on the model
+    robot = None
+    if args.cut_frames or any(lp.assembly_hint is not None for lp in spec.loops):
+        robot = robot_api.build_robot(spec)
+        derived = robot.spec  # the hinted signs, derived on the model
         assert derived is not None  # a robot built from a description keeps it
         spec = derived
+    moved = robot_api.successor_cut_points(
+        robot, {lp.name: lp.successor for lp in spec.loops}) if args.cut_frames and robot else {}
     out = args.output or Path(args.spec).with_suffix(".urdf")
     urdf, inst = write_urdf(spec, out, source_name=Path(args.spec).name, inputs=[args.spec],
-                            force=args.force, cut_frames=args.cut_frames)
+                            force=args.force, cut_frames=args.cut_frames,
+                            successor_points=moved)
     print(f"wrote {inst}\nwrote {urdf}")
+    for name in moved:
+        offset = robot.loop(name).pin_offset if robot is not None else 0.0
+        print(f"loop {name}: closing_{name}_2 is written where the model closes the loop, "
+              f"{abs(offset):.6g} m along the pin from the description's successor point "
+              "(onto closing_1's plane: the same pin)")
     return 0

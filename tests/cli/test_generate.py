@@ -12,6 +12,8 @@ import subprocess
 import sys
 import textwrap
 
+import numpy as np
+import pinocchio as pin
 import pytest
 import yaml
 from _arms import EXAMPLE_BUILDERS, FORGING_YAML, joint_value
@@ -221,3 +223,69 @@ def test_generate_cli_writes_cut_frames(tmp_path):
     text = (tmp_path / "a.urdf").read_text(encoding="utf-8")
     assert text.count('hp:role="closing"') == 2
     assert re.search(r'hp:planar="(true|false)"', text)
+
+
+#: the rod eye beside the lug along the pin axis (y) [m], as in tests/test_topology.py
+AXIAL = 0.15
+#: two fixed frames of one rigid assembly, placed from repr-exact URDF numbers: round-off
+CUT_FRAME_TOL = 1e-12
+
+
+def _plain_q(plain: pin.Model, robot, s: np.ndarray) -> np.ndarray:
+    """The robot's state s as a configuration of Pinocchio's own model of the URDF (by name)."""
+    q = pin.neutral(plain)
+    for j in range(1, plain.njoints):
+        q[plain.joints[j].idx_q] = s[robot.model.joints[robot.model.getJointId(
+            plain.names[j])].idx_q]
+    return q
+
+
+def _cut_gap(urdf, robot, s: np.ndarray, loop: str) -> np.ndarray:
+    """closing_<loop>_1 minus closing_<loop>_2 [m, world], from Pinocchio's own URDF model."""
+    plain = pin.buildModelFromUrdf(str(urdf))
+    data = plain.createData()
+    pin.forwardKinematics(plain, data, _plain_q(plain, robot, s))
+    pin.updateFramePlacements(plain, data)
+    f1, f2 = (plain.getFrameId(f"closing_{loop}_{k}") for k in (1, 2))
+    return data.oMf[f1].translation - data.oMf[f2].translation
+
+
+@pytest.mark.parametrize("kind", ["point", "6d"])
+def test_cut_frames_of_points_apart_along_the_pin_coincide(kind, tmp_path, capsys):
+    """A planar loop whose successor point lies 0.15 m along the pin: the model closes it at
+    the point moved onto the predecessor's plane, and ``generate --cut-frames`` writes
+    closing_<loop>_2 there. Oracle: Pinocchio's own model of the written URDF
+    (buildModelFromUrdf, frame placements) at states assembled by the robot; the
+    description's point (write_urdf without the model's points) leaves the axial gap."""
+    arm = EXAMPLE_BUILDERS["A_cylinder"]()
+    if kind == "6d":
+        arm = hybrid_pin.examples.set_closure_kind(arm, "6d")
+    arm["loops"][0]["closure"]["successor"]["xyz"][1] += AXIAL
+    loop = arm["loops"][0]["name"]
+    desc = tmp_path / "apart.yaml"
+    desc.write_text(yaml.safe_dump(arm), encoding="utf-8")
+    urdf = tmp_path / "apart.urdf"
+    assert cli_main(["generate", str(desc), "-o", str(urdf), "--cut-frames"]) == 0
+    out = capsys.readouterr().out
+    assert f"loop {loop}: closing_{loop}_2 is written where the model closes the loop, " \
+           f"{AXIAL:g} m along the pin" in out
+    robot = hybrid_pin.load(urdf)
+    assert abs(abs(robot.loop(loop).pin_offset) - AXIAL) < CUT_FRAME_TOL
+    naive, _ = hybrid_pin.write_urdf(spec_from_dict(arm), tmp_path / "naive.urdf",
+                                     cut_frames=True)
+    lo, hi = robot.model.lowerPositionLimit[robot.u_idx], robot.model.upperPositionLimit[robot.u_idx]
+    for t in (0.3, 0.5, 0.7):
+        s = robot.assemble(lo + t * (hi - lo))
+        assert np.linalg.norm(_cut_gap(urdf, robot, s, loop)) < CUT_FRAME_TOL, t
+        assert abs(np.linalg.norm(_cut_gap(naive, robot, s, loop)) - AXIAL) < CUT_FRAME_TOL
+
+
+def test_cut_frames_of_points_in_one_plane_are_unmoved(tmp_path, capsys):
+    desc = tmp_path / "a.yaml"
+    desc.write_text(yaml.safe_dump(EXAMPLE_BUILDERS["A_cylinder"]()), encoding="utf-8")
+    assert cli_main(["generate", str(desc), "-o", str(tmp_path / "a.urdf"), "--cut-frames"]) == 0
+    assert "along the pin" not in capsys.readouterr().out
+    text = (tmp_path / "a.urdf").read_text(encoding="utf-8")
+    naive, _ = hybrid_pin.write_urdf(spec_from_dict(EXAMPLE_BUILDERS["A_cylinder"]()),
+                                     tmp_path / "b.urdf", cut_frames=True)
+    assert text.split("<robot", 1)[1] == naive.read_text(encoding="utf-8").split("<robot", 1)[1]
