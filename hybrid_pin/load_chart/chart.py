@@ -56,6 +56,7 @@ from hybrid_pin.exceptions import InputLimitError, MissingReferenceError, SpecEr
 from hybrid_pin.exceptions import UnreachableTargetError as _Unreachable
 from hybrid_pin.kernels.at_state import state_velocity_maps
 from hybrid_pin.kinematics import solve_inverse_kinematics
+from hybrid_pin.load_chart.start import start_pose
 from hybrid_pin.load_chart.targets import build_chart_plane, lateral_offset_reason
 from hybrid_pin.load_chart.tipping import Footprint, compute_body_masses, compute_tipping_bounds
 from hybrid_pin.reduction import ReducedDynamics
@@ -228,17 +229,6 @@ def slew_axis(robot: HybridRobot) -> tuple[np.ndarray, str | None]:
     return point, (name if vertical and name in robot.u_names else None)
 
 
-def _start_pose(robot: HybridRobot, fixed: Mapping[str, float]) -> np.ndarray:
-    """u at the middle of each joint's limits (0 where a limit is infinite), fixed values held."""
-    model = robot.model
-    lo, hi = model.lowerPositionLimit[robot.u_idx], model.upperPositionLimit[robot.u_idx]
-    u = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.0)
-    for k, name in enumerate(robot.u_names):
-        if name in fixed:
-            u[k] = fixed[name]
-    return u
-
-
 def _check_fix(robot: HybridRobot, fix: Mapping[str, float] | None) -> dict[str, float]:
     out = {}
     model = robot.model
@@ -319,8 +309,7 @@ def compute_load_chart(robot: HybridRobot, radius, height, *,
     if slew is not None and slew not in fixed:
         fixed[slew] = 0.0
     free = [n for n in robot.u_names if n not in fixed]
-    u_start = _start_pose(robot, fixed)
-    s_start = robot.assemble(u_start)
+    u_start, s_start = start_pose(robot, fixed)
     plane = build_chart_plane(axis_point, robot.frame_position(s_start),
                               _check_redundancy(robot, s_start, free))
     lower, upper = effort_bounds(robot)
