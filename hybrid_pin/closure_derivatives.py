@@ -304,10 +304,7 @@ def closure_row_derivatives(rows6, loop_rows, rot, vdq, adq, adv, jac, ds, dds, 
     for k in range(loop_rows.shape[0]):
         r0, nr = loop_rows[k, 0], loop_rows[k, 1]
         ip, i_s = 2 * k, 2 * k + 1
-        angular = False  # rows on the angular quantities (a 6d loop): else their blocks go unused
-        for rr in range(nr):
-            for q in range(3, 6):
-                angular = angular or rows6[r0 + rr, q] != 0.0
+        angular = np.any(rows6[r0:r0 + nr, 3:6] != 0.0)  # (a 6d loop; else those blocks unused)
         qk = Q[k]
         for a in range(3):
             for b in range(3):
