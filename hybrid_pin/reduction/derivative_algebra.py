@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from hybrid_pin.closure_derivatives import closure_row_derivatives, local_frame_derivatives
 from hybrid_pin.kernels.compiled_math import jit
 from hybrid_pin.kernels.compiled_terms import cholesky_solve, solve_projected
 
-__all__ = ["closure_forces", "force_rotation_term", "project_derivatives",
+__all__ = ["closure_forces", "force_rotation_term", "project_derivatives", "chain_derivatives",
            "lifted_accelerations", "forward_state", "invert_derivatives"]
 
 
@@ -248,3 +249,20 @@ def invert_derivatives(m_bar, d_u, d_du, m_inv, out_u, out_du):
             out_u[a, b], out_du[a, b] = -su, -sdu
             acc += su * 0.0 + sdu * 0.0
     return acc == 0.0
+
+
+@jit
+def chain_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_trans, support, idx_v,
+                      vdq, adq, adv, jac, rot, rows6, loop_rows, ds, dds, B, A, Gv, Q, j_rel, R,
+                      H, dq, dv, M, tau_prime, d_u, d_du, m_bar, tau_u, mu, w_corr):
+    """After Pinocchio's derivative pass, in one compiled call: the closure frames' LOCAL
+    derivatives (:func:`~hybrid_pin.closure_derivatives.local_frame_derivatives`, their
+    rotations already in rot), the rows' B, A, G_v
+    (:func:`~hybrid_pin.closure_derivatives.closure_row_derivatives`) and the chain rule
+    (:func:`project_derivatives`, whose result it returns)."""
+    local_frame_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_trans, support,
+                            idx_v, vdq, adq, adv, jac, rot, False)
+    closure_row_derivatives(rows6, loop_rows, rot, vdq, adq, adv, jac, ds, dds, B, A, Gv, Q,
+                            j_rel)
+    return project_derivatives(R, H, B, A, Gv, dq, dv, M, tau_prime, d_u, d_du, m_bar, tau_u,
+                               rows6, loop_rows, Q, j_rel, jac, mu, w_corr)

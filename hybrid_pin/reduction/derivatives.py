@@ -64,13 +64,13 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from hybrid_pin.closure_derivatives import compute_closure_derivatives, frame_derivatives, skew
+from hybrid_pin.closure_derivatives import frame_derivatives, skew
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.reduction.derivative_algebra import (
+    chain_derivatives,
     closure_forces,
     forward_state,
     invert_derivatives,
-    project_derivatives,
 )
 from hybrid_pin.reduction.derivative_buffers import DerivativeBuffers, tree_forces
 from hybrid_pin.reduction.fast import finite_result
@@ -152,7 +152,6 @@ def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.n
     ws.sync()
     dq, dv, M = pin.computeRNEADerivatives(model, data, s, ds, dds, ws.fext)
     # (views of Pinocchio's buffers, read only; this call fills both triangles of data.M)
-    compute_closure_derivatives(model, data, cf, ds, dds, rotations=False)
     w_corr = ws.no_correction
     for fid, f_loc, m_loc in world:  # a world-axes load does not turn with its body
         j_f = pin.getFrameJacobian(model, data, fid, LOCAL)
@@ -160,9 +159,12 @@ def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.n
         w_corr = term if w_corr.size == 0 else w_corr + term
     n = R.shape[1]
     d_u, d_du, m_bar, tau_u = np.empty((n, n)), np.empty((n, n)), np.empty((n, n)), np.empty(n)
-    ok = frame_derivatives(project_derivatives)(
-        R, H, cf.B, cf.A, cf.Gv, dq, dv, M, tau_prime, d_u, d_du, m_bar, tau_u, cf.rows6,
-        cf.loop_rows, cf.Q, cf.j_rel, cf.jac, ws.mu, w_corr)
+    ov, oa, o_rot, o_trans = cf.world_kinematics(data)  # (the closure frames' rotations: cf.rot)
+    ok = frame_derivatives(chain_derivatives)(
+        data.J, ov, oa, o_rot, o_trans, cf.parents, cf.jmf_rot, cf.jmf_trans, cf.support,
+        cf.idx_v, cf.vdq, cf.adq, cf.adv, cf.jac, cf.rot, cf.rows6, cf.loop_rows, ds, dds, cf.B,
+        cf.A, cf.Gv, cf.Q, cf.j_rel, R, H, dq, dv, M, tau_prime, d_u, d_du, m_bar, tau_u, ws.mu,
+        w_corr)
     return tau_u, d_u, d_du, m_bar, bool(ok)
 
 

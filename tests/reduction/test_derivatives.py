@@ -18,6 +18,7 @@ A mutation of the closure's second-order term is killed. No timing is asserted.
 from __future__ import annotations
 
 import functools
+import inspect
 import zlib
 
 import numpy as np
@@ -39,6 +40,7 @@ from _derivatives import (
 import hybrid_pin.reduction.derivatives as derivatives_module
 from hybrid_pin.exceptions import HybridPinError, JointLimitError
 from hybrid_pin.reduction import ReducedDynamics
+from hybrid_pin.reduction.derivative_algebra import project_derivatives
 
 #: the issue's accuracy target against central differences (tests/_derivatives.STEP, extrapolated:
 #: truncation O(h⁴), round-off ~ε/h · |τ|; measured worst 2e-7 with plain differences)
@@ -202,14 +204,17 @@ def test_no_loads_is_bit_equal_to_empty_loads():
 @pytest.mark.parametrize("part", ["B", "A", "Gv"])
 def test_a_mutated_second_order_term_is_killed(monkeypatch, part):
     """Scaling one of the closure's second-order terms by 1.01 breaks the sweep's tolerance."""
-    real = derivatives_module.compute_closure_derivatives
+    real = derivatives_module.chain_derivatives  # (the frames', the rows' and the chain rule)
+    names = list(inspect.signature(real.py_func).parameters)
+    projected = list(inspect.signature(project_derivatives.py_func).parameters)
 
-    def mutated(*args, **kwargs):
-        cf = real(*args, **kwargs)
-        getattr(cf, part)[:] *= 1.01
-        return cf
+    def mutated(*args):
+        real(*args)  # B, A, Gv in place; then the chain rule again with one of them scaled
+        named = dict(zip(names, args, strict=True))
+        named[part] = named[part] * 1.01
+        return project_derivatives(*(named[p] for p in projected))
 
-    monkeypatch.setattr(derivatives_module, "compute_closure_derivatives", mutated)
+    monkeypatch.setattr(derivatives_module, "chain_derivatives", mutated)
     worst = sweep("forging", "plain", 3, seed=11)
     assert worst.max() > 100 * FD_TOL
 
