@@ -34,7 +34,7 @@ from hybrid_pin.exceptions import MissingReferenceError
 from hybrid_pin.kernels.at_state import state_velocity_maps
 from hybrid_pin.model_data import ModelData
 
-__all__ = ["FrameKinematics", "frame_kinematics"]
+__all__ = ["FrameKinematics", "frame_kinematics", "frame_jacobian_at"]
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 LOCAL = pin.ReferenceFrame.LOCAL
@@ -104,14 +104,22 @@ def frame_kinematics(robot: ModelData, frame: str, u, *, guess: np.ndarray | Non
     s = solve_assembly(robot, u, guess).s.copy()
     R, H = state_velocity_maps(robot, s)
     model, data = robot.model, robot.data  # (the package's data of the robot: no allocation)
-    pin.computeJointJacobians(model, data, s)
-    pin.updateFramePlacements(model, data)
+    jac = frame_jacobian_at(robot, fid, s, R)
     placement = pin.SE3(data.oMf[fid])
-    jac = pin.getFrameJacobian(model, data, fid, LWA) @ R
     hess = _position_hessian(robot, model, data, fid, s, R, H) if hessian else None
     return FrameKinematics(frame=frame, placement=placement,
                            position=placement.translation.copy(), jacobian=jac,
                            position_jacobian=jac[:3].copy(), position_hessian=hess, s=s)
+
+
+def frame_jacobian_at(robot: ModelData, fid: int, s: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """(6, k) J_f R: the frame's Jacobian (LOCAL_WORLD_ALIGNED, [v; ω]) at the assembled s times
+    the velocity map's columns R (nq, k) (all of R, or the columns of some u); the joint
+    Jacobians and frame placements of ``robot.data`` are left at s."""
+    model, data = robot.model, robot.data
+    pin.computeJointJacobians(model, data, s)
+    pin.updateFramePlacements(model, data)
+    return pin.getFrameJacobian(model, data, fid, LWA) @ R
 
 
 def _position_hessian(robot: ModelData, model: pin.Model, data: pin.Data, fid: int,

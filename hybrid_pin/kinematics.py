@@ -19,7 +19,6 @@ import pinocchio as pin
 
 from hybrid_pin._validate import vector
 from hybrid_pin.assembly import solve_assembly
-from hybrid_pin.closures import LWA
 from hybrid_pin.exceptions import (
     AssemblyModeError,
     HybridPinError,
@@ -29,6 +28,7 @@ from hybrid_pin.exceptions import (
     UnreachableTargetError,
     short_repr,
 )
+from hybrid_pin.frames import frame_jacobian_at
 from hybrid_pin.kernels.at_state import state_acceleration, state_velocity, state_velocity_maps
 from hybrid_pin.model_data import ModelData
 from hybrid_pin.tolerances import MAX_STEP
@@ -166,9 +166,7 @@ def solve_inverse_kinematics(robot: ModelData, target: np.ndarray, u0: np.ndarra
         except SingularConfigurationError as exc:
             raise UnreachableTargetError(target, float(np.linalg.norm(e)), fname,
                                          e + target) from exc
-        pin.computeJointJacobians(robot.model, robot.data, s)
-        pin.updateFramePlacements(robot.model, robot.data)
-        jf = pin.getFrameJacobian(robot.model, robot.data, fid, LWA)[:3] @ r_mat[:, free]
+        jf = frame_jacobian_at(robot, fid, s, r_mat[:, free])[:3]
         jtj = jf.T @ jf
         step = np.zeros(robot.n_u)
         step[free] = -np.linalg.solve(jtj + lam * np.eye(free.size), jf.T @ e)
