@@ -14,6 +14,9 @@ from hybrid_pin.exceptions import short_repr, vector_text
 
 __all__ = ["vector", "finite_rows", "vector_text"]
 
+_F64 = np.dtype(np.float64)  # (the fast path compares dtypes by identity: an equal dtype
+# that is another object takes the full check, which copies)
+
 
 def vector(name: str, value: Any, size: int, what: str = "", copy: bool = False) -> np.ndarray:
     """``value`` as a (size,) float array (a fresh one with ``copy``), or ValueError naming it;
@@ -22,9 +25,9 @@ def vector(name: str, value: Any, size: int, what: str = "", copy: bool = False)
     # entries (NaN, inf or an overflowing v·v go the full check below, which decides)
     # (a strided, read-only or broadcast array is copied below: numba would compile its kernels
     # again for that layout, seconds once inside a control loop)
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,) \
-            and value.flags.c_contiguous and value.flags.writeable \
-            and math.isfinite(value.dot(value)):
+    # (flags.carray: C-contiguous, aligned and writeable in one read)
+    if type(value) is np.ndarray and value.dtype is _F64 and value.shape == (size,) \
+            and value.flags.carray and math.isfinite(value.dot(value)):
         return value.copy() if copy else value
     if value is None:
         raise ValueError(f"{name} is None; expected a ({size},) array{what}")

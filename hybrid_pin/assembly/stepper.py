@@ -37,7 +37,7 @@ from hybrid_pin.kernels.compiled_calls import (
     ST_COEF,
     ST_PAR,
     UNDECIDED,
-    st_size,
+    stepper_arrays,
 )
 from hybrid_pin.kernels.compiled_calls import step as compiled_step
 from hybrid_pin.model_data import ModelData
@@ -99,21 +99,20 @@ class TrajectoryStepper:
         nq, n, nc = robot.nq, robot.n_u, robot.n_constraints
         self._ready = False       # R, G and J_z⁻¹ are those of prev
         # predictor matrix [R | Ṙu̇ | Ṙu̇ of the state before] and its coefficients
-        self._pred = np.zeros((nq, n + 2))
+        self._work, self._st, self._pred, self._h_own = stepper_arrays(nq, n, nc)  # (one array)
         self.R = self._pred[:, :n]  # (a view) R of the current state, configuration order
         #: (nq, n + 2) C-contiguous, R in its first n columns (for a compiled projection)
         self.maps = self._pred
         self.H = np.zeros((nq, nc))
         self._s0 = np.zeros(nq)
         # the predictor's state, shared with the compiled step (compiled_calls.ST): flags,
-        # scalars, the quick Newton's parameters, the coefficients (n + 2) and the last u̇
-        self._st = np.zeros(st_size(n))
+        # scalars, the quick Newton's parameters, the coefficients (n + 2) and the last u̇;
+        # _h_own: H of the compiled step (written in place)
         self._st[ST["taylor_max"]] = TAYLOR_MAX_STEP
         self._st[ST_PAR:ST_PAR + 5] = (ASSEMBLY_TOL, polish_tol, SINGULAR_TOL, QUICK_MAX_RESIDUAL,
                                        QUICK_NEWTON_ITERS)
         self._coef = self._st[ST_COEF:ST_COEF + n + 2]
         self._du = self._st[ST_COEF + n + 2:]  # the u̇ of the last note_drift
-        self._h_own = np.zeros((nq, nc))       # H of the compiled step (written in place)
         self._empty = np.zeros(0)
         self._lw0 = np.zeros((5, nq))          # the lift's rows when nobody asks for them
         self._no_lim = np.zeros((2, 0))        # no limits checked by the compiled step
@@ -160,7 +159,7 @@ class TrajectoryStepper:
             u: (n,) actuated coordinates.
             sample: index of the sample, for error messages.
             guess: (nq,) state to start from instead of the previous one (no predictor then,
-                unless it is the previous state array itself).
+                unless it is the previous state: :meth:`_new_start`).
             du, ddu, lw: with u̇ (and ü) and the (5, nq) rows of a dynamics' buffers, the
                 compiled step also lifts the state into lw (ṡ, Ṙu̇, s̈, γ) and records u̇ for the
                 next predictor; :attr:`lifted` says whether it did (else the caller lifts).
@@ -185,17 +184,16 @@ class TrajectoryStepper:
         calibrated yet, no state to start from)."""
         kern = self.kern
         ck = kern.compiled_if_built
-        guessed = guess is not None and guess is not self.prev  # (as _step reads a guess)
-        if ck is None or ck is not self._ck or not ck.quick_ok or kern.det_sign is None \
+        guessed = guess is not None and self._new_start(guess)  # (as _step reads a guess)
+        if ck is None or ck is not self._ck or kern.det_sign is None \
                 or not (guessed or (self._ready and self.prev_u is not None)):
             ck = self._compiled_ready()
             if ck is None or (self.prev is None and guess is None):
                 return None
             return self._step(u, guess, du, ddu, lw, lim, ck, plain=True)
-        # the usual call: from the previous state's predictor or from the guess, the compiled
-        # step once (_step's own choice of the start, without its other branches)
+        # the usual call (ck: the last compiled step's, quick_ok then): from the previous
+        # state's predictor or from the guess, the compiled step once (_step's own choice)
         ck.sync_signs()
-        self._st[_TAYLOR] = 0.0
         s, status = self._compiled_step(ck, u, guess if guessed else None, du, ddu, lw, lim,
                                         True)
         if status == CLOSED:
@@ -204,6 +202,18 @@ class TrajectoryStepper:
             return None
         # (the rest of _step decides, without a second compiled step)
         return self._step(u, guess, du, ddu, lw, lim, ck, plain=True, done=(s, status))
+
+    def _new_start(self, guess) -> bool:
+        """Whether ``guess`` is a start other than the previous state: not that array itself,
+        nor an array of its bits (a controller passing back the state of the last call gets
+        the predictor of that state, not a Newton from it with Δu taken as 0; bits, not a
+        distance: a byte compare costs a tenth of a numpy subtraction here)."""
+        prev = self.prev
+        if guess is prev:
+            return False
+        return not (self._ready and type(guess) is np.ndarray and prev is not None
+                    and guess.dtype is prev.dtype and guess.shape == prev.shape
+                    and guess.tobytes() == prev.tobytes())
 
     def _predict(self, u: np.ndarray) -> np.ndarray:
         """The start for u from the previous state: s_prev + R Δu, and with the velocity terms
@@ -244,8 +254,9 @@ class TrajectoryStepper:
         Arrays that are not C-contiguous and writeable are copied (another layout would make
         numba compile the step again), unless ``plain`` (the caller checked them)."""
         if self._ck is not ck:  # the fixed arguments of the compiled call, gathered once
+            kern = self.kern
             self._ck = ck
-            self._ck_args = (ck.ji, ck.jf, ck.li, ck.lf, ck.ix, ck.sg, ck.kw, self._st)
+            self._ck_args = (ck.ib, ck.fb, self._work, kern.amat, kern.f)
         s = np.empty(self._nq)
         lift = du is not None and lw is not None
         if not plain:
@@ -259,25 +270,21 @@ class TrajectoryStepper:
         else:
             prev, prev_u = (start if plain else _contiguous(start)), u
             self._st[_RDOT_OK] = 0.0
-        status = compiled_step(*self._ck_args, prev, prev_u, u, self._pred, self._h_own,
-                               self.kern.amat, self.kern.f, s, du, ddu,
+        # (the compiled step clears the Taylor flag itself before anything)
+        status = compiled_step(*self._ck_args, prev, prev_u, u, s, du, ddu,
                                lw if lw is not None else self._lw0, lim)
-        if status == CLOSED:
-            self._closed(ck, s, u, lift)
+        if status == CLOSED:  # the stepper's state at s (as _closed, inlined: the hot path)
+            st, kern = self._st, self.kern
+            kern.last_sigma = self.sigma_min = st[_SIGMA]
+            self.residual = st[_RESIDUAL]
+            kern.python_state = False
+            ck.last_s = s
+            self.H = self._h_own
+            self.prev, self.prev_u, self._ready = s, u, True
+            self.lifted = lift
         else:
             ck.last_s = None
         return s, status
-
-    def _closed(self, ck: Any, s: np.ndarray, u: np.ndarray, lift: bool) -> None:
-        """The stepper's state after a compiled step that closed at s (for u)."""
-        st, kern = self._st, self.kern
-        kern.last_sigma = self.sigma_min = st[_SIGMA]
-        self.residual = st[_RESIDUAL]
-        kern.python_state = False
-        ck.last_s = s
-        self.H = self._h_own
-        self.prev, self.prev_u, self._ready = s, u, True
-        self.lifted = lift
 
     def _compiled_ready(self) -> Any:
         """The compiled kernel, when it can take a warm step now (built for this robot, the
@@ -308,7 +315,7 @@ class TrajectoryStepper:
             return s_tree
         predict = self._ready and self.prev_u is not None
         start = None  # a start without the predictor: a new guess, or a state never stepped from
-        if guess is not None and guess is not self.prev:
+        if guess is not None and self._new_start(guess):
             start, predict = np.asarray(guess, dtype=float), False
         elif not predict and self.prev is not None:
             start = self.prev

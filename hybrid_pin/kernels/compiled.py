@@ -190,10 +190,11 @@ class CompiledKernel:
             for k in range(m):
                 r, c = kern.blk_rows[k], zcol[k]
                 li[k, 4:12] = r[0], c[0], r[0], c[1], r[1], c[0], r[1], c[1]
-        self.ji, self.jf, self.li, self.lf = ji, jf, li, lf
-        self.ix = np.concatenate([robot.z_idx, robot.u_idx]).astype(np.int64)
-        self.sg = np.zeros((2, m))  # calibrated det signs, signs of the last check
-        self.kw = np.zeros((model.njoints, 27))
+        ix = np.concatenate([robot.z_idx, robot.u_idx]).astype(np.int64)
+        # sg: calibrated det signs, signs of the last check; all seven arrays views of the two
+        # flat buffers ib, fb the compiled step takes (compiled_calls.pack_model)
+        self.ib, self.fb, self.ji, self.jf, self.li, self.lf, self.ix, self.sg, self.kw = \
+            cc.pack_model(ji, jf, li, lf, ix, np.zeros((2, m)), np.zeros((model.njoints, 27)))
         self.gamma = np.zeros(nc)
         self._sign_src: list[float] | None = None
         self._empty = np.zeros(0)
@@ -322,10 +323,10 @@ class CompiledKernel:
         kw, sg = self.kw.copy(), self.sg.copy()
         amat, f, s = kern.amat.copy(), np.zeros(nc), np.zeros(nq)
         u, lw = np.zeros(n), np.zeros((5, nq))
-        rmap, hmap, pred = np.zeros((nq, n)), np.zeros((nq, nc)), np.zeros((nq, n + 2))
+        rmap, hmap = np.zeros((nq, n)), np.zeros((nq, nc))
         args = (self.ji, self.jf, self.li, self.lf)
-        cc.step(*args, self.ix, sg, kw, np.zeros(cc.st_size(n)), s.copy(), u, u, pred,
-                hmap, amat, f, s, u, u, lw, np.zeros((2, n)))
+        cc.step(self.ib, self.fb.copy(), cc.stepper_arrays(nq, n, nc)[0], amat, f, s.copy(), u, u,
+                s, u, u, lw, np.zeros((2, n)))
         cc.quick(*args, self.ix, sg, kw, s, u, np.zeros(6), f, amat[:nc])
         cm.invert(kern.amat, np.empty_like(kern.amat))
         cc.at_state(*args, kern.monitor, sg, kw, s, s, f, amat, rmap, hmap, lw)

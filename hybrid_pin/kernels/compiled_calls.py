@@ -22,7 +22,8 @@ import numpy as np
 from hybrid_pin.kernels import compiled_math as cm
 from hybrid_pin.kernels.compiled_math import CLOSED, FAILED, REFUSED, UNDECIDED, jit
 
-__all__ = ["ST", "ST_PAR", "ST_COEF", "st_size", "rows", "lift", "quick", "step", "at_state",
+__all__ = ["ST", "ST_PAR", "ST_COEF", "st_size", "pack_model", "stepper_arrays", "rows", "lift",
+           "quick", "step", "at_state",
            "CLOSED", "FAILED", "UNDECIDED", "REFUSED"]
 
 #: the stepper's flags and scalars in ``st`` (flags are 1.0 / 0.0)
@@ -111,15 +112,58 @@ def _inputs_ok(prev, u, du, ddu, lim):
     return True
 
 
+def pack_model(ji: np.ndarray, jf: np.ndarray, li: np.ndarray, lf: np.ndarray, ix: np.ndarray,
+               sg: np.ndarray, kw: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The compiled kernel's arrays packed for :func:`step` (calling compiled code costs per
+    argument): (ib, fb, ji, jf, li, lf, ix, sg, kw), ib = [nj, m, ji, li, ix] (int64) and
+    fb = [jf, lf, sg, kw] (float64) flat, the seven arrays C-contiguous views of them."""
+    nj, m = ji.shape[0], li.shape[0]
+    ib = np.concatenate([[nj, m], ji.ravel(), li.ravel(), ix]).astype(np.int64)
+    fb = np.concatenate([jf.ravel(), lf.ravel(), sg.ravel(), kw.ravel()])
+    ends = np.cumsum([2, 3 * nj, 14 * m, ix.shape[0], 15 * nj, 60 * m, 2 * m, 27 * nj])
+    return (ib, fb, ib[ends[0]:ends[1]].reshape(nj, 3), fb[:ends[4] - ends[3]].reshape(nj, 15),
+            ib[ends[1]:ends[2]].reshape(m, 14),
+            fb[ends[4] - ends[3]:ends[5] - ends[3]].reshape(m, 60), ib[ends[2]:ends[3]],
+            fb[ends[5] - ends[3]:ends[6] - ends[3]].reshape(2, m),
+            fb[ends[6] - ends[3]:].reshape(nj, 27))
+
+
+def stepper_arrays(nq: int, n: int, nc: int) -> tuple[np.ndarray, ...]:
+    """A stepper's arrays packed for :func:`step`: (work, st, pred, hmap), work =
+    [st, pred, hmap] flat (zeros), st (st_size(n),), pred (nq, n + 2) and hmap (nq, nc) its
+    C-contiguous views."""
+    ns, npr = st_size(n), nq * (n + 2)
+    work = np.zeros(ns + npr + nq * nc)
+    return (work, work[:ns], work[ns:ns + npr].reshape(nq, n + 2),
+            work[ns + npr:].reshape(nq, nc))
+
+
 @jit
-def step(ji, jf, li, lf, ix, sg, kw, st, prev, prev_u, u, pred, hmap, amat, f, s, du, ddu, lw,
-         lim):
+def _unpack(ib, fb, work, nq, n, nc):
+    """The arrays of :func:`pack_model` and :func:`stepper_arrays` from their flat buffers."""
+    nj, m = ib[0], ib[1]
+    a, b = 2 + 3 * nj, 2 + 3 * nj + 14 * m
+    c, d, e = 15 * nj, 15 * nj + 60 * m, 15 * nj + 62 * m
+    ns, npr = ST_COEF + 2 * n + 2, nq * (n + 2)
+    return (ib[2:a].reshape((nj, 3)), fb[:c].reshape((nj, 15)), ib[a:b].reshape((m, 14)),
+            fb[c:d].reshape((m, 60)), ib[b:b + nq], fb[d:e].reshape((2, m)),
+            fb[e:e + 27 * nj].reshape((nj, 27)), work[:ns], work[ns:ns + npr].reshape((nq, n + 2)),
+            work[ns + npr:ns + npr + nq * nc].reshape((nq, nc)))
+
+
+@jit
+def step(ib, fb, work, amat, f, prev, prev_u, u, s, du, ddu, lw, lim):
     """One warm step from (prev, prev_u) to u into s (see the module docstring); with u̇
     (du not empty) also the lift into lw and the record of u̇, Ṙu̇ for the next predictor.
-    Returns the quick Newton's status; the stepper's maps and flags change only when CLOSED.
-    First the inputs are checked: REFUSED (nothing changed) when prev, u, u̇ or ü has an entry
-    that is not finite, or u lies outside ``lim`` ((2, n) lower and upper; (2, 0): none)."""
+    Returns the quick Newton's status; the stepper's maps and flags change only when CLOSED
+    (but for the Taylor flag st[6], cleared first). The model arrays come packed in ib, fb
+    (:func:`pack_model`), the stepper's st, pred, hmap in work (:func:`stepper_arrays`): fewer
+    arguments, a cheaper call. First the inputs are checked: REFUSED (nothing else changed)
+    when prev, u, u̇ or ü has an entry that is not finite, or u lies outside ``lim`` ((2, n)
+    lower and upper; (2, 0): none)."""
     n, nq, nc = u.shape[0], prev.shape[0], f.shape[0]
+    ji, jf, li, lf, ix, sg, kw, st, pred, hmap = _unpack(ib, fb, work, nq, n, nc)
+    st[6] = 0.0
     if not _inputs_ok(prev, u, du, ddu, lim):
         return REFUSED
     coef = st[ST_COEF:ST_COEF + n + 2]

@@ -23,7 +23,7 @@ from hybrid_pin.tolerances import SINGULAR_TOL, STATE_TOL, VELOCITY_TOL
 __all__ = ["checked_vector", "finite_result", "plain_arrays", "limit_array", "project_result",
            "lift_given_state"]
 
-_F64 = np.dtype(np.float64)
+_F64, _ND = np.dtype(np.float64), np.ndarray
 
 
 def checked_vector(robot: ModelData, name: str, value, length: int) -> np.ndarray:
@@ -31,10 +31,9 @@ def checked_vector(robot: ModelData, name: str, value, length: int) -> np.ndarra
     the coordinates (those of u for length n_u, else nq)."""
     # the fast path: a (length,) float64 array whose v·v is finite has only finite entries
     # (NaN, inf or an overflowing v·v go the full check, which decides)
-    if type(value) is np.ndarray and value.dtype is _F64 and value.shape == (length,):
-        flags = value.flags
-        if flags.c_contiguous and flags.writeable and math.isfinite(value.dot(value)):
-            return value
+    if type(value) is _ND and value.dtype is _F64 and value.shape == (length,) \
+            and value.flags.carray and math.isfinite(value.dot(value)):
+        return value
     return vector(name, value, length,
                   f" for {list(robot.u_names) if length == robot.n_u else 'nq'}")
 
@@ -52,14 +51,12 @@ def finite_result(name: str, value: np.ndarray, inputs: Callable[[], str]) -> np
 
 
 def plain_arrays(length: int, *arrays) -> bool:
-    """Every one of ``arrays`` is a (length,) float64 C-contiguous writeable ndarray (the type
-    the compiled step takes as it is; its values are not looked at here)."""
+    """Every one of ``arrays`` is a (length,) float64 C-contiguous aligned writeable ndarray
+    (the type the compiled step takes as it is; its values are not looked at here)."""
     shape = (length,)
     for a in arrays:
-        if not (type(a) is np.ndarray and a.dtype is _F64 and a.shape == shape):
-            return False
-        flags = a.flags
-        if not (flags.c_contiguous and flags.writeable):
+        # (flags.carray: C-contiguous, aligned and writeable in one read)
+        if type(a) is not _ND or a.dtype is not _F64 or a.shape != shape or not a.flags.carray:
             return False
     return True
 
