@@ -253,8 +253,8 @@ class CompiledKernel:
         if key != self._par_key:  # (par's first five entries, as floats)
             par[:5] = key
             self._par_key = key
-        status, sigma = cc.quick(self.ji, self.jf, self.li, self.lf, self.ix, self.sg, self.kw,
-                                 s, self._empty if u is None else u, par, kern.f, kern.J)
+        status, sigma = cc.quick(self.ib, self.fb, s, self._empty if u is None else u, par,
+                                 kern.f, kern.J)
         self.last_s = s if status == cc.CLOSED else None
         return int(status), float(sigma)
 
@@ -268,8 +268,8 @@ class CompiledKernel:
         """:meth:`at_state` with ṡ and its checks' figures into ``out``
         (compiled_calls.at_state_checked); False, nothing evaluated, for a non-finite input."""
         kern = self.kern
-        if not cc.at_state_checked(self.ji, self.jf, self.li, self.lf, kern.monitor, self.sg,
-                                   self.kw, s, ds, kern.f, kern.amat, rmap, hmap, lw, out):
+        if not cc.at_state_checked(self.ib, self.fb, kern.monitor, s, ds, kern.f, kern.amat,
+                                   rmap, hmap, lw, out):
             return False
         self.last_s = s
         kern.python_state = False
@@ -325,13 +325,13 @@ class CompiledKernel:
         u, lw = np.zeros(n), np.zeros((5, nq))
         rmap, hmap = np.zeros((nq, n)), np.zeros((nq, nc))
         args = (self.ji, self.jf, self.li, self.lf)
-        cc.step(self.ib, self.fb.copy(), cc.stepper_arrays(nq, n, nc)[0], amat, f, s.copy(), u, u,
-                s, u, u, lw, np.zeros((2, n)))
-        cc.quick(*args, self.ix, sg, kw, s, u, np.zeros(6), f, amat[:nc])
+        fb = self.fb.copy()  # (the packed model arrays, their sg and kw not touched)
+        cc.step(self.ib, fb, cc.stepper_arrays(nq, n, nc)[0], amat, f, s.copy(), u, u, s, u, u, lw,
+                np.zeros((2, n)))
+        cc.quick(self.ib, fb, s, u, np.zeros(6), f, amat[:nc])
         cm.invert(kern.amat, np.empty_like(kern.amat))
         cc.at_state(*args, kern.monitor, sg, kw, s, s, f, amat, rmap, hmap, lw)
-        cc.at_state_checked(*args, kern.monitor, sg, kw, s, s, f, amat, rmap, hmap, lw,
-                            np.zeros(5))
+        cc.at_state_checked(self.ib, fb, kern.monitor, s, s, f, amat, rmap, hmap, lw, np.zeros(5))
         cc.lift(self.ji, self.li, self.lf, kw, rmap, hmap, u, u, lw)
         cm.full_gap(self.li, self.lf, kw)
         compiled_algebra()  # (the projections compile and check themselves now too)

@@ -86,8 +86,10 @@ def _maps(amat, nc, rmap, hmap):
 
 
 @jit
-def quick(ji, jf, li, lf, ix, sg, kw, s, u, par, f, jac):
-    """The quick Newton in place on s (u set there, or from u when not empty): (status, σ_min)."""
+def quick(ib, fb, s, u, par, f, jac):
+    """The quick Newton in place on s (u set there, or from u when not empty): (status, σ_min);
+    the model arrays packed in ib, fb (:func:`pack_model`)."""
+    ji, jf, li, lf, ix, sg, kw = _model(ib, fb, s.shape[0])
     nz = f.shape[0]
     for i in range(u.shape[0]):
         s[ix[nz + i]] = u[i]
@@ -139,15 +141,21 @@ def stepper_arrays(nq: int, n: int, nc: int) -> tuple[np.ndarray, ...]:
 
 
 @jit
-def _unpack(ib, fb, work, nq, n, nc):
-    """The arrays of :func:`pack_model` and :func:`stepper_arrays` from their flat buffers."""
+def _model(ib, fb, nq):
+    """The arrays of :func:`pack_model` from its flat buffers: (ji, jf, li, lf, ix, sg, kw)."""
     nj, m = ib[0], ib[1]
     a, b = 2 + 3 * nj, 2 + 3 * nj + 14 * m
     c, d, e = 15 * nj, 15 * nj + 60 * m, 15 * nj + 62 * m
-    ns, npr = ST_COEF + 2 * n + 2, nq * (n + 2)
     return (ib[2:a].reshape((nj, 3)), fb[:c].reshape((nj, 15)), ib[a:b].reshape((m, 14)),
             fb[c:d].reshape((m, 60)), ib[b:b + nq], fb[d:e].reshape((2, m)),
-            fb[e:e + 27 * nj].reshape((nj, 27)), work[:ns], work[ns:ns + npr].reshape((nq, n + 2)),
+            fb[e:e + 27 * nj].reshape((nj, 27)))
+
+
+@jit
+def _stepper(work, nq, n, nc):
+    """The arrays of :func:`stepper_arrays` from its flat buffer: (st, pred, hmap)."""
+    ns, npr = ST_COEF + 2 * n + 2, nq * (n + 2)
+    return (work[:ns], work[ns:ns + npr].reshape((nq, n + 2)),
             work[ns + npr:ns + npr + nq * nc].reshape((nq, nc)))
 
 
@@ -162,7 +170,8 @@ def step(ib, fb, work, amat, f, prev, prev_u, u, s, du, ddu, lw, lim):
     when prev, u, u̇ or ü has an entry that is not finite, or u lies outside ``lim`` ((2, n)
     lower and upper; (2, 0): none)."""
     n, nq, nc = u.shape[0], prev.shape[0], f.shape[0]
-    ji, jf, li, lf, ix, sg, kw, st, pred, hmap = _unpack(ib, fb, work, nq, n, nc)
+    ji, jf, li, lf, ix, sg, kw = _model(ib, fb, nq)
+    st, pred, hmap = _stepper(work, nq, n, nc)
     st[6] = 0.0
     if not _inputs_ok(prev, u, du, ddu, lim):
         return REFUSED
@@ -248,10 +257,12 @@ def at_state(ji, jf, li, lf, monitor, sg, kw, s, ds, f, amat, rmap, hmap, lw):
 
 
 @jit
-def at_state_checked(ji, jf, li, lf, monitor, sg, kw, s, ds, f, amat, rmap, hmap, lw, out):
+def at_state_checked(ib, fb, monitor, s, ds, f, amat, rmap, hmap, lw, out):
     """:func:`at_state` with ṡ for a caller that checked only the types and shapes: False,
     nothing evaluated, when s or ṡ has an entry that is not finite; else out = (σ_min, A
-    regular, max |f|, max |J ṡ|, max |ṡ|) for the caller's checks, and True."""
+    regular, max |f|, max |J ṡ|, max |ṡ|) for the caller's checks, and True. The model arrays
+    come packed in ib, fb (:func:`pack_model`: fewer arguments, a cheaper call)."""
+    ji, jf, li, lf, _, sg, kw = _model(ib, fb, s.shape[0])
     acc = 0.0
     for i in range(s.shape[0]):
         acc += s[i] * 0.0 + ds[i] * 0.0

@@ -164,8 +164,8 @@ class DynamicsEngine:
         return MinimalTerms(R=self.buffers.R.copy(), Rdot_du=self.buffers.rdot_du.copy(), M=M,
                             M_bar=m_bar, C_bar_du=c_bar, G_bar=g_bar, g=g, sigma_min=sigma)
 
-    def inverse_dynamics(self, u, du, ddu, guess: np.ndarray | None = None, *,
-                         loads=None, payload=None, check_limits: bool = True) -> InverseDynamicsResult:
+    def inverse_dynamics(self, u, du, ddu, guess: np.ndarray | None = None, loads=None,
+                         payload=None, check_limits: bool = True) -> InverseDynamicsResult:
         """Body of :meth:`ReducedDynamics.inverse_dynamics` (arguments, errors): the warm
         step from the last call (or from ``guess``), compiled where it serves."""
         if plain_arrays(self.n, u, du, ddu) and (guess is None or plain_arrays(self.nq, guess)):

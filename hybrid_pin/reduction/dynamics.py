@@ -150,8 +150,7 @@ class ReducedDynamics:
             LoopClosureError, AssemblyModeError: u cannot be assembled (naming the loop).
             SingularConfigurationError: a loop is at a dead centre.
         """
-        return self.engine.inverse_dynamics(u, du, ddu, guess, loads=loads, payload=payload,
-                                            check_limits=check_limits)
+        return self.engine.inverse_dynamics(u, du, ddu, guess, loads, payload, check_limits)
 
     def inverse_dynamics_derivatives(self, u, du, ddu, *, guess: np.ndarray | None = None,
                                      loads=None, payload=None, check_limits: bool = True
