@@ -209,17 +209,10 @@ class DynamicsEngine:
             self.payloads.tree(self.model, self.data, payload)
         # (a bad load is refused before the state moves)
         ext = None if loads is None else self.payloads.bind(model, loads)
-        if lim is None:
-            advanced = self._advance(stepper, u, du, ddu, guess, None, copy_r=False)
-            assert advanced is not None  # (None only with limits for the compiled step)
-            s = advanced[0]
-        else:  # (_advance's checked step, its layer spared on the hot path)
-            checked = stepper.step_checked(u, du, ddu, buf.lw, lim, guess)
-            if checked is None:
-                return None
-            s = checked
-            if not stepper.lifted:
-                compute_velocity_map(self.robot, buf, s, du=du, stepper=stepper, ddu=ddu)
+        advanced = self._advance(stepper, u, du, ddu, guess, lim, copy_r=False)
+        if advanced is None:
+            return None
+        s = advanced[0]
         lw = buf.lw
         tau = pin.rnea(model, data, s, buf.ds, buf.dds)  # (rows 0 and 2 of lw)
         jw = None if ext is None else ext.jacobians(model, data, s)  # τ_ext = Jᵀ w, projected
