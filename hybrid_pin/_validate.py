@@ -6,6 +6,7 @@ The library never returns NaN for NaN input: every entry point checks its arrays
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -18,9 +19,12 @@ _F64 = np.dtype(np.float64)  # (the fast path compares dtypes by identity: an eq
 # that is another object takes the full check, which copies)
 
 
-def vector(name: str, value: Any, size: int, what: str = "", copy: bool = False) -> np.ndarray:
+def vector(name: str, value: Any, size: int, what: str | Callable[[], str] = "",
+           copy: bool = False) -> np.ndarray:
     """``value`` as a (size,) float array (a fresh one with ``copy``), or ValueError naming it;
-    ``what`` follows the expected shape in the message (e.g. " for ['q1', 'q2']")."""
+    ``what`` follows the expected shape in the message (e.g. " for ['q1', 'q2']"), or is a
+    callable that returns it (built only for a message: an f-string of the joint names costs
+    more than the fast path's checks)."""
     # the per-state fast path: a (size,) float64 array whose v·v is finite has only finite
     # entries (NaN, inf or an overflowing v·v go the full check below, which decides)
     # (a strided, read-only or broadcast array is copied below: numba would compile its kernels
@@ -29,6 +33,8 @@ def vector(name: str, value: Any, size: int, what: str = "", copy: bool = False)
     if type(value) is np.ndarray and value.dtype is _F64 and value.shape == (size,) \
             and value.flags.carray and math.isfinite(value.dot(value)):
         return value.copy() if copy else value
+    if callable(what):
+        what = what()
     if value is None:
         raise ValueError(f"{name} is None; expected a ({size},) array{what}")
     try:

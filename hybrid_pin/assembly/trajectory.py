@@ -120,7 +120,7 @@ def assemble_warm(robot: ModelData, u, guess) -> np.ndarray:
     if guess is not None and robot.loops:
         kern = stacked_kernel(robot)
         if compiled_ready(kern):  # the one fast path; the robust solver once if it does not decide
-            u = vector("u", u, robot.n_u, f" for {robot.u_names}")
+            u = vector("u", u, robot.n_u, lambda: f" for {robot.u_names}")
             s = check_guess(robot, guess)
             status = quick_compiled(kern, s, ASSEMBLY_TOL, SINGULAR_TOL, u=u)
             if status == CLOSED or (status == UNDECIDED
