@@ -352,7 +352,7 @@ class HybridModel:
         prismatic = {j for j in range(1, model.njoints)
                      if self.joint_types[model.names[j]] == "prismatic"}.__contains__
         piv_p, pris_p = loop_pivots(model, data, side_p, f_pred, prismatic, anc, n_pin)
-        piv_s, _ = loop_pivots(model, data, side_s, f_succ, prismatic, anc, n_pin)
+        piv_s, _ = loop_pivots(model, data, side_s, f_succ, prismatic, anc, n_pin, side_p)
         return LoopClosure(
             name=rec.loop, loop_type=rec.loop_type, kind=rec.closure,
             assembly_mode=rec.assembly_mode, cut=rec.cut_joint, pred_frame=f_pred,

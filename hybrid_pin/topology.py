@@ -188,16 +188,19 @@ def spatial_weld_rows(model: pin.Model, data: pin.Data, cycle: Sequence[int],
 
 def loop_pivots(model: pin.Model, data: pin.Data, side: Sequence[int], frame: int,
                 prismatic: Callable[[int], bool], anc: int,
-                pin_axis: np.ndarray | None = None) -> tuple[int, int | None]:
+                pin_axis: np.ndarray | None = None,
+                other: Sequence[int] = ()) -> tuple[int, int | None]:
     """(pivot, prismatic q index) of one side of a cut: its first revolute joint that is not
     the cut pin itself (at least :data:`PIVOT_TOL` from the closure frame ``frame``, or from the
     pin's line along the unit world axis ``pin_axis`` of a planar loop: a joint on that line,
-    e.g. a 6d loop's pin joint beside its weld point, is the pin; the common ancestor ``anc``
-    if none), and the configuration index of a prismatic joint met before it (a cylinder's
-    stroke), from the placements in ``data``."""
+    e.g. a 6d loop's pin joint beside its weld point, is the pin), and the configuration index
+    of a prismatic joint met before it (a cylinder's stroke), from the placements in ``data``.
+    A side with no pivot (the cut on the common ancestor ``anc`` itself: type D's base) goes on
+    round the loop into the ``other`` side from its ancestor end, short of that side's first
+    joint (the base's other pivot: the ancestor's own joint is off the loop); ``anc`` if none."""
     stroke = None
     at_cut = data.oMf[frame].translation
-    for j in side:
+    for j in list(side) if side else list(reversed(other))[:-1]:
         if prismatic(j):
             stroke = model.joints[j].idx_q
             continue

@@ -142,3 +142,73 @@ def test_cut_points_apart_along_the_pin_close_the_same_pin(kind, caplog) -> None
             e[i] = h
             fd = (oracle.residual(apart, a.s + e) - oracle.residual(apart, a.s - e)) / (2 * h)
             assert np.max(np.abs(jac[:, i] - fd)) < FD_JAC_TOL, i
+
+
+#: crank, coupler, rocker and ground of the type-D wrist below [m]: Grashof crank-rocker
+#: (0.1 + 0.4 < 0.35 + 0.3), so each branch closes at every crank angle with no dead centre
+D_CRANK, D_COUPLER, D_ROCKER = 0.1, 0.35, 0.3
+#: the rocker's ground pin G on l1 (|G - C| = 0.4 from the crank pivot C = (0.4, 0, 0)) [m]
+D_GROUND_PIN = (0.4 - 0.4 * np.cos(np.pi / 6), 0.4 * np.sin(np.pi / 6), 0.0)
+#: an assembled point against the circle-intersection closed form [m] (closure tol 1e-12)
+D_POINT_TOL = 1e-9
+
+
+def _type_d_on_a_link() -> dict:
+    """A type-D four-bar in the x-y plane on l1, whose own joint q1 (the loops' common
+    ancestor) lies off the loop at l1's origin, beside the crank pivot and the rocker's pin."""
+    z = [0, 0, 1]
+
+    def rod(name, joint, xyz, length, parent=None):
+        out = {"name": name, "joint": {"name": joint, "type": "revolute", "axis": z,
+                                       "origin": {"xyz": list(xyz)}},
+               "inertial": {"mass": 0.5, "com": [length / 2, 0, 0],
+                            "shape": {"type": "rod", "radius": 0.01, "length": length,
+                                      "axis": "x"}}}
+        return out | ({"parent": parent} if parent else {})
+
+    return {"name": "d_on_link", "actuated": ["q1", "qd1", "q3"],
+            "end_effector": {"name": "tool", "link": "l3", "xyz": [0.1, 0, 0]},
+            "main_links": [rod("l1", "q1", (0, 0, 0), 0.5), rod("l2", "q2", (D_CRANK, 0, 0),
+                                                                D_COUPLER, parent="kd1"),
+                           rod("l3", "q3", (D_ROCKER, 0, 0), 0.1, parent="kd2")],
+            "loops": [{"name": "wrist", "type": "D", "base": "l1", "link": "l2",
+                       "lk1": rod("kd1", "qd1", (0.4, 0, 0), D_CRANK),
+                       "lk2": rod("kd2", "qd2", (D_COUPLER, 0, 0), D_ROCKER),
+                       "closure": {"joint": "md", "kind": "point", "axis": z,
+                                   "predecessor": {"xyz": [D_ROCKER, 0, 0]},
+                                   "successor": {"xyz": list(D_GROUND_PIN)}},
+                       "assembly_mode": 1}]}
+
+
+@pytest.mark.parametrize("mode", [1, -1])
+def test_type_d_branch_label_holds_over_a_crank_turn(mode) -> None:
+    """A type-D loop's cut pin is on its base, the common ancestor: the label's pivot on that
+    side is the base's other pivot (the crank's), not the base's own joint off the loop (with
+    it, the label flipped where the rocker crossed the line from G to l1's origin: mode +1
+    was refused at 8 of 13 crank angles, and -1 jumped between the two branches). Oracle:
+    per crank angle the two circle intersections for the coupler-rocker joint P; one mode
+    keeps P on one side of the line crank tip -> G over a whole turn, the other mode on the
+    other side (a Grashof crank-rocker has no dead centre to change side at)."""
+    import pinocchio as pin
+
+    import hybrid_pin
+
+    rob = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(_type_d_on_a_link()))
+    rob = rob.with_assembly_modes({"wrist": mode})
+    m, d = rob.model, rob.model.createData()
+    g = np.array(D_GROUND_PIN)
+    sides = set()
+    for qd1 in np.linspace(-np.pi, np.pi, 25):
+        s = rob.assemble([0.0, qd1, 0.0])
+        pin.forwardKinematics(m, d, s)
+        p = d.oMi[m.getJointId("qd2")].translation
+        a = np.array([0.4 + D_CRANK * np.cos(qd1), D_CRANK * np.sin(qd1), 0.0])  # crank tip
+        e = (g - a) / np.linalg.norm(g - a)
+        x = (np.linalg.norm(g - a) ** 2 + D_COUPLER**2 - D_ROCKER**2) / (2 * np.linalg.norm(g - a))
+        h = np.sqrt(D_COUPLER**2 - x**2)
+        normal = np.array([-e[1], e[0], 0.0])
+        hits = [a + x * e + side * h * normal for side in (1, -1)]
+        errs = [float(np.linalg.norm(p - hit)) for hit in hits]
+        assert min(errs) < D_POINT_TOL, (qd1, errs)
+        sides.add(int(np.argmin(errs)))
+    assert len(sides) == 1, f"mode {mode} jumps between the branches over a crank turn"
