@@ -32,7 +32,8 @@ def effort_bounds(robot: ModelData) -> tuple[np.ndarray, np.ndarray]:
 
     Returns:
         ``(lower, upper)`` [N m or N]: −effort and +effort of each joint's URDF limit (an
-        unlimited joint gives ±inf); for the stroke joint of a described cylinder (an
+        unlimited joint gives ±inf, and so does effort 0: a URDF joint with no ``<limit>``, such
+        as a ``continuous`` one, loads with effort 0, which no actuator means); for the stroke joint of a described cylinder (an
         ``<hp:cylinder>`` record of the URDF) −pull and +push, τ > 0 extending it. A
         hand-written loop carries no cylinder record: its stroke keeps the symmetric limit,
         whatever the direction of its prismatic axis.
@@ -40,6 +41,7 @@ def effort_bounds(robot: ModelData) -> tuple[np.ndarray, np.ndarray]:
     model = robot.model
     effort = np.array([model.effortLimit[model.joints[model.getJointId(u)].idx_v]
                        for u in robot.u_names], dtype=float)
+    effort[effort == 0.0] = np.inf  # no <limit> stated, not a zero-force actuator
     lower, upper = -effort, effort.copy()
     for cyl in robot.records.cylinders:
         if cyl.joint in robot.u_names:

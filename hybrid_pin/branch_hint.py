@@ -185,7 +185,12 @@ def _derive_group(provisional: ModelData, spec: ArmSpec, group: list[LoopSpec],
 def branch_source(robot: ModelData, loop: str) -> str:
     """Where a loop's branch came from: the description's sign, its ``assembly_hint`` (with the
     hint joint, the drawn value and the value assembled in the chosen branch at the drawn u),
-    or the URDF's ``hp:assembly_mode``."""
+    the URDF's ``hp:assembly_mode``, the URDF's zero configuration (a loop stating none) or the
+    caller's ``assembly_modes`` (``--assembly-mode``)."""
+    source = robot.loop(loop).record.mode_source
+    if source != "file":
+        return {"zero": "(from the URDF's zero configuration: its loop states no "
+                        "hp:assembly_mode)", "option": "(from assembly_modes / --assembly-mode)"}[source]
     spec = getattr(robot, "spec", None)
     lp = next((x for x in spec.loops if x.name == loop), None) if spec is not None else None
     if lp is None:

@@ -207,7 +207,8 @@ def _from_urdf_text(text: str, path: Path, spec: ArmSpec | None,
                                  str(path))
     if modes:  # the caller's branches win over the file's hp:assembly_mode
         records = dataclasses.replace(records, loops=tuple(
-            dataclasses.replace(rec, assembly_mode=modes.get(rec.loop, rec.assembly_mode))
+            dataclasses.replace(rec, assembly_mode=modes[rec.loop], mode_source="option")
+            if rec.loop in modes else rec
             for rec in records.loops))
     model = build_tree_model(text, str(path))
     if spec is not None:
@@ -237,7 +238,7 @@ def _modes_at_zero(robot: HybridRobot) -> UrdfRecords:
                          "configuration: its branch is chosen by the first assembly from a "
                          "given state (or give assembly_modes / --assembly-mode)",
                          robot.urdf_path, short_repr(rec.loop), short_repr(rec.cut))
-            rec = dataclasses.replace(rec, assembly_mode=mode)
+            rec = dataclasses.replace(rec, assembly_mode=mode, mode_source="zero")
         loops.append(rec)
     return dataclasses.replace(robot.records, loops=tuple(loops))
 

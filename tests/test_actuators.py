@@ -35,3 +35,23 @@ def test_a_hand_written_loop_keeps_the_symmetric_limit():
     lower, upper = effort_bounds(robot)
     assert np.array_equal(lower, -upper)
     assert upper[1] == pytest.approx(250e5 * math.pi * 0.11**2 / 4, rel=HAND_RTOL)  # its effort
+
+
+def test_a_urdf_joint_without_limit_is_unlimited(tmp_path) -> None:
+    """A continuous joint without ``<limit>`` (URDF makes it optional) loads with effort 0;
+    ``statics`` then warned that 1e-16 N m exceeds its "limit 0". Oracle: the file states
+    no limit, so the bounds are ±inf."""
+    import re
+
+    from _descriptions import urdfplus_path
+
+    import hybrid_pin
+    from hybrid_pin.actuators import effort_bounds
+
+    text = urdfplus_path("four_bar").read_text()
+    text, n = re.subn(r'<limit effort="20.0" velocity="5.0"/>', "", text)
+    assert n == 1
+    path = tmp_path / "no_limit.urdf"
+    path.write_text(text)
+    lower, upper = effort_bounds(hybrid_pin.load(path))
+    assert lower.tolist() == [-np.inf] and upper.tolist() == [np.inf]

@@ -159,3 +159,22 @@ def test_hint_on_one_loop_names_the_other_loop_that_cannot_close():
     assert info.value.loop == "boom_cyl"
     assert info.value.closable_range[0] == "boom_stroke"
     assert info.value.closable_range[2] < 0.4
+
+
+def test_branch_source_of_a_plain_urdfplus_loop_says_where_its_sign_came_from() -> None:
+    """A URDF+ loop without hp:assembly_mode takes its branch at the file's zero
+    configuration, and an assembly_modes option overrides a file's sign: ``check`` said
+    "from the URDF's hp:assembly_mode" for both. Oracle: the file holds no such attribute."""
+    from _descriptions import urdfplus_path
+
+    import hybrid_pin
+    from hybrid_pin.branch_hint import branch_source
+
+    path = urdfplus_path("four_bar")
+    assert "assembly_mode" not in path.read_text()
+    robot = hybrid_pin.load(path)
+    (loop,) = [lp.name for lp in robot.loops]
+    assert "zero configuration" in branch_source(robot, loop)
+    mode = robot.loop(loop).assembly_mode
+    assert "assembly_modes" in branch_source(hybrid_pin.load(path, {loop: mode}), loop)
+    assert "assembly_modes" in branch_source(robot.with_assembly_modes({loop: -mode}), loop)

@@ -89,8 +89,8 @@ def check_assembly_modes(modes: Any, loops: tuple[str, ...], source: str | None 
 def with_assembly_modes(robot: ModelData, modes: Mapping[str, int]) -> ModelData:
     """A robot like ``robot`` (same tree, spec and URDF; the same class) whose loops named in
     ``modes`` close in the given branch (+1 or -1); the others keep theirs."""
-    recs = tuple(dataclasses.replace(rec, assembly_mode=modes.get(rec.loop, rec.assembly_mode))
-                 for rec in robot.records.loops)
+    recs = tuple(dataclasses.replace(rec, assembly_mode=modes[rec.loop], mode_source="option")
+                 if rec.loop in modes else rec for rec in robot.records.loops)
     return type(robot)(robot.hybrid_model.copy(dataclasses.replace(robot.records, loops=recs)))
 
 

@@ -50,6 +50,7 @@ class LoopRecord:
     members: tuple[str, ...] = ()  # links of the cycle, predecessor side then successor side
     planar: bool | None = None  # hp:planar as written (None: not stated)
     has_axis: bool = True  # False: a fixed loop without <axis> (welded in all six directions)
+    mode_source: str = "file"  # assembly_mode: "file" as written, "zero" at s = 0, "option"
 
 
 
