@@ -33,10 +33,10 @@ def effort_bounds(robot: ModelData) -> tuple[np.ndarray, np.ndarray]:
     Returns:
         ``(lower, upper)`` [N m or N]: −effort and +effort of each joint's URDF limit (an
         unlimited joint gives ±inf, and so does effort 0: a URDF joint with no ``<limit>``, such
-        as a ``continuous`` one, loads with effort 0, which no actuator means); for the stroke joint of a described cylinder (an
-        ``<hp:cylinder>`` record of the URDF) −pull and +push, τ > 0 extending it. A
-        hand-written loop carries no cylinder record: its stroke keeps the symmetric limit,
-        whatever the direction of its prismatic axis.
+        as a ``continuous`` one, loads with effort 0, which no actuator means); for the stroke
+        joint of a described cylinder (an ``<hp:cylinder>`` record of the URDF) −pull and
+        +push, τ > 0 extending it. A hand-written loop carries no cylinder record: its stroke
+        keeps the symmetric limit, whatever the direction of its prismatic axis.
     """
     model = robot.model
     effort = np.array([model.effortLimit[model.joints[model.getJointId(u)].idx_v]
