@@ -276,9 +276,13 @@ def build_mjcf(robot: HybridRobot, keyframe_s: np.ndarray, *,
     for k, name in enumerate(robot.u_names):
         j = model.getJointId(name)
         unit = "N m" if _joint_axis(model, j)[0] == "hinge" else "N"
-        actuator.append(ET.Comment(f" {unit}, limited to the effort bounds "))
-        ET.SubElement(actuator, "motor", name=name, joint=name, gear="1",
-                      ctrlrange=_vec((float(lower[k]), float(upper[k]))))
+        bounds = (float(lower[k]), float(upper[k]))
+        finite = bool(np.isfinite(bounds).all())  # no <limit>: an unlimited motor
+        actuator.append(ET.Comment(f" {unit}, " + ("limited to the effort bounds " if finite
+                                                   else "unlimited (no effort limit) ")))
+        motor = ET.SubElement(actuator, "motor", name=name, joint=name, gear="1")
+        if finite:
+            motor.set("ctrlrange", _vec(bounds))
     keyframe = ET.SubElement(root, "keyframe")
     ET.SubElement(keyframe, "key", name="assembled",
                   qpos=_vec(s_key[model.idx_qs[j]] for j in order))

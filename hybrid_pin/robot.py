@@ -270,9 +270,10 @@ def load(path: str | Path, assembly_modes: Mapping[str, int] | None = None) -> H
         if assembly_modes is not None:
             modes = check_assembly_modes(assembly_modes, tuple(lp.name for lp in spec.loops),
                                          str(path))
-            spec = dataclasses.replace(spec, loops=tuple(
-                dataclasses.replace(lp, assembly_mode=modes[lp.name]) if lp.name in modes
-                else lp for lp in spec.loops))
+            spec = dataclasses.replace(spec, loops=tuple(  # the option wins over a hint too
+                dataclasses.replace(lp, assembly_mode=modes[lp.name], assembly_hint=None)
+                if lp.name in modes else lp for lp in spec.loops))
+            return build_robot(spec).with_assembly_modes(modes)  # check names its source
         return build_robot(spec)
     if path.suffix == ".urdf" or path.name.endswith(".urdf.xml"):
         text = read_urdf_text(path, field="URDF")

@@ -186,3 +186,30 @@ def test_load_urdf_closes_where_the_spec_robot_closes(forging_robot, tmp_path):
         s[got.model.joints[j].idx_q] = s_ref[forging_robot.model.joints[names.index(name)].idx_q]
     res = got.residual(s)
     assert np.max(np.abs(res)) < CLOSURE_TOL
+
+
+def test_assembly_modes_option_wins_over_an_assembly_hint(tmp_path) -> None:
+    """``load(yaml, assembly_modes=...)`` (the CLI's ``--assembly-mode``) on a loop whose
+    branch is an ``assembly_hint``, beside another hinted loop: the hints were derived again
+    at build, over the option, which was silently dropped. The arm is the mini excavator with
+    both cylinders hinted at their shipped pose. Oracle: the geometric label measured at the
+    assembled state."""
+    import yaml
+    from _descriptions import excavator_description, with_hint
+
+    from hybrid_pin.branch_hint import drawn_u
+    from hybrid_pin.closures import compute_assembly_modes
+
+    shipped = hybrid_pin.load(EXCAVATOR_DIR / "mini_excavator.yaml")
+    data = excavator_description()
+    u_mid = drawn_u(shipped, shipped.spec.loops[0])
+    s_mid = shipped.assemble(u_mid)
+    for loop, joint in (("boom_cyl", "q2"), ("stick_cyl", "q3")):
+        value = float(s_mid[shipped.model.joints[shipped.model.getJointId(joint)].idx_q])
+        data = with_hint(data, loop, {"joint": joint, "value": value})
+    path = tmp_path / "hinted.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert hybrid_pin.load(path).loop("boom_cyl").assembly_mode == -1  # the shipped sign
+    robot = hybrid_pin.load(path, {"boom_cyl": 1})
+    assert robot.loop("boom_cyl").assembly_mode == 1
+    assert compute_assembly_modes(robot, robot.assemble(u_mid))["boom_cyl"] == 1

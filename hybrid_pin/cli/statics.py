@@ -170,13 +170,15 @@ def _one_pose(robot, args: argparse.Namespace) -> PoseResult:
 def mark_effort_limits(robot, envelope: dict) -> list[str]:
     """Add each actuator's effort bounds (:func:`hybrid_pin.actuators.effort_bounds`: ±the
     URDF's ``<limit effort>``, or −pull/+push of a cylinder) and whether the envelope leaves
-    them to ``envelope``; the names that do. ``effort_limit`` is the larger magnitude."""
+    them to ``envelope``; the names that do. ``effort_limit`` is the larger magnitude (None,
+    JSON null, for a joint without a limit: JSON has no infinity)."""
     over = []
     lower, upper = effort_bounds(robot)
     for k, name in enumerate(robot.u_names):
         e = envelope[name]
-        e["effort_limit"] = float(max(upper[k], -lower[k]))
-        e["effort_bounds"] = [float(lower[k]), float(upper[k])]
+        limit = float(max(upper[k], -lower[k]))
+        e["effort_limit"] = limit if np.isfinite(limit) else None
+        e["effort_bounds"] = [b if np.isfinite(b) else None for b in map(float, (lower[k], upper[k]))]
         e["exceeds_effort_limit"] = bool(e["min"] < lower[k] or e["max"] > upper[k])
         if e["exceeds_effort_limit"]:
             over.append(name)
