@@ -243,9 +243,9 @@ class HybridModel:
             start += lp.rank
         self.n_constraints = start
         if free := free_dependent_joints(loops, self.z_idx, self.z_names):
-            raise SpecError("hp:actuated", list(self.u_names), f"the joints on no loop actuated: "
-                            f"nothing sets {free} (list them, or close a loop through them)",
-                            self._source)
+            raise SpecError("actuated" if spec else "hp:actuated", list(self.u_names), "the "
+                            f"joints on no loop actuated: nothing sets {free} (list them, or close "
+                            "a loop through them)", self._source)
         own_z, order, self.sequential = assign_own_z(loops, self.z_idx)
         self.loops = tuple(dataclasses.replace(lp, own_z=own_z[lp.name]) for lp in loops)
         #: loops whose rows do not imply closure: accepted states are checked on all rows

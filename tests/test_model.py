@@ -298,10 +298,11 @@ def test_too_many_joints_is_refused_before_any_data() -> None:
 def test_a_dependent_joint_on_no_loop_is_refused_naming_it() -> None:
     """Arm A with its last main joint q3 left out of ``actuated``: q3 lies on no loop's cycle,
     nothing sets it (J_z 2 x 3, no R). Refused at build, naming q3 and both ways out; before,
-    every solve failed later with a misleading dead-centre error."""
+    every solve failed later with a misleading dead-centre error. The field is the
+    description's ``actuated`` (it was named ``hp:actuated``, the URDF's, for a YAML)."""
     desc = examples.single_loop_arm("A")
     desc["actuated"] = ["q1", "qk1"]
-    with pytest.raises(SpecError, match=r"actuated.*nothing sets \['q3'\].*list them, or close "
+    with pytest.raises(SpecError, match=r"^actuated.*nothing sets \['q3'\].*list them, or close "
                                         r"a loop through them"):
         build_robot(spec_from_dict(desc))
 
