@@ -195,12 +195,13 @@ def loop_pivots(model: pin.Model, data: pin.Data, side: Sequence[int], frame: in
     pin's line along the unit world axis ``pin_axis`` of a planar loop: a joint on that line,
     e.g. a 6d loop's pin joint beside its weld point, is the pin), and the configuration index
     of a prismatic joint met before it (a cylinder's stroke), from the placements in ``data``.
-    A side with no pivot (the cut on the common ancestor ``anc`` itself: type D's base) goes on
-    round the loop into the ``other`` side from its ancestor end, short of that side's first
-    joint (the base's other pivot: the ancestor's own joint is off the loop); ``anc`` if none."""
+    A side with no pivot (the cut on the common ancestor ``anc`` itself, type D's base; or, for
+    a 6d weld, only the pin) goes on round the loop into the ``other`` side from its ancestor
+    end, short of that side's first joint (the base's other pivot: the ancestor's own joint is
+    off the loop); ``anc`` if none."""
     stroke = None
     at_cut = data.oMf[frame].translation
-    for j in list(side) if side else list(reversed(other))[:-1]:
+    for j in list(side) + list(reversed(other))[:-1]:  # round the loop if side has none
         if prismatic(j):
             stroke = model.joints[j].idx_q
             continue

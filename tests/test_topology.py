@@ -180,20 +180,24 @@ def _type_d_on_a_link() -> dict:
                        "assembly_mode": 1}]}
 
 
+@pytest.mark.parametrize("kind", ["point", "6d"])
 @pytest.mark.parametrize("mode", [1, -1])
-def test_type_d_branch_label_holds_over_a_crank_turn(mode) -> None:
+def test_type_d_branch_label_holds_over_a_crank_turn(mode, kind) -> None:
     """A type-D loop's cut pin is on its base, the common ancestor: the label's pivot on that
     side is the base's other pivot (the crank's), not the base's own joint off the loop (with
     it, the label flipped where the rocker crossed the line from G to l1's origin: mode +1
     was refused at 8 of 13 crank angles, and -1 jumped between the two branches). Oracle:
     per crank angle the two circle intersections for the coupler-rocker joint P; one mode
     keeps P on one side of the line crank tip -> G over a whole turn, the other mode on the
-    other side (a Grashof crank-rocker has no dead centre to change side at)."""
+    other side (a Grashof crank-rocker has no dead centre to change side at). A 6d weld's
+    base side holds only the pin: the same pivot."""
     import pinocchio as pin
 
     import hybrid_pin
+    from hybrid_pin import examples
 
-    rob = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(_type_d_on_a_link()))
+    arm = examples.set_closure_kind(_type_d_on_a_link(), kind)
+    rob = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(arm))
     rob = rob.with_assembly_modes({"wrist": mode})
     m, d = rob.model, rob.model.createData()
     g = np.array(D_GROUND_PIN)
