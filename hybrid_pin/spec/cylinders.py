@@ -276,4 +276,6 @@ def check_cylinder_tree(cylinders: Sequence[CylinderSpec], loops: Sequence[LoopS
         if parent.get(lp.link) != lp.base:
             raise ctx.err(f"cylinders[{cyl.name}].base", lp.base,
                           f"the body link {lp.link!r} hangs from "
-                          f"({parent.get(lp.link)!r}): a cylinder spans that joint")
+                          f"({parent.get(lp.link)!r}): a cylinder spans that joint (one mounted "
+                          "the other way round, its barrel on the link, is a hand-written type-A "
+                          "loop with the rod as lk1)")

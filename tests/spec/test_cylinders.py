@@ -299,3 +299,12 @@ def test_cylinder_on_dh_links_takes_its_pins_in_the_paper_frames():
         assert abs(np.linalg.norm(eye - pivot) - (1.0 + stroke)) < DH_POINT_TOL
         axis = data.J[3:, model.joints[model.getJointId("lift_pivot")].idx_v]  # world axis
         assert abs(abs(float(axis @ h1[:3, 2])) - 1.0) < DH_POINT_TOL  # parallel to q2's axis
+
+
+@pytest.mark.hostile
+def test_a_cylinder_on_a_link_that_does_not_hang_from_its_base_says_what_to_do():
+    """A designer's upside-down cylinder (barrel pinned on the child link) cannot be a part:
+    the refusal names the field and says how to describe it."""
+    with pytest.raises(SpecError, match=r"cylinders\[fold\]\.base.*other way round.*"
+                                        r"hand-written type-A loop with the rod as lk1"):
+        spec_from_dict(_bad("base", "column", cyl=1))
