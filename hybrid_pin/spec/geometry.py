@@ -23,6 +23,9 @@ from hybrid_pin.spec.limits import WORLD
 from hybrid_pin.spec.types import ArmSpec, LinkSpec, LoopSpec
 from hybrid_pin.tolerances import PARALLEL_TOL
 
+#: an axis error below this [deg] comes from a rounded angle, not from a spatial design
+ROUNDED_ANGLE_DEG = 0.01
+
 __all__ = ["LoopCycle", "loop_cycle", "check_loops_closable", "check_loop_axes",
            "four_bar_sides"]
 
@@ -238,13 +241,17 @@ def check_loop_axes(spec: ArmSpec) -> None:
         for (fld, what, given, _), a in zip(items, units, strict=True):
             if parallel(a, ref):
                 continue
-            angle = float(np.degrees(np.arccos(min(abs(float(a @ ref)), 1.0))))
+            angle = float(np.degrees(np.arctan2(np.linalg.norm(np.cross(a, ref)), abs(a @ ref))))
+            rounded = (" (so small an angle is a rounded number: an rpy or DH angle such as "
+                       "1.5708 for pi/2 is 3.7e-06 rad off; the axes must agree to "
+                       f"{PARALLEL_TOL:g}: write it to full precision, 1.5707963267948966)"
+                       if angle < ROUNDED_ANGLE_DEG else "")
             raise LoopGeometryError(
                 fld,
                 [float(v) for v in given],
                 f"the axis of {what} parallel to the loop's other axes ({np.round(ref, 9).tolist()} "
-                f"in the world at s = 0); it is {angle:.3g} deg off: a point-closed loop whose "
-                "joint axes are not parallel is not a planar four-bar (describe a spatial loop "
-                "with closure kind '6d')",
+                f"in the world at s = 0); it is {angle:.3g} deg off{rounded}: a point-closed loop "
+                "whose joint axes are not parallel is not a planar four-bar (describe a spatial "
+                "loop with closure kind '6d')",
                 spec.source,
             )

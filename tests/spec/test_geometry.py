@@ -126,3 +126,21 @@ def test_cylinder_sides_on_a_turntable_are_measured_in_the_loop_plane():
     q2 = s[robot.model.joints[robot.model.getJointId("q2")].idx_q]
     cos_s = (0.3 ** 2 + 0.25 ** 2 - 0.38 ** 2) / (2 * 0.3 * 0.25)
     assert abs(-np.sin(q2) - cos_s) < 1e-12
+
+
+@pytest.mark.hostile
+def test_an_axis_off_by_a_rounded_angle_says_so() -> None:
+    """A designer's rpy of 1.5708 for pi/2 turns a loop joint's axis 3.7e-6 rad out of the
+    loop's plane: refused (the axes must agree to 1e-9), and the message now says the angle
+    is a rounded number and how to write it. Oracle: the angle is |1.5708 - pi/2| [deg]."""
+    arm = examples.single_loop_arm("A", cylinder=True)
+    loop = arm["loops"][0]
+    loop["lk1"]["joint"]["origin"]["rpy"] = [1.5708, 0.0, 0.0]   # barrel turned about x
+    loop["lk1"]["joint"]["axis"] = [0.0, 0.0, 1.0]               # its z is then the arm's -y
+    loop["closure"]["axis"] = [0.0, 0.0, 1.0]                    # the rod's frame turns with it
+    off = f"{math.degrees(abs(1.5708 - math.pi / 2)):.3g} deg off"
+    with pytest.raises(LoopGeometryError, match=rf"{off} \(so small an angle is a rounded "
+                                                r"number.*1\.5707963267948966\)"):
+        hybrid_pin.spec_from_dict(arm)
+    loop["lk1"]["joint"]["origin"]["rpy"] = [math.pi / 2, 0.0, 0.0]
+    hybrid_pin.spec_from_dict(arm)  # to full precision it is the planar loop it was meant to be
