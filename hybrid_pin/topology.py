@@ -34,6 +34,7 @@ from hybrid_pin.tolerances import (
     AXIAL_OFFSET_TOL,
     GENERIC_SEED,
     MAX_BLOCK_COMBINATIONS,
+    PARALLEL_TOL,
     PIVOT_TOL,
     SPATIAL_AXES_TOL,
 )
@@ -195,10 +196,9 @@ def loop_pivots(model: pin.Model, data: pin.Data, side: Sequence[int], frame: in
     pin's line along the unit world axis ``pin_axis`` of a planar loop: a joint on that line,
     e.g. a 6d loop's pin joint beside its weld point, is the pin), and the configuration index
     of a prismatic joint met before it (a cylinder's stroke), from the placements in ``data``.
-    A side with no pivot (the cut on the common ancestor ``anc`` itself, type D's base; or, for
-    a 6d weld, only the pin) goes on round the loop into the ``other`` side from its ancestor
-    end, short of that side's first joint (the base's other pivot: the ancestor's own joint is
-    off the loop); ``anc`` if none."""
+    A side with no pivot (type D's base, the common ancestor ``anc``; a 6d weld's pin) goes on
+    round the loop into the ``other`` side from its ancestor end, short of that side's first
+    joint (the base's other pivot: ``anc``'s own joint is off the loop); ``anc`` if none."""
     stroke = None
     at_cut = data.oMf[frame].translation
     for j in list(side) + list(reversed(other))[:-1]:  # round the loop if side has none
@@ -343,7 +343,9 @@ def cycle_message(model: pin.Model, lp: Any, cycle_z: set[int]) -> str:
     """
     free_names = [model.names[j] for j in range(1, model.njoints)
                   if model.joints[j].idx_q in cycle_z]
-    row_kind = "planar rows" if lp.planar else "rows (spatial loop: all rows kept)"
+    row_kind = "planar rows" if lp.planar else ("rows (spatial loop: all rows kept; a point loop "
+                f"is planar when its revolute axes are parallel to its pin axis to {PARALLEL_TOL:g}: "
+                "an axis or angle written rounded, such as 1.5708 for pi/2, makes it spatial)")
     return (f"its cycle (predecessor {short_repr(lp.record.predecessor)}, "
             f"successor {short_repr(lp.record.successor)}) holds "
             f"{len(free_names)} dependent joint(s) {free_names} for "

@@ -216,3 +216,23 @@ def test_type_d_branch_label_holds_over_a_crank_turn(mode, kind) -> None:
         assert min(errs) < D_POINT_TOL, (qd1, errs)
         sides.add(int(np.argmin(errs)))
     assert len(sides) == 1, f"mode {mode} jumps between the branches over a crank turn"
+
+
+@pytest.mark.hostile
+def test_a_urdfplus_pin_axis_written_rounded_says_why_the_loop_is_spatial(tmp_path) -> None:
+    """A plain URDF+ four-bar whose loop axis is 1e-5 rad off its joints' axes (written
+    rounded) is a spatial loop with too few dependent joints: the refusal said only "does the
+    cut close a cycle through the loop's own members?". It now names the planarity rule."""
+    from _descriptions import urdfplus_path
+
+    import hybrid_pin
+    from hybrid_pin.exceptions import UrdfLoopError
+
+    text = urdfplus_path("four_bar").read_text()
+    head, loop = text.split("<loop ", 1)
+    assert loop.count('<axis xyz="0 0 1"/>') == 1
+    path = tmp_path / "rounded.urdf"
+    path.write_text(head + "<loop " + loop.replace('<axis xyz="0 0 1"/>', '<axis xyz="0 1e-5 1"/>'))
+    with pytest.raises(UrdfLoopError, match=r"spatial loop.*parallel to its pin axis to 1e-09.*"
+                                            r"written rounded"):
+        hybrid_pin.load(path)
