@@ -243,9 +243,9 @@ class HybridModel:
             start += lp.rank
         self.n_constraints = start
         if free := free_dependent_joints(loops, self.z_idx, self.z_names):
-            raise SpecError("hp:actuated", list(self.u_names), f"the joints on no loop actuated: "
-                            f"nothing sets {free} (list them, or close a loop through them)",
-                            self._source)
+            raise SpecError("actuated" if spec else "hp:actuated", list(self.u_names), "the "
+                            f"joints on no loop actuated: nothing sets {free} (list them, or close "
+                            "a loop through them)", self._source)
         own_z, order, self.sequential = assign_own_z(loops, self.z_idx)
         self.loops = tuple(dataclasses.replace(lp, own_z=own_z[lp.name]) for lp in loops)
         #: loops whose rows do not imply closure: accepted states are checked on all rows
@@ -352,7 +352,7 @@ class HybridModel:
         prismatic = {j for j in range(1, model.njoints)
                      if self.joint_types[model.names[j]] == "prismatic"}.__contains__
         piv_p, pris_p = loop_pivots(model, data, side_p, f_pred, prismatic, anc, n_pin)
-        piv_s, _ = loop_pivots(model, data, side_s, f_succ, prismatic, anc, n_pin)
+        piv_s, _ = loop_pivots(model, data, side_s, f_succ, prismatic, anc, n_pin, side_p)
         return LoopClosure(
             name=rec.loop, loop_type=rec.loop_type, kind=rec.closure,
             assembly_mode=rec.assembly_mode, cut=rec.cut_joint, pred_frame=f_pred,

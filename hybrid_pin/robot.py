@@ -207,7 +207,8 @@ def _from_urdf_text(text: str, path: Path, spec: ArmSpec | None,
                                  str(path))
     if modes:  # the caller's branches win over the file's hp:assembly_mode
         records = dataclasses.replace(records, loops=tuple(
-            dataclasses.replace(rec, assembly_mode=modes.get(rec.loop, rec.assembly_mode))
+            dataclasses.replace(rec, assembly_mode=modes[rec.loop], mode_source="option")
+            if rec.loop in modes else rec
             for rec in records.loops))
     model = build_tree_model(text, str(path))
     if spec is not None:
@@ -237,7 +238,7 @@ def _modes_at_zero(robot: HybridRobot) -> UrdfRecords:
                          "configuration: its branch is chosen by the first assembly from a "
                          "given state (or give assembly_modes / --assembly-mode)",
                          robot.urdf_path, short_repr(rec.loop), short_repr(rec.cut))
-            rec = dataclasses.replace(rec, assembly_mode=mode)
+            rec = dataclasses.replace(rec, assembly_mode=mode, mode_source="zero")
         loops.append(rec)
     return dataclasses.replace(robot.records, loops=tuple(loops))
 
@@ -269,9 +270,10 @@ def load(path: str | Path, assembly_modes: Mapping[str, int] | None = None) -> H
         if assembly_modes is not None:
             modes = check_assembly_modes(assembly_modes, tuple(lp.name for lp in spec.loops),
                                          str(path))
-            spec = dataclasses.replace(spec, loops=tuple(
-                dataclasses.replace(lp, assembly_mode=modes[lp.name]) if lp.name in modes
-                else lp for lp in spec.loops))
+            spec = dataclasses.replace(spec, loops=tuple(  # the option wins over a hint too
+                dataclasses.replace(lp, assembly_mode=modes[lp.name], assembly_hint=None)
+                if lp.name in modes else lp for lp in spec.loops))
+            return build_robot(spec).with_assembly_modes(modes)  # check names its source
         return build_robot(spec)
     if path.suffix == ".urdf" or path.name.endswith(".urdf.xml"):
         text = read_urdf_text(path, field="URDF")
