@@ -10,7 +10,9 @@ centre (σ_min of J_z, and of each loop's own block of J_z).
 Exit status 1 (:data:`~hybrid_pin.cli.status.EXIT_PROBLEM`) when the mobility nq - rank(J)
 differs from the number of actuated coordinates, when no reference configuration in the
 joint limits closes every loop, when a stroke limit lies outside the range over which its
-loop can close, or when a body's mass is above 1e6 kg (grams? :mod:`hybrid_pin.spec.units`).
+loop can close, when a loop passes a dead centre between the sampled poses of an actuated
+range (:mod:`hybrid_pin.assembly.dead_centres`), or when a body's mass is above 1e6 kg
+(grams? :mod:`hybrid_pin.spec.units`).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import pinocchio as pin
 
 from hybrid_pin import robot as robot_api
 from hybrid_pin.assembly import closable_stroke_range
+from hybrid_pin.assembly.dead_centres import find_dead_centres
 from hybrid_pin.branch_hint import branch_source, describe_branches
 from hybrid_pin.cli.status import EXIT_OK, EXIT_PROBLEM
 from hybrid_pin.exceptions import (
@@ -37,7 +40,8 @@ from hybrid_pin.spec.units import mass_warning
 __all__ = ["load_robot", "HELP", "RANK_TOL", "REFERENCE_FRACTIONS", "STROKE_LIMIT_TOL", "add_arguments",
            "add_assembly_mode_argument", "assembly_modes_of", "branch_source",
            "loop_sigma_min", "print_reference", "reference_configuration", "run",
-           "stroke_range_warnings", "unit_warnings", "dependent_limit_warnings"]
+           "stroke_range_warnings", "unit_warnings", "dependent_limit_warnings",
+           "dead_centre_warnings", "sweep_poses", "DEAD_CENTRE_BASES"]
 
 #: one-line help of the command in ``hybrid-pin --help``
 HELP = "print links, joints, u, z, loops and the mobility"
@@ -51,6 +55,9 @@ STROKE_LIMIT_TOL = 1e-9
 #: poses of the dependent-limit sweep: 3 levels per actuated joint (lower, middle, upper) up
 #: to this many poses, else the 2^n corners and the middle (a cold assembly each, ~ms)
 MAX_SWEEP_POSES = 81
+#: base poses of the dead-centre sweep: the reference and the first sweep poses (each one
+#: cold assembly and 2n warm walks of DEAD_CENTRE_SAMPLES steps, ~0.1 s)
+DEAD_CENTRE_BASES = 9
 #: a revolute limit at least this large [rad] is the unbounded default (no end stop declared)
 UNBOUNDED_ANGLE = 2 * np.pi - 1e-6
 
@@ -173,6 +180,59 @@ def stroke_range_warnings(robot, s: np.ndarray) -> list[str]:
     return warnings
 
 
+def sweep_poses(robot) -> tuple[np.ndarray, np.ndarray, list[tuple[float, ...]]]:
+    """(lower, upper, poses) of the actuated sweep: the ranges (an unbounded revolute: one
+    turn) and at most :data:`MAX_SWEEP_POSES` poses of the levels lower, middle, upper, else
+    the corners and the middle (no poses when a range is not finite)."""
+    model = robot.model
+    rev = np.array([robot.joint_types[n] == "revolute" for n in robot.u_names], dtype=bool)
+    lo = np.where(rev, np.maximum(model.lowerPositionLimit[robot.u_idx], -np.pi),
+                  model.lowerPositionLimit[robot.u_idx])  # (an unbounded revolute: one turn)
+    hi = np.where(rev, np.minimum(model.upperPositionLimit[robot.u_idx], np.pi),
+                  model.upperPositionLimit[robot.u_idx])
+    if not (np.isfinite(lo).all() and np.isfinite(hi).all()):
+        return lo, hi, []
+    levels = [(a, 0.5 * (a + b), b) for a, b in zip(lo, hi)]
+    poses = list(itertools.product(*levels)) if 3 ** len(levels) <= MAX_SWEEP_POSES else \
+        [*itertools.product(*[(a, b) for a, _, b in levels]), tuple(m for _, m, _ in levels)]
+    return lo, hi, poses
+
+
+def dead_centre_warnings(robot, s: np.ndarray) -> list[str]:
+    """A warning for every loop whose branch ends inside an actuated range (a dead centre, or
+    a regular pose where its declared assembly mode flips): each actuated joint with a declared
+    range (not an unbounded revolute) swept from the reference pose ``s`` and from the first
+    :data:`DEAD_CENTRE_BASES` - 1 sweep poses (:func:`sweep_poses`), the branch followed with
+    warm steps and the end located to 1e-4
+    (:func:`hybrid_pin.assembly.dead_centres.find_dead_centres`, its budget there)."""
+    lo, hi, poses = sweep_poses(robot)
+    if not robot.loops or not poses:
+        return []
+    bases = [np.asarray(s[robot.u_idx], dtype=float)] + \
+        [np.array(u) for u in poses[:DEAD_CENTRE_BASES - 1]]
+    model = robot.model
+    declared = np.array([robot.joint_types[n] != "revolute"
+                         or min(-model.lowerPositionLimit[iq], model.upperPositionLimit[iq])
+                         < UNBOUNDED_ANGLE for n, iq in zip(robot.u_names, robot.u_idx)])
+    swept = np.where(declared, lo, np.nan)  # a joint without a declared range is not swept
+    out = []
+    for dc in find_dead_centres(robot, bases, swept, hi):
+        unit = "m" if robot.joint_types[dc.joint] == "prismatic" else "rad"
+        what = ("motions through it change branch" if dc.closes_beyond else
+                "the loop cannot close past it in its branch")
+        where = (f"at {dc.joint} ≈ {dc.value:.4g} {unit} inside the actuated range "
+                 f"[{dc.lower:.6g}, {dc.upper:.6g}]")
+        at = f"at u = {np.round(dc.u, 4).tolist()}"
+        if dc.singular:
+            out.append(f"loop {dc.loop} reaches a dead centre {where} (sigma_min -> 0, "
+                       f"{dc.sigma_min:.3g} within 1e-4 of it, {at}): {what}")
+        else:
+            out.append(f"loop {dc.loop} leaves its declared assembly mode {where} ({at}; "
+                       f"sigma_min {dc.sigma_min:.3g} there, {dc.sigma_start:.3g} at the "
+                       f"start: a regular pose whose branch label changes): {what}")
+    return out
+
+
 def dependent_limit_warnings(robot) -> list[str]:
     """A warning for every dependent joint that leaves its declared range at a pose inside the
     actuated joints' ranges (a sweep of at most :data:`MAX_SWEEP_POSES` poses of the levels
@@ -181,16 +241,9 @@ def dependent_limit_warnings(robot) -> list[str]:
     joint at its end stop (a simulator with end stops, MuJoCo, does): the actuated ranges
     are then not all usable. Joints without a declared range are not checked."""
     model = robot.model
-    rev = np.array([robot.joint_types[n] == "revolute" for n in robot.u_names], dtype=bool)
-    lo = np.where(rev, np.maximum(model.lowerPositionLimit[robot.u_idx], -np.pi),
-                  model.lowerPositionLimit[robot.u_idx])  # (an unbounded revolute: one turn)
-    hi = np.where(rev, np.minimum(model.upperPositionLimit[robot.u_idx], np.pi),
-                  model.upperPositionLimit[robot.u_idx])
-    if not robot.loops or not (np.isfinite(lo).all() and np.isfinite(hi).all()):
+    _, _, poses = sweep_poses(robot)
+    if not robot.loops or not poses:
         return []
-    levels = [(a, 0.5 * (a + b), b) for a, b in zip(lo, hi)]
-    poses = list(itertools.product(*levels)) if 3 ** len(levels) <= MAX_SWEEP_POSES else \
-        [*itertools.product(*[(a, b) for a, _, b in levels]), tuple(m for _, m, _ in levels)]
     worst: dict[str, tuple[float, float, np.ndarray]] = {}
     for u in poses:
         try:
@@ -286,7 +339,8 @@ def run(args: argparse.Namespace) -> int:
         status = EXIT_PROBLEM
     if assembled:
         print_reference(robot, s)
-        for w in stroke_range_warnings(robot, s) + dependent_limit_warnings(robot):
+        for w in stroke_range_warnings(robot, s) + dependent_limit_warnings(robot) + \
+                dead_centre_warnings(robot, s):
             print(f"WARNING: {w}", file=sys.stderr)
             status = EXIT_PROBLEM
     if mobility != robot.n_u:

@@ -37,6 +37,15 @@ from hybrid_pin.spec import spec_from_dict
 
 #: printed values carry 6 significant digits
 PRINT_RTOL = 1e-5
+#: σ_min of a loop block within ~1e-4 of a dead centre: κ·1e-4 with κ ~ 1 m (0.16 at the
+#: forging robot's reference pose)
+FORGING_DEAD_SIGMA = 1e-3
+#: the dead centre is located to half the final bracket (DEAD_CENTRE_TOL / 2) plus the band
+#: ~1e-5 rad where the solver refuses to close (SINGULAR_TOL); printed to 4 significant digits
+DEAD_CENTRE_ATOL = 2e-4
+#: pitch [rad] given to both ground pivots' joints of the parallelogram: it moves the change
+#: point off q2 = 0 (the geometry, a parallelogram, is unchanged)
+PITCH = -0.3
 #: tool point from printed joint values: ≤ 5e-6 rad per angle times lever arms ≤ 1 m, 3 joints
 POSE_ATOL = 2e-5
 
@@ -190,9 +199,12 @@ def test_closable_range_is_not_claimed_for_pivots_on_different_bodies(tmp_path, 
     """The coupled bipod's cylinders run from the turntable to the forearm: the triangle rule
     does not hold there, so no range (and no warning) is printed for them."""
     code, out, err = run(["check", str(write(tmp_path, examples.coupled_arm()))], capsys)
-    assert code == 0, err
     assert "loop lift: closable range not computed" in out
-    assert "WARNING" not in err
+    assert "closable range [" not in err, err
+    # its declared strokes [0, 0.7] m do reach poses where a loop leaves its declared mode
+    # (the only warnings; located in tests/assembly/test_dead_centres.py)
+    assert all("leaves its declared assembly mode" in w for w in err.splitlines()
+               if "WARNING" in w), err
 
 
 def test_check_of_an_axis_typo_is_a_one_line_error(tmp_path, capsys):
@@ -241,13 +253,27 @@ def test_check_exits_1_when_no_reference_configuration_closes(tmp_path, capsys):
 
 @pytest.mark.hostile
 @pytest.mark.usefixtures("budget")
-def test_check_of_the_forging_robot_still_exits_0(capsys):
-    """The forging description is clean: mobility 4, every stroke limit inside its closable
-    range (q22's limit was 0.35 m, beyond theta2's dead centre at 0.30 m, until issue 14's
-    check reported it), no warning."""
+def test_check_of_the_forging_robot_names_its_dead_centre(capsys):
+    """The forging description: mobility 4, every stroke limit inside its closable range
+    (q22's limit was 0.35 m, beyond theta2's dead centre at 0.30 m, until issue 14's check
+    reported it). Its only warnings: loop theta4 passes a dead centre in the corner of small
+    strokes (q12 = 0 and q22 ≈ 0.04 m, q22 = 0 and q12 ≈ 0.07 m: between the sampled poses);
+    at each printed pose the smallest singular value of theta4's own J_z block, computed here,
+    is FORGING_DEAD_SIGMA or less (0.16 at the reference pose)."""
     code, out, err = run_cli(["check", str(FORGING_URDF)], capsys)
-    assert code == 0 and "mobility = nq - rank(J) = 12 - 8 = 4" in out
-    assert err.strip() == ""
+    assert code == 1 and "mobility = nq - rank(J) = 12 - 8 = 4" in out
+    warnings = [w for w in err.splitlines() if w.strip()]
+    poses = [re.search(r"WARNING: loop theta4 reaches a dead centre at q(12|22) ≈ \S+ m inside "
+                       r"the actuated range \[0, 0.(35|29)\] \(sigma_min -> 0, \S+ within 1e-4 of "
+                       r"it, at u = \[([^\]]+)\]", w) for w in warnings]
+    assert warnings and all(poses), err
+    robot = hybrid_pin.load(FORGING_URDF)
+    lp = next(lp for lp in robot.loops if lp.name == "theta4")
+    cols = [list(robot.z_idx).index(q) for q in lp.own_z]
+    for m in poses:
+        s = robot.assemble(np.array([float(v) for v in m[3].split(",")]))
+        jz = robot.split_jacobian(s)[1]
+        assert np.linalg.svd(jz[lp.row_slice][:, cols], compute_uv=False)[-1] <= FORGING_DEAD_SIGMA
 
 
 @pytest.mark.hostile
@@ -456,3 +482,45 @@ def test_check_on_the_crane_with_a_reversed_rod_axis_warns(tmp_path, capsys):
         np.testing.assert_allclose(mirrored.frame_position(mirrored.assemble(u)),
                                    crane.frame_position(crane.assemble(u)),
                                    atol=SAME_GEOMETRY_ATOL)
+
+
+
+def _parallelogram_change_point(arm: dict, lower: float, upper: float) -> float:
+    """q2 where l2 (hence the coupler's opposite side) is parallel to the ground link O-G, in
+    closed form from the description: l2's direction is R_y(pitch) R_y(-q2) x (axis -y), of
+    angle pitch - q2 in the arm plane; the ground link's angle is that of G - O."""
+    q2 = arm["main_links"][1]["joint"]
+    k1 = arm["loops"][0]["lk1"]["joint"]
+    o, g = np.array(q2["origin"]["xyz"], float), np.array(k1["origin"]["xyz"], float)
+    pitch = q2["origin"]["rpy"][1]
+    phi = math.atan2(-(g - o)[2], (g - o)[0])  # angle of G - O from x, positive towards -z
+    roots = [pitch - phi + k * math.pi for k in range(-3, 4)]
+    inside = [r for r in roots if lower < r < upper]
+    assert len(inside) == 1, roots
+    return inside[0]
+
+
+def test_check_locates_a_dead_centre_inside_an_actuated_range(tmp_path, capsys):
+    """Arm B's parallelogram with both ground pivots pitched by PITCH and q2 given [-0.4, 1.2]:
+    its change point lies inside q2's range. check exits 1 naming the loop and q2 at the
+    closed-form change point; a straight motion through it is refused by the trajectory solver
+    (its branch check, a second algorithm). With the example's own range, no such warning."""
+    arm = examples.single_loop_arm("B")
+    code, out, err = run(["check", str(write(tmp_path, arm))], capsys)
+    assert code == 0 and "dead centre" not in err, err
+    for joint in (arm["main_links"][1]["joint"], arm["loops"][0]["lk1"]["joint"]):
+        joint["origin"]["rpy"] = [0.0, PITCH, 0.0]
+    arm["main_links"][1]["joint"]["limits"] = {"lower": -0.4, "upper": 1.2}
+    code, out, err = run(["check", str(write(tmp_path, arm, "wide.yaml"))], capsys)
+    assert code == cli.EXIT_PROBLEM
+    m = re.search(r"WARNING: loop parallelogram reaches a dead centre at q2 ≈ (\S+) rad inside "
+                  r"the actuated range \[-0.4, 1.2\].*motions through it change branch", err)
+    assert m, err
+    expected = _parallelogram_change_point(arm, -0.4, 1.2)
+    assert float(m[1]) == pytest.approx(expected, abs=DEAD_CENTRE_ATOL)
+    robot = build_robot(spec_from_dict(arm))
+    s_ref = robot.assemble(np.array([0.0, 0.4, 0.0]))
+    U = np.zeros((41, 3))
+    U[:, 1] = np.linspace(0.4, -0.4, 41)
+    with pytest.raises(hybrid_pin.HybridPinError, match="parallelogram"):
+        robot.assemble_trajectory(U, s_ref)

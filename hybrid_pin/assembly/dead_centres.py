@@ -1,0 +1,259 @@
+"""Dead centres between sampled poses: where a closed branch ends along an actuated range.
+
+A loop that closes at every sampled pose of its actuated ranges may still pass a dead centre
+(a change point: σ_min of its J_z block → 0) between two samples; every motion through it then
+changes branch (:class:`~hybrid_pin.exceptions.AssemblyModeError`) or cannot go on. A
+parallelogram's change point (the coupler parallel to the ground link) is one: there its
+parallelogram and anti-parallelogram branches cross, the mode sign and det J_z keep their
+signs on both, and a warm step across it may land on the other branch without an error.
+
+:func:`find_dead_centres` follows the closed branch along lines of one actuated coordinate
+(the others fixed) with warm steps (:func:`~hybrid_pin.assembly.trajectory.assemble_warm`).
+A step u_a → u_b is *continuous* when it closes (no typed error), det J_z keeps its sign and
+the secant agrees with the tangents at both ends: |z_b - z_a - (dz/du)|_e Δu| ≤
+:data:`JUMP_RATIO` · max(|(dz/du)|_e Δu|, |Δu|) at e = a and at e = b (on a smooth branch the
+difference is O(Δu²); a step that lands on the crossing branch of a change point, the two
+branches' slopes s₁ ≠ s₂, leaves at least |s₂ - s₁| |Δu| / 2 at one of its ends however
+short the step is past the crossing). A step that is not is halved (and
+doubled again after one that is, an adaptive continuation) until a step of ``tol`` still
+fails: the middle of that step is the dead centre (a step shorter than the distance to a
+singular point passes, so the walk gets within ~tol / JUMP_RATIO of it).
+
+Budget: per line a cold assembly, then in each direction at most :data:`MAX_WALK_STEPS`
+steps (a clear range takes :data:`DEAD_CENTRE_SAMPLES`); the first dead centre in each
+direction ends that direction's walk.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from hybrid_pin.assembly.trajectory import assemble_warm
+from hybrid_pin.closures import (
+    check_jz_conditioning,
+    compute_jacobian,
+    compute_loop_mode_value,
+)
+from hybrid_pin.exceptions import (
+    AssemblyModeError,
+    LoopClosureError,
+    SingularConfigurationError,
+    SolverBudgetError,
+)
+from hybrid_pin.model_data import ModelData
+from hybrid_pin.tolerances import STATE_TOL
+
+__all__ = ["DEAD_CENTRE_SAMPLES", "DEAD_CENTRE_TOL", "JUMP_RATIO", "MAX_WALK_STEPS",
+           "SINGULAR_FRACTION", "DeadCentre", "find_dead_centres"]
+
+#: warm steps over an actuated range (a line): spacing ~0.05 rad on a range of 1.6 rad
+DEAD_CENTRE_SAMPLES = 32
+#: width of the final bracket [rad or m]: the located dead centre is within half of it
+#: (plus the ~1e-5 rad band of SINGULAR_TOL where the solver refuses to close)
+DEAD_CENTRE_TOL = 1e-4
+#: a warm step whose secant differs from a tangent by more than this fraction of its
+#: first-order motion left the branch (a smooth branch's is O(Δu²): ~0.05 of the motion at
+#: 0.05 rad steps on a curvature ~1, and halves with the step; a jump to the crossing branch
+#: of a change point leaves |s₂ - s₁| / 2 of it, ~0.7 for the example parallelogram);
+#: STATE_TOL absorbs the round-off of a closed state
+JUMP_RATIO = 0.25
+#: σ_min at the end of a branch below this fraction of its value at the walk's start counts as
+#: a dead centre (within tol = 1e-4 of one it is ~κ·1e-4 at a crossing, ~κ·1e-2 at a fold,
+#: κ ~ 1 against ~0.1-1 at a base pose)
+SINGULAR_FRACTION = 0.05
+#: steps of one walk at most (the 32 of a clear range, and ~30 per halving down to tol)
+MAX_WALK_STEPS = 400
+_ERRORS = (LoopClosureError, AssemblyModeError, SingularConfigurationError, SolverBudgetError)
+
+
+@dataclass(frozen=True)
+class DeadCentre:
+    """A dead centre located along an actuated range.
+
+    Attributes:
+        loop: name of the loop (as in the description).
+        joint: the actuated joint swept.
+        value: its value at the dead centre [rad or m] (within ``tol`` / 2).
+        lower, upper: the joint's swept range [rad or m].
+        u: (n,) actuated coordinates of the line (``joint``'s entry is ``value``).
+        closes_beyond: whether the loop closes (cold, in its declared mode) just past it
+            (a change of branch), or not (the branch ends: the loop cannot close beyond).
+        sigma_min: σ_min of J_z (its smallest over the loop blocks) at the last state of the
+            branch, within ``tol`` of it [m/rad or 1].
+        sigma_start: the same at the walk's start (the base pose).
+    """
+
+    loop: str
+    joint: str
+    value: float
+    lower: float
+    upper: float
+    u: np.ndarray
+    closes_beyond: bool
+    sigma_min: float
+    sigma_start: float
+
+    @property
+    def singular(self) -> bool:
+        """Whether σ_min fell to :data:`SINGULAR_FRACTION` of its start or below (a dead
+        centre), rather than the loop leaving its declared assembly mode on a regular branch
+        (its triangle AMB flattening where J_z is not singular)."""
+        return self.sigma_min <= SINGULAR_FRACTION * self.sigma_start
+
+
+def _det_sign(robot: ModelData, s: np.ndarray) -> float:
+    """The sign of det J_z at s (0 for a non-square J_z)."""
+    _, jz = _split(robot, s)
+    if jz.shape[0] != jz.shape[1] or not jz.size:
+        return 0.0
+    return float(np.sign(np.linalg.det(jz)))
+
+
+def _split(robot: ModelData, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(J_u, J_z) at s (:func:`~hybrid_pin.closures.compute_jacobian`'s columns)."""
+    jac = compute_jacobian(robot, s)
+    return jac[:, robot.u_idx], jac[:, robot.z_idx]
+
+
+def _first_order(robot: ModelData, s: np.ndarray, du: np.ndarray) -> np.ndarray:
+    """(dz/du) Δu at s: -J_z⁻¹ J_u Δu (least squares for a non-square J_z)."""
+    ju, jz = _split(robot, s)
+    return -np.linalg.lstsq(jz, ju @ du, rcond=None)[0]
+
+
+def _jumped_loop(robot: ModelData, s_a: np.ndarray, s_b: np.ndarray, du: np.ndarray
+                 ) -> str | None:
+    """The loop whose own z left the branch on the step s_a → s_b (None: continuous): the
+    secant checked against the tangents at both ends."""
+    z_idx = np.asarray(robot.z_idx)
+    lin_a, lin_b = _first_order(robot, s_a, du), _first_order(robot, s_b, du)
+    dz = s_b[z_idx] - s_a[z_idx]
+    corr = np.maximum(np.abs(dz - lin_a), np.abs(dz - lin_b))
+    scale = max(float(np.linalg.norm(lin_a)), float(np.linalg.norm(lin_b)),
+                float(np.linalg.norm(du)))
+    if np.linalg.norm(corr) <= JUMP_RATIO * scale + STATE_TOL:
+        return None
+    col = {int(q): k for k, q in enumerate(z_idx)}
+    worst = max(robot.loops, key=lambda lp: float(np.linalg.norm(
+        [corr[col[int(q)]] for q in lp.own_z if int(q) in col] or [0.0])))
+    return worst.name
+
+
+def _step(robot: ModelData, s_a: np.ndarray, u_b: np.ndarray, sign: float
+          ) -> tuple[np.ndarray | None, str | None]:
+    """Warm step to u_b: (state, None) if continuous, else (None, the loop that left)."""
+    du = u_b - s_a[robot.u_idx]
+    try:
+        s_b = assemble_warm(robot, u_b, s_a)
+    except _ERRORS as exc:
+        return None, getattr(exc, "loop", None) or robot.loops[0].name
+    if sign and _det_sign(robot, s_b) != sign:
+        return None, _weakest_loop(robot, s_b)
+    loop = _jumped_loop(robot, s_a, s_b, du)
+    return (s_b, None) if loop is None else (None, loop)
+
+
+def _weakest_loop(robot: ModelData, s: np.ndarray) -> str:
+    """The loop check_jz_conditioning names at s (the first loop if none is singular)."""
+    try:
+        check_jz_conditioning(robot, _split(robot, s)[1])
+    except SingularConfigurationError as exc:
+        return str(exc.loop)
+    return robot.loops[0].name
+
+
+def _flattest_loop(robot: ModelData, s: np.ndarray) -> str:
+    """The loop whose assembly-mode triangle AMB is flattest at s (|n·((A-M)×(B-M))|)."""
+    pin.framesForwardKinematics(robot.model, robot.data, s)
+    return min(robot.loops, key=lambda lp: abs(compute_loop_mode_value(robot.data, lp))).name
+
+
+def _sigma(robot: ModelData, s: np.ndarray) -> float:
+    """σ_min of J_z at s over its loop blocks (:func:`check_jz_conditioning`)."""
+    try:
+        return check_jz_conditioning(robot, _split(robot, s)[1])
+    except SingularConfigurationError as exc:
+        return float(exc.sigma_min)
+
+
+def _closes(robot: ModelData, u: np.ndarray) -> bool:
+    try:
+        assemble_warm(robot, u, None)
+    except _ERRORS:
+        return False
+    return True
+
+
+def _walk(robot: ModelData, s0: np.ndarray, k: int, end: float, h0: float, tol: float,
+          lower: float, upper: float) -> DeadCentre | None:
+    """Follow the branch from s0 along u[k] to ``end`` with steps of at most h0, halved on a
+    step that is not continuous and doubled again after one that is; the first dead centre
+    met (a step of ``tol`` that still fails), or None (also past :data:`MAX_WALK_STEPS`)."""
+    s_a, sign, h = s0, _det_sign(robot, s0), h0
+    direction = 1.0 if end > s0[robot.u_idx][k] else -1.0
+    for _ in range(MAX_WALK_STEPS):
+        a = float(s_a[robot.u_idx][k])
+        if direction * (end - a) <= 0.0:
+            return None
+        u_b = s_a[robot.u_idx].copy()
+        u_b[k] = a + direction * min(h, direction * (end - a))
+        s_b, loop = _step(robot, s_a, u_b, sign)
+        if s_b is not None:
+            s_a, h = s_b, min(2.0 * h, h0)
+            continue
+        if h > tol:
+            h *= 0.5
+            continue
+        u_c = u_b.copy()
+        u_c[k] = 0.5 * (a + float(u_b[k]))
+        beyond = u_b.copy()
+        beyond[k] = a + 2.0 * direction * tol
+        name = str(loop) if loop else robot.loops[0].name
+        sigma, sigma0 = _sigma(robot, s_a), _sigma(robot, s0)
+        if sigma > SINGULAR_FRACTION * sigma0:  # a regular pose: the loop whose label flips
+            name = _flattest_loop(robot, s_a)
+        return DeadCentre(name, robot.u_names[k], float(u_c[k]), lower, upper, u_c,
+                          _closes(robot, beyond), sigma, sigma0)
+    return None
+
+
+def find_dead_centres(robot: ModelData, bases: Sequence[np.ndarray], lower: np.ndarray,
+                      upper: np.ndarray, tol: float = DEAD_CENTRE_TOL,
+                      samples: int = DEAD_CENTRE_SAMPLES) -> list[DeadCentre]:
+    """The dead centres met along each actuated coordinate's range from each base pose.
+
+    Args:
+        robot: the hybrid robot.
+        bases: (n,) actuated poses [rad or m]; from each, every coordinate k is swept over
+            [lower[k], upper[k]] with the others at the base's values (a base that does not
+            close is skipped).
+        lower, upper: (n,) swept ranges of u [rad or m]; a coordinate whose range is not
+            finite and increasing (NaN) is not swept.
+        tol: width of the final bracket [rad or m].
+        samples: warm steps over a whole range.
+
+    Returns:
+        One :class:`DeadCentre` per (loop, joint), the first found (bases in order).
+    """
+    found: dict[tuple[str, str], DeadCentre] = {}
+    if not robot.loops:
+        return []
+    for base in bases:
+        base = np.asarray(base, dtype=float)
+        try:
+            s0 = assemble_warm(robot, base, None)
+        except _ERRORS:
+            continue
+        for k in range(robot.n_u):
+            lo, hi = float(lower[k]), float(upper[k])
+            if not hi > lo:
+                continue
+            for end in (hi, lo):
+                dc = _walk(robot, s0, k, end, (hi - lo) / samples, tol, lo, hi)
+                if dc is not None and (dc.loop, dc.joint) not in found:
+                    found[(dc.loop, dc.joint)] = dc
+    return list(found.values())
