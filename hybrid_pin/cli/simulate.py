@@ -65,7 +65,7 @@ from hybrid_pin.exceptions import (
     JointLimitError,
     SpecError,
 )
-from hybrid_pin.poses import parse_pose_text, pose_to_u
+from hybrid_pin.poses import parse_pose_text, parse_rates_text, pose_to_u
 from hybrid_pin.reduction import ReducedDynamics
 from hybrid_pin.reports import (
     MAX_TIME,
@@ -129,8 +129,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "deg/mm], or JOINT=VALUE items of any joints (e.g. "
                              "q_main=30deg,fold_stroke=300mm; the others at the reference "
                              "pose) (default: the mid-range reference pose)")
-    parser.add_argument("--du0", type=_vector_argument, metavar="V1,V2,...",
-                        help="initial u̇ [rad/s or m/s] (default 0)")
+    parser.add_argument("--du0", metavar="V1,V2,...|JOINT=RATE,...",
+                        help="initial u̇: one rate per actuated joint [rad/s or m/s, or with "
+                             "deg/s, mm/s], or JOINT=RATE items (e.g. q2=10deg/s; the others "
+                             "at rest) (default 0)")
     add_load_arguments(parser)
     parser.add_argument("--hold", type=hold_argument, action="append", default=[],
                         metavar="JOINT[=K|=oil[:BETA]]",
@@ -346,8 +348,7 @@ def run(args: argparse.Namespace) -> int:
     resolve_hold(tuple(robot.u_names), {n: None if isinstance(k, str) else k
                                         for n, k in hold.items()})  # unknown: refused now
     u0_values = None if args.u0 is None else _u0_values(robot, args.u0)
-    if args.du0 is not None:
-        check_vector("--du0", args.du0, robot.u_names)
+    du0 = np.zeros(robot.n_u) if args.du0 is None else parse_rates_text(robot, args.du0)
     tau_fn, tau_source = _tau_function(args.tau, robot.u_names, args.t_end)
     if u0_values is not None and set(u0_values) == set(robot.u_names):
         u0 = np.array([u0_values[n] for n in robot.u_names])
@@ -359,7 +360,6 @@ def run(args: argparse.Namespace) -> int:
                             f"{list(robot.u_names)}")
         u0 = s0[robot.u_idx] if u0_values is None else \
             pose_to_u(robot, u0_values, guess=s0).u
-    du0 = np.zeros(robot.n_u) if args.du0 is None else args.du0
     hold, held_as = _oil_columns(robot, hold, u0)
     dyn = ReducedDynamics(robot)
     bar = ProgressBar(steps, "simulating", enabled=False if args.quiet else None)

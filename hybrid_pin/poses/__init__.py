@@ -29,10 +29,11 @@ from hybrid_pin.poses.values import (
     parse_point,
     parse_pose_text,
     parse_quantity,
+    parse_rates_text,
     parse_value,
 )
 
 __all__ = ["TOOL_COLUMNS", "UNITS", "PoseResult", "Quantity", "convert_pose_rows", "default_u",
            "joint_indices", "joint_values", "parse_assignment", "parse_point", "parse_pose_text",
-           "parse_quantity", "parse_value", "pose_to_u", "read_pose_columns", "split_header",
-           "tool_to_u"]
+           "parse_quantity", "parse_rates_text", "parse_value", "pose_to_u", "read_pose_columns",
+           "split_header", "tool_to_u"]

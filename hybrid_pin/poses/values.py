@@ -19,7 +19,8 @@ from hybrid_pin.robot import HybridRobot
 from hybrid_pin.spec.limits import MAX_MAGNITUDE, check_number
 
 __all__ = ["UNITS", "Quantity", "default_u", "joint_indices", "joint_values",
-           "parse_assignment", "parse_point", "parse_pose_text", "parse_quantity", "parse_value"]
+           "parse_assignment", "parse_point", "parse_pose_text", "parse_quantity", "parse_rates_text",
+           "parse_value"]
 
 #: unit -> (the joint type it fits, its conversion to SI [rad or m], on floats and arrays);
 #: written right after the number
@@ -165,6 +166,45 @@ def parse_pose_text(robot: HybridRobot, text: str, field: str = "--pose") -> dic
     if twice:
         raise SpecError(field, text, f"each joint once ({twice} given twice)")
     return joint_values(robot, dict(pairs), field)
+
+
+def parse_rates_text(robot: HybridRobot, text: str, field: str = "--du0") -> np.ndarray:
+    """``--du0``: one rate per actuated joint in ``robot.u_names`` order, or ``JOINT=RATE``
+    items of actuated joints (the others at rest); a rate is a bare number [rad/s or m/s by
+    joint type] or a value in ``rad/s``, ``deg/s``, ``m/s`` or ``mm/s`` (``30deg/s``).
+    Returns u̇ (n,) in SI [rad/s or m/s].
+
+    Raises:
+        SpecError: naming ``field``: a bad item, a unit without ``/s``, a unit that does not
+            fit its joint, a joint given twice, a positional list of the wrong length.
+        MissingReferenceError: a name that is no actuated joint (listing them).
+    """
+    items = [p.strip() for p in str(text).split(",")]
+    if all("=" not in p for p in items):
+        if len(items) != robot.n_u:
+            raise SpecError(field, text, f"{robot.n_u} values, one rate per actuated joint "
+                            f"{list(robot.u_names)} in that order, or JOINT=RATE items (e.g. "
+                            "q2=10deg/s)")
+        pairs = list(zip(robot.u_names, items))
+    else:
+        pairs = [(n.strip(), v) for n, _, v in (p.partition("=") for p in items)]
+    out = np.zeros(robot.n_u)
+    seen: set[str] = set()
+    for name, rate in pairs:
+        if name not in robot.u_names:
+            raise MissingReferenceError(f"{field} joint", name, list(robot.u_names))
+        if name in seen:
+            raise SpecError(field, text, f"each joint once ({name!r} given twice)")
+        seen.add(name)
+        value = rate.strip()
+        unit = re.sub(_NUMBER, "", value, count=1)
+        if unit and not unit.endswith("/s"):
+            raise SpecError(f"{field} {name}", rate, "a rate: a bare number [rad/s or m/s] "
+                            "or a unit of ['deg/s', 'mm/s', 'm/s', 'rad/s'] (e.g. 10deg/s)")
+        value = value[:-2] if unit else value
+        out[robot.u_names.index(name)] = parse_value(
+            value, joint_type=robot.joint_types[name], field=f"{field} {name} [per s]")
+    return out
 
 
 def parse_point(text: str, field: str = "--tool") -> np.ndarray:

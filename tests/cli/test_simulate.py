@@ -48,6 +48,10 @@ SIMULATE_CASES: dict[str, tuple[list[str], tuple[str, ...]]] = {
     "du0 of 4 values": (["--t-end", "0.01", "--du0", "0,0,0,0"], ("--du0", "3 values")),
     "u0 huge": (["--t-end", "0.01", "--u0", "1e300,0.1,0"], ("--u0", "q1")),
     "du0 huge": (["--t-end", "0.01", "--u0", POSE, "--du0", "0,1e300,0"], ("--du0", "qk2")),
+    "du0 a position unit": (["--t-end", "0.01", "--du0", "qk2=25mm"], ("--du0 qk2", "deg/s")),
+    "du0 a unit of the other type": (["--t-end", "0.01", "--du0", "q1=25mm/s"], ("--du0 q1",)),
+    "du0 a dependent joint": (["--t-end", "0.01", "--du0", "qk1=1"], ("--du0", "qk2")),
+    "du0 twice": (["--t-end", "0.01", "--du0", "q1=1,q1=2"], ("--du0", "once")),
     "tau constant huge": (["--t-end", "0.01", "--u0", POSE, "--tau", "1e300,0,0"], ("--tau", "q1")),
     # loads and holds (issue 26, item 7)
     "payload huge": (["--t-end", "0.01", "--payload", "1e300"], ("--payload",)),
@@ -117,6 +121,32 @@ def test_a_run_shorter_than_the_default_step_is_one_step(arm_files, tmp_path, ca
                                "--u0", POSE, "--out", str(tmp_path / "out"), "-q"], capsys)
     assert code == 2 and "stub: stopped" in err, err
     assert asked == [(0.0005, 0.0005)]
+
+
+@pytest.mark.parametrize("du0, expected", [
+    ("q1=10deg/s,qk2=25mm/s", (10 * math.pi / 180, 0.025, 0.0)),  # by hand: π/18 rad/s, 25e-3 m/s
+    ("0.5rad/s,0.03m/s,-90deg/s", (0.5, 0.03, -math.pi / 2)),
+    ("0.5,0.03,-1", (0.5, 0.03, -1.0)),  # bare numbers: rad/s and m/s as before
+])
+def test_du0_takes_names_and_rate_units(arm_files, tmp_path, capsys, monkeypatch, du0, expected):
+    """--du0 as --u0: JOINT=RATE items (the others at rest) or one per actuated joint, in
+    rad/s, deg/s, m/s or mm/s; the command hands u̇ in SI to the integrator (stubbed)."""
+    asked: list[np.ndarray] = []
+
+    class Stub:
+        def __init__(self, robot):
+            pass
+
+        def simulate(self, u0, du0, tau, t_end, dt, **options):
+            asked.append(np.array(du0))
+            raise HybridPinError("stub: stopped before integrating")
+
+    monkeypatch.setattr("hybrid_pin.cli.simulate.ReducedDynamics", Stub)
+    code, err = run_cli_typed(["simulate", str(arm_files["arm"]), "--tau", "0,0,0", "--t-end",
+                               "0.01", "--u0", POSE, "--du0", du0, "--out",
+                               str(tmp_path / "out"), "-q"], capsys)
+    assert code == 2 and "stub: stopped" in err, err
+    np.testing.assert_allclose(asked[0], expected, rtol=1e-15, atol=0)  # exact conversions
 
 
 #: the hand RK4 step and the command's differ by the assembly tolerance of z only [rad, m]
