@@ -17,7 +17,9 @@ Usage::
     python scripts/compare_symbolic.py [--robot forging|A|B|C|D|A_cylinder|mixed|SPEC.yaml]
                                        [--samples N] [--json OUT]
 
-Exit status 0 when every comparison passes, 1 otherwise.
+Exit status 0 when every comparison passes, 1 otherwise, 2 when the straight-line trajectory
+crosses a dead centre (or leaves a loop's assembly mode): the script names the loop and the
+sample, without a traceback (pick another --seed, or widen nothing: the branch ends there).
 """
 
 from __future__ import annotations
@@ -119,8 +121,23 @@ def trajectory_states(spec, robot, ranges, n, rng):
         b = np.array([rng.uniform(lo, hi) for lo, hi in ranges])
         rate = (b - a) / 15.0
         U = a + np.outer(t, rate)
-    S = robot.assemble_trajectory(U)
+    try:
+        S = robot.assemble_trajectory(U)
+    except (hp.AssemblyModeError, hp.SingularConfigurationError, hp.LoopClosureError) as exc:
+        raise TrajectoryCrossesDeadCentre(getattr(exc, "loop", "?"),
+                                          getattr(exc, "sample", None), str(exc)) from exc
     return [(S[k], U[k], rate.copy(), np.zeros_like(rate)) for k in range(n)]
+
+
+class TrajectoryCrossesDeadCentre(hp.HybridPinError):
+    """The compared trajectory leaves the loops' declared branch (exit 2)."""
+
+    def __init__(self, loop: str, sample: int | None, detail: str) -> None:
+        self.loop, self.sample = loop, sample
+        near = "" if sample is None else f" near sample {sample}"
+        super().__init__(f"the trajectory crosses a dead centre of loop {loop!r}{near} (or "
+                         f"leaves its assembly mode); try another --seed. Solver: "
+                         f"{detail.splitlines()[0]}")
 
 
 # ---------------------------------------------------------------------- the two models
@@ -240,7 +257,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", type=Path, default=None, help="write the results as JSON")
     ap.add_argument("--seed", type=int, default=SEED)
     args = ap.parse_args(argv)
-    res = compare(args.robot, args.samples, args.seed)
+    try:
+        res = compare(args.robot, args.samples, args.seed)
+    except TrajectoryCrossesDeadCentre as exc:
+        print(f"compare_symbolic: {exc}", file=sys.stderr)
+        return 2
     print(f"Pinocchio vs symbolic model: {res['robot']} ({res['states']} states, "
           f"Pinocchio path: {res['pinocchio_path']}, build {res['build_seconds']:.1f} s)")
     print(_table(res["symbolic"]))

@@ -105,3 +105,38 @@ def test_bad_joint_order_is_rejected_naming_the_joints(arm_a):
     spec, _, _ = arm_a
     with pytest.raises(hp.HybridPinError, match="qk2"):
         build_symbolic_model(spec, ["q1", "q2", "qk1", "q3"])
+
+
+class _Draws:
+    """A stand-in rng: uniform() returns the given values in turn (the trajectory's ends)."""
+
+    def __init__(self, values):
+        self.values = list(values)
+
+    def uniform(self, lo, hi):
+        return self.values.pop(0)
+
+
+def test_a_trajectory_through_a_dead_centre_is_named_not_a_traceback(compare_script, capsys,
+                                                                       monkeypatch):
+    """Arm B's parallelogram has its change point at q2 = 0 (the crank parallel to the ground
+    link O-G, both on the x axis): the straight line q2 = 0.4 -> -0.4 crosses it; the script
+    names the loop and the sample, and main exits 2 with one line."""
+    arm = examples.single_loop_arm("B")
+    arm["main_links"][1]["joint"]["limits"] = {"lower": -0.4, "upper": 1.2}
+    spec = hp.spec_from_dict(arm)
+    robot = hp.build_robot(spec)
+    ranges = [(0.0, 0.0), (-0.4, 1.2), (0.0, 0.0)]
+    draws = _Draws([0.0, 0.4, 0.0, 0.0, -0.4, 0.0])  # a, then b
+    with pytest.raises(compare_script.TrajectoryCrossesDeadCentre,
+                       match=r"dead centre of loop 'parallelogram' near sample \d+") as info:
+        compare_script.trajectory_states(spec, robot, ranges, 41, draws)
+    assert 20 <= info.value.sample <= 21  # q2 = 0 is between samples 20 and 21 of 41
+
+    def crossing(*args, **kwargs):
+        raise info.value
+
+    monkeypatch.setattr(compare_script, "compare", crossing)
+    assert compare_script.main(["--robot", "B"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "parallelogram" in err and "Traceback" not in err
