@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 
 import numpy as np
 
@@ -37,6 +38,9 @@ __all__ = ["DEFAULT_POINTS", "HELP", "add_arguments", "footprint_argument", "ran
 
 #: one-line help of the command in ``hybrid-pin --help``
 HELP = "load chart: rated capacity at the tool point over outreach x height (limits, tipping)"
+#: a slew axis more than this [rad] from the vertical is named (1e-6 rad: a float-exact
+#: vertical axis gives ~1e-8 from arccos of a cosine rounded at 1e-16)
+TILT_NOTE = 1e-6
 #: grid points per axis by default, and of the workspace sweep that sets the default ranges
 DEFAULT_POINTS = 11
 
@@ -168,5 +172,9 @@ def run(args: argparse.Namespace) -> int:
     units = {u: "m" if robot.joint_types[u] == "prismatic" else "rad" for u in robot.u_names}
     load_chart.write_load_chart(chart, out, units, name=robot.name, inputs=(args.robot,),
                                 force=args.force)
+    if chart.axis_tilt is not None and chart.axis_tilt > TILT_NOTE:
+        print(f"note: the slew axis (joint {robot.model.names[1]!r}) is "
+              f"{np.degrees(chart.axis_tilt):.3g} deg from the vertical: outreach is measured "
+              "from the vertical through its point, height as world z", file=sys.stderr)
     print(json.dumps({"robot": robot.name, **chart.summary()}, indent=2))
     return EXIT_OK

@@ -16,6 +16,7 @@ from hybrid_pin.load_chart.chart import (
     compute_capacity,
     compute_load_chart,
     slew_axis,
+    slew_axis_tilt,
 )
 from hybrid_pin.load_chart.output import (
     OUTPUT_FILES,
@@ -28,4 +29,4 @@ from hybrid_pin.load_chart.tipping import Footprint, compute_body_masses, comput
 __all__ = ["DEFAULT_SAFETY", "MAX_CHART_POINTS", "OUTPUT_FILES", "PROBE_MASS", "Footprint",
            "LoadChart", "compute_body_masses", "compute_capacity", "compute_load_chart",
            "compute_tipping_bounds", "load_chart_csv", "require_matplotlib", "slew_axis",
-           "write_load_chart"]
+           "slew_axis_tilt", "write_load_chart"]

@@ -65,7 +65,7 @@ from hybrid_pin.spec.limits import check_number
 from hybrid_pin.workspace import UNREACHABLE_ERRORS, serpentine_order
 
 __all__ = ["DEFAULT_SAFETY", "MAX_CHART_POINTS", "PROBE_MASS", "SLEW_AXIS_TOL", "LoadChart",
-           "compute_capacity", "compute_load_chart", "slew_axis"]
+           "compute_capacity", "compute_load_chart", "slew_axis", "slew_axis_tilt"]
 
 log = logging.getLogger(__name__)
 
@@ -107,7 +107,7 @@ class LoadChart:
         reason: (nh, nr) why a point is unreachable, a sentence ("" where reachable).
         normal: (3,) unit normal of the plane the free joints move the tool point in, or
             None (they move it in space); lateral: (nh,) its lateral offset from the slew
-            axis per height [m] (0: the plane holds the axis).
+            axis per height [m] (0: the plane holds the axis); axis_tilt: slew_axis_tilt [rad].
     """
 
     radius: np.ndarray
@@ -130,6 +130,7 @@ class LoadChart:
     reason: np.ndarray | None = field(default=None, repr=False)
     normal: np.ndarray | None = None
     lateral: np.ndarray | None = None
+    axis_tilt: float | None = None
 
     def capacity_at(self, radius: float, height: float | None = None) -> float:
         """Capacity [kg] at the grid point nearest (radius, height) (with no height: the
@@ -154,6 +155,8 @@ class LoadChart:
             "radius_m": self.radius.tolist(), "height_m": self.height.tolist(),
             "points": int(ok.size), "reachable": int(ok.sum()),
             "fixed": dict(self.fixed), "axis_point_m": self.axis_point.tolist(),
+            "slew_axis_tilt_deg": None if self.axis_tilt is None else
+            float(np.degrees(self.axis_tilt)),
             "plane_direction": self.direction.tolist(),
             "plane_normal": None if self.normal is None else self.normal.tolist(),
             "lateral_offset_m": None if self.lateral is None else self.lateral.tolist(),
@@ -214,6 +217,23 @@ def slew_axis(robot: HybridRobot) -> tuple[np.ndarray, str | None]:
     """A point of the slew axis [m] and the slew joint's name (None: the first joint is not an
     actuated revolute about the vertical: the radius is then taken from the vertical through
     the first joint's origin)."""
+    point, axis, g = _first_axis(robot)
+    name = robot.model.names[1]
+    vertical = np.linalg.norm(g) > 0 and abs(axis @ g) >= (1.0 - SLEW_AXIS_TOL) * np.linalg.norm(g)
+    return point, (name if vertical and name in robot.u_names else None)
+
+
+def slew_axis_tilt(robot: HybridRobot) -> float | None:
+    """The angle [rad] of the first joint's (revolute) axis from gravity's vertical, in
+    [0, π/2] (None: the first joint is no revolute, or gravity is zero)."""
+    _, axis, g = _first_axis(robot)
+    na, ng = np.linalg.norm(axis), np.linalg.norm(g)
+    return float(np.arccos(min(abs(axis @ g) / (na * ng), 1.0))) if na > 0 and ng > 0 else None
+
+
+def _first_axis(robot: HybridRobot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The first joint's origin [m] and axis (world; zero if it is no revolute) at the neutral
+    configuration, and gravity [m/s²]."""
     model, data = robot.model, robot.data
     pin.forwardKinematics(model, data, pin.neutral(model))
     point = data.oMi[1].translation.copy()
@@ -223,10 +243,7 @@ def slew_axis(robot: HybridRobot) -> tuple[np.ndarray, str | None]:
         joint.shortname().replace("JointModel", ""), (0, 0, 0)), dtype=float)
     if hasattr(joint, "extract") and "RevoluteUnaligned" in joint.shortname():
         axis = np.asarray(joint.extract().axis, dtype=float)
-    axis = data.oMi[1].rotation @ axis
-    name = model.names[1]
-    vertical = np.linalg.norm(g) > 0 and abs(axis @ g) >= (1.0 - SLEW_AXIS_TOL) * np.linalg.norm(g)
-    return point, (name if vertical and name in robot.u_names else None)
+    return point, data.oMi[1].rotation @ axis, g
 
 
 def _check_fix(robot: HybridRobot, fix: Mapping[str, float] | None) -> dict[str, float]:
@@ -366,7 +383,7 @@ def compute_load_chart(robot: HybridRobot, radius, height, *,
     lateral = np.array([plane.lateral_offset(h) for h in height])
     return LoadChart(radius, height, tuple(robot.u_names), fixed, axis_point, plane.direction,
                      reachable, capacity, governing, U, tau0, tau1, lower, upper, safety,
-                     footprint, S, reason, plane.normal, lateral)
+                     footprint, S, reason, plane.normal, lateral, slew_axis_tilt(robot))
 
 
 def _held_text(robot: HybridRobot, fixed: Mapping[str, float], free: list[str]) -> str:

@@ -106,6 +106,34 @@ def test_an_outreach_inside_the_tools_lateral_offset_is_explained(tmp_path, caps
     assert [row[1] for row in written["unreachable_reason"]] == [None, None]
 
 
+#: the first joint's axis tilted by this [rad] towards x (rpy-free: the axis itself)
+AXIS_TILT = 0.2
+
+
+@requires("matplotlib")
+@pytest.mark.parametrize("tilted", [False, True], ids=["vertical", "tilted"])
+def test_a_slew_axis_off_the_vertical_is_said(tilted, tmp_path, capsys):
+    """The excavator's first joint about (sin a, 0, cos a): stderr says the axis is a (in deg)
+    from the vertical and how outreach and height are then measured; load_chart.json's summary
+    and stdout carry the angle. A vertical axis: 0 and no note."""
+    import yaml
+
+    data = yaml.safe_load(EXCAVATOR_YAML.read_text())
+    a = AXIS_TILT if tilted else 0.0
+    data["main_links"][0]["joint"]["axis"] = [float(np.sin(a)), 0.0, float(np.cos(a))]
+    arm = tmp_path / "arm.yaml"
+    arm.write_text(yaml.safe_dump(data))
+    code, stdout, err = run_cli(["load-chart", str(arm), "--radius", "1.5:2.0:2", "--height",
+                                 "0.0:0.5:2", "--fix", "q4=0", "--out", str(tmp_path / "c"), "-q"],
+                                capsys)
+    assert code == 0, err
+    assert json.loads(stdout)["slew_axis_tilt_deg"] == pytest.approx(np.degrees(a), abs=1e-9)
+    note = f"the slew axis (joint 'q1') is {np.degrees(AXIS_TILT):.3g} deg from the vertical"
+    assert (note in err) == tilted, err
+    if tilted:
+        assert "outreach is measured from the vertical through its point, height as world z" in err
+
+
 @pytest.mark.hostile
 @requires("matplotlib")
 @pytest.mark.parametrize(("extra", "words"), [

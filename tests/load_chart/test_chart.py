@@ -21,7 +21,13 @@ from _virtual_work import virtual_work_tau
 from hybrid_pin import build_robot, spec_from_dict
 from hybrid_pin.actuators import effort_bounds
 from hybrid_pin.exceptions import InputLimitError, MissingReferenceError, SpecError
-from hybrid_pin.load_chart import PROBE_MASS, compute_capacity, compute_load_chart, slew_axis
+from hybrid_pin.load_chart import (
+    PROBE_MASS,
+    compute_capacity,
+    compute_load_chart,
+    slew_axis,
+    slew_axis_tilt,
+)
 from hybrid_pin.reduction import ReducedDynamics
 
 #: virtual work against the rnea route: both are exact up to round-off on forces of ~1e4 N
@@ -235,3 +241,16 @@ def test_no_slew_joint_and_a_rolled_plane_by_forward_kinematics():
         p = data.oMf[robot.ee_frame].translation
         assert abs(np.hypot(p[0], p[1]) - RADII_TILT[1:][j]) < TOOL_TOL, (i, j, p)
         assert abs(p[2] - chart.height[i]) < TOOL_TOL
+
+
+@pytest.mark.parametrize("angle", [0.0, 0.3, np.pi / 2])
+def test_the_slew_axis_tilt_against_the_angle_given(angle):
+    """slew_axis_tilt: the first joint about (sin a, 0, cos a) under gravity -z is a from the
+    vertical; gravity itself tilted by b about y (a vertical axis) gives b (hand values)."""
+    robot = _tilt_rotator(first_axis=(np.sin(angle), 0.0, np.cos(angle)))
+    assert slew_axis_tilt(robot) == pytest.approx(angle, abs=1e-9)
+    upright = _tilt_rotator()
+    g = upright.model.gravity
+    g.linear = 9.81 * np.array([np.sin(angle), 0.0, -np.cos(angle)])
+    upright.model.gravity = g
+    assert slew_axis_tilt(upright) == pytest.approx(angle, abs=1e-9)
