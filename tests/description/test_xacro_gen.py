@@ -328,7 +328,11 @@ def test_cut_frames_sit_at_the_closure_points_and_are_ignored(case, tmp_path, ca
         f1, f2 = (b.model.getFrameId(f"closing_{lp.name}_{k}") for k in (1, 2))
         gap = b.data.oMf[f1].translation - b.data.oMf[f2].translation
         assert np.linalg.norm(gap) < CLOSE_TOL, (lp.name, gap)
-    assert cli_main(["check", str(framed)]) == 0
-    out = capsys.readouterr().out
+    # exit 0, but 1 for the forging robot: its loop theta4 passes a dead centre inside the
+    # actuated ranges (tests/cli/test_check.py), which cut frames do not change
+    assert cli_main(["check", str(framed)]) == (1 if case == "forging" else 0)
+    out, err = capsys.readouterr()
+    assert case != "forging" or all("loop theta4 reaches a dead centre" in w
+                                    for w in err.splitlines() if w.strip()), err
     links_line = next(ln for ln in out.splitlines() if ln.startswith("links ("))
     assert "closing_" not in links_line
