@@ -91,6 +91,7 @@ from hybrid_pin.tolerances import (
 
 __all__ = [
     "ASSEMBLY_TOL",
+    "robust_step",
     "compute_group_rows",
     "AssemblyResult",
     "solve_assembly",
@@ -368,3 +369,25 @@ def solve_assembly(robot: ModelData, u: np.ndarray, guess: np.ndarray | None = N
     return AssemblyResult(s, resmax, iters, modes, sigma)
 
 
+def robust_step(robot: ModelData, u: np.ndarray, start: np.ndarray | None,
+                flipped: tuple[str, int, int] | None, prev_u: np.ndarray | None) -> np.ndarray:
+    """The step to u where the fast step did not decide: :class:`AssemblyModeError` when a
+    continued motion closed in another branch (``flipped``: (loop, wanted, got)), else the
+    robust solver once from ``start``; f and J of the result are left in the stacked kernel,
+    its J_z conditioning checked and the det signs calibrated there."""
+    if flipped is not None:
+        # the continuation of the previous sample closes in the other branch: the
+        # motion crossed a dead centre (or the samples are too far apart); the robust
+        # solver would find the wanted branch elsewhere, a jump, not this motion
+        loop, wanted, got = flipped
+        raise AssemblyModeError(
+            loop, wanted, got,
+            f"continuing the motion from u = {vector_text(prev_u)} to u = "
+            f"{vector_text(u)}: it "
+            "passes a dead centre of this loop, or the samples are too far apart")
+    s = solve_assembly(robot, u, start, quick=False).s
+    kern, z_idx = stacked_kernel(robot), robot.z_idx
+    kern.evaluate(s)
+    check_jz_conditioning(robot, kern.J[:, z_idx])
+    kern.branch_ok(kern.J[:, z_idx], tolerances.SINGULAR_TOL)  # calibrates the det signs
+    return s

@@ -25,10 +25,10 @@ import numpy as np
 
 from hybrid_pin._validate import vector_text
 from hybrid_pin.assembly.branches import resolve_branches
+from hybrid_pin.assembly.continuity import MAX_HALVINGS, branch_jump
 from hybrid_pin.assembly.quick import quick_newton, undecided
-from hybrid_pin.assembly.robust import solve_assembly
-from hybrid_pin.closures import check_jz_conditioning
-from hybrid_pin.exceptions import AssemblyModeError, HybridPinError
+from hybrid_pin.assembly.robust import robust_step, solve_assembly
+from hybrid_pin.exceptions import BranchJumpError, HybridPinError
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.compiled_calls import (
     CLOSED,
@@ -49,7 +49,7 @@ from hybrid_pin.tolerances import (
     SINGULAR_TOL,
 )
 
-__all__ = ["TrajectoryStepper", "quick_newton", "robust_step", "note_sample", "TAYLOR_MAX_STEP"]
+__all__ = ["TrajectoryStepper", "quick_newton", "note_sample", "TAYLOR_MAX_STEP"]
 
 # positions of the predictor's flags and scalars in the stepper's state array (both paths)
 _RDOT_OK, _DU_SQ, _BEFORE_OK, _BEFORE_PENDING = (ST[k] for k in ("rdot_ok", "du_sq", "before_ok",
@@ -91,6 +91,7 @@ class TrajectoryStepper:
         self.kern = stacked_kernel(robot)
         self.kern.det_sign = None
         self.continuation = continuation
+        self._halvings = 0  # the sub-steps under way (_substep)
         self.prev = None if guess is None else np.asarray(guess, dtype=float)
         self.prev_u: np.ndarray | None = None
         self.sigma_min = np.nan   # σ_min of the J_z blocks at the current state [m/rad]
@@ -345,6 +346,10 @@ class TrajectoryStepper:
                             flipped if self.continuation and predict else None, self.prev_u)
         self.sigma_min = kern.last_sigma
         r_map, self.H = kern.velocity_maps()
+        if predict and self.continuation and not kern.monitor and self.prev is not None:
+            jump = branch_jump(robot, self.prev, s, u - self.prev_u, self.R, r_map)
+            if jump is not None:  # (the continuity test of assembly.continuity)
+                return self._substep(u, du, ddu, lw, lim, jump)
         np.copyto(self.R, r_map)
         self.prev, self.prev_u, self._ready = s, u, True
         # Ṙu̇ at prev comes with note_drift; the one of the state left becomes "before"
@@ -354,28 +359,21 @@ class TrajectoryStepper:
         return s
 
 
-def robust_step(robot: ModelData, u: np.ndarray, start: np.ndarray | None,
-                flipped: tuple[str, int, int] | None, prev_u: np.ndarray | None) -> np.ndarray:
-    """The step to u where the fast step did not decide: :class:`AssemblyModeError` when a
-    continued motion closed in another branch (``flipped``: (loop, wanted, got)), else the
-    robust solver once from ``start``; f and J of the result are left in the stacked kernel,
-    its J_z conditioning checked and the det signs calibrated there."""
-    if flipped is not None:
-        # the continuation of the previous sample closes in the other branch: the
-        # motion crossed a dead centre (or the samples are too far apart); the robust
-        # solver would find the wanted branch elsewhere, a jump, not this motion
-        loop, wanted, got = flipped
-        raise AssemblyModeError(
-            loop, wanted, got,
-            f"continuing the motion from u = {vector_text(prev_u)} to u = "
-            f"{vector_text(u)}: it "
-            "passes a dead centre of this loop, or the samples are too far apart")
-    s = solve_assembly(robot, u, start, quick=False).s
-    kern, z_idx = stacked_kernel(robot), robot.z_idx
-    kern.evaluate(s)
-    check_jz_conditioning(robot, kern.J[:, z_idx])
-    kern.branch_ok(kern.J[:, z_idx], SINGULAR_TOL)  # calibrates the det signs
-    return s
+    def _substep(self, u, du, ddu, lw, lim, jump: tuple[str, float]) -> np.ndarray | None:
+        """The step to u in two halves from the previous state (each tested again), after a
+        step that left the branch (:func:`~.continuity.branch_jump`); BranchJumpError after
+        MAX_HALVINGS halvings."""
+        if self._halvings >= MAX_HALVINGS:
+            mode = dict(zip((lp.name for lp in self.kern.loops), self.kern.wanted))[jump[0]]
+            raise BranchJumpError(jump[0], mode, jump[1], f"continuing the motion from u = "
+                                  f"{vector_text(self.prev_u)} to u = {vector_text(u)}")
+        self._halvings += 1
+        try:
+            assert self.prev_u is not None
+            self._step(self.prev_u + 0.5 * (u - self.prev_u), None, None, None, None, lim)
+            return self._step(u, None, du, ddu, lw, lim)
+        finally:
+            self._halvings -= 1
 
 
 def note_sample(exc: Exception, sample: int) -> Exception:

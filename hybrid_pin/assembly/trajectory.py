@@ -5,7 +5,7 @@ block-triangular J_z and the det-sign branch monitor), :func:`walk_trajectory` w
 in compiled loops (:func:`hybrid_pin.kernels.compiled_batch.walk`: predictor, quick Newton,
 branch monitor, R, ṡ, s̈); a sample it does not decide gets the stepper's verdict
 (:func:`hybrid_pin.assembly.quick.undecided`, then
-:func:`hybrid_pin.assembly.stepper.robust_step`: the robust solver once), and the walk goes on
+:func:`hybrid_pin.assembly.robust.robust_step`: the robust solver once), and the walk goes on
 from it. Everywhere else the per-state stepper of :mod:`hybrid_pin.assembly.stepper` serves.
 """
 
@@ -18,8 +18,8 @@ import numpy as np
 from hybrid_pin._validate import finite_rows, vector
 from hybrid_pin.assembly.branches import resolve_branches
 from hybrid_pin.assembly.quick import compiled_ready, quick_compiled, undecided
-from hybrid_pin.assembly.robust import check_guess, solve_assembly
-from hybrid_pin.assembly.stepper import TrajectoryStepper, note_sample, robust_step
+from hybrid_pin.assembly.robust import check_guess, robust_step, solve_assembly
+from hybrid_pin.assembly.stepper import TrajectoryStepper, note_sample
 from hybrid_pin.exceptions import HybridPinError, short_repr
 from hybrid_pin.kernels import compiled_batch as cb
 from hybrid_pin.kernels import stacked_kernel
