@@ -21,7 +21,6 @@ __all__ = [
     "LoopClosureError",
     "SingularConfigurationError",
     "AssemblyModeError",
-    "BranchJumpError",
     "NotAssembledError",
     "IncompatibleVelocityError",
     "UnreachableTargetError",
@@ -254,33 +253,17 @@ class IncompatibleVelocityError(_StateError):
 
 
 class AssemblyModeError(HybridPinError, RuntimeError):
-    """A loop closed in the mirror branch of the one the description asks for."""
+    """A loop closed in the mirror branch of the one the description asks for, or (``got`` =
+    ``expected``) a motion left its branch for another solution in the same mode."""
 
     def __init__(self, loop: str, expected: int, got: int, detail: str = "") -> None:
         self.loop = loop
         self.expected = expected
         self.got = got
         msg = (f"loop {loop!r} closed in assembly mode {got:+d}; "
-               f"the description asks for {expected:+d}")
+               f"the description asks for {expected:+d}") if got != expected else \
+            f"loop {loop!r} left the motion's branch in its assembly mode {got:+d}"
         super().__init__(msg + (f" ({detail})" if detail else ""))
-
-
-class BranchJumpError(AssemblyModeError):
-    """A continued motion's warm step closed on another solution of the loops with the same
-    assembly modes: the motion passes a fold or a dead centre between two samples (found by
-    the continuity test of :mod:`hybrid_pin.assembly.continuity`, after sub-steps).
-
-    Attributes:
-        loop: the loop whose own dependent coordinates jumped most.
-        jump: how far the closed state lay from the branch's continuation [rad or m].
-    """
-
-    def __init__(self, loop: str, mode: int, jump: float, detail: str = "") -> None:
-        self.loop, self.expected, self.got, self.jump = loop, mode, mode, jump
-        msg = (f"loop {loop!r} left the motion's branch: the closed state lies {jump:.3g} from "
-               f"its continuation in the same assembly mode {mode:+d} (a fold or dead centre "
-               "of the loops between the samples)")
-        RuntimeError.__init__(self, msg + (f" ({detail})" if detail else ""))
 
 
 class UnreachableTargetError(HybridPinError, RuntimeError):

@@ -12,7 +12,8 @@ the motion. On a curved branch the difference is ½ |z''| Δu² at each end, a f
 however short the step. So the stepper, where the test fails, sub-steps (halving Δu from the
 previous state, each half tested again): a curved branch passes after a halving or two, and
 the sub-stepped state is the motion's continuation; a jump that survives
-:data:`MAX_HALVINGS` halvings raises :class:`~hybrid_pin.exceptions.BranchJumpError`.
+:data:`MAX_HALVINGS` halvings raises :class:`~hybrid_pin.exceptions.AssemblyModeError` (in the
+loop's own mode: "left the motion's branch").
 """
 
 from __future__ import annotations

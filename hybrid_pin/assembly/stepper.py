@@ -28,7 +28,7 @@ from hybrid_pin.assembly.branches import resolve_branches
 from hybrid_pin.assembly.continuity import MAX_HALVINGS, branch_jump
 from hybrid_pin.assembly.quick import quick_newton, undecided
 from hybrid_pin.assembly.robust import robust_step, solve_assembly
-from hybrid_pin.exceptions import BranchJumpError, HybridPinError
+from hybrid_pin.exceptions import AssemblyModeError, HybridPinError
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.compiled_calls import (
     CLOSED,
@@ -361,12 +361,14 @@ class TrajectoryStepper:
 
     def _substep(self, u, du, ddu, lw, lim, jump: tuple[str, float]) -> np.ndarray | None:
         """The step to u in two halves from the previous state (each tested again), after a
-        step that left the branch (:func:`~.continuity.branch_jump`); BranchJumpError after
-        MAX_HALVINGS halvings."""
+        step that left the branch (:func:`~.continuity.branch_jump`); AssemblyModeError (in the
+        loop's own mode) after MAX_HALVINGS halvings."""
         if self._halvings >= MAX_HALVINGS:
             mode = dict(zip((lp.name for lp in self.kern.loops), self.kern.wanted))[jump[0]]
-            raise BranchJumpError(jump[0], mode, jump[1], f"continuing the motion from u = "
-                                  f"{vector_text(self.prev_u)} to u = {vector_text(u)}")
+            raise AssemblyModeError(jump[0], mode, mode, (
+                f"continuing the motion from u = {vector_text(self.prev_u)} to u = "
+                f"{vector_text(u)}, the closed state lies {jump[1]:.3g} from the branch: a fold "
+                "or dead centre of the loops between the samples"))
         self._halvings += 1
         try:
             assert self.prev_u is not None

@@ -15,7 +15,7 @@ import pytest
 from _closure_oracle import r_map, residual
 
 from hybrid_pin import build_robot, examples, spec_from_dict
-from hybrid_pin.exceptions import AssemblyModeError, BranchJumpError
+from hybrid_pin.exceptions import AssemblyModeError
 
 #: every returned state closes as an assembled one [m]
 CLOSED_TOL = 1e-9
@@ -50,8 +50,6 @@ def test_a_motion_before_the_fold_is_continuous(bipod):
 def test_a_motion_past_the_fold_is_refused_not_jumped(bipod):
     """Before the continuity test this returned states 1.68 rad apart (samples 38-39), both
     in the declared modes, without an error."""
-    with pytest.raises(AssemblyModeError) as info:
+    with pytest.raises(AssemblyModeError, match="dead centre") as info:
         bipod.assemble_trajectory(_motion(0.5012))
-    if isinstance(info.value, BranchJumpError):
-        assert info.value.loop in {lp.name for lp in bipod.loops} and info.value.jump > 0.1
-        assert "fold or dead centre" in str(info.value)
+    assert info.value.loop in {lp.name for lp in bipod.loops}

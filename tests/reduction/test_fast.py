@@ -66,6 +66,7 @@ def test_a_new_dynamics_reads_edited_inertias(monkeypatch):
 def engine_spy(monkeypatch, stepper) -> dict[str, int]:
     """Counts of the engine calls of ``stepper``: compiled warm steps, stacked-kernel quick
     Newtons and robust solves."""
+    from hybrid_pin.assembly import robust as robust_module
     from hybrid_pin.assembly import stepper as stepper_module
 
     counts = {"compiled": 0, "quick": 0, "robust": 0}
@@ -87,6 +88,9 @@ def engine_spy(monkeypatch, stepper) -> dict[str, int]:
                                 lambda args: args[0] is stepper.kern))
     monkeypatch.setattr(stepper_module, "solve_assembly",
                         counted("robust", stepper_module.solve_assembly,
+                                lambda args: args[0] is stepper.robot))
+    monkeypatch.setattr(robust_module, "solve_assembly",  # (robust_step's, in assembly.robust)
+                        counted("robust", robust_module.solve_assembly,
                                 lambda args: args[0] is stepper.robot))
     return counts
 
