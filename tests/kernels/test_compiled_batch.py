@@ -109,11 +109,11 @@ def test_walk_restarts_after_a_sample_it_does_not_close(monkeypatch):
     """A jump between two held poses: the walk stops at the sample its Newton does not close,
     the robust solver decides it (once: a spy counts its calls, sample 0 and the jump), and the
     walk goes on from there (every sample still lifted correctly, those after the jump too)."""
-    from hybrid_pin.assembly import stepper
+    from hybrid_pin.assembly import robust as robust_module  # (robust_step's solver)
 
     calls = []
-    robust = stepper.solve_assembly
-    monkeypatch.setattr(stepper, "solve_assembly",
+    robust = robust_module.solve_assembly
+    monkeypatch.setattr(robust_module, "solve_assembly",
                         lambda *a, **kw: calls.append(a[1].copy()) or robust(*a, **kw))
     robot = forging()
     ua, ub = np.array([0.3, 0.05, 0.05, 0.4]), np.array([0.3, 0.3, 0.28, 0.4])  # strokes [m]
