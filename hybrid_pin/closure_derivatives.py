@@ -36,7 +36,7 @@ from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.kernels.compiled import compiled_algebra
 from hybrid_pin.kernels.compiled_math import jit
 
-__all__ = ["skew", "mm", "mv", "skew3", "element_view", "ClosureFrames",
+__all__ = ["skew", "element_view", "ClosureFrames",
            "closure_row_derivatives", "compute_closure_derivatives", "frame_derivatives"]
 
 #: the ``pin.Data`` objects whose frame-rotation view a :class:`ClosureFrames` keeps (the
@@ -254,40 +254,6 @@ def _cross_to(x, y, out, r, add):
          x[4] * y[5] - x[5] * y[4], x[5] * y[3] - x[3] * y[5], x[3] * y[4] - x[4] * y[3])
     for a in range(6):
         out[r, a] = out[r, a] + c[a] if add else c[a]
-
-
-@jit
-def mm(a, b):
-    """a @ b for small 2-D arrays (explicit loops: no BLAS call)."""
-    out = np.zeros((a.shape[0], b.shape[1]))
-    for i in range(a.shape[0]):
-        for k in range(a.shape[1]):
-            aik = a[i, k]
-            if aik != 0.0:
-                for j in range(b.shape[1]):
-                    out[i, j] += aik * b[k, j]
-    return out
-
-
-@jit
-def mv(a, x):
-    """a @ x for a small 2-D array and a vector."""
-    out = np.zeros(a.shape[0])
-    for i in range(a.shape[0]):
-        acc = 0.0
-        for k in range(a.shape[1]):
-            acc += a[i, k] * x[k]
-        out[i] = acc
-    return out
-
-
-@jit
-def skew3(x):
-    """[x]×, compiled (the form of :func:`skew` inside compiled code)."""
-    out = np.zeros((3, 3))
-    out[0, 1], out[0, 2], out[1, 2] = -x[2], x[1], -x[0]
-    out[1, 0], out[2, 0], out[2, 1] = x[2], -x[1], x[0]
-    return out
 
 
 @jit
