@@ -34,27 +34,31 @@ MAX_HALVINGS = 8
 
 
 def branch_jump(robot: ModelData, s_a: np.ndarray, s_b: np.ndarray, du: np.ndarray,
-                r_a: np.ndarray, r_b: np.ndarray) -> tuple[str, float] | None:
-    """(loop, size) when the step s_a → s_b (Δu = du) left the branch, else None.
+                lin_a: np.ndarray, lin_b: np.ndarray, ratio: float = JUMP_RATIO
+                ) -> tuple[str, float] | None:
+    """(loop, size) when the step s_a → s_b (Δu = du) left the branch, else None: the secant
+    of the dependent coordinates against their first-order motions at both ends.
 
     Args:
         robot: the model (its loops' own dependent coordinates name the loop).
         s_a, s_b: (nq,) the closed states before and after the step.
         du: (n,) u_b - u_a.
-        r_a, r_b: (nq, n) the velocity maps R at s_a and s_b.
+        lin_a, lin_b: (n_z,) the first-order motions (dz/du) Δu at s_a and s_b (order of
+            ``robot.z_idx``).
+        ratio: the fraction of the motion a jump exceeds (:data:`JUMP_RATIO`; ``check``'s
+            walk, :mod:`hybrid_pin.assembly.dead_centres`, takes a tighter one).
 
-    Returns (the loop whose own z deviate most, the deviation [rad or m]) or None.
+    Returns (the loop whose own z deviate most, in norm; the deviation [rad or m]) or None.
     """
     z = np.asarray(robot.z_idx)
     dz = s_b[z] - s_a[z]
-    dev_a, dev_b = dz - r_a[z] @ du, dz - r_b[z] @ du
-    dev = np.maximum(np.abs(dev_a), np.abs(dev_b))
-    scale = max(float(np.linalg.norm(r_a[z] @ du)), float(np.linalg.norm(r_b[z] @ du)),
+    dev = np.maximum(np.abs(dz - lin_a), np.abs(dz - lin_b))
+    scale = max(float(np.linalg.norm(lin_a)), float(np.linalg.norm(lin_b)),
                 float(np.linalg.norm(du)))
     size = float(np.linalg.norm(dev))
-    if not size > JUMP_RATIO * scale + STATE_TOL:
+    if not size > ratio * scale + STATE_TOL:
         return None
     col = {int(q): k for k, q in enumerate(z)}
-    worst = max(robot.loops, key=lambda lp: max((dev[col[q]] for q in lp.own_z if q in col),
-                                                default=0.0))
+    worst = max(robot.loops, key=lambda lp: float(np.linalg.norm(
+        [dev[col[int(q)]] for q in lp.own_z if int(q) in col] or [0.0])))
     return worst.name, size

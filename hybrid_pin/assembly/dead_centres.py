@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from hybrid_pin.assembly.continuity import branch_jump
 from hybrid_pin.assembly.trajectory import assemble_warm
 from hybrid_pin.closures import (
     check_jz_conditioning,
@@ -45,7 +46,6 @@ from hybrid_pin.exceptions import (
     SolverBudgetError,
 )
 from hybrid_pin.model_data import ModelData
-from hybrid_pin.tolerances import STATE_TOL
 
 __all__ = ["DEAD_CENTRE_SAMPLES", "DEAD_CENTRE_TOL", "JUMP_RATIO", "MAX_WALK_STEPS",
            "SINGULAR_FRACTION", "DeadCentre", "find_dead_centres"]
@@ -128,19 +128,11 @@ def _first_order(robot: ModelData, s: np.ndarray, du: np.ndarray) -> np.ndarray:
 def _jumped_loop(robot: ModelData, s_a: np.ndarray, s_b: np.ndarray, du: np.ndarray
                  ) -> str | None:
     """The loop whose own z left the branch on the step s_a → s_b (None: continuous): the
-    secant checked against the tangents at both ends."""
-    z_idx = np.asarray(robot.z_idx)
-    lin_a, lin_b = _first_order(robot, s_a, du), _first_order(robot, s_b, du)
-    dz = s_b[z_idx] - s_a[z_idx]
-    corr = np.maximum(np.abs(dz - lin_a), np.abs(dz - lin_b))
-    scale = max(float(np.linalg.norm(lin_a)), float(np.linalg.norm(lin_b)),
-                float(np.linalg.norm(du)))
-    if np.linalg.norm(corr) <= JUMP_RATIO * scale + STATE_TOL:
-        return None
-    col = {int(q): k for k, q in enumerate(z_idx)}
-    worst = max(robot.loops, key=lambda lp: float(np.linalg.norm(
-        [corr[col[int(q)]] for q in lp.own_z if int(q) in col] or [0.0])))
-    return worst.name
+    secant checked against the tangents at both ends
+    (:func:`~hybrid_pin.assembly.continuity.branch_jump` at :data:`JUMP_RATIO`)."""
+    jump = branch_jump(robot, s_a, s_b, du, _first_order(robot, s_a, du),
+                       _first_order(robot, s_b, du), JUMP_RATIO)
+    return None if jump is None else jump[0]
 
 
 def _step(robot: ModelData, s_a: np.ndarray, u_b: np.ndarray, sign: float

@@ -347,7 +347,8 @@ class TrajectoryStepper:
         self.sigma_min = kern.last_sigma
         r_map, self.H = kern.velocity_maps()
         if predict and self.continuation and not kern.monitor and self.prev is not None:
-            jump = branch_jump(robot, self.prev, s, u - self.prev_u, self.R, r_map)
+            step, z = u - self.prev_u, robot.z_idx
+            jump = branch_jump(robot, self.prev, s, step, self.R[z] @ step, r_map[z] @ step)
             if jump is not None:  # (the continuity test of assembly.continuity)
                 return self._substep(u, du, ddu, lw, lim, jump)
         np.copyto(self.R, r_map)
