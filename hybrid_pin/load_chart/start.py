@@ -5,7 +5,8 @@ values). A designer's arm need not close there: a cylinder whose mid-stroke lies
 stroke its loop can close at (``check`` prints each cylinder's closable range) has no pose at
 the middle. :func:`start_pose` then tries the free joints at other fractions of their ranges,
 nearest the middle first, and keeps the first pose that assembles; a bounded number of cold
-assemblies (:data:`START_FRACTIONS` per free joint, at most :data:`MAX_START_TRIES` poses).
+assemblies (:data:`START_FRACTIONS` per free joint, fewer of them on an arm with more than 3
+free joints: at most :data:`MAX_START_TRIES` poses).
 Where none closes, the error says it is the chart's start pose, the poses tried and the first
 loop's error, instead of a bare closure error of a pose the user never asked for.
 """
@@ -48,8 +49,13 @@ def start_pose(robot: HybridRobot, fixed: Mapping[str, float]) -> tuple[np.ndarr
         if name in fixed:
             u0[k] = fixed[name]
     varied = [k for k, name in enumerate(robot.u_names) if name not in fixed and finite[k]]
-    combos = sorted(itertools.product(START_FRACTIONS, repeat=len(varied)),
-                    key=lambda fr: (sum(abs(f - 0.5) for f in fr), fr))[:MAX_START_TRIES]
+    # (as many of the fractions as keep their product within MAX_START_TRIES: all 7 for up to
+    # 3 free joints; never the 7^n product of a long arm, built and sorted for nothing)
+    k = len(START_FRACTIONS)
+    while k > 1 and k ** len(varied) > MAX_START_TRIES:
+        k -= 1
+    combos = sorted(itertools.product(START_FRACTIONS[:k], repeat=len(varied)),
+                    key=lambda fr: (sum(abs(f - 0.5) for f in fr), fr))
     first: Exception | None = None
     for fr in combos:
         u = u0.copy()
@@ -61,7 +67,7 @@ def start_pose(robot: HybridRobot, fixed: Mapping[str, float]) -> tuple[np.ndarr
             first = first or exc
     free = [robot.u_names[k] for k in varied]
     where = (f"the load chart's start pose: no pose of the free joints {free} at the fractions "
-             f"{list(START_FRACTIONS)} of their ranges closes ({len(combos)} tried, held "
+             f"{list(START_FRACTIONS[:k])} of their ranges closes ({len(combos)} tried, held "
              f"{dict(fixed)}); this is the first, at the middle of the ranges")
     if isinstance(first, LoopClosureError):
         raise LoopClosureError(first.loop, first.residual, first.u, first.closable_range,
