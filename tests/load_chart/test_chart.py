@@ -40,13 +40,26 @@ RADII = np.linspace(1.6, 2.9, 5)
 HEIGHTS = np.linspace(-0.5, 1.4, 5)
 
 
+def _governs_by_virtual_work(robot, chart, i: int, j: int) -> str:
+    """Chart point (i, j)'s governing limit (returned) checked by virtual work: its actuator
+    exactly at that limit at the rated capacity, no actuator beyond its own."""
+    lower, upper = effort_bounds(robot)
+    tau = virtual_work_tau(robot, chart.S[i, j], chart.capacity[i, j])
+    name, side = chart.governing[i, j].split(":")
+    k = robot.u_names.index(name)
+    limit = upper[k] if side in ("push", "positive") else lower[k]
+    assert abs(tau[k] - limit) <= VIRTUAL_WORK_RTOL * abs(limit), (i, j, tau, limit)
+    slack = VIRTUAL_WORK_RTOL * np.maximum(np.abs(lower), np.abs(upper))
+    assert np.all(tau <= upper + slack) and np.all(tau >= lower - slack), (i, j, tau)
+    return str(chart.governing[i, j])
+
+
 @pytest.fixture(scope="module")
 def chart(excavator):
     return compute_load_chart(excavator, RADII, HEIGHTS, fix={"q4": 0.0})
 
 
 def test_governing_actuator_exactly_at_its_limit_by_virtual_work(excavator, chart):
-    lower, upper = effort_bounds(excavator)
     ok = chart.reachable & np.isfinite(chart.capacity) & (chart.capacity > 0.0)
     assert ok.sum() >= 8, chart.reachable  # the test must see a real chart
     governing = set()
@@ -54,14 +67,7 @@ def test_governing_actuator_exactly_at_its_limit_by_virtual_work(excavator, char
         s = chart.S[i, j]
         p = excavator.frame_position(s)
         assert abs(np.hypot(p[0], p[1]) - RADII[j]) < TOOL_TOL and abs(p[2] - HEIGHTS[i]) < TOOL_TOL
-        tau = virtual_work_tau(excavator, s, chart.capacity[i, j])
-        name, side = chart.governing[i, j].split(":")
-        k = excavator.u_names.index(name)
-        limit = upper[k] if side in ("push", "positive") else lower[k]
-        assert abs(tau[k] - limit) <= VIRTUAL_WORK_RTOL * abs(limit), (i, j, tau, limit)
-        slack = VIRTUAL_WORK_RTOL * np.maximum(np.abs(lower), np.abs(upper))
-        assert np.all(tau <= upper + slack) and np.all(tau >= lower - slack), (i, j, tau)
-        governing.add(chart.governing[i, j])
+        governing.add(_governs_by_virtual_work(excavator, chart, i, j))
     assert len(governing) >= 2, governing  # more than one actuator governs somewhere
 
 
@@ -71,17 +77,9 @@ def test_a_pulling_cylinder_governs_the_forging_robot_by_virtual_work():
     robot = forging()
     chart = compute_load_chart(robot, np.linspace(0.3, 0.7, 3), np.linspace(1.05, 1.3, 3),
                                fix={"q4": 0.0})
-    lower, upper = effort_bounds(robot)
     sides = set()
     for i, j in zip(*np.nonzero(chart.reachable & (chart.capacity > 0)), strict=True):
-        tau = virtual_work_tau(robot, chart.S[i, j], chart.capacity[i, j])
-        name, side = chart.governing[i, j].split(":")
-        k = robot.u_names.index(name)
-        limit = upper[k] if side in ("push", "positive") else lower[k]
-        assert abs(tau[k] - limit) <= VIRTUAL_WORK_RTOL * abs(limit), (i, j, tau, limit)
-        slack = VIRTUAL_WORK_RTOL * np.maximum(np.abs(lower), np.abs(upper))
-        assert np.all(tau <= upper + slack) and np.all(tau >= lower - slack)
-        sides.add(side)
+        sides.add(_governs_by_virtual_work(robot, chart, i, j).split(":")[1])
     assert "pull" in sides, chart.governing
 
 
@@ -190,18 +188,11 @@ def test_a_held_tilt_reaches_the_grid_by_forward_kinematics(tilt_rotator, tilted
 
 
 def test_a_held_tilt_capacity_by_virtual_work(tilt_rotator, tilted_chart):
-    lower, upper = effort_bounds(tilt_rotator)
     chart = tilted_chart
     ok = chart.reachable & np.isfinite(chart.capacity) & (chart.capacity > 0.0)
     assert ok.any(), chart.capacity
     for i, j in zip(*np.nonzero(ok), strict=True):
-        tau = virtual_work_tau(tilt_rotator, chart.S[i, j], chart.capacity[i, j])
-        name, side = chart.governing[i, j].split(":")
-        k = tilt_rotator.u_names.index(name)
-        limit = upper[k] if side in ("push", "positive") else lower[k]
-        assert abs(tau[k] - limit) <= VIRTUAL_WORK_RTOL * abs(limit), (i, j, tau, limit)
-        slack = VIRTUAL_WORK_RTOL * np.maximum(np.abs(lower), np.abs(upper))
-        assert np.all(tau <= upper + slack) and np.all(tau >= lower - slack), (i, j, tau)
+        _governs_by_virtual_work(tilt_rotator, chart, i, j)
 
 
 def test_outreach_inside_the_lateral_offset_is_unreachable_with_a_reason(tilted_chart):
