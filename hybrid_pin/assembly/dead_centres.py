@@ -8,7 +8,9 @@ parallelogram and anti-parallelogram branches cross, the mode sign and det J_z k
 signs on both, and a warm step across it may land on the other branch without an error.
 
 :func:`find_dead_centres` follows the closed branch along lines of one actuated coordinate
-(the others fixed) with warm steps (:func:`~hybrid_pin.assembly.trajectory.assemble_warm`).
+(the others fixed) with warm steps: Newton alone from the first-order continuation
+(:func:`~hybrid_pin.assembly.quick.quick_newton`), and the robust solver
+(:func:`~hybrid_pin.assembly.trajectory.assemble_warm`) for a step of the final width only.
 A step u_a → u_b is *continuous* when it closes (no typed error), det J_z keeps its sign and
 the secant agrees with the tangents at both ends: |z_b - z_a - (dz/du)|_e Δu| ≤
 :data:`JUMP_RATIO` · max(|(dz/du)|_e Δu|, |Δu|) at e = a and at e = b (on a smooth branch the
@@ -32,7 +34,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from hybrid_pin.assembly.branches import resolve_branches
 from hybrid_pin.assembly.continuity import branch_jump
+from hybrid_pin.assembly.quick import quick_newton
 from hybrid_pin.assembly.trajectory import assemble_warm
 from hybrid_pin.closures import (
     check_jz_conditioning,
@@ -45,7 +49,9 @@ from hybrid_pin.exceptions import (
     SingularConfigurationError,
     SolverBudgetError,
 )
+from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.model_data import ModelData
+from hybrid_pin.tolerances import ASSEMBLY_TOL, SINGULAR_TOL
 
 __all__ = ["DEAD_CENTRE_SAMPLES", "DEAD_CENTRE_TOL", "JUMP_RATIO", "MAX_WALK_STEPS",
            "SINGULAR_FRACTION", "DeadCentre", "find_dead_centres"]
@@ -125,27 +131,49 @@ def _first_order(robot: ModelData, s: np.ndarray, du: np.ndarray) -> np.ndarray:
     return -np.linalg.lstsq(jz, ju @ du, rcond=None)[0]
 
 
-def _jumped_loop(robot: ModelData, s_a: np.ndarray, s_b: np.ndarray, du: np.ndarray
-                 ) -> str | None:
+def _jumped_loop(robot: ModelData, s_a: np.ndarray, s_b: np.ndarray, du: np.ndarray,
+                 lin_a: np.ndarray) -> str | None:
     """The loop whose own z left the branch on the step s_a → s_b (None: continuous): the
-    secant checked against the tangents at both ends
-    (:func:`~hybrid_pin.assembly.continuity.branch_jump` at :data:`JUMP_RATIO`)."""
-    jump = branch_jump(robot, s_a, s_b, du, _first_order(robot, s_a, du),
-                       _first_order(robot, s_b, du), JUMP_RATIO)
+    secant checked against the tangents at both ends (``lin_a`` the one at s_a,
+    :func:`~hybrid_pin.assembly.continuity.branch_jump` at :data:`JUMP_RATIO`)."""
+    jump = branch_jump(robot, s_a, s_b, du, lin_a, _first_order(robot, s_b, du), JUMP_RATIO)
     return None if jump is None else jump[0]
 
 
-def _step(robot: ModelData, s_a: np.ndarray, u_b: np.ndarray, sign: float
+def _continued(robot: ModelData, s_a: np.ndarray, u_b: np.ndarray, lin_a: np.ndarray
+               ) -> np.ndarray | None:
+    """The state at u_b by Newton alone (:func:`~hybrid_pin.assembly.quick.quick_newton`)
+    from the first-order continuation of s_a (z_a + ``lin_a``): None where that does not
+    close in the branch (the walk then halves its step; the robust solver judges the last
+    bracket only)."""
+    robot = resolve_branches(robot, s_a)
+    start = s_a.copy()
+    start[robot.z_idx] += lin_a
+    return quick_newton(stacked_kernel(robot), u_b, start, ASSEMBLY_TOL, SINGULAR_TOL)[0]
+
+
+def _step(robot: ModelData, s_a: np.ndarray, u_b: np.ndarray, sign: float, robust: bool
           ) -> tuple[np.ndarray | None, str | None]:
-    """Warm step to u_b: (state, None) if continuous, else (None, the loop that left)."""
+    """Warm step to u_b: (state, None) if continuous, else (None, the loop that left; None
+    where Newton alone did not close and ``robust`` is off). With ``robust`` the seeded
+    search of :func:`~hybrid_pin.assembly.trajectory.assemble_warm` closes it (and names the
+    loop that cannot close); without, :func:`_continued` (the walk's usual step: a failed
+    search costs up to a CPU second on a coupled arm, and each halving tried one)."""
     du = u_b - s_a[robot.u_idx]
-    try:
-        s_b = assemble_warm(robot, u_b, s_a)
-    except _ERRORS as exc:
-        return None, getattr(exc, "loop", None) or robot.loops[0].name
+    lin_a = _first_order(robot, s_a, du)
+    s_b: np.ndarray | None
+    if robust:
+        try:
+            s_b = assemble_warm(robot, u_b, s_a)
+        except _ERRORS as exc:
+            return None, getattr(exc, "loop", None) or robot.loops[0].name
+    else:
+        s_b = _continued(robot, s_a, u_b, lin_a)
+        if s_b is None:
+            return None, None
     if sign and _det_sign(robot, s_b) != sign:
         return None, _weakest_loop(robot, s_b)
-    loop = _jumped_loop(robot, s_a, s_b, du)
+    loop = _jumped_loop(robot, s_a, s_b, du, lin_a)
     return (s_b, None) if loop is None else (None, loop)
 
 
@@ -193,7 +221,9 @@ def _walk(robot: ModelData, s0: np.ndarray, k: int, end: float, h0: float, tol: 
             return None
         u_b = s_a[robot.u_idx].copy()
         u_b[k] = a + direction * min(h, direction * (end - a))
-        s_b, loop = _step(robot, s_a, u_b, sign)
+        s_b, loop = _step(robot, s_a, u_b, sign, robust=False)
+        if s_b is None and loop is None and h <= tol:  # the last bracket: the robust solver's
+            s_b, loop = _step(robot, s_a, u_b, sign, robust=True)
         if s_b is not None:
             s_a, h = s_b, min(2.0 * h, h0)
             continue

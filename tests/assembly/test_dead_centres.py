@@ -113,3 +113,28 @@ def test_the_coupled_bipod_leaves_its_declared_mode_where_located():
         t1, t2 = _triangle(robot, s1, dc.loop), _triangle(robot, s2, dc.loop)
         zero = pts[1] - t2 * (pts[1] - pts[0]) / (t2 - t1)
         assert zero == pytest.approx(dc.value, abs=MODE_ZERO_ATOL), (dc, t1, t2)
+
+
+def test_the_walk_takes_newton_steps_and_searches_only_its_last_bracket(monkeypatch):
+    """The walk's steps are Newton from the first-order continuation; the seeded robust search
+    (``assemble_warm``, up to a CPU second per failed step on the coupled bipod) runs for a
+    step of the final width only: at most once per walk that ends at a dead centre, plus the
+    cold start of each base and each located centre's ``closes_beyond``. Before, every halved
+    step searched: ~690 searches over the bipod's 6 walks from one base."""
+    from hybrid_pin.assembly import dead_centres
+
+    robot = build_robot(spec_from_dict(examples.coupled_arm()))
+    lo, hi = _ranges(robot)
+    calls = {"warm": 0, "cold": 0}
+    real = dead_centres.assemble_warm
+
+    def counted(rob, u, guess):
+        calls["cold" if guess is None else "warm"] += 1
+        return real(rob, u, guess)
+
+    monkeypatch.setattr(dead_centres, "assemble_warm", counted)
+    found = find_dead_centres(robot, [0.5 * (lo + hi)], lo, hi)
+    walks = 2 * robot.n_u
+    assert found  # (the bipod's fold and mode flips, located as in the test above)
+    assert calls["warm"] <= walks, calls
+    assert calls["cold"] <= 1 + walks, calls
