@@ -120,7 +120,7 @@ def test_the_walk_takes_newton_steps_and_searches_only_its_last_bracket(monkeypa
     (``assemble_warm``, up to a CPU second per failed step on the coupled bipod) runs for a
     step of the final width only: at most once per walk that ends at a dead centre, plus the
     cold start of each base and each located centre's ``closes_beyond``. Before, every halved
-    step searched: ~690 searches over the bipod's 6 walks from one base."""
+    step searched (``hybrid-pin check`` of the bipod: 727 searches, 24 s)."""
     from hybrid_pin.assembly import dead_centres
 
     robot = build_robot(spec_from_dict(examples.coupled_arm()))
