@@ -1,9 +1,12 @@
 """Benchmark section "derivatives" (issue 25): the analytic derivatives of the minimal form
 against Pinocchio's KKT route and against central differences through our own fast path.
 
-Per state along the robot's benchmark motion (the Fig. 10 input for the forging robot), in one
-rotating round-robin pass (the order changes every state, the garbage collector is off while a
-call runs), on fresh objects per pass:
+Along the robot's benchmark motion (the Fig. 10 input for the forging robot), each method over
+all states of a pass in a row, as an optimiser calls calcDiff over its knots (the order of the
+methods rotates from pass to pass; the garbage collector is off while a call runs), on fresh
+objects per pass. (Until 2026-12-24 the methods took turns at every state: each derivative call
+then followed 48 central-difference calls, which evicted a Python-level call's caches far more
+than the KKT route's single C++ call: 117 μs in a loop of its own, ~200 μs there.)
 
 * ``pin.constraintDynamics`` and the KKT route: ``constraintDynamics`` +
   ``computeConstraintDynamicsDerivatives`` (full coordinates, the reference of the targets);
@@ -67,8 +70,10 @@ def _rel(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.linalg.norm(a - b) / max(float(np.linalg.norm(b)), 1e-12))
 
 
-def _one_pass(robot, U, dU, ddU, TAU) -> tuple[dict[str, float], dict[str, float]]:
-    """Median μs per call of every method over the states, and the largest differences."""
+def _one_pass(robot, U, dU, ddU, TAU, shift: int = 0
+              ) -> tuple[dict[str, float], dict[str, float]]:
+    """Median μs per call of every method over the states (each method over all states in a
+    row, the methods in the order rotated by ``shift``), and the largest differences."""
     cms = robot.constraint_models
     data = robot.model.createData()
     cds = pin.StdVec_RigidConstraintData()
@@ -116,24 +121,28 @@ def _one_pass(robot, U, dU, ddU, TAU) -> tuple[dict[str, float], dict[str, float
     }
     names = list(methods)
     times: dict[str, list[float]] = {m: [] for m in names}
-    worst = {"inverse_vs_differences": 0.0, "forward_vs_differences": 0.0}
-    for k in range(len(U)):
-        order = names[k % len(names):] + names[:k % len(names)]
-        for m in order:
-            fn = methods[m]
+    kept: dict[str, list[Any]] = {key: [] for key in ("i", "f", "ci", "cf")}
+    key_of = {"inverse_dynamics_derivatives": "i", "forward_dynamics_derivatives": "f",
+              "central_differences_inverse": "ci", "central_differences_forward": "cf"}
+    for m in names[shift % len(names):] + names[:shift % len(names)]:
+        fn = methods[m]
+        for k in range(len(U)):  # (one method over consecutive states: calcDiff over knots)
             gc.disable()
             t0 = time.perf_counter_ns()
             fn(k)
             t1 = time.perf_counter_ns()
             gc.enable()
             times[m].append((t1 - t0) * 1e-3)
-        i, f = out["i"], out["f"]
+            if m in key_of:
+                kept[key_of[m]].append(out[key_of[m]])
+    worst = {"inverse_vs_differences": 0.0, "forward_vs_differences": 0.0}
+    for i, f, ci, cf in zip(kept["i"], kept["f"], kept["ci"], kept["cf"], strict=True):
         worst["inverse_vs_differences"] = max(
             worst["inverse_vs_differences"],
-            *(_rel(a, b) for a, b in zip((i.dtau_du, i.dtau_ddu, i.dtau_dddu), out["ci"])))
+            *(_rel(a, b) for a, b in zip((i.dtau_du, i.dtau_ddu, i.dtau_dddu), ci)))
         worst["forward_vs_differences"] = max(
             worst["forward_vs_differences"],
-            *(_rel(a, b) for a, b in zip((f.dddu_du, f.dddu_ddu, f.dddu_dtau), out["cf"])))
+            *(_rel(a, b) for a, b in zip((f.dddu_du, f.dddu_ddu, f.dddu_dtau), cf)))
     return {m: float(np.median(v)) for m, v in times.items()}, worst
 
 
@@ -147,7 +156,7 @@ def bench_derivatives(robot_name: str, robot, calls: int, passes: int) -> dict[s
     medians, worst = [], {"inverse_vs_differences": 0.0, "forward_vs_differences": 0.0}
     for p in range(passes):
         log.info("[bench] derivatives: pass %d/%d over %d states ...", p + 1, passes, len(U))
-        med, w = _one_pass(robot, U, dU, ddU, TAU)
+        med, w = _one_pass(robot, U, dU, ddU, TAU, p)
         medians.append(med)
         worst = {k: max(worst[k], w[k]) for k in worst}
     methods: dict[str, dict[str, Any]] = {}
