@@ -89,17 +89,9 @@ from hybrid_pin.tolerances import (
     STALL_REL,
 )
 
-__all__ = [
-    "ASSEMBLY_TOL",
-    "robust_step",
-    "compute_group_rows",
-    "AssemblyResult",
-    "solve_assembly",
-    "compute_assembly_modes",
-    "closable_stroke_range",
-    "joint_of_q",
-    "check_guess",
-]
+__all__ = ["ASSEMBLY_TOL", "robust_step", "compute_group_rows", "AssemblyResult",
+           "solve_assembly", "compute_assembly_modes", "closable_stroke_range", "joint_of_q",
+           "check_guess"]
 
 #: a start whose largest residual is at most this is closed to round-off [m, rad] (a few ulps
 #: at the 1 m scale of these arms: a Gauss-Newton step cannot improve it, so none is taken)
@@ -126,14 +118,26 @@ def compute_group_rows(robot: ModelData, lps, s: np.ndarray, cols: np.ndarray):
         f, jac = np.empty(kern.nc), np.empty((kern.nc, kern.nv))
         ck.rows(s, f, jac)
         ck.last_s = None  # (its kinematics are of a trial state: nobody else's)
-        rows = np.concatenate([np.arange(lp.row_slice.start, lp.row_slice.stop) for lp in lps])
-        return f[rows], jac[np.ix_(rows, cols)]
+        rows, ix = _group_index(robot, lps, cols)
+        return f[rows], jac[ix]
     pin.computeJointJacobians(robot.model, robot.data, s)
     pin.updateFramePlacements(robot.model, robot.data)
     parts = [compute_loop_rows(robot.model, robot.data, lp, cols) for lp in lps]
     if len(parts) == 1:
         return parts[0][0], parts[0][1]
     return np.concatenate([p[0] for p in parts]), np.vstack([p[1] for p in parts])
+
+
+def _group_index(robot: ModelData, lps, cols: np.ndarray) -> tuple[np.ndarray, tuple]:
+    """(the stacked rows of ``lps``, the (rows, cols) index of their Jacobian block), formed
+    once per group (the damped Newton reads them at every iteration)."""
+    known = robot.hybrid_data.kernels.setdefault("robust_rows", {})
+    key = (tuple(lp.name for lp in lps), tuple(cols.tolist()))
+    entry = known.get(key)
+    if entry is None:
+        rows = np.concatenate([np.arange(lp.row_slice.start, lp.row_slice.stop) for lp in lps])
+        entry = known[key] = (rows, np.ix_(rows, cols))
+    return entry
 
 
 def _levenberg_marquardt(robot: ModelData, lps, s: np.ndarray, cols: np.ndarray,
@@ -151,7 +155,7 @@ def _levenberg_marquardt(robot: ModelData, lps, s: np.ndarray, cols: np.ndarray,
     it = 0
     polish = 0
     best, since = cost, 0  # the stall test: iterations since the cost last fell by STALL_REL
-    eye = np.eye(len(cols))
+    n_cols = len(cols)
     rev_cols = cols[revolute]
     for it in range(1, MAX_ITER + 1):
         if abs(r).max() < ASSEMBLY_TOL:
@@ -164,7 +168,9 @@ def _levenberg_marquardt(robot: ModelData, lps, s: np.ndarray, cols: np.ndarray,
         jtj = jac.T @ jac
         g = jac.T @ r
         try:
-            step = -np.linalg.solve(jtj + lam * (eye + np.diag(jtj.diagonal())), g)
+            damped = jtj.copy()  # jtj + lam (I + diag(jtj)), formed on the diagonal only
+            damped.flat[::n_cols + 1] += lam * (1.0 + jtj.diagonal())
+            step = -np.linalg.solve(damped, g)
         except np.linalg.LinAlgError:  # exactly singular (a dead centre, or a NaN start)
             if polish or lam > 1e10 or not np.all(np.isfinite(jtj)):
                 break
