@@ -197,11 +197,14 @@ def loop_pivots(model: pin.Model, data: pin.Data, side: Sequence[int], frame: in
     e.g. a 6d loop's pin joint beside its weld point, is the pin), and the configuration index
     of a prismatic joint met before it (a cylinder's stroke), from the placements in ``data``.
     A side with no pivot (type D's base, the common ancestor ``anc``; a 6d weld's pin) goes on
-    round the loop into the ``other`` side from its ancestor end, short of that side's first
-    joint (the base's other pivot: ``anc``'s own joint is off the loop); ``anc`` if none."""
+    round the loop into the ``other`` side from the cut, past that side's own pivot: its second
+    pivot (with the other side's pivot, the two joints whose links the loop solves, so that the
+    label's triangle is flat exactly where their 2x2 block of J_z is singular); ``anc`` if
+    none."""
     stroke = None
     at_cut = data.oMf[frame].translation
-    for j in list(side) + list(reversed(other))[:-1]:  # round the loop if side has none
+    passed = 0  # pivots of ``other`` passed (its first is the other side's own)
+    for k, j in enumerate(list(side) + list(other)):
         if prismatic(j):
             stroke = model.joints[j].idx_q
             continue
@@ -209,7 +212,9 @@ def loop_pivots(model: pin.Model, data: pin.Data, side: Sequence[int], frame: in
         if pin_axis is not None:
             off = off - (off @ pin_axis) * pin_axis
         if np.linalg.norm(off) > PIVOT_TOL:
-            return j, stroke
+            if k < len(side) or passed:
+                return j, stroke
+            passed += 1
     return anc, stroke
 
 

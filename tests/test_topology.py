@@ -153,9 +153,11 @@ D_GROUND_PIN = (0.4 - 0.4 * np.cos(np.pi / 6), 0.4 * np.sin(np.pi / 6), 0.0)
 D_POINT_TOL = 1e-9
 
 
-def _type_d_on_a_link() -> dict:
+def _type_d_on_a_link(crank: float = D_CRANK, coupler: float = D_COUPLER,
+                      rocker: float = D_ROCKER, ground_pin=D_GROUND_PIN) -> dict:
     """A type-D four-bar in the x-y plane on l1, whose own joint q1 (the loops' common
-    ancestor) lies off the loop at l1's origin, beside the crank pivot and the rocker's pin."""
+    ancestor) lies off the loop at l1's origin, beside the crank pivot (0.4, 0, 0) and the
+    rocker's pin ``ground_pin``."""
     z = [0, 0, 1]
 
     def rod(name, joint, xyz, length, parent=None):
@@ -168,15 +170,15 @@ def _type_d_on_a_link() -> dict:
 
     return {"name": "d_on_link", "actuated": ["q1", "qd1", "q3"],
             "end_effector": {"name": "tool", "link": "l3", "xyz": [0.1, 0, 0]},
-            "main_links": [rod("l1", "q1", (0, 0, 0), 0.5), rod("l2", "q2", (D_CRANK, 0, 0),
-                                                                D_COUPLER, parent="kd1"),
-                           rod("l3", "q3", (D_ROCKER, 0, 0), 0.1, parent="kd2")],
+            "main_links": [rod("l1", "q1", (0, 0, 0), 0.5), rod("l2", "q2", (crank, 0, 0),
+                                                                coupler, parent="kd1"),
+                           rod("l3", "q3", (rocker, 0, 0), 0.1, parent="kd2")],
             "loops": [{"name": "wrist", "type": "D", "base": "l1", "link": "l2",
-                       "lk1": rod("kd1", "qd1", (0.4, 0, 0), D_CRANK),
-                       "lk2": rod("kd2", "qd2", (D_COUPLER, 0, 0), D_ROCKER),
+                       "lk1": rod("kd1", "qd1", (0.4, 0, 0), crank),
+                       "lk2": rod("kd2", "qd2", (coupler, 0, 0), rocker),
                        "closure": {"joint": "md", "kind": "point", "axis": z,
-                                   "predecessor": {"xyz": [D_ROCKER, 0, 0]},
-                                   "successor": {"xyz": list(D_GROUND_PIN)}},
+                                   "predecessor": {"xyz": [rocker, 0, 0]},
+                                   "successor": {"xyz": list(ground_pin)}},
                        "assembly_mode": 1}]}
 
 
@@ -236,3 +238,55 @@ def test_a_urdfplus_pin_axis_written_rounded_says_why_the_loop_is_spatial(tmp_pa
     with pytest.raises(UrdfLoopError, match=r"spatial loop.*parallel to its pin axis to 1e-09.*"
                                             r"written rounded"):
         hybrid_pin.load(path)
+
+
+#: a type-D four-bar whose rocker swings across the line from its ground pin G to the crank
+#: pivot C = (0.4, 0, 0): crank 0.1, coupler 0.15, rocker 0.3, |G - C| = 0.4 (non-Grashof:
+#: it closes while |P - G| <= coupler + rocker, P the crank tip). The rocker points at C when
+#: the coupler-rocker joint is 0.1 from C, a regular pose (coupler and rocker not aligned)
+D_CROSSING = (0.1, 0.15, 0.3, (0.0, 0.0, 0.0))
+#: crank angles kept this far inside the closable range [rad] (its ends are dead centres)
+D_RANGE_MARGIN = 0.05
+
+
+def test_type_d_branch_label_holds_where_the_rocker_crosses_the_pivot_line() -> None:
+    """The label's two pivots are the joints the loop solves (the coupler-rocker joint and
+    the crank tip), so it flips only at a dead centre: with the crank's ground pivot C as the
+    second pivot, the label flipped where the rocker crossed the line G -> C, a regular pose,
+    and a cold assembly in mode +1 returned the mirror branch on one side of it (or refused
+    it). Oracle as above: the two circle intersections per crank angle; a mode keeps the
+    coupler-rocker joint on one side of the line crank tip -> G at every closable angle."""
+    import pinocchio as pin
+
+    import hybrid_pin
+
+    crank, coupler, rocker, pin_g = D_CROSSING
+    g, c = np.array(pin_g), np.array([0.4, 0.0, 0.0])
+    spec = hybrid_pin.spec_from_dict(_type_d_on_a_link(crank, coupler, rocker, pin_g))
+    base = hybrid_pin.build_robot(spec)
+    # closable crank angles: |P - G| <= coupler + rocker, P = C + crank (cos, sin)
+    angles = np.linspace(0.0, 2.0 * np.pi, 721)  # (the closable arc is around pi)
+    reach = np.array([np.linalg.norm(c + crank * np.array([np.cos(a), np.sin(a), 0]) - g)
+                      for a in angles])
+    inside = angles[reach < coupler + rocker]
+    lo, hi = inside.min() + D_RANGE_MARGIN, inside.max() - D_RANGE_MARGIN
+    for mode in (1, -1):
+        rob = base.with_assembly_modes({"wrist": mode})
+        m, d = rob.model, rob.model.createData()
+        sides, crossed = set(), set()
+        for qd1 in np.linspace(lo, hi, 15):
+            s = rob.assemble([0.0, qd1, 0.0])
+            pin.forwardKinematics(m, d, s)
+            p = d.oMi[m.getJointId("qd2")].translation
+            a = c + crank * np.array([np.cos(qd1), np.sin(qd1), 0.0])
+            e = (g - a) / np.linalg.norm(g - a)
+            x = (np.linalg.norm(g - a) ** 2 + coupler**2 - rocker**2) / (2 * np.linalg.norm(g - a))
+            h = np.sqrt(coupler**2 - x**2)
+            normal = np.array([-e[1], e[0], 0.0])
+            hits = [a + x * e + side * h * normal for side in (1, -1)]
+            errs = [float(np.linalg.norm(p - hit)) for hit in hits]
+            assert min(errs) < D_POINT_TOL, (mode, qd1, errs)
+            sides.add(int(np.argmin(errs)))
+            crossed.add(bool(np.cross(p - g, c - g)[2] > 0))  # the side of the line G -> C
+        assert len(sides) == 1, f"mode {mode} jumps between the branches"
+        assert crossed == {True, False}  # (the geometry does cross the old label's line)

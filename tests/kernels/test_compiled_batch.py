@@ -31,7 +31,7 @@ pytestmark = pytest.mark.skipif(not compiled_available(), reason="numba is not i
 KIN_TOL = 1e-12
 
 #: robots the compiled walk serves (point loops, block-triangular J_z, structural monitor)
-WALKED = ["forging", "A", "B", "C", "A_cylinder"]
+WALKED = ["forging", "A", "B", "C", "D", "A_cylinder", "mixed"]
 
 
 def classical_drift(robot, s: np.ndarray, ds: np.ndarray) -> np.ndarray:
