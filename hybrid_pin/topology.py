@@ -39,25 +39,10 @@ from hybrid_pin.tolerances import (
     SPATIAL_AXES_TOL,
 )
 
-__all__ = [
-    "cycle_message",
-    "path_to_root",
-    "loop_cycle",
-    "moves_in_plane",
-    "is_planar",
-    "plane_directions",
-    "closure_rows",
-    "onto_pin_plane",
-    "cut_constraint",
-    "spatial_weld_rows",
-    "loop_pivots",
-    "assign_own_z",
-    "free_dependent_joints",
-    "surplus_dependent_joints",
-    "assembly_blocks",
-    "block_groups",
-    "z_order",
-]
+__all__ = ["cycle_message", "path_to_root", "loop_cycle", "moves_in_plane", "is_planar",
+           "plane_directions", "closure_rows", "onto_pin_plane", "cut_constraint",
+           "spatial_weld_rows", "loop_pivots", "assign_own_z", "free_dependent_joints",
+           "surplus_dependent_joints", "assembly_blocks", "block_groups", "z_order"]
 
 log = logging.getLogger(__name__)
 
