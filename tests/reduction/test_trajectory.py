@@ -7,8 +7,8 @@ stepper (:func:`inverse_dynamics_stepped`) for its errors, on the forging robot,
 and, by property (hypothesis), random arms and smooth motions: the same τ_u (relative 1e-9) at
 states that close, or the same typed error for the same loop;
 the forward dynamics of many states against Pinocchio's constrained dynamics, the per-state
-call and the compiled-off route. Arms the compiled walk does not serve (D, mixed: loops without
-the structural det-sign monitor) take the stepped route on both sides. Property examples are
+call and the compiled-off route. Arms the compiled walk does not serve (coupled, 6d or spatial
+loops: no structural det-sign monitor) take the stepped route on both sides. Property examples are
 derandomized and no example database is written."""
 
 from __future__ import annotations
