@@ -131,14 +131,16 @@ def build_visual_model(robot: HybridRobot) -> pin.GeometryModel:
     """
     if not robot.urdf_text:
         raise HybridPinError(f"robot {robot.name!r} has no URDF text to take visuals from")
-    try:
-        visual_model = pin.buildGeomFromUrdfString(robot.model, robot.urdf_text,
-                                                   pin.GeometryType.VISUAL)
-    except Exception as exc:  # pinocchio raises RuntimeError/ValueError
-        raise HybridPinError(f"Pinocchio could not read the visuals of {robot.name!r}: {exc}") \
-            from exc
     source = robot.urdf_path if robot.urdf_path is not None else Path(".")
     folder = os.path.realpath(os.path.dirname(os.path.abspath(str(source))))
+    try:  # relative meshes and package://PKG/ from the URDF's folder, not the working one
+        visual_model = pin.buildGeomFromUrdfString(robot.model, robot.urdf_text,
+                                                   pin.GeometryType.VISUAL, package_dirs=[folder])
+    except Exception as exc:  # pinocchio raises RuntimeError/ValueError
+        raise HybridPinError(
+            f"Pinocchio could not read the visuals of {robot.name!r}: {exc} (a mesh is looked "
+            f"up from the URDF's folder {short_repr(folder)}: a relative path, or "
+            "package://PKG/PATH with PKG a folder there or on ROS_PACKAGE_PATH)") from exc
     for obj in visual_model.geometryObjects:
         mesh = str(obj.meshPath or "")
         if not mesh or ("/" not in mesh and "." not in mesh):  # a primitive ("BOX", ...)
@@ -151,6 +153,13 @@ def build_visual_model(robot: HybridRobot) -> pin.GeometryModel:
                 "drawn nor embedded (a mesh must be a package:// URI or a path inside the "
                 "URDF's folder)")
     return visual_model
+
+
+def _scaled(placement: pin.SE3, geometry: pin.GeometryObject) -> np.ndarray:
+    """The (4, 4) meshcat transform of a visual: its world placement with the URDF's mesh
+    ``scale`` applied (as Pinocchio's MeshcatVisualizer.display does; a CAD mesh in mm has
+    scale 0.001)."""
+    return placement.homogeneous @ np.diag([*np.asarray(geometry.meshScale, float), 1.0])
 
 
 def _set_camera(vis: Any, position: np.ndarray) -> None:
@@ -225,8 +234,8 @@ def draw_robot(vis: Any, robot: HybridRobot, configurations: np.ndarray,
         pin.forwardKinematics(model, data, S[k])
         pin.updateFramePlacements(model, data)
         pin.updateGeometryPlacements(model, data, visual_model, geom_data)
-        for node, placement in zip(geom_nodes, geom_data.oMg):
-            target[node].set_transform(placement.homogeneous)
+        for node, g, placement in zip(geom_nodes, visual_model.geometryObjects, geom_data.oMg):
+            target[node].set_transform(_scaled(placement, g))
         for lp in robot.loops:
             for side, fid in ((0, lp.pred_frame), (1, lp.succ_frame)):
                 pos = data.oMf[fid].translation
@@ -270,7 +279,7 @@ def _draw_ghost(vis: Any, robot: HybridRobot, visual_model: pin.GeometryModel, r
     pin.updateGeometryPlacements(model, data, visual_model, geom_data)
     for g, placement in zip(visual_model.geometryObjects, geom_data.oMg):
         vis[viz.getViewerNodeName(g, pin.GeometryType.VISUAL)].set_transform(
-            placement.homogeneous)
+            _scaled(placement, g))
     for lp in robot.loops:
         for side, fid, radius, colour in ((0, lp.pred_frame, PRED_MARKER_RADIUS,
                                            PRED_MARKER_COLOUR),

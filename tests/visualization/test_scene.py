@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from _arms import fig8_input
 from _descriptions import FOUR_BAR, GRBDA_LOOP, write_stl
@@ -90,3 +91,51 @@ def test_visual_model_never_resolves_a_mesh_outside(tmp_path):
                         urdf_path=tmp_path / "robot" / "robot.urdf", urdf_text=text)
     with pytest.raises(HybridPinError, match=r"outside the URDF's folder.*not drawn"):
         build_visual_model(HybridRobot(model))
+
+
+#: the recorded transforms pass through msgpack as float32 or float64; both agree far below this
+SCALE_TOL = 1e-6  # [-] and [m]
+
+
+def _recorded_matrix(recorder, path: str) -> np.ndarray:
+    import umsgpack
+
+    data = umsgpack.unpackb(recorder._node(path).transform)
+    return np.asarray(data["matrix"], dtype=float).reshape(4, 4).T  # meshcat: column-major
+
+
+@pytest.mark.parametrize("filename", ["meshes/part.stl", "package://hand_arm/meshes/part.stl"])
+def test_a_scaled_mesh_is_drawn_at_its_urdf_scale_as_pinocchio_draws_it(tmp_path, filename):
+    """A CAD mesh in millimetres carries ``scale="0.001 ..."`` in the URDF: the scene draws it
+    at that scale. Oracle: Pinocchio's own MeshcatVisualizer.display, recorded the same way
+    (it applies ``meshScale`` to each visual's transform); before the fix the scene sent the
+    bare placement, so the mesh came out 1000 times too large. The mesh is found from the
+    URDF's folder (a relative path, a package beside the URDF), not from the working folder
+    (pytest's): before, both were "could not be found"."""
+    meshcat = pytest.importorskip("meshcat")
+    from pinocchio.visualize import MeshcatVisualizer
+
+    from hybrid_pin.visualization.html import SceneRecorder
+    from hybrid_pin.visualization.scene import build_visual_model, draw_robot
+
+    write_stl(tmp_path / filename.removeprefix("package://"))
+    text = FOUR_BAR.read_text(encoding="utf-8").replace(
+        '<link name="link2">',
+        '<link name="link2"><visual><origin xyz="0.1 0 0" rpy="0.3 0 0.2"/><geometry>'
+        f'<mesh filename="{filename}" scale="0.001 0.002 0.003"/></geometry></visual>', 1)
+    urdf = tmp_path / "scaled.urdf"
+    urdf.write_text(text, encoding="utf-8")
+    robot = hybrid_pin.load(urdf, assembly_modes={GRBDA_LOOP: 1})
+    s = robot.assemble(np.full(robot.n_u, 0.2))
+    ours = SceneRecorder()
+    draw_robot(meshcat.Visualizer(window=ours), robot, s[None, :])
+    theirs = SceneRecorder()
+    viz = MeshcatVisualizer(robot.model, None, build_visual_model(robot))
+    viz.initViewer(viewer=meshcat.Visualizer(window=theirs), loadModel=True)
+    viz.display(s)
+    mesh = next(g for g in viz.visual_model.geometryObjects if g.meshPath.endswith(".stl"))
+    path = "/meshcat/" + viz.getViewerNodeName(mesh, pin.GeometryType.VISUAL)
+    expected = _recorded_matrix(theirs, path)
+    np.testing.assert_allclose(np.linalg.norm(expected[:3, :3], axis=0), [0.001, 0.002, 0.003],
+                               rtol=SCALE_TOL)  # the oracle does scale
+    np.testing.assert_allclose(_recorded_matrix(ours, path), expected, atol=SCALE_TOL)
