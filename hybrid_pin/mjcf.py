@@ -1,7 +1,8 @@
 """MuJoCo export: a hybrid robot as an MJCF model whose loops close by site-based equalities.
 
 The tree is Pinocchio's (one MJCF body per joint of ``robot.model``, so split members and
-merged fixed links come out as Pinocchio sees them): body placement ``jointPlacements[j]``,
+merged fixed links come out as Pinocchio sees them; bodies on the fixed base hang from one
+joint-less body, as Pinocchio's MJCF reader reads one): body placement ``jointPlacements[j]``,
 a hinge or slide joint with the joint's axis and range, the joint's inertia (mass, centre of
 mass, ``fullinertia`` about it) and the visual shapes as geoms that never collide
 (``contype = conaffinity = 0``), so only the loops constrain the motion. Each loop gets two
@@ -235,6 +236,11 @@ def build_mjcf(robot: HybridRobot, keyframe_s: np.ndarray, *,
     world.append(ET.Comment(" visual geoms never collide (contype = conaffinity = 0): only the "
                             "loop equalities constrain the tree "))
     elements: dict[int, ET.Element] = {0: world}
+    roots = [j for j in range(1, model.njoints) if model.parents[j] == 0]
+    if len(roots) > 1:  # one root body (module docstring); MuJoCo welds a joint-less body
+        elements[0] = ET.SubElement(world, "body", name=next(
+            n for n in (bodies.get(0, ""), "fixed_base") if n and n != "world"))
+        ET.SubElement(elements[0], "inertial", pos="0 0 0", mass="0", diaginertia="0 0 0")
     order: list[int] = []  # joints in MJCF (qpos) order
 
     def add_body(j: int) -> None:
@@ -259,9 +265,8 @@ def build_mjcf(robot: HybridRobot, keyframe_s: np.ndarray, *,
             if model.parents[child] == j:
                 add_body(child)
 
-    for j in range(1, model.njoints):
-        if model.parents[j] == 0:
-            add_body(j)
+    for j in roots:
+        add_body(j)
     _add_visuals(model, elements, visuals, actuated)
     _add_sites(robot, elements)
     equality = ET.SubElement(root, "equality")

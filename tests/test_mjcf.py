@@ -11,6 +11,7 @@ import re
 import sys
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from _arms import ROOT, arm_dict
 
@@ -177,3 +178,30 @@ def test_crosscheck_skips_states_against_an_end_stop(crosscheck, tmp_path) -> No
     failed = [k for k, c in report["checks"].items() if not c["passed"] and k != "passive_ddu"]
     assert failed == [], report["checks"]
     assert report["checks"]["passive_ddu"]["value"] <= SOFT_DDU_BOUND
+
+
+#: Pinocchio's MJCF reader and crba on the same numbers: round-off only
+READBACK_TOL = 1e-12
+
+
+@pytest.mark.parametrize("name", ["four_bar", "six_bar"])
+def test_several_bodies_on_the_fixed_base_are_all_read_by_pinocchio(name, tmp_path) -> None:
+    """A URDF whose fixed base carries two moving links (a four-bar's ground pivots, a boom and
+    its cylinder pinned on one frame) exports as one joint-less root body: Pinocchio's MJCF
+    reader (the oracle, an independent parser) reads only the first body of ``<worldbody>``,
+    so before the fix it lost the second subtree ("Keyframe size does not match")."""
+    robot = hybrid_pin.load(ROOT / "tests" / "data" / "urdfplus" / f"{name}.urdf")
+    s, assembled = reference_configuration(robot)
+    assert assembled
+    model = robot.model
+    assert sum(model.parents[j] == 0 for j in range(1, model.njoints)) > 1  # the case
+    xml = tmp_path / "arm.xml"
+    xml.write_text(mjcf.build_mjcf(robot, s))
+    mjcf.compile_mjcf(xml.read_text())
+    theirs = pin.buildModelFromMJCF(str(xml))
+    assert sorted(theirs.names[1:]) == sorted(model.names[1:])
+    q = np.array([s[model.idx_qs[model.getJointId(n)]] for n in theirs.names[1:]])
+    M_theirs = pin.crba(theirs, theirs.createData(), q)
+    perm = [model.idx_vs[model.getJointId(n)] for n in theirs.names[1:]]
+    M_ours = pin.crba(model, model.createData(), s)[np.ix_(perm, perm)]
+    np.testing.assert_allclose(np.triu(M_theirs), np.triu(M_ours), atol=READBACK_TOL)
