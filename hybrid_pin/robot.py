@@ -47,6 +47,7 @@ from hybrid_pin.model import HybridModel
 from hybrid_pin.model_data import ModelData
 from hybrid_pin.reduction import ReducedDynamics
 from hybrid_pin.spec import ArmSpec, load_spec
+from hybrid_pin.spec.io import XACRO_HINT
 
 __all__ = ["HybridRobot", "load", "build_robot", "load_reduced", "parse_assembly_mode_options",
            "successor_cut_points"]
@@ -278,7 +279,8 @@ def load(path: str | Path, assembly_modes: Mapping[str, int] | None = None) -> H
     if path.suffix == ".urdf" or path.name.endswith(".urdf.xml"):
         text = read_urdf_text(path, field="URDF")
         return _from_urdf_text(text, path, None, assembly_modes)
-    raise HybridPinError(f"{path}: expected a .yaml arm description or a .urdf file")
+    raise HybridPinError(f"{path}: expected a .yaml arm description or a .urdf file"
+                         + XACRO_HINT * (path.suffix == ".xacro"))
 
 
 def parse_assembly_mode_options(items: Sequence[str] | None,

@@ -213,3 +213,14 @@ def test_assembly_modes_option_wins_over_an_assembly_hint(tmp_path) -> None:
     robot = hybrid_pin.load(path, {"boom_cyl": 1})
     assert robot.loop("boom_cyl").assembly_mode == 1
     assert compute_assembly_modes(robot, robot.assemble(u_mid))["boom_cyl"] == 1
+
+
+@pytest.mark.hostile
+def test_load_of_a_xacro_file_says_to_expand_it(tmp_path):
+    """A hand-written ``.urdf.xacro`` is refused with the command that expands it."""
+    path = tmp_path / "arm.urdf.xacro"
+    path.write_text('<robot name="a" xmlns:xacro="http://www.ros.org/wiki/xacro"/>\n')
+    with pytest.raises(hybrid_pin.HybridPinError,
+                       match=r"arm\.urdf\.xacro: expected a \.yaml .* or a \.urdf file; a xacro "
+                             r"file once expanded \(`xacro FILE\.urdf\.xacro -o FILE\.urdf`\)"):
+        hybrid_pin.load(path)

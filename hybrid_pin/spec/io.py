@@ -24,7 +24,7 @@ from hybrid_pin.spec.limits import MAX_FILE_BYTES, MAX_NUMBER_CHARS, MAX_YAML_DE
 from hybrid_pin.spec.parse import spec_from_dict
 from hybrid_pin.spec.types import ArmSpec
 
-__all__ = ["load_spec", "load_yaml_bounded", "read_yaml_file"]
+__all__ = ["XACRO_HINT", "load_spec", "load_yaml_bounded", "read_yaml_file"]
 
 
 class _YamlLimit(Exception):
@@ -151,6 +151,10 @@ def load_yaml_bounded(text: str, source: str) -> Any:
         raise SpecError("file", str(exc), "valid YAML", source) from exc
 
 
+#: what to do with a xacro file: every reader takes the URDF it expands to
+XACRO_HINT = "; a xacro file once expanded (`xacro FILE.urdf.xacro -o FILE.urdf`)"
+
+
 def load_spec(path: str | Path) -> ArmSpec:
     """Read and validate an arm description from a YAML file.
 
@@ -161,10 +165,26 @@ def load_spec(path: str | Path) -> ArmSpec:
 
     Raises:
         InputLimitError: the file, the YAML document or a field is beyond a limit.
-        SpecError: (or a subclass) naming the first bad field.
+        SpecError: (or a subclass) naming the first bad field; for an XML file (a URDF or
+            xacro file), saying which commands take it.
     """
     path = Path(path)
-    return spec_from_dict(read_yaml_file(path), source=str(path))
+    try:
+        return spec_from_dict(read_yaml_file(path), source=str(path))
+    except SpecError as exc:
+        xml = False
+        try:
+            if path.is_file():  # a regular file only: opening a FIFO would block
+                with path.open("rb") as fh:
+                    xml = fh.read(64).lstrip(b"\xef\xbb\xbf \t\r\n")[:1] == b"<"
+        except OSError:
+            pass  # the first error stands
+        if not xml:
+            raise
+        raise SpecError("file", path.name, "a YAML arm description, not XML; a URDF is loaded "
+                        "as it is by hybrid_pin.load and the commands that take ROBOT (check, "
+                        "view, export-mjcf, statics, ...)" + XACRO_HINT * (path.suffix == ".xacro"),
+                        str(path)) from exc
 
 
 def read_yaml_file(path: str | Path) -> Any:

@@ -31,6 +31,7 @@ MAX_INERTIA            1e27        an inertia entry [kg m²]: MAX_MAGNITUDE³, t
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 from hybrid_pin.exceptions import InputLimitError, SpecError
@@ -51,7 +52,17 @@ __all__ = [
     "check_name",
     "check_number",
     "check_count",
+    "UNIT_STRINGS",
+    "unit_hint",
 ]
+
+#: a number written with a unit, ``"110 mm"``, ``"-30deg"``: refused with its SI value
+_WITH_UNIT = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-z°]+)\s*")
+#: unit -> (SI unit, factor): what a designer writes for a length, angle, mass or pressure
+UNIT_STRINGS = {"mm": ("m", 1e-3), "cm": ("m", 1e-2), "m": ("m", 1.0), "deg": ("rad", math.pi / 180),
+                "°": ("rad", math.pi / 180), "rad": ("rad", 1.0), "g": ("kg", 1e-3),
+                "kg": ("kg", 1.0), "t": ("kg", 1e3), "bar": ("Pa", 1e5), "MPa": ("Pa", 1e6),
+                "kPa": ("Pa", 1e3), "Pa": ("Pa", 1.0), "N": ("N", 1.0), "kN": ("N", 1e3)}
 
 #: the reserved name of the fixed world frame (the root of every tree)
 WORLD = "world"
@@ -138,12 +149,22 @@ def check_number(value: Any, field: str, source: str | None = None,
     except OverflowError:  # an int beyond float range
         raise InputLimitError(field, value, f"{limit:g}", "in magnitude", source) from None
     except (TypeError, ValueError):
-        raise SpecError(field, value, "a finite number", source) from None
+        raise SpecError(field, value, "a finite number" + unit_hint(value), source) from None
     if not math.isfinite(val):
         raise SpecError(field, value, "a finite number", source)
     if abs(val) > limit:
         raise InputLimitError(field, value, f"{limit:g}", "in magnitude", source)
     return val
+
+
+def unit_hint(value: Any) -> str:
+    """``" in SI units, ...: 110 mm = 0.11 m"`` for a number written with a known unit."""
+    match = _WITH_UNIT.fullmatch(value) if isinstance(value, str) else None
+    if match is None or match.group(2) not in UNIT_STRINGS:
+        return ""
+    unit, factor = UNIT_STRINGS[match.group(2)]
+    return (f" in SI units (m, rad, kg, Pa, N; a description takes no unit strings): "
+            f"{match.group(1)} {match.group(2)} = {float(match.group(1)) * factor:.6g} {unit}")
 
 
 def check_count(items: Any, limit: int, field: str, what: str, source: str | None = None) -> None:

@@ -35,6 +35,7 @@ from hybrid_pin.spec.limits import (
     MAX_NUMBER_CHARS,
     MAX_VISUALS,
     check_count,
+    unit_hint,
 )
 from hybrid_pin.spec.types import (
     DEFAULT_EFFORT,
@@ -133,7 +134,8 @@ def _inertial(obj: Any, field: str, ctx: FieldContext, data_tf: np.ndarray | Non
     try:
         mass = float(mass_raw)  # type: ignore[arg-type]
     except (TypeError, ValueError, OverflowError):
-        raise InertiaError(f"{field}.mass", mass_raw, MASS_EXPECTED, ctx.source) from None
+        raise InertiaError(f"{field}.mass", mass_raw, MASS_EXPECTED + unit_hint(mass_raw),
+                           ctx.source) from None
     if not math.isfinite(mass) or mass <= 0.0 or mass > MAX_MAGNITUDE:
         raise InertiaError(f"{field}.mass", mass_raw, MASS_EXPECTED, ctx.source)
     log_mass_warning(mass, f"{field}.mass", ctx.source)  # grams? warned, not refused

@@ -242,3 +242,17 @@ def test_error_message_names_the_source_file(tmp_path):
     with pytest.raises(UnknownLoopTypeError, match=r"loops\[theta1\]\.type") as info:
         hybrid_pin.load_spec(path)
     assert str(path) in str(info.value)
+
+
+@pytest.mark.hostile
+@pytest.mark.parametrize("name", ["arm.urdf", "arm.urdf.xacro", "arm.urdf.xml"])
+def test_a_urdf_or_xacro_given_as_a_description_says_which_commands_take_it(tmp_path, name):
+    """``generate arm.urdf`` used to answer a YAML parse error ("mapping values are not allowed
+    here") about a file that is valid XML; now the refusal names the file and what takes it."""
+    path = tmp_path / name
+    path.write_text('<?xml version="1.0"?>\n<robot name="a">\n  <link name="b"/>\n</robot>\n')
+    match = r"file in .*: got .*; expected a YAML arm description, not XML.*hybrid_pin\.load.*check"
+    if name.endswith(".xacro"):
+        match += r".*a xacro file once expanded \(`xacro "
+    with pytest.raises(SpecError, match=match):
+        load_spec(path)

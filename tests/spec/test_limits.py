@@ -6,6 +6,7 @@ the description format."""
 from __future__ import annotations
 
 import copy
+import math
 import re
 from collections.abc import Callable
 from typing import Any
@@ -241,3 +242,29 @@ def test_shipped_names_follow_the_rule():
                  *(lp.closure.joint for lp in spec.loops)]
         for name in names:
             assert limits.check_name(name, "name") == name
+
+
+@pytest.mark.hostile
+@pytest.mark.parametrize(("path", "text", "si"), [
+    (("loops", 0, "lk2", "joint", "limits", "upper"), "350 mm", "0.35 m"),
+    (("main_links", 0, "joint", "limits", "lower"), "-180 deg", f"{math.radians(-180):.6g} rad"),
+    (("main_links", 1, "joint", "origin", "xyz", 2), "0.9m", "0.9 m"),
+    (("main_links", 1, "inertial", "mass"), "0.25 t", "250 kg"),
+])
+def test_a_number_with_a_unit_is_refused_with_its_si_value(path, text, si):
+    """A designer writes ``bore: 110 mm``; the description is SI without unit strings, and the
+    refusal names the field and the SI number to write (oracle: the conversion done here)."""
+    data = forging_copy()
+    set_at(path, text)(data)
+    with pytest.raises(SpecError, match=re.escape(f"got {text!r}") + r".* in SI units .*"
+                       + re.escape(f"= {si}")) as info:
+        spec_from_dict(data)
+    assert info.value.field.endswith(".xyz[2]" if path[-1] == 2 else f".{path[-1]}")
+    check_message(info.value)
+
+
+@pytest.mark.hostile
+@pytest.mark.parametrize("text", ["12 furlongs", "abc", "mm 12", "1 2 mm"])
+def test_text_that_is_no_number_with_a_known_unit_gets_no_conversion(text):
+    with pytest.raises(SpecError, match=r"expected a finite number$"):
+        limits.check_number(text, "f")
