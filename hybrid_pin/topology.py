@@ -350,11 +350,11 @@ def cycle_message(model: pin.Model, lp: Any, cycle_z: set[int]) -> str:
             f"successor {short_repr(lp.record.successor)}) holds "
             f"{len(free_names)} dependent joint(s) {free_names} for "
             f"{lp.rank} closure {row_kind}: J_z cannot be square and "
-            "invertible, so R (Eq. 25) is undefined at every configuration "
-            "(does the cut close a cycle through the loop's own members? "
-            "over-constrained spatial linkages are supported only as a 6d "
-            "weld of revolute joints with three dependent ones, such as a "
-            "Bennett linkage)")
+            "invertible, so R (Eq. 25) is undefined at every configuration (a passive joint "
+            "needs independent=\"false\" or hp:actuated, a URDF+ joint without it is actuated; "
+            "does the cut close a cycle through the loop's own members? over-constrained "
+            "spatial linkages are supported only as a 6d weld of revolute joints with three "
+            "dependent ones, such as a Bennett linkage)")
 
 
 def block_groups(loops: Sequence[Any], z_idx: np.ndarray, sequential: bool

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 from _spatial import BIPOD_POSES, bennett, bipod, bipod_state
 
-from hybrid_pin.exceptions import HybridPinError
+import hybrid_pin
+from hybrid_pin.exceptions import HybridPinError, UrdfLoopError
 
 
 @pytest.mark.hostile
@@ -235,4 +239,19 @@ def test_a_urdfplus_pin_axis_written_rounded_says_why_the_loop_is_spatial(tmp_pa
     path.write_text(head + "<loop " + loop.replace('<axis xyz="0 0 1"/>', '<axis xyz="0 1e-5 1"/>'))
     with pytest.raises(UrdfLoopError, match=r"spatial loop.*parallel to its pin axis to 1e-09.*"
                                             r"written rounded"):
+        hybrid_pin.load(path)
+
+
+@pytest.mark.hostile
+def test_a_urdfplus_file_without_independent_attributes_is_told_how_to_mark_passive_joints(
+        tmp_path):
+    """Another tool writes the four-bar's joints with no ``independent`` attribute: URDF+ reads
+    that as actuated, so the loop has no dependent joint. The refusal names the loop and says
+    what to write (before: only "does the cut close a cycle through the loop's own members?")."""
+    src = Path(__file__).parent / "data" / "urdfplus" / "four_bar.urdf"
+    text = re.sub(r'\s+independent="[^"]*"', "", src.read_text(encoding="utf-8"))
+    path = tmp_path / "no_attributes.urdf"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(UrdfLoopError, match=r"loop '[^']+'.*holds 0 dependent joint\(s\).*"
+                       r'a passive joint needs independent="false" or hp:actuated'):
         hybrid_pin.load(path)
