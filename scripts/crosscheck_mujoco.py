@@ -17,7 +17,9 @@ does not model), joints mapped by name:
 * ``passive_ddu``: MuJoCo's passive ü (τ = 0) against ``ReducedDynamics.forward_dynamics``
   (relative, 2-norm), with the soft-constraint settings stated in the file. MuJoCo's loops
   are soft: its impedance d is capped at 0.9999 (``mjMAXIMP``), so ü differs by about
-  (1 - d) · cond, which passes 1e-3 at most states but not near a dead centre;
+  (1 - d) · cond, which passes 1e-3 at most states but not near a dead centre nor on a heavy
+  arm whose loops carry large forces (a 3 t·m knuckle crane: 1.5e-3 at sigma_min(J_z) = 0.2):
+  reported, it is not part of the verdict;
 * ``passive_ddu_rigid_limit``: the same with MuJoCo's ü extrapolated to rigid loops
   (Richardson, second order, from the file's 1 - d and its double and quadruple) — the part
   of the difference that is not MuJoCo's softness;
@@ -62,8 +64,14 @@ TOL_RESIDUAL = 1e-9
 TOL_MASS = 1e-9
 #: qfrc_bias vs rnea(q, v, 0), relative: the same recursion, another order
 TOL_BIAS = 1e-9
-#: passive ü, relative: MuJoCo's constraints are soft (solimp 0.99999, solref 5e-4 s)
+#: passive ü, relative: MuJoCo's constraints are soft (solimp 0.99999, solref 5e-4 s); the
+#: soft comparison is reported against this (not a verdict)
 TOL_DDU = 1e-3
+#: passive ü extrapolated to rigid loops, relative: MuJoCo's softness removed, what is left is
+#: the model's difference (8e-9 forging, 5e-7 the six-bar)
+TOL_DDU_RIGID = 1e-3
+#: the checks reported but not part of the verdict (module docstring)
+INFORMATIONAL = ("passive_ddu",)
 #: smallest singular value of J_z of a compared state [-]: MuJoCo's soft loops err by about
 #: (1 - d) / sigma_min(J_z) with d <= 0.9999, so nearer a dead centre than this the
 #: passive-ü comparison measures MuJoCo's softness (3e-3 at sigma 0.024), not the model
@@ -282,7 +290,7 @@ def crosscheck(robot: Any, xml_text: str, n_states: int = 20, seed: int = 0,
     values: dict[str, Any] = dict(check_states(robot, [v[0] for v in variants], states,
                                                rates))
     tolerances = {"residual": TOL_RESIDUAL, "mass_matrix": TOL_MASS, "bias": TOL_BIAS,
-                  "passive_ddu": TOL_DDU, "passive_ddu_rigid_limit": TOL_DDU}
+                  "passive_ddu": TOL_DDU, "passive_ddu_rigid_limit": TOL_DDU_RIGID}
     if do_replay:
         values["replay"] = replay(robot, mj_model, states[0])
         tolerances["replay"] = TOL_REPLAY
@@ -294,13 +302,14 @@ def crosscheck(robot: Any, xml_text: str, n_states: int = 20, seed: int = 0,
         v = values[name]
         ok = (isinstance(v, str) and v.startswith("skipped")) or (
             not isinstance(v, str) and bool(v <= tol))
-        checks[name] = {"value": v, "tolerance": tol, "passed": ok}
+        checks[name] = {"value": v, "tolerance": tol, "passed": ok,
+                        "verdict": name not in INFORMATIONAL}
     checks["warnings"] = {"value": warnings, "tolerance": [], "passed": not warnings}
     return {"robot": robot.name, "states": len(states), "skipped": skipped, "seed": seed,
             "passive_ddu_median": values["passive_ddu_median"],
             "passive_ddu_states_over_tolerance": int(values["passive_ddu_over"]),
             "sites": [site_names(lp.name) for lp in robot.loops], "checks": checks,
-            "passed": all(c["passed"] for c in checks.values()),
+            "passed": all(c["passed"] for c in checks.values() if c.get("verdict", True)),
             "seconds": time.perf_counter() - t0}
 
 
@@ -313,7 +322,8 @@ def print_table(report: dict[str, Any]) -> None:
         v = c["value"]
         text = (f"{v:12.3e}" if isinstance(v, float) else f"{len(v) if isinstance(v, list) else v!s:>12}")
         tol = f"{c['tolerance']:10.1e}" if isinstance(c["tolerance"], float) else f"{'0':>10}"
-        print(f"{name:<24} {text} {tol}  {'ok' if c['passed'] else 'FAIL'}")
+        result = "ok" if c["passed"] else ("FAIL" if c.get("verdict", True) else "over (soft)")
+        print(f"{name:<24} {text} {tol}  {result}")
     print(f"passive ü: median {report['passive_ddu_median']:.2e}, "
           f"{report['passive_ddu_states_over_tolerance']} of {report['states']} states over "
           f"{TOL_DDU:.0e} (MuJoCo's loops are soft; passive_ddu_rigid_limit is its ü "

@@ -205,3 +205,19 @@ def test_several_bodies_on_the_fixed_base_are_all_read_by_pinocchio(name, tmp_pa
     perm = [model.idx_vs[model.getJointId(n)] for n in theirs.names[1:]]
     M_ours = pin.crba(model, model.createData(), s)[np.ix_(perm, perm)]
     np.testing.assert_allclose(np.triu(M_theirs), np.triu(M_ours), atol=READBACK_TOL)
+
+
+def test_the_soft_passive_ddu_is_reported_but_is_not_the_verdict(crosscheck, exported,
+                                                                  monkeypatch) -> None:
+    """MuJoCo's soft loops put its passive ü ~(1 - d)·cond from the rigid one, more on a heavy
+    arm (a knuckle crane: 1.5e-3 at sigma_min(J_z) = 0.2, over TOL_DDU) while the rigid limit
+    agrees to 1e-8: the verdict is the rigid limit's. Here the soft tolerance is set to 0, so
+    the soft check is over it; before, the whole cross-check then FAILED."""
+    robot, text = exported["A"]
+    monkeypatch.setattr(crosscheck, "TOL_DDU", 0.0)
+    report = crosscheck.crosscheck(robot, text, FEW_STATES, seed=0, do_replay=False)
+    checks = report["checks"]
+    assert not checks["passive_ddu"]["passed"] and not checks["passive_ddu"]["verdict"]
+    assert checks["passive_ddu_rigid_limit"]["verdict"]
+    assert checks["passive_ddu_rigid_limit"]["passed"]
+    assert report["passed"]
