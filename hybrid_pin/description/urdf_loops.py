@@ -27,7 +27,9 @@ is a loop whose ``hp:`` fields are found from the tree (:mod:`~hybrid_pin.descri
 :mod:`~hybrid_pin.description.urdfplus`); without ``hp:actuated``, u is the moving joints whose
 ``independent`` reads true (missing reads true, the URDF+ reference parser's rule).
 ``<coupling>`` and ``<mimic>`` are refused; links with ``hp:role="closing"`` (cut frames) are
-ignored.
+ignored. A joint's ``<dynamics damping friction>`` is not modelled (the dynamics, ``simulate``
+and the MJCF export are frictionless, as Pinocchio's rnea and aba): a nonzero one is warned
+about (logged), not silently dropped.
 
 Every element and attribute in the ``hp`` namespace, and every child of ``<loop>``, must be
 known: every missing or unknown item is collected and one
@@ -57,6 +59,7 @@ limits, see :mod:`hybrid_pin.spec.limits`):
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -79,6 +82,8 @@ from hybrid_pin.exceptions import InputLimitError, UrdfLoopError, short_repr
 __all__ = ["LoopRecord", "CylinderRecord", "UrdfRecords", "read_loop_records", "read_urdf_text", "HP",
            "HP_MATERIALS", "URDF_LOOP_TYPES", "MAX_URDF_BYTES", "MAX_URDF_BODIES",
            "MAX_URDF_MAGNITUDE"]
+
+log = logging.getLogger(__name__)
 
 _HP_LOOP_ATTRS = {"loop", "loop_type", "closure", "assembly_mode", "base", "link", "lk1", "lk2",
                   "cut_joint", "planar"}
@@ -134,6 +139,14 @@ def read_urdf_text(source: str | Path, field: str = "URDF") -> str:
                             f"{exc.start}") from None
 
 
+def _nonzero(text: str) -> bool:
+    """Whether an attribute's number is not 0 (text that is no number counts as given)."""
+    try:
+        return float(text) != 0.0
+    except ValueError:
+        return True
+
+
 def read_loop_records(source: str | Path, text: str | None = None) -> UrdfRecords:
     """Parse the loop records, actuated joints and link roles of a URDF.
 
@@ -174,6 +187,14 @@ def read_loop_records(source: str | Path, text: str | None = None) -> UrdfRecord
                      "URDF+ <coupling> constraints (gears, belts: a linear relation between "
                      "joint velocities) are not supported by hybrid_pin; remove the element "
                      "and model the coupled joints as one, or as a loop")
+    for el in root.iter("dynamics"):
+        given = {k: v for k in ("damping", "friction") if (v := el.get(k)) is not None
+                 and _nonzero(v)}
+        if given and el.getparent() is not None and el.getparent().tag == "joint":
+            log.warning("%s:%s: joint %s: <dynamics %s> is not modelled: the dynamics, "
+                        "simulate and the MJCF export are frictionless (as Pinocchio's rnea "
+                        "and aba)", path, el.sourceline, short_repr(el.getparent().get("name")),
+                        " ".join(f"{k}={v!r}" for k, v in given.items()))
     if not root.findall("loop") and root.find(f"{{{HP}}}actuated") is None \
             and (roles or _hp_materials(root)):
         problems.add(root.sourceline, "robot",

@@ -338,3 +338,23 @@ def test_serial_arm_without_loops_is_not_lost(tmp_path):
     spec = hybrid_pin.spec_from_dict(hybrid_pin.examples.serial_arm(3))
     urdf, _ = hybrid_pin.write_urdf(spec, tmp_path / "s.urdf")
     assert hybrid_pin.load(urdf).loops == ()
+
+
+@pytest.mark.hostile
+def test_joint_damping_and_friction_are_warned_about_not_dropped_silently(tmp_path, caplog):
+    """A CAD exporter writes ``<dynamics damping friction>``; no dynamics of hybrid_pin (nor
+    Pinocchio's rnea/aba) uses them, so the load logs a warning naming the joint, its line and
+    the values; a zero damping is no warning. Before, both were dropped without a word."""
+    def edit(root):
+        joints = root.findall("joint")
+        etree.SubElement(joints[0], "dynamics", damping="0.5", friction="0.1")
+        etree.SubElement(joints[1], "dynamics", damping="0.0")
+
+    path = edit_urdf_file(FOUR_BAR, edit, tmp_path / "damped.urdf")
+    first = etree.parse(str(path)).getroot().findall("joint")[0].get("name")
+    with caplog.at_level("WARNING", logger="hybrid_pin.description.urdf_loops"):
+        read_loop_records(path)
+    warned = [r.getMessage() for r in caplog.records if "is not modelled" in r.getMessage()]
+    assert len(warned) == 1
+    assert re.search(rf"damped\.urdf:\d+: joint '{first}': <dynamics damping='0.5' "
+                     r"friction='0.1'> is not modelled: .*frictionless", warned[0])
