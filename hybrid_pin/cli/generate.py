@@ -47,6 +47,8 @@ def run(args: argparse.Namespace) -> int:
     moved = robot_api.successor_cut_points(
         robot, {lp.name: lp.successor for lp in spec.loops}) if args.cut_frames and robot else {}
     out = args.output or Path(args.spec).with_suffix(".urdf")
+    if out.name.endswith(".urdf.xacro"):  # -o the instance: write it and the URDF beside it
+        out = out.with_suffix("")
     urdf, inst = write_urdf(spec, out, source_name=Path(args.spec).name, inputs=[args.spec],
                             force=args.force, cut_frames=args.cut_frames,
                             successor_points=moved)

@@ -289,3 +289,16 @@ def test_cut_frames_of_points_in_one_plane_are_unmoved(tmp_path, capsys):
     naive, _ = hybrid_pin.write_urdf(spec_from_dict(EXAMPLE_BUILDERS["A_cylinder"]()),
                                      tmp_path / "b.urdf", cut_frames=True)
     assert text.split("<robot", 1)[1] == naive.read_text(encoding="utf-8").split("<robot", 1)[1]
+
+
+def test_an_output_named_like_the_instance_writes_the_instance_under_that_name(tmp_path, capsys):
+    """``-o arm.urdf.xacro`` (the instance's own name) writes arm.urdf.xacro and arm.urdf, not
+    arm.urdf.urdf.xacro and arm.urdf.urdf; the URDF loads as the description (oracle: the same
+    joints and loops as the YAML's robot)."""
+    code, out, _ = run_cli(["generate", str(FORGING_YAML), "-o", str(tmp_path / "arm.urdf.xacro")],
+                           capsys)
+    assert code == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["arm.urdf", "arm.urdf.xacro"]
+    ours, theirs = hybrid_pin.load(tmp_path / "arm.urdf"), hybrid_pin.load(FORGING_YAML)
+    assert list(ours.model.names) == list(theirs.model.names)
+    assert [lp.name for lp in ours.loops] == [lp.name for lp in theirs.loops]
