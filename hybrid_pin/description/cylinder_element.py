@@ -11,7 +11,8 @@ limits and the areas without the YAML::
 Units: diameters [m], pressure [Pa], forces [N], volumes [m³]. ``push`` and ``pull`` must equal
 relief × A_bore and relief × A_annulus (:func:`hybrid_pin.spec.hydraulic.cylinder_areas`) to
 :data:`FORCE_RTOL`: the file states them for other tools, hybrid_pin refuses a file whose
-numbers disagree. ``joint`` is a prismatic joint of the loop ``loop``'s cycle, each cylinder
+numbers disagree; a file of another tool may leave them out (they are derived) and the dead
+volumes (0, as in a description). ``joint`` is a prismatic joint of the loop ``loop``'s cycle, each cylinder
 names a loop once. Every problem is recorded in the reader's
 :class:`~hybrid_pin.description.urdf_checks.Problems`.
 """
@@ -29,13 +30,15 @@ from hybrid_pin.exceptions import short_repr
 from hybrid_pin.spec.hydraulic import cylinder_areas
 from hybrid_pin.spec.limits import MAX_NUMBER_CHARS
 
-__all__ = ["CylinderRecord", "read_cylinders", "CYLINDER_ATTRS", "FORCE_RTOL"]
+__all__ = ["CylinderRecord", "read_cylinders", "CYLINDER_ATTRS", "FORCE_RTOL", "OPTIONAL_NUMBERS"]
 
 #: relative agreement of the written push/pull with relief × area: repr round-trips exactly,
 #: so only the product's rounding (a few ulp) is allowed
 FORCE_RTOL = 1e-12
 _NUMBERS = ("bore", "rod", "relief_pressure", "push", "pull", "dead_volume_bore",
             "dead_volume_rod")
+#: the numbers a file may leave out: forces derived from relief × area, dead volumes 0 [m³]
+OPTIONAL_NUMBERS = ("push", "pull", "dead_volume_bore", "dead_volume_rod")
 #: the attributes of ``<hp:cylinder>``
 CYLINDER_ATTRS = ("name", "loop", "joint", *_NUMBERS)
 
@@ -102,8 +105,14 @@ def _read_one(el: etree._Element, problems: Problems,
     vals: dict[str, float] = {}
     for key in _NUMBERS:
         text = el.get(key)
+        if text is None and key in OPTIONAL_NUMBERS:
+            continue
+        if text is None:
+            bad(f"cylinder {short_repr(name)}: no {key} attribute; expected a number "
+                f"[{'Pa' if key == 'relief_pressure' else 'm'}]")
+            continue
         try:
-            if text is None or len(text) > MAX_NUMBER_CHARS:
+            if len(text) > MAX_NUMBER_CHARS:
                 raise ValueError
             v = float(text)
         except ValueError:
@@ -124,11 +133,11 @@ def _read_one(el: etree._Element, problems: Problems,
     a_bore, a_ring = cylinder_areas(vals["bore"], vals["rod"])
     for key, area in (("push", a_bore), ("pull", a_ring)):
         want = vals["relief_pressure"] * area
-        if abs(vals[key] - want) > FORCE_RTOL * want:
+        if abs(vals.setdefault(key, want) - want) > FORCE_RTOL * want:
             bad(f"cylinder {short_repr(name)}: {key}={vals[key]!r} N disagrees with "
                 f"relief_pressure × area = {want!r} N")
     if len(problems.items) > n_before:
         return None
     return CylinderRecord(name, loop, joint, vals["bore"], vals["rod"], vals["relief_pressure"],
-                          vals["push"], vals["pull"], vals["dead_volume_bore"],
-                          vals["dead_volume_rod"], line or 0)
+                          vals["push"], vals["pull"], vals.get("dead_volume_bore", 0.0),
+                          vals.get("dead_volume_rod", 0.0), line or 0)

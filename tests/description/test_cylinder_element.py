@@ -70,3 +70,31 @@ def test_bad_records_are_refused_with_their_line(urdf_text, old, new, match):
     with pytest.raises(UrdfLoopError, match=match) as info:
         read_loop_records("two_cyl.urdf", _edit(urdf_text, old, new))
     assert "hp:cylinder" in str(info.value)
+
+
+def _strip(text: str, *attrs: str) -> str:
+    root = etree.fromstring(text.encode())
+    for el in root.findall(f"{{{HP}}}cylinder"):
+        for a in attrs:
+            el.attrib.pop(a, None)
+    return etree.tostring(root, encoding="unicode")
+
+
+def test_a_record_with_only_the_sizes_derives_push_pull_and_zero_dead_volumes(urdf_text):
+    """Another tool writes ``<hp:cylinder name loop joint bore rod relief_pressure/>``: the
+    forces follow from relief × area (oracle: the closed forms written here), the dead volumes
+    are 0 as in a description. Before, each missing number was "push=None; expected a number"."""
+    text = _strip(urdf_text, "push", "pull", "dead_volume_bore", "dead_volume_rod")
+    lift = next(r for r in read_loop_records("two_cyl.urdf", text).cylinders if r.name == "lift")
+    assert lift.push == pytest.approx(250e5 * math.pi * 0.11**2 / 4, rel=HAND_RTOL)
+    assert lift.pull == pytest.approx(250e5 * math.pi * (0.11**2 - 0.07**2) / 4, rel=HAND_RTOL)
+    assert (lift.dead_volume_bore, lift.dead_volume_rod) == (0.0, 0.0)
+
+
+@pytest.mark.hostile
+@pytest.mark.parametrize(("attr", "unit"), [("bore", "m"), ("rod", "m"),
+                                            ("relief_pressure", "Pa")])
+def test_a_record_without_a_size_names_the_missing_attribute(urdf_text, attr, unit):
+    with pytest.raises(UrdfLoopError, match=rf"hp:cylinder.*cylinder '(lift|fold)': no {attr} "
+                       rf"attribute; expected a number \[{unit}\]"):
+        read_loop_records("two_cyl.urdf", _strip(urdf_text, attr))
