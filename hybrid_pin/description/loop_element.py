@@ -96,7 +96,10 @@ def read_loop(el: etree._Element, problems: Problems, tree: dict[str, tuple[str,
                else ""))
     for req in ("predecessor", "successor") + (("axis",) if jtype != "fixed" else ()):
         if req not in kids:
-            bad(f"{name!r} has no <{req}>")
+            bad(f"{name!r} has no <{req}>; expected " + (
+                '<axis xyz="X Y Z"/>, the pin axis in the predecessor\'s cut frame'
+                if req == "axis" else f'<{req} link="LINK"><origin xyz="X Y Z"/></{req}>, '
+                "the cut point in that link's frame [m]"))
     sides = {}
     for tag in ("predecessor", "successor"):
         side = kids.get(tag)
