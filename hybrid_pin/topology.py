@@ -345,16 +345,16 @@ def cycle_message(model: pin.Model, lp: Any, cycle_z: set[int]) -> str:
                   if model.joints[j].idx_q in cycle_z]
     row_kind = "planar rows" if lp.planar else ("rows (spatial loop: all rows kept; a point loop "
                 f"is planar when its revolute axes are parallel to its pin axis to {PARALLEL_TOL:g}: "
-                "an axis or angle written rounded, such as 1.5708 for pi/2, makes it spatial)")
+                "an axis or angle written rounded, such as 1.5708 for pi/2, makes it spatial"
+                + "; a weld is planar only with an <axis>, the normal" * (not lp.record.has_axis) + ")")
     return (f"its cycle (predecessor {short_repr(lp.record.predecessor)}, "
             f"successor {short_repr(lp.record.successor)}) holds "
             f"{len(free_names)} dependent joint(s) {free_names} for "
             f"{lp.rank} closure {row_kind}: J_z cannot be square and "
-            "invertible, so R (Eq. 25) is undefined at every configuration (a passive joint "
-            "needs independent=\"false\" or hp:actuated, a URDF+ joint without it is actuated; "
-            "does the cut close a cycle through the loop's own members? over-constrained "
-            "spatial linkages are supported only as a 6d weld of revolute joints with three "
-            "dependent ones, such as a Bennett linkage)")
+            "invertible, so R (Eq. 25) is undefined at every configuration (a passive joint needs "
+            "independent=\"false\" or hp:actuated, a URDF+ joint without it is actuated; does the "
+            "cut close a cycle through the loop's own members? over-constrained spatial linkages:"
+            " only a 6d weld of revolute joints with three dependent ones, a Bennett linkage)")
 
 
 def block_groups(loops: Sequence[Any], z_idx: np.ndarray, sequential: bool

@@ -255,3 +255,43 @@ def test_a_urdfplus_file_without_independent_attributes_is_told_how_to_mark_pass
     with pytest.raises(UrdfLoopError, match=r"loop '[^']+'.*holds 0 dependent joint\(s\).*"
                        r'a passive joint needs independent="false" or hp:actuated'):
         hybrid_pin.load(path)
+
+
+def _welded_four_bar(tmp_path: Path, axis: bool) -> Path:
+    """The project's URDF+ four-bar with its cut pin in the tree (j4 on the coupler, link
+    ``eye``) and the cut a weld ``type="fixed"``, with or without ``<axis>``."""
+    text = (Path(__file__).parent / "data" / "urdfplus" / "four_bar.urdf").read_text()
+    head, _ = text.split("  <!-- the cut:", 1)
+    path = tmp_path / f"weld_{axis}.urdf"
+    path.write_text(head + f"""
+  <joint name="j4" type="continuous" independent="false">
+    <parent link="coupler"/><child link="eye"/><origin xyz="0.372259253137 0 0"/>
+    <axis xyz="0 0 1"/>
+  </joint>
+  <link name="eye"><inertial><mass value="0.01"/>
+    <inertia ixx="1e-6" iyy="1e-6" izz="1e-6" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <loop name="cut_w" type="fixed">
+    <predecessor link="eye"><origin xyz="0 0 0"/></predecessor>
+    <successor link="rocker"><origin xyz="0.304138126515 0 0"/></successor>
+    {'<axis xyz="0 0 1"/>' if axis else ''}
+  </loop>
+</robot>
+""")
+    return path
+
+
+@pytest.mark.hostile
+def test_a_planar_weld_without_an_axis_is_told_to_give_one(tmp_path) -> None:
+    """A hand-written planar four-bar closed by a weld (``type="fixed"``, ``<axis>`` optional
+    there) without ``<axis>`` is taken as spatial (6 rows, 3 dependent joints) and refused:
+    the refusal now says a weld is planar only with an <axis>. With it, the loop has 3 rows and
+    the linkage one degree of freedom (oracle: Grübler's count for a planar four-bar, 3 (4 - 1)
+    - 2 · 4 = 1 = nq - rank J at an assembled state)."""
+    with pytest.raises(UrdfLoopError, match=r"loop 'cut_w'.*6 closure rows.*a weld is planar "
+                                            r"only with an <axis>"):
+        hybrid_pin.load(_welded_four_bar(tmp_path, axis=False))
+    robot = hybrid_pin.load(_welded_four_bar(tmp_path, axis=True))
+    assert robot.loops[0].rank == 3 and robot.n_u == 1
+    s = robot.assemble(np.array([0.3]))
+    J = robot.constraint_jacobian(s)
+    assert robot.nq - np.linalg.matrix_rank(J) == 1
