@@ -53,6 +53,7 @@ from hybrid_pin.spec._fields import (
 from hybrid_pin.spec.hydraulic import CylinderSpec
 from hybrid_pin.spec.limits import MAX_LOOPS, check_count
 from hybrid_pin.spec.types import DEFAULT_VELOCITY, LinkSpec, LoopSpec
+from hybrid_pin.spec.units import check_length, check_position
 
 __all__ = ["expand_cylinders", "check_cylinder_tree", "STEEL_DENSITY", "DEFAULT_WALL_RATIO",
            "MIN_RELIEF_PRESSURE", "MAX_BORE"]
@@ -81,6 +82,8 @@ def _positive(raw: Mapping[str, Any], key: str, field: str, ctx: FieldContext,
     val = as_float(raw[key], f"{field}.{key}", ctx)
     if val <= 0.0:
         raise ctx.err(f"{field}.{key}", raw[key], f"a positive number [{unit}]")
+    if unit == "m":  # mm? named here, not at the loop field it expands into
+        check_length(val, f"{field}.{key}", ctx.source)
     return val
 
 
@@ -196,10 +199,12 @@ def _expand_one(item: Mapping[str, Any], name: str, f: str, links: Mapping[str, 
     # the geometry below is in the base's and the link's link frames; on a DH link the
     # description's coordinates are in O_i (D_i maps them), as for any loop origin
     base_tf = dh_tf.get(base)
-    base_pin = np.array(as_vec3(item.get("base_pin"), f"{f}.base_pin", ctx))
+    base_pin = np.array(check_position(as_vec3(item.get("base_pin"), f"{f}.base_pin", ctx),
+                                       f"{f}.base_pin", ctx.source))
     if base_tf is not None:
         base_pin = base_tf[:3, :3] @ base_pin + base_tf[:3, 3]
-    link_pin_raw = as_vec3(item.get("link_pin"), f"{f}.link_pin", ctx)
+    link_pin_raw = check_position(as_vec3(item.get("link_pin"), f"{f}.link_pin", ctx),
+                                  f"{f}.link_pin", ctx.source)
     pin_in_link = np.array(link_pin_raw)
     if link_name in dh_tf:
         pin_in_link = dh_tf[link_name][:3, :3] @ pin_in_link + dh_tf[link_name][:3, 3]

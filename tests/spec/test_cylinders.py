@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 
 import numpy as np
 import pinocchio as pin
@@ -19,7 +20,7 @@ from _cylinder_arm import FOLD, LIFT, described, hand_written
 from lxml import etree
 
 from hybrid_pin import build_robot, spec_from_dict
-from hybrid_pin.exceptions import MissingReferenceError, SpecError
+from hybrid_pin.exceptions import MissingReferenceError, SpecError, UnitError
 from hybrid_pin.reduction import ReducedDynamics
 
 #: two descriptions of one arm give the same floats up to the rpy round trip of the barrel
@@ -308,3 +309,22 @@ def test_a_cylinder_on_a_link_that_does_not_hang_from_its_base_says_what_to_do()
     with pytest.raises(SpecError, match=r"cylinders\[fold\]\.base.*other way round.*"
                                         r"hand-written type-A loop with the rod as lk1"):
         spec_from_dict(_bad("base", "column", cyl=1))
+
+
+@pytest.mark.hostile
+@pytest.mark.parametrize(("key", "index"), [("closed_length", None), ("stroke", None),
+                                            ("base_pin", 0), ("link_pin", 0)])
+def test_a_length_in_millimetres_is_named_at_the_cylinders_own_field(key, index):
+    """``closed_length: 1300`` (mm) used to be refused as
+    ``loops[lift].lk1.inertial.com[0]`` (650), a field of the loop the cylinder expands into,
+    which the designer never wrote; now the cylinder's own field and the conversion."""
+    data = described()
+    cyl = next(c for c in data["cylinders"] if c["name"] == "lift")
+    mm = 1000.0 * (cyl[key] if index is None else cyl[key][index])
+    if index is None:
+        cyl[key] = mm
+    else:
+        cyl[key][index] = mm
+    field = f"cylinders[lift].{key}" + ("" if index is None else f"[{index}]")
+    with pytest.raises(UnitError, match=re.escape(field) + r".*mm\? "):
+        spec_from_dict(data)
