@@ -189,9 +189,17 @@ def check_joint_limits(el: etree._Element, path: str) -> None:
     requires (a missing bound reads 0, URDF's default; equal bounds, a locked joint, pass).
 
     Raises:
-        UrdfLoopError: naming the joint, both values and the line of ``<limit>``.
+        UrdfLoopError: naming the joint, both values and the line of ``<limit>``; or a
+            revolute or prismatic joint without ``<limit>`` (URDF requires one; urdfdom, and so
+            Pinocchio, refuses the file with a message that names no joint).
     """
     limit = el.find("limit")
+    if limit is None and el.get("type") in _BOUNDED_TYPES:
+        raise UrdfLoopError(path, el.sourceline, "joint",
+                            f"joint {short_repr(el.get('name'))}: type={el.get('type')!r} has no "
+                            '<limit>; expected <limit lower="..." upper="..." effort="..." '
+                            'velocity="..."/> (URDF requires it; an unbounded revolute is '
+                            'type="continuous")')
     if limit is None or el.get("type") not in _BOUNDED_TYPES:
         return
     lower = read_floats(limit.get("lower", "0"), 1, path, limit, "lower")[0]

@@ -9,6 +9,7 @@ import re
 from collections.abc import Callable
 from pathlib import Path
 
+import pinocchio as pin
 import pytest
 from _arms import EXAMPLE_BUILDERS
 from _cli import run_cli_err
@@ -247,3 +248,26 @@ def test_mesh_inside_the_folder_is_accepted(kind, tmp_path):
                 "file_uri_inside": inside.as_uri(), "package": "package://pkg/meshes/a.stl"}[kind]
     robot = hybrid_pin.load(_with_mesh(filename, folder / "robot.urdf"))
     assert robot.u_names == ("joint1",)
+
+
+@pytest.mark.hostile
+@pytest.mark.parametrize("jtype", ["revolute", "prismatic"])
+def test_a_bounded_joint_without_limit_is_named(tmp_path, jtype):
+    """urdfdom (so Pinocchio) refuses a revolute or prismatic joint without ``<limit>`` with
+    "The XML stream does not contain a valid URDF model" and an stderr line of its own; the
+    reader now names the joint, its line and the element to write (oracle: the URDF spec's
+    rule, urdfdom's own refusal of the same file)."""
+    text = f"""<robot name="r">
+  <link name="a"/>
+  <link name="b"><inertial><mass value="1"/>
+    <inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j.1" type="{jtype}"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/></joint>
+</robot>
+"""
+    with pytest.raises(ValueError):
+        pin.buildModelFromXML(text)  # the oracle refuses it too
+    path = tmp_path / "nolimit.urdf"
+    path.write_text(text)
+    with pytest.raises(UrdfLoopError, match=rf"nolimit\.urdf:5: <joint>: joint 'j\.1': "
+                                            rf"type='{jtype}' has no <limit>; expected <limit"):
+        read_loop_records(path)
