@@ -157,6 +157,12 @@ def check_tree(root: etree._Element, path: str) -> None:
                                     "joints and loops")
             owner[name] = (kind, el.sourceline)
     for el in joints:
+        for tag in ("parent", "child"):  # else the loops' "share no ancestor" would be the news
+            end = el.find(tag)
+            if end is None or not end.get("link"):
+                raise UrdfLoopError(path, el.sourceline, "joint",
+                                    f"joint {short_repr(el.get('name'))} has no <{tag} "
+                                    f'link="..."/>; expected the name of its {tag} link')
         check_joint_numbers(el, path)
         check_joint_limits(el, path)
     folder = os.path.dirname(os.path.abspath(path))
@@ -194,6 +200,12 @@ def check_joint_limits(el: etree._Element, path: str) -> None:
             Pinocchio, refuses the file with a message that names no joint).
     """
     limit = el.find("limit")
+    missing = [k for k in ("effort", "velocity") if limit is not None and k not in limit.attrib]
+    if missing:  # urdfdom's rule for every <limit>; its refusal names no line
+        raise UrdfLoopError(path, limit.sourceline, "limit",
+                            f"joint {short_repr(el.get('name'))}: <limit> has no "
+                            f"{' and no '.join(missing)}; expected effort [N m or N] and "
+                            "velocity [rad/s or m/s] (URDF requires both)")
     if limit is None and el.get("type") in _BOUNDED_TYPES:
         raise UrdfLoopError(path, el.sourceline, "joint",
                             f"joint {short_repr(el.get('name'))}: type={el.get('type')!r} has no "

@@ -271,3 +271,32 @@ def test_a_bounded_joint_without_limit_is_named(tmp_path, jtype):
     with pytest.raises(UrdfLoopError, match=rf"nolimit\.urdf:5: <joint>: joint 'j\.1': "
                                             rf"type='{jtype}' has no <limit>; expected <limit"):
         read_loop_records(path)
+
+
+@pytest.mark.hostile
+@pytest.mark.parametrize(("edit", "match"), [
+    ('<parent link="a"/>', r"nolinks\.urdf:5: <joint>: joint 'j\.1' has no <parent "
+                           r'link="\.\.\."/>; expected the name of its parent link'),
+    ('<limit lower="0" upper="1"/>', r"<limit>: joint 'j\.1': <limit> has no effort and no "
+                                     r"velocity; expected effort \[N m or N\]"),
+])
+def test_a_joint_without_its_parent_or_limit_numbers_is_named(tmp_path, edit, match):
+    """A joint with no ``<parent>`` was refused as "loop ...: predecessor and successor share
+    no ancestor"; a ``<limit>`` without effort and velocity by urdfdom with no line. Oracle:
+    urdfdom (Pinocchio's parser) refuses both files too."""
+    full = '<parent link="a"/><child link="b"/><limit lower="0" upper="1" effort="1" velocity="1"/>'
+    body = full.replace(edit, "") if edit.startswith("<parent") else \
+        full.replace('<limit lower="0" upper="1" effort="1" velocity="1"/>', edit)
+    text = f"""<robot name="r">
+  <link name="a"/>
+  <link name="b"><inertial><mass value="1"/>
+    <inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j.1" type="revolute">{body}<axis xyz="0 0 1"/></joint>
+</robot>
+"""
+    with pytest.raises(ValueError):
+        pin.buildModelFromXML(text)
+    path = tmp_path / "nolinks.urdf"
+    path.write_text(text)
+    with pytest.raises(UrdfLoopError, match=match):
+        read_loop_records(path)
