@@ -1,6 +1,7 @@
 """Cross-check a robot's MJCF export against MuJoCo and Pinocchio's MJCF reader.
 
     python scripts/crosscheck_mujoco.py ROBOT [--states 20] [--seed 0] [--json OUT]
+                                        [--assembly-mode LOOP=±1 ...]
 
 ROBOT is a description (``.yaml``) or a generated URDF. The robot is exported with
 ``hybrid-pin export-mjcf``'s route (:func:`hybrid_pin.cli.export_mjcf.mjcf_for`), compiled in
@@ -57,6 +58,7 @@ from hybrid_pin.exceptions import (
 from hybrid_pin.mjcf import compile_mjcf, site_names
 from hybrid_pin.mjcf_maps import joint_addresses
 from hybrid_pin.paper import FORGING_U_NAMES, paper_input
+from hybrid_pin.robot import parse_assembly_mode_options
 
 #: MuJoCo's equality residual at our s: both sides are exact kinematics of the same tree [m]
 TOL_RESIDUAL = 1e-9
@@ -339,13 +341,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0, help="seed of the random states")
     p.add_argument("--json", type=Path, help="write the report as JSON here")
     p.add_argument("--no-replay", action="store_true", help="skip the 1 s replay")
+    p.add_argument("--assembly-mode", action="append", metavar="LOOP=±1",
+                   help="the branch of a loop, as for hybrid-pin export-mjcf (repeatable)")
     args = p.parse_args(argv)
     if args.states < 1:
         p.error("--states must be at least 1")
     import tempfile
 
     try:
-        robot, text = mjcf_for(args.robot)
+        robot, text = mjcf_for(args.robot, parse_assembly_mode_options(args.assembly_mode))
         with tempfile.TemporaryDirectory(prefix="hybrid_pin_mjcf_") as tmp:
             xml_path = Path(tmp) / "robot.xml"
             xml_path.write_text(text, encoding="utf-8")

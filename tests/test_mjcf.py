@@ -221,3 +221,14 @@ def test_the_soft_passive_ddu_is_reported_but_is_not_the_verdict(crosscheck, exp
     assert checks["passive_ddu_rigid_limit"]["verdict"]
     assert checks["passive_ddu_rigid_limit"]["passed"]
     assert report["passed"]
+
+
+def test_the_crosscheck_script_takes_assembly_modes(crosscheck, capsys) -> None:
+    """A URDF+ loop at a dead centre at the file's zero configuration needs its branch; the
+    load's error says "the option --assembly-mode", which the script lacked (argparse exit 2).
+    Oracle: MuJoCo and Pinocchio's reader on the export of the grbda four-bar."""
+    urdf = str(ROOT / "tests" / "data" / "urdfplus" / "grbda_four_bar.urdf")
+    assert crosscheck.main([urdf, "--states", "2", "--no-replay"]) == 2
+    assert "--assembly-mode constraint1=1" in capsys.readouterr().err
+    assert crosscheck.main([urdf, "--states", "2", "--no-replay",
+                            "--assembly-mode", "constraint1=1"]) == 0
