@@ -11,6 +11,7 @@ import re
 import sys
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from _arms import ROOT, arm_dict
 
@@ -177,3 +178,57 @@ def test_crosscheck_skips_states_against_an_end_stop(crosscheck, tmp_path) -> No
     failed = [k for k, c in report["checks"].items() if not c["passed"] and k != "passive_ddu"]
     assert failed == [], report["checks"]
     assert report["checks"]["passive_ddu"]["value"] <= SOFT_DDU_BOUND
+
+
+#: Pinocchio's MJCF reader and crba on the same numbers: round-off only
+READBACK_TOL = 1e-12
+
+
+@pytest.mark.parametrize("name", ["four_bar", "six_bar"])
+def test_several_bodies_on_the_fixed_base_are_all_read_by_pinocchio(name, tmp_path) -> None:
+    """A URDF whose fixed base carries two moving links (a four-bar's ground pivots, a boom and
+    its cylinder pinned on one frame) exports as one joint-less root body: Pinocchio's MJCF
+    reader (the oracle, an independent parser) reads only the first body of ``<worldbody>``,
+    so before the fix it lost the second subtree ("Keyframe size does not match")."""
+    robot = hybrid_pin.load(ROOT / "tests" / "data" / "urdfplus" / f"{name}.urdf")
+    s, assembled = reference_configuration(robot)
+    assert assembled
+    model = robot.model
+    assert sum(model.parents[j] == 0 for j in range(1, model.njoints)) > 1  # the case
+    xml = tmp_path / "arm.xml"
+    xml.write_text(mjcf.build_mjcf(robot, s))
+    mjcf.compile_mjcf(xml.read_text())
+    theirs = pin.buildModelFromMJCF(str(xml))
+    assert sorted(theirs.names[1:]) == sorted(model.names[1:])
+    q = np.array([s[model.idx_qs[model.getJointId(n)]] for n in theirs.names[1:]])
+    M_theirs = pin.crba(theirs, theirs.createData(), q)
+    perm = [model.idx_vs[model.getJointId(n)] for n in theirs.names[1:]]
+    M_ours = pin.crba(model, model.createData(), s)[np.ix_(perm, perm)]
+    np.testing.assert_allclose(np.triu(M_theirs), np.triu(M_ours), atol=READBACK_TOL)
+
+
+def test_the_soft_passive_ddu_is_reported_but_is_not_the_verdict(crosscheck, exported,
+                                                                  monkeypatch) -> None:
+    """MuJoCo's soft loops put its passive ü ~(1 - d)·cond from the rigid one, more on a heavy
+    arm (a knuckle crane: 1.5e-3 at sigma_min(J_z) = 0.2, over TOL_DDU) while the rigid limit
+    agrees to 1e-8: the verdict is the rigid limit's. Here the soft tolerance is set to 0, so
+    the soft check is over it; before, the whole cross-check then FAILED."""
+    robot, text = exported["A"]
+    monkeypatch.setattr(crosscheck, "TOL_DDU", 0.0)
+    report = crosscheck.crosscheck(robot, text, FEW_STATES, seed=0, do_replay=False)
+    checks = report["checks"]
+    assert not checks["passive_ddu"]["passed"] and not checks["passive_ddu"]["verdict"]
+    assert checks["passive_ddu_rigid_limit"]["verdict"]
+    assert checks["passive_ddu_rigid_limit"]["passed"]
+    assert report["passed"]
+
+
+def test_the_crosscheck_script_takes_assembly_modes(crosscheck, capsys) -> None:
+    """A URDF+ loop at a dead centre at the file's zero configuration needs its branch; the
+    load's error says "the option --assembly-mode", which the script lacked (argparse exit 2).
+    Oracle: MuJoCo and Pinocchio's reader on the export of the grbda four-bar."""
+    urdf = str(ROOT / "tests" / "data" / "urdfplus" / "grbda_four_bar.urdf")
+    assert crosscheck.main([urdf, "--states", "2", "--no-replay"]) == 2
+    assert "--assembly-mode constraint1=1" in capsys.readouterr().err
+    assert crosscheck.main([urdf, "--states", "2", "--no-replay",
+                            "--assembly-mode", "constraint1=1"]) == 0

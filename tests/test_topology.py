@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 from _spatial import BIPOD_POSES, bennett, bipod, bipod_state
 
-from hybrid_pin.exceptions import HybridPinError
+import hybrid_pin
+from hybrid_pin.exceptions import HybridPinError, UrdfLoopError
 
 
 @pytest.mark.hostile
@@ -290,3 +294,58 @@ def test_type_d_branch_label_holds_where_the_rocker_crosses_the_pivot_line() -> 
             crossed.add(bool(np.cross(p - g, c - g)[2] > 0))  # the side of the line G -> C
         assert len(sides) == 1, f"mode {mode} jumps between the branches"
         assert crossed == {True, False}  # (the geometry does cross the old label's line)
+
+
+@pytest.mark.hostile
+def test_a_urdfplus_file_without_independent_attributes_is_told_how_to_mark_passive_joints(
+        tmp_path):
+    """Another tool writes the four-bar's joints with no ``independent`` attribute: URDF+ reads
+    that as actuated, so the loop has no dependent joint. The refusal names the loop and says
+    what to write (before: only "does the cut close a cycle through the loop's own members?")."""
+    src = Path(__file__).parent / "data" / "urdfplus" / "four_bar.urdf"
+    text = re.sub(r'\s+independent="[^"]*"', "", src.read_text(encoding="utf-8"))
+    path = tmp_path / "no_attributes.urdf"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(UrdfLoopError, match=r"loop '[^']+'.*holds 0 dependent joint\(s\).*"
+                       r'a passive joint needs independent="false" or hp:actuated'):
+        hybrid_pin.load(path)
+
+
+def _welded_four_bar(tmp_path: Path, axis: bool) -> Path:
+    """The project's URDF+ four-bar with its cut pin in the tree (j4 on the coupler, link
+    ``eye``) and the cut a weld ``type="fixed"``, with or without ``<axis>``."""
+    text = (Path(__file__).parent / "data" / "urdfplus" / "four_bar.urdf").read_text()
+    head, _ = text.split("  <!-- the cut:", 1)
+    path = tmp_path / f"weld_{axis}.urdf"
+    path.write_text(head + f"""
+  <joint name="j4" type="continuous" independent="false">
+    <parent link="coupler"/><child link="eye"/><origin xyz="0.372259253137 0 0"/>
+    <axis xyz="0 0 1"/>
+  </joint>
+  <link name="eye"><inertial><mass value="0.01"/>
+    <inertia ixx="1e-6" iyy="1e-6" izz="1e-6" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <loop name="cut_w" type="fixed">
+    <predecessor link="eye"><origin xyz="0 0 0"/></predecessor>
+    <successor link="rocker"><origin xyz="0.304138126515 0 0"/></successor>
+    {'<axis xyz="0 0 1"/>' if axis else ''}
+  </loop>
+</robot>
+""")
+    return path
+
+
+@pytest.mark.hostile
+def test_a_planar_weld_without_an_axis_is_told_to_give_one(tmp_path) -> None:
+    """A hand-written planar four-bar closed by a weld (``type="fixed"``, ``<axis>`` optional
+    there) without ``<axis>`` is taken as spatial (6 rows, 3 dependent joints) and refused:
+    the refusal now says a weld is planar only with an <axis>. With it, the loop has 3 rows and
+    the linkage one degree of freedom (oracle: Grübler's count for a planar four-bar, 3 (4 - 1)
+    - 2 · 4 = 1 = nq - rank J at an assembled state)."""
+    with pytest.raises(UrdfLoopError, match=r"loop 'cut_w'.*6 closure rows.*a weld is planar "
+                                            r"only with an <axis>"):
+        hybrid_pin.load(_welded_four_bar(tmp_path, axis=False))
+    robot = hybrid_pin.load(_welded_four_bar(tmp_path, axis=True))
+    assert robot.loops[0].rank == 3 and robot.n_u == 1
+    s = robot.assemble(np.array([0.3]))
+    J = robot.constraint_jacobian(s)
+    assert robot.nq - np.linalg.matrix_rank(J) == 1
