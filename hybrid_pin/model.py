@@ -47,6 +47,7 @@ from hybrid_pin.exceptions import (
     UrdfLoopError,
     short_repr,
 )
+from hybrid_pin.mode_point import with_mode_points
 from hybrid_pin.model_checks import check_joint_list, check_loop_records, check_names, check_numbers
 from hybrid_pin.spec import ArmSpec
 from hybrid_pin.spec.limits import MAX_LINKS
@@ -83,8 +84,7 @@ MAX_JOINTS = MAX_LINKS
 
 
 def _se3(origin) -> pin.SE3:
-    mat = origin.matrix()
-    return pin.SE3(mat[:3, :3].copy(), mat[:3, 3].copy())
+    return pin.SE3(origin.matrix())
 
 
 @dataclass(frozen=True)
@@ -107,7 +107,7 @@ class LoopClosure:
         own_z: configuration indices of the dependent coordinates this loop solves
             (its diagonal block of J_z).
         pivot_pred, pivot_succ: joint ids of the nearest revolute pivots on either side of the
-            cut (the points A and B of the assembly-mode label).
+            cut (the points A and B of the assembly-mode label; ``mode_b``, if set, replaces B).
         planar: whether the loop moves in one plane (rows chosen from the plane).
         prismatic_pred: configuration index of a prismatic joint on the predecessor side
             (a cylinder's stroke), else None.
@@ -135,6 +135,7 @@ class LoopClosure:
     own_z: tuple[int, ...] = ()
     pivot_pred: int = 0
     pivot_succ: int = 0
+    mode_b: tuple[int, np.ndarray] | None = None  # (joint id, point in its frame)
     planar: bool = True
     prismatic_pred: int | None = None
     full_check: bool = False
@@ -155,8 +156,7 @@ class HybridData:
         pin: the Pinocchio data of the model (frames included).
         constraint_datas: one ``RigidConstraintData`` per loop.
         zero_v: (nv,) zeros, s̈ = 0 for the drift (read-only).
-        kernels: the kernels' own buffers by name (:mod:`hybrid_pin.kernels`), made on
-            first use.
+        kernels: the kernels' own buffers by name (:mod:`hybrid_pin.kernels`), made on first use.
     """
 
     def __init__(self, model: HybridModel) -> None:
@@ -247,7 +247,7 @@ class HybridModel:
                             f"joints on no loop actuated: nothing sets {free} (list them, or close "
                             "a loop through them)", self._source)
         own_z, order, self.sequential = assign_own_z(loops, self.z_idx)
-        self.loops = tuple(dataclasses.replace(lp, own_z=own_z[lp.name]) for lp in loops)
+        self.loops = with_mode_points(model, loops, own_z, self.joint_types)
         #: loops whose rows do not imply closure: accepted states are checked on all rows
         self.full_check_loops = tuple(lp for lp in self.loops if lp.full_check)
         self.loop_order = tuple(self.loop(name) for name in order)

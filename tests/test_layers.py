@@ -48,6 +48,7 @@ LAYERS: dict[str, int] = {
     "spec": 4,
     "description": 5,
     "topology": 6,
+    "mode_point": 6,  # the assembly-mode point of a loop solving a pivot and a slide
     "model": 7,
     "model_data": 7,  # a model with its data: the robot every numeric function takes
     "model_checks": 7,  # the input checks of the model's build (model imports them)

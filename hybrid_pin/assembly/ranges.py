@@ -78,8 +78,8 @@ def closable_stroke_range(robot: ModelData, lp: LoopClosure, s: np.ndarray
     This is the one place the sign of the rod axis enters the closable range (``check``,
     studies, the workspace, the assembly's errors all read it from here).
     """
-    if lp.prismatic_pred is None:
-        return None
+    if lp.prismatic_pred is None or lp.pivot_pred == lp.pivot_succ:
+        return None  # (no stroke; or the successor slides, a telescope: it turns about no B)
     model, data = robot.model, robot.data
     jid = joint_of_q(robot, lp.prismatic_pred)
     s = np.array(s, dtype=float)
