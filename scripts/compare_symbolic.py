@@ -19,7 +19,8 @@ Usage::
 
 Exit status 0 when every comparison passes, 1 otherwise, 2 when the straight-line trajectory
 crosses a dead centre (or leaves a loop's assembly mode): the script names the loop and the
-sample, without a traceback (pick another --seed, or widen nothing: the branch ends there).
+sample, without a traceback (pick another --seed, or widen nothing: the branch ends there),
+and 2 with the reason when the symbolic model does not cover the robot (a ``6d`` closure).
 """
 
 from __future__ import annotations
@@ -261,6 +262,9 @@ def main(argv: list[str] | None = None) -> int:
         res = compare(args.robot, args.samples, args.seed)
     except TrajectoryCrossesDeadCentre as exc:
         print(f"compare_symbolic: {exc}", file=sys.stderr)
+        return 2
+    except hp.HybridPinError as exc:  # a robot the symbolic model does not cover (6d closures)
+        print(f"compare_symbolic: cannot compare {args.robot}: {exc}", file=sys.stderr)
         return 2
     print(f"Pinocchio vs symbolic model: {res['robot']} ({res['states']} states, "
           f"Pinocchio path: {res['pinocchio_path']}, build {res['build_seconds']:.1f} s)")

@@ -59,6 +59,16 @@ def test_comparison_fails_when_a_loop_length_changes(compare_script):
     assert {"residual", "R", "tau_u"} <= failed
 
 
+@pytest.mark.hostile
+def test_a_6d_robot_is_refused_with_the_reason_not_a_traceback(compare_script, tmp_path, capsys):
+    """The symbolic model has point closures only: the script names the loop and exits 2."""
+    path = tmp_path / "arm_6d.yaml"
+    path.write_text(json.dumps(examples.set_closure_kind(examples.single_loop_arm("A"), "6d")))
+    assert compare_script.main(["--robot", str(path), "--samples", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "loop 'fourbar'" in err and "'6d'" in err and "Traceback" not in err
+
+
 def test_forging_comparison_lists_only_excluded_paper_entries(compare_script, forging_sm):
     res = compare_script.compare("forging", samples=4, symbolic=forging_sm)
     assert res["pass"], [r for r in res["symbolic"] if not r["pass"]]
