@@ -218,9 +218,10 @@ def check_loop_axes(spec: ArmSpec) -> None:
             rot[name] = world(lk.parent or WORLD) @ _rot(lk)
         return rot[name]
 
+    def parallel(a: np.ndarray, b: np.ndarray) -> bool:
+        return bool(np.linalg.norm(np.cross(a, b)) <= PARALLEL_TOL)
+
     for loop in spec.loops:
-        if loop.closure.kind != "point":
-            continue
         cyc = loop_cycle(spec, loop)
         c = loop.closure
         pin_axis = world(loop.predecessor) @ c.in_predecessor.matrix()[:3, :3] @ np.array(c.axis)
@@ -232,9 +233,10 @@ def check_loop_axes(spec: ArmSpec) -> None:
             items.append((_joint_field(spec, b), f"joint {lk.joint.name!r}", lk.joint.axis,
                           world(b) @ np.array(lk.joint.axis)))
         units = [v / np.linalg.norm(v) for *_, v in items]
-
-        def parallel(a: np.ndarray, b: np.ndarray) -> bool:
-            return bool(np.linalg.norm(np.cross(a, b)) <= PARALLEL_TOL)
+        if c.kind != "point":
+            if all(parallel(a, units[0]) for a in units):  # a planar loop closed by a weld
+                _check_weld_pin(spec, loop, world(loop.successor), units[0])
+            continue
 
         votes = [sum(parallel(a, b) for b in units) for a in units]
         ref = units[int(np.argmax(votes))]  # ties: the pin axis, listed first
@@ -255,3 +257,26 @@ def check_loop_axes(spec: ArmSpec) -> None:
                 "loop with closure kind '6d')",
                 spec.source,
             )
+
+
+def _check_weld_pin(spec: ArmSpec, loop, succ_world: np.ndarray, n: np.ndarray) -> None:
+    """Raise :class:`LoopGeometryError` for a planar ``6d`` loop whose pin joint (``axis`` in
+    the successor's copy of C, turned by ``closure.successor.rpy``) does not turn about the
+    loop's axis ``n`` (world, s = 0): the two copies of C must coincide up to a rotation about
+    the axis, which a point closure never reads but the weld's pin joint is built from."""
+    c = loop.closure
+    axis = succ_world @ c.in_successor.matrix()[:3, :3] @ np.array(c.axis)
+    sine = float(np.linalg.norm(np.cross(axis / np.linalg.norm(axis), n)))
+    if sine <= PARALLEL_TOL:
+        return
+    raise LoopGeometryError(
+        f"loops[{loop.name}].closure.successor.rpy", list(c.in_successor.rpy),
+        f"a successor copy of the cut frame C in which the pin axis {list(c.axis)} turns about "
+        f"the loop's axis ({np.round(n, 9).tolist()} in the world at s = 0); it is "
+        f"{float(np.degrees(np.arcsin(min(sine, 1.0)))):.3g} deg off: a 6d closure builds its "
+        f"pin joint in the successor's copy of C, which must coincide with the predecessor's "
+        f"up to a rotation about the axis (give the successor the rotation of the "
+        f"predecessor's, e.g. rpy {list(c.in_predecessor.rpy)} for members whose frames are "
+        "aligned about the pin)",
+        spec.source,
+    )

@@ -18,7 +18,11 @@ from _descriptions import tilted_arm
 import hybrid_pin
 from hybrid_pin import examples
 from hybrid_pin.exceptions import LoopGeometryError, SpecError
+from hybrid_pin.reduction import ReducedDynamics
 from hybrid_pin.spec.geometry import four_bar_sides
+
+#: point vs 6d closure of one arm: two exact formulations, round-off of a few-kg arm apart
+FORMULATIONS_RTOL = 1e-9
 
 
 def test_an_axis_typo_in_a_loop_is_a_spec_error_at_load_naming_the_joint():
@@ -144,3 +148,38 @@ def test_an_axis_off_by_a_rounded_angle_says_so() -> None:
         hybrid_pin.spec_from_dict(arm)
     loop["lk1"]["joint"]["origin"]["rpy"] = [math.pi / 2, 0.0, 0.0]
     hybrid_pin.spec_from_dict(arm)  # to full precision it is the planar loop it was meant to be
+
+
+def _turned_cut_arm(kind: str, successor_rpy) -> dict:
+    """The type-C example with its cut frame C turned 0.7 rad about z on the predecessor (the
+    pin axis written in C accordingly), closed by ``kind``."""
+    arm = examples.set_closure_kind(examples.single_loop_arm("C"), kind)
+    clo = arm["loops"][0]["closure"]
+    clo["predecessor"]["rpy"] = [0.0, 0.0, 0.7]
+    clo["successor"]["rpy"] = list(successor_rpy)
+    clo["axis"] = [-math.sin(0.7), -math.cos(0.7), 0.0]  # Rz(0.7)ᵀ [0, -1, 0]
+    return arm
+
+
+@pytest.mark.hostile
+def test_a_weld_whose_successor_copy_of_c_is_turned_off_the_pin_names_the_successor_rpy():
+    """A point closure never reads the successor's rpy; a 6d weld builds its pin joint in the
+    successor's copy of C. Left at 0 while C is turned on the predecessor, that pin turned 40
+    deg off the loop's axis and the loop was refused as spatial (J_z not square), naming none
+    of the fields; now the field is named with the rotation to write."""
+    hybrid_pin.spec_from_dict(_turned_cut_arm("point", (0.0, 0.0, 0.0)))  # the point loop is fine
+    with pytest.raises(LoopGeometryError, match=r"loops\[fourbar\]\.closure\.successor\.rpy"
+                       r".*40.1 deg off.*rpy \[0.0, 0.0, 0.7\]"):
+        hybrid_pin.spec_from_dict(_turned_cut_arm("6d", (0.0, 0.0, 0.0)))
+
+
+def test_a_weld_with_the_successor_rpy_written_equals_the_point_closure():
+    """With the successor's rpy written as the message says, the 6d loop's τ_u equals the
+    point loop's (a second formulation of the same arm) at a moving state."""
+    point = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(
+        _turned_cut_arm("point", (0.0, 0.0, 0.0))))
+    weld = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(
+        _turned_cut_arm("6d", (0.0, 0.0, 0.7))))
+    u, du, ddu = np.array([0.3, 1.1, -0.6]), np.array([0.4, -0.8, 0.5]), np.array([1.0, 0.3, -2.0])
+    taus = [ReducedDynamics(r).inverse_dynamics(u, du, ddu).tau_u for r in (point, weld)]
+    np.testing.assert_allclose(taus[1], taus[0], rtol=FORMULATIONS_RTOL, atol=FORMULATIONS_RTOL)
