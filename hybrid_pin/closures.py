@@ -299,13 +299,15 @@ def unit_axis(lp) -> np.ndarray:
 
 def compute_loop_mode_value(data: pin.Data, lp, axis: np.ndarray | None = None) -> float:
     """:func:`mode_value` of one loop from the placements in ``data`` (``axis``: its
-    :func:`unit_axis`, if already known); B is ``lp.mode_b`` where set
+    :func:`unit_axis`, if already known); A and B from ``lp.mode_b`` where set
     (:mod:`hybrid_pin.mode_point`: a loop solving a pivot and a slide)."""
     n = data.oMf[lp.pred_frame].rotation @ (unit_axis(lp) if axis is None else axis)
-    b = (data.oMi[lp.pivot_succ].translation if lp.mode_b is None
-         else data.oMi[lp.mode_b[0]].act(lp.mode_b[1]))
-    return float(mode_value(n, data.oMi[lp.pivot_pred].translation, b,
-                            data.oMf[lp.succ_frame].translation))
+    if lp.mode_b is None:
+        a, b = data.oMi[lp.pivot_pred].translation, data.oMi[lp.pivot_succ].translation
+    else:  # A = R, B = R + 1 m · (n × d) (d: the slide's axis in the world)
+        a = data.oMi[lp.mode_b[0]].translation
+        b = a + np.cross(n, data.oMi[lp.mode_b[1]].rotation @ lp.mode_b[2])
+    return float(mode_value(n, a, b, data.oMf[lp.succ_frame].translation))
 
 
 def compute_assembly_modes(robot: ModelData, s: np.ndarray, loops=None) -> dict[str, int]:

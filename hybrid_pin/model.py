@@ -107,7 +107,7 @@ class LoopClosure:
         own_z: configuration indices of the dependent coordinates this loop solves
             (its diagonal block of J_z).
         pivot_pred, pivot_succ: joint ids of the nearest revolute pivots on either side of the
-            cut (the points A and B of the assembly-mode label; ``mode_b``, if set, replaces B).
+            cut (the points A and B of the assembly-mode label; ``mode_b``, if set, replaces them).
         planar: whether the loop moves in one plane (rows chosen from the plane).
         prismatic_pred: configuration index of a prismatic joint on the predecessor side
             (a cylinder's stroke), else None.
@@ -135,7 +135,7 @@ class LoopClosure:
     own_z: tuple[int, ...] = ()
     pivot_pred: int = 0
     pivot_succ: int = 0
-    mode_b: tuple[int, np.ndarray] | None = None  # (joint id, point in its frame)
+    mode_b: tuple[int, int, np.ndarray] | None = None  # (R, slide, d): hybrid_pin.mode_point
     planar: bool = True
     prismatic_pred: int | None = None
     full_check: bool = False

@@ -8,12 +8,16 @@ Two arms the triangle label n·((A−M)×(B−M)) of two revolute pivots could n
 * a passive strut: a boom lifted by a cylinder from the world, with a passive gas spring from
   the world to the same boom (its barrel angle and stroke dependent): the triangle of the
   spring's pivot, its pin and the boom's pivot flips at a regular pose (a motion through it was
-  refused as passing a dead centre).
+  refused as passing a dead centre);
+* an in-line slider-crank driven at its crank (coupler angle and slider dependent): the
+  triangle of the crank's ground pivot, the crank pin and the wrist pin is flat wherever the
+  crank lies along the slider's line (u = 0 was refused as a dead centre, σ_min = 0.6).
 
 Oracles, independent of the package's label: the closed-form slide of the telescope (the two
-roots of |A − M(q2)| = L, the branch the side of the perpendicular foot from A), and for the
-strut the spring's length |M − A| from Pinocchio's placements (it must stay L0 + stroke > 0)
-and Pinocchio's ``constraintDynamics`` at a state past the former flip.
+roots of |A − M(q2)| = L, the branch the side of the perpendicular foot from A), the
+slider-crank's x = r cos q ± sqrt(L² − r² sin² q) over a full turn, and for the strut the
+spring's length |M − A| from Pinocchio's placements (it must stay L0 + stroke > 0) and
+Pinocchio's ``constraintDynamics`` at a state past the former flip.
 """
 
 from __future__ import annotations
@@ -182,6 +186,52 @@ def test_passive_strut_moves_through_the_pivot_line() -> None:
     assert dds[rob.u_idx] == pytest.approx([-0.3], abs=KKT_TOL)
 
 
+CRANK, COUPLER = 0.2, 0.6  # [m] the slider-crank's crank and coupler lengths
+
+
+@functools.cache
+def slider_crank(mode: int) -> hybrid_pin.HybridRobot:
+    """In-line slider-crank on the world (type B): crank l2 (q2, driven) at the origin,
+    coupler k2 on the crank pin, slider k1 along x through the crank's pivot."""
+    spec = {
+        "name": "slider_crank", "actuated": ["q2"],
+        "end_effector": {"name": "wrist", "link": "k1", "xyz": [0, 0, 0]},
+        "main_links": [{"name": "l2", "joint": {"name": "q2", "type": "revolute",
+                                                "origin": {"xyz": [0, 0, 0]}, "axis": Y},
+                        "inertial": _body(2.0, CRANK)}],
+        "loops": [{
+            "name": "piston", "type": "B", "base": "world", "link": "l2",
+            "lk1": {"name": "k1", "joint": {"name": "qk1", "type": "prismatic",
+                                            "origin": {"xyz": [0, 0, 0]}, "axis": [1, 0, 0],
+                                            "limits": {"lower": -0.9, "upper": 0.9}},
+                    "inertial": _body(1.0, 0.1)},
+            "lk2": {"name": "k2", "joint": {"name": "qk2", "type": "revolute",
+                                            "origin": {"xyz": [CRANK, 0, 0]}, "axis": Y},
+                    "inertial": _body(1.5, COUPLER)},
+            "closure": {"joint": "wrist_pin", "kind": "point", "axis": Y,
+                        "predecessor": {"xyz": [0, 0, 0]}, "successor": {"xyz": [COUPLER, 0, 0]}},
+            "assembly_mode": mode}],
+    }
+    return hybrid_pin.build_robot(hybrid_pin.spec_from_dict(spec))
+
+
+def test_inline_slider_crank_turns_a_full_turn_on_the_closed_form() -> None:
+    """Both branches over a full crank turn (through q = 0 and π, the crank along the slider's
+    line) follow x = r cos q ± sqrt(L² - r² sin² q) (before: refused as a dead centre at q = 0,
+    where σ_min = 0.6)."""
+    q = np.linspace(0.0, 2.0 * np.pi, 49)
+    root = np.sqrt(COUPLER**2 - (CRANK * np.sin(q)) ** 2)
+    found = []
+    for mode in (1, -1):
+        rob = slider_crank(mode)
+        S = rob.assemble_trajectory(q[:, None])
+        found.append(S[:, rob.model.joints[rob.model.getJointId("qk1")].idx_q])
+    x_out, x_in = CRANK * np.cos(q) + root, CRANK * np.cos(q) - root
+    pair = sorted(found, key=lambda x: float(x[0]))
+    np.testing.assert_allclose(pair[1], x_out, atol=GEOMETRY_TOL)
+    np.testing.assert_allclose(pair[0], x_in, atol=GEOMETRY_TOL)
+
+
 def test_only_pivot_and_slide_loops_get_a_mode_point(example_robots, forging_robot) -> None:
     """Every shipped arm keeps the two-pivot label (its declared modes mean what they meant)."""
     for rob in [*example_robots.values(), forging_robot]:
@@ -189,3 +239,4 @@ def test_only_pivot_and_slide_loops_get_a_mode_point(example_robots, forging_rob
     assert telescope(1).loop("tele").mode_b is not None
     assert strut_arm().loop("spring").mode_b is not None
     assert strut_arm().loop("lift").mode_b is None
+    assert slider_crank(1).loop("piston").mode_b is not None
