@@ -14,7 +14,8 @@ revolute joint R and one prismatic joint of world axis d:
   of the crank's ground pivot, the crank pin and the wrist pin is flat wherever the crank lies
   along the slider's line, a regular pose.
 
-Their two branches are the two sides of the foot of the perpendicular from R onto the line
+(A ``6d`` closure's pin joint, the third own coordinate of its weld, turns about M and is
+left out.) Their two branches are the two sides of the foot of the perpendicular from R onto the line
 the slide moves M along: the sign of (R − M) · d. Its loop's 2x2 J_z block has the columns
 n × (M − R) and ±d, singular exactly where (M − R) ⟂ d, so that sign changes only at the loop's
 own dead centre. It is the same label with A = R and B = R + 1 m · (n × d), since
@@ -38,11 +39,12 @@ __all__ = ["with_mode_points"]
 def _mode_b(model: pin.Model, data: pin.Data, lp: Any, joint_types: Mapping[str, str]
             ) -> tuple[int, int, np.ndarray] | None:
     """(R's joint id, the slide's joint id, d in the slide's joint frame) of a planar loop whose
-    own z are one revolute and one prismatic joint, else None."""
-    if not lp.planar or len(lp.own_z) != 2:
-        return None
+    own z are one revolute and one prismatic joint (besides a 6d closure's pin), else None."""
     by_q = {model.joints[j].idx_q: j for j in range(1, model.njoints)}
-    kinds = {joint_types[model.names[by_q[int(q)]]]: by_q[int(q)] for q in lp.own_z}
+    own = [by_q[int(q)] for q in lp.own_z if model.names[by_q[int(q)]] != lp.cut]
+    if not lp.planar or len(own) != 2:
+        return None
+    kinds = {joint_types[model.names[j]]: j for j in own}
     if set(kinds) != {"revolute", "prismatic"}:
         return None
     p = kinds["prismatic"]

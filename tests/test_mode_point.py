@@ -30,6 +30,7 @@ import pytest
 from _arms import kkt_dynamics
 
 import hybrid_pin
+from hybrid_pin import examples
 from hybrid_pin.closures import compute_assembly_modes
 from hybrid_pin.reduction import ReducedDynamics
 
@@ -190,9 +191,10 @@ CRANK, COUPLER = 0.2, 0.6  # [m] the slider-crank's crank and coupler lengths
 
 
 @functools.cache
-def slider_crank(mode: int) -> hybrid_pin.HybridRobot:
+def slider_crank(mode: int, kind: str = "point") -> hybrid_pin.HybridRobot:
     """In-line slider-crank on the world (type B): crank l2 (q2, driven) at the origin,
-    coupler k2 on the crank pin, slider k1 along x through the crank's pivot."""
+    coupler k2 on the crank pin, slider k1 along x through the crank's pivot; closed by
+    ``kind``."""
     spec = {
         "name": "slider_crank", "actuated": ["q2"],
         "end_effector": {"name": "wrist", "link": "k1", "xyz": [0, 0, 0]},
@@ -212,18 +214,20 @@ def slider_crank(mode: int) -> hybrid_pin.HybridRobot:
                         "predecessor": {"xyz": [0, 0, 0]}, "successor": {"xyz": [COUPLER, 0, 0]}},
             "assembly_mode": mode}],
     }
-    return hybrid_pin.build_robot(hybrid_pin.spec_from_dict(spec))
+    return hybrid_pin.build_robot(hybrid_pin.spec_from_dict(examples.set_closure_kind(spec, kind)))
 
 
-def test_inline_slider_crank_turns_a_full_turn_on_the_closed_form() -> None:
+@pytest.mark.parametrize("kind", ["point", "6d"])
+def test_inline_slider_crank_turns_a_full_turn_on_the_closed_form(kind: str) -> None:
     """Both branches over a full crank turn (through q = 0 and π, the crank along the slider's
     line) follow x = r cos q ± sqrt(L² - r² sin² q) (before: refused as a dead centre at q = 0,
-    where σ_min = 0.6)."""
+    where σ_min = 0.6), with a point closure and with a 6d weld (whose pin joint is a third
+    own coordinate)."""
     q = np.linspace(0.0, 2.0 * np.pi, 49)
     root = np.sqrt(COUPLER**2 - (CRANK * np.sin(q)) ** 2)
     found = []
     for mode in (1, -1):
-        rob = slider_crank(mode)
+        rob = slider_crank(mode, kind)
         S = rob.assemble_trajectory(q[:, None])
         found.append(S[:, rob.model.joints[rob.model.getJointId("qk1")].idx_q])
     x_out, x_in = CRANK * np.cos(q) + root, CRANK * np.cos(q) - root
