@@ -297,17 +297,25 @@ def unit_axis(lp) -> np.ndarray:
     return axis / np.linalg.norm(axis)
 
 
-def compute_loop_mode_value(data: pin.Data, lp, axis: np.ndarray | None = None) -> float:
-    """:func:`mode_value` of one loop from the placements in ``data`` (``axis``: its
-    :func:`unit_axis`, if already known); A and B from ``lp.mode_b`` where set
-    (:mod:`hybrid_pin.mode_point`: a loop solving a pivot and a slide)."""
+def compute_loop_mode_points(data: pin.Data, lp, axis: np.ndarray | None = None
+                             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(n, A, B, M) of one loop's assembly-mode label in the world from the placements in
+    ``data``: the pin axis, the nearest pivots on each side and the cut point, or where
+    ``lp.mode_b`` is set (:mod:`hybrid_pin.mode_point`: a loop solving a pivot R and a slide of
+    axis d) A = R and B = R + 1 m · (n × d) (``axis``: the loop's :func:`unit_axis`, if known)."""
     n = data.oMf[lp.pred_frame].rotation @ (unit_axis(lp) if axis is None else axis)
     if lp.mode_b is None:
         a, b = data.oMi[lp.pivot_pred].translation, data.oMi[lp.pivot_succ].translation
-    else:  # A = R, B = R + 1 m · (n × d) (d: the slide's axis in the world)
+    else:
         a = data.oMi[lp.mode_b[0]].translation
         b = a + np.cross(n, data.oMi[lp.mode_b[1]].rotation @ lp.mode_b[2])
-    return float(mode_value(n, a, b, data.oMf[lp.succ_frame].translation))
+    return n, a, b, data.oMf[lp.succ_frame].translation
+
+
+def compute_loop_mode_value(data: pin.Data, lp, axis: np.ndarray | None = None) -> float:
+    """:func:`mode_value` of one loop from the placements in ``data`` (``axis``: its
+    :func:`unit_axis`, if already known), at the points of :func:`compute_loop_mode_points`."""
+    return float(mode_value(*compute_loop_mode_points(data, lp, axis)))
 
 
 def compute_assembly_modes(robot: ModelData, s: np.ndarray, loops=None) -> dict[str, int]:

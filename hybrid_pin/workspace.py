@@ -11,7 +11,10 @@ joint given in ``fix`` stays at its value), assembles every grid point and recor
 * per loop, the transmission angle μ [deg]: at the cut pin M the angle between the two members
   that meet there, the vectors M→A and M→B to the nearest revolute pivots A (predecessor side,
   e.g. a cylinder's barrel pivot) and B (successor side, e.g. the boom foot). μ = 90° transmits
-  best; μ = 0° or 180° is a dead centre (A, M, B aligned).
+  best; μ = 0° or 180° is a dead centre (A, M, B aligned). A loop solving a pivot R and a
+  slide of axis d (a telescope cylinder, a passive strut, a slider-crank: ``hybrid_pin.mode_point``)
+  takes the angle between M→R and the slide's normal n × d (0° or 180° where M→R ⟂ d, its dead
+  centre).
 
 The grid is walked in serpentine (boustrophedon) order so that neighbouring points follow one
 another and the batch route :meth:`HybridRobot.assemble_trajectory` warm-starts each from the
@@ -44,6 +47,7 @@ from hybrid_pin._extras import require_plots
 from hybrid_pin._files import write_files
 from hybrid_pin._tables import csv_text
 from hybrid_pin.assembly import closable_stroke_range
+from hybrid_pin.closures import compute_loop_mode_points
 from hybrid_pin.exceptions import (
     AssemblyModeError,
     InputLimitError,
@@ -230,8 +234,10 @@ def compute_transmission_angles(robot: HybridRobot, s: np.ndarray) -> np.ndarray
     out = np.empty(len(robot.loops))
     for k, lp in enumerate(robot.loops):
         m = robot.data.oMf[lp.pred_frame].translation
-        a = robot.data.oMi[lp.pivot_pred].translation - m
-        b = robot.data.oMi[lp.pivot_succ].translation - m
+        _, a_pt, b_pt, _ = compute_loop_mode_points(robot.data, lp)
+        a = a_pt - m
+        # a pivot R and a slide (hybrid_pin.mode_point): M→R against the slide's normal n × d
+        b = b_pt - m if lp.mode_b is None else b_pt - a_pt
         c = float(np.dot(a, b) / max(np.linalg.norm(a) * np.linalg.norm(b), 1e-300))
         out[k] = np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
     return out

@@ -243,3 +243,38 @@ def urdfplus_path(name: str) -> Path:
 
 
 HP = f"{{{HP_NAMESPACE}}}"
+
+
+CRANK, COUPLER = 0.2, 0.6  # [m] the slider-crank's crank and coupler lengths
+
+
+def slider_crank_arm(mode: int, kind: str = "point") -> dict:
+    """An in-line slider-crank on the world (type B): crank l2 (q2, driven) at the origin,
+    coupler k2 on the crank pin, slider k1 (qk1) along x through the crank's pivot, all joints
+    about [0, -1, 0]; its loop ``piston`` closed by ``kind`` in ``mode``."""
+    y = [0.0, -1.0, 0.0]
+
+    def body(mass: float, length: float) -> dict:
+        return {"mass": mass, "com": [length / 2, 0, 0],
+                "shape": {"type": "box", "size": [length, 0.1, 0.1]}}
+
+    spec = {
+        "name": "slider_crank", "actuated": ["q2"],
+        "end_effector": {"name": "wrist", "link": "k1", "xyz": [0, 0, 0]},
+        "main_links": [{"name": "l2", "joint": {"name": "q2", "type": "revolute",
+                                                "origin": {"xyz": [0, 0, 0]}, "axis": y},
+                        "inertial": body(2.0, CRANK)}],
+        "loops": [{
+            "name": "piston", "type": "B", "base": "world", "link": "l2",
+            "lk1": {"name": "k1", "joint": {"name": "qk1", "type": "prismatic",
+                                            "origin": {"xyz": [0, 0, 0]}, "axis": [1, 0, 0],
+                                            "limits": {"lower": -0.9, "upper": 0.9}},
+                    "inertial": body(1.0, 0.1)},
+            "lk2": {"name": "k2", "joint": {"name": "qk2", "type": "revolute",
+                                            "origin": {"xyz": [CRANK, 0, 0]}, "axis": y},
+                    "inertial": body(1.5, COUPLER)},
+            "closure": {"joint": "wrist_pin", "kind": "point", "axis": y,
+                        "predecessor": {"xyz": [0, 0, 0]}, "successor": {"xyz": [COUPLER, 0, 0]}},
+            "assembly_mode": mode}],
+    }
+    return examples.set_closure_kind(spec, kind)

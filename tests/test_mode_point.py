@@ -28,9 +28,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from _arms import kkt_dynamics
+from _descriptions import COUPLER, CRANK, slider_crank_arm
 
 import hybrid_pin
-from hybrid_pin import examples
 from hybrid_pin.closures import compute_assembly_modes
 from hybrid_pin.reduction import ReducedDynamics
 
@@ -187,34 +187,10 @@ def test_passive_strut_moves_through_the_pivot_line() -> None:
     assert dds[rob.u_idx] == pytest.approx([-0.3], abs=KKT_TOL)
 
 
-CRANK, COUPLER = 0.2, 0.6  # [m] the slider-crank's crank and coupler lengths
-
-
 @functools.cache
 def slider_crank(mode: int, kind: str = "point") -> hybrid_pin.HybridRobot:
-    """In-line slider-crank on the world (type B): crank l2 (q2, driven) at the origin,
-    coupler k2 on the crank pin, slider k1 along x through the crank's pivot; closed by
-    ``kind``."""
-    spec = {
-        "name": "slider_crank", "actuated": ["q2"],
-        "end_effector": {"name": "wrist", "link": "k1", "xyz": [0, 0, 0]},
-        "main_links": [{"name": "l2", "joint": {"name": "q2", "type": "revolute",
-                                                "origin": {"xyz": [0, 0, 0]}, "axis": Y},
-                        "inertial": _body(2.0, CRANK)}],
-        "loops": [{
-            "name": "piston", "type": "B", "base": "world", "link": "l2",
-            "lk1": {"name": "k1", "joint": {"name": "qk1", "type": "prismatic",
-                                            "origin": {"xyz": [0, 0, 0]}, "axis": [1, 0, 0],
-                                            "limits": {"lower": -0.9, "upper": 0.9}},
-                    "inertial": _body(1.0, 0.1)},
-            "lk2": {"name": "k2", "joint": {"name": "qk2", "type": "revolute",
-                                            "origin": {"xyz": [CRANK, 0, 0]}, "axis": Y},
-                    "inertial": _body(1.5, COUPLER)},
-            "closure": {"joint": "wrist_pin", "kind": "point", "axis": Y,
-                        "predecessor": {"xyz": [0, 0, 0]}, "successor": {"xyz": [COUPLER, 0, 0]}},
-            "assembly_mode": mode}],
-    }
-    return hybrid_pin.build_robot(hybrid_pin.spec_from_dict(examples.set_closure_kind(spec, kind)))
+    """The in-line slider-crank of ``_descriptions.slider_crank_arm``, closed by ``kind``."""
+    return hybrid_pin.build_robot(hybrid_pin.spec_from_dict(slider_crank_arm(mode, kind)))
 
 
 @pytest.mark.parametrize("kind", ["point", "6d"])

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from _arms import requires
+from _descriptions import COUPLER, CRANK, slider_crank_arm
 
 import hybrid_pin
 from hybrid_pin import examples, workspace
@@ -61,3 +62,20 @@ def test_grid_bound_in_the_library(arm_files):
     assert len(workspace.compute_sweep_ranges(robot, 10)) == 5  # 10 ** 5: exactly the bound
     axes = workspace.compute_sweep_ranges(robot, 316, {"q1": 0.0, "q3": -1.0, "qd1": 0.0})
     assert sorted(len(v) for v in axes.values()) == [1, 1, 1, 316, 316]  # 99,856 points
+
+
+#: transmission angle vs its closed form: round-off of the placements at 1e-12 closure
+TRANSMISSION_TOL_DEG = 1e-7
+
+
+def test_slider_crank_transmission_angle_is_the_coupler_against_the_slide_normal():
+    """An in-line slider-crank driven at the crank (a pivot-and-slide loop): μ is the angle of
+    the coupler M→R against the slider's normal, cos μ = r sin q / L (the closed form of its
+    geometry), 90° with the crank along the slider (before: the angle at M between the ground
+    pivot and the crank pin, 0° there, reported as a dead centre)."""
+    rob = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(slider_crank_arm(-1)))
+    q = np.linspace(-3.0, 3.0, 13)
+    mu = [workspace.compute_transmission_angles(rob, rob.assemble([v]))[0] for v in q]
+    expected = np.degrees(np.arccos(CRANK * np.sin(q) / COUPLER))
+    np.testing.assert_allclose(np.minimum(mu, 180.0 - np.asarray(mu)),
+                               np.minimum(expected, 180.0 - expected), atol=TRANSMISSION_TOL_DEG)
