@@ -130,7 +130,8 @@ class DifferentialActionModelMinimal(crocoddyl.DifferentialActionModelAbstract):
             self.costs.calcDiff(data.costs, x, u)
             c = data.costs
             fill_derivatives(data.fx, data.fu, data.lx, data.lxx, data.lu, data.luu, data.lxu,
-                             d.dddu_du, d.dddu_ddu, d.dddu_dtau, c.Lx, c.Lxx, c.Lu, c.Luu, c.Lxu)
+                             d.dddu_du, d.dddu_ddu, d.dddu_dtau, c.Lx, c.Lxx, c.Lu, c.Luu,
+                             c.Lxu.reshape(2 * n, n))
             return
         data.Lx[:] = data.costs.Lx
         data.Lxx[:, :] = data.costs.Lxx
@@ -175,6 +176,8 @@ class DifferentialActionDataMinimal(crocoddyl.DifferentialActionDataAbstract):
         self.s: np.ndarray | None = None
         #: the state ``calc`` assembled (tracker path), for ``calcDiff`` at the same x, τ_u
         self.stage = model.hstate.dynamics.kept_stage()
-        # views of this data's own arrays (crocoddyl keeps them in place: fetched once)
-        self.fx, self.fu, self.lx, self.lxx = self.Fx, self.Fu, self.Lx, self.Lxx
-        self.lu, self.luu, self.lxu, self.xo = self.Lu, self.Luu, self.Lxu, self.xout
+        # views of this data's own arrays (crocoddyl keeps them in place: fetched once); with
+        # n = 1 eigenpy hands the 1-row F_x and the 1-column L_xu over as 1-D: views in 2-D
+        n = model.state.nv
+        self.fx, self.fu, self.lx, self.lxx = self.Fx.reshape(n, 2 * n), self.Fu, self.Lx, self.Lxx
+        self.lu, self.luu, self.lxu, self.xo = self.Lu, self.Luu, self.Lxu.reshape(2 * n, n), self.xout

@@ -9,6 +9,9 @@ import numpy as np
 import pytest
 from _arms import arm, forging, random_u
 from _closure_oracle import velocity as compute_velocity
+from _descriptions import slider_crank_arm
+
+import hybrid_pin
 
 crocoddyl = pytest.importorskip("crocoddyl")
 
@@ -180,3 +183,27 @@ def test_a_second_thread_is_an_error_not_a_rejected_step(monkeypatch):
     with pytest.raises(ConcurrentUseError, match="second thread"):
         model.calc(data, x, np.zeros(4))
     assert state.rejected == 0
+
+
+def test_a_single_actuator_arm_matches_numdiff_and_solves():
+    """n = 1 (an in-line slider-crank driven at its crank): eigenpy hands crocoddyl's 1-row F_x
+    and 1-column L_xu over as 1-D arrays, which the compiled copy could not index (a numba
+    TypingError in every calcDiff). F_x, F_u, L_x against crocoddyl's NumDiff, and an FDDP
+    solve (whose backward pass reads F_x from crocoddyl's data) converges."""
+    robot = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(slider_crank_arm(-1)))
+    model, state = _model(robot, "wrist")
+    numdiff = crocoddyl.DifferentialActionModelNumDiff(model, False)
+    data, nd_data = model.createData(), numdiff.createData()
+    x, tau = state.x_of([0.4]), np.array([2.0])
+    x[1] = 0.7
+    model.calc(data, x, tau)
+    model.calcDiff(data, x, tau)
+    numdiff.calc(nd_data, x, tau)
+    numdiff.calcDiff(nd_data, x, tau)
+    assert _rel(data.Fx, nd_data.Fx) < TOL_NUMDIFF and _rel(data.Fu, nd_data.Fu) < TOL_NUMDIFF
+    assert _rel(data.Lx, nd_data.Lx) < TOL_NUMDIFF_COST
+    knot = crocoddyl.IntegratedActionModelEuler(model, 0.02)
+    terminal = crocoddyl.IntegratedActionModelEuler(model, 0.0)
+    solver = crocoddyl.SolverFDDP(crocoddyl.ShootingProblem(state.x_of([0.4]), [knot] * 8,
+                                                            terminal))
+    assert solver.solve([], [], 50)
