@@ -54,11 +54,14 @@ def _mode_b(model: pin.Model, data: pin.Data, lp: Any, joint_types: Mapping[str,
 
 
 def with_mode_points(model: pin.Model, loops: Sequence[Any], own_z: Mapping[str, tuple[int, ...]],
-                     joint_types: Mapping[str, str]) -> tuple[Any, ...]:
-    """The loops with their ``own_z`` and, where the module docstring's case holds, ``mode_b``."""
+                     joint_types: Mapping[str, str], sequential: bool = True) -> tuple[Any, ...]:
+    """The loops with their ``own_z`` and, where the module docstring's case holds, ``mode_b``
+    (only where J_z is block-triangular, ``sequential``: a coupled loop's own block is not where
+    its dead centres are, and keeps the two-pivot label and the continuity check)."""
     data = model.createData()
     out = []
     for lp in loops:
         lp = dataclasses.replace(lp, own_z=own_z[lp.name])
-        out.append(dataclasses.replace(lp, mode_b=_mode_b(model, data, lp, joint_types)))
+        mode_b = _mode_b(model, data, lp, joint_types) if sequential else None
+        out.append(dataclasses.replace(lp, mode_b=mode_b))
     return tuple(out)

@@ -247,7 +247,7 @@ class HybridModel:
                             f"joints on no loop actuated: nothing sets {free} (list them, or close "
                             "a loop through them)", self._source)
         own_z, order, self.sequential = assign_own_z(loops, self.z_idx)
-        self.loops = with_mode_points(model, loops, own_z, self.joint_types)
+        self.loops = with_mode_points(model, loops, own_z, self.joint_types, self.sequential)
         #: loops whose rows do not imply closure: accepted states are checked on all rows
         self.full_check_loops = tuple(lp for lp in self.loops if lp.full_check)
         self.loop_order = tuple(self.loop(name) for name in order)
