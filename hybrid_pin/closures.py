@@ -64,6 +64,7 @@ __all__ = [
     "check_velocity",
     "compute_assembly_modes",
     "compute_loop_mode_value",
+    "compute_loop_mode_points",
     "mode_value",
     "mode_sign",
     "unit_axis",
