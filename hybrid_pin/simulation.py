@@ -11,7 +11,8 @@ the limits (:mod:`hybrid_pin.reduction.limits`); at the first step where an actu
 outside them the run stops and :class:`~hybrid_pin.exceptions.JointLimitError` names the
 joint, the step, its time and value, and carries in ``.result`` the run up to the last step
 inside the limits. No impact, spring or damper is modelled, and the intermediate RK4 stages
-of a step are not checked (the step size bounds how far past a limit the stop is detected).
+of a step are not checked (the step size bounds how far past a limit the stop is detected). A
+step that fails (a loop that cannot close, a dead centre) raises its error with these two too.
 ``stop_at_limits=False`` integrates past the limits (the description's limits then mean
 nothing to the run).
 
@@ -356,21 +357,34 @@ def simulate(dyn: StateDynamics, u0, du0,
 
     bounds = list(zip(*(b.tolist() for b in slack_limits(dyn.robot))))  # (lo, hi) floats
     x = np.concatenate([u0, du0, [0.0]])
+    def recorded(k: int) -> SimulationResult:  # (the first k steps' records)
+        return SimulationResult(t=t, U=U, dU=dU, S=S, kinetic=kin, potential=pot, work=work,
+                                residual=resid, sigma_min=sig, tau=TAU).head(k)
+
     for k in range(steps):
         tk = t[k]
-        x = rk4_step(stage, tk, x, h, k1=stage(tk, x, record=k))
+        try:
+            x = rk4_step(stage, tk, x, h, k1=stage(tk, x, record=k))
+        except HybridPinError as exc:  # (a loop that cannot close, a dead centre, divergence)
+            _stopped(exc, float(tk), k, recorded(k))
+            raise
         if progress is not None:
             progress(k)
         if stop_at_limits and not all(lo <= v <= hi for (lo, hi), v in zip(bounds, x[:n].tolist())) \
                 and first_violation(dyn.robot, x[:n]) is not None:
-            partial = SimulationResult(t=t, U=U, dU=dU, S=S, kinetic=kin, potential=pot,
-                                       work=work, residual=resid, sigma_min=sig,
-                                       tau=TAU).head(k + 1)
             check_actuated_limits(dyn.robot, x[:n], offset=k + 1, time=float(t[k + 1]),
-                                  result=partial)
+                                  result=recorded(k + 1))
     stage(t[-1], x, record=steps)
     return SimulationResult(t=t, U=U, dU=dU, S=S, kinetic=kin, potential=pot, work=work,
                             residual=resid, sigma_min=sig, tau=TAU)
+
+
+def _stopped(exc: Exception, time: float, step: int, result: SimulationResult) -> None:
+    """Give ``exc`` ``.time`` (of the step it stopped in), ``.result`` (the run before) and a note."""
+    setattr(exc, "time", time)  # noqa: B010 (not every error class has them)
+    setattr(exc, "result", result)  # noqa: B010
+    getattr(exc, "add_note")(f"in the step from t = {time:.6g} s (step {step}): the run up to "  # noqa: B009
+                             "there is the error's .result")  # (add_note: Python >= 3.11)
 
 
 def _solve_locked(terms: Terms, tau: np.ndarray, tau_ext: np.ndarray | None, held: HeldJoints

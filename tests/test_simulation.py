@@ -251,3 +251,48 @@ def test_hold_errors_name_the_joint(excavator):
     with pytest.raises(SpecError, match=r"du0.*0 for the locked joints \['boom_stroke'\]"):
         dyn.simulate(EXC_U0, np.array([0, 0.1, 0, 0]), z, 0.01, 1e-3,
                      hold={"boom_stroke": None})
+
+
+#: the boom stroke's travel in one 2 ms step near the end of that run is below this [m]
+STEP_TRAVEL = 2e-3
+
+
+def wide_excavator() -> hybrid_pin.HybridRobot:
+    """The mini excavator with its boom stroke declared [0.5, 1.5] m: its loop closes only up to
+    ~0.809 m, so a push past that ends the motion inside the declared range."""
+    import yaml
+
+    data = yaml.safe_load(EXCAVATOR_YAML.read_text())
+    loop = next(lp for lp in data["loops"] if lp["name"] == "boom_cyl")
+    loop["lk2"]["joint"]["limits"].update(lower=0.5, upper=1.5)
+    return hybrid_pin.build_robot(hybrid_pin.spec_from_dict(data))
+
+
+def test_a_step_past_a_loops_closable_end_stops_with_its_time_and_the_run_before():
+    """A constant push on the boom cylinder (the other joints held) extends it to the end of its
+    closable stroke, inside the declared range: the loop's error carries the step's time and
+    the run before it (as an end stop does), every recorded state closed, the last stroke short
+    of the end by at most one step's travel. Oracles: the closure residual by Pinocchio's
+    placements; the end from the closed form of the cylinder's triangle (``check``'s, ~0.809 m),
+    not from the solver that failed. Before, the error had neither and the run was lost."""
+    from _closure_oracle import residual
+
+    from hybrid_pin.assembly.robust import closable_stroke_range
+
+    robot = wide_excavator()
+    dyn = ReducedDynamics(robot)
+    u0 = np.array([0.0, 0.75, 0.225, 0.0])
+    k = robot.u_names.index("boom_stroke")
+    tau = dyn.inverse_dynamics(u0, np.zeros(4), np.zeros(4)).tau_u
+    tau[k] += 1e5
+    with pytest.raises(HybridPinError, match="boom_cyl") as info:
+        dyn.simulate(u0, np.zeros(4), tau, 2.0, 0.002,
+                     hold={"q1": None, "stick_stroke": None, "q4": None})
+    exc = info.value
+    res = exc.result
+    assert 0.0 < exc.time < 2.0 and len(res.t) >= 2 and res.t[-1] < exc.time
+    assert any("the run up to there is the error's .result" in n for n in exc.__notes__)
+    assert all(np.abs(residual(robot, s)).max() < 1e-9 for s in res.S)
+    _, _, end = closable_stroke_range(robot, robot.loop("boom_cyl"), res.S[-1])
+    assert 0.8 < end < 0.82 and end - STEP_TRAVEL < res.U[-1, k] < end
+    assert np.all(np.diff(res.U[:, k]) > 0)  # (pushed out all the way)

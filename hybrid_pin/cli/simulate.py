@@ -23,16 +23,16 @@ tree joints (``q_main=30deg``), the others at the reference pose (``poses.pose_t
 End stops: the actuated joints' position limits are *event stops*
 (:mod:`hybrid_pin.simulation`): the run stops at the first RK4 step whose state is outside a
 limit, the files hold what was simulated up to the step before, and the command exits 2 with
-the one-line ``JointLimitError`` (joint, time, value, limits). No impact or contact force is
-modelled; the run never goes silently past a limit.
+the one-line ``JointLimitError`` (joint, time, value, limits); a step whose loops cannot close
+(a cylinder at its closable end) the same way, with its error (``stopped_by`` in the summary).
+No impact or contact force is modelled; the run never goes silently past a limit.
 
 Writes ``simulation.csv`` (t, u, u̇, τ_u, K, P, W, K + P − W, closure residual, σ_min(J_z),
 units in the headers), ``simulation.json`` (the summary, also printed) and ``simulation.png``
 (u over t and the energy balance) into ``--out``, and for described cylinders
 ``hydraulics.csv`` (per sample: chamber, pressure [bar], flow [L/min], power [kW], relief
 exceeded; :mod:`hybrid_pin.hydraulics`) with the peaks in the summary's ``hydraulics``.
-The output folder and matplotlib are checked before the computing; the progress bar is on
-stderr where stderr is a terminal.
+The output folder and matplotlib are checked first; the progress bar is on stderr (a terminal).
 
 Numbers are checked before any work (issue 23): ``--t-end`` T in [1e-9, 1e9] s; ``--dt`` in
 [:data:`~hybrid_pin.reports.MIN_TIME_STEP`, T] (default :data:`DEFAULT_DT`, or T when
@@ -60,11 +60,7 @@ from hybrid_pin._tables import MAX_CSV_ROWS, csv_text, read_columns
 from hybrid_pin.cli.check import add_assembly_mode_argument, load_robot, reference_configuration
 from hybrid_pin.cli.options import add_output_dir_arguments
 from hybrid_pin.cli.statics import HYDRAULICS_FILE, add_load_arguments, check_load_arguments
-from hybrid_pin.exceptions import (
-    InputLimitError,
-    JointLimitError,
-    SpecError,
-)
+from hybrid_pin.exceptions import HybridPinError, InputLimitError, JointLimitError, SpecError
 from hybrid_pin.poses import parse_pose_text, parse_rates_text, pose_to_u
 from hybrid_pin.reduction import ReducedDynamics
 from hybrid_pin.reports import (
@@ -292,16 +288,19 @@ def simulation_csv(robot, res: SimulationResult, tau: np.ndarray) -> str:
 
 
 def _summary(robot, res: SimulationResult, args: argparse.Namespace, tau_source: str,
-             stop: JointLimitError | None) -> dict:
+             stop: HybridPinError | None) -> dict:
     return {
         "robot": robot.name, "u_names": list(robot.u_names), "tau": tau_source,
         "t_end_requested [s]": args.t_end, "t_reached [s]": float(res.t[-1]) if len(res.t) else 0.0,
         "steps_recorded": len(res.t), "dt_max [s]": args.dt,
         "end_stop_model": "event stop: the run stops at the first RK4 step outside an actuated "
                           "joint's position limits (no impact or contact force)",
-        "stopped_at_limit": None if stop is None else {
+        "stopped_at_limit": None if not isinstance(stop, JointLimitError) else {
             "joint": stop.joint, "time [s]": stop.time, "step": stop.sample,
             "value": stop.value, "limits": list(stop.limits)},
+        "stopped_by": None if stop is None or isinstance(stop, JointLimitError) else {
+            "error": type(stop).__name__, "time [s]": getattr(stop, "time"),  # noqa: B009
+            "loop": getattr(stop, "loop", None), "message": str(stop).splitlines()[0]},
         "energy_drift [J]": res.energy_drift if len(res.t) else 0.0,
         "max_closure_residual": float(res.residual.max()) if len(res.t) else 0.0,
         "min_sigma_min_Jz": float(res.sigma_min.min()) if len(res.t) else None,
@@ -363,15 +362,15 @@ def run(args: argparse.Namespace) -> int:
     hold, held_as = _oil_columns(robot, hold, u0)
     dyn = ReducedDynamics(robot)
     bar = ProgressBar(steps, "simulating", enabled=False if args.quiet else None)
-    stop: JointLimitError | None = None
+    stop: HybridPinError | None = None  # (an end stop, or a step whose loops cannot close)
     try:
         res = dyn.simulate(u0, du0, tau_fn, args.t_end, args.dt, stop_at_limits=True,
                            progress=bar, loads=build_tool_loads(robot, args.tool_force),
                            payload=args.payload, hold=hold)
-    except JointLimitError as exc:
-        if exc.result is None:  # u0 itself is outside the limits: nothing simulated
+    except HybridPinError as exc:
+        if getattr(exc, "result", None) is None:  # (u0 outside the limits: nothing simulated)
             raise
-        stop, res = exc, exc.result
+        stop, res = exc, getattr(exc, "result")  # noqa: B009
     finally:
         bar.close()
     tau = res.tau  # the forces applied: the input, an oil column's, a locked valve's
@@ -382,8 +381,9 @@ def run(args: argparse.Namespace) -> int:
     summary.update({"payload [kg]": args.payload,
                     "tool_force [N]": None if args.tool_force is None else list(args.tool_force),
                     "hold": held_as})
-    title = f"simulation of {robot.name}" + ("" if stop is None else
-                                             f" (stopped: {stop.joint} at its limit)")
+    title = f"simulation of {robot.name}" + ("" if stop is None else f" (stopped: {stop.joint} at "
+                                             "its limit)" if isinstance(stop, JointLimitError)
+                                             else f" (stopped: {type(stop).__name__})")
     contents: tuple[bytes | str, ...] = (simulation_csv(robot, res, tau),
                                          json.dumps(summary, indent=2) + "\n",
                                          _figure(robot, res, title))

@@ -610,3 +610,36 @@ def test_simulate_hold_oil_uses_the_cylinders_own_oil_columns(tmp_path: Path, ca
                                "q_tele=oil", "--t-end", "0.01", "--out", str(tmp_path / "nc")],
                               capsys)
     assert code == 2 and "'lift_stroke'" in err and "'fold_stroke'" in err, err
+
+
+@requires("matplotlib")
+def test_a_loop_that_stops_closing_stops_the_run_with_what_was_simulated(tmp_path, capsys):
+    """The excavator with its boom stroke declared [0.5, 1.5] m (its loop closes up to ~0.809 m:
+    the closed form of ``check``): a constant push drives the stroke to that end. The command
+    exits 2 with the loop's one-line error, the summary's ``stopped_by`` names the loop and the
+    time, and the CSV holds the run up to the step before (before: no file was written)."""
+    data = yaml.safe_load(EXCAVATOR_YAML.read_text())
+    next(lp for lp in data["loops"] if lp["name"] == "boom_cyl")["lk2"]["joint"]["limits"].update(
+        lower=0.5, upper=1.5)
+    spec = tmp_path / "wide.yaml"
+    spec.write_text(yaml.safe_dump(data))
+    robot = hybrid_pin.load(spec)
+    u0 = np.array([0.0, 0.75, 0.225, 0.0])
+    tau = ReducedDynamics(robot).inverse_dynamics(u0, np.zeros(4), np.zeros(4)).tau_u
+    tau[robot.u_names.index("boom_stroke")] += 1e5
+    out = tmp_path / "sim"
+    code = cli.main(["simulate", str(spec), "--tau", _vec(tau), "--t-end", "2", "--dt", "0.002",
+                     "--u0", _vec(u0), "--hold", "q1", "--hold", "stick_stroke", "--hold", "q4",
+                     "--out", str(out), "-q"])
+    captured = capsys.readouterr()
+    err = captured.err.strip()
+    assert code == 2 and err.count("\n") == 0 and "LoopClosureError" in err and "boom_cyl" in err
+    summary = json.loads(captured.out)
+    stop = summary["stopped_by"]
+    assert summary["stopped_at_limit"] is None
+    assert stop["error"] == "LoopClosureError" and stop["loop"] == "boom_cyl"
+    assert 0.0 < stop["time [s]"] < 2.0
+    header, table = _read(out / "simulation.csv")
+    k = header.index(next(h for h in header if h.startswith("boom_stroke")))
+    assert len(table) == summary["steps_recorded"] >= 2 and table[-1, 0] < stop["time [s]"]
+    assert 0.8 < table[-1, k] < 0.81 and np.all(np.diff(table[:, k]) > 0)
