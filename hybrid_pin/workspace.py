@@ -60,7 +60,7 @@ from hybrid_pin.exceptions import (
 from hybrid_pin.robot import HybridRobot
 from hybrid_pin.spec.limits import check_number
 
-__all__ = ["DEAD_CENTRE_DEG", "MAX_GRID_POINTS", "OUTPUT_FILES", "PLOTS_INSTALL",
+__all__ = ["CLOSABLE_END_MARGIN", "DEAD_CENTRE_DEG", "MAX_GRID_POINTS", "OUTPUT_FILES", "PLOTS_INSTALL",
            "WorkspaceResult", "compute_sweep_ranges", "compute_transmission_angles",
            "compute_workspace", "require_matplotlib", "serpentine_order", "workspace_csv", "write_workspace"]
 
@@ -82,6 +82,10 @@ POINTWISE_BLOCK = 32
 #: is 14,641 and 17 is 83,521; each point costs an assembly (0.3-20 ms: seconds to minutes)
 #: and ~200 bytes (a study bounds each candidate's grid to 10,000, its MAX_WORKSPACE_POINTS)
 MAX_GRID_POINTS = 100_000
+#: a swept stroke stops this fraction of its closable range short of an end of that range
+#: where the range is narrower than the limits: the end is a dead centre (σ_min = 0), where no
+#: pose is assembled, and 1e-6 of a ~1 m range puts σ_min ~1e-3 there, far above SINGULAR_TOL
+CLOSABLE_END_MARGIN = 1e-6
 
 
 @dataclass(frozen=True)
@@ -149,7 +153,8 @@ def require_matplotlib() -> None:
 
 def compute_sweep_ranges(robot: HybridRobot, grid: int,
                          fix: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
-    """The values swept per actuated joint: ``grid`` points over limits ∩ closable range.
+    """The values swept per actuated joint: ``grid`` points over limits ∩ closable range (an end
+    of the closable range :data:`CLOSABLE_END_MARGIN` of it short: a dead centre).
 
     Args:
         robot: the arm.
@@ -196,8 +201,11 @@ def compute_sweep_ranges(robot: HybridRobot, grid: int,
             out[name] = np.array([float(fix[name])])
             continue
         lo, hi = float(model.lowerPositionLimit[iq]), float(model.upperPositionLimit[iq])
-        if name in closable:
-            lo, hi = max(lo, closable[name][0]), min(hi, closable[name][1])
+        if name in closable:  # (an end of the closable range inside the limits: just short)
+            c_lo, c_hi = closable[name]
+            step_in = CLOSABLE_END_MARGIN * (c_hi - c_lo)
+            lo = c_lo + step_in if c_lo > lo else lo
+            hi = c_hi - step_in if c_hi < hi else hi
         if not (np.isfinite(lo) and np.isfinite(hi)):
             if robot.joint_types[name] != "revolute":
                 raise SpecError(f"limits of {name}", [lo, hi], "finite limits for a swept "

@@ -79,3 +79,28 @@ def test_slider_crank_transmission_angle_is_the_coupler_against_the_slide_normal
     expected = np.degrees(np.arccos(CRANK * np.sin(q) / COUPLER))
     np.testing.assert_allclose(np.minimum(mu, 180.0 - np.asarray(mu)),
                                np.minimum(expected, 180.0 - expected), atol=TRANSMISSION_TOL_DEG)
+
+
+def test_a_sweep_clipped_by_the_closable_range_keeps_its_extreme_poses():
+    """The excavator with its boom stroke declared [0.5, 1.5] m closes it only up to ~0.809 m
+    (the closed form of the cylinder's triangle): the sweep stops there, just short of that end
+    (a dead centre, where no pose assembles), so its extreme grid point is a reachable pose.
+    Before, the point sat on the dead centre and was always unreachable."""
+    import yaml
+    from _arms import EXCAVATOR_YAML
+
+    from hybrid_pin.assembly import closable_stroke_range
+
+    data = yaml.safe_load(EXCAVATOR_YAML.read_text())
+    next(lp for lp in data["loops"] if lp["name"] == "boom_cyl")["lk2"]["joint"]["limits"].update(
+        lower=0.5, upper=1.5)
+    robot = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(data))
+    fix = {"q1": 0.0, "stick_stroke": 0.225, "q4": 0.0}
+    axes = workspace.compute_sweep_ranges(robot, 5, fix)
+    _, c_lo, c_hi = closable_stroke_range(robot, robot.loop("boom_cyl"),
+                                          robot.assemble([0.0, 0.75, 0.225, 0.0]))
+    top = axes["boom_stroke"][-1]
+    assert axes["boom_stroke"][0] == 0.5 and c_hi - 1e-5 < top < c_hi  # (the limit, the end)
+    robot.assemble([0.0, top, 0.225, 0.0])  # (closes: not a dead centre)
+    result = workspace.compute_workspace(robot, grid=5, fix=fix)
+    assert bool(np.asarray(result.reachable).reshape(-1)[-1])
