@@ -108,6 +108,10 @@ QUICK_POLISH_TOL = 1e-14
 QUICK_MAX_RESIDUAL = 0.1
 #: samples of a trajectory walked per compiled call (bounds the memory of the (N, nq, n) R)
 CHUNK = 2048
+#: a sweep (workspace, studies, view) stops this fraction of a stroke's closable range short of
+#: an end of that range inside the stroke's limits: the end is a dead centre (σ_min = 0), where
+#: no pose is assembled; 1e-6 of a ~1 m range puts σ_min ~1e-3 there, far above SINGULAR_TOL
+CLOSABLE_END_MARGIN = 1e-6
 
 # --------------------------------------------------------------------- simulation
 #: most RK4 steps a simulation accepts (t_end / dt)

@@ -59,8 +59,9 @@ from hybrid_pin.exceptions import (
 )
 from hybrid_pin.robot import HybridRobot
 from hybrid_pin.spec.limits import check_number
+from hybrid_pin.tolerances import CLOSABLE_END_MARGIN
 
-__all__ = ["CLOSABLE_END_MARGIN", "DEAD_CENTRE_DEG", "MAX_GRID_POINTS", "OUTPUT_FILES", "PLOTS_INSTALL",
+__all__ = ["DEAD_CENTRE_DEG", "MAX_GRID_POINTS", "OUTPUT_FILES", "PLOTS_INSTALL",
            "WorkspaceResult", "compute_sweep_ranges", "compute_transmission_angles",
            "compute_workspace", "require_matplotlib", "serpentine_order", "workspace_csv", "write_workspace"]
 
@@ -82,10 +83,6 @@ POINTWISE_BLOCK = 32
 #: is 14,641 and 17 is 83,521; each point costs an assembly (0.3-20 ms: seconds to minutes)
 #: and ~200 bytes (a study bounds each candidate's grid to 10,000, its MAX_WORKSPACE_POINTS)
 MAX_GRID_POINTS = 100_000
-#: a swept stroke stops this fraction of its closable range short of an end of that range
-#: where the range is narrower than the limits: the end is a dead centre (σ_min = 0), where no
-#: pose is assembled, and 1e-6 of a ~1 m range puts σ_min ~1e-3 there, far above SINGULAR_TOL
-CLOSABLE_END_MARGIN = 1e-6
 
 
 @dataclass(frozen=True)
@@ -154,7 +151,8 @@ def require_matplotlib() -> None:
 def compute_sweep_ranges(robot: HybridRobot, grid: int,
                          fix: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
     """The values swept per actuated joint: ``grid`` points over limits ∩ closable range (an end
-    of the closable range :data:`CLOSABLE_END_MARGIN` of it short: a dead centre).
+    of the closable range :data:`~hybrid_pin.tolerances.CLOSABLE_END_MARGIN` of it short: a
+    dead centre).
 
     Args:
         robot: the arm.

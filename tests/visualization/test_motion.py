@@ -58,3 +58,24 @@ def test_sweep_of_a_revolute_joint_spans_its_limits(forging_robot):
 def test_sweep_of_a_passive_joint_is_refused_with_the_actuated_list(forging_robot):
     with pytest.raises(HybridPinError, match=r"'q2'.*\['q1', 'q12', 'q22', 'q4'\]"):
         vis_mod.compute_sweep(forging_robot, "q2", vis_mod.compute_default_u(forging_robot))
+
+
+def test_a_sweep_reaches_a_closable_end_inside_the_limits():
+    """The excavator with its boom stroke declared [0.5, 1.5] m closes it only up to ~0.809 m
+    (the closed form of the cylinder's triangle, a dead centre): the view's sweep goes to just
+    short of that end. Before, its last grid point sat on the dead centre, failed, and the
+    sweep stopped a whole grid step short."""
+    import yaml
+    from _arms import EXCAVATOR_YAML
+
+    import hybrid_pin
+    from hybrid_pin.assembly import closable_stroke_range
+
+    data = yaml.safe_load(EXCAVATOR_YAML.read_text())
+    next(lp for lp in data["loops"] if lp["name"] == "boom_cyl")["lk2"]["joint"]["limits"].update(
+        lower=0.5, upper=1.5)
+    robot = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(data))
+    held = np.array([0.0, 0.75, 0.225, 0.0])
+    _, _, end = closable_stroke_range(robot, robot.loop("boom_cyl"), robot.assemble(held))
+    U, _ = vis_mod.compute_sweep(robot, "boom_stroke", held, samples=21)
+    assert end - 1e-5 < U[:, 1].max() < end and U[:, 1].min() == 0.5
