@@ -63,9 +63,11 @@ class OcpSolution:
     def summary(self) -> dict[str, Any]:
         """A JSON-able summary (units in the keys)."""
         spec, names = self.spec, list(self.spec.robot.u_names)
-        goal = None
+        goal = goal_u = None  # (the spec holds a goal position or a goal u)
         if spec.goal_position is not None:
             goal = float(np.linalg.norm(self.tip[-1] - spec.goal_position))
+        elif spec.goal_u is not None:
+            goal_u = dict(zip(names, (self.U[-1] - spec.goal_u).tolist()))
         waypoints = [{"time [s]": wp.time, "knot": k,
                       "error [m]": float(np.linalg.norm(self.tip[k] - wp.position))}
                      for wp, k in zip(spec.waypoints, spec.waypoint_knots())]
@@ -76,7 +78,7 @@ class OcpSolution:
             "stop": self.stop, "feasible": self.feasible, "solve_time [s]": self.wall,
             "rejected_trial_states": self.rejected,
             "max_closure_residual": float(self.residual.max()),
-            "goal_error [m]": goal,
+            "goal_error [m]": goal, "goal_u_error [rad or m]": goal_u,
             "waypoints": waypoints,
             "final_speed": float(np.abs(self.dU[-1]).max()),
             "position_margin": dict(zip(names, self.position_margin.tolist())),

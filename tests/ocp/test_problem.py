@@ -113,3 +113,19 @@ def test_payload_and_tool_force_are_in_the_dynamics():
     assert np.abs(free.U[-1] - sol.U[1]).max() > 100 * TOL_REPLAY_U
     with pytest.raises(HybridPinError, match="payload or tool force"):
         replay_on_mujoco(sol)
+
+
+def test_a_goal_in_u_reports_its_error_per_joint():
+    """A goal given in u: the summary reports the final u's error per actuated joint (the goal
+    position error is null: there is none). Oracle: the optimal τ_u replayed on the simulator
+    ends at U1 plus that error, within the replay's tolerance."""
+    robot = forging()
+    spec = problem_from_dict({"horizon": 0.3, "dt": 0.03, "frame": "E", "start": {"u": U0},
+                              "goal": {"u": U1}}, robot=robot)
+    sol = solve_problem(spec)
+    summary = sol.summary()
+    err = summary["goal_u_error [rad or m]"]
+    assert summary["goal_error [m]"] is None and list(err) == list(robot.u_names)
+    replayed = replay_on_simulator(sol).U[-1]
+    assert np.abs(replayed - np.array(U1) - np.array(list(err.values()))).max() < TOL_REPLAY_U
+    assert max(abs(v) for v in err.values()) < 0.05  # (it goes most of the way there)
