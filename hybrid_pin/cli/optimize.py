@@ -57,7 +57,7 @@ def _units(robot) -> tuple[list[str], list[str]]:
     model = robot.model
     rev = [model.joints[model.getJointId(n)].shortname().startswith("JointModelR")
            for n in robot.u_names]
-    return ["rad" if r else "m" for r in rev], ["N m" if r else "N" for r in rev]
+    return ["rad" if r else "m" for r in rev], ["N*m" if r else "N" for r in rev]
 
 
 def _csv(sol) -> str:
