@@ -220,3 +220,18 @@ def test_only_pivot_and_slide_loops_get_a_mode_point(example_robots, forging_rob
     assert strut_arm().loop("spring").mode_b is not None
     assert strut_arm().loop("lift").mode_b is None
     assert slider_crank(1).loop("piston").mode_b is not None
+
+
+def test_check_does_not_treat_a_passive_struts_stroke_as_an_input(capsys) -> None:
+    """``check`` prints the closable range of the spring's own stroke as a dependent one and
+    warns about no limit of it (its declared [-0.5, 1] m goes past its closable end, ~0.53 m,
+    but no one drives it: the loops set it); the lift cylinder, an input, keeps its line."""
+    from hybrid_pin.cli.check import stroke_range_warnings
+
+    rob = strut_arm()
+    assert "spring_stroke" in rob.z_names and "lift_stroke" in rob.u_names
+    warnings = stroke_range_warnings(rob, rob.assemble(np.array([0.3])))
+    out = capsys.readouterr().out
+    assert not any("spring_stroke" in w for w in warnings)
+    assert "spring_stroke closes for strokes" in out and "(a dependent stroke" in out
+    assert "lift_stroke closes for strokes" in out
