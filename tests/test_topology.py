@@ -186,6 +186,16 @@ def _type_d_on_a_link(crank: float = D_CRANK, coupler: float = D_COUPLER,
                        "assembly_mode": 1}]}
 
 
+def _joint_hits(a: np.ndarray, g: np.ndarray, coupler: float, rocker: float) -> list:
+    """The two places of the coupler-rocker joint in the x-y plane: the intersections of the
+    circles of radius ``coupler`` about the crank tip ``a`` and ``rocker`` about the pin ``g``."""
+    e = (g - a) / np.linalg.norm(g - a)
+    x = (np.linalg.norm(g - a) ** 2 + coupler**2 - rocker**2) / (2 * np.linalg.norm(g - a))
+    h = np.sqrt(coupler**2 - x**2)
+    normal = np.array([-e[1], e[0], 0.0])
+    return [a + x * e + side * h * normal for side in (1, -1)]
+
+
 @pytest.mark.parametrize("kind", ["point", "6d"])
 @pytest.mark.parametrize("mode", [1, -1])
 def test_type_d_branch_label_holds_over_a_crank_turn(mode, kind) -> None:
@@ -213,12 +223,7 @@ def test_type_d_branch_label_holds_over_a_crank_turn(mode, kind) -> None:
         pin.forwardKinematics(m, d, s)
         p = d.oMi[m.getJointId("qd2")].translation
         a = np.array([0.4 + D_CRANK * np.cos(qd1), D_CRANK * np.sin(qd1), 0.0])  # crank tip
-        e = (g - a) / np.linalg.norm(g - a)
-        x = (np.linalg.norm(g - a) ** 2 + D_COUPLER**2 - D_ROCKER**2) / (2 * np.linalg.norm(g - a))
-        h = np.sqrt(D_COUPLER**2 - x**2)
-        normal = np.array([-e[1], e[0], 0.0])
-        hits = [a + x * e + side * h * normal for side in (1, -1)]
-        errs = [float(np.linalg.norm(p - hit)) for hit in hits]
+        errs = [float(np.linalg.norm(p - hit)) for hit in _joint_hits(a, g, D_COUPLER, D_ROCKER)]
         assert min(errs) < D_POINT_TOL, (qd1, errs)
         sides.add(int(np.argmin(errs)))
     assert len(sides) == 1, f"mode {mode} jumps between the branches over a crank turn"
@@ -283,12 +288,7 @@ def test_type_d_branch_label_holds_where_the_rocker_crosses_the_pivot_line() -> 
             pin.forwardKinematics(m, d, s)
             p = d.oMi[m.getJointId("qd2")].translation
             a = c + crank * np.array([np.cos(qd1), np.sin(qd1), 0.0])
-            e = (g - a) / np.linalg.norm(g - a)
-            x = (np.linalg.norm(g - a) ** 2 + coupler**2 - rocker**2) / (2 * np.linalg.norm(g - a))
-            h = np.sqrt(coupler**2 - x**2)
-            normal = np.array([-e[1], e[0], 0.0])
-            hits = [a + x * e + side * h * normal for side in (1, -1)]
-            errs = [float(np.linalg.norm(p - hit)) for hit in hits]
+            errs = [float(np.linalg.norm(p - hit)) for hit in _joint_hits(a, g, coupler, rocker)]
             assert min(errs) < D_POINT_TOL, (mode, qd1, errs)
             sides.add(int(np.argmin(errs)))
             crossed.add(bool(np.cross(p - g, c - g)[2] > 0))  # the side of the line G -> C
