@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import math
 import sys
 
 import numpy as np
@@ -40,8 +41,8 @@ from hybrid_pin.spec.units import mass_warning
 __all__ = ["load_robot", "HELP", "RANK_TOL", "REFERENCE_FRACTIONS", "STROKE_LIMIT_TOL", "add_arguments",
            "add_assembly_mode_argument", "assembly_modes_of", "branch_source",
            "loop_sigma_min", "print_reference", "reference_configuration", "run",
-           "stroke_range_warnings", "unit_warnings", "dependent_limit_warnings",
-           "dead_centre_warnings", "sweep_poses", "DEAD_CENTRE_BASES"]
+           "stroke_range_warnings", "unit_warnings", "cylinder_effort_warnings",
+           "dependent_limit_warnings", "dead_centre_warnings", "sweep_poses", "DEAD_CENTRE_BASES"]
 
 #: one-line help of the command in ``hybrid-pin --help``
 HELP = "print links, joints, u, z, loops and the mobility"
@@ -288,6 +289,21 @@ def unit_warnings(robot) -> list[str]:
     return [w for w in (mass_warning(m, f) for f, m in masses) if w is not None]
 
 
+def cylinder_effort_warnings(robot) -> list[str]:
+    """A warning for every ``<hp:cylinder>`` whose push differs from its stroke joint's
+    ``<limit effort>`` (by more than 1e-6 of it): the cylinder's push and pull are the force
+    bounds (:func:`hybrid_pin.actuators.effort_bounds`), so the limit says something else than
+    what the commands use (a file edited by hand or written by another tool)."""
+    model, out = robot.model, []
+    for cyl in robot.records.cylinders:
+        effort = float(model.effortLimit[model.joints[model.getJointId(cyl.joint)].idx_v])
+        if effort and not math.isclose(effort, cyl.push, rel_tol=1e-6):
+            out.append(f"cylinder {cyl.name}: push {cyl.push:.6g} N, but its stroke joint "
+                       f"{cyl.joint!r} has <limit effort=\"{effort:.6g}\">; the cylinder's push "
+                       f"and pull ({cyl.pull:.6g} N) are the force bounds used")
+    return out
+
+
 def _mode(lp) -> str:
     """A loop's declared branch, or why it is not known yet."""
     if lp.assembly_mode:
@@ -337,7 +353,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"mobility = nq - rank(J) = {model.nq} - {rank} = {mobility} at {where} configuration;"
           f" the description implies {robot.n_u} (loops do not change the arm's dof)")
     status = EXIT_OK
-    for w in unit_warnings(robot):
+    for w in unit_warnings(robot) + cylinder_effort_warnings(robot):
         print(f"WARNING: {w}", file=sys.stderr)
         status = EXIT_PROBLEM
     if assembled:

@@ -524,3 +524,25 @@ def test_check_locates_a_dead_centre_inside_an_actuated_range(tmp_path, capsys):
     U[:, 1] = np.linspace(0.4, -0.4, 41)
     with pytest.raises(hybrid_pin.HybridPinError, match="parallelogram"):
         robot.assemble_trajectory(U, s_ref)
+
+
+def test_a_cylinder_whose_push_differs_from_its_effort_limit_is_warned_about(tmp_path, capsys):
+    """The loader crane's URDF with its lift stroke's ``<limit effort>`` edited to 2000 N while
+    its ``<hp:cylinder>`` pushes 237.6 kN (relief 25 MPa on a 110 mm bore): ``check`` says
+    that the cylinder's push and pull are the force bounds used (before: not a word). The
+    unedited file gets no such warning."""
+    from lxml import etree
+
+    src = ROOT / "robots" / "examples" / "loader_crane" / "loader_crane.urdf"
+    root = etree.parse(str(src)).getroot()
+    limit = next(j for j in root.iter("joint") if j.get("name") == "lift_stroke").find("limit")
+    limit.set("effort", "2000")
+    edited = tmp_path / "edited.urdf"
+    edited.write_bytes(etree.tostring(root, xml_declaration=True, encoding="utf-8"))
+    assert main(["check", str(edited)]) == cli.EXIT_PROBLEM
+    err = capsys.readouterr().err
+    push = 25e6 * math.pi * 0.11**2 / 4  # relief pressure x bore area [N]
+    line = next(w for w in err.splitlines() if w.startswith("WARNING: cylinder lift:"))
+    assert f"push {push:.6g} N" in line and 'effort="2000"' in line
+    main(["check", str(src)])
+    assert "WARNING: cylinder" not in capsys.readouterr().err
