@@ -59,9 +59,10 @@ class Tracker:
         """(nq,) the configuration for u, warm-started from the last call (a copy)."""
         return self.stepper.step(self.engine.check_vector("u", u, self.engine.n)).copy()
 
-    def inverse_dynamics(self, u, du, ddu) -> InverseDynamicsResult:
-        """τ_u for (u, u̇, ü) (see :meth:`ReducedDynamics.inverse_dynamics`)."""
-        return self.engine.inverse_dynamics_from(self.stepper, u, du, ddu)
+    def inverse_dynamics(self, u, du, ddu, *, loads=None, payload=None) -> InverseDynamicsResult:
+        """τ_u for (u, u̇, ü), with ``loads`` (ExternalLoad list) and a ``payload`` [kg] as in
+        :meth:`ReducedDynamics.inverse_dynamics` (the same path, from this tracker's state)."""
+        return self.engine.inverse_dynamics_from(self.stepper, u, du, ddu, None, loads, payload)
 
     def forward_dynamics(self, u, du, tau_u, keep: KeptStage | None = None,
                          checked: bool = False) -> np.ndarray:

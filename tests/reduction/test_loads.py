@@ -294,3 +294,33 @@ def test_bad_loads_name_the_field() -> None:
     with pytest.raises(TypeError, match=r"loads\[0\]"):
         rd.inverse_dynamics(u, zero, zero, loads=[(1, 2, 3)])
     assert hybrid_pin.ExternalLoad is ExternalLoad
+
+
+def test_a_trackers_inverse_dynamics_takes_loads_and_a_payload() -> None:
+    """A controller's tracker with a tool wrench and a payload along the Fig. 10 motion:
+    constraintDynamics on the tree with the point mass added (``model_with_point_mass``) under
+    τ = Sᵀ τ_u + τ_ext gives back the lifted s̈ (before: the tracker took neither)."""
+    from hybrid_pin.paper import paper_input
+
+    rob = robot_by_name("forging")
+    tracker = ReducedDynamics(rob).tracker(paper_input(np.zeros(1))[0][0])
+    loads = _loads(rob, np.random.default_rng(29))[:1]
+    mass = 25.0
+    U, dU, ddU = paper_input(np.arange(5) * 1e-3)
+    heavy = model_with_point_mass(rob, mass)
+    data, cms = heavy.createData(), rob.constraint_models
+    cds = pin.StdVec_RigidConstraintData()
+    for cm in cms:
+        cds.append(cm.createData())
+    pin.initConstraintDynamics(heavy, data, cms, cds)
+    prox = pin.ProximalSettings(1e-14, 1e-12, 50)
+    worst = 0.0
+    for k in range(U.shape[0]):
+        res = tracker.inverse_dynamics(U[k], dU[k], ddU[k], loads=loads, payload=mass)
+        tau = external_torque(rob, res.s, loads)
+        tau[rob.u_idx] += res.tau_u
+        ddq = pin.constraintDynamics(heavy, data, res.s, res.ds, tau, cms, cds, prox)
+        worst = max(worst, float(np.abs(res.dds - ddq).max() / np.abs(ddq).max()))
+    assert worst <= DDS_RTOL
+    plain = tracker.inverse_dynamics(U[-1], dU[-1], ddU[-1]).tau_u  # (the loads matter)
+    assert np.abs(plain - res.tau_u).max() > 1e3 * DDS_RTOL * np.abs(res.tau_u).max()
