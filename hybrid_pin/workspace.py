@@ -46,7 +46,7 @@ from hybrid_pin import _extras
 from hybrid_pin._extras import require_plots
 from hybrid_pin._files import write_files
 from hybrid_pin._tables import csv_text
-from hybrid_pin.assembly import closable_stroke_range
+from hybrid_pin.assembly import closable_stroke_range, swept_stroke_range
 from hybrid_pin.closures import compute_loop_mode_points
 from hybrid_pin.exceptions import (
     AssemblyModeError,
@@ -59,7 +59,6 @@ from hybrid_pin.exceptions import (
 )
 from hybrid_pin.robot import HybridRobot
 from hybrid_pin.spec.limits import check_number
-from hybrid_pin.tolerances import CLOSABLE_END_MARGIN
 
 __all__ = ["DEAD_CENTRE_DEG", "MAX_GRID_POINTS", "OUTPUT_FILES", "PLOTS_INSTALL",
            "WorkspaceResult", "compute_sweep_ranges", "compute_transmission_angles",
@@ -150,9 +149,8 @@ def require_matplotlib() -> None:
 
 def compute_sweep_ranges(robot: HybridRobot, grid: int,
                          fix: Mapping[str, float] | None = None) -> dict[str, np.ndarray]:
-    """The values swept per actuated joint: ``grid`` points over limits ∩ closable range (an end
-    of the closable range :data:`~hybrid_pin.tolerances.CLOSABLE_END_MARGIN` of it short: a
-    dead centre).
+    """The values swept per actuated joint: ``grid`` points over limits ∩ closable range
+    (:func:`~hybrid_pin.assembly.swept_stroke_range`: an end of it just short, a dead centre).
 
     Args:
         robot: the arm.
@@ -199,11 +197,8 @@ def compute_sweep_ranges(robot: HybridRobot, grid: int,
             out[name] = np.array([float(fix[name])])
             continue
         lo, hi = float(model.lowerPositionLimit[iq]), float(model.upperPositionLimit[iq])
-        if name in closable:  # (an end of the closable range inside the limits: just short)
-            c_lo, c_hi = closable[name]
-            step_in = CLOSABLE_END_MARGIN * (c_hi - c_lo)
-            lo = c_lo + step_in if c_lo > lo else lo
-            hi = c_hi - step_in if c_hi < hi else hi
+        if name in closable:
+            lo, hi = swept_stroke_range(lo, hi, closable[name])
         if not (np.isfinite(lo) and np.isfinite(hi)):
             if robot.joint_types[name] != "revolute":
                 raise SpecError(f"limits of {name}", [lo, hi], "finite limits for a swept "

@@ -13,6 +13,7 @@ Forward and inverse kinematics built on it are in :mod:`hybrid_pin.kinematics`.
 """
 
 from hybrid_pin.assembly.branches import BranchUnknownError, unknown_branches
+from hybrid_pin.assembly.ranges import swept_stroke_range
 from hybrid_pin.assembly.robust import (
     ASSEMBLY_TOL,
     AssemblyResult,
@@ -40,5 +41,6 @@ __all__ = [
     "compute_assembly_modes",
     "solve_assembly",
     "solve_assembly_trajectory",
+    "swept_stroke_range",
     "unknown_branches",
 ]

@@ -38,10 +38,11 @@ from hybrid_pin.closures import unit_axis
 from hybrid_pin.exceptions import LoopClosureError
 from hybrid_pin.model import LoopClosure
 from hybrid_pin.model_data import ModelData
-from hybrid_pin.tolerances import CLOSED_FORM_TOL
+from hybrid_pin.tolerances import CLOSABLE_END_MARGIN, CLOSED_FORM_TOL
 
 __all__ = [
     "closable_stroke_range",
+    "swept_stroke_range",
     "compute_pivot_distance_range",
     "pivot_geometry",
     "has_pivot_distance_range",
@@ -200,3 +201,15 @@ def check_closable(robot: ModelData, lp: LoopClosure, s: np.ndarray, u: np.ndarr
               f"outside [{lo:.6g}, {hi:.6g}] m, the distances at which it closes")
     raise LoopClosureError(lp.name, gap, u, closable_stroke_range(robot, lp, s), detail=detail)
 
+
+def swept_stroke_range(lower: float, upper: float, closable: tuple[float, float]
+                       ) -> tuple[float, float]:
+    """The part of a stroke's limits [lower, upper] a sweep covers: the limits intersected with
+    its ``closable`` range (:func:`closable_stroke_range`'s lower, upper), an end of that range
+    inside the limits taken :data:`~hybrid_pin.tolerances.CLOSABLE_END_MARGIN` of the range short
+    (it is a dead centre, where no pose assembles). The one rule of ``workspace``, the studies'
+    grids and ``view --sweep``."""
+    c_lo, c_hi = closable
+    step_in = CLOSABLE_END_MARGIN * (c_hi - c_lo)
+    return (c_lo + step_in if c_lo > lower else lower,
+            c_hi - step_in if c_hi < upper else upper)

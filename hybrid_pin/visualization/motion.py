@@ -14,11 +14,10 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_pin._tables import MAX_CSV_BYTES, read_columns
-from hybrid_pin.assembly import closable_stroke_range
+from hybrid_pin.assembly import closable_stroke_range, swept_stroke_range
 from hybrid_pin.exceptions import HybridPinError, MissingReferenceError, SpecError
 from hybrid_pin.poses import default_u, parse_pose_text, pose_to_u
 from hybrid_pin.robot import HybridRobot
-from hybrid_pin.tolerances import CLOSABLE_END_MARGIN
 
 __all__ = [
     "SWEEP_SAMPLES",
@@ -101,10 +100,10 @@ def compute_sweep(robot: HybridRobot, joint: str, u_held: np.ndarray,
     """Move one actuated joint across the range where the loops close, the others held.
 
     The range is the joint's limits, intersected for a cylinder stroke with
-    :func:`hybrid_pin.assembly.closable_stroke_range` at the held pose (an end of that range
-    :data:`~hybrid_pin.tolerances.CLOSABLE_END_MARGIN` of it short: a dead centre); from the
-    held value the sweep walks to either end on a grid of ``samples`` points and stops where
-    assembly fails
+    :func:`hybrid_pin.assembly.closable_stroke_range` at the held pose
+    (:func:`~hybrid_pin.assembly.swept_stroke_range`: an end of it just short, a dead centre);
+    from the held value the sweep walks to either end on a grid of ``samples`` points and stops
+    where assembly fails
     (dead centre, mirror branch, no closure). The result goes from the low end to the high end
     and back.
 
@@ -129,10 +128,8 @@ def compute_sweep(robot: HybridRobot, joint: str, u_held: np.ndarray,
     for lp in robot.loops:
         if lp.prismatic_pred == iq:
             rng = closable_stroke_range(robot, lp, s_held)
-            if rng is not None:  # (an end inside the limits: just short of its dead centre)
-                step_in = CLOSABLE_END_MARGIN * (rng[2] - rng[1])
-                lo = rng[1] + step_in if rng[1] > lo else lo
-                hi = rng[2] - step_in if rng[2] < hi else hi
+            if rng is not None:
+                lo, hi = swept_stroke_range(lo, hi, (rng[1], rng[2]))
     grid = np.linspace(lo, hi, samples)
     start = int(np.clip(np.searchsorted(grid, u_held[k]), 0, samples - 1))
     found: dict[int, np.ndarray] = {}
