@@ -111,9 +111,8 @@ class DeadCentre:
         return self.sigma_min <= SINGULAR_FRACTION * self.sigma_start
 
 
-def _det_sign(robot: ModelData, s: np.ndarray) -> float:
-    """The sign of det J_z at s (0 for a non-square J_z)."""
-    _, jz = _split(robot, s)
+def _det_sign(jz: np.ndarray) -> float:
+    """The sign of det J_z (0 for a non-square J_z)."""
     if jz.shape[0] != jz.shape[1] or not jz.size:
         return 0.0
     return float(np.sign(np.linalg.det(jz)))
@@ -125,19 +124,10 @@ def _split(robot: ModelData, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return jac[:, robot.u_idx], jac[:, robot.z_idx]
 
 
-def _first_order(robot: ModelData, s: np.ndarray, du: np.ndarray) -> np.ndarray:
-    """(dz/du) Δu at s: -J_z⁻¹ J_u Δu (least squares for a non-square J_z)."""
-    ju, jz = _split(robot, s)
+def _first_order(ju: np.ndarray, jz: np.ndarray, du: np.ndarray) -> np.ndarray:
+    """(dz/du) Δu at the state of (J_u, J_z): -J_z⁻¹ J_u Δu (least squares for a non-square
+    J_z)."""
     return -np.linalg.lstsq(jz, ju @ du, rcond=None)[0]
-
-
-def _jumped_loop(robot: ModelData, s_a: np.ndarray, s_b: np.ndarray, du: np.ndarray,
-                 lin_a: np.ndarray) -> str | None:
-    """The loop whose own z left the branch on the step s_a → s_b (None: continuous): the
-    secant checked against the tangents at both ends (``lin_a`` the one at s_a,
-    :func:`~hybrid_pin.assembly.continuity.branch_jump` at :data:`JUMP_RATIO`)."""
-    jump = branch_jump(robot, s_a, s_b, du, lin_a, _first_order(robot, s_b, du), JUMP_RATIO)
-    return None if jump is None else jump[0]
 
 
 def _continued(robot: ModelData, s_a: np.ndarray, u_b: np.ndarray, lin_a: np.ndarray
@@ -160,7 +150,7 @@ def _step(robot: ModelData, s_a: np.ndarray, u_b: np.ndarray, sign: float, robus
     loop that cannot close); without, :func:`_continued` (the walk's usual step: a failed
     search costs up to a CPU second on a coupled arm, and each halving tried one)."""
     du = u_b - s_a[robot.u_idx]
-    lin_a = _first_order(robot, s_a, du)
+    lin_a = _first_order(*_split(robot, s_a), du)
     s_b: np.ndarray | None
     if robust:
         try:
@@ -171,10 +161,12 @@ def _step(robot: ModelData, s_a: np.ndarray, u_b: np.ndarray, sign: float, robus
         s_b = _continued(robot, s_a, u_b, lin_a)
         if s_b is None:
             return None, None
-    if sign and _det_sign(robot, s_b) != sign:
+    ju_b, jz_b = _split(robot, s_b)  # (J at s_b once: the det sign and the tangent there)
+    if sign and _det_sign(jz_b) != sign:
         return None, _weakest_loop(robot, s_b)
-    loop = _jumped_loop(robot, s_a, s_b, du, lin_a)
-    return (s_b, None) if loop is None else (None, loop)
+    # the secant against the tangents at both ends (continuity.branch_jump, at JUMP_RATIO)
+    jump = branch_jump(robot, s_a, s_b, du, lin_a, _first_order(ju_b, jz_b, du), JUMP_RATIO)
+    return (s_b, None) if jump is None else (None, jump[0])
 
 
 def _weakest_loop(robot: ModelData, s: np.ndarray) -> str:
@@ -213,7 +205,7 @@ def _walk(robot: ModelData, s0: np.ndarray, k: int, end: float, h0: float, tol: 
     """Follow the branch from s0 along u[k] to ``end`` with steps of at most h0, halved on a
     step that is not continuous and doubled again after one that is; the first dead centre
     met (a step of ``tol`` that still fails), or None (also past :data:`MAX_WALK_STEPS`)."""
-    s_a, sign, h = s0, _det_sign(robot, s0), h0
+    s_a, sign, h = s0, _det_sign(_split(robot, s0)[1]), h0
     direction = 1.0 if end > s0[robot.u_idx][k] else -1.0
     for _ in range(MAX_WALK_STEPS):
         a = float(s_a[robot.u_idx][k])
