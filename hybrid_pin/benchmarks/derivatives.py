@@ -88,7 +88,6 @@ def _one_pass(robot, U, dU, ddU, TAU, shift: int = 0
         st = d_ref.inverse_dynamics(U[k], dU[k], ddU[k])
         S.append(st.s)
         dS.append(st.ds)
-    out: dict[str, Any] = {}
     tau_full = np.zeros(robot.nq)
 
     def kkt(k: int, derivatives: bool) -> None:
@@ -113,30 +112,29 @@ def _one_pass(robot, U, dU, ddU, TAU, shift: int = 0
         "constraintDynamics": lambda k: kkt(k, False),
         "kkt_route": lambda k: kkt(k, True),
         "inverse_dynamics_derivatives":
-            lambda k: out.__setitem__("i", d_inv.inverse_dynamics_derivatives(U[k], dU[k], ddU[k])),
+            lambda k: d_inv.inverse_dynamics_derivatives(U[k], dU[k], ddU[k]),
         "forward_dynamics_derivatives":
-            lambda k: out.__setitem__("f", d_fwd.forward_dynamics_derivatives(U[k], dU[k], TAU[k])),
-        "central_differences_inverse": lambda k: out.__setitem__("ci", cd_inverse(k)),
-        "central_differences_forward": lambda k: out.__setitem__("cf", cd_forward(k)),
+            lambda k: d_fwd.forward_dynamics_derivatives(U[k], dU[k], TAU[k]),
+        "central_differences_inverse": cd_inverse,
+        "central_differences_forward": cd_forward,
     }
     names = list(methods)
     times: dict[str, list[float]] = {m: [] for m in names}
-    kept: dict[str, list[Any]] = {key: [] for key in ("i", "f", "ci", "cf")}
-    key_of = {"inverse_dynamics_derivatives": "i", "forward_dynamics_derivatives": "f",
-              "central_differences_inverse": "ci", "central_differences_forward": "cf"}
+    kept: dict[str, list[Any]] = {m: [] for m in names}  # every call's result, by state
     for m in names[shift % len(names):] + names[:shift % len(names)]:
         fn = methods[m]
         for k in range(len(U)):  # (one method over consecutive states: calcDiff over knots)
             gc.disable()
             t0 = time.perf_counter_ns()
-            fn(k)
+            res = fn(k)
             t1 = time.perf_counter_ns()
             gc.enable()
             times[m].append((t1 - t0) * 1e-3)
-            if m in key_of:
-                kept[key_of[m]].append(out[key_of[m]])
+            kept[m].append(res)
     worst = {"inverse_vs_differences": 0.0, "forward_vs_differences": 0.0}
-    for i, f, ci, cf in zip(kept["i"], kept["f"], kept["ci"], kept["cf"], strict=True):
+    compared = ("inverse_dynamics_derivatives", "forward_dynamics_derivatives",
+                "central_differences_inverse", "central_differences_forward")
+    for i, f, ci, cf in zip(*(kept[m] for m in compared), strict=True):
         worst["inverse_vs_differences"] = max(
             worst["inverse_vs_differences"],
             *(_rel(a, b) for a, b in zip((i.dtau_du, i.dtau_ddu, i.dtau_dddu), ci)))
