@@ -170,10 +170,11 @@ def stroke_range_warnings(robot, s: np.ndarray) -> list[str]:
         joint, lo_c, hi_c = rng
         iq = model.joints[model.getJointId(joint)].idx_q
         lo, hi = float(model.lowerPositionLimit[iq]), float(model.upperPositionLimit[iq])
+        dependent = joint not in robot.u_names  # (a passive strut's: not an input anyone drives)
         print(f"loop {lp.name}: {joint} closes for strokes [{lo_c:.6g}, {hi_c:.6g}] m; "
               f"declared limits [{lo:.6g}, {hi:.6g}] m"
-              + ("" if joint in robot.u_names else " (a dependent stroke: the loops set it)"))
-        if joint not in robot.u_names:  # (a passive strut's: not an input the designer drives)
+              + (" (a dependent stroke: the loops set it)" if dependent else ""))
+        if dependent:
             continue
         if lo < lo_c - STROKE_LIMIT_TOL:
             warnings.append(f"loop {lp.name}: lower limit of {joint} {lo:.6g} m is below the "
