@@ -16,17 +16,17 @@ import numpy as np
 
 from hybrid_pin.exceptions import MissingReferenceError, SpecError
 from hybrid_pin.robot import HybridRobot
-from hybrid_pin.spec.limits import MAX_MAGNITUDE, check_number
+from hybrid_pin.spec.limits import MAX_MAGNITUDE, UNIT_STRINGS, check_number
 
 __all__ = ["UNITS", "Quantity", "default_u", "joint_indices", "joint_values",
            "parse_assignment", "parse_point", "parse_pose_text", "parse_quantity", "parse_rates_text",
            "parse_value"]
 
 #: unit -> (the joint type it fits, its conversion to SI [rad or m], on floats and arrays);
-#: written right after the number
+#: written right after the number (the conversions: :data:`~hybrid_pin.spec.limits.UNIT_STRINGS`)
 UNITS: dict[str, tuple[str, Callable[[Any], Any]]] = {
-    "deg": ("revolute", np.radians), "rad": ("revolute", lambda x: x),
-    "m": ("prismatic", lambda x: x), "mm": ("prismatic", lambda x: x / 1000.0)}
+    unit: (kind, UNIT_STRINGS[unit][1]) for unit, kind in (
+        ("deg", "revolute"), ("rad", "revolute"), ("m", "prismatic"), ("mm", "prismatic"))}
 _NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
 _VALUE = re.compile(rf"({_NUMBER})([A-Za-z]*)")
 

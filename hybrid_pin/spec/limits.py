@@ -32,7 +32,10 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable
 from typing import Any
+
+import numpy as np
 
 from hybrid_pin.exceptions import InputLimitError, SpecError
 
@@ -58,11 +61,16 @@ __all__ = [
 
 #: a number written with a unit, ``"110 mm"``, ``"-30deg"``: refused with its SI value
 _WITH_UNIT = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-z°]+)\s*")
-#: unit -> (SI unit, factor): what a designer writes for a length, angle, mass or pressure
-UNIT_STRINGS = {"mm": ("m", 1e-3), "cm": ("m", 1e-2), "m": ("m", 1.0), "deg": ("rad", math.pi / 180),
-                "°": ("rad", math.pi / 180), "rad": ("rad", 1.0), "g": ("kg", 1e-3),
-                "kg": ("kg", 1.0), "t": ("kg", 1e3), "bar": ("Pa", 1e5), "MPa": ("Pa", 1e6),
-                "kPa": ("Pa", 1e3), "Pa": ("Pa", 1.0), "N": ("N", 1.0), "kN": ("N", 1e3)}
+#: unit -> (SI unit, its conversion to SI, on floats and arrays): the one table of the units
+#: a designer writes for a length, angle, mass, pressure or force (``poses.UNITS``, the units
+#: a pose takes, are its joint units; a description takes none: :func:`unit_hint`)
+UNIT_STRINGS: dict[str, tuple[str, Callable[[Any], Any]]] = {
+    "mm": ("m", lambda x: x / 1000.0), "cm": ("m", lambda x: x / 100.0), "m": ("m", lambda x: x),
+    "deg": ("rad", np.radians), "°": ("rad", np.radians), "rad": ("rad", lambda x: x),
+    "g": ("kg", lambda x: x / 1000.0), "kg": ("kg", lambda x: x), "t": ("kg", lambda x: x * 1e3),
+    "bar": ("Pa", lambda x: x * 1e5), "MPa": ("Pa", lambda x: x * 1e6),
+    "kPa": ("Pa", lambda x: x * 1e3), "Pa": ("Pa", lambda x: x), "N": ("N", lambda x: x),
+    "kN": ("N", lambda x: x * 1e3)}
 
 #: the reserved name of the fixed world frame (the root of every tree)
 WORLD = "world"
@@ -162,9 +170,9 @@ def unit_hint(value: Any) -> str:
     match = _WITH_UNIT.fullmatch(value) if isinstance(value, str) else None
     if match is None or match.group(2) not in UNIT_STRINGS:
         return ""
-    unit, factor = UNIT_STRINGS[match.group(2)]
+    unit, to_si = UNIT_STRINGS[match.group(2)]
     return (f" in SI units (m, rad, kg, Pa, N; a description takes no unit strings): "
-            f"{match.group(1)} {match.group(2)} = {float(match.group(1)) * factor:.6g} {unit}")
+            f"{match.group(1)} {match.group(2)} = {float(to_si(float(match.group(1)))):.6g} {unit}")
 
 
 def check_count(items: Any, limit: int, field: str, what: str, source: str | None = None) -> None:
