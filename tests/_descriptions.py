@@ -42,6 +42,16 @@ def excavator_description() -> dict:
     return yaml.safe_load(EXCAVATOR_YAML.read_text())
 
 
+def excavator_with_boom_stroke(lower: float, upper: float) -> dict:
+    """The mini excavator with its boom cylinder's declared stroke [lower, upper] m; its loop
+    closes only for strokes up to ~0.809 m (the closed form ``check`` prints), so [0.5, 1.5]
+    m reaches past the closable end inside the declared range."""
+    data = excavator_description()
+    loop = next(lp for lp in data["loops"] if lp["name"] == "boom_cyl")
+    loop["lk2"]["joint"]["limits"].update(lower=lower, upper=upper)
+    return data
+
+
 def with_hint(data: dict, loop: str, hint: dict) -> dict:
     out = copy.deepcopy(data)
     for lp in out["loops"]:

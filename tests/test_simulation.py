@@ -260,12 +260,9 @@ STEP_TRAVEL = 2e-3
 def wide_excavator() -> hybrid_pin.HybridRobot:
     """The mini excavator with its boom stroke declared [0.5, 1.5] m: its loop closes only up to
     ~0.809 m, so a push past that ends the motion inside the declared range."""
-    import yaml
+    from _descriptions import excavator_with_boom_stroke
 
-    data = yaml.safe_load(EXCAVATOR_YAML.read_text())
-    loop = next(lp for lp in data["loops"] if lp["name"] == "boom_cyl")
-    loop["lk2"]["joint"]["limits"].update(lower=0.5, upper=1.5)
-    return hybrid_pin.build_robot(hybrid_pin.spec_from_dict(data))
+    return hybrid_pin.build_robot(hybrid_pin.spec_from_dict(excavator_with_boom_stroke(0.5, 1.5)))
 
 
 def test_a_step_past_a_loops_closable_end_stops_with_its_time_and_the_run_before():

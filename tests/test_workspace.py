@@ -86,15 +86,11 @@ def test_a_sweep_clipped_by_the_closable_range_keeps_its_extreme_poses():
     (the closed form of the cylinder's triangle): the sweep stops there, just short of that end
     (a dead centre, where no pose assembles), so its extreme grid point is a reachable pose.
     Before, the point sat on the dead centre and was always unreachable."""
-    import yaml
-    from _arms import EXCAVATOR_YAML
+    from _descriptions import excavator_with_boom_stroke
 
     from hybrid_pin.assembly import closable_stroke_range
 
-    data = yaml.safe_load(EXCAVATOR_YAML.read_text())
-    next(lp for lp in data["loops"] if lp["name"] == "boom_cyl")["lk2"]["joint"]["limits"].update(
-        lower=0.5, upper=1.5)
-    robot = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(data))
+    robot = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(excavator_with_boom_stroke(0.5, 1.5)))
     fix = {"q1": 0.0, "stick_stroke": 0.225, "q4": 0.0}
     axes = workspace.compute_sweep_ranges(robot, 5, fix)
     _, c_lo, c_hi = closable_stroke_range(robot, robot.loop("boom_cyl"),

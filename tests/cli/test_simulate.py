@@ -618,11 +618,10 @@ def test_a_loop_that_stops_closing_stops_the_run_with_what_was_simulated(tmp_pat
     the closed form of ``check``): a constant push drives the stroke to that end. The command
     exits 2 with the loop's one-line error, the summary's ``stopped_by`` names the loop and the
     time, and the CSV holds the run up to the step before (before: no file was written)."""
-    data = yaml.safe_load(EXCAVATOR_YAML.read_text())
-    next(lp for lp in data["loops"] if lp["name"] == "boom_cyl")["lk2"]["joint"]["limits"].update(
-        lower=0.5, upper=1.5)
+    from _descriptions import excavator_with_boom_stroke
+
     spec = tmp_path / "wide.yaml"
-    spec.write_text(yaml.safe_dump(data))
+    spec.write_text(yaml.safe_dump(excavator_with_boom_stroke(0.5, 1.5)))
     robot = hybrid_pin.load(spec)
     u0 = np.array([0.0, 0.75, 0.225, 0.0])
     tau = ReducedDynamics(robot).inverse_dynamics(u0, np.zeros(4), np.zeros(4)).tau_u

@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import yaml
-from _arms import EXCAVATOR_YAML
 from _closure_oracle import residual
+from _descriptions import excavator_with_boom_stroke
 
 from hybrid_pin import build_robot, spec_from_dict
 from hybrid_pin.exceptions import LoopClosureError
@@ -27,10 +26,7 @@ TOOL_TOL = 1e-10
 
 
 def _excavator(lower: float, upper: float):
-    data = yaml.safe_load(EXCAVATOR_YAML.read_text())
-    loop = next(lp for lp in data["loops"] if lp["name"] == "boom_cyl")
-    loop["lk2"]["joint"]["limits"].update(lower=lower, upper=upper)
-    return build_robot(spec_from_dict(data))
+    return build_robot(spec_from_dict(excavator_with_boom_stroke(lower, upper)))
 
 
 @pytest.fixture(scope="module")

@@ -65,16 +65,12 @@ def test_a_sweep_reaches_a_closable_end_inside_the_limits():
     (the closed form of the cylinder's triangle, a dead centre): the view's sweep goes to just
     short of that end. Before, its last grid point sat on the dead centre, failed, and the
     sweep stopped a whole grid step short."""
-    import yaml
-    from _arms import EXCAVATOR_YAML
+    from _descriptions import excavator_with_boom_stroke
 
     import hybrid_pin
     from hybrid_pin.assembly import closable_stroke_range
 
-    data = yaml.safe_load(EXCAVATOR_YAML.read_text())
-    next(lp for lp in data["loops"] if lp["name"] == "boom_cyl")["lk2"]["joint"]["limits"].update(
-        lower=0.5, upper=1.5)
-    robot = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(data))
+    robot = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(excavator_with_boom_stroke(0.5, 1.5)))
     held = np.array([0.0, 0.75, 0.225, 0.0])
     _, _, end = closable_stroke_range(robot, robot.loop("boom_cyl"), robot.assemble(held))
     U, _ = vis_mod.compute_sweep(robot, "boom_stroke", held, samples=21)
