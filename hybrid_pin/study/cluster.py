@@ -13,6 +13,7 @@ answers as a Dask scheduler (a web server or a silent port is a
 from __future__ import annotations
 
 import contextlib
+import gc
 import os
 import re
 import shutil
@@ -178,6 +179,8 @@ def local_cluster(workers: int | None = None, scratch: str | Path | None = None)
     if scratch is not None:
         config["temporary-directory"] = str(scratch)
         kwargs["local_directory"] = str(scratch)
+    gc.collect()  # (a garbage Client finalized inside the cluster's loop start would hang it:
+    # its close waits for the lock of distributed's loops that the start holds)
     with dask.config.set(config):
         return LocalCluster(n_workers=workers or min(os.cpu_count() or 1, MAX_WORKERS),
                             threads_per_worker=1, processes=True, host="127.0.0.1",

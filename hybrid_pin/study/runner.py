@@ -48,6 +48,7 @@ when a run starts (:func:`require_study_extras`).
 from __future__ import annotations
 
 import contextlib
+import gc
 import hashlib
 import json
 import logging
@@ -120,12 +121,19 @@ def _connect(mode: str, scheduler: str | None, workers: int | None, client: Any,
     if mode == "client":
         yield client
     elif mode == "address":
+        failed = None
         try:  # run() probed it (probe_scheduler); a server that sent a scheduler's handshake
             # and then misbehaves (a huge frame length, garbage, silence) is refused here
             cl = Client(scheduler, timeout=10.0)
         except Exception as exc:  # noqa: BLE001 - anything a foreign server makes the client do
+            failed = f"{type(exc).__name__}: {str(exc)[:120]}"
+        if failed is not None:
+            # the half-built Client is garbage in a reference cycle: finalized now, not by a
+            # later collection inside another Dask loop's start (its close then waits for the
+            # lock that start holds, a lock shared by all of distributed's loops: a hang)
+            gc.collect()
             raise StudyError("scheduler", scheduler, "a working Dask scheduler (connecting "
-                             f"failed: {type(exc).__name__}: {str(exc)[:120]})") from None
+                             f"failed: {failed})")
         with cl:
             yield cl
     else:

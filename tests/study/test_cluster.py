@@ -6,6 +6,7 @@ scratch space stays inside ``--out`` and is removed."""
 
 from __future__ import annotations
 
+import gc
 import os
 import socket
 import struct
@@ -43,6 +44,29 @@ def test_a_server_that_passes_the_probe_then_misbehaves_is_a_typed_error(small_s
     finally:
         server.sock.close()
     assert err.value.field == "scheduler"
+
+
+@pytest.mark.hostile
+def test_a_failed_connection_leaves_no_client_for_a_later_collection(small_study, tmp_path):
+    """The Client that the misbehaving server made fail is finalized before run() returns.
+    Left as garbage, a collection inside a later LocalCluster's start closed it there and hung
+    the process: its close waits for a lock of distributed's that the start holds (found in a
+    whole-suite run: the next test's LocalCluster never started). Automatic collection is off
+    here, so only run() itself can have finalized it."""
+    from distributed import Client
+
+    server = _handshake_then_hostile()
+    server.start()
+    gc.collect()
+    gc.disable()
+    try:
+        with hostile_budget(), pytest.raises(StudyError):
+            run(small_study, out=tmp_path / "o", scheduler=server.address)
+        alive = [o for o in gc.get_objects() if isinstance(o, Client)]
+    finally:
+        gc.enable()
+        server.sock.close()
+    assert not alive, f"{len(alive)} Client objects left for the garbage collector"
 
 
 @pytest.fixture
