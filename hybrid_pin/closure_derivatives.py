@@ -201,6 +201,10 @@ def local_frame_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_tr
     joints; × the motion cross product). With ``rotations`` R_f into rot."""
     m6, tw = np.empty((4, 6)), np.empty((3, 6))  # (rows filled in place: no temporaries)
     rf, pf = np.empty((3, 3)), np.empty(3)
+    # S_k, V_k, A_k copied into rows of one C array: every _cross_to call then has one
+    # signature (views of Pinocchio's arrays have other layouts: each one a compile more)
+    sva = np.empty((3, 6))
+    s_, vk, ak = sva[0], sva[1], sva[2]
     for i in range(parents.shape[0]):
         b = parents[i]
         for a in range(3):
@@ -224,14 +228,15 @@ def local_frame_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_tr
             if k < 0:
                 break
             col = idx_v[k]
-            s_, vk, ak = jw[:, col], ov[k], oa[k]
+            for a in range(6):
+                s_[a], vk[a], ak[a] = jw[a, col], ov[k, a], oa[k, a]
             for a in range(6):  # tw: V_b - 2 V_k, V_b - V_k, then S_k × V_k
                 m6[0, a], tw[0, a], tw[1, a] = s_[a], vb[a] - 2.0 * vk[a], vb[a] - vk[a]
-            _cross_to(vk, s_, m6, 1, False)
-            _cross_to(s_, tw[0], m6, 2, False)
-            _cross_to(s_, vk, tw, 2, False)
-            _cross_to(ak, s_, m6, 3, False)
-            _cross_to(tw[1], tw[2], m6, 3, True)
+            _cross_to(vk, s_, m6[1], 0.0)
+            _cross_to(s_, tw[0], m6[2], 0.0)
+            _cross_to(s_, vk, tw[2], 0.0)
+            _cross_to(ak, s_, m6[3], 0.0)
+            _cross_to(tw[1], tw[2], m6[3], 1.0)
             for blk in range(4):  # X_f⁻¹: ω_L = R_fᵀ ω, v_L = R_fᵀ (v + ω × p_f)
                 w0, w1_, w2_ = m6[blk, 3], m6[blk, 4], m6[blk, 5]
                 l0 = m6[blk, 0] + w1_ * pf[2] - w2_ * pf[1]
@@ -245,15 +250,16 @@ def local_frame_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_tr
 
 
 @jit
-def _cross_to(x, y, out, r, add):
-    """out[r] = x × y (``add``: out[r] += x × y), the motion cross product of [v; ω] motions:
+def _cross_to(x, y, out, keep):
+    """out = x × y (``keep`` 1.0: out += x × y; a float flag, as numba compiles one version per
+    integer or boolean literal), the motion cross product of [v; ω] motions:
     [ω_x × v_y + v_x × ω_y; ω_x × ω_y]."""
     c = (x[4] * y[2] - x[5] * y[1] + x[1] * y[5] - x[2] * y[4],
          x[5] * y[0] - x[3] * y[2] + x[2] * y[3] - x[0] * y[5],
          x[3] * y[1] - x[4] * y[0] + x[0] * y[4] - x[1] * y[3],
          x[4] * y[5] - x[5] * y[4], x[5] * y[3] - x[3] * y[5], x[3] * y[4] - x[4] * y[3])
     for a in range(6):
-        out[r, a] = out[r, a] + c[a] if add else c[a]
+        out[a] = out[a] + c[a] if keep > 0.5 else c[a]
 
 
 @jit

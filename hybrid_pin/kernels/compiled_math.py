@@ -143,8 +143,10 @@ def full_gap(li, lf, kw):
     """(loop index, max |gap|) of the worst loop that carries ``full_check`` (li[k, 13]), all
     components of its full gap (:func:`_gap`), at the state whose kinematics are in kw;
     (-1, 0.0) when there is none; a NaN gap counts as infinite."""
-    blk, rc, rel = np.empty((6, 6)), np.empty((3, 3)), np.empty((3, 3))
-    pp, ps, lin, ang = np.empty(3), np.empty(3), np.empty(3), np.zeros(3)
+    blk = np.empty((12, 6))  # (views laid out as closure_rows' own: one compile of the parts)
+    pp, ps, rc, rel = blk[6, :3], blk[6, 3:], blk[7:10, :3], blk[7:10, 3:]
+    lin, ang = blk[10, :3], blk[10, 3:]
+    ang[:] = 0.0
     worst, name = 0.0, -1
     for k in range(li.shape[0]):
         if li[k, 13] != 1:
@@ -311,8 +313,8 @@ def closure_drift(ji, li, lf, ds, kw, gamma):
         kw[j, 24] = kw[p, 24] + om1 * v2 - om2 * v1 + ve1 * w2 - ve2 * w1
         kw[j, 25] = kw[p, 25] + om2 * v0 - om0 * v2 + ve2 * w0 - ve0 * w2
         kw[j, 26] = kw[p, 26] + om0 * v1 - om1 * v0 + ve0 * w1 - ve1 * w0
-    blk, rc = np.empty((6, 6)), np.empty((3, 3))
-    pp, ps = np.empty(3), np.empty(3)
+    blk = np.empty((12, 6))  # (views laid out as closure_rows' own: one compile of the parts)
+    pp, ps, rc = blk[6, :3], blk[6, 3:], blk[7:10, :3]
     acc = np.empty((2, 6))
     for k in range(li.shape[0]):
         _loop_blocks(kw, li, lf, k, blk, pp, ps, rc)

@@ -235,7 +235,8 @@ def invert_derivatives(m_bar, d_u, d_du, m_inv, out_u, out_du):
         e[j] = 1.0
         if not cholesky_solve(m_bar, e, col):
             return False
-        m_inv[:, j] = col
+        for a in range(n):  # (element by element: an array assignment would compile numba's
+            m_inv[a, j] = col[a]  # shape-mismatch error text, ~6 s of a fresh compile)
     acc = 0.0
     for a in range(n):
         for b in range(a + 1, n):
