@@ -17,11 +17,10 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-#: the parts, run side by side: "walk" (the robot's compiled entry points, ~35 s of a fresh
-#: clone's compiles, then the trajectory walk) and "derivatives" (the derivative algebra, on the
-#: forging robot with 6d closures; since the compiled engine serves 6d closures too, this part
-#: also compiles the engine's entry points, the same signatures as "walk": both cores are
-#: otherwise idle before the workers start, so that costs no wall time)
+#: the parts, run side by side: "walk" (the robot's compiled entry points, then the trajectory
+#: walk: ~60 s of a fresh clone's compiles) and "derivatives" (the derivative algebra only,
+#: ~30 s: its robot's per-state path runs in Python, so that this part does not compile the
+#: engine's entry points a second time beside "walk", which made the workers wait ~30 s more)
 PARTS = ("walk", "derivatives")
 #: a part that takes longer has hung; the tests then compile what it did not [s]
 PART_TIMEOUT = 300
@@ -61,7 +60,11 @@ def warm_derivatives() -> None:
 
     from hybrid_pin.reduction import ReducedDynamics
 
-    dyn = ReducedDynamics(forging("6d"))
+    robot = forging("6d")
+    # the engine's compiled step is "walk"'s to compile (the same signatures); here its Python
+    # twin lifts the states (a kernel whose compiled form is "none": :attr:`LoopKernel.compiled`)
+    robot.kernel._compiled = None
+    dyn = ReducedDynamics(robot)
     u, du = np.array([0.5, 0.1, 0.15, 0.0]), np.full(4, 0.1)
     dyn.inverse_dynamics_derivatives(u, du, du)
     dyn.forward_dynamics_derivatives(u, du, np.zeros(4), payload=1.0)
