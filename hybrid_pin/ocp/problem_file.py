@@ -24,7 +24,10 @@ A problem file (YAML, read bounded like a description: :func:`hybrid_pin.spec.io
 Costs (:func:`hybrid_pin.ocp.problem.build_problem`): effort Σ |τ_u / τ_max|² dt (τ_max the
 larger force limit of each actuator, 1 where unlimited), velocity Σ |u̇|² dt, the goal (frame
 position or u) and u̇ = 0 at the end, the waypoints at their knots, the limits' barrier at
-every knot. Every bad field is a :class:`~hybrid_pin.exceptions.SpecError` naming it.
+every knot. Every bad field is a :class:`~hybrid_pin.exceptions.SpecError` naming it, before
+any solving: a start or goal u outside the actuated joints' limits or whose loops do not close,
+and a goal or waypoint position the frame reaches from none of the inverse kinematics' starts
+(:data:`REACH_TOL`, :data:`REACH_SEEDS`).
 """
 
 from __future__ import annotations
@@ -36,7 +39,15 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_pin.exceptions import SpecError
+from hybrid_pin.exceptions import (
+    AssemblyModeError,
+    LoopClosureError,
+    SingularConfigurationError,
+    SpecError,
+    UnreachableTargetError,
+    vector_text,
+)
+from hybrid_pin.kinematics import solve_inverse_kinematics
 from hybrid_pin.poses import pose_to_u, tool_to_u
 from hybrid_pin.reports import build_tool_loads
 from hybrid_pin.robot import HybridRobot, load
@@ -52,6 +63,13 @@ INTEGRATORS = ("rk4", "euler")
 MAX_KNOTS = 10_000
 #: most waypoints of a problem
 MAX_WAYPOINTS = 1_000
+#: a goal or waypoint is reachable when the inverse kinematics brings the frame this close to
+#: it [m]: far below a task's tolerance, loose enough for a point on the workspace's boundary
+#: (where Newton converges slowly; the IK's own default is 1e-12)
+REACH_TOL = 1e-6
+#: seeded starts of the reach check after the start u (a damped Newton from one start can stop
+#: at a local minimum); a target that none of them reaches is refused
+REACH_SEEDS = 6
 _KEYS = {"robot", "horizon", "dt", "integrator", "frame", "start", "goal", "waypoints",
          "weights", "limits", "solver", "payload", "tool_force"}
 
@@ -153,12 +171,57 @@ def _mapping(raw: Any, fld: str, source: str | None, keys: set[str]) -> Mapping[
     return raw
 
 
+def _u_limits(robot: HybridRobot) -> tuple[np.ndarray, np.ndarray]:
+    """The actuated joints' position limits [rad, m] (order of ``robot.u_names``)."""
+    return (robot.model.lowerPositionLimit[robot.u_idx],
+            robot.model.upperPositionLimit[robot.u_idx])
+
+
+def _closed_u(robot: HybridRobot, u: np.ndarray, fld: str, source: str | None) -> np.ndarray:
+    """``u`` if it lies within the actuated joints' limits and its loops close, else a
+    SpecError naming ``fld`` (its entry, or the loop that does not close)."""
+    lo, hi = _u_limits(robot)
+    for k, name in enumerate(robot.u_names):
+        if not lo[k] <= u[k] <= hi[k]:
+            raise _err(f"{fld}[{k}]", float(u[k]), f"a value of {name} within its limits "
+                       f"[{lo[k]:g}, {hi[k]:g}] [rad or m]", source)
+    try:
+        robot.assemble(u)
+    except (LoopClosureError, AssemblyModeError, SingularConfigurationError) as exc:
+        raise _err(fld, u.tolist(), f"a pose whose loops close on the description's branches "
+                   f"({type(exc).__name__}: {exc})", source) from exc
+    return u
+
+
+def _check_reach(robot: HybridRobot, frame: str, target: np.ndarray, u0: np.ndarray,
+                 fld: str, source: str | None) -> None:
+    """Refuse a target position [m, world] that the frame reaches from none of the starts
+    (u0, then :data:`REACH_SEEDS` seeded u within the limits), naming ``fld``."""
+    lo, hi = _u_limits(robot)
+    lo, hi = np.where(np.isfinite(lo), lo, -np.pi), np.where(np.isfinite(hi), hi, np.pi)
+    rng = np.random.default_rng(0)
+    best: UnreachableTargetError | None = None
+    for seed in [u0] + [rng.uniform(lo, hi) for _ in range(REACH_SEEDS)]:
+        try:
+            solve_inverse_kinematics(robot, target, seed, frame=frame, tol=REACH_TOL)
+            return
+        except UnreachableTargetError as exc:
+            if best is None or exc.error < best.error:
+                best = exc
+    near = "" if best is None or best.nearest is None else (
+        f"; the nearest point found is {vector_text(best.nearest)} m, {best.error:.3g} m away")
+    raise _err(fld, target.tolist(), f"a point that frame {frame!r} reaches within the "
+               f"actuated joints' limits{near}", source) from best
+
+
 def _u_of(robot: HybridRobot, raw: Any, fld: str, source: str | None) -> np.ndarray:
-    """u from a list (order of ``robot.u_names``) or a ``{joint: value}`` pose (units)."""
+    """u from a list (order of ``robot.u_names``) or a ``{joint: value}`` pose (units),
+    within the limits and closed (:func:`_closed_u`)."""
     if isinstance(raw, list):
-        return _vector(raw, robot.n_u, fld, source, f"for {list(robot.u_names)} [rad, m]")
+        return _closed_u(robot, _vector(raw, robot.n_u, fld, source,
+                                        f"for {list(robot.u_names)} [rad, m]"), fld, source)
     if isinstance(raw, Mapping):
-        return pose_to_u(robot, dict(raw)).u
+        return _closed_u(robot, pose_to_u(robot, dict(raw)).u, fld, source)
     raise _err(fld, raw, f"a list of {robot.n_u} values for {list(robot.u_names)} or a "
                "mapping {joint: value}", source)
 
@@ -245,6 +308,11 @@ def problem_from_dict(raw: Any, source: str | None = None, here: str | Path = ".
         raw["payload"], "payload", source, low=0.0, high=1e6, what="a mass [kg]")
     tool_force = None if raw.get("tool_force") is None else _vector(
         raw["tool_force"], 3, "tool_force", source, "[N], world axes")
+    # the targets last, once every field is read: each costs an inverse kinematics
+    if goal_position is not None:
+        _check_reach(robot, frame, goal_position, u0, "goal.position", source)
+    for k, wp in enumerate(waypoints):
+        _check_reach(robot, frame, wp.position, u0, f"waypoints[{k}].position", source)
     return OcpSpec(robot=robot, horizon=horizon, dt=dt, u0=u0, frame=frame,
                    integrator=integrator, goal_position=goal_position, goal_u=goal_u,
                    waypoints=tuple(waypoints), weights=weights, limit_margin=margin,

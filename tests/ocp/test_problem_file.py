@@ -4,8 +4,12 @@ every bad field is a SpecError naming it and what was expected."""
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from _arms import FORGING_YAML, ROOT, forging
+from _descriptions import excavator_with_boom_stroke
+
+import hybrid_pin
 
 pytest.importorskip("crocoddyl")
 
@@ -75,3 +79,51 @@ def test_robot_file_is_checked(tmp_path):
         problem_from_dict(_with(robot="nowhere.yaml"), here=tmp_path)
     spec = problem_from_dict(_with(robot=str(FORGING_YAML)), here=tmp_path)
     assert spec.robot_path == str(FORGING_YAML)
+
+
+#: a point 10 m from the world origin: beyond the forging robot, whose E stays within ~2 m of
+#: its base (the sum of its link lengths, read off forging.yaml, is below 3 m)
+FAR = [10.0, 0.0, 1.0]
+
+
+@pytest.mark.hostile
+@pytest.mark.parametrize(("changes", "words"), [
+    ({"goal": {"position": FAR}}, r"goal.position.*frame 'E' reaches.*nearest point found"),
+    ({"waypoints": [{"time": 1.0, "position": FAR}]},
+     r"waypoints\[0\].position.*frame 'E' reaches"),
+    ({"goal": {"u": [0.0, 0.5, 0.12, 0.0]}}, r"goal.u\[1\].*q12.*limits \[0, 0.35\]"),
+    ({"start": {"u": [0.0, 0.15, -0.1, 0.0]}}, r"start.u\[2\].*q22.*limits \[0, 0.29\]"),
+])
+def test_unreachable_targets_and_poses_are_named(changes, words):
+    """A goal or waypoint out of reach, or a u beyond the actuated joints' limits, is refused
+    before any solving, naming the field (before: the solver ran its iterations and the command
+    exited 1 with a miss of metres in the summary, or refused the start without a field)."""
+    with pytest.raises(SpecError, match=words):
+        problem_from_dict(_with(**changes), robot=forging())
+
+
+@pytest.mark.hostile
+def test_a_pose_whose_loop_does_not_close_is_named():
+    """The excavator with its boom stroke declared [0.5, 1.5] m closes only up to ~0.809 m
+    (``_descriptions.excavator_with_boom_stroke``): a goal u at 1.2 m is within the declared
+    limits but cannot be assembled; the error names the field and the loop."""
+    robot = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(excavator_with_boom_stroke(0.5, 1.5)))
+    raw = {"horizon": 0.3, "dt": 0.03, "start": {"u": [0.0, 0.6, 0.1, -0.5]},
+           "goal": {"u": [0.0, 1.2, 0.1, -0.5]}}
+    with pytest.raises(SpecError, match=r"goal.u.*boom_cyl"):
+        problem_from_dict(raw, robot=robot)
+
+
+def test_reachable_goals_behind_the_arm_are_accepted():
+    """No false refusal: E at poses assembled by the robot itself (Pinocchio's forward
+    kinematics there), one behind the turntable, are goals and waypoints the check accepts."""
+    robot = forging()
+    points = []
+    for u in ([3.0, 0.2, 0.2, 0.5], [-2.8, 0.05, 0.28, 0.0]):
+        s = robot.assemble(np.array(u))
+        pin.framesForwardKinematics(robot.model, robot.data, s)
+        points.append(robot.data.oMf[robot.model.getFrameId("E")].translation.tolist())
+    spec = problem_from_dict(_with(goal={"position": points[0]},
+                                   waypoints=[{"time": 1.0, "position": points[1]}]),
+                             robot=robot)
+    assert np.allclose(spec.goal_position, points[0])
