@@ -346,13 +346,13 @@ class HybridModel:
             if weld is not None:
                 rows, full_check = weld, True
         # pivots for the assembly-mode label: first revolute joint on each side off the cut pin
-        pin.forwardKinematics(model, data, q0)
-        pin.updateFramePlacements(model, data)
+        pin.framesForwardKinematics(model, data, q0)
         n_pin = data.oMf[f_pred].rotation @ axis_c if planar else None
         prismatic = {j for j in range(1, model.njoints)
                      if self.joint_types[model.names[j]] == "prismatic"}.__contains__
-        piv_p, pris_p = loop_pivots(model, data, side_p, f_pred, prismatic, anc, n_pin)
-        piv_s, _ = loop_pivots(model, data, side_s, f_succ, prismatic, anc, n_pin, side_p)
+        piv_p, pris_p = loop_pivots(model, data, side_p, f_pred, prismatic, anc, n_pin, side_s,
+                                    f_succ)
+        piv_s, _ = loop_pivots(model, data, side_s, f_succ, prismatic, anc, n_pin, side_p, f_pred)
         return LoopClosure(
             name=rec.loop, loop_type=rec.loop_type, kind=rec.closure,
             assembly_mode=rec.assembly_mode, cut=rec.cut_joint, pred_frame=f_pred,

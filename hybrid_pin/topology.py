@@ -175,25 +175,31 @@ def spatial_weld_rows(model: pin.Model, data: pin.Data, cycle: Sequence[int],
 def loop_pivots(model: pin.Model, data: pin.Data, side: Sequence[int], frame: int,
                 prismatic: Callable[[int], bool], anc: int,
                 pin_axis: np.ndarray | None = None,
-                other: Sequence[int] = ()) -> tuple[int, int | None]:
+                other: Sequence[int] = (), other_frame: int | None = None
+                ) -> tuple[int, int | None]:
     """(pivot, prismatic q index) of one side of a cut: its first revolute joint that is not
     the cut pin itself (at least :data:`PIVOT_TOL` from the closure frame ``frame``, or from the
     pin's line along the unit world axis ``pin_axis`` of a planar loop: a joint on that line,
     e.g. a 6d loop's pin joint beside its weld point, is the pin), and the configuration index
     of a prismatic joint met before it (a cylinder's stroke), from the placements in ``data``.
-    A side with no pivot (type D's base, the common ancestor ``anc``; a 6d weld's pin) goes on
+    A side with no pivot (type D's base, the common ancestor ``anc``; a 6d weld's pin; a slide
+    on the base, the predecessor side of a slider-crank driven at its slider) goes on
     round the loop into the ``other`` side from the cut, past that side's own pivot: its second
     pivot (with the other side's pivot, the two joints whose links the loop solves, so that the
     label's triangle is flat exactly where their 2x2 block of J_z is singular); ``anc`` if
-    none."""
+    none. The joints of ``other`` are told from the pin by their distance from that side's
+    closure frame ``other_frame`` (where given): the loop is open at s = 0, so a 6d weld's pin
+    joint lies at the successor's copy of the cut, away from the predecessor's."""
     stroke = None
     at_cut = data.oMf[frame].translation
     passed = 0  # pivots of ``other`` passed (its first is the other side's own)
     for k, j in enumerate(list(side) + list(other)):
         if prismatic(j):
-            stroke = model.joints[j].idx_q
+            if k < len(side):  # (a stroke of this side only)
+                stroke = model.joints[j].idx_q
             continue
-        off = data.oMi[j].translation - at_cut
+        at = at_cut if k < len(side) or other_frame is None else data.oMf[other_frame].translation
+        off = data.oMi[j].translation - at
         if pin_axis is not None:
             off = off - (off @ pin_axis) * pin_axis
         if np.linalg.norm(off) > PIVOT_TOL:
