@@ -279,6 +279,10 @@ def problem_from_dict(raw: Any, source: str | None = None, here: str | Path = ".
     wp_raw = raw.get("waypoints") or []
     if not isinstance(wp_raw, list) or len(wp_raw) > MAX_WAYPOINTS:
         raise _err("waypoints", wp_raw, f"a list of at most {MAX_WAYPOINTS} waypoints", source)
+    if wp_raw and round(knots) < 2:
+        raise _err("waypoints", wp_raw, f"none: horizon {horizon:g} s / dt {dt:g} s is one knot "
+                   "and a waypoint needs a running knot after the start (at least 2 knots)",
+                   source)
     waypoints = []
     for k, w in enumerate(wp_raw):
         w = _mapping(w, f"waypoints[{k}]", source, {"time", "position"})

@@ -58,6 +58,8 @@ def test_units_in_poses_and_numbers_as_text():
     ({"waypoints": [{"time": 3.0, "position": [0, 0, 1]}]}, r"waypoints\[0\].time"),
     ({"waypoints": [{"time": 1.01, "position": [0, 0, 1]}]}, r"waypoints\[0\].time.*multiple"),
     ({"waypoints": [{"time": 1.0, "position": [0, 0]}]}, r"waypoints\[0\].position"),
+    ({"horizon": 0.02, "waypoints": [{"time": 0.02, "position": [0, 0, 1]}]},
+     r"waypoints.*one knot.*at least 2 knots"),
     ({"weights": {"effort": -1.0}}, "weights.effort"),
     ({"weights": {"fun": 1.0}}, "weights.fun"),
     ({"limits": {"forces": "yes"}}, "limits.forces"),
