@@ -198,7 +198,7 @@ def _check_reach(robot: HybridRobot, frame: str, target: np.ndarray, u0: np.ndar
     """Refuse a target position [m, world] that the frame reaches from none of the starts
     (u0, then :data:`REACH_SEEDS` seeded u within the limits), naming ``fld``."""
     lo, hi = _u_limits(robot)
-    lo, hi = np.where(np.isfinite(lo), lo, -np.pi), np.where(np.isfinite(hi), hi, np.pi)
+    lo, hi = np.clip(lo, -np.pi, None), np.clip(hi, None, np.pi)  # (seeds: within a turn)
     rng = np.random.default_rng(0)
     best: UnreachableTargetError | None = None
     for seed in [u0] + [rng.uniform(lo, hi) for _ in range(REACH_SEEDS)]:
@@ -265,8 +265,12 @@ def problem_from_dict(raw: Any, source: str | None = None, here: str | Path = ".
         fix = start.get("fix") or {}
         if not isinstance(fix, Mapping):
             raise _err("start.fix", fix, "a mapping {actuated joint: value}", source)
-        u0 = tool_to_u(robot, _vector(start["tool"], 3, "start.tool", source, "[m]"),
-                       fix=dict(fix)).u
+        tool = _vector(start["tool"], 3, "start.tool", source, "[m]")
+        try:
+            u0 = tool_to_u(robot, tool, fix=dict(fix)).u
+        except UnreachableTargetError as exc:
+            raise _err("start.tool", tool.tolist(), f"a point the end effector reaches with "
+                       f"{dict(fix) or 'no joint'} held ({exc})", source) from exc
     else:
         raise _err("start", dict(start), "either {u: ...} or {tool: [x, y, z], fix: ...}",
                    source)
