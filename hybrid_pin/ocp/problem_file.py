@@ -41,6 +41,7 @@ import numpy as np
 
 from hybrid_pin.exceptions import (
     AssemblyModeError,
+    HybridPinError,
     LoopClosureError,
     SingularConfigurationError,
     SpecError,
@@ -221,7 +222,14 @@ def _u_of(robot: HybridRobot, raw: Any, fld: str, source: str | None) -> np.ndar
         return _closed_u(robot, _vector(raw, robot.n_u, fld, source,
                                         f"for {list(robot.u_names)} [rad, m]"), fld, source)
     if isinstance(raw, Mapping):
-        return _closed_u(robot, pose_to_u(robot, dict(raw)).u, fld, source)
+        try:
+            u = pose_to_u(robot, dict(raw)).u
+        except SpecError:
+            raise
+        except HybridPinError as exc:  # beyond a limit, not closing, in the other branch
+            raise _err(fld, dict(raw), f"a pose within the limits whose loops close on the "
+                       f"description's branches ({type(exc).__name__}: {exc})", source) from exc
+        return _closed_u(robot, u, fld, source)
     raise _err(fld, raw, f"a list of {robot.n_u} values for {list(robot.u_names)} or a "
                "mapping {joint: value}", source)
 

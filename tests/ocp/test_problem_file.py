@@ -96,6 +96,7 @@ FAR = [10.0, 0.0, 1.0]
     ({"goal": {"u": [0.0, 0.5, 0.12, 0.0]}}, r"goal.u\[1\].*q12.*limits \[0, 0.35\]"),
     ({"start": {"u": [0.0, 0.15, -0.1, 0.0]}}, r"start.u\[2\].*q22.*limits \[0, 0.29\]"),
     ({"start": {"tool": FAR}}, r"start.tool.*end effector reaches.*out of reach"),
+    ({"goal": {"u": {"q12": "500mm"}}}, r"goal.u.*within the limits.*q12"),
 ])
 def test_unreachable_targets_and_poses_are_named(changes, words):
     """A goal or waypoint out of reach, or a u beyond the actuated joints' limits, is refused
