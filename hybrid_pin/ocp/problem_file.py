@@ -64,10 +64,10 @@ INTEGRATORS = ("rk4", "euler")
 MAX_KNOTS = 10_000
 #: most waypoints of a problem
 MAX_WAYPOINTS = 1_000
-#: a goal or waypoint is reachable when the inverse kinematics brings the frame this close to
-#: it [m]: far below a task's tolerance, loose enough for a point on the workspace's boundary
-#: (where Newton converges slowly; the IK's own default is 1e-12)
-REACH_TOL = 1e-6
+#: a goal or waypoint is refused as out of reach when the inverse kinematics leaves the frame
+#: farther from it than this [m]: a target written to the millimetre beside a reachable one
+#: (a tip on a circle, rounded) is a cost the solver pulls toward, its miss in the report
+REACH_TOL = 1e-3
 #: seeded starts of the reach check after the start u (a damped Newton from one start can stop
 #: at a local minimum); a target that none of them reaches is refused
 REACH_SEEDS = 6

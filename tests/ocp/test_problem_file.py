@@ -131,3 +131,43 @@ def test_reachable_goals_behind_the_arm_are_accepted():
                                    waypoints=[{"time": 1.0, "position": points[1]}]),
                              robot=robot)
     assert np.allclose(spec.goal_position, points[0])
+
+
+#: the boom of :func:`_boom_on_a_cylinder`: pivot height and tip radius [m]
+BOOM_PIVOT_Z, BOOM_TIP = 0.5, 1.5
+
+
+def _boom_on_a_cylinder() -> hybrid_pin.HybridRobot:
+    """n = 1: a boom on the world (q1 at (0, 0, 0.5)) lifted by a cylinder from the world; its
+    tip moves on the circle of radius 1.5 m about the pivot in the x-z plane."""
+    return hybrid_pin.build_robot(hybrid_pin.spec_from_dict({
+        "name": "boom_on_a_cylinder", "actuated": ["lift_stroke"],
+        "end_effector": {"name": "tip", "link": "boom", "xyz": [BOOM_TIP, 0, 0]},
+        "main_links": [{"name": "boom", "joint": {
+            "name": "q1", "type": "revolute", "origin": {"xyz": [0, 0, BOOM_PIVOT_Z]},
+            "axis": [0, -1, 0]}, "inertial": {"mass": 30.0, "com": [0.75, 0, 0], "shape": {
+                "type": "box", "size": [1.5, 0.1, 0.1]}}}],
+        "cylinders": [{"name": "lift", "base": "world", "link": "boom",
+                       "base_pin": [0.3, 0, 0.1], "link_pin": [0.6, 0, -0.1],
+                       "closed_length": 0.35, "stroke": 0.3, "bore": 0.05, "rod": 0.03,
+                       "relief_pressure": 20.0e6, "assembly_mode": -1}]}))
+
+
+@pytest.mark.hostile
+def test_a_waypoint_rounded_beside_the_reach_is_kept_and_one_beyond_refused():
+    """The tip of a one-joint boom moves on a circle (hand geometry): a waypoint 0.3 mm outside
+    it (a target rounded to the millimetre) is a cost the solver can pull toward, kept; one
+    5 mm outside is out of reach, refused naming the field and the distance."""
+    robot = _boom_on_a_cylinder()
+    s = robot.assemble(np.array([0.15]))
+    pin.framesForwardKinematics(robot.model, robot.data, s)
+    tip = robot.data.oMf[robot.ee_frame].translation
+    radial = (tip - [0, 0, BOOM_PIVOT_Z]) / BOOM_TIP
+    assert np.linalg.norm(tip - [0, 0, BOOM_PIVOT_Z]) == pytest.approx(BOOM_TIP, abs=1e-12)
+    raw = {"horizon": 1.0, "dt": 0.05, "start": {"u": [0.1]}, "goal": {"u": [0.2]}}
+    kept = problem_from_dict({**raw, "waypoints": [
+        {"time": 0.5, "position": (tip + 3e-4 * radial).tolist()}]}, robot=robot)
+    assert len(kept.waypoints) == 1
+    with pytest.raises(SpecError, match=r"waypoints\[0\].position.*0.005 m away"):
+        problem_from_dict({**raw, "waypoints": [
+            {"time": 0.5, "position": (tip + 5e-3 * radial).tolist()}]}, robot=robot)
