@@ -303,6 +303,10 @@ def problem_from_dict(raw: Any, source: str | None = None, here: str | Path = ".
         if abs(time / dt - round(time / dt)) > 1e-9 * max(1.0, time / dt):
             raise _err(f"waypoints[{k}].time", time, f"a multiple of dt = {dt:g} s (a knot's "
                        "time)", source)
+        same = [i for i, wp in enumerate(waypoints) if round(wp.time / dt) == round(time / dt)]
+        if same:  # (a knot holds one waypoint cost: the later would replace the earlier)
+            raise _err(f"waypoints[{k}].time", time, f"a knot no other waypoint is at "
+                       f"(waypoints[{same[0]}] is at {waypoints[same[0]].time:g} s)", source)
         waypoints.append(Waypoint(time, _vector(w.get("position"), 3,
                                                 f"waypoints[{k}].position", source, "[m]")))
     wr = _mapping(raw.get("weights", {}), "weights", source, set(Weights.__dataclass_fields__))
