@@ -295,7 +295,7 @@ def problem_from_dict(raw: Any, source: str | None = None, here: str | Path = ".
         raise _err("waypoints", wp_raw, f"none: horizon {horizon:g} s / dt {dt:g} s is one knot "
                    "and a waypoint needs a running knot after the start (at least 2 knots)",
                    source)
-    waypoints = []
+    waypoints: list[Waypoint] = []
     for k, w in enumerate(wp_raw):
         w = _mapping(w, f"waypoints[{k}]", source, {"time", "position"})
         time = _number(w.get("time"), f"waypoints[{k}].time", source, low=dt,
