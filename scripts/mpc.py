@@ -164,7 +164,7 @@ def run(duration: float, rate: float, replan: float, knots: int, iterations: int
     wall = time.perf_counter() - wall0
     last = err[-int(rate):] if steps > rate else err
     st = np.array(solve_times)
-    period = 1.0 / replan
+    period = dt_knot  # the replan period the loop ran: round(rate / replan) control steps
     kkt_median = float(np.median(kkt_times))
     return {
         "duration_s": duration, "rate_hz": rate, "replan_hz": replan, "knots": knots,
