@@ -361,10 +361,16 @@ SLIDE_RANGE = (np.sqrt((S_COUPLER - S_CRANK) ** 2 - S_OFFSET**2) - S_X0,
 SLIDE_RANGE_TOL = 1e-9
 
 
-def _slider_on_a_turntable(mode: int) -> dict:
-    """A type-B slider-crank driven at its slider: turntable l1 (q1 about z, its origin off
-    the loop), crank l2 (q2 at O), coupler k2 (qk2 at the crank tip), slider k1 (qk1, the
-    actuated prismatic joint along x on l1), cut at the slider's pin; the loop's plane is x-z."""
+#: per loop type of the slider-crank below: its slide joint (the actuated one) and the joint at
+#: the crank's tip
+SLIDER_JOINTS = {"B": ("qk1", "qk2"), "C": ("qk2", "q2")}
+
+
+def _slider_on_a_turntable(mode: int, loop_type: str = "B") -> dict:
+    """A slider-crank driven at its slider on a turntable l1 (q1 about z, its origin off the
+    loop), the crank's pivot O = (0, 0, H), cut at the slider's pin; the loop's plane is x-z.
+    Type B: crank l2 (q2), coupler k2 (qk2 at the crank tip), slider k1 (qk1). Type C: crank k1
+    (qk1), coupler l2 (q2 at the crank tip), slider k2 (qk2)."""
     y = [0, -1, 0]
 
     def rod(name, joint, xyz, length):
@@ -374,35 +380,42 @@ def _slider_on_a_turntable(mode: int) -> dict:
                              "shape": {"type": "rod", "radius": 0.01, "length": length,
                                        "axis": "x"}}}
 
+    def slider(name, joint):
+        return {"name": name, "joint": {
+            "name": joint, "type": "prismatic", "axis": [1, 0, 0],
+            "origin": {"xyz": [S_X0, 0, S_H + S_OFFSET]}, "limits": {"lower": -0.3, "upper": 0.3}},
+            "inertial": {"mass": 1.0, "com": [0, 0, 0],
+                         "shape": {"type": "box", "size": [0.1, 0.05, 0.05]}}}
+
     turntable = rod("l1", "q1", (0, 0, 0), 0.3)
     turntable["joint"]["axis"] = [0, 0, 1]
-    return {"name": "slider_on_turntable", "actuated": ["q1", "qk1", "q3"],
+    if loop_type == "B":
+        l2, lk1, lk2 = (rod("l2", "q2", (0, 0, S_H), S_CRANK), slider("k1", "qk1"),
+                        rod("k2", "qk2", (S_CRANK, 0, 0), S_COUPLER))
+    else:
+        l2 = rod("l2", "q2", (S_CRANK, 0, 0), S_COUPLER) | {"parent": "k1"}
+        lk1, lk2 = rod("k1", "qk1", (0, 0, S_H), S_CRANK), slider("k2", "qk2")
+    return {"name": "slider_on_turntable", "actuated": ["q1", SLIDER_JOINTS[loop_type][0], "q3"],
             "end_effector": {"name": "tool", "link": "l3", "xyz": [0.1, 0, 0]},
-            "main_links": [turntable, rod("l2", "q2", (0, 0, S_H), S_CRANK),
-                           rod("l3", "q3", (S_COUPLER, 0, 0), 0.1)],
-            "loops": [{"name": "slide", "type": "B", "base": "l1", "link": "l2",
-                       "lk1": {"name": "k1", "joint": {
-                           "name": "qk1", "type": "prismatic", "axis": [1, 0, 0],
-                           "origin": {"xyz": [S_X0, 0, S_H + S_OFFSET]},
-                           "limits": {"lower": -0.3, "upper": 0.3}},
-                           "inertial": {"mass": 1.0, "com": [0, 0, 0],
-                                        "shape": {"type": "box", "size": [0.1, 0.05, 0.05]}}},
-                       "lk2": rod("k2", "qk2", (S_CRANK, 0, 0), S_COUPLER),
+            "main_links": [turntable, l2, rod("l3", "q3", (S_COUPLER, 0, 0), 0.1)],
+            "loops": [{"name": "slide", "type": loop_type, "base": "l1", "link": "l2",
+                       "lk1": lk1, "lk2": lk2,
                        "closure": {"joint": "mk", "kind": "point", "axis": y,
                                    "predecessor": {"xyz": [0, 0, 0]},
                                    "successor": {"xyz": [S_COUPLER, 0, 0]}},
                        "assembly_mode": mode}]}
 
 
+@pytest.mark.parametrize("loop_type", ["B", "C"])
 @pytest.mark.parametrize("kind", ["point", "6d"])
 @pytest.mark.parametrize("mode", [1, -1])
-def test_slider_driven_type_b_label_holds_over_the_stroke(mode, kind) -> None:
+def test_slider_driven_loop_label_holds_over_the_stroke(mode, kind, loop_type) -> None:
     """A loop whose predecessor side is a slide on the base has no pivot on that side: its
     label's pivots are the two joints the loop solves (crank and coupler), not the base's own
     joint off the loop. With that joint (q1, at l1's origin) the label was the same in both
     branches: mode +1 was refused at every stroke. Oracle: per stroke the two circle
     intersections for the crank tip (radius r about O, L about the pin M); each mode keeps one
-    of them over the closable stroke range, the two modes different ones. The closable range
+    of them over the closable stroke range (types B and C, point and 6d). The closable range
     the loop's error quotes is the closed form's (it was [-0.3, 0.317] m, from q1's origin).
     Closed by a 6d weld, the successor side holds the pin joint, away from the predecessor's
     cut at s = 0: it is the pin, not the coupler's pivot (both modes were refused as a dead
@@ -411,7 +424,7 @@ def test_slider_driven_type_b_label_holds_over_the_stroke(mode, kind) -> None:
 
     from hybrid_pin import examples
 
-    arm = examples.set_closure_kind(_slider_on_a_turntable(mode), kind)
+    arm = examples.set_closure_kind(_slider_on_a_turntable(mode, loop_type), kind)
     rob = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(arm))
     m, d = rob.model, rob.model.createData()
     o = np.array([0.0, S_H])
@@ -419,7 +432,7 @@ def test_slider_driven_type_b_label_holds_over_the_stroke(mode, kind) -> None:
     for q in np.linspace(SLIDE_RANGE[0] + 0.01, SLIDE_RANGE[1] - 0.01, 13):
         s = rob.assemble([0.0, q, 0.0])
         pin.forwardKinematics(m, d, s)
-        tip = d.oMi[m.getJointId("qk2")].translation[[0, 2]]
+        tip = d.oMi[m.getJointId(SLIDER_JOINTS[loop_type][1])].translation[[0, 2]]
         pin_m = np.array([S_X0 + q, S_H + S_OFFSET])
         hits = _joint_hits(np.r_[o, 0.0], np.r_[pin_m, 0.0], S_CRANK, S_COUPLER)
         errs = [float(np.linalg.norm(tip - hit[:2])) for hit in hits]
