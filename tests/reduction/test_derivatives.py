@@ -293,3 +293,68 @@ def test_without_views_of_pinocchio_vectors(monkeypatch, case):
         errs += [rel_norm(a, b) for a, b in zip((f.dddu_du, f.dddu_ddu, f.dddu_dtau),
                                                 forward_fd(dyn, u, du, tau, f.s, **opts))]
         assert max(errs) <= FD_TOL, errs
+
+
+#: a type-A four-bar whose plane is tilted: every loop axis a = [1, 1, 1]/√3 written as is (no
+#: rpy), so the pin axis is no coordinate axis of the cut frame C; points in the plane of
+#: e1 = [1, -1, 0]/√2 (ground 0.4, crank 0.1, coupler 0.35, rocker 0.3 along e1 at s = 0)
+TILTED = """
+name: tilted
+actuated: [q1, qk1, q3]
+end_effector: {name: tool, link: l3, xyz: [0.3, 0, 0]}
+a: &a [0.5773502691896258, 0.5773502691896258, 0.5773502691896258]
+main_links:
+  - {name: l1, joint: {name: q1, type: revolute, origin: {xyz: [0, 0, 0]}, axis: [0, 0, 1]},
+     inertial: {mass: 8.0, com: [0, 0, 0.15], inertia: {ixx: 0.1, iyy: 0.1, izz: 0.05}}}
+  - {name: l2, joint: {name: q2, type: revolute, origin: {xyz: [0, 0, 0.3]}, axis: *a},
+     inertial: {mass: 4.0, com: [0.2121, -0.2121, 0], inertia: {ixx: 0.06, iyy: 0.06, izz: 0.1}}}
+  - {name: l3, joint: {name: q3, type: revolute, origin: {xyz: [0.42426, -0.42426, 0]},
+                       axis: [0, 0, 1]},
+     inertial: {mass: 2.0, com: [0.15, 0, 0], inertia: {ixx: 0.001, iyy: 0.02, izz: 0.02}}}
+loops:
+  - name: tilt
+    type: A
+    base: l1
+    link: l2
+    lk1: {name: k1, joint: {name: qk1, type: revolute, origin: {xyz: [-0.28284, 0.28284, 0.3]},
+                            axis: *a},
+          inertial: {mass: 0.5, com: [0.03536, -0.03536, 0], inertia: {ixx: 0.001, iyy: 0.001,
+                                                                         izz: 0.001}}}
+    lk2: {name: k2, joint: {name: qk2, type: revolute, origin: {xyz: [0.07071, -0.07071, 0]},
+                            axis: *a},
+          inertial: {mass: 1.0, com: [0.12374, -0.12374, 0], inertia: {ixx: 0.01, iyy: 0.01,
+                                                                         izz: 0.015}}}
+    closure: {joint: mk, kind: point, axis: *a,
+              predecessor: {xyz: [0.24749, -0.24749, 0]}, successor: {xyz: [0.21213, -0.21213, 0]}}
+    assembly_mode: 1
+"""
+#: Pinocchio's KKT derivatives against central differences of its own constraintDynamics on
+#: the tilted loop (measured 3.6e-3 for ddq_dv R, 3.5e-5 for ddq_dtau): far above round-off
+PINOCCHIO_TILTED_GAP = 1e-6
+
+
+def test_pinocchio_kkt_derivatives_miss_a_tilted_planar_loop():
+    """Why the KKT comparison above keeps to loops whose pin axis is a coordinate axis of C:
+    on a planar loop whose axis is [1, 1, 1]/√3 in C (a rank-deficient CONTACT_3D whose
+    redundant direction is no axis of its frame), Pinocchio's ∂q̈/∂v R and ∂q̈/∂τ differ from
+    central differences of its own constraintDynamics, while ours agree with them. If a
+    Pinocchio release fixes it, this test says so."""
+    import yaml
+
+    from hybrid_pin import build_robot, spec_from_dict
+
+    raw = yaml.safe_load(TILTED)
+    del raw["a"]  # (the axis' anchor)
+    robot = build_robot(spec_from_dict(raw))
+    dyn = ReducedDynamics(robot)
+    rng = np.random.default_rng(3)
+    u, du, tau = np.array([0.3, 1.0, 0.2]), rng.normal(size=3), 20.0 * rng.normal(size=3)
+    f = dyn.forward_dynamics_derivatives(u, du, tau)
+    st = dyn.inverse_dynamics(u, du, np.zeros(3), guess=f.s)
+    ui, R = robot.u_idx, dyn.compute_terms(st.s, st.ds).R
+    _, _, ddq_dv, ddq_dtau, _ = kkt(robot, st.s, st.ds, tau)
+    by_v = central_differences(lambda x: kkt(robot, st.s, R @ x, tau)[0][ui], du)
+    by_tau = central_differences(lambda x: kkt(robot, st.s, st.ds, x)[0][ui], tau)
+    assert rel_norm(f.dddu_ddu, by_v) <= FD_TOL and rel_norm(f.dddu_dtau, by_tau) <= FD_TOL
+    assert rel_norm((ddq_dv @ R)[ui], by_v) > PINOCCHIO_TILTED_GAP
+    assert rel_norm(ddq_dtau[np.ix_(ui, ui)], by_tau) > PINOCCHIO_TILTED_GAP
