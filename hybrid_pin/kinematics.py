@@ -108,6 +108,30 @@ def compute_checked_acceleration(robot: ModelData, s, ds, ddu) -> np.ndarray:
     return state_acceleration(robot, s_arr, ds_arr, ddu_arr, assembled=loops, velocity=loops)
 
 
+def _damped_step(jf: np.ndarray, e: np.ndarray, lam: float, u: np.ndarray, lo: np.ndarray,
+                 hi: np.ndarray, n: int, free: np.ndarray) -> np.ndarray:
+    """(n,) the damped Gauss-Newton step min |jf d + e|² + lam |d|² over the free coordinates
+    (u, lo, hi: theirs), leaving out those a limit stops (at a bound, the step pushing out).
+
+    Solved as least squares on [jf; √lam I], not from the normal equations jfᵀjf + lam I: with
+    more free coordinates than the 3 rows (a redundant arm) jfᵀjf is singular, and at a small
+    lam its solve is refused (LinAlgError) or rounding rules the null space. A coordinate
+    held at its limit is dropped and the rest solved again, so the others take the whole step
+    (a clipped step converges only linearly).
+    """
+    step = np.zeros(n)
+    cols = np.arange(free.size)
+    while cols.size:
+        a = np.vstack([jf[:, cols], np.sqrt(lam) * np.eye(cols.size)])
+        d = np.linalg.lstsq(a, np.concatenate([-e, np.zeros(cols.size)]), rcond=None)[0]
+        stopped = ((u[cols] <= lo[cols]) & (d < 0)) | ((u[cols] >= hi[cols]) & (d > 0))
+        if not stopped.any():
+            step[free[cols]] = d
+            break
+        cols = cols[~stopped]
+    return step
+
+
 def solve_inverse_kinematics(robot: ModelData, target: np.ndarray, u0: np.ndarray,
                              frame: str | None = None, tol: float = 1e-12,
                              max_iter: int = 200, guess: np.ndarray | None = None,
@@ -167,9 +191,7 @@ def solve_inverse_kinematics(robot: ModelData, target: np.ndarray, u0: np.ndarra
             raise UnreachableTargetError(target, float(np.linalg.norm(e)), fname,
                                          e + target) from exc
         jf = frame_jacobian_at(robot, fid, s, r_mat[:, free])[:3]
-        jtj = jf.T @ jf
-        step = np.zeros(robot.n_u)
-        step[free] = -np.linalg.solve(jtj + lam * np.eye(free.size), jf.T @ e)
+        step = _damped_step(jf, e, lam, u[free], lo[free], hi[free], robot.n_u, free)
         norm = np.linalg.norm(step)
         if norm > MAX_STEP:
             step *= MAX_STEP / norm

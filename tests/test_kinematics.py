@@ -1,16 +1,19 @@
 """Tests of hybrid_pin.kinematics: frame positions, checked velocity and acceleration, IK.
 
 Oracles: the paper's closed form of the forging robot's end effector (Eq. 37), the mini
-excavator's planar chain; the input checks name the loop or the argument."""
+excavator's planar chain, forward kinematics at assembled states (IK of redundant arms); the
+input checks name the loop or the argument."""
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 from _arms import EXCAVATOR_POSES, joint_value, paper_equations, paper_order
 
+import hybrid_pin
 from hybrid_pin import UnreachableTargetError, kinematics, tolerances
 from hybrid_pin.exceptions import (
     HybridPinError,
@@ -128,3 +131,32 @@ def test_frame_position_unknown_frame_is_named(loaded_forging, forging_state) ->
         loaded_forging.frame_position(s, "nope")
     with pytest.raises(HybridPinError, match="no frame 3"):
         kinematics.compute_frame_position(loaded_forging, s, frame=3)  # not a str
+
+
+#: arms written for the QA of unseen descriptions (tests/data/arms/)
+ARMS_DATA = Path(__file__).resolve().parent / "data" / "arms"
+#: the IK's own default tolerance on the tool distance [m] (``solve_inverse_kinematics(tol=)``)
+IK_TOL = 1e-12
+
+
+@pytest.mark.parametrize(("arm", "u", "u0"), [
+    # a DH knuckle crane with 4 u for a 3-d target: its frame Jacobian times R has a null
+    # space; the start has lift_stroke at its lower limit. Raised numpy's LinAlgError
+    # ("Singular matrix") from the normal equations once the damping had fallen to 1e-15.
+    ("knuckle", [-0.96, 0.012, 0.0084, 0.0044], [-1.04444823, 0.0, 0.00316449, 0.00458183]),
+    # a planar arm on a rail (3 u for a point in its plane) whose cylinder stroke reaches its
+    # lower limit on the way: the clipped steps crawled (6 % per iteration) and gave up at
+    # 2.5e-7 m after 200 iterations (UnreachableTargetError for a target it had just reached).
+    ("rail_cyl", [-0.768, 0.004, -1.92], [-0.76397663, 0.00347158, -1.86876619]),
+])
+def test_inverse_kinematics_of_a_redundant_arm_reaches_its_own_tool_point(arm, u, u0) -> None:
+    """IK against forward kinematics: the target is the tool point of an assembled state
+    (Pinocchio's frame placement there), so it is reachable; IK must return a u inside the
+    limits whose assembled tool point is that target."""
+    robot = hybrid_pin.load(ARMS_DATA / f"{arm}.yaml")
+    target = robot.frame_position(robot.assemble(np.array(u)))
+    got = robot.inverse_kinematics(target, np.array(u0))
+    lo = robot.model.lowerPositionLimit[robot.u_idx]
+    hi = robot.model.upperPositionLimit[robot.u_idx]
+    assert np.all(got >= lo) and np.all(got <= hi)
+    assert np.linalg.norm(robot.frame_position(robot.assemble(got)) - target) < IK_TOL
