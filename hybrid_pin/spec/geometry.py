@@ -14,11 +14,14 @@ described with a ``6d`` weld.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
+from hybrid_pin.dh import dh_fixed_transform
 from hybrid_pin.exceptions import LoopGeometryError
+from hybrid_pin.spec._fields import origin_from_matrix
 from hybrid_pin.spec.limits import WORLD
 from hybrid_pin.spec.types import ArmSpec, LinkSpec, LoopSpec
 from hybrid_pin.tolerances import PARALLEL_TOL
@@ -235,7 +238,8 @@ def check_loop_axes(spec: ArmSpec) -> None:
         units = [v / np.linalg.norm(v) for *_, v in items]
         if c.kind != "point":
             if all(parallel(a, units[0]) for a in units):  # a planar loop closed by a weld
-                _check_weld_pin(spec, loop, world(loop.successor), units[0])
+                c_world = world(loop.predecessor) @ c.in_predecessor.matrix()[:3, :3]
+                _check_weld_pin(spec, loop, world(loop.successor), units[0], c_world)
             continue
 
         votes = [sum(parallel(a, b) for b in units) for a in units]
@@ -259,24 +263,40 @@ def check_loop_axes(spec: ArmSpec) -> None:
             )
 
 
-def _check_weld_pin(spec: ArmSpec, loop, succ_world: np.ndarray, n: np.ndarray) -> None:
+def _check_weld_pin(spec: ArmSpec, loop, succ_world: np.ndarray, n: np.ndarray,
+                    c_world: np.ndarray) -> None:
     """Raise :class:`LoopGeometryError` for a planar ``6d`` loop whose pin joint (``axis`` in
     the successor's copy of C, turned by ``closure.successor.rpy``) does not turn about the
     loop's axis ``n`` (world, s = 0): the two copies of C must coincide up to a rotation about
-    the axis, which a point closure never reads but the weld's pin joint is built from."""
+    the axis, which a point closure never reads but the weld's pin joint is built from.
+
+    The rpy given and the one to write (the predecessor's copy of C at s = 0, ``c_world``
+    being its rotation in the world) are stated in the successor's coordinates as written: its
+    paper frame O_i on a DH link, whose rotation D_i the parser folded into ``in_successor``.
+    """
     c = loop.closure
     axis = succ_world @ c.in_successor.matrix()[:3, :3] @ np.array(c.axis)
     sine = float(np.linalg.norm(np.cross(axis / np.linalg.norm(axis), n)))
     if sine <= PARALLEL_TOL:
         return
+    row = spec.link(loop.successor).joint.dh
+    written = np.eye(3) if row is None else dh_fixed_transform(*dataclasses.astuple(row))[:3, :3]
+
+    def rpy_written(rot: np.ndarray) -> list[float]:
+        frame = np.eye(4)
+        frame[:3, :3] = written.T @ rot
+        return [round(v, 12) + 0.0 for v in origin_from_matrix(frame).rpy]
+
+    given = rpy_written(c.in_successor.matrix()[:3, :3])
+    want = rpy_written(succ_world.T @ c_world)
     raise LoopGeometryError(
-        f"loops[{loop.name}].closure.successor.rpy", list(c.in_successor.rpy),
+        f"loops[{loop.name}].closure.successor.rpy", given,
         f"a successor copy of the cut frame C in which the pin axis {list(c.axis)} turns about "
         f"the loop's axis ({np.round(n, 9).tolist()} in the world at s = 0); it is "
         f"{float(np.degrees(np.arcsin(min(sine, 1.0)))):.3g} deg off: a 6d closure builds its "
         f"pin joint in the successor's copy of C, which must coincide with the predecessor's "
-        f"up to a rotation about the axis (give the successor the rotation of the "
-        f"predecessor's, e.g. rpy {list(c.in_predecessor.rpy)} for members whose frames are "
-        "aligned about the pin)",
+        f"up to a rotation about the axis (write rpy {want}, the predecessor's copy at s = 0"
+        + ("" if row is None else f" in the paper frame O_i of the DH link {loop.successor!r}")
+        + ")",
         spec.source,
     )

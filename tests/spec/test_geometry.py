@@ -9,6 +9,7 @@ from __future__ import annotations
 import copy
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -181,5 +182,49 @@ def test_a_weld_with_the_successor_rpy_written_equals_the_point_closure():
     weld = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(
         _turned_cut_arm("6d", (0.0, 0.0, 0.7))))
     u, du, ddu = np.array([0.3, 1.1, -0.6]), np.array([0.4, -0.8, 0.5]), np.array([1.0, 0.3, -2.0])
+    taus = [ReducedDynamics(r).inverse_dynamics(u, du, ddu).tau_u for r in (point, weld)]
+    np.testing.assert_allclose(taus[1], taus[0], rtol=FORMULATIONS_RTOL, atol=FORMULATIONS_RTOL)
+
+
+#: arms written for the QA of unseen descriptions (tests/data/arms/)
+ARMS_DATA = Path(__file__).resolve().parent.parent / "data" / "arms"
+
+
+def _dh_weld_arm(successor_rpy=None) -> dict:
+    """tests/data/arms/dh_twist.yaml (DH rows with twists; a crank-rocker whose successor is
+    the DH link l2, twisted 0.3 rad about x_2) closed by a 6d weld."""
+    arm = yaml.safe_load((ARMS_DATA / "dh_twist.yaml").read_text())
+    clo = arm["loops"][0]["closure"]
+    clo["kind"] = "6d"
+    if successor_rpy is not None:
+        clo["successor"]["rpy"] = list(successor_rpy)
+    return arm
+
+
+@pytest.mark.hostile
+def test_a_weld_on_a_dh_successor_states_the_rpy_in_its_paper_frame():
+    """The successor point of a DH link is written in its paper frame O_i. The refusal gave as
+    'got' the rpy of D_i (never written: [0.3, -0.0, 0.2]) and as the fix the predecessor's
+    rpy [0.0, 0.0, 0.0], which is refused again; it now gives what was written and the
+    rotation to write in O_i, and that rotation builds (next test)."""
+    with pytest.raises(LoopGeometryError,
+                       match=r"loops\[crank\]\.closure\.successor\.rpy: got \[0\.0, 0\.0, 0\.0\]"
+                       r".*17.2 deg off.*write rpy \[-0\.2943626\d*, -0\.0587445\d*, "
+                       r"-0\.1912884\d*\].*paper frame O_i of the DH link 'l2'"):
+        hybrid_pin.spec_from_dict(_dh_weld_arm())
+
+
+def test_a_weld_on_a_dh_successor_with_the_stated_rpy_equals_the_point_closure():
+    """Oracle: the same arm closed at a point (a second formulation): τ_u at a moving state.
+    The rpy is the one the refusal states, to its 12 digits."""
+    try:
+        hybrid_pin.spec_from_dict(_dh_weld_arm())
+    except LoopGeometryError as exc:
+        text = str(exc).split("write rpy [")[1].split("]")[0]
+    rpy = [float(v) for v in text.split(",")]
+    weld = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(_dh_weld_arm(rpy)))
+    point = hybrid_pin.load(ARMS_DATA / "dh_twist.yaml")
+    u, du = np.array([0.3, 1.1, -0.6, 0.2]), np.array([0.4, -0.8, 0.5, 0.1])
+    ddu = np.array([1.0, 0.3, -2.0, 0.5])
     taus = [ReducedDynamics(r).inverse_dynamics(u, du, ddu).tau_u for r in (point, weld)]
     np.testing.assert_allclose(taus[1], taus[0], rtol=FORMULATIONS_RTOL, atol=FORMULATIONS_RTOL)

@@ -27,5 +27,5 @@ loops:
     lk2: {name: k2, joint: {name: qk2, type: revolute, origin: {xyz: [0.1, 0, 0]}, axis: [0, 0, 1]},
           inertial: {mass: 1.0, com: [0.175, 0, 0], shape: {type: rod, radius: 0.015, length: 0.35, axis: x}}}
     closure: {joint: mc, kind: point, axis: [0, 0, 1],
-              predecessor: {xyz: [0.35, 0, 0]}, successor: {xyz: [-0.3, -0.0236416, -0.0764268]}}
+              predecessor: {xyz: [0.35, 0, 0]}, successor: {xyz: [-0.3, -0.023641616532907164, -0.07642691913004848]}}
     assembly_mode: 1
