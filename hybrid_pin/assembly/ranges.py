@@ -77,11 +77,15 @@ def closable_stroke_range(robot: ModelData, lp: LoopClosure, s: np.ndarray
     is drawn): a rod axis pointing from the eye back to the barrel pivot (strokes that shorten
     the cylinder) gets the interval below q*, one pointing away from it the interval above.
     This is the one place the sign of the rod axis enters the closable range (``check``,
-    studies, the workspace, the assembly's errors all read it from here).
+    studies, the workspace, the assembly's errors all read it from here). A slide with no
+    revolute pivot before it on the loop (a slider running on the loop's base) has no A: its
+    nearest pivot is then the base's own joint, off the loop, and no range is returned.
     """
     if lp.prismatic_pred is None or lp.pivot_pred == lp.pivot_succ:
         return None  # (no stroke; or the successor slides, a telescope: it turns about no B)
     model, data = robot.model, robot.data
+    if model.joints[lp.pivot_pred].idx_q not in lp.cycle_q:
+        return None  # no barrel pivot A on the loop: a slider on its base (a slider-crank)
     jid = joint_of_q(robot, lp.prismatic_pred)
     s = np.array(s, dtype=float)
     s[lp.prismatic_pred] = 0.0  # w at zero stroke, whatever the stroke asked

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import re
 import time
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -429,3 +430,31 @@ def test_closable_stroke_range_for_every_sign_of_rod_and_pin_axis(rod, normal) -
         assert info.value.closable_range[0] == "qk2"
         assert info.value.closable_range[1:] == (pytest.approx(hand_lo, abs=RANGE_ATOL),
                                                  pytest.approx(hand_hi, abs=RANGE_ATOL))
+
+
+#: arms written for the QA of unseen descriptions (tests/data/arms/)
+ARMS_DATA = Path(__file__).resolve().parent.parent / "data" / "arms"
+#: the solver's best residual against the slider-crank's closed-form gap (a lower bound):
+#: the search reports its best start, not the exact minimum (measured 5e-4 above it) [-]
+GAP_RTOL = 1e-2
+
+
+def test_a_slider_on_the_loops_base_has_no_stroke_range() -> None:
+    """tests/data/arms/slider_b.yaml: a passive slider xb1 on l1 (no revolute pivot before it
+    on the loop), pinned through a coupler to the crank l2. The range took the turntable q1,
+    off the loop, as the barrel pivot A: with a 0.02 m coupler the refusal said "joint 'xb1'
+    closes for a stroke in [0, 0] m (rod tip beyond the barrel pivot)", a wrong number about
+    a joint nobody drives. Oracle for the residual: at q2 = 0 the crank tip lies 0.05 m below
+    the slide's line (heights 0.3 and 0.35 m), so a 0.02 m coupler misses it by 0.03 m: no
+    state is closer to closing."""
+    arm = yaml.safe_load((ARMS_DATA / "slider_b.yaml").read_text())
+    robot = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(arm))
+    assert closable_stroke_range(robot, robot.loop("slider"), robot.assemble([0.0, 0.5, 0.0])) \
+        is None
+    arm["loops"][0]["closure"]["successor"]["xyz"] = [0.02, 0.0, 0.0]
+    short = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(arm))
+    with pytest.raises(LoopClosureError, match=r"loop 'slider' cannot close") as err:
+        short.assemble([0.0, 0.0, 0.0])
+    assert err.value.closable_range is None and "stroke" not in str(err.value)
+    gap = 0.35 - 0.3 - 0.02
+    assert gap - 1e-12 <= err.value.residual <= gap * (1.0 + GAP_RTOL)
