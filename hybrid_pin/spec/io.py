@@ -6,7 +6,8 @@ also from ``/dev/zero`` or a pipe), decoded as UTF-8, and parsed by a safe YAML 
 counts the nodes of the document with every alias expanded and stops past
 :data:`~hybrid_pin.spec.limits.MAX_YAML_NODES` (an alias bomb never expands), past
 :data:`~hybrid_pin.spec.limits.MAX_YAML_DEPTH` levels of nesting, at a recursive alias and at a
-number longer than :data:`~hybrid_pin.spec.limits.MAX_NUMBER_CHARS`. See
+number longer than :data:`~hybrid_pin.spec.limits.MAX_NUMBER_CHARS`, and refuses a key written
+twice in one mapping (PyYAML would keep the last one silently: a second ``mass``). See
 :mod:`hybrid_pin.spec.limits` for every limit. The parsed mapping is validated by
 :func:`hybrid_pin.spec.parse.spec_from_dict`.
 """
@@ -37,6 +38,17 @@ class _YamlLimit(Exception):
         self.value = value
         self.limit = limit
         self.unit = unit
+
+
+class _YamlDuplicateKey(Exception):
+    """A key written twice in one YAML mapping (PyYAML keeps the last silently; raised while
+    parsing, turned into :class:`SpecError` by :func:`load_yaml_bounded`)."""
+
+    def __init__(self, mark: Any, key: str, first_line: int) -> None:
+        super().__init__(key)
+        self.mark = mark
+        self.key = key
+        self.first_line = first_line
 
 
 class _BoundedSafeLoader(yaml.SafeLoader):
@@ -79,6 +91,7 @@ class _BoundedSafeLoader(yaml.SafeLoader):
                 size = 1 + sum(self._expanded[child] for child in node.value)
             elif isinstance(node, yaml.MappingNode):
                 size = 1 + sum(self._expanded[k] + self._expanded[v] for k, v in node.value)
+                _refuse_duplicate_keys(node)
             else:
                 size = 1
             self._expanded[node] = size
@@ -86,6 +99,18 @@ class _BoundedSafeLoader(yaml.SafeLoader):
             raise _YamlLimit(node.start_mark, f"{size} nodes or more", MAX_YAML_NODES,
                              "YAML nodes (aliases counted once per use)")
         return node
+
+
+def _refuse_duplicate_keys(node: yaml.MappingNode) -> None:
+    """Raise _YamlDuplicateKey at the second of two equal scalar keys of a mapping (a merge
+    ``<<`` is YAML's own override, and a key merged in may be written again)."""
+    seen: dict[tuple[str, str], int] = {}
+    for key, _ in node.value:
+        if not isinstance(key, yaml.ScalarNode) or key.tag == "tag:yaml.org,2002:merge":
+            continue
+        if (key.tag, key.value) in seen:
+            raise _YamlDuplicateKey(key.start_mark, key.value, seen[(key.tag, key.value)])
+        seen[(key.tag, key.value)] = key.start_mark.line + 1
 
 
 def _bounded_number(constructor: Any) -> Any:
@@ -136,13 +161,18 @@ def load_yaml_bounded(text: str, source: str) -> Any:
     Raises:
         InputLimitError: beyond a limit (nodes with aliases expanded, nesting, number length),
             naming the line.
-        SpecError: not valid YAML (or a scalar that its tag cannot hold), naming the line.
+        SpecError: not valid YAML (or a scalar that its tag cannot hold), or a key written
+            twice in one mapping, naming the line.
     """
     try:
         return yaml.load(text, Loader=_BoundedSafeLoader)  # a SafeLoader subclass: no code
     except _YamlLimit as exc:
         where = f"line {exc.mark.line + 1}" if exc.mark is not None else "file"
         raise InputLimitError(where, exc.value, exc.limit, exc.unit, source) from None
+    except _YamlDuplicateKey as exc:
+        raise SpecError(f"line {exc.mark.line + 1}", exc.key,
+                        f"each key once in a mapping ({exc.key!r} is also on line "
+                        f"{exc.first_line}; YAML would keep only the last one)", source) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else "file"

@@ -256,3 +256,42 @@ def test_a_urdf_or_xacro_given_as_a_description_says_which_commands_take_it(tmp_
         match += r".*a xacro file once expanded \(`xacro "
     with pytest.raises(SpecError, match=match):
         load_spec(path)
+
+
+#: the column's shape line of the forging description (its inertial ends there)
+COLUMN_SHAPE = "               shape: {type: cylinder, radius: 0.10, length: 0.3, axis: z}}"
+
+
+@pytest.mark.hostile
+@pytest.mark.parametrize(("old", "added", "key", "first_at"), [
+    # the column's inertial pasted again with a tenth of the mass: the second one won
+    (COLUMN_SHAPE, "\n    inertial: {mass: 8.13, com: [0, 0, 0.15], shape: {type: box, size: "
+     "[0.2, 0.2, 0.3]}}", "inertial", "    inertial: {mass: 81.3"),
+    # u written again in another order: the second one reordered u silently
+    ("actuated: [q1, q12, q22, q4]", "\nactuated: [q4, q22, q12, q1]", "actuated", "actuated:"),
+    # a flow mapping with the key twice on one line
+    ("limits: {lower: 0.0, upper: 0.35", ", upper: 0.3", "upper",
+     "limits: {lower: 0.0, upper: 0.35"),
+])
+def test_a_key_written_twice_is_refused_naming_it_and_both_lines(tmp_path, old, added, key,
+                                                                  first_at):
+    """PyYAML's safe_load keeps the last of two equal keys (checked here: the oracle of what
+    would have been read); the description reader refuses the file, naming the key and the
+    lines of both."""
+    text = forging_yaml_path().read_text()
+    assert text.count(old) == 1 and text.count(first_at) == 1
+    bad = tmp_path / "twice.yaml"
+    bad.write_text(text.replace(old, old + added))
+    assert yaml.safe_load(bad.read_text()) != yaml.safe_load(text)  # silently another arm
+    first = text[:text.index(first_at)].count("\n") + 1
+    second = text[:text.index(old) + len(old)].count("\n") + 1 + added.count("\n")
+    with pytest.raises(SpecError, match=rf"line {second} in .*twice.yaml: got '{key}'; expected "
+                       rf"each key once in a mapping \('{key}' is also on line {first};"):
+        load_spec(bad)
+
+
+@pytest.mark.hostile
+def test_a_merged_key_written_again_is_yamls_override_not_a_duplicate():
+    """``<<: *anchor`` then the same key: YAML's documented override, read as PyYAML does."""
+    text = "a: &x {m: 1, n: 2}\nb:\n  <<: *x\n  m: 3\n"
+    assert hybrid_pin.spec.io.load_yaml_bounded(text, "t") == yaml.safe_load(text)
