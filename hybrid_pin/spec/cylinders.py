@@ -158,6 +158,9 @@ def _expand_one(item: Mapping[str, Any], name: str, f: str, links: Mapping[str, 
     if not isinstance(link_name, str) or link_name not in links:
         raise MissingReferenceError(f"{f}.link", link_name, list(links), ctx.source)
     link = links[link_name]
+    if link_name == base:
+        raise ctx.err(f"{f}.link", link_name, f"a link other than base {base!r}: a cylinder "
+                      "spans the joint between its base and its link")
     if link.parent is not None and link.parent != base:
         raise ctx.err(f"{f}.base", base, f"the parent of link {link_name!r} ({link.parent!r}): "
                       "a cylinder spans the joint between its base and its link")

@@ -164,6 +164,9 @@ _DELETE = object()
     ("link_pin", [0.25, 0.0, -1.0], r"cylinders\[lift\]\.link_pin.*distinct from base_pin"),
     ("link_pin", [1.0, 0.2, -0.25], r"cylinders\[lift\]\.link_pin.*along the axis"),
     ("base_pin", [0.35, 0.0], r"cylinders\[lift\]\.base_pin"),
+    # a cylinder from a body to itself (was refused as a link_pin off the base pin's plane)
+    ("link", "column", r"cylinders\[lift\]\.link: got 'column'; expected a link other than "
+     r"base 'column'"),
     ("colour", "red", r"cylinders\[lift\]\.colour.*known key"),
     ("names", {"pivot": "q2"}, r"main_links\[boom\]\.joint\.name|lift.*q2"),
     ("names", {"pivot": "x", "stroke": "x"}, r"cylinders\[lift\]\.names.*distinct"),
