@@ -36,13 +36,17 @@ class Quantity(float):
 
     Attributes:
         unit: ``deg``, ``rad``, ``m``, ``mm`` or None (a bare number: rad or m by joint type).
+        text: the text it was read from (``30deg``), quoted by errors, or None.
     """
 
     unit: str | None
+    text: str | None
 
-    def __new__(cls, value: float, unit: str | None = None) -> Quantity:
+    def __new__(cls, value: float, unit: str | None = None, text: str | None = None
+                ) -> Quantity:
         obj = super().__new__(cls, value)
         obj.unit = unit
+        obj.text = text
         return obj
 
     @property
@@ -85,7 +89,7 @@ def parse_quantity(text: str | float, field: str = "value",
     value = check_number(number, field, limit=limit)
     if unit:
         value = check_number(float(UNITS[unit][1](value)), field, limit=limit)
-    return Quantity(value, unit or None)
+    return Quantity(value, unit or None, raw)
 
 
 def parse_value(text: str | float, *, joint_type: str | None = None,
@@ -99,7 +103,8 @@ def parse_value(text: str | float, *, joint_type: str | None = None,
     q = parse_quantity(text, field)
     if joint_type is not None and q.joint_type not in (None, joint_type):
         fits = [u for u, (kind, _) in UNITS.items() if kind == joint_type]
-        raise SpecError(field, text, f"a value for a {joint_type} joint: a bare number "
+        written = text if q.text is None else q.text  # '30deg', not its 0.5236 rad
+        raise SpecError(field, written, f"a value for a {joint_type} joint: a bare number "
                         f"[{'rad' if joint_type == 'revolute' else 'm'}] or a unit of {fits}")
     return float(q)
 

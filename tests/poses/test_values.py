@@ -68,6 +68,16 @@ def test_unit_of_the_other_joint_type_is_refused(text, joint_type, fits):
 
 
 @pytest.mark.hostile
+@pytest.mark.parametrize(("text", "joint_type"), [("30deg", "prismatic"), ("10mm", "revolute")])
+def test_a_unit_of_the_other_joint_type_quotes_what_was_written(text, joint_type):
+    """The CLI parses ``--pose`` into Quantities before it knows the joints: the refusal said
+    "got 0.5235987755982988" for a stroke written 30deg; it quotes the text."""
+    quantity = parse_assignment(f"q={text}")[1]
+    with pytest.raises(SpecError, match=rf"q: got '{text}'; expected a value for a {joint_type}"):
+        parse_value(quantity, joint_type=joint_type, field="q")
+
+
+@pytest.mark.hostile
 def test_unknown_joint_lists_the_tree_joints(excavator):
     with pytest.raises(MissingReferenceError, match=r"values joint.*'q_main'.*'boom_stroke'.*"
                                                     r"'q2'.*'boom_pivot'"):
