@@ -57,13 +57,14 @@ def unique_fix(items: list[tuple[str, float]]) -> dict[str, float]:
 
 
 def check_fix_units(robot, fix: dict[str, float]) -> None:
-    """Each ``--fix`` value's unit fits its joint (620mm is no angle), and a revolute value
-    beyond a turn is refused with a degrees hint (before its limits are checked)."""
+    """Each ``--fix`` value's unit fits its joint (620mm is no angle), and a bare revolute value
+    beyond a turn is refused with a degrees hint (before its limits are checked; a value
+    written with its unit is left to the limits)."""
     for name, value in fix.items():
         if name in robot.joint_types:
             parse_value(value, joint_type=robot.joint_types[name], field=f"--fix {name}")
-        if robot.joint_types.get(name) == "revolute":
-            check_angle(value, f"--fix {name}")
+        if robot.joint_types.get(name) == "revolute" and getattr(value, "unit", None) is None:
+            check_angle(value, f"--fix {name}")  # (400deg is no typo for rad: its limits say)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -51,6 +51,19 @@ def test_fixed_values_are_bounded(fix, words, arm_files, tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.hostile
+@pytest.mark.usefixtures("budget")
+@requires("matplotlib")
+def test_an_angle_written_in_degrees_beyond_the_limits_gets_no_degrees_hint(arm_files, tmp_path,
+                                                                              capsys):
+    """--fix q1=400deg: the degrees guard read its 6.98 rad as a bare number and asked
+    "degrees? 6.98132 deg = 0.12185 rad"; a value written with its unit is refused by the
+    joint's limits (400 deg = 6.98 rad, by hand, beyond q1's [-3.1, 3.1] rad)."""
+    err = assert_refused(["workspace", str(arm_files["arm"]), "--grid", "2", "--fix", "q1=400deg",
+                          "--out", str(tmp_path / "out"), "-q"], capsys, "--fix q1", "limits")
+    assert "degrees?" not in err and str(math.radians(400)) in err
+
+
 #: the tool point of a grid row against a fresh assembly: both close to ~1e-12 [m]
 POINT_TOL = 1e-9
 #: transmission angle against the law of cosines [deg]
