@@ -9,6 +9,7 @@ dense random search with a damped Newton written here, closed forms."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -387,3 +388,103 @@ def test_cold_result_reports_the_modes_and_sigma_of_its_state(name):
 
 #: σ_min of a 2x2 block in closed form vs numpy's SVD: round-off of either
 SIGMA_REL = 1e-9
+
+
+#: arms written for the QA of unseen descriptions (tests/data/arms/)
+ARMS_DATA = Path(__file__).resolve().parent.parent / "data" / "arms"
+#: per arm and loop, the loop's triangle: the two points known once the actuated joints are
+#: set (A, B: a joint origin, or "P"/"S" the cut frame on the predecessor/successor side), the
+#: unknown M, and the stroke whose change lengthens |A M| (None: |A M| rigid); a "slide" loop
+#: has M on the line through A along the slider's x axis instead of a circle about A
+UNSEEN_TRIANGLES = {
+    "rail_cyl": {"lift": ("qk1", "q2", "P", "qk2")},
+    "d_last": {"wrist": ("q3", "S", "qk2", None)},
+    "shared": {"lift": ("lift_p", "q2", "P", "lift_s"), "elbow": ("q3", "qc2", "S", None)},
+    "b_unequal": {"follower": ("qb1", "qb2", "P", None)},
+    "knuckle": {"lift": ("lift_pivot", "q2", "P", "lift_stroke"),
+                "fold": ("fold_pivot", "q3", "P", "fold_stroke"),
+                "jib": ("jib_pivot", "q4", "P", "jib_stroke")},
+    "dh_twist": {"crank": ("q2", "qk2", "S", None)},
+    "slider_b": {"slider": ("xb1", "qb2", "P", "slide")},
+}
+#: M against the closed-form root: the assembly closes to 1e-12 m and the sampled poses keep
+#: the triangles away from flat (σ_min(J_z) > 0.1), so the root moves ~1e-11 m at most
+ROOT_TOL = 1e-10
+#: random u per arm (seeded), drawn 5 %-95 % inside the actuated limits (one turn if none)
+N_UNSEEN_U = 3
+
+
+def _triangle_roots(a, b, n, refs, n_ref, stretch, slide_dir):
+    """The two closed-form positions [m] of M: circle about A (in-plane radius |A M| at the
+    reference state, ``refs`` = (A, B, M) there with its normal ``n_ref``, plus ``stretch``)
+    meets the circle about B (radius |B M| there), in the plane through A normal to n; for a
+    slide, the line A + t d meets the circle about B."""
+    def perp(v, axis):
+        return v - axis * (axis @ v)
+
+    a_ref, b_ref, m_ref = refs
+    r_b = np.linalg.norm(perp(m_ref - b_ref, n_ref))
+    if slide_dir is not None:
+        w = a - b
+        half = np.sqrt((w @ slide_dir) ** 2 - (w @ w - r_b**2))
+        return [a + (-(w @ slide_dir) + sign * half) * slide_dir for sign in (1.0, -1.0)]
+    r_a = np.linalg.norm(perp(m_ref - a_ref, n_ref)) + stretch
+    d = perp(b - a, n)
+    length = np.linalg.norm(d)
+    ex = d / length
+    ey = np.cross(n, ex)
+    x = (r_a**2 - r_b**2 + length**2) / (2 * length)
+    h = np.sqrt(max(r_a**2 - x**2, 0.0))
+    return [a + x * ex + h * ey, a + x * ex - h * ey]
+
+
+@pytest.mark.property
+@pytest.mark.parametrize("arm", sorted(UNSEEN_TRIANGLES))
+def test_each_assembly_mode_keeps_one_root_of_the_loops_triangle_on_unseen_arms(arm):
+    """Both modes of every loop at seeded random u: the cut point M of the assembled state
+    (Pinocchio's frames) is one of the two closed-form intersections of its triangle, and a
+    mode takes the same root at every u, the other mode the other root (the branch label
+    never flips inside a branch: type A-D, a cylinder either way round, a DH crane, a slide)."""
+    robot = hybrid_pin.load(ARMS_DATA / f"{arm}.yaml")
+    model, data = robot.model, robot.model.createData()
+    lo = np.maximum(model.lowerPositionLimit[robot.u_idx], -math.pi)
+    hi = np.minimum(model.upperPositionLimit[robot.u_idx], math.pi)
+    rng = np.random.default_rng(7)
+    us = [lo + (hi - lo) * rng.uniform(0.05, 0.95, robot.n_u) for _ in range(N_UNSEEN_U)]
+    for loop, (ka, kb, km, stroke) in UNSEEN_TRIANGLES[arm].items():
+        lp = robot.loop(loop)
+
+        def point(s, key, lp=lp):
+            pin.framesForwardKinematics(model, data, s)
+            if key in ("P", "S"):
+                return data.oMf[lp.pred_frame if key == "P" else lp.succ_frame].translation.copy()
+            return data.oMi[model.getJointId(key)].translation.copy()
+
+        def normal(s, lp=lp):
+            pin.framesForwardKinematics(model, data, s)
+            n = data.oMf[lp.pred_frame].rotation @ np.asarray(lp.record.axis, float)
+            return n / np.linalg.norm(n)
+
+        s_ref = robot.assemble(0.5 * (lo + hi))
+        refs, n_ref = [point(s_ref, k) for k in (ka, kb, km)], normal(s_ref)
+        iq = None if stroke in (None, "slide") else \
+            model.joints[model.getJointId(stroke)].idx_q
+        roots_by_mode: dict[int, set[int]] = {}
+        for mode in (1, -1):
+            branch = robot.with_assembly_modes({loop: mode})
+            for u in us:
+                s = branch.assemble(u)
+                a, b, m = (point(s, k) for k in (ka, kb, km))
+                slide = None
+                if stroke == "slide":
+                    pin.framesForwardKinematics(model, data, s)
+                    slide = data.oMi[model.getJointId(ka)].rotation @ np.array([1.0, 0.0, 0.0])
+                stretch = 0.0 if iq is None else s[iq] - s_ref[iq]
+                n = normal(s)
+                roots = _triangle_roots(a, b, n, refs, n_ref, stretch, slide)
+                gaps = [np.linalg.norm((m - r) - n * (n @ (m - r))) for r in roots]
+                k = int(np.argmin(gaps))
+                assert gaps[k] < ROOT_TOL, (arm, loop, mode, u, gaps)
+                roots_by_mode.setdefault(mode, set()).add(k)
+        assert all(len(v) == 1 for v in roots_by_mode.values()), (arm, loop, roots_by_mode)
+        assert roots_by_mode[1] != roots_by_mode[-1], (arm, loop, roots_by_mode)
