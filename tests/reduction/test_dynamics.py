@@ -477,3 +477,30 @@ def test_bipod_work_equals_energy_change() -> None:
     err = abs(simpson(power) - (energy[-1] - energy[0])) / simpson(np.abs(power))
     print(f"bipod: work vs energy rel {err:.1e}")
     assert err < SPATIAL_ENERGY_REL_TOL
+
+
+#: arms written for the QA of unseen descriptions (tests/data/arms/)
+ARMS_DATA = Path(__file__).resolve().parent.parent / "data" / "arms"
+#: Newton's second law for the whole arm against the reduction: sums of O(10) kg masses, a
+#: few ulps of the force [N]
+NEWTON_TOL = 1e-10
+
+
+@pytest.mark.parametrize(("arm", "u", "axis"), [
+    ("b_unequal", [0.3, 1.5, 0.2], 2),   # a vertical mast z0 carrying a type-B four-bar
+    ("b_unequal", [0.9, 2.5, -1.0], 2),
+    ("rail_cyl", [0.1, 0.1, 0.3], 0),    # a horizontal rail x0 carrying a cylinder-lifted boom
+])
+def test_a_first_prismatic_joint_carries_the_whole_arm_by_newtons_law(arm, u, axis):
+    """The first joint slides the whole arm (its loops closed and the other u held, u̇ = 0):
+    its force is m_total (a - g)·e, the sum of the bodies' masses read from the model, for
+    any pose and with or without an acceleration a along the slide."""
+    robot = hybrid_pin.load(ARMS_DATA / f"{arm}.yaml")
+    dyn = ReducedDynamics(robot)
+    mass = sum(inertia.mass for inertia in robot.model.inertias)
+    g_along = float(robot.model.gravity.linear[axis])
+    for acc in (0.0, 1.5):
+        ddu = np.zeros(robot.n_u)
+        ddu[0] = acc
+        tau = dyn.inverse_dynamics(np.array(u), np.zeros(robot.n_u), ddu).tau_u
+        assert abs(tau[0] - mass * (acc - g_along)) < NEWTON_TOL
