@@ -164,6 +164,9 @@ _DELETE = object()
     ("link_pin", [0.25, 0.0, -1.0], r"cylinders\[lift\]\.link_pin.*distinct from base_pin"),
     ("link_pin", [1.0, 0.2, -0.25], r"cylinders\[lift\]\.link_pin.*along the axis"),
     ("base_pin", [0.35, 0.0], r"cylinders\[lift\]\.base_pin"),
+    # a base listed after its link (was refused as a link_pin off the base pin's plane)
+    ("base", "outer", r"cylinders\[lift\]\.base: got 'outer'; expected a body that link "
+     r"'boom' hangs from \('outer' comes after it"),
     # a cylinder from a body to itself (was refused as a link_pin off the base pin's plane)
     ("link", "column", r"cylinders\[lift\]\.link: got 'column'; expected a link other than "
      r"base 'column'"),
