@@ -161,8 +161,8 @@ def _expand_one(item: Mapping[str, Any], name: str, f: str, links: Mapping[str, 
     if link_name == base:
         raise ctx.err(f"{f}.link", link_name, f"a link other than base {base!r}: a cylinder "
                       "spans the joint between its base and its link")
-    order = list(links)  # main_links in order: a main link hangs from one listed before it
-    if base in links and order.index(base) > order.index(link_name):
+    order = list(links)  # main_links in order: one without a parent hangs from one before it
+    if link.parent is None and base in links and order.index(base) > order.index(link_name):
         raise ctx.err(f"{f}.base", base, f"a body that link {link_name!r} hangs from ({base!r} "
                       "comes after it in main_links): a cylinder spans the joint between its "
                       "base and its link")
