@@ -42,6 +42,7 @@ from hybrid_pin.tolerances import CLOSABLE_END_MARGIN, CLOSED_FORM_TOL
 
 __all__ = [
     "closable_stroke_range",
+    "driven_stroke_range",
     "swept_stroke_range",
     "compute_pivot_distance_range",
     "pivot_geometry",
@@ -115,6 +116,15 @@ def closable_stroke_range(robot: ModelData, lp: LoopClosure, s: np.ndarray
     side = -1.0 if np.isfinite(mid) and mid < q_star else 1.0
     lo, hi = sorted((q_star + side * near, q_star + side * far))
     return (model.names[jid], float(lo), float(hi))
+
+
+def driven_stroke_range(robot: ModelData, lp: LoopClosure, s: np.ndarray
+                        ) -> tuple[str, float, float] | None:
+    """:func:`closable_stroke_range` where the stroke is an actuated joint (the range a refusal
+    of u names: a passive slider's range says nothing about the u asked for), else None."""
+    if lp.prismatic_pred is None or lp.prismatic_pred not in robot.u_idx:
+        return None
+    return closable_stroke_range(robot, lp, s)
 
 
 def has_pivot_distance_range(robot: ModelData, lp: LoopClosure) -> bool:
@@ -203,7 +213,7 @@ def check_closable(robot: ModelData, lp: LoopClosure, s: np.ndarray, u: np.ndarr
     detail = (f"decided from the closed form before any seed: the in-plane distance {d:.6g} m "
               f"of its pivots {names[lp.pivot_pred]!r} and {names[lp.pivot_succ]!r} lies "
               f"outside [{lo:.6g}, {hi:.6g}] m, the distances at which it closes")
-    raise LoopClosureError(lp.name, gap, u, closable_stroke_range(robot, lp, s), detail=detail)
+    raise LoopClosureError(lp.name, gap, u, driven_stroke_range(robot, lp, s), detail=detail)
 
 
 def swept_stroke_range(lower: float, upper: float, closable: tuple[float, float]

@@ -57,6 +57,7 @@ from hybrid_pin.assembly.quick import closed_state_check, compiled_ready, quick_
 from hybrid_pin.assembly.ranges import (
     check_closable,
     closable_stroke_range,
+    driven_stroke_range,
     has_pivot_distance_range,
     joint_of_q,
     pivot_geometry,
@@ -283,7 +284,7 @@ def _solve_block(robot: ModelData, lps, cols: np.ndarray, s: np.ndarray, u: np.n
             worst = max(lps, key=lambda lp: float(np.max(np.abs(res_by_loop[lp.name]))))
         others = [lp.name for lp in lps if lp is not worst]
         detail += f" over the coupled loops {[lp.name for lp in lps]} (with {others})"
-    rng = closable_stroke_range(robot, worst, s) if len(lps) == 1 else None
+    rng = driven_stroke_range(robot, worst, s) if len(lps) == 1 else None
     raise LoopClosureError(worst.name, float(best_res), u, rng, detail=detail)
 
 

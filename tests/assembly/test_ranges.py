@@ -11,6 +11,7 @@
 
 from __future__ import annotations
 
+import math
 import re
 import time
 from pathlib import Path
@@ -439,18 +440,23 @@ ARMS_DATA = Path(__file__).resolve().parent.parent / "data" / "arms"
 GAP_RTOL = 1e-2
 
 
-def test_a_slider_on_the_loops_base_has_no_stroke_range() -> None:
+def test_a_slider_on_the_loops_base_gets_the_crank_circle_range() -> None:
     """tests/data/arms/slider_b.yaml: a passive slider xb1 on l1 (no revolute pivot before it
     on the loop), pinned through a coupler to the crank l2. The range took the turntable q1,
     off the loop, as the barrel pivot A: with a 0.02 m coupler the refusal said "joint 'xb1'
     closes for a stroke in [0, 0] m (rod tip beyond the barrel pivot)", a wrong number about
-    a joint nobody drives. Oracle for the residual: at q2 = 0 the crank tip lies 0.05 m below
-    the slide's line (heights 0.3 and 0.35 m), so a 0.02 m coupler misses it by 0.03 m: no
-    state is closer to closing."""
+    a joint nobody drives. Now A is the crank's pivot q2 (topology.loop_pivots). Oracles: the
+    slider's pin at (x, 0.35 m) is within crank 0.1 m ± coupler 0.3 m of the crank pivot at
+    (0, 0.3 m): x² + 0.05² in [0.2², 0.4²]; and at q2 = 0 the crank tip lies 0.05 m below the
+    slide's line, so a 0.02 m coupler misses it by 0.03 m: no state is closer to closing, and
+    the refusal names no stroke of the passive slider."""
     arm = yaml.safe_load((ARMS_DATA / "slider_b.yaml").read_text())
     robot = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(arm))
-    assert closable_stroke_range(robot, robot.loop("slider"), robot.assemble([0.0, 0.5, 0.0])) \
-        is None
+    joint, lo, hi = closable_stroke_range(robot, robot.loop("slider"),
+                                          robot.assemble([0.0, 0.5, 0.0]))
+    assert joint == "xb1"
+    assert lo == pytest.approx(math.sqrt(0.2**2 - 0.05**2), abs=RANGE_ATOL)
+    assert hi == pytest.approx(math.sqrt(0.4**2 - 0.05**2), abs=RANGE_ATOL)
     arm["loops"][0]["closure"]["successor"]["xyz"] = [0.02, 0.0, 0.0]
     short = hybrid_pin.build_robot(hybrid_pin.spec_from_dict(arm))
     with pytest.raises(LoopClosureError, match=r"loop 'slider' cannot close") as err:
