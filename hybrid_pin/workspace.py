@@ -46,7 +46,7 @@ from hybrid_pin import _extras
 from hybrid_pin._extras import require_plots
 from hybrid_pin._files import write_files
 from hybrid_pin._tables import csv_text
-from hybrid_pin.assembly import closable_stroke_range, swept_stroke_range
+from hybrid_pin.assembly import pose_free_stroke_range, swept_stroke_range
 from hybrid_pin.closures import compute_loop_mode_points
 from hybrid_pin.exceptions import (
     AssemblyModeError,
@@ -186,9 +186,7 @@ def compute_sweep_ranges(robot: HybridRobot, grid: int,
     closable: dict[str, tuple[float, float]] = {}
     s0 = pin.neutral(model)
     for lp in robot.loops:
-        if model.parents[lp.pivot_pred] != model.parents[lp.pivot_succ]:
-            continue  # the stroke range depends on other joints: not computed (as in check)
-        rng = closable_stroke_range(robot, lp, s0)
+        rng = pose_free_stroke_range(robot, lp, s0)
         if rng is not None:
             closable[rng[0]] = (rng[1], rng[2])
     out: dict[str, np.ndarray] = {}

@@ -13,7 +13,7 @@ Forward and inverse kinematics built on it are in :mod:`hybrid_pin.kinematics`.
 """
 
 from hybrid_pin.assembly.branches import BranchUnknownError, unknown_branches
-from hybrid_pin.assembly.ranges import swept_stroke_range
+from hybrid_pin.assembly.ranges import pose_free_stroke_range, swept_stroke_range
 from hybrid_pin.assembly.robust import (
     ASSEMBLY_TOL,
     AssemblyResult,
@@ -39,6 +39,7 @@ __all__ = [
     "TrajectoryStepper",
     "closable_stroke_range",
     "compute_assembly_modes",
+    "pose_free_stroke_range",
     "solve_assembly",
     "solve_assembly_trajectory",
     "swept_stroke_range",

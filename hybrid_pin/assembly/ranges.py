@@ -43,6 +43,7 @@ from hybrid_pin.tolerances import CLOSABLE_END_MARGIN, CLOSED_FORM_TOL
 __all__ = [
     "closable_stroke_range",
     "driven_stroke_range",
+    "pose_free_stroke_range",
     "swept_stroke_range",
     "compute_pivot_distance_range",
     "pivot_geometry",
@@ -123,6 +124,18 @@ def driven_stroke_range(robot: ModelData, lp: LoopClosure, s: np.ndarray
     """:func:`closable_stroke_range` where the stroke is an actuated joint (the range a refusal
     of u names: a passive slider's range says nothing about the u asked for), else None."""
     if lp.prismatic_pred is None or lp.prismatic_pred not in robot.u_idx:
+        return None
+    return closable_stroke_range(robot, lp, s)
+
+
+def pose_free_stroke_range(robot: ModelData, lp: LoopClosure, s: np.ndarray
+                           ) -> tuple[str, float, float] | None:
+    """:func:`closable_stroke_range` where it holds at every pose: the pivots A and B hang on
+    one body (a cylinder between base and link, as in a type A loop), so the range does not
+    depend on the other joints (what ``check``, the workspace and the studies apply over a
+    sweep); else None."""
+    parents = robot.model.parents
+    if parents[lp.pivot_pred] != parents[lp.pivot_succ]:
         return None
     return closable_stroke_range(robot, lp, s)
 

@@ -26,7 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_pin import robot as robot_api
-from hybrid_pin.assembly import closable_stroke_range
+from hybrid_pin.assembly import pose_free_stroke_range
 from hybrid_pin.assembly.dead_centres import find_dead_centres
 from hybrid_pin.branch_hint import branch_source, describe_branches
 from hybrid_pin.cli.status import EXIT_OK, EXIT_PROBLEM
@@ -159,10 +159,7 @@ def stroke_range_warnings(robot, s: np.ndarray) -> list[str]:
     model = robot.model
     warnings: list[str] = []
     for lp in robot.loops:
-        # the helper's triangle needs the pivots A and B on one body (the cylinder between
-        # base and link, as in a type A loop); otherwise its range depends on other joints
-        fixed = model.parents[lp.pivot_pred] == model.parents[lp.pivot_succ]
-        rng = closable_stroke_range(robot, lp, s) if fixed else None
+        rng = pose_free_stroke_range(robot, lp, s)
         if rng is None:
             print(f"loop {lp.name}: closable range not computed (not a cylinder between two "
                   "pivots on one body)")

@@ -39,7 +39,7 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_pin.actuators import effort_bounds
-from hybrid_pin.assembly import closable_stroke_range
+from hybrid_pin.assembly import pose_free_stroke_range
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.hydraulics import PA_PER_BAR, peak_pressures
 from hybrid_pin.reduction import ReducedDynamics
@@ -129,9 +129,7 @@ def _stroke_violations(robot: HybridRobot) -> list[str]:
     model, out = robot.model, []
     s0 = pin.neutral(model)
     for lp in robot.loops:
-        if model.parents[lp.pivot_pred] != model.parents[lp.pivot_succ]:
-            continue  # its range depends on other joints (as in ``check``)
-        rng = closable_stroke_range(robot, lp, s0)
+        rng = pose_free_stroke_range(robot, lp, s0)
         if rng is None:
             continue
         joint, lo_c, hi_c = rng
