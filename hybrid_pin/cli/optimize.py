@@ -67,7 +67,7 @@ def _csv(sol) -> str:
     header = (["t [s]"] + [f"{n} [{u}]" for n, u in zip(names, u_units)]
               + [f"d_{n} [{u}/s]" for n, u in zip(names, u_units)]
               + [f"tau_{n} [{f}]" for n, f in zip(names, f_units)]
-              + ["tip_x [m]", "tip_y [m]", "tip_z [m]", "closure_residual"])
+              + [f"{sol.spec.frame}_{c} [m]" for c in "xyz"] + ["closure_residual"])
     tau = np.vstack([sol.tau, sol.tau[-1:]])
     rows = np.column_stack([sol.t, sol.U, sol.dU, tau, sol.tip, sol.residual])
     return csv_text(header, rows)

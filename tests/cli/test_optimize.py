@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import yaml
 from _arms import FORGING_YAML, requires
@@ -21,6 +22,9 @@ from hybrid_pin.closures import compute_residual  # noqa: E402
 TINY = {"robot": str(FORGING_YAML), "horizon": 0.2, "dt": 0.04, "integrator": "euler",
         "frame": "E", "start": {"u": [0.0, 0.15, 0.12, 0.0]},
         "goal": {"u": [0.05, 0.155, 0.125, 0.0]}, "solver": {"max_iterations": 50}}
+#: the CSV's frame columns against forward kinematics of the state re-assembled from its own u
+#: columns (written exactly, as repr): both assemblies close to 1e-12, on ~1 m levers [m]
+TOL_FRAME = 1e-9
 #: the package closes every assembly to 1e-12; the CSV's residual column says so per knot
 TOL_CLOSURE = 1e-10
 
@@ -47,6 +51,14 @@ def test_optimize_writes_its_files(tmp_path, capsys, forging_robot):
     tau = rows[:, 9:13]
     assert (tau >= lo).all() and (tau <= hi).all()
     assert summary["max_closure_residual"] == pytest.approx(rows[:, -1].max(), rel=1e-12)
+    # the frame's columns carry its name (they were "tip_x" for any frame) and its position at
+    # each knot: Pinocchio's forward kinematics of the re-assembled state
+    assert header[13:16] == ["E_x [m]", "E_y [m]", "E_z [m]"]
+    fid = forging_robot.model.getFrameId("E")
+    for u, p in zip(U, rows[:, 13:16]):
+        data = forging_robot.model.createData()
+        pin.framesForwardKinematics(forging_robot.model, data, forging_robot.assemble(u))
+        assert np.abs(data.oMf[fid].translation - p).max() < TOL_FRAME
     assert np.allclose(U[-1], TINY["goal"]["u"], atol=1e-3)
     # a second run writes over its own files
     assert run_cli(["optimize", str(problem), "--out", str(out), "-q"], capsys)[0] == 0
