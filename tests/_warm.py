@@ -18,9 +18,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 #: the parts, run side by side: "walk" (the robot's compiled entry points, then the trajectory
-#: walk: ~60 s of a fresh clone's compiles) and "derivatives" (the derivative algebra only,
-#: ~30 s: its robot's per-state path runs in Python, so that this part does not compile the
-#: engine's entry points a second time beside "walk", which made the workers wait ~30 s more)
+#: walk: ~75 s of a fresh clone's compiles on this host) and "derivatives" (the derivative
+#: algebra only, ~50 s: its robot's per-state path runs in Python, so that this part does not
+#: compile the engine's entry points a second time beside "walk", which made the workers wait
+#: 100 s instead of 75)
 PARTS = ("walk", "derivatives")
 #: a part that takes longer has hung; the tests then compile what it did not [s]
 PART_TIMEOUT = 300

@@ -80,8 +80,11 @@ def closable_stroke_range(robot: ModelData, lp: LoopClosure, s: np.ndarray
     the cylinder) gets the interval below q*, one pointing away from it the interval above.
     This is the one place the sign of the rod axis enters the closable range (``check``,
     studies, the workspace, the assembly's errors all read it from here). A slide with no
-    revolute pivot before it on the loop (a slider running on the loop's base) has no A: its
-    nearest pivot is then the base's own joint, off the loop, and no range is returned.
+    revolute pivot before it on the loop (a slider running on the loop's base) takes as A the
+    crank's pivot on the loop's other side (:func:`hybrid_pin.topology.loop_pivots`), fixed on
+    the slide's body: the range is where the slider's pin lies within crank ± coupler of it.
+    Where the label's pivot is no joint of the loop (none found: the common ancestor's), no
+    range is returned.
     """
     if lp.prismatic_pred is None or lp.pivot_pred == lp.pivot_succ:
         return None  # (no stroke; or the successor slides, a telescope: it turns about no B)
