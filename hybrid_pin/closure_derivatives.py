@@ -98,16 +98,23 @@ class ClosureFrames:
         self.adv, self.jac = np.zeros((2 * m, 6, nv)), np.zeros((2 * m, 6, nv))
         self.rot = np.zeros((2 * m, 3, 3))
         self.rows6 = np.zeros((nc, 6))  # the rows P, a point loop's padded with zeros
-        self.loop_rows = np.zeros((m, 2), dtype=np.int64)  # (first row, number of rows)
+        #: per loop: first row, number of rows, number of columns c, then the c velocity
+        #: indices its two frames depend on (their supports' joints, ascending), -1 padded:
+        #: every other column of its rows' B, A, Gv and J_rel is zero
+        self.loop_rows = np.full((m, 3 + nv), -1, dtype=np.int64)
+        model = robot.model
         for k, lp in enumerate(robot.loops):
             sl = lp.row_slice
             self.rows6[sl, :lp.rows.shape[1]] = lp.rows
-            self.loop_rows[k] = (sl.start, sl.stop - sl.start)
+            cols = sorted({model.joints[j].idx_v
+                           for f in (lp.pred_frame, lp.succ_frame)
+                           for j in list(model.supports[model.frames[f].parentJoint])[1:]})
+            self.loop_rows[k, :3] = (sl.start, sl.stop - sl.start, len(cols))
+            self.loop_rows[k, 3:3 + len(cols)] = cols
         self.B, self.A, self.Gv = np.zeros((nc, nv)), np.zeros((nc, nv)), np.zeros((nc, nv))
         self.Q, self.j_rel = np.zeros((m, 3, 3)), np.zeros((m, 3, nv))
         self.frame_ids = np.array(self.frames, dtype=np.int64)
         self.nframes = robot.model.nframes
-        model = robot.model
         for j in range(1, model.njoints):  # (the formulas of local_frame_derivatives: 1-DoF)
             if model.joints[j].nv != 1:
                 raise HybridPinError(f"joint {model.names[j]!r} has {model.joints[j].nv} "
@@ -218,11 +225,7 @@ def local_frame_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_tr
             for a in range(3):
                 for c in range(3):
                     rot[i, a, c] = rf[a, c]
-        vdq[i] = 0.0
-        adq[i] = 0.0
-        adv[i] = 0.0
-        jac[i] = 0.0
-        vb = ov[b]
+        vb = ov[b]  # (columns off the frame's support: zero since the buffers were made)
         for t in range(support.shape[1]):
             k = support[i, t]
             if k < 0:
@@ -266,15 +269,18 @@ def _cross_to(x, y, out, keep):
 def closure_row_derivatives(rows6, loop_rows, rot, vdq, adq, adv, jac, ds, dds, B, A, Gv, Q,
                             j_rel):
     """B = ∂(J ṡ)/∂s, A = ∂(J s̈ + γ)/∂s, Gv = ∂γ/∂ṡ (nc, nv) and per loop Q = R_Cᵀ R_succ and
-    J_rel (module docstring) from the frames' LOCAL derivatives (ClosureFrames' arrays)."""
+    J_rel (module docstring) from the frames' LOCAL derivatives (ClosureFrames' arrays), on the
+    columns ``loop_rows`` lists (the others written zero). A row p = [p_l; p_a] (in C) of
+    ∂y/∂s is formed as (Qᵀ p)·∂x_succ/∂s - p·∂x_pred/∂s - (p × Q x_succ)·J_rel, block by
+    block (p_l with the linear, p_a with the angular vectors)."""
     nv = ds.shape[0]
-    dy = np.empty((18, nv))  # rows 0-5: ∂(row velocity), 6-11: ∂(row accel.), 12-17: Gv
     x = np.empty((2, 12))    # per side: LOCAL v (6), spatial a (6)
-    loc = np.empty((18, nv))  # per side: LOCAL ∂(v_lin, ω, a_cl, α)/∂s and ∂(a_cl, α)/∂ṡ
-    vecs = np.empty((4, 3))
-    a_cl = np.empty(3)
+    ls = np.empty((2, 18))   # per side, one column: ∂(v_lin, ω, a_cl, α)/∂s, ∂(a_cl, α)/∂ṡ
+    vecs = np.empty((4, 3))  # Q (v_lin, ω, a_cl, α) of the successor
+    wts = np.empty((6, 6, 3))  # per row: Qᵀ p_l, Qᵀ p_a, p_l × vecs[0], p_a × vecs[1], ...
     for k in range(loop_rows.shape[0]):
-        r0, nr = loop_rows[k, 0], loop_rows[k, 1]
+        r0, nr, ncol = loop_rows[k, 0], loop_rows[k, 1], loop_rows[k, 2]
+        cols = loop_rows[k, 3:3 + ncol]
         ip, i_s = 2 * k, 2 * k + 1
         angular = np.any(rows6[r0:r0 + nr, 3:6] != 0.0)  # (a 6d loop; else those blocks unused)
         qk = Q[k]
@@ -285,70 +291,76 @@ def closure_row_derivatives(rows6, loop_rows, rot, vdq, adq, adv, jac, ds, dds, 
         jr = j_rel[k]
         for a in range(3):
             for c in range(nv):
+                jr[a, c] = 0.0
+        for rr in range(nr):
+            for c in range(nv):
+                B[r0 + rr, c], A[r0 + rr, c], Gv[r0 + rr, c] = 0.0, 0.0, 0.0
+        for t in range(ncol):
+            c = cols[t]
+            for a in range(3):
                 jr[a, c] = qk[a, 0] * jac[i_s, 3, c] + qk[a, 1] * jac[i_s, 4, c] \
                     + qk[a, 2] * jac[i_s, 5, c] - jac[ip, 3 + a, c]
-        dy[:] = 0.0
         for side in range(2):
             i = i_s if side == 1 else ip
             for r in range(6):
                 v, acc = 0.0, 0.0
-                for c in range(nv):
+                for t in range(ncol):
+                    c = cols[t]
                     v += jac[i, r, c] * ds[c]
                     acc += jac[i, r, c] * dds[c] + 0.5 * adv[i, r, c] * ds[c]
                 x[side, r], x[side, 6 + r] = v, acc
-            lin, ang = x[side, 0:3], x[side, 3:6]
-            for c in range(nv):
-                for r in range(3):
-                    loc[r, c] = vdq[i, r, c]
-                    loc[3 + r, c] = vdq[i, 3 + r, c]
-                    loc[9 + r, c] = adq[i, 3 + r, c]
-                    loc[15 + r, c] = adv[i, 3 + r, c]
-                # a_cl = a_lin + ω × v: its derivatives by the product rule
+        lin, ang = x[1, 0:3], x[1, 3:6]
+        for r in range(3):
+            r1, r2 = (r + 1) % 3, (r + 2) % 3
+            vecs[2, r] = x[1, 6 + r] + ang[r1] * lin[r2] - ang[r2] * lin[r1]  # a_cl (scratch)
+        for r in range(3):
+            vecs[0, r] = qk[r, 0] * lin[0] + qk[r, 1] * lin[1] + qk[r, 2] * lin[2]
+            vecs[1, r] = qk[r, 0] * ang[0] + qk[r, 1] * ang[1] + qk[r, 2] * ang[2]
+            vecs[3, r] = qk[r, 0] * x[1, 9] + qk[r, 1] * x[1, 10] + qk[r, 2] * x[1, 11]
+        a0, a1, a2 = vecs[2, 0], vecs[2, 1], vecs[2, 2]
+        for r in range(3):
+            vecs[2, r] = qk[r, 0] * a0 + qk[r, 1] * a1 + qk[r, 2] * a2
+        for rr in range(nr):
+            p = rows6[r0 + rr]
+            for r in range(3):
+                r1, r2 = (r + 1) % 3, (r + 2) % 3
+                wts[rr, 0, r] = qk[0, r] * p[0] + qk[1, r] * p[1] + qk[2, r] * p[2]
+                wts[rr, 1, r] = qk[0, r] * p[3] + qk[1, r] * p[4] + qk[2, r] * p[5]
+                for blk in range(4):  # p_l × Q v_lin, p_a × Q ω, p_l × Q a_cl, p_a × Q α
+                    o = 3 * (blk % 2)
+                    wts[rr, 2 + blk, r] = p[o + r1] * vecs[blk, r2] - p[o + r2] * vecs[blk, r1]
+        for t in range(ncol):
+            c = cols[t]
+            for side in range(2):
+                i = i_s if side == 1 else ip
+                lin, ang = x[side, 0:3], x[side, 3:6]
                 for r in range(3):
                     r1, r2 = (r + 1) % 3, (r + 2) % 3
-                    loc[6 + r, c] = adq[i, r, c] + ang[r1] * vdq[i, r2, c] - ang[r2] * vdq[i, r1, c] \
+                    ls[side, r] = vdq[i, r, c]
+                    # a_cl = a_lin + ω × v: its derivatives by the product rule
+                    ls[side, 6 + r] = adq[i, r, c] + ang[r1] * vdq[i, r2, c] \
+                        - ang[r2] * vdq[i, r1, c] \
                         - (lin[r1] * vdq[i, 3 + r2, c] - lin[r2] * vdq[i, 3 + r1, c])
-                    loc[12 + r, c] = adv[i, r, c] + ang[r1] * jac[i, r2, c] - ang[r2] * jac[i, r1, c] \
+                    ls[side, 12 + r] = adv[i, r, c] + ang[r1] * jac[i, r2, c] \
+                        - ang[r2] * jac[i, r1, c] \
                         - (lin[r1] * jac[i, 3 + r2, c] - lin[r2] * jac[i, 3 + r1, c])
-            sign = 1.0 if side == 1 else -1.0
-            for blk in range(6):  # rotate into C (Q for the successor, I for C itself)
-                if blk % 2 == 1 and not angular:
-                    continue
-                for r in range(3):
-                    for c in range(nv):
-                        if side == 1:
-                            val = qk[r, 0] * loc[3 * blk, c] + qk[r, 1] * loc[3 * blk + 1, c] \
-                                + qk[r, 2] * loc[3 * blk + 2, c]
-                        else:
-                            val = loc[3 * blk + r, c]
-                        dy[3 * blk + r, c] += sign * val
-            if side == 1:  # R_C turns with the predecessor: - [Q x_succ]× J_rel
-                a_cl[0] = x[1, 6] + ang[1] * lin[2] - ang[2] * lin[1]
-                a_cl[1] = x[1, 7] + ang[2] * lin[0] - ang[0] * lin[2]
-                a_cl[2] = x[1, 8] + ang[0] * lin[1] - ang[1] * lin[0]
-                for r in range(3):
-                    vecs[0, r] = qk[r, 0] * lin[0] + qk[r, 1] * lin[1] + qk[r, 2] * lin[2]
-                    vecs[1, r] = qk[r, 0] * ang[0] + qk[r, 1] * ang[1] + qk[r, 2] * ang[2]
-                    vecs[2, r] = qk[r, 0] * a_cl[0] + qk[r, 1] * a_cl[1] + qk[r, 2] * a_cl[2]
-                    vecs[3, r] = (qk[r, 0] * x[1, 9] + qk[r, 1] * x[1, 10]
-                                  + qk[r, 2] * x[1, 11])
-                for blk in range(4):
-                    if blk % 2 == 1 and not angular:
-                        continue
-                    y = vecs[blk]
-                    for r in range(3):
-                        r1, r2 = (r + 1) % 3, (r + 2) % 3
-                        for c in range(nv):  # ([y]× jr)[r] = y[r1] jr[r2] - y[r2] jr[r1]
-                            dy[3 * blk + r, c] -= y[r1] * jr[r2, c] - y[r2] * jr[r1, c]
-        for rr in range(nr):
-            for c in range(nv):
+                    if angular:
+                        ls[side, 3 + r] = vdq[i, 3 + r, c]
+                        ls[side, 9 + r] = adq[i, 3 + r, c]
+                        ls[side, 15 + r] = adv[i, 3 + r, c]
+            for rr in range(nr):
+                p = rows6[r0 + rr]
                 b, a, g = 0.0, 0.0, 0.0
-                for q in range(6):
-                    p = rows6[r0 + rr, q]
-                    if p != 0.0:
-                        b += p * dy[q, c]
-                        a += p * dy[6 + q, c]
-                        g += p * dy[12 + q, c]
+                for r in range(3):
+                    wl, j = wts[rr, 0, r], jr[r, c]
+                    b += wl * ls[1, r] - p[r] * ls[0, r] - wts[rr, 2, r] * j
+                    a += wl * ls[1, 6 + r] - p[r] * ls[0, 6 + r] - wts[rr, 4, r] * j
+                    g += wl * ls[1, 12 + r] - p[r] * ls[0, 12 + r]
+                    if angular:
+                        wa = wts[rr, 1, r]
+                        b += wa * ls[1, 3 + r] - p[3 + r] * ls[0, 3 + r] - wts[rr, 3, r] * j
+                        a += wa * ls[1, 9 + r] - p[3 + r] * ls[0, 9 + r] - wts[rr, 5, r] * j
+                        g += wa * ls[1, 15 + r] - p[3 + r] * ls[0, 15 + r]
                 B[r0 + rr, c], A[r0 + rr, c], Gv[r0 + rr, c] = b, a, g
 
 

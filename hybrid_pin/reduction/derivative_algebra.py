@@ -81,7 +81,8 @@ def force_rotation_term(rows6, loop_rows, Q, j_rel, jac, mu, R, d_u):
     w, ws = np.empty(6), np.empty(6)
     jr, qj, rot, js = np.empty((3, n)), np.empty((3, n)), np.empty((6, n)), np.empty((6, n))
     for k in range(loop_rows.shape[0]):
-        r0, nr = loop_rows[k, 0], loop_rows[k, 1]
+        r0, nr, ncol = loop_rows[k, 0], loop_rows[k, 1], loop_rows[k, 2]
+        cols = loop_rows[k, 3:3 + ncol]  # (J_rel and J_succ are zero off these columns)
         for c in range(6):
             acc = 0.0
             for r in range(nr):
@@ -91,13 +92,13 @@ def force_rotation_term(rows6, loop_rows, Q, j_rel, jac, mu, R, d_u):
         for b in range(n):
             for a in range(3):
                 acc = 0.0
-                for i in range(nq):
-                    acc += jk[a, i] * R[i, b]
+                for t in range(ncol):
+                    acc += jk[a, cols[t]] * R[cols[t], b]
                 jr[a, b] = acc
             for a in range(6):
                 acc = 0.0
-                for i in range(nq):
-                    acc += jsk[a, i] * R[i, b]
+                for t in range(ncol):
+                    acc += jsk[a, cols[t]] * R[cols[t], b]
                 js[a, b] = acc
         for a in range(3):  # successor axes: Qᵀ (f, m), Qᵀ J_rel R
             ws[a] = qk[0, a] * w[0] + qk[1, a] * w[1] + qk[2, a] * w[2]
@@ -131,15 +132,18 @@ def project_derivatives(R, H, B, A, Gv, dq, dv, M, tau_prime, d_u, d_du, m_bar, 
     br, t, gr = np.empty((nc, n)), np.empty((nc, n)), np.empty((nc, n))
     dsdu, pr = np.empty((nq, n)), np.empty((nq, n))
     x, y, xh = np.empty((n, nq)), np.empty((n, nq)), np.empty((n, nc))
-    for r in range(nc):
-        for b in range(n):
-            sb, sa, sg = 0.0, 0.0, 0.0
-            for i in range(nq):
-                rib = R[i, b]
-                sb += B[r, i] * rib
-                sa += A[r, i] * rib
-                sg += Gv[r, i] * rib
-            br[r, b], t[r, b], gr[r, b] = sb, sa, sg
+    for k in range(loop_rows.shape[0]):  # (a loop's rows are zero off its columns)
+        r0, nr, ncol = loop_rows[k, 0], loop_rows[k, 1], loop_rows[k, 2]
+        for r in range(r0, r0 + nr):
+            for b in range(n):
+                sb, sa, sg = 0.0, 0.0, 0.0
+                for c in range(ncol):
+                    i = loop_rows[k, 3 + c]
+                    rib = R[i, b]
+                    sb += B[r, i] * rib
+                    sa += A[r, i] * rib
+                    sg += Gv[r, i] * rib
+                br[r, b], t[r, b], gr[r, b] = sb, sa, sg
     corr = w_corr.shape[0] > 0
     for i in range(nq):
         for b in range(n):
