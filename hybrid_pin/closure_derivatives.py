@@ -39,8 +39,8 @@ from hybrid_pin.kernels.compiled_math import jit
 __all__ = ["skew", "element_view", "ClosureFrames",
            "closure_row_derivatives", "compute_closure_derivatives", "frame_derivatives"]
 
-#: the ``pin.Data`` objects whose frame-rotation view a :class:`ClosureFrames` keeps (the
-#: dynamics' own and the payload copies a controller alternates between)
+#: the ``pin.Data`` objects whose views of the world kinematics a :class:`ClosureFrames` keeps
+#: (the dynamics' own and the payload copies a controller alternates between)
 VIEWS_KEPT = 8
 
 
@@ -94,8 +94,10 @@ class ClosureFrames:
     def __init__(self, robot) -> None:
         nv, m, nc = robot.model.nv, len(robot.loops), robot.n_constraints
         self.frames = [f for lp in robot.loops for f in (lp.pred_frame, lp.succ_frame)]
-        self.vdq, self.adq = np.zeros((2 * m, 6, nv)), np.zeros((2 * m, 6, nv))
-        self.adv, self.jac = np.zeros((2 * m, 6, nv)), np.zeros((2 * m, 6, nv))
+        #: per frame, LOCAL ∂v/∂s, ∂a/∂s, ∂a/∂ṡ and J_L, (4, 2m, 6, nv): one array for the
+        #: compiled calls (each array argument costs its dispatch ~0.1 μs), views below
+        self.fd = np.zeros((4, 2 * m, 6, nv))
+        self.vdq, self.adq, self.adv, self.jac = self.fd[0], self.fd[1], self.fd[2], self.fd[3]
         self.rot = np.zeros((2 * m, 3, 3))
         self.rows6 = np.zeros((nc, 6))  # the rows P, a point loop's padded with zeros
         #: per loop: first row, number of rows, number of columns c, then the c velocity
@@ -111,10 +113,9 @@ class ClosureFrames:
                            for j in list(model.supports[model.frames[f].parentJoint])[1:]})
             self.loop_rows[k, :3] = (sl.start, sl.stop - sl.start, len(cols))
             self.loop_rows[k, 3:3 + len(cols)] = cols
-        self.B, self.A, self.Gv = np.zeros((nc, nv)), np.zeros((nc, nv)), np.zeros((nc, nv))
+        self.bag = np.zeros((3, nc, nv))  # B, A, Gv (views below)
+        self.B, self.A, self.Gv = self.bag[0], self.bag[1], self.bag[2]
         self.Q, self.j_rel = np.zeros((m, 3, 3)), np.zeros((m, 3, nv))
-        self.frame_ids = np.array(self.frames, dtype=np.int64)
-        self.nframes = robot.model.nframes
         for j in range(1, model.njoints):  # (the formulas of local_frame_derivatives: 1-DoF)
             if model.joints[j].nv != 1:
                 raise HybridPinError(f"joint {model.names[j]!r} has {model.joints[j].nv} "
@@ -136,31 +137,6 @@ class ClosureFrames:
         self.o_rot, self.o_trans = np.zeros((nj, 3, 3)), np.zeros((nj, 3))
         #: id(data) -> (data, views of its ov, oa, oMi rotations, translations, or None)
         self.tree_views: dict[int, tuple[pin.Data, tuple | None]] = {}
-        #: id(data) -> (data, view of its oMf rotations or None): the tree and payload copies
-        self.views: dict[int, tuple[pin.Data, np.ndarray | None]] = {}
-
-    def rotation_view(self, data: pin.Data) -> np.ndarray | None:
-        """(nframes, 3, 3) view of the rotations of ``data.oMf`` (:func:`element_view`; kept
-        for the last few ``data`` objects, each held alive here), or None."""
-        if not self.frames:
-            return None
-        entry = self.views.get(id(data))
-        if entry is None or entry[0] is not data:
-            if len(self.views) >= VIEWS_KEPT:
-                self.views.pop(next(iter(self.views)))
-            entry = self.views[id(data)] = (data, element_view(data.oMf, "rotation",
-                                                               self.nframes, self.frames))
-        return entry[1]
-
-    def gather_rotations(self, data: pin.Data) -> None:
-        """The frames' rotations R_f (world) into ``rot`` from ``data.oMf`` (one numpy call on
-        the view of :meth:`rotation_view`; element by element where there is none)."""
-        view = self.rotation_view(data)
-        if view is not None:
-            np.take(view, self.frame_ids, axis=0, out=self.rot)
-            return
-        for i, fid in enumerate(self.frames):
-            self.rot[i] = data.oMf[fid].rotation
 
     def world_kinematics(self, data: pin.Data) -> tuple:
         """(ov, oa, oMi rotations, oMi translations) of ``data``: views of its vectors
@@ -192,13 +168,12 @@ class ClosureFrames:
         ov, oa, o_rot, o_trans = self.world_kinematics(data)
         frame_derivatives(local_frame_derivatives)(
             data.J, ov, oa, o_rot, o_trans, self.parents, self.jmf_rot, self.jmf_trans,
-            self.support, self.idx_v, self.vdq, self.adq, self.adv, self.jac, self.rot,
-            rotations)
+            self.support, self.idx_v, self.fd, self.rot, rotations)
 
 
 @jit
 def local_frame_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_trans, support,
-                            idx_v, vdq, adq, adv, jac, rot, rotations):
+                            idx_v, fd, rot, rotations):
     """Per closure frame f on joint b, the LOCAL derivatives of Pinocchio's
     ``getFrameAccelerationDerivatives`` from the world kinematics (motions [v; ω] at the world
     origin: S_k the column of joint k in ``jw`` = data.J, V_k = ov[k], A_k = oa[k]), for every
@@ -206,6 +181,7 @@ def local_frame_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_tr
     ∂v_L/∂q_k = X_f⁻¹ (V_k × S_k), ∂a_L/∂q̇_k = X_f⁻¹ (S_k × (V_b - 2 V_k)),
     ∂a_L/∂q_k = X_f⁻¹ (A_k × S_k + (V_b - V_k) × (S_k × V_k)) (revolute and prismatic
     joints; × the motion cross product). With ``rotations`` R_f into rot."""
+    vdq, adq, adv, jac = fd[0], fd[1], fd[2], fd[3]
     m6, tw = np.empty((4, 6)), np.empty((3, 6))  # (rows filled in place: no temporaries)
     rf, pf = np.empty((3, 3)), np.empty(3)
     # S_k, V_k, A_k copied into rows of one C array: every _cross_to call then has one
@@ -266,14 +242,15 @@ def _cross_to(x, y, out, keep):
 
 
 @jit
-def closure_row_derivatives(rows6, loop_rows, rot, vdq, adq, adv, jac, ds, dds, B, A, Gv, Q,
-                            j_rel):
+def closure_row_derivatives(rows6, loop_rows, rot, fd, ds, dds, bag, Q, j_rel):
     """B = ∂(J ṡ)/∂s, A = ∂(J s̈ + γ)/∂s, Gv = ∂γ/∂ṡ (nc, nv) and per loop Q = R_Cᵀ R_succ and
     J_rel (module docstring) from the frames' LOCAL derivatives (ClosureFrames' arrays), on the
     columns ``loop_rows`` lists (the others written zero). A row p = [p_l; p_a] (in C) of
     ∂y/∂s is formed as (Qᵀ p)·∂x_succ/∂s - p·∂x_pred/∂s - (p × Q x_succ)·J_rel, block by
     block (p_l with the linear, p_a with the angular vectors)."""
     nv = ds.shape[0]
+    vdq, adq, adv, jac = fd[0], fd[1], fd[2], fd[3]
+    B, A, Gv = bag[0], bag[1], bag[2]
     x = np.empty((2, 12))    # per side: LOCAL v (6), spatial a (6)
     ls = np.empty((2, 18))   # per side, one column: ∂(v_lin, ω, a_cl, α)/∂s, ∂(a_cl, α)/∂ṡ
     vecs = np.empty((4, 3))  # Q (v_lin, ω, a_cl, α) of the successor
@@ -377,6 +354,5 @@ def compute_closure_derivatives(model: pin.Model, data: pin.Data, cf: ClosureFra
     already holds this state's); returns ``cf``."""
     cf.gather(model, data, rotations)
     frame_derivatives(closure_row_derivatives)(
-        cf.rows6, cf.loop_rows, cf.rot, cf.vdq, cf.adq, cf.adv, cf.jac, ds, dds, cf.B, cf.A,
-        cf.Gv, cf.Q, cf.j_rel)
+        cf.rows6, cf.loop_rows, cf.rot, cf.fd, ds, dds, cf.bag, cf.Q, cf.j_rel)
     return cf

@@ -77,21 +77,6 @@ def test_no_view_of_arrays_that_are_not_one_vector():
     assert element_view(items, "vector", 5) is None
 
 
-def test_closure_frames_gather_the_rotations_with_or_without_the_view():
-    robot = robot_of("forging")
-    data = robot.model.createData()
-    s = solve_assembly(robot, state_u("forging", np.random.default_rng(5))).s
-    pin.framesForwardKinematics(robot.model, data, s)
-    ref = np.array([data.oMf[f].rotation for f in ClosureFrames(robot).frames])
-    cf = ClosureFrames(robot)
-    cf.gather_rotations(data)
-    assert np.abs(cf.rot - ref).max() <= EXACT
-    cf.views[id(data)] = (data, None)  # as where no view can be made
-    cf.rot[:] = 0.0
-    cf.gather_rotations(data)
-    assert np.abs(cf.rot - ref).max() <= EXACT
-
-
 #: the compiled LOCAL frame derivatives against Pinocchio's: the same quantities by two
 #: algorithms in double precision (measured worst 1.7e-15 relative to max(1, |entry|))
 FRAME_TOL = 1e-12
@@ -135,8 +120,8 @@ def test_frame_derivatives_are_pinocchios(name, pass_):
         pinocchio_route.vdq[:], pinocchio_route.adq[:], pinocchio_route.adv[:] = ref[:3]
         pinocchio_route.jac[:], pinocchio_route.rot[:] = ref[3:]
         for c in (cf, pinocchio_route):
-            closure_row_derivatives.py_func(c.rows6, c.loop_rows, c.rot, c.vdq, c.adq, c.adv,
-                                            c.jac, ds, dds, c.B, c.A, c.Gv, c.Q, c.j_rel)
+            closure_row_derivatives.py_func(c.rows6, c.loop_rows, c.rot, c.fd, ds, dds, c.bag,
+                                            c.Q, c.j_rel)
         for part in ("B", "A", "Gv"):
             assert _close(getattr(cf, part), getattr(pinocchio_route, part)) <= FRAME_TOL
 

@@ -1,10 +1,11 @@
 """The compiled algebra of the minimal-form derivatives (:mod:`hybrid_pin.reduction.derivatives`:
-symbols, derivation and who calls what): the closure forces μ = Hᵀ τ' as joint-local external
-forces, the chain rule formed on R's n columns (:func:`project_derivatives`, with the closure
-forces' rotation term), s̈ and τ' at ü (:func:`lifted_accelerations`), the forward solve
-(:func:`forward_state`) and ∂ü/∂x = -M̄⁻¹ ∂τ_u/∂x (:func:`invert_derivatives`). Compiled with
-numba where :func:`hybrid_pin.kernels.compiled.compiled_algebra` serves, the same functions in
-Python otherwise (:func:`hybrid_pin.closure_derivatives.frame_derivatives`)."""
+symbols, derivation and who calls what): the closure forces μ = Hᵀ τ' and their term in
+∂τ/∂s (:func:`closure_force_term`), the chain rule formed on R's n columns
+(:func:`project_derivatives`, with the closure forces' rotation term), s̈ and τ' at ü
+(:func:`lifted_accelerations`), the forward solve (:func:`forward_state`) and
+∂ü/∂x = -M̄⁻¹ ∂τ_u/∂x (:func:`invert_derivatives`). Compiled with numba where
+:func:`hybrid_pin.kernels.compiled.compiled_algebra` serves, the same functions in Python
+otherwise (:func:`hybrid_pin.closure_derivatives.frame_derivatives`)."""
 
 from __future__ import annotations
 
@@ -14,62 +15,72 @@ from hybrid_pin.closure_derivatives import closure_row_derivatives, local_frame_
 from hybrid_pin.kernels.compiled_math import jit
 from hybrid_pin.kernels.compiled_terms import cholesky_solve, solve_projected
 
-__all__ = ["closure_forces", "force_rotation_term", "project_derivatives", "chain_derivatives",
+__all__ = ["closure_force_term", "force_rotation_term", "project_derivatives", "chain_derivatives",
            "lifted_accelerations", "forward_state", "invert_derivatives"]
 
 
 @jit
-def closure_forces(H, tau_prime, mu, rows6, loop_rows, rot, jmf_rot, jmf_trans, parents, F,
-                   oMf_rot, frame_ids):
-    """The closure frames' rotations into rot from oMf_rot (all frames' rotations, a view of
-    ``data.oMf``) when it has rows (else rot holds them already), μ = Hᵀ τ' into mu, then add
-    to F (njoints, 6), joint-local, the closure forces of μ: W = Pᵀ μ (in C) on the successor
-    at its cut point and -W on the predecessor (Φ = τ' - Jᵀ μ is rnea with them)."""
-    if oMf_rot.shape[0] > 0:
-        for i in range(frame_ids.shape[0]):
-            for a in range(3):
-                for b in range(3):
-                    rot[i, a, b] = oMf_rot[frame_ids[i], a, b]
+def closure_force_term(H, tau_prime, mu, rows6, loop_rows, rot, jmf_trans, o_rot, o_trans,
+                       parents, support, idx_v, jw, corr):
+    """μ = Hᵀ τ' into mu, then add to corr (nq, nq) G = ∂(Σ J_jᵀ F_j)/∂s of the closure forces
+    held fixed in their joints' frames (the term Pinocchio's ``computeRNEADerivatives`` gives an
+    external force): per loop W = Pᵀ μ (in C), F = R_C W in world axes at the successor frame's
+    origin and -F at the predecessor's. For a spatial force F fixed in the body of joint j and
+    i, k on j's support, ∂S_i/∂s_k = S_k × S_i (k before i) and ∂F/∂s_k = S_k ×* F, so
+    ∂(S_iᵀ F)/∂s_k = (S_i × S_k)·F for i before k and zero otherwise (the two terms cancel for
+    k before i). S_k: the world motion columns of ``jw`` (data.J), [v; ω] at the origin; rot:
+    the closure frames' rotations (pred at 2k: R_C)."""
     for r in range(mu.shape[0]):
         acc = 0.0
         for i in range(H.shape[0]):
             acc += H[i, r] * tau_prime[i]
         mu[r] = acc
-    tmp = np.empty((6, 3))  # rows: f, m in C; in world; in the frame of the side
+    w, fw = np.empty(6), np.empty(6)
     for k in range(loop_rows.shape[0]):
         r0, nr = loop_rows[k, 0], loop_rows[k, 1]
-        for c in range(3):
-            f, m = 0.0, 0.0
+        for c in range(6):
+            acc = 0.0
             for r in range(nr):
-                f += rows6[r0 + r, c] * mu[r0 + r]
-                m += rows6[r0 + r, 3 + c] * mu[r0 + r]
-            tmp[0, c], tmp[1, c] = f, m
-        ip, i_s = 2 * k, 2 * k + 1
-        for a in range(3):  # world: R_C (f, m)
-            tmp[2, a] = rot[ip, a, 0] * tmp[0, 0] + rot[ip, a, 1] * tmp[0, 1] + rot[ip, a, 2] * tmp[0, 2]
-            tmp[3, a] = rot[ip, a, 0] * tmp[1, 0] + rot[ip, a, 1] * tmp[1, 1] + rot[ip, a, 2] * tmp[1, 2]
+                acc += rows6[r0 + r, c] * mu[r0 + r]
+            w[c] = acc
+        rc = rot[2 * k]
         for side in range(2):
-            i = i_s if side == 1 else ip
-            for a in range(3):
-                if side == 1:  # successor axes: R_succᵀ R_C (f, m)
-                    tmp[4, a] = rot[i, 0, a] * tmp[2, 0] + rot[i, 1, a] * tmp[2, 1] + rot[i, 2, a] * tmp[2, 2]
-                    tmp[5, a] = rot[i, 0, a] * tmp[3, 0] + rot[i, 1, a] * tmp[3, 1] + rot[i, 2, a] * tmp[3, 2]
-                else:  # -W on the predecessor, in C = its frame
-                    tmp[4, a], tmp[5, a] = -tmp[0, a], -tmp[1, a]
-            j = parents[i]
-            fj0 = jmf_rot[i, 0, 0] * tmp[4, 0] + jmf_rot[i, 0, 1] * tmp[4, 1] + jmf_rot[i, 0, 2] * tmp[4, 2]
-            fj1 = jmf_rot[i, 1, 0] * tmp[4, 0] + jmf_rot[i, 1, 1] * tmp[4, 1] + jmf_rot[i, 1, 2] * tmp[4, 2]
-            fj2 = jmf_rot[i, 2, 0] * tmp[4, 0] + jmf_rot[i, 2, 1] * tmp[4, 1] + jmf_rot[i, 2, 2] * tmp[4, 2]
-            t0, t1, t2 = jmf_trans[i, 0], jmf_trans[i, 1], jmf_trans[i, 2]
-            F[j, 0] += fj0
-            F[j, 1] += fj1
-            F[j, 2] += fj2
-            for a in range(3):
-                F[j, 3 + a] += jmf_rot[i, a, 0] * tmp[5, 0] + jmf_rot[i, a, 1] * tmp[5, 1] \
-                    + jmf_rot[i, a, 2] * tmp[5, 2]
-            F[j, 3] += t1 * fj2 - t2 * fj1
-            F[j, 4] += t2 * fj0 - t0 * fj2
-            F[j, 5] += t0 * fj1 - t1 * fj0
+            i = 2 * k + side
+            sign = 1.0 if side == 1 else -1.0
+            b = parents[i]
+            p0, p1, p2 = o_trans[b, 0], o_trans[b, 1], o_trans[b, 2]
+            p0 += o_rot[b, 0, 0] * jmf_trans[i, 0] + o_rot[b, 0, 1] * jmf_trans[i, 1] \
+                + o_rot[b, 0, 2] * jmf_trans[i, 2]
+            p1 += o_rot[b, 1, 0] * jmf_trans[i, 0] + o_rot[b, 1, 1] * jmf_trans[i, 1] \
+                + o_rot[b, 1, 2] * jmf_trans[i, 2]
+            p2 += o_rot[b, 2, 0] * jmf_trans[i, 0] + o_rot[b, 2, 1] * jmf_trans[i, 1] \
+                + o_rot[b, 2, 2] * jmf_trans[i, 2]
+            for a in range(3):  # world axes: f = R_C f_C, n = R_C m_C + p × f
+                fw[a] = sign * (rc[a, 0] * w[0] + rc[a, 1] * w[1] + rc[a, 2] * w[2])
+                fw[3 + a] = sign * (rc[a, 0] * w[3] + rc[a, 1] * w[4] + rc[a, 2] * w[5])
+            fw[3] += p1 * fw[2] - p2 * fw[1]
+            fw[4] += p2 * fw[0] - p0 * fw[2]
+            fw[5] += p0 * fw[1] - p1 * fw[0]
+            for t in range(support.shape[1]):
+                ji = support[i, t]
+                if ji < 0:
+                    break
+                ci = idx_v[ji]
+                v0, v1, v2 = jw[0, ci], jw[1, ci], jw[2, ci]
+                o0, o1, o2 = jw[3, ci], jw[4, ci], jw[5, ci]
+                for t2 in range(t + 1, support.shape[1]):
+                    jk = support[i, t2]
+                    if jk < 0:
+                        break
+                    ck = idx_v[jk]
+                    u0, u1, u2 = jw[0, ck], jw[1, ck], jw[2, ck]
+                    q0, q1, q2 = jw[3, ck], jw[4, ck], jw[5, ck]
+                    # S_i × S_k = [ω_i × v_k + v_i × ω_k; ω_i × ω_k], dotted with F
+                    corr[ci, ck] += (o1 * u2 - o2 * u1 + v1 * q2 - v2 * q1) * fw[0] \
+                        + (o2 * u0 - o0 * u2 + v2 * q0 - v0 * q2) * fw[1] \
+                        + (o0 * u1 - o1 * u0 + v0 * q1 - v1 * q0) * fw[2] \
+                        + (o1 * q2 - o2 * q1) * fw[3] + (o2 * q0 - o0 * q2) * fw[4] \
+                        + (o0 * q1 - o1 * q0) * fw[5]
 
 
 @jit
@@ -119,19 +130,26 @@ def force_rotation_term(rows6, loop_rows, Q, j_rel, jac, mu, R, d_u):
 
 
 @jit
-def project_derivatives(R, H, B, A, Gv, dq, dv, M, tau_prime, d_u, d_du, m_bar, tau_u, rows6,
-                        loop_rows, Q, j_rel, jac, mu, w_corr):
+def project_derivatives(R, H, bag, dq, dv, M, tau_prime, out, rows6, loop_rows, Q, j_rel, fd, mu,
+                        corr):
     """The chain rule of the module docstring, formed on R's n columns: with X = Rᵀ M,
     Y = Rᵀ ∂τ/∂ṡ, ∂ṡ/∂u = -H B R and T = A R + G_v ∂ṡ/∂u,
     ∂τ_u/∂u = Rᵀ Φ_s R + Y ∂ṡ/∂u - X H T, ∂τ_u/∂u̇ = Y R - X H G_v R, M̄ = X R and
-    τ_u = Rᵀ τ'; Φ_s = dq - w_corr (w_corr: the world loads' rotation term, or (0, 0)) minus
-    the closure forces' rotation term (:func:`force_rotation_term`). dq, dv, M are read, never
-    written. False when an entry of τ_u, ∂τ_u/∂u or ∂τ_u/∂u̇ is not finite."""
+    τ_u = Rᵀ τ'; Φ_s = dq - corr (corr: the closure forces' term of
+    :func:`closure_force_term` plus the world loads' rotation term) minus the closure forces'
+    rotation term (:func:`force_rotation_term`). dq, dv, M are read, never
+    written. ``bag``: B, A, G_v (3, nc, nq); ``fd``: the frames' derivatives (their J_L in
+    ``fd[3]``); ``out`` (3n + 1, n): ∂τ_u/∂u, ∂τ_u/∂u̇, M̄ and τ_u (one array, one argument).
+    False when an entry of τ_u, ∂τ_u/∂u or ∂τ_u/∂u̇ is not finite."""
     nq, n = R.shape
+    B, A, Gv = bag[0], bag[1], bag[2]
+    d_u, d_du, m_bar, tau_u = out[0:n], out[n:2 * n], out[2 * n:3 * n], out[3 * n]
     nc = H.shape[1]
     br, t, gr = np.empty((nc, n)), np.empty((nc, n)), np.empty((nc, n))
-    dsdu, pr = np.empty((nq, n)), np.empty((nq, n))
-    x, y, xh = np.empty((n, nq)), np.empty((n, nq)), np.empty((n, nc))
+    dsdu = np.zeros((nq, n))
+    x, y, z, xh = np.zeros((n, nq)), np.zeros((n, nq)), np.zeros((n, nq)), np.zeros((n, nc))
+    # (products in axpy form: the innermost loop runs along a row; R's rows of u hold one 1
+    # and H's rows of u are zero, so their zero entries are skipped)
     for k in range(loop_rows.shape[0]):  # (a loop's rows are zero off its columns)
         r0, nr, ncol = loop_rows[k, 0], loop_rows[k, 1], loop_rows[k, 2]
         for r in range(r0, r0 + nr):
@@ -144,45 +162,49 @@ def project_derivatives(R, H, B, A, Gv, dq, dv, M, tau_prime, d_u, d_du, m_bar, 
                     sa += A[r, i] * rib
                     sg += Gv[r, i] * rib
                 br[r, b], t[r, b], gr[r, b] = sb, sa, sg
-    corr = w_corr.shape[0] > 0
-    for i in range(nq):
-        for b in range(n):
-            acc, p = 0.0, 0.0
-            for r in range(nc):
-                acc -= H[i, r] * br[r, b]
-            for j in range(nq):
-                p += (dq[i, j] - w_corr[i, j]) * R[j, b] if corr else dq[i, j] * R[j, b]
-            dsdu[i, b], pr[i, b] = acc, p
-    for r in range(nc):
-        for b in range(n):
-            acc = t[r, b]
-            for i in range(nq):
-                acc += Gv[r, i] * dsdu[i, b]
-            t[r, b] = acc
+    for i in range(nq):  # ∂ṡ/∂u = -H B R
+        for r in range(nc):
+            h = H[i, r]
+            if h != 0.0:
+                for b in range(n):
+                    dsdu[i, b] -= h * br[r, b]
+    for k in range(loop_rows.shape[0]):  # T = A R + G_v ∂ṡ/∂u
+        r0, nr, ncol = loop_rows[k, 0], loop_rows[k, 1], loop_rows[k, 2]
+        for r in range(r0, r0 + nr):
+            for c in range(ncol):
+                i = loop_rows[k, 3 + c]
+                g = Gv[r, i]
+                for b in range(n):
+                    t[r, b] += g * dsdu[i, b]
+    for i in range(nq):  # X = Rᵀ M, Y = Rᵀ ∂τ/∂ṡ, Z = Rᵀ Φ_s (before the rotation term)
+        for a in range(n):
+            ria = R[i, a]
+            if ria != 0.0:
+                for j in range(nq):
+                    x[a, j] += ria * M[i, j]
+                    y[a, j] += ria * dv[i, j]
+                    z[a, j] += ria * (dq[i, j] - corr[i, j])
     for a in range(n):
         for j in range(nq):
-            sx, sy = 0.0, 0.0
-            for i in range(nq):
-                sx += R[i, a] * M[i, j]
-                sy += R[i, a] * dv[i, j]
-            x[a, j], y[a, j] = sx, sy
-        for r in range(nc):
-            acc = 0.0
-            for j in range(nq):
-                acc += x[a, j] * H[j, r]
-            xh[a, r] = acc
+            xa = x[a, j]
+            for r in range(nc):
+                xh[a, r] += xa * H[j, r]
     for a in range(n):
         for b in range(n):
-            su, sdu, sm = 0.0, 0.0, 0.0
-            for i in range(nq):
-                su += R[i, a] * pr[i, b] + y[a, i] * dsdu[i, b]
-                sdu += y[a, i] * R[i, b]
-                sm += x[a, i] * R[i, b]
-            for r in range(nc):
-                su -= xh[a, r] * t[r, b]
-                sdu -= xh[a, r] * gr[r, b]
-            d_u[a, b], d_du[a, b], m_bar[a, b] = su, sdu, sm
-    force_rotation_term(rows6, loop_rows, Q, j_rel, jac, mu, R, d_u)
+            d_u[a, b], d_du[a, b], m_bar[a, b] = 0.0, 0.0, 0.0
+        for i in range(nq):
+            za, ya, xa = z[a, i], y[a, i], x[a, i]
+            for b in range(n):
+                rib = R[i, b]
+                d_u[a, b] += za * rib + ya * dsdu[i, b]
+                d_du[a, b] += ya * rib
+                m_bar[a, b] += xa * rib
+        for r in range(nc):
+            xr = xh[a, r]
+            for b in range(n):
+                d_u[a, b] -= xr * t[r, b]
+                d_du[a, b] -= xr * gr[r, b]
+    force_rotation_term(rows6, loop_rows, Q, j_rel, fd[3], mu, R, d_u)
     acc = 0.0
     for a in range(n):
         for b in range(a + 1, n):
@@ -194,7 +216,6 @@ def project_derivatives(R, H, B, A, Gv, dq, dv, M, tau_prime, d_u, d_du, m_bar, 
         acc += s * 0.0
         for b in range(n):
             acc += d_u[a, b] * 0.0 + d_du[a, b] * 0.0
-    return acc == 0.0
     return acc == 0.0
 
 
@@ -258,16 +279,25 @@ def invert_derivatives(m_bar, d_u, d_du, m_inv, out_u, out_du):
 
 @jit
 def chain_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_trans, support, idx_v,
-                      vdq, adq, adv, jac, rot, rows6, loop_rows, ds, dds, B, A, Gv, Q, j_rel, R,
-                      H, dq, dv, M, tau_prime, d_u, d_du, m_bar, tau_u, mu, w_corr):
-    """After Pinocchio's derivative pass, in one compiled call: the closure frames' LOCAL
-    derivatives (:func:`~hybrid_pin.closure_derivatives.local_frame_derivatives`, their
-    rotations already in rot), the rows' B, A, G_v
+                      fd, rot, rows6, loop_rows, ds, dds, bag, Q, j_rel, R, H, dq, dv, M,
+                      tau_prime, out, mu, w_corr):
+    """After Pinocchio's derivative pass (the loads only as external forces), in one compiled
+    call: the closure frames' LOCAL derivatives and rotations
+    (:func:`~hybrid_pin.closure_derivatives.local_frame_derivatives`), μ and the closure
+    forces' term (:func:`closure_force_term`, added to w_corr: the world loads' rotation term,
+    or (0, 0) for none), the rows' B, A, G_v
     (:func:`~hybrid_pin.closure_derivatives.closure_row_derivatives`) and the chain rule
     (:func:`project_derivatives`, whose result it returns)."""
     local_frame_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_trans, support,
-                            idx_v, vdq, adq, adv, jac, rot, False)
-    closure_row_derivatives(rows6, loop_rows, rot, vdq, adq, adv, jac, ds, dds, B, A, Gv, Q,
-                            j_rel)
-    return project_derivatives(R, H, B, A, Gv, dq, dv, M, tau_prime, d_u, d_du, m_bar, tau_u,
-                               rows6, loop_rows, Q, j_rel, jac, mu, w_corr)
+                            idx_v, fd, rot, True)
+    nq = R.shape[0]
+    corr = np.zeros((nq, nq))
+    if w_corr.shape[0] > 0:
+        for i in range(nq):
+            for j in range(nq):
+                corr[i, j] = w_corr[i, j]
+    closure_force_term(H, tau_prime, mu, rows6, loop_rows, rot, jmf_trans, o_rot, o_trans,
+                       parents, support, idx_v, jw, corr)
+    closure_row_derivatives(rows6, loop_rows, rot, fd, ds, dds, bag, Q, j_rel)
+    return project_derivatives(R, H, bag, dq, dv, M, tau_prime, out, rows6, loop_rows, Q, j_rel,
+                               fd, mu, corr)

@@ -4,10 +4,12 @@ Pinocchio's ``computeRNEADerivatives``.
 
 Pinocchio takes external forces as a ``StdVec_Force`` (one ``pin.Force`` per joint, in the
 joint's frame). :class:`DerivativeBuffers` keeps one such vector and ``F``, a (njoints, 6)
-numpy view of its memory (:func:`hybrid_pin.closure_derivatives.element_view`), so the compiled
-algebra writes the closure forces into Pinocchio's vector directly: no ``pin.Force`` is built
-and no element is set from Python on the hot path. Where no view can be made, ``F`` is a plain
-array and :meth:`DerivativeBuffers.sync` copies it into the vector row by row.
+numpy view of its memory (:func:`hybrid_pin.closure_derivatives.element_view`), so the loads are
+written into Pinocchio's vector directly: no ``pin.Force`` is built and no element is set from
+Python on the hot path. Where no view can be made, ``F`` is a plain array and
+:meth:`DerivativeBuffers.sync` copies it into the vector row by row. (The closure forces
+are not external forces of Pinocchio's pass: their term is the compiled algebra's,
+:func:`~hybrid_pin.reduction.derivative_algebra.closure_force_term`.)
 """
 
 from __future__ import annotations
@@ -45,7 +47,6 @@ class DerivativeBuffers:
         self.rows = None if view is not None else [self.fext[j].vector for j in range(nj)]
         self.cf = ClosureFrames(robot)  # (its frames' parents and placements too)
         self.mu = np.zeros(robot.n_constraints)
-        self.no_rotations = np.zeros((0, 3, 3))  # (no view of data.oMf: cf.rot is gathered)
         #: no world-axes load: no rotation term on ∂τ/∂s (a (0, 0) array; else (nq, nq))
         self.no_correction = np.zeros((0, 0))
         self.tau_prime, self.dds, self.M = np.zeros(nq), np.zeros(nq), np.zeros((nq, nq))
@@ -79,13 +80,14 @@ def load_forces(model: pin.Model, data: pin.Data, ext: ResolvedLoads | None,
 
 def tree_forces(model: pin.Model, data: pin.Data, s: np.ndarray, ext: ResolvedLoads | None,
                 ws: DerivativeBuffers) -> tuple[bool, list[tuple[int, np.ndarray, np.ndarray]]]:
-    """The frame placements at s (Pinocchio's rnea does not update ``data.oMf``) and the loads
-    into ``ws.F`` (its other rows zero): (whether there are loads, the world-axes ones of
-    :func:`load_forces`)."""
+    """The loads at s as Pinocchio's external forces (``ws.F``, its other rows zero; the frame
+    placements computed for them, as Pinocchio's rnea does not update ``data.oMf``): (whether
+    there are loads, the world-axes ones of :func:`load_forces`). Nothing to do without
+    loads."""
+    if ext is None or len(ext.items) == 0:
+        return False, []
     pin.framesForwardKinematics(model, data, s)
     ws.F.fill(0.0)
-    loaded = ext is not None and len(ext.items) > 0
-    world = load_forces(model, data, ext, ws) if loaded else []
-    if loaded:
-        ws.sync()
-    return loaded, world
+    world = load_forces(model, data, ext, ws)
+    ws.sync()
+    return True, world

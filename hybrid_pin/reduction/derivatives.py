@@ -29,12 +29,15 @@ The forward dynamics ü = M̄⁻¹ (τ_u + Rᵀ τ_ext - C̄u̇ - Ḡ) is the in
 so at ü = FD(u, u̇, τ_u): ∂ü/∂x = -M̄⁻¹ ∂τ_u/∂x for x = u, u̇ and ∂ü/∂τ_u = M̄⁻¹ (the identity of
 Pinocchio's ABA derivatives).
 
-Who computes what. The tree: one ``pin.computeRNEADerivatives`` at (s, ṡ, s̈) with the loads and
-the closure forces μ as external forces (∂τ/∂s, ∂τ/∂ṡ, M: Pinocchio's, never reimplemented);
+Who computes what. The tree: one ``pin.computeRNEADerivatives`` at (s, ṡ, s̈) with the loads as
+external forces (τ' in its ``data.tau``, ∂τ/∂s, ∂τ/∂ṡ, M: Pinocchio's, never reimplemented);
 Pinocchio holds an external force fixed in its joint's frame, so the loads given in world axes
-and the closure force on the successor side (fixed in the predecessor's frame C) get their
-rotation term (F × ω) added here. The closures: B, A and G_v from the LOCAL frame velocity
-and acceleration derivatives of the two closure frames (those of Pinocchio's
+get their rotation term (F × ω) added here. The closure forces μ enter ∂τ/∂s as
+∂(Jᵀ μ)/∂s, in two parts: each side's force held fixed in its joint's frame,
+G_ik = (S_i × S_k)·F for joints i before k on that joint's support (the term Pinocchio gives an
+external force; :func:`~.derivative_algebra.closure_force_term`), and the successor side's
+rotation term (its force is fixed in the predecessor's frame C). The closures: B, A and G_v
+from the LOCAL frame velocity and acceleration derivatives of the two closure frames (those of Pinocchio's
 ``getFrameAccelerationDerivatives``, computed in one compiled call from the world kinematics
 ``computeRNEADerivatives`` leaves in its data: :mod:`hybrid_pin.closure_derivatives`), turned
 into the rows of :mod:`hybrid_pin.closures` (``f = P R_Cᵀ (p_succ - p_pred)``, the ``6d`` rows
@@ -45,12 +48,12 @@ acceleration), the row quantity is y = Q x_succ - x_pred and
 Every closure kind of the package (planar and spatial point loops, 6d welds) is served by these
 rows. No finite differences, no complex steps.
 
-Calls per state: Pinocchio's ``framesForwardKinematics``, ``rnea`` (and ``crba`` for the forward
-form) and ``computeRNEADerivatives``; the algebra between them in compiled calls
-(``closure_forces``, the closure frames' and rows' derivatives, ``project_derivatives``;
-``forward_state``, ``invert_derivatives``), which read the frame rotations from and write the
-closure forces into views of Pinocchio's own vectors (:mod:`.derivative_buffers`): no
-``pin.Force`` or ``SE3`` is built or read per call.
+Calls per state: Pinocchio's ``computeRNEADerivatives`` (and ``rnea`` and ``crba`` for the
+forward form; ``framesForwardKinematics`` where there are loads); the algebra after it in one
+compiled call (the closure frames' derivatives, μ and the closure forces' term, the rows'
+derivatives, the chain rule: ``chain_derivatives``; ``forward_state``, ``invert_derivatives``
+for the forward form), which reads the world kinematics from views of Pinocchio's own vectors
+(:mod:`.derivative_buffers`): no ``pin.Force`` or ``SE3`` is built or read per call.
 
 The derivative forms take u and u̇ (and ü or τ_u) and assemble s(u) on the per-state path (the
 warm step from the last state or from ``guess``), as :meth:`ReducedDynamics.inverse_dynamics`
@@ -68,7 +71,6 @@ from hybrid_pin.closure_derivatives import frame_derivatives, skew
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.reduction.derivative_algebra import (
     chain_derivatives,
-    closure_forces,
     forward_state,
     invert_derivatives,
 )
@@ -128,7 +130,8 @@ class ForwardDynamicsDerivatives:
 
 def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.ndarray,
                                 ds: np.ndarray, dds: np.ndarray, R: np.ndarray, H: np.ndarray,
-                                ws: DerivativeBuffers, tau_prime: np.ndarray, world: list
+                                ws: DerivativeBuffers, tau_prime: np.ndarray | None, world: list,
+                                loaded: bool
                                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]:
     """(τ_u, ∂τ_u/∂u, ∂τ_u/∂u̇, M̄, all finite) at the assembled state (s, ṡ, s̈) (module
     docstring), after :func:`~.derivative_buffers.tree_forces` at s.
@@ -139,33 +142,30 @@ def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.n
         s, ds, dds: (nq,) s, ṡ = R u̇, s̈ = R ü + Ṙu̇.
         R, H: (nq, n) and (nq, nc) velocity maps at s.
         ws: the derivative buffers of the robot (``ws.F`` holds the loads).
-        tau_prime: (nq,) τ' (rnea minus τ_ext at the state).
-        world: the world-axes loads (:func:`~.derivative_buffers.load_forces`).
+        tau_prime: (nq,) τ' (rnea minus τ_ext at the state), or None: then the τ' of
+            Pinocchio's derivative pass here (its ``data.tau``, the loads as external forces).
+        world, loaded: the world-axes loads (:func:`~.derivative_buffers.load_forces`) and
+            whether there are loads (both from ``tree_forces``).
     """
     cf = ws.cf
-    view = cf.rotation_view(data)
-    if view is None:
-        cf.gather_rotations(data)
-    frame_derivatives(closure_forces)(H, tau_prime, ws.mu, cf.rows6, cf.loop_rows, cf.rot,
-                                      cf.jmf_rot, cf.jmf_trans, cf.parents, ws.F,
-                                      ws.no_rotations if view is None else view, cf.frame_ids)
-    ws.sync()
-    dq, dv, M = pin.computeRNEADerivatives(model, data, s, ds, dds, ws.fext)
+    dq, dv, M = pin.computeRNEADerivatives(model, data, s, ds, dds, ws.fext) if loaded \
+        else pin.computeRNEADerivatives(model, data, s, ds, dds)
     # (views of Pinocchio's buffers, read only; this call fills both triangles of data.M)
+    if tau_prime is None:
+        tau_prime = data.tau  # (read only below)
     w_corr = ws.no_correction
     for fid, f_loc, m_loc in world:  # a world-axes load does not turn with its body
         j_f = pin.getFrameJacobian(model, data, fid, LOCAL)
         term = j_f.T @ np.vstack([skew(f_loc) @ j_f[3:], skew(m_loc) @ j_f[3:]])
         w_corr = term if w_corr.size == 0 else w_corr + term
     n = R.shape[1]
-    d_u, d_du, m_bar, tau_u = np.empty((n, n)), np.empty((n, n)), np.empty((n, n)), np.empty(n)
-    ov, oa, o_rot, o_trans = cf.world_kinematics(data)  # (the closure frames' rotations: cf.rot)
+    out = np.empty((3 * n + 1, n))  # ∂τ_u/∂u, ∂τ_u/∂u̇, M̄, τ_u: views of one new array
+    ov, oa, o_rot, o_trans = cf.world_kinematics(data)
     ok = frame_derivatives(chain_derivatives)(
         data.J, ov, oa, o_rot, o_trans, cf.parents, cf.jmf_rot, cf.jmf_trans, cf.support,
-        cf.idx_v, cf.vdq, cf.adq, cf.adv, cf.jac, cf.rot, cf.rows6, cf.loop_rows, ds, dds, cf.B,
-        cf.A, cf.Gv, cf.Q, cf.j_rel, R, H, dq, dv, M, tau_prime, d_u, d_du, m_bar, tau_u, ws.mu,
-        w_corr)
-    return tau_u, d_u, d_du, m_bar, bool(ok)
+        cf.idx_v, cf.fd, cf.rot, cf.rows6, cf.loop_rows, ds, dds, cf.bag, cf.Q, cf.j_rel, R, H,
+        dq, dv, M, tau_prime, out, ws.mu, w_corr)
+    return out[3 * n], out[:n], out[n:2 * n], out[2 * n:3 * n], bool(ok)
 
 
 def inverse_dynamics_derivatives(engine, ws: DerivativeBuffers, u, du, ddu, guess=None,
@@ -178,10 +178,8 @@ def inverse_dynamics_derivatives(engine, ws: DerivativeBuffers, u, du, ddu, gues
     s, H = engine.lift_checked(u, du, ddu, guess, check_limits)
     buf = engine.buffers  # (views: nothing below writes them)
     loaded, world = tree_forces(model, data, s, ext, ws)
-    tau_prime = pin.rnea(model, data, s, buf.ds, buf.dds, ws.fext) if loaded \
-        else pin.rnea(model, data, s, buf.ds, buf.dds)  # (a copy of data.tau)
     tau_u, d_u, d_du, m_bar, ok = compute_minimal_derivatives(
-        engine.robot, model, data, s, buf.ds, buf.dds, buf.R, H, ws, tau_prime, world)
+        engine.robot, model, data, s, buf.ds, buf.dds, buf.R, H, ws, None, world, loaded)
     if not ok:
         where = lambda: f"u = {np.asarray(u).tolist()}, du = {np.asarray(du).tolist()}"  # noqa: E731
         finite_result("tau_u", tau_u, where)
@@ -216,7 +214,7 @@ def forward_dynamics_derivatives(engine, ws: DerivativeBuffers, u, du, tau_u, gu
         raise HybridPinError(f"the forward dynamics at {where()} failed in the compiled solve "
                              "but not in numpy's (a bug: please report it)")
     _, d_u, d_du, m_bar, ok = compute_minimal_derivatives(engine.robot, model, data, s, ds, dds,
-                                                          R, H, ws, tau_prime, world)
+                                                          R, H, ws, tau_prime, world, loaded)
     m_inv, out_u, out_du = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
     if not (frame_derivatives(invert_derivatives)(m_bar, d_u, d_du, m_inv, out_u, out_du) and ok):
         if not np.isfinite(m_bar).all() or np.linalg.eigvalsh(m_bar).min() <= 0.0:

@@ -18,7 +18,7 @@ import numpy as np
 from hybrid_pin.closure_derivatives import frame_derivatives
 from hybrid_pin.kernels.compiled_math import jit
 from hybrid_pin.reduction.derivative_algebra import invert_derivatives, lifted_accelerations
-from hybrid_pin.reduction.derivative_buffers import DerivativeBuffers, tree_forces
+from hybrid_pin.reduction.derivative_buffers import DerivativeBuffers
 from hybrid_pin.reduction.derivatives import ForwardDynamicsDerivatives, compute_minimal_derivatives
 from hybrid_pin.reduction.fast import plain_arrays
 
@@ -94,9 +94,8 @@ def forward_derivatives_at(engine, ws: DerivativeBuffers, stage: KeptStage
     s, R, ds, dds, tau_prime = stage.s, stage.R, stage.ds, ws.dds, ws.tau_prime
     frame_derivatives(lifted_accelerations)(R, stage.rdot_du, stage.M, stage.h0, stage.ddu, dds,
                                              tau_prime)
-    tree_forces(model, data, s, None, ws)
     _, d_u, d_du, m_bar, ok = compute_minimal_derivatives(engine.robot, model, data, s, ds, dds,
-                                                          R, stage.H, ws, tau_prime, [])
+                                                          R, stage.H, ws, tau_prime, [], False)
     n = stage.n
     m_inv, out_u, out_du = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
     if not (ok and frame_derivatives(invert_derivatives)(m_bar, d_u, d_du, m_inv, out_u, out_du)):

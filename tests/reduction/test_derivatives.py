@@ -18,7 +18,6 @@ A mutation of the closure's second-order term is killed. No timing is asserted.
 from __future__ import annotations
 
 import functools
-import inspect
 import zlib
 
 import numpy as np
@@ -39,8 +38,7 @@ from _derivatives import (
 
 import hybrid_pin.reduction.derivatives as derivatives_module
 from hybrid_pin.exceptions import HybridPinError, JointLimitError
-from hybrid_pin.reduction import ReducedDynamics
-from hybrid_pin.reduction.derivative_algebra import project_derivatives
+from hybrid_pin.reduction import ReducedDynamics, derivative_algebra
 
 #: the issue's accuracy target against central differences (tests/_derivatives.STEP, extrapolated:
 #: truncation O(h⁴), round-off ~ε/h · |τ|; measured worst 2e-7 with plain differences)
@@ -201,20 +199,32 @@ def test_no_loads_is_bit_equal_to_empty_loads():
     assert np.array_equal(a.dtau_du, b.dtau_du) and np.array_equal(a.tau_u, b.tau_u)
 
 
-@pytest.mark.parametrize("part", ["B", "A", "Gv"])
+@pytest.mark.parametrize("part", ["B", "A", "Gv", "closure forces"])
 def test_a_mutated_second_order_term_is_killed(monkeypatch, part):
-    """Scaling one of the closure's second-order terms by 1.01 breaks the sweep's tolerance."""
-    real = derivatives_module.chain_derivatives  # (the frames', the rows' and the chain rule)
-    names = list(inspect.signature(real.py_func).parameters)
-    projected = list(inspect.signature(project_derivatives.py_func).parameters)
+    """Scaling one of the closure's second-order terms by 1.01 (B, A, G_v, or the closure
+    forces' term in ∂τ/∂s) breaks the sweep's tolerance. The chain runs as Python here, its
+    compiled parts called from it, one of them wrapped."""
+    if part == "closure forces":
+        real = derivative_algebra.closure_force_term
 
-    def mutated(*args):
-        real(*args)  # B, A, Gv in place; then the chain rule again with one of them scaled
-        named = dict(zip(names, args, strict=True))
-        named[part] = named[part] * 1.01
-        return project_derivatives(*(named[p] for p in projected))
+        def mutated(*args):
+            corr = args[-1]
+            before = corr.copy()
+            real(*args)
+            corr += 0.01 * (corr - before)
 
-    monkeypatch.setattr(derivatives_module, "chain_derivatives", mutated)
+        monkeypatch.setattr(derivative_algebra, "closure_force_term", mutated)
+    else:
+        real = derivative_algebra.closure_row_derivatives
+        index = ("B", "A", "Gv").index(part)
+
+        def mutated(*args):
+            real(*args)
+            args[6][index] *= 1.01  # (bag: B, A, Gv)
+
+        monkeypatch.setattr(derivative_algebra, "closure_row_derivatives", mutated)
+    monkeypatch.setattr(derivatives_module, "chain_derivatives",
+                        derivative_algebra.chain_derivatives.py_func)
     worst = sweep("forging", "plain", 3, seed=11)
     assert worst.max() > 100 * FD_TOL
 
