@@ -28,14 +28,14 @@ def closure_force_term(H, tau_prime, mu, rows6, loop_rows, rot, jmf_trans, o_rot
     origin and -F at the predecessor's. For a spatial force F fixed in the body of joint j and
     i, k on j's support, ∂S_i/∂s_k = S_k × S_i (k before i) and ∂F/∂s_k = S_k ×* F, so
     ∂(S_iᵀ F)/∂s_k = (S_i × S_k)·F for i before k and zero otherwise (the two terms cancel for
-    k before i). S_k: the world motion columns of ``jw`` (data.J), [v; ω] at the origin; rot:
-    the closure frames' rotations (pred at 2k: R_C)."""
+    k before i; formed as -S_k·(S_i ×* F)). S_k: the world motion columns of ``jw``
+    (data.J), [v; ω] at the origin; rot: the closure frames' rotations (pred at 2k: R_C)."""
     for r in range(mu.shape[0]):
         acc = 0.0
         for i in range(H.shape[0]):
             acc += H[i, r] * tau_prime[i]
         mu[r] = acc
-    w, fw = np.empty(6), np.empty(6)
+    w, fw, y = np.empty(6), np.empty(6), np.empty(6)
     for k in range(loop_rows.shape[0]):
         r0, nr = loop_rows[k, 0], loop_rows[k, 1]
         for c in range(6):
@@ -68,19 +68,22 @@ def closure_force_term(H, tau_prime, mu, rows6, loop_rows, rot, jmf_trans, o_rot
                 ci = idx_v[ji]
                 v0, v1, v2 = jw[0, ci], jw[1, ci], jw[2, ci]
                 o0, o1, o2 = jw[3, ci], jw[4, ci], jw[5, ci]
+                # (S_i × S_k)·F = -S_k·(S_i ×* F), S_i ×* F = [ω × f; ω × n + v × f]
+                y[0] = o1 * fw[2] - o2 * fw[1]
+                y[1] = o2 * fw[0] - o0 * fw[2]
+                y[2] = o0 * fw[1] - o1 * fw[0]
+                y[3] = o1 * fw[5] - o2 * fw[4] + v1 * fw[2] - v2 * fw[1]
+                y[4] = o2 * fw[3] - o0 * fw[5] + v2 * fw[0] - v0 * fw[2]
+                y[5] = o0 * fw[4] - o1 * fw[3] + v0 * fw[1] - v1 * fw[0]
                 for t2 in range(t + 1, support.shape[1]):
                     jk = support[i, t2]
                     if jk < 0:
                         break
                     ck = idx_v[jk]
-                    u0, u1, u2 = jw[0, ck], jw[1, ck], jw[2, ck]
-                    q0, q1, q2 = jw[3, ck], jw[4, ck], jw[5, ck]
-                    # S_i × S_k = [ω_i × v_k + v_i × ω_k; ω_i × ω_k], dotted with F
-                    corr[ci, ck] += (o1 * u2 - o2 * u1 + v1 * q2 - v2 * q1) * fw[0] \
-                        + (o2 * u0 - o0 * u2 + v2 * q0 - v0 * q2) * fw[1] \
-                        + (o0 * u1 - o1 * u0 + v0 * q1 - v1 * q0) * fw[2] \
-                        + (o1 * q2 - o2 * q1) * fw[3] + (o2 * q0 - o0 * q2) * fw[4] \
-                        + (o0 * q1 - o1 * q0) * fw[5]
+                    acc = 0.0
+                    for a in range(6):
+                        acc += jw[a, ck] * y[a]
+                    corr[ci, ck] -= acc
 
 
 @jit
