@@ -101,11 +101,14 @@ class HybridRobot(ModelData):
         return jac[:, self.u_idx], jac[:, self.z_idx]
 
     def assemble(self, u, guess: np.ndarray | None = None) -> np.ndarray:
-        """Configuration s with the loops closed for the actuated coordinates u."""
+        """Configuration s with the loops closed for the actuated coordinates u (u is not held
+        to the actuated joints' limits here: the geometry closes beyond them; the dynamics and
+        :func:`hybrid_pin.pose_to_u` refuse a u outside them)."""
         return assemble_warm(self, u, guess)
 
     def assemble_trajectory(self, U, guess: np.ndarray | None = None) -> np.ndarray:
-        """(N, nq) configurations for a (N, n) trajectory of u, warm-started and branch-checked."""
+        """(N, nq) configurations for a (N, n) trajectory of u, warm-started and branch-checked
+        (u not held to the limits, as :meth:`assemble`)."""
         return solve_assembly_trajectory(self, U, guess)
 
     def frame_position(self, s: np.ndarray, frame: str | None = None) -> np.ndarray:

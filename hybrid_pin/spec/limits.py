@@ -62,7 +62,7 @@ __all__ = [
 #: a number written with a unit, ``"110 mm"``, ``"-30deg"``: refused with its SI value
 _WITH_UNIT = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-z°]+)\s*")
 #: unit -> (SI unit, its conversion to SI, on floats and arrays): the one table of the units
-#: a designer writes for a length, angle, mass, pressure or force (``poses.UNITS``, the units
+#: a designer writes for a length, angle, mass, pressure, force or time (``poses.UNITS``, the units
 #: a pose takes, are its joint units; a description takes none: :func:`unit_hint`)
 UNIT_STRINGS: dict[str, tuple[str, Callable[[Any], Any]]] = {
     "mm": ("m", lambda x: x / 1000.0), "cm": ("m", lambda x: x / 100.0), "m": ("m", lambda x: x),
@@ -70,7 +70,7 @@ UNIT_STRINGS: dict[str, tuple[str, Callable[[Any], Any]]] = {
     "g": ("kg", lambda x: x / 1000.0), "kg": ("kg", lambda x: x), "t": ("kg", lambda x: x * 1e3),
     "bar": ("Pa", lambda x: x * 1e5), "MPa": ("Pa", lambda x: x * 1e6),
     "kPa": ("Pa", lambda x: x * 1e3), "Pa": ("Pa", lambda x: x), "N": ("N", lambda x: x),
-    "kN": ("N", lambda x: x * 1e3)}
+    "kN": ("N", lambda x: x * 1e3), "s": ("s", lambda x: x), "ms": ("s", lambda x: x / 1000.0)}
 
 #: the reserved name of the fixed world frame (the root of every tree)
 WORLD = "world"
@@ -166,13 +166,17 @@ def check_number(value: Any, field: str, source: str | None = None,
 
 
 def unit_hint(value: Any) -> str:
-    """``" in SI units, ...: 110 mm = 0.11 m"`` for a number written with a known unit."""
+    """``" in SI units, ...: 110 mm = 0.11 m"`` for a number written with a known unit
+    (``"...: write 5 (kg is implied)"`` where that unit is the SI one)."""
     match = _WITH_UNIT.fullmatch(value) if isinstance(value, str) else None
     if match is None or match.group(2) not in UNIT_STRINGS:
         return ""
     unit, to_si = UNIT_STRINGS[match.group(2)]
-    return (f" in SI units (m, rad, kg, Pa, N; a description takes no unit strings): "
-            f"{match.group(1)} {match.group(2)} = {float(to_si(float(match.group(1)))):.6g} {unit}")
+    si = float(to_si(float(match.group(1))))
+    head = " in SI units (m, rad, kg, Pa, N, s; a description takes no unit strings): "
+    if match.group(2) == unit:
+        return head + f"write {si:.6g} ({unit} is implied)"
+    return head + f"{match.group(1)} {match.group(2)} = {si:.6g} {unit}"
 
 
 def check_count(items: Any, limit: int, field: str, what: str, source: str | None = None) -> None:

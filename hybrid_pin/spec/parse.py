@@ -44,7 +44,13 @@ from hybrid_pin.spec.types import (
     LoopSpec,
     Origin,
 )
-from hybrid_pin.spec.units import MAX_HINT_ANGLE, check_angle, check_length, check_position
+from hybrid_pin.spec.units import (
+    MAX_HINT_ANGLE,
+    check_angle,
+    check_gravity,
+    check_length,
+    check_position,
+)
 
 __all__ = ["spec_from_dict"]
 
@@ -61,7 +67,8 @@ def spec_from_dict(data: Any, source: str | None = None) -> ArmSpec:
     check_keys(data, {"name", "main_links", "loops", "cylinders", "actuated", "end_effector",
                       "gravity"}, "<root>", ctx)
     name = as_name(data.get("name"), "name", ctx)
-    gravity = as_vec3(data.get("gravity", [0.0, 0.0, -9.81]), "gravity", ctx)
+    gravity = check_gravity(as_vec3(data.get("gravity", [0.0, 0.0, -9.81]), "gravity", ctx),
+                            "gravity", ctx.source)
 
     raw_main = data.get("main_links")
     if not isinstance(raw_main, Sequence) or isinstance(raw_main, str) or not raw_main:

@@ -20,6 +20,8 @@ a revolute ``--fix`` value
 length (origins, DH d/a, end       100 m      refused  no arm of this toolkit has a 100 m
 effector, shapes, strokes,                             link; 2500 (mm) builds one 2.5 km
 a prismatic hint)                                      long whose numbers all look valid
+gravity                            100 m/s²   refused  10 g; Earth's 9.81 written in
+                                   (norm)              cm/s² is 981, in mm/s² 9810
 mass                               1e6 kg     warned   a 1000 t body exists (a mining
                                                        shovel's upper works); grams of a
                                                        2 t counterweight are 2e6: logged
@@ -40,8 +42,9 @@ import math
 
 from hybrid_pin.exceptions import UnitError
 
-__all__ = ["MAX_ANGLE", "MAX_HINT_ANGLE", "MAX_LENGTH", "MAX_MASS", "check_angle",
-           "check_length", "check_position", "mass_warning", "log_mass_warning"]
+__all__ = ["MAX_ANGLE", "MAX_HINT_ANGLE", "MAX_LENGTH", "MAX_GRAVITY", "MAX_MASS",
+           "check_angle", "check_length", "check_position", "check_gravity", "mass_warning",
+           "log_mass_warning"]
 
 log = logging.getLogger(__name__)
 
@@ -53,6 +56,8 @@ MAX_ANGLE = 2.0 * math.pi + 0.02
 MAX_HINT_ANGLE = math.pi
 #: the largest length [m] accepted
 MAX_LENGTH = 100.0
+#: the largest gravity [m/s², its norm] accepted: 10 g (Earth's 9.81 in cm/s² is 981)
+MAX_GRAVITY = 100.0
 #: masses above this [kg] are warned about
 MAX_MASS = 1.0e6
 #: slack on the bounds, so that a bound written to 16 digits (2π as 6.283185307179586) passes
@@ -98,6 +103,22 @@ def check_position(xyz: tuple[float, float, float], field: str, source: str | No
     for i, v in enumerate(xyz):
         check_length(v, f"{field}[{i}]", source)
     return xyz
+
+
+def check_gravity(g: tuple[float, float, float], field: str, source: str | None = None
+                  ) -> tuple[float, float, float]:
+    """Return ``g`` [m/s²] if its norm is at most :data:`MAX_GRAVITY`, else raise with the
+    cm/s² and mm/s² readings.
+
+    Raises:
+        UnitError: a norm beyond :data:`MAX_GRAVITY`.
+    """
+    norm = math.sqrt(sum(v * v for v in g))
+    if norm <= MAX_GRAVITY:
+        return g
+    raise UnitError(field, list(g), f"gravity in m/s² of norm within {MAX_GRAVITY:g} (Earth: "
+                    f"9.81); cm/s²? norm {norm:g} cm/s² = {norm / 100.0:.6g} m/s², in mm/s² "
+                    f"{norm / 1000.0:.6g} m/s²", source)
 
 
 def mass_warning(mass: float, field: str) -> str | None:

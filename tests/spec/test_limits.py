@@ -246,10 +246,11 @@ def test_shipped_names_follow_the_rule():
 
 @pytest.mark.hostile
 @pytest.mark.parametrize(("path", "text", "si"), [
-    (("loops", 0, "lk2", "joint", "limits", "upper"), "350 mm", "0.35 m"),
-    (("main_links", 0, "joint", "limits", "lower"), "-180 deg", f"{math.radians(-180):.6g} rad"),
-    (("main_links", 1, "joint", "origin", "xyz", 2), "0.9m", "0.9 m"),
-    (("main_links", 1, "inertial", "mass"), "0.25 t", "250 kg"),
+    (("loops", 0, "lk2", "joint", "limits", "upper"), "350 mm", "= 0.35 m"),
+    (("main_links", 0, "joint", "limits", "lower"), "-180 deg", f"= {math.radians(-180):.6g} rad"),
+    (("main_links", 1, "joint", "origin", "xyz", 2), "0.9m", "write 0.9 (m is implied)"),
+    (("main_links", 1, "inertial", "mass"), "0.25 t", "= 250 kg"),
+    (("main_links", 1, "inertial", "mass"), "5kg", "write 5 (kg is implied)"),
 ])
 def test_a_number_with_a_unit_is_refused_with_its_si_value(path, text, si):
     """A designer writes ``bore: 110 mm``; the description is SI without unit strings, and the
@@ -257,7 +258,7 @@ def test_a_number_with_a_unit_is_refused_with_its_si_value(path, text, si):
     data = forging_copy()
     set_at(path, text)(data)
     with pytest.raises(SpecError, match=re.escape(f"got {text!r}") + r".* in SI units .*"
-                       + re.escape(f"= {si}")) as info:
+                       + re.escape(si) + "$") as info:
         spec_from_dict(data)
     assert info.value.field.endswith(".xyz[2]" if path[-1] == 2 else f".{path[-1]}")
     check_message(info.value)

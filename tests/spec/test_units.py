@@ -97,6 +97,10 @@ CASES = [
      "loops[cyl].assembly_hint.u.qk2", "mm? 120 mm = 0.12 m"),
     ("prismatic-hint", _prismatic_hint,
      "loops[cyl].assembly_hint.value", "mm? 120 mm = 0.12 m"),
+    ("gravity-cm", _set(("gravity",), [0, 0, -981]),
+     "gravity", "cm/s²? norm 981 cm/s² = 9.81 m/s²"),
+    ("gravity-mm", _set(("gravity",), [0, -9810, 0]),
+     "gravity", "in mm/s² 9.81 m/s²"),
 ]
 
 
@@ -166,3 +170,11 @@ def test_a_mass_in_grams_is_warned_about_not_refused(caplog) -> None:
     assert any("main_links[l2].inertial.mass" in r.message and "grams? 2e+06 g = 2000 kg"
                in r.message for r in caplog.records), caplog.text
     assert mass_warning(1.0e6, "m") is None
+
+
+@pytest.mark.parametrize("g", [[0, 0, -9.81], [0, 0, 0], [0, -24.79, 0], [60, 0, -80]])
+def test_gravity_up_to_ten_g_passes(g) -> None:
+    """Earth, none, Jupiter's 24.79 m/s², and a norm of exactly 100 m/s² (the bound) pass."""
+    data = _arm()
+    data["gravity"] = g
+    assert spec_from_dict(data).gravity == tuple(float(v) for v in g)
