@@ -8,6 +8,7 @@ never the code under test.
 from __future__ import annotations
 
 import functools
+from pathlib import Path
 
 import numpy as np
 from _arms import EXCAVATOR_YAML, arm, forging, random_u
@@ -16,6 +17,11 @@ import hybrid_pin
 from hybrid_pin import build_robot, examples, spec_from_dict
 from hybrid_pin.assembly import solve_assembly
 from hybrid_pin.exceptions import AssemblyModeError, LoopClosureError, SingularConfigurationError
+
+#: arms written for other tests (tests/data/arms: unequal B, D last, a DH twist, a knuckle,
+#: a cylinder on a rail, two loops sharing a link, a slider on its base), "data:<stem>"
+DATA_ARMS = Path(__file__).resolve().parent / "data" / "arms"
+DATA_ARM_NAMES = tuple(f"data:{p.stem}" for p in sorted(DATA_ARMS.glob("*.yaml")))
 
 #: every example arm of the issue: types A-D, cylinder, mixed, 6d closures, the Bennett weld,
 #: the coupled bipod, a chain of cylinders, a loop-free arm, the forging robot, the excavator
@@ -36,6 +42,8 @@ def robot_of(name: str) -> hybrid_pin.HybridRobot:
         return build_robot(spec_from_dict(examples.chain_arm(2)))
     if name == "serial":
         return build_robot(spec_from_dict(examples.serial_arm(3)))
+    if name.startswith("data:"):  # an arm of tests/data/arms (written for other tests)
+        return hybrid_pin.load(DATA_ARMS / f"{name[5:]}.yaml")
     base, _, kind = name.partition(":")
     return forging(kind or "point") if base == "forging" else arm(base, kind or "point")
 
@@ -44,6 +52,18 @@ def state_u(name: str, rng: np.random.Generator) -> np.ndarray:
     """A random u of the arm, inside its limits by more than a difference step and away from
     dead centres (ranges of the other property tests)."""
     base = name.partition(":")[0]
+    if base == "data":  # 15-85 % of each actuated range, redrawn where it does not close
+        robot = robot_of(name)
+        lo = robot.model.lowerPositionLimit[list(robot.u_idx)]
+        hi = robot.model.upperPositionLimit[list(robot.u_idx)]
+        for _ in range(BIPOD_DRAWS):
+            u = lo + (hi - lo) * rng.uniform(0.15, 0.85, robot.n_u)
+            try:
+                solve_assembly(robot, u)
+            except (LoopClosureError, AssemblyModeError, SingularConfigurationError):
+                continue
+            return u
+        raise AssertionError(f"no closable state of {name} in {BIPOD_DRAWS} draws")
     if base == "forging":
         return np.array([rng.uniform(-3.0, 3.0), rng.uniform(0.05, 0.25),
                          rng.uniform(0.05, 0.25), rng.uniform(-3.0, 3.0)])

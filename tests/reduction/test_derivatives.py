@@ -26,6 +26,7 @@ import pytest
 from _arms import PROX
 from _closure_oracle import velocity as compute_velocity
 from _derivatives import (
+    DATA_ARM_NAMES,
     DERIVATIVE_ARMS,
     central_differences,
     forward_fd,
@@ -98,6 +99,15 @@ def test_derivatives_match_central_differences(name, case):
     states = DEFAULT_FULL_STATES if name in FULL_ARMS and case == "plain" else DEFAULT_STATES
     worst = sweep(name, case, states, seed=zlib.crc32(f'{name}/{case}'.encode()))
     assert worst.max() <= FD_TOL, f"{name} {case}: worst relative errors {worst}"
+
+
+@pytest.mark.property
+@pytest.mark.parametrize("name", DATA_ARM_NAMES)
+def test_derivatives_match_central_differences_on_arms_written_for_other_tests(name):
+    """The arms of tests/data/arms (none of them an example the derivatives were written on),
+    with a world and a local wrench and a payload at once."""
+    worst = sweep(name, "loads+payload", 3, seed=zlib.crc32(name.encode()))
+    assert worst.max() <= FD_TOL, f"{name}: worst relative errors {worst}"
 
 
 @pytest.mark.slow
