@@ -18,12 +18,10 @@ Frames (the README's *Pin-force convention* and *Statics*):
 Differentiation of u (when ``d_<joint>``/``dd_<joint>`` columns are not given): at every sample
 a cubic polynomial in t is fitted by least squares to the :data:`DIFF_WINDOW` nearest samples
 (fewer at the ends, the window shifted inwards) and differentiated there; exact for motions
-that are cubic in t, O(h²) in ü otherwise. numpy only.
-
-Numbers are checked before any work (:func:`check_time_column`, :func:`check_magnitudes`); a
-pose CSV holds at most :data:`~hybrid_pin.workspace.MAX_GRID_POINTS` poses (each an assembly).
-
-Symbols: u (n_u,) actuated coordinates [rad, m]; τ_u (n_u,) actuator forces [N·m, N].
+that are cubic in t, O(h²) in ü otherwise. numpy only. Numbers are checked before any work
+(:func:`check_time_column`, :func:`check_magnitudes`); a pose CSV holds at most
+:data:`~hybrid_pin.workspace.MAX_GRID_POINTS` poses. A plotted force zero to round-off (1e-9 of
+the largest) is drawn as 0 and labelled so. u (n_u,) [rad, m]; τ_u (n_u,) forces [N·m, N].
 """
 
 from __future__ import annotations
@@ -305,12 +303,13 @@ def _force_figure(robot: HybridRobot, x: np.ndarray, tau: np.ndarray, xlabel: st
     fig = Figure(figsize=(5.5 * len(groups), 4.2))
     FigureCanvasAgg(fig)
     axes = fig.subplots(1, len(groups), squeeze=False)[0]
+    floor = 1e-9 * max(1.0, float(np.abs(tau).max(initial=0.0)))  # round-off of the largest
     for ax, (label, cols) in zip(axes, groups, strict=True):
         for k in cols:
-            ax.plot(x, tau[:, k], marker="." if len(x) < 60 else None,
-                    label=f"τ {robot.u_names[k]}")
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel(label)
+            flat = float(np.abs(tau[:, k]).max(initial=0.0)) <= floor  # (drawn as 0, not noise)
+            ax.plot(x, 0.0 * tau[:, k] if flat else tau[:, k], marker="." if len(x) < 60 else None,
+                    label=f"τ {robot.u_names[k]}" + (" (0 to round-off)" if flat else ""))
+        ax.set(xlabel=xlabel, ylabel=label)
         ax.legend()
         ax.grid(True, alpha=0.3)
     fig.suptitle(title)

@@ -40,3 +40,36 @@ def test_differentiation_checks_its_times():
             reports.differentiate_samples(t, U)
     dU, ddU = reports.differentiate_samples(np.arange(5.0), np.arange(15.0).reshape(5, 3))
     assert np.allclose(dU, 3.0) and np.allclose(ddU, 0.0, atol=1e-9)
+
+
+
+@requires("matplotlib")
+def test_a_force_zero_to_round_off_is_drawn_as_zero(monkeypatch, tmp_path):
+    """The forging robot's slew torque under gravity is zero to round-off: statics.png draws
+    it as 0 and says so; every other force is drawn as computed (oracle: the report's own τ,
+    the numbers of statics.csv)."""
+    from matplotlib.axes import Axes
+
+    from hybrid_pin import load
+
+    robot = load(FORGING_YAML)
+    drawn: dict[str, np.ndarray] = {}
+    real_plot = Axes.plot
+
+    def plot(ax, x, y, **kw):
+        drawn[kw["label"]] = np.asarray(y)
+        return real_plot(ax, x, y, **kw)
+
+    monkeypatch.setattr(Axes, "plot", plot)
+    U, S, _ = reports.grid_poses(robot, 2)
+    report = reports.compute_statics_report(robot, U, guesses=S)
+    reports.write_statics(robot, report, tmp_path / "statics")
+    tau = report.holding.tau
+    floor = 1e-9 * np.abs(tau).max()
+    flat = [k for k in range(robot.n_u) if np.abs(tau[:, k]).max() <= floor]
+    assert robot.u_names[0] == "q1" and 0 in flat and len(flat) < robot.n_u
+    for k, name in enumerate(robot.u_names):
+        if k in flat:
+            assert np.array_equal(drawn[f"τ {name} (0 to round-off)"], np.zeros(len(tau)))
+        else:
+            assert np.array_equal(drawn[f"τ {name}"], tau[:, k])
