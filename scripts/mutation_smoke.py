@@ -193,6 +193,17 @@ MUTATIONS = (
              ("tests/test_closure_derivatives.py",),
              "the closure frames' ∂a/∂ṡ (the rows' G_v, the second-order term of the "
              "derivatives) drops one V_k × S_k"),
+    Mutation("closure-force-term-sign", "hybrid_pin/reduction/derivative_algebra.py",
+             "                    corr[ci, ck] -= acc\n", "                    corr[ci, ck] += acc\n",
+             ("tests/reduction/test_derivatives.py::test_derivatives_match_central_differences",),
+             "the closure forces' term of ∂τ/∂s ((S_i × S_k)·F, Pinocchio's term of an external "
+             "force held in its joint's frame) enters with the wrong sign"),
+    Mutation("loop-columns-short", "hybrid_pin/closure_derivatives.py",
+             "            self.loop_rows[k, :3] = (sl.start, sl.stop - sl.start, len(cols))\n",
+             "            self.loop_rows[k, :3] = (sl.start, sl.stop - sl.start, len(cols) - 1)\n",
+             ("tests/reduction/test_derivatives.py::test_derivatives_match_central_differences",),
+             "the rows' B, A, G_v are formed on their loop's columns but one (the last joint "
+             "the loop's frames depend on)"),
     Mutation("compiled-stage-bias-sign", "hybrid_pin/kernels/compiled_terms.py",
              "        rhs[a] = tau_u[a] - cg[0, a]", "        rhs[a] = tau_u[a] + cg[0, a]",
              ("tests/reduction/test_fast.py", "tests/kernels/test_compiled.py"),
