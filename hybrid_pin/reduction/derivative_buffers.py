@@ -26,8 +26,8 @@ LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 class DerivativeBuffers:
-    """Preallocated buffers of the derivatives of one robot's dynamics: the external forces
-    (joint-local, ``F`` (njoints, 6) [N, N·m], a view of Pinocchio's vector ``fext`` of them),
+    """Preallocated buffers of the derivatives of one robot's dynamics: the loads as external
+    forces (joint-local, ``F`` (njoints, 6) [N, N·m], a view of Pinocchio's vector ``fext``),
     the closure frames' derivatives (:class:`~hybrid_pin.closure_derivatives.ClosureFrames`),
     and the work arrays of one call (μ, τ', ∂τ'/∂s; M, ü, s̈ of the forward call).
 
