@@ -98,21 +98,13 @@ class ClosureFrames:
         #: compiled calls (each array argument costs its dispatch ~0.1 μs), views below
         self.fd = np.zeros((4, 2 * m, 6, nv))
         self.vdq, self.adq, self.adv, self.jac = self.fd[0], self.fd[1], self.fd[2], self.fd[3]
-        self.rot = np.zeros((2 * m, 3, 3))
+        self.rot, self.pos = np.zeros((2 * m, 3, 3)), np.zeros((2 * m, 3))  # world R_f, origins
         self.rows6 = np.zeros((nc, 6))  # the rows P, a point loop's padded with zeros
         #: per loop: first row, number of rows, number of columns c, then the c velocity
         #: indices its two frames depend on (their supports' joints, ascending), -1 padded:
         #: every other column of its rows' B, A, Gv and J_rel is zero
         self.loop_rows = np.full((m, 3 + nv), -1, dtype=np.int64)
         model = robot.model
-        for k, lp in enumerate(robot.loops):
-            sl = lp.row_slice
-            self.rows6[sl, :lp.rows.shape[1]] = lp.rows
-            cols = sorted({model.joints[j].idx_v
-                           for f in (lp.pred_frame, lp.succ_frame)
-                           for j in list(model.supports[model.frames[f].parentJoint])[1:]})
-            self.loop_rows[k, :3] = (sl.start, sl.stop - sl.start, len(cols))
-            self.loop_rows[k, 3:3 + len(cols)] = cols
         self.bag = np.zeros((3, nc, nv))  # B, A, Gv (views below)
         self.B, self.A, self.Gv = self.bag[0], self.bag[1], self.bag[2]
         self.Q, self.j_rel = np.zeros((m, 3, 3)), np.zeros((m, 3, nv))
@@ -132,6 +124,13 @@ class ClosureFrames:
         for i, f in enumerate(placed):
             sup = list(model.supports[f.parentJoint])[1:]
             self.support[i, :len(sup)] = sup
+        for k, lp in enumerate(robot.loops):  # (the loop's columns: its two frames' supports)
+            sl = lp.row_slice
+            self.rows6[sl, :lp.rows.shape[1]] = lp.rows
+            cols = sorted({int(self.idx_v[j]) for j in self.support[2 * k:2 * k + 2].ravel()
+                           if j >= 0})
+            self.loop_rows[k, :3] = (sl.start, sl.stop - sl.start, len(cols))
+            self.loop_rows[k, 3:3 + len(cols)] = cols
         nj = model.njoints
         self.ov, self.oa = np.zeros((nj, 6)), np.zeros((nj, 6))
         self.o_rot, self.o_trans = np.zeros((nj, 3, 3)), np.zeros((nj, 3))
@@ -168,19 +167,20 @@ class ClosureFrames:
         ov, oa, o_rot, o_trans = self.world_kinematics(data)
         frame_derivatives(local_frame_derivatives)(
             data.J, ov, oa, o_rot, o_trans, self.parents, self.jmf_rot, self.jmf_trans,
-            self.support, self.idx_v, self.fd, self.rot, rotations)
+            self.support, self.idx_v, self.fd, self.rot, self.pos, rotations)
 
 
 @jit
 def local_frame_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_trans, support,
-                            idx_v, fd, rot, rotations):
+                            idx_v, fd, rot, pos, rotations):
     """Per closure frame f on joint b, the LOCAL derivatives of Pinocchio's
     ``getFrameAccelerationDerivatives`` from the world kinematics (motions [v; ω] at the world
     origin: S_k the column of joint k in ``jw`` = data.J, V_k = ov[k], A_k = oa[k]), for every
     joint k supporting b, with X_f the frame's placement: J_L e_k = X_f⁻¹ S_k,
     ∂v_L/∂q_k = X_f⁻¹ (V_k × S_k), ∂a_L/∂q̇_k = X_f⁻¹ (S_k × (V_b - 2 V_k)),
     ∂a_L/∂q_k = X_f⁻¹ (A_k × S_k + (V_b - V_k) × (S_k × V_k)) (revolute and prismatic
-    joints; × the motion cross product). With ``rotations`` R_f into rot."""
+    joints; × the motion cross product). The frames' world origins into pos, and with
+    ``rotations`` their rotations R_f into rot."""
     vdq, adq, adv, jac = fd[0], fd[1], fd[2], fd[3]
     m6, tw = np.empty((4, 6)), np.empty((3, 6))  # (rows filled in place: no temporaries)
     rf, pf = np.empty((3, 3)), np.empty(3)
@@ -197,6 +197,7 @@ def local_frame_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_tr
                 rf[a, c] = o_rot[b, a, 0] * jmf_rot[i, 0, c] + o_rot[b, a, 1] * jmf_rot[i, 1, c] \
                     + o_rot[b, a, 2] * jmf_rot[i, 2, c]
             pf[a] = acc
+            pos[i, a] = acc
         if rotations:
             for a in range(3):
                 for c in range(3):

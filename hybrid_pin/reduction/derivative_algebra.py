@@ -20,41 +20,33 @@ __all__ = ["closure_force_term", "force_rotation_term", "project_derivatives", "
 
 
 @jit
-def closure_force_term(H, tau_prime, mu, rows6, loop_rows, rot, jmf_trans, o_rot, o_trans,
-                       parents, support, idx_v, jw, corr):
-    """μ = Hᵀ τ' into mu, then add to corr (nq, nq) G = ∂(Σ J_jᵀ F_j)/∂s of the closure forces
-    held fixed in their joints' frames (the term Pinocchio's ``computeRNEADerivatives`` gives an
-    external force): per loop W = Pᵀ μ (in C), F = R_C W in world axes at the successor frame's
-    origin and -F at the predecessor's. For a spatial force F fixed in the body of joint j and
-    i, k on j's support, ∂S_i/∂s_k = S_k × S_i (k before i) and ∂F/∂s_k = S_k ×* F, so
-    ∂(S_iᵀ F)/∂s_k = (S_i × S_k)·F for i before k and zero otherwise (the two terms cancel for
-    k before i; formed as -S_k·(S_i ×* F)). S_k: the world motion columns of ``jw``
-    (data.J), [v; ω] at the origin; rot: the closure frames' rotations (pred at 2k: R_C)."""
-    for r in range(mu.shape[0]):
-        acc = 0.0
-        for i in range(H.shape[0]):
-            acc += H[i, r] * tau_prime[i]
-        mu[r] = acc
-    w, fw, y = np.empty(6), np.empty(6), np.empty(6)
+def closure_force_term(H, tau_prime, rows6, loop_rows, rot, pos, support, idx_v, jw, wc, corr):
+    """Per loop the wrench W = Pᵀ μ (in C, μ = Hᵀ τ') into wc (m, 6), then add to corr (nq, nq)
+    G = ∂(Σ J_jᵀ F_j)/∂s of the closure forces held fixed in their joints' frames (the term
+    Pinocchio's ``computeRNEADerivatives`` gives an external force): F = R_C W in world axes at
+    the successor frame's origin and -F at the predecessor's. For a spatial force F fixed in
+    the body of joint j and i, k on j's support, ∂S_i/∂s_k = S_k × S_i (k before i) and
+    ∂F/∂s_k = S_k ×* F, so ∂(S_iᵀ F)/∂s_k = (S_i × S_k)·F for i before k and zero otherwise
+    (the two terms cancel for k before i; formed as -S_k·(S_i ×* F)). S_k: the world motion
+    columns of ``jw`` (data.J), [v; ω] at the origin; rot, pos: the closure frames' rotations
+    and origins (world; pred at 2k: R_C), from
+    :func:`~hybrid_pin.closure_derivatives.local_frame_derivatives`."""
+    fw, y = np.empty(6), np.empty(6)
     for k in range(loop_rows.shape[0]):
         r0, nr = loop_rows[k, 0], loop_rows[k, 1]
-        for c in range(6):
-            acc = 0.0
-            for r in range(nr):
-                acc += rows6[r0 + r, c] * mu[r0 + r]
-            w[c] = acc
+        w = wc[k]
+        w[:] = 0.0
+        for r in range(r0, r0 + nr):
+            mu = 0.0
+            for i in range(H.shape[0]):
+                mu += H[i, r] * tau_prime[i]
+            for c in range(6):
+                w[c] += rows6[r, c] * mu
         rc = rot[2 * k]
         for side in range(2):
             i = 2 * k + side
             sign = 1.0 if side == 1 else -1.0
-            b = parents[i]
-            p0, p1, p2 = o_trans[b, 0], o_trans[b, 1], o_trans[b, 2]
-            p0 += o_rot[b, 0, 0] * jmf_trans[i, 0] + o_rot[b, 0, 1] * jmf_trans[i, 1] \
-                + o_rot[b, 0, 2] * jmf_trans[i, 2]
-            p1 += o_rot[b, 1, 0] * jmf_trans[i, 0] + o_rot[b, 1, 1] * jmf_trans[i, 1] \
-                + o_rot[b, 1, 2] * jmf_trans[i, 2]
-            p2 += o_rot[b, 2, 0] * jmf_trans[i, 0] + o_rot[b, 2, 1] * jmf_trans[i, 1] \
-                + o_rot[b, 2, 2] * jmf_trans[i, 2]
+            p0, p1, p2 = pos[i, 0], pos[i, 1], pos[i, 2]
             for a in range(3):  # world axes: f = R_C f_C, n = R_C m_C + p × f
                 fw[a] = sign * (rc[a, 0] * w[0] + rc[a, 1] * w[1] + rc[a, 2] * w[2])
                 fw[3 + a] = sign * (rc[a, 0] * w[3] + rc[a, 1] * w[4] + rc[a, 2] * w[5])
@@ -87,21 +79,17 @@ def closure_force_term(H, tau_prime, mu, rows6, loop_rows, rot, jmf_trans, o_rot
 
 
 @jit
-def force_rotation_term(rows6, loop_rows, Q, j_rel, jac, mu, R, d_u):
+def force_rotation_term(loop_rows, Q, j_rel, jac, wc, R, d_u):
     """d_u -= Rᵀ J_succᵀ [[f]× Qᵀ J_rel; [m]× Qᵀ J_rel] R per loop (LOCAL, successor axes,
-    formed on R's n columns): the force on the successor is fixed in C, which turns with the
-    predecessor, not with the successor."""
+    formed on R's n columns; (f, m) = W, the loop's wrench in C, ``wc[k]``): the force on the
+    successor is fixed in C, which turns with the predecessor, not with the successor."""
     nq, n = R.shape
-    w, ws = np.empty(6), np.empty(6)
+    ws = np.empty(6)
     jr, qj, rot, js = np.empty((3, n)), np.empty((3, n)), np.empty((6, n)), np.empty((6, n))
     for k in range(loop_rows.shape[0]):
-        r0, nr, ncol = loop_rows[k, 0], loop_rows[k, 1], loop_rows[k, 2]
+        ncol = loop_rows[k, 2]
         cols = loop_rows[k, 3:3 + ncol]  # (J_rel and J_succ are zero off these columns)
-        for c in range(6):
-            acc = 0.0
-            for r in range(nr):
-                acc += rows6[r0 + r, c] * mu[r0 + r]
-            w[c] = acc
+        w = wc[k]
         qk, jk, jsk = Q[k], j_rel[k], jac[2 * k + 1]
         for b in range(n):
             for a in range(3):
@@ -133,17 +121,17 @@ def force_rotation_term(rows6, loop_rows, Q, j_rel, jac, mu, R, d_u):
 
 
 @jit
-def project_derivatives(R, H, bag, dq, dv, M, tau_prime, out, rows6, loop_rows, Q, j_rel, fd, mu,
-                        corr):
+def project_derivatives(R, H, bag, dq, dv, M, tau_prime, out, loop_rows, Q, j_rel, fd, wc, corr):
     """The chain rule of the module docstring, formed on R's n columns: with X = Rᵀ M,
     Y = Rᵀ ∂τ/∂ṡ, ∂ṡ/∂u = -H B R and T = A R + G_v ∂ṡ/∂u,
     ∂τ_u/∂u = Rᵀ Φ_s R + Y ∂ṡ/∂u - X H T, ∂τ_u/∂u̇ = Y R - X H G_v R, M̄ = X R and
     τ_u = Rᵀ τ'; Φ_s = dq - corr (corr: the closure forces' term of
     :func:`closure_force_term` plus the world loads' rotation term) minus the closure forces'
-    rotation term (:func:`force_rotation_term`). dq, dv, M are read, never
-    written. ``bag``: B, A, G_v (3, nc, nq); ``fd``: the frames' derivatives (their J_L in
-    ``fd[3]``); ``out`` (3n + 1, n): ∂τ_u/∂u, ∂τ_u/∂u̇, M̄ and τ_u (one array, one argument).
-    False when an entry of τ_u, ∂τ_u/∂u or ∂τ_u/∂u̇ is not finite."""
+    rotation term (:func:`force_rotation_term`). dq, dv, M are read, never written. ``bag``:
+    B, A, G_v (3, nc, nq); ``fd``: the frames' derivatives (their J_L in ``fd[3]``); ``wc``:
+    the loops' wrenches W (:func:`closure_force_term`); ``out`` (3n + 1, n): ∂τ_u/∂u,
+    ∂τ_u/∂u̇, M̄ and τ_u (one array, one argument). False when an entry of τ_u, ∂τ_u/∂u or
+    ∂τ_u/∂u̇ is not finite."""
     nq, n = R.shape
     B, A, Gv = bag[0], bag[1], bag[2]
     d_u, d_du, m_bar, tau_u = out[0:n], out[n:2 * n], out[2 * n:3 * n], out[3 * n]
@@ -207,7 +195,7 @@ def project_derivatives(R, H, bag, dq, dv, M, tau_prime, out, rows6, loop_rows, 
             for b in range(n):
                 d_u[a, b] -= xr * t[r, b]
                 d_du[a, b] -= xr * gr[r, b]
-    force_rotation_term(rows6, loop_rows, Q, j_rel, fd[3], mu, R, d_u)
+    force_rotation_term(loop_rows, Q, j_rel, fd[3], wc, R, d_u)
     acc = 0.0
     for a in range(n):
         for b in range(a + 1, n):
@@ -283,24 +271,25 @@ def invert_derivatives(m_bar, d_u, d_du, m_inv, out_u, out_du):
 @jit
 def chain_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_trans, support, idx_v,
                       fd, rot, rows6, loop_rows, ds, dds, bag, Q, j_rel, R, H, dq, dv, M,
-                      tau_prime, out, mu, w_corr):
+                      tau_prime, out, w_corr):
     """After Pinocchio's derivative pass (the loads only as external forces), in one compiled
-    call: the closure frames' LOCAL derivatives and rotations
-    (:func:`~hybrid_pin.closure_derivatives.local_frame_derivatives`), μ and the closure
-    forces' term (:func:`closure_force_term`, added to w_corr: the world loads' rotation term,
-    or (0, 0) for none), the rows' B, A, G_v
+    call: the closure frames' LOCAL derivatives, rotations and origins
+    (:func:`~hybrid_pin.closure_derivatives.local_frame_derivatives`), the loops' wrenches and
+    the closure forces' term (:func:`closure_force_term`, added to w_corr: the world loads'
+    rotation term, or (0, 0) for none), the rows' B, A, G_v
     (:func:`~hybrid_pin.closure_derivatives.closure_row_derivatives`) and the chain rule
     (:func:`project_derivatives`, whose result it returns)."""
+    pos = np.empty((parents.shape[0], 3))
     local_frame_derivatives(jw, ov, oa, o_rot, o_trans, parents, jmf_rot, jmf_trans, support,
-                            idx_v, fd, rot, True)
+                            idx_v, fd, rot, pos, True)
     nq = R.shape[0]
     corr = np.zeros((nq, nq))
     if w_corr.shape[0] > 0:
         for i in range(nq):
             for j in range(nq):
                 corr[i, j] = w_corr[i, j]
-    closure_force_term(H, tau_prime, mu, rows6, loop_rows, rot, jmf_trans, o_rot, o_trans,
-                       parents, support, idx_v, jw, corr)
+    wc = np.empty((loop_rows.shape[0], 6))
+    closure_force_term(H, tau_prime, rows6, loop_rows, rot, pos, support, idx_v, jw, wc, corr)
     closure_row_derivatives(rows6, loop_rows, rot, fd, ds, dds, bag, Q, j_rel)
-    return project_derivatives(R, H, bag, dq, dv, M, tau_prime, out, rows6, loop_rows, Q, j_rel,
-                               fd, mu, corr)
+    return project_derivatives(R, H, bag, dq, dv, M, tau_prime, out, loop_rows, Q, j_rel, fd, wc,
+                               corr)

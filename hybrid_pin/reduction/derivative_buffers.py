@@ -29,7 +29,7 @@ class DerivativeBuffers:
     """Preallocated buffers of the derivatives of one robot's dynamics: the loads as external
     forces (joint-local, ``F`` (njoints, 6) [N, N·m], a view of Pinocchio's vector ``fext``),
     the closure frames' derivatives (:class:`~hybrid_pin.closure_derivatives.ClosureFrames`),
-    and the work arrays of one call (μ, τ', ∂τ'/∂s; M, ü, s̈ of the forward call).
+    and the work arrays of one call (τ', ∂τ'/∂s; M, ü, s̈ of the forward call).
 
     Args:
         robot: the hybrid model.
@@ -46,7 +46,6 @@ class DerivativeBuffers:
         #: where F is not a view of fext: fext's elements' own views (for ``sync``)
         self.rows = None if view is not None else [self.fext[j].vector for j in range(nj)]
         self.cf = ClosureFrames(robot)  # (its frames' parents and placements too)
-        self.mu = np.zeros(robot.n_constraints)
         #: no world-axes load: no rotation term on ∂τ/∂s (a (0, 0) array; else (nq, nq))
         self.no_correction = np.zeros((0, 0))
         self.tau_prime, self.dds, self.M = np.zeros(nq), np.zeros(nq), np.zeros((nq, nq))

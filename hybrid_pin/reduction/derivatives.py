@@ -164,7 +164,7 @@ def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.n
     ok = frame_derivatives(chain_derivatives)(
         data.J, ov, oa, o_rot, o_trans, cf.parents, cf.jmf_rot, cf.jmf_trans, cf.support,
         cf.idx_v, cf.fd, cf.rot, cf.rows6, cf.loop_rows, ds, dds, cf.bag, cf.Q, cf.j_rel, R, H,
-        dq, dv, M, tau_prime, out, ws.mu, w_corr)
+        dq, dv, M, tau_prime, out, w_corr)
     return out[3 * n], out[:n], out[n:2 * n], out[2 * n:3 * n], bool(ok)
 
 

@@ -113,7 +113,7 @@ def check_gravity(g: tuple[float, float, float], field: str, source: str | None 
     Raises:
         UnitError: a norm beyond :data:`MAX_GRAVITY`.
     """
-    norm = math.sqrt(sum(v * v for v in g))
+    norm = math.hypot(*g)
     if norm <= MAX_GRAVITY:
         return g
     raise UnitError(field, list(g), f"gravity in m/s² of norm within {MAX_GRAVITY:g} (Earth: "
