@@ -33,6 +33,8 @@ EXCAVATOR_DIR = ROOT / "robots" / "examples" / "mini_excavator"
 EXCAVATOR_YAML = EXCAVATOR_DIR / "mini_excavator.yaml"
 #: the URDF+ files written for the tests (tests/data/urdfplus/)
 URDFPLUS_DATA = ROOT / "tests" / "data" / "urdfplus"
+#: the arms written for the QA of unseen descriptions (tests/data/arms/)
+DATA_ARMS = ROOT / "tests" / "data" / "arms"
 ARM_NAMES = ("A", "B", "C", "D", "A_cylinder", "mixed")
 
 #: example arm name -> builder of its description (a fresh dict per call)

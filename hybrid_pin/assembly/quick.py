@@ -1,98 +1,57 @@
-"""The quick Newton of the per-state fast path: all z at once on the stacked kernel.
+"""The quick Newton of the per-state fast path: the compiled Newton on all z at once.
 
 From a warm start (the previous state, with or without a predictor) Newton's method with the
 full J_z (block lower-triangular for sequential loops) closes the loops in one or two steps;
-the residual is checked at the returned state, and so is the branch (the det-sign monitor of
-:class:`hybrid_pin.kernels.LoopKernel`, the geometric check when it changes). Whoever calls it
-(:func:`hybrid_pin.assembly.robust.solve_assembly`, :class:`hybrid_pin.assembly.TrajectoryStepper`)
-falls back to the robust solver when it returns None.
-
-A caller continuing from a nearby closed state may pass that state's J_z⁻¹ (``chord``): the
-first step then uses it instead of solving with the J_z of the start (a chord step, linear
-convergence at the rate |Δs| of the distance between the two states); every later step, and
-the polish, solve with the J_z of the current iterate. Which steps were taken does not matter
-to what is returned: the residual and the branch are checked at the returned state.
+the residual is checked at the returned state, and so is the branch: the det-sign monitor of
+:class:`hybrid_pin.kernels.LoopKernel` where it decides, the geometric check otherwise. The
+Newton is the compiled engine's (:func:`hybrid_pin.kernels.compiled_math.quick_newton`, the one
+implementation); whoever calls it (:func:`hybrid_pin.assembly.robust.solve_assembly`,
+:class:`hybrid_pin.assembly.TrajectoryStepper`, ``check``'s dead-centre walk) falls back to
+the robust solver when it returns None, which it also does where no compiled kernel is built
+(``HYBRID_PIN_COMPILED=0``, or a self-check that failed): the robust solver is the one
+fallback.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from hybrid_pin.closures import compute_full_check, sigma_min_2x2
+from hybrid_pin.closures import sigma_min_2x2
 from hybrid_pin.kernels import LoopKernel
 from hybrid_pin.kernels.compiled_math import CLOSED, FAILED
 from hybrid_pin.tolerances import QUICK_MAX_RESIDUAL, QUICK_NEWTON_ITERS, QUICK_POLISH_TOL
 
-__all__ = ["quick_newton", "quick_compiled", "compiled_ready", "undecided", "closed_state_check",
-           "CHORD_MAX_RESIDUAL"]
-
-#: the chord step (J_z⁻¹ of the previous state) is taken only from a start this close [m, rad]
-CHORD_MAX_RESIDUAL = 1e-6
+__all__ = ["quick_newton", "quick_compiled", "compiled_ready", "undecided", "closed_state_check"]
 
 
 def quick_newton(kern: LoopKernel, u: np.ndarray, s0: np.ndarray, tol: float,
-                 singular_tol: float, chord: np.ndarray | None = None,
-                 polish_tol: float = QUICK_POLISH_TOL
+                 singular_tol: float, polish_tol: float = QUICK_POLISH_TOL
                  ) -> tuple[np.ndarray | None, tuple[str, int, int] | None]:
-    """Newton over all z from s0 (u set) on the stacked kernel; f and J at the result are left
-    in the kernel.
+    """The compiled Newton over all z from s0 (u set); f and J at the result are left in the
+    kernel.
 
     Args:
         kern, u, s0: the kernel, (n,) u and the (nq,) start (not modified).
         tol, singular_tol: the closure tolerance and the σ_min of a dead centre.
-        chord: (nq, nc) [0; J_z⁻¹] (configuration rows, zero on u) of a closed state near
-            s0, for the first step s - chord f (see the module docstring) and the polish,
-            or None.
         polish_tol: a state closed below ``tol`` but not below this gets one more step (and
-            is checked again); QUICK_POLISH_TOL, or less for a closure to round-off (the
-            simulator's: its energy balance feels the residual).
+            is checked again); QUICK_POLISH_TOL, or less for a closure to round-off.
 
     Returns (s, flipped): the configuration, or None if it did not converge within
-    QUICK_NEWTON_ITERS iterations, left the assembly modes of the description or neared a dead
-    centre (the caller then uses the robust solver, which raises the typed error if there is
-    one); ``flipped`` is (loop, wanted, got) when it closed in another assembly mode.
+    QUICK_NEWTON_ITERS iterations, left the assembly modes of the description, neared a dead
+    centre or no compiled kernel is built (the caller then uses the robust solver, which
+    raises the typed error if there is one); ``flipped`` is (loop, wanted, got) when it closed
+    in another assembly mode.
     """
+    if not compiled_ready(kern):
+        return None, None
     s = s0.copy()
     s[kern.u_idx] = u
-    if compiled_ready(kern):  # compiled: the one fast path where it serves (never retried)
-        status = quick_compiled(kern, s, tol, singular_tol, polish_tol)
-        if status == CLOSED:
-            return s, None
-        if status == FAILED:
-            return None, None
-        return undecided(kern, s, singular_tol)
-    z_idx = kern.z_idx
-    flipped = None
-    polished = False
-    for it in range(QUICK_NEWTON_ITERS):
-        f, jac = kern.evaluate(s)
-        # f·f below polish_tol² bounds max |f| below it (closed to round-off: the usual case
-        # of a warm start, decided by one dot product); else the exact max decides
-        if f.size and not f.dot(f) < polish_tol * polish_tol:
-            err = float(np.abs(f).max())
-            if tol > err >= polish_tol and not polished:
-                polished = True  # closed, not yet to round-off: one more step (as the robust
-                if chord is not None:  # solver's polish); from there a chord step will do
-                    s -= chord @ f
-                    continue
-                if not _newton_step(s, jac, f, z_idx):
-                    return None, flipped
-                continue
-        else:
-            err = 0.0
-        if err < tol and kern.full_check \
-                and not compute_full_check(kern.robot, kern.data)[1] < tol:
-            return None, flipped  # rows closed, full gap open (another branch): the robust solver
-        if err < tol:
-            return _branch_checked(kern, s, singular_tol)
-        if not np.isfinite(err) or err > QUICK_MAX_RESIDUAL:
-            return None, flipped
-        if it == 0 and chord is not None and err < CHORD_MAX_RESIDUAL:
-            s -= chord @ f
-            continue
-        if not _newton_step(s, jac, f, z_idx):
-            return None, flipped
-    return None, flipped
+    status = quick_compiled(kern, s, tol, singular_tol, polish_tol)
+    if status == CLOSED:
+        return s, None
+    if status == FAILED:
+        return None, None
+    return undecided(kern, s, singular_tol)
 
 
 def _branch_checked(kern: LoopKernel, s: np.ndarray, singular_tol: float
@@ -120,18 +79,11 @@ def undecided(kern: LoopKernel, s: np.ndarray, singular_tol: float
     return _branch_checked(kern, s, singular_tol)
 
 
-def _newton_step(s: np.ndarray, jac: np.ndarray, f: np.ndarray, z_idx: np.ndarray) -> bool:
-    """One Newton step on z in place (s_z -= J_z⁻¹ f); False if J_z is singular."""
-    try:
-        s[z_idx] -= np.linalg.solve(jac.take(z_idx, axis=1), f)
-    except np.linalg.LinAlgError:
-        return False
-    return True
-
-
 def compiled_ready(kern: LoopKernel) -> bool:
-    """The compiled quick Newton serves this kernel now (built, branch monitor calibrated)."""
-    return kern.det_sign is not None and kern.compiled is not None and kern.compiled.quick_ok
+    """The compiled quick Newton serves this kernel (built: every robot, unless the compiled
+    kernel is switched off or failed its self-check). Where its det signs do not decide the
+    branch (:meth:`CompiledKernel.sync_signs`) it returns a closed state as UNDECIDED."""
+    return kern.compiled is not None
 
 
 def closed_state_check(kern: LoopKernel, s: np.ndarray) -> float:

@@ -53,7 +53,7 @@ from hybrid_pin import tolerances
 from hybrid_pin._validate import vector, vector_text
 from hybrid_pin.assembly.branches import resolve_branches
 from hybrid_pin.assembly.closed_form import closed_form_start
-from hybrid_pin.assembly.quick import closed_state_check, compiled_ready, quick_newton
+from hybrid_pin.assembly.quick import closed_state_check, quick_newton
 from hybrid_pin.assembly.ranges import (
     check_closable,
     closable_stroke_range,
@@ -306,9 +306,7 @@ def solve_assembly(robot: ModelData, u: np.ndarray, guess: np.ndarray | None = N
             round-off of) a dead centre, where z is not locally unique; on by default.
         quick: with a guess, try the quick Newton of :mod:`hybrid_pin.assembly.quick` from it
             first (the per-state fast path: a state it returns is closed to ASSEMBLY_TOL, in
-            the wanted modes and clear of dead centres; when the guess is the state the stacked
-            kernel closed last, from the first-order prediction with its J); the seeded search
-            only if it fails.
+            the wanted modes and clear of dead centres); the seeded search only if it fails.
 
     Raises:
         LoopClosureError: a loop cannot close for this u (naming it, the residual reached and,
@@ -326,23 +324,10 @@ def solve_assembly(robot: ModelData, u: np.ndarray, guess: np.ndarray | None = N
     u = vector("u", u, robot.n_u, f" for {robot.u_names}")
     s = pin.neutral(robot.model) if guess is None else check_guess(robot, guess)
     kern = stacked_kernel(robot) if quick and guess is not None and robot.loops else None
-    # the guess is the last state closed: a first-order start with its J (not for the compiled
-    # quick Newton inside quick_newton, whose Newton steps cost less than that solve)
-    jac = None if kern is None or compiled_ready(kern) else kern.jacobian_at(s)
-    du = u - s[robot.u_idx]
     s[robot.u_idx] = u
     if kern is not None:
-        start = s
-        if jac is not None:  # first order from the guess with its own J: z - J_z⁻¹ J_u Δu
-            try:
-                start = s.copy()
-                start[robot.z_idx] -= np.linalg.solve(jac.take(robot.z_idx, axis=1),
-                                                      jac.take(robot.u_idx, axis=1) @ du)
-            except np.linalg.LinAlgError:
-                start = s
-        s_quick, _ = quick_newton(kern, u, start, ASSEMBLY_TOL, tolerances.SINGULAR_TOL)
+        s_quick, _ = quick_newton(kern, u, s, ASSEMBLY_TOL, tolerances.SINGULAR_TOL)
         if s_quick is not None:
-            kern.note_closed(s_quick)  # (J there: the next warm call from it predicts with it)
             sigma = kern.last_sigma
             if check_conditioning and not sigma >= tolerances.SINGULAR_TOL:
                 sigma = check_jz_conditioning(robot, kern.J[:, robot.z_idx])

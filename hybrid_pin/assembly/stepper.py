@@ -1,20 +1,22 @@
-"""The trajectory stepper: predictor, quick Newton on the stacked kernel, robust fallback.
+"""The trajectory stepper: the compiled warm step, one geometric verdict, the robust fallback.
 
-:class:`TrajectoryStepper` assembles the samples one after the other: z is predicted from the
-previous sample, to first order z ≈ z_prev + (dz/du)(u - u_prev) with dz/du = -J_z⁻¹ J_u, and
-to third order along u̇ when the dynamics recorded u̇ and Ṙu̇ there (:meth:`note_drift`);
-then a quick Newton on the stacked kernel (:func:`quick_newton`, all loops in one kinematics
-pass per iteration, its first step a chord step with the previous J_z⁻¹) closes it; a sample
-where that does not converge, changes branch or nears a dead centre goes to the robust solver
-(:func:`hybrid_pin.assembly.robust.solve_assembly`). Branch monitoring: for a loop whose own
-dependent coordinates are the two pivots A and B of its assembly-mode triangle, det J_kk of its
-diagonal J_z block is proportional to n·((A-M)×(B-M)); its sign is compared at every sample
-and the geometric check is used when it changes.
+:class:`TrajectoryStepper` assembles the samples one after the other in one compiled call each
+(:func:`hybrid_pin.kernels.compiled_calls.step`): z is predicted from the previous sample, to
+first order z ≈ z_prev + (dz/du)(u - u_prev) with dz/du = -J_z⁻¹ J_u, and to third order along
+u̇ when the dynamics recorded u̇ and Ṙu̇ there (:meth:`note_drift`); then the compiled quick
+Newton (all loops in one kinematics pass per iteration) closes it. Branch monitoring: for a
+loop whose own dependent coordinates are the two pivots A and B of its assembly-mode triangle,
+det J_kk of its diagonal J_z block is proportional to n·((A-M)×(B-M)); its sign is compared at
+every sample. A state the step closed but whose branch the signs do not decide (a changed sign,
+a robot without that structure, signs not calibrated yet) gets one geometric check
+(:func:`hybrid_pin.assembly.quick.undecided`); a sample where the step does not converge,
+changes branch or nears a dead centre goes to the robust solver
+(:func:`hybrid_pin.assembly.robust.solve_assembly`) once. Without a compiled kernel (switched
+off, or a failed self-check) the robust solver takes every sample.
 
 The maps of the current state are kept in configuration order (rows of all nq coordinates):
-R = [E; -J_z⁻¹ J_u] and H = [0; J_z⁻¹] (so that a Newton or chord step is s - H f and
-Ṙu̇ = -H γ), both from one inverse (:meth:`LoopKernel.velocity_maps`), which spares the
-per-state path every scatter into the z rows.
+R = [E; -J_z⁻¹ J_u] and H = [0; J_z⁻¹] (so that a Newton step is s - H f and Ṙu̇ = -H γ),
+both from one inverse, which spares the per-state path every scatter into the z rows.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import numpy as np
 from hybrid_pin._validate import vector_text
 from hybrid_pin.assembly.branches import resolve_branches
 from hybrid_pin.assembly.continuity import MAX_HALVINGS, branch_jump
-from hybrid_pin.assembly.quick import quick_newton, undecided
+from hybrid_pin.assembly.quick import undecided
 from hybrid_pin.assembly.robust import robust_step, solve_assembly
 from hybrid_pin.exceptions import AssemblyModeError, HybridPinError
 from hybrid_pin.kernels import stacked_kernel
@@ -49,7 +51,7 @@ from hybrid_pin.tolerances import (
     SINGULAR_TOL,
 )
 
-__all__ = ["TrajectoryStepper", "quick_newton", "note_sample", "TAYLOR_MAX_STEP"]
+__all__ = ["TrajectoryStepper", "note_sample", "TAYLOR_MAX_STEP"]
 
 # positions of the predictor's flags and scalars in the stepper's state array (both paths)
 _RDOT_OK, _DU_SQ, _BEFORE_OK, _BEFORE_PENDING = (ST[k] for k in ("rdot_ok", "du_sq", "before_ok",
@@ -78,7 +80,8 @@ class TrajectoryStepper:
         continuation: True for a sampled motion: a quick step that closes in another branch
             raises :class:`AssemblyModeError` (the motion crossed a dead centre); False for
             independent calls: the robust solver then finds the wanted branch (or raises).
-        polish_tol: the quick Newton's polish threshold (:func:`quick_newton`).
+        polish_tol: the quick Newton's polish threshold
+            (:func:`hybrid_pin.assembly.quick.quick_newton`).
     """
 
     def __init__(self, robot: ModelData, guess: np.ndarray | None = None,
@@ -105,14 +108,12 @@ class TrajectoryStepper:
         #: (nq, n + 2) C-contiguous, R in its first n columns (for a compiled projection)
         self.maps = self._pred
         self.H = np.zeros((nq, nc))
-        self._s0 = np.zeros(nq)
         # the predictor's state, shared with the compiled step (compiled_calls.ST): flags,
         # scalars, the quick Newton's parameters, the coefficients (n + 2) and the last u̇;
         # _h_own: H of the compiled step (written in place)
         self._st[ST["taylor_max"]] = TAYLOR_MAX_STEP
         self._st[ST_PAR:ST_PAR + 5] = (ASSEMBLY_TOL, polish_tol, SINGULAR_TOL, QUICK_MAX_RESIDUAL,
                                        QUICK_NEWTON_ITERS)
-        self._coef = self._st[ST_COEF:ST_COEF + n + 2]
         self._du = self._st[ST_COEF + n + 2:]  # the u̇ of the last note_drift
         self._empty = np.zeros(0)
         self._lw0 = np.zeros((5, nq))          # the lift's rows when nobody asks for them
@@ -151,10 +152,11 @@ class TrajectoryStepper:
         """The assembled configuration for u (raises the robust solver's typed errors; with
         ``sample`` given, the error carries it as ``.sample`` and in a note).
 
-        One fast path, then the robust solver once: the compiled warm step where the compiled
-        kernel serves (:func:`hybrid_pin.kernels.compiled_calls.step`), else the stacked
-        kernel's quick Newton (:func:`quick_newton`); where it does not decide,
-        :func:`~hybrid_pin.assembly.robust.solve_assembly` (no fast path is tried twice).
+        One fast path, then the robust solver once: the compiled warm step
+        (:func:`hybrid_pin.kernels.compiled_calls.step`; a closed state it leaves UNDECIDED
+        gets one geometric branch check); where it does not decide, or no compiled kernel is
+        built, :func:`~hybrid_pin.assembly.robust.solve_assembly` (no fast path is tried
+        twice).
 
         Args:
             u: (n,) actuated coordinates.
@@ -216,36 +218,6 @@ class TrajectoryStepper:
                     and guess.dtype is prev.dtype and guess.shape == prev.shape
                     and guess.tobytes() == prev.tobytes())
 
-    def _predict(self, u: np.ndarray) -> np.ndarray:
-        """The start for u from the previous state: s_prev + R Δu, and with the velocity terms
-        of note_drift the Taylor terms along the last u̇: with Δu = h u̇ + (a part normal to
-        it), ½ h² d²z/du²[u̇, u̇] = ½ h² (Ṙu̇)_z, and ⅙ h³ times the change of (Ṙu̇)_z from the
-        state before over its step h. Only a start: the quick Newton closes the rest and
-        checks the result (u itself is set exactly there). The same formulas as the compiled
-        step's (:func:`hybrid_pin.kernels.compiled_calls.step`), which serves where it can."""
-        n, coef, s0, st = self.robot.n_u, self._coef, self._s0, self._st
-        prev_u, du = self.prev_u, self._du
-        assert prev_u is not None and self.prev is not None  # (predict: a state before)
-        step = np.subtract(u, prev_u, out=coef[:n])
-        flags = st[:ST_PAR].tolist()  # (the flags and scalars as floats, one call)
-        du_sq, before_ok, h_before = flags[_DU_SQ], flags[_BEFORE_OK] > 0.5, flags[_H_BEFORE]
-        taylor = bool(flags[_RDOT_OK] > 0.5 and du_sq > 0.0
-                      and step.dot(step) <= TAYLOR_MAX_STEP * TAYLOR_MAX_STEP)
-        st[_TAYLOR] = 1.0 if taylor else 0.0
-        if taylor:
-            h = float(step.dot(du)) / du_sq
-            st[_H] = h
-            # (the cubic term from a difference over the last step: for a step of that size
-            # only, not as an extrapolation far beyond it)
-            c3 = (h * h * h / (6.0 * h_before) if before_ok and h_before
-                  and abs(h) <= 4.0 * abs(h_before) else 0.0)
-            coef[n], coef[n + 1] = 0.5 * h * h + c3, -c3
-            np.matmul(self._pred, coef, out=s0)
-        else:
-            np.matmul(self.R, step, out=s0)
-        s0 += self.prev  # type: ignore[arg-type]
-        return s0
-
     def _compiled_step(self, ck: Any, u: np.ndarray, start: np.ndarray | None,
                        du: np.ndarray | None, ddu: np.ndarray | None, lw: np.ndarray | None,
                        lim: np.ndarray, plain: bool = False) -> tuple[np.ndarray, int]:
@@ -288,11 +260,10 @@ class TrajectoryStepper:
         return s, status
 
     def _compiled_ready(self) -> Any:
-        """The compiled kernel, when it can take a warm step now (built for this robot, the
-        det signs calibrated), else None."""
-        kern = self.kern
-        ck = kern.compiled
-        if ck is None or not ck.quick_ok or kern.det_sign is None:
+        """The compiled kernel (it takes every warm step; None where it is not built: the
+        switch off, or a self-check that failed)."""
+        ck = self.kern.compiled
+        if ck is None:
             return None
         ck.sync_signs()
         return ck
@@ -334,12 +305,7 @@ class TrajectoryStepper:
                 return None
             if status == UNDECIDED:  # closed: the branch decided by one geometric check
                 s, flipped = undecided(kern, s_new, SINGULAR_TOL)
-        elif predict or start is not None:  # the fast path without the compiled kernel
-            s0 = self._predict(u) if predict or start is None else start
-            s, flipped = quick_newton(kern, u, s0, ASSEMBLY_TOL, SINGULAR_TOL,
-                                      chord=self.H if predict else None,
-                                      polish_tol=self.polish_tol)
-        if s is None:  # the robust solver, once
+        if s is None:  # the robust solver, once (the only path without a compiled kernel)
             self.fallbacks += 1
             self._st[_TAYLOR] = 0.0
             s = robust_step(robot, u, start if start is not None else self.prev,

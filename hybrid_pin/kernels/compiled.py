@@ -194,7 +194,8 @@ class CompiledKernel:
         # sg: calibrated det signs, signs of the last check; all seven arrays views of the two
         # flat buffers ib, fb the compiled step takes (compiled_calls.pack_model)
         self.ib, self.fb, self.ji, self.jf, self.li, self.lf, self.ix, self.sg, self.kw = \
-            cc.pack_model(ji, jf, li, lf, ix, np.zeros((2, m)), np.zeros((model.njoints, 27)))
+            cc.pack_model(ji, jf, li, lf, ix, np.vstack([np.full(m, np.nan), np.zeros(m)]),
+                          np.zeros((model.njoints, 27)))
         self.gamma = np.zeros(nc)
         self._sign_src: list[float] | None = None
         self._empty = np.zeros(0)
@@ -236,10 +237,13 @@ class CompiledKernel:
         self.last_s = s
 
     def sync_signs(self) -> None:
-        """Take the stacked kernel's calibrated det signs (when they changed)."""
+        """Take the stacked kernel's calibrated det signs (when they changed). Where the det
+        signs do not decide the branch (no 2x2 monitor, a loop whose own z are not its two
+        pivots: not ``quick_ok``) or are not calibrated yet, NaN: the compiled Newton then
+        returns every state it closes as UNDECIDED, for the geometric check."""
         kern = self.kern
         if kern.det_sign is not self._sign_src:
-            self.sg[0] = kern.det_sign
+            self.sg[0] = kern.det_sign if kern.det_sign is not None and self.quick_ok else np.nan
             self._sign_src = kern.det_sign
 
     def quick(self, s: np.ndarray, tol: float, singular_tol: float, polish_tol: float,

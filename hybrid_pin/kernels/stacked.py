@@ -54,8 +54,6 @@ class LoopKernel:
         self._amat[nc + np.arange(len(robot.u_idx)), robot.u_idx] = 1.0
         self.J = self._amat[:nc]
         self.amat = self._amat  # A = [J; S_u] (the compiled step writes J into it)
-        self._closed: np.ndarray | None = None  # the last state closed, and J there
-        self._closed_jac = np.zeros((nc, nv))
         self.gamma = np.zeros(nc)
         self.zero_v = np.zeros(nv)
         self.u_idx, self.z_idx = robot.u_idx, robot.z_idx
@@ -111,22 +109,6 @@ class LoopKernel:
         for lp in self.loops:
             f[lp.row_slice], jac[lp.row_slice] = compute_loop_rows(model, data, lp)
         return f, jac
-
-    def note_closed(self, s: np.ndarray) -> None:
-        """Record s, closed by the last evaluation, and J there (copies): the warm start of
-        :func:`hybrid_pin.assembly.robust.solve_assembly` (other users do not record)."""
-        if self._closed is None:
-            self._closed, self._closed_jac = s.copy(), self.J.copy()
-        else:
-            np.copyto(self._closed, s)
-            np.copyto(self._closed_jac, self.J)
-
-    def jacobian_at(self, s: np.ndarray) -> np.ndarray | None:
-        """J at s if s is the state :meth:`note_closed` recorded last (equal entries), else None."""
-        closed = self._closed
-        if closed is None or closed.shape != s.shape or not (closed == s).all():
-            return None
-        return self._closed_jac
 
     def velocity_maps(self) -> tuple[np.ndarray, np.ndarray]:
         """(R, H) from J of the last evaluation, configuration rows: R = [E; -J_z⁻¹ J_u]

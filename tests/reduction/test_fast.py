@@ -20,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from _arms import (
+    DATA_ARMS,
     forging,
     kkt_dynamics,
     model_with_point_mass,
@@ -29,7 +30,7 @@ from _closure_oracle import r_map as compute_R
 
 import hybrid_pin
 from hybrid_pin.exceptions import HybridPinError, JointLimitError
-from hybrid_pin.kernels import compiled
+from hybrid_pin.kernels import compiled, stacked_kernel
 from hybrid_pin.kernels.compiled import compiled_available
 from hybrid_pin.paper import paper_input
 from hybrid_pin.reduction import ReducedDynamics
@@ -64,12 +65,13 @@ def test_a_new_dynamics_reads_edited_inertias(monkeypatch):
 
 
 def engine_spy(monkeypatch, stepper) -> dict[str, int]:
-    """Counts of the engine calls of ``stepper``: compiled warm steps, stacked-kernel quick
-    Newtons and robust solves."""
+    """Counts of the engine calls of ``stepper``: compiled warm steps, geometric verdicts on a
+    state a step closed but left UNDECIDED, and robust solves (the Newton is the compiled
+    one only: the stepper has no other)."""
     from hybrid_pin.assembly import robust as robust_module
     from hybrid_pin.assembly import stepper as stepper_module
 
-    counts = {"compiled": 0, "quick": 0, "robust": 0}
+    counts = {"compiled": 0, "verdict": 0, "robust": 0}
     inner = stepper._compiled_step
 
     def compiled(*args):
@@ -83,8 +85,8 @@ def engine_spy(monkeypatch, stepper) -> dict[str, int]:
         return spy
 
     monkeypatch.setattr(stepper, "_compiled_step", compiled)
-    monkeypatch.setattr(stepper_module, "quick_newton",
-                        counted("quick", stepper_module.quick_newton,
+    monkeypatch.setattr(stepper_module, "undecided",
+                        counted("verdict", stepper_module.undecided,
                                 lambda args: args[0] is stepper.kern))
     monkeypatch.setattr(stepper_module, "solve_assembly",
                         counted("robust", stepper_module.solve_assembly,
@@ -120,7 +122,44 @@ def test_every_option_takes_the_one_compiled_step(monkeypatch, option):
         for x, y in zip((a.tau_u, a.ds, a.dds), want):
             assert rel(x, y) < DYN_TOL
         prev = a.s
-    assert counts == {"compiled": U.shape[0] - 1, "quick": 0, "robust": 0}
+    assert counts == {"compiled": U.shape[0] - 1, "verdict": 0, "robust": 0}
+
+
+def undecided_arm(name: str) -> hybrid_pin.HybridRobot:
+    """An arm whose det signs do not decide its branch (``CompiledKernel.quick_ok`` False): a
+    6d closure, a Bennett loop (spatial, full gap), a coupled J_z, a pivot-and-slide loop."""
+    from hybrid_pin import examples
+
+    if name == "forging6d":
+        return forging("6d")
+    if name in ("bennett", "coupled"):
+        arm = examples.bennett_arm() if name == "bennett" else examples.coupled_arm()
+        return hybrid_pin.build_robot(hybrid_pin.spec_from_dict(arm))
+    return hybrid_pin.load(DATA_ARMS / f"{name}.yaml")
+
+
+@pytest.mark.parametrize("name", ["forging6d", "bennett", "coupled", "slider_b"])
+def test_arms_without_a_deciding_det_sign_take_the_compiled_newton(monkeypatch, name):
+    """On arms whose det signs do not decide the branch, every warm call after the first is one
+    compiled step, whose closed state gets one geometric verdict; no robust solve, and no other
+    Newton (there is none: issue 24, item 1). τ_u, ṡ and s̈ are those of the minimal-form
+    oracle (1e-9 relative) along a smooth motion of 30 ms."""
+    robot = undecided_arm(name)
+    assert not stacked_kernel(robot).compiled.quick_ok
+    lo, hi = (robot.model.lowerPositionLimit[robot.u_idx],
+              robot.model.upperPositionLimit[robot.u_idx])
+    t, w = np.arange(30) * 1e-3, 2.0 * np.pi
+    d = np.linspace(0.5, 1.0, robot.n_u)
+    U = 0.05 * (1.0 - np.cos(w * t))[:, None] * d + 0.5 * (lo + hi) + 0.1 * (hi - lo)
+    dU, ddU = 0.05 * w * np.sin(w * t)[:, None] * d, 0.05 * w * w * np.cos(w * t)[:, None] * d
+    rd = ReducedDynamics(robot)
+    rd.inverse_dynamics(U[0], dU[0], ddU[0])
+    counts = engine_spy(monkeypatch, rd.engine.stepper)
+    for k in range(1, t.size):
+        a = rd.inverse_dynamics(U[k], dU[k], ddU[k])
+        for x, y in zip((a.tau_u, a.ds, a.dds), minimal.inverse_dynamics(robot, a.s, dU[k], ddU[k])):
+            assert rel(x, y) < DYN_TOL
+    assert counts == {"compiled": t.size - 1, "verdict": t.size - 1, "robust": 0}
 
 
 def test_a_state_the_warm_step_cannot_close_runs_the_robust_solver_once(monkeypatch):
@@ -136,7 +175,7 @@ def test_a_state_the_warm_step_cannot_close_runs_the_robust_solver_once(monkeypa
     guess = last.s.copy()
     guess[robot.z_idx] += 1.0
     got = rd.inverse_dynamics(U[2], dU[2], ddU[2], guess=guess)
-    assert counts == {"compiled": 1, "quick": 0, "robust": 1}
+    assert counts == {"compiled": 1, "verdict": 0, "robust": 1}
     want = forging().copy().assemble(U[2])
     assert rel(got.s, want) < DYN_TOL
 
@@ -203,9 +242,10 @@ def test_overflowing_forces_raise():
 
 
 def test_simulator_stages_are_one_compiled_step(monkeypatch):
-    """Every RK4 stage of a forging simulation after the first takes one compiled step (the
-    robust solver never), and the run is that of the Pinocchio path (0.1 s, state by state,
-    energies and work)."""
+    """Every RK4 stage of a forging simulation takes one compiled step (the robust solver
+    never): the first one's closed state is UNDECIDED (the new stepper's det signs are not
+    calibrated: the geometric check decides and calibrates them), every later one CLOSED; and
+    the run is that of the minimal-form oracle (0.1 s, state by state)."""
     from hybrid_pin.assembly import stepper as stepper_module
 
     robot = forging().copy()
@@ -223,7 +263,7 @@ def test_simulator_stages_are_one_compiled_step(monkeypatch):
     monkeypatch.setattr(stepper_module.TrajectoryStepper, "_compiled_step", spy)
     a = fast.simulate(U[0], dU[0], tau, 0.1, 1e-3)
     monkeypatch.undo()
-    assert len(taken) == 4 * 100 and all(taken)
+    assert len(taken) == 1 + 4 * 100 and not taken[0] and all(taken[1:])
     want_u, want_du = minimal.simulate_rk4(forging().copy(), U[0], dU[0], tau, 1e-3, 100)
     assert rel(a.U, want_u) < DYN_TOL and rel(a.dU, want_du) < DYN_TOL
 
