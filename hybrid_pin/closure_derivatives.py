@@ -20,9 +20,9 @@ in ṡ). Every closure kind of the package (planar and spatial point loops, 6d w
 a point loop's rows are padded with zero angular columns.
 
 :func:`closure_row_derivatives` is the one implementation of this algebra and
-:func:`local_frame_derivatives` of the frames' derivatives (compiled with numba where
-:func:`hybrid_pin.kernels.compiled.compiled_algebra` serves, the same functions in Python
-otherwise); Pinocchio's own ``getFrameAccelerationDerivatives`` is the tests' oracle.
+:func:`local_frame_derivatives` of the frames' derivatives (compiled with numba; plain Python
+with ``HYBRID_PIN_COMPILED=0``); Pinocchio's own ``getFrameAccelerationDerivatives`` is the
+tests' oracle.
 """
 
 from __future__ import annotations
@@ -33,11 +33,10 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_pin.exceptions import HybridPinError
-from hybrid_pin.kernels.compiled import compiled_algebra
 from hybrid_pin.kernels.compiled_math import jit
 
 __all__ = ["skew", "element_view", "ClosureFrames",
-           "closure_row_derivatives", "compute_closure_derivatives", "frame_derivatives"]
+           "closure_row_derivatives", "compute_closure_derivatives"]
 
 #: the ``pin.Data`` objects whose views of the world kinematics a :class:`ClosureFrames` keeps
 #: (the dynamics' own and the payload copies a controller alternates between)
@@ -165,7 +164,7 @@ class ClosureFrames:
         ``computeForwardKinematicsDerivatives`` left in ``data`` (``J``, ``ov``, ``oa``,
         ``oMi``)."""
         ov, oa, o_rot, o_trans = self.world_kinematics(data)
-        frame_derivatives(local_frame_derivatives)(
+        local_frame_derivatives(
             data.J, ov, oa, o_rot, o_trans, self.parents, self.jmf_rot, self.jmf_trans,
             self.support, self.idx_v, self.fd, self.rot, self.pos, rotations)
 
@@ -342,11 +341,6 @@ def closure_row_derivatives(rows6, loop_rows, rot, fd, ds, dds, bag, Q, j_rel):
                 B[r0 + rr, c], A[r0 + rr, c], Gv[r0 + rr, c] = b, a, g
 
 
-def frame_derivatives(fn):
-    """``fn`` compiled where the compiled algebra serves, else the same function in Python."""
-    return fn if compiled_algebra() else getattr(fn, "py_func", fn)
-
-
 def compute_closure_derivatives(model: pin.Model, data: pin.Data, cf: ClosureFrames,
                                 ds: np.ndarray, dds: np.ndarray, rotations: bool = True
                                 ) -> ClosureFrames:
@@ -354,6 +348,6 @@ def compute_closure_derivatives(model: pin.Model, data: pin.Data, cf: ClosureFra
     derivatives at (s, ṡ, s̈) and the frame placements computed; ``rotations=False``: ``cf.rot``
     already holds this state's); returns ``cf``."""
     cf.gather(model, data, rotations)
-    frame_derivatives(closure_row_derivatives)(
+    closure_row_derivatives(
         cf.rows6, cf.loop_rows, cf.rot, cf.fd, ds, dds, cf.bag, cf.Q, cf.j_rel)
     return cf

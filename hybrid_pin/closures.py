@@ -1,4 +1,5 @@
-"""Closure residuals f(s), their Jacobian J(s) = [J_u J_z] and the acceleration drift.
+"""The checks of a closed state and the assembly-mode label: what the closure engine's numbers
+are judged by.
 
 Symbol table (paper Section 3):
 
@@ -19,15 +20,19 @@ p_pred, p_succ the two copies of the cut point:
 * ``6d``:    f = P · [R_Cᵀ (p_succ - p_pred); log(R_Cᵀ R_succ)]   (P: 3 x 6 for a planar loop,
   and [0 | I3] for a spatial weld of revolute joints with three dependent ones, e.g. a Bennett
   linkage: its six rows have rank 3; as f = 0 then closes the orientation only, such loops
-  carry ``full_check`` and accepted states are checked on all six components,
-  :func:`compute_loop_gap`)
+  carry ``full_check`` and accepted states are checked on all six components, the engine's
+  ``full_gap``)
 
-J = P · R_Cᵀ (J_succ - J_pred) from Pinocchio's frame Jacobians (LOCAL_WORLD_ALIGNED), which is
-the exact derivative of f at assembled configurations, where the two copies coincide (a planar
-loop's cut points given apart along the pin are brought onto one plane at build:
-:func:`hybrid_pin.topology.onto_pin_plane`). γ = P · R_Cᵀ (a_succ - a_pred)
-from Pinocchio's *classical* accelerations of the two closure frames computed with s̈ = 0; the
-terms with Ṙ_C vanish because the relative velocity of the two copies is zero (J ṡ = 0).
+J = P · R_Cᵀ (J_succ - J_pred), the exact derivative of f at assembled configurations, where
+the two copies coincide (a planar loop's cut points given apart along the pin are brought onto
+one plane at build: :func:`hybrid_pin.topology.onto_pin_plane`); γ = P · R_Cᵀ (a_succ - a_pred)
+from the classical accelerations of the two closure frames with s̈ = 0 (the terms with Ṙ_C
+vanish because the relative velocity of the two copies is zero, J ṡ = 0). These are computed
+once in the package, by the closure engine (:mod:`hybrid_pin.kernels.compiled_math`; at a
+state a caller gives, :mod:`hybrid_pin.kernels.at_state`); Pinocchio's placements, frame
+Jacobians and classical accelerations are their oracle in the tests
+(``tests/_closure_oracle.py``). This module holds what judges them: the residual, velocity and
+dead-centre checks, and the assembly-mode label read from Pinocchio's placements.
 """
 
 from __future__ import annotations
@@ -50,15 +55,6 @@ from hybrid_pin.tolerances import (
 )
 
 __all__ = [
-    "compute_residual",
-    "compute_loop_residuals",
-    "compute_loop_rows",
-    "compute_loop_drift",
-    "compute_loop_gap",
-    "compute_full_check",
-    "compute_jacobian",
-    "compute_drift",
-    "split_inverse",
     "check_jz_conditioning",
     "check_assembled",
     "check_velocity",
@@ -68,7 +64,6 @@ __all__ = [
     "mode_value",
     "mode_sign",
     "unit_axis",
-    "sigma_min_2x2",
     "MODE_FLAT_TOL",
     "SINGULAR_TOL",
     "STATE_TOL",
@@ -77,87 +72,6 @@ __all__ = [
 ]
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
-
-def compute_loop_gap(data: pin.Data, lp) -> np.ndarray:
-    """The full closure gap of one loop, no row selection, from the frame placements in
-    ``data``: R_Cᵀ (p_succ - p_pred) [m] (``point``), followed by log(R_Cᵀ R_succ) [rad]
-    (``6d``), in C. Zero exactly when the loop is closed, whatever its rows."""
-    o_p, o_s = data.oMf[lp.pred_frame], data.oMf[lp.succ_frame]
-    rot_t = o_p.rotation.T
-    lin = rot_t @ (o_s.translation - o_p.translation)
-    if lp.kind == "point":
-        return lin
-    return np.concatenate([lin, pin.log3(rot_t @ o_s.rotation)])
-
-
-def compute_full_check(robot: ModelData, data: pin.Data, loops=None) -> tuple[str, float]:
-    """(loop, max |gap|) of the worst loop with ``full_check`` (rows that do not imply closure,
-    see :class:`hybrid_pin.model.LoopClosure`) among ``loops`` (default: all), from the frame
-    placements in ``data``; ("", 0.0) when there is none. A NaN gap counts as infinite."""
-    name, worst = "", 0.0
-    for lp in robot.full_check_loops if loops is None else loops:
-        if not lp.full_check:
-            continue
-        gap = float(np.max(np.abs(compute_loop_gap(data, lp))))
-        gap = gap if np.isfinite(gap) else np.inf
-        if gap > worst or not name:
-            name, worst = lp.name, gap
-    return name, worst
-
-
-def compute_loop_residuals(robot: ModelData, s: np.ndarray) -> dict[str, np.ndarray]:
-    """Residual of every loop at s, keyed by loop name [m, rad]."""
-    model, data = robot.model, robot.data
-    pin.framesForwardKinematics(model, data, s)
-    return {lp.name: lp.rows @ compute_loop_gap(data, lp) for lp in robot.loops}
-
-
-def compute_residual(robot: ModelData, s: np.ndarray) -> np.ndarray:
-    """Stacked residual f(s) of all loops (independent rows) [m, rad]."""
-    model, data = robot.model, robot.data
-    pin.framesForwardKinematics(model, data, s)
-    out = np.empty(robot.n_constraints)
-    for lp in robot.loops:
-        out[lp.row_slice] = lp.rows @ compute_loop_gap(data, lp)
-    return out
-
-
-def compute_loop_rows(model: pin.Model, data: pin.Data, lp, cols: np.ndarray | None = None
-                      ) -> tuple[np.ndarray, np.ndarray]:
-    """(f_k, J_k) of one loop from the kinematics in ``data`` (joint Jacobians and frame
-    placements already computed), J_k restricted to the columns ``cols`` if given."""
-    rot_t = data.oMf[lp.pred_frame].rotation.T
-    diff = (pin.getFrameJacobian(model, data, lp.succ_frame, LWA)
-            - pin.getFrameJacobian(model, data, lp.pred_frame, LWA))
-    if cols is not None:
-        diff = diff[:, cols]
-    f = lp.rows @ compute_loop_gap(data, lp)
-    if lp.kind == "point":
-        return f, lp.rows @ (rot_t @ diff[:3])
-    return f, lp.rows @ np.vstack([rot_t @ diff[:3], rot_t @ diff[3:]])
-
-
-def compute_jacobian(robot: ModelData, s: np.ndarray) -> np.ndarray:
-    """J(s) = ∂f/∂s, shape (n_constraints, nq), exact at assembled configurations."""
-    model, data = robot.model, robot.data
-    pin.computeJointJacobians(model, data, s)
-    pin.updateFramePlacements(model, data)
-    out = np.empty((robot.n_constraints, model.nv))
-    for lp in robot.loops:
-        out[lp.row_slice] = compute_loop_rows(model, data, lp)[1]
-    return out
-
-
-def sigma_min_2x2(blocks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(σ_min, det) of (..., 2, 2) blocks of J_z, in closed form: σ_min² is the smaller root
-    of σ⁴ - |B|_F² σ² + det² = 0 (the formula of the kernels; the compiled kernel's
-    :func:`~hybrid_pin.kernels.compiled_math.block_sigma` is its compiled form)."""
-    a, b, c, d = blocks[..., 0, 0], blocks[..., 0, 1], blocks[..., 1, 0], blocks[..., 1, 1]
-    det = a * d - b * c
-    fro = a * a + b * b + c * c + d * d
-    disc = np.sqrt(np.maximum(fro * fro - 4.0 * det * det, 0.0))
-    return np.sqrt(np.maximum((fro - disc) / 2.0, 0.0)), det
 
 
 def check_jz_conditioning(robot: ModelData, jz: np.ndarray) -> float:
@@ -193,41 +107,6 @@ def check_jz_conditioning(robot: ModelData, jz: np.ndarray) -> float:
     return float(sig[-1])
 
 
-def split_inverse(amat: np.ndarray, nc: int, u_idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(R, H) from A = [J; S_u] (nq, nq), S_u the rows of u (``u_idx``): A⁻¹ = [H, R] with
-    R = [E; -J_z⁻¹ J_u] (nq, n) and H = [0; J_z⁻¹] (nq, nc) in configuration rows (one inverse
-    for both: ṡ = R u̇, a Newton step s - H f, Ṙu̇ = -H γ); the rows of u set exactly (E, 0)
-    rather than to the inverse's round-off. LinAlgError if A is singular."""
-    inv = np.linalg.inv(amat)
-    r_map, h_map = inv[:, nc:], inv[:, :nc]
-    r_map[u_idx] = np.eye(len(u_idx))
-    h_map[u_idx] = 0.0
-    return r_map, h_map
-
-
-def compute_drift(robot: ModelData, s: np.ndarray, ds: np.ndarray) -> np.ndarray:
-    """γ = J̇(s, ṡ) ṡ from the classical accelerations of the closure frames (s̈ = 0)."""
-    model, data = robot.model, robot.data
-    pin.forwardKinematics(model, data, s, ds, robot.zero_v)
-    pin.updateFramePlacements(model, data)
-    out = np.empty(robot.n_constraints)
-    for lp in robot.loops:
-        out[lp.row_slice] = compute_loop_drift(model, data, lp)
-    return out
-
-
-def compute_loop_drift(model: pin.Model, data: pin.Data, lp) -> np.ndarray:
-    """γ_k of one loop from the kinematics in ``data`` (forwardKinematics with s̈ = 0 and frame
-    placements already computed)."""
-    ap = pin.getFrameClassicalAcceleration(model, data, lp.pred_frame, LWA)
-    as_ = pin.getFrameClassicalAcceleration(model, data, lp.succ_frame, LWA)
-    rot_t = data.oMf[lp.pred_frame].rotation.T
-    lin = rot_t @ (as_.linear - ap.linear)
-    if lp.kind == "point":
-        return lp.rows @ lin
-    return lp.rows @ np.concatenate([lin, rot_t @ (as_.angular - ap.angular)])
-
-
 def _worst_row(robot: ModelData, rows: np.ndarray) -> tuple[str, float]:
     """(loop, |value|) of the largest entry of a vector over the closure rows (NaN ignored,
     the first row when all are NaN)."""
@@ -236,14 +115,12 @@ def _worst_row(robot: ModelData, rows: np.ndarray) -> tuple[str, float]:
 
 
 def check_assembled(robot: ModelData, f: np.ndarray, sample: int | None = None,
-                     data: pin.Data | None = None, gap: tuple[str, float] | None = None
-                     ) -> None:
+                     gap: tuple[str, float] | None = None) -> None:
     """Raise :class:`NotAssembledError` naming the loop when max |f| > STATE_TOL, or when a
     loop with ``full_check`` has a full closure gap (all six components) above it.
 
-    ``data`` holds the frame placements of the state f was evaluated at, or ``gap`` is the
-    (loop, max |gap|) of :func:`compute_full_check` there (the compiled engine's
-    ``full_gap``); one is required when the robot has ``full_check`` loops (their rows alone
+    ``gap`` is the (loop, max |gap|) of the state f was evaluated at (the engine's
+    ``full_gap``); it is required when the robot has ``full_check`` loops (their rows alone
     do not prove closure).
     """
     # (f·f <= STATE_TOL² bounds every |f_i|: one dot product decides the usual case)
@@ -251,11 +128,11 @@ def check_assembled(robot: ModelData, f: np.ndarray, sample: int | None = None,
             and not float(np.abs(f).max()) <= STATE_TOL:
         raise NotAssembledError(*_worst_row(robot, f), STATE_TOL, sample)
     if robot.full_check_loops:
-        if gap is None and data is None:
+        if gap is None:
             raise TypeError("check_assembled: the robot has loops with full_check "
-                            f"{[lp.name for lp in robot.full_check_loops]}; pass the data "
-                            "holding the frame placements of the state")
-        name, worst = gap if gap is not None else compute_full_check(robot, data)
+                            f"{[lp.name for lp in robot.full_check_loops]}; pass the full "
+                            "gap of the state")
+        name, worst = gap
         if not worst <= STATE_TOL:
             raise NotAssembledError(name, worst, STATE_TOL, sample)
 

@@ -116,7 +116,7 @@ class LoopClosure:
             linkage) keeps its three angular rows, and a state that closes them may still
             leave the position gap open (another branch of the orientation equations); every
             accepted state is then checked on all six components
-            (:func:`hybrid_pin.closures.compute_loop_gap`).
+            (the closure engine's :meth:`~hybrid_pin.kernels.compiled.CompiledKernel.full_gap`).
         pin_offset: how far [m] the description's successor point lay from the predecessor's
             along the pin of a planar loop (it was moved onto that plane: the same pin).
     """

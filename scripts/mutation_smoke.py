@@ -58,21 +58,23 @@ MUTATIONS = (
              "    if sig[-1] < SINGULAR_TOL:", "    if False:",
              ("tests/test_closures.py",),
              "the coupled-J_z branch of the dead-centre check never raises"),
-    Mutation("6d-angular-drift-sign", "hybrid_pin/closures.py",
-             "rot_t @ (as_.angular - ap.angular)", "rot_t @ (ap.angular - as_.angular)",
-             ("tests/test_closures.py",),
-             "angular rows of the 6d drift with the wrong sign (zero on planar loops)"),
+    Mutation("6d-angular-drift-sign", "hybrid_pin/kernels/compiled_math.py",
+             "                g += blk[r, 3] * e0 + blk[r, 4] * e1 + blk[r, 5] * e2",
+             "                g -= blk[r, 3] * e0 + blk[r, 4] * e1 + blk[r, 5] * e2",
+             ("tests/kernels/test_compiled_math.py",),
+             "the engine's angular rows of the 6d drift with the wrong sign (zero on planar "
+             "loops)"),
     Mutation("block-dead-centre-off", "hybrid_pin/closures.py",
              "            if singular.size:  # the first in loop order: a dead centre upstream is "
              "the cause", "            if False:  # the first in loop order: a dead centre "
              "upstream is the cause",
              ("tests/test_closures.py",),
              "the block-triangular dead-centre check never raises"),
-    Mutation("residual-sign", "hybrid_pin/closures.py",
-             "lin = rot_t @ (o_s.translation - o_p.translation)",
-             "lin = rot_t @ (o_p.translation - o_s.translation)",
-             ("tests/test_closures.py",),
-             "the per-loop residual f with the opposite sign of its Jacobian"),
+    Mutation("residual-sign", "hybrid_pin/kernels/compiled_math.py",
+             "d0, d1, d2 = ps[0] - pp[0], ps[1] - pp[1], ps[2] - pp[2]",
+             "d0, d1, d2 = pp[0] - ps[0], pp[1] - ps[1], pp[2] - ps[2]",
+             ("tests/kernels/test_compiled_math.py",),
+             "the engine's point-loop residual f with the opposite sign of its Jacobian"),
     Mutation("multiplier-sign", "hybrid_pin/reduction/multipliers.py",
              "return -np.linalg.solve(jz.T, tau[robot.z_idx])",
              "return np.linalg.solve(jz.T, tau[robot.z_idx])",
@@ -83,11 +85,6 @@ MUTATIONS = (
              "np.matmul(H, gamma, out=buf.rdot_du)",
              ("tests/reduction/test_velocity.py::test_rdot_du_matches_central_difference",),
              "Ṙu̇ with the wrong sign"),
-    Mutation("coriolis-plus-gravity", "hybrid_pin/reduction/terms.py",
-             "h = pin.rnea(model, data, s, ds, rdot_du) - g", "h = pin.rnea(model, data, s, ds, rdot_du) + g",
-             ("tests/reduction/test_dynamics.py::"
-              "test_acceleration_and_multipliers_match_constraint_dynamics",),
-             "C̄u̇ counts gravity twice (forward dynamics)"),
     Mutation("assembly-mode-sign", "hybrid_pin/closures.py",
              "return 0 if abs(v) < MODE_FLAT_TOL else (1 if v > 0 else -1)",
              "return 0 if abs(v) < MODE_FLAT_TOL else (-1 if v > 0 else 1)",
@@ -123,26 +120,36 @@ MUTATIONS = (
              "            g = max(g, abs(ang[i]))",
              ("tests/kernels/test_compiled_math.py",),
              "the compiled engine's full gap of a spatial weld ignores its position part"),
-    Mutation("stacked-rows-of-one-loop", "hybrid_pin/kernels/stacked.py",
-             "            f[lp.row_slice], jac[lp.row_slice] = compute_loop_rows(model, data, lp)",
-             "            f[lp.row_slice], jac[lp.row_slice] = compute_loop_rows(model, data, "
-             "self.loops[0])",
+    Mutation("kernel-modes-of-one-loop", "hybrid_pin/kernels/stacked.py",
+             "                for lp, axis in zip(self.loops, self.axes)]",
+             "                for lp, axis in zip(self.loops[:1] * len(self.loops), self.axes)]",
              ("tests/kernels/test_init.py",),
-             "the stacked kernel evaluates the first loop's rows for every loop"),
-    Mutation("stacked-drift-stale", "hybrid_pin/kernels/stacked.py",
-             "            g[lp.row_slice] = compute_loop_drift(model, data, lp)",
-             "            g[lp.row_slice] = 0.0",
-             ("tests/kernels/test_init.py",),
-             "the stacked kernel's drift γ left at zero (the per-state path without the compiled "
-             "kernel then misses Ṙu̇)"),
+             "the kernel's geometric branch check reads the first loop's label for every loop"),
+    Mutation("newton-step-sign", "hybrid_pin/kernels/compiled_math.py",
+             "            s[zidx[i]] -= dz[i]\n    return FAILED, math.nan\n",
+             "            s[zidx[i]] += dz[i]\n    return FAILED, math.nan\n",
+             ("tests/reduction/test_fast.py",),
+             "the one Newton steps away from the root: every warm step fails and the robust "
+             "solver serves (right numbers, slow; the removed Python Newton hid this)"),
+    Mutation("cholesky-back-substitution", "hybrid_pin/kernels/compiled_terms.py",
+             "            v -= low[k, i] * x[k]", "            v += low[k, i] * x[k]",
+             ("tests/kernels/test_compiled.py::test_projections_equal_numpy",),
+             "the one SPD solve's back substitution with the wrong sign (the removed numpy and "
+             "Python solves of reduction/terms served without numba)"),
+    Mutation("unmonitored-branch-accepted", "hybrid_pin/kernels/stacked.py",
+             "            return self.modes() == self.wanted, np.nan",
+             "            return True, np.nan",
+             ("tests/reduction/test_fast.py", "tests/assembly/test_trajectory.py",
+              "tests/assembly/test_robust.py"),
+             "on arms the det signs do not decide (6d, Bennett, coupled) the compiled Newton's "
+             "state is accepted in whatever branch it closed"),
     Mutation("compiled-coriolis-plus-gravity", "hybrid_pin/kernels/compiled_terms.py",
              "c0 += rmap[i, a] * (h[i] - g[i])",
              "c0 += rmap[i, a] * h[i]",
              ("tests/reduction/test_dynamics.py::"
               "test_acceleration_and_multipliers_match_constraint_dynamics",
               "tests/kernels/test_compiled.py"),
-             "the compiled C̄ u̇ keeps the gravity (counted twice with Ḡ): its self-check then "
-             "turns it off, which tests/kernels/test_compiled.py refuses"),
+             "the compiled C̄ u̇ keeps the gravity (counted twice with Ḡ)"),
     Mutation("compiled-drift-coriolis", "hybrid_pin/kernels/compiled_math.py",
              "kw[j, 24] + al1 * x2 - al2 * x1 + om1 * vp2 - om2 * vp1",
              "kw[j, 24] + al1 * x2 - al2 * x1 - om1 * vp2 + om2 * vp1",
@@ -163,8 +170,7 @@ MUTATIONS = (
              "            acc += jac[r, i] * w[r]",
              ("tests/reduction/test_loads.py", "tests/kernels/test_compiled.py"),
              "the per-state inverse dynamics adds the loads' generalized force instead of "
-             "subtracting it (in the compiled projection that ends it; the compiled algebra's "
-             "self-check then switches it off, which test_compiled_projections_serve sees)"),
+             "subtracting it (in the compiled projection that ends it)"),
     Mutation("one-path-payload-ignored", "hybrid_pin/reduction/_engine.py",
              "        model, data = (self.model, self.data) if payload is None else \\\n"
              "            self.payloads.tree(self.model, self.data, payload)\n",
@@ -183,10 +189,10 @@ MUTATIONS = (
              ("tests/reduction/test_loads.py",),
              "the forward dynamics subtracts the loads' generalized force instead of adding it"),
     Mutation("stage-bias-sign", "hybrid_pin/reduction/terms.py",
-             "        return m_bar, cg[0]", "        return m_bar, -cg[0]",
+             "    return m_bar, cg[0]\n", "    return m_bar, -cg[0]\n",
              ("tests/reduction/test_fast.py",),
-             "off the compiled path (a stage with loads, a forward dynamics of inputs the lean "
-             "path does not take) C̄u̇ + Ḡ is added to τ_u instead of subtracted"),
+             "where the one-call forward solve does not decide (a stage with loads, the "
+             "checked path) C̄u̇ + Ḡ is added to τ_u instead of subtracted"),
     Mutation("frame-derivative-dadv", "hybrid_pin/closure_derivatives.py",
              "m6[0, a], tw[0, a], tw[1, a] = s_[a], vb[a] - 2.0 * vk[a], vb[a] - vk[a]\n",
              "m6[0, a], tw[0, a], tw[1, a] = s_[a], vb[a] - vk[a], vb[a] - vk[a]\n",
@@ -207,9 +213,7 @@ MUTATIONS = (
     Mutation("compiled-stage-bias-sign", "hybrid_pin/kernels/compiled_terms.py",
              "        rhs[a] = tau_u[a] - cg[0, a]", "        rhs[a] = tau_u[a] + cg[0, a]",
              ("tests/reduction/test_fast.py", "tests/kernels/test_compiled.py"),
-             "the compiled forward dynamics of a stage or a given state adds C̄u̇ + Ḡ to τ_u: "
-             "its self-check then turns the compiled algebra off, which "
-             "tests/kernels/test_compiled.py refuses"),
+             "the compiled forward dynamics of a stage or a given state adds C̄u̇ + Ḡ to τ_u"),
 )
 
 

@@ -21,8 +21,6 @@ import pytest
 import hybrid_pin
 from hybrid_pin import examples
 from hybrid_pin.assembly import solve_assembly
-from hybrid_pin.kernels import stacked_kernel
-from hybrid_pin.kernels.compiled import ENV_SWITCH, reread_switch
 from hybrid_pin.paper import load_forging
 from hybrid_pin.reduction import ReducedDynamics
 
@@ -136,25 +134,18 @@ def model_with_point_mass(rob, mass: float):
 #: pin.ProximalSettings of the KKT references (accuracy, mu, iterations): mu = 0 makes
 #: constraintDynamics return NaN without an error on the redundant axial row of a point loop
 @contextlib.contextmanager
-def compiled_switched_off(monkeypatch):
-    """A block with HYBRID_PIN_COMPILED=0 (kernels built in it, and the compiled algebra while
-    it lasts, are off: Pinocchio and numpy only); the switch is read again on both ends."""
-    monkeypatch.setenv(ENV_SWITCH, "0")
-    try:
-        assert not reread_switch()
+def stepped_route():
+    """A block in which sampled motions take the stepped route (the per-state stepper of the
+    one closure engine, sample after sample) instead of the compiled walk: the walk's two
+    decisions (``walks``, ``walks_states``) say no."""
+    import hybrid_pin.assembly.trajectory as assembly_trajectory
+    import hybrid_pin.reduction.trajectory as reduction_trajectory
+
+    with pytest.MonkeyPatch.context() as mp:
+        for module, name in ((assembly_trajectory, "walks"), (reduction_trajectory, "walks"),
+                             (reduction_trajectory, "walks_states")):
+            mp.setattr(module, name, lambda robot: False)
         yield
-    finally:
-        monkeypatch.delenv(ENV_SWITCH)
-        reread_switch()
-
-
-def pinocchio_robot(robot, monkeypatch):
-    """A copy of ``robot`` whose kernels are built with the compiled kernel switched off (its
-    dynamics then run on Pinocchio and numpy only, even outside ``compiled_switched_off``)."""
-    with compiled_switched_off(monkeypatch):
-        other = robot.copy()
-        assert stacked_kernel(other).compiled is None
-    return other
 
 
 def rel(a, b: np.ndarray) -> float:

@@ -50,6 +50,35 @@ def loop_gap(data: pin.Data, lp) -> np.ndarray:
     return np.concatenate([lin, pin.log3(o_p.rotation.T @ o_s.rotation)])
 
 
+def loop_rows(model: pin.Model, data: pin.Data, lp) -> tuple[np.ndarray, np.ndarray]:
+    """(f_k, J_k) of one loop (anything with ``kind``, ``rows``, ``pred_frame``,
+    ``succ_frame``) from the kinematics in ``data`` (joint Jacobians and frame placements
+    computed)."""
+    rot_t = data.oMf[lp.pred_frame].rotation.T
+    diff = (pin.getFrameJacobian(model, data, lp.succ_frame, LWA)
+            - pin.getFrameJacobian(model, data, lp.pred_frame, LWA))
+    rows = [rot_t @ diff[:3]] if lp.kind == "point" else [rot_t @ diff[:3], rot_t @ diff[3:]]
+    return lp.rows @ loop_gap(data, lp), lp.rows @ np.vstack(rows)
+
+
+def loop_drift(model: pin.Model, data: pin.Data, lp) -> np.ndarray:
+    """γ_k of one loop from the kinematics in ``data`` (forwardKinematics with s̈ = 0 and the
+    frame placements computed)."""
+    a_p = pin.getFrameClassicalAcceleration(model, data, lp.pred_frame, LWA)
+    a_s = pin.getFrameClassicalAcceleration(model, data, lp.succ_frame, LWA)
+    rot_t = data.oMf[lp.pred_frame].rotation.T
+    lin = rot_t @ (a_s.linear - a_p.linear)
+    if lp.kind == "point":
+        return lp.rows @ lin
+    return lp.rows @ np.concatenate([lin, rot_t @ (a_s.angular - a_p.angular)])
+
+
+def loop_residuals(robot, s: np.ndarray) -> dict[str, np.ndarray]:
+    """f of every loop at s, by loop name [m, rad]."""
+    f = residual(robot, s)
+    return {lp.name: f[lp.row_slice] for lp in robot.loops}
+
+
 def residual(robot, s: np.ndarray) -> np.ndarray:
     """f(s), (n_constraints,) [m, rad]."""
     data = _data(robot, s)
@@ -64,11 +93,7 @@ def jacobian(robot, s: np.ndarray) -> np.ndarray:
     model, data = robot.model, _data(robot, s)
     out = np.empty((robot.n_constraints, model.nv))
     for lp in robot.loops:
-        rot_t = data.oMf[lp.pred_frame].rotation.T
-        diff = (pin.getFrameJacobian(model, data, lp.succ_frame, LWA)
-                - pin.getFrameJacobian(model, data, lp.pred_frame, LWA))
-        rows = [rot_t @ diff[:3]] if lp.kind == "point" else [rot_t @ diff[:3], rot_t @ diff[3:]]
-        out[lp.row_slice] = lp.rows @ np.vstack(rows)
+        out[lp.row_slice] = loop_rows(model, data, lp)[1]
     return out
 
 
@@ -77,13 +102,7 @@ def drift(robot, s: np.ndarray, ds: np.ndarray) -> np.ndarray:
     model, data = robot.model, _data(robot, s, ds)
     out = np.empty(robot.n_constraints)
     for lp in robot.loops:
-        a_p = pin.getFrameClassicalAcceleration(model, data, lp.pred_frame, LWA)
-        a_s = pin.getFrameClassicalAcceleration(model, data, lp.succ_frame, LWA)
-        rot_t = data.oMf[lp.pred_frame].rotation.T
-        lin = rot_t @ (a_s.linear - a_p.linear)
-        vec = lin if lp.kind == "point" else np.concatenate(
-            [lin, rot_t @ (a_s.angular - a_p.angular)])
-        out[lp.row_slice] = lp.rows @ vec
+        out[lp.row_slice] = loop_drift(model, data, lp)
     return out
 
 

@@ -10,12 +10,12 @@ import functools
 import math
 from types import SimpleNamespace
 
+import _closure_oracle as closure_oracle
 import numpy as np
 import pinocchio as pin
 
 import hybrid_pin
 from hybrid_pin import examples
-from hybrid_pin.closures import compute_loop_rows
 
 
 def iq(model: pin.Model, name: str) -> int:
@@ -70,7 +70,7 @@ def full_jacobian(rob: hybrid_pin.HybridRobot, s: np.ndarray) -> tuple[np.ndarra
     data = rob.model.createData()
     pin.computeJointJacobians(rob.model, data, s)
     pin.updateFramePlacements(rob.model, data)
-    return compute_loop_rows(rob.model, data, all_rows(rob))
+    return closure_oracle.loop_rows(rob.model, data, all_rows(rob))
 
 
 def wrapped(a: np.ndarray) -> np.ndarray:

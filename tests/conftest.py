@@ -2,7 +2,7 @@
 fixtures that test files of several folders share.
 
 Fixture names are shared by every test module: ``forging_robot``, ``example_specs``,
-``example_robots``, ``cylinder_arm_yaml``, ``cylinder_arm`` and ``compiled_off``; ``budget`` (the
+``example_robots``, ``cylinder_arm_yaml``, ``cylinder_arm`` and ``stepped``; ``budget`` (the
 hostile-input budget of ``_budget.py``, requested with ``@pytest.mark.usefixtures("budget")``).
 Spec dicts handed out by ``example_specs`` are the session's copies: tests that mutate a spec
 must ``copy.deepcopy`` it first. The module-scoped fixtures below them (robots, arm files,
@@ -29,9 +29,9 @@ from _arms import (
     XACRO_IN_USE,
     XACRO_UNCACHED,
     cache_xacro_expansions,
-    compiled_switched_off,
     forging,
     forging_yaml_path,
+    stepped_route,
 )
 from _budget import budget  # noqa: F401 - the hostile-input budget, by usefixtures
 from _descriptions import theta3_type_c
@@ -180,9 +180,9 @@ def cylinder_arm(cylinder_arm_yaml) -> hybrid_pin.HybridRobot:
 
 
 @pytest.fixture
-def compiled_off(monkeypatch):
-    """The test runs with HYBRID_PIN_COMPILED=0 (see ``_arms.compiled_switched_off``)."""
-    with compiled_switched_off(monkeypatch):
+def stepped():
+    """The test's sampled motions take the stepped route (see ``_arms.stepped_route``)."""
+    with stepped_route():
         yield
 
 

@@ -11,6 +11,7 @@ import copy
 import math
 import re
 
+import _closure_oracle as closure_oracle
 import numpy as np
 import pytest
 from _arms import joint_value
@@ -131,7 +132,7 @@ def test_hint_equally_near_both_branches_asks_for_a_sign():
 
 def test_mirror_state_closes_in_the_flipped_branch(example_robots):
     from hybrid_pin.branch_hint import solve_mirror_branches, with_assembly_modes
-    from hybrid_pin.closures import compute_assembly_modes, compute_residual
+    from hybrid_pin.closures import compute_assembly_modes
 
     rob = example_robots["A"]
     s = rob.assemble(vis_mod.compute_default_u(rob))
@@ -139,7 +140,7 @@ def test_mirror_state_closes_in_the_flipped_branch(example_robots):
     assert mirror.s is not None and mirror.mode == -1 and mirror.residual < 1e-9
     np.testing.assert_array_equal(mirror.s[rob.u_idx], s[rob.u_idx])  # the same u
     flipped = with_assembly_modes(rob, {"fourbar": -1})
-    assert np.abs(compute_residual(flipped, mirror.s)).max() < 1e-9
+    assert np.abs(closure_oracle.residual(flipped, mirror.s)).max() < 1e-9
     assert compute_assembly_modes(rob, mirror.s)["fourbar"] == -1
 
 

@@ -13,6 +13,7 @@ import tempfile
 from pathlib import Path
 from types import SimpleNamespace
 
+import _closure_oracle as closure_oracle
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -31,7 +32,6 @@ from _spatial import (
 
 import hybrid_pin
 from hybrid_pin import SingularConfigurationError, examples
-from hybrid_pin.closures import compute_loop_drift, compute_loop_rows, compute_residual
 from hybrid_pin.kernels.at_state import state_velocity_maps
 from hybrid_pin.reduction import ReducedDynamics
 
@@ -177,7 +177,7 @@ def test_bennett_weld_closes_on_the_closed_form() -> None:
         s, _, _ = bennett_motion(model, q1, t1, 0.0, 0.0)
         pin.computeJointJacobians(model, data, s)
         pin.updateFramePlacements(model, data)
-        f, _ = compute_loop_rows(model, data, lp)
+        f, _ = closure_oracle.loop_rows(model, data, lp)
         assert np.max(np.abs(f)) < CLOSED_FORM_TOL
         # the loop is spatial: the four joint axes are pairwise skew, no common normal plane
         axes = [data.oMi[model.getJointId(n)].rotation[:, 2] for n in ("q2", "qk1", "qk2", "mb")]
@@ -192,14 +192,14 @@ def test_bennett_weld_jacobian_matches_finite_differences() -> None:
     def residual(q: np.ndarray) -> np.ndarray:
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
-        return compute_loop_rows(model, data, lp)[0]
+        return closure_oracle.loop_rows(model, data, lp)[0]
 
     worst = 0.0
     for q1, t1, _, _ in BENNETT_STATES:
         s, _, _ = bennett_motion(model, q1, t1, 0.0, 0.0)
         pin.computeJointJacobians(model, data, s)
         pin.updateFramePlacements(model, data)
-        _, jac = compute_loop_rows(model, data, lp)
+        _, jac = closure_oracle.loop_rows(model, data, lp)
         fd = np.column_stack([(residual(s + SPATIAL_FD_STEP * e) - residual(s - SPATIAL_FD_STEP * e))
                               / (2 * SPATIAL_FD_STEP) for e in np.eye(model.nq)])
         worst = max(worst, float(np.max(np.abs(jac - fd)) / np.max(np.abs(fd))))
@@ -217,10 +217,10 @@ def test_bennett_weld_velocity_and_drift_on_the_closed_form_motion() -> None:
         s, ds, dds = bennett_motion(model, q1, t1, dq1, dt1)
         pin.computeJointJacobians(model, data, s)
         pin.updateFramePlacements(model, data)
-        _, jac = compute_loop_rows(model, data, lp)
+        _, jac = closure_oracle.loop_rows(model, data, lp)
         pin.forwardKinematics(model, data, s, ds, np.zeros(model.nv))
         pin.updateFramePlacements(model, data)
-        gamma = compute_loop_drift(model, data, lp)
+        gamma = closure_oracle.loop_drift(model, data, lp)
         assert np.linalg.norm(gamma[3:]) > 0.1          # angular drift of the spatial loop
         worst_v = max(worst_v, float(np.max(np.abs(jac @ ds)) / np.max(np.abs(ds))))
         worst_a = max(worst_a, float(np.max(np.abs(jac @ dds + gamma)) / np.max(np.abs(gamma))))
@@ -341,8 +341,8 @@ def test_bipod_jacobian_matches_finite_differences() -> None:
     for pose in BIPOD_POSES:
         s = bipod_state(*pose)
         jac = rob.constraint_jacobian(s)
-        fd = np.column_stack([(compute_residual(rob, s + SPATIAL_FD_STEP * e)
-                               - compute_residual(rob, s - SPATIAL_FD_STEP * e)) / (2 * SPATIAL_FD_STEP)
+        step = SPATIAL_FD_STEP
+        fd = np.column_stack([(rob.residual(s + step * e) - rob.residual(s - step * e)) / (2 * step)
                               for e in np.eye(rob.nq)])
         worst = max(worst, float(np.max(np.abs(jac - fd)) / np.max(np.abs(fd))))
     print(f"bipod J vs central differences: rel {worst:.1e}")
@@ -360,7 +360,7 @@ def test_bipod_dead_centre_raises(offset: float) -> None:
     row is zero on z): the coupled-J_z check raises instead of returning a huge ż."""
     rob = bipod()
     s = bipod_state(0.3, DEAD_Q2 + offset, 0.0)
-    assert np.max(np.abs(compute_residual(rob, s))) < CLOSED_FORM_TOL
+    assert np.max(np.abs(closure_oracle.residual(rob, s))) < CLOSED_FORM_TOL
     with pytest.raises(SingularConfigurationError) as err:
         rob.velocity(s, np.ones(rob.n_u))
     assert err.value.loop == "lift"

@@ -7,13 +7,13 @@ closures' R; Pinocchio's placement at that state; symmetry of the Hessian. No ti
 
 from __future__ import annotations
 
+import _closure_oracle as closure_oracle
 import numpy as np
 import pinocchio as pin
 import pytest
 from _closure_oracle import r_map as compute_R
 from _derivatives import central_differences, rel_norm, robot_of, state_u
 
-from hybrid_pin.closures import compute_residual
 from hybrid_pin.exceptions import MissingReferenceError
 from hybrid_pin.frames import frame_kinematics
 
@@ -44,7 +44,7 @@ def test_jacobian_and_hessian_match_differences_and_pinocchio(name):
         for _ in range(STATES):
             u = state_u(name, rng)
             fk = frame_kinematics(robot, frame, u, hessian=True)
-            assert np.abs(compute_residual(robot, fk.s)).max(initial=0.0) < 1e-10
+            assert np.abs(closure_oracle.residual(robot, fk.s)).max(initial=0.0) < 1e-10
             data = robot.model.createData()
             pin.computeJointJacobians(robot.model, data, fk.s)
             pin.updateFramePlacements(robot.model, data)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import _closure_oracle as closure_oracle
 import numpy as np
 import pytest
 from _arms import EXCAVATOR_POSES, joint_value, paper_equations, paper_order
@@ -115,12 +116,10 @@ def test_acceleration_with_an_incompatible_velocity(loaded_forging, forging_stat
 @pytest.mark.usefixtures("budget")
 def test_acceleration_valid_state_unchanged(loaded_forging, forging_state) -> None:
     """The checks add nothing on a valid state: J s̈ + γ = 0 still holds."""
-    from hybrid_pin.closures import compute_drift
-
     s, ds = forging_state
     dds = loaded_forging.acceleration(s, ds, np.array([0.1, -0.2, 0.3, 0.4]))
     jac = loaded_forging.constraint_jacobian(s)
-    assert np.max(np.abs(jac @ dds + compute_drift(loaded_forging, s, ds))) < 1e-9
+    assert np.max(np.abs(jac @ dds + closure_oracle.drift(loaded_forging, s, ds))) < 1e-9
 
 
 @pytest.mark.hostile

@@ -2,12 +2,12 @@
 
 * :mod:`~hybrid_pin.assembly.robust`: the robust damped Newton over seeds, group after group
   of loops (:func:`solve_assembly`; budgets and the assembly-mode label in its docstring);
-* :mod:`~hybrid_pin.assembly.stepper`: a trajectory sample after sample (predictor, the
-  stacked kernel's quick Newton, the robust solver as fallback);
+* :mod:`~hybrid_pin.assembly.stepper`: a trajectory sample after sample (the compiled warm
+  step: predictor, the one quick Newton; the robust solver as fallback);
 * :mod:`~hybrid_pin.assembly.branches`: loops whose branch is not known yet (a dead centre at
   the URDF's zero configuration): the branch of the state an assembly starts from;
 * :mod:`~hybrid_pin.assembly.trajectory`: :func:`solve_assembly_trajectory`: the compiled walk
-  over the samples where the compiled engine serves the robot, else the stepper.
+  over the samples where the det signs decide the robot's branches, else the stepper.
 
 Forward and inverse kinematics built on it are in :mod:`hybrid_pin.kinematics`.
 """

@@ -38,11 +38,7 @@ from hybrid_pin.assembly.branches import resolve_branches
 from hybrid_pin.assembly.continuity import branch_jump
 from hybrid_pin.assembly.quick import quick_newton
 from hybrid_pin.assembly.trajectory import assemble_warm
-from hybrid_pin.closures import (
-    check_jz_conditioning,
-    compute_jacobian,
-    compute_loop_mode_value,
-)
+from hybrid_pin.closures import check_jz_conditioning, compute_loop_mode_value
 from hybrid_pin.exceptions import (
     AssemblyModeError,
     LoopClosureError,
@@ -50,6 +46,7 @@ from hybrid_pin.exceptions import (
     SolverBudgetError,
 )
 from hybrid_pin.kernels import stacked_kernel
+from hybrid_pin.kernels.at_state import state_rows
 from hybrid_pin.model_data import ModelData
 from hybrid_pin.tolerances import ASSEMBLY_TOL, SINGULAR_TOL
 
@@ -119,8 +116,8 @@ def _det_sign(jz: np.ndarray) -> float:
 
 
 def _split(robot: ModelData, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(J_u, J_z) at s (:func:`~hybrid_pin.closures.compute_jacobian`'s columns)."""
-    jac = compute_jacobian(robot, s)
+    """(J_u, J_z) at s (the columns of the engine's J, :func:`~hybrid_pin.kernels.at_state.state_rows`)."""
+    jac = state_rows(robot, s)[1]
     return jac[:, robot.u_idx], jac[:, robot.z_idx]
 
 

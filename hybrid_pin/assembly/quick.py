@@ -7,16 +7,13 @@ the residual is checked at the returned state, and so is the branch: the det-sig
 Newton is the compiled engine's (:func:`hybrid_pin.kernels.compiled_math.quick_newton`, the one
 implementation); whoever calls it (:func:`hybrid_pin.assembly.robust.solve_assembly`,
 :class:`hybrid_pin.assembly.TrajectoryStepper`, ``check``'s dead-centre walk) falls back to
-the robust solver when it returns None, which it also does where no compiled kernel is built
-(``HYBRID_PIN_COMPILED=0``, or a self-check that failed): the robust solver is the one
-fallback.
+the robust solver when it returns None: the robust solver is the one fallback.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from hybrid_pin.closures import sigma_min_2x2
 from hybrid_pin.kernels import LoopKernel
 from hybrid_pin.kernels.compiled_math import CLOSED, FAILED
 from hybrid_pin.tolerances import QUICK_MAX_RESIDUAL, QUICK_NEWTON_ITERS, QUICK_POLISH_TOL
@@ -59,10 +56,10 @@ def _branch_checked(kern: LoopKernel, s: np.ndarray, singular_tol: float
     """(s, None) when the closed state s (f and J of s in the kernel) is in the wanted branch
     clear of a dead centre, else (None, flipped): (loop, wanted, got) when it closed in another
     branch, None near a dead centre."""
-    ok, smin = kern.branch_ok(None, singular_tol)
+    ok, smin = kern.branch_ok(singular_tol)
     if ok:
         return s, None
-    if smin < singular_tol:
+    if not smin >= singular_tol and kern.monitor:
         return None, None
     modes = kern.modes()  # closed, in another branch
     return None, next((lp.name, w, m) for lp, w, m in zip(kern.loops, kern.wanted, modes)
@@ -72,29 +69,27 @@ def _branch_checked(kern: LoopKernel, s: np.ndarray, singular_tol: float
 def undecided(kern: LoopKernel, s: np.ndarray, singular_tol: float
               ) -> tuple[np.ndarray | None, tuple[str, int, int] | None]:
     """The verdict on a state the compiled Newton closed but did not accept (a det sign that
-    differs from the calibrated one, or a σ_min below ``singular_tol``): the stacked kernel
-    evaluates s once and checks its branch geometrically (:func:`_branch_checked`; a Newton
+    differs from the calibrated one, or a σ_min below ``singular_tol``, or a robot whose
+    det signs do not decide its branch): the robot's kernel evaluates s once on the engine and
+    checks its branch geometrically (:func:`_branch_checked`; a Newton
     is not run again). Returns as :func:`quick_newton`."""
     kern.evaluate(s)
     return _branch_checked(kern, s, singular_tol)
 
 
 def compiled_ready(kern: LoopKernel) -> bool:
-    """The compiled quick Newton serves this kernel (built: every robot, unless the compiled
-    kernel is switched off or failed its self-check). Where its det signs do not decide the
-    branch (:meth:`CompiledKernel.sync_signs`) it returns a closed state as UNDECIDED."""
+    """The compiled quick Newton serves this kernel: every robot with loops (where its det
+    signs do not decide the branch, :meth:`CompiledKernel.sync_signs`, it returns a closed
+    state as UNDECIDED)."""
     return kern.compiled is not None
 
 
 def closed_state_check(kern: LoopKernel, s: np.ndarray) -> float:
     """σ_min of the J_z blocks at s (NaN without the 2x2 monitor), f and J at s into the
-    kernel (no Newton: the robust solver's last look at the state it closed): one compiled call
-    where the compiled kernel is built, else one pass of the stacked kernel."""
-    ck = kern.compiled_if_built
-    if ck is None:
-        kern.evaluate(s)
-        return float(sigma_min_2x2(kern.J.take(kern.blk_flat).reshape(-1, 2, 2))[0].min()) \
-            if kern.monitor else np.nan
+    kernel (no Newton: the robust solver's last look at the state it closed): one call of the
+    engine."""
+    ck = kern.compiled
+    assert ck is not None  # (a robot with loops)
     nq, nc = s.shape[0], kern.f.shape[0]
     return ck.at_state(s, None, np.empty((nq, nq - nc)), np.empty((nq, nc)), np.empty((5, nq)))[0]
 
@@ -111,5 +106,5 @@ def quick_compiled(kern: LoopKernel, s: np.ndarray, tol: float, singular_tol: fl
     status, sigma = ck.quick(s, tol, singular_tol, polish_tol, QUICK_MAX_RESIDUAL,
                              QUICK_NEWTON_ITERS, u)
     if status == CLOSED:
-        kern.last_sigma, kern.python_state = sigma, False
+        kern.last_sigma = sigma
     return status

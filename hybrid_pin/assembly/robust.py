@@ -45,6 +45,7 @@ import itertools
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -63,15 +64,7 @@ from hybrid_pin.assembly.ranges import (
     pivot_geometry,
 )
 from hybrid_pin.assembly.seeds import seeds
-from hybrid_pin.closures import (
-    check_jz_conditioning,
-    compute_assembly_modes,
-    compute_full_check,
-    compute_jacobian,
-    compute_loop_residuals,
-    compute_loop_rows,
-    compute_residual,
-)
+from hybrid_pin.closures import check_jz_conditioning, compute_assembly_modes
 from hybrid_pin.exceptions import (
     AssemblyModeError,
     LoopClosureError,
@@ -111,22 +104,27 @@ class AssemblyResult:
 
 def compute_group_rows(robot: ModelData, lps, s: np.ndarray, cols: np.ndarray):
     """Residual and Jacobian columns ``cols`` of the loops ``lps`` at s: the rows of the
-    compiled engine (one call for all loops, then the rows of ``lps``) where it serves, else
-    Pinocchio's frame Jacobians."""
+    closure engine (one call for all loops, then the rows of ``lps``); the engine's
+    kinematics are left at s (for :func:`_group_gap`)."""
     kern = stacked_kernel(robot)
     ck = kern.compiled
-    if ck is not None:
-        f, jac = np.empty(kern.nc), np.empty((kern.nc, kern.nv))
-        ck.rows(s, f, jac)
-        ck.last_s = None  # (its kinematics are of a trial state: nobody else's)
-        rows, ix = _group_index(robot, lps, cols)
-        return f[rows], jac[ix]
-    pin.computeJointJacobians(robot.model, robot.data, s)
-    pin.updateFramePlacements(robot.model, robot.data)
-    parts = [compute_loop_rows(robot.model, robot.data, lp, cols) for lp in lps]
-    if len(parts) == 1:
-        return parts[0][0], parts[0][1]
-    return np.concatenate([p[0] for p in parts]), np.vstack([p[1] for p in parts])
+    assert ck is not None  # (a robot with loops)
+    f, jac = np.empty(kern.nc), np.empty((kern.nc, kern.nv))
+    ck.rows(s, f, jac)
+    ck.last_s = None  # (its kinematics are of a trial state: nobody else's)
+    rows, ix = _group_index(robot, lps, cols)
+    return f[rows], jac[ix]
+
+
+def _group_rows_at(robot: ModelData, s: np.ndarray) -> tuple[np.ndarray, Any]:
+    """f of all loops at s, and the engine (its kinematics left at s)."""
+    kern = stacked_kernel(robot)
+    ck = kern.compiled
+    assert ck is not None
+    f = np.empty(kern.nc)
+    ck.rows(s, f, np.empty((kern.nc, kern.nv)))
+    ck.last_s = None
+    return f, ck
 
 
 def _group_index(robot: ModelData, lps, cols: np.ndarray) -> tuple[np.ndarray, tuple]:
@@ -258,8 +256,7 @@ def _solve_block(robot: ModelData, lps, cols: np.ndarray, s: np.ndarray, u: np.n
         if res < ASSEMBLY_TOL and any(lp.full_check for lp in lps):
             # rows that do not imply closure (a spatial weld's angular rows): the position gap
             # may be open on another branch of the orientation equations; not closed then
-            pin.framesForwardKinematics(robot.model, robot.data, cand)
-            res = max(res, compute_full_check(robot, robot.data, lps)[1])
+            res = max(res, _group_rows_at(robot, cand)[1].full_gap(lps)[1])
         if not res < ASSEMBLY_TOL:  # (a NaN residual is not closed either)
             if res < best_res:
                 best_res, best_s = res, cand
@@ -280,8 +277,8 @@ def _solve_block(robot: ModelData, lps, cols: np.ndarray, s: np.ndarray, u: np.n
     detail = f"damped Newton from {starts} starts"
     if len(lps) > 1:  # name the loop of the group that stays most open at the best start
         if np.all(np.isfinite(best_s)):
-            res_by_loop = compute_loop_residuals(robot, best_s)
-            worst = max(lps, key=lambda lp: float(np.max(np.abs(res_by_loop[lp.name]))))
+            f_best = _group_rows_at(robot, best_s)[0]
+            worst = max(lps, key=lambda lp: float(np.max(np.abs(f_best[lp.row_slice]))))
         others = [lp.name for lp in lps if lp is not worst]
         detail += f" over the coupled loops {[lp.name for lp in lps]} (with {others})"
     rng = driven_stroke_range(robot, worst, s) if len(lps) == 1 else None
@@ -338,26 +335,27 @@ def solve_assembly(robot: ModelData, u: np.ndarray, guess: np.ndarray | None = N
     for lps, cols in robot.assembly_blocks:
         s, it = _solve_block(robot, lps, cols, s, u)
         iters += it
-    # f, J and σ_min at s in one pass of the stacked kernel (each block closed in its mode,
-    # and a later block moves none of an earlier loop's joints: the modes are known)
-    kern = stacked_kernel(robot) if robot.loops and not robot.full_check_loops else None
-    fast = None if kern is None else closed_state_check(kern, s)
-    res = kern.f if kern is not None else compute_residual(robot, s)
+    if not robot.loops:
+        return AssemblyResult(s, 0.0, iters, {}, np.nan)
+    # f, J and σ_min at s in one call of the engine (each block closed in its mode, and a
+    # later block moves none of an earlier loop's joints: the modes are known)
+    kern = stacked_kernel(robot)
+    sigma = closed_state_check(kern, s)
+    res = kern.f
     resmax = float(np.max(np.abs(res))) if res.size else 0.0
     if resmax >= ASSEMBLY_TOL:  # cannot happen if the blocks converged; guard anyway
         raise LoopClosureError(robot.loop_at_row(int(np.argmax(np.abs(res)))).name, resmax, u)
     if robot.full_check_loops:  # all components of the loops whose rows do not imply closure
-        name, gap = compute_full_check(robot, robot.data)  # (placements of s: compute_residual)
+        ck = kern.compiled
+        assert ck is not None
+        name, gap = ck.full_gap()  # (the engine's kinematics of s: closed_state_check)
         if not gap < ASSEMBLY_TOL:
             raise LoopClosureError(name, gap, u, detail=(
                 "its closure rows are met but its full closure gap (position and orientation) "
                 "is open: another branch of its orientation equations"))
-    modes = ({lp.name: lp.assembly_mode for lp in robot.loops} if kern is not None
-             else compute_assembly_modes(robot, s))
-    sigma = np.nan if fast is None else fast
-    if check_conditioning and robot.loops and not sigma >= tolerances.SINGULAR_TOL:
-        jac = compute_jacobian(robot, s) if kern is None else kern.J
-        sigma = check_jz_conditioning(robot, jac[:, robot.z_idx])
+    modes = {lp.name: lp.assembly_mode for lp in robot.loops}
+    if check_conditioning and not sigma >= tolerances.SINGULAR_TOL:
+        sigma = check_jz_conditioning(robot, kern.J[:, robot.z_idx])
     return AssemblyResult(s, resmax, iters, modes, sigma)
 
 
@@ -381,5 +379,5 @@ def robust_step(robot: ModelData, u: np.ndarray, start: np.ndarray | None,
     kern, z_idx = stacked_kernel(robot), robot.z_idx
     kern.evaluate(s)
     check_jz_conditioning(robot, kern.J[:, z_idx])
-    kern.branch_ok(kern.J[:, z_idx], tolerances.SINGULAR_TOL)  # calibrates the det signs
+    kern.branch_ok(tolerances.SINGULAR_TOL)  # calibrates the det signs
     return s

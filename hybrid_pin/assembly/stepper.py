@@ -250,7 +250,6 @@ class TrajectoryStepper:
             st, kern = self._st, self.kern
             kern.last_sigma = self.sigma_min = st[_SIGMA]
             self.residual = st[_RESIDUAL]
-            kern.python_state = False
             ck.last_s = s
             self.H = self._h_own
             self.prev, self.prev_u, self._ready = s, u, True

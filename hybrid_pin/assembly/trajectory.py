@@ -23,7 +23,6 @@ from hybrid_pin.assembly.stepper import TrajectoryStepper, note_sample
 from hybrid_pin.exceptions import HybridPinError, short_repr
 from hybrid_pin.kernels import compiled_batch as cb
 from hybrid_pin.kernels import stacked_kernel
-from hybrid_pin.kernels.compiled import compiled_algebra
 from hybrid_pin.kernels.compiled_math import CLOSED, UNDECIDED
 from hybrid_pin.model_data import ModelData
 from hybrid_pin.tolerances import (
@@ -45,7 +44,7 @@ ChunkFn = Callable[[slice, np.ndarray, np.ndarray, np.ndarray, np.ndarray], None
 def walks(robot: ModelData) -> bool:
     """Whether :func:`walk_trajectory` serves ``robot`` (its compiled warm step serves; the
     robot's branches known)."""
-    if not robot.loops or not compiled_algebra():
+    if not robot.loops:
         return False
     ck = stacked_kernel(robot).compiled
     return ck is not None and ck.quick_ok

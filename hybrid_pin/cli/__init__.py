@@ -138,9 +138,9 @@ def _checked_environment(func: Callable[[argparse.Namespace], int]
     the cache notice of a read-only install is repeated at INFO (``-v``); the notice of the
     engine's first compile is shown without ``-v``."""
     def run(args: argparse.Namespace) -> int:
-        from hybrid_pin.kernels import compiled, compiled_math
+        from hybrid_pin.kernels import compiled_cache, compiled_math
 
-        compiled.reread_switch()
+        compiled_cache.check_switch()
         logging.getLogger("hybrid_pin.compile").setLevel(logging.INFO)  # (a minute, once)
         if compiled_math.cache_off_reason():
             logging.getLogger("hybrid_pin").info("numba compiles without a cache: %s",

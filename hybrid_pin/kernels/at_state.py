@@ -3,9 +3,9 @@
 f, J, (R, H), ṡ = R u̇, γ = J̇ṡ and s̈ = R ü + Ṙu̇ at a state s chosen by the caller (not a
 Newton iterate), for the package's per-state callers (the facade's residual and Jacobian, the
 checked kinematics, the frames, the simulation's and the replays' checks). Each evaluates the
-robot's stacked kernel (:func:`hybrid_pin.kernels.stacked_kernel`) once: its compiled form
-(:class:`~hybrid_pin.kernels.compiled.CompiledKernel`: ``rows``, ``drift``, ``velocity_maps``)
-where it serves, else the kernel's Pinocchio evaluation. The returned arrays are new (the
+robot's closure engine once (:class:`~hybrid_pin.kernels.compiled.CompiledKernel`: ``rows``,
+``drift``, ``velocity_maps``; a robot without loops has nothing to evaluate). The returned
+arrays are new (the
 kernel's buffers are not handed out). The checks of an evaluated state, :func:`check_closed`
 (closed, with the full gap) and :func:`checked_sigma` (the closed-form σ_min, the SVD check
 below SINGULAR_TOL), are also those of :func:`hybrid_pin.reduction.velocity.compute_velocity_map`.
@@ -30,11 +30,9 @@ __all__ = ["state_rows", "state_velocity_maps", "state_velocity", "state_drift",
 def check_closed(robot: ModelData, kern: LoopKernel, ck: CompiledKernel | None) -> None:
     """NotAssembledError naming the loop unless the state of the kernel's last evaluation is
     closed: f of ``kern``, with the full gap of the spatial welds from the engine's kinematics
-    (``ck``) or, evaluated on Pinocchio (``ck`` None), from the kernel's pin.Data."""
+    (``ck``; None: a robot without loops, closed by definition)."""
     if ck is not None:
         check_assembled(robot, kern.f, gap=ck.full_gap() if robot.full_check_loops else None)
-    else:
-        check_assembled(robot, kern.f, data=kern.data)
 
 
 def checked_sigma(robot: ModelData, kern: LoopKernel, sigma: float) -> float:
@@ -56,9 +54,6 @@ def _evaluate(robot: ModelData, s: np.ndarray, assembled: bool
     if ck is not None:
         ck.rows(s, kern.f, kern.J)
         ck.last_s = None  # (a state of the caller's: no step or lift of anyone else's)
-        kern.python_state = False
-    else:
-        kern.evaluate(s)
     if assembled:
         check_closed(robot, kern, ck)
     return kern, ck
@@ -81,7 +76,7 @@ def _maps(robot: ModelData, kern: LoopKernel, ck: CompiledKernel | None, check: 
         checked_sigma(robot, kern, cm.block_sigma(ck.li, kern.J, np.empty(len(kern.loops)))
                       if ck is not None and kern.monitor else np.nan)
     r_map, h_map = (m.copy() for m in kern.velocity_maps())
-    r_map[robot.u_idx] = np.eye(robot.n_u)  # the rows of u exactly (E, 0), as split_inverse
+    r_map[robot.u_idx] = np.eye(robot.n_u)  # the rows of u exactly (E, 0), not round-off
     h_map[robot.u_idx] = 0.0
     return r_map, h_map
 
@@ -110,8 +105,7 @@ def _gamma(kern: LoopKernel, ck: CompiledKernel | None, s: np.ndarray, ds: np.nd
     """γ at the state of the last :func:`_evaluate` (s)."""
     if ck is not None:
         return ck.drift(np.asarray(ds, dtype=float)).copy()
-    return kern.drift(np.asarray(s, dtype=float), np.asarray(ds, dtype=float),
-                      same_state=True).copy()
+    return np.zeros(0)  # (no loops)
 
 
 def state_drift(robot: ModelData, s: np.ndarray, ds: np.ndarray) -> np.ndarray:

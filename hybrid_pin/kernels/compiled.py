@@ -1,11 +1,11 @@
 """The compiled per-state kernel: one state's closure kinematics in a few compiled calls.
 
-A controller or a simulator asks for one state at a time; on Pinocchio plus numpy that costs
-some forty Python calls per state (:class:`hybrid_pin.kernels.stacked.LoopKernel`), against
-one C++ call for ``pin.constraintDynamics``. :class:`CompiledKernel` does the same arithmetic
-in compiled loops (:mod:`hybrid_pin.kernels.compiled_math`, numba): the quick Newton with the
-det-sign branch monitor, f and J at a state, R and H from one inverse, and γ = J̇ṡ with
-ṡ = R u̇, Ṙu̇ and s̈ = R ü + Ṙu̇. It serves the stacked kernel's per-state callers
+A controller or a simulator asks for one state at a time; on Pinocchio plus numpy that would
+cost some forty Python calls per state, against one C++ call for ``pin.constraintDynamics``.
+:class:`CompiledKernel` does the arithmetic in compiled loops
+(:mod:`hybrid_pin.kernels.compiled_math`, numba): the quick Newton with the det-sign branch
+monitor, f and J at a state, R and H from one inverse, and γ = J̇ṡ with ṡ = R u̇, Ṙu̇ and s̈ =
+R ü + Ṙu̇. It serves the robot kernel's per-state callers
 (:func:`hybrid_pin.assembly.quick.quick_newton`, the stepper, the dynamics), which fall back to
 the robust solver for anything it does not decide. The tree's dynamics are Pinocchio's
 (``rnea``, ``crba``): the only tree code here is the kinematics of the loop frames that the
@@ -13,19 +13,20 @@ compiled Newton step needs (placements, point Jacobians and classical accelerati
 points), because one compiled call per step is what makes a per-state call cheaper than
 ``pin.constraintDynamics``.
 
-Which robots: every robot the package accepts (every joint of the tree a 1-DoF revolute or
-prismatic joint, any axis): point and 6d loops, planar or spatial rows, loops with the full gap
-check (:meth:`CompiledKernel.full_gap`; J_z is square: the model refuses any other); the quick
-Newton needs the det-sign monitor (2x2 blocks, each loop's own z its two pivots; elsewhere the
-stacked kernel's Newton serves). At construction the kernel checks itself against Pinocchio at
-a few random configurations (placements, f, J, the full gap, γ to 1e-9 relative): if any
-differs, it is not used (a model it reads wrongly is never served). Set
-``HYBRID_PIN_COMPILED=0`` (read once per process, :func:`reread_switch`) to switch it off (the
-Pinocchio kernel then serves every call). numba is a core dependency; the first build in a
-process whose numba cache lacks the engine says so (:func:`.compiled_cache.announce_compile`),
-and an install without numba gets the Pinocchio kernel.
+Which robots: every robot with loops the package accepts (every joint of the tree a 1-DoF
+revolute or prismatic joint, any axis): point and 6d loops, planar or spatial rows, loops with
+the full gap check (:meth:`CompiledKernel.full_gap`; J_z is square: the model refuses any
+other). The det-sign monitor decides the branch where each loop's own z are its two pivots
+(``quick_ok``); elsewhere the Newton's closed state is UNDECIDED and the geometric check
+decides. This is the package's one closure engine: there is no second one to fall back to (the
+robust solver is the fallback of a step it does not decide, and Pinocchio is its oracle in the
+tests). At construction it checks its joint placements against Pinocchio's at a few random
+configurations (a model it reads wrongly raises, it is never served). numba is a core
+dependency; the first build in a process whose numba cache lacks the engine says so
+(:func:`.compiled_cache.announce_compile`); with ``HYBRID_PIN_COMPILED=0`` when hybrid_pin is
+imported, or without numba, the same functions run as plain Python.
 
-Not thread-safe (its work arrays belong to the robot's data, like the stacked kernel's).
+Not thread-safe (its work arrays belong to the robot's data, like the robot kernel's).
 The geometry is copied at construction: an in-place edit of the
 joint placements or axes of ``robot.model`` afterwards is not seen (rebuild, or edit a fresh
 ``robot.copy()``); inertias, armature and gravity are Pinocchio's, read at every call.
@@ -33,110 +34,29 @@ joint placements or axes of ``robot.model`` afterwards is not seen (rebuild, or 
 
 from __future__ import annotations
 
-import logging
-import os
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from hybrid_pin.closures import compute_drift, compute_full_check
-from hybrid_pin.exceptions import SpecError
+from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.kernels import compiled_calls as cc
 from hybrid_pin.kernels import compiled_math as cm
-from hybrid_pin.kernels import compiled_terms as ct
-from hybrid_pin.kernels.compiled_cache import announce_compile, compiled_notice
+from hybrid_pin.kernels.compiled_cache import COMPILING, announce_compile, compiled_notice
 
-__all__ = ["CompiledKernel", "compiled_available", "compiled_algebra", "reread_switch",
-           "tree_arrays", "ENV_SWITCH", "SELF_CHECK_TOL"]
+__all__ = ["CompiledKernel", "compiled_available", "tree_arrays", "SELF_CHECK_TOL"]
 
-log = logging.getLogger(__name__)
-
-#: environment variable: "0" switches the compiled kernel off
-ENV_SWITCH = "HYBRID_PIN_COMPILED"
-#: the self-check against Pinocchio at construction (relative to the size of the quantity)
+#: the placement check at construction (relative to the size of the quantity)
 SELF_CHECK_TOL = 1e-9
 _REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
 _PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
 
 
-_SWITCH: list[bool] = []  # [numba installed and the switch on], read once (reread_switch)
-
-
 def compiled_available() -> bool:
-    """numba is installed and the compiled code is not switched off (``HYBRID_PIN_COMPILED``,
-    read once per process: the per-state calls ask this on every call)."""
-    if not _SWITCH:
-        _SWITCH.append(cm.NUMBA is not None and switch_value(os.environ.get(ENV_SWITCH)))
-    return _SWITCH[0]
-
-
-#: the spellings of ``HYBRID_PIN_COMPILED`` (case and surrounding blanks ignored)
-SWITCH_ON, SWITCH_OFF = ("1", "true", "on", "yes", ""), ("0", "false", "off", "no")
-
-
-def switch_value(text: str | None) -> bool:
-    """Whether ``HYBRID_PIN_COMPILED=text`` switches the compiled code on (unset: on).
-
-    Raises:
-        SpecError: any other spelling than :data:`SWITCH_ON` / :data:`SWITCH_OFF` (a typo must
-            not silently keep the compiled code on).
-    """
-    if text is None:
-        return True
-    word = text.strip().lower()
-    if word in SWITCH_ON:
-        return True
-    if word in SWITCH_OFF:
-        return False
-    raise SpecError(ENV_SWITCH, text, "one of " + ", ".join(repr(w) for w in SWITCH_ON + SWITCH_OFF
-                                                           if w) + " (or unset)")
-
-
-def reread_switch() -> bool:
-    """Read ``HYBRID_PIN_COMPILED`` again (for a program or a test that changes it at run time;
-    kernels already built keep what they were built with); returns :func:`compiled_available`."""
-    _SWITCH.clear()
-    return compiled_available()
-
-
-_ALGEBRA: list[bool] = []  # [whether the compiled projections compiled and ran], once
-
-
-def compiled_algebra() -> bool:
-    """The compiled projections of Eq. (17) (M̄, C̄u̇ + Ḡ, τ_u = Rᵀτ) and Cholesky solve serve
-    (:func:`compiled_available`, and they compiled and agree with numpy on a small case, checked
-    once per process)."""
-    if not compiled_available():
-        return False
-    if not _ALGEBRA:
-        try:
-            rmap = np.array([[1.0, 0.0], [0.5, 1.0], [0.0, 2.0]])
-            mu = np.array([[2.0, 0.3, 0.1], [0.0, 1.5, 0.2], [0.0, 0.0, 1.0]])
-            h, g = np.array([1.0, 2.0, 3.0]), np.array([0.5, -1.0, 0.25])
-            m_full, mbar, cg, x = np.empty((3, 3)), np.empty((2, 2)), np.empty((2, 2)), np.empty(2)
-            ct.project(mu, rmap, h, g, m_full, mbar, cg)
-            ok = bool(ct.cholesky_solve(mbar, cg[1], x))
-            m_ref = _symmetric(mu)
-            ok = ok and _close(mbar, rmap.T @ m_ref @ rmap) and _close(cg[0], rmap.T @ (h - g)) \
-                and _close(x, np.linalg.solve(rmap.T @ m_ref @ rmap, rmap.T @ g))
-            ok = ok and bool(ct.project_force(rmap, h, x)) and _close(x, rmap.T @ h)
-            ok = ok and bool(ct.solve_projected(mu, rmap, h, g[:2], m_full, x)) and _close(
-                x, np.linalg.solve(rmap.T @ m_ref @ rmap, g[:2] - rmap.T @ h))
-            wide, lw, state = np.hstack([rmap, g[:, None]]), np.vstack([h, g, -h]), np.empty((3, 3))
-            ok = ok and bool(ct.project_state(wide, mu[0], lw, g, x, state)) \
-                and _close(x, rmap.T @ mu[0]) and _close(state, np.vstack([g, h, -h]))
-            jac, w = mu[1:], np.array([0.5, -2.0])
-            ok = ok and bool(ct.project_loaded_state(wide, mu[0], jac, w, lw, g, x, state)) \
-                and _close(x, rmap.T @ (mu[0] - jac.T @ w)) and _close(state, np.vstack([g, h, -h]))
-            if not ok:  # (a numba or package bug: the slower numpy forms serve, said once)
-                log.warning("compiled projections not used: their self-check disagrees with "
-                            "numpy (please report it)")
-        except Exception as exc:  # noqa: BLE001 (numba could not compile: numpy then serves)
-            log.warning("compiled projections not used: %s", exc)
-            ok = False
-        _ALGEBRA.append(ok)
-    return _ALGEBRA[0]
+    """Whether the engine's functions run compiled by numba in this process (numba installed,
+    ``HYBRID_PIN_COMPILED`` not off when hybrid_pin was imported); else the same functions run
+    as plain Python."""
+    return COMPILING
 
 
 def tree_arrays(model: pin.Model) -> tuple[np.ndarray, np.ndarray] | None:
@@ -206,28 +126,27 @@ class CompiledKernel:
 
     @classmethod
     def build(cls, kern: Any) -> CompiledKernel | None:
-        """The compiled kernel of ``kern``, or None (numba missing or switched off, a joint or
-        loop it does not serve, or a self-check against Pinocchio that failed)."""
+        """The compiled kernel of ``kern`` (None for a robot without loops: nothing to close).
+
+        Raises:
+            HybridPinError: a joint the engine does not read (not a 1-DoF revolute or
+                prismatic joint: the model refuses those first), or joint placements that
+                differ from Pinocchio's (:meth:`self_check`: a bug, never served).
+        """
         robot = kern.robot
-        if not compiled_available() or not robot.loops:
+        if not robot.loops:
             return None
         tree = tree_arrays(kern.model)
         if tree is None:
-            return None
+            raise HybridPinError(f"robot {robot.name!r}: a joint of its tree is not a 1-DoF "
+                                 "revolute or prismatic joint; the closure engine reads no other")
         ck = cls(kern, *tree)
         start = announce_compile(cc.step)  # (once per process, when numba will compile)
-        try:
-            ok = ck.self_check()
-            if ok:
-                ck.compile_calls()
-            compiled_notice(start)
-        except Exception as exc:  # noqa: BLE001 (a kernel that cannot check itself is not used)
-            log.warning("compiled kernel not used for %s: %s", robot.name, exc)
-            return None
-        if not ok:
-            log.warning("compiled kernel not used for %s: its self-check against Pinocchio "
-                        "differs", robot.name)
-            return None
+        if not ck.self_check():
+            raise HybridPinError(f"robot {robot.name!r}: the closure engine's joint placements "
+                                 "differ from Pinocchio's (a bug: please report it)")
+        ck.compile_calls()
+        compiled_notice(start)
         return ck
 
     # ------------------------------------------------------------------ the calls
@@ -276,7 +195,6 @@ class CompiledKernel:
                                    rmap, hmap, lw, out):
             return False
         self.last_s = s
-        kern.python_state = False
         return True
 
     def at_state(self, s: np.ndarray, ds: np.ndarray | None, rmap: np.ndarray,
@@ -288,7 +206,6 @@ class CompiledKernel:
                                      self.kw, s, self._empty if ds is None else ds, kern.f,
                                      kern.amat, rmap, hmap, lw)
         self.last_s = s
-        kern.python_state = False
         return float(sigma), bool(regular)
 
     def velocity_maps(self, amat: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -306,12 +223,18 @@ class CompiledKernel:
         cc.lift(self.ji, self.li, self.lf, self.kw, rmap, hmap, du,
                 self._empty if ddu is None else ddu, lw)
 
-    def full_gap(self) -> tuple[str, float]:
-        """(loop, max |gap|) of the worst loop with ``full_check`` at the state of the last
-        :meth:`rows`, :meth:`quick`, :meth:`at_state` or step, all components of its full
-        closure gap (:func:`hybrid_pin.closures.compute_full_check`); ("", 0.0) without one."""
-        k, gap = cm.full_gap(self.li, self.lf, self.kw)
-        return (self.kern.loops[k].name, float(gap)) if k >= 0 else ("", 0.0)
+    def full_gap(self, loops=None) -> tuple[str, float]:
+        """(loop, max |gap|) of the worst loop with ``full_check`` (among ``loops``, default
+        all) at the state of the last :meth:`rows`, :meth:`quick`, :meth:`at_state` or step,
+        all components of its full closure gap (R_Cᵀ (p_succ - p_pred) and, 6d,
+        log(R_Cᵀ R_succ): zero exactly when the loop is closed, whatever its rows); ("", 0.0)
+        without one; a NaN gap counts as infinite."""
+        li, lf, names = self.li, self.lf, self.kern.loops
+        if loops is not None:  # (a subset: the rows of li and lf of those loops)
+            idx = [k for k, lp in enumerate(names) if lp in loops]
+            li, lf, names = li[idx], lf[idx], [names[k] for k in idx]
+        k, gap = cm.full_gap(li, lf, self.kw)
+        return (names[k].name, float(gap)) if k >= 0 else ("", 0.0)
 
     def drift(self, ds: np.ndarray) -> np.ndarray:
         """γ = J̇ ṡ at the state of the last :meth:`rows`, :meth:`quick` or step."""
@@ -338,45 +261,27 @@ class CompiledKernel:
         cc.at_state_checked(self.ib, fb, kern.monitor, s, s, f, amat, rmap, hmap, lw, np.zeros(5))
         cc.lift(self.ji, self.li, self.lf, kw, rmap, hmap, u, u, lw)
         cm.full_gap(self.li, self.lf, kw)
-        compiled_algebra()  # (the projections compile and check themselves now too)
 
     # ------------------------------------------------------------------ self-check
     def self_check(self, samples: int = 3) -> bool:
-        """Placements, f, J, the full gap and γ against Pinocchio (the stacked kernel's own
-        evaluation, :func:`hybrid_pin.closures.compute_full_check` and
-        :func:`hybrid_pin.closures.compute_drift`) at random configurations and velocities;
-        True if all agree to SELF_CHECK_TOL."""
-        kern = type(self.kern)(self.kern.robot)  # a kernel of its own: the robot's is left as is
-        model = kern.model
+        """The engine's world placements of every joint against Pinocchio's
+        ``forwardKinematics`` at random configurations (what :func:`tree_arrays` read of the
+        model: joint types, axes, placements); True if they agree to SELF_CHECK_TOL. The
+        closure rows, Jacobians, drift and full gap built on them are checked against
+        Pinocchio in the tests (``tests/_closure_oracle.py``)."""
+        model = self.kern.model
         rng = np.random.default_rng(12345)
-        nc, nv = kern.nc, kern.nv
-        f, jac = np.zeros(nc), np.zeros((nc, nv))
         data = model.createData()
         for _ in range(samples):
             s = rng.uniform(-1.0, 1.0, model.nq)
-            self.rows(s, f, jac)
+            cm.forward_kinematics(self.ji, self.jf, s, self.kw)
             pin.forwardKinematics(model, data, s)
             for j in range(1, model.njoints):
                 if not (_close(self.kw[j, :9].reshape(3, 3), data.oMi[j].rotation)
                         and _close(self.kw[j, 9:12], data.oMi[j].translation)):
                     return False
-            f_ref, j_ref = kern.evaluate(s)
-            if not (_close(f, f_ref) and _close(jac, j_ref)):
-                return False
-            if kern.full_check and not _close(np.array([self.full_gap()[1]]), np.array(
-                    [compute_full_check(kern.robot, kern.data)[1]])):
-                return False
-            ds = rng.uniform(-1.0, 1.0, nv)
-            gamma = self.drift(ds).copy()
-            if not _close(gamma, compute_drift(kern.robot, s, ds)):
-                return False
         self.last_s = None
         return True
-
-
-def _symmetric(upper: np.ndarray) -> np.ndarray:
-    """The symmetric matrix of an upper triangle (pin.crba's)."""
-    return np.triu(upper) + np.triu(upper, 1).T
 
 
 def _close(a: np.ndarray, b: np.ndarray) -> bool:

@@ -13,16 +13,61 @@ from __future__ import annotations
 
 import hashlib
 import logging
+import os
 import time
 from pathlib import Path
 
 from hybrid_pin._extras import optional_module
+from hybrid_pin.exceptions import SpecError
 
-__all__ = ["NUMBA", "cache_off_reason", "jit", "is_cached", "announce_compile",
+__all__ = ["NUMBA", "COMPILING", "ENV_SWITCH", "SWITCH_ON", "SWITCH_OFF", "switch_value",
+           "check_switch", "cache_off_reason", "jit", "is_cached", "announce_compile",
            "compiled_notice", "COMPILE_LOG", "COMPILED_SOURCES", "sources_digest"]
 
 #: numba, or None when it is not installed
 NUMBA = optional_module("numba")
+
+#: environment variable, read once when hybrid_pin is imported: "0" runs the engine's
+#: functions as plain Python (the same code, uncompiled: for debugging, ~100x slower)
+ENV_SWITCH = "HYBRID_PIN_COMPILED"
+#: the spellings of ``HYBRID_PIN_COMPILED`` (case and surrounding blanks ignored)
+SWITCH_ON, SWITCH_OFF = ("1", "true", "on", "yes", ""), ("0", "false", "off", "no")
+
+
+def switch_value(text: str | None) -> bool:
+    """Whether ``HYBRID_PIN_COMPILED=text`` compiles the engine (unset: yes).
+
+    Raises:
+        SpecError: any other spelling than :data:`SWITCH_ON` / :data:`SWITCH_OFF` (a typo must
+            not pass unnoticed).
+    """
+    if text is None:
+        return True
+    word = text.strip().lower()
+    if word in SWITCH_ON:
+        return True
+    if word in SWITCH_OFF:
+        return False
+    raise SpecError(ENV_SWITCH, text, "one of " + ", ".join(repr(w) for w in SWITCH_ON + SWITCH_OFF
+                                                           if w) + " (or unset)")
+
+
+def check_switch() -> bool:
+    """:func:`switch_value` of ``HYBRID_PIN_COMPILED`` as it is set now (the CLI's check: a
+    typo is a one-line error); what this process runs was fixed at import (:data:`COMPILING`)."""
+    return switch_value(os.environ.get(ENV_SWITCH))
+
+
+def _switch_at_import() -> bool:
+    try:
+        return check_switch()
+    except SpecError:  # (a typo compiles; check_switch names it where it is asked)
+        return True
+
+
+#: the engine's functions are compiled by numba in this process (numba installed and
+#: ``HYBRID_PIN_COMPILED`` not off at import); else they run as plain Python
+COMPILING = NUMBA is not None and _switch_at_import()
 
 _NO_CACHE: list[str] = []  # why numba's cache is not used (said once), empty while it is
 
@@ -104,7 +149,7 @@ def announce_compile(disp) -> float | None:
     where the compiled code goes (INFO on :data:`COMPILE_LOG`): when numba's cache is off, or
     holds no index of ``disp`` (an entry point of the engine). Returns the start time
     (``time.perf_counter``) when it announced, else None (see :func:`compiled_notice`)."""
-    if _ANNOUNCED or NUMBA is None:
+    if _ANNOUNCED or not COMPILING:
         return None
     _ANNOUNCED.append(True)
     if cache_off_reason():
@@ -130,8 +175,9 @@ def jit(fn):
     """``numba.njit(cache=True, nogil=True)(fn)``, its cache checked against today's sources
     (:func:`_cache_checked`); where numba finds no writable cache folder (a read-only install
     and a read-only home), the function is compiled without a cache (one INFO line per
-    process) instead of failing the import. Without numba, ``fn``."""
-    if NUMBA is None:  # pragma: no cover - without numba these are never called
+    process) instead of failing the import. Without numba, or with ``HYBRID_PIN_COMPILED=0``
+    at import (:data:`COMPILING`), ``fn`` itself: the same engine, run as plain Python."""
+    if not COMPILING:
         return fn
     if not _NO_CACHE:
         try:

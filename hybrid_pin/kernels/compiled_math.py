@@ -1,16 +1,15 @@
 """The compiled arithmetic of :class:`hybrid_pin.kernels.compiled.CompiledKernel` (numba).
 
 Plain loops over small arrays, compiled once per machine (``cache=True``) by numba: the
-kinematics of a tree of 1-DoF revolute and prismatic joints (any axis), the closure rows
-f = P [R_Cᵀ (p_succ - p_pred); log(R_Cᵀ R_succ)] (the log for a ``6d`` loop) and
-J = P [R_Cᵀ (J_succ - J_pred)] (point, and for 6d angular, Jacobians of the two copies), the
-drift γ = P [R_Cᵀ (a_succ - a_pred); R_Cᵀ (α_succ - α_pred)] from the classical accelerations
-of the two copies of the cut point with s̈ = 0, the full closure gap of the loops with
-``full_check`` (:func:`full_gap`), the quick Newton on z and (:mod:`.compiled_linalg`) the
-inverse of A = [J; S_u]. The equations are those of :mod:`hybrid_pin.closures` (and of
-:mod:`hybrid_pin.kernels.stacked`, which evaluates them on Pinocchio); the closed form of
-σ_min and the det signs of the 2x2 blocks are those of
-:func:`hybrid_pin.closures.sigma_min_2x2`.
+kinematics of a tree of 1-DoF revolute and prismatic joints (any axis), the closure rows f = P
+[R_Cᵀ (p_succ - p_pred); log(R_Cᵀ R_succ)] (the log for a ``6d`` loop) and J = P [R_Cᵀ (J_succ
+- J_pred)] (point, and for 6d angular, Jacobians of the two copies), the drift γ = P [R_Cᵀ
+(a_succ - a_pred); R_Cᵀ (α_succ - α_pred)] from the classical accelerations of the two copies
+of the cut point with s̈ = 0, the full closure gap of the loops with ``full_check``
+(:func:`full_gap`), the quick Newton on z and (:mod:`.compiled_linalg`) the inverse of A = [J;
+S_u]. The equations are those of :mod:`hybrid_pin.closures` (its docstring); this module is
+their one implementation in the package (Pinocchio's placements, frame Jacobians and classical
+accelerations are the tests' oracle, ``tests/_closure_oracle.py``).
 
 Spatial algebra in world coordinates at the world origin: the motion of a body is (ω, v_O), v_O
 the velocity of the body point at the origin; a revolute joint of world axis a through o moves
@@ -31,8 +30,8 @@ argument), built by :class:`~hybrid_pin.kernels.compiled.CompiledKernel`:
   loop's in the first three columns);
 * ``kw`` (nj, 27) work: world rotation, origin, axis; ω, v_O, α, a_O (drift).
 
-Without numba installed, the functions stay plain Python (never called: the compiled kernel is
-then not used, :func:`hybrid_pin.kernels.compiled.compiled_available`).
+Without numba installed, or with ``HYBRID_PIN_COMPILED=0`` when hybrid_pin is imported, the
+functions stay plain Python (the same engine, uncompiled: :mod:`.compiled_cache`).
 """
 
 from __future__ import annotations
@@ -211,7 +210,7 @@ def closure_rows(ji, jf, li, lf, q, kw, f, jac, blk):
 @jit
 def block_sigma(li, jac, out_sign):
     """Smallest σ_min over the 2x2 diagonal J_z blocks and the signs of their dets into
-    out_sign (:func:`hybrid_pin.closures.sigma_min_2x2`)."""
+    out_sign, in closed form: σ_min² is the smaller root of σ⁴ - |B|_F² σ² + det² = 0."""
     worst = math.inf
     for k in range(li.shape[0]):
         a = jac[li[k, 4], li[k, 5]]

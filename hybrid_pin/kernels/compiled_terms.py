@@ -1,8 +1,7 @@
 """The compiled algebra of Eq. (17) at one state (numba; :mod:`hybrid_pin.kernels.compiled_math`
 has the kinematics): the projections M̄ = Rᵀ M R, C̄ u̇ and Ḡ of the tree terms from Pinocchio,
-and the Cholesky solve of M̄ ü = rhs. Used where
-:func:`hybrid_pin.kernels.compiled.compiled_algebra` says they serve (numba installed, not
-switched off, and their self-check passed).
+and the Cholesky solve of M̄ ü = rhs: the package's one implementation of each (numpy's
+products and solves are their oracle in the tests).
 """
 
 from __future__ import annotations
@@ -86,9 +85,9 @@ def project_loaded_state(rmap, tau, jac, w, lw, s, out, state):
 
 @jit
 def cholesky_solve(a, b, x):
-    """x from A x = b by the Cholesky factorization A = L Lᵀ (the same operations as
-    :func:`hybrid_pin.reduction.terms.solve_spd`'s small-n path); False when a pivot is not
-    positive (A not positive definite, or NaN)."""
+    """x from A x = b by the Cholesky factorization A = L Lᵀ (the package's one SPD solve:
+    :func:`hybrid_pin.reduction.terms.solve_spd` calls it); False when a pivot is not positive
+    (A not positive definite, or NaN)."""
     n = b.shape[0]
     low = np.zeros((n, n))
     for j in range(n):

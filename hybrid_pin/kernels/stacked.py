@@ -1,12 +1,11 @@
-"""The stacked Pinocchio kernel: all loops of one state at once, preallocated, nothing rebuilt.
+"""The robot's closure kernel: the buffers of one state and the branch checks, on the engine.
 
-It evaluates the quantities of :mod:`hybrid_pin.closures` (its per-loop functions are the one
-implementation of f, J and γ on Pinocchio) for all loops of one state on its own ``pin.Data``
-(one ``computeJointJacobians`` per Newton iteration, whatever m), and keeps what the per-state
-callers reuse: f and J, A = [J; S_u] for R and H from one inverse, the det-sign branch monitor.
-It only evaluates: the quick Newton on it is :mod:`hybrid_pin.assembly.quick`'s. Where the
-compiled kernel serves (:mod:`.compiled`, every loop), it takes the per-state calls and this
-kernel is its fallback and its self-check's reference.
+:class:`LoopKernel` holds what the per-state callers reuse of one state, all loops stacked:
+f and J, A = [J; S_u] for R and H from one inverse, the det-sign branch monitor and its
+calibration, the geometric branch check. Every number in it comes from the one closure engine
+(:class:`hybrid_pin.kernels.compiled.CompiledKernel`, :mod:`.compiled_math`); the assembly modes
+are read from Pinocchio's frame placements (:func:`hybrid_pin.closures.mode_value`, the one
+formula of the label).
 
 Branch monitoring. For a loop whose own dependent coordinates are the two pivots A and B of its
 assembly-mode triangle (a cylinder, a four-bar cut between its two driven links, the forging
@@ -21,15 +20,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from hybrid_pin.closures import (
-    compute_loop_drift,
-    compute_loop_mode_value,
-    compute_loop_rows,
-    mode_sign,
-    sigma_min_2x2,
-    split_inverse,
-    unit_axis,
-)
+from hybrid_pin.closures import compute_loop_mode_value, mode_sign, unit_axis
+from hybrid_pin.kernels import compiled_math as cm
 from hybrid_pin.kernels.compiled import CompiledKernel
 from hybrid_pin.model_data import ModelData
 
@@ -37,12 +29,12 @@ __all__ = ["LoopKernel"]
 
 
 class LoopKernel:
-    """All-loops closure kernel of one robot (its own pin.Data, made once)."""
+    """All-loops closure kernel of one robot (its own pin.Data for the mode points)."""
 
     def __init__(self, robot: ModelData) -> None:
         self.robot = robot
         self.model = robot.model
-        self.data = robot.model.createData()  # its own: the kernel's buffer
+        self.data = robot.model.createData()  # its own: the mode points' placements
         self.loops = robot.loops
         nc, nv = robot.n_constraints, robot.model.nv
         self.nc, self.nv = nc, nv
@@ -54,8 +46,6 @@ class LoopKernel:
         self._amat[nc + np.arange(len(robot.u_idx)), robot.u_idx] = 1.0
         self.J = self._amat[:nc]
         self.amat = self._amat  # A = [J; S_u] (the compiled step writes J into it)
-        self.gamma = np.zeros(nc)
-        self.zero_v = np.zeros(nv)
         self.u_idx, self.z_idx = robot.u_idx, robot.z_idx
         self.axes = [unit_axis(lp) for lp in self.loops]
         self.wanted = [lp.assembly_mode for lp in self.loops]
@@ -73,16 +63,13 @@ class LoopKernel:
         self.all_structural = bool(self.monitor and self.structural.all())
         self.last_sigma = np.nan  # σ_min of the J_z blocks at the last branch check [m/rad]
         self.det_sign: list[float] | None = None  # calibrated c_k · mode_k signs
-        if self.monitor and self.loops:  # flat indices of the diagonal J_z blocks in J (one take)
-            zcol = self.z_idx[self.blk_cols]  # (m, 2) configuration columns
-            self.blk_flat = (self.blk_rows[:, :, None] * nv + zcol[:, None, :]).reshape(-1)
+        self._signs = np.zeros(len(self.loops))  # (the det signs of the last branch check)
+        self._s = np.zeros(robot.model.nq)  # the state of the last evaluate
         self._compiled: CompiledKernel | None | bool = False  # built on first use
-        #: the last evaluation was this kernel's own (its pin.Data), not a compiled one
-        self.python_state = True
 
     @property
     def compiled(self) -> CompiledKernel | None:
-        """The compiled per-state kernel (:mod:`.compiled`), or None where it does not serve."""
+        """The closure engine of this robot (:mod:`.compiled`), None without loops."""
         if self._compiled is False:
             self._compiled = CompiledKernel.build(self)
         return self._compiled  # type: ignore[return-value]
@@ -99,16 +86,12 @@ class LoopKernel:
     # ---------------------------------------------------------------- f and J
     def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """f(s) and J(s) into preallocated arrays (returned; valid until the next call): one
-        ``computeJointJacobians`` pass, then every loop's rows
-        (:func:`hybrid_pin.closures.compute_loop_rows`)."""
-        model, data = self.model, self.data
-        pin.computeJointJacobians(model, data, s)
-        pin.updateFramePlacements(model, data)
-        f, jac = self.f, self.J
-        self.python_state = True
-        for lp in self.loops:
-            f[lp.row_slice], jac[lp.row_slice] = compute_loop_rows(model, data, lp)
-        return f, jac
+        call of the engine (:meth:`CompiledKernel.rows`); s is kept for :meth:`modes`."""
+        ck = self.compiled
+        assert ck is not None  # (a kernel of a robot with loops)
+        np.copyto(self._s, s)
+        ck.rows(self._s, self.f, self.J)
+        return self.f, self.J
 
     def velocity_maps(self) -> tuple[np.ndarray, np.ndarray]:
         """(R, H) from J of the last evaluation, configuration rows: R = [E; -J_z⁻¹ J_u]
@@ -116,27 +99,25 @@ class LoopKernel:
         Ṙu̇ = -H γ: the two column blocks of A⁻¹, A = [J; S_u] (one inverse). The caller has
         checked the conditioning; raises LinAlgError for a singular J_z."""
         ck = self.compiled
-        if ck is not None:
-            maps = ck.velocity_maps(self._amat)
-            if maps is not None:
-                return maps
-        return split_inverse(self._amat, self.nc, self.u_idx)
+        if ck is None:  # no loops: ṡ = u̇
+            return np.eye(self.nv), np.zeros((self.nv, 0))
+        maps = ck.velocity_maps(self._amat)
+        if maps is None:
+            raise np.linalg.LinAlgError("J_z is singular")
+        return maps
 
     def modes(self) -> list[int]:
-        """Geometric assembly modes of all loops from the kinematics of the last evaluation."""
+        """Geometric assembly modes of all loops at the state of the last :meth:`evaluate`
+        (Pinocchio's frame placements there)."""
         data = self.data
+        pin.framesForwardKinematics(self.model, data, self._s)
         return [mode_sign(compute_loop_mode_value(data, lp, axis))
                 for lp, axis in zip(self.loops, self.axes)]
 
-    def block_conditioning(self, jz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(σ_min, det) of every loop's 2x2 diagonal J_z block, in closed form."""
-        return sigma_min_2x2(jz[self.blk_rows[:, :, None], self.blk_cols[:, None, :]])
-
-    def branch_ok(self, jz: np.ndarray | None, tol: float) -> tuple[bool, float]:
-        """Conditioning and branch of the state of the last evaluation.
+    def branch_ok(self, tol: float) -> tuple[bool, float]:
+        """Conditioning and branch of the state of the last :meth:`evaluate`.
 
         Args:
-            jz: its J_z, or None: the diagonal blocks are then taken from ``self.J`` directly.
             tol: σ_min below which a block is a dead centre [m/rad].
 
         Returns (ok, σ_min), σ_min also kept as ``last_sigma`` (NaN without the monitor).
@@ -146,13 +127,12 @@ class LoopKernel:
         if not self.monitor:
             self.last_sigma = np.nan
             return self.modes() == self.wanted, np.nan
-        blocks = (self.J.take(self.blk_flat).reshape(-1, 2, 2) if jz is None
-                  else jz[self.blk_rows[:, :, None], self.blk_cols[:, None, :]])
-        smin, det = sigma_min_2x2(blocks)
-        worst = float(smin.min())  # (NaN if a block is NaN)
-        sign = np.sign(det).tolist()
+        ck = self.compiled
+        assert ck is not None
+        worst = float(cm.block_sigma(ck.li, self.J, self._signs))  # (NaN if a block is NaN)
+        sign = self._signs.tolist()
         self.last_sigma = worst
-        if worst < tol:
+        if not worst >= tol:
             return False, worst
         if self.det_sign is not None and self.all_structural and sign == self.det_sign:
             return True, worst
@@ -160,60 +140,3 @@ class LoopKernel:
             return False, worst
         self.det_sign = sign  # (re)calibrate: the geometric check passed
         return True, worst
-
-    # ---------------------------------------------------------------- drift
-    def drift(self, s: np.ndarray, ds: np.ndarray, same_state: bool = False) -> np.ndarray:
-        """γ = J̇ ṡ from the classical accelerations of the closure frames with s̈ = 0
-        (:func:`hybrid_pin.closures.compute_loop_drift`).
-
-        Args:
-            s, ds: (nq,) assembled state with J ṡ = 0.
-            same_state: the last :meth:`evaluate` was at this s (its frame placements are
-                reused).
-        """
-        model, data = self.model, self.data
-        same_state = same_state and self.python_state
-        pin.forwardKinematics(model, data, s, ds, self.zero_v)
-        if not same_state:
-            pin.updateFramePlacements(model, data)
-        g = self.gamma
-        for lp in self.loops:
-            g[lp.row_slice] = compute_loop_drift(model, data, lp)
-        return g
-
-    # ---------------------------------------------------------------- the Kernel protocol
-    def closure_rows(self, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """f (N, nc) and J (N, nc, nv) at the N states S (N, nq), one state at a time."""
-        S = np.atleast_2d(S)
-        f = np.empty((S.shape[0], self.nc))
-        jac = np.empty((S.shape[0], self.nc, self.nv))
-        for k, s in enumerate(S):
-            f[k], jac[k] = self.evaluate(s)
-        return f, jac
-
-    def closure_drift(self, S: np.ndarray, dS: np.ndarray) -> np.ndarray:
-        """γ = J̇ ṡ (N, nc) at the N states (S, dS)."""
-        S, dS = np.atleast_2d(S), np.atleast_2d(dS)
-        return np.array([self.drift(s, ds).copy() for s, ds in zip(S, dS)]).reshape(len(S), self.nc)
-
-    def assembly_modes(self, S: np.ndarray) -> np.ndarray:
-        """(N, m) assembly modes at the N states S."""
-        out = np.empty((len(S), len(self.loops)), dtype=int)
-        for k, s in enumerate(np.atleast_2d(S)):
-            pin.framesForwardKinematics(self.model, self.data, s)
-            out[k] = self.modes()
-        return out
-
-    def block_sigma_min(self, S: np.ndarray) -> np.ndarray:
-        """(N, m) σ_min of every loop's diagonal J_z block (its rows, its own z) at the N states
-        S: closed form for 2x2 blocks, else the last singular value."""
-        col = {int(q): i for i, q in enumerate(self.z_idx)}
-        out = np.empty((len(S), len(self.loops)))
-        for k, s in enumerate(np.atleast_2d(S)):
-            _, jac = self.evaluate(s)
-            jz = jac[:, self.z_idx]
-            for i, lp in enumerate(self.loops):
-                blk = jz[lp.row_slice][:, [col[q] for q in lp.own_z]]
-                out[k, i] = (sigma_min_2x2(blk)[0] if blk.shape == (2, 2)
-                             else np.linalg.svd(blk, compute_uv=False)[-1])
-        return out

@@ -25,7 +25,6 @@ from hybrid_pin._exclusive import exclusive_methods, new_guard
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.assembly.robust import check_guess
 from hybrid_pin.kernels import stacked_kernel
-from hybrid_pin.kernels.compiled import compiled_algebra
 from hybrid_pin.kernels.compiled_terms import solve_projected
 from hybrid_pin.model_data import ModelData
 from hybrid_pin.reduction.fast import (
@@ -338,15 +337,15 @@ class DynamicsEngine:
             advanced = self._advance(stepper, u, du)
             assert advanced is not None  # (None only with limits for the compiled step to check)
         s, sigma = advanced
-        if compiled_algebra():
-            # (kept: M and ü solved straight into the stage, no copy; ü is then its array)
-            ddu, m_out = (np.empty(self.n), buf.M) if keep is None else (keep.ddu, keep.M)
-            mu = pin.crba(self.model, self.data, s)
-            h = pin.rnea(self.model, self.data, s, buf.ds, buf.rdot_du)
-            if solve_projected(mu, buf.R, h, tau_u, m_out, ddu):
-                if keep is not None:  # (for the derivatives at this state)
-                    keep.store(u, du, tau_u, s, buf.R, stepper.H, buf.ds, buf.rdot_du, h)
-                return s, ddu, m_out, sigma, buf.ds
+        # (kept: M and ü solved straight into the stage, no copy; ü is then its array)
+        ddu, m_out = (np.empty(self.n), buf.M) if keep is None else (keep.ddu, keep.M)
+        mu = pin.crba(self.model, self.data, s)
+        h = pin.rnea(self.model, self.data, s, buf.ds, buf.rdot_du)
+        if solve_projected(mu, buf.R, h, tau_u, m_out, ddu):
+            if keep is not None:  # (for the derivatives at this state)
+                keep.store(u, du, tau_u, s, buf.R, stepper.H, buf.ds, buf.rdot_du, h)
+            return s, ddu, m_out, sigma, buf.ds
+        # (not decided: M̄ not positive definite or not finite; the checked path names it)
         if keep is not None:
             keep.valid = False
         m_bar, bias = compute_projected_bias(self.model, self.data, s, buf.ds, buf.R, buf.rdot_du,

@@ -3,9 +3,8 @@ symbols, derivation and who calls what): the closure forces μ = Hᵀ τ' and th
 ∂τ/∂s (:func:`closure_force_term`), the chain rule formed on R's n columns
 (:func:`project_derivatives`, with the closure forces' rotation term), s̈ and τ' at ü
 (:func:`lifted_accelerations`), the forward solve (:func:`forward_state`) and
-∂ü/∂x = -M̄⁻¹ ∂τ_u/∂x (:func:`invert_derivatives`). Compiled with numba where
-:func:`hybrid_pin.kernels.compiled.compiled_algebra` serves, the same functions in Python
-otherwise (:func:`hybrid_pin.closure_derivatives.frame_derivatives`)."""
+∂ü/∂x = -M̄⁻¹ ∂τ_u/∂x (:func:`invert_derivatives`). Compiled with numba (plain
+Python with ``HYBRID_PIN_COMPILED=0``)."""
 
 from __future__ import annotations
 

@@ -67,7 +67,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from hybrid_pin.closure_derivatives import frame_derivatives, skew
+from hybrid_pin.closure_derivatives import skew
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.reduction.derivative_algebra import (
     chain_derivatives,
@@ -161,7 +161,7 @@ def compute_minimal_derivatives(robot, model: pin.Model, data: pin.Data, s: np.n
     n = R.shape[1]
     out = np.empty((3 * n + 1, n))  # ∂τ_u/∂u, ∂τ_u/∂u̇, M̄, τ_u: views of one new array
     ov, oa, o_rot, o_trans = cf.world_kinematics(data)
-    ok = frame_derivatives(chain_derivatives)(
+    ok = chain_derivatives(
         data.J, ov, oa, o_rot, o_trans, cf.parents, cf.jmf_rot, cf.jmf_trans, cf.support,
         cf.idx_v, cf.fd, cf.rot, cf.rows6, cf.loop_rows, ds, dds, cf.bag, cf.Q, cf.j_rel, R, H,
         dq, dv, M, tau_prime, out, w_corr)
@@ -206,7 +206,7 @@ def forward_dynamics_derivatives(engine, ws: DerivativeBuffers, u, du, tau_u, gu
     n = engine.n
     ddu, dds, tau_prime = np.empty(n), ws.dds, ws.tau_prime
     where = lambda: f"u = {np.asarray(u).tolist()}, tau_u = {tau_u.tolist()}"  # noqa: E731
-    if not frame_derivatives(forward_state)(pin.crba(model, data, s), R, h0, tau_u, buf.dds,
+    if not forward_state(pin.crba(model, data, s), R, h0, tau_u, buf.dds,
                                             ws.M, ddu, dds, tau_prime):
         M = symmetrize_upper(pin.crba(model, data, s), ws.M)  # (names the failure)
         m_bar = R.T @ M @ R
@@ -216,7 +216,7 @@ def forward_dynamics_derivatives(engine, ws: DerivativeBuffers, u, du, tau_u, gu
     _, d_u, d_du, m_bar, ok = compute_minimal_derivatives(engine.robot, model, data, s, ds, dds,
                                                           R, H, ws, tau_prime, world, loaded)
     m_inv, out_u, out_du = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
-    if not (frame_derivatives(invert_derivatives)(m_bar, d_u, d_du, m_inv, out_u, out_du) and ok):
+    if not (invert_derivatives(m_bar, d_u, d_du, m_inv, out_u, out_du) and ok):
         if not np.isfinite(m_bar).all() or np.linalg.eigvalsh(m_bar).min() <= 0.0:
             raise not_positive_definite(m_bar)
         finite_result("dddu_du", out_u.ravel(), where)

@@ -14,7 +14,7 @@ import numpy as np
 
 from hybrid_pin._validate import vector
 from hybrid_pin.exceptions import HybridPinError
-from hybrid_pin.kernels.compiled import CompiledKernel, compiled_algebra
+from hybrid_pin.kernels.compiled import CompiledKernel
 from hybrid_pin.kernels.compiled_terms import project_loaded_state, project_state
 from hybrid_pin.model_data import ModelData
 from hybrid_pin.reduction.limits import slack_limits
@@ -74,10 +74,8 @@ def project_result(rmap: np.ndarray, n: int, tau: np.ndarray, lw: np.ndarray, s:
     ``loads`` = (J, w), the loads' τ_ext = Jᵀ w
     (:meth:`~hybrid_pin.reduction.loads.ResolvedLoads.jacobians`); R the first n columns of
     ``rmap`` (C-contiguous (nq, >= n)), the (3, nq) state rows copied from s and from the lift
-    rows ``lw`` (0: ṡ, 2: s̈); None when an entry of τ_u is not finite or the compiled algebra
-    does not serve (the caller then projects and checks with numpy)."""
-    if not compiled_algebra():
-        return None
+    rows ``lw`` (0: ṡ, 2: s̈); None when an entry of τ_u is not finite (the caller then
+    projects and checks with numpy)."""
     out, state = np.empty(n), np.empty((3, s.shape[0]))
     ok = (project_state(rmap, tau, lw, s, out, state) if loads is None
           else project_loaded_state(rmap, tau, loads[0], loads[1], lw, s, out, state))

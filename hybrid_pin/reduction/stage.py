@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from hybrid_pin.closure_derivatives import frame_derivatives
 from hybrid_pin.kernels.compiled_math import jit
 from hybrid_pin.reduction.derivative_algebra import invert_derivatives, lifted_accelerations
 from hybrid_pin.reduction.derivative_buffers import DerivativeBuffers
@@ -50,7 +49,7 @@ class KeptStage:
         """Copy one state in (arrays of the shapes of the attributes; one compiled call). M
         and ü are not copied: the solve wrote them into ``self.M`` and ``self.ddu`` (the caller
         passes those as its outputs); h₀ is taken as it is (a fresh array of ``pin.rnea``)."""
-        frame_derivatives(keep_state)(self.key, u, du, tau_u, self.s, s, self.R, R, self.H, H,
+        keep_state(self.key, u, du, tau_u, self.s, s, self.R, R, self.H, H,
                                       self.ds, ds, self.rdot_du, rdot_du)
         self.h0 = h0
         self.valid = True
@@ -58,7 +57,7 @@ class KeptStage:
     def serves(self, u, du, tau_u) -> bool:
         """Whether the state kept is that of (u, u̇, τ_u), bit for bit ((n,) float arrays)."""
         return self.valid and plain_arrays(self.n, u, du, tau_u) \
-            and bool(frame_derivatives(same_key)(self.key, u, du, tau_u))
+            and bool(same_key(self.key, u, du, tau_u))
 
 
 @jit
@@ -92,13 +91,13 @@ def forward_derivatives_at(engine, ws: DerivativeBuffers, stage: KeptStage
     positive definite, an entry not finite): the caller's full path then names it."""
     model, data = engine.model, engine.data
     s, R, ds, dds, tau_prime = stage.s, stage.R, stage.ds, ws.dds, ws.tau_prime
-    frame_derivatives(lifted_accelerations)(R, stage.rdot_du, stage.M, stage.h0, stage.ddu, dds,
+    lifted_accelerations(R, stage.rdot_du, stage.M, stage.h0, stage.ddu, dds,
                                              tau_prime)
     _, d_u, d_du, m_bar, ok = compute_minimal_derivatives(engine.robot, model, data, s, ds, dds,
                                                           R, stage.H, ws, tau_prime, [], False)
     n = stage.n
     m_inv, out_u, out_du = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
-    if not (ok and frame_derivatives(invert_derivatives)(m_bar, d_u, d_du, m_inv, out_u, out_du)):
+    if not (ok and invert_derivatives(m_bar, d_u, d_du, m_inv, out_u, out_du)):
         return None
     return ForwardDynamicsDerivatives(ddu=stage.ddu.copy(), dddu_du=out_u, dddu_ddu=out_du,
                                       dddu_dtau=m_inv, s=s.copy())

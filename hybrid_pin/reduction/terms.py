@@ -9,14 +9,12 @@ dynamics from Pinocchio (``crba``, ``nonLinearEffects``, ``computeGeneralizedGra
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from hybrid_pin.exceptions import HybridPinError
-from hybrid_pin.kernels.compiled import compiled_algebra
 from hybrid_pin.kernels.compiled_terms import cholesky_solve, project
 
 __all__ = [
@@ -137,51 +135,15 @@ def not_positive_definite(m_bar: np.ndarray, sample: int | None = None) -> Hybri
 
 
 def solve_spd(m_bar: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """x from M̄ x = rhs by the Cholesky factorization M̄ = L Lᵀ, which is the
-    positive-definiteness check (:func:`not_positive_definite` when a pivot is not > 0 or NaN).
-
-    For the few coordinates of one state (n ≤ 8) in float arithmetic: a handful of numpy calls
-    (factorize, solve) would cost more than the arithmetic; larger n goes to numpy."""
-    n = rhs.shape[0]
-    if compiled_algebra():  # compiled: the same operations
-        x = np.empty(n)
-        if not cholesky_solve(m_bar, rhs, x):
-            raise not_positive_definite(m_bar)
-        return x
-    if n > 8:
-        try:
-            np.linalg.cholesky(m_bar)
-        except np.linalg.LinAlgError as exc:
-            raise not_positive_definite(m_bar) from exc
-        return np.linalg.solve(m_bar, rhs)
-    a, b = m_bar.tolist(), rhs.tolist()
-    low = [[0.0] * n for _ in range(n)]
-    for j in range(n):
-        row_j = low[j]
-        d = a[j][j]
-        for k in range(j):
-            d -= row_j[k] * row_j[k]
-        if not d > 0.0:
-            raise not_positive_definite(m_bar)
-        ljj = row_j[j] = math.sqrt(d)
-        for i in range(j + 1, n):
-            row_i = low[i]
-            v = a[i][j]
-            for k in range(j):
-                v -= row_i[k] * row_j[k]
-            row_i[j] = v / ljj
-    y = [0.0] * n
-    for i in range(n):  # L y = rhs
-        v = b[i]
-        for k in range(i):
-            v -= low[i][k] * y[k]
-        y[i] = v / low[i][i]
-    for i in range(n - 1, -1, -1):  # Lᵀ x = y
-        v = y[i]
-        for k in range(i + 1, n):
-            v -= low[k][i] * y[k]
-        y[i] = v / low[i][i]
-    return np.array(y)
+    """x from M̄ x = rhs by the Cholesky factorization M̄ = L Lᵀ (compiled,
+    :func:`~hybrid_pin.kernels.compiled_terms.cholesky_solve`), which is the
+    positive-definiteness check (:func:`not_positive_definite` when a pivot is not > 0 or
+    NaN)."""
+    x = np.empty(rhs.shape[0])
+    if not cholesky_solve(np.ascontiguousarray(m_bar, dtype=float),
+                          np.ascontiguousarray(rhs, dtype=float), x):
+        raise not_positive_definite(m_bar)
+    return x
 
 
 def compute_projected_terms(
@@ -203,24 +165,13 @@ def compute_projected_terms(
     """
     nq = model.nv
     M = np.empty((nq, nq)) if M_out is None else M_out
-    if compiled_algebra():  # the projections compiled: one call instead of a dozen
-        mu = pin.crba(model, data, s)
-        g = pin.computeGeneralizedGravity(model, data, s).copy()
-        h = pin.rnea(model, data, s, ds, rdot_du)
-        n = R.shape[1]
-        m_bar, cg = np.empty((n, n)), np.empty((2, n))
-        project(mu, R, h, g, M, m_bar, cg)
-        return M, m_bar, cg[0], cg[1], g
-    symmetrize_upper(pin.crba(model, data, s), M)
+    mu = pin.crba(model, data, s)
     g = pin.computeGeneralizedGravity(model, data, s).copy()
-    # M Ṙu̇ + C ṡ + g is one inverse-dynamics pass at (s, ṡ, Ṙu̇)
-    h = pin.rnea(model, data, s, ds, rdot_du) - g
-    rt = R.T
-    m_bar = rt @ M @ R
-    m_bar = 0.5 * (m_bar + m_bar.T)
-    c_bar_du = rt @ h
-    g_bar = rt @ g
-    return M, m_bar, c_bar_du, g_bar, g
+    h = pin.rnea(model, data, s, ds, rdot_du)  # M Ṙu̇ + C ṡ + g: one inverse-dynamics pass
+    n = R.shape[1]
+    m_bar, cg = np.empty((n, n)), np.empty((2, n))
+    project(mu, R, h, g, M, m_bar, cg)
+    return M, m_bar, cg[0], cg[1], g
 
 
 def compute_projected_bias(
@@ -234,13 +185,9 @@ def compute_projected_bias(
     n = R.shape[1]
     mu = pin.crba(model, data, s)
     h = pin.rnea(model, data, s, ds, rdot_du)
-    if compiled_algebra():  # the projections compiled: one call instead of a handful
-        m_bar, cg = np.empty((n, n)), np.empty((2, n))
-        project(mu, R, h, np.zeros(R.shape[0]), M_out, m_bar, cg)
-        return m_bar, cg[0]
-    symmetrize_upper(mu, M_out)
-    m_bar = R.T @ M_out @ R
-    return 0.5 * (m_bar + m_bar.T), R.T @ h
+    m_bar, cg = np.empty((n, n)), np.empty((2, n))
+    project(mu, R, h, np.zeros(R.shape[0]), M_out, m_bar, cg)
+    return m_bar, cg[0]
 
 
 def compute_projected_inverse_dynamics(

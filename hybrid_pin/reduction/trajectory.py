@@ -7,9 +7,10 @@ every sample), then one ``pinocchio.rnea`` of the tree per sample and τ_u = R�
 evaluates f, σ_min, J ṡ, R and Ṙu̇ of N given states in one compiled call
 (:func:`hybrid_pin.kernels.compiled_batch.at_states`), then per state ``crba`` and ``rnea`` (at
 (s, ṡ, Ṙu̇): C̄u̇ + Ḡ before the projection) and the projection and Cholesky solve of
-:mod:`hybrid_pin.kernels.compiled_terms`. Where the compiled engine does not serve the robot
-(no numba, ``HYBRID_PIN_COMPILED=0``, 6d or spatial loops, coupled J_z, a loop without the
-det-sign monitor), :func:`inverse_dynamics_stepped` and the per-state forward dynamics serve.
+:mod:`hybrid_pin.kernels.compiled_terms`. Where the walk does not serve the robot (6d or spatial
+loops, coupled J_z, a loop whose det signs do not decide its branch),
+:func:`inverse_dynamics_stepped` and the per-state forward dynamics serve (the same engine,
+state by state).
 The results equal the per-state route of :class:`hybrid_pin.reduction.ReducedDynamics` (tested
 against it).
 """
@@ -34,7 +35,6 @@ from hybrid_pin.exceptions import (
 )
 from hybrid_pin.kernels import compiled_batch as cb
 from hybrid_pin.kernels import stacked_kernel
-from hybrid_pin.kernels.compiled import compiled_algebra
 from hybrid_pin.model_data import ModelData
 from hybrid_pin.reduction.limits import check_actuated_limits
 from hybrid_pin.reduction.loads import ResolvedLoads
@@ -145,10 +145,7 @@ def forward_dynamics_walked(rd: DynamicsEngine, S: np.ndarray, dS: np.ndarray,
 def walks_states(robot: ModelData) -> bool:
     """Whether :func:`forward_dynamics_walked` serves ``robot`` (the compiled kernel serves it,
     with the det-sign monitor's block-triangular J_z)."""
-    if not robot.loops or not compiled_algebra():
-        return False
-    kern = stacked_kernel(robot)
-    return kern.monitor and kern.compiled is not None
+    return bool(robot.loops) and stacked_kernel(robot).monitor
 
 
 def inverse_dynamics_stepped(rd: TreeDynamics, U: np.ndarray, dU: np.ndarray,

@@ -1,12 +1,12 @@
 """The velocity maps of the minimal form at one state: R, Ṙu̇ (and ṡ, s̈) for
 :class:`hybrid_pin.reduction.ReducedDynamics` (symbols in :mod:`hybrid_pin.reduction.dynamics`).
 
-Three routes give the same quantities: the stepper's (its last step left f, J, R and H of s:
-copied, not recomputed), the compiled kernel's at a state given by the caller (one call:
-f, J, σ_min, R, H, J ṡ, γ and Ṙu̇, :class:`hybrid_pin.kernels.compiled.CompiledKernel`) and the
-stacked Pinocchio kernel's (:class:`hybrid_pin.kernels.LoopKernel`) for every other robot.
-Each route checks its state with :mod:`hybrid_pin.kernels.at_state`'s ``check_closed`` and
-``checked_sigma`` (one owner of those decisions).
+Two routes give the same quantities, both on the closure engine
+(:class:`hybrid_pin.kernels.compiled.CompiledKernel`): the stepper's (its last step left f, J,
+R and H of s: copied, not recomputed; the lift ṡ, γ, Ṙu̇, s̈ in one call) and, at a state given
+by the caller, one call for f, J, σ_min, R, H, J ṡ, γ and Ṙu̇. Each route checks its state with
+:mod:`hybrid_pin.kernels.at_state`'s ``check_closed`` and ``checked_sigma`` (one owner of those
+decisions).
 """
 
 from __future__ import annotations
@@ -19,7 +19,6 @@ from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.at_state import check_closed, checked_sigma
 from hybrid_pin.model_data import ModelData
 from hybrid_pin.reduction.terms import TermBuffers
-from hybrid_pin.tolerances import SINGULAR_TOL
 
 __all__ = ["compute_velocity_map"]
 
@@ -55,14 +54,10 @@ def compute_velocity_map(robot: ModelData, buf: TermBuffers, s: np.ndarray,
             if ddu is not None:
                 np.matmul(buf.R, ddu, out=buf.dds)
         return np.inf, None
-    kern = stacked_kernel(robot)  # all loops in one kinematics pass, its own Data
-    ck = kern.compiled  # the compiled per-state kernel, or None
-    jz = None
-    if stepper is not None:  # its maps are those of s: copied, not recomputed
-        sigma, H = stepper.sigma_min, stepper.H
-        np.copyto(buf.R, stepper.R)
-        sigma = checked_sigma(robot, kern, sigma)
-    elif ck is not None:  # compiled: f, J, σ_min, R, H (and J ṡ, γ, Ṙu̇) in one call
+    kern = stacked_kernel(robot)
+    ck = kern.compiled  # the closure engine (a robot with loops)
+    assert ck is not None
+    if stepper is None:  # a state given by the caller: f, J, σ_min, R, H (J ṡ, γ, Ṙu̇) at once
         given = ds is not None and du is None
         sigma, regular = ck.at_state(s, ds if given else None, buf.R, buf.H, buf.lw)
         check_closed(robot, kern, ck)  # (the checks of kernels.at_state, one owner)
@@ -77,32 +72,23 @@ def compute_velocity_map(robot: ModelData, buf: TermBuffers, s: np.ndarray,
         elif du is not None:
             ck.lift(buf.R, buf.H, du, ddu, buf.lw)
         return sigma, jz
-    else:
-        kern.evaluate(s)
-        check_closed(robot, kern, None)
-        sigma = checked_sigma(robot, kern, kern.branch_ok(None, SINGULAR_TOL)[1]
-                              if kern.monitor else np.nan)
-        jz = kern.J.take(robot.z_idx, axis=1)
-        r_map, H = kern.velocity_maps()  # conditioning checked; one inverse: R and Ṙu̇
-        np.copyto(buf.R, r_map)
+    # the stepper's maps are those of s: copied, not recomputed
+    sigma, H = stepper.sigma_min, stepper.H
+    np.copyto(buf.R, stepper.R)
+    sigma = checked_sigma(robot, kern, sigma)
     if ds is None:
-        return sigma, jz
-    if ck is not None and ck.last_s is s:  # compiled: ṡ, γ, Ṙu̇ (and s̈) in one call
-        if du is not None:
-            ck.lift(buf.R, H, du, ddu, buf.lw)
-        else:
-            check_velocity(robot, kern.J @ ds, ds)
-            np.negative(np.matmul(H, ck.drift(ds), out=buf.rdot_du), out=buf.rdot_du)
-    else:
-        if du is not None:
-            np.matmul(buf.R, du, out=buf.ds)
-        else:  # a velocity given by the caller must satisfy J ṡ = 0
-            check_velocity(robot, kern.J @ ds, ds)
-        gamma = kern.drift(s, ds, same_state=True)   # J̇ ṡ; the last evaluation was at s
+        return sigma, None
+    if ck.last_s is not s:  # (a state the robust solver closed: the engine's kinematics of s)
+        ck.rows(s, kern.f, kern.J)
+    if du is not None:  # ṡ, γ, Ṙu̇ (and s̈) in one call
+        ck.lift(buf.R, H, du, ddu, buf.lw)
+    else:  # a velocity given by the caller must satisfy J ṡ = 0
+        check_velocity(robot, kern.J @ ds, ds)
+        gamma = ck.drift(ds)  # J̇ ṡ at s
         np.negative(np.matmul(H, gamma, out=buf.rdot_du), out=buf.rdot_du)  # Ṙu̇ = -H γ
         if ddu is not None:
             np.matmul(buf.R, ddu, out=buf.dds)
             buf.dds += buf.rdot_du
-    if stepper is not None and du is not None:  # its next predictor: higher order
+    if du is not None:  # the stepper's next predictor: higher order
         stepper.note_drift(du, buf.rdot_du)
-    return sigma, jz
+    return sigma, None

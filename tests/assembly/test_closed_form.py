@@ -9,13 +9,14 @@ coordinates: the search wraps them), the search's own closure tolerance being AS
 
 from __future__ import annotations
 
+import _closure_oracle as closure_oracle
 import numpy as np
 import pinocchio as pin
 import pytest
 from _arms import arm, random_u, robot_by_name
 
 from hybrid_pin.assembly import closed_form, robust
-from hybrid_pin.closures import compute_assembly_modes, compute_loop_residuals
+from hybrid_pin.closures import compute_assembly_modes
 
 CLOSED_TOL = 1e-12
 SAME_TOL = 1e-9
@@ -54,7 +55,7 @@ def test_the_closed_form_closes_each_loop_in_its_mode(name):
             start = closed_form.closed_form_start(robot, lps[0], s)
             assert start is not None, lps[0].name
             s = start
-        residuals = compute_loop_residuals(robot, s)
+        residuals = closure_oracle.loop_residuals(robot, s)
         assert max(float(np.abs(r).max()) for r in residuals.values()) < CLOSED_TOL
         assert compute_assembly_modes(robot, s) == {lp.name: lp.assembly_mode
                                                      for lp in robot.loops}
@@ -84,5 +85,5 @@ def test_not_applicable_loops_are_left_to_the_search():
                    for lps, _ in robot.assembly_blocks if len(lps) == 1]
         assert not all(covered), name
         s_ref = random_states(name, 1, seed=3)[0]
-        residuals = compute_loop_residuals(robot, s_ref)
+        residuals = closure_oracle.loop_residuals(robot, s_ref)
         assert max(float(np.abs(r).max()) for r in residuals.values()) < 1e-10

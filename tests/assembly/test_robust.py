@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import _closure_oracle as closure_oracle
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -20,12 +21,7 @@ from _spatial import BIPOD_POSES, bennett_cases, bipod, bipod_state, wrapped
 import hybrid_pin
 from hybrid_pin import LoopClosureError, assembly, examples, tolerances
 from hybrid_pin.assembly import ASSEMBLY_TOL
-from hybrid_pin.closures import (
-    check_jz_conditioning,
-    compute_assembly_modes,
-    compute_jacobian,
-    compute_residual,
-)
+from hybrid_pin.closures import check_jz_conditioning, compute_assembly_modes
 from hybrid_pin.exceptions import AssemblyModeError, SolverBudgetError
 
 
@@ -363,7 +359,7 @@ def test_bipod_hand_states_are_closed_and_assembled_back() -> None:
             assert np.linalg.norm(gap) < CLOSED_FORM_TOL
         got = rob.assemble(s[rob.u_idx], guess=s + 1e-3)
         np.testing.assert_allclose(got, s, atol=1e-10)
-        assert np.max(np.abs(compute_residual(rob, got))) < 1e-12
+        assert np.max(np.abs(closure_oracle.residual(rob, got))) < 1e-12
 
 
 @pytest.mark.parametrize("name", ["forging", "A", "A_cylinder", "mixed"])
@@ -380,9 +376,9 @@ def test_cold_result_reports_the_modes_and_sigma_of_its_state(name):
         res = assembly.solve_assembly(robot, u)
         assert res.modes == compute_assembly_modes(robot, res.s)
         assert res.modes == {lp.name: lp.assembly_mode for lp in robot.loops}
-        sigma = check_jz_conditioning(robot, compute_jacobian(robot, res.s)[:, robot.z_idx])
+        sigma = check_jz_conditioning(robot, closure_oracle.jacobian(robot, res.s)[:, robot.z_idx])
         assert res.sigma_min == pytest.approx(sigma, rel=SIGMA_REL)
-        assert res.residual == pytest.approx(float(np.abs(compute_residual(robot, res.s)).max()),
+        assert res.residual == pytest.approx(float(np.abs(closure_oracle.residual(robot, res.s)).max()),
                                              abs=ASSEMBLY_TOL)
 
 

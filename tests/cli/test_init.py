@@ -7,7 +7,6 @@ from _arms import FORGING_YAML, ROOT, run_without
 from _cli import run_cli_err
 
 from hybrid_pin import cli
-from hybrid_pin.kernels import compiled
 
 #: a CLI run in a fresh interpreter (pinocchio import, one command) [s]; generous on 2 cores
 SUBPROCESS_TIMEOUT = 60.0
@@ -52,9 +51,5 @@ def test_an_odd_switch_value_stops_every_command(monkeypatch, capsys):
     """Found in review: ``HYBRID_PIN_COMPILED=maybe`` passed ``check`` (only commands that
     reached the compiled kernel refused it); now every command refuses it up front."""
     monkeypatch.setenv("HYBRID_PIN_COMPILED", "maybe")
-    try:
-        code, err = run_cli_err(["check", str(FORGING_YAML)], capsys)
-    finally:
-        monkeypatch.delenv("HYBRID_PIN_COMPILED")
-        compiled.reread_switch()
+    code, err = run_cli_err(["check", str(FORGING_YAML)], capsys)
     assert code == 2 and "HYBRID_PIN_COMPILED" in err and err.count("\n") == 1, err

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 
+import _closure_oracle as closure_oracle
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -17,7 +18,6 @@ pytest.importorskip("crocoddyl")
 pytest.importorskip("matplotlib")
 
 from hybrid_pin.actuators import effort_bounds  # noqa: E402
-from hybrid_pin.closures import compute_residual  # noqa: E402
 
 TINY = {"robot": str(FORGING_YAML), "horizon": 0.2, "dt": 0.04, "integrator": "euler",
         "frame": "E", "start": {"u": [0.0, 0.15, 0.12, 0.0]},
@@ -45,7 +45,7 @@ def test_optimize_writes_its_files(tmp_path, capsys, forging_robot):
     U = rows[:, 1:5]
     for u, r in zip(U, rows[:, -1]):
         s = forging_robot.assemble(u)
-        assert np.abs(compute_residual(forging_robot, s)).max() < TOL_CLOSURE
+        assert np.abs(closure_oracle.residual(forging_robot, s)).max() < TOL_CLOSURE
         assert r < TOL_CLOSURE
     lo, hi = effort_bounds(forging_robot)
     tau = rows[:, 9:13]

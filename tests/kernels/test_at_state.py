@@ -1,9 +1,8 @@
 """Tests of hybrid_pin.kernels.at_state: the closure kinematics at a caller's state.
 
 Oracle: tests/_closure_oracle.py (Pinocchio's placements, frame Jacobians and classical
-accelerations loop by loop, numpy's inverse of J_z for R and H), on the compiled engine and on
-the stacked kernel's Pinocchio evaluation (HYBRID_PIN_COMPILED=0). Bad states: the typed errors
-naming the loop.
+accelerations loop by loop, numpy's inverse of J_z for R and H), on the closure engine. Bad
+states: the typed errors naming the loop.
 """
 
 from __future__ import annotations
@@ -11,7 +10,7 @@ from __future__ import annotations
 import _closure_oracle as oracle
 import numpy as np
 import pytest
-from _arms import pinocchio_robot, rel
+from _arms import rel
 from _derivatives import robot_of, state_u
 
 from hybrid_pin.exceptions import (
@@ -59,14 +58,6 @@ def test_quantities_match_the_pinocchio_oracle(name):
     s_off = robot.assemble(state_u(name, rng)) + 1e-3  # f and J away from closure too
     assert rel(state_rows(robot, s_off)[0], oracle.residual(robot, s_off)) <= EXACT_TOL
     assert rel(state_rows(robot, s_off)[1], oracle.jacobian(robot, s_off)) <= EXACT_TOL
-
-
-@pytest.mark.parametrize("name", ("forging", "bennett"))
-def test_pinocchio_branch_matches_the_oracle(name, monkeypatch):
-    robot = pinocchio_robot(robot_of(name), monkeypatch)
-    assert stacked_kernel(robot).compiled is None
-    rng = np.random.default_rng(8)
-    _check_against_oracle(robot, robot.assemble(state_u(name, rng)), rng)
 
 
 @pytest.mark.hostile

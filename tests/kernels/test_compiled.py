@@ -19,7 +19,6 @@ import pytest
 from _arms import (
     ROOT,
     arm,
-    compiled_switched_off,
     forging,
     random_u,
     rel,
@@ -28,8 +27,8 @@ from _arms import (
 
 from hybrid_pin import build_robot, examples, spec_from_dict
 from hybrid_pin.exceptions import SpecError
-from hybrid_pin.kernels import compiled, stacked_kernel
-from hybrid_pin.kernels.compiled import compiled_algebra, compiled_available
+from hybrid_pin.kernels import compiled_cache, stacked_kernel
+from hybrid_pin.kernels.compiled import compiled_available
 from hybrid_pin.paper import paper_input
 from hybrid_pin.reduction import ReducedDynamics
 
@@ -67,49 +66,57 @@ def test_kinematics_equal_pinocchio_at_any_state(name):
         assert rel(ck.drift(ds), closure_oracle.drift(robot, s, ds)) < KIN_TOL
 
 
-@pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
-def test_compiled_projections_serve():
-    """Where numba is installed the compiled projections of Eq. (17) pass their self-check."""
-    assert compiled_algebra()
+def test_projections_equal_numpy():
+    """The compiled projections of Eq. (17) and the Cholesky solve (the package's one
+    implementation) against numpy's products and solve on random SPD cases (1e-12 relative:
+    the same sums in another order)."""
+    from hybrid_pin.kernels import compiled_terms as ct
+
+    rng = np.random.default_rng(5)
+    for nq, n in ((3, 2), (9, 4), (14, 6)):
+        a = rng.normal(size=(nq, nq))
+        m_full = a @ a.T + nq * np.eye(nq)
+        mu = np.triu(m_full)  # (pin.crba fills the upper triangle only)
+        rmap = rng.normal(size=(nq, n))
+        h, g = rng.normal(size=nq), rng.normal(size=nq)
+        m_out, mbar, cg, x = np.empty((nq, nq)), np.empty((n, n)), np.empty((2, n)), np.empty(n)
+        ct.project(mu, rmap, h, g, m_out, mbar, cg)
+        m_ref = rmap.T @ m_full @ rmap
+        assert rel(m_out, m_full) < KIN_TOL and rel(mbar, m_ref) < KIN_TOL
+        assert rel(cg[0], rmap.T @ (h - g)) < KIN_TOL and rel(cg[1], rmap.T @ g) < KIN_TOL
+        assert ct.cholesky_solve(mbar, cg[1], x)
+        assert rel(x, np.linalg.solve(m_ref, rmap.T @ g)) < KIN_TOL
+        assert ct.project_force(rmap, h, x) and rel(x, rmap.T @ h) < KIN_TOL
+        rhs = rng.normal(size=n)
+        assert ct.solve_projected(mu, rmap, h, rhs, m_out, x)
+        assert rel(x, np.linalg.solve(m_ref, rhs - rmap.T @ h)) < KIN_TOL
+        assert not ct.cholesky_solve(-mbar, cg[1], x)  # (not positive definite: refused)
+        # τ_u = Rᵀ τ, and Rᵀ (τ - Jᵀ w) with loads, with the state rows [s; ṡ; s̈] copied out
+        wide, s = np.hstack([rmap, g[:, None]]), rng.normal(size=nq)
+        lw, state, tau = rng.normal(size=(3, nq)), np.empty((3, nq)), rng.normal(size=nq)
+        assert ct.project_state(wide, tau, lw, s, x, state)
+        assert rel(x, rmap.T @ tau) < KIN_TOL and rel(state, np.vstack([s, lw[0], lw[2]])) < KIN_TOL
+        jac, w = rng.normal(size=(2, nq)), rng.normal(size=2)
+        assert ct.project_loaded_state(wide, tau, jac, w, lw, s, x, state)
+        assert rel(x, rmap.T @ (tau - jac.T @ w)) < KIN_TOL
 
 
-@pytest.mark.hostile
-@pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
-def test_a_self_check_that_disagrees_is_said(monkeypatch, caplog):
-    """A compiled projection that disagrees with numpy (here τ_u = Rᵀτ doubled) switches the
-    compiled algebra off, and says so once on the package's logger (not silently)."""
-    from hybrid_pin.kernels import compiled_terms
+def test_serves_every_arm_and_refuses_a_model_it_reads_wrongly(monkeypatch):
+    """6d loops and the spatial Bennett weld are served (their numbers:
+    tests/kernels/test_compiled_math.py); a joint axis read reversed fails the placement
+    check, and a kernel whose check fails is never built: the robot's build raises."""
+    from hybrid_pin.exceptions import HybridPinError
+    from hybrid_pin.kernels.compiled import CompiledKernel
 
-    good = compiled_terms.project_force
-
-    def doubled(rmap, tau, out):
-        ok = good(rmap, tau, out)
-        out *= 2.0
-        return ok
-
-    monkeypatch.setattr(compiled, "_ALGEBRA", [])
-    monkeypatch.setattr(compiled.ct, "project_force", doubled)
-    with caplog.at_level("WARNING", logger="hybrid_pin"):
-        assert not compiled_algebra()
-        assert not compiled_algebra()
-    said = [r.getMessage() for r in caplog.records if "compiled projections" in r.getMessage()]
-    assert said == ["compiled projections not used: their self-check disagrees with numpy "
-                    "(please report it)"]
-
-
-@pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
-def test_declines_what_it_does_not_serve(monkeypatch):
-    """The switch and a model it reads wrongly (6d loops and the spatial Bennett weld it
-    serves: tests/kernels/test_compiled_math.py)."""
     assert stacked_kernel(arm("A", "6d")).compiled is not None
     assert stacked_kernel(build_robot(spec_from_dict(examples.bennett_arm()))).compiled is not None
-    with compiled_switched_off(monkeypatch):
-        assert not compiled_available()
-        assert stacked_kernel(forging().copy()).compiled is None
     ck = stacked_kernel(forging().copy()).compiled
     assert ck is not None and ck.self_check()
     ck.jf[3, 0:3] = -ck.jf[3, 0:3]  # one joint axis reversed: its self-check must fail
     assert not ck.self_check()
+    monkeypatch.setattr(CompiledKernel, "self_check", lambda self: False)
+    with pytest.raises(HybridPinError, match="differ from Pinocchio's"):
+        _ = stacked_kernel(forging().copy()).compiled
 
 
 @pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
@@ -182,22 +189,48 @@ def test_tracker_equals_the_oracle():
     assert fast.fallbacks == 1  # (the cold assembly at u0 only)
 
 
+#: the uncompiled engine: the same Python functions, one state of the forging robot
+_UNCOMPILED = (
+    "import sys, numpy as np\n"
+    "sys.path.insert(0, 'tests')\n"
+    "import _minimal_oracle as minimal\n"
+    "from hybrid_pin.kernels import compiled_math as cm, stacked_kernel\n"
+    "from hybrid_pin.kernels.compiled import compiled_available\n"
+    "from hybrid_pin.paper import load_forging, paper_input\n"
+    "from hybrid_pin.reduction import ReducedDynamics\n"
+    "r = load_forging()\n"
+    "U, dU, ddU = paper_input(np.array([0.0, 1e-3]))\n"
+    "d = ReducedDynamics(r)\n"
+    "err = 0.0\n"
+    "for k in range(2):\n"
+    "    a = d.inverse_dynamics(U[k], dU[k], ddU[k])\n"
+    "    want = minimal.inverse_dynamics(r, a.s, dU[k], ddU[k])[0]\n"
+    "    err = max(err, float(np.abs(a.tau_u - want).max() / max(1.0, np.abs(want).max())))\n"
+    "print(compiled_available(), type(cm.closure_rows).__name__,\n"
+    "      stacked_kernel(r).compiled is not None, err < 1e-9)\n")
+
+
 @pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
 def test_works_without_numba():
-    """Without numba the package imports, the compiled kernel is off and the dynamics run."""
-    out = run_without(["numba"], (
-        "from hybrid_pin.kernels import stacked_kernel\n"
-        "from hybrid_pin.kernels.compiled import compiled_available\n"
-        "from hybrid_pin.paper import load_forging, paper_input\n"
-        "from hybrid_pin.reduction import ReducedDynamics\n"
-        "import numpy as np\n"
-        "r = load_forging()\n"
-        "U, dU, ddU = paper_input(np.array([0.0, 1e-3]))\n"
-        "d = ReducedDynamics(r)\n"
-        "t = [d.inverse_dynamics(U[k], dU[k], ddU[k]).tau_u for k in range(2)]\n"
-        "print(compiled_available(), stacked_kernel(r).compiled, np.isfinite(t).all())\n"))
+    """Without numba the package imports and the same engine runs as plain Python: the
+    forging robot's inverse dynamics equal the minimal-form oracle (1e-9 relative)."""
+    out = run_without(["numba"], _UNCOMPILED)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.strip().splitlines()[-1] == "False None True"
+    assert out.stdout.strip().splitlines()[-1] == "False function True True"
+
+
+def test_switched_off_the_engine_runs_as_plain_python():
+    """``HYBRID_PIN_COMPILED=0`` at import: the engine's functions are the plain Python ones
+    (no second engine), and its numbers equal the minimal-form oracle (1e-9 relative)."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, HYBRID_PIN_COMPILED="0")
+    out = subprocess.run([sys.executable, "-c", _UNCOMPILED], cwd=ROOT, env=env,
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "False function True True"
 
 
 @pytest.mark.hostile
@@ -205,32 +238,18 @@ def test_works_without_numba():
                                       (" no ", False), ("1", True), ("on", True),
                                       ("TRUE", True), ("yes", True), ("", True)])
 def test_the_switch_reads_the_usual_spellings(text, on):
-    assert compiled.switch_value(text) is on
+    assert compiled_cache.switch_value(text) is on
 
 
 @pytest.mark.hostile
 @pytest.mark.parametrize("text", ["maybe", "disable", "2", "0ff"])
 def test_an_odd_switch_value_is_refused(text, monkeypatch):
     with pytest.raises(SpecError, match="HYBRID_PIN_COMPILED") as info:
-        compiled.switch_value(text)
+        compiled_cache.switch_value(text)
     assert "'off'" in str(info.value)
     monkeypatch.setenv("HYBRID_PIN_COMPILED", text)
-    try:
-        with pytest.raises(SpecError, match="HYBRID_PIN_COMPILED"):
-            compiled.reread_switch()
-    finally:
-        monkeypatch.delenv("HYBRID_PIN_COMPILED")
-        compiled.reread_switch()
-
-
-@pytest.mark.hostile
-def test_off_switches_the_compiled_code_off(monkeypatch):
-    monkeypatch.setenv("HYBRID_PIN_COMPILED", "off")
-    try:
-        assert compiled.reread_switch() is False
-    finally:
-        monkeypatch.delenv("HYBRID_PIN_COMPILED")
-        compiled.reread_switch()
+    with pytest.raises(SpecError, match="HYBRID_PIN_COMPILED"):
+        compiled_cache.check_switch()
 
 
 def test_numba_is_a_core_dependency():

@@ -12,6 +12,7 @@ round-off there too."""
 
 from __future__ import annotations
 
+import _closure_oracle as closure_oracle
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -20,7 +21,6 @@ from _arms import forging, random_u, rel, robot_by_name
 from hybrid_pin import build_robot, examples, spec_from_dict
 from hybrid_pin.assembly import ASSEMBLY_TOL, compute_assembly_modes
 from hybrid_pin.assembly.trajectory import walk_trajectory, walks
-from hybrid_pin.closures import compute_jacobian, compute_residual
 from hybrid_pin.kernels import compiled_batch as cb
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.compiled import compiled_available
@@ -62,8 +62,8 @@ def motion(name: str, n: int, seed: int = 3):
 
 def assert_lifted(robot, s, ds, dds, du, ddu, R=None) -> None:
     """s closed in the description's modes; ṡ, s̈ (and R) fixed by Pinocchio's J and γ."""
-    assert np.abs(compute_residual(robot, s)).max() < ASSEMBLY_TOL
-    jac = compute_jacobian(robot, s)
+    assert np.abs(closure_oracle.residual(robot, s)).max() < ASSEMBLY_TOL
+    jac = closure_oracle.jacobian(robot, s)
     np.testing.assert_array_equal(ds[robot.u_idx], du)
     assert rel(jac @ ds, np.zeros(robot.n_constraints)) < KIN_TOL * max(1.0, np.abs(ds).max())
     gamma = classical_drift(robot, s, ds)
@@ -139,7 +139,7 @@ def test_solve_blocks_equals_a_dense_solve(name):
         s = robot.assemble(np.r_[0.2, np.full(robot.n_u - 1, 0.05)])
     ck = stacked_kernel(robot).compiled
     order, cz = cb.loop_order(robot), cb.coupled_z(robot)
-    jac = compute_jacobian(robot, s)
+    jac = closure_oracle.jacobian(robot, s)
     rhs = np.random.default_rng(1).normal(size=(robot.n_constraints, 3))
     out = np.full((robot.nq, 3), np.nan)
     assert cb.solve_blocks(ck.li, order, cz, jac, rhs, out)
@@ -169,7 +169,7 @@ def test_at_states_match_pinocchio(name):
                  ck.kw, S, dS, err, sig, vres, R, rdot)
     col = {int(q): i for i, q in enumerate(robot.z_idx)}
     for k, s in enumerate(S):
-        f, jac = compute_residual(robot, s), compute_jacobian(robot, s)
+        f, jac = closure_oracle.residual(robot, s), closure_oracle.jacobian(robot, s)
         assert abs(err[k] - np.abs(f).max()) <= KIN_TOL
         jz = jac[:, robot.z_idx]
         ref_sig = min(np.linalg.svd(jz[lp.row_slice][:, [col[q] for q in lp.own_z]],

@@ -275,20 +275,6 @@ def test_bad_options_are_refused():
         dyn.forward_dynamics_derivatives(u, z, np.full(4, 1e308))
 
 
-def test_compiled_switch_off_gives_the_same_numbers(monkeypatch):
-    """HYBRID_PIN_COMPILED=0: the same functions run in Python (closure algebra, projection)."""
-    from _arms import compiled_switched_off
-
-    dyn, u, du, tau, f, st = _state("forging", 9)
-    on = dyn.inverse_dynamics_derivatives(u, du, f.ddu, guess=f.s)
-    with compiled_switched_off(monkeypatch):
-        off = ReducedDynamics(dyn.robot.copy()).inverse_dynamics_derivatives(u, du, f.ddu,
-                                                                           guess=f.s)
-    for a, b in ((on.dtau_du, off.dtau_du), (on.dtau_ddu, off.dtau_ddu),
-                 (on.dtau_dddu, off.dtau_dddu), (on.tau_u, off.tau_u)):
-        assert rel_norm(a, b) <= 1e-12
-
-
 @pytest.mark.parametrize("case", ["plain", "loads"])
 def test_without_views_of_pinocchio_vectors(monkeypatch, case):
     """Where no numpy view of Pinocchio's force vector and frame placements can be made

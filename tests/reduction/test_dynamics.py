@@ -10,6 +10,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import _closure_oracle as closure_oracle
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -29,7 +30,6 @@ from _spatial import BIPOD_POSES, bennett_cases, bipod, bipod_state
 
 import hybrid_pin
 from hybrid_pin import examples
-from hybrid_pin.closures import compute_jacobian
 from hybrid_pin.reduction import ReducedDynamics
 
 NAN = float("nan")
@@ -131,7 +131,7 @@ def test_jr_zero_and_m_bar_spd(name: str) -> None:
     for _, du, _, s in random_states(name):
         ds = rob.velocity(s, du)
         terms = rd.compute_terms(s, ds)
-        jac = compute_jacobian(rob, s)
+        jac = closure_oracle.jacobian(rob, s)
         worst_jr = max(worst_jr, float(np.max(np.abs(jac @ terms.R))))
         assert np.linalg.eigvalsh(terms.M_bar).min() > 0.0
         data = rob.model.createData()
@@ -149,10 +149,8 @@ def test_jr_zero_and_m_bar_spd(name: str) -> None:
 CD_CASES = [(n, "point") for n in ALL_NAMES] + [("A", "6d"), ("B", "6d"), ("forging", "6d")]
 
 
-@pytest.mark.parametrize("kernel", ["default", "pinocchio"])
 @pytest.mark.parametrize(("name", "kind"), CD_CASES)
-def test_acceleration_and_multipliers_match_constraint_dynamics(name: str, kind: str, kernel: str,
-                                                                request) -> None:
+def test_acceleration_and_multipliers_match_constraint_dynamics(name: str, kind: str) -> None:
     """R ü + Ṙ u̇ and λ equal Pinocchio's constrained forward dynamics under τ = [τ_u; 0].
 
     Pinocchio's ``lambda_c`` for a RigidConstraintModel (joint1 = predecessor, joint2 =
@@ -163,10 +161,6 @@ def test_acceleration_and_multipliers_match_constraint_dynamics(name: str, kind:
     successor) equals ``-P @ lambda_c``.
     """
     rob, rd = robot_named(name, kind), reduced_named(name, kind)
-    if kernel == "pinocchio":  # the compiled kernel and projections off for this whole test
-        request.getfixturevalue("compiled_off")
-        rob = rob.copy()
-        rd = ReducedDynamics(rob)
     worst_a, worst_l, worst_fwd, worst_t = 0.0, 0.0, 0.0, 0.0
     for u, du, ddu, s in random_states(name, kind, seed=1):
         res = rd.inverse_dynamics(u, du, ddu, guess=s)

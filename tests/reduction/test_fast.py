@@ -15,6 +15,7 @@ by two evaluations whose Newton iterates stop at different round-off).
 
 from __future__ import annotations
 
+import _closure_oracle as closure_oracle
 import _minimal_oracle as minimal
 import numpy as np
 import pinocchio as pin
@@ -23,12 +24,14 @@ from _arms import (
     DATA_ARMS,
     forging,
     kkt_dynamics,
+    mirror_state,
     model_with_point_mass,
     rel,
 )
 from _closure_oracle import r_map as compute_R
 
 import hybrid_pin
+from hybrid_pin.closures import compute_assembly_modes
 from hybrid_pin.exceptions import HybridPinError, JointLimitError
 from hybrid_pin.kernels import compiled, stacked_kernel
 from hybrid_pin.kernels.compiled import compiled_available
@@ -160,6 +163,36 @@ def test_arms_without_a_deciding_det_sign_take_the_compiled_newton(monkeypatch, 
         for x, y in zip((a.tau_u, a.ds, a.dds), minimal.inverse_dynamics(robot, a.s, dU[k], ddU[k])):
             assert rel(x, y) < DYN_TOL
     assert counts == {"compiled": t.size - 1, "verdict": t.size - 1, "robust": 0}
+
+
+@pytest.mark.parametrize("name", ["forging6d", "coupled", "slider_b"])
+def test_a_guess_in_the_mirror_branch_is_not_accepted_where_det_signs_do_not_decide(name):
+    """The compiled Newton closes from a guess in another branch of one loop (the mirror
+    state, by the robust solver on a copy asking for that branch); the geometric verdict
+    refuses it and the robust solver closes the described branch: its modes are the described
+    ones (compute_assembly_modes on Pinocchio's placements), it is closed (the closure oracle)
+    and, for sequential loops, it is the state of a cold assembly."""
+    robot = undecided_arm(name)
+    lo, hi = (robot.model.lowerPositionLimit[robot.u_idx],
+              robot.model.upperPositionLimit[robot.u_idx])
+    u = lo + (hi - lo) * np.random.default_rng(0).uniform(0.1, 0.9, robot.n_u)
+    want = robot.assemble(u)
+    wanted = {lp.name: lp.assembly_mode for lp in robot.loops}
+    flipped = 0
+    for lp in robot.loops:
+        try:
+            mirror = mirror_state(robot, u, lp.name)
+        except HybridPinError:  # (this loop has no other branch at u)
+            continue
+        assert compute_assembly_modes(robot, mirror) != wanted
+        flipped += 1
+        got = ReducedDynamics(robot).inverse_dynamics(u, np.zeros(robot.n_u),
+                                                      np.zeros(robot.n_u), guess=mirror)
+        assert compute_assembly_modes(robot, got.s) == wanted
+        assert np.abs(closure_oracle.residual(robot, got.s)).max() < 1e-12
+        if robot.sequential:  # (coupled loops: the modes do not single out one closed state)
+            assert rel(got.s, want) < 1e-9
+    assert flipped
 
 
 def test_a_state_the_warm_step_cannot_close_runs_the_robust_solver_once(monkeypatch):

@@ -11,8 +11,6 @@ from _arms import arm, forging
 
 import hybrid_pin
 from hybrid_pin import JointLimitError, ReducedDynamics
-from hybrid_pin.assembly.trajectory import walks
-from hybrid_pin.kernels.compiled import compiled_available
 from hybrid_pin.paper.dynamics import paper_input
 
 #: samples of the trajectories
@@ -29,12 +27,12 @@ def _stroke_motion(n_samples: int, lo: float, hi: float) -> tuple[np.ndarray, ..
 
 
 def route(request, name: str) -> None:
-    """The compiled walk, or with the compiled code switched off the stepped route."""
+    """The compiled walk, or the stepped route (the per-state stepper, sample after sample)."""
+    import hybrid_pin.assembly.trajectory as assembly_trajectory
+
     if name == "stepped":
-        request.getfixturevalue("compiled_off")
-    elif not compiled_available():
-        pytest.skip("numba is not installed")
-    assert walks(arm("A_cylinder")) == (name == "walked")
+        request.getfixturevalue("stepped")
+    assert assembly_trajectory.walks(arm("A_cylinder")) == (name == "walked")
 
 
 @pytest.mark.parametrize("name", ["walked", "stepped"])

@@ -191,10 +191,10 @@ def test_payload_equals_its_weight_at_rest() -> None:
 
 @pytest.mark.parametrize("route", ["walked", "stepped"])
 def test_batch_forms_with_loads_equal_per_state(route: str, request) -> None:
-    """The trajectory forms on the compiled walk, and with the compiled code switched off on
-    the stepped route, against the per-state calls."""
+    """The trajectory forms on the compiled walk, and on the stepped route (the per-state
+    stepper, sample after sample), against the per-state calls."""
     if route == "stepped":
-        request.getfixturevalue("compiled_off")
+        request.getfixturevalue("stepped")
     n_samples = 40
     rob = robot_by_name("forging")
     rd = ReducedDynamics(rob)

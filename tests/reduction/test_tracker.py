@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import functools
 
+import _closure_oracle as closure_oracle
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -29,7 +30,7 @@ from hypothesis import strategies as st
 from hybrid_pin import HybridPinError, build_robot, examples, spec_from_dict
 from hybrid_pin.assembly import solve_assembly
 from hybrid_pin.assembly.quick import quick_newton
-from hybrid_pin.closures import compute_assembly_modes, compute_residual
+from hybrid_pin.closures import compute_assembly_modes
 from hybrid_pin.exceptions import AssemblyModeError, LoopClosureError, SingularConfigurationError
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.paper import paper_input
@@ -115,6 +116,15 @@ def constraint_ddu(robot, s: np.ndarray, ds: np.ndarray, tau_u: np.ndarray) -> n
     return kkt_dynamics(robot, s, ds, tau)[0][robot.u_idx]
 
 
+def kkt_tol(rd, s: np.ndarray, ds: np.ndarray) -> float:
+    """The bound on constraintDynamics' ü as an oracle: REL_TOL, or its own round-off where
+    that is larger. Its KKT solve in floating point carries a relative error up to about
+    cond(M̄)·ε; near a dead centre M̄ is ill-conditioned (cond 2e8 at σ_min 6e-4 on the forging
+    robot: Pinocchio's ü then differs from the input by 1.1e-9, ours by 4e-13)."""
+    cond = float(np.linalg.cond(rd.compute_terms(s, ds).M_bar))
+    return max(REL_TOL, cond * float(np.finfo(float).eps))
+
+
 def same_state(s: np.ndarray, s_ref: np.ndarray, sigma: float) -> bool:
     """The same closed state: both close to round-off, which near a dead centre still leaves
     z uncertain by ~1e-16 / σ_min (revolute coordinates compared modulo 2π)."""
@@ -128,7 +138,8 @@ def assert_fast_equals_robust(robot, rd, u, du, ddu, fast_s, fast_tau, fast_ds, 
     _, ds, _, _, tau = reference_at(robot, fast_s, du, ddu)
     assert rel(fast_ds, ds) < REL_TOL
     assert rel(fast_tau, tau) < REL_TOL
-    assert rel(constraint_ddu(robot, fast_s, fast_ds, fast_tau), ddu) < REL_TOL
+    assert rel(constraint_ddu(robot, fast_s, fast_ds, fast_tau), ddu) < kkt_tol(rd, fast_s,
+                                                                                  fast_ds)
 
 
 def reference_at(robot, s, du, ddu):
@@ -182,7 +193,7 @@ def test_fast_path_equals_robust_path_and_constraint_dynamics(name, seed, near):
     else:  # coupled loops (the bipod): the modes do not single out one closed state, and a
         # start far away may reach another one in the described modes (so does the robust
         # solver from there): closed, in those modes, and exact at its own state
-        assert np.abs(compute_residual(robot, warm.s)).max() < ASSEMBLY_TOL
+        assert np.abs(closure_oracle.residual(robot, warm.s)).max() < ASSEMBLY_TOL
         assert compute_assembly_modes(robot, warm.s) == {lp.name: lp.assembly_mode
                                                           for lp in robot.loops}
         assert_fast_equals_robust(robot, rd, u, du, ddu, warm.s, warm.tau_u, warm.ds, warm.s,
@@ -192,7 +203,7 @@ def test_fast_path_equals_robust_path_and_constraint_dynamics(name, seed, near):
     assert rel(terms.R, r_ref) < REL_TOL
     assert rel(terms.M_bar @ ddu + terms.C_bar_du + terms.G_bar, tau_ref) < REL_TOL
     assert rel(rd.forward_dynamics(s_ref, ds_ref, tau_ref), ddu) < REL_TOL
-    assert rel(constraint_ddu(robot, s_ref, ds_ref, tau_ref), ddu) < REL_TOL
+    assert rel(constraint_ddu(robot, s_ref, ds_ref, tau_ref), ddu) < kkt_tol(rd, s_ref, ds_ref)
     if sigma > 1e-2:  # away from dead centres the states agree to round-off: so do the results
         assert rel(fast.tau_u, tau_ref) < REL_TOL
 

@@ -13,13 +13,15 @@ derandomized and no example database is written."""
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import traceback
 
+import _closure_oracle as closure_oracle
 import _minimal_oracle as minimal
 import numpy as np
 import pytest
-from _arms import arm, compiled_switched_off, random_u, robot_by_name
+from _arms import arm, random_u, robot_by_name, stepped_route
 from _dynamics import constraint_dynamics, random_u_assembling, reduced_named, rel_err, robot_named
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -28,8 +30,6 @@ import hybrid_pin
 from hybrid_pin import AssemblyModeError, HybridPinError, build_robot, examples, spec_from_dict
 from hybrid_pin.assembly import ASSEMBLY_TOL, compute_assembly_modes
 from hybrid_pin.assembly.trajectory import walks
-from hybrid_pin.closures import compute_residual
-from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.compiled import compiled_available
 from hybrid_pin.paper import paper_input
 from hybrid_pin.reduction import ReducedDynamics, inverse_dynamics_stepped
@@ -44,20 +44,6 @@ needs_walk = pytest.mark.skipif(not compiled_available(), reason="numba is not i
 #: fewest samples of a property example (the walk serves any length; 32 keeps the derandomized
 #: examples of the former batch-kernel tests, MIN_ERRORS of which reach an error)
 MIN_SAMPLES = 32
-
-
-@functools.cache
-def pinocchio_twin(robot):
-    """A copy of ``robot`` whose kernels were built with the compiled code switched off, and
-    its ReducedDynamics (the fallback route, whose own checks the last tests here test)."""
-    mp = pytest.MonkeyPatch()
-    try:
-        with compiled_switched_off(mp):
-            other = robot.copy()
-            assert stacked_kernel(other).compiled is None
-    finally:
-        mp.undo()
-    return ReducedDynamics(other)
 
 
 def walked(robot, U, dU, ddU):
@@ -89,7 +75,7 @@ def test_walked_inverse_dynamics_equals_the_pinocchio_stepper_forging():
     tau_o = oracle_tau(robot, S_b, dU, ddU)
     assert np.abs(tau_b - tau_o).max() <= AGREE_RTOL * np.abs(tau_o).max()
     assert np.array_equal(S_b[:, list(robot.u_idx)], U)
-    assert max(np.abs(compute_residual(robot, s)).max() for s in S_b) < ASSEMBLY_TOL
+    assert max(np.abs(closure_oracle.residual(robot, s)).max() for s in S_b) < ASSEMBLY_TOL
     wanted = {lp.name: lp.assembly_mode for lp in robot.loops}
     assert all(compute_assembly_modes(robot, s) == wanted for s in S_b[::25])
 
@@ -186,7 +172,7 @@ def assert_same(robot, U, dU, ddU):
     scale = max(1.0, float(np.abs(tau_o).max()))
     assert np.abs(tau_b - tau_o).max() <= AGREE_RTOL * scale
     assert np.abs(tau_s - tau_o).max() <= AGREE_RTOL * scale
-    assert max(float(np.abs(compute_residual(robot, s)).max()) for s in S_b) < ASSEMBLY_TOL
+    assert max(float(np.abs(closure_oracle.residual(robot, s)).max()) for s in S_b) < ASSEMBLY_TOL
     return True
 
 
@@ -315,7 +301,7 @@ def test_forward_dynamics_trajectory_matches_constraint_dynamics(name: str) -> N
     """The forward dynamics of 40 random assembled states (random u̇ and τ_u; the compiled
     engine's at_states, which serves the mixed arm too) against Pinocchio's constrained
     dynamics under τ = [τ_u; 0], state by state, against the per-state forward_dynamics and
-    against the same call with the compiled code switched off."""
+    against the stepped route."""
     rob, rd = robot_named(name), reduced_named(name)
     assert walks_states(rob)
     rng = np.random.default_rng(11)
@@ -324,9 +310,8 @@ def test_forward_dynamics_trajectory_matches_constraint_dynamics(name: str) -> N
     dS = np.array([rob.velocity(s, rng.normal(size=rob.n_u)) for s in S])
     TAU = rng.normal(scale=20.0, size=(n_states, rob.n_u))
     ddu = rd.forward_dynamics_trajectory(S, dS, TAU)
-    other = pinocchio_twin(rob)
-    assert not walks_states(other.robot)
-    ddu_off = other.forward_dynamics_trajectory(S, dS, TAU)
+    with stepped_route():
+        ddu_off = rd.forward_dynamics_trajectory(S, dS, TAU)
     tau = np.zeros(rob.nq)
     for k in range(n_states):
         tau[rob.u_idx] = TAU[k]
@@ -346,22 +331,23 @@ def test_forward_dynamics_trajectory_refuses_bad_states(field: str) -> None:
     dS = np.array([rob.velocity(s, rng.normal(size=rob.n_u)) for s in S])
     (S if field == "s" else dS)[5, rob.z_idx[0]] += 1e-3
     error = hybrid_pin.NotAssembledError if field == "s" else hybrid_pin.IncompatibleVelocityError
-    for dyn in (rd, pinocchio_twin(rob)):
-        with pytest.raises(error, match="theta") as err:
-            dyn.forward_dynamics_trajectory(S, dS, np.zeros((12, rob.n_u)))
+    for route in (contextlib.nullcontext, stepped_route):
+        with route(), pytest.raises(error, match="theta") as err:
+            rd.forward_dynamics_trajectory(S, dS, np.zeros((12, rob.n_u)))
         assert err.value.sample == 5
 
 
 def test_forward_dynamics_trajectory_refuses_a_dead_centre() -> None:
     """Arm B's parallelogram 1e-7 rad from flat (assembled without the conditioning check):
-    the compiled route and the compiled-off route raise SingularConfigurationError naming it."""
+    the walked and the stepped route raise SingularConfigurationError naming it."""
     from hybrid_pin.assembly import solve_assembly
 
     rob, rd = robot_named("B"), reduced_named("B")
     S = np.array([rob.assemble(np.array([0.1, 0.5 + 0.01 * k, 0.2])) for k in range(40)])
     S[7] = solve_assembly(rob, np.array([0.0, 1e-7, 0.0]), check_conditioning=False).s
     dS, TAU = np.zeros_like(S), np.zeros((40, rob.n_u))
-    for dyn in (rd, pinocchio_twin(rob)):
-        with pytest.raises(hybrid_pin.SingularConfigurationError, match="parallelogram") as err:
-            dyn.forward_dynamics_trajectory(S, dS, TAU)
+    for route in (contextlib.nullcontext, stepped_route):
+        with route(), pytest.raises(hybrid_pin.SingularConfigurationError,
+                                    match="parallelogram") as err:
+            rd.forward_dynamics_trajectory(S, dS, TAU)
         assert err.value.sample == 7

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _arms import compiled_switched_off, forging
+from _arms import forging
 from _closure_oracle import r_map as compute_R
 from _dynamics import ALL_NAMES, random_states, reduced_named, rel_err, robot_named
 
@@ -49,17 +49,11 @@ def _central_rdot(rob, u: np.ndarray, du: np.ndarray, s: np.ndarray, h: float) -
     return (compute_R(rob, s_plus) @ du - compute_R(rob, s_minus) @ du) / (2 * h)
 
 
-@pytest.mark.parametrize("kernel", ["default", "pinocchio"])
 @pytest.mark.parametrize("name", ALL_NAMES)
-def test_rdot_du_matches_central_difference(name: str, kernel: str, monkeypatch) -> None:
-    """Ṙu̇ of compute_terms against a central difference of R u̇, on the default kernel (the
-    compiled one where it serves) and on the Pinocchio kernel (the compiled one switched off)."""
+def test_rdot_du_matches_central_difference(name: str) -> None:
+    """Ṙu̇ of compute_terms against a central difference of R u̇ (the oracle's R at
+    assembled neighbours)."""
     rob, rd = robot_named(name), reduced_named(name)
-    if kernel == "pinocchio":
-        with compiled_switched_off(monkeypatch):
-            rob = rob.copy()
-            assert stacked_kernel(rob).compiled is None  # (built now, while switched off)
-        rd = ReducedDynamics(rob)
     worst = 0.0
     for u, du, _, s in random_states(name, seed=2):
         terms = rd.compute_terms(s, rob.velocity(s, du))
