@@ -13,7 +13,7 @@ import numpy as np
 
 from hybrid_pin.exceptions import short_repr, vector_text
 
-__all__ = ["vector", "finite_rows", "vector_text"]
+__all__ = ["vector", "finite_rows", "vector_text", "read_flag"]
 
 _F64 = np.dtype(np.float64)  # (the fast path compares dtypes by identity: an equal dtype
 # that is another object takes the full check, which copies)
@@ -56,3 +56,16 @@ def finite_rows(**arrays: np.ndarray) -> None:
         if bad.any():
             k = int(np.argmax(bad))
             raise ValueError(f"{name} has non-finite entries at sample {k}: {arr[k].tolist()}")
+
+
+def read_flag(text: str | None, on: tuple[str, ...], off: tuple[str, ...]) -> bool | None:
+    """A yes/no word: True for None (unset) or a word of ``on``, False for one of ``off``
+    (case and surrounding blanks ignored), None for any other (the caller names it)."""
+    if text is None:
+        return True
+    word = text.strip().lower()
+    if word in on:
+        return True
+    if word in off:
+        return False
+    return None

@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 from lxml import etree
 
+from hybrid_pin._validate import read_flag
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.spec.limits import WORLD
 
@@ -47,15 +48,7 @@ MOVING_TYPES = ("revolute", "prismatic", "continuous")
 def read_independent(el: etree._Element) -> bool | None:
     """``independent`` of a ``<joint>``: True (also when missing), False, or None when the
     value is none of :data:`TRUE_WORDS` and :data:`FALSE_WORDS` (the caller reports it)."""
-    text = el.get("independent")
-    if text is None:
-        return True
-    word = text.strip().lower()
-    if word in TRUE_WORDS:
-        return True
-    if word in FALSE_WORDS:
-        return False
-    return None
+    return read_flag(el.get("independent"), TRUE_WORDS, FALSE_WORDS)
 
 
 def link_tree(root: etree._Element) -> dict[str, tuple[str, str, str]]:

@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from hybrid_pin._extras import optional_module
+from hybrid_pin._validate import read_flag
 from hybrid_pin.exceptions import SpecError
 
 __all__ = ["NUMBA", "COMPILING", "ENV_SWITCH", "SWITCH_ON", "SWITCH_OFF", "switch_value",
@@ -41,13 +42,9 @@ def switch_value(text: str | None) -> bool:
         SpecError: any other spelling than :data:`SWITCH_ON` / :data:`SWITCH_OFF` (a typo must
             not pass unnoticed).
     """
-    if text is None:
-        return True
-    word = text.strip().lower()
-    if word in SWITCH_ON:
-        return True
-    if word in SWITCH_OFF:
-        return False
+    flag = read_flag(text, SWITCH_ON, SWITCH_OFF)
+    if flag is not None:
+        return flag
     raise SpecError(ENV_SWITCH, text, "one of " + ", ".join(repr(w) for w in SWITCH_ON + SWITCH_OFF
                                                            if w) + " (or unset)")
 

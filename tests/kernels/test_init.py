@@ -33,9 +33,11 @@ def reference_sigma(robot, s: np.ndarray) -> np.ndarray:
                                    compute_uv=False)[-1] for lp in robot.loops])
 
 
-@pytest.mark.parametrize("name", POINT_ROBOTS)
-def test_kernel_evaluates_on_the_engine(name):
-    robot = robot_by_name(name)
+@pytest.mark.parametrize("name,kind", [(n, "point") for n in POINT_ROBOTS]
+                         + [("forging", "6d"), ("B", "6d")])
+def test_kernel_evaluates_on_the_engine(name, kind):
+    """f and J, the modes and (the 2x2 monitor of point loops) σ_min at assembled states."""
+    robot = robot_by_name(name, kind)
     kern = kernels.stacked_kernel(robot)
     assert isinstance(kern, LoopKernel) and kern is robot.kernel  # built once
     rng = np.random.default_rng(11)
@@ -47,18 +49,5 @@ def test_kernel_evaluates_on_the_engine(name):
         assert kern.modes() == list(compute_assembly_modes(robot, s).values())
         ok, sigma = kern.branch_ok(0.0)
         assert ok
-        assert abs(sigma - reference_sigma(robot, s).min()) < KERNEL_TOL
-
-
-@pytest.mark.parametrize("name,kind", [("forging", "6d"), ("B", "6d")])
-def test_kernel_on_6d_welds(name, kind):
-    robot = robot_by_name(name, kind)
-    kern = kernels.stacked_kernel(robot)
-    rng = np.random.default_rng(12)
-    for _ in range(3):
-        s = robot.assemble(random_u(name, rng))
-        f, jac = kern.evaluate(s)
-        assert np.abs(f - closure_oracle.residual(robot, s)).max() < KERNEL_TOL
-        assert np.abs(jac - closure_oracle.jacobian(robot, s)).max() < KERNEL_TOL
-        assert kern.modes() == list(compute_assembly_modes(robot, s).values())
-        assert kern.branch_ok(0.0)[0]
+        if kind == "point":
+            assert abs(sigma - reference_sigma(robot, s).min()) < KERNEL_TOL
