@@ -58,15 +58,23 @@ def lift(ji, li, lf, kw, rmap, hmap, du, ddu, lw):
             acc += rmap[i, k] * du[k]
         lw[0, i] = acc
     cm.closure_drift(ji, li, lf, lw[0], kw, lw[3, :nc])
-    for i in range(nq):
-        acc = 0.0
-        for k in range(nc):
-            acc -= hmap[i, k] * lw[3, k]
-        lw[1, i] = acc
-        if ddu.shape[0] == n:
+    _rdot(hmap, lw[3, :nc], lw[1])
+    if ddu.shape[0] == n:
+        for i in range(nq):
+            acc = lw[1, i]
             for k in range(n):
                 acc += rmap[i, k] * ddu[k]
             lw[2, i] = acc
+
+
+@jit
+def _rdot(hmap, gamma, out):
+    """Ṙu̇ = -H γ into out (the one form of it for one state)."""
+    for i in range(hmap.shape[0]):
+        acc = 0.0
+        for k in range(gamma.shape[0]):
+            acc -= hmap[i, k] * gamma[k]
+        out[i] = acc
 
 
 @jit
@@ -248,11 +256,7 @@ def at_state(ji, jf, li, lf, monitor, sg, kw, s, ds, f, amat, rmap, hmap, lw):
                 acc += amat[r, i] * ds[i]
             lw[4, r] = acc
         cm.closure_drift(ji, li, lf, ds, kw, lw[3, :nc])
-        for i in range(nv):
-            acc = 0.0
-            for k in range(nc):
-                acc -= hmap[i, k] * lw[3, k]
-            lw[1, i] = acc
+        _rdot(hmap, lw[3, :nc], lw[1])
     return sigma, True
 
 

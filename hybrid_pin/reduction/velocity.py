@@ -34,10 +34,10 @@ def compute_velocity_map(robot: ModelData, buf: TermBuffers, s: np.ndarray,
         s: (nq,) assembled configuration.
         ds: (nq,) ṡ, or None; with ``du`` instead, ṡ = R u̇ is formed into ``buf.ds``.
         du: (n,) u̇, or None.
-        stepper: the stepper whose last step returned s (the fast path): f and J at s are
-            in the stacked kernel, R and H = [0; J_z⁻¹] in the stepper, closure and
-            branch checked, so nothing is evaluated twice; None for a state given by the
-            caller.
+        stepper: with ``du``, the stepper whose last step returned s (the fast path): f and
+            J at s are in the stacked kernel, R and H = [0; J_z⁻¹] in the stepper, closure and
+            branch checked, so nothing is evaluated twice; None (or without ``du``) for a
+            state given by the caller.
         ddu: (n,) ü with ``du``: s̈ = R ü + Ṙ u̇ is formed into ``buf.dds`` as well.
 
     Returns:
@@ -57,7 +57,8 @@ def compute_velocity_map(robot: ModelData, buf: TermBuffers, s: np.ndarray,
     kern = stacked_kernel(robot)
     ck = kern.compiled  # the closure engine (a robot with loops)
     assert ck is not None
-    if stepper is None:  # a state given by the caller: f, J, σ_min, R, H (J ṡ, γ, Ṙu̇) at once
+    if stepper is None or du is None:  # a state given by the caller: f, J, σ_min, R, H (and
+        # J ṡ, γ, Ṙu̇) in one call
         given = ds is not None and du is None
         sigma, regular = ck.at_state(s, ds if given else None, buf.R, buf.H, buf.lw)
         check_closed(robot, kern, ck)  # (the checks of kernels.at_state, one owner)
@@ -80,15 +81,6 @@ def compute_velocity_map(robot: ModelData, buf: TermBuffers, s: np.ndarray,
         return sigma, None
     if ck.last_s is not s:  # (a state the robust solver closed: the engine's kinematics of s)
         ck.rows(s, kern.f, kern.J)
-    if du is not None:  # ṡ, γ, Ṙu̇ (and s̈) in one call
-        ck.lift(buf.R, H, du, ddu, buf.lw)
-    else:  # a velocity given by the caller must satisfy J ṡ = 0
-        check_velocity(robot, kern.J @ ds, ds)
-        gamma = ck.drift(ds)  # J̇ ṡ at s
-        np.negative(np.matmul(H, gamma, out=buf.rdot_du), out=buf.rdot_du)  # Ṙu̇ = -H γ
-        if ddu is not None:
-            np.matmul(buf.R, ddu, out=buf.dds)
-            buf.dds += buf.rdot_du
-    if du is not None:  # the stepper's next predictor: higher order
-        stepper.note_drift(du, buf.rdot_du)
+    ck.lift(buf.R, H, du, ddu, buf.lw)  # ṡ = R u̇, γ, Ṙu̇ (and s̈) in one call
+    stepper.note_drift(du, buf.rdot_du)  # (the stepper's next predictor: higher order)
     return sigma, None
