@@ -12,7 +12,7 @@
   (``RigidConstraintModel`` CONTACT_3D at the cut pin for ``point`` closures, CONTACT_6D weld for
   ``6d``), its two closure frames, its independent constraint rows and its own z;
 * the block structure of J_z (:mod:`hybrid_pin.topology`): ``sequential``, ``loop_order``,
-  ``assembly_blocks``, ``block_groups``;
+  ``assembly_blocks``, ``block_groups``; ``unknown_branches``, the loops of mode 0;
 * ``ee_frame``: the end-effector frame.
 
 Model and data, as in Pinocchio: a :class:`HybridModel` is not changed after the build (its
@@ -248,8 +248,8 @@ class HybridModel:
                             "a loop through them)", self._source)
         own_z, order, self.sequential = assign_own_z(loops, self.z_idx)
         self.loops = with_mode_points(model, loops, own_z, self.joint_types, self.sequential)
-        #: loops whose rows do not imply closure: accepted states are checked on all rows
-        self.full_check_loops = tuple(lp for lp in self.loops if lp.full_check)
+        self.full_check_loops = tuple(lp for lp in self.loops if lp.full_check)  # (all rows)
+        self.unknown_branches = tuple(lp.name for lp in self.loops if not lp.assembly_mode)
         self.loop_order = tuple(self.loop(name) for name in order)
         self.assembly_blocks = assembly_blocks(
             self.loops, {int(q) for q in self.z_idx}, self.sequential, self.loop_order,

@@ -33,7 +33,8 @@ __all__ = ["DATA_ATTRIBUTES", "MODEL_ATTRIBUTES", "ModelData"]
 MODEL_ATTRIBUTES = (
     "model", "spec", "records", "urdf_path", "urdf_text", "name", "u_names", "u_idx",
     "z_names", "z_idx", "joint_types", "ee_name", "ee_frame", "loops", "n_constraints",
-    "full_check_loops", "sequential", "loop_order", "assembly_blocks", "block_groups",
+    "full_check_loops", "unknown_branches", "sequential", "loop_order", "assembly_blocks",
+    "block_groups",
     "constraint_models", "nq", "n_u",
 )
 #: what a robot holds of its data, and the data and model themselves
@@ -98,6 +99,8 @@ class ModelData:
     n_constraints: int
     #: loops whose rows do not imply closure (accepted states are checked on all rows)
     full_check_loops: tuple[LoopClosure, ...]
+    #: names of the loops whose branch is not known (assembly_mode 0)
+    unknown_branches: tuple[str, ...]
     #: whether J_z is block-triangular with one diagonal block per loop
     sequential: bool
     #: the loops in the order they are solved

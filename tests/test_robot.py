@@ -46,6 +46,10 @@ def test_generated_urdf_loads_and_agrees(excavator):
     (lambda r, s, ds: r.constraint_jacobian(np.zeros((12, 1))), r"s has shape \(12, 1\)"),
     (lambda r, s, ds: r.assemble(None), "u is None"),
     (lambda r, s, ds: r.assemble([0.1]), r"u has shape \(1,\); expected \(4,\)"),
+    (lambda r, s, ds: r.assemble(np.array([0.1, np.nan, 0.1, 0.0]), s), "u has non-finite"),
+    (lambda r, s, ds: r.assemble(np.array([0.1, 0.15, np.inf, 0.0]), s), "u has non-finite"),
+    (lambda r, s, ds: r.assemble(np.zeros(4) + 0.1, np.where(np.arange(12) == 5, np.nan, s)),
+     "guess has non-finite"),
     (lambda r, s, ds: r.assemble_trajectory("abc"), "U is not a numeric"),
     (lambda r, s, ds: r.inverse_kinematics([1.0, 0.0, 1.0], [0.1]),
      r"u0 has shape \(1,\); expected \(4,\) for \['q1', 'q12', 'q22', 'q4'\]"),
@@ -56,7 +60,8 @@ def test_generated_urdf_loads_and_agrees(excavator):
     (lambda r, s, ds: r.acceleration(s, ds[:2], np.zeros(4)), r"ds has shape \(2,\)"),
     (lambda r, s, ds: r.acceleration(s, ds, [np.nan] * 4), "ddu has non-finite"),
 ], ids=["frame NaN", "frame None", "frame short", "split None", "residual short",
-        "residual text", "jacobian 2-D", "assemble None", "assemble short", "trajectory text",
+        "residual text", "jacobian 2-D", "assemble None", "assemble short",
+        "warm assemble u NaN", "warm assemble u inf", "warm assemble guess NaN", "trajectory text",
         "IK u0 short", "IK target None", "IK tol", "velocity du", "acc s None", "acc ds short",
         "acc ddu NaN"])
 def test_api_arguments_are_checked(loaded_forging, forging_state, call, match) -> None:

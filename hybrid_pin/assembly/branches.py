@@ -59,8 +59,9 @@ class BranchUnknownError(SpecError):
 
 
 def unknown_branches(robot: ModelData) -> tuple[str, ...]:
-    """Names of the loops of ``robot`` whose branch is not known (``assembly_mode`` 0)."""
-    return tuple(lp.name for lp in robot.loops if not lp.assembly_mode)
+    """Names of the loops of ``robot`` whose branch is not known (``assembly_mode`` 0; the
+    model's ``unknown_branches``, formed once)."""
+    return robot.unknown_branches
 
 
 def check_assembly_modes(modes: Any, loops: tuple[str, ...], source: str | None = None,

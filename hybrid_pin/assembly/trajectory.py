@@ -11,6 +11,7 @@ from it. Everywhere else the per-state stepper of :mod:`hybrid_pin.assembly.step
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -35,6 +36,8 @@ from hybrid_pin.tolerances import (
 )
 
 __all__ = ["solve_assembly_trajectory", "assemble_warm", "walk_trajectory", "walks"]
+
+_F64 = np.dtype(np.float64)  # (compared by identity: the plain arrays' fast path)
 
 #: what the walk hands its caller after each chunk: the slice of its samples, and their S, dS,
 #: ddS (len, nq) and R (len, nq, n) (views; R valid until the next chunk)
@@ -114,19 +117,34 @@ def _verdict(robot: ModelData, kern, U: np.ndarray, S: np.ndarray, k: int, statu
 def assemble_warm(robot: ModelData, u, guess) -> np.ndarray:
     """The configuration for u from ``guess``: :func:`solve_assembly` (the same checks and
     errors) without its diagnostics, with the compiled quick Newton tried first (a loop whose
-    branch is unknown closes in the branch of ``guess``, :mod:`hybrid_pin.assembly.branches`)."""
+    branch is unknown closes in the branch of ``guess``, :mod:`hybrid_pin.assembly.branches`).
+
+    Plain finite arrays (float64, C-contiguous, the right shapes, u·u and guess·guess finite)
+    of a robot whose branches are known go straight to the compiled Newton; anything else
+    takes the checks first (the same errors)."""
+    if guess is not None and robot.loops and not robot.unknown_branches \
+            and type(u) is np.ndarray and type(guess) is np.ndarray \
+            and u.dtype is _F64 and guess.dtype is _F64 and u.shape == (robot.n_u,) \
+            and guess.shape == (robot.nq,) and u.flags.carray and guess.flags.carray \
+            and math.isfinite(u.dot(u) + guess.dot(guess)):
+        return _warm(robot, stacked_kernel(robot), u, guess.copy(), guess)
     robot = resolve_branches(robot, guess)
     if guess is not None and robot.loops:
         kern = stacked_kernel(robot)
         if compiled_ready(kern):  # the one fast path; the robust solver once if it does not decide
             u = vector("u", u, robot.n_u, lambda: f" for {robot.u_names}")
-            s = check_guess(robot, guess)
-            status = quick_compiled(kern, s, ASSEMBLY_TOL, SINGULAR_TOL, u=u)
-            if status == CLOSED or (status == UNDECIDED
-                                    and undecided(kern, s, SINGULAR_TOL)[0] is not None):
-                return s
-            return solve_assembly(robot, u, guess, quick=False).s
+            return _warm(robot, kern, u, check_guess(robot, guess), guess)
     return solve_assembly(robot, u, guess).s
+
+
+def _warm(robot: ModelData, kern, u: np.ndarray, s: np.ndarray, guess) -> np.ndarray:
+    """s closed for u by the compiled quick Newton from s (a copy of the guess), its verdict
+    where it leaves the branch UNDECIDED, else the robust solver once from ``guess``."""
+    status = quick_compiled(kern, s, ASSEMBLY_TOL, SINGULAR_TOL, u=u)
+    if status == CLOSED or (status == UNDECIDED
+                            and undecided(kern, s, SINGULAR_TOL)[0] is not None):
+        return s
+    return solve_assembly(robot, u, guess, quick=False).s
 
 
 def solve_assembly_trajectory(robot: ModelData, U: np.ndarray,
