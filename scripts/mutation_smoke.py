@@ -136,6 +136,12 @@ MUTATIONS = (
              ("tests/kernels/test_compiled.py::test_projections_equal_numpy",),
              "the one SPD solve's back substitution with the wrong sign (the removed numpy and "
              "Python solves of reduction/terms served without numba)"),
+    Mutation("reduced-mass-halved", "hybrid_pin/kernels/compiled_terms.py",
+             "            tmp[i, k] = acc\n", "            tmp[i, k] = 0.5 * acc\n",
+             ("tests/kernels/test_compiled.py::test_projections_equal_numpy",
+              "tests/reduction/test_derivatives.py::test_derivatives_match_central_differences"),
+             "M̄ = Rᵀ M R halved in its one form (the derivatives formed their own M̄ before: "
+             "now they call it too)"),
     Mutation("unmonitored-branch-accepted", "hybrid_pin/kernels/stacked.py",
              "            return self.modes() == self.wanted, np.nan",
              "            return True, np.nan",

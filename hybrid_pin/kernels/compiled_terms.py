@@ -12,8 +12,8 @@ import numpy as np
 
 from hybrid_pin.kernels.compiled_math import jit
 
-__all__ = ["project", "project_force", "project_state", "project_loaded_state", "cholesky_solve",
-           "solve_projected"]
+__all__ = ["project", "reduced_mass", "project_force", "project_state", "project_loaded_state",
+           "cholesky_solve", "solve_projected"]
 
 
 @jit
@@ -24,12 +24,25 @@ def project(mu, rmap, h, g, m_out, mbar, cg):
     for i in range(nq):
         for k in range(i, nq):
             m_out[i, k] = m_out[k, i] = mu[i, k]
+    reduced_mass(m_out, rmap, mbar)
+    for a in range(n):
+        c0, c1 = 0.0, 0.0
+        for i in range(nq):
+            c0 += rmap[i, a] * (h[i] - g[i])
+            c1 += rmap[i, a] * g[i]
+        cg[0, a], cg[1, a] = c0, c1
+
+
+@jit
+def reduced_mass(m_full, rmap, mbar):
+    """M̄ = Rᵀ M R (symmetric) from the full symmetric M: the one form of it."""
+    nq, n = rmap.shape
     tmp = np.empty((nq, n))
     for i in range(nq):
         for k in range(n):
             acc = 0.0
             for j in range(nq):
-                acc += m_out[i, j] * rmap[j, k]
+                acc += m_full[i, j] * rmap[j, k]
             tmp[i, k] = acc
     for a in range(n):
         for b in range(a, n):
@@ -37,11 +50,6 @@ def project(mu, rmap, h, g, m_out, mbar, cg):
             for i in range(nq):
                 acc += rmap[i, a] * tmp[i, b]
             mbar[a, b] = mbar[b, a] = acc
-        c0, c1 = 0.0, 0.0
-        for i in range(nq):
-            c0 += rmap[i, a] * (h[i] - g[i])
-            c1 += rmap[i, a] * g[i]
-        cg[0, a], cg[1, a] = c0, c1
 
 
 @jit

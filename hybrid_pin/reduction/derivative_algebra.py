@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from hybrid_pin.closure_derivatives import closure_row_derivatives, local_frame_derivatives
+from hybrid_pin.kernels import compiled_terms as ct
 from hybrid_pin.kernels.compiled_math import jit
 from hybrid_pin.kernels.compiled_terms import cholesky_solve, solve_projected
 
@@ -123,12 +124,13 @@ def force_rotation_term(loop_rows, Q, j_rel, jac, wc, R, d_u):
 def project_derivatives(R, H, bag, dq, dv, M, tau_prime, out, loop_rows, Q, j_rel, fd, wc, corr):
     """The chain rule of the module docstring, formed on R's n columns: with X = Rᵀ M,
     Y = Rᵀ ∂τ/∂ṡ, ∂ṡ/∂u = -H B R and T = A R + G_v ∂ṡ/∂u,
-    ∂τ_u/∂u = Rᵀ Φ_s R + Y ∂ṡ/∂u - X H T, ∂τ_u/∂u̇ = Y R - X H G_v R, M̄ = X R and
-    τ_u = Rᵀ τ'; Φ_s = dq - corr (corr: the closure forces' term of
-    :func:`closure_force_term` plus the world loads' rotation term) minus the closure forces'
-    rotation term (:func:`force_rotation_term`). dq, dv, M are read, never written. ``bag``:
-    B, A, G_v (3, nc, nq); ``fd``: the frames' derivatives (their J_L in ``fd[3]``); ``wc``:
-    the loops' wrenches W (:func:`closure_force_term`); ``out`` (3n + 1, n): ∂τ_u/∂u,
+    ∂τ_u/∂u = Rᵀ Φ_s R + Y ∂ṡ/∂u - X H T, ∂τ_u/∂u̇ = Y R - X H G_v R, M̄ = Rᵀ M R and
+    τ_u = Rᵀ τ' (those two by :mod:`hybrid_pin.kernels.compiled_terms`); Φ_s = dq - corr
+    (corr: the closure forces' term of :func:`closure_force_term` plus the world loads'
+    rotation term) minus the closure forces' rotation term (:func:`force_rotation_term`). dq,
+    dv, M are read, never written. ``bag``: B, A, G_v (3, nc, nq); ``fd``: the frames'
+    derivatives (their J_L in ``fd[3]``); ``wc``: the loops' wrenches W
+    (:func:`closure_force_term`); ``out`` (3n + 1, n): ∂τ_u/∂u,
     ∂τ_u/∂u̇, M̄ and τ_u (one array, one argument). False when an entry of τ_u, ∂τ_u/∂u or
     ∂τ_u/∂u̇ is not finite."""
     nq, n = R.shape
@@ -181,32 +183,26 @@ def project_derivatives(R, H, bag, dq, dv, M, tau_prime, out, loop_rows, Q, j_re
                 xh[a, r] += xa * H[j, r]
     for a in range(n):
         for b in range(n):
-            d_u[a, b], d_du[a, b], m_bar[a, b] = 0.0, 0.0, 0.0
+            d_u[a, b], d_du[a, b] = 0.0, 0.0
         for i in range(nq):
-            za, ya, xa = z[a, i], y[a, i], x[a, i]
+            za, ya = z[a, i], y[a, i]
             for b in range(n):
                 rib = R[i, b]
                 d_u[a, b] += za * rib + ya * dsdu[i, b]
                 d_du[a, b] += ya * rib
-                m_bar[a, b] += xa * rib
         for r in range(nc):
             xr = xh[a, r]
             for b in range(n):
                 d_u[a, b] -= xr * t[r, b]
                 d_du[a, b] -= xr * gr[r, b]
     force_rotation_term(loop_rows, Q, j_rel, fd[3], wc, R, d_u)
+    ct.reduced_mass(M, R, m_bar)  # (the one form of M̄ = Rᵀ M R, and of τ_u = Rᵀ τ')
+    ok = ct.project_force(R, tau_prime, tau_u)
     acc = 0.0
     for a in range(n):
-        for b in range(a + 1, n):
-            m_bar[a, b] = m_bar[b, a] = 0.5 * (m_bar[a, b] + m_bar[b, a])
-        s = 0.0
-        for i in range(nq):
-            s += R[i, a] * tau_prime[i]
-        tau_u[a] = s
-        acc += s * 0.0
         for b in range(n):
             acc += d_u[a, b] * 0.0 + d_du[a, b] * 0.0
-    return acc == 0.0
+    return ok and acc == 0.0
 
 
 @jit
