@@ -49,6 +49,7 @@ from hybrid_pin.exceptions import HybridPinError, InputLimitError, MissingRefere
 from hybrid_pin.kernels.at_state import state_rows
 from hybrid_pin.model_data import ModelData
 from hybrid_pin.reduction.limits import check_actuated_limits, first_violation, slack_limits
+from hybrid_pin.reduction.terms import project
 from hybrid_pin.tolerances import MAX_SIM_STEPS
 
 __all__ = ["SimulationResult", "StateDynamics", "Terms", "simulate", "rk4_step", "MAX_SIM_STEPS",
@@ -329,12 +330,11 @@ def simulate(dyn: StateDynamics, u0, du0,
             if stepper is not None:
                 s, terms, ds = dyn.step_terms(stepper, u, du)
             else:
-                s = u.copy()
-                terms, ds = dyn.terms_at_velocity(s, du, None)
+                s, (terms, ds) = u.copy(), dyn.terms_at_velocity(u.copy(), du, None)
             if held is not None and held.spring.size:  # oil columns: -K (u_k - u_k0)
                 tau = tau.copy()
                 tau[held.spring] -= held.stiffness * (u[held.spring] - u0[held.spring])
-            tau_ext = None if external is None else terms.R.T @ external(s)
+            tau_ext = None if external is None else project(terms.R, external(s))
             if held is not None and held.locked.size:
                 ddu, tau = _solve_locked(terms, tau, tau_ext, held)
             else:

@@ -16,7 +16,8 @@ off, or a failed self-check) the robust solver takes every sample.
 
 The maps of the current state are kept in configuration order (rows of all nq coordinates):
 R = [E; -J_z⁻¹ J_u] and H = [0; J_z⁻¹] (so that a Newton step is s - H f and Ṙu̇ = -H γ),
-both from one inverse, which spares the per-state path every scatter into the z rows.
+both from the engine's one block solve with J_z, which spares the per-state path every
+scatter into the z rows.
 """
 
 from __future__ import annotations

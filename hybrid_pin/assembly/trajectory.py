@@ -73,7 +73,6 @@ def walk_trajectory(robot: ModelData, U: np.ndarray, dU: np.ndarray, ddU: np.nda
     R, r_prev = np.empty((min(CHUNK, n_samples), nq, n)), np.empty((nq, n))
     par = np.array([ASSEMBLY_TOL, QUICK_POLISH_TOL, SINGULAR_TOL, QUICK_MAX_RESIDUAL,
                     QUICK_NEWTON_ITERS, 0.0])
-    order, cz = cb.loop_order(robot), cb.coupled_z(robot)
     U, dU, ddU = (np.ascontiguousarray(a, dtype=float) for a in (U, dU, ddU))
     kern.det_sign = None  # (calibrated again by the first sample, as a new stepper does)
     try:  # sample 0: the robust solver (from the guess), which calibrates the det signs
@@ -86,7 +85,7 @@ def walk_trajectory(robot: ModelData, U: np.ndarray, dU: np.ndarray, ddU: np.nda
         k, given = c0, c0 == 0
         while k < c1:
             ck.sync_signs()
-            stop, status = cb.walk(ck.ji, ck.jf, ck.li, ck.lf, order, cz, ck.ix, ck.sg, ck.kw,
+            stop, status = cb.walk(ck.ji, ck.jf, ck.li, ck.lf, ck.bl, ck.ix, ck.sg, ck.kw,
                                    par, U, dU, ddU, S, dS, ddS, R, c0, r_prev, k, c1, given)
             if stop == c1:
                 break

@@ -2,7 +2,7 @@
 
 * :mod:`~hybrid_pin.kernels.compiled_math` (numba): the closure rows f and their Jacobian J,
   the drift γ = J̇ṡ, the full gap, σ_min and the det signs of the 2x2 J_z blocks, the quick
-  Newton, the inverse of A = [J; S_u] (:mod:`~hybrid_pin.kernels.compiled_linalg`); its entry
+  Newton, the block solve with J_z (:mod:`~hybrid_pin.kernels.compiled_linalg`); its entry
   points (:mod:`~hybrid_pin.kernels.compiled_calls`) and the kernel that holds the model's
   arrays for them (:class:`~hybrid_pin.kernels.compiled.CompiledKernel`); the same math walked
   over the N states of a trajectory (:mod:`~hybrid_pin.kernels.compiled_batch`); the

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from hybrid_pin.closures import check_assembled, check_jz_conditioning, check_velocity
+from hybrid_pin.kernels import compiled_calls as cc
 from hybrid_pin.kernels import compiled_math as cm
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.compiled import CompiledKernel
@@ -117,7 +118,8 @@ def state_drift(robot: ModelData, s: np.ndarray, ds: np.ndarray) -> np.ndarray:
 
 def state_acceleration(robot: ModelData, s: np.ndarray, ds: np.ndarray, ddu: np.ndarray,
                        assembled: bool = False, velocity: bool = False) -> np.ndarray:
-    """s̈ = R ü + Ṙ u̇ (Eq. 15) with Ṙ u̇ = -H γ at an assembled state with J ṡ = 0.
+    """s̈ = R ü + Ṙ u̇ (Eq. 15) with Ṙ u̇ = [0; -J_z⁻¹ γ] (the engine's
+    :func:`~hybrid_pin.kernels.compiled_calls.rdot`) at an assembled state with J ṡ = 0.
 
     Args:
         assembled: check first that s is closed (NotAssembledError naming the loop).
@@ -126,5 +128,10 @@ def state_acceleration(robot: ModelData, s: np.ndarray, ds: np.ndarray, ddu: np.
     kern, ck = _evaluate(robot, s, assembled)
     if velocity:
         check_velocity(robot, kern.J @ ds, ds)
-    r_map, h_map = _maps(robot, kern, ck, True)
-    return r_map @ ddu - h_map @ _gamma(kern, ck, s, ds)
+    r_map, _ = _maps(robot, kern, ck, True)
+    dds = r_map @ ddu
+    if ck is not None:
+        rdot = np.empty(robot.nq)
+        cc.rdot(ck.bl, ck.ix, kern.J, _gamma(kern, ck, s, ds), rdot)
+        dds += rdot
+    return dds

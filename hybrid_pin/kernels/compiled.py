@@ -4,7 +4,7 @@ A controller or a simulator asks for one state at a time; on Pinocchio plus nump
 cost some forty Python calls per state, against one C++ call for ``pin.constraintDynamics``.
 :class:`CompiledKernel` does the arithmetic in compiled loops
 (:mod:`hybrid_pin.kernels.compiled_math`, numba): the quick Newton with the det-sign branch
-monitor, f and J at a state, R and H from one inverse, and γ = J̇ṡ with ṡ = R u̇, Ṙu̇ and s̈ =
+monitor, f and J at a state, R and H from one block solve, and γ = J̇ṡ with ṡ = R u̇, Ṙu̇ and s̈ =
 R ü + Ṙu̇. It serves the robot kernel's per-state callers
 (:func:`hybrid_pin.assembly.quick.quick_newton`, the stepper, the dynamics), which fall back to
 the robust solver for anything it does not decide. The tree's dynamics are Pinocchio's
@@ -44,7 +44,7 @@ from hybrid_pin.kernels import compiled_calls as cc
 from hybrid_pin.kernels import compiled_math as cm
 from hybrid_pin.kernels.compiled_cache import COMPILING, announce_compile, compiled_notice
 
-__all__ = ["CompiledKernel", "compiled_available", "tree_arrays", "SELF_CHECK_TOL"]
+__all__ = ["CompiledKernel", "compiled_available", "tree_arrays", "block_layout", "SELF_CHECK_TOL"]
 
 #: the placement check at construction (relative to the size of the quantity)
 SELF_CHECK_TOL = 1e-9
@@ -82,6 +82,44 @@ def tree_arrays(model: pin.Model) -> tuple[np.ndarray, np.ndarray] | None:
     return ji, jf
 
 
+def block_layout(robot: Any) -> np.ndarray:
+    """The block structure of J_z for :func:`~.compiled_linalg.block_solve`: one row per group
+    of ``robot.assembly_blocks`` in solve order (a loop of a block-triangular J_z, or all the
+    coupled loops as one group), [r, o, W, its r rows of J (W slots), its r z columns
+    (configuration indices, W slots), the o z of earlier groups on its loops' cycles], -1
+    padded; W the largest group.
+
+    Raises:
+        HybridPinError: a group whose cycles hold z of a later group (J_z not block lower-
+            triangular in this order: the model builds no such order).
+    """
+    groups = robot.assembly_blocks
+    z_set = {int(q) for q in robot.z_idx}
+    rows: list[list[int]] = []
+    cols: list[list[int]] = []
+    others: list[list[int]] = []
+    done: set[int] = set()
+    for lps, gcols in groups:
+        own = [int(q) for q in gcols]
+        rows.append([r for lp in lps for r in range(lp.row_slice.start, lp.row_slice.stop)])
+        cols.append(own)
+        cycle = sorted({int(q) for lp in lps for q in lp.cycle_q if int(q) in z_set} - set(own))
+        if set(cycle) - done:
+            raise HybridPinError(f"robot {robot.name!r}: loops {[lp.name for lp in lps]} read z "
+                                 f"{sorted(set(cycle) - done)} of a later group")
+        others.append(cycle)
+        done |= set(own)
+    width = max([1] + [len(r) for r in rows])
+    n_other = max([0] + [len(o) for o in others])
+    out = np.full((len(groups), 3 + 2 * width + n_other), -1, dtype=np.int64)
+    for g, (r, c, o) in enumerate(zip(rows, cols, others)):
+        out[g, :3] = len(r), len(o), width
+        out[g, 3:3 + len(r)] = r
+        out[g, 3 + width:3 + width + len(c)] = c
+        out[g, 3 + 2 * width:3 + 2 * width + len(o)] = o
+    return out
+
+
 class CompiledKernel:
     """The compiled per-state arithmetic of one :class:`LoopKernel` (see the module docstring).
 
@@ -111,11 +149,12 @@ class CompiledKernel:
                 r, c = kern.blk_rows[k], zcol[k]
                 li[k, 4:12] = r[0], c[0], r[0], c[1], r[1], c[0], r[1], c[1]
         ix = np.concatenate([robot.z_idx, robot.u_idx]).astype(np.int64)
-        # sg: calibrated det signs, signs of the last check; all seven arrays views of the two
+        # sg: calibrated det signs, signs of the last check; all eight arrays views of the two
         # flat buffers ib, fb the compiled step takes (compiled_calls.pack_model)
-        self.ib, self.fb, self.ji, self.jf, self.li, self.lf, self.ix, self.sg, self.kw = \
-            cc.pack_model(ji, jf, li, lf, ix, np.vstack([np.full(m, np.nan), np.zeros(m)]),
-                          np.zeros((model.njoints, 27)))
+        self.ib, self.fb, self.ji, self.jf, self.li, self.lf, self.ix, self.sg, self.kw, \
+            self.bl = cc.pack_model(ji, jf, li, lf, ix,
+                                    np.vstack([np.full(m, np.nan), np.zeros(m)]),
+                                    np.zeros((model.njoints, 27)), block_layout(robot))
         self.gamma = np.zeros(nc)
         self._sign_src: list[float] | None = None
         self._empty = np.zeros(0)
@@ -202,25 +241,27 @@ class CompiledKernel:
         """f, J (the kernel's), σ_min, R, H at a state given by the caller and, with ṡ, J ṡ,
         γ and Ṙu̇ into rows 4, 3, 1 of lw (compiled_calls.at_state): (σ_min, A regular)."""
         kern = self.kern
-        sigma, regular = cc.at_state(self.ji, self.jf, self.li, self.lf, kern.monitor, self.sg,
-                                     self.kw, s, self._empty if ds is None else ds, kern.f,
-                                     kern.amat, rmap, hmap, lw)
+        sigma, regular = cc.at_state(self.ji, self.jf, self.li, self.lf, self.bl, self.ix,
+                                     kern.monitor, self.sg, self.kw, s,
+                                     self._empty if ds is None else ds, kern.f, kern.amat, rmap,
+                                     hmap, lw)
         self.last_s = s
         return float(sigma), bool(regular)
 
-    def velocity_maps(self, amat: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """(R, H) as :meth:`LoopKernel.velocity_maps` (new arrays), None if A is singular."""
-        inv = np.empty_like(amat)
-        if not cm.invert(amat, inv):
+    def velocity_maps(self, jac: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """(R, H) as :meth:`LoopKernel.velocity_maps` (new arrays) from J, by the one block
+        solve (compiled_calls.maps); None if a diagonal block of J_z is singular."""
+        nv, nc = jac.shape[1], jac.shape[0]
+        rmap, hmap = np.empty((nv, nv - nc)), np.empty((nv, nc))
+        if not cc.maps(self.bl, self.ix, jac, rmap, hmap):
             return None
-        nc = self.gamma.shape[0]
-        return inv[:, nc:], inv[:, :nc]
+        return rmap, hmap
 
-    def lift(self, rmap: np.ndarray, hmap: np.ndarray, du: np.ndarray, ddu: np.ndarray | None,
+    def lift(self, rmap: np.ndarray, du: np.ndarray, ddu: np.ndarray | None,
              lw: np.ndarray) -> None:
-        """Rows of lw: ṡ = R u̇, Ṙu̇ = -H γ, s̈ = R ü + Ṙu̇ (with ddu), γ, at the state of the
-        last :meth:`rows`, :meth:`quick` or step."""
-        cc.lift(self.ji, self.li, self.lf, self.kw, rmap, hmap, du,
+        """Rows of lw: ṡ = R u̇, Ṙu̇ = [0; -J_z⁻¹ γ], s̈ = R ü + Ṙu̇ (with ddu), γ, at the state
+        of the last :meth:`rows`, :meth:`quick` or step (its J in the kernel)."""
+        cc.lift(self.ji, self.li, self.lf, self.bl, self.ix, self.kw, self.kern.J, rmap, du,
                 self._empty if ddu is None else ddu, lw)
 
     def full_gap(self, loops=None) -> tuple[str, float]:
@@ -256,10 +297,10 @@ class CompiledKernel:
         cc.step(self.ib, fb, cc.stepper_arrays(nq, n, nc)[0], amat, f, s.copy(), u, u, s, u, u, lw,
                 np.zeros((2, n)))
         cc.quick(self.ib, fb, s, u, np.zeros(6), f, amat[:nc])
-        cm.invert(kern.amat, np.empty_like(kern.amat))
-        cc.at_state(*args, kern.monitor, sg, kw, s, s, f, amat, rmap, hmap, lw)
+        cc.maps(self.bl, self.ix, amat[:nc], rmap, hmap)
+        cc.at_state(*args, self.bl, self.ix, kern.monitor, sg, kw, s, s, f, amat, rmap, hmap, lw)
         cc.at_state_checked(self.ib, fb, kern.monitor, s, s, f, amat, rmap, hmap, lw, np.zeros(5))
-        cc.lift(self.ji, self.li, self.lf, kw, rmap, hmap, u, u, lw)
+        cc.lift(self.ji, self.li, self.lf, self.bl, self.ix, kw, amat[:nc], rmap, u, u, lw)
         cm.full_gap(self.li, self.lf, kw)
 
     # ------------------------------------------------------------------ self-check

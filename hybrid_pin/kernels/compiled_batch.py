@@ -3,10 +3,9 @@
 The per-state math of :mod:`hybrid_pin.kernels.compiled_math` (``quick_newton`` with its
 det-sign branch monitor, ``closure_rows``, ``closure_drift``) walked over the samples of a
 trajectory inside one compiled loop, so that a trajectory pays one call from Python per chunk
-instead of one per sample. Only what the velocity level needs differs from the per-state call:
-R and Ṙu̇ come from a block substitution with J_z (block lower-triangular in loop order, 2x2
-diagonal blocks: the robots whose compiled warm step serves, ``CompiledKernel.quick_ok``)
-instead of the inverse of A = [J; S_u], whose cost grows with the cube of nq. The tree's
+instead of one per sample. R and Ṙu̇ come from the per-state call's own functions
+(``compiled_calls.r_map``, ``compiled_calls.rdot``: the one block solve with J_z, O(cycle) per
+loop). The tree's
 dynamics stay Pinocchio's (one ``rnea``, or ``crba`` and ``rnea``, per sample, called by
 :mod:`hybrid_pin.reduction.trajectory`); the projections and the Cholesky solve are those of
 :mod:`hybrid_pin.kernels.compiled_terms` (τ_u = Rᵀτ of a chunk in one compiled loop,
@@ -16,107 +15,27 @@ Symbols (the paper's Eqs. 13-17, configuration order): s = (u, z), f(s) the clos
 J = [J_u J_z] = ∂f/∂s, R = [E; -J_z⁻¹ J_u] (ṡ = R u̇), γ = J̇ ṡ (s̈ = 0), Ṙu̇ = [0; -J_z⁻¹ γ],
 s̈ = R ü + Ṙu̇, τ_u = Rᵀ τ.
 
-Arrays of a walk (``ji``, ``jf``, ``li``, ``lf``, ``kw`` as in :mod:`compiled_math`):
-``order`` the loops in block order (:func:`loop_order`), ``cz`` the coupled z of each loop
-(:func:`coupled_z`), ``ix`` the z then the u configuration indices, ``sg`` (2, m) the
-calibrated det signs and the signs of the last check, ``par`` the quick Newton's parameters
-(``compiled_math.quick_newton``).
+Arrays of a walk (``ji``, ``jf``, ``li``, ``lf``, ``kw`` as in :mod:`compiled_math`): ``bl``
+the block layout of J_z (:func:`hybrid_pin.kernels.compiled.block_layout`), ``ix`` the z then
+the u configuration indices, ``sg`` (2, m) the calibrated det signs and the signs of the last
+check, ``par`` the quick Newton's parameters (``compiled_math.quick_newton``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from hybrid_pin.kernels import compiled_calls as cc
 from hybrid_pin.kernels import compiled_math as cm
 from hybrid_pin.kernels import compiled_terms as ct
 from hybrid_pin.kernels.compiled_math import CLOSED, jit
 
-__all__ = ["walk", "at_states", "project_forces", "project_solve", "solve_blocks", "coupled_z",
-           "loop_order"]
+__all__ = ["walk", "at_states", "project_forces", "project_solve"]
 
 
 @jit
-def solve_blocks(li, order, cz, jac, rhs, out):
-    """out[z rows] = J_z⁻¹ rhs for rhs (nc, w) by block forward substitution in loop order
-    (``out`` (nv, w): only its z rows are written; J_z read from ``jac`` (nc, nv)). ``cz``
-    (m, c) lists per loop the z of its cycle that are not its own (configuration indices, -1
-    padded): the only columns of its rows that are not zero, since a rigid motion of the whole
-    loop leaves its f unchanged (elsewhere J holds round-off, which is skipped). False when a
-    diagonal block is singular."""
-    w = rhs.shape[1]
-    b0, b1 = np.empty(w), np.empty(w)
-    for kk in range(order.shape[0]):
-        k = order[kk]
-        r0, r1, c0, c1 = li[k, 4], li[k, 8], li[k, 5], li[k, 7]
-        for c in range(w):
-            b0[c], b1[c] = rhs[r0, c], rhs[r1, c]
-        for i in range(cz.shape[1]):  # the z of the loops before (solved already)
-            q = cz[k, i]
-            if q < 0:
-                break
-            j0, j1 = jac[r0, q], jac[r1, q]
-            for c in range(w):
-                x = out[q, c]
-                b0[c] -= j0 * x
-                b1[c] -= j1 * x
-        a, b, cc, d = jac[r0, c0], jac[r0, c1], jac[r1, c0], jac[r1, c1]
-        det = a * d - b * cc
-        if not det != 0.0:
-            return False
-        for c in range(w):
-            out[c0, c] = (d * b0[c] - b * b1[c]) / det
-            out[c1, c] = (a * b1[c] - cc * b0[c]) / det
-    return True
-
-
-def coupled_z(robot) -> np.ndarray:
-    """(m, c) int64: per loop (robot.loops order) the configuration indices of the z on its
-    cycle that belong to other loops, -1 padded (:func:`solve_blocks`' ``cz``)."""
-    z_set = {int(q) for q in robot.z_idx}
-    rows = [[int(q) for q in lp.cycle_q if int(q) in z_set and int(q) not in set(lp.own_z)]
-            for lp in robot.loops]
-    out = np.full((len(rows), max([1] + [len(r) for r in rows])), -1, dtype=np.int64)
-    for k, r in enumerate(rows):
-        out[k, :len(r)] = r
-    return out
-
-
-@jit
-def _rmap(li, order, cz, ix, jac, rhs, rmap):
-    """R = [E; -J_z⁻¹ J_u] into rmap (nv, n) from J (nc, nv); False when a diagonal J_z block
-    is singular."""
-    nc, n = jac.shape[0], rmap.shape[1]
-    ucfg = ix[nc:]
-    for r in range(nc):
-        for a in range(n):
-            rhs[r, a] = -jac[r, ucfg[a]]
-    if not solve_blocks(li, order, cz, jac, rhs, rmap):
-        return False
-    for a in range(n):
-        for b in range(n):
-            rmap[ucfg[a], b] = 1.0 if a == b else 0.0
-    return True
-
-
-@jit
-def _rdot(ji, li, lf, order, cz, ix, kw, jac, ds, rhs, col, gamma, rdot):
-    """γ = J̇ ṡ (``compiled_math.closure_drift``, the kinematics of the state in kw) into gamma
-    and Ṙu̇ = [0; -J_z⁻¹ γ] into rdot (nv,)."""
-    nc = jac.shape[0]
-    cm.closure_drift(ji, li, lf, ds, kw, gamma)
-    g2 = rhs[:, :1]
-    for r in range(nc):
-        g2[r, 0] = -gamma[r]
-    solve_blocks(li, order, cz, jac, g2, col)
-    for i in range(rdot.shape[0]):
-        rdot[i] = col[i, 0]
-    for a in range(ix.shape[0] - nc):
-        rdot[ix[nc + a]] = 0.0
-
-
-@jit
-def walk(ji, jf, li, lf, order, cz, ix, sg, kw, par, U, dU, ddU, S, dS, ddS, R, base, r_prev,
-         k0, k1, given):
+def walk(ji, jf, li, lf, bl, ix, sg, kw, par, U, dU, ddU, S, dS, ddS, R, base, r_prev, k0, k1,
+         given):
     """Samples k0 ≤ k < k1 of a trajectory, one after the other: (first sample not closed, its
     status), (k1, CLOSED) when all closed.
 
@@ -133,7 +52,7 @@ def walk(ji, jf, li, lf, order, cz, ix, sg, kw, par, U, dU, ddU, S, dS, ddS, R, 
     nc = ix.shape[0] - n
     f, jac = np.zeros(nc), np.zeros((nc, nv))
     blk = np.empty((12, 6))
-    rhs, col, gamma = np.empty((nc, n)), np.zeros((nv, 1)), np.empty(nc)
+    gamma = np.empty(nc)
     s, step = np.empty(nv), np.empty(n)
     zidx = ix[:nc]
     for k in range(k0, k1):
@@ -157,7 +76,7 @@ def walk(ji, jf, li, lf, order, cz, ix, sg, kw, par, U, dU, ddU, S, dS, ddS, R, 
                     S[k, i] = s[i]
                 return k, status
         rk = R[k - base]
-        if not _rmap(li, order, cz, ix, jac, rhs, rk):
+        if not cc.r_map(bl, ix, jac, rk):
             return k, cm.FAILED
         ds, dds = dS[k], ddS[k]
         for i in range(nv):
@@ -165,7 +84,8 @@ def walk(ji, jf, li, lf, order, cz, ix, sg, kw, par, U, dU, ddU, S, dS, ddS, R, 
             for a in range(n):
                 acc += rk[i, a] * dU[k, a]
             ds[i] = acc
-        _rdot(ji, li, lf, order, cz, ix, kw, jac, ds, rhs, col, gamma, dds)
+        cm.closure_drift(ji, li, lf, ds, kw, gamma)
+        cc.rdot(bl, ix, jac, gamma, dds)
         for i in range(nv):
             acc = dds[i]
             for a in range(n):
@@ -177,16 +97,16 @@ def walk(ji, jf, li, lf, order, cz, ix, sg, kw, par, U, dU, ddU, S, dS, ddS, R, 
 
 
 @jit
-def at_states(ji, jf, li, lf, order, cz, ix, kw, S, dS, err, sigma, vres, R, rdot):
+def at_states(ji, jf, li, lf, bl, ix, kw, S, dS, err, sigma, vres, R, rdot):
     """At N given states (S, ṡ = dS): max |f| into err, the smallest σ_min of the diagonal J_z
     blocks into sigma, J ṡ into vres (N, nc), R into R and Ṙu̇ into rdot (N, nv), for the
-    forward dynamics (Eq. 17). R and Ṙu̇ are those of a closed state (:func:`solve_blocks`
+    forward dynamics (Eq. 17). R and Ṙu̇ are those of a closed state (the block solve
     reads the cycle columns only): the caller refuses a state that is not (its err). A state
     whose diagonal block is singular gets NaN in R and rdot (and its σ_min, zero)."""
     nc, nv = vres.shape[1], S.shape[1]
     f, jac = np.zeros(nc), np.zeros((nc, nv))
     blk, sign = np.empty((12, 6)), np.empty(li.shape[0])
-    rhs, col, gamma = np.empty((nc, R.shape[2])), np.zeros((nv, 1)), np.empty(nc)
+    gamma = np.empty(nc)
     for k in range(S.shape[0]):
         cm.closure_rows(ji, jf, li, lf, S[k], kw, f, jac, blk)
         e = 0.0
@@ -200,11 +120,12 @@ def at_states(ji, jf, li, lf, order, cz, ix, kw, S, dS, err, sigma, vres, R, rdo
             for i in range(nv):
                 acc += jac[r, i] * dS[k, i]
             vres[k, r] = acc
-        if not _rmap(li, order, cz, ix, jac, rhs, R[k]):
+        if not cc.r_map(bl, ix, jac, R[k]):
             R[k, :, :] = np.nan
             rdot[k, :] = np.nan
             continue
-        _rdot(ji, li, lf, order, cz, ix, kw, jac, dS[k], rhs, col, gamma, rdot[k])
+        cm.closure_drift(ji, li, lf, dS[k], kw, gamma)
+        cc.rdot(bl, ix, jac, gamma, rdot[k])
 
 
 @jit
@@ -226,8 +147,3 @@ def project_solve(mu, rmap, h, tau_u, m_out, mbar, cg, x):
     for a in range(tau_u.shape[0]):
         cg[1, a] = tau_u[a] - cg[0, a]
     return ct.cholesky_solve(mbar, cg[1], x)
-
-
-def loop_order(robot) -> np.ndarray:
-    """(m,) int64: the loops in block order (``robot.loop_order``) as indices of ``robot.loops``."""
-    return np.array([robot.loops.index(lp) for lp in robot.loop_order], dtype=np.int64)

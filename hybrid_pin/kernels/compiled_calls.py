@@ -4,12 +4,14 @@ Calling compiled code from Python costs about 0.1 µs per argument, so each requ
 :func:`rows` (f and J at a state), :func:`at_state` (f, J, σ_min, R, H and, with ṡ, J ṡ, γ
 and Ṙu̇ at a state given by the caller), :func:`lift` (ṡ, γ, Ṙu̇, s̈ at the state of the last
 call), :func:`quick` (the quick Newton from a start) and :func:`step`, a whole warm
-step of :class:`hybrid_pin.assembly.TrajectoryStepper` (its predictor, with the same formulas
-as ``TrajectoryStepper._predict``, the quick Newton with the branch monitor, R and H from one
-inverse, and with u̇ given the lift and the predictor's record of Ṙu̇, ``note_drift``). The
-model arrays (``ji``, ``jf``, ``li``, ``lf``) and the work array ``kw`` are described in
-:mod:`hybrid_pin.kernels.compiled_math`; ``ix`` is the z indices then the u indices, ``sg``
-(2, m) the calibrated det signs and the signs of the last check.
+step of :class:`hybrid_pin.assembly.TrajectoryStepper` (its predictor, the quick Newton with
+the branch monitor, R and H, and with u̇ given the lift and the predictor's record of Ṙu̇,
+``note_drift``). R, H and Ṙu̇ come from one block solve with J_z
+(:func:`~.compiled_linalg.block_solve`: :func:`maps`, :func:`r_map`, :func:`rdot`, also the
+walk's over N states). The model arrays (``ji``, ``jf``, ``li``, ``lf``) and the work array
+``kw`` are described in :mod:`hybrid_pin.kernels.compiled_math`; ``ix`` is the z indices then
+the u indices, ``sg`` (2, m) the calibrated det signs and the signs of the last check, ``bl``
+the block layout of J_z (:func:`hybrid_pin.kernels.compiled.block_layout`).
 
 The stepper's state array ``st`` (float64, layout :data:`ST`): its flags and scalars, the quick
 Newton's parameters, the predictor's coefficients (n + 2) and the last u̇ (n).
@@ -23,7 +25,7 @@ from hybrid_pin.kernels import compiled_math as cm
 from hybrid_pin.kernels.compiled_math import CLOSED, FAILED, REFUSED, UNDECIDED, jit
 
 __all__ = ["ST", "ST_PAR", "ST_COEF", "st_size", "pack_model", "stepper_arrays", "rows", "lift",
-           "quick", "step", "at_state",
+           "quick", "step", "at_state", "maps", "r_map", "rdot",
            "CLOSED", "FAILED", "UNDECIDED", "REFUSED"]
 
 #: the stepper's flags and scalars in ``st`` (flags are 1.0 / 0.0)
@@ -47,18 +49,18 @@ def rows(ji, jf, li, lf, q, kw, f, jac):
 
 
 @jit
-def lift(ji, li, lf, kw, rmap, hmap, du, ddu, lw):
-    """At the state of the last call, lw rows: ṡ = R u̇, Ṙu̇ = -H γ, s̈ = R ü + Ṙu̇ (ddu not
-    empty), γ (first nc entries)."""
+def lift(ji, li, lf, bl, ix, kw, jac, rmap, du, ddu, lw):
+    """At the state of the last call (J in jac), lw rows: ṡ = R u̇, Ṙu̇ = [0; -J_z⁻¹ γ],
+    s̈ = R ü + Ṙu̇ (ddu not empty), γ (first nc entries)."""
     nq, n = rmap.shape[0], du.shape[0]
-    nc = hmap.shape[1]
+    nc = jac.shape[0]
     for i in range(nq):
         acc = 0.0
         for k in range(n):
             acc += rmap[i, k] * du[k]
         lw[0, i] = acc
     cm.closure_drift(ji, li, lf, lw[0], kw, lw[3, :nc])
-    _rdot(hmap, lw[3, :nc], lw[1])
+    rdot(bl, ix, jac, lw[3, :nc], lw[1])
     if ddu.shape[0] == n:
         for i in range(nq):
             acc = lw[1, i]
@@ -68,36 +70,57 @@ def lift(ji, li, lf, kw, rmap, hmap, du, ddu, lw):
 
 
 @jit
-def _rdot(hmap, gamma, out):
-    """Ṙu̇ = -H γ into out (the one form of it for one state)."""
-    for i in range(hmap.shape[0]):
-        acc = 0.0
-        for k in range(gamma.shape[0]):
-            acc -= hmap[i, k] * gamma[k]
-        out[i] = acc
+def rdot(bl, ix, jac, gamma, out):
+    """Ṙu̇ = [0; -J_z⁻¹ γ] into out (nv,) (:func:`~.compiled_linalg.block_solve`: the one
+    form of it, one state or N); False if a diagonal block of J_z is singular."""
+    nc = gamma.shape[0]
+    ok = cm.block_solve(bl, jac, gamma.reshape((nc, 1)), out.reshape((out.shape[0], 1)))
+    for i in range(nc):  # (solved with γ: the sign after)
+        out[ix[i]] = -out[ix[i]]
+    for a in range(ix.shape[0] - nc):
+        out[ix[nc + a]] = 0.0
+    return ok
 
 
 @jit
-def _maps(amat, nc, rmap, hmap):
-    """A⁻¹ = [H, R] (A = [J; S_u], J the first nc rows) into hmap and rmap; False if A is
-    singular (nothing written)."""
-    nv = amat.shape[0]
-    inv = np.empty((nv, nv))
-    if not cm.invert(amat, inv):
+def r_map(bl, ix, jac, rmap):
+    """R = [E; -J_z⁻¹ J_u] into rmap (nv, n), the rows of u exactly E
+    (:func:`~.compiled_linalg.block_solve`: the one form of it, one state or N); False if a
+    diagonal block of J_z is singular."""
+    nc, n = jac.shape[0], rmap.shape[1]
+    rhs = np.empty((nc, n))
+    for r in range(nc):
+        for a in range(n):
+            rhs[r, a] = -jac[r, ix[nc + a]]
+    if not cm.block_solve(bl, jac, rhs, rmap):
         return False
-    for i in range(nv):
-        for k in range(nc):
-            hmap[i, k] = inv[i, k]
-        for k in range(nv - nc):
-            rmap[i, k] = inv[i, nc + k]
+    for a in range(n):
+        for b in range(n):
+            rmap[ix[nc + a], b] = 1.0 if a == b else 0.0
     return True
+
+
+@jit
+def maps(bl, ix, jac, rmap, hmap):
+    """R (:func:`r_map`) and H = [0; J_z⁻¹] into rmap and hmap (nv, nc), by the one block
+    solve; False if a diagonal block of J_z is singular."""
+    nc = jac.shape[0]
+    eye = np.zeros((nc, nc))
+    for r in range(nc):
+        eye[r, r] = 1.0
+    if not cm.block_solve(bl, jac, eye, hmap):
+        return False
+    for a in range(ix.shape[0] - nc):
+        for r in range(nc):
+            hmap[ix[nc + a], r] = 0.0
+    return r_map(bl, ix, jac, rmap)
 
 
 @jit
 def quick(ib, fb, s, u, par, f, jac):
     """The quick Newton in place on s (u set there, or from u when not empty): (status, σ_min);
     the model arrays packed in ib, fb (:func:`pack_model`)."""
-    ji, jf, li, lf, ix, sg, kw = _model(ib, fb, s.shape[0])
+    ji, jf, li, lf, ix, sg, kw, _ = _model(ib, fb, s.shape[0])
     nz = f.shape[0]
     for i in range(u.shape[0]):
         s[ix[nz + i]] = u[i]
@@ -123,19 +146,21 @@ def _inputs_ok(prev, u, du, ddu, lim):
 
 
 def pack_model(ji: np.ndarray, jf: np.ndarray, li: np.ndarray, lf: np.ndarray, ix: np.ndarray,
-               sg: np.ndarray, kw: np.ndarray) -> tuple[np.ndarray, ...]:
+               sg: np.ndarray, kw: np.ndarray, bl: np.ndarray) -> tuple[np.ndarray, ...]:
     """The compiled kernel's arrays packed for :func:`step` (calling compiled code costs per
-    argument): (ib, fb, ji, jf, li, lf, ix, sg, kw), ib = [nj, m, ji, li, ix] (int64) and
-    fb = [jf, lf, sg, kw] (float64) flat, the seven arrays C-contiguous views of them."""
+    argument): (ib, fb, ji, jf, li, lf, ix, sg, kw, bl), ib = [nj, m, ji, li, ix, G, width of
+    bl, bl] (int64) and fb = [jf, lf, sg, kw] (float64) flat, the eight arrays C-contiguous
+    views of them."""
     nj, m = ji.shape[0], li.shape[0]
-    ib = np.concatenate([[nj, m], ji.ravel(), li.ravel(), ix]).astype(np.int64)
+    ib = np.concatenate([[nj, m], ji.ravel(), li.ravel(), ix, list(bl.shape),
+                         bl.ravel()]).astype(np.int64)
     fb = np.concatenate([jf.ravel(), lf.ravel(), sg.ravel(), kw.ravel()])
     ends = np.cumsum([2, 3 * nj, 14 * m, ix.shape[0], 15 * nj, 60 * m, 2 * m, 27 * nj])
     return (ib, fb, ib[ends[0]:ends[1]].reshape(nj, 3), fb[:ends[4] - ends[3]].reshape(nj, 15),
             ib[ends[1]:ends[2]].reshape(m, 14),
             fb[ends[4] - ends[3]:ends[5] - ends[3]].reshape(m, 60), ib[ends[2]:ends[3]],
             fb[ends[5] - ends[3]:ends[6] - ends[3]].reshape(2, m),
-            fb[ends[6] - ends[3]:].reshape(nj, 27))
+            fb[ends[6] - ends[3]:].reshape(nj, 27), ib[ends[3] + 2:].reshape(bl.shape))
 
 
 def stepper_arrays(nq: int, n: int, nc: int) -> tuple[np.ndarray, ...]:
@@ -150,13 +175,15 @@ def stepper_arrays(nq: int, n: int, nc: int) -> tuple[np.ndarray, ...]:
 
 @jit
 def _model(ib, fb, nq):
-    """The arrays of :func:`pack_model` from its flat buffers: (ji, jf, li, lf, ix, sg, kw)."""
+    """The arrays of :func:`pack_model` from its flat buffers: (ji, jf, li, lf, ix, sg, kw,
+    bl)."""
     nj, m = ib[0], ib[1]
     a, b = 2 + 3 * nj, 2 + 3 * nj + 14 * m
     c, d, e = 15 * nj, 15 * nj + 60 * m, 15 * nj + 62 * m
+    g, w = ib[b + nq], ib[b + nq + 1]
     return (ib[2:a].reshape((nj, 3)), fb[:c].reshape((nj, 15)), ib[a:b].reshape((m, 14)),
             fb[c:d].reshape((m, 60)), ib[b:b + nq], fb[d:e].reshape((2, m)),
-            fb[e:e + 27 * nj].reshape((nj, 27)))
+            fb[e:e + 27 * nj].reshape((nj, 27)), ib[b + nq + 2:b + nq + 2 + g * w].reshape((g, w)))
 
 
 @jit
@@ -178,7 +205,7 @@ def step(ib, fb, work, amat, f, prev, prev_u, u, s, du, ddu, lw, lim):
     when prev, u, u̇ or ü has an entry that is not finite, or u lies outside ``lim`` ((2, n)
     lower and upper; (2, 0): none)."""
     n, nq, nc = u.shape[0], prev.shape[0], f.shape[0]
-    ji, jf, li, lf, ix, sg, kw = _model(ib, fb, nq)
+    ji, jf, li, lf, ix, sg, kw, bl = _model(ib, fb, nq)
     st, pred, hmap = _stepper(work, nq, n, nc)
     st[6] = 0.0
     if not _inputs_ok(prev, u, du, ddu, lim):
@@ -215,7 +242,7 @@ def step(ib, fb, work, amat, f, prev, prev_u, u, s, du, ddu, lw, lim):
                                     amat[:nc], sg[1])
     if status != CLOSED:
         return status
-    if not _maps(amat, nc, pred[:, :n], hmap):
+    if not maps(bl, ix, amat[:nc], pred[:, :n], hmap):
         return FAILED
     st[8] = sigma
     st[3] = 1.0 if taylor else 0.0  # Ṙu̇ of the state left becomes "before" at the next record
@@ -223,7 +250,7 @@ def step(ib, fb, work, amat, f, prev, prev_u, u, s, du, ddu, lw, lim):
     st[5], st[6] = h, st[3]
     st[0] = st[2] = 0.0
     if du.shape[0] == n:
-        lift(ji, li, lf, kw, pred[:, :n], hmap, du, ddu, lw)
+        lift(ji, li, lf, bl, ix, kw, amat[:nc], pred[:, :n], du, ddu, lw)
         if st[3] > 0.5:  # note_drift: the previous record becomes the state before
             for i in range(nq):
                 pred[i, n + 1] = pred[i, n]
@@ -239,14 +266,14 @@ def step(ib, fb, work, amat, f, prev, prev_u, u, s, du, ddu, lw, lim):
 
 
 @jit
-def at_state(ji, jf, li, lf, monitor, sg, kw, s, ds, f, amat, rmap, hmap, lw):
+def at_state(ji, jf, li, lf, bl, ix, monitor, sg, kw, s, ds, f, amat, rmap, hmap, lw):
     """At a state given by the caller: f and J (into f, amat), σ_min and the det signs of the
     2x2 blocks (sg[1]; with ``monitor``, else NaN), R and H, and with ṡ (ds not empty) J ṡ
-    (lw[4], first nc entries), γ (lw[3]) and Ṙu̇ = -H γ (lw[1]). Returns (σ_min, A regular)."""
+    (lw[4], first nc entries), γ (lw[3]) and Ṙu̇ (lw[1]). Returns (σ_min, J_z regular)."""
     nc = f.shape[0]
     cm.closure_rows(ji, jf, li, lf, s, kw, f, amat[:nc], np.empty((12, 6)))
     sigma = cm.block_sigma(li, amat[:nc], sg[1]) if monitor else np.nan
-    if not _maps(amat, nc, rmap, hmap):
+    if not maps(bl, ix, amat[:nc], rmap, hmap):
         return sigma, False
     nv = amat.shape[0]
     if ds.shape[0] == nv:
@@ -256,7 +283,7 @@ def at_state(ji, jf, li, lf, monitor, sg, kw, s, ds, f, amat, rmap, hmap, lw):
                 acc += amat[r, i] * ds[i]
             lw[4, r] = acc
         cm.closure_drift(ji, li, lf, ds, kw, lw[3, :nc])
-        _rdot(hmap, lw[3, :nc], lw[1])
+        rdot(bl, ix, amat[:nc], lw[3, :nc], lw[1])
     return sigma, True
 
 
@@ -266,13 +293,14 @@ def at_state_checked(ib, fb, monitor, s, ds, f, amat, rmap, hmap, lw, out):
     nothing evaluated, when s or ṡ has an entry that is not finite; else out = (σ_min, A
     regular, max |f|, max |J ṡ|, max |ṡ|) for the caller's checks, and True. The model arrays
     come packed in ib, fb (:func:`pack_model`: fewer arguments, a cheaper call)."""
-    ji, jf, li, lf, _, sg, kw = _model(ib, fb, s.shape[0])
+    ji, jf, li, lf, ix, sg, kw, bl = _model(ib, fb, s.shape[0])
     acc = 0.0
     for i in range(s.shape[0]):
         acc += s[i] * 0.0 + ds[i] * 0.0
     if acc != 0.0:  # (x * 0 is NaN for an inf or a NaN entry)
         return False
-    sigma, regular = at_state(ji, jf, li, lf, monitor, sg, kw, s, ds, f, amat, rmap, hmap, lw)
+    sigma, regular = at_state(ji, jf, li, lf, bl, ix, monitor, sg, kw, s, ds, f, amat, rmap,
+                              hmap, lw)
     fmax, jmax, dmax = 0.0, 0.0, 0.0
     for r in range(f.shape[0]):
         fmax = max(fmax, abs(f[r]))

@@ -1,14 +1,16 @@
-"""Small dense linear algebra of the compiled engine (numba): the inverse of A = [J; S_u], the
-Newton solve with J_z and the logarithm of a rotation, each in plain loops over small arrays
+"""Small dense linear algebra of the compiled engine (numba): the block solve with J_z (R, H and
+Ṙu̇), the Newton solve with J_z and the logarithm of a rotation, each in plain loops over small arrays
 (:mod:`hybrid_pin.kernels.compiled_math` and :mod:`.compiled_calls` call them)."""
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from hybrid_pin.kernels.compiled_cache import jit
 
-__all__ = ["log3", "pivot", "solve_z", "invert"]
+__all__ = ["log3", "pivot", "solve_z", "block_solve"]
 
 
 @jit
@@ -79,30 +81,57 @@ def solve_z(jac, zidx, f, dz, a):
 
 
 @jit
-def invert(amat, out):
-    """out = A⁻¹ by Gauss-Jordan elimination with partial pivoting; False if singular."""
-    n = amat.shape[0]
-    a = amat.copy()
-    for i in range(n):
-        for k in range(n):
-            out[i, k] = 1.0 if i == k else 0.0
-    for c in range(n):
-        piv = pivot(a, c, n)
-        if piv < 0:
-            return False
-        if piv != c:
-            for k in range(n):
-                a[c, k], a[piv, k] = a[piv, k], a[c, k]
-                out[c, k], out[piv, k] = out[piv, k], out[c, k]
-        d = 1.0 / a[c, c]
-        for k in range(n):
-            a[c, k] *= d
-            out[c, k] *= d
-        for i in range(n):
-            if i != c:
-                m = a[i, c]
+def block_solve(bl, jac, rhs, out):
+    """out[z] = J_z⁻¹ rhs (rhs (nc, w); only the z rows of out (nv, w) are written) by block
+    forward substitution, group after group of ``bl`` in solve order
+    (:func:`~hybrid_pin.kernels.compiled.block_layout`: a loop of a block-triangular J_z, or
+    all the coupled loops as one block): per group b = rhs[rows] - J[rows, others] out[others],
+    then the group's dense block solved by Gaussian elimination with partial pivoting.
+    ``others`` are the z on the group's cycles solved by earlier groups (the only other
+    columns of its rows that are not zero: a rigid motion of a whole loop leaves its f
+    unchanged). False when a diagonal block is singular (a pivot that is not > 0, or NaN).
+    The one solve with J_z of R, H and Ṙu̇."""
+    w = rhs.shape[1]
+    wmax = bl[0, 2] if bl.shape[0] else 0
+    a = np.empty((wmax, wmax + w))
+    for g in range(bl.shape[0]):
+        r, o, width = bl[g, 0], bl[g, 1], bl[g, 2]
+        for i in range(r):
+            row = bl[g, 3 + i]
+            for j in range(r):
+                a[i, j] = jac[row, bl[g, 3 + width + j]]
+            for c in range(w):
+                v = rhs[row, c]
+                for t in range(o):
+                    q = bl[g, 3 + 2 * width + t]
+                    v -= jac[row, q] * out[q, c]
+                a[i, r + c] = v
+        if r == 2:  # (a loop's 2x2 block, the usual case: Cramer's rule)
+            det = a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]
+            if not det != 0.0:
+                return False
+            c0, c1 = bl[g, 3 + width], bl[g, 4 + width]
+            for c in range(w):
+                b0, b1 = a[0, 2 + c], a[1, 2 + c]
+                out[c0, c] = (a[1, 1] * b0 - a[0, 1] * b1) / det
+                out[c1, c] = (a[0, 0] * b1 - a[1, 0] * b0) / det
+            continue
+        for c in range(r):
+            piv = pivot(a, c, r)
+            if piv < 0:
+                return False
+            if piv != c:
+                for k in range(r + w):
+                    a[c, k], a[piv, k] = a[piv, k], a[c, k]
+            for i in range(c + 1, r):
+                m = a[i, c] / a[c, c]
                 if m != 0.0:
-                    for k in range(n):
+                    for k in range(c, r + w):
                         a[i, k] -= m * a[c, k]
-                        out[i, k] -= m * out[c, k]
+        for c in range(w):
+            for i in range(r - 1, -1, -1):
+                v = a[i, r + c]
+                for k in range(i + 1, r):
+                    v -= a[i, k] * out[bl[g, 3 + width + k], c]
+                out[bl[g, 3 + width + i], c] = v / a[i, i]
     return True

@@ -6,8 +6,8 @@ kinematics of a tree of 1-DoF revolute and prismatic joints (any axis), the clos
 - J_pred)] (point, and for 6d angular, Jacobians of the two copies), the drift γ = P [R_Cᵀ
 (a_succ - a_pred); R_Cᵀ (α_succ - α_pred)] from the classical accelerations of the two copies
 of the cut point with s̈ = 0, the full closure gap of the loops with ``full_check``
-(:func:`full_gap`), the quick Newton on z and (:mod:`.compiled_linalg`) the inverse of A = [J;
-S_u]. The equations are those of :mod:`hybrid_pin.closures` (its docstring); this module is
+(:func:`full_gap`), the quick Newton on z and (:mod:`.compiled_linalg`) the block solve with
+J_z. The equations are those of :mod:`hybrid_pin.closures` (its docstring); this module is
 their one implementation in the package (Pinocchio's placements, frame Jacobians and classical
 accelerations are the tests' oracle, ``tests/_closure_oracle.py``).
 
@@ -41,11 +41,11 @@ import math
 import numpy as np
 
 from hybrid_pin.kernels.compiled_cache import NUMBA, cache_off_reason, jit
-from hybrid_pin.kernels.compiled_linalg import invert, log3, solve_z
+from hybrid_pin.kernels.compiled_linalg import block_solve, log3, solve_z
 
 __all__ = ["NUMBA", "cache_off_reason", "jit", "CLOSED", "FAILED", "UNDECIDED", "REFUSED",
            "forward_kinematics",
-           "closure_rows", "block_sigma", "quick_newton", "invert", "closure_drift", "full_gap",
+           "closure_rows", "block_sigma", "quick_newton", "block_solve", "closure_drift", "full_gap",
            "log3"]
 
 #: statuses of :func:`quick_newton`: closed (in the calibrated branch, clear of a dead

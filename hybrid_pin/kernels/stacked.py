@@ -1,11 +1,11 @@
 """The robot's closure kernel: the buffers of one state and the branch checks, on the engine.
 
-:class:`LoopKernel` holds what the per-state callers reuse of one state, all loops stacked:
-f and J, A = [J; S_u] for R and H from one inverse, the det-sign branch monitor and its
-calibration, the geometric branch check. Every number in it comes from the one closure engine
-(:class:`hybrid_pin.kernels.compiled.CompiledKernel`, :mod:`.compiled_math`); the assembly modes
-are read from Pinocchio's frame placements (:func:`hybrid_pin.closures.mode_value`, the one
-formula of the label).
+:class:`LoopKernel` holds what the per-state callers reuse of one state, all loops stacked: f
+and J (in A = [J; S_u]), R and H from the engine's block solve, the det-sign branch monitor and
+its calibration, the geometric branch check. Every number in it comes from the one closure
+engine (:class:`hybrid_pin.kernels.compiled.CompiledKernel`, :mod:`.compiled_math`); the
+assembly modes are read from Pinocchio's frame placements
+(:func:`hybrid_pin.closures.mode_value`, the one formula of the label).
 
 Branch monitoring. For a loop whose own dependent coordinates are the two pivots A and B of its
 assembly-mode triangle (a cylinder, a four-bar cut between its two driven links, the forging
@@ -39,9 +39,8 @@ class LoopKernel:
         nc, nv = robot.n_constraints, robot.model.nv
         self.nc, self.nv = nc, nv
         self.f = np.zeros(nc)
-        # J lives in the top rows of A = [J; S_u] (S_u: the rows of u): J_z is square (the
-        # model refuses any other), so A⁻¹ = [[0; J_z⁻¹], R] in configuration order, one
-        # inverse for both (velocity_maps)
+        # J lives in the top rows of A = [J; S_u] (S_u: the rows of u; J_z is square: the
+        # model refuses any other), where the compiled step writes it
         self._amat = np.zeros((nv, nv))
         self._amat[nc + np.arange(len(robot.u_idx)), robot.u_idx] = 1.0
         self.J = self._amat[:nc]
@@ -96,12 +95,12 @@ class LoopKernel:
     def velocity_maps(self) -> tuple[np.ndarray, np.ndarray]:
         """(R, H) from J of the last evaluation, configuration rows: R = [E; -J_z⁻¹ J_u]
         (nq, n), ṡ = R u̇, and H = [0; J_z⁻¹] (nq, nc), so that a Newton step is s - H f and
-        Ṙu̇ = -H γ: the two column blocks of A⁻¹, A = [J; S_u] (one inverse). The caller has
+        Ṙu̇ = -H γ (the engine's block solve, :func:`~.compiled_calls.maps`). The caller has
         checked the conditioning; raises LinAlgError for a singular J_z."""
         ck = self.compiled
         if ck is None:  # no loops: ṡ = u̇
             return np.eye(self.nv), np.zeros((self.nv, 0))
-        maps = ck.velocity_maps(self._amat)
+        maps = ck.velocity_maps(self.J)
         if maps is None:
             raise np.linalg.LinAlgError("J_z is singular")
         return maps

@@ -45,6 +45,7 @@ from hybrid_pin.reduction.terms import (
     TermBuffers,
     compute_projected_bias,
     compute_projected_terms,
+    project,
     solve_spd,
 )
 from hybrid_pin.reduction.velocity import compute_velocity_map
@@ -222,7 +223,7 @@ class DynamicsEngine:
             return InverseDynamicsResult(done[0], state[0], state[1], state[2])
         r_map = stepper.R if lifted else buf.R
         tau_u = finite_result(
-            "tau_u", r_map.T @ (tau if jw is None else tau - jw[1] @ jw[0]),
+            "tau_u", project(r_map, tau if jw is None else tau - jw[1] @ jw[0]),
             lambda: f"u = {u.tolist()}, du = {du.tolist()}, ddu = {ddu.tolist()}")
         return InverseDynamicsResult(tau_u=tau_u, s=s.copy(), ds=buf.ds.copy(), dds=buf.dds.copy())
 
@@ -287,7 +288,7 @@ class DynamicsEngine:
         m_bar, bias = compute_projected_bias(model, data, s, ds, buf.R, buf.rdot_du, buf.M)
         rhs = tau_u - bias
         if ext is not None:
-            rhs += buf.R.T @ ext.generalized_force(model, data, s)
+            rhs += project(buf.R, ext.generalized_force(model, data, s))
         return finite_result("ddu", solve_spd(m_bar, rhs),
                              lambda: f"|ds| = {np.abs(ds).max():.3g}, "
                                      f"tau_u = {tau_u.tolist()}")

@@ -76,7 +76,13 @@ from hybrid_pin.reduction.derivative_algebra import (
 )
 from hybrid_pin.reduction.derivative_buffers import DerivativeBuffers, tree_forces
 from hybrid_pin.reduction.fast import finite_result
-from hybrid_pin.reduction.terms import not_positive_definite, solve_spd, symmetrize_upper
+from hybrid_pin.reduction.terms import (
+    not_positive_definite,
+    project,
+    reduced_mass_of,
+    solve_spd,
+    symmetrize_upper,
+)
 
 __all__ = [
     "InverseDynamicsDerivatives",
@@ -209,8 +215,7 @@ def forward_dynamics_derivatives(engine, ws: DerivativeBuffers, u, du, tau_u, gu
     if not forward_state(pin.crba(model, data, s), R, h0, tau_u, buf.dds,
                                             ws.M, ddu, dds, tau_prime):
         M = symmetrize_upper(pin.crba(model, data, s), ws.M)  # (names the failure)
-        m_bar = R.T @ M @ R
-        finite_result("ddu", solve_spd(0.5 * (m_bar + m_bar.T), tau_u - R.T @ h0), where)
+        finite_result("ddu", solve_spd(reduced_mass_of(R, M), tau_u - project(R, h0)), where)
         raise HybridPinError(f"the forward dynamics at {where()} failed in the compiled solve "
                              "but not in numpy's (a bug: please report it)")
     _, d_u, d_du, m_bar, ok = compute_minimal_derivatives(engine.robot, model, data, s, ds, dds,

@@ -15,7 +15,8 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_pin.exceptions import HybridPinError
-from hybrid_pin.kernels.compiled_terms import cholesky_solve, project
+from hybrid_pin.kernels.compiled_terms import cholesky_solve, project_force, reduced_mass
+from hybrid_pin.kernels.compiled_terms import project as project_terms
 
 __all__ = [
     "MinimalTerms",
@@ -28,6 +29,8 @@ __all__ = [
     "compute_projected_terms",
     "compute_projected_bias",
     "compute_projected_inverse_dynamics",
+    "project",
+    "reduced_mass_of",
 ]
 
 
@@ -170,7 +173,7 @@ def compute_projected_terms(
     h = pin.rnea(model, data, s, ds, rdot_du)  # M Ṙu̇ + C ṡ + g: one inverse-dynamics pass
     n = R.shape[1]
     m_bar, cg = np.empty((n, n)), np.empty((2, n))
-    project(mu, R, h, g, M, m_bar, cg)
+    project_terms(mu, R, h, g, M, m_bar, cg)
     return M, m_bar, cg[0], cg[1], g
 
 
@@ -186,8 +189,25 @@ def compute_projected_bias(
     mu = pin.crba(model, data, s)
     h = pin.rnea(model, data, s, ds, rdot_du)
     m_bar, cg = np.empty((n, n)), np.empty((2, n))
-    project(mu, R, h, np.zeros(R.shape[0]), M_out, m_bar, cg)
+    project_terms(mu, R, h, np.zeros(R.shape[0]), M_out, m_bar, cg)
     return m_bar, cg[0]
+
+
+def project(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rᵀ v (n,) for a generalized force v (nq,) (τ_u = Rᵀ τ, Eq. 17): the one projection,
+    :func:`~hybrid_pin.kernels.compiled_terms.project_force` (the caller checks that the
+    result is finite)."""
+    out = np.empty(R.shape[1])
+    project_force(np.ascontiguousarray(R, dtype=float), np.ascontiguousarray(v, dtype=float), out)
+    return out
+
+
+def reduced_mass_of(R: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """M̄ = Rᵀ M R (n, n) from the full symmetric M: the one form of it,
+    :func:`~hybrid_pin.kernels.compiled_terms.reduced_mass`."""
+    out = np.empty((R.shape[1], R.shape[1]))
+    reduced_mass(np.ascontiguousarray(M, dtype=float), np.ascontiguousarray(R, dtype=float), out)
+    return out
 
 
 def compute_projected_inverse_dynamics(
@@ -195,4 +215,4 @@ def compute_projected_inverse_dynamics(
     R: np.ndarray,
 ) -> np.ndarray:
     """τ_u = Rᵀ rnea(s, ṡ, s̈) (Eq. 17 with λ eliminated) with one pass of pin.rnea."""
-    return R.T @ pin.rnea(model, data, s, ds, dds)
+    return project(R, pin.rnea(model, data, s, ds, dds))

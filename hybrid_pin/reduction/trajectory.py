@@ -109,7 +109,6 @@ def forward_dynamics_walked(rd: DynamicsEngine, S: np.ndarray, dS: np.ndarray,
     ck = stacked_kernel(robot).compiled
     assert ck is not None
     n_states, nq, n, nc = S.shape[0], robot.nq, robot.n_u, robot.n_constraints
-    order, cz = cb.loop_order(robot), cb.coupled_z(robot)
     out = np.empty((n_states, n))
     width = min(CHUNK, n_states)
     err, sig, vres = np.empty(width), np.empty(width), np.empty((width, nc))
@@ -120,7 +119,7 @@ def forward_dynamics_walked(rd: DynamicsEngine, S: np.ndarray, dS: np.ndarray,
         sl = slice(c0, min(n_states, c0 + CHUNK))
         Sc, dSc, tau_c = (np.ascontiguousarray(a[sl]) for a in (S, dS, TAU))
         m = Sc.shape[0]
-        cb.at_states(ck.ji, ck.jf, ck.li, ck.lf, order, cz, ck.ix, ck.kw, Sc, dSc, err[:m],
+        cb.at_states(ck.ji, ck.jf, ck.li, ck.lf, ck.bl, ck.ix, ck.kw, Sc, dSc, err[:m],
                      sig[:m], vres[:m], R[:m], rdot[:m])
         # per state, in the order of the per-state route: assembled, clear of a dead centre,
         # velocity compatible; the first offending state gets the per-state call's error

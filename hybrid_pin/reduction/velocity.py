@@ -71,16 +71,16 @@ def compute_velocity_map(robot: ModelData, buf: TermBuffers, s: np.ndarray,
         if given:  # a velocity given by the caller must satisfy J ṡ = 0
             check_velocity(robot, buf.lw[4, :robot.n_constraints], ds)
         elif du is not None:
-            ck.lift(buf.R, buf.H, du, ddu, buf.lw)
+            ck.lift(buf.R, du, ddu, buf.lw)
         return sigma, jz
     # the stepper's maps are those of s: copied, not recomputed
-    sigma, H = stepper.sigma_min, stepper.H
+    sigma = stepper.sigma_min
     np.copyto(buf.R, stepper.R)
     sigma = checked_sigma(robot, kern, sigma)
     if ds is None:
         return sigma, None
     if ck.last_s is not s:  # (a state the robust solver closed: the engine's kinematics of s)
         ck.rows(s, kern.f, kern.J)
-    ck.lift(buf.R, H, du, ddu, buf.lw)  # ṡ = R u̇, γ, Ṙu̇ (and s̈) in one call
+    ck.lift(buf.R, du, ddu, buf.lw)  # ṡ = R u̇, γ, Ṙu̇ (and s̈) in one call
     stepper.note_drift(du, buf.rdot_du)  # (the stepper's next predictor: higher order)
     return sigma, None

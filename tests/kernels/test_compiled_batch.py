@@ -126,29 +126,38 @@ def test_walk_restarts_after_a_sample_it_does_not_close(monkeypatch):
     np.testing.assert_allclose(S[10], robot.assemble(ub), rtol=0, atol=1e-9)
 
 
-@pytest.mark.parametrize("name", ["forging", "chain"])
-def test_solve_blocks_equals_a_dense_solve(name):
-    """J_z⁻¹ rhs by block substitution against numpy's dense solve, at an assembled state of
-    the forging robot (its loops theta3 and theta4 read the z of earlier loops: off-diagonal
-    blocks) and of a chain arm (block diagonal)."""
-    if name == "forging":
-        robot = forging()
+@pytest.mark.parametrize("name", ["forging", "chain", "bipod", "forging6d", "bennett"])
+def test_block_solve_equals_a_dense_solve(name):
+    """J_z⁻¹ rhs by the one block solve against numpy's dense solve of the oracle's J_z, at an
+    assembled state: the forging robot (its loops theta3 and theta4 read the z of earlier
+    loops: off-diagonal blocks), a chain arm (block diagonal), the coupled bipod (one block),
+    the forging robot with 6d welds (3x3 blocks) and the Bennett arm; a singular diagonal block
+    is refused."""
+    from hybrid_pin.kernels import compiled_math as cm
+
+    if name.startswith("forging"):
+        robot = forging("6d" if name.endswith("6d") else "point")
         s = robot.assemble(np.array([0.4, 0.15, 0.2, -0.3]))
-    else:
+    elif name == "chain":
         robot = build_robot(spec_from_dict(examples.chain_arm(3)))
         s = robot.assemble(np.r_[0.2, np.full(robot.n_u - 1, 0.05)])
+    else:
+        arm = examples.coupled_arm() if name == "bipod" else examples.bennett_arm()
+        robot = build_robot(spec_from_dict(arm))
+        lo, hi = (robot.model.lowerPositionLimit[robot.u_idx],
+                  robot.model.upperPositionLimit[robot.u_idx])
+        s = robot.assemble(np.array([0.7, 1.5]) if name == "bennett" else 0.5 * (lo + hi))
     ck = stacked_kernel(robot).compiled
-    order, cz = cb.loop_order(robot), cb.coupled_z(robot)
     jac = closure_oracle.jacobian(robot, s)
     rhs = np.random.default_rng(1).normal(size=(robot.n_constraints, 3))
     out = np.full((robot.nq, 3), np.nan)
-    assert cb.solve_blocks(ck.li, order, cz, jac, rhs, out)
+    assert cm.block_solve(ck.bl, jac, rhs, out)
     ref = np.linalg.solve(jac[:, robot.z_idx], rhs)
     assert rel(out[robot.z_idx], ref) < KIN_TOL
-    if name == "forging":
-        assert (cb.coupled_z(robot) >= 0).any()
-    jac[:, robot.loops[0].own_z[0]] = 0.0  # a singular diagonal block
-    assert not cb.solve_blocks(ck.li, order, cz, jac, rhs, out)
+    if name == "bipod":
+        assert ck.bl.shape[0] == 1  # (coupled: one block)
+    jac[:, robot.z_idx[0]] = 0.0  # a z column of zeros: a singular diagonal block
+    assert not cm.block_solve(ck.bl, jac, rhs, out)
 
 
 @pytest.mark.parametrize("name", ["forging", "A_cylinder", "D", "mixed"])
@@ -165,8 +174,7 @@ def test_at_states_match_pinocchio(name):
     n, m = len(S), robot.n_constraints
     err, sig, vres = np.empty(n), np.empty(n), np.empty((n, m))
     R, rdot = np.empty((n, robot.nq, robot.n_u)), np.empty((n, robot.nq))
-    cb.at_states(ck.ji, ck.jf, ck.li, ck.lf, cb.loop_order(robot), cb.coupled_z(robot), ck.ix,
-                 ck.kw, S, dS, err, sig, vres, R, rdot)
+    cb.at_states(ck.ji, ck.jf, ck.li, ck.lf, ck.bl, ck.ix, ck.kw, S, dS, err, sig, vres, R, rdot)
     col = {int(q): i for i, q in enumerate(robot.z_idx)}
     for k, s in enumerate(S):
         f, jac = closure_oracle.residual(robot, s), closure_oracle.jacobian(robot, s)

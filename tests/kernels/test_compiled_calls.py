@@ -25,18 +25,18 @@ JAC_TOL = 1e-12
 
 
 def test_pack_model_views_hold_the_given_arrays():
-    """Each of the seven arrays comes back equal to the one given, C-contiguous, and a view of
+    """Each of the eight arrays comes back equal to the one given, C-contiguous, and a view of
     ib (the int arrays) or fb (the float ones): a write through it is seen in the buffer."""
     rng = np.random.default_rng(7)
     nj, m, nq = 5, 2, 7
-    ints = [rng.integers(0, 9, size=shape) for shape in ((nj, 3), (m, 14), (nq,))]
+    ints = [rng.integers(0, 9, size=shape) for shape in ((nj, 3), (m, 14), (nq,), (2, 9))]
     floats = [rng.standard_normal(shape) for shape in ((nj, 15), (m, 60), (2, m), (nj, 27))]
-    ji, li, ix = ints
+    ji, li, ix, bl = ints
     jf, lf, sg, kw = floats
-    ib, fb, *views = pack_model(ji, jf, li, lf, ix, sg, kw)
+    ib, fb, *views = pack_model(ji, jf, li, lf, ix, sg, kw, bl)
     assert ib.dtype == np.int64 and fb.dtype == np.float64
-    for got, want, buf in zip(views, (ji, jf, li, lf, ix, sg, kw),
-                              (ib, fb, ib, fb, ib, fb, fb), strict=True):
+    for got, want, buf in zip(views, (ji, jf, li, lf, ix, sg, kw, bl),
+                              (ib, fb, ib, fb, ib, fb, fb, ib), strict=True):
         assert got.shape == want.shape and np.array_equal(got, want)
         assert got.flags.c_contiguous and np.shares_memory(got, buf)
     views[5][1, 0] = 42.0  # sg, written in place by sync_signs

@@ -49,12 +49,34 @@ def test_log3_equals_pinocchio():
 
 
 @pytest.mark.property
-def test_invert_equals_lapack_and_refuses_a_singular_matrix():
+def test_block_solve_equals_lapack_and_refuses_a_singular_block():
+    """J_z⁻¹ rhs by block forward substitution against numpy's dense solve, on random block
+    lower-triangular J_z (blocks of 2, 3 and 1 z, each group reading some z of the groups
+    before: its ``others``), rows and columns scattered in J as a model lays them out."""
     rng = np.random.default_rng(5)
+    sizes, nv = (2, 3, 1), 9
+    nc = sum(sizes)
+    zcols = np.array([7, 1, 4, 0, 8, 2])  # (configuration columns of the z, in group order)
     for _ in range(20):
-        a = np.eye(6) * 3.0 + rng.uniform(-1.0, 1.0, (6, 6))
-        out = np.empty((6, 6))
-        assert cl.invert(a, out)
-        np.testing.assert_allclose(out, np.linalg.inv(a), rtol=0.0, atol=INV_TOL)
-    a[:, 3] = 0.0  # (an exact zero pivot: the elimination's test is exact)
-    assert not cl.invert(a, np.empty((6, 6)))
+        jac = np.zeros((nc, nv))
+        jac[:, [3, 5, 6]] = rng.uniform(-1.0, 1.0, (nc, 3))  # (the u columns)
+        bl = np.full((3, 3 + 2 * 3 + 5), -1, dtype=np.int64)
+        r0, done = 0, []
+        for g, size in enumerate(sizes):
+            rows, cols = list(range(r0, r0 + size)), list(zcols[r0:r0 + size])
+            block = np.eye(size) * 3.0 + rng.uniform(-1.0, 1.0, (size, size))
+            jac[np.ix_(rows, cols)] = block
+            others = [q for q in done if rng.uniform() < 0.7]
+            jac[np.ix_(rows, others)] = rng.uniform(-1.0, 1.0, (size, len(others)))
+            bl[g, :3] = size, len(others), 3
+            bl[g, 3:3 + size], bl[g, 6:6 + size] = rows, cols
+            bl[g, 9:9 + len(others)] = others
+            done += cols
+            r0 += size
+        rhs = rng.uniform(-1.0, 1.0, (nc, 4))
+        out = np.full((nv, 4), np.nan)
+        assert cl.block_solve(bl, jac, rhs, out)
+        np.testing.assert_allclose(out[zcols], np.linalg.solve(jac[:, zcols], rhs), rtol=0.0,
+                                   atol=INV_TOL)
+    jac[:, zcols[3]] = 0.0  # (an exact zero pivot in the second block: the test is exact)
+    assert not cl.block_solve(bl, jac, rhs, out)
