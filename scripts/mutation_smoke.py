@@ -199,8 +199,8 @@ MUTATIONS = (
              "after a robust solve (no compiled lift) the inverse dynamics and a simulator stage "
              "use the previous state's ṡ and s̈"),
     Mutation("one-path-forward-loads-sign", "hybrid_pin/reduction/_engine.py",
-             "            rhs += buf.R.T @ ext.generalized_force(model, data, s)",
-             "            rhs -= buf.R.T @ ext.generalized_force(model, data, s)",
+             "            rhs += project(buf.R, ext.generalized_force(model, data, s))",
+             "            rhs -= project(buf.R, ext.generalized_force(model, data, s))",
              ("tests/reduction/test_loads.py",),
              "the forward dynamics subtracts the loads' generalized force instead of adding it"),
     Mutation("stage-bias-sign", "hybrid_pin/reduction/terms.py",
