@@ -63,11 +63,7 @@ def walk(ji, jf, li, lf, bl, ix, sg, kw, par, U, dU, ddU, S, dS, ddS, R, base, r
         else:
             for a in range(n):
                 step[a] = U[k, a] - U[k - 1, a]
-            for i in range(nv):
-                acc = S[k - 1, i]
-                for a in range(n):
-                    acc += r_prev[i, a] * step[a]
-                s[i] = acc
+            cc.predict(S[k - 1], r_prev, step, n, s)
             for a in range(n):
                 s[ix[nc + a]] = U[k, a]
             status, _ = cm.quick_newton(ji, jf, li, lf, zidx, sg[0], s, par, kw, f, jac, sg[1])

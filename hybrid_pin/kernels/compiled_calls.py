@@ -25,7 +25,7 @@ from hybrid_pin.kernels import compiled_math as cm
 from hybrid_pin.kernels.compiled_math import CLOSED, FAILED, REFUSED, UNDECIDED, jit
 
 __all__ = ["ST", "ST_PAR", "ST_COEF", "st_size", "pack_model", "stepper_arrays", "rows", "lift",
-           "quick", "step", "at_state", "maps", "r_map", "rdot",
+           "quick", "step", "at_state", "maps", "r_map", "rdot", "predict",
            "CLOSED", "FAILED", "UNDECIDED", "REFUSED"]
 
 #: the stepper's flags and scalars in ``st`` (flags are 1.0 / 0.0)
@@ -67,6 +67,18 @@ def lift(ji, li, lf, bl, ix, kw, jac, rmap, du, ddu, lw):
             for k in range(n):
                 acc += rmap[i, k] * ddu[k]
             lw[2, i] = acc
+
+
+@jit
+def predict(prev, cols, coef, ncol, s):
+    """The predictor s = prev + Σ_k cols[:, k] coef[k] over the first ncol columns: the one
+    form of it (the stepper's: [R | Ṙu̇ | Ṙu̇ before] with [Δu, Taylor coefficients]; the
+    walk's: R with Δu)."""
+    for i in range(prev.shape[0]):
+        acc = 0.0
+        for k in range(ncol):
+            acc += cols[i, k] * coef[k]
+        s[i] = prev[i] + acc
 
 
 @jit
@@ -231,11 +243,7 @@ def step(ib, fb, work, amat, f, prev, prev_u, u, s, du, ddu, lw, lim):
         coef[n] = 0.5 * h * h + c3
         coef[n + 1] = -c3
         ncol = n + 2
-    for i in range(nq):
-        acc = 0.0
-        for k in range(ncol):
-            acc += pred[i, k] * coef[k]
-        s[i] = prev[i] + acc
+    predict(prev, pred, coef, ncol, s)
     for i in range(n):
         s[ix[nc + i]] = u[i]
     status, sigma = cm.quick_newton(ji, jf, li, lf, ix[:nc], sg[0], s, st[9:15], kw, f,
