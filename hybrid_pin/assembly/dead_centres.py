@@ -45,6 +45,7 @@ from hybrid_pin.exceptions import (
     SingularConfigurationError,
     SolverBudgetError,
 )
+from hybrid_pin.kernels import compiled_calls as cc
 from hybrid_pin.kernels import stacked_kernel
 from hybrid_pin.kernels.at_state import state_rows
 from hybrid_pin.model_data import ModelData
@@ -115,16 +116,22 @@ def _det_sign(jz: np.ndarray) -> float:
     return float(np.sign(np.linalg.det(jz)))
 
 
-def _split(robot: ModelData, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(J_u, J_z) at s (the columns of the engine's J, :func:`~hybrid_pin.kernels.at_state.state_rows`)."""
+def _jz(robot: ModelData, s: np.ndarray) -> np.ndarray:
+    """J_z at s (the engine's J, :func:`~hybrid_pin.kernels.at_state.state_rows`)."""
+    return state_rows(robot, s)[1][:, robot.z_idx]
+
+
+def _first_order(robot: ModelData, s: np.ndarray, du: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(J_z at s, (dz/du) Δu there): the z rows of R Δu, R by the engine's one block solve
+    (:func:`~hybrid_pin.kernels.compiled_calls.r_map`); a zero tangent where a diagonal block
+    of J_z is exactly singular (the walk then steps from s itself)."""
     jac = state_rows(robot, s)[1]
-    return jac[:, robot.u_idx], jac[:, robot.z_idx]
-
-
-def _first_order(ju: np.ndarray, jz: np.ndarray, du: np.ndarray) -> np.ndarray:
-    """(dz/du) Δu at the state of (J_u, J_z): -J_z⁻¹ J_u Δu (least squares for a non-square
-    J_z)."""
-    return -np.linalg.lstsq(jz, ju @ du, rcond=None)[0]
+    ck = stacked_kernel(robot).compiled
+    assert ck is not None  # (a robot with loops)
+    rmap = np.empty((robot.nq, robot.n_u))
+    if not cc.r_map(ck.bl, ck.ix, jac, rmap):
+        return jac[:, robot.z_idx], np.zeros(len(robot.z_idx))
+    return jac[:, robot.z_idx], rmap[robot.z_idx] @ du
 
 
 def _continued(robot: ModelData, s_a: np.ndarray, u_b: np.ndarray, lin_a: np.ndarray
@@ -147,7 +154,7 @@ def _step(robot: ModelData, s_a: np.ndarray, u_b: np.ndarray, sign: float, robus
     loop that cannot close); without, :func:`_continued` (the walk's usual step: a failed
     search costs up to a CPU second on a coupled arm, and each halving tried one)."""
     du = u_b - s_a[robot.u_idx]
-    lin_a = _first_order(*_split(robot, s_a), du)
+    lin_a = _first_order(robot, s_a, du)[1]
     s_b: np.ndarray | None
     if robust:
         try:
@@ -158,18 +165,18 @@ def _step(robot: ModelData, s_a: np.ndarray, u_b: np.ndarray, sign: float, robus
         s_b = _continued(robot, s_a, u_b, lin_a)
         if s_b is None:
             return None, None
-    ju_b, jz_b = _split(robot, s_b)  # (J at s_b once: the det sign and the tangent there)
+    jz_b, lin_b = _first_order(robot, s_b, du)  # (J at s_b once: the det sign and the tangent)
     if sign and _det_sign(jz_b) != sign:
         return None, _weakest_loop(robot, s_b)
     # the secant against the tangents at both ends (continuity.branch_jump, at JUMP_RATIO)
-    jump = branch_jump(robot, s_a, s_b, du, lin_a, _first_order(ju_b, jz_b, du), JUMP_RATIO)
+    jump = branch_jump(robot, s_a, s_b, du, lin_a, lin_b, JUMP_RATIO)
     return (s_b, None) if jump is None else (None, jump[0])
 
 
 def _weakest_loop(robot: ModelData, s: np.ndarray) -> str:
     """The loop check_jz_conditioning names at s (the first loop if none is singular)."""
     try:
-        check_jz_conditioning(robot, _split(robot, s)[1])
+        check_jz_conditioning(robot, _jz(robot, s))
     except SingularConfigurationError as exc:
         return str(exc.loop)
     return robot.loops[0].name
@@ -184,7 +191,7 @@ def _flattest_loop(robot: ModelData, s: np.ndarray) -> str:
 def _sigma(robot: ModelData, s: np.ndarray) -> float:
     """σ_min of J_z at s over its loop blocks (:func:`check_jz_conditioning`)."""
     try:
-        return check_jz_conditioning(robot, _split(robot, s)[1])
+        return check_jz_conditioning(robot, _jz(robot, s))
     except SingularConfigurationError as exc:
         return float(exc.sigma_min)
 
@@ -202,7 +209,7 @@ def _walk(robot: ModelData, s0: np.ndarray, k: int, end: float, h0: float, tol: 
     """Follow the branch from s0 along u[k] to ``end`` with steps of at most h0, halved on a
     step that is not continuous and doubled again after one that is; the first dead centre
     met (a step of ``tol`` that still fails), or None (also past :data:`MAX_WALK_STEPS`)."""
-    s_a, sign, h = s0, _det_sign(_split(robot, s0)[1]), h0
+    s_a, sign, h = s0, _det_sign(_jz(robot, s0)), h0
     direction = 1.0 if end > s0[robot.u_idx][k] else -1.0
     for _ in range(MAX_WALK_STEPS):
         a = float(s_a[robot.u_idx][k])
