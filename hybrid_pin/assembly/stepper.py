@@ -230,7 +230,7 @@ class TrajectoryStepper:
         if self._ck is not ck:  # the fixed arguments of the compiled call, gathered once
             kern = self.kern
             self._ck = ck
-            self._ck_args = (ck.ib, ck.fb, self._work, kern.amat, kern.f)
+            self._ck_args = (ck.ib, ck.fb, self._work, kern.J, kern.f)
         s = np.empty(self._nq)
         lift = du is not None and lw is not None
         if not plain:

@@ -230,7 +230,7 @@ class CompiledKernel:
         """:meth:`at_state` with ṡ and its checks' figures into ``out``
         (compiled_calls.at_state_checked); False, nothing evaluated, for a non-finite input."""
         kern = self.kern
-        if not cc.at_state_checked(self.ib, self.fb, kern.monitor, s, ds, kern.f, kern.amat,
+        if not cc.at_state_checked(self.ib, self.fb, kern.monitor, s, ds, kern.f, kern.J,
                                    rmap, hmap, lw, out):
             return False
         self.last_s = s
@@ -239,11 +239,11 @@ class CompiledKernel:
     def at_state(self, s: np.ndarray, ds: np.ndarray | None, rmap: np.ndarray,
                  hmap: np.ndarray, lw: np.ndarray) -> tuple[float, bool]:
         """f, J (the kernel's), σ_min, R, H at a state given by the caller and, with ṡ, J ṡ,
-        γ and Ṙu̇ into rows 4, 3, 1 of lw (compiled_calls.at_state): (σ_min, A regular)."""
+        γ and Ṙu̇ into rows 4, 3, 1 of lw (compiled_calls.at_state): (σ_min, J_z regular)."""
         kern = self.kern
         sigma, regular = cc.at_state(self.ji, self.jf, self.li, self.lf, self.bl, self.ix,
                                      kern.monitor, self.sg, self.kw, s,
-                                     self._empty if ds is None else ds, kern.f, kern.amat, rmap,
+                                     self._empty if ds is None else ds, kern.f, kern.J, rmap,
                                      hmap, lw)
         self.last_s = s
         return float(sigma), bool(regular)
@@ -289,18 +289,18 @@ class CompiledKernel:
         kern = self.kern
         nq, nc, n = kern.nv, kern.nc, len(kern.u_idx)
         kw, sg = self.kw.copy(), self.sg.copy()
-        amat, f, s = kern.amat.copy(), np.zeros(nc), np.zeros(nq)
+        jac, f, s = kern.J.copy(), np.zeros(nc), np.zeros(nq)
         u, lw = np.zeros(n), np.zeros((5, nq))
         rmap, hmap = np.zeros((nq, n)), np.zeros((nq, nc))
         args = (self.ji, self.jf, self.li, self.lf)
         fb = self.fb.copy()  # (the packed model arrays, their sg and kw not touched)
-        cc.step(self.ib, fb, cc.stepper_arrays(nq, n, nc)[0], amat, f, s.copy(), u, u, s, u, u, lw,
+        cc.step(self.ib, fb, cc.stepper_arrays(nq, n, nc)[0], jac, f, s.copy(), u, u, s, u, u, lw,
                 np.zeros((2, n)))
-        cc.quick(self.ib, fb, s, u, np.zeros(6), f, amat[:nc])
-        cc.maps(self.bl, self.ix, amat[:nc], rmap, hmap)
-        cc.at_state(*args, self.bl, self.ix, kern.monitor, sg, kw, s, s, f, amat, rmap, hmap, lw)
-        cc.at_state_checked(self.ib, fb, kern.monitor, s, s, f, amat, rmap, hmap, lw, np.zeros(5))
-        cc.lift(self.ji, self.li, self.lf, self.bl, self.ix, kw, amat[:nc], rmap, u, u, lw)
+        cc.quick(self.ib, fb, s, u, np.zeros(6), f, jac)
+        cc.maps(self.bl, self.ix, jac, rmap, hmap)
+        cc.at_state(*args, self.bl, self.ix, kern.monitor, sg, kw, s, s, f, jac, rmap, hmap, lw)
+        cc.at_state_checked(self.ib, fb, kern.monitor, s, s, f, jac, rmap, hmap, lw, np.zeros(5))
+        cc.lift(self.ji, self.li, self.lf, self.bl, self.ix, kw, jac, rmap, u, u, lw)
         cm.full_gap(self.li, self.lf, kw)
 
     # ------------------------------------------------------------------ self-check

@@ -207,7 +207,7 @@ def _stepper(work, nq, n, nc):
 
 
 @jit
-def step(ib, fb, work, amat, f, prev, prev_u, u, s, du, ddu, lw, lim):
+def step(ib, fb, work, jac, f, prev, prev_u, u, s, du, ddu, lw, lim):
     """One warm step from (prev, prev_u) to u into s (see the module docstring); with u̇
     (du not empty) also the lift into lw and the record of u̇, Ṙu̇ for the next predictor.
     Returns the quick Newton's status; the stepper's maps and flags change only when CLOSED
@@ -247,10 +247,10 @@ def step(ib, fb, work, amat, f, prev, prev_u, u, s, du, ddu, lw, lim):
     for i in range(n):
         s[ix[nc + i]] = u[i]
     status, sigma = cm.quick_newton(ji, jf, li, lf, ix[:nc], sg[0], s, st[9:15], kw, f,
-                                    amat[:nc], sg[1])
+                                    jac, sg[1])
     if status != CLOSED:
         return status
-    if not maps(bl, ix, amat[:nc], pred[:, :n], hmap):
+    if not maps(bl, ix, jac, pred[:, :n], hmap):
         return FAILED
     st[8] = sigma
     st[3] = 1.0 if taylor else 0.0  # Ṙu̇ of the state left becomes "before" at the next record
@@ -258,7 +258,7 @@ def step(ib, fb, work, amat, f, prev, prev_u, u, s, du, ddu, lw, lim):
     st[5], st[6] = h, st[3]
     st[0] = st[2] = 0.0
     if du.shape[0] == n:
-        lift(ji, li, lf, bl, ix, kw, amat[:nc], pred[:, :n], du, ddu, lw)
+        lift(ji, li, lf, bl, ix, kw, jac, pred[:, :n], du, ddu, lw)
         if st[3] > 0.5:  # note_drift: the previous record becomes the state before
             for i in range(nq):
                 pred[i, n + 1] = pred[i, n]
@@ -274,29 +274,29 @@ def step(ib, fb, work, amat, f, prev, prev_u, u, s, du, ddu, lw, lim):
 
 
 @jit
-def at_state(ji, jf, li, lf, bl, ix, monitor, sg, kw, s, ds, f, amat, rmap, hmap, lw):
-    """At a state given by the caller: f and J (into f, amat), σ_min and the det signs of the
+def at_state(ji, jf, li, lf, bl, ix, monitor, sg, kw, s, ds, f, jac, rmap, hmap, lw):
+    """At a state given by the caller: f and J (into f, jac), σ_min and the det signs of the
     2x2 blocks (sg[1]; with ``monitor``, else NaN), R and H, and with ṡ (ds not empty) J ṡ
     (lw[4], first nc entries), γ (lw[3]) and Ṙu̇ (lw[1]). Returns (σ_min, J_z regular)."""
     nc = f.shape[0]
-    cm.closure_rows(ji, jf, li, lf, s, kw, f, amat[:nc], np.empty((12, 6)))
-    sigma = cm.block_sigma(li, amat[:nc], sg[1]) if monitor else np.nan
-    if not maps(bl, ix, amat[:nc], rmap, hmap):
+    cm.closure_rows(ji, jf, li, lf, s, kw, f, jac, np.empty((12, 6)))
+    sigma = cm.block_sigma(li, jac, sg[1]) if monitor else np.nan
+    if not maps(bl, ix, jac, rmap, hmap):
         return sigma, False
-    nv = amat.shape[0]
+    nv = jac.shape[1]
     if ds.shape[0] == nv:
         for r in range(nc):
             acc = 0.0
             for i in range(nv):
-                acc += amat[r, i] * ds[i]
+                acc += jac[r, i] * ds[i]
             lw[4, r] = acc
         cm.closure_drift(ji, li, lf, ds, kw, lw[3, :nc])
-        rdot(bl, ix, amat[:nc], lw[3, :nc], lw[1])
+        rdot(bl, ix, jac, lw[3, :nc], lw[1])
     return sigma, True
 
 
 @jit
-def at_state_checked(ib, fb, monitor, s, ds, f, amat, rmap, hmap, lw, out):
+def at_state_checked(ib, fb, monitor, s, ds, f, jac, rmap, hmap, lw, out):
     """:func:`at_state` with ṡ for a caller that checked only the types and shapes: False,
     nothing evaluated, when s or ṡ has an entry that is not finite; else out = (σ_min, A
     regular, max |f|, max |J ṡ|, max |ṡ|) for the caller's checks, and True. The model arrays
@@ -307,7 +307,7 @@ def at_state_checked(ib, fb, monitor, s, ds, f, amat, rmap, hmap, lw, out):
         acc += s[i] * 0.0 + ds[i] * 0.0
     if acc != 0.0:  # (x * 0 is NaN for an inf or a NaN entry)
         return False
-    sigma, regular = at_state(ji, jf, li, lf, bl, ix, monitor, sg, kw, s, ds, f, amat, rmap,
+    sigma, regular = at_state(ji, jf, li, lf, bl, ix, monitor, sg, kw, s, ds, f, jac, rmap,
                               hmap, lw)
     fmax, jmax, dmax = 0.0, 0.0, 0.0
     for r in range(f.shape[0]):

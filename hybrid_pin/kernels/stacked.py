@@ -1,11 +1,11 @@
 """The robot's closure kernel: the buffers of one state and the branch checks, on the engine.
 
 :class:`LoopKernel` holds what the per-state callers reuse of one state, all loops stacked: f
-and J (in A = [J; S_u]), R and H from the engine's block solve, the det-sign branch monitor and
-its calibration, the geometric branch check. Every number in it comes from the one closure
-engine (:class:`hybrid_pin.kernels.compiled.CompiledKernel`, :mod:`.compiled_math`); the
-assembly modes are read from Pinocchio's frame placements
-(:func:`hybrid_pin.closures.mode_value`, the one formula of the label).
+and J, R and H from the engine's block solve, the det-sign branch monitor and its calibration,
+the geometric branch check. Every number in it comes from the one closure engine
+(:class:`hybrid_pin.kernels.compiled.CompiledKernel`, :mod:`.compiled_math`); the assembly
+modes are read from Pinocchio's frame placements (:func:`hybrid_pin.closures.mode_value`, the
+one formula of the label).
 
 Branch monitoring. For a loop whose own dependent coordinates are the two pivots A and B of its
 assembly-mode triangle (a cylinder, a four-bar cut between its two driven links, the forging
@@ -39,12 +39,7 @@ class LoopKernel:
         nc, nv = robot.n_constraints, robot.model.nv
         self.nc, self.nv = nc, nv
         self.f = np.zeros(nc)
-        # J lives in the top rows of A = [J; S_u] (S_u: the rows of u; J_z is square: the
-        # model refuses any other), where the compiled step writes it
-        self._amat = np.zeros((nv, nv))
-        self._amat[nc + np.arange(len(robot.u_idx)), robot.u_idx] = 1.0
-        self.J = self._amat[:nc]
-        self.amat = self._amat  # A = [J; S_u] (the compiled step writes J into it)
+        self.J = np.zeros((nc, nv))  # (J_z square: the model refuses any other)
         self.u_idx, self.z_idx = robot.u_idx, robot.z_idx
         self.axes = [unit_axis(lp) for lp in self.loops]
         self.wanted = [lp.assembly_mode for lp in self.loops]
