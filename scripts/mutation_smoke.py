@@ -104,11 +104,12 @@ MUTATIONS = (
              "the one block solve's 2x2 blocks (every planar loop) solved transposed off the "
              "diagonal"),
     Mutation("block-solve-back-substitution", "hybrid_pin/kernels/compiled_linalg.py",
-             "                    v -= a[i, k] * out[bl[g, 3 + width + k], c]",
-             "                    v += a[i, k] * out[bl[g, 3 + width + k], c]",
+             "                v -= a[i, k] * a[k, r + c]",
+             "                v += a[i, k] * a[k, r + c]",
              ("tests/kernels/test_compiled_linalg.py", "tests/reduction/test_fast.py"),
-             "the one block solve's back substitution with the wrong sign (the removed 2x2 "
-             "walk solve and the dense inverse each served half the paths)"),
+             "the one dense solve's back substitution with the wrong sign (the Newton step and "
+             "the block solve's blocks larger than 2x2; the removed dense inverse and the "
+             "walk's 2x2 solve each served part of the paths)"),
     Mutation("walk-flip-ignored", "hybrid_pin/assembly/trajectory.py",
              "    return robust_step(robot, U[k], S[k - 1].copy(), flipped, U[k - 1])",
              "    return robust_step(robot, U[k], S[k - 1].copy(), None, U[k - 1])",

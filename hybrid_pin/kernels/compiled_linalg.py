@@ -10,7 +10,7 @@ import numpy as np
 
 from hybrid_pin.kernels.compiled_cache import jit
 
-__all__ = ["log3", "pivot", "solve_z", "block_solve"]
+__all__ = ["log3", "pivot", "gauss", "solve_z", "block_solve"]
 
 
 @jit
@@ -52,31 +52,43 @@ def pivot(a, c, n):
 
 
 @jit
+def gauss(a, r, w):
+    """In place on the augmented a[:r, :r + w] = [A | B]: Gaussian elimination with partial
+    pivoting, then back substitution, leaving X = A⁻¹ B in a[:r, r:r + w]; False if A is
+    singular (a pivot that is not > 0, or NaN). The one dense solve of the engine."""
+    for c in range(r):
+        piv = pivot(a, c, r)
+        if piv < 0:
+            return False
+        if piv != c:
+            for k in range(r + w):
+                a[c, k], a[piv, k] = a[piv, k], a[c, k]
+        for i in range(c + 1, r):
+            m = a[i, c] / a[c, c]
+            if m != 0.0:
+                for k in range(c, r + w):
+                    a[i, k] -= m * a[c, k]
+    for c in range(w):
+        for i in range(r - 1, -1, -1):
+            v = a[i, r + c]
+            for k in range(i + 1, r):
+                v -= a[i, k] * a[k, r + c]
+            a[i, r + c] = v / a[i, i]
+    return True
+
+
+@jit
 def solve_z(jac, zidx, f, dz, a):
-    """dz = J_z⁻¹ f by Gaussian elimination with partial pivoting (a: (nz, nz+1) scratch);
-    False if J_z is singular."""
+    """dz = J_z⁻¹ f (:func:`gauss`; a: (nz, nz+1) scratch); False if J_z is singular."""
     n = zidx.shape[0]
     for i in range(n):
         for k in range(n):
             a[i, k] = jac[i, zidx[k]]
         a[i, n] = f[i]
-    for c in range(n):
-        piv = pivot(a, c, n)
-        if piv < 0:
-            return False
-        if piv != c:
-            for k in range(n + 1):
-                a[c, k], a[piv, k] = a[piv, k], a[c, k]
-        for i in range(c + 1, n):
-            m = a[i, c] / a[c, c]
-            if m != 0.0:
-                for k in range(c, n + 1):
-                    a[i, k] -= m * a[c, k]
-    for i in range(n - 1, -1, -1):
-        v = a[i, n]
-        for k in range(i + 1, n):
-            v -= a[i, k] * dz[k]
-        dz[i] = v / a[i, i]
+    if not gauss(a, n, 1):
+        return False
+    for i in range(n):
+        dz[i] = a[i, n]
     return True
 
 
@@ -86,7 +98,7 @@ def block_solve(bl, jac, rhs, out):
     forward substitution, group after group of ``bl`` in solve order
     (:func:`~hybrid_pin.kernels.compiled.block_layout`: a loop of a block-triangular J_z, or
     all the coupled loops as one block): per group b = rhs[rows] - J[rows, others] out[others],
-    then the group's dense block solved by Gaussian elimination with partial pivoting.
+    then the group's dense block solved by :func:`gauss` (a 2x2 block by Cramer's rule).
     ``others`` are the z on the group's cycles solved by earlier groups (the only other
     columns of its rows that are not zero: a rigid motion of a whole loop leaves its f
     unchanged). False when a diagonal block is singular (a pivot that is not > 0, or NaN).
@@ -116,22 +128,9 @@ def block_solve(bl, jac, rhs, out):
                 out[c0, c] = (a[1, 1] * b0 - a[0, 1] * b1) / det
                 out[c1, c] = (a[0, 0] * b1 - a[1, 0] * b0) / det
             continue
-        for c in range(r):
-            piv = pivot(a, c, r)
-            if piv < 0:
-                return False
-            if piv != c:
-                for k in range(r + w):
-                    a[c, k], a[piv, k] = a[piv, k], a[c, k]
-            for i in range(c + 1, r):
-                m = a[i, c] / a[c, c]
-                if m != 0.0:
-                    for k in range(c, r + w):
-                        a[i, k] -= m * a[c, k]
-        for c in range(w):
-            for i in range(r - 1, -1, -1):
-                v = a[i, r + c]
-                for k in range(i + 1, r):
-                    v -= a[i, k] * out[bl[g, 3 + width + k], c]
-                out[bl[g, 3 + width + i], c] = v / a[i, i]
+        if not gauss(a, r, w):
+            return False
+        for i in range(r):
+            for c in range(w):
+                out[bl[g, 3 + width + i], c] = a[i, r + c]
     return True
