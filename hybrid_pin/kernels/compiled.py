@@ -42,6 +42,7 @@ import pinocchio as pin
 from hybrid_pin.exceptions import HybridPinError
 from hybrid_pin.kernels import compiled_calls as cc
 from hybrid_pin.kernels import compiled_math as cm
+from hybrid_pin.kernels import compiled_terms as ct
 from hybrid_pin.kernels.compiled_cache import COMPILING, announce_compile, compiled_notice
 
 __all__ = ["CompiledKernel", "compiled_available", "tree_arrays", "block_layout", "SELF_CHECK_TOL"]
@@ -302,6 +303,16 @@ class CompiledKernel:
         cc.at_state_checked(self.ib, fb, kern.monitor, s, s, f, jac, rmap, hmap, lw, np.zeros(5))
         cc.lift(self.ji, self.li, self.lf, self.bl, self.ix, kw, jac, rmap, u, u, lw)
         cm.full_gap(self.li, self.lf, kw)
+        # the projections of Eq. (17) and the Cholesky solve (the terms, a forward dynamics,
+        # a stage and the end of an inverse dynamics call them)
+        m_full, mbar, cg, x = np.eye(nq), np.empty((n, n)), np.empty((2, n)), np.empty(n)
+        wide, state = np.zeros((nq, n + 2)), np.empty((3, nq))
+        ct.project(m_full, rmap, s, s, m_full.copy(), mbar, cg)
+        ct.cholesky_solve(np.eye(n), u, x)
+        ct.solve_projected(m_full, rmap, s, u, m_full.copy(), x)
+        ct.project_force(rmap, s, x)
+        ct.project_state(wide, s, lw, s, x, state)
+        ct.project_loaded_state(wide, s, np.zeros((1, nq)), np.zeros(1), lw, s, x, state)
 
     # ------------------------------------------------------------------ self-check
     def self_check(self, samples: int = 3) -> bool:
