@@ -13,10 +13,21 @@ import numpy as np
 
 from hybrid_pin.exceptions import short_repr, vector_text
 
-__all__ = ["vector", "finite_rows", "vector_text", "read_flag"]
+__all__ = ["vector", "plain_arrays", "finite_rows", "vector_text", "read_flag"]
 
 _F64 = np.dtype(np.float64)  # (the fast path compares dtypes by identity: an equal dtype
 # that is another object takes the full check, which copies)
+
+
+def plain_arrays(length: int, *arrays) -> bool:
+    """Every one of ``arrays`` is a (length,) float64 C-contiguous aligned writeable ndarray
+    (the type the compiled step takes as it is; its values are not looked at here)."""
+    shape = (length,)
+    for a in arrays:
+        # (flags.carray: C-contiguous, aligned and writeable in one read)
+        if type(a) is not np.ndarray or a.dtype is not _F64 or a.shape != shape or not a.flags.carray:
+            return False
+    return True
 
 
 def vector(name: str, value: Any, size: int, what: str | Callable[[], str] = "",

@@ -16,7 +16,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from hybrid_pin._validate import finite_rows, vector
+from hybrid_pin._validate import finite_rows, plain_arrays, vector
 from hybrid_pin.assembly.branches import resolve_branches
 from hybrid_pin.assembly.quick import compiled_ready, quick_compiled, undecided
 from hybrid_pin.assembly.robust import check_guess, robust_step, solve_assembly
@@ -36,8 +36,6 @@ from hybrid_pin.tolerances import (
 )
 
 __all__ = ["solve_assembly_trajectory", "assemble_warm", "walk_trajectory", "walks"]
-
-_F64 = np.dtype(np.float64)  # (compared by identity: the plain arrays' fast path)
 
 #: what the walk hands its caller after each chunk: the slice of its samples, and their S, dS,
 #: ddS (len, nq) and R (len, nq, n) (views; R valid until the next chunk)
@@ -122,9 +120,7 @@ def assemble_warm(robot: ModelData, u, guess) -> np.ndarray:
     of a robot whose branches are known go straight to the compiled Newton; anything else
     takes the checks first (the same errors)."""
     if guess is not None and robot.loops and not robot.unknown_branches \
-            and type(u) is np.ndarray and type(guess) is np.ndarray \
-            and u.dtype is _F64 and guess.dtype is _F64 and u.shape == (robot.n_u,) \
-            and guess.shape == (robot.nq,) and u.flags.carray and guess.flags.carray \
+            and plain_arrays(robot.n_u, u) and plain_arrays(robot.nq, guess) \
             and math.isfinite(u.dot(u) + guess.dot(guess)):
         return _warm(robot, stacked_kernel(robot), u, guess.copy(), guess)
     robot = resolve_branches(robot, guess)

@@ -40,12 +40,12 @@ from typing import Any
 
 import numpy as np
 
+from hybrid_pin._validate import plain_arrays
 from hybrid_pin.exceptions import ConcurrentUseError, HybridPinError
 from hybrid_pin.kernels.at_state import state_velocity
 from hybrid_pin.kernels.compiled_math import jit
 from hybrid_pin.ocp._croco import crocoddyl
 from hybrid_pin.ocp.state import MinimalState, NonFiniteStateError
-from hybrid_pin.reduction.fast import plain_arrays
 
 __all__ = ["DifferentialActionModelMinimal", "DifferentialActionDataMinimal"]
 

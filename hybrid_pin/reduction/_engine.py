@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_pin._exclusive import exclusive_methods, new_guard
+from hybrid_pin._validate import plain_arrays
 from hybrid_pin.assembly import TrajectoryStepper
 from hybrid_pin.assembly.robust import check_guess
 from hybrid_pin.kernels import stacked_kernel
@@ -32,7 +33,6 @@ from hybrid_pin.reduction.fast import (
     finite_result,
     lift_given_state,
     limit_array,
-    plain_arrays,
     project_result,
 )
 from hybrid_pin.reduction.limits import check_actuated_limits, slack_limits

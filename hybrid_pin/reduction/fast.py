@@ -1,9 +1,10 @@
 """The input and result checks of every per-state call, with their own fast paths for a
 well-formed input: :func:`checked_vector` (a (n,) float64 array with finite entries, or the
 ValueError naming it), :func:`finite_result` (a result that is not finite is an error, never a
-number returned); for the compiled step, which checks the values itself, :func:`plain_arrays`
-(the types and shapes only), :func:`limit_array` and :func:`project_result` (τ_u = Rᵀ τ, its
-finiteness and the result's state rows in one compiled call)."""
+number returned); for the compiled step, which checks the values itself,
+:func:`~hybrid_pin._validate.plain_arrays` (the types and shapes only), :func:`limit_array` and
+:func:`project_result` (τ_u = Rᵀ τ, its finiteness and the result's state rows in one compiled
+call)."""
 
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ from hybrid_pin.model_data import ModelData
 from hybrid_pin.reduction.limits import slack_limits
 from hybrid_pin.tolerances import SINGULAR_TOL, STATE_TOL, VELOCITY_TOL
 
-__all__ = ["checked_vector", "finite_result", "plain_arrays", "limit_array", "project_result",
+__all__ = ["checked_vector", "finite_result", "limit_array", "project_result",
            "lift_given_state"]
 
 _F64, _ND = np.dtype(np.float64), np.ndarray
@@ -50,17 +51,6 @@ def finite_result(name: str, value: np.ndarray, inputs: Callable[[], str]) -> np
 
 
 
-def plain_arrays(length: int, *arrays) -> bool:
-    """Every one of ``arrays`` is a (length,) float64 C-contiguous aligned writeable ndarray
-    (the type the compiled step takes as it is; its values are not looked at here)."""
-    shape = (length,)
-    for a in arrays:
-        # (flags.carray: C-contiguous, aligned and writeable in one read)
-        if type(a) is not _ND or a.dtype is not _F64 or a.shape != shape or not a.flags.carray:
-            return False
-    return True
-
-
 def limit_array(robot: ModelData) -> np.ndarray:
     """(2, n) the slack lower and upper limits of the actuated joints (the compiled step's
     check; the same as :func:`hybrid_pin.reduction.limits.check_actuated_limits`' own)."""
@@ -87,9 +77,10 @@ def lift_given_state(ck: CompiledKernel, rmap: np.ndarray, hmap: np.ndarray, lw:
     """R, H and Ṙu̇ (lw row 1) at a state (s, ṡ) given by the caller, by one compiled call
     (:meth:`~hybrid_pin.kernels.compiled.CompiledKernel.at_state_checked`), when its figures
     pass every check of :func:`~hybrid_pin.reduction.velocity.compute_velocity_map` (entries
-    finite, closed to STATE_TOL, A regular, σ_min >= SINGULAR_TOL, |J ṡ| within
+    finite, closed to STATE_TOL, J_z regular, σ_min >= SINGULAR_TOL, |J ṡ| within
     :func:`~hybrid_pin.tolerances.velocity_tol`): σ_min; else None (the caller then runs
-    compute_velocity_map, which names what failed). s, ds: plain arrays (:func:`plain_arrays`)."""
+    compute_velocity_map, which names what failed). s, ds: plain arrays
+    (:func:`~hybrid_pin._validate.plain_arrays`)."""
     if not ck.at_state_checked(s, ds, rmap, hmap, lw, figures):
         return None
     sigma, regular, fmax, jmax, dmax = figures.tolist()

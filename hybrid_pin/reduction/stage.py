@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from hybrid_pin._validate import plain_arrays
 from hybrid_pin.kernels.compiled_math import jit
 from hybrid_pin.reduction.derivative_algebra import invert_derivatives, lifted_accelerations
 from hybrid_pin.reduction.derivative_buffers import DerivativeBuffers
 from hybrid_pin.reduction.derivatives import ForwardDynamicsDerivatives, compute_minimal_derivatives
-from hybrid_pin.reduction.fast import plain_arrays
 
 __all__ = ["KeptStage", "forward_derivatives_at"]
 
